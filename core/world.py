@@ -1,0 +1,375 @@
+"""The pickup worlds: scenes, their seeded sampling, a minigrid environment and fast RGB frames."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from functools import lru_cache
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from minigrid.core.constants import COLORS, OBJECT_TO_IDX
+from minigrid.core.grid import Grid
+from minigrid.core.mission import MissionSpace
+from minigrid.core.world_object import Ball, Box, Key, Wall
+from minigrid.minigrid_env import MiniGridEnv
+
+from robotask.core.attributes import ObjectDesc, Vocabulary, vocabulary
+from robotask.core.planner import optimal_steps
+
+GRID_SIZE = 7
+MAX_STEPS = 20
+N_DISTRACTORS = 4
+SETTINGS = ("random", "1", "2", "3", "4")
+METAL_SHADE = 0.55
+# Cell codes of the compact layout: 0 empty floor, 1 wall, 2 + goal index for an object.
+EMPTY, WALL, FIRST_OBJECT = 0, 1, 2
+
+
+def shade(colour: str, material: str | None) -> tuple[int, int, int]:
+    """The RGB colour an object is drawn in: metal is a darker shade of its colour than plastic."""
+    rgb = COLORS[colour].astype(float)
+    if material == "metal":
+        rgb = rgb * METAL_SHADE
+    return tuple(int(v) for v in rgb)
+
+
+@dataclass(frozen=True)
+class PlacedObject:
+    desc: ObjectDesc
+    pos: tuple[int, int]
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A layout: the goal object first, then the distractors, and the agent's pose."""
+
+    world: str
+    objects: tuple[PlacedObject, ...]
+    agent_pos: tuple[int, int]
+    agent_dir: int
+    goal: int = 0
+
+    @property
+    def goal_object(self) -> PlacedObject:
+        return self.objects[self.goal]
+
+    def codes(self) -> np.ndarray:
+        """The compact layout: a (GRID_SIZE, GRID_SIZE) uint8 array indexed [x, y]."""
+        voc = vocabulary(self.world)
+        grid = np.full((GRID_SIZE, GRID_SIZE), WALL, dtype=np.uint8)
+        grid[1:-1, 1:-1] = EMPTY
+        for obj in self.objects:
+            grid[obj.pos] = FIRST_OBJECT + voc.goal_index[obj.desc]
+        return grid
+
+
+class SceneError(ValueError):
+    """A scene request that cannot be met."""
+
+
+def check_setting(world: str, setting: str, ambiguity: str) -> None:
+    """Raise :class:`SceneError` when the setting or ambiguity class does not exist in ``world``."""
+    voc = vocabulary(world)
+    if setting not in SETTINGS:
+        raise SceneError(f"unknown setting {setting!r}: choose one of {', '.join(SETTINGS)}")
+    if ambiguity not in voc.class_names:
+        raise SceneError(
+            f"the {world}-attribute world has no attribute class {ambiguity!r}: "
+            f"choose one of {', '.join(voc.class_names)}"
+        )
+
+
+def _random_desc(voc: Vocabulary, rng: np.random.Generator, fixed: dict[str, str] | None = None) -> ObjectDesc:
+    values = {c.name: (fixed or {}).get(c.name) or c.values[rng.integers(len(c.values))] for c in voc.classes}
+    return ObjectDesc(values["type"], values["colour"], values.get("material"))
+
+
+def sample_scene(
+    world: str,
+    rng: np.random.Generator,
+    setting: str = "random",
+    ambiguity: str = "type",
+    goal: ObjectDesc | None = None,
+) -> Scene:
+    """Sample a solvable scene.
+
+    Args:
+        world: ``"two"`` or ``"three"``.
+        rng: the random generator (seeded by the caller for reproducibility).
+        setting: ``"random"`` distractors, or ``"1"``-``"4"``: at least that many distractors share the goal's
+            value of the ``ambiguity`` class (they may be identical to the goal).
+        ambiguity: the attribute class the distractors share with the goal.
+        goal: the goal object; sampled uniformly when None.
+    """
+    check_setting(world, setting, ambiguity)
+    voc = vocabulary(world)
+    goal = goal or _random_desc(voc, rng)
+    sharing = 0 if setting == "random" else int(setting)
+    cells = [(x, y) for x in range(1, GRID_SIZE - 1) for y in range(1, GRID_SIZE - 1)]
+    while True:
+        distractors = [_random_desc(voc, rng, {ambiguity: goal.get(ambiguity)}) for _ in range(sharing)]
+        distractors += [_random_desc(voc, rng) for _ in range(N_DISTRACTORS - sharing)]
+        rng.shuffle(distractors)  # type: ignore[arg-type]
+        picks = rng.choice(len(cells), size=2 + N_DISTRACTORS, replace=False)
+        positions = [cells[i] for i in picks]
+        objects = tuple(PlacedObject(d, p) for d, p in zip([goal, *distractors], positions[1:]))
+        agent = positions[0]
+        direction = int(rng.integers(4))
+        scene = Scene(world, objects, agent, direction)
+        blocked = {o.pos for o in objects}
+        steps = optimal_steps((*agent, direction), blocked, [objects[0].pos])
+        if steps is not None and steps <= MAX_STEPS:
+            return scene
+
+
+# --- objects with a material -------------------------------------------------------------------------------
+
+
+class _MaterialMixin:
+    """A minigrid object with a material: metal is drawn darker, and the material is part of its encoding."""
+
+    material: str | None = None
+
+    def encode(self) -> tuple[int, int, int]:
+        kind, colour, state = super().encode()  # type: ignore[misc]
+        return kind, colour, state + {None: 0, "metal": 10, "plastic": 20}[self.material]
+
+    def render(self, img: np.ndarray) -> None:
+        if self.material != "metal":
+            super().render(img)  # type: ignore[misc]
+            return
+        scratch = np.zeros_like(img)
+        super().render(scratch)  # type: ignore[misc]
+        mask = np.all(scratch == COLORS[self.color], axis=-1)  # type: ignore[attr-defined]
+        img[mask] = shade(self.color, "metal")  # type: ignore[attr-defined]
+
+
+class MaterialBall(_MaterialMixin, Ball):
+    pass
+
+
+class MaterialBox(_MaterialMixin, Box):
+    pass
+
+
+class MaterialKey(_MaterialMixin, Key):
+    pass
+
+
+_OBJECT_CLASSES = {"ball": MaterialBall, "box": MaterialBox, "key": MaterialKey}
+
+
+def make_object(desc: ObjectDesc) -> Ball | Box | Key:
+    """The minigrid object for a descriptor."""
+    obj = _OBJECT_CLASSES[desc.type](desc.colour)
+    obj.material = desc.material
+    return obj
+
+
+def describe(obj: Any) -> ObjectDesc:
+    """The descriptor of a minigrid object made by :func:`make_object`."""
+    return ObjectDesc(obj.type, obj.color, getattr(obj, "material", None))
+
+
+# --- fast frames ---------------------------------------------------------------------------------------------
+
+
+@lru_cache(maxsize=None)
+def tile_table(world: str, tile_size: int) -> np.ndarray:
+    """Every tile a frame can contain, drawn by minigrid once.
+
+    Rows: empty floor, wall, one per goal object (in vocabulary order), then the agent facing 0..3.
+    """
+    voc = vocabulary(world)
+    tiles = [Grid.render_tile(None, None, False, tile_size), Grid.render_tile(Wall(), None, False, tile_size)]
+    tiles += [Grid.render_tile(make_object(g), None, False, tile_size) for g in voc.goals]
+    tiles += [Grid.render_tile(None, d, False, tile_size) for d in range(4)]
+    return np.stack(tiles).astype(np.uint8)
+
+
+def agent_tile_code(world: str, direction: int) -> int:
+    """The row of :func:`tile_table` holding the agent facing ``direction``."""
+    return FIRST_OBJECT + len(vocabulary(world).goals) + direction
+
+
+def render_frames(world: str, codes: np.ndarray, pos: np.ndarray, direction: np.ndarray, tile_size: int) -> np.ndarray:
+    """RGB frames of a batch of layouts, bit-identical to minigrid's ``get_frame`` of the same grids.
+
+    Args:
+        codes: (B, GRID_SIZE, GRID_SIZE) layouts indexed [b, x, y].
+        pos: (B, 2) agent positions. direction: (B,) agent directions.
+
+    Returns:
+        (B, H, W, 3) uint8 frames.
+    """
+    table = tile_table(world, tile_size)
+    codes = codes.astype(np.int64).copy()
+    b = np.arange(len(codes))
+    codes[b, pos[:, 0], pos[:, 1]] = agent_tile_code(world, 0) + direction
+    tiles = table[codes.transpose(0, 2, 1)]  # (B, y, x, t, t, 3)
+    n, h, w, t = tiles.shape[:4]
+    return tiles.transpose(0, 1, 3, 2, 4, 5).reshape(n, h * t, w * t, 3)
+
+
+def symbolic_grid(world: str, codes: np.ndarray, pos: tuple[int, int], direction: int) -> np.ndarray:
+    """The symbolic encoding, (GRID_SIZE, GRID_SIZE, 4) uint8 indexed [x, y]:
+    minigrid object index, colour index, material (0 none, 1 metal, 2 plastic), agent direction + 1 (0 elsewhere).
+    """
+    from minigrid.core.constants import COLOR_TO_IDX
+
+    voc = vocabulary(world)
+    out = np.zeros((GRID_SIZE, GRID_SIZE, 4), dtype=np.uint8)
+    out[..., 0] = OBJECT_TO_IDX["empty"]
+    out[codes == WALL, 0] = OBJECT_TO_IDX["wall"]
+    out[codes == WALL, 1] = COLOR_TO_IDX["grey"]
+    for x, y in zip(*np.nonzero(codes >= FIRST_OBJECT)):
+        g = voc.goals[codes[x, y] - FIRST_OBJECT]
+        out[x, y, :3] = (OBJECT_TO_IDX[g.type], COLOR_TO_IDX[g.colour], {None: 0, "metal": 1, "plastic": 2}[g.material])
+    out[pos[0], pos[1], 3] = direction + 1
+    return out
+
+
+# --- the environment ----------------------------------------------------------------------------------------
+
+
+class PickupEnv(MiniGridEnv):
+    """
+    ## Description
+    A 5x5 room (grid size 7 with the walls) holding one goal object and four distractors, fully observable.
+    Objects are a box, ball or key of a colour and, in the three-attribute world, of a material (metal is drawn in
+    a darker shade of its colour than plastic). The agent starts at a random cell facing a random direction.
+
+    ## Mission
+    "pick up the {colour} [{material}] {type}"
+
+    ## Action space
+    | Num | Name | Action |
+    |-----|------|--------|
+    | 0 | left | turn left |
+    | 1 | right | turn right |
+    | 2 | forward | move forward |
+    | 3 | pickup | pick up the object in front |
+    | 4 | drop | drop the carried object in front |
+
+    ## Observation space
+    A dict: ``rgb``, the RGB frame of the whole grid (tile size configurable; 12 gives 84x84x3), and ``grid``, the
+    symbolic encoding of :func:`symbolic_grid`.
+
+    ## Rewards
+    ``1 - 0.9 * (step_count / max_steps)`` for picking up an object identical to the goal, 0 otherwise.
+
+    ## Termination
+    The episode ends when an object identical to the goal is picked up, and is truncated after ``max_steps`` (20)
+    steps. A wrong pickup does not end it: the object can be dropped again.
+    """
+
+    def __init__(
+        self,
+        world: str = "two",
+        tile_size: int = 12,
+        setting: str = "random",
+        ambiguity: str = "type",
+        max_steps: int = MAX_STEPS,
+        render_mode: str | None = None,
+    ) -> None:
+        check_setting(world, setting, ambiguity)
+        self.world = world
+        self.voc = vocabulary(world)
+        self.setting, self.ambiguity, self.frame_tile = setting, ambiguity, tile_size
+        self.scene: Scene | None = None
+        self._requested: Scene | None = None
+        super().__init__(
+            mission_space=MissionSpace(mission_func=lambda: "pick up the object"),
+            grid_size=GRID_SIZE,
+            max_steps=max_steps,
+            see_through_walls=True,
+            render_mode=render_mode,
+            tile_size=tile_size,
+            highlight=False,
+        )
+        self.action_space = spaces.Discrete(5)
+        side = GRID_SIZE * tile_size
+        self.observation_space = spaces.Dict(
+            {
+                "rgb": spaces.Box(0, 255, (side, side, 3), dtype=np.uint8),
+                "grid": spaces.Box(0, 255, (GRID_SIZE, GRID_SIZE, 4), dtype=np.uint8),
+            }
+        )
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):  # type: ignore[override]
+        self._requested = (options or {}).get("scene")
+        return super().reset(seed=seed)
+
+    def _gen_grid(self, width: int, height: int) -> None:
+        scene = self._requested or sample_scene(self.world, self.np_random, self.setting, self.ambiguity)
+        self.scene = scene
+        self.grid = Grid(width, height)
+        self.grid.wall_rect(0, 0, width, height)
+        for obj in scene.objects:
+            self.grid.set(*obj.pos, make_object(obj.desc))
+        self.agent_pos = scene.agent_pos
+        self.agent_dir = scene.agent_dir
+        goal = scene.goal_object.desc
+        self.goal_desc = goal
+        self.mission = f"pick up the {goal.words()}"
+
+    # The current layout, read from the grid (objects may have been picked up and dropped elsewhere).
+    def codes(self) -> np.ndarray:
+        grid = np.full((GRID_SIZE, GRID_SIZE), WALL, dtype=np.uint8)
+        grid[1:-1, 1:-1] = EMPTY
+        for x in range(1, GRID_SIZE - 1):
+            for y in range(1, GRID_SIZE - 1):
+                obj = self.grid.get(x, y)
+                if obj is not None:
+                    grid[x, y] = FIRST_OBJECT + self.voc.goal_index[describe(obj)]
+        return grid
+
+    def objects(self) -> list[PlacedObject]:
+        """Ground truth: the objects now on the grid (for tests, the simulated user and evaluation only)."""
+        codes = self.codes()
+        return [
+            PlacedObject(self.voc.goals[codes[x, y] - FIRST_OBJECT], (int(x), int(y)))
+            for x, y in zip(*np.nonzero(codes >= FIRST_OBJECT))
+        ]
+
+    def frame(self, tile_size: int | None = None) -> np.ndarray:
+        """The RGB frame of the whole grid."""
+        pos = np.array([self.agent_pos])
+        return render_frames(self.world, self.codes()[None], pos, np.array([self.agent_dir]), tile_size or self.frame_tile)[0]
+
+    def gen_obs(self) -> dict[str, np.ndarray]:
+        codes = self.codes()
+        frame = render_frames(
+            self.world, codes[None], np.array([self.agent_pos]), np.array([self.agent_dir]), self.frame_tile
+        )[0]
+        return {"rgb": frame, "grid": symbolic_grid(self.world, codes, tuple(self.agent_pos), int(self.agent_dir))}
+
+    def render(self) -> np.ndarray | None:  # type: ignore[override]
+        if self.render_mode == "rgb_array":
+            return self.frame()
+        return None
+
+    def step(self, action: int):  # type: ignore[override]
+        carried_before = self.carrying
+        obs, _, _, truncated, info = super().step(action)
+        reward, terminated = 0.0, False
+        info = dict(info)
+        if self.carrying is not None and carried_before is None:
+            picked = describe(self.carrying)
+            info["picked"] = picked
+            if picked == self.goal_desc:
+                terminated = True
+                reward = float(self._reward())
+        return obs, reward, terminated, truncated, info
+
+
+def register_envs() -> None:
+    """Register the gymnasium ids ``robotask/Pickup2-v0`` and ``robotask/Pickup3-v0``."""
+    for world, name in (("two", "robotask/Pickup2-v0"), ("three", "robotask/Pickup3-v0")):
+        if name not in gym.registry:
+            gym.register(id=name, entry_point="robotask.core.world:PickupEnv", kwargs={"world": world})
+
+
+register_envs()
