@@ -1,0 +1,38 @@
+"""The `robotask` command: the root Typer app and its sub-commands."""
+
+from __future__ import annotations
+
+import typer
+
+from robotask import __version__
+from robotask.cli.scene import scene
+
+app = typer.Typer(
+    name="robotask",
+    help="Tell a simulated robot what to fetch. robotask translates your words into Boolean expressions over "
+    "learned value functions, asks when the words fit more than one object, learns your preferences, and acts.",
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    add_completion=False,
+)
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"robotask {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def root(
+    version: bool = typer.Option(False, "--version", callback=_version, is_eager=True, help="Print the version and exit."),
+) -> None:
+    """robotask: compositional value functions, a T5 translator, clarifying questions and preference profiles."""
+
+
+app.command()(scene)
+
+
+def main() -> None:
+    """Console-script entry point."""
+    app()

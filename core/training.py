@@ -1,0 +1,461 @@
+"""Deep Q-learning of the base tasks' extended value functions from the RGB frame.
+
+One transition trains every base task and every goal in the goal buffer (DQN is off-policy and the extended
+rewards of all (task, goal) pairs are known from the transition). The replay buffer stores compact layouts and
+agent poses; the network sees the RGB frame, computed through its per-cell encoder (a frame's cell features are
+exactly its tiles' features, so the encoder runs once per distinct tile instead of once per frame).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import platform
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from robotask.core.attributes import Vocabulary, vocabulary
+from robotask.core.planner import DIR_VEC
+from robotask.core.values import (
+    N_ACTIONS, SCHEMA_VERSION, NetworkConfig, build_network, default_tiles, save_artifact,
+)
+from robotask.core.world import EMPTY, FIRST_OBJECT, GRID_SIZE, MAX_STEPS, agent_tile_code, sample_scene
+
+PICKUP = 3
+
+
+@dataclass
+class RewardConfig:
+    """The extended rewards."""
+
+    r_max: float = 2.0
+    """Terminal reward for picking up goal g when g belongs to the task."""
+    r_min: float = -0.1
+    """Terminal reward for picking up goal g when g does not belong to the task."""
+    r_min_bar: float = -2.0
+    """Extended penalty for ending at any object other than goal g."""
+    step: float = -0.1
+    """Reward of every other step."""
+    gamma: float = 0.97
+    """Discount factor."""
+
+
+@dataclass
+class TrainConfig:
+    """Every knob of value-function training; the defaults are what the shipped models used."""
+
+    world: str = "two"
+    """'two' or 'three'."""
+    seed: int = 0
+    """Seed of scenes, exploration, network initialisation and replay sampling."""
+    env_steps: int = 1_000_000
+    """Environment steps in total (all base tasks together)."""
+    n_envs: int = 16
+    """Parallel environments; one network update per step of all of them."""
+    warmup_steps: int = 1000
+    """Random-action steps that fill the replay buffer and goal buffer before learning starts."""
+    n_step: int = 3
+    """Steps of each return before bootstrapping (shorter where the episode ends first)."""
+    buffer_size: int = 300_000
+    """Replay buffer capacity (transitions)."""
+    batch_size: int = 128
+    """Transitions per update; each trains all base tasks for goals_per_state goals."""
+    goals_per_state: int = 6
+    """Goals trained per transition: the objects in its layout, filled up with other goals of the goal buffer."""
+    pickup_fraction: float = 0.4
+    """Share of each batch drawn from pickup (terminal) transitions."""
+    lr: float = 1e-3
+    """Adam learning rate at the start; cosine-annealed to lr_final."""
+    lr_final: float = 1e-4
+    """Learning rate at the end."""
+    tau: float = 0.01
+    """Polyak rate of the target network."""
+    eps_start: float = 1.0
+    """Exploration rate at the start."""
+    eps_end: float = 0.05
+    """Exploration rate after annealing."""
+    eps_fraction: float = 0.3
+    """Fraction of env_steps over which the exploration rate anneals."""
+    eval_every: int = 2000
+    """Updates between greedy evaluations."""
+    eval_episodes: int = 200
+    """Episodes per base task in each periodic evaluation."""
+    final_eval_episodes: int = 1000
+    """Episodes per base task in the final evaluation recorded in the manifest."""
+    stop_success: float = 0.995
+    """Stop early once every base task reaches this greedy success in a periodic evaluation."""
+    threads: int = 0
+    """torch threads (0: torch's default)."""
+    rewards: RewardConfig = field(default_factory=RewardConfig)
+    network: NetworkConfig = field(default_factory=NetworkConfig)
+
+
+# --- a batch of worlds in numpy ----------------------------------------------------------------------------------
+
+
+class VecWorld:
+    """``n`` pickup worlds stepped together; an episode ends at any pickup or after MAX_STEPS steps."""
+
+    def __init__(self, world: str, n: int, rng: np.random.Generator) -> None:
+        self.world, self.n, self.rng = world, n, rng
+        self.codes = np.zeros((n, GRID_SIZE, GRID_SIZE), dtype=np.uint8)
+        self.pos = np.zeros((n, 2), dtype=np.int64)
+        self.dir = np.zeros(n, dtype=np.int64)
+        self.t = np.zeros(n, dtype=np.int64)
+        for i in range(n):
+            self.reset(i)
+
+    def reset(self, i: int, scene=None) -> None:
+        scene = scene or sample_scene(self.world, self.rng)
+        self.codes[i] = scene.codes()
+        self.pos[i] = scene.agent_pos
+        self.dir[i] = scene.agent_dir
+        self.t[i] = 0
+
+    def pose(self) -> np.ndarray:
+        return np.concatenate([self.pos, self.dir[:, None]], axis=1)
+
+    def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Apply actions (0 left, 1 right, 2 forward, 3 pickup). Returns (picked goal index or -1, timed out)."""
+        idx = np.arange(self.n)
+        vec = np.array(DIR_VEC)[self.dir]
+        front = self.pos + vec
+        cell = self.codes[idx, front[:, 0], front[:, 1]]
+        self.dir = np.where(actions == 0, (self.dir - 1) % 4, np.where(actions == 1, (self.dir + 1) % 4, self.dir))
+        move = (actions == 2) & (cell == EMPTY)
+        self.pos = np.where(move[:, None], front, self.pos)
+        picked = np.where((actions == PICKUP) & (cell >= FIRST_OBJECT), cell.astype(np.int64) - FIRST_OBJECT, -1)
+        self.t += 1
+        timeout = (self.t >= MAX_STEPS) & (picked < 0)
+        return picked, timeout
+
+
+def agent_codes(world: str, codes: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    """Layouts (B, 7, 7) with the agent's tile code written at its cell, flattened to (B, 49) as x * 7 + y."""
+    out = codes.reshape(len(codes), GRID_SIZE, GRID_SIZE).astype(np.int64).copy()
+    out[np.arange(len(out)), pose[:, 0], pose[:, 1]] = agent_tile_code(world, 0) + pose[:, 2]
+    return out.reshape(len(out), -1)
+
+
+# --- replay ------------------------------------------------------------------------------------------------------
+
+
+class Replay:
+    """Transitions as compact layouts; pickup transitions are indexed separately for oversampling."""
+
+    def __init__(self, capacity: int) -> None:
+        self.capacity = capacity
+        self.codes = np.zeros((capacity, GRID_SIZE * GRID_SIZE), dtype=np.uint8)
+        self.pose = np.zeros((capacity, 3), dtype=np.int64)
+        self.next_pose = np.zeros((capacity, 3), dtype=np.int64)
+        self.action = np.zeros(capacity, dtype=np.int64)
+        self.picked = np.zeros(capacity, dtype=np.int64)
+        self.nsteps = np.ones(capacity, dtype=np.int64)
+        self.size = self.head = 0
+        self.pickups: list[int] = []
+
+    def add(self, codes: np.ndarray, pose: np.ndarray, action: int, next_pose: np.ndarray, picked: int, nsteps: int) -> None:
+        """One n-step transition: ``nsteps`` actions from (codes, pose) starting with ``action``, ending with the
+        pickup of goal ``picked`` (terminal) or, when ``picked`` is -1, at ``next_pose`` (bootstrap)."""
+        h = self.head
+        self.codes[h], self.pose[h], self.next_pose[h] = codes.reshape(-1), pose, next_pose
+        self.action[h], self.picked[h], self.nsteps[h] = action, picked, nsteps
+        if picked >= 0:
+            self.pickups.append(h)
+        self.head = (h + 1) % self.capacity
+        self.size = min(self.size + 1, self.capacity)
+        if len(self.pickups) > self.capacity // 4:
+            # drop pickup indices that the ring has overwritten since
+            self.pickups = [i for i in self.pickups if self.picked[i] >= 0][-self.capacity // 8:]
+
+    def sample(self, n: int, pickup_fraction: float, rng: np.random.Generator) -> np.ndarray:
+        k = min(int(n * pickup_fraction), len(self.pickups))
+        pick = np.asarray(self.pickups)[rng.integers(len(self.pickups), size=k)] if k else np.zeros(0, dtype=np.int64)
+        rest = rng.integers(self.size, size=n - k)
+        return np.concatenate([pick, rest])
+
+
+# --- evaluation --------------------------------------------------------------------------------------------------
+
+
+@torch.no_grad()
+def rollout(net, world: str, scenes: list, select: np.ndarray, tiles: torch.Tensor) -> np.ndarray:
+    """Greedy episodes of conjunctions of base tasks: ``select`` (B, tasks) marks the tasks ANDed per episode.
+
+    Returns the goal index picked up per episode (-1 when none within MAX_STEPS)."""
+    n = len(scenes)
+    vec = VecWorld.__new__(VecWorld)
+    vec.world, vec.n = world, n
+    vec.codes = np.stack([s.codes() for s in scenes])
+    vec.pos = np.array([s.agent_pos for s in scenes], dtype=np.int64)
+    vec.dir = np.array([s.agent_dir for s in scenes], dtype=np.int64)
+    vec.t = np.zeros(n, dtype=np.int64)
+    picked = np.full(n, -1)
+    active = np.ones(n, dtype=bool)
+    mask = torch.as_tensor(select)[:, :, None, None]
+    table = net.cell_features_of_tiles(tiles)
+    for _ in range(MAX_STEPS):
+        pose = vec.pose()
+        cells = table[torch.as_tensor(agent_codes(world, vec.codes, pose))]
+        q = net.forward_cells(cells, torch.as_tensor(pose))
+        composed = torch.where(mask, q, torch.full_like(q, math.inf)).min(dim=1).values
+        actions = composed.max(dim=1).values.argmax(dim=-1).numpy()
+        got, _ = vec.step(actions)
+        newly = active & (got >= 0)
+        picked[newly] = got[newly]
+        active &= got < 0
+        if not active.any():
+            break
+    return picked
+
+
+def base_task_success(net, voc: Vocabulary, episodes: int, rng: np.random.Generator, tiles: torch.Tensor) -> dict[str, float]:
+    """Greedy success per base task over ``episodes`` scenes whose goal belongs to the task (random distractors)."""
+    scenes, select, owners = [], [], []
+    for t, token in enumerate(voc.tokens):
+        members = [g for g in voc.goals if voc.satisfies(g, token)]
+        for _ in range(episodes):
+            scenes.append(sample_scene(voc.world, rng, goal=members[rng.integers(len(members))]))
+            row = np.zeros(len(voc.tokens), dtype=bool)
+            row[t] = True
+            select.append(row)
+            owners.append(t)
+    picked = rollout(net, voc.world, scenes, np.stack(select), tiles)
+    result = {}
+    for t, token in enumerate(voc.tokens):
+        hits = [p >= 0 and voc.satisfies(voc.goals[p], token) for p, o in zip(picked, owners) if o == t]
+        result[token] = float(np.mean(hits))
+    return result
+
+
+# --- training ----------------------------------------------------------------------------------------------------
+
+
+@dataclass
+class Progress:
+    env_steps: int
+    updates: int
+    epsilon: float
+    loss: float
+    success: dict[str, float] | None
+    elapsed: float
+
+
+def select_goals(codes: np.ndarray, goal_buffer: np.ndarray, k: int, rng: np.random.Generator) -> np.ndarray:
+    """(B, k) goal indices per transition: the goals present in its layout first, then random goals of the buffer."""
+    known = np.flatnonzero(goal_buffer)
+    out = known[rng.integers(len(known), size=(len(codes), k))]
+    for i, row in enumerate(codes):
+        present = np.unique(row[row >= FIRST_OBJECT]).astype(np.int64) - FIRST_OBJECT
+        present = present[goal_buffer[present]][:k]
+        out[i, : len(present)] = present
+    return out
+
+
+def _targets(
+    rewards: RewardConfig,
+    member: torch.Tensor,
+    goals: torch.Tensor,
+    picked: torch.Tensor,
+    nsteps: torch.Tensor,
+    bootstrap: torch.Tensor,
+) -> torch.Tensor:
+    """n-step extended-reward targets (B, task, K) for goals (B, K).
+
+    ``nsteps - 1`` step rewards, then the terminal reward of a pickup or ``gamma * bootstrap``; ``member`` (task,
+    goal) says which goals belong to which task."""
+    is_goal = picked[:, None] == goals  # (B, K)
+    in_task = member[:, goals].permute(1, 0, 2)  # (B, T, K)
+    terminal = torch.where(
+        is_goal[:, None, :],
+        torch.where(in_task, torch.tensor(rewards.r_max), torch.tensor(rewards.r_min)),
+        torch.tensor(rewards.r_min_bar),
+    )
+    k = nsteps.float()[:, None, None]
+    g = rewards.gamma
+    path = rewards.step * (1 - g ** (k - 1)) / (1 - g)  # the step rewards before the last action
+    last = torch.where((picked >= 0)[:, None, None], terminal, rewards.step + g * bootstrap)
+    y = path + g ** (k - 1) * last
+    return y.clamp(rewards.r_min_bar, rewards.r_max)
+
+
+def train_values(
+    config: TrainConfig,
+    out: str | Path,
+    on_progress: Callable[[Progress], None] | None = None,
+    should_stop: Callable[[], bool] | None = None,
+) -> dict:
+    """Train the base tasks of ``config.world`` and write the artifact to ``out``. Returns the manifest.
+
+    A KeyboardInterrupt stops training cleanly: the last evaluated checkpoint is saved (or the current network
+    when none was evaluated yet) and the manifest says training was interrupted."""
+    if config.threads:
+        torch.set_num_threads(config.threads)
+    torch.manual_seed(config.seed)
+    rng = np.random.default_rng(config.seed)
+    eval_rng = np.random.default_rng(config.seed + 1_000_003)
+    voc = vocabulary(config.world)
+    net = build_network(config.network, voc)
+    if config.network.arch != "egocentric":
+        raise ValueError("training runs the 'egocentric' network; 'appendix-a' is provided for comparison only")
+    target = copy.deepcopy(net)
+    for p in target.parameters():
+        p.requires_grad_(False)
+    opt = torch.optim.Adam(net.parameters(), lr=config.lr)
+    tiles = default_tiles(config.world, config.network.tile_size)
+    member = torch.tensor(voc.membership())  # (T, G)
+    n_tasks, n_goals = len(voc.tokens), len(voc.goals)
+
+    envs = VecWorld(config.world, config.n_envs, rng)
+    replay = Replay(config.buffer_size)
+    pending: list[list[tuple[np.ndarray, int]]] = [[] for _ in range(config.n_envs)]
+    goal_buffer = np.zeros(n_goals, dtype=bool)
+    behaviour_goal = rng.integers(n_goals, size=config.n_envs)
+    behaviour_task = np.array([voc.tokens.index(voc.token_of(voc.goals[g].type)) for g in behaviour_goal])
+    total_updates = max(1, (config.env_steps - config.warmup_steps) // config.n_envs)
+    start = time.perf_counter()
+    steps = updates = 0
+    loss_value = float("nan")
+    best: tuple[float, dict, dict] | None = None  # (min success, state dict, success)
+    last_success: dict[str, float] | None = None
+    interrupted = False
+
+    def epsilon() -> float:
+        frac = min(1.0, steps / max(1, config.eps_fraction * config.env_steps))
+        return config.eps_start + frac * (config.eps_end - config.eps_start)
+
+    def pick_behaviour(i: int) -> None:
+        known = np.flatnonzero(goal_buffer)
+        g = int(known[rng.integers(len(known))]) if len(known) else int(rng.integers(n_goals))
+        tasks = np.flatnonzero(member[:, g].numpy())
+        behaviour_goal[i], behaviour_task[i] = g, int(tasks[rng.integers(len(tasks))])
+
+    def evaluate(episodes: int) -> dict[str, float]:
+        net.eval()
+        result = base_task_success(net, voc, episodes, eval_rng, tiles)
+        net.train()
+        return result
+
+    try:
+        while steps < config.env_steps:
+            if should_stop and should_stop():
+                interrupted = True
+                break
+            pose = envs.pose()
+            codes = envs.codes.copy()
+            if steps < config.warmup_steps:
+                actions = rng.integers(N_ACTIONS, size=config.n_envs)
+            else:
+                with torch.no_grad():
+                    table = net.cell_features_of_tiles(tiles)
+                    cells = table[torch.as_tensor(agent_codes(config.world, codes, pose))]
+                    q = net.forward_cells(cells, torch.as_tensor(pose), torch.as_tensor(behaviour_goal))
+                    q = q[torch.arange(config.n_envs), torch.as_tensor(behaviour_task), torch.arange(config.n_envs)]
+                    actions = q.argmax(-1).numpy()
+                explore = rng.random(config.n_envs) < epsilon()
+                actions = np.where(explore, rng.integers(N_ACTIONS, size=config.n_envs), actions)
+            picked, timeout = envs.step(actions)
+            next_pose = envs.pose()
+            for i in range(config.n_envs):
+                pending[i].append((pose[i], int(actions[i])))
+                if picked[i] >= 0 or timeout[i] or len(pending[i]) == config.n_step:
+                    flush = len(pending[i]) if (picked[i] >= 0 or timeout[i]) else 1
+                    for j in range(flush):
+                        p_pose, p_action = pending[i][j]
+                        replay.add(codes[i], p_pose, p_action, next_pose[i], int(picked[i]), len(pending[i]) - j)
+                    del pending[i][:flush]
+            steps += config.n_envs
+            for i in np.flatnonzero((picked >= 0) | timeout):
+                if picked[i] >= 0:
+                    goal_buffer[picked[i]] = True
+                envs.reset(int(i))
+                pick_behaviour(int(i))
+            if steps < config.warmup_steps:
+                continue
+
+            # one update
+            frac = min(1.0, updates / total_updates)
+            for group in opt.param_groups:
+                group["lr"] = config.lr_final + 0.5 * (config.lr - config.lr_final) * (1 + math.cos(math.pi * frac))
+            idx = replay.sample(config.batch_size, config.pickup_fraction, rng)
+            b_pose = torch.as_tensor(replay.pose[idx])
+            b_next = torch.as_tensor(replay.next_pose[idx])
+            b_codes = replay.codes[idx]
+            picked_b = torch.as_tensor(replay.picked[idx])
+            act_b = torch.as_tensor(replay.action[idx])
+            cur = torch.as_tensor(agent_codes(config.world, b_codes, replay.pose[idx]))
+            nxt = torch.as_tensor(agent_codes(config.world, b_codes, replay.next_pose[idx]))
+            goals = torch.as_tensor(select_goals(b_codes, goal_buffer, config.goals_per_state, rng))
+            with torch.no_grad():
+                q_next_online = net.forward_cells(net.cell_features_of_tiles(tiles)[nxt], b_next, goals)
+                q_next_target = target.forward_cells(target.cell_features_of_tiles(tiles)[nxt], b_next, goals)
+                best_a = q_next_online.argmax(-1, keepdim=True)
+                bootstrap = q_next_target.gather(-1, best_a).squeeze(-1)
+                y = _targets(config.rewards, member, goals, picked_b, torch.as_tensor(replay.nsteps[idx]), bootstrap)
+            q = net.forward_cells(net.cell_features_of_tiles(tiles)[cur], b_pose, goals)
+            q_sa = q.gather(-1, act_b[:, None, None, None].expand(-1, n_tasks, goals.shape[1], 1)).squeeze(-1)
+            loss = F.smooth_l1_loss(q_sa, y)
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            torch.nn.utils.clip_grad_norm_(net.parameters(), 10.0)
+            opt.step()
+            with torch.no_grad():
+                for p, tp in zip(net.parameters(), target.parameters()):
+                    tp.lerp_(p, config.tau)
+            updates += 1
+            loss_value = float(loss.detach())
+
+            success = None
+            if updates % config.eval_every == 0:
+                success = last_success = evaluate(config.eval_episodes)
+                worst = min(success.values())
+                if best is None or worst >= best[0]:
+                    best = (worst, copy.deepcopy(net.state_dict()), success)
+            if on_progress and (success is not None or updates % 50 == 0):
+                on_progress(Progress(steps, updates, epsilon(), loss_value, success, time.perf_counter() - start))
+            if success is not None and min(success.values()) >= config.stop_success:
+                break
+    except KeyboardInterrupt:
+        interrupted = True
+
+    # Keep the better of the best periodic checkpoint and the final network.
+    final_periodic = evaluate(config.eval_episodes) if not interrupted and updates else None
+    if best is not None and (final_periodic is None or min(final_periodic.values()) < best[0]):
+        net.load_state_dict(best[1])
+    wall = time.perf_counter() - start
+    final = evaluate(config.final_eval_episodes) if (not interrupted and updates) else (best[2] if best else last_success)
+    manifest = {
+        "kind": "values",
+        "schema_version": SCHEMA_VERSION,
+        "world": config.world,
+        "tokens": list(voc.tokens),
+        "goals": [g.as_dict() for g in voc.goals],
+        "observation": {"type": "rgb", "tile_size": config.network.tile_size, "frame": [GRID_SIZE * config.network.tile_size] * 2 + [3], "egocentric": config.network.arch == "egocentric"},
+        "network": asdict(config.network),
+        "config": asdict(config),
+        "seed": config.seed,
+        "env_steps": steps,
+        "updates": updates,
+        "wall_time_s": round(wall, 1),
+        "interrupted": interrupted,
+        "metrics": {
+            "base_task_success": final,
+            "episodes_per_task": config.final_eval_episodes if not interrupted else config.eval_episodes,
+            "min_base_task_success": min(final.values()) if final else None,
+        },
+        "versions": {"robotask": _version(), "torch": torch.__version__, "python": platform.python_version()},
+    }
+    save_artifact(net, manifest, out)
+    return manifest
+
+
+def _version() -> str:
+    from robotask import __version__
+
+    return __version__

@@ -1,0 +1,292 @@
+"""Extended value functions: the network, composition on tensors, policy, satisfiable goals, artifacts.
+
+Value tensors are shaped ``[..., task, goal, action]`` for the base tasks and ``[..., goal, action]`` once
+composed. Composition never retrains: AND = min, OR = max, NOT = Q_upper + Q_lower - Q, where the bounding
+tasks are derived from the base tasks (every object has exactly one type, so the OR of the type tasks is the
+task of all goals and their AND the task of none).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+from robotask.core.attributes import Vocabulary, vocabulary
+from robotask.core.expr import And, Expr, Not, Or, Token
+from robotask.core.planner import DIR_VEC
+from robotask.core.world import GRID_SIZE, render_frames, tile_table
+
+SCHEMA_VERSION = 1
+N_ACTIONS = 4  # left, right, forward, pickup: drop is used only by the scripted correction step
+
+
+# --- composition -----------------------------------------------------------------------------------------------
+
+
+def q_and(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+    return torch.minimum(a, b)
+
+
+def q_or(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+    return torch.maximum(a, b)
+
+
+def q_not(q: torch.Tensor, upper: torch.Tensor, lower: torch.Tensor) -> torch.Tensor:
+    return upper + lower - q
+
+
+def bounds(q_tasks: torch.Tensor, voc: Vocabulary) -> tuple[torch.Tensor, torch.Tensor]:
+    """(Q_upper, Q_lower) derived from the type tasks of ``q_tasks`` ``[..., task, goal, action]``."""
+    types = [voc.tokens.index(t) for t, c in voc.token_class.items() if c == "type"]
+    q_types = q_tasks[..., types, :, :]
+    return q_types.max(dim=-3).values, q_types.min(dim=-3).values
+
+
+def compose(expr: Expr, q_tasks: torch.Tensor, voc: Vocabulary) -> torch.Tensor:
+    """The extended values ``[..., goal, action]`` of ``expr`` composed from base-task values."""
+    upper_lower: list[tuple[torch.Tensor, torch.Tensor]] = []
+
+    def ev(e: Expr) -> torch.Tensor:
+        if isinstance(e, Token):
+            return q_tasks[..., voc.tokens.index(e.name), :, :]
+        if isinstance(e, Not):
+            if not upper_lower:
+                upper_lower.append(bounds(q_tasks, voc))
+            return q_not(ev(e.operand), *upper_lower[0])
+        parts = [ev(o) for o in e.operands]
+        op = q_and if isinstance(e, And) else q_or
+        out = parts[0]
+        for p in parts[1:]:
+            out = op(out, p)
+        return out
+
+    if not isinstance(e := expr, (Token, Not, And, Or)):
+        raise TypeError(f"not an expression: {e!r}")
+    return ev(expr)
+
+
+def policy(q: torch.Tensor) -> torch.Tensor:
+    """The greedy action ``argmax_a max_g Q[g, a]`` of composed values ``[..., goal, action]``."""
+    return q.max(dim=-2).values.argmax(dim=-1)
+
+
+def satisfiable(q: torch.Tensor) -> torch.Tensor:
+    """The Boolean mask of satisfiable goals ``max_a Q[g, a] > 0`` of composed values ``[..., goal, action]``."""
+    return q.max(dim=-1).values > 0
+
+
+# --- the network -----------------------------------------------------------------------------------------------
+
+
+@dataclass
+class NetworkConfig:
+    """Architecture of the value network."""
+
+    arch: str = "egocentric"
+    """'egocentric' (per-cell encoder, agent-centred canvas, goal-conditioned MLP) or 'appendix-a' (the thesis' CNN)."""
+    tile_size: int = 8
+    """Pixels per grid cell of the RGB frame the network sees (12 gives the thesis' 84x84x3)."""
+    cell_channels: int = 32
+    """Channels of the per-cell convolution (kernel = stride = tile size)."""
+    cell_features: int = 16
+    """Features per cell after the 1x1 layer."""
+    context_channels: int = 8
+    """Goal-independent channels per canvas cell."""
+    goal_channels: int = 4
+    """Goal-specific channels per canvas cell (a learned linear map per goal: multiplicative conditioning)."""
+    hidden: int = 128
+    """Width of the two hidden layers."""
+
+
+CANVAS = 2 * (GRID_SIZE - 3) + 1  # offsets -4..4 cover every cell of the room from any agent cell
+
+
+def _egocentric_index() -> torch.Tensor:
+    """For each agent pose (x, y, dir), the grid cell (x * GRID_SIZE + y, or the padding row) at each canvas cell,
+    the canvas centred on the agent and rotated so that the agent faces up."""
+    pad = GRID_SIZE * GRID_SIZE
+    index = torch.full((GRID_SIZE, GRID_SIZE, 4, CANVAS * CANVAS), pad, dtype=torch.long)
+    c = CANVAS // 2
+    for x in range(GRID_SIZE):
+        for y in range(GRID_SIZE):
+            for d in range(4):
+                fx, fy = DIR_VEC[d]
+                rx, ry = DIR_VEC[(d + 1) % 4]
+                for i in range(CANVAS):
+                    for j in range(CANVAS):
+                        ahead, right = c - i, j - c
+                        wx, wy = x + ahead * fx + right * rx, y + ahead * fy + right * ry
+                        if 0 <= wx < GRID_SIZE and 0 <= wy < GRID_SIZE:
+                            index[x, y, d, i * CANVAS + j] = wx * GRID_SIZE + wy
+    return index
+
+
+class EgocentricValueNet(nn.Module):
+    """Q[task, goal, action] from the RGB frame: a per-cell encoder (conv with kernel = stride = tile), the cells
+    arranged on a canvas centred on the agent and rotated to its heading, goal-conditioned per-cell features, and
+    an MLP with one output per base task and action."""
+
+    def __init__(self, config: NetworkConfig, n_tasks: int, n_goals: int) -> None:
+        super().__init__()
+        self.config, self.n_tasks, self.n_goals = config, n_tasks, n_goals
+        t, f = config.tile_size, config.cell_features
+        self.cell = nn.Sequential(
+            nn.Conv2d(3, config.cell_channels, t, stride=t), nn.ReLU(), nn.Conv2d(config.cell_channels, f, 1), nn.ReLU()
+        )
+        self.context = nn.Linear(f, config.context_channels)
+        self.goal_maps = nn.Parameter(torch.randn(n_goals, config.goal_channels, f) / f**0.5)
+        self.goal_bias = nn.Parameter(torch.zeros(n_goals, config.goal_channels))
+        cells = CANVAS * CANVAS
+        self.fc_context = nn.Linear(cells * config.context_channels, config.hidden)
+        self.fc_goal = nn.Linear(cells * config.goal_channels, config.hidden, bias=False)
+        self.fc2 = nn.Linear(config.hidden, config.hidden)
+        self.out = nn.Linear(config.hidden, n_tasks * N_ACTIONS)
+        self.register_buffer("ego_index", _egocentric_index(), persistent=False)
+
+    def cell_features_of_frames(self, frames: torch.Tensor) -> torch.Tensor:
+        """(B, H, W, 3) uint8 frames -> (B, GRID_SIZE * GRID_SIZE, F), cells ordered x * GRID_SIZE + y."""
+        x = frames.permute(0, 3, 1, 2).float() / 255.0
+        feats = self.cell(x)  # (B, F, y, x)
+        return feats.permute(0, 3, 2, 1).reshape(len(frames), GRID_SIZE * GRID_SIZE, -1)
+
+    def cell_features_of_tiles(self, tiles: torch.Tensor) -> torch.Tensor:
+        """The same encoder on single tiles (N, t, t, 3) -> (N, F): a frame's cell features are its tiles'."""
+        return self.cell(tiles.permute(0, 3, 1, 2).float() / 255.0).flatten(1)
+
+    def forward_cells(self, cells: torch.Tensor, pose: torch.Tensor, goals: torch.Tensor | None = None) -> torch.Tensor:
+        """Values from cell features (B, 49, F) and agent poses (B, 3) -> (B, task, goal, action).
+
+        ``goals`` selects goal indices: None (all), (K,) for every sample, or (B, K) per sample."""
+        b = len(cells)
+        padded = torch.cat([cells, cells.new_zeros(b, 1, cells.shape[-1])], dim=1)
+        idx = self.ego_index[pose[:, 0], pose[:, 1], pose[:, 2]]  # (B, cells)
+        canvas = torch.gather(padded, 1, idx.unsqueeze(-1).expand(-1, -1, cells.shape[-1]))  # (B, P, F)
+        ctx = torch.relu(self.context(canvas)).flatten(1)  # (B, P*k)
+        if goals is None or goals.dim() == 1:
+            maps, bias = (self.goal_maps, self.goal_bias) if goals is None else (self.goal_maps[goals], self.goal_bias[goals])
+            z = torch.relu(torch.einsum("bpf,gkf->bgpk", canvas, maps) + bias[None, :, None, :])  # (B, G, P, k)
+        else:  # per-sample goals (B, K)
+            z = torch.relu(torch.einsum("bpf,bgkf->bgpk", canvas, self.goal_maps[goals]) + self.goal_bias[goals][:, :, None, :])
+        h = torch.relu(self.fc_context(ctx)[:, None, :] + self.fc_goal(z.flatten(2)))
+        h = torch.relu(self.fc2(h))
+        q = self.out(h).view(b, -1, self.n_tasks, N_ACTIONS)
+        return q.permute(0, 2, 1, 3)
+
+    def forward(self, frames: torch.Tensor, pose: torch.Tensor) -> torch.Tensor:
+        return self.forward_cells(self.cell_features_of_frames(frames), pose)
+
+
+class AppendixANet(nn.Module):
+    """The thesis' Appendix-A DQN (84x84x3 -> three conv layers -> 3136 -> 512), goal one-hot at the FC layer."""
+
+    def __init__(self, config: NetworkConfig, n_tasks: int, n_goals: int) -> None:
+        super().__init__()
+        self.config, self.n_tasks, self.n_goals = config, n_tasks, n_goals
+        self.conv = nn.Sequential(
+            nn.Conv2d(3, 32, 8, stride=4), nn.ReLU(), nn.Conv2d(32, 64, 4, stride=2), nn.ReLU(),
+            nn.Conv2d(64, 64, 3, stride=1), nn.ReLU(), nn.Flatten(),
+        )
+        self.fc = nn.Linear(3136 + n_goals, 512)
+        self.out = nn.Linear(512, n_tasks * N_ACTIONS)
+
+    def forward(self, frames: torch.Tensor, pose: torch.Tensor) -> torch.Tensor:
+        x = self.conv(frames.permute(0, 3, 1, 2).float() / 255.0)
+        b, g = len(x), self.n_goals
+        onehot = torch.eye(g, device=x.device).expand(b, g, g)
+        h = torch.relu(self.fc(torch.cat([x[:, None, :].expand(b, g, -1), onehot], dim=-1)))
+        return self.out(h).view(b, g, self.n_tasks, N_ACTIONS).permute(0, 2, 1, 3)
+
+
+def build_network(config: NetworkConfig, voc: Vocabulary) -> nn.Module:
+    if config.arch == "egocentric":
+        return EgocentricValueNet(config, len(voc.tokens), len(voc.goals))
+    if config.arch == "appendix-a":
+        return AppendixANet(config, len(voc.tokens), len(voc.goals))
+    raise ValueError(f"unknown network architecture {config.arch!r}")
+
+
+# --- artifacts -------------------------------------------------------------------------------------------------
+
+
+class ArtifactError(ValueError):
+    """A value-function artifact that is missing, corrupt or made for another world or schema."""
+
+
+WEIGHTS, MANIFEST = "values.safetensors", "manifest.json"
+
+
+class ValueFunctions:
+    """Loaded base-task value functions of one world: evaluate an observation once, then compose and act."""
+
+    def __init__(self, net: nn.Module, voc: Vocabulary, manifest: dict) -> None:
+        self.net, self.voc, self.manifest = net.eval(), voc, manifest
+        self.tile_size = net.config.tile_size
+
+    @classmethod
+    def load(cls, path: str | Path, world: str | None = None) -> ValueFunctions:
+        """Load the artifact folder ``path``; refuse one made for another ``world`` or schema."""
+        from safetensors.torch import load_file
+
+        path = Path(path)
+        manifest_path, weights_path = path / MANIFEST, path / WEIGHTS
+        if not manifest_path.is_file() or not weights_path.is_file():
+            raise ArtifactError(f"no value-function artifact at {path} (expected {MANIFEST} and {WEIGHTS})")
+        try:
+            manifest = json.loads(manifest_path.read_text())
+        except (OSError, json.JSONDecodeError) as exc:
+            raise ArtifactError(f"corrupt manifest {manifest_path}: {exc}") from None
+        if manifest.get("kind") != "values" or manifest.get("schema_version") != SCHEMA_VERSION:
+            raise ArtifactError(
+                f"{manifest_path} is not a schema-{SCHEMA_VERSION} value-function manifest "
+                f"(kind {manifest.get('kind')!r}, schema {manifest.get('schema_version')!r})"
+            )
+        if world is not None and manifest.get("world") != world:
+            raise ArtifactError(f"{manifest_path} holds values for the {manifest.get('world')}-attribute world, not {world}")
+        voc = vocabulary(manifest["world"])
+        net = build_network(NetworkConfig(**manifest["network"]), voc)
+        try:
+            net.load_state_dict(load_file(str(weights_path)))
+        except Exception as exc:  # safetensors raises several types for damaged files
+            raise ArtifactError(f"corrupt weights {weights_path}: {exc}") from None
+        return cls(net, voc, manifest)
+
+    def save(self, path: str | Path) -> None:
+        save_artifact(self.net, self.manifest, path)
+
+    @torch.no_grad()
+    def evaluate(self, frames: np.ndarray, pose: np.ndarray) -> torch.Tensor:
+        """Base-task values ``[batch, task, goal, action]`` of RGB frames (B, H, W, 3) and agent poses (B, 3)."""
+        return self.net(torch.as_tensor(frames), torch.as_tensor(pose, dtype=torch.long))
+
+    def evaluate_layouts(self, codes: np.ndarray, pos: np.ndarray, direction: np.ndarray) -> torch.Tensor:
+        """Render the frames of layouts at the network's tile size and evaluate them."""
+        frames = render_frames(self.voc.world, codes, pos, direction, self.tile_size)
+        pose = np.concatenate([pos, direction[:, None]], axis=1)
+        return self.evaluate(frames, pose)
+
+
+def save_artifact(net: nn.Module, manifest: dict, path: str | Path) -> None:
+    """Write weights and manifest into ``path`` atomically (each file via a temporary name and rename)."""
+    from safetensors.torch import save_file
+
+    path = Path(path)
+    path.mkdir(parents=True, exist_ok=True)
+    tmp = path / (WEIGHTS + ".tmp")
+    save_file({k: v.contiguous() for k, v in net.state_dict().items()}, str(tmp))
+    tmp.replace(path / WEIGHTS)
+    tmp = path / (MANIFEST + ".tmp")
+    tmp.write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")
+    tmp.replace(path / MANIFEST)
+
+
+def default_tiles(world: str, tile_size: int) -> torch.Tensor:
+    return torch.as_tensor(tile_table(world, tile_size))
+
+
+def config_dict(config: NetworkConfig) -> dict:
+    return asdict(config)

@@ -1,0 +1,121 @@
+import doctest
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from minigrid.core.grid import Grid
+
+from robotask.core import attributes, planner
+from robotask.core.attributes import ObjectDesc, vocabulary
+from robotask.core.planner import FORWARD, LEFT, PICKUP, RIGHT, optimal_steps, shortest_pickup
+from robotask.core.world import (
+    MAX_STEPS, PickupEnv, PlacedObject, Scene, SceneError, render_frames, sample_scene, shade,
+)
+
+
+def test_doctests():
+    for module in (attributes, planner):
+        assert doctest.testmod(module).failed == 0
+
+
+def test_vocabularies():
+    two, three = vocabulary("two"), vocabulary("three")
+    assert len(two.tokens) == 9 and len(two.goals) == 18
+    assert len(three.tokens) == 8 and len(three.goals) == 18
+    assert "pickup_metal" in three.tokens and "pickup_grey" in two.tokens
+    assert three.satisfies(ObjectDesc("ball", "red", "metal"), "pickup_metal")
+    with pytest.raises(ValueError):
+        vocabulary("four")
+
+
+@pytest.mark.parametrize("setting", ["random", "1", "2", "3", "4"])
+def test_scene_invariants(world, setting):
+    voc = vocabulary(world)
+    for ambiguity in voc.class_names:
+        rng = np.random.default_rng(7)
+        for _ in range(40):
+            sc = sample_scene(world, rng, setting, ambiguity)
+            assert len(sc.objects) == 5
+            positions = [o.pos for o in sc.objects] + [sc.agent_pos]
+            assert len(set(positions)) == 6
+            assert all(1 <= x <= 5 and 1 <= y <= 5 for x, y in positions)
+            goal = sc.goal_object.desc
+            sharing = sum(o.desc.get(ambiguity) == goal.get(ambiguity) for o in sc.objects[1:])
+            if setting != "random":
+                assert sharing >= int(setting)
+            steps = optimal_steps((*sc.agent_pos, sc.agent_dir), {o.pos for o in sc.objects}, [sc.goal_object.pos])
+            assert steps is not None and steps <= MAX_STEPS
+
+
+def test_scenes_reproducible(world):
+    a = [sample_scene(world, np.random.default_rng(3)) for _ in range(3)]
+    assert a[0] == a[1] == a[2]
+    assert sample_scene(world, np.random.default_rng(4)) != a[0]
+
+
+def test_bad_settings():
+    rng = np.random.default_rng(0)
+    with pytest.raises(SceneError):
+        sample_scene("two", rng, "2", "material")
+    with pytest.raises(SceneError):
+        sample_scene("two", rng, "5", "type")
+
+
+def test_planner_hand_made():
+    # facing right with the object two cells ahead: forward, pickup
+    assert shortest_pickup((1, 1, 0), {(3, 1)}, [(3, 1)]) == [FORWARD, PICKUP]
+    # object behind: turn twice, pickup
+    assert len(shortest_pickup((3, 3, 0), {(2, 3)}, [(2, 3)])) == 3
+    # object directly left of the agent facing up: turn left, pickup
+    assert shortest_pickup((3, 3, 3), {(2, 3)}, [(2, 3)]) == [LEFT, PICKUP]
+    # a wall of objects forces a detour: target at (3,1), blockers at (2,1) and (2,2), agent at (1,1) facing right
+    path = shortest_pickup((1, 1, 0), {(2, 1), (2, 2), (3, 1)}, [(3, 1)])
+    assert path is not None and len(path) == 9
+    assert shortest_pickup((1, 1, 0), set(), []) is None
+    assert RIGHT in shortest_pickup((1, 1, 3), {(2, 1)}, [(2, 1)])
+
+
+def test_check_env():
+    for name in ("robotask/Pickup2-v0", "robotask/Pickup3-v0"):
+        check_env(gym.make(name).unwrapped, skip_render_check=True)
+
+
+def test_frames_match_minigrid(world):
+    env = PickupEnv(world, tile_size=12)
+    obs, _ = env.reset(seed=5)
+    assert obs["rgb"].shape == (84, 84, 3)
+    assert np.array_equal(obs["rgb"], env.grid.render(12, env.agent_pos, env.agent_dir))
+
+
+def test_metal_darker_than_plastic():
+    metal, plastic = np.array(shade("red", "metal")), np.array(shade("red", "plastic"))
+    assert metal.sum() < plastic.sum()
+    sc = Scene(
+        "three",
+        (PlacedObject(ObjectDesc("ball", "red", "metal"), (2, 2)), PlacedObject(ObjectDesc("ball", "red", "plastic"), (4, 2))),
+        (3, 4), 3,
+    )
+    codes = sc.codes()[None]
+    frame = render_frames("three", codes, np.array([[3, 4]]), np.array([3]), 12)[0]
+    metal_tile, plastic_tile = frame[24:36, 24:36], frame[24:36, 48:60]
+    assert (metal_tile == metal).all(-1).any() and (plastic_tile == plastic).all(-1).any()
+    env = PickupEnv("three")
+    obs, _ = env.reset(options={"scene": sc})
+    assert obs["grid"][2, 2, 2] == 1 and obs["grid"][4, 2, 2] == 2
+
+
+def test_env_episode_semantics():
+    goal = ObjectDesc("key", "blue")
+    sc = Scene("two", (PlacedObject(goal, (3, 2)), PlacedObject(ObjectDesc("ball", "red"), (3, 4))), (3, 3), 3)
+    env = PickupEnv("two")
+    env.reset(options={"scene": sc})
+    # turn around and pick the wrong ball: no termination, the ball is carried
+    env.step(RIGHT), env.step(RIGHT)
+    _, reward, terminated, _, info = env.step(PICKUP)
+    assert info["picked"] == ObjectDesc("ball", "red") and not terminated and reward == 0
+    _, _, _, _, _ = env.step(4)  # drop it back
+    assert any(o.desc == ObjectDesc("ball", "red") for o in env.objects())
+    env.step(LEFT), env.step(LEFT)
+    _, reward, terminated, _, info = env.step(PICKUP)
+    assert terminated and reward > 0 and info["picked"] == goal
