@@ -6,6 +6,7 @@ import typer
 
 from robotask import __version__
 from robotask.cli.scene import scene
+from robotask.cli.train import train_app
 
 app = typer.Typer(
     name="robotask",
@@ -31,6 +32,7 @@ def root(
 
 
 app.command()(scene)
+app.add_typer(train_app, name="train")
 
 
 def main() -> None:

@@ -61,3 +61,56 @@ def optimal_steps(
     """The length of :func:`shortest_pickup`, or None when unreachable."""
     path = shortest_pickup(start, blocked, targets, size)
     return None if path is None else len(path)
+
+
+def extended_values(
+    codes, n_goals: int, membership, r_max: float, r_min: float, r_min_bar: float, step: float, gamma: float,
+    first_object: int = 2, iterations: int = 40,
+):
+    """Exact extended values of one layout by value iteration (an oracle for diagnostics and tests).
+
+    Args:
+        codes: (size, size) layout codes (0 empty, 1 wall, first_object + goal index for objects).
+        membership: (tasks, goals) Boolean array: which goals belong to which base task.
+
+    Returns:
+        (size, size, 4, tasks, goals, 4) values for every agent pose on an empty cell (other poses are NaN),
+        actions left, right, forward, pickup.
+    """
+    import numpy as np
+
+    member = np.asarray(membership, dtype=bool)
+    size = codes.shape[0]
+    n_tasks = member.shape[0]
+    free = codes == 0
+    poses = [(x, y, d) for x in range(size) for y in range(size) for d in range(4) if free[x, y]]
+    index = {p: i for i, p in enumerate(poses)}
+    succ = np.zeros((len(poses), 3), dtype=np.int64)  # left, right, forward
+    facing = np.full(len(poses), -1)
+    for i, (x, y, d) in enumerate(poses):
+        dx, dy = DIR_VEC[d]
+        succ[i, 0] = index[(x, y, (d - 1) % 4)]
+        succ[i, 1] = index[(x, y, (d + 1) % 4)]
+        fx, fy = x + dx, y + dy
+        succ[i, 2] = index[(fx, fy, d)] if free[fx, fy] else i
+        if codes[fx, fy] >= first_object:
+            facing[i] = codes[fx, fy] - first_object
+    # terminal value of picking up object o for (task, goal): r_max / r_min if o is the goal, else r_min_bar
+    goal_ids = np.arange(n_goals)
+    q_pick = np.full((len(poses), n_tasks, n_goals), np.nan)
+    for i in range(len(poses)):
+        if facing[i] >= 0:
+            is_goal = goal_ids == facing[i]
+            q_pick[i] = np.where(is_goal[None, :], np.where(member, r_max, r_min), r_min_bar)
+    v = np.zeros((len(poses), n_tasks, n_goals))
+    for _ in range(iterations):
+        q_move = step + gamma * v[succ]  # (P, 3, T, G)
+        pick = np.where(np.isnan(q_pick), step + gamma * v, q_pick)
+        v = np.maximum(q_move.max(axis=1), pick)
+    q_move = step + gamma * v[succ]
+    pick = np.where(np.isnan(q_pick), step + gamma * v, q_pick)
+    q = np.concatenate([q_move.transpose(0, 2, 3, 1), pick[..., None]], axis=-1)
+    out = np.full((size, size, 4, n_tasks, n_goals, 4), np.nan)
+    for i, (x, y, d) in enumerate(poses):
+        out[x, y, d] = q[i]
+    return out

@@ -70,7 +70,7 @@ class TrainConfig:
     """Goals trained per transition: the objects in its layout, filled up with other goals of the goal buffer."""
     pickup_fraction: float = 0.4
     """Share of each batch drawn from pickup (terminal) transitions."""
-    lr: float = 1e-3
+    lr: float = 2e-3
     """Adam learning rate at the start; cosine-annealed to lr_final."""
     lr_final: float = 1e-4
     """Learning rate at the end."""
@@ -80,7 +80,7 @@ class TrainConfig:
     """Exploration rate at the start."""
     eps_end: float = 0.05
     """Exploration rate after annealing."""
-    eps_fraction: float = 0.3
+    eps_fraction: float = 0.1
     """Fraction of env_steps over which the exploration rate anneals."""
     eval_every: int = 2000
     """Updates between greedy evaluations."""
@@ -111,12 +111,14 @@ class VecWorld:
         for i in range(n):
             self.reset(i)
 
-    def reset(self, i: int, scene=None) -> None:
+    def reset(self, i: int, scene=None):
+        """Start a new episode in world ``i``; returns its scene."""
         scene = scene or sample_scene(self.world, self.rng)
         self.codes[i] = scene.codes()
         self.pos[i] = scene.agent_pos
         self.dir[i] = scene.agent_dir
         self.t[i] = 0
+        return scene
 
     def pose(self) -> np.ndarray:
         return np.concatenate([self.pos, self.dir[:, None]], axis=1)
@@ -316,8 +318,18 @@ def train_values(
     replay = Replay(config.buffer_size)
     pending: list[list[tuple[np.ndarray, int]]] = [[] for _ in range(config.n_envs)]
     goal_buffer = np.zeros(n_goals, dtype=bool)
-    behaviour_goal = rng.integers(n_goals, size=config.n_envs)
-    behaviour_task = np.array([voc.tokens.index(voc.token_of(voc.goals[g].type)) for g in behaviour_goal])
+    # The behaviour policy pursues each episode's mission (its goal object) under a random base task containing it.
+    behaviour_goal = np.zeros(config.n_envs, dtype=np.int64)
+    behaviour_task = np.zeros(config.n_envs, dtype=np.int64)
+
+    def _set_mission(i: int, scene) -> None:
+        g = voc.goal_index[scene.goal_object.desc]
+        tasks = np.flatnonzero(member[:, g].numpy())
+        behaviour_goal[i], behaviour_task[i] = g, int(tasks[rng.integers(len(tasks))])
+
+    for i in range(config.n_envs):  # the first episodes, so that each world's mission is known
+        _set_mission(i, envs.reset(i))
+
     total_updates = max(1, (config.env_steps - config.warmup_steps) // config.n_envs)
     start = time.perf_counter()
     steps = updates = 0
@@ -329,12 +341,6 @@ def train_values(
     def epsilon() -> float:
         frac = min(1.0, steps / max(1, config.eps_fraction * config.env_steps))
         return config.eps_start + frac * (config.eps_end - config.eps_start)
-
-    def pick_behaviour(i: int) -> None:
-        known = np.flatnonzero(goal_buffer)
-        g = int(known[rng.integers(len(known))]) if len(known) else int(rng.integers(n_goals))
-        tasks = np.flatnonzero(member[:, g].numpy())
-        behaviour_goal[i], behaviour_task[i] = g, int(tasks[rng.integers(len(tasks))])
 
     def evaluate(episodes: int) -> dict[str, float]:
         net.eval()
@@ -374,8 +380,7 @@ def train_values(
             for i in np.flatnonzero((picked >= 0) | timeout):
                 if picked[i] >= 0:
                     goal_buffer[picked[i]] = True
-                envs.reset(int(i))
-                pick_behaviour(int(i))
+                _set_mission(int(i), envs.reset(int(i)))
             if steps < config.warmup_steps:
                 continue
 

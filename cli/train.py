@@ -1,0 +1,85 @@
+"""`robotask train values|translator`: produce the artifacts shipped under models/."""
+
+from __future__ import annotations
+
+import signal
+from pathlib import Path
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+from robotask.cli.errors import UsageError, guarded
+from robotask.cli.options import World, check_world
+
+train_app = typer.Typer(help="Train the value functions or the translator of a world.", no_args_is_help=True)
+MODELS = Path(__file__).resolve().parent.parent / "models"
+
+
+def _bar(console: Console) -> Progress:
+    return Progress(
+        TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+        TimeRemainingColumn(), TextColumn("{task.fields[status]}"), console=console,
+    )
+
+
+@train_app.command("values")
+@guarded
+def train_values_cmd(
+    world: str = World,
+    out: Path = typer.Option(None, "--out", help="Output folder (default: models/values-<world>)."),
+    seed: int = typer.Option(0, "--seed", help="Seed of scenes, exploration, initialisation and replay."),
+    steps: int = typer.Option(1_000_000, "--steps", help="Environment steps in total, all base tasks together."),
+    eval_every: int = typer.Option(2000, "--eval-every", help="Network updates between greedy evaluations."),
+    eval_episodes: int = typer.Option(200, "--eval-episodes", help="Episodes per base task in each periodic evaluation."),
+    final_episodes: int = typer.Option(1000, "--final-episodes", help="Episodes per base task in the final evaluation."),
+    tile_size: int = typer.Option(8, "--tile-size", help="Pixels per cell of the RGB frame the network sees."),
+    threads: int = typer.Option(0, "--threads", help="torch threads (0: torch's default)."),
+    warmup: int = typer.Option(1000, "--warmup", help="Random-action steps before learning starts."),
+) -> None:
+    """Learn the extended value functions of every base task of a world with deep Q-learning from the RGB frame.
+
+    Ctrl-C stops cleanly and saves the last evaluated checkpoint. The folder gets values.safetensors and a
+    manifest.json (config, seed, versions, environment steps, wall time, per-task success)."""
+    from robotask.core.training import TrainConfig, train_values
+    from robotask.core.values import NetworkConfig
+
+    check_world(world)
+    if steps <= 0 or eval_every <= 0 or eval_episodes <= 0 or final_episodes <= 0:
+        raise UsageError("--steps, --eval-every, --eval-episodes and --final-episodes must be positive")
+    out = out or MODELS / f"values-{world}"
+    config = TrainConfig(
+        world=world, seed=seed, env_steps=steps, eval_every=eval_every, eval_episodes=eval_episodes,
+        final_eval_episodes=final_episodes, threads=threads, warmup_steps=warmup,
+        network=NetworkConfig(tile_size=tile_size),
+    )
+    console = Console(stderr=True)
+    stop = {"flag": False}
+
+    def on_sigint(signum, frame):  # first Ctrl-C: finish cleanly; second: default behaviour
+        stop["flag"] = True
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        console.print("[yellow]stopping: saving the last good checkpoint...")
+
+    previous = signal.signal(signal.SIGINT, on_sigint)
+    try:
+        with _bar(console) as bar:
+            task = bar.add_task(f"values {world}", total=steps, status="")
+            state = {"success": ""}
+
+            def on_progress(p):
+                if p.success:
+                    worst = min(p.success, key=p.success.get)
+                    state["success"] = f"mean {sum(p.success.values()) / len(p.success):.1%}, min {p.success[worst]:.1%} ({worst})"
+                    console.log(f"{p.env_steps} steps, {p.updates} updates: " + ", ".join(f"{k[7:]} {v:.1%}" for k, v in p.success.items()))
+                bar.update(task, completed=p.env_steps, status=f"eps {p.epsilon:.2f} loss {p.loss:.4f} {state['success']}")
+
+            manifest = train_values(config, out, on_progress, should_stop=lambda: stop["flag"])
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    metrics = manifest["metrics"]
+    console.print(f"saved {out} ({manifest['env_steps']} env steps, {manifest['wall_time_s']} s"
+                  + (", interrupted" if manifest["interrupted"] else "") + ")")
+    if metrics["base_task_success"]:
+        for token, value in metrics["base_task_success"].items():
+            console.print(f"  {token:16s} {value:.1%}")

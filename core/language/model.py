@@ -1,0 +1,299 @@
+"""The translator: a small T5 trained here, bytes in (ByT5's ids), expression symbols out, constrained decoding."""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import torch
+
+from robotask.core.attributes import Vocabulary, vocabulary
+from robotask.core.expr import Expr, ExprError, parse, validate
+
+SCHEMA_VERSION = 1
+PAD, EOS, UNK = 0, 1, 2
+BYTE_OFFSET = 3  # ByT5's ids: byte b is id b + 3
+N_BYTE_IDS = 256 + BYTE_OFFSET
+OPERATOR_SYMBOLS = ("AND", "OR", "NOT", "(", ")")
+ANY_SYMBOL = "ANY"
+MAX_INPUT_BYTES = 160
+MAX_OUTPUT = 12
+
+
+@dataclass
+class TranslatorConfig:
+    """Every knob of the translator: model size, corpus and training."""
+
+    world: str = "two"
+    """'two' or 'three'."""
+    seed: int = 0
+    """Seed of the corpus, initialisation and batching."""
+    d_model: int = 128
+    """T5 hidden size."""
+    d_ff: int = 256
+    """T5 feed-forward size."""
+    num_layers: int = 3
+    """Encoder layers."""
+    num_decoder_layers: int = 2
+    """Decoder layers."""
+    num_heads: int = 4
+    """Attention heads."""
+    n_train: int = 40_000
+    """Training examples generated."""
+    n_held_out: int = 4_000
+    """Held-out examples (from held-out templates)."""
+    batch_size: int = 64
+    """Examples per supervised step."""
+    steps: int = 4_000
+    """Supervised steps."""
+    lr: float = 2e-3
+    """Adam learning rate (linear warm-up, then cosine decay)."""
+    rl_steps: int = 300
+    """RL fine-tuning steps (+1 correct, -1 incorrect, temperature sampling)."""
+    rl_batch_size: int = 64
+    """Examples per RL step."""
+    rl_lr: float = 1e-4
+    """RL learning rate."""
+    temperature: float = 1.0
+    """Sampling temperature of RL fine-tuning."""
+    reject_quantile: float = 0.002
+    """Confidence threshold: this quantile of held-out confidences of correct translations."""
+
+
+def output_symbols(voc: Vocabulary) -> tuple[str, ...]:
+    return (*OPERATOR_SYMBOLS, ANY_SYMBOL, *voc.tokens)
+
+
+def encode_text(text: str) -> list[int]:
+    """ByT5 ids of ``text`` (lower-cased, trimmed), ending with EOS."""
+    data = text.strip().lower().encode("utf-8")[:MAX_INPUT_BYTES]
+    return [b + BYTE_OFFSET for b in data] + [EOS]
+
+
+def target_symbols(target: str) -> list[str]:
+    return re.findall(r"\(|\)|[^\s()]+", target)
+
+
+def build_t5(config: TranslatorConfig, voc: Vocabulary):
+    from transformers import T5Config, T5ForConditionalGeneration
+
+    t5 = T5Config(
+        vocab_size=N_BYTE_IDS + len(output_symbols(voc)),
+        d_model=config.d_model,
+        d_kv=config.d_model // config.num_heads,
+        d_ff=config.d_ff,
+        num_layers=config.num_layers,
+        num_decoder_layers=config.num_decoder_layers,
+        num_heads=config.num_heads,
+        dropout_rate=0.0,
+        feed_forward_proj="relu",
+        pad_token_id=PAD,
+        eos_token_id=EOS,
+        decoder_start_token_id=PAD,
+    )
+    return T5ForConditionalGeneration(t5)
+
+
+@dataclass
+class Translation:
+    """The outcome of translating one text."""
+
+    text: str
+    expression: Expr | None
+    symbols: list[str]
+    confidence: float
+    no_preference: bool = False
+    error: str | None = None
+    unknown_words: list[str] = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        return self.error is None
+
+    def as_json(self) -> dict:
+        out = {
+            "text": self.text,
+            "expression": None if self.expression is None else str(self.expression),
+            "tokens": [s for s in self.symbols if s not in OPERATOR_SYMBOLS and s != ANY_SYMBOL],
+            "confidence": round(self.confidence, 4),
+        }
+        if self.no_preference:
+            out["no_preference"] = True
+        if self.error:
+            out["error"] = self.error
+        return out
+
+
+class ModelError(ValueError):
+    """A translator artifact that is missing, corrupt or made for another world."""
+
+
+class Translator:
+    """A trained translator of one world: greedy constrained decoding plus rejection of unknown words."""
+
+    def __init__(self, model, voc: Vocabulary, manifest: dict, symbols_to_ids: dict[str, int] | None = None) -> None:
+        self.model, self.voc, self.manifest = model.eval(), voc, manifest
+        self.symbols = output_symbols(voc)
+        self.symbol_ids = symbols_to_ids or {s: N_BYTE_IDS + i for i, s in enumerate(self.symbols)}
+        self.id_symbols = {i: s for s, i in self.symbol_ids.items()}
+        self.allowed = torch.tensor([EOS, *self.symbol_ids.values()])
+        self.threshold = float(manifest.get("metrics", {}).get("confidence_threshold", 0.0))
+        from robotask.core.language.lexicon import WordChecker
+
+        self.words = WordChecker(voc)
+        self.tokenizer = None  # set for a user's own pretrained checkpoint
+
+    # --- decoding --------------------------------------------------------------------------------------------
+
+    def _input_ids(self, texts: list[str]) -> tuple[torch.Tensor, torch.Tensor]:
+        if self.tokenizer is not None:
+            enc = self.tokenizer([t.strip().lower() for t in texts], return_tensors="pt", padding=True)
+            return enc["input_ids"], enc["attention_mask"]
+        ids = [encode_text(t) for t in texts]
+        width = max(len(i) for i in ids)
+        input_ids = torch.full((len(ids), width), PAD, dtype=torch.long)
+        for r, row in enumerate(ids):
+            input_ids[r, : len(row)] = torch.tensor(row)
+        return input_ids, (input_ids != PAD).long()
+
+    def constrained_logits(self, logits: torch.Tensor) -> torch.Tensor:
+        """Logits with every id outside EOS and the world's symbols set to -inf."""
+        masked = torch.full_like(logits, -math.inf)
+        masked[..., self.allowed] = logits[..., self.allowed]
+        return masked
+
+    @torch.no_grad()
+    def decode(self, texts: list[str]) -> list[tuple[list[str], float]]:
+        """Greedy constrained decoding: the output symbols and a confidence (the lowest chosen-symbol probability)."""
+        input_ids, mask = self._input_ids(texts)
+        encoder = self.model.get_encoder()(input_ids=input_ids, attention_mask=mask)
+        n = len(texts)
+        seq = torch.full((n, 1), PAD, dtype=torch.long)
+        conf = torch.ones(n)
+        done = torch.zeros(n, dtype=torch.bool)
+        for _ in range(MAX_OUTPUT):
+            out = self.model(encoder_outputs=encoder, attention_mask=mask, decoder_input_ids=seq)
+            probs = torch.softmax(self.constrained_logits(out.logits[:, -1]), dim=-1)
+            p, nxt = probs.max(dim=-1)
+            conf = torch.where(done, conf, torch.minimum(conf, p))
+            nxt = torch.where(done, torch.full_like(nxt, EOS), nxt)
+            seq = torch.cat([seq, nxt[:, None]], dim=1)
+            done |= nxt == EOS
+            if done.all():
+                break
+        results = []
+        for r in range(n):
+            symbols = []
+            for i in seq[r, 1:].tolist():
+                if i == EOS:
+                    break
+                symbols.append(self.id_symbols[i])
+            results.append((symbols, float(conf[r])))
+        return results
+
+    # --- translation -----------------------------------------------------------------------------------------
+
+    def translate(self, text: str) -> Translation:
+        return self.translate_many([text])[0]
+
+    def translate_many(self, texts: list[str]) -> list[Translation]:
+        """Translate texts in one batch; rejections carry a message naming what was not understood."""
+        results: list[Translation | None] = [None] * len(texts)
+        todo = []
+        for i, text in enumerate(texts):
+            if not text.strip():
+                results[i] = Translation(text, None, [], 0.0, error="the instruction is empty")
+                continue
+            unknown = self.words.unknown(text)
+            if unknown:
+                results[i] = Translation(text, None, [], 0.0, error=self.words.message(unknown), unknown_words=unknown)
+                continue
+            todo.append(i)
+        if todo:
+            for i, (symbols, conf) in zip(todo, self.decode([texts[i] for i in todo])):
+                results[i] = self._finish(texts[i], symbols, conf)
+        return results  # type: ignore[return-value]
+
+    def _finish(self, text: str, symbols: list[str], conf: float) -> Translation:
+        if conf < self.threshold:
+            return Translation(text, None, symbols, conf, error=f"I did not understand {text.strip()!r} well enough to act on it")
+        if symbols == [ANY_SYMBOL]:
+            return Translation(text, None, symbols, conf, no_preference=True)
+        try:
+            expr = parse(" ".join(symbols))
+            validate(expr, self.voc)
+        except (ExprError, ValueError):
+            return Translation(text, None, symbols, conf, error=f"I did not understand {text.strip()!r}")
+        from robotask.core.expr import canonical
+
+        return Translation(text, canonical(expr, self.voc), symbols, conf)
+
+    # --- artifacts -------------------------------------------------------------------------------------------
+
+    def save(self, path: str | Path) -> None:
+        from safetensors.torch import save_file
+
+        path = Path(path)
+        path.mkdir(parents=True, exist_ok=True)
+        tmp = path / "model.safetensors.tmp"
+        save_file({k: v.contiguous() for k, v in self.model.state_dict().items()}, str(tmp))
+        tmp.replace(path / "model.safetensors")
+        tmp = path / "manifest.json.tmp"
+        tmp.write_text(json.dumps(self.manifest, indent=2, sort_keys=True) + "\n")
+        tmp.replace(path / "manifest.json")
+
+    @classmethod
+    def load(cls, path: str | Path, world: str | None = None) -> Translator:
+        """Load a translator folder written by ``robotask train translator``."""
+        from safetensors.torch import load_file
+
+        path = Path(path)
+        manifest_path, weights = path / "manifest.json", path / "model.safetensors"
+        if not manifest_path.is_file() or not weights.is_file():
+            raise ModelError(f"no translator at {path} (expected manifest.json and model.safetensors)")
+        try:
+            manifest = json.loads(manifest_path.read_text())
+        except (OSError, json.JSONDecodeError) as exc:
+            raise ModelError(f"corrupt manifest {manifest_path}: {exc}") from None
+        if manifest.get("kind") != "translator" or manifest.get("schema_version") != SCHEMA_VERSION:
+            raise ModelError(f"{manifest_path} is not a schema-{SCHEMA_VERSION} translator manifest")
+        if world is not None and manifest.get("world") != world:
+            raise ModelError(f"{manifest_path} is a translator for the {manifest.get('world')}-attribute world, not {world}")
+        voc = vocabulary(manifest["world"])
+        model = build_t5(TranslatorConfig(**manifest["config"]), voc)
+        try:
+            model.load_state_dict(load_file(str(weights)), strict=False)
+        except Exception as exc:
+            raise ModelError(f"corrupt weights {weights}: {exc}") from None
+        return cls(model, voc, manifest)
+
+    @classmethod
+    def from_pretrained(cls, path: str | Path, world: str) -> Translator:
+        """A user's own local T5 checkpoint (``save_pretrained`` folder with its tokenizer). Its output symbols are
+        looked up in the tokenizer's vocabulary, so it must have been fine-tuned to emit them."""
+        from transformers import AutoTokenizer, T5ForConditionalGeneration
+
+        path = Path(path)
+        if not path.is_dir():
+            raise ModelError(f"no checkpoint folder at {path}")
+        try:
+            model = T5ForConditionalGeneration.from_pretrained(str(path), local_files_only=True)
+            tokenizer = AutoTokenizer.from_pretrained(str(path), local_files_only=True)
+        except Exception as exc:
+            raise ModelError(f"cannot load the T5 checkpoint at {path}: {exc}") from None
+        voc = vocabulary(world)
+        ids = {}
+        for s in output_symbols(voc):
+            pieces = tokenizer.convert_tokens_to_ids([s])
+            if pieces and pieces[0] is not None and pieces[0] != tokenizer.unk_token_id:
+                ids[s] = pieces[0]
+        if not any(t in ids for t in voc.tokens):
+            raise ModelError(f"the checkpoint at {path} has no tokens for the base tasks of the {world}-attribute world")
+        manifest = {"kind": "translator", "world": world, "source": str(path), "metrics": {}}
+        translator = cls(model, voc, manifest, ids)
+        translator.tokenizer = tokenizer
+        translator.allowed = torch.tensor([model.config.eos_token_id, *ids.values()])
+        return translator

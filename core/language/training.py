@@ -1,0 +1,174 @@
+"""Training the translator: supervised on the generated corpus, then RL fine-tuning (+1 correct, -1 incorrect)."""
+
+from __future__ import annotations
+
+import math
+import platform
+import random
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+
+import torch
+import torch.nn.functional as F
+
+from robotask.core.attributes import vocabulary
+from robotask.core.language.corpus import Example, build_corpus
+from robotask.core.language.model import (
+    EOS, PAD, SCHEMA_VERSION, Translator, TranslatorConfig, build_t5, encode_text, target_symbols,
+)
+
+
+@dataclass
+class TranslatorProgress:
+    phase: str
+    step: int
+    total: int
+    loss: float
+    accuracy: float | None
+
+
+def _batch(translator: Translator, examples: list[Example]) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    input_ids, mask = translator._input_ids([e.text for e in examples])
+    targets = [[translator.symbol_ids[s] for s in target_symbols(e.target)] + [EOS] for e in examples]
+    width = max(len(t) for t in targets)
+    labels = torch.full((len(targets), width), -100, dtype=torch.long)
+    for r, row in enumerate(targets):
+        labels[r, : len(row)] = torch.tensor(row)
+    return input_ids, mask, labels
+
+
+def _shift(labels: torch.Tensor) -> torch.Tensor:
+    dec = torch.full_like(labels, PAD)
+    dec[:, 1:] = labels[:, :-1].clamp(min=0)
+    return dec
+
+
+def exact_match(translator: Translator, examples: list[Example], batch: int = 256) -> tuple[float, list[float], list[bool]]:
+    """Exact-match accuracy of greedy decoding (no rejection); also each example's confidence and correctness."""
+    confs, right = [], []
+    for i in range(0, len(examples), batch):
+        chunk = examples[i : i + batch]
+        for e, (symbols, conf) in zip(chunk, translator.decode([e.text for e in chunk])):
+            confs.append(conf)
+            right.append(" ".join(symbols) == e.target)
+    return sum(right) / max(1, len(right)), confs, right
+
+
+def train_translator(
+    config: TranslatorConfig,
+    on_progress: Callable[[TranslatorProgress], None] | None = None,
+) -> Translator:
+    """Build the corpus, train supervised then with RL, calibrate the confidence threshold; returns the translator
+    with its manifest (corpus seed, held-out accuracy, versions)."""
+    start = time.perf_counter()
+    torch.manual_seed(config.seed)
+    rng = random.Random(config.seed)
+    voc = vocabulary(config.world)
+    train, held_out = build_corpus(voc, config.seed, config.n_train, config.n_held_out)
+    model = build_t5(config, voc)
+    translator = Translator(model, voc, {"metrics": {}})
+    model.train()
+    opt = torch.optim.Adam(model.parameters(), lr=config.lr)
+    warmup = max(1, config.steps // 20)
+    for step in range(config.steps):
+        lr = config.lr * min(1.0, (step + 1) / warmup) * 0.5 * (1 + math.cos(math.pi * step / config.steps))
+        for g in opt.param_groups:
+            g["lr"] = lr
+        batch = rng.sample(train, config.batch_size)
+        input_ids, mask, labels = _batch(translator, batch)
+        logits = model(input_ids=input_ids, attention_mask=mask, decoder_input_ids=_shift(labels)).logits
+        logits = translator.constrained_logits(logits)
+        loss = F.cross_entropy(logits.view(-1, logits.shape[-1]), labels.view(-1), ignore_index=-100)
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(model.parameters(), 1.0)
+        opt.step()
+        if on_progress and step % 50 == 0:
+            on_progress(TranslatorProgress("supervised", step, config.steps, float(loss.detach()), None))
+
+    # RL fine-tuning: sample with temperature, +1 for an exactly correct expression, -1 otherwise (REINFORCE with a
+    # mean baseline).
+    opt = torch.optim.Adam(model.parameters(), lr=config.rl_lr)
+    for step in range(config.rl_steps):
+        batch = rng.sample(train, config.rl_batch_size)
+        input_ids, mask, _ = _batch(translator, batch)
+        seq, logp = _sample(translator, input_ids, mask, config.temperature)
+        rewards = torch.tensor(
+            [1.0 if " ".join(s) == e.target else -1.0 for s, e in zip(seq, batch)]
+        )
+        advantage = rewards - rewards.mean()
+        loss = -(advantage * logp).mean()
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(model.parameters(), 1.0)
+        opt.step()
+        if on_progress and step % 25 == 0:
+            on_progress(TranslatorProgress("rl", step, config.rl_steps, float(rewards.mean()), None))
+
+    model.eval()
+    train_acc, _, _ = exact_match(translator, train[:2000])
+    held_acc, confs, right = exact_match(translator, held_out)
+    correct_confs = sorted(c for c, r in zip(confs, right) if r)
+    threshold = correct_confs[int(config.reject_quantile * len(correct_confs))] if correct_confs else 0.0
+    by_family: dict[str, list[bool]] = {}
+    for e, r in zip(held_out, right):
+        by_family.setdefault(e.family, []).append(r)
+    from robotask import __version__
+    import transformers
+
+    translator.manifest = {
+        "kind": "translator",
+        "schema_version": SCHEMA_VERSION,
+        "world": config.world,
+        "config": asdict(config),
+        "corpus_seed": config.seed,
+        "symbols": list(translator.symbols),
+        "wall_time_s": round(time.perf_counter() - start, 1),
+        "metrics": {
+            "train_exact_match": train_acc,
+            "held_out_exact_match": held_acc,
+            "held_out_by_family": {k: sum(v) / len(v) for k, v in sorted(by_family.items())},
+            "held_out_examples": len(held_out),
+            "confidence_threshold": threshold,
+        },
+        "versions": {
+            "robotask": __version__, "torch": torch.__version__, "transformers": transformers.__version__,
+            "python": platform.python_version(),
+        },
+    }
+    translator.threshold = threshold
+    if on_progress:
+        on_progress(TranslatorProgress("done", config.steps, config.steps, 0.0, held_acc))
+    return translator
+
+
+def _sample(translator: Translator, input_ids: torch.Tensor, mask: torch.Tensor, temperature: float):
+    """Temperature sampling of output symbols; returns the symbol lists and their summed log-probabilities."""
+    model = translator.model
+    encoder = model.get_encoder()(input_ids=input_ids, attention_mask=mask)
+    n = len(input_ids)
+    seq = torch.full((n, 1), PAD, dtype=torch.long)
+    logp = torch.zeros(n)
+    done = torch.zeros(n, dtype=torch.bool)
+    from robotask.core.language.model import MAX_OUTPUT
+
+    for _ in range(MAX_OUTPUT):
+        logits = model(encoder_outputs=encoder, attention_mask=mask, decoder_input_ids=seq).logits[:, -1]
+        dist = torch.distributions.Categorical(logits=translator.constrained_logits(logits) / temperature)
+        nxt = dist.sample()
+        logp = logp + torch.where(done, torch.zeros(n), dist.log_prob(nxt))
+        nxt = torch.where(done, torch.full_like(nxt, EOS), nxt)
+        seq = torch.cat([seq, nxt[:, None]], dim=1)
+        done |= nxt == EOS
+        if done.all():
+            break
+    out = []
+    for r in range(n):
+        symbols = []
+        for i in seq[r, 1:].tolist():
+            if i == EOS:
+                break
+            symbols.append(translator.id_symbols[i])
+        out.append(symbols)
+    return out, logp
