@@ -7,6 +7,9 @@ import typer
 from robotask import __version__
 from robotask.cli.scene import scene
 from robotask.cli.train import train_app
+from robotask.cli.translate import translate
+from robotask.cli.say import chat, say
+from robotask.cli.profile import profile_app
 
 app = typer.Typer(
     name="robotask",
@@ -32,7 +35,11 @@ def root(
 
 
 app.command()(scene)
+app.command()(translate)
+app.command()(say)
+app.command()(chat)
 app.add_typer(train_app, name="train")
+app.add_typer(profile_app, name="profile")
 
 
 def main() -> None:

@@ -83,3 +83,55 @@ def train_values_cmd(
     if metrics["base_task_success"]:
         for token, value in metrics["base_task_success"].items():
             console.print(f"  {token:16s} {value:.1%}")
+
+
+@train_app.command("translator")
+@guarded
+def train_translator_cmd(
+    world: str = World,
+    out: Path = typer.Option(None, "--out", help="Output folder (default: models/translator-<world>)."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the corpus, initialisation and batching."),
+    steps: int = typer.Option(None, "--steps", help="Supervised steps (default: the shipped configuration's)."),
+    rl_steps: int = typer.Option(None, "--rl-steps", help="RL fine-tuning steps."),
+    n_train: int = typer.Option(None, "--train-examples", help="Generated training examples."),
+    threads: int = typer.Option(0, "--threads", help="torch threads (0: torch's default)."),
+) -> None:
+    """Train the T5 translator of a world on a generated corpus (supervised, then RL fine-tuning), calibrate its
+    confidence threshold on held-out templates, and write model.safetensors plus manifest.json."""
+    import torch
+
+    from robotask.core.language.model import TranslatorConfig
+    from robotask.core.language.training import train_translator
+
+    check_world(world)
+    config = TranslatorConfig(world=world, seed=seed)
+    for name, value in (("steps", steps), ("rl_steps", rl_steps), ("n_train", n_train)):
+        if value is not None:
+            if value < 0 or (name != "rl_steps" and value == 0):
+                raise UsageError(f"--{name.replace('_', '-')} must be positive")
+            setattr(config, name, value)
+    if threads:
+        torch.set_num_threads(threads)
+    out = out or MODELS / f"translator-{world}"
+    console = Console(stderr=True)
+    with _bar(console) as bar:
+        sup = bar.add_task("supervised", total=config.steps, status="")
+        rl = bar.add_task("RL fine-tuning", total=max(1, config.rl_steps), status="")
+
+        def on_progress(p):
+            if p.phase == "supervised":
+                bar.update(sup, completed=p.step, status=f"loss {p.loss:.4f}")
+            elif p.phase == "rl":
+                bar.update(sup, completed=config.steps)
+                bar.update(rl, completed=p.step, status=f"mean reward {p.loss:+.2f}")
+            else:
+                bar.update(sup, completed=config.steps)
+                bar.update(rl, completed=max(1, config.rl_steps))
+
+        translator = train_translator(config, on_progress)
+    translator.save(out)
+    m = translator.manifest["metrics"]
+    console.print(f"saved {out}: held-out exact match {m['held_out_exact_match']:.2%}, "
+                  f"threshold {m['confidence_threshold']:.3f}, {translator.manifest['wall_time_s']} s")
+    for family, acc in m["held_out_by_family"].items():
+        console.print(f"  {family:12s} {acc:.2%}")

@@ -50,14 +50,16 @@ NO_PREFERENCE_TRAIN = ["either", "any", "either one", "any of them", "i don't mi
                        "either is fine", "anything is fine", "i don't care"]
 NO_PREFERENCE_HELD_OUT = ["any one", "whichever one", "either will do", "it doesn't matter"]
 DISJUNCTION_TRAIN = ["{d} {c1} or {c2} {t}", "{d} {c1} or the {c2} {t}", "{d} {c1} {t} or the {c2} {t}",
-                     "{d} {t} that is {c1} or {c2}", "either {d} {c1} or the {c2} {t}"]
+                     "{d} {t} that is {c1} or {c2}", "either {d} {c1} or the {c2} {t}", "{d} {t}, {c1} or {c2}",
+                     "{d} {c1} {t} or {d} {c2} {t}", "{d} {t} which is {c1} or {c2}", "{d} {t} in {c1} or {c2}"]
 DISJUNCTION_HELD_OUT = ["a {t} that is {c1} or else {c2}", "{d} {c1} {t} or {d} {c2} one"]
-NEGATION_TRAIN = ["{d} {t} that is not {c}", "{d} {t} that isn't {c}", "anything but {d} {t}", "anything but {c}",
+NEGATION_TRAIN = ["{d} {t} that is not {c}", "anything but {d} {c} one", "{d} {t} not the {c} one", "no {c} {t}s, any other {t}", "{d} {t} that isn't {c}", "anything but {d} {t}", "anything but {c}",
                   "{d} non {c} {t}", "any {t} except {d} {c} one", "{d} {t} but not {c}", "anything except {d} {t}",
                   "{d} {t} which is not {c}", "not {d} {t}"]
 NEGATION_HELD_OUT = ["{d} {t} that's not {c}", "anything other than {d} {t}", "any {t} but not the {c} one"]
 
-EXTRA_WORDS = ["gray", "and", "or", "not", "but", "isn't", "that's", "thanks", "else", "other", "than", "in",
+FILLERS = ["just", "um", "uh", "now", "then", "quickly", "kindly", "also", "ok", "so", "well"]
+EXTRA_WORDS = FILLERS + ["gray", "and", "or", "not", "but", "isn't", "that's", "thanks", "else", "other", "than", "in",
                "non", "coloured", "made", "of", "which", "is", "me", "you", "for", "it", "fine", "will", "do"]
 
 
@@ -120,9 +122,12 @@ def typo(word: str, rng: random.Random) -> str:
     return word + rng.choice(letters)
 
 
-def noise(text: str, rng: random.Random, typo_rate: float = 0.15) -> str:
-    """Casing, punctuation, extra spaces and, sometimes, a one-character typo in a word of four letters or more."""
+def noise(text: str, rng: random.Random, typo_rate: float = 0.15, filler_rate: float = 0.1) -> str:
+    """Casing, punctuation, extra spaces, sometimes a filler word and sometimes a one-character typo in a word of
+    four letters or more."""
     words = text.split()
+    if rng.random() < filler_rate:
+        words.insert(rng.randrange(len(words) + 1), rng.choice(FILLERS))
     if rng.random() < typo_rate:
         long = [i for i, w in enumerate(words) if len(w) >= 4 and w.isalpha()]
         if long:

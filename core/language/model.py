@@ -31,11 +31,11 @@ class TranslatorConfig:
     """'two' or 'three'."""
     seed: int = 0
     """Seed of the corpus, initialisation and batching."""
-    d_model: int = 128
+    d_model: int = 64
     """T5 hidden size."""
-    d_ff: int = 256
+    d_ff: int = 128
     """T5 feed-forward size."""
-    num_layers: int = 3
+    num_layers: int = 2
     """Encoder layers."""
     num_decoder_layers: int = 2
     """Decoder layers."""
@@ -181,7 +181,7 @@ class Translator:
             conf = torch.where(done, conf, torch.minimum(conf, p))
             nxt = torch.where(done, torch.full_like(nxt, EOS), nxt)
             seq = torch.cat([seq, nxt[:, None]], dim=1)
-            done |= nxt == EOS
+            done = done | (nxt == EOS)
             if done.all():
                 break
         results = []
@@ -234,12 +234,12 @@ class Translator:
     # --- artifacts -------------------------------------------------------------------------------------------
 
     def save(self, path: str | Path) -> None:
-        from safetensors.torch import save_file
+        from safetensors.torch import save_model
 
         path = Path(path)
         path.mkdir(parents=True, exist_ok=True)
         tmp = path / "model.safetensors.tmp"
-        save_file({k: v.contiguous() for k, v in self.model.state_dict().items()}, str(tmp))
+        save_model(self.model, str(tmp))
         tmp.replace(path / "model.safetensors")
         tmp = path / "manifest.json.tmp"
         tmp.write_text(json.dumps(self.manifest, indent=2, sort_keys=True) + "\n")
@@ -248,7 +248,7 @@ class Translator:
     @classmethod
     def load(cls, path: str | Path, world: str | None = None) -> Translator:
         """Load a translator folder written by ``robotask train translator``."""
-        from safetensors.torch import load_file
+        from safetensors.torch import load_model
 
         path = Path(path)
         manifest_path, weights = path / "manifest.json", path / "model.safetensors"
@@ -265,7 +265,7 @@ class Translator:
         voc = vocabulary(manifest["world"])
         model = build_t5(TranslatorConfig(**manifest["config"]), voc)
         try:
-            model.load_state_dict(load_file(str(weights)), strict=False)
+            load_model(model, str(weights))
         except Exception as exc:
             raise ModelError(f"corrupt weights {weights}: {exc}") from None
         return cls(model, voc, manifest)

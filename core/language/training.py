@@ -160,7 +160,7 @@ def _sample(translator: Translator, input_ids: torch.Tensor, mask: torch.Tensor,
         logp = logp + torch.where(done, torch.zeros(n), dist.log_prob(nxt))
         nxt = torch.where(done, torch.full_like(nxt, EOS), nxt)
         seq = torch.cat([seq, nxt[:, None]], dim=1)
-        done |= nxt == EOS
+        done = done | (nxt == EOS)
         if done.all():
             break
     out = []

@@ -1,0 +1,38 @@
+"""Finding and loading the shipped (or given) artifacts, with clear errors."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from robotask.cli.errors import CommandError
+
+MODELS = Path(__file__).resolve().parent.parent / "models"
+
+
+def values_path(world: str, models: Path | None = None) -> Path:
+    return (models or MODELS) / f"values-{world}"
+
+
+def translator_path(world: str, models: Path | None = None) -> Path:
+    return (models or MODELS) / f"translator-{world}"
+
+
+def load_values(world: str, models: Path | None = None):
+    from robotask.core.values import ArtifactError, ValueFunctions
+
+    path = values_path(world, models)
+    try:
+        return ValueFunctions.load(path, world)
+    except ArtifactError as exc:
+        raise CommandError(f"{exc}. Train it with: robotask train values --world {world}") from None
+
+
+def load_translator(world: str, models: Path | None = None, checkpoint: Path | None = None):
+    from robotask.core.language.model import ModelError, Translator
+
+    try:
+        if checkpoint is not None:
+            return Translator.from_pretrained(checkpoint, world)
+        return Translator.load(translator_path(world, models), world)
+    except ModelError as exc:
+        raise CommandError(f"{exc}. Train it with: robotask train translator --world {world}") from None

@@ -1,0 +1,166 @@
+"""`robotask say` and `robotask chat`: one instruction, or several in a row, with a person (or a script)."""
+
+from __future__ import annotations
+
+import json
+import random
+from pathlib import Path
+
+import numpy as np
+import typer
+from rich.console import Console
+
+from robotask.cli.errors import CommandError, UsageError, guarded
+from robotask.cli.options import World, check_world
+from robotask.cli.session import check_strategy, event_printer, load_models, make_user, show_scene
+
+STRATEGY_OPT = typer.Option("up+q", "--strategy", help="r, r+q, q, up or up+q (profile when confident, else ask).")
+PROFILES_OPT = typer.Option(None, "--profiles-dir", help="Profile folder (default: $ROBOTASK_PROFILES, else your data directory).")
+MODELS_OPT = typer.Option(None, "--models", help="Folder with values-<world> and translator-<world> (default: shipped).")
+CHECKPOINT_OPT = typer.Option(None, "--checkpoint", help="A local pretrained T5 checkpoint to translate with.")
+
+
+def _store(profiles_dir: Path | None, user: str):
+    from robotask.profiles.store import ProfileError, ProfileStore, check_user
+
+    try:
+        check_user(user)
+        store = ProfileStore(profiles_dir)
+        store.load(user, "two")  # refuse a corrupt profile before anything happens
+    except ProfileError as exc:
+        raise UsageError(str(exc)) from None
+    return store
+
+
+def _interact(console, store, user_name, world, env, values, translator, user, strategy, seed, instruction, quiet):
+    from robotask.core.interaction import Interaction
+    from robotask.profiles.store import ProfileError
+
+    try:
+        profile = store.load(user_name, world)
+    except ProfileError as exc:
+        raise CommandError(str(exc)) from None
+    printer = event_printer(console) if not quiet else None
+    tr = translator.translate(instruction)
+    if not quiet:
+        if tr.ok and tr.expression is not None:
+            console.print(f"[bold]understood[/]: {tr.expression}  [dim](confidence {tr.confidence:.2f})[/]")
+    loop = Interaction(env, values, translator.translate, user, profile, strategy, random.Random(seed), printer)
+    if tr.ok and tr.expression is not None:
+        outcome = loop.run(instruction, tr.expression)
+    else:
+        outcome = loop.run(instruction)
+    if printer:
+        printer.flush()
+    updated = False
+    if outcome.picked is not None and outcome.status == "done":
+        try:
+            store.update(user_name, world, lambda p: p.record(outcome.picked))
+        except ProfileError as exc:
+            raise CommandError(str(exc)) from None
+        updated = True
+    return outcome, updated
+
+
+@guarded
+def say(
+    text: str = typer.Argument(..., help="The instruction, e.g. \"pick up the ball\"."),
+    user: str = typer.Option(..., "--user", "-u", help="Whose preferences to use and update."),
+    world: str = World,
+    seed: int = typer.Option(None, "--seed", "-s", help="Scene seed (default: random)."),
+    strategy: str = STRATEGY_OPT,
+    answer: list[str] = typer.Option([], "--answer", "-a", help="An answer to the next question (repeat, in order)."),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object with the whole interaction."),
+    profiles_dir: Path = PROFILES_OPT,
+    models: Path = MODELS_OPT,
+    checkpoint: Path = CHECKPOINT_OPT,
+) -> None:
+    """Tell the robot what to fetch in a new scene: it shows the scene, what it understood, asks when your words
+    fit more than one object (unless your profile knows what you like), acts, and saves your profile."""
+    check_world(world)
+    check_strategy(strategy)
+    if not text.strip():
+        raise UsageError("the instruction is empty: say what to pick up, e.g. \"pick up the ball\"")
+    store = _store(profiles_dir, user)
+    console = Console(stderr=as_json, quiet=as_json)
+    seed = seed if seed is not None else random.SystemRandom().randrange(2**31)
+    from robotask.core.world import PickupEnv
+
+    env = PickupEnv(world)
+    env.reset(seed=seed)
+    show_scene(console, env, title=f"{world}-attribute world, seed {seed}")
+    values, translator = load_models(console, world, models, checkpoint, as_json)
+    from robotask.core.interaction import NoAnswer
+
+    user_io = make_user(answer, console)
+    try:
+        outcome, updated = _interact(console, store, user, world, env, values, translator, user_io, strategy, seed, text, as_json)
+    except NoAnswer as exc:
+        raise CommandError(f"{exc}; the profile is unchanged") from None
+    if outcome.status == "no-answer":
+        raise CommandError(f"{outcome.message}; the profile is unchanged")
+    if not as_json and outcome.steps:
+        show_scene(console, env, title="after")
+    if as_json:
+        typer.echo(json.dumps(outcome.as_json(updated)))
+    if outcome.status != "done":
+        if not as_json:
+            typer.echo(f"Error: {outcome.message}", err=True)
+        raise typer.Exit(1)
+
+
+@guarded
+def chat(
+    user: str = typer.Option(..., "--user", "-u", help="Whose preferences to use and update."),
+    world: str = World,
+    seed: int = typer.Option(None, "--seed", "-s", help="Seed of the first scene (later scenes follow it)."),
+    strategy: str = STRATEGY_OPT,
+    profiles_dir: Path = PROFILES_OPT,
+    models: Path = MODELS_OPT,
+    checkpoint: Path = CHECKPOINT_OPT,
+) -> None:
+    """Several instructions in a row, a new scene after each; 'quit' or Ctrl-D leaves. The profile is saved after
+    every interaction."""
+    import sys
+
+    check_world(world)
+    check_strategy(strategy)
+    store = _store(profiles_dir, user)
+    console = Console()
+    rng = np.random.default_rng(seed)
+    from robotask.core.interaction import NoAnswer
+    from robotask.core.world import PickupEnv
+
+    env = PickupEnv(world)
+    values = translator = None
+    interactive = sys.stdin.isatty()
+    lines = None if interactive else (l.rstrip("\n") for l in sys.stdin)
+    while True:
+        scene_seed = int(rng.integers(2**31))
+        env.reset(seed=scene_seed)
+        show_scene(console, env, title=f"scene {scene_seed}")
+        if values is None:
+            values, translator = load_models(console, world, models, checkpoint, False)
+        try:
+            if interactive:
+                text = console.input("[bold]you[/]: ")
+            else:
+                text = next(lines)
+                console.print(f"[bold]you[/]: {text}")
+        except (EOFError, StopIteration):
+            console.print("bye.")
+            return
+        if text.strip().lower() in ("quit", "exit", "q"):
+            console.print("bye.")
+            return
+        if not text.strip():
+            console.print("Say what to pick up, e.g. \"pick up the ball\", or 'quit'.")
+            continue
+        user_io = make_user([], console, lines)
+        try:
+            outcome, _ = _interact(console, store, user, world, env, values, translator, user_io, strategy, scene_seed, text, False)
+        except NoAnswer:
+            console.print("bye.")
+            return
+        if outcome.status not in ("done",):
+            console.print(f"[yellow]{outcome.message}[/]")

@@ -1,0 +1,109 @@
+"""What `say` and `chat` share: users at a terminal or a pipe, loading with a spinner, rendering events."""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+
+from rich.console import Console
+from rich.prompt import Prompt
+
+from robotask.cli.errors import UsageError
+from robotask.cli.render import render_scene
+from robotask.core.resolve import STRATEGIES
+
+
+def check_strategy(strategy: str) -> str:
+    if strategy not in STRATEGIES:
+        raise UsageError(f"unknown strategy {strategy!r}: choose one of {', '.join(STRATEGIES)}")
+    return strategy
+
+
+class TerminalUser:
+    """Asks at the terminal with a rich prompt."""
+
+    def __init__(self, console: Console) -> None:
+        self.console = console
+
+    def answer(self, question) -> str:
+        return Prompt.ask(f"[bold cyan]robot[/]: {question}\n[bold]you[/]", console=self.console, default="", show_default=False)
+
+
+class LineUser:
+    """Answers from ``--answer`` options first, then lines of a non-terminal stdin."""
+
+    def __init__(self, answers: list[str], lines: Iterator[str] | None, console: Console) -> None:
+        self.answers, self.lines, self.console = list(answers), lines, console
+
+    def answer(self, question) -> str:
+        from robotask.core.interaction import NoAnswer
+
+        self.console.print(f"[bold cyan]robot[/]: {question}")
+        if self.answers:
+            reply = self.answers.pop(0)
+        else:
+            reply = next(self.lines, None) if self.lines is not None else None
+            if reply is None:
+                if question.kind == "confirm":
+                    return ""
+                raise NoAnswer(f"an answer was needed for {str(question)!r} and none was given (use --answer)")
+        self.console.print(f"[bold]you[/]: {reply}")
+        return reply
+
+
+def make_user(answers: list[str], console: Console, stdin_lines: Iterator[str] | None = None):
+    if answers or not sys.stdin.isatty():
+        lines = stdin_lines if stdin_lines is not None else (None if sys.stdin.isatty() else (l.rstrip("\n") for l in sys.stdin))
+        return LineUser(answers, lines, console)
+    return TerminalUser(console)
+
+
+def show_scene(console: Console, env, title: str | None = None) -> None:
+    objects = [(o.desc, o.pos) for o in env.objects()]
+    from robotask.core.world import describe
+
+    carrying = describe(env.carrying) if env.carrying is not None else None
+    console.print(render_scene(objects, tuple(env.agent_pos), int(env.agent_dir), carrying=carrying, title=title))
+
+
+def event_printer(console: Console):
+    moves: list[str] = []
+    arrows = {"left": "↺", "right": "↻", "forward": "↑", "pickup": "✋"}
+
+    def flush() -> None:
+        if moves:
+            console.print("[dim]moves:[/] " + " ".join(moves))
+            moves.clear()
+
+    def on_event(event) -> None:
+        if event.kind == "step":
+            moves.append(arrows[event.text])
+            return
+        flush()
+        if event.kind == "candidates":
+            console.print(f"[bold]candidates[/]: {event.text.split(': ', 1)[1]}")
+        elif event.kind in ("pickup", "drop"):
+            console.print(f"[green]{event.text}[/]" if event.kind == "pickup" else f"[yellow]{event.text}[/]")
+        elif event.kind == "outcome":
+            console.print(f"[bold]{event.text}[/]")
+
+    on_event.flush = flush  # type: ignore[attr-defined]
+    return on_event
+
+
+def load_models(console: Console, world: str, models: Path | None, checkpoint: Path | None, quiet: bool):
+    from robotask.cli.models import load_translator, load_values
+
+    with console.status("loading the value functions and the translator...", spinner="dots") if not quiet else _null():
+        values = load_values(world, models)
+        translator = load_translator(world, models, checkpoint)
+    return values, translator
+
+
+class _null:
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False

@@ -1,0 +1,340 @@
+"""The interaction loop that serves people (`say`, `chat`) and evaluation alike; only the User differs.
+
+translate -> compose the learned values -> satisfiable goals -> resolve (profile / question / random) -> act ->
+feedback and correction -> profile update.
+"""
+
+from __future__ import annotations
+
+import random
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+import torch
+
+from robotask.core.attributes import ObjectDesc, Vocabulary
+from robotask.core.expr import Expr, Token, conjoin, canonical
+from robotask.core.planner import DROP, PICKUP
+from robotask.core.resolve import best_class, differing_classes, options, profile_choice
+from robotask.core.values import ValueFunctions, compose, policy, satisfiable
+from robotask.profiles.model import Profile
+
+MAX_ASKS = 3
+
+
+class Question(str):
+    """Text put to the user; ``kind`` is 'clarify' (an answer is needed) or 'confirm' (Enter accepts)."""
+
+    kind: str = "clarify"
+
+    def __new__(cls, text: str, kind: str = "clarify", options: list[str] | None = None) -> Question:
+        obj = super().__new__(cls, text)
+        obj.kind = kind
+        obj.options = options or []
+        return obj
+
+
+class User(Protocol):
+    def answer(self, question: Question) -> str: ...
+
+
+class NoAnswer(Exception):
+    """A question needed an answer and none was available."""
+
+
+class ScriptedUser:
+    """Answers given in advance, in order; a confirmation with no answer left is accepted."""
+
+    def __init__(self, answers: list[str]) -> None:
+        self.answers = list(answers)
+
+    def answer(self, question: Question) -> str:
+        if self.answers:
+            return self.answers.pop(0)
+        if question.kind == "confirm":
+            return ""
+        raise NoAnswer(f"an answer is needed for: {question}")
+
+
+class SimulatedUser:
+    """Knows the object it wants and answers truthfully (evaluation); ``phrase`` words its answers."""
+
+    def __init__(self, wanted: ObjectDesc, voc: Vocabulary, phrase: Callable[[str], str] | None = None) -> None:
+        self.wanted, self.voc = wanted, voc
+        self.phrase = phrase or (lambda value: value)
+        self.last_pick: ObjectDesc | None = None
+
+    def answer(self, question: Question) -> str:
+        if question.kind == "confirm":
+            return "" if self.last_pick == self.wanted else "no"
+        for cls in self.voc.classes:
+            if question.options and all(o in cls.values for o in question.options):
+                return self.phrase(self.wanted.get(cls.name))
+        return "either"
+
+
+@dataclass
+class Event:
+    kind: str  # 'candidates', 'question', 'answer', 'choice', 'step', 'pickup', 'drop', 'outcome', 'message'
+    text: str
+    data: dict = field(default_factory=dict)
+
+
+@dataclass
+class Outcome:
+    instruction: str
+    expression: str | None
+    candidates: list[ObjectDesc]
+    questions: list[str] = field(default_factory=list)
+    answers: list[str] = field(default_factory=list)
+    picked: ObjectDesc | None = None
+    steps: int = 0
+    wrong_pickups: int = 0
+    translation_errors: int = 0
+    status: str = "done"  # done, nothing-matches, no-answer, gave-up, out-of-steps, not-understood
+    message: str = ""
+
+    def as_json(self, profile_updated: bool) -> dict:
+        return {
+            "instruction": self.instruction,
+            "expression": self.expression,
+            "candidates": [c.as_dict() for c in self.candidates],
+            "questions": self.questions,
+            "answers": self.answers,
+            "picked": None if self.picked is None else self.picked.as_dict(),
+            "steps": self.steps,
+            "wrong_pickups": self.wrong_pickups,
+            "status": self.status,
+            "message": self.message,
+            "profile_updated": profile_updated,
+        }
+
+
+class Translate(Protocol):
+    def __call__(self, text: str): ...
+
+
+@dataclass
+class Interaction:
+    """One instruction in one scene. ``env`` is a PickupEnv already reset to the scene."""
+
+    env: object
+    values: ValueFunctions
+    translate: Callable[[str], object]
+    user: User
+    profile: Profile
+    strategy: str = "up+q"
+    rng: random.Random = field(default_factory=random.Random)
+    on_event: Callable[[Event], None] | None = None
+    max_steps: int = 20
+
+    def __post_init__(self) -> None:
+        self.voc: Vocabulary = self.values.voc
+        self.outcome: Outcome | None = None
+
+    # --- values from the current observation -------------------------------------------------------------
+
+    def _q(self) -> torch.Tensor:
+        env = self.env
+        frame = env.frame(self.values.tile_size)[None]  # type: ignore[attr-defined]
+        pose = np.array([[*env.agent_pos, env.agent_dir]])  # type: ignore[attr-defined]
+        return self.values.evaluate(frame, pose)[0]
+
+    def candidates(self, expr: Expr) -> list[ObjectDesc]:
+        """The goals the learned values say ``expr`` can reach in the current scene, best value first."""
+        q = compose(expr, self._q(), self.voc)
+        mask = satisfiable(q)
+        order = q.max(dim=-1).values.argsort(descending=True).tolist()
+        return [self.voc.goals[g] for g in order if mask[g]]
+
+    def _emit(self, kind: str, text: str, **data) -> None:
+        if self.on_event:
+            self.on_event(Event(kind, text, data))
+
+    # --- the loop ------------------------------------------------------------------------------------------
+
+    def run(self, instruction: str, expression: Expr | None = None) -> Outcome:
+        """Carry out ``instruction`` (translated unless ``expression`` is given)."""
+        out = self.outcome = Outcome(instruction, None, [])
+        if expression is None:
+            tr = self.translate(instruction)
+            if not tr.ok or tr.expression is None:
+                out.status, out.message = "not-understood", tr.error or "that is not an object to pick up"
+                out.translation_errors += 1
+                self._emit("outcome", out.message)
+                return out
+            expression = tr.expression
+        expr = canonical(expression, self.voc)
+        cands = self.candidates(expr)
+        out.candidates = cands
+        out.expression = str(expr)
+        if not cands:
+            out.status = "nothing-matches"
+            out.message = f"I can't see {describe_expression(expr, self.voc)} here."
+            self._emit("outcome", out.message)
+            return out
+        self._emit("candidates", f"{len(cands)} candidate(s): " + ", ".join(c.words() for c in cands), candidates=cands)
+        rejected: list[ObjectDesc] = []
+        ask_next = self.strategy == "q"
+        while out.steps < self.max_steps:
+            cands = [c for c in self.candidates(expr) if c not in rejected]
+            if not cands:
+                out.status, out.message = "gave-up", "nothing else here fits what you asked for."
+                break
+            target, reason, expr_after = self._resolve(expr, cands, ask_next)
+            if target is None:
+                break  # no answer / gave up, status already set
+            expr = expr_after
+            out.expression = str(canonical(conjoin(expr, *[Token(t) for t in self.voc.full_expression_tokens(target)]), self.voc)) if reason != "asked" else str(expr)
+            picked = self._act(target)
+            if picked is None:
+                out.status, out.message = "out-of-steps", f"I ran out of steps before reaching the {target.words()}."
+                break
+            if reason in ("asked", "unambiguous"):
+                out.picked = picked
+                out.status, out.message = "done", f"I picked up the {picked.words()}."
+                break
+            # a pick the user did not specify: show it, take a rejection
+            if isinstance(self.user, SimulatedUser):
+                self.user.last_pick = picked
+            reply = self.user.answer(Question(f"I picked up the {picked.words()}{reason}. Is that the one you wanted? (Enter accepts, or say which one)", "confirm"))
+            if not _is_rejection(reply):
+                out.picked = picked
+                out.status, out.message = "done", f"I picked up the {picked.words()}."
+                break
+            out.answers.append(reply)
+            out.wrong_pickups += 1
+            rejected.append(picked)
+            self._drop()
+            self._emit("drop", f"Sorry. I put the {picked.words()} down again.")
+            correction = _correction_text(reply)
+            if correction:
+                tr = self.translate(correction)
+                if tr.ok and tr.expression is not None and self.candidates(conjoin(expr, tr.expression)):
+                    expr = conjoin(expr, tr.expression)
+            ask_next = self.strategy in ("r+q", "up+q", "q")
+        else:
+            out.status, out.message = "out-of-steps", "I ran out of steps."
+        self._emit("outcome", out.message)
+        return out
+
+    def _resolve(self, expr: Expr, cands: list[ObjectDesc], ask: bool) -> tuple[ObjectDesc | None, str, Expr]:
+        """Choose the target among the candidates: returns (target, reason, expression)."""
+        out = self.outcome
+        assert out is not None
+        if len(set(cands)) == 1:
+            return cands[0], "unambiguous", expr
+        strategy = self.strategy
+        if not ask and strategy in ("r", "r+q"):
+            target = self.rng.choice(cands)
+            return target, " (chosen at random)", expr
+        if not ask and strategy in ("up", "up+q"):
+            chosen, undecided = profile_choice(cands, self.voc, self.profile, confident_only=strategy == "up+q")
+            remaining = [c for c in cands if all(c.get(k) == v for k, v in chosen.items())]
+            if len(set(remaining)) == 1 or (strategy == "up" and remaining):
+                target = remaining[0] if len(set(remaining)) == 1 else self.rng.choice(remaining)
+                why = ", ".join(f"{v}" for v in chosen.values())
+                return target, f" (you usually choose {why})" if why else " (chosen at random)", expr
+            # not confident: ask about what the profile could not decide
+            expr = conjoin(expr, *[Token(self.voc.token_of(v)) for v in chosen.values()])
+            cands = remaining
+        return self._ask(expr, cands)
+
+    def _ask(self, expr: Expr, cands: list[ObjectDesc]) -> tuple[ObjectDesc | None, str, Expr]:
+        out = self.outcome
+        assert out is not None
+        while len(set(cands)) > 1:
+            cls = best_class(cands, self.voc, self.profile)
+            opts = options(cands, cls, self.voc)
+            question = Question(self.voc.attribute_class(cls).question(opts), "clarify", opts)
+            for attempt in range(MAX_ASKS):
+                out.questions.append(str(question))
+                self._emit("question", str(question))
+                try:
+                    reply = self.user.answer(question)
+                except NoAnswer as exc:
+                    out.status, out.message = "no-answer", str(exc)
+                    return None, "", expr
+                out.answers.append(reply)
+                tr = self.translate(reply)
+                if tr.ok and tr.no_preference:
+                    nearest = cands[0]  # candidates are ordered by value: the nearest first
+                    return nearest, "asked", conjoin(expr, *[Token(t) for t in self.voc.full_expression_tokens(nearest)])
+                if not tr.ok or tr.expression is None:
+                    out.translation_errors += 1
+                    question = Question(f"Sorry, {tr.error or 'I did not get that'}. " + self.voc.attribute_class(cls).question(opts), "clarify", opts)
+                    continue
+                narrowed = conjoin(expr, tr.expression)
+                left = [c for c in self.candidates(narrowed) if c in cands]
+                if left:
+                    expr, cands = narrowed, left
+                    break
+                question = Question(f"None of those is here. " + self.voc.attribute_class(cls).question(opts), "clarify", opts)
+            else:
+                out.status, out.message = "gave-up", f"I still don't know which one you mean after {MAX_ASKS} tries, so I stopped."
+                return None, "", expr
+        return cands[0], "asked", expr
+
+    def _act(self, target: ObjectDesc) -> ObjectDesc | None:
+        """Follow the learned policy for ``target`` until a pickup; returns what was picked up (None: out of steps)."""
+        out = self.outcome
+        assert out is not None
+        goal = self.voc.goal_index[target]
+        expr = conjoin(*[Token(t) for t in self.voc.full_expression_tokens(target)])
+        env = self.env
+        while out.steps < self.max_steps:
+            q = compose(expr, self._q(), self.voc)
+            only = torch.full_like(q, -torch.inf)
+            only[goal] = q[goal]
+            action = int(policy(only))
+            _, _, _, _, info = env.step(action)  # type: ignore[attr-defined]
+            out.steps += 1
+            self._emit("step", ("left", "right", "forward", "pickup")[action], action=action)
+            if action == PICKUP and "picked" in info:
+                self._emit("pickup", f"picked up the {info['picked'].words()}")
+                return info["picked"]
+        return None
+
+    def _drop(self) -> None:
+        out = self.outcome
+        assert out is not None
+        self.env.step(DROP)  # type: ignore[attr-defined]
+        out.steps += 1
+
+
+_REJECTIONS = ("no", "nope", "wrong", "not that", "not this", "n")
+
+
+def _is_rejection(reply: str) -> bool:
+    words = reply.strip().lower().replace(",", " ").split()
+    return bool(words) and (words[0] in _REJECTIONS or " ".join(words[:2]) in _REJECTIONS)
+
+
+def _correction_text(reply: str) -> str:
+    """The part of a rejection that says what was wanted ("no, the blue one" -> "the blue one")."""
+    words = reply.strip().replace(",", " ").split()
+    while words and words[0].lower() in ("no", "nope", "wrong", "not", "that", "this", "n", "i", "wanted", "want"):
+        words.pop(0)
+    return " ".join(words)
+
+
+def describe_expression(expr: Expr, voc: Vocabulary) -> str:
+    """Words for an expression: ``pickup_purple AND pickup_key`` -> "a purple key"."""
+    from robotask.core.expr import And, Not, Or
+
+    def words(e: Expr) -> str:
+        if isinstance(e, Token):
+            return voc.value_of(e.name)
+        if isinstance(e, Not):
+            return "non-" + words(e.operand)
+        if isinstance(e, Or):
+            return " or ".join(words(o) for o in e.operands)
+        parts = sorted(e.operands, key=lambda o: 1 if isinstance(o, Token) and voc.token_class.get(o.name) == "type" else 0)
+        return " ".join(words(o) for o in parts)
+
+    text = words(expr)
+    if not any(isinstance(t, Token) and voc.token_class.get(t.name) == "type" for t in ([expr] if isinstance(expr, Token) else getattr(expr, "operands", ()))):
+        text += " object"
+    return ("an " if text[0] in "aeiou" else "a ") + text

@@ -1,0 +1,99 @@
+"""Resolving ambiguity: which candidates the words fit, which attribute tells them apart, what to do about it.
+
+Everything here works on candidate descriptors taken from the learned values' satisfiable goals; nothing reads
+the environment's object list.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from functools import lru_cache
+
+from robotask.core.attributes import ObjectDesc, Vocabulary
+from robotask.profiles.model import Profile
+
+STRATEGIES = ("r", "r+q", "q", "up", "up+q")
+STRATEGY_HELP = {
+    "r": "pick a candidate at random; after a wrong pickup drop it and try another",
+    "r+q": "random first; after a wrong pickup drop it and ask",
+    "q": "ask upfront (clarifying questions)",
+    "up": "the user's profile only",
+    "up+q": "the profile when it is confident, else ask; after a wrong pickup drop it and ask",
+}
+
+
+def differing_classes(candidates: Sequence[ObjectDesc], voc: Vocabulary) -> list[str]:
+    """The attribute classes in which the candidates differ, in the world's class order."""
+    return [c for c in voc.class_names if len({d.get(c) for d in candidates}) > 1]
+
+
+def options(candidates: Sequence[ObjectDesc], cls: str, voc: Vocabulary) -> list[str]:
+    """The values of class ``cls`` among the candidates, in the vocabulary's order."""
+    present = {d.get(cls) for d in candidates}
+    return [v for v in voc.attribute_class(cls).values if v in present]
+
+
+def expected_questions(candidates: Sequence[ObjectDesc], voc: Vocabulary, profile: Profile) -> float:
+    """The expected number of questions to single out one candidate when each question is about the best class,
+    the answers following the profile's probabilities."""
+    return _expected(tuple(sorted(set(candidates))), voc, _probs_key(profile))[0]
+
+
+def best_class(candidates: Sequence[ObjectDesc], voc: Vocabulary, profile: Profile) -> str:
+    """The class to ask about first: the one with the fewest expected follow-up questions (ties: class order)."""
+    return _expected(tuple(sorted(set(candidates))), voc, _probs_key(profile))[1]
+
+
+def _probs_key(profile: Profile) -> tuple:
+    return tuple((c, tuple(sorted(profile.probabilities(c).items()))) for c in profile.voc.class_names)
+
+
+@lru_cache(maxsize=4096)
+def _expected(cands: tuple[ObjectDesc, ...], voc: Vocabulary, probs_key: tuple) -> tuple[float, str]:
+    if len(cands) <= 1:
+        return 0.0, ""
+    probs = {c: dict(p) for c, p in probs_key}
+    best: tuple[float, str] | None = None
+    for cls in differing_classes(cands, voc):
+        values = options(cands, cls, voc)
+        weights = [probs[cls][v] for v in values]
+        total = sum(weights)
+        weights = [w / total for w in weights] if total > 0 else [1 / len(values)] * len(values)
+        cost = 1.0 + sum(
+            w * _expected(tuple(d for d in cands if d.get(cls) == v), voc, probs_key)[0] for v, w in zip(values, weights)
+        )
+        if best is None or cost < best[0] - 1e-12:
+            best = (cost, cls)
+    assert best is not None
+    return best
+
+
+def profile_choice(candidates: Sequence[ObjectDesc], voc: Vocabulary, profile: Profile, confident_only: bool) -> tuple[dict[str, str], list[str]]:
+    """Narrow the candidates with the profile, class by class (best class first).
+
+    Returns (chosen value per class, classes the profile could not decide). With ``confident_only`` the threshold
+    rule decides; otherwise the most probable candidate value is taken whenever it is strictly ahead (ties stay
+    undecided)."""
+    chosen: dict[str, str] = {}
+    undecided: list[str] = []
+    remaining = list(candidates)
+    while len({*remaining}) > 1:
+        classes = [c for c in differing_classes(remaining, voc) if c not in undecided]
+        if not classes:
+            break
+        cls = best_class(remaining, voc, profile) if set(classes) == set(differing_classes(remaining, voc)) else classes[0]
+        if cls in undecided:
+            cls = classes[0]
+        values = options(remaining, cls, voc)
+        if confident_only:
+            value = profile.choose(cls, values)
+        else:
+            probs = profile.probabilities(cls)
+            ranked = sorted(values, key=lambda v: -probs[v])
+            value = ranked[0] if probs[ranked[0]] > probs[ranked[1]] else None
+        if value is None:
+            undecided.append(cls)
+            continue
+        chosen[cls] = value
+        remaining = [d for d in remaining if d.get(cls) == value]
+    return chosen, undecided
