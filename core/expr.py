@@ -156,7 +156,7 @@ def canonical(expr: Expr, voc: Vocabulary) -> Expr:
             return (0, rank, order, e.name)
         if isinstance(e, Not):
             return (1, *key(e.operand)[1:])
-        return (2, str(e))
+        return (2, 9, 0, str(e))
 
     def norm(e: Expr) -> Expr:
         if isinstance(e, Token):

@@ -187,7 +187,8 @@ class Interaction:
             if target is None:
                 break  # no answer / gave up, status already set
             expr = expr_after
-            out.expression = str(canonical(conjoin(expr, *[Token(t) for t in self.voc.full_expression_tokens(target)]), self.voc)) if reason != "asked" else str(expr)
+            acted = expr if reason in ("asked", "unambiguous") else conjoin(expr, *[Token(t) for t in self.voc.full_expression_tokens(target)])
+            out.expression = str(canonical(acted, self.voc))
             picked = self._act(target)
             if picked is None:
                 out.status, out.message = "out-of-steps", f"I ran out of steps before reaching the {target.words()}."

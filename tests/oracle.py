@@ -1,0 +1,43 @@
+"""Test doubles built on ground truth: exact values from the environment and a keyword translator."""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from robotask.core.attributes import vocabulary
+from robotask.core.expr import And, Token, canonical
+from robotask.core.language.model import Translation
+from robotask.core.planner import extended_values
+from robotask.core.training import RewardConfig
+
+
+class OracleValues:
+    """Exact extended values of the environment's current layout (value iteration), shaped like the network's."""
+
+    def __init__(self, env) -> None:
+        self.env, self.voc, self.tile_size = env, env.voc, 4
+        self.rewards = RewardConfig()
+
+    def evaluate(self, frame, pose) -> torch.Tensor:
+        r = self.rewards
+        q = extended_values(self.env.codes(), len(self.voc.goals), self.voc.membership(), r.r_max, r.r_min, r.r_min_bar, r.step, r.gamma)
+        x, y, d = (int(v) for v in pose[0])
+        return torch.as_tensor(q[x, y, d], dtype=torch.float32)[None]
+
+
+def keyword_translate(world: str):
+    voc = vocabulary(world)
+    values = {v: voc.token_of(v) for c in voc.classes for v in c.values}
+
+    def translate(text: str) -> Translation:
+        words = text.lower().replace(",", " ").split()
+        if any(w in ("either", "any") for w in words):
+            return Translation(text, None, ["ANY"], 1.0, no_preference=True)
+        tokens = [Token(values[w]) for w in words if w in values]
+        if not tokens:
+            return Translation(text, None, [], 0.0, error=f"I did not understand {text!r}")
+        expr = canonical(tokens[0] if len(tokens) == 1 else And(tuple(tokens)), voc)
+        return Translation(text, expr, [t.name for t in tokens], 1.0)
+
+    return translate

@@ -1,0 +1,112 @@
+import random
+
+import pytest
+
+from oracle import OracleValues, keyword_translate
+from robotask.core.attributes import THREE, TWO, ObjectDesc as O
+from robotask.core.interaction import Interaction, NoAnswer, ScriptedUser, SimulatedUser, describe_expression
+from robotask.core.expr import parse
+from robotask.core.world import PickupEnv, PlacedObject, Scene
+from robotask.profiles.model import Profile
+
+
+def make(world, objects, agent=(3, 3), direction=3, strategy="q", answers=(), profile=None, user=None):
+    env = PickupEnv(world)
+    scene = Scene(world, tuple(PlacedObject(d, p) for d, p in objects), agent, direction)
+    env.reset(options={"scene": scene})
+    voc = env.voc
+    loop = Interaction(
+        env, OracleValues(env), keyword_translate(world), user or ScriptedUser(list(answers)),
+        profile or Profile(voc), strategy, random.Random(0),
+    )
+    return env, loop
+
+
+BALLS = [(O("ball", "red"), (1, 1)), (O("ball", "blue"), (5, 5)), (O("key", "green"), (5, 1))]
+
+
+def test_unambiguous_instruction_acts_without_questions():
+    _, loop = make("two", BALLS)
+    out = loop.run("pick up the green key")
+    assert out.status == "done" and out.picked == O("key", "green")
+    assert out.questions == [] and out.wrong_pickups == 0 and 0 < out.steps <= 20
+
+
+def test_identical_objects_are_not_ambiguous():
+    _, loop = make("two", [(O("ball", "red"), (1, 1)), (O("ball", "red"), (5, 5))])
+    out = loop.run("the ball")
+    assert out.status == "done" and out.questions == []
+
+
+def test_question_names_the_present_options():
+    _, loop = make("two", BALLS, answers=["the blue one"])
+    out = loop.run("pick up the ball")
+    assert out.questions == ["Which colour would you like: red or blue?"]
+    assert out.picked == O("ball", "blue") and out.expression == "pickup_blue AND pickup_ball"
+
+
+def test_nothing_matches():
+    _, loop = make("two", BALLS)
+    out = loop.run("the purple key")
+    assert out.status == "nothing-matches" and out.message == "I can't see a purple key here." and out.steps == 0
+
+
+def test_answer_naming_no_candidate_is_asked_again_then_gives_up():
+    _, loop = make("two", BALLS, answers=["yellow", "grey", "purple"])
+    out = loop.run("the ball")
+    assert out.status == "gave-up" and len(out.questions) == 3 and out.steps == 0
+    _, loop = make("two", BALLS, answers=["yellow", "red"])
+    assert loop.run("the ball").picked == O("ball", "red")
+
+
+def test_no_answer_available():
+    _, loop = make("two", BALLS)
+    out = loop.run("the ball")
+    assert out.status == "no-answer" and out.picked is None
+
+
+def test_either_takes_the_nearest():
+    _, loop = make("two", [(O("ball", "red"), (3, 2)), (O("ball", "blue"), (5, 5))], answers=["either"])
+    assert loop.run("the ball").picked == O("ball", "red")
+
+
+def test_confident_profile_picks_and_says_why():
+    profile = Profile(TWO)
+    profile.counts["colour"].update(blue=8, red=2)
+    _, loop = make("two", BALLS, strategy="up+q", profile=profile)
+    asked = []
+    loop.user = type("U", (), {"answer": lambda self, q: asked.append(str(q)) or ""})()
+    out = loop.run("the ball")
+    assert out.picked == O("ball", "blue") and out.questions == []
+    assert "you usually choose blue" in asked[0]
+
+
+def test_rejection_drops_and_corrects():
+    profile = Profile(TWO)
+    profile.counts["colour"].update(blue=8, red=2)
+    env, loop = make("two", BALLS, strategy="up+q", profile=profile, answers=["no, the red one"])
+    out = loop.run("the ball")
+    assert out.wrong_pickups == 1 and out.picked == O("ball", "red")
+    assert any(o.desc == O("ball", "blue") for o in env.objects())  # the wrong one stayed in the world
+
+
+def test_simulated_user_with_random_strategy():
+    wanted = O("ball", "blue")
+    voc = TWO
+    for seed in range(4):
+        env, loop = make("two", BALLS, strategy="r", user=SimulatedUser(wanted, voc))
+        loop.rng = random.Random(seed)
+        out = loop.run("the ball")
+        assert out.picked == wanted and out.wrong_pickups in (0, 1)
+
+
+def test_three_attribute_world_asks_until_one_is_left():
+    objects = [(O("ball", "red", "metal"), (1, 1)), (O("ball", "red", "plastic"), (5, 5)), (O("ball", "blue", "metal"), (1, 5))]
+    _, loop = make("three", objects, answers=["red", "plastic"])
+    out = loop.run("the ball")
+    assert len(out.questions) == 2 and out.picked == O("ball", "red", "plastic")
+
+
+def test_describe_expression():
+    assert describe_expression(parse("pickup_purple AND pickup_key"), TWO) == "a purple key"
+    assert describe_expression(parse("pickup_metal"), THREE) == "a metal object"

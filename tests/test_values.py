@@ -1,0 +1,105 @@
+import json
+
+import numpy as np
+import pytest
+import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from robotask.core.attributes import TWO, vocabulary
+from robotask.core.expr import parse
+from robotask.core.values import (
+    ArtifactError, NetworkConfig, ValueFunctions, bounds, build_network, compose, default_tiles, policy,
+    q_and, q_not, q_or, satisfiable, save_artifact,
+)
+
+floats = st.floats(-3, 3, allow_nan=False, width=32)
+tensors = arrays(np.float32, (4, 5), elements=floats).map(torch.from_numpy)
+
+
+@settings(max_examples=100, deadline=None)
+@given(tensors, tensors, tensors)
+def test_boolean_laws(a, b, c):
+    assert torch.equal(q_and(a, a), a) and torch.equal(q_or(a, a), a)
+    assert torch.equal(q_and(a, b), q_and(b, a)) and torch.equal(q_or(a, b), q_or(b, a))
+    assert torch.equal(q_and(a, q_or(a, b)), a) and torch.equal(q_or(a, q_and(a, b)), a)
+    assert torch.equal(q_and(a, q_and(b, c)), q_and(q_and(a, b), c))
+
+
+@settings(max_examples=100, deadline=None)
+@given(tensors, tensors, tensors, tensors)
+def test_not_and_de_morgan_within_bounds(a, b, x, y):
+    upper, lower = torch.maximum(x, y) + 0.5, torch.minimum(x, y) - 0.5
+    a, b = a.clamp(lower, upper), b.clamp(lower, upper)
+    assert torch.allclose(q_not(q_not(a, upper, lower), upper, lower), a, atol=1e-5)
+    assert torch.allclose(q_not(q_and(a, b), upper, lower), q_or(q_not(a, upper, lower), q_not(b, upper, lower)), atol=1e-5)
+    assert torch.allclose(q_not(q_or(a, b), upper, lower), q_and(q_not(a, upper, lower), q_not(b, upper, lower)), atol=1e-5)
+
+
+def _exact_like(voc):
+    """Base values shaped like optimal extended values: +1 for goals in the task, -0.5 otherwise."""
+    member = torch.tensor(voc.membership(), dtype=torch.float32)  # (T, G)
+    return (member * 1.5 - 0.5)[:, :, None].expand(-1, -1, 4).clone()
+
+
+def test_compose_selects_matching_goals():
+    voc = TWO
+    q = _exact_like(voc)
+    sat = satisfiable(compose(parse("pickup_red AND pickup_ball"), q, voc))
+    assert [voc.goals[i].words() for i in torch.nonzero(sat).flatten()] == ["red ball"]
+    sat = satisfiable(compose(parse("pickup_ball AND NOT pickup_red"), q, voc))
+    assert {voc.goals[i].words() for i in torch.nonzero(sat).flatten()} == {f"{c} ball" for c in voc.classes[1].values if c != "red"}
+    upper, lower = bounds(q, voc)
+    assert bool((satisfiable(upper)).all()) and not bool(satisfiable(lower).any())
+
+
+def test_policy_is_argmax_of_max_over_goals():
+    q = torch.zeros(3, 4)
+    q[1, 2] = 1.0
+    q[2, 0] = 0.5
+    assert int(policy(q)) == 2
+
+
+def test_frame_and_tile_paths_agree():
+    voc = TWO
+    net = build_network(NetworkConfig(), voc)
+    from robotask.core.training import agent_codes
+    from robotask.core.world import render_frames, sample_scene
+
+    rng = np.random.default_rng(0)
+    scenes = [sample_scene("two", rng) for _ in range(3)]
+    codes = np.stack([s.codes() for s in scenes])
+    pos = np.array([s.agent_pos for s in scenes])
+    d = np.array([s.agent_dir for s in scenes])
+    pose = torch.as_tensor(np.c_[pos, d])
+    frames = torch.as_tensor(render_frames("two", codes, pos, d, 8))
+    via_tiles = net.forward_cells(net.cell_features_of_tiles(default_tiles("two", 8))[torch.as_tensor(agent_codes("two", codes, pose.numpy()))], pose)
+    assert torch.allclose(net(frames, pose), via_tiles, atol=1e-5)
+
+
+def test_artifact_errors(tmp_path):
+    with pytest.raises(ArtifactError, match="no value-function artifact"):
+        ValueFunctions.load(tmp_path / "missing")
+    net = build_network(NetworkConfig(), TWO)
+    manifest = {"kind": "values", "schema_version": 1, "world": "two", "network": NetworkConfig().__dict__}
+    save_artifact(net, manifest, tmp_path / "a")
+    assert ValueFunctions.load(tmp_path / "a").voc.world == "two"
+    with pytest.raises(ArtifactError, match="two-attribute world, not three"):
+        ValueFunctions.load(tmp_path / "a", "three")
+    (tmp_path / "a" / "values.safetensors").write_bytes(b"garbage")
+    with pytest.raises(ArtifactError, match="corrupt weights"):
+        ValueFunctions.load(tmp_path / "a")
+    (tmp_path / "a" / "manifest.json").write_text("{nope")
+    with pytest.raises(ArtifactError, match="corrupt manifest"):
+        ValueFunctions.load(tmp_path / "a")
+    (tmp_path / "a" / "manifest.json").write_text(json.dumps({**manifest, "schema_version": 99}))
+    with pytest.raises(ArtifactError, match="schema"):
+        ValueFunctions.load(tmp_path / "a")
+
+
+def test_appendix_a_network_shape():
+    voc = vocabulary("three")
+    net = build_network(NetworkConfig(arch="appendix-a", tile_size=12), voc)
+    q = net(torch.zeros(2, 84, 84, 3, dtype=torch.uint8), torch.zeros(2, 3, dtype=torch.long))
+    assert q.shape == (2, 8, 18, 4)
