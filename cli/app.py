@@ -10,6 +10,7 @@ from robotask.cli.train import train_app
 from robotask.cli.translate import translate
 from robotask.cli.say import chat, say
 from robotask.cli.profile import profile_app
+from robotask.cli.eval import eval_
 
 app = typer.Typer(
     name="robotask",
@@ -38,6 +39,7 @@ app.command()(scene)
 app.command()(translate)
 app.command()(say)
 app.command()(chat)
+app.command("eval")(eval_)
 app.add_typer(train_app, name="train")
 app.add_typer(profile_app, name="profile")
 

@@ -133,14 +133,20 @@ class Interaction:
     def __post_init__(self) -> None:
         self.voc: Vocabulary = self.values.voc
         self.outcome: Outcome | None = None
+        self._cache: dict = {}
 
     # --- values from the current observation -------------------------------------------------------------
 
     def _q(self) -> torch.Tensor:
+        """The base-task values of the current observation (one forward pass per distinct state)."""
         env = self.env
         frame = env.frame(self.values.tile_size)[None]  # type: ignore[attr-defined]
         pose = np.array([[*env.agent_pos, env.agent_dir]])  # type: ignore[attr-defined]
-        return self.values.evaluate(frame, pose)[0]
+        key = (frame.tobytes(), pose.tobytes())
+        if key not in self._cache:
+            self._cache.clear()
+            self._cache[key] = self.values.evaluate(frame, pose)[0]
+        return self._cache[key]
 
     def candidates(self, expr: Expr) -> list[ObjectDesc]:
         """The goals the learned values say ``expr`` can reach in the current scene, best value first."""

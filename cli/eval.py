@@ -1,0 +1,183 @@
+"""`robotask eval`: the thesis' experiments with a simulated user, as tables, JSON, plots and a report."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+from rich.table import Table
+
+from robotask.cli.errors import UsageError, guarded
+from robotask.cli.options import World, check_world
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    with os.fdopen(fd, "w") as f:
+        f.write(text)
+    os.replace(tmp, path)
+
+
+def suite_configs(episodes: int, runs: int, init: int, seed: int):
+    """Every experiment of the thesis' Tables 4.1, 4.2, 4.3, 4.5, 4.6 and 4.7."""
+    from robotask.core.evaluation import EvalConfig
+
+    out = []
+    base = dict(episodes=episodes, runs=runs, init_episodes=init, seed=seed, ambiguity="all")
+    for world in ("two", "three"):
+        for setting in ("random", "1", "2", "3", "4"):
+            out.append(("4.1", EvalConfig(world=world, strategy="baseline", setting=setting, **base)))
+    for strategy in ("r", "r+q", "q"):
+        for setting in ("random", "1", "2", "3", "4"):
+            out.append(("4.2", EvalConfig(world="two", strategy=strategy, setting=setting, **base)))
+    out.append(("4.3", EvalConfig(world="three", strategy="q", setting="2", **base)))
+    for colour in ("flat", "skewed"):
+        for typ in ("flat", "skewed"):
+            for strategy in ("up", "up+q"):
+                out.append(("4.5", EvalConfig(world="two", strategy=strategy, setting="2", dists={"colour": colour, "type": typ}, **base)))
+    out.append(("4.6", EvalConfig(world="three", strategy="up+q", setting="2", dists={"colour": "skewed", "type": "skewed", "material": "skewed"}, **base)))
+    out.append(("4.7", EvalConfig(world="two", strategy="up+q", setting="2", translator=True, dists={"colour": "skewed", "type": "skewed"}, **base)))
+    return out
+
+
+def _table(title: str, rows: list[tuple[object, dict]]) -> Table:
+    from robotask.core.thesis import thesis_accuracy
+
+    table = Table(title=title, title_justify="left")
+    for col in ("world", "strategy", "setting", "ambiguity", "dists", "accuracy", "thesis", "Δ", "steps", "optimal", "questions", "wrong", "transl. err"):
+        table.add_column(col, justify="right" if col not in ("world", "strategy", "ambiguity", "dists") else "left")
+    for row, dists in rows:
+        ref = thesis_accuracy(row.world, row.strategy, row.setting, row.translator, dists)
+        table.add_row(
+            row.world, row.strategy + (" +T5" if row.translator else ""), row.setting, row.ambiguity,
+            ",".join(f"{k[0]}:{v}" for k, v in dists.items()) or "-",
+            f"{row.accuracy:.2%} ± {row.accuracy_std:.1%}", f"{ref[0]:.2%}" if ref else "-",
+            f"{row.accuracy - ref[0]:+.2%}" if ref else "-", f"{row.env_steps:.2f}", f"{row.optimal_steps:.2f}",
+            f"{row.questions:.2f}", f"{row.wrong_pickups:.2f}", f"{row.translation_errors:.2f}",
+        )
+    return table
+
+
+@guarded
+def eval_(
+    world: str = World,
+    strategy: list[str] = typer.Option(["q"], "--strategy", help="baseline, r, r+q, q, up, up+q (repeat for several)."),
+    setting: list[str] = typer.Option(["2"], "--setting", help="random, 1, 2, 3, 4 (repeat for several)."),
+    ambiguity: str = typer.Option("all", "--ambiguity", help="type, colour, material, or all (each class, combined)."),
+    colour_dist: str = typer.Option(None, "--colour-dist", help="Simulated user's colour preferences: flat or skewed."),
+    type_dist: str = typer.Option(None, "--type-dist", help="Simulated user's type preferences: flat or skewed."),
+    material_dist: str = typer.Option(None, "--material-dist", help="Simulated user's material preferences: flat or skewed."),
+    preferences: Path = typer.Option(None, "--preferences", help="TOML file with one table of probabilities per class."),
+    episodes: int = typer.Option(100, "--episodes", help="Counted episodes per run."),
+    runs: int = typer.Option(10, "--runs", help="Runs (mean and standard deviation over runs)."),
+    init_episodes: int = typer.Option(60, "--init-episodes", help="Uncounted profile-learning episodes before each up/up+q run."),
+    seed: int = typer.Option(0, "--seed", help="Seed (the same seed gives the same JSON, byte for byte)."),
+    translator: bool = typer.Option(False, "--translator", help="Natural-language instructions and answers through the shipped T5."),
+    json_file: Path = typer.Option(None, "--json", help="Write the rows as a JSON list to this file."),
+    plots: Path = typer.Option(None, "--plots", help="Write PNG figures into this folder (needs the 'plots' extra)."),
+    suite: str = typer.Option(None, "--suite", help="'thesis': every table of the thesis, with a markdown report (into --out)."),
+    out: Path = typer.Option(Path("eval-report"), "--out", help="Folder of the --suite report."),
+    models: Path = typer.Option(None, "--models", help="Folder with values-<world> and translator-<world>."),
+) -> None:
+    """Run the thesis' experiments through the same interaction loop people use, with a simulated user who knows
+    the wanted object and answers truthfully."""
+    from robotask.core.evaluation import EVAL_STRATEGIES, EvalConfig, run_experiment
+    from robotask.core.world import SETTINGS
+
+    check_world(world)
+    for s in strategy:
+        if s not in EVAL_STRATEGIES:
+            raise UsageError(f"unknown strategy {s!r}: choose from {', '.join(EVAL_STRATEGIES)}")
+    for s in setting:
+        if s not in SETTINGS:
+            raise UsageError(f"unknown setting {s!r}: choose from {', '.join(SETTINGS)}")
+    if episodes <= 0 or runs <= 0 or init_episodes < 0:
+        raise UsageError("--episodes and --runs must be positive and --init-episodes not negative")
+    if suite not in (None, "thesis"):
+        raise UsageError(f"unknown suite {suite!r}: the only suite is 'thesis'")
+    dists = {k: v for k, v in (("colour", colour_dist), ("type", type_dist), ("material", material_dist)) if v}
+    for k, v in dists.items():
+        if v not in ("flat", "skewed"):
+            raise UsageError(f"--{k}-dist must be 'flat' or 'skewed', not {v!r}")
+    if "material" in dists and world == "two" and not suite:
+        raise UsageError("the two-attribute world has no material")
+    from robotask.core.evaluation import preferences as load_preferences
+
+    if preferences is not None:
+        try:
+            load_preferences(world, dists, preferences)
+        except ValueError as exc:
+            raise UsageError(str(exc)) from None
+    voc_classes = {"two": ("type", "colour"), "three": ("type", "colour", "material")}
+    if ambiguity != "all" and ambiguity not in voc_classes[world]:
+        raise UsageError(f"the {world}-attribute world has no attribute class {ambiguity!r}")
+    if plots is not None or suite:
+        try:
+            import matplotlib  # noqa: F401
+        except ImportError:
+            raise UsageError("plots need matplotlib: pip install 'robotask[plots]'") from None
+
+    if suite:
+        experiments = suite_configs(episodes, runs, init_episodes, seed)
+    else:
+        experiments = [
+            ("", EvalConfig(world=world, strategy=s, setting=x, ambiguity=ambiguity, episodes=episodes, runs=runs,
+                            init_episodes=init_episodes, seed=seed, translator=translator, dists=dict(dists)))
+            for s in strategy for x in setting
+        ]
+    from robotask.cli.models import load_translator, load_values
+
+    console = Console(stderr=True)
+    loaded: dict = {}
+
+    def values_for(world_name):
+        if ("v", world_name) not in loaded:
+            loaded[("v", world_name)] = load_values(world_name, models)
+        return loaded[("v", world_name)]
+
+    def translator_for(world_name):
+        if ("t", world_name) not in loaded:
+            loaded[("t", world_name)] = load_translator(world_name, models)
+        return loaded[("t", world_name)]
+
+    def n_episodes(cfg) -> int:
+        classes = len(voc_classes[cfg.world]) if cfg.ambiguity == "all" else 1
+        warm = cfg.init_episodes if cfg.strategy in ("up", "up+q") else 0
+        return classes * cfg.runs * (cfg.episodes + warm)
+
+    results = []
+    with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                  TimeRemainingColumn(), console=console) as bar:
+        task = bar.add_task("episodes", total=sum(n_episodes(c) for _, c in experiments))
+        for table, cfg in experiments:
+            vf = values_for(cfg.world)
+            tr = translator_for(cfg.world) if cfg.translator else None
+            row = run_experiment(cfg, lambda env, vf=vf: vf, tr, preferences, lambda: bar.advance(task))
+            results.append((table, row, cfg.dists))
+    by_table: dict[str, list] = {}
+    for table, row, d in results:
+        by_table.setdefault(table, []).append((row, d))
+    screen = Console()
+    for table, rows in by_table.items():
+        screen.print(_table(f"Table {table}" if table else "robotask eval", rows))
+    payload = json.dumps([{**r.as_json(), "dists": d, **({"table": t} if t else {})} for t, r, d in results], indent=2, sort_keys=True) + "\n"
+    if json_file is not None:
+        _write_atomic(json_file, payload)
+        screen.print(f"wrote {json_file}")
+    if suite:
+        from robotask.cli.report import write_report
+
+        _write_atomic(out / "results.json", payload)
+        write_report(out, results)
+        screen.print(f"wrote the report to {out / 'report.md'}")
+    if plots is not None:
+        from robotask.cli.report import write_plots
+
+        for name in write_plots(plots, results, {w: values_for(w) for w in {r.world for _, r, _ in results}}):
+            screen.print(f"wrote {name}")

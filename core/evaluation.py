@@ -1,0 +1,238 @@
+"""The thesis' experiments (§4.1.2-§4.3) run through the same interaction loop people use, with a simulated user."""
+
+from __future__ import annotations
+
+import random
+import tomllib
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from robotask.core.attributes import ObjectDesc, Vocabulary, vocabulary
+from robotask.core.expr import And, Token, canonical
+from robotask.core.interaction import Interaction, SimulatedUser
+from robotask.core.language.model import Translation
+from robotask.core.planner import optimal_steps
+from robotask.core.world import PickupEnv, sample_scene
+from robotask.profiles.model import Profile
+
+EVAL_STRATEGIES = ("baseline", "r", "r+q", "q", "up", "up+q")
+
+# Thesis Table 4.4 (two-attribute world). The three-attribute world's colours are those values renormalised over
+# red, green and blue; its material distributions are ours (the thesis gives none).
+_TYPE = {"flat": {"box": 0.37, "key": 0.33, "ball": 0.30}, "skewed": {"box": 0.04, "key": 0.05, "ball": 0.91}}
+_COLOUR = {
+    "flat": {"red": 0.19, "green": 0.15, "blue": 0.16, "yellow": 0.18, "grey": 0.16, "purple": 0.16},
+    "skewed": {"red": 0.03, "green": 0.02, "blue": 0.84, "yellow": 0.01, "grey": 0.06, "purple": 0.04},
+}
+_MATERIAL = {"flat": {"metal": 0.52, "plastic": 0.48}, "skewed": {"metal": 0.9, "plastic": 0.1}}
+
+
+def distribution(world: str, cls: str, kind: str) -> dict[str, float]:
+    """The simulated user's distribution of class ``cls``: 'flat' or 'skewed' (thesis Table 4.4)."""
+    if kind not in ("flat", "skewed"):
+        raise ValueError(f"unknown distribution {kind!r}: choose 'flat' or 'skewed'")
+    voc = vocabulary(world)
+    table = {"type": _TYPE, "colour": _COLOUR, "material": _MATERIAL}[cls][kind]
+    values = voc.attribute_class(cls).values
+    total = sum(table[v] for v in values)
+    return {v: table[v] / total for v in values}
+
+
+def preferences(world: str, dists: dict[str, str], file: Path | None = None) -> dict[str, dict[str, float]]:
+    """The simulated user's distribution per class: 'flat' or 'skewed' per class (uniform where not given), or a
+    TOML file with one table per class."""
+    voc = vocabulary(world)
+    out = {}
+    for c in voc.class_names:
+        values = voc.attribute_class(c).values
+        out[c] = distribution(world, c, dists[c]) if c in dists else {v: 1 / len(values) for v in values}
+    if file is not None:
+        try:
+            data = tomllib.loads(Path(file).read_text())
+        except (OSError, tomllib.TOMLDecodeError) as exc:
+            raise ValueError(f"cannot read the preferences file {file}: {exc}") from None
+        for cls, table in data.items():
+            if cls not in voc.class_names:
+                raise ValueError(f"{file}: the {world}-attribute world has no attribute class {cls!r}")
+            values = voc.attribute_class(cls).values
+            unknown = [v for v in table if v not in values]
+            if unknown or any(not isinstance(p, (int, float)) or p < 0 for p in table.values()):
+                raise ValueError(f"{file}: bad [{cls}] table (values must be among {', '.join(values)}, probabilities >= 0)")
+            total = float(sum(table.values()))
+            if total <= 0:
+                raise ValueError(f"{file}: the [{cls}] probabilities sum to zero")
+            out[cls] = {v: float(table.get(v, 0.0)) / total for v in values}
+    return out
+
+
+@dataclass
+class EvalConfig:
+    """One experiment row."""
+
+    world: str = "two"
+    """'two' or 'three'."""
+    strategy: str = "q"
+    """baseline (full instruction), r, r+q, q, up, up+q."""
+    setting: str = "random"
+    """Distractor setting: random, 1, 2, 3, 4."""
+    ambiguity: str = "colour"
+    """The ambiguity class: distractors share the goal's value of it; the instruction names only that value."""
+    episodes: int = 100
+    """Counted episodes per run."""
+    runs: int = 10
+    """Runs (mean and standard deviation over runs)."""
+    init_episodes: int = 60
+    """Uncounted episodes before each run of up / up+q, in which the profile learns."""
+    seed: int = 0
+    """Seed of scenes, wanted objects and random choices."""
+    translator: bool = False
+    """Phrase instructions and answers in natural language and translate them with the shipped translator."""
+    dists: dict[str, str] = field(default_factory=dict)
+    """'flat' or 'skewed' per class."""
+
+
+@dataclass
+class Row:
+    world: str
+    strategy: str
+    setting: str
+    ambiguity: str
+    translator: bool
+    episodes: int
+    runs: int
+    accuracy: float
+    accuracy_std: float
+    env_steps: float
+    optimal_steps: float
+    questions: float
+    wrong_pickups: float
+    translation_errors: float
+    preference_error: list[float] = field(default_factory=list)
+    attempts: list[float] = field(default_factory=list)
+    run_accuracies: list[float] = field(default_factory=list)
+
+    def as_json(self) -> dict:
+        return {k: (round(v, 6) if isinstance(v, float) else v) for k, v in asdict(self).items()}
+
+
+INSTRUCTION_PHRASES = [
+    "pick up the {np}", "could you get me the {np}", "i'd like the {np} please", "please fetch the {np}",
+    "bring me the {np}", "grab the {np}", "can i have the {np}", "hand me the {np} please",
+]
+ANSWER_PHRASES = ["{v}", "the {v} one", "{v} please", "i want the {v} one", "{v}, thanks"]
+
+
+def _np(voc: Vocabulary, desc: ObjectDesc, classes: list[str]) -> str:
+    words = [desc.colour if "colour" in classes else None, desc.material if "material" in classes else None]
+    words = [w for w in words if w]
+    noun = desc.type if "type" in classes else "one"
+    return " ".join(words + [noun])
+
+
+def run_row(
+    config: EvalConfig,
+    values_for: Callable[[PickupEnv], object],
+    translator=None,
+    pref_file: Path | None = None,
+    on_episode: Callable[[], None] | None = None,
+) -> Row:
+    """Run one experiment row; ``values_for(env)`` gives the value functions to act with."""
+    voc = vocabulary(config.world)
+    dist = preferences(config.world, config.dists, pref_file)
+    accs, steps, optimal, questions, wrong, terrors = [], [], [], [], [], []
+    pref_err = np.zeros(config.episodes + (config.init_episodes if config.strategy in ("up", "up+q") else 0))
+    attempts = np.zeros_like(pref_err)
+    rng_master = np.random.default_rng(config.seed)
+    env = PickupEnv(config.world)
+    plain = _plain_translator(voc)
+    translate = translator.translate if (config.translator and translator is not None) else plain
+    for run in range(config.runs):
+        rng = np.random.default_rng(rng_master.integers(2**63))
+        prng = random.Random(int(rng.integers(2**63)))
+        profile = Profile(voc)
+        warm = config.init_episodes if config.strategy in ("up", "up+q") else 0
+        hits = []
+        for ep in range(warm + config.episodes):
+            wanted = ObjectDesc(*[_draw(dist[c], rng) for c in voc.class_names])
+            scene = sample_scene(config.world, rng, config.setting, config.ambiguity, goal=wanted)
+            env.reset(options={"scene": scene})
+            named = voc.class_names if config.strategy == "baseline" else [config.ambiguity]
+            phrase = (lambda v: prng.choice(ANSWER_PHRASES).format(v=v)) if config.translator else None
+            user = SimulatedUser(wanted, voc, phrase)
+            strategy = "q" if config.strategy == "baseline" else config.strategy
+            loop = Interaction(env, values_for(env), translate, user, profile, strategy, prng)
+            if config.translator:
+                text = prng.choice(INSTRUCTION_PHRASES).format(np=_np(voc, wanted, list(named)))
+                outcome = loop.run(text)
+            else:
+                tokens = [Token(voc.token_of(wanted.get(c))) for c in named]
+                outcome = loop.run(" ".join(t.name for t in tokens), canonical(tokens[0] if len(tokens) == 1 else And(tuple(tokens)), voc))
+            success = outcome.picked == wanted
+            if outcome.picked is not None:
+                profile.record(outcome.picked)
+            pref_err[ep] += profile.error(dist) / config.runs
+            attempts[ep] += (1 + outcome.wrong_pickups) / config.runs
+            if on_episode:
+                on_episode()
+            if ep < warm:
+                continue
+            hits.append(success)
+            steps.append(outcome.steps)
+            questions.append(len(outcome.questions))
+            wrong.append(outcome.wrong_pickups)
+            terrors.append(outcome.translation_errors)
+            opt = optimal_steps((*scene.agent_pos, scene.agent_dir), {o.pos for o in scene.objects}, [scene.goal_object.pos])
+            optimal.append(opt)
+        accs.append(float(np.mean(hits)))
+    return Row(
+        config.world, config.strategy, config.setting, config.ambiguity, config.translator, config.episodes,
+        config.runs, float(np.mean(accs)), float(np.std(accs)), float(np.mean(steps)), float(np.mean(optimal)),
+        float(np.mean(questions)), float(np.mean(wrong)), float(np.mean(terrors)),
+        [round(float(x), 5) for x in pref_err], [round(float(x), 4) for x in attempts], accs,
+    )
+
+
+def run_experiment(config: EvalConfig, values_for, translator=None, pref_file: Path | None = None, on_episode=None) -> Row:
+    """A row; ambiguity 'all' runs each class of the world separately and combines them (equal weight)."""
+    voc = vocabulary(config.world)
+    if config.ambiguity != "all":
+        return run_row(config, values_for, translator, pref_file, on_episode)
+    rows = [
+        run_row(replace(config, ambiguity=c, seed=config.seed + 7919 * i), values_for, translator, pref_file, on_episode)
+        for i, c in enumerate(voc.class_names)
+    ]
+    per_run = np.mean([r.run_accuracies for r in rows], axis=0)
+
+    def mean(name: str) -> float:
+        return float(np.mean([getattr(r, name) for r in rows]))
+
+    return Row(
+        config.world, config.strategy, config.setting, "all", config.translator, config.episodes * len(rows),
+        config.runs, float(np.mean(per_run)), float(np.std(per_run)), mean("env_steps"), mean("optimal_steps"),
+        mean("questions"), mean("wrong_pickups"), mean("translation_errors"),
+        [round(float(x), 5) for x in np.mean([r.preference_error for r in rows], axis=0)],
+        [round(float(x), 4) for x in np.mean([r.attempts for r in rows], axis=0)], [float(x) for x in per_run],
+    )
+
+
+def _draw(dist: dict[str, float], rng: np.random.Generator) -> str:
+    values = list(dist)
+    return values[int(rng.choice(len(values), p=np.array([dist[v] for v in values]) / sum(dist.values())))]
+
+
+def _plain_translator(voc: Vocabulary) -> Callable[[str], Translation]:
+    """The expression-level path (no language model): answers are attribute values, "either" or "no"."""
+    tokens = {v: voc.token_of(v) for c in voc.classes for v in c.values}
+
+    def translate(text: str) -> Translation:
+        word = text.strip().lower()
+        if word in ("either", "any"):
+            return Translation(text, None, ["ANY"], 1.0, no_preference=True)
+        if word in tokens:
+            return Translation(text, Token(tokens[word]), [tokens[word]], 1.0)
+        return Translation(text, None, [], 0.0, error=f"not an attribute value: {text!r}")
+
+    return translate

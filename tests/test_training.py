@@ -1,0 +1,68 @@
+import numpy as np
+import torch
+
+from robotask.core.attributes import vocabulary
+from robotask.core.planner import extended_values
+from robotask.core.training import RewardConfig, TrainConfig, VecWorld, _targets, train_values
+from robotask.core.values import NetworkConfig, ValueFunctions
+from robotask.core.world import PickupEnv, sample_scene
+
+
+def test_tiny_training_run_writes_a_loadable_artifact(tmp_path, world):
+    config = TrainConfig(
+        world=world, env_steps=600, warmup_steps=200, n_envs=8, batch_size=16, eval_every=10_000,
+        eval_episodes=2, final_eval_episodes=2, buffer_size=2000, network=NetworkConfig(hidden=32),
+    )
+    manifest = train_values(config, tmp_path / "vf")
+    assert manifest["env_steps"] >= 600 and manifest["updates"] > 0
+    assert set(manifest["metrics"]["base_task_success"]) == set(vocabulary(world).tokens)
+    vf = ValueFunctions.load(tmp_path / "vf", world)
+    assert vf.manifest["seed"] == 0 and vf.manifest["schema_version"] == 1
+    env = PickupEnv(world)
+    env.reset(seed=1)
+    q = vf.evaluate(env.frame(vf.tile_size)[None], np.array([[*env.agent_pos, env.agent_dir]]))
+    assert q.shape == (1, len(vocabulary(world).tokens), 18, 4)
+
+
+def test_vec_world_matches_minigrid_env():
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        scene = sample_scene("two", rng)
+        env = PickupEnv("two")
+        env.reset(options={"scene": scene})
+        vec = VecWorld("two", 1, np.random.default_rng(0))
+        vec.reset(0, scene)
+        for action in rng.integers(4, size=20):
+            _, _, terminated, _, info = env.step(int(action))
+            picked, _ = vec.step(np.array([action]))
+            assert tuple(vec.pos[0]) == tuple(env.agent_pos) and vec.dir[0] == env.agent_dir
+            if "picked" in info:
+                assert env.voc.goals[picked[0]] == info["picked"]
+                break
+            assert picked[0] == -1
+
+
+def test_targets_follow_the_extended_reward():
+    voc = vocabulary("two")
+    member = torch.tensor(voc.membership())
+    r = RewardConfig()
+    goals = torch.tensor([[0, 1]])  # box red, box green
+    bootstrap = torch.zeros(1, len(voc.tokens), 2)
+    y = _targets(r, member, goals, torch.tensor([0]), torch.tensor([1]), bootstrap)
+    box, red = voc.tokens.index("pickup_box"), voc.tokens.index("pickup_red")
+    ball = voc.tokens.index("pickup_ball")
+    assert y[0, box, 0] == r.r_max and y[0, red, 0] == r.r_max and y[0, ball, 0] == r.r_min
+    assert torch.all(y[0, :, 1] == r.r_min_bar)  # ended at an object other than goal 1
+    y = _targets(r, member, goals, torch.tensor([-1]), torch.tensor([2]), torch.ones(1, len(voc.tokens), 2))
+    assert torch.allclose(y, torch.full_like(y, r.step + r.gamma * (r.step + r.gamma * 1.0)))
+
+
+def test_exact_values_are_consistent_with_the_planner():
+    voc = vocabulary("two")
+    r = RewardConfig()
+    scene = sample_scene("two", np.random.default_rng(11))
+    q = extended_values(scene.codes(), 18, voc.membership(), r.r_max, r.r_min, r.r_min_bar, r.step, r.gamma)
+    x, y = scene.agent_pos
+    goal = voc.goal_index[scene.goal_object.desc]
+    token = voc.tokens.index(voc.token_of(scene.goal_object.desc.type))
+    assert q[x, y, scene.agent_dir, token, goal].max() > 0

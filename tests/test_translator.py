@@ -1,0 +1,70 @@
+import random
+
+import pytest
+import torch
+
+from robotask.core.attributes import THREE, TWO
+from robotask.core.language.corpus import NO_PREFERENCE, build_corpus, lexicon, noise, typo
+from robotask.core.language.lexicon import WordChecker, within_one_edit
+from robotask.core.language.model import EOS, N_BYTE_IDS, Translator, TranslatorConfig, build_t5, encode_text
+from robotask.core.language.training import train_translator
+from robotask.core.expr import parse_valid
+
+
+def test_corpus_targets_are_canonical_and_templates_held_out(world):
+    voc = {"two": TWO, "three": THREE}[world]
+    train, held = build_corpus(voc, 0, 3000, 500)
+    for e in train + held:
+        if e.target != NO_PREFERENCE:
+            assert str(parse_valid(e.target, voc)) == e.target
+    assert {e.family for e in train} >= {"full", "partial", "answer", "disjunction", "negation"}
+    train_texts = {e.text.strip().lower() for e in train}
+    assert sum(e.text.strip().lower() in train_texts for e in held) < 0.2 * len(held)
+
+
+def test_typos_are_one_edit():
+    rng = random.Random(0)
+    for _ in range(200):
+        assert within_one_edit(typo("purple", rng), "purple")
+    assert noise("pick up the ball", random.Random(1))
+
+
+def test_unknown_words_are_named():
+    checker = WordChecker(THREE)
+    assert checker.unknown("pick up the orange ball") == ["orange"]
+    assert checker.unknown("the wooden key") == ["wooden"]
+    assert checker.unknown("xyzzy") == ["xyzzy"]
+    assert checker.unknown("the purple key") == ["purple"]  # purple is a colour of the two-attribute world only
+    assert checker.unknown("pikc up the bleu ball") == []
+    assert WordChecker(TWO).unknown("the pink ball") == ["pink"]
+    assert "orange" in checker.message(["orange"])
+
+
+def test_byt5_ids():
+    assert encode_text(" Hi") == [ord("h") + 3, ord("i") + 3, EOS]
+
+
+def test_constrained_decoding_never_leaves_the_world():
+    config = TranslatorConfig(world="three", d_model=32, d_ff=32, num_layers=1, num_decoder_layers=1)
+    model = build_t5(config, THREE)
+    translator = Translator(model, THREE, {"metrics": {}})
+    for symbols, _ in translator.decode(["pick up the red ball", "xyz", "purple grey key"]):
+        assert all(s in translator.symbols for s in symbols)
+    logits = torch.randn(2, model.config.vocab_size)
+    allowed = torch.isfinite(translator.constrained_logits(logits)).nonzero()[:, 1].unique().tolist()
+    assert set(allowed) == {EOS, *range(N_BYTE_IDS, N_BYTE_IDS + len(translator.symbols))}
+
+
+def test_tiny_training_run_saves_and_loads(tmp_path):
+    config = TranslatorConfig(world="two", d_model=32, d_ff=64, num_layers=1, num_decoder_layers=1, n_train=300,
+                              n_held_out=50, steps=20, rl_steps=2, batch_size=16, rl_batch_size=8)
+    translator = train_translator(config)
+    m = translator.manifest
+    assert m["corpus_seed"] == 0 and 0 <= m["metrics"]["held_out_exact_match"] <= 1
+    translator.save(tmp_path / "t")
+    loaded = Translator.load(tmp_path / "t", "two")
+    assert loaded.decode(["pick up the ball"]) == translator.decode(["pick up the ball"])
+    tr = loaded.translate("the orange ball")
+    assert not tr.ok and "'orange'" in tr.error and tr.as_json()["expression"] is None
+    with pytest.raises(ValueError, match="not three"):
+        Translator.load(tmp_path / "t", "three")
