@@ -295,8 +295,8 @@ def train_values(
 ) -> dict:
     """Train the base tasks of ``config.world`` and write the artifact to ``out``. Returns the manifest.
 
-    A KeyboardInterrupt stops training cleanly: the last evaluated checkpoint is saved (or the current network
-    when none was evaluated yet) and the manifest says training was interrupted."""
+    A KeyboardInterrupt (or ``should_stop``) stops training cleanly: the best evaluated checkpoint (or the current
+    network) is evaluated and saved, and the manifest says training was interrupted."""
     if config.threads:
         torch.set_num_threads(config.threads)
     torch.manual_seed(config.seed)
@@ -429,12 +429,12 @@ def train_values(
     except KeyboardInterrupt:
         interrupted = True
 
-    # Keep the better of the best periodic checkpoint and the final network.
-    final_periodic = evaluate(config.eval_episodes) if not interrupted and updates else None
+    # Keep the better of the best periodic checkpoint and the final network, then measure it on fresh episodes.
+    wall = time.perf_counter() - start
+    final_periodic = evaluate(config.eval_episodes) if updates else None
     if best is not None and (final_periodic is None or min(final_periodic.values()) < best[0]):
         net.load_state_dict(best[1])
-    wall = time.perf_counter() - start
-    final = evaluate(config.final_eval_episodes) if (not interrupted and updates) else (best[2] if best else last_success)
+    final = evaluate(config.final_eval_episodes) if updates else None
     manifest = {
         "kind": "values",
         "schema_version": SCHEMA_VERSION,
@@ -451,7 +451,7 @@ def train_values(
         "interrupted": interrupted,
         "metrics": {
             "base_task_success": final,
-            "episodes_per_task": config.final_eval_episodes if not interrupted else config.eval_episodes,
+            "episodes_per_task": config.final_eval_episodes,
             "min_base_task_success": min(final.values()) if final else None,
         },
         "versions": {"robotask": _version(), "torch": torch.__version__, "python": platform.python_version()},

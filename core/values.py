@@ -144,6 +144,9 @@ class EgocentricValueNet(nn.Module):
         cells = CANVAS * CANVAS
         self.fc_context = nn.Linear(cells * config.context_channels, config.hidden)
         self.fc_goal = nn.Linear(cells * config.goal_channels, config.hidden, bias=False)
+        # which goal: without it the hidden layer knows where the goal is but not what it is, and the task heads
+        # cannot tell a goal of their task from another
+        self.goal_embedding = nn.Embedding(n_goals, config.hidden)
         self.fc2 = nn.Linear(config.hidden, config.hidden)
         self.out = nn.Linear(config.hidden, n_tasks * N_ACTIONS)
         self.register_buffer("ego_index", _egocentric_index(), persistent=False)
@@ -167,12 +170,16 @@ class EgocentricValueNet(nn.Module):
         idx = self.ego_index[pose[:, 0], pose[:, 1], pose[:, 2]]  # (B, cells)
         canvas = torch.gather(padded, 1, idx.unsqueeze(-1).expand(-1, -1, cells.shape[-1]))  # (B, P, F)
         ctx = torch.relu(self.context(canvas)).flatten(1)  # (B, P*k)
-        if goals is None or goals.dim() == 1:
-            maps, bias = (self.goal_maps, self.goal_bias) if goals is None else (self.goal_maps[goals], self.goal_bias[goals])
+        if goals is None:
+            goals = torch.arange(self.n_goals, device=cells.device)
+        if goals.dim() == 1:
+            maps, bias = self.goal_maps[goals], self.goal_bias[goals]
             z = torch.relu(torch.einsum("bpf,gkf->bgpk", canvas, maps) + bias[None, :, None, :])  # (B, G, P, k)
+            ident = self.goal_embedding(goals)[None]
         else:  # per-sample goals (B, K)
             z = torch.relu(torch.einsum("bpf,bgkf->bgpk", canvas, self.goal_maps[goals]) + self.goal_bias[goals][:, :, None, :])
-        h = torch.relu(self.fc_context(ctx)[:, None, :] + self.fc_goal(z.flatten(2)))
+            ident = self.goal_embedding(goals)
+        h = torch.relu(self.fc_context(ctx)[:, None, :] + self.fc_goal(z.flatten(2)) + ident)
         h = torch.relu(self.fc2(h))
         q = self.out(h).view(b, -1, self.n_tasks, N_ACTIONS)
         return q.permute(0, 2, 1, 3)
