@@ -1,0 +1,76 @@
+"""Figures of the shipped translators: held-out exact match, rejection of unknown words, latency, cold start.
+
+    python bench/translator.py [--world two|three]
+"""
+
+from __future__ import annotations
+
+import argparse
+import random
+import subprocess
+import sys
+import time
+
+from robotask.cli.models import load_translator
+from robotask.core.language.corpus import FOREIGN_ATTRIBUTE_WORDS, NO_PREFERENCE, build_corpus
+
+INVENTED = ["xyzzy", "blorf", "quux", "zarp", "flimble", "snorkel", "wibble", "grommet", "plinth", "fnord"]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--world", default="two")
+    args = ap.parse_args()
+    tr = load_translator(args.world)
+    seed = tr.manifest["corpus_seed"]
+    # a fresh held-out sample (another seed than training's), from the held-out templates only
+    _, held = build_corpus(tr.voc, seed + 1, n_train=0, n_held_out=4000)
+    results = tr.translate_many([e.text for e in held])
+    right = [(r.no_preference and e.target == NO_PREFERENCE) or (r.expression is not None and str(r.expression) == e.target) for r, e in zip(results, held)]
+    rejected = sum(not r.ok for r in results)
+    print(f"held-out templates: exact match {sum(right) / len(held):.2%} ({len(held)} examples), false rejections {rejected / len(held):.2%}")
+    families = {}
+    for e, ok in zip(held, right):
+        families.setdefault(e.family, []).append(ok)
+    for f, v in sorted(families.items()):
+        print(f"  {f:12s} {sum(v) / len(v):.2%} ({len(v)})")
+
+    rng = random.Random(0)
+    known = set(tr.words.known)
+    foreign = sorted(FOREIGN_ATTRIBUTE_WORDS - known)
+    texts, words = [], []
+    for i in range(400):
+        w = foreign[i % len(foreign)] if i % 2 == 0 else INVENTED[i % len(INVENTED)]
+        t = rng.choice(["pick up the {w} ball", "the {w} key", "grab the {w} one", "{w}", "a {w} box please"])
+        texts.append(t.format(w=w))
+        words.append(w)
+    out = tr.translate_many(texts)
+    named = sum((not r.ok) and w in r.unknown_words for r, w in zip(out, words))
+    print(f"unknown attribute words rejected and named: {named / len(texts):.2%} of {len(texts)} "
+          f"({len(foreign)} foreign attribute words, {len(INVENTED)} invented words)")
+
+    sample = [e.text for e in held[:200]]
+    for t in sample[:10]:
+        tr.translate(t)
+    t0 = time.perf_counter()
+    for t in sample:
+        tr.translate(t)
+    print(f"warm translation: {(time.perf_counter() - t0) / len(sample) * 1000:.1f} ms per instruction")
+
+    def timed(cmd: list[str], n: int = 3) -> float:
+        best = float("inf")
+        for _ in range(n):
+            t0 = time.perf_counter()
+            subprocess.run(cmd, check=False, capture_output=True)
+            best = min(best, time.perf_counter() - t0)
+        return best
+
+    cold = timed(["robotask", "translate", "pick up the red ball", "--world", args.world])
+    base = timed([sys.executable, "-c", "import transformers"])
+    t5 = timed([sys.executable, "-c", "from transformers import T5ForConditionalGeneration"])
+    print(f"cold `robotask translate`: {cold:.2f} s; `import transformers`: {base:.2f} s; "
+          f"`from transformers import T5ForConditionalGeneration`: {t5:.2f} s (best of 3)")
+
+
+if __name__ == "__main__":
+    main()

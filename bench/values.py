@@ -1,0 +1,101 @@
+"""Figures of the shipped value functions: base-task and composed success, satisfiable goals, decision latency.
+
+    python bench/values.py [--world two|three] [--episodes 1000]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+import torch
+
+from robotask.cli.models import load_values
+from robotask.core.expr import And, Token
+from robotask.core.planner import optimal_steps
+from robotask.core.training import base_task_success, rollout
+from robotask.core.values import compose, default_tiles, policy, satisfiable
+from robotask.core.world import PickupEnv, sample_scene
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--world", default="two")
+    ap.add_argument("--episodes", type=int, default=1000)
+    ap.add_argument("--seed", type=int, default=12345)
+    args = ap.parse_args()
+    vf = load_values(args.world)
+    voc, net = vf.voc, vf.net
+    tiles = default_tiles(args.world, vf.tile_size)
+    rng = np.random.default_rng(args.seed)
+
+    success = base_task_success(net, voc, args.episodes, rng, tiles)
+    print(f"base tasks ({args.episodes} fresh episodes each): min {min(success.values()):.2%}, mean {np.mean(list(success.values())):.2%}")
+    for token, value in success.items():
+        print(f"  {token:16s} {value:.2%}")
+
+    # composed full commands, setting random: success and steps against the planner's optimum
+    scenes = [sample_scene(args.world, rng) for _ in range(args.episodes)]
+    select = np.zeros((len(scenes), len(voc.tokens)), dtype=bool)
+    for i, s in enumerate(scenes):
+        for t in voc.full_expression_tokens(s.goal_object.desc):
+            select[i, voc.tokens.index(t)] = True
+    picked = rollout(net, args.world, scenes, select, tiles)
+    hits = [p >= 0 and voc.goals[p] == s.goal_object.desc for p, s in zip(picked, scenes)]
+    steps, optimal = _steps(vf, scenes)
+    print(f"composed full commands ({len(scenes)} episodes, setting random): {np.mean(hits):.2%} success; "
+          f"mean steps {np.mean(steps):.2f} vs optimal {np.mean(optimal):.2f} ({np.mean(steps) / np.mean(optimal) - 1:+.1%})")
+
+    # satisfiable goals against ground truth: single tokens and conjunctions
+    exact = 0
+    for i in range(args.episodes):
+        s = sample_scene(args.world, rng)
+        n = int(rng.integers(1, len(voc.classes) + 1))
+        goal = s.objects[int(rng.integers(len(s.objects)))].desc if rng.random() < 0.8 else voc.goals[int(rng.integers(18))]
+        classes = list(rng.choice(voc.class_names, size=n, replace=False))
+        tokens = [Token(voc.token_of(goal.get(c))) for c in classes]
+        expr = tokens[0] if len(tokens) == 1 else And(tuple(tokens))
+        q = vf.evaluate_layouts(s.codes()[None], np.array([s.agent_pos]), np.array([s.agent_dir]))[0]
+        got = {voc.goals[g] for g in torch.nonzero(satisfiable(compose(expr, q, voc))).flatten().tolist()}
+        truth = {o.desc for o in s.objects if all(o.desc.get(c) == goal.get(c) for c in classes)}
+        exact += got == truth
+    print(f"satisfiable goals exact in {exact / args.episodes:.2%} of {args.episodes} scenes and expressions")
+
+    # one decision: forward pass + composition + action, from the RGB frame
+    env = PickupEnv(args.world)
+    env.reset(seed=1)
+    frame = env.frame(vf.tile_size)[None]
+    pose = np.array([[*env.agent_pos, env.agent_dir]])
+    expr = And((Token(voc.tokens[0]), Token(voc.tokens[3])))
+    for _ in range(20):
+        policy(compose(expr, vf.evaluate(frame, pose)[0], voc))
+    n = 500
+    t0 = time.perf_counter()
+    for _ in range(n):
+        policy(compose(expr, vf.evaluate(frame, pose)[0], voc))
+    print(f"one decision (forward + composition + action): {(time.perf_counter() - t0) / n * 1000:.2f} ms")
+
+
+def _steps(vf, scenes):
+    """Steps of greedy episodes that succeed, with the planner's optimum for the same scenes."""
+    voc = vf.voc
+    steps, optimal = [], []
+    env = PickupEnv(voc.world)
+    for s in scenes[:300]:
+        env.reset(options={"scene": s})
+        expr = And(tuple(Token(t) for t in voc.full_expression_tokens(s.goal_object.desc)))
+        for t in range(1, 21):
+            q = compose(expr, vf.evaluate(env.frame(vf.tile_size)[None], np.array([[*env.agent_pos, env.agent_dir]]))[0], voc)
+            _, _, done, _, info = env.step(int(policy(q)))
+            if "picked" in info:
+                break
+        if done:
+            steps.append(t)
+            optimal.append(optimal_steps((*s.agent_pos, s.agent_dir), {o.pos for o in s.objects}, [s.goal_object.pos]))
+    return steps, optimal
+
+
+if __name__ == "__main__":
+    torch.set_num_threads(max(1, torch.get_num_threads()))
+    main()

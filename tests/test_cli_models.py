@@ -1,0 +1,103 @@
+"""End-to-end runs of the commands against the shipped models."""
+
+import json
+
+import pytest
+from typer.testing import CliRunner
+
+from robotask.cli.app import app
+from robotask.cli.models import translator_path, values_path
+
+runner = CliRunner()
+
+
+@pytest.fixture(autouse=True)
+def profiles(tmp_path, monkeypatch):
+    monkeypatch.setenv("ROBOTASK_PROFILES", str(tmp_path / "profiles"))
+    return tmp_path / "profiles"
+
+
+def test_models_are_shipped(world):
+    assert (values_path(world) / "manifest.json").is_file()
+    assert (translator_path(world) / "manifest.json").is_file()
+
+
+@pytest.mark.parametrize(
+    "text,expected",
+    [("pick up the red ball", "pickup_red AND pickup_ball"), ("Could you grab the blue key, please?", "pickup_blue AND pickup_key"),
+     ("the red one", "pickup_red"), ("box", "pickup_box")],
+)
+def test_translate(text, expected):
+    result = runner.invoke(app, ["translate", text])
+    assert result.exit_code == 0 and result.output.strip() == expected
+
+
+def test_translate_json_and_rejection():
+    result = runner.invoke(app, ["translate", "the orange ball", "--json"])
+    assert result.exit_code == 1
+    data = json.loads(result.output)
+    assert data["expression"] is None and "orange" in data["error"] and data["text"] == "the orange ball"
+    ok = json.loads(runner.invoke(app, ["translate", "pick up the ball", "--json"]).output)
+    assert ok["expression"] == "pickup_ball" and ok["tokens"] == ["pickup_ball"] and 0 < ok["confidence"] <= 1
+
+
+def test_translate_stdin_lines_in_order():
+    result = runner.invoke(app, ["translate", "-", "--world", "three"], input="the metal key\nxyzzy\nred\n")
+    assert result.exit_code == 0
+    lines = result.output.strip().splitlines()
+    assert lines[0] == "pickup_metal AND pickup_key" and lines[1].startswith("error:") and lines[2] == "pickup_red"
+
+
+def test_say_json_fields(profiles):
+    result = runner.invoke(app, ["say", "pick up the green key", "--user", "alice", "--seed", "3", "--json", "--strategy", "q"] + ["--answer", "green"] * 3)
+    data = json.loads(result.output.strip().splitlines()[-1])
+    for key in ("instruction", "expression", "candidates", "questions", "answers", "picked", "steps", "wrong_pickups", "profile_updated"):
+        assert key in data
+    assert data["instruction"] == "pick up the green key"
+
+
+def test_say_needs_an_answer_and_leaves_the_profile(profiles):
+    # scene 0 of the two-attribute world holds several balls: a new user must be asked
+    for seed in range(30):
+        result = runner.invoke(app, ["say", "pick up the ball", "--user", "bob", "--seed", str(seed), "--json"])
+        data = result.output.strip()
+        if result.exit_code == 1 and "answer" in result.output:
+            assert not (profiles / "bob.toml").exists()
+            return
+    pytest.fail("no scene needed an answer")
+
+
+def test_say_bad_input():
+    assert runner.invoke(app, ["say", "   ", "--user", "alice"]).exit_code == 2
+    result = runner.invoke(app, ["say", "the orange ball", "--user", "alice", "--seed", "1"])
+    assert result.exit_code == 1 and "orange" in result.output and "Traceback" not in result.output
+    assert runner.invoke(app, ["say", "the ball", "--user", "../evil"]).exit_code == 2
+
+
+def test_chat_until_quit(profiles):
+    result = runner.invoke(app, ["chat", "--user", "dana", "--seed", "2", "--strategy", "q"], input="pick up the ball\nred\nkey\nbox\nquit\n")
+    assert result.exit_code == 0 and "bye." in result.output
+
+
+def test_profile_commands(profiles):
+    runner.invoke(app, ["say", "the red ball", "--user", "erin", "--seed", "5"])
+    assert "erin" in runner.invoke(app, ["profile", "list"]).output
+    shown = runner.invoke(app, ["profile", "show", "--user", "erin"])
+    assert shown.exit_code == 0 and "threshold" in shown.output
+    assert runner.invoke(app, ["profile", "reset", "--user", "erin"], input="n\n").exit_code == 0
+    assert (profiles / "erin.toml").exists()
+    assert runner.invoke(app, ["profile", "reset", "--user", "erin", "--yes"]).exit_code == 0
+    assert not (profiles / "erin.toml").exists()
+
+
+def test_eval_is_deterministic(tmp_path):
+    args = ["eval", "--strategy", "q", "--setting", "2", "--episodes", "5", "--runs", "2", "--seed", "4"]
+    a = runner.invoke(app, [*args, "--json", str(tmp_path / "a.json")])
+    b = runner.invoke(app, [*args, "--json", str(tmp_path / "b.json")])
+    assert a.exit_code == 0 and b.exit_code == 0
+    assert (tmp_path / "a.json").read_bytes() == (tmp_path / "b.json").read_bytes()
+    rows = json.loads((tmp_path / "a.json").read_text())
+    for key in ("world", "strategy", "setting", "ambiguity", "translator", "episodes", "runs", "accuracy", "accuracy_std",
+                "env_steps", "optimal_steps", "questions", "wrong_pickups", "translation_errors"):
+        assert key in rows[0]
+    assert 0 <= rows[0]["accuracy"] <= 1
