@@ -47,11 +47,11 @@ class TranslatorConfig:
     """Held-out examples (from held-out templates)."""
     batch_size: int = 64
     """Examples per supervised step."""
-    steps: int = 4_000
+    steps: int = 3_000
     """Supervised steps."""
     lr: float = 2e-3
     """Adam learning rate (linear warm-up, then cosine decay)."""
-    rl_steps: int = 300
+    rl_steps: int = 150
     """RL fine-tuning steps (+1 correct, -1 incorrect, temperature sampling)."""
     rl_batch_size: int = 64
     """Examples per RL step."""

@@ -51,7 +51,7 @@ def exact_match(translator: Translator, examples: list[Example], batch: int = 25
         chunk = examples[i : i + batch]
         for e, (symbols, conf) in zip(chunk, translator.decode([e.text for e in chunk])):
             confs.append(conf)
-            right.append(" ".join(symbols) == e.target)
+            right.append(symbols == target_symbols(e.target))
     return sum(right) / max(1, len(right)), confs, right
 
 
@@ -95,7 +95,7 @@ def train_translator(
         input_ids, mask, _ = _batch(translator, batch)
         seq, logp = _sample(translator, input_ids, mask, config.temperature)
         rewards = torch.tensor(
-            [1.0 if " ".join(s) == e.target else -1.0 for s, e in zip(seq, batch)]
+            [1.0 if s == target_symbols(e.target) else -1.0 for s, e in zip(seq, batch)]
         )
         advantage = rewards - rewards.mean()
         loss = -(advantage * logp).mean()
