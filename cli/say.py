@@ -104,9 +104,7 @@ def say(
     if as_json:
         typer.echo(json.dumps(outcome.as_json(updated)))
     if outcome.status != "done":
-        if not as_json:
-            typer.echo(f"Error: {outcome.message}", err=True)
-        raise typer.Exit(1)
+        raise typer.Exit(1)  # the outcome was shown above (or is in the JSON)
 
 
 @guarded
