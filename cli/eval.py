@@ -163,7 +163,9 @@ def eval_(
     by_table: dict[str, list] = {}
     for table, row, d in results:
         by_table.setdefault(table, []).append((row, d))
-    screen = Console()
+    import sys
+
+    screen = Console(width=None if sys.stdout.isatty() else 170)
     for table, rows in by_table.items():
         screen.print(_table(f"Table {table}" if table else "robotask eval", rows))
     payload = json.dumps([{**r.as_json(), "dists": d, **({"table": t} if t else {})} for t, r, d in results], indent=2, sort_keys=True) + "\n"

@@ -68,3 +68,21 @@ def test_tiny_training_run_saves_and_loads(tmp_path):
     assert not tr.ok and "'orange'" in tr.error and tr.as_json()["expression"] is None
     with pytest.raises(ValueError, match="not three"):
         Translator.load(tmp_path / "t", "three")
+
+
+def test_a_local_pretrained_checkpoint_loads(tmp_path):
+    from transformers import ByT5Tokenizer, T5Config, T5ForConditionalGeneration
+
+    from robotask.core.language.model import output_symbols
+
+    tokenizer = ByT5Tokenizer(extra_ids=0)
+    tokenizer.add_tokens(list(output_symbols(TWO)))
+    model = T5ForConditionalGeneration(T5Config(vocab_size=len(tokenizer), d_model=16, d_kv=4, d_ff=16, num_layers=1,
+                                                num_decoder_layers=1, num_heads=2, decoder_start_token_id=0))
+    model.save_pretrained(tmp_path / "ckpt")
+    tokenizer.save_pretrained(tmp_path / "ckpt")
+    translator = Translator.from_pretrained(tmp_path / "ckpt", "two")
+    for symbols, _ in translator.decode(["pick up the red ball"]):
+        assert all(s in output_symbols(TWO) for s in symbols)
+    with pytest.raises(ValueError, match="no checkpoint"):
+        Translator.from_pretrained(tmp_path / "missing", "two")
