@@ -165,34 +165,45 @@ class Translator:
         masked[..., self.allowed] = logits[..., self.allowed]
         return masked
 
-    @torch.no_grad()
-    def decode(self, texts: list[str]) -> list[tuple[list[str], float]]:
-        """Greedy constrained decoding: the output symbols and a confidence (the lowest chosen-symbol probability)."""
-        input_ids, mask = self._input_ids(texts)
+    def generate(self, input_ids: torch.Tensor, mask: torch.Tensor, choose) -> tuple[list[list[str]], list[torch.Tensor]]:
+        """Constrained autoregressive decoding. ``choose(log_probs)`` returns (next ids, a per-row score of the
+        choice); returns the symbols of each row and the scores of each step (zero once a row has ended)."""
         encoder = self.model.get_encoder()(input_ids=input_ids, attention_mask=mask)
-        n = len(texts)
+        n = len(input_ids)
         seq = torch.full((n, 1), PAD, dtype=torch.long)
-        conf = torch.ones(n)
         done = torch.zeros(n, dtype=torch.bool)
+        scores = []
         for _ in range(MAX_OUTPUT):
-            out = self.model(encoder_outputs=encoder, attention_mask=mask, decoder_input_ids=seq)
-            probs = torch.softmax(self.constrained_logits(out.logits[:, -1]), dim=-1)
-            p, nxt = probs.max(dim=-1)
-            conf = torch.where(done, conf, torch.minimum(conf, p))
+            logits = self.model(encoder_outputs=encoder, attention_mask=mask, decoder_input_ids=seq).logits[:, -1]
+            nxt, score = choose(torch.log_softmax(self.constrained_logits(logits), dim=-1))
+            scores.append(torch.where(done, torch.zeros_like(score), score))
             nxt = torch.where(done, torch.full_like(nxt, EOS), nxt)
             seq = torch.cat([seq, nxt[:, None]], dim=1)
             done = done | (nxt == EOS)
             if done.all():
                 break
-        results = []
-        for r in range(n):
-            symbols = []
-            for i in seq[r, 1:].tolist():
+        symbols = []
+        for row in seq[:, 1:].tolist():
+            out = []
+            for i in row:
                 if i == EOS:
                     break
-                symbols.append(self.id_symbols[i])
-            results.append((symbols, float(conf[r])))
-        return results
+                out.append(self.id_symbols[i])
+            symbols.append(out)
+        return symbols, scores
+
+    @torch.no_grad()
+    def decode(self, texts: list[str]) -> list[tuple[list[str], float]]:
+        """Greedy constrained decoding: the output symbols and a confidence (the lowest chosen-symbol probability)."""
+        input_ids, mask = self._input_ids(texts)
+
+        def greedy(logp: torch.Tensor):
+            best, nxt = logp.max(dim=-1)
+            return nxt, best
+
+        symbols, scores = self.generate(input_ids, mask, greedy)
+        conf = torch.stack(scores).min(dim=0).values.exp()  # ended rows score 0 = probability 1
+        return [(s, float(c)) for s, c in zip(symbols, conf)]
 
     # --- translation -----------------------------------------------------------------------------------------
 

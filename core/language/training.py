@@ -145,30 +145,11 @@ def train_translator(
 
 def _sample(translator: Translator, input_ids: torch.Tensor, mask: torch.Tensor, temperature: float):
     """Temperature sampling of output symbols; returns the symbol lists and their summed log-probabilities."""
-    model = translator.model
-    encoder = model.get_encoder()(input_ids=input_ids, attention_mask=mask)
-    n = len(input_ids)
-    seq = torch.full((n, 1), PAD, dtype=torch.long)
-    logp = torch.zeros(n)
-    done = torch.zeros(n, dtype=torch.bool)
-    from robotask.core.language.model import MAX_OUTPUT
 
-    for _ in range(MAX_OUTPUT):
-        logits = model(encoder_outputs=encoder, attention_mask=mask, decoder_input_ids=seq).logits[:, -1]
-        dist = torch.distributions.Categorical(logits=translator.constrained_logits(logits) / temperature)
+    def sample(logp: torch.Tensor):
+        dist = torch.distributions.Categorical(logits=logp / temperature)
         nxt = dist.sample()
-        logp = logp + torch.where(done, torch.zeros(n), dist.log_prob(nxt))
-        nxt = torch.where(done, torch.full_like(nxt, EOS), nxt)
-        seq = torch.cat([seq, nxt[:, None]], dim=1)
-        done = done | (nxt == EOS)
-        if done.all():
-            break
-    out = []
-    for r in range(n):
-        symbols = []
-        for i in seq[r, 1:].tolist():
-            if i == EOS:
-                break
-            symbols.append(translator.id_symbols[i])
-        out.append(symbols)
-    return out, logp
+        return nxt, dist.log_prob(nxt)
+
+    symbols, scores = translator.generate(input_ids, mask, sample)
+    return symbols, torch.stack(scores).sum(dim=0)
