@@ -199,6 +199,13 @@ class Interaction:
             if picked is None:
                 out.status, out.message = "out-of-steps", f"I ran out of steps before reaching the {target.words()}."
                 break
+            if picked != target:
+                # the agent holds something it did not aim for (what it holds is part of its observation, the goal
+                # buffer): put it back and try again
+                out.wrong_pickups += 1
+                self._drop()
+                self._emit("drop", f"That is the {picked.words()}, not the {target.words()}: I put it down again.")
+                continue
             if reason in ("asked", "unambiguous"):
                 out.picked = picked
                 out.status, out.message = "done", f"I picked up the {picked.words()}."
