@@ -53,7 +53,8 @@ DISJUNCTION_TRAIN = ["{d} {c1} or {c2} {t}", "{d} {c1} or the {c2} {t}", "{d} {c
                      "{d} {t} that is {c1} or {c2}", "either {d} {c1} or the {c2} {t}", "{d} {t}, {c1} or {c2}",
                      "{d} {c1} {t} or {d} {c2} {t}", "{d} {t} which is {c1} or {c2}", "{d} {t} in {c1} or {c2}"]
 DISJUNCTION_HELD_OUT = ["a {t} that is {c1} or else {c2}", "{d} {c1} {t} or {d} {c2} one"]
-NEGATION_TRAIN = ["{d} {t} that is not {c}", "anything but {d} {c} one", "{d} {t} not the {c} one", "no {c} {t}s, any other {t}", "{d} {t} that isn't {c}", "anything but {d} {t}", "anything but {c}",
+NEGATION_TRAIN = ["something other than {d} {t}", "{d} {t} other than the {c} one", "any {t} other than {d} {c} one",
+                  "{d} {t} that is not {c}", "anything but {d} {c} one", "{d} {t} not the {c} one", "no {c} {t}s, any other {t}", "{d} {t} that isn't {c}", "anything but {d} {t}", "anything but {c}",
                   "{d} non {c} {t}", "any {t} except {d} {c} one", "{d} {t} but not {c}", "anything except {d} {t}",
                   "{d} {t} which is not {c}", "not {d} {t}"]
 NEGATION_HELD_OUT = ["{d} {t} that's not {c}", "anything other than {d} {t}", "any {t} but not the {c} one"]

@@ -47,7 +47,7 @@ class TranslatorConfig:
     """Held-out examples (from held-out templates)."""
     batch_size: int = 64
     """Examples per supervised step."""
-    steps: int = 3_000
+    steps: int = 4_000
     """Supervised steps."""
     lr: float = 2e-3
     """Adam learning rate (linear warm-up, then cosine decay)."""
