@@ -63,7 +63,9 @@ def test_tiny_training_run_saves_and_loads(tmp_path):
     assert m["corpus_seed"] == 0 and 0 <= m["metrics"]["held_out_exact_match"] <= 1
     translator.save(tmp_path / "t")
     loaded = Translator.load(tmp_path / "t", "two")
-    assert loaded.decode(["pick up the ball"]) == translator.decode(["pick up the ball"])
+    texts = ["pick up the ball", "the red one", "grab a grey key"]
+    for (a, ca), (b, cb) in zip(loaded.decode(texts), translator.decode(texts)):
+        assert a == b and ca == pytest.approx(cb, abs=1e-4)
     tr = loaded.translate("the orange ball")
     assert not tr.ok and "'orange'" in tr.error and tr.as_json()["expression"] is None
     with pytest.raises(ValueError, match="not three"):
@@ -86,3 +88,22 @@ def test_a_local_pretrained_checkpoint_loads(tmp_path):
         assert all(s in output_symbols(TWO) for s in symbols)
     with pytest.raises(ValueError, match="no checkpoint"):
         Translator.from_pretrained(tmp_path / "missing", "two")
+
+
+def test_t5_lite_equals_transformers():
+    from robotask.core.language.t5_lite import T5Lite, lite_config
+
+    torch.manual_seed(0)
+    model = build_t5(TranslatorConfig(d_model=32, d_ff=64, num_layers=2, num_decoder_layers=2), TWO).eval()
+    with torch.no_grad():
+        for p in model.parameters():
+            p.add_(torch.randn_like(p) * 0.1)
+    lite = T5Lite(dict(model.state_dict()), lite_config(model.config))
+    ids = torch.randint(3, 200, (3, 11))
+    mask = torch.ones_like(ids)
+    mask[1, 7:], ids[1, 7:] = 0, 0
+    dec = torch.randint(0, model.config.vocab_size, (3, 5))
+    with torch.no_grad():
+        enc = model.get_encoder()(input_ids=ids, attention_mask=mask)
+        ref = model(encoder_outputs=enc, attention_mask=mask, decoder_input_ids=dec).logits
+    assert torch.allclose(lite.logits(lite.encode(ids, mask), mask, dec), ref, atol=1e-4)

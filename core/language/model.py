@@ -97,6 +97,22 @@ def build_t5(config: TranslatorConfig, voc: Vocabulary):
     return T5ForConditionalGeneration(t5)
 
 
+def default_lite_config(config: TranslatorConfig) -> dict:
+    """The T5 settings of :func:`build_t5` (transformers' T5Config defaults for what it does not set)."""
+    return {
+        "d_model": config.d_model, "d_kv": config.d_model // config.num_heads, "num_heads": config.num_heads,
+        "num_layers": config.num_layers, "num_decoder_layers": config.num_decoder_layers,
+        "relative_attention_num_buckets": 32, "relative_attention_max_distance": 128, "layer_norm_epsilon": 1e-6,
+        "scale_decoder_outputs": True,
+    }
+
+
+def _is_lite(model) -> bool:
+    from robotask.core.language.t5_lite import T5Lite
+
+    return isinstance(model, T5Lite)
+
+
 @dataclass
 class Translation:
     """The outcome of translating one text."""
@@ -135,7 +151,8 @@ class Translator:
     """A trained translator of one world: greedy constrained decoding plus rejection of unknown words."""
 
     def __init__(self, model, voc: Vocabulary, manifest: dict, symbols_to_ids: dict[str, int] | None = None) -> None:
-        self.model, self.voc, self.manifest = model.eval(), voc, manifest
+        """``model``: a transformers T5ForConditionalGeneration (training, user checkpoints) or a T5Lite."""
+        self.model, self.voc, self.manifest = (model if _is_lite(model) else model.eval()), voc, manifest
         self.symbols = output_symbols(voc)
         self.symbol_ids = symbols_to_ids or {s: N_BYTE_IDS + i for i, s in enumerate(self.symbols)}
         self.id_symbols = {i: s for s, i in self.symbol_ids.items()}
@@ -168,13 +185,20 @@ class Translator:
     def generate(self, input_ids: torch.Tensor, mask: torch.Tensor, choose) -> tuple[list[list[str]], list[torch.Tensor]]:
         """Constrained autoregressive decoding. ``choose(log_probs)`` returns (next ids, a per-row score of the
         choice); returns the symbols of each row and the scores of each step (zero once a row has ended)."""
-        encoder = self.model.get_encoder()(input_ids=input_ids, attention_mask=mask)
+        lite = _is_lite(self.model)
+        if lite:
+            encoder = self.model.encode(input_ids, mask)
+        else:
+            encoder = self.model.get_encoder()(input_ids=input_ids, attention_mask=mask)
         n = len(input_ids)
         seq = torch.full((n, 1), PAD, dtype=torch.long)
         done = torch.zeros(n, dtype=torch.bool)
         scores = []
         for _ in range(MAX_OUTPUT):
-            logits = self.model(encoder_outputs=encoder, attention_mask=mask, decoder_input_ids=seq).logits[:, -1]
+            if lite:
+                logits = self.model.logits(encoder, mask, seq)[:, -1]
+            else:
+                logits = self.model(encoder_outputs=encoder, attention_mask=mask, decoder_input_ids=seq).logits[:, -1]
             nxt, score = choose(torch.log_softmax(self.constrained_logits(logits), dim=-1))
             scores.append(torch.where(done, torch.zeros_like(score), score))
             nxt = torch.where(done, torch.full_like(nxt, EOS), nxt)
@@ -245,12 +269,15 @@ class Translator:
     # --- artifacts -------------------------------------------------------------------------------------------
 
     def save(self, path: str | Path) -> None:
-        from safetensors.torch import save_model
+        from safetensors.torch import save_file, save_model
 
         path = Path(path)
         path.mkdir(parents=True, exist_ok=True)
         tmp = path / "model.safetensors.tmp"
-        save_model(self.model, str(tmp))
+        if _is_lite(self.model):
+            save_file({k: v.contiguous() for k, v in self.model.w.items()}, str(tmp))
+        else:
+            save_model(self.model, str(tmp))
         tmp.replace(path / "model.safetensors")
         tmp = path / "manifest.json.tmp"
         tmp.write_text(json.dumps(self.manifest, indent=2, sort_keys=True) + "\n")
@@ -258,8 +285,11 @@ class Translator:
 
     @classmethod
     def load(cls, path: str | Path, world: str | None = None) -> Translator:
-        """Load a translator folder written by ``robotask train translator``."""
-        from safetensors.torch import load_model
+        """Load a translator folder written by ``robotask train translator`` (inference runs on T5Lite: no
+        transformers import)."""
+        from safetensors.torch import load_file
+
+        from robotask.core.language.t5_lite import T5Lite
 
         path = Path(path)
         manifest_path, weights = path / "manifest.json", path / "model.safetensors"
@@ -274,11 +304,12 @@ class Translator:
         if world is not None and manifest.get("world") != world:
             raise ModelError(f"{manifest_path} is a translator for the {manifest.get('world')}-attribute world, not {world}")
         voc = vocabulary(manifest["world"])
-        model = build_t5(TranslatorConfig(**manifest["config"]), voc)
         try:
-            load_model(model, str(weights))
+            config = TranslatorConfig(**manifest["config"])
+            model = T5Lite(load_file(str(weights)), manifest.get("t5") or default_lite_config(config))
+            model.encode(torch.tensor([[EOS]]), torch.tensor([[1]]))  # every weight the model needs is there
         except Exception as exc:
-            raise ModelError(f"corrupt weights {weights}: {exc}") from None
+            raise ModelError(f"corrupt translator {path}: {exc}") from None
         return cls(model, voc, manifest)
 
     @classmethod

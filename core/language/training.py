@@ -14,6 +14,7 @@ import torch.nn.functional as F
 
 from robotask.core.attributes import vocabulary
 from robotask.core.language.corpus import Example, build_corpus
+from robotask.core.language.t5_lite import lite_config
 from robotask.core.language.model import (
     EOS, PAD, SCHEMA_VERSION, Translator, TranslatorConfig, build_t5, encode_text, target_symbols,
 )
@@ -124,6 +125,7 @@ def train_translator(
         "config": asdict(config),
         "corpus_seed": config.seed,
         "symbols": list(translator.symbols),
+        "t5": lite_config(model.config),
         "wall_time_s": round(time.perf_counter() - start, 1),
         "metrics": {
             "train_exact_match": train_acc,
