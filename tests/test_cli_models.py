@@ -54,6 +54,7 @@ def test_say_json_fields(profiles):
     for key in ("instruction", "expression", "candidates", "questions", "answers", "picked", "steps", "wrong_pickups", "profile_updated"):
         assert key in data
     assert data["instruction"] == "pick up the green key"
+    assert data["profile_updated"] == (data["picked"] is not None) == (profiles / "alice.toml").exists()
 
 
 def test_say_needs_an_answer_and_leaves_the_profile(profiles):
@@ -80,7 +81,10 @@ def test_chat_until_quit(profiles):
 
 
 def test_profile_commands(profiles):
-    runner.invoke(app, ["say", "the red ball", "--user", "erin", "--seed", "5"])
+    from robotask.core.attributes import ObjectDesc
+    from robotask.profiles.store import ProfileStore
+
+    ProfileStore(profiles).update("erin", "two", lambda p: p.record(ObjectDesc("ball", "red")))
     assert "erin" in runner.invoke(app, ["profile", "list"]).output
     shown = runner.invoke(app, ["profile", "show", "--user", "erin"])
     assert shown.exit_code == 0 and "threshold" in shown.output
