@@ -12,7 +12,9 @@ from rich.console import Console
 
 from robotask.cli.errors import CommandError, UsageError, guarded
 from robotask.cli.options import World, check_world
-from robotask.cli.session import check_strategy, event_printer, load_models, make_user, show_scene
+from robotask.cli.session import (
+    check_strategy, event_printer, load_models, make_user, show_scene, stdin_is_terminal, stdin_lines,
+)
 
 STRATEGY_OPT = typer.Option("up+q", "--strategy", help="r, r+q, q, up or up+q (profile when confident, else ask).")
 PROFILES_OPT = typer.Option(None, "--profiles-dir", help="Profile folder (default: $ROBOTASK_PROFILES, else your data directory).")
@@ -119,8 +121,6 @@ def chat(
 ) -> None:
     """Several instructions in a row, a new scene after each; 'quit' or Ctrl-D leaves. The profile is saved after
     every interaction."""
-    import sys
-
     check_world(world)
     check_strategy(strategy)
     store = _store(profiles_dir, user)
@@ -131,8 +131,8 @@ def chat(
 
     env = PickupEnv(world)
     values = translator = None
-    interactive = sys.stdin.isatty()
-    lines = None if interactive else (l.rstrip("\n") for l in sys.stdin)
+    interactive = stdin_is_terminal()
+    lines = None if interactive else (stdin_lines() or iter(()))
     while True:
         scene_seed = int(rng.integers(2**31))
         env.reset(seed=scene_seed)

@@ -52,10 +52,21 @@ class LineUser:
         return reply
 
 
-def make_user(answers: list[str], console: Console, stdin_lines: Iterator[str] | None = None):
-    if answers or not sys.stdin.isatty():
-        lines = stdin_lines if stdin_lines is not None else (None if sys.stdin.isatty() else (l.rstrip("\n") for l in sys.stdin))
-        return LineUser(answers, lines, console)
+def stdin_is_terminal() -> bool:
+    return sys.stdin is not None and not sys.stdin.closed and sys.stdin.isatty()
+
+
+def stdin_lines() -> Iterator[str] | None:
+    """The lines of a non-terminal stdin (None when there is no stdin)."""
+    if sys.stdin is None or sys.stdin.closed:
+        return None
+    return (line.rstrip("\n") for line in sys.stdin)
+
+
+def make_user(answers: list[str], console: Console, lines: Iterator[str] | None = None):
+    """Answers from --answer, then stdin lines when stdin is not a terminal; else a prompt at the terminal."""
+    if answers or not stdin_is_terminal():
+        return LineUser(answers, lines if lines is not None else (None if stdin_is_terminal() else stdin_lines()), console)
     return TerminalUser(console)
 
 
