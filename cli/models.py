@@ -17,9 +17,17 @@ def translator_path(world: str, models: Path | None = None) -> Path:
     return (models or MODELS) / f"translator-{world}"
 
 
+def _inference_threads() -> None:
+    """The networks are small: one thread per forward pass beats two that wait for each other."""
+    import torch
+
+    torch.set_num_threads(1)
+
+
 def load_values(world: str, models: Path | None = None):
     from robotask.core.values import ArtifactError, ValueFunctions
 
+    _inference_threads()
     path = values_path(world, models)
     try:
         return ValueFunctions.load(path, world)
@@ -30,6 +38,7 @@ def load_values(world: str, models: Path | None = None):
 def load_translator(world: str, models: Path | None = None, checkpoint: Path | None = None):
     from robotask.core.language.model import ModelError, Translator
 
+    _inference_threads()
     try:
         if checkpoint is not None:
             return Translator.from_pretrained(checkpoint, world)
