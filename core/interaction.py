@@ -17,7 +17,7 @@ import torch
 from robotask.core.attributes import ObjectDesc, Vocabulary
 from robotask.core.expr import Expr, Token, conjoin, canonical
 from robotask.core.planner import DROP, PICKUP
-from robotask.core.resolve import best_class, differing_classes, options, profile_choice
+from robotask.core.resolve import best_class, matches, options, profile_choice
 from robotask.core.values import ValueFunctions, compose, policy, satisfiable
 from robotask.profiles.model import Profile
 
@@ -280,10 +280,10 @@ class Interaction:
                     out.translation_errors += 1
                     question = Question(f"Sorry, {tr.error or 'I did not get that'}. " + self.voc.attribute_class(cls).question(opts), "clarify", opts)
                     continue
-                narrowed = conjoin(expr, tr.expression)
-                left = [c for c in self.candidates(narrowed) if c in cands]
-                if left:
-                    expr, cands = narrowed, left
+                # the answer picks among the candidates the values found; it must leave some and drop some
+                left = [c for c in cands if matches(tr.expression, c, self.voc)]
+                if left and len(set(left)) < len(set(cands)):
+                    expr, cands = conjoin(expr, tr.expression), left
                     break
                 question = Question(f"None of those is here. " + self.voc.attribute_class(cls).question(opts), "clarify", opts)
             else:

@@ -22,6 +22,18 @@ STRATEGY_HELP = {
 }
 
 
+def matches(expr, desc: ObjectDesc, voc: Vocabulary) -> bool:
+    """Whether the object ``desc`` satisfies the Boolean expression ``expr`` (logic on the descriptor)."""
+    from robotask.core.expr import And, Not, Or, Token
+
+    if isinstance(expr, Token):
+        return voc.satisfies(desc, expr.name)
+    if isinstance(expr, Not):
+        return not matches(expr.operand, desc, voc)
+    results = (matches(o, desc, voc) for o in expr.operands)
+    return all(results) if isinstance(expr, And) else any(results)
+
+
 def differing_classes(candidates: Sequence[ObjectDesc], voc: Vocabulary) -> list[str]:
     """The attribute classes in which the candidates differ, in the world's class order."""
     return [c for c in voc.class_names if len({d.get(c) for d in candidates}) > 1]

@@ -110,3 +110,9 @@ def test_three_attribute_world_asks_until_one_is_left():
 def test_describe_expression():
     assert describe_expression(parse("pickup_purple AND pickup_key"), TWO) == "a purple key"
     assert describe_expression(parse("pickup_metal"), THREE) == "a metal object"
+
+
+def test_an_answer_that_does_not_narrow_is_asked_again():
+    _, loop = make("two", BALLS, answers=["ball", "the ball", "a ball"])
+    out = loop.run("the ball")
+    assert out.status == "gave-up" and len(out.questions) == 3
