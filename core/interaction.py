@@ -112,10 +112,6 @@ class Outcome:
         }
 
 
-class Translate(Protocol):
-    def __call__(self, text: str): ...
-
-
 @dataclass
 class Interaction:
     """One instruction in one scene. ``env`` is a PickupEnv already reset to the scene."""

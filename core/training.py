@@ -335,7 +335,6 @@ def train_values(
     steps = updates = 0
     loss_value = float("nan")
     best: tuple[float, dict, dict] | None = None  # (min success, state dict, success)
-    last_success: dict[str, float] | None = None
     interrupted = False
 
     def epsilon() -> float:
@@ -418,7 +417,7 @@ def train_values(
 
             success = None
             if updates % config.eval_every == 0:
-                success = last_success = evaluate(config.eval_episodes)
+                success = evaluate(config.eval_episodes)
                 worst = min(success.values())
                 if best is None or worst >= best[0]:
                     best = (worst, copy.deepcopy(net.state_dict()), success)

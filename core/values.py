@@ -9,7 +9,7 @@ task of all goals and their AND the task of none).
 from __future__ import annotations
 
 import json
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -294,6 +294,3 @@ def save_artifact(net: nn.Module, manifest: dict, path: str | Path) -> None:
 def default_tiles(world: str, tile_size: int) -> torch.Tensor:
     return torch.as_tensor(tile_table(world, tile_size))
 
-
-def config_dict(config: NetworkConfig) -> dict:
-    return asdict(config)
