@@ -29,6 +29,14 @@ class TranslatorProgress:
     accuracy: float | None
 
 
+def _apply(opt: torch.optim.Optimizer, model, loss: torch.Tensor) -> None:
+    """One optimiser step on ``loss`` with gradients clipped to norm 1."""
+    opt.zero_grad(set_to_none=True)
+    loss.backward()
+    torch.nn.utils.clip_grad_norm_(model.parameters(), 1.0)
+    opt.step()
+
+
 def _batch(translator: Translator, examples: list[Example]) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     input_ids, mask = translator._input_ids([e.text for e in examples])
     targets = [[translator.symbol_ids[s] for s in target_symbols(e.target)] + [EOS] for e in examples]
@@ -81,10 +89,7 @@ def train_translator(
         logits = model(input_ids=input_ids, attention_mask=mask, decoder_input_ids=_shift(labels)).logits
         logits = translator.constrained_logits(logits)
         loss = F.cross_entropy(logits.view(-1, logits.shape[-1]), labels.view(-1), ignore_index=-100)
-        opt.zero_grad(set_to_none=True)
-        loss.backward()
-        torch.nn.utils.clip_grad_norm_(model.parameters(), 1.0)
-        opt.step()
+        _apply(opt, model, loss)
         if on_progress and step % 50 == 0:
             on_progress(TranslatorProgress("supervised", step, config.steps, float(loss.detach()), None))
 
@@ -100,10 +105,7 @@ def train_translator(
         )
         advantage = rewards - rewards.mean()
         loss = -(advantage * logp).mean()
-        opt.zero_grad(set_to_none=True)
-        loss.backward()
-        torch.nn.utils.clip_grad_norm_(model.parameters(), 1.0)
-        opt.step()
+        _apply(opt, model, loss)
         if on_progress and step % 25 == 0:
             on_progress(TranslatorProgress("rl", step, config.rl_steps, float(rewards.mean()), None))
 
