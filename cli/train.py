@@ -36,6 +36,9 @@ def train_values_cmd(
     tile_size: int = typer.Option(8, "--tile-size", help="Pixels per cell of the RGB frame the network sees."),
     threads: int = typer.Option(0, "--threads", help="torch threads (0: torch's default)."),
     warmup: int = typer.Option(1000, "--warmup", help="Random-action steps before learning starts."),
+    init_from: Path = typer.Option(None, "--init-from", help="Continue from this artifact's weights."),
+    lr: float = typer.Option(None, "--lr", help="Starting learning rate (default: the shipped configuration's)."),
+    eps_start: float = typer.Option(None, "--eps-start", help="Starting exploration rate (default 1.0)."),
 ) -> None:
     """Learn the extended value functions of every base task of a world with deep Q-learning from the RGB frame.
 
@@ -51,8 +54,12 @@ def train_values_cmd(
     config = TrainConfig(
         world=world, seed=seed, env_steps=steps, eval_every=eval_every, eval_episodes=eval_episodes,
         final_eval_episodes=final_episodes, threads=threads, warmup_steps=warmup,
-        network=NetworkConfig(tile_size=tile_size),
+        network=NetworkConfig(tile_size=tile_size), init_from=str(init_from) if init_from else None,
     )
+    if lr is not None:
+        config.lr = lr
+    if eps_start is not None:
+        config.eps_start = eps_start
     console = Console(stderr=True)
     stop = {"flag": False}
 

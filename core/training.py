@@ -92,6 +92,8 @@ class TrainConfig:
     """Stop early once every base task reaches this greedy success in a periodic evaluation."""
     threads: int = 0
     """torch threads (0: torch's default)."""
+    init_from: str | None = None
+    """Start from the weights of this artifact folder (continued training; its network config must match)."""
     rewards: RewardConfig = field(default_factory=RewardConfig)
     network: NetworkConfig = field(default_factory=NetworkConfig)
 
@@ -306,6 +308,10 @@ def train_values(
     net = build_network(config.network, voc)
     if config.network.arch != "egocentric":
         raise ValueError("training runs the 'egocentric' network; 'appendix-a' is provided for comparison only")
+    if config.init_from:
+        from safetensors.torch import load_file
+
+        net.load_state_dict(load_file(str(Path(config.init_from) / "values.safetensors")))
     target = copy.deepcopy(net)
     for p in target.parameters():
         p.requires_grad_(False)

@@ -22,6 +22,12 @@ def test_tiny_training_run_writes_a_loadable_artifact(tmp_path, world):
     env.reset(seed=1)
     q = vf.evaluate(env.frame(vf.tile_size)[None], np.array([[*env.agent_pos, env.agent_dir]]))
     assert q.shape == (1, len(vocabulary(world).tokens), 18, 4)
+    config.init_from = str(tmp_path / "vf")
+    config.env_steps = 0
+    train_values(config, tmp_path / "again")  # no updates: the weights are the ones it started from
+    again = ValueFunctions.load(tmp_path / "again", world)
+    assert torch.equal(again.evaluate(env.frame(vf.tile_size)[None], np.array([[*env.agent_pos, env.agent_dir]])), q)
+    assert again.manifest["config"]["init_from"] == str(tmp_path / "vf")
 
 
 def test_vec_world_matches_minigrid_env():
