@@ -89,4 +89,18 @@ def write_plots(directory: Path, results: list, values: dict | None) -> list[Pat
         a2.set_ylabel("attempts")
         a1.legend(fontsize=5)
         save(fig, "preference_learning.png")
+    for i, r in enumerate(r for r in pref_rows if r.learned_profile):
+        classes = list(r.learned_profile)
+        fig, axes = plt.subplots(1, len(classes), figsize=(4 * len(classes), 3))
+        for ax, cls in zip(axes if len(classes) > 1 else [axes], classes):
+            values = list(r.true_profile[cls])
+            x = range(len(values))
+            ax.bar([v - 0.2 for v in x], [r.true_profile[cls][v] for v in values], width=0.4, label="true")
+            ax.bar([v + 0.2 for v in x], [r.learned_profile[cls][v] for v in values], width=0.4, label="learned")
+            ax.set_xticks(list(x), values, fontsize=7)
+            ax.set_title(cls)
+        axes_list = axes if len(classes) > 1 else [axes]
+        axes_list[0].legend(fontsize=6)
+        fig.suptitle(f"learned vs true profile: {r.world} {r.strategy}{' +T5' if r.translator else ''}", fontsize=9)
+        save(fig, f"profile_{i}_{r.world}_{r.strategy.replace('+', '')}.png")
     return written

@@ -113,6 +113,8 @@ class Row:
     preference_error: list[float] = field(default_factory=list)
     attempts: list[float] = field(default_factory=list)
     run_accuracies: list[float] = field(default_factory=list)
+    learned_profile: dict[str, dict[str, float]] = field(default_factory=dict)
+    true_profile: dict[str, dict[str, float]] = field(default_factory=dict)
 
     def as_json(self) -> dict:
         return {k: (round(v, 6) if isinstance(v, float) else v) for k, v in asdict(self).items()}
@@ -187,11 +189,14 @@ def run_row(
             opt = optimal_steps((*scene.agent_pos, scene.agent_dir), {o.pos for o in scene.objects}, [scene.goal_object.pos])
             optimal.append(opt)
         accs.append(float(np.mean(hits)))
+    learned = {c: {v: round(p, 5) for v, p in profile.probabilities(c).items()} for c in voc.class_names}
     return Row(
         config.world, config.strategy, config.setting, config.ambiguity, config.translator, config.episodes,
         config.runs, float(np.mean(accs)), float(np.std(accs)), float(np.mean(steps)), float(np.mean(optimal)),
         float(np.mean(questions)), float(np.mean(wrong)), float(np.mean(terrors)),
         [round(float(x), 5) for x in pref_err], [round(float(x), 4) for x in attempts], accs,
+        learned if config.strategy in ("up", "up+q") else {},
+        {c: {v: round(p, 5) for v, p in d.items()} for c, d in dist.items()} if config.strategy in ("up", "up+q") else {},
     )
 
 
@@ -215,6 +220,7 @@ def run_experiment(config: EvalConfig, values_for, translator=None, pref_file: P
         mean("questions"), mean("wrong_pickups"), mean("translation_errors"),
         [round(float(x), 5) for x in np.mean([r.preference_error for r in rows], axis=0)],
         [round(float(x), 4) for x in np.mean([r.attempts for r in rows], axis=0)], [float(x) for x in per_run],
+        rows[-1].learned_profile, rows[-1].true_profile,
     )
 
 
