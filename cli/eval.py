@@ -114,8 +114,9 @@ def eval_(
             load_preferences(world, dists, preferences)
         except ValueError as exc:
             raise UsageError(str(exc)) from None
-    voc_classes = {"two": ("type", "colour"), "three": ("type", "colour", "material")}
-    if ambiguity != "all" and ambiguity not in voc_classes[world]:
+    from robotask.core.attributes import vocabulary
+
+    if ambiguity != "all" and ambiguity not in vocabulary(world).class_names:
         raise UsageError(f"the {world}-attribute world has no attribute class {ambiguity!r}")
     if plots is not None or suite:
         try:
@@ -147,7 +148,7 @@ def eval_(
         return loaded[("t", world_name)]
 
     def n_episodes(cfg) -> int:
-        classes = len(voc_classes[cfg.world]) if cfg.ambiguity == "all" else 1
+        classes = len(vocabulary(cfg.world).class_names) if cfg.ambiguity == "all" else 1
         warm = cfg.init_episodes if cfg.strategy in ("up", "up+q") else 0
         return classes * cfg.runs * (cfg.episodes + warm)
 

@@ -10,10 +10,10 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
 from robotask.cli.errors import UsageError, guarded
+from robotask.cli.models import translator_path, values_path
 from robotask.cli.options import World, check_world
 
 train_app = typer.Typer(help="Train the value functions or the translator of a world.", no_args_is_help=True)
-MODELS = Path(__file__).resolve().parent.parent / "models"
 
 
 def _bar(console: Console) -> Progress:
@@ -50,7 +50,7 @@ def train_values_cmd(
     check_world(world)
     if steps <= 0 or eval_every <= 0 or eval_episodes <= 0 or final_episodes <= 0:
         raise UsageError("--steps, --eval-every, --eval-episodes and --final-episodes must be positive")
-    out = out or MODELS / f"values-{world}"
+    out = out or values_path(world)
     config = TrainConfig(
         world=world, seed=seed, env_steps=steps, eval_every=eval_every, eval_episodes=eval_episodes,
         final_eval_episodes=final_episodes, threads=threads, warmup_steps=warmup,
@@ -119,7 +119,7 @@ def train_translator_cmd(
             setattr(config, name, value)
     if threads:
         torch.set_num_threads(threads)
-    out = out or MODELS / f"translator-{world}"
+    out = out or translator_path(world)
     console = Console(stderr=True)
     with _bar(console) as bar:
         sup = bar.add_task("supervised", total=config.steps, status="")

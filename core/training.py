@@ -104,14 +104,15 @@ class TrainConfig:
 class VecWorld:
     """``n`` pickup worlds stepped together; an episode ends at any pickup or after MAX_STEPS steps."""
 
-    def __init__(self, world: str, n: int, rng: np.random.Generator) -> None:
+    def __init__(self, world: str, n: int, rng: np.random.Generator, scenes: list | None = None) -> None:
+        """``scenes``: the first episodes (default: sampled from ``rng``)."""
         self.world, self.n, self.rng = world, n, rng
         self.codes = np.zeros((n, GRID_SIZE, GRID_SIZE), dtype=np.uint8)
         self.pos = np.zeros((n, 2), dtype=np.int64)
         self.dir = np.zeros(n, dtype=np.int64)
         self.t = np.zeros(n, dtype=np.int64)
         for i in range(n):
-            self.reset(i)
+            self.reset(i, scenes[i] if scenes is not None else None)
 
     def reset(self, i: int, scene=None):
         """Start a new episode in world ``i``; returns its scene."""
@@ -194,12 +195,7 @@ def rollout(net, world: str, scenes: list, select: np.ndarray, tiles: torch.Tens
 
     Returns the goal index picked up per episode (-1 when none within MAX_STEPS)."""
     n = len(scenes)
-    vec = VecWorld.__new__(VecWorld)
-    vec.world, vec.n = world, n
-    vec.codes = np.stack([s.codes() for s in scenes])
-    vec.pos = np.array([s.agent_pos for s in scenes], dtype=np.int64)
-    vec.dir = np.array([s.agent_dir for s in scenes], dtype=np.int64)
-    vec.t = np.zeros(n, dtype=np.int64)
+    vec = VecWorld(world, n, np.random.default_rng(0), scenes)
     picked = np.full(n, -1)
     active = np.ones(n, dtype=bool)
     mask = torch.as_tensor(select)[:, :, None, None]

@@ -334,17 +334,16 @@ class PickupEnv(MiniGridEnv):
             for x, y in zip(*np.nonzero(codes >= FIRST_OBJECT))
         ]
 
-    def frame(self, tile_size: int | None = None) -> np.ndarray:
-        """The RGB frame of the whole grid."""
-        pos = np.array([self.agent_pos])
-        return render_frames(self.world, self.codes()[None], pos, np.array([self.agent_dir]), tile_size or self.frame_tile)[0]
+    def frame(self, tile_size: int | None = None, codes: np.ndarray | None = None) -> np.ndarray:
+        """The RGB frame of the whole grid (``codes``: the current layout, when the caller has it already)."""
+        codes = self.codes() if codes is None else codes
+        pos, direction = np.array([self.agent_pos]), np.array([self.agent_dir])
+        return render_frames(self.world, codes[None], pos, direction, tile_size or self.frame_tile)[0]
 
     def gen_obs(self) -> dict[str, np.ndarray]:
         codes = self.codes()
-        frame = render_frames(
-            self.world, codes[None], np.array([self.agent_pos]), np.array([self.agent_dir]), self.frame_tile
-        )[0]
-        return {"rgb": frame, "grid": symbolic_grid(self.world, codes, tuple(self.agent_pos), int(self.agent_dir))}
+        grid = symbolic_grid(self.world, codes, tuple(self.agent_pos), int(self.agent_dir))
+        return {"rgb": self.frame(codes=codes), "grid": grid}
 
     def render(self) -> np.ndarray | None:  # type: ignore[override]
         if self.render_mode == "rgb_array":
