@@ -1,6 +1,9 @@
-"""Speed of evaluation episodes through the interaction loop (one episode at a time).
+"""Speed of the evaluation suite: one episode at a time against all runs of all rows batched together.
 
-    python bench/eval_speed.py [--world two] [--episodes 200]
+    python bench/eval_speed.py [--episodes 100] [--runs 2] [--translator]
+
+Runs the experiments of ``robotask eval --suite thesis`` (without the translator row unless --translator) twice
+with the shipped models, prints episodes per second of each way and the ratio.
 """
 
 from __future__ import annotations
@@ -8,24 +11,39 @@ from __future__ import annotations
 import argparse
 import time
 
-from robotask.cli.models import load_values
-from robotask.core.evaluation import EvalConfig, run_row
+import torch
+
+from robotask.cli.eval import suite_configs
+from robotask.cli.models import load_translator, load_values
+from robotask.core.attributes import vocabulary
+from robotask.core.evaluation import run_experiments
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--world", default="two")
-    ap.add_argument("--episodes", type=int, default=200)
+    ap.add_argument("--episodes", type=int, default=100)
+    ap.add_argument("--runs", type=int, default=2)
+    ap.add_argument("--init-episodes", type=int, default=60)
+    ap.add_argument("--translator", action="store_true")
     args = ap.parse_args()
-    vf = load_values(args.world)
-    for strategy in ("baseline", "q", "up+q"):
-        config = EvalConfig(world=args.world, strategy=strategy, setting="2", ambiguity="colour", episodes=args.episodes,
-                            runs=1, init_episodes=0)
+    torch.set_num_threads(1)
+    configs = [c for _, c in suite_configs(args.episodes, args.runs, args.init_episodes, 0) if args.translator or not c.translator]
+    values = {w: load_values(w) for w in ("two", "three")}
+    translators = {w: load_translator(w) for w in ("two",)} if args.translator else {}
+    n = 0
+    for c in configs:
+        warm = c.init_episodes if c.strategy in ("up", "up+q") else 0
+        n += len(vocabulary(c.world).class_names) * c.runs * (c.episodes + warm)
+    times = {}
+    for batched in (False, True):
         t0 = time.perf_counter()
-        row = run_row(config, lambda env: vf)
-        dt = time.perf_counter() - t0
-        print(f"{strategy:8s}: {args.episodes / dt:.0f} episodes/s ({dt / args.episodes * 1000:.1f} ms per episode, "
-              f"{row.env_steps:.1f} steps per episode)")
+        rows = run_experiments(configs, lambda env: values[env.voc.world], translators.get, batched=batched)
+        times[batched] = time.perf_counter() - t0
+        mean = sum(r.accuracy for r in rows) / len(rows)
+        label = "batched" if batched else "one at a time"
+        print(f"{label:14s}: {n} episodes in {times[batched]:.1f} s ({n / times[batched]:.0f} episodes/s), "
+              f"mean row accuracy {mean:.2%}")
+    print(f"speed-up {times[False] / times[True]:.1f}x")
 
 
 if __name__ == "__main__":

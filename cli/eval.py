@@ -87,7 +87,7 @@ def eval_(
 ) -> None:
     """Run the thesis' experiments through the same interaction loop people use, with a simulated user who knows
     the wanted object and answers truthfully."""
-    from robotask.core.evaluation import EVAL_STRATEGIES, EvalConfig, run_experiment
+    from robotask.core.evaluation import EVAL_STRATEGIES, EvalConfig, run_experiments
     from robotask.core.world import SETTINGS
 
     check_world(world)
@@ -152,15 +152,14 @@ def eval_(
         warm = cfg.init_episodes if cfg.strategy in ("up", "up+q") else 0
         return classes * cfg.runs * (cfg.episodes + warm)
 
-    results = []
     with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                   TimeRemainingColumn(), console=console) as bar:
         task = bar.add_task("episodes", total=sum(n_episodes(c) for _, c in experiments))
-        for table, cfg in experiments:
-            vf = values_for(cfg.world)
-            tr = translator_for(cfg.world) if cfg.translator else None
-            row = run_experiment(cfg, lambda env, vf=vf: vf, tr, preferences, lambda: bar.advance(task))
-            results.append((table, row, cfg.dists))
+        rows = run_experiments(
+            [cfg for _, cfg in experiments], lambda env: values_for(env.voc.world),
+            translator_for, preferences, lambda: bar.advance(task),
+        )
+        results = [(table, row, cfg.dists) for (table, cfg), row in zip(experiments, rows)]
     by_table: dict[str, list] = {}
     for table, row, d in results:
         by_table.setdefault(table, []).append((row, d))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import random
 import tomllib
-from collections.abc import Callable
+from collections.abc import Callable, Generator
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
@@ -12,7 +12,7 @@ import numpy as np
 
 from robotask.core.attributes import ObjectDesc, Vocabulary, vocabulary
 from robotask.core.expr import And, Token, canonical
-from robotask.core.interaction import Interaction, SimulatedUser
+from robotask.core.interaction import Interaction, SimulatedUser, ValueRequest, drive
 from robotask.core.language.model import Translation
 from robotask.core.planner import optimal_steps
 from robotask.core.world import PickupEnv, sample_scene
@@ -134,81 +134,86 @@ def _np(voc: Vocabulary, desc: ObjectDesc, classes: list[str]) -> str:
     return " ".join(words + [noun])
 
 
-def run_row(
-    config: EvalConfig,
-    values_for: Callable[[PickupEnv], object],
-    translator=None,
-    pref_file: Path | None = None,
-    on_episode: Callable[[], None] | None = None,
-) -> Row:
-    """Run one experiment row; ``values_for(env)`` gives the value functions to act with."""
+@dataclass
+class RunResult:
+    """The counted episodes of one run, and per-episode curves including the initialisation phase."""
+
+    hits: list[bool] = field(default_factory=list)
+    steps: list[int] = field(default_factory=list)
+    optimal: list[int] = field(default_factory=list)
+    questions: list[int] = field(default_factory=list)
+    wrong: list[int] = field(default_factory=list)
+    translation_errors: list[int] = field(default_factory=list)
+    preference_error: list[float] = field(default_factory=list)
+    attempts: list[int] = field(default_factory=list)
+    profile: Profile | None = None
+
+
+def _run(config: EvalConfig, seed: int, values_for, translate, dist, on_episode) -> Generator[ValueRequest, object, RunResult]:
+    """The episodes of one run as a generator of value requests (see :func:`robotask.core.interaction.drive`)."""
     voc = vocabulary(config.world)
-    dist = preferences(config.world, config.dists, pref_file)
-    accs, steps, optimal, questions, wrong, terrors = [], [], [], [], [], []
-    pref_err = np.zeros(config.episodes + (config.init_episodes if config.strategy in ("up", "up+q") else 0))
-    attempts = np.zeros_like(pref_err)
-    rng_master = np.random.default_rng(config.seed)
+    rng = np.random.default_rng(seed)
+    prng = random.Random(int(rng.integers(2**63)))
     env = PickupEnv(config.world)
-    plain = _plain_translator(voc)
-    translate = translator.translate if (config.translator and translator is not None) else plain
-    for run in range(config.runs):
-        rng = np.random.default_rng(rng_master.integers(2**63))
-        prng = random.Random(int(rng.integers(2**63)))
-        profile = Profile(voc)
-        warm = config.init_episodes if config.strategy in ("up", "up+q") else 0
-        hits = []
-        for ep in range(warm + config.episodes):
-            wanted = ObjectDesc(*[_draw(dist[c], rng) for c in voc.class_names])
-            scene = sample_scene(config.world, rng, config.setting, config.ambiguity, goal=wanted)
-            env.reset(options={"scene": scene})
-            named = voc.class_names if config.strategy == "baseline" else [config.ambiguity]
-            phrase = (lambda v: prng.choice(ANSWER_PHRASES).format(v=v)) if config.translator else None
-            user = SimulatedUser(wanted, voc, phrase)
-            strategy = "q" if config.strategy == "baseline" else config.strategy
-            loop = Interaction(env, values_for(env), translate, user, profile, strategy, prng)
-            if config.translator:
-                text = prng.choice(INSTRUCTION_PHRASES).format(np=_np(voc, wanted, list(named)))
-                outcome = loop.run(text)
-            else:
-                tokens = [Token(voc.token_of(wanted.get(c))) for c in named]
-                outcome = loop.run(" ".join(t.name for t in tokens), canonical(tokens[0] if len(tokens) == 1 else And(tuple(tokens)), voc))
-            success = outcome.picked == wanted
-            if outcome.picked is not None:
-                profile.record(outcome.picked)
-            pref_err[ep] += profile.error(dist) / config.runs
-            attempts[ep] += (1 + outcome.wrong_pickups) / config.runs
-            if on_episode:
-                on_episode()
-            if ep < warm:
-                continue
-            hits.append(success)
-            steps.append(outcome.steps)
-            questions.append(len(outcome.questions))
-            wrong.append(outcome.wrong_pickups)
-            terrors.append(outcome.translation_errors)
-            opt = optimal_steps((*scene.agent_pos, scene.agent_dir), {o.pos for o in scene.objects}, [scene.goal_object.pos])
-            optimal.append(opt)
-        accs.append(float(np.mean(hits)))
-    learned = {c: {v: round(p, 5) for v, p in profile.probabilities(c).items()} for c in voc.class_names}
+    profile = Profile(voc)
+    warm = config.init_episodes if config.strategy in ("up", "up+q") else 0
+    out = RunResult(profile=profile)
+    named = voc.class_names if config.strategy == "baseline" else [config.ambiguity]
+    strategy = "q" if config.strategy == "baseline" else config.strategy
+    for ep in range(warm + config.episodes):
+        wanted = ObjectDesc(*[_draw(dist[c], rng) for c in voc.class_names])
+        scene = sample_scene(config.world, rng, config.setting, config.ambiguity, goal=wanted)
+        env.reset(options={"scene": scene})
+        phrase = (lambda v: prng.choice(ANSWER_PHRASES).format(v=v)) if config.translator else None
+        loop = Interaction(env, values_for(env), translate, SimulatedUser(wanted, voc, phrase), profile, strategy, prng)
+        if config.translator:
+            text = prng.choice(INSTRUCTION_PHRASES).format(np=_np(voc, wanted, list(named)))
+            outcome = yield from loop.steps(text)
+        else:
+            tokens = [Token(voc.token_of(wanted.get(c))) for c in named]
+            expr = canonical(tokens[0] if len(tokens) == 1 else And(tuple(tokens)), voc)
+            outcome = yield from loop.steps(" ".join(t.name for t in tokens), expr)
+        if outcome.picked is not None:
+            profile.record(outcome.picked)
+        out.preference_error.append(profile.error(dist))
+        out.attempts.append(1 + outcome.wrong_pickups)
+        if on_episode:
+            on_episode()
+        if ep < warm:
+            continue
+        out.hits.append(outcome.picked == wanted)
+        out.steps.append(outcome.steps)
+        out.questions.append(len(outcome.questions))
+        out.wrong.append(outcome.wrong_pickups)
+        out.translation_errors.append(outcome.translation_errors)
+        out.optimal.append(optimal_steps((*scene.agent_pos, scene.agent_dir), {o.pos for o in scene.objects}, [scene.goal_object.pos]))
+    return out
+
+
+def _row(config: EvalConfig, dist: dict[str, dict[str, float]], runs: list[RunResult]) -> Row:
+    voc = vocabulary(config.world)
+    accs = [float(np.mean(r.hits)) for r in runs]
+
+    def mean(name: str) -> float:
+        return float(np.mean([x for r in runs for x in getattr(r, name)]))
+
+    def curve(name: str, digits: int) -> list[float]:
+        return [round(float(x), digits) for x in np.mean([getattr(r, name) for r in runs], axis=0)]
+
+    learns = config.strategy in ("up", "up+q")
+    profile = runs[-1].profile
+    assert profile is not None
     return Row(
         config.world, config.strategy, config.setting, config.ambiguity, config.translator, config.episodes,
-        config.runs, float(np.mean(accs)), float(np.std(accs)), float(np.mean(steps)), float(np.mean(optimal)),
-        float(np.mean(questions)), float(np.mean(wrong)), float(np.mean(terrors)),
-        [round(float(x), 5) for x in pref_err], [round(float(x), 4) for x in attempts], accs,
-        learned if config.strategy in ("up", "up+q") else {},
-        {c: {v: round(p, 5) for v, p in d.items()} for c, d in dist.items()} if config.strategy in ("up", "up+q") else {},
+        config.runs, float(np.mean(accs)), float(np.std(accs)), mean("steps"), mean("optimal"), mean("questions"),
+        mean("wrong"), mean("translation_errors"), curve("preference_error", 5), curve("attempts", 4), accs,
+        {c: {v: round(p, 5) for v, p in profile.probabilities(c).items()} for c in voc.class_names} if learns else {},
+        {c: {v: round(p, 5) for v, p in d.items()} for c, d in dist.items()} if learns else {},
     )
 
 
-def run_experiment(config: EvalConfig, values_for, translator=None, pref_file: Path | None = None, on_episode=None) -> Row:
-    """A row; ambiguity 'all' runs each class of the world separately and combines them (equal weight)."""
-    voc = vocabulary(config.world)
-    if config.ambiguity != "all":
-        return run_row(config, values_for, translator, pref_file, on_episode)
-    rows = [
-        run_row(replace(config, ambiguity=c, seed=config.seed + 7919 * i), values_for, translator, pref_file, on_episode)
-        for i, c in enumerate(voc.class_names)
-    ]
+def _combine(config: EvalConfig, rows: list[Row]) -> Row:
+    """Ambiguity 'all': each class of the world separately, combined with equal weight."""
     per_run = np.mean([r.run_accuracies for r in rows], axis=0)
 
     def mean(name: str) -> float:
@@ -222,6 +227,54 @@ def run_experiment(config: EvalConfig, values_for, translator=None, pref_file: P
         [round(float(x), 4) for x in np.mean([r.attempts for r in rows], axis=0)], [float(x) for x in per_run],
         rows[-1].learned_profile, rows[-1].true_profile,
     )
+
+
+def run_experiments(
+    configs: list[EvalConfig],
+    values_for: Callable[[PickupEnv], object],
+    translator_for: Callable[[str], object] | None = None,
+    pref_file: Path | None = None,
+    on_episode: Callable[[], None] | None = None,
+    batched: bool = True,
+) -> list[Row]:
+    """Run experiment rows; ``values_for(env)`` gives the value functions to act with, ``translator_for(world)``
+    the translator of ``--translator`` rows. Ambiguity 'all' runs each class of the world separately and combines
+    them with equal weight.
+
+    ``batched``: every run of every row advances together and each round of decisions is one forward pass (the
+    results equal those of one run at a time up to floating-point rounding in the batched network)."""
+    plans = []  # (row config, per-class configs)
+    for config in configs:
+        voc = vocabulary(config.world)
+        if config.ambiguity == "all":
+            plans.append((config, [replace(config, ambiguity=c, seed=config.seed + 7919 * i) for i, c in enumerate(voc.class_names)]))
+        else:
+            plans.append((config, [config]))
+    loops, index = [], []
+    for p, (_, parts) in enumerate(plans):
+        for q, part in enumerate(parts):
+            dist = preferences(part.world, part.dists, pref_file)
+            translator = translator_for(part.world) if (part.translator and translator_for) else None
+            translate = translator.translate if translator is not None else _plain_translator(vocabulary(part.world))
+            seeds = np.random.default_rng(part.seed).integers(2**63, size=part.runs)
+            for seed in seeds:
+                loops.append(_run(part, int(seed), values_for, translate, dist, on_episode))
+                index.append((p, q))
+    results = drive(loops) if batched else [drive([loop])[0] for loop in loops]
+    rows = []
+    for p, (config, parts) in enumerate(plans):
+        part_rows = [
+            _row(part, preferences(part.world, part.dists, pref_file), [r for r, i in zip(results, index) if i == (p, q)])
+            for q, part in enumerate(parts)
+        ]
+        rows.append(part_rows[0] if config.ambiguity != "all" else _combine(config, part_rows))
+    return rows
+
+
+def run_experiment(config: EvalConfig, values_for, translator=None, pref_file: Path | None = None, on_episode=None) -> Row:
+    """One row (see :func:`run_experiments`)."""
+    return run_experiments([config], values_for, (lambda world: translator), pref_file, on_episode)[0]
+
 
 
 def _draw(dist: dict[str, float], rng: np.random.Generator) -> str:

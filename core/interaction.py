@@ -7,7 +7,7 @@ feedback and correction -> profile update.
 from __future__ import annotations
 
 import random
-from collections.abc import Callable
+from collections.abc import Callable, Generator
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -76,6 +76,50 @@ class SimulatedUser:
 
 
 @dataclass
+class ValueRequest:
+    """What an interaction needs next: the base-task values of one observation, the RGB frame of the layout
+    ``codes`` (GRID_SIZE, GRID_SIZE) with the agent at ``pose`` (1, 3), which :func:`drive` renders."""
+
+    values: object
+    codes: np.ndarray
+    pose: np.ndarray
+
+
+def drive(loops: list[Generator[ValueRequest, torch.Tensor, object]]) -> list:
+    """Run generators that yield :class:`ValueRequest` until they return; returns their results in order.
+
+    Each round answers the requests of all unfinished generators with one batched forward pass per value-function
+    object, so many episodes cost about as many forward passes as the longest of them. The order of requests in a
+    batch is the order of ``loops``, so a run is deterministic."""
+    results: list = [None] * len(loops)
+    pending: dict[int, ValueRequest] = {}
+
+    def advance(i: int, answer: torch.Tensor | None) -> None:
+        try:
+            pending[i] = loops[i].send(answer)  # type: ignore[arg-type]
+        except StopIteration as stop:
+            results[i] = stop.value
+
+    for i in range(len(loops)):
+        advance(i, None)
+    while pending:
+        groups: dict[int, list[int]] = {}
+        for i, request in pending.items():
+            groups.setdefault(id(request.values), []).append(i)
+        answers: dict[int, torch.Tensor] = {}
+        for ids in groups.values():
+            values = pending[ids[0]].values
+            pose = np.concatenate([pending[i].pose for i in ids])
+            codes = np.stack([pending[i].codes for i in ids])
+            q = values.evaluate_layouts(codes, pose[:, :2], pose[:, 2])  # type: ignore[attr-defined]
+            answers.update({i: q[k] for k, i in enumerate(ids)})
+        pending = {}
+        for i in sorted(answers):
+            advance(i, answers[i])
+    return results
+
+
+@dataclass
 class Event:
     kind: str  # 'candidates', 'question', 'answer', 'choice', 'step', 'pickup', 'drop', 'outcome', 'message'
     text: str
@@ -133,23 +177,27 @@ class Interaction:
 
     # --- values from the current observation -------------------------------------------------------------
 
-    def _q(self) -> torch.Tensor:
-        """The base-task values of the current observation (one forward pass per distinct state)."""
+    def _q(self) -> Generator[ValueRequest, torch.Tensor, torch.Tensor]:
+        """The base-task values of the current observation, one request per distinct state (see :func:`drive`)."""
         env = self.env
-        frame = env.frame(self.values.tile_size)[None]  # type: ignore[attr-defined]
+        codes = env.codes()  # type: ignore[attr-defined]
         pose = np.array([[*env.agent_pos, env.agent_dir]])  # type: ignore[attr-defined]
-        key = (frame.tobytes(), pose.tobytes())
+        key = (codes.tobytes(), pose.tobytes())
         if key not in self._cache:
+            q = yield ValueRequest(self.values, codes, pose)
             self._cache.clear()
-            self._cache[key] = self.values.evaluate(frame, pose)[0]
+            self._cache[key] = q
         return self._cache[key]
 
-    def candidates(self, expr: Expr) -> list[ObjectDesc]:
-        """The goals the learned values say ``expr`` can reach in the current scene, best value first."""
-        q = compose(expr, self._q(), self.voc)
+    def _candidates(self, expr: Expr) -> Generator[ValueRequest, torch.Tensor, list[ObjectDesc]]:
+        q = compose(expr, (yield from self._q()), self.voc)
         mask = satisfiable(q)
         order = q.max(dim=-1).values.argsort(descending=True).tolist()
         return [self.voc.goals[g] for g in order if mask[g]]
+
+    def candidates(self, expr: Expr) -> list[ObjectDesc]:
+        """The goals the learned values say ``expr`` can reach in the current scene, best value first."""
+        return drive([self._candidates(expr)])[0]
 
     def _emit(self, kind: str, text: str, **data) -> None:
         if self.on_event:
@@ -159,6 +207,11 @@ class Interaction:
 
     def run(self, instruction: str, expression: Expr | None = None) -> Outcome:
         """Carry out ``instruction`` (translated unless ``expression`` is given)."""
+        return drive([self.steps(instruction, expression)])[0]
+
+    def steps(self, instruction: str, expression: Expr | None = None) -> Generator[ValueRequest, torch.Tensor, Outcome]:
+        """:meth:`run` as a generator that yields a :class:`ValueRequest` whenever it needs values, so that many
+        interactions can share one forward pass (:func:`drive`)."""
         out = self.outcome = Outcome(instruction, None, [])
         if expression is None:
             tr = self.translate(instruction)
@@ -169,7 +222,7 @@ class Interaction:
                 return out
             expression = tr.expression
         expr = canonical(expression, self.voc)
-        cands = self.candidates(expr)
+        cands = yield from self._candidates(expr)
         out.candidates = cands
         out.expression = str(expr)
         if not cands:
@@ -181,7 +234,7 @@ class Interaction:
         rejected: list[ObjectDesc] = []
         ask_next = self.strategy == "q"
         while out.steps < self.max_steps:
-            cands = [c for c in self.candidates(expr) if c not in rejected]
+            cands = [c for c in (yield from self._candidates(expr)) if c not in rejected]
             if not cands:
                 out.status, out.message = "gave-up", "nothing else here fits what you asked for."
                 break
@@ -191,7 +244,7 @@ class Interaction:
             expr = expr_after
             acted = expr if reason in ("asked", "unambiguous") else conjoin(expr, *[Token(t) for t in self.voc.full_expression_tokens(target)])
             out.expression = str(canonical(acted, self.voc))
-            picked = self._act(target)
+            picked = yield from self._act(target)
             if picked is None:
                 out.status, out.message = "out-of-steps", f"I ran out of steps before reaching the {target.words()}."
                 break
@@ -222,7 +275,7 @@ class Interaction:
             correction = _correction_text(reply)
             if correction:
                 tr = self.translate(correction)
-                if tr.ok and tr.expression is not None and self.candidates(conjoin(expr, tr.expression)):
+                if tr.ok and tr.expression is not None and (yield from self._candidates(conjoin(expr, tr.expression))):
                     expr = conjoin(expr, tr.expression)
             ask_next = self.strategy in ("r+q", "up+q", "q")
         else:
@@ -287,7 +340,7 @@ class Interaction:
                 return None, "", expr
         return cands[0], "asked", expr
 
-    def _act(self, target: ObjectDesc) -> ObjectDesc | None:
+    def _act(self, target: ObjectDesc) -> Generator[ValueRequest, torch.Tensor, ObjectDesc | None]:
         """Follow the learned policy for ``target`` until a pickup; returns what was picked up (None: out of steps)."""
         out = self.outcome
         assert out is not None
@@ -295,7 +348,7 @@ class Interaction:
         expr = conjoin(*[Token(t) for t in self.voc.full_expression_tokens(target)])
         env = self.env
         while out.steps < self.max_steps:
-            q = compose(expr, self._q(), self.voc)
+            q = compose(expr, (yield from self._q()), self.voc)
             only = torch.full_like(q, -torch.inf)
             only[goal] = q[goal]
             action = int(policy(only))

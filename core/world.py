@@ -217,18 +217,24 @@ def symbolic_grid(world: str, codes: np.ndarray, pos: tuple[int, int], direction
     """The symbolic encoding, (GRID_SIZE, GRID_SIZE, 4) uint8 indexed [x, y]:
     minigrid object index, colour index, material (0 none, 1 metal, 2 plastic), agent direction + 1 (0 elsewhere).
     """
+    out = np.zeros((GRID_SIZE, GRID_SIZE, 4), dtype=np.uint8)
+    out[..., :3] = _symbol_table(world)[codes]
+    out[pos[0], pos[1], 3] = direction + 1
+    return out
+
+
+@lru_cache(maxsize=None)
+def _symbol_table(world: str) -> np.ndarray:
+    """(code, 3): the symbolic (object, colour, material) of every layout code."""
     from minigrid.core.constants import COLOR_TO_IDX
 
     voc = vocabulary(world)
-    out = np.zeros((GRID_SIZE, GRID_SIZE, 4), dtype=np.uint8)
-    out[..., 0] = OBJECT_TO_IDX["empty"]
-    out[codes == WALL, 0] = OBJECT_TO_IDX["wall"]
-    out[codes == WALL, 1] = COLOR_TO_IDX["grey"]
-    for x, y in zip(*np.nonzero(codes >= FIRST_OBJECT)):
-        g = voc.goals[codes[x, y] - FIRST_OBJECT]
-        out[x, y, :3] = (OBJECT_TO_IDX[g.type], COLOR_TO_IDX[g.colour], {None: 0, "metal": 1, "plastic": 2}[g.material])
-    out[pos[0], pos[1], 3] = direction + 1
-    return out
+    table = np.zeros((FIRST_OBJECT + len(voc.goals), 3), dtype=np.uint8)
+    table[EMPTY, 0] = OBJECT_TO_IDX["empty"]
+    table[WALL, :2] = OBJECT_TO_IDX["wall"], COLOR_TO_IDX["grey"]
+    for i, g in enumerate(voc.goals):
+        table[FIRST_OBJECT + i] = OBJECT_TO_IDX[g.type], COLOR_TO_IDX[g.colour], {None: 0, "metal": 1, "plastic": 2}[g.material]
+    return table
 
 
 # --- the environment ----------------------------------------------------------------------------------------
@@ -280,6 +286,7 @@ class PickupEnv(MiniGridEnv):
         self.setting, self.ambiguity, self.frame_tile = setting, ambiguity, tile_size
         self.scene: Scene | None = None
         self._requested: Scene | None = None
+        self._codes: np.ndarray | None = None
         super().__init__(
             mission_space=MissionSpace(mission_func=lambda: "pick up the object"),
             grid_size=GRID_SIZE,
@@ -305,6 +312,7 @@ class PickupEnv(MiniGridEnv):
     def _gen_grid(self, width: int, height: int) -> None:
         scene = self._requested or sample_scene(self.world, self.np_random, self.setting, self.ambiguity)
         self.scene = scene
+        self._codes = None
         self.grid = Grid(width, height)
         self.grid.wall_rect(0, 0, width, height)
         for obj in scene.objects:
@@ -315,8 +323,15 @@ class PickupEnv(MiniGridEnv):
         self.goal_desc = goal
         self.mission = f"pick up the {goal.words()}"
 
-    # The current layout, read from the grid (objects may have been picked up and dropped elsewhere).
     def codes(self) -> np.ndarray:
+        """The current layout (read-only), read from the grid once per change: objects may have been picked up
+        and dropped elsewhere."""
+        if self._codes is None:
+            self._codes = self._read_codes()
+            self._codes.setflags(write=False)
+        return self._codes
+
+    def _read_codes(self) -> np.ndarray:
         grid = np.full((GRID_SIZE, GRID_SIZE), WALL, dtype=np.uint8)
         grid[1:-1, 1:-1] = EMPTY
         for x in range(1, GRID_SIZE - 1):
@@ -352,6 +367,8 @@ class PickupEnv(MiniGridEnv):
 
     def step(self, action: int):  # type: ignore[override]
         carried_before = self.carrying
+        if action in (self.actions.pickup, self.actions.drop, self.actions.toggle):
+            self._codes = None  # the layout may change
         obs, _, _, truncated, info = super().step(action)
         reward, terminated = 0.0, False
         info = dict(info)

@@ -19,11 +19,13 @@ class OracleValues:
         self.env, self.voc, self.tile_size = env, env.voc, 4
         self.rewards = RewardConfig()
 
+    def evaluate_layouts(self, codes, pos, direction) -> torch.Tensor:
+        return self.evaluate(None, np.concatenate([pos, direction[:, None]], axis=1))
+
     def evaluate(self, frame, pose) -> torch.Tensor:
         r = self.rewards
         q = extended_values(self.env.codes(), len(self.voc.goals), self.voc.membership(), r.r_max, r.r_min, r.r_min_bar, r.step, r.gamma)
-        x, y, d = (int(v) for v in pose[0])
-        return torch.as_tensor(q[x, y, d], dtype=torch.float32)[None]
+        return torch.stack([torch.as_tensor(q[int(x), int(y), int(d)], dtype=torch.float32) for x, y, d in pose])
 
 
 def keyword_translate(world: str):
