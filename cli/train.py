@@ -78,7 +78,8 @@ def train_values_cmd(
                 if p.success:
                     worst = min(p.success, key=p.success.get)
                     state["success"] = f"mean {sum(p.success.values()) / len(p.success):.1%}, min {p.success[worst]:.1%} ({worst})"
-                    console.log(f"{p.env_steps} steps, {p.updates} updates: " + ", ".join(f"{k[7:]} {v:.1%}" for k, v in p.success.items()))
+                    console.log(f"{p.env_steps} steps, {p.updates} updates: " + ", ".join(f"{k[7:]} {v:.1%}" for k, v in p.success.items())
+                                + f"; |Q - exact| {p.value_error:.3f}")
                 bar.update(task, completed=p.env_steps, status=f"eps {p.epsilon:.2f} loss {p.loss:.4f} {state['success']}")
 
             manifest = train_values(config, out, on_progress, should_stop=lambda: stop["flag"])

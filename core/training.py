@@ -21,7 +21,7 @@ import torch
 import torch.nn.functional as F
 
 from robotask.core.attributes import Vocabulary, vocabulary
-from robotask.core.planner import DIR_VEC
+from robotask.core.planner import DIR_VEC, extended_values
 from robotask.core.values import (
     N_ACTIONS, SCHEMA_VERSION, NetworkConfig, build_network, default_tiles, save_artifact,
 )
@@ -60,8 +60,11 @@ class TrainConfig:
     """Parallel environments; one network update per step of all of them."""
     warmup_steps: int = 1000
     """Random-action steps that fill the replay buffer and goal buffer before learning starts."""
-    n_step: int = 3
-    """Steps of each return before bootstrapping (shorter where the episode ends first)."""
+    n_step: int = 1
+    """Steps of each return before bootstrapping (shorter where the episode ends first). One transition trains
+    every goal, but its actions pursue only the behaviour goal: for any other goal a multi-step return follows a
+    policy that is not greedy for it and drags its values down (they fell below -1 where the truth is +1.4), so
+    the default is one step."""
     buffer_size: int = 300_000
     """Replay buffer capacity (transitions)."""
     batch_size: int = 128
@@ -234,6 +237,45 @@ def base_task_success(net, voc: Vocabulary, episodes: int, rng: np.random.Genera
     return result
 
 
+@dataclass
+class ValueProbe:
+    """Every free pose of a few fixed scenes with their exact extended values: a diagnostic of how far the learned
+    values are from the truth while training runs. It is never a training signal."""
+
+    codes: np.ndarray  # (N, 49) agent codes, as the network's cell lookup takes them
+    pose: np.ndarray  # (N, 3)
+    exact: np.ndarray  # (N, task, goal, action)
+    mask: np.ndarray  # (N, goal): goals present in the scene and reachable in time (exact in-task value > 0)
+
+
+def value_probe(world: str, rewards: RewardConfig, rng: np.random.Generator, scenes: int = 16) -> ValueProbe:
+    voc = vocabulary(world)
+    member = np.asarray(voc.membership(), dtype=bool)
+    codes_l, pose_l, exact_l, mask_l = [], [], [], []
+    for _ in range(scenes):
+        codes = sample_scene(world, rng).codes()
+        exact = extended_values(codes, len(voc.goals), member, rewards.r_max, rewards.r_min, rewards.r_min_bar,
+                                rewards.step, rewards.gamma, FIRST_OBJECT)
+        poses = np.array([(x, y, d) for x in range(GRID_SIZE) for y in range(GRID_SIZE) for d in range(4) if codes[x, y] == EMPTY])
+        e = exact[poses[:, 0], poses[:, 1], poses[:, 2]]
+        in_task = np.where(member[None, :, :, None], e, -np.inf).max(axis=(1, 3))  # (P, goal)
+        codes_l.append(agent_codes(world, np.repeat(codes[None], len(poses), 0), poses))
+        pose_l.append(poses)
+        exact_l.append(e)
+        mask_l.append(in_task > 0)
+    return ValueProbe(np.concatenate(codes_l), np.concatenate(pose_l), np.concatenate(exact_l), np.concatenate(mask_l))
+
+
+@torch.no_grad()
+def value_error(net, probe: ValueProbe, tiles: torch.Tensor) -> float:
+    """Mean absolute error of the network's values against the exact ones, over the probe's reachable goals, every
+    task and action."""
+    cells = net.cell_features_of_tiles(tiles)[torch.as_tensor(probe.codes)]
+    q = net.forward_cells(cells, torch.as_tensor(probe.pose)).numpy()
+    err = np.abs(q - probe.exact).mean(axis=(1, 3))  # (N, goal)
+    return float(err[probe.mask].mean())
+
+
 # --- training ----------------------------------------------------------------------------------------------------
 
 
@@ -245,6 +287,8 @@ class Progress:
     loss: float
     success: dict[str, float] | None
     elapsed: float
+    value_error: float | None = None
+    """Mean absolute error against the exact values on a fixed probe (with each evaluation)."""
 
 
 def select_goals(codes: np.ndarray, goal_buffer: np.ndarray, k: int, rng: np.random.Generator) -> np.ndarray:
@@ -316,6 +360,7 @@ def train_values(
     member = torch.tensor(voc.membership())  # (T, G)
     n_tasks, n_goals = len(voc.tokens), len(voc.goals)
 
+    probe = value_probe(config.world, config.rewards, np.random.default_rng(config.seed + 2_000_003))
     envs = VecWorld(config.world, config.n_envs, rng)
     replay = Replay(config.buffer_size)
     pending: list[list[tuple[np.ndarray, int]]] = [[] for _ in range(config.n_envs)]
@@ -417,14 +462,15 @@ def train_values(
             updates += 1
             loss_value = float(loss.detach())
 
-            success = None
+            success = error = None
             if updates % config.eval_every == 0:
                 success = evaluate(config.eval_episodes)
+                error = value_error(net, probe, tiles)
                 worst = min(success.values())
                 if best is None or worst >= best[0]:
                     best = (worst, copy.deepcopy(net.state_dict()), success)
             if on_progress and (success is not None or updates % 50 == 0):
-                on_progress(Progress(steps, updates, epsilon(), loss_value, success, time.perf_counter() - start))
+                on_progress(Progress(steps, updates, epsilon(), loss_value, success, time.perf_counter() - start, error))
             if success is not None and min(success.values()) >= config.stop_success:
                 break
     except KeyboardInterrupt:
@@ -454,6 +500,7 @@ def train_values(
             "base_task_success": final,
             "episodes_per_task": config.final_eval_episodes,
             "min_base_task_success": min(final.values()) if final else None,
+            "value_error_exact": round(value_error(net, probe, tiles), 5),
         },
         "versions": {"robotask": _version(), "torch": torch.__version__, "python": platform.python_version()},
     }

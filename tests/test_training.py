@@ -72,3 +72,19 @@ def test_exact_values_are_consistent_with_the_planner():
     goal = voc.goal_index[scene.goal_object.desc]
     token = voc.tokens.index(voc.token_of(scene.goal_object.desc.type))
     assert q[x, y, scene.agent_dir, token, goal].max() > 0
+
+
+def test_value_probe_error_is_zero_for_the_exact_values_and_counts_only_reachable_goals():
+    from robotask.core.training import value_error, value_probe
+
+    probe = value_probe("two", RewardConfig(), np.random.default_rng(0), scenes=2)
+    assert probe.mask.any() and not probe.mask.all()  # absent goals are left out
+
+    class Exact:
+        def cell_features_of_tiles(self, tiles):
+            return torch.zeros(len(tiles), 1)
+
+        def forward_cells(self, cells, pose):
+            return torch.as_tensor(probe.exact[: len(pose)], dtype=torch.float32)
+
+    assert value_error(Exact(), probe, torch.zeros(30, 2, 2, 3)) < 1e-6
