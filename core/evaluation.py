@@ -154,7 +154,7 @@ def _run(config: EvalConfig, seed: int, values_for, translate, dist, on_episode)
     voc = vocabulary(config.world)
     rng = np.random.default_rng(seed)
     prng = random.Random(int(rng.integers(2**63)))
-    env = PickupEnv(config.world)
+    env = PickupEnv(config.world, observe=False)  # the loop reads the layout itself
     profile = Profile(voc)
     warm = config.init_episodes if config.strategy in ("up", "up+q") else 0
     out = RunResult(profile=profile)
@@ -279,7 +279,8 @@ def run_experiment(config: EvalConfig, values_for, translator=None, pref_file: P
 
 def _draw(dist: dict[str, float], rng: np.random.Generator) -> str:
     values = list(dist)
-    return values[int(rng.choice(len(values), p=np.array([dist[v] for v in values]) / sum(dist.values())))]
+    cumulative = np.cumsum([dist[v] for v in values])
+    return values[min(int(np.searchsorted(cumulative, rng.random() * cumulative[-1], side="right")), len(values) - 1)]
 
 
 def _plain_translator(voc: Vocabulary) -> Callable[[str], Translation]:

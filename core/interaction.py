@@ -191,7 +191,7 @@ class Interaction:
 
     def _candidates(self, expr: Expr) -> Generator[ValueRequest, torch.Tensor, list[ObjectDesc]]:
         q = compose(expr, (yield from self._q()), self.voc)
-        mask = satisfiable(q)
+        mask = satisfiable(q).tolist()
         order = q.max(dim=-1).values.argsort(descending=True).tolist()
         return [self.voc.goals[g] for g in order if mask[g]]
 
@@ -349,9 +349,7 @@ class Interaction:
         env = self.env
         while out.steps < self.max_steps:
             q = compose(expr, (yield from self._q()), self.voc)
-            only = torch.full_like(q, -torch.inf)
-            only[goal] = q[goal]
-            action = int(policy(only))
+            action = int(policy(q[goal : goal + 1]))  # the policy with the target as its only goal
             _, _, _, _, info = env.step(action)  # type: ignore[attr-defined]
             out.steps += 1
             self._emit("step", ("left", "right", "forward", "pickup")[action], action=action)

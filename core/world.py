@@ -279,8 +279,12 @@ class PickupEnv(MiniGridEnv):
         ambiguity: str = "type",
         max_steps: int = MAX_STEPS,
         render_mode: str | None = None,
+        observe: bool = True,
     ) -> None:
+        """``observe``: build the observation on every step and reset. False returns an empty observation, for
+        callers that read the state through :meth:`codes` and :meth:`frame` when they need it (evaluation)."""
         check_setting(world, setting, ambiguity)
+        self.observe = observe
         self.world = world
         self.voc = vocabulary(world)
         self.setting, self.ambiguity, self.frame_tile = setting, ambiguity, tile_size
@@ -356,6 +360,8 @@ class PickupEnv(MiniGridEnv):
         return render_frames(self.world, codes[None], pos, direction, tile_size or self.frame_tile)[0]
 
     def gen_obs(self) -> dict[str, np.ndarray]:
+        if not self.observe:
+            return {}
         codes = self.codes()
         grid = symbolic_grid(self.world, codes, tuple(self.agent_pos), int(self.agent_dir))
         return {"rgb": self.frame(codes=codes), "grid": grid}
