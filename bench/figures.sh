@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Every figure quoted in the README, in one run (about 20 minutes on a 2-core CPU). Output: stdout.
+# Every figure quoted in the README, in one run (about 30 minutes on a 2-core CPU). Output: stdout.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 for w in two three; do
@@ -7,9 +7,10 @@ for w in two three; do
     echo "== translator, $w-attribute world"; python bench/translator.py --world "$w"
 done
 echo "== say start-up"; python bench/say.py
-echo "== evaluation speed"; python bench/eval_speed.py --episodes 200
+echo "== evaluation speed"; python bench/eval_speed.py --episodes 100 --runs 2
 echo "== evaluation targets"
 robotask eval --world two --strategy baseline --strategy q --setting random --setting 2 --episodes 100 --runs 10 --json runs/eval-two.json
 robotask eval --world three --strategy baseline --strategy q --setting random --setting 2 --episodes 100 --runs 10 --json runs/eval-three.json
 robotask eval --world two --strategy up+q --setting 2 --colour-dist skewed --type-dist skewed --episodes 100 --runs 10 --json runs/eval-upq.json
 robotask eval --world two --strategy up+q --setting 2 --colour-dist skewed --type-dist skewed --translator --episodes 100 --runs 10 --json runs/eval-upq-t5.json
+echo "== the whole thesis suite, 10 runs"; time robotask eval --suite thesis --runs 10 --out runs/eval-report > /dev/null

@@ -39,6 +39,9 @@ def train_values_cmd(
     init_from: Path = typer.Option(None, "--init-from", help="Continue from this artifact's weights."),
     lr: float = typer.Option(None, "--lr", help="Starting learning rate (default: the shipped configuration's)."),
     eps_start: float = typer.Option(None, "--eps-start", help="Starting exploration rate (default 1.0)."),
+    eps_end: float = typer.Option(None, "--eps-end", help="Exploration rate after annealing (default 0.05)."),
+    lr_final: float = typer.Option(None, "--lr-final", help="Learning rate at the end of the cosine schedule (default 1e-4)."),
+    noop_fraction: float = typer.Option(None, "--noop-fraction", help="Share of each batch from transitions that left the agent in place (default 0)."),
 ) -> None:
     """Learn the extended value functions of every base task of a world with deep Q-learning from the RGB frame.
 
@@ -58,8 +61,15 @@ def train_values_cmd(
     )
     if lr is not None:
         config.lr = lr
-    if eps_start is not None:
-        config.eps_start = eps_start
+    for name, value in (("eps_start", eps_start), ("eps_end", eps_end), ("noop_fraction", noop_fraction)):
+        if value is not None:
+            if not 0 <= value <= 1:
+                raise UsageError(f"--{name.replace('_', '-')} must be between 0 and 1")
+            setattr(config, name, value)
+    if lr_final is not None:
+        config.lr_final = lr_final
+    if init_from is not None and not (init_from / "manifest.json").is_file():
+        raise UsageError(f"--init-from {init_from}: no value-function artifact there (expected manifest.json)")
     console = Console(stderr=True)
     stop = {"flag": False}
 

@@ -27,7 +27,7 @@ from robotask.core.values import (
 )
 from robotask.core.world import EMPTY, FIRST_OBJECT, GRID_SIZE, MAX_STEPS, agent_tile_code, sample_scene
 
-PICKUP = 3
+FORWARD, PICKUP = 2, 3
 
 
 @dataclass
@@ -73,6 +73,10 @@ class TrainConfig:
     """Goals trained per transition: the objects in its layout, filled up with other goals of the goal buffer."""
     pickup_fraction: float = 0.4
     """Share of each batch drawn from pickup (terminal) transitions."""
+    noop_fraction: float = 0.0
+    """Share of each batch drawn from transitions that left the agent where it was (a pickup facing no object, a
+    step into a wall): actions the near-greedy behaviour rarely takes, whose overestimated values can hold a
+    greedy agent in place."""
     lr: float = 2e-3
     """Adam learning rate at the start; cosine-annealed to lr_final."""
     lr_final: float = 1e-4
@@ -167,6 +171,7 @@ class Replay:
         self.nsteps = np.ones(capacity, dtype=np.int64)
         self.size = self.head = 0
         self.pickups: list[int] = []
+        self.noops: list[int] = []
 
     def add(self, codes: np.ndarray, pose: np.ndarray, action: int, next_pose: np.ndarray, picked: int, nsteps: int) -> None:
         """One n-step transition: ``nsteps`` actions from (codes, pose) starting with ``action``, ending with the
@@ -176,17 +181,30 @@ class Replay:
         self.action[h], self.picked[h], self.nsteps[h] = action, picked, nsteps
         if picked >= 0:
             self.pickups.append(h)
+        elif nsteps == 1 and np.array_equal(pose, next_pose) and action in (PICKUP, FORWARD):
+            self.noops.append(h)
         self.head = (h + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
         if len(self.pickups) > self.capacity // 4:
             # drop pickup indices that the ring has overwritten since
             self.pickups = [i for i in self.pickups if self.picked[i] >= 0][-self.capacity // 8:]
+        if len(self.noops) > self.capacity // 4:
+            self.noops = [i for i in self.noops if self._is_noop(i)][-self.capacity // 8:]
 
-    def sample(self, n: int, pickup_fraction: float, rng: np.random.Generator) -> np.ndarray:
-        k = min(int(n * pickup_fraction), len(self.pickups))
-        pick = np.asarray(self.pickups)[rng.integers(len(self.pickups), size=k)] if k else np.zeros(0, dtype=np.int64)
-        rest = rng.integers(self.size, size=n - k)
-        return np.concatenate([pick, rest])
+    def _is_noop(self, i: int) -> bool:
+        return bool(self.picked[i] < 0 and self.nsteps[i] == 1 and (self.pose[i] == self.next_pose[i]).all()
+                    and self.action[i] in (PICKUP, FORWARD))
+
+    def sample(self, n: int, pickup_fraction: float, rng: np.random.Generator, noop_fraction: float = 0.0) -> np.ndarray:
+        """``n`` indices: shares drawn from the pickup and the no-op transitions, the rest uniformly."""
+        parts = []
+        for pool, fraction in ((self.pickups, pickup_fraction), (self.noops, noop_fraction)):
+            k = min(int(n * fraction), len(pool))
+            if k:
+                parts.append(np.asarray(pool)[rng.integers(len(pool), size=k)])
+        taken = sum(len(p) for p in parts)
+        parts.append(rng.integers(self.size, size=n - taken))
+        return np.concatenate(parts)
 
 
 # --- evaluation --------------------------------------------------------------------------------------------------
@@ -348,10 +366,14 @@ def train_values(
     net = build_network(config.network, voc)
     if config.network.arch != "egocentric":
         raise ValueError("training runs the 'egocentric' network; 'appendix-a' is provided for comparison only")
+    previous = None
     if config.init_from:
+        import json
+
         from safetensors.torch import load_file
 
         net.load_state_dict(load_file(str(Path(config.init_from) / "values.safetensors")))
+        previous = json.loads((Path(config.init_from) / "manifest.json").read_text())
     target = copy.deepcopy(net)
     for p in target.parameters():
         p.requires_grad_(False)
@@ -394,6 +416,10 @@ def train_values(
         net.train()
         return result
 
+    if previous is not None:
+        start_success = evaluate(config.eval_episodes)
+        best = (min(start_success.values()), copy.deepcopy(net.state_dict()), start_success)
+
     try:
         while steps < config.env_steps:
             if should_stop and should_stop():
@@ -434,7 +460,7 @@ def train_values(
             frac = min(1.0, updates / total_updates)
             for group in opt.param_groups:
                 group["lr"] = config.lr_final + 0.5 * (config.lr - config.lr_final) * (1 + math.cos(math.pi * frac))
-            idx = replay.sample(config.batch_size, config.pickup_fraction, rng)
+            idx = replay.sample(config.batch_size, config.pickup_fraction, rng, config.noop_fraction)
             b_pose = torch.as_tensor(replay.pose[idx])
             b_next = torch.as_tensor(replay.next_pose[idx])
             b_codes = replay.codes[idx]
@@ -496,6 +522,11 @@ def train_values(
         "updates": updates,
         "wall_time_s": round(wall, 1),
         "interrupted": interrupted,
+        # a continued training records where it started from, and the totals of the whole chain
+        "previous": _summary(previous) if previous else None,
+        "total_env_steps": steps + (previous.get("total_env_steps", previous["env_steps"]) if previous else 0),
+        "total_updates": updates + (previous.get("total_updates", previous["updates"]) if previous else 0),
+        "total_wall_time_s": round(wall + (previous.get("total_wall_time_s", previous["wall_time_s"]) if previous else 0), 1),
         "metrics": {
             "base_task_success": final,
             "episodes_per_task": config.final_eval_episodes,
@@ -506,6 +537,11 @@ def train_values(
     }
     save_artifact(net, manifest, out)
     return manifest
+
+
+def _summary(manifest: dict) -> dict:
+    keys = ("config", "env_steps", "updates", "wall_time_s", "interrupted", "metrics", "previous")
+    return {k: manifest.get(k) for k in keys}
 
 
 def _version() -> str:

@@ -28,6 +28,8 @@ def test_tiny_training_run_writes_a_loadable_artifact(tmp_path, world):
     again = ValueFunctions.load(tmp_path / "again", world)
     assert torch.equal(again.evaluate(env.frame(vf.tile_size)[None], np.array([[*env.agent_pos, env.agent_dir]])), q)
     assert again.manifest["config"]["init_from"] == str(tmp_path / "vf")
+    assert again.manifest["previous"]["env_steps"] == manifest["env_steps"]
+    assert again.manifest["total_env_steps"] == manifest["env_steps"] + again.manifest["env_steps"]
 
 
 def test_vec_world_matches_minigrid_env():
@@ -88,3 +90,18 @@ def test_value_probe_error_is_zero_for_the_exact_values_and_counts_only_reachabl
             return torch.as_tensor(probe.exact[: len(pose)], dtype=torch.float32)
 
     assert value_error(Exact(), probe, torch.zeros(30, 2, 2, 3)) < 1e-6
+
+
+def test_replay_draws_the_asked_share_of_no_op_transitions():
+    from robotask.core.training import Replay
+
+    replay = Replay(100)
+    codes = np.zeros(49, dtype=np.uint8)
+    here, there = np.array([1, 1, 0]), np.array([2, 1, 0])
+    for _ in range(20):
+        replay.add(codes, here, 2, there, -1, 1)  # a step forward
+        replay.add(codes, here, 0, np.array([1, 1, 3]), -1, 1)  # a turn
+    replay.add(codes, here, 3, here, -1, 1)  # pickup facing nothing: a no-op
+    assert replay.noops == [40]
+    idx = replay.sample(10, 0.0, np.random.default_rng(0), noop_fraction=0.5)
+    assert idx[0] == 40 and len(idx) == 10  # (never more draws from a pool than it holds)
