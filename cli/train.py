@@ -39,9 +39,9 @@ def train_values_cmd(
     init_from: Path = typer.Option(None, "--init-from", help="Continue from this artifact's weights."),
     lr: float = typer.Option(None, "--lr", help="Starting learning rate (default: the shipped configuration's)."),
     eps_start: float = typer.Option(None, "--eps-start", help="Starting exploration rate (default 1.0)."),
-    eps_end: float = typer.Option(None, "--eps-end", help="Exploration rate after annealing (default 0.05)."),
-    lr_final: float = typer.Option(None, "--lr-final", help="Learning rate at the end of the cosine schedule (default 1e-4)."),
-    noop_fraction: float = typer.Option(None, "--noop-fraction", help="Share of each batch from transitions that left the agent in place (default 0)."),
+    eps_end: float = typer.Option(None, "--eps-end", help="Exploration rate after annealing (default 0.1)."),
+    lr_final: float = typer.Option(None, "--lr-final", help="Learning rate at the end of the cosine schedule (default 1e-5)."),
+    noop_fraction: float = typer.Option(None, "--noop-fraction", help="Share of each batch from transitions that left the agent in place (default 0.1)."),
 ) -> None:
     """Learn the extended value functions of every base task of a world with deep Q-learning from the RGB frame.
 

@@ -73,19 +73,19 @@ class TrainConfig:
     """Goals trained per transition: the objects in its layout, filled up with other goals of the goal buffer."""
     pickup_fraction: float = 0.4
     """Share of each batch drawn from pickup (terminal) transitions."""
-    noop_fraction: float = 0.0
+    noop_fraction: float = 0.1
     """Share of each batch drawn from transitions that left the agent where it was (a pickup facing no object, a
     step into a wall): actions the near-greedy behaviour rarely takes, whose overestimated values can hold a
     greedy agent in place."""
     lr: float = 2e-3
     """Adam learning rate at the start; cosine-annealed to lr_final."""
-    lr_final: float = 1e-4
+    lr_final: float = 1e-5
     """Learning rate at the end."""
     tau: float = 0.01
     """Polyak rate of the target network."""
     eps_start: float = 1.0
     """Exploration rate at the start."""
-    eps_end: float = 0.05
+    eps_end: float = 0.1
     """Exploration rate after annealing."""
     eps_fraction: float = 0.1
     """Fraction of env_steps over which the exploration rate anneals."""
