@@ -48,7 +48,7 @@ class RewardConfig:
 
 @dataclass
 class TrainConfig:
-    """Every knob of value-function training; the defaults are what the shipped models used."""
+    """Every knob of value-function training (the manifest of each shipped model records the values it used)."""
 
     world: str = "two"
     """'two' or 'three'."""

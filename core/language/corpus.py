@@ -47,13 +47,11 @@ ANSWERS_TRAIN = ["{v}", "the {v} one", "{v} please", "{v} one", "the {v}", "{v},
                  "i'd like {v}", "{v} i think", "make it {v}", "the {v} one please"]
 ANSWERS_HELD_OUT = ["{v} thanks", "definitely {v}", "i want the {v} one", "{v} one please"]
 NO_PREFERENCE_TRAIN = ["either", "any", "either one", "any of them", "i don't mind", "whichever", "doesn't matter",
-                       "either is fine", "anything is fine", "i don't care", "any will do", "anything will do",
-                       "whichever is fine"]
+                       "either is fine", "anything is fine", "i don't care"]
 NO_PREFERENCE_HELD_OUT = ["any one", "whichever one", "either will do", "it doesn't matter"]
 DISJUNCTION_TRAIN = ["{d} {c1} or {c2} {t}", "{d} {c1} or the {c2} {t}", "{d} {c1} {t} or the {c2} {t}",
                      "{d} {t} that is {c1} or {c2}", "either {d} {c1} or the {c2} {t}", "{d} {t}, {c1} or {c2}",
-                     "{d} {c1} {t} or {d} {c2} {t}", "{d} {t} which is {c1} or {c2}", "{d} {t} in {c1} or {c2}",
-                     "{d} {t}, {d} {c1} one or {d} {c2} one", "{d} {t}: either {d} {c1} one or {d} {c2} one"]
+                     "{d} {c1} {t} or {d} {c2} {t}", "{d} {t} which is {c1} or {c2}", "{d} {t} in {c1} or {c2}"]
 DISJUNCTION_HELD_OUT = ["a {t} that is {c1} or else {c2}", "{d} {c1} {t} or {d} {c2} one"]
 NEGATION_TRAIN = ["something other than {d} {t}", "{d} {t} other than the {c} one", "any {t} other than {d} {c} one",
                   "{d} {t} that is not {c}", "anything but {d} {c} one", "{d} {t} not the {c} one", "no {c} {t}s, any other {t}", "{d} {t} that isn't {c}", "anything but {d} {t}", "anything but {c}",
