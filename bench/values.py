@@ -92,7 +92,7 @@ def _steps(vf, scenes):
                 break
         if done:
             steps.append(t)
-            optimal.append(optimal_steps((*s.agent_pos, s.agent_dir), {o.pos for o in s.objects}, [s.goal_object.pos]))
+            optimal.append(optimal_steps((*s.agent_pos, s.agent_dir), {o.pos for o in s.objects}, [o.pos for o in s.objects if o.desc == s.goal_object.desc]))
     return steps, optimal
 
 

@@ -186,7 +186,7 @@ def _run(config: EvalConfig, seed: int, values_for, translate, dist, on_episode)
         out.questions.append(len(outcome.questions))
         out.wrong.append(outcome.wrong_pickups)
         out.translation_errors.append(outcome.translation_errors)
-        out.optimal.append(optimal_steps((*scene.agent_pos, scene.agent_dir), {o.pos for o in scene.objects}, [scene.goal_object.pos]))
+        out.optimal.append(optimal_steps((*scene.agent_pos, scene.agent_dir), {o.pos for o in scene.objects}, [o.pos for o in scene.objects if o.desc == wanted]))
     return out
 
 

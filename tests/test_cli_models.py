@@ -58,12 +58,12 @@ def test_say_json_fields(profiles):
 
 
 def test_say_needs_an_answer_and_leaves_the_profile(profiles):
-    # scene 0 of the two-attribute world holds several balls: a new user must be asked
+    # some scene holds several balls: a new user must be asked, and without an answer nothing is saved
     for seed in range(30):
-        result = runner.invoke(app, ["say", "pick up the ball", "--user", "bob", "--seed", str(seed), "--json"])
-        data = result.output.strip()
+        user = f"bob{seed}"
+        result = runner.invoke(app, ["say", "pick up the ball", "--user", user, "--seed", str(seed), "--json"])
         if result.exit_code == 1 and "answer" in result.output:
-            assert not (profiles / "bob.toml").exists()
+            assert not (profiles / f"{user}.toml").exists()
             return
     pytest.fail("no scene needed an answer")
 
