@@ -35,6 +35,19 @@ def main() -> None:
     for token, value in success.items():
         print(f"  {token:16s} {value:.2%}")
 
+    # how the base-task episodes that fail end: no pickup within the step limit, or a wrong object
+    timeouts = wrong = total = 0
+    for t, token in enumerate(voc.tokens):
+        members = [g for g in voc.goals if voc.satisfies(g, token)]
+        scenes = [sample_scene(args.world, rng, goal=members[rng.integers(len(members))]) for _ in range(args.episodes)]
+        select = np.zeros((len(scenes), len(voc.tokens)), dtype=bool)
+        select[:, t] = True
+        picked = rollout(net, args.world, scenes, select, tiles)
+        timeouts += int((picked < 0).sum())
+        wrong += sum(p >= 0 and not voc.satisfies(voc.goals[p], token) for p in picked)
+        total += len(scenes)
+    print(f"failed base-task episodes ({total} more): {timeouts} time-outs, {wrong} wrong pickups")
+
     # composed full commands, setting random: success and steps against the planner's optimum
     scenes = [sample_scene(args.world, rng) for _ in range(args.episodes)]
     select = np.zeros((len(scenes), len(voc.tokens)), dtype=bool)
