@@ -271,12 +271,6 @@ def run_experiments(
     return rows
 
 
-def run_experiment(config: EvalConfig, values_for, translator=None, pref_file: Path | None = None, on_episode=None) -> Row:
-    """One row (see :func:`run_experiments`)."""
-    return run_experiments([config], values_for, (lambda world: translator), pref_file, on_episode)[0]
-
-
-
 def _draw(dist: dict[str, float], rng: np.random.Generator) -> str:
     values = list(dist)
     cumulative = np.cumsum([dist[v] for v in values])

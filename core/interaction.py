@@ -190,14 +190,11 @@ class Interaction:
         return self._cache[key]
 
     def _candidates(self, expr: Expr) -> Generator[ValueRequest, torch.Tensor, list[ObjectDesc]]:
+        """The goals the learned values say ``expr`` can reach in the current scene, best value first."""
         q = compose(expr, (yield from self._q()), self.voc)
         mask = satisfiable(q).tolist()
         order = q.max(dim=-1).values.argsort(descending=True).tolist()
         return [self.voc.goals[g] for g in order if mask[g]]
-
-    def candidates(self, expr: Expr) -> list[ObjectDesc]:
-        """The goals the learned values say ``expr`` can reach in the current scene, best value first."""
-        return drive([self._candidates(expr)])[0]
 
     def _emit(self, kind: str, text: str, **data) -> None:
         if self.on_event:

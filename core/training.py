@@ -9,6 +9,7 @@ exactly its tiles' features, so the encoder runs once per distinct tile instead 
 from __future__ import annotations
 
 import copy
+import json
 import math
 import platform
 import time
@@ -75,8 +76,8 @@ class TrainConfig:
     """Share of each batch drawn from pickup (terminal) transitions."""
     noop_fraction: float = 0.1
     """Share of each batch drawn from transitions that left the agent where it was (a pickup facing no object, a
-    step into a wall): actions the near-greedy behaviour rarely takes, whose overestimated values can hold a
-    greedy agent in place."""
+    step into a wall): actions the near-greedy behaviour rarely takes; a greedy agent that values one of them too
+    highly stands still until its steps run out."""
     lr: float = 2e-3
     """Adam learning rate at the start; cosine-annealed to lr_final."""
     lr_final: float = 1e-5
@@ -267,6 +268,7 @@ class ValueProbe:
 
 
 def value_probe(world: str, rewards: RewardConfig, rng: np.random.Generator, scenes: int = 16) -> ValueProbe:
+    """The probe of ``scenes`` scenes sampled from ``rng``, their exact values by value iteration."""
     voc = vocabulary(world)
     member = np.asarray(voc.membership(), dtype=bool)
     codes_l, pose_l, exact_l, mask_l = [], [], [], []
@@ -368,8 +370,6 @@ def train_values(
         raise ValueError("training runs the 'egocentric' network; 'appendix-a' is provided for comparison only")
     previous = None
     if config.init_from:
-        import json
-
         from safetensors.torch import load_file
 
         net.load_state_dict(load_file(str(Path(config.init_from) / "values.safetensors")))
