@@ -14,7 +14,7 @@ import torch
 from robotask.cli.models import load_values
 from robotask.core.expr import And, Token
 from robotask.core.planner import optimal_steps
-from robotask.core.training import base_task_success, rollout
+from robotask.core.training import base_task_outcomes, rollout, success_rates
 from robotask.core.values import compose, default_tiles, policy, satisfiable
 from robotask.core.world import PickupEnv, sample_scene
 
@@ -30,23 +30,15 @@ def main() -> None:
     tiles = default_tiles(args.world, vf.tile_size)
     rng = np.random.default_rng(args.seed)
 
-    success = base_task_success(net, voc, args.episodes, rng, tiles)
+    outcomes = base_task_outcomes(net, voc, args.episodes, rng, tiles)
+    success = success_rates(voc, outcomes)
     print(f"base tasks ({args.episodes} fresh episodes each): min {min(success.values()):.2%}, mean {np.mean(list(success.values())):.2%}")
     for token, value in success.items():
         print(f"  {token:16s} {value:.2%}")
-
-    # how the base-task episodes that fail end: no pickup within the step limit, or a wrong object
-    timeouts = wrong = total = 0
-    for t, token in enumerate(voc.tokens):
-        members = [g for g in voc.goals if voc.satisfies(g, token)]
-        scenes = [sample_scene(args.world, rng, goal=members[rng.integers(len(members))]) for _ in range(args.episodes)]
-        select = np.zeros((len(scenes), len(voc.tokens)), dtype=bool)
-        select[:, t] = True
-        picked = rollout(net, args.world, scenes, select, tiles)
-        timeouts += int((picked < 0).sum())
-        wrong += sum(p >= 0 and not voc.satisfies(voc.goals[p], token) for p in picked)
-        total += len(scenes)
-    print(f"failed base-task episodes ({total} more): {timeouts} time-outs, {wrong} wrong pickups")
+    # how the failed episodes end: no pickup within the step limit, or a wrong object
+    timeouts = sum(int((picked < 0).sum()) for picked in outcomes.values())
+    wrong = sum(p >= 0 and not voc.satisfies(voc.goals[p], t) for t, picked in outcomes.items() for p in picked)
+    print(f"failed base-task episodes: {timeouts} time-outs, {wrong} wrong pickups")
 
     # composed full commands, setting random: success and steps against the planner's optimum
     scenes = [sample_scene(args.world, rng) for _ in range(args.episodes)]

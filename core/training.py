@@ -237,8 +237,9 @@ def rollout(net, world: str, scenes: list, select: np.ndarray, tiles: torch.Tens
     return picked
 
 
-def base_task_success(net, voc: Vocabulary, episodes: int, rng: np.random.Generator, tiles: torch.Tensor) -> dict[str, float]:
-    """Greedy success per base task over ``episodes`` scenes whose goal belongs to the task (random distractors)."""
+def base_task_outcomes(net, voc: Vocabulary, episodes: int, rng: np.random.Generator, tiles: torch.Tensor) -> dict[str, np.ndarray]:
+    """Greedy episodes per base task over ``episodes`` scenes whose goal belongs to the task (random distractors):
+    the goal index picked up in each (-1 when none within MAX_STEPS)."""
     scenes, select, owners = [], [], []
     for t, token in enumerate(voc.tokens):
         members = [g for g in voc.goals if voc.satisfies(g, token)]
@@ -249,11 +250,18 @@ def base_task_success(net, voc: Vocabulary, episodes: int, rng: np.random.Genera
             select.append(row)
             owners.append(t)
     picked = rollout(net, voc.world, scenes, np.stack(select), tiles)
-    result = {}
-    for t, token in enumerate(voc.tokens):
-        hits = [p >= 0 and voc.satisfies(voc.goals[p], token) for p, o in zip(picked, owners) if o == t]
-        result[token] = float(np.mean(hits))
-    return result
+    owners_arr = np.asarray(owners)
+    return {token: picked[owners_arr == t] for t, token in enumerate(voc.tokens)}
+
+
+def success_rates(voc: Vocabulary, outcomes: dict[str, np.ndarray]) -> dict[str, float]:
+    """The share of each task's episodes that picked up a member of the task."""
+    return {token: float(np.mean([p >= 0 and voc.satisfies(voc.goals[p], token) for p in picked])) for token, picked in outcomes.items()}
+
+
+def base_task_success(net, voc: Vocabulary, episodes: int, rng: np.random.Generator, tiles: torch.Tensor) -> dict[str, float]:
+    """Greedy success per base task (see :func:`base_task_outcomes`)."""
+    return success_rates(voc, base_task_outcomes(net, voc, episodes, rng, tiles))
 
 
 @dataclass
