@@ -15,8 +15,7 @@ import torch
 
 from robotask.cli.eval import suite_configs
 from robotask.cli.models import load_translator, load_values
-from robotask.core.attributes import vocabulary
-from robotask.core.evaluation import run_experiments
+from robotask.core.evaluation import episode_count, run_experiments
 
 
 def main() -> None:
@@ -30,10 +29,7 @@ def main() -> None:
     configs = [c for _, c in suite_configs(args.episodes, args.runs, args.init_episodes, 0) if args.translator or not c.translator]
     values = {w: load_values(w) for w in ("two", "three")}
     translators = {w: load_translator(w) for w in ("two",)} if args.translator else {}
-    n = 0
-    for c in configs:
-        warm = c.init_episodes if c.strategy in ("up", "up+q") else 0
-        n += len(vocabulary(c.world).class_names) * c.runs * (c.episodes + warm)
+    n = sum(episode_count(c) for c in configs)
     times = {}
     for batched in (False, True):
         t0 = time.perf_counter()

@@ -13,7 +13,6 @@ import torch
 
 from robotask.cli.models import load_values
 from robotask.core.expr import And, Token
-from robotask.core.planner import optimal_steps
 from robotask.core.training import base_task_outcomes, rollout, success_rates
 from robotask.core.values import compose, default_tiles, policy, satisfiable
 from robotask.core.world import PickupEnv, sample_scene
@@ -97,7 +96,7 @@ def _steps(vf, scenes):
                 break
         if done:
             steps.append(t)
-            optimal.append(optimal_steps((*s.agent_pos, s.agent_dir), {o.pos for o in s.objects}, [o.pos for o in s.objects if o.desc == s.goal_object.desc]))
+            optimal.append(s.steps_to_nearest(s.goal_object.desc))
     return steps, optimal
 
 

@@ -87,7 +87,7 @@ def eval_(
 ) -> None:
     """Run the thesis' experiments through the same interaction loop people use, with a simulated user who knows
     the wanted object and answers truthfully."""
-    from robotask.core.evaluation import EVAL_STRATEGIES, EvalConfig, run_experiments
+    from robotask.core.evaluation import EVAL_STRATEGIES, EvalConfig, episode_count, run_experiments
     from robotask.core.world import SETTINGS
 
     check_world(world)
@@ -147,14 +147,9 @@ def eval_(
             loaded[("t", world_name)] = load_translator(world_name, models)
         return loaded[("t", world_name)]
 
-    def n_episodes(cfg) -> int:
-        classes = len(vocabulary(cfg.world).class_names) if cfg.ambiguity == "all" else 1
-        warm = cfg.init_episodes if cfg.strategy in ("up", "up+q") else 0
-        return classes * cfg.runs * (cfg.episodes + warm)
-
     with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                   TimeRemainingColumn(), console=console) as bar:
-        task = bar.add_task("episodes", total=sum(n_episodes(c) for _, c in experiments))
+        task = bar.add_task("episodes", total=sum(episode_count(c) for _, c in experiments))
         rows = run_experiments(
             [cfg for _, cfg in experiments], lambda env: values_for(env.voc.world),
             translator_for, preferences, lambda: bar.advance(task),

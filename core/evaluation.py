@@ -14,7 +14,6 @@ from robotask.core.attributes import ObjectDesc, Vocabulary, vocabulary
 from robotask.core.expr import And, Token, canonical
 from robotask.core.interaction import Interaction, SimulatedUser, ValueRequest, drive
 from robotask.core.language.model import Translation
-from robotask.core.planner import optimal_steps
 from robotask.core.world import PickupEnv, sample_scene
 from robotask.profiles.model import Profile
 
@@ -186,7 +185,7 @@ def _run(config: EvalConfig, seed: int, values_for, translate, dist, on_episode)
         out.questions.append(len(outcome.questions))
         out.wrong.append(outcome.wrong_pickups)
         out.translation_errors.append(outcome.translation_errors)
-        out.optimal.append(optimal_steps((*scene.agent_pos, scene.agent_dir), {o.pos for o in scene.objects}, [o.pos for o in scene.objects if o.desc == wanted]))
+        out.optimal.append(scene.steps_to_nearest(wanted))
     return out
 
 
@@ -250,10 +249,10 @@ def run_experiments(
             plans.append((config, [replace(config, ambiguity=c, seed=config.seed + 7919 * i) for i, c in enumerate(voc.class_names)]))
         else:
             plans.append((config, [config]))
-    loops, index = [], []
+    loops, index, dists = [], [], {}
     for p, (_, parts) in enumerate(plans):
         for q, part in enumerate(parts):
-            dist = preferences(part.world, part.dists, pref_file)
+            dist = dists[p, q] = preferences(part.world, part.dists, pref_file)
             translator = translator_for(part.world) if (part.translator and translator_for) else None
             translate = translator.translate if translator is not None else _plain_translator(vocabulary(part.world))
             seeds = np.random.default_rng(part.seed).integers(2**63, size=part.runs)
@@ -264,11 +263,18 @@ def run_experiments(
     rows = []
     for p, (config, parts) in enumerate(plans):
         part_rows = [
-            _row(part, preferences(part.world, part.dists, pref_file), [r for r, i in zip(results, index) if i == (p, q)])
+            _row(part, dists[p, q], [r for r, i in zip(results, index) if i == (p, q)])
             for q, part in enumerate(parts)
         ]
         rows.append(part_rows[0] if config.ambiguity != "all" else _combine(config, part_rows))
     return rows
+
+
+def episode_count(config: EvalConfig) -> int:
+    """Episodes a row runs, the uncounted initialisation phase included (for progress bars and rates)."""
+    classes = len(vocabulary(config.world).class_names) if config.ambiguity == "all" else 1
+    warm = config.init_episodes if config.strategy in ("up", "up+q") else 0
+    return classes * config.runs * (config.episodes + warm)
 
 
 def _draw(dist: dict[str, float], rng: np.random.Generator) -> str:

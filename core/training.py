@@ -182,7 +182,7 @@ class Replay:
         self.action[h], self.picked[h], self.nsteps[h] = action, picked, nsteps
         if picked >= 0:
             self.pickups.append(h)
-        elif nsteps == 1 and np.array_equal(pose, next_pose) and action in (PICKUP, FORWARD):
+        elif self._is_noop(h):
             self.noops.append(h)
         self.head = (h + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
@@ -193,6 +193,7 @@ class Replay:
             self.noops = [i for i in self.noops if self._is_noop(i)][-self.capacity // 8:]
 
     def _is_noop(self, i: int) -> bool:
+        """Transition ``i`` left the agent where it was (a pickup facing nothing, a step into a wall or object)."""
         return bool(self.picked[i] < 0 and self.nsteps[i] == 1 and (self.pose[i] == self.next_pose[i]).all()
                     and self.action[i] in (PICKUP, FORWARD))
 
@@ -532,9 +533,9 @@ def train_values(
         "interrupted": interrupted,
         # a continued training records where it started from, and the totals of the whole chain
         "previous": _summary(previous) if previous else None,
-        "total_env_steps": steps + (previous.get("total_env_steps", previous["env_steps"]) if previous else 0),
-        "total_updates": updates + (previous.get("total_updates", previous["updates"]) if previous else 0),
-        "total_wall_time_s": round(wall + (previous.get("total_wall_time_s", previous["wall_time_s"]) if previous else 0), 1),
+        "total_env_steps": steps + _chain_total(previous, "env_steps"),
+        "total_updates": updates + _chain_total(previous, "updates"),
+        "total_wall_time_s": round(wall + _chain_total(previous, "wall_time_s"), 1),
         "metrics": {
             "base_task_success": final,
             "episodes_per_task": config.final_eval_episodes,
@@ -545,6 +546,13 @@ def train_values(
     }
     save_artifact(net, manifest, out)
     return manifest
+
+
+def _chain_total(previous: dict | None, key: str) -> float:
+    """``key`` summed over the trainings a continued training started from (0 for a fresh one)."""
+    if previous is None:
+        return 0
+    return previous.get(f"total_{key}", previous[key])
 
 
 def _summary(manifest: dict) -> dict:

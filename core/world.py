@@ -55,6 +55,12 @@ class Scene:
     def goal_object(self) -> PlacedObject:
         return self.objects[self.goal]
 
+    def steps_to_nearest(self, desc: ObjectDesc) -> int | None:
+        """The planner's fewest steps from the agent's pose to pick up an object identical to ``desc`` (the
+        reference of evaluation; None when none can be reached)."""
+        return optimal_steps((*self.agent_pos, self.agent_dir), {o.pos for o in self.objects},
+                             [o.pos for o in self.objects if o.desc == desc])
+
     def codes(self) -> np.ndarray:
         """The compact layout: a (GRID_SIZE, GRID_SIZE) uint8 array indexed [x, y]."""
         voc = vocabulary(self.world)
