@@ -42,6 +42,8 @@ def train_values_cmd(
     eps_end: float = typer.Option(None, "--eps-end", help="Exploration rate after annealing (default 0.1)."),
     lr_final: float = typer.Option(None, "--lr-final", help="Learning rate at the end of the cosine schedule (default 1e-5)."),
     noop_fraction: float = typer.Option(None, "--noop-fraction", help="Share of each batch from transitions that left the agent in place (default 0.1)."),
+    batch_size: int = typer.Option(None, "--batch-size", help="Replayed states per update (default 64)."),
+    all_actions: bool = typer.Option(True, "--all-actions/--taken-action", help="Train every action of each replayed state (the world stepped once per action from it), or only the action taken."),
 ) -> None:
     """Learn the extended value functions of every base task of a world with deep Q-learning from the RGB frame.
 
@@ -68,6 +70,11 @@ def train_values_cmd(
             setattr(config, name, value)
     if lr_final is not None:
         config.lr_final = lr_final
+    if batch_size is not None:
+        if batch_size <= 0:
+            raise UsageError("--batch-size must be positive")
+        config.batch_size = batch_size
+    config.all_actions = all_actions
     if init_from is not None and not (init_from / "manifest.json").is_file():
         raise UsageError(f"--init-from {init_from}: no value-function artifact there (expected manifest.json)")
     console = Console(stderr=True)

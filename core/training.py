@@ -66,10 +66,16 @@ class TrainConfig:
     every goal, but its actions pursue only the behaviour goal: for any other goal a multi-step return follows a
     policy that is not greedy for it and drags its values down (they fell below -1 where the truth is +1.4), so
     the default is one step."""
+    all_actions: bool = True
+    """Train every action of each replayed state, not only the one taken: the world is stepped once per action
+    from the stored layout and pose (one-step targets). The behaviour policy takes the greedy action most of the
+    time, so without this the values of the other actions are learned only through generalisation, their gaps
+    shrink, and a greedy agent far from its goal turns in circles."""
     buffer_size: int = 300_000
     """Replay buffer capacity (transitions)."""
-    batch_size: int = 128
-    """Transitions per update; each trains all base tasks for goals_per_state goals."""
+    batch_size: int = 64
+    """Replayed states per update; each trains all base tasks for goals_per_state goals, every action of it with
+    all_actions."""
     goals_per_state: int = 6
     """Goals trained per transition: the objects in its layout, filled up with other goals of the goal buffer."""
     pickup_fraction: float = 0.4
@@ -136,17 +142,25 @@ class VecWorld:
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Apply actions (0 left, 1 right, 2 forward, 3 pickup). Returns (picked goal index or -1, timed out)."""
-        idx = np.arange(self.n)
-        vec = np.array(DIR_VEC)[self.dir]
-        front = self.pos + vec
-        cell = self.codes[idx, front[:, 0], front[:, 1]]
-        self.dir = np.where(actions == 0, (self.dir - 1) % 4, np.where(actions == 1, (self.dir + 1) % 4, self.dir))
-        move = (actions == 2) & (cell == EMPTY)
-        self.pos = np.where(move[:, None], front, self.pos)
-        picked = np.where((actions == PICKUP) & (cell >= FIRST_OBJECT), cell.astype(np.int64) - FIRST_OBJECT, -1)
+        next_pose, picked = step_layouts(self.codes, self.pose(), actions)
+        self.pos, self.dir = next_pose[:, :2], next_pose[:, 2]
         self.t += 1
         timeout = (self.t >= MAX_STEPS) & (picked < 0)
         return picked, timeout
+
+
+def step_layouts(codes: np.ndarray, pose: np.ndarray, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The world's dynamics on a batch: layouts (B, 7, 7), poses (B, 3) and actions (B,) -> (next poses (B, 3),
+    goal index picked up or -1). A pickup ends the episode; the layout itself never changes."""
+    codes = codes.reshape(len(codes), GRID_SIZE, GRID_SIZE)
+    pos, direction = pose[:, :2], pose[:, 2]
+    front = pos + np.array(DIR_VEC)[direction]
+    cell = codes[np.arange(len(codes)), front[:, 0], front[:, 1]]
+    new_dir = np.where(actions == 0, (direction - 1) % 4, np.where(actions == 1, (direction + 1) % 4, direction))
+    move = (actions == FORWARD) & (cell == EMPTY)
+    new_pos = np.where(move[:, None], front, pos)
+    picked = np.where((actions == PICKUP) & (cell >= FIRST_OBJECT), cell.astype(np.int64) - FIRST_OBJECT, -1)
+    return np.concatenate([new_pos, new_dir[:, None]], axis=1), picked
 
 
 def agent_codes(world: str, codes: np.ndarray, pose: np.ndarray) -> np.ndarray:
@@ -368,6 +382,8 @@ def train_values(
 
     A KeyboardInterrupt (or ``should_stop``) stops training cleanly: the best evaluated checkpoint (or the current
     network) is evaluated and saved, and the manifest says training was interrupted."""
+    if config.all_actions and config.n_step != 1:
+        raise ValueError("all_actions trains one-step targets: set n_step to 1")
     if config.threads:
         torch.set_num_threads(config.threads)
     torch.manual_seed(config.seed)
@@ -470,22 +486,34 @@ def train_values(
             for group in opt.param_groups:
                 group["lr"] = config.lr_final + 0.5 * (config.lr - config.lr_final) * (1 + math.cos(math.pi * frac))
             idx = replay.sample(config.batch_size, config.pickup_fraction, rng, config.noop_fraction)
-            b_pose = torch.as_tensor(replay.pose[idx])
-            b_next = torch.as_tensor(replay.next_pose[idx])
             b_codes = replay.codes[idx]
-            picked_b = torch.as_tensor(replay.picked[idx])
-            act_b = torch.as_tensor(replay.action[idx])
-            cur = torch.as_tensor(agent_codes(config.world, b_codes, replay.pose[idx]))
-            nxt = torch.as_tensor(agent_codes(config.world, b_codes, replay.next_pose[idx]))
-            goals = torch.as_tensor(select_goals(b_codes, goal_buffer, config.goals_per_state, rng))
+            goals_np = select_goals(b_codes, goal_buffer, config.goals_per_state, rng)
+            if config.all_actions:
+                # every action from each replayed state: the world is stepped once per action from it
+                b = len(idx)
+                t_codes = np.repeat(b_codes, N_ACTIONS, axis=0)
+                t_pose = np.repeat(replay.pose[idx], N_ACTIONS, axis=0)
+                t_action = np.tile(np.arange(N_ACTIONS), b)
+                t_next, t_picked = step_layouts(t_codes, t_pose, t_action)
+                t_goals, t_nsteps = np.repeat(goals_np, N_ACTIONS, axis=0), np.ones(len(t_codes), dtype=np.int64)
+            else:
+                t_codes, t_pose, t_next = b_codes, replay.pose[idx], replay.next_pose[idx]
+                t_action, t_picked, t_goals, t_nsteps = replay.action[idx], replay.picked[idx], goals_np, replay.nsteps[idx]
+            goals, t_goals = torch.as_tensor(goals_np), torch.as_tensor(t_goals)
+            nxt = torch.as_tensor(agent_codes(config.world, t_codes, t_next))
             with torch.no_grad():
-                q_next_online = net.forward_cells(net.cell_features_of_tiles(tiles)[nxt], b_next, goals)
-                q_next_target = target.forward_cells(target.cell_features_of_tiles(tiles)[nxt], b_next, goals)
+                q_next_online = net.forward_cells(net.cell_features_of_tiles(tiles)[nxt], torch.as_tensor(t_next), t_goals)
+                q_next_target = target.forward_cells(target.cell_features_of_tiles(tiles)[nxt], torch.as_tensor(t_next), t_goals)
                 best_a = q_next_online.argmax(-1, keepdim=True)
                 bootstrap = q_next_target.gather(-1, best_a).squeeze(-1)
-                y = _targets(config.rewards, member, goals, picked_b, torch.as_tensor(replay.nsteps[idx]), bootstrap)
-            q = net.forward_cells(net.cell_features_of_tiles(tiles)[cur], b_pose, goals)
-            q_sa = q.gather(-1, act_b[:, None, None, None].expand(-1, n_tasks, goals.shape[1], 1)).squeeze(-1)
+                y = _targets(config.rewards, member, t_goals, torch.as_tensor(t_picked), torch.as_tensor(t_nsteps), bootstrap)
+            cur = torch.as_tensor(agent_codes(config.world, b_codes, replay.pose[idx]))
+            q = net.forward_cells(net.cell_features_of_tiles(tiles)[cur], torch.as_tensor(replay.pose[idx]), goals)
+            if config.all_actions:
+                q_sa, y = q, y.view(len(idx), N_ACTIONS, n_tasks, -1).permute(0, 2, 3, 1)
+            else:
+                act = torch.as_tensor(t_action)[:, None, None, None].expand(-1, n_tasks, goals.shape[1], 1)
+                q_sa = q.gather(-1, act).squeeze(-1)
             loss = F.smooth_l1_loss(q_sa, y)
             opt.zero_grad(set_to_none=True)
             loss.backward()

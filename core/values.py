@@ -101,6 +101,11 @@ class NetworkConfig:
     """Goal-specific channels per canvas cell (a learned linear map per goal: multiplicative conditioning)."""
     hidden: int = 128
     """Width of the two hidden layers."""
+    conv_layers: int = 0
+    """3x3 conv layers over each (state, goal) canvas of context and goal channels before the hidden layers
+    (0: the canvas goes straight into the hidden layer)."""
+    conv_channels: int = 16
+    """Channels of those conv layers."""
 
 
 CANVAS = 2 * (GRID_SIZE - 3) + 1  # offsets -4..4 cover every cell of the room from any agent cell
@@ -144,6 +149,14 @@ class EgocentricValueNet(nn.Module):
         cells = CANVAS * CANVAS
         self.fc_context = nn.Linear(cells * config.context_channels, config.hidden)
         self.fc_goal = nn.Linear(cells * config.goal_channels, config.hidden, bias=False)
+        layers: list[nn.Module] = []
+        channels = config.context_channels + config.goal_channels
+        for _ in range(config.conv_layers):
+            layers += [nn.Conv2d(channels, config.conv_channels, 3, padding=1), nn.ReLU()]
+            channels = config.conv_channels
+        self.conv = nn.Sequential(*layers) if layers else None
+        if self.conv is not None:
+            self.fc_conv = nn.Linear(cells * channels, config.hidden, bias=False)
         # which goal: without it the hidden layer knows where the goal is but not what it is, and the task heads
         # cannot tell a goal of their task from another
         self.goal_embedding = nn.Embedding(n_goals, config.hidden)
@@ -179,7 +192,13 @@ class EgocentricValueNet(nn.Module):
         else:  # per-sample goals (B, K)
             z = torch.relu(torch.einsum("bpf,bgkf->bgpk", canvas, self.goal_maps[goals]) + self.goal_bias[goals][:, :, None, :])
             ident = self.goal_embedding(goals)
-        h = torch.relu(self.fc_context(ctx)[:, None, :] + self.fc_goal(z.flatten(2)) + ident)
+        pre = self.fc_context(ctx)[:, None, :] + self.fc_goal(z.flatten(2)) + ident
+        if self.conv is not None:
+            g = z.shape[1]
+            planes = torch.cat([ctx.view(b, 1, CANVAS * CANVAS, -1).expand(-1, g, -1, -1), z], dim=-1)  # (B, G, P, c)
+            planes = planes.reshape(b * g, CANVAS, CANVAS, -1).permute(0, 3, 1, 2)
+            pre = pre + self.fc_conv(self.conv(planes).flatten(1)).view(b, g, -1)
+        h = torch.relu(pre)
         h = torch.relu(self.fc2(h))
         q = self.out(h).view(b, -1, self.n_tasks, N_ACTIONS)
         return q.permute(0, 2, 1, 3)

@@ -3,7 +3,9 @@ import torch
 
 from robotask.core.attributes import vocabulary
 from robotask.core.planner import extended_values
-from robotask.core.training import RewardConfig, TrainConfig, VecWorld, _targets, train_values
+import pytest
+
+from robotask.core.training import RewardConfig, TrainConfig, VecWorld, _targets, step_layouts, train_values
 from robotask.core.values import NetworkConfig, ValueFunctions
 from robotask.core.world import PickupEnv, sample_scene
 
@@ -30,6 +32,32 @@ def test_tiny_training_run_writes_a_loadable_artifact(tmp_path, world):
     assert again.manifest["config"]["init_from"] == str(tmp_path / "vf")
     assert again.manifest["previous"]["env_steps"] == manifest["env_steps"]
     assert again.manifest["total_env_steps"] == manifest["env_steps"] + again.manifest["env_steps"]
+
+
+def test_tiny_training_run_of_the_taken_actions_only(tmp_path):
+    config = TrainConfig(
+        world="two", env_steps=400, warmup_steps=200, n_envs=8, batch_size=16, eval_every=10_000, eval_episodes=2,
+        final_eval_episodes=2, buffer_size=2000, all_actions=False, n_step=2, network=NetworkConfig(hidden=32),
+    )
+    manifest = train_values(config, tmp_path / "vf")
+    assert manifest["updates"] > 0 and manifest["config"]["all_actions"] is False
+
+
+def test_all_actions_needs_one_step_targets(tmp_path):
+    with pytest.raises(ValueError, match="n_step"):
+        train_values(TrainConfig(n_step=3, all_actions=True, env_steps=10), tmp_path / "vf")
+
+
+def test_step_layouts_expands_every_action_of_a_state():
+    codes = np.zeros((7, 7), dtype=np.uint8)
+    codes[0, :] = codes[-1, :] = codes[:, 0] = codes[:, -1] = 1
+    codes[3, 2] = 2 + 5  # goal 5 right of the agent at (2, 2), which faces right (direction 0)
+    pose = np.repeat([[2, 2, 0]], 4, axis=0)
+    next_pose, picked = step_layouts(np.repeat(codes[None], 4, axis=0), pose, np.arange(4))
+    assert next_pose.tolist() == [[2, 2, 3], [2, 2, 1], [2, 2, 0], [2, 2, 0]]  # forward is blocked by the object
+    assert picked.tolist() == [-1, -1, -1, 5]
+    free = step_layouts(codes[None], np.array([[2, 2, 1]]), np.array([2]))
+    assert free[0].tolist() == [[2, 3, 1]] and free[1].tolist() == [-1]
 
 
 def test_vec_world_matches_minigrid_env():
