@@ -9,16 +9,17 @@ from __future__ import annotations
 import random
 from collections.abc import Callable, Generator
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Protocol
 
 import numpy as np
 import torch
 
-from robotask.core.attributes import ObjectDesc, Vocabulary
+from robotask.core.attributes import ObjectDesc, Vocabulary, vocabulary
 from robotask.core.expr import Expr, Token, conjoin, canonical
 from robotask.core.planner import DROP, PICKUP
 from robotask.core.resolve import best_class, matches, options, profile_choice
-from robotask.core.values import ValueFunctions, compose, policy, satisfiable
+from robotask.core.values import ValueFunctions, compose, goal_actions, satisfiable
 from robotask.profiles.model import Profile
 
 MAX_ASKS = 3
@@ -83,6 +84,8 @@ class ValueRequest:
     values: object
     codes: np.ndarray
     pose: np.ndarray
+    goal: int | None = None
+    """When set, the answer is (values, greedy action towards this goal index; see :func:`goal_actions`)."""
 
 
 def drive(loops: list[Generator[ValueRequest, torch.Tensor, object]]) -> list:
@@ -113,10 +116,25 @@ def drive(loops: list[Generator[ValueRequest, torch.Tensor, object]]) -> list:
             codes = np.stack([pending[i].codes for i in ids])
             q = values.evaluate_layouts(codes, pose[:, :2], pose[:, 2])  # type: ignore[attr-defined]
             answers.update({i: q[k] for k, i in enumerate(ids)})
+            acting = [k for k, i in enumerate(ids) if pending[i].goal is not None]
+            if acting:  # the decisions of all acting interactions in one go
+                goals = torch.tensor([pending[ids[k]].goal for k in acting])
+                actions = goal_actions(q[acting], goals, _membership(values.voc)).tolist()  # type: ignore[attr-defined]
+                answers.update({ids[k]: (q[k], a) for k, a in zip(acting, actions)})
         pending = {}
         for i in sorted(answers):
             advance(i, answers[i])
     return results
+
+
+@lru_cache(maxsize=None)
+def _membership_of(world: str) -> torch.Tensor:
+    return torch.tensor(vocabulary(world).membership())
+
+
+def _membership(voc: Vocabulary) -> torch.Tensor:
+    """(task, goal) Boolean: which goals belong to which base task."""
+    return _membership_of(voc.world)
 
 
 @dataclass
@@ -188,6 +206,21 @@ class Interaction:
             self._cache.clear()
             self._cache[key] = q
         return self._cache[key]
+
+    def _decide(self, goal: int) -> Generator[ValueRequest, tuple[torch.Tensor, int], int]:
+        """The greedy action towards goal index ``goal``: the policy of the target's full description with the
+        target as its only goal (decided in a batch by :func:`drive` when the state is new)."""
+        env = self.env
+        codes = env.codes()  # type: ignore[attr-defined]
+        pose = np.array([[*env.agent_pos, env.agent_dir]])  # type: ignore[attr-defined]
+        key = (codes.tobytes(), pose.tobytes())
+        if key in self._cache:
+            q = self._cache[key]
+            return int(goal_actions(q[None], torch.tensor([goal]), _membership(self.voc))[0])
+        q, action = yield ValueRequest(self.values, codes, pose, goal)
+        self._cache.clear()
+        self._cache[key] = q
+        return action
 
     def _candidates(self, expr: Expr) -> Generator[ValueRequest, torch.Tensor, list[ObjectDesc]]:
         """The goals the learned values say ``expr`` can reach in the current scene, best value first."""
@@ -342,11 +375,9 @@ class Interaction:
         out = self.outcome
         assert out is not None
         goal = self.voc.goal_index[target]
-        expr = conjoin(*[Token(t) for t in self.voc.full_expression_tokens(target)])
         env = self.env
         while out.steps < self.max_steps:
-            q = compose(expr, (yield from self._q()), self.voc)
-            action = int(policy(q[goal : goal + 1]))  # the policy with the target as its only goal
+            action = yield from self._decide(goal)
             _, _, _, _, info = env.step(action)  # type: ignore[attr-defined]
             out.steps += 1
             self._emit("step", ("left", "right", "forward", "pickup")[action], action=action)

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import torch
 from torch import nn
+from torch.nn import functional as F
 
 from robotask.core.attributes import Vocabulary, vocabulary
 from robotask.core.expr import And, Expr, Not, Or, Token
@@ -73,6 +74,16 @@ def compose(expr: Expr, q_tasks: torch.Tensor, voc: Vocabulary) -> torch.Tensor:
 def policy(q: torch.Tensor) -> torch.Tensor:
     """The greedy action ``argmax_a max_g Q[g, a]`` of composed values ``[..., goal, action]``."""
     return q.max(dim=-2).values.argmax(dim=-1)
+
+
+def goal_actions(q_tasks: torch.Tensor, goals: torch.Tensor, membership: torch.Tensor) -> torch.Tensor:
+    """Greedy actions (N,) towards one goal each: the policy of the conjunction of every base task that contains
+    the goal (its full description), restricted to that goal. ``q_tasks`` (N, task, goal, action), ``goals`` (N,),
+    ``membership`` (task, goal) Boolean."""
+    n = torch.arange(len(goals))
+    q = q_tasks[n, :, goals, :]  # (N, task, action)
+    mask = membership[:, goals].T[:, :, None]  # (N, task, 1)
+    return torch.where(mask, q, torch.full_like(q, torch.inf)).min(dim=1).values.argmax(dim=-1)
 
 
 def satisfiable(q: torch.Tensor) -> torch.Tensor:
@@ -166,9 +177,15 @@ class EgocentricValueNet(nn.Module):
 
     def cell_features_of_frames(self, frames: torch.Tensor) -> torch.Tensor:
         """(B, H, W, 3) uint8 frames -> (B, GRID_SIZE * GRID_SIZE, F), cells ordered x * GRID_SIZE + y."""
-        x = frames.permute(0, 3, 1, 2).float() / 255.0
-        feats = self.cell(x)  # (B, F, y, x)
-        return feats.permute(0, 3, 2, 1).reshape(len(frames), GRID_SIZE * GRID_SIZE, -1)
+        # kernel = stride = tile: the first conv is one matrix product over each cell's pixels (the same function
+        # as the conv, several times faster on small batches)
+        t, b = self.config.tile_size, len(frames)
+        patches = frames.reshape(b, GRID_SIZE, t, GRID_SIZE, t, 3).permute(0, 3, 1, 5, 2, 4)  # (B, x, y, 3, t, t)
+        conv, pointwise = self.cell[0], self.cell[2]
+        x = patches.reshape(b * GRID_SIZE * GRID_SIZE, -1).float() / 255.0
+        h = torch.relu(F.linear(x, conv.weight.flatten(1), conv.bias))
+        feats = torch.relu(F.linear(h, pointwise.weight.flatten(1), pointwise.bias))
+        return feats.view(b, GRID_SIZE * GRID_SIZE, -1)
 
     def cell_features_of_tiles(self, tiles: torch.Tensor) -> torch.Tensor:
         """The same encoder on single tiles (N, t, t, 3) -> (N, F): a frame's cell features are its tiles'."""

@@ -10,7 +10,7 @@ from hypothesis.extra.numpy import arrays
 from robotask.core.attributes import TWO, vocabulary
 from robotask.core.expr import parse
 from robotask.core.values import (
-    ArtifactError, NetworkConfig, ValueFunctions, bounds, build_network, compose, default_tiles, policy,
+    ArtifactError, NetworkConfig, ValueFunctions, bounds, build_network, compose, default_tiles, goal_actions, policy,
     q_and, q_not, q_or, satisfiable, save_artifact,
 )
 
@@ -103,3 +103,22 @@ def test_appendix_a_network_shape():
     net = build_network(NetworkConfig(arch="appendix-a", tile_size=12), voc)
     q = net(torch.zeros(2, 84, 84, 3, dtype=torch.uint8), torch.zeros(2, 3, dtype=torch.long))
     assert q.shape == (2, 8, 18, 4)
+
+
+@pytest.mark.parametrize("world", ["two", "three"])
+def test_goal_actions_are_the_policy_of_the_full_description_restricted_to_the_goal(world):
+    voc = vocabulary(world)
+    gen = torch.Generator().manual_seed(7)
+    q = torch.randn(40, len(voc.tokens), len(voc.goals), 4, generator=gen)
+    goals = torch.randint(len(voc.goals), (40,), generator=gen)
+    got = goal_actions(q, goals, torch.tensor(voc.membership()))
+    for n, g in enumerate(goals.tolist()):
+        expr = parse(" AND ".join(voc.full_expression_tokens(voc.goals[g])))
+        assert int(got[n]) == int(policy(compose(expr, q[n], voc)[g : g + 1]))
+
+
+def test_cell_features_of_frames_equal_the_per_cell_conv():
+    net = build_network(NetworkConfig(), vocabulary("two"))
+    frames = torch.randint(0, 256, (3, 56, 56, 3), dtype=torch.uint8)
+    conv = net.cell(frames.permute(0, 3, 1, 2).float() / 255.0).permute(0, 3, 2, 1).reshape(3, 49, -1)
+    assert torch.allclose(net.cell_features_of_frames(frames), conv, atol=1e-5)
