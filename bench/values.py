@@ -1,4 +1,5 @@
-"""Figures of the shipped value functions: base-task and composed success, satisfiable goals, decision latency.
+"""Figures of the shipped value functions: base-task and composed success (greedy, and as the interaction loop
+acts: no action repeated from a pose it comes back to), satisfiable goals, decision latency.
 
     python bench/values.py [--world two|three] [--episodes 1000]
 """
@@ -38,6 +39,10 @@ def main() -> None:
     timeouts = sum(int((picked < 0).sum()) for picked in outcomes.values())
     wrong = sum(p >= 0 and not voc.satisfies(voc.goals[p], t) for t, picked in outcomes.items() for p in picked)
     print(f"failed base-task episodes: {timeouts} time-outs, {wrong} wrong pickups")
+    # the same episodes acted as the interaction loop acts: a pose met again gets the best action not yet taken there
+    again = success_rates(voc, base_task_outcomes(net, voc, args.episodes, np.random.default_rng(args.seed), tiles, untried=True))
+    print(f"base tasks, same episodes, no repeated action from a pose: min {min(again.values()):.2%}, "
+          f"mean {np.mean(list(again.values())):.2%}")
 
     # composed full commands, setting random: success and steps against the planner's optimum
     scenes = [sample_scene(args.world, rng) for _ in range(args.episodes)]
@@ -47,9 +52,12 @@ def main() -> None:
             select[i, voc.tokens.index(t)] = True
     picked = rollout(net, args.world, scenes, select, tiles)
     hits = [p >= 0 and voc.goals[p] == s.goal_object.desc for p, s in zip(picked, scenes)]
+    again = rollout(net, args.world, scenes, select, tiles, untried=True)
+    hits_again = [p >= 0 and voc.goals[p] == s.goal_object.desc for p, s in zip(again, scenes)]
     steps, optimal = _steps(vf, scenes)
     print(f"composed full commands ({len(scenes)} episodes, setting random): {np.mean(hits):.2%} success; "
-          f"mean steps {np.mean(steps):.2f} vs optimal {np.mean(optimal):.2f} ({np.mean(steps) / np.mean(optimal) - 1:+.1%})")
+          f"mean steps {np.mean(steps):.2f} vs optimal {np.mean(optimal):.2f} ({np.mean(steps) / np.mean(optimal) - 1:+.1%}); "
+          f"no repeated action from a pose: {np.mean(hits_again):.2%}")
 
     # satisfiable goals against ground truth: single tokens and conjunctions
     exact = 0

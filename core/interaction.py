@@ -19,7 +19,7 @@ from robotask.core.attributes import ObjectDesc, Vocabulary, vocabulary
 from robotask.core.expr import Expr, Token, conjoin, canonical
 from robotask.core.planner import DROP, PICKUP
 from robotask.core.resolve import best_class, matches, options, profile_choice
-from robotask.core.values import ValueFunctions, compose, goal_actions, satisfiable
+from robotask.core.values import ValueFunctions, compose, conjunction_values, goal_values, satisfiable
 from robotask.profiles.model import Profile
 
 MAX_ASKS = 3
@@ -85,7 +85,8 @@ class ValueRequest:
     codes: np.ndarray
     pose: np.ndarray
     goal: int | None = None
-    """When set, the answer is (values, greedy action towards this goal index; see :func:`goal_actions`)."""
+    """When set, the answer is the action values (action,) towards this goal index (see :func:`goal_values`),
+    computed from the values of that goal alone."""
 
 
 def drive(loops: list[Generator[ValueRequest, torch.Tensor, object]]) -> list:
@@ -110,17 +111,23 @@ def drive(loops: list[Generator[ValueRequest, torch.Tensor, object]]) -> list:
         for i, request in pending.items():
             groups.setdefault(id(request.values), []).append(i)
         answers: dict[int, torch.Tensor] = {}
-        for ids in groups.values():
-            values = pending[ids[0]].values
-            pose = np.concatenate([pending[i].pose for i in ids])
-            codes = np.stack([pending[i].codes for i in ids])
-            q = values.evaluate_layouts(codes, pose[:, :2], pose[:, 2])  # type: ignore[attr-defined]
-            answers.update({i: q[k] for k, i in enumerate(ids)})
-            acting = [k for k, i in enumerate(ids) if pending[i].goal is not None]
-            if acting:  # the decisions of all acting interactions in one go
-                goals = torch.tensor([pending[ids[k]].goal for k in acting])
-                actions = goal_actions(q[acting], goals, _membership(values.voc)).tolist()  # type: ignore[attr-defined]
-                answers.update({ids[k]: (q[k], a) for k, a in zip(acting, actions)})
+        for group in groups.values():
+            values = pending[group[0]].values
+            looking = [i for i in group if pending[i].goal is None]
+            acting = [i for i in group if pending[i].goal is not None]
+            if looking:
+                pose = np.concatenate([pending[i].pose for i in looking])
+                codes = np.stack([pending[i].codes for i in looking])
+                q = values.evaluate_layouts(codes, pose[:, :2], pose[:, 2])  # type: ignore[attr-defined]
+                answers.update({i: q[k] for k, i in enumerate(looking)})
+            if acting:  # the decisions of all acting interactions in one pass, each for its own goal only
+                pose = np.concatenate([pending[i].pose for i in acting])
+                codes = np.stack([pending[i].codes for i in acting])
+                goals = np.array([[pending[i].goal] for i in acting])
+                q = values.evaluate_layouts(codes, pose[:, :2], pose[:, 2], goals)  # type: ignore[attr-defined]
+                tasks = _membership(values.voc)[:, goals[:, 0]].T  # type: ignore[attr-defined]
+                action_values = conjunction_values(q[:, :, 0, :], tasks)
+                answers.update({i: action_values[k] for k, i in enumerate(acting)})
         pending = {}
         for i in sorted(answers):
             advance(i, answers[i])
@@ -207,20 +214,16 @@ class Interaction:
             self._cache[key] = q
         return self._cache[key]
 
-    def _decide(self, goal: int) -> Generator[ValueRequest, tuple[torch.Tensor, int], int]:
-        """The greedy action towards goal index ``goal``: the policy of the target's full description with the
-        target as its only goal (decided in a batch by :func:`drive` when the state is new)."""
+    def _action_values(self, goal: int) -> Generator[ValueRequest, torch.Tensor, torch.Tensor]:
+        """The action values (action,) towards goal index ``goal``: the conjunction of the target's full
+        description with the target as its only goal (computed in a batch by :func:`drive` when the state is new)."""
         env = self.env
         codes = env.codes()  # type: ignore[attr-defined]
         pose = np.array([[*env.agent_pos, env.agent_dir]])  # type: ignore[attr-defined]
         key = (codes.tobytes(), pose.tobytes())
         if key in self._cache:
-            q = self._cache[key]
-            return int(goal_actions(q[None], torch.tensor([goal]), _membership(self.voc))[0])
-        q, action = yield ValueRequest(self.values, codes, pose, goal)
-        self._cache.clear()
-        self._cache[key] = q
-        return action
+            return goal_values(self._cache[key][None], torch.tensor([goal]), _membership(self.voc))[0]
+        return (yield ValueRequest(self.values, codes, pose, goal))
 
     def _candidates(self, expr: Expr) -> Generator[ValueRequest, torch.Tensor, list[ObjectDesc]]:
         """The goals the learned values say ``expr`` can reach in the current scene, best value first."""
@@ -371,13 +374,19 @@ class Interaction:
         return cands[0], "asked", expr
 
     def _act(self, target: ObjectDesc) -> Generator[ValueRequest, torch.Tensor, ObjectDesc | None]:
-        """Follow the learned policy for ``target`` until a pickup; returns what was picked up (None: out of steps)."""
+        """Follow the learned policy for ``target`` until a pickup; returns what was picked up (None: out of steps).
+
+        Where the agent comes back to a state, it takes the best action it has not yet taken there."""
         out = self.outcome
         assert out is not None
         goal = self.voc.goal_index[target]
         env = self.env
+        tried: dict[tuple, set[int]] = {}  # actions taken from each state of this approach
         while out.steps < self.max_steps:
-            action = yield from self._decide(goal)
+            values = yield from self._action_values(goal)
+            state = (env.codes().tobytes(), *env.agent_pos, env.agent_dir)  # type: ignore[attr-defined]
+            action = _untried_best(values, tried.setdefault(state, set()))
+            tried[state].add(action)
             _, _, _, _, info = env.step(action)  # type: ignore[attr-defined]
             out.steps += 1
             self._emit("step", ("left", "right", "forward", "pickup")[action], action=action)
@@ -391,6 +400,16 @@ class Interaction:
         assert out is not None
         self.env.step(DROP)  # type: ignore[attr-defined]
         out.steps += 1
+
+
+def _untried_best(values: torch.Tensor, tried: set[int]) -> int:
+    """The greedy action, unless it was already taken from this state: the world is deterministic, so repeating
+    it would repeat the same loop until the steps run out. Then the best action not yet taken from here."""
+    best = int(values.argmax())
+    if best not in tried:
+        return best
+    order = sorted(range(len(values)), key=lambda a: -float(values[a]))
+    return next((a for a in order if a not in tried), best)
 
 
 _REJECTIONS = ("no", "nope", "wrong", "not that", "not this", "n")

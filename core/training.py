@@ -227,8 +227,10 @@ class Replay:
 
 
 @torch.no_grad()
-def rollout(net, world: str, scenes: list, select: np.ndarray, tiles: torch.Tensor) -> np.ndarray:
+def rollout(net, world: str, scenes: list, select: np.ndarray, tiles: torch.Tensor, untried: bool = False) -> np.ndarray:
     """Greedy episodes of conjunctions of base tasks: ``select`` (B, tasks) marks the tasks ANDed per episode.
+    ``untried``: where an episode comes back to a pose, it takes the best action not yet taken there (as the
+    interaction loop acts).
 
     Returns the goal index picked up per episode (-1 when none within MAX_STEPS)."""
     n = len(scenes)
@@ -237,12 +239,21 @@ def rollout(net, world: str, scenes: list, select: np.ndarray, tiles: torch.Tens
     active = np.ones(n, dtype=bool)
     mask = torch.as_tensor(select)[:, :, None, None]
     table = net.cell_features_of_tiles(tiles)
+    tried: list[dict[tuple, set[int]]] = [{} for _ in range(n)]
     for _ in range(MAX_STEPS):
         pose = vec.pose()
         cells = table[torch.as_tensor(agent_codes(world, vec.codes, pose))]
         q = net.forward_cells(cells, torch.as_tensor(pose))
         composed = torch.where(mask, q, torch.full_like(q, math.inf)).min(dim=1).values
-        actions = composed.max(dim=1).values.argmax(dim=-1).numpy()
+        action_values = composed.max(dim=1).values  # (B, action)
+        actions = action_values.argmax(dim=-1).numpy()
+        if untried:
+            for i in np.flatnonzero(active):
+                done = tried[i].setdefault(tuple(pose[i]), set())
+                if actions[i] in done:
+                    order = np.argsort(-action_values[i].numpy(), kind="stable")
+                    actions[i] = next((a for a in order if a not in done), actions[i])
+                done.add(int(actions[i]))
         got, _ = vec.step(actions)
         newly = active & (got >= 0)
         picked[newly] = got[newly]
@@ -252,9 +263,11 @@ def rollout(net, world: str, scenes: list, select: np.ndarray, tiles: torch.Tens
     return picked
 
 
-def base_task_outcomes(net, voc: Vocabulary, episodes: int, rng: np.random.Generator, tiles: torch.Tensor) -> dict[str, np.ndarray]:
+def base_task_outcomes(
+    net, voc: Vocabulary, episodes: int, rng: np.random.Generator, tiles: torch.Tensor, untried: bool = False
+) -> dict[str, np.ndarray]:
     """Greedy episodes per base task over ``episodes`` scenes whose goal belongs to the task (random distractors):
-    the goal index picked up in each (-1 when none within MAX_STEPS)."""
+    the goal index picked up in each (-1 when none within MAX_STEPS). ``untried``: see :func:`rollout`."""
     scenes, select, owners = [], [], []
     for t, token in enumerate(voc.tokens):
         members = [g for g in voc.goals if voc.satisfies(g, token)]
@@ -264,7 +277,7 @@ def base_task_outcomes(net, voc: Vocabulary, episodes: int, rng: np.random.Gener
             row[t] = True
             select.append(row)
             owners.append(t)
-    picked = rollout(net, voc.world, scenes, np.stack(select), tiles)
+    picked = rollout(net, voc.world, scenes, np.stack(select), tiles, untried)
     owners_arr = np.asarray(owners)
     return {token: picked[owners_arr == t] for t, token in enumerate(voc.tokens)}
 

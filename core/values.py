@@ -76,14 +76,23 @@ def policy(q: torch.Tensor) -> torch.Tensor:
     return q.max(dim=-2).values.argmax(dim=-1)
 
 
-def goal_actions(q_tasks: torch.Tensor, goals: torch.Tensor, membership: torch.Tensor) -> torch.Tensor:
-    """Greedy actions (N,) towards one goal each: the policy of the conjunction of every base task that contains
-    the goal (its full description), restricted to that goal. ``q_tasks`` (N, task, goal, action), ``goals`` (N,),
+def goal_values(q_tasks: torch.Tensor, goals: torch.Tensor, membership: torch.Tensor) -> torch.Tensor:
+    """Action values (N, action) towards one goal each: the conjunction of every base task that contains the goal
+    (its full description), restricted to that goal. ``q_tasks`` (N, task, goal, action), ``goals`` (N,),
     ``membership`` (task, goal) Boolean."""
-    n = torch.arange(len(goals))
-    q = q_tasks[n, :, goals, :]  # (N, task, action)
-    mask = membership[:, goals].T[:, :, None]  # (N, task, 1)
-    return torch.where(mask, q, torch.full_like(q, torch.inf)).min(dim=1).values.argmax(dim=-1)
+    q = q_tasks[torch.arange(len(goals)), :, goals, :]  # (N, task, action)
+    return conjunction_values(q, membership[:, goals].T)
+
+
+def conjunction_values(q: torch.Tensor, tasks: torch.Tensor) -> torch.Tensor:
+    """The conjunction (min) of the tasks marked in ``tasks`` (N, task) Boolean, from the values of one goal
+    ``q`` (N, task, action) -> (N, action)."""
+    return torch.where(tasks[:, :, None], q, torch.full_like(q, torch.inf)).min(dim=1).values
+
+
+def goal_actions(q_tasks: torch.Tensor, goals: torch.Tensor, membership: torch.Tensor) -> torch.Tensor:
+    """Greedy actions (N,) of :func:`goal_values`."""
+    return goal_values(q_tasks, goals, membership).argmax(dim=-1)
 
 
 def satisfiable(q: torch.Tensor) -> torch.Tensor:
@@ -302,15 +311,19 @@ class ValueFunctions:
         save_artifact(self.net, self.manifest, path)
 
     @torch.no_grad()
-    def evaluate(self, frames: np.ndarray, pose: np.ndarray) -> torch.Tensor:
-        """Base-task values ``[batch, task, goal, action]`` of RGB frames (B, H, W, 3) and agent poses (B, 3)."""
-        return self.net(torch.as_tensor(frames), torch.as_tensor(pose, dtype=torch.long))
+    def evaluate(self, frames: np.ndarray, pose: np.ndarray, goals: np.ndarray | None = None) -> torch.Tensor:
+        """Base-task values ``[batch, task, goal, action]`` of RGB frames (B, H, W, 3) and agent poses (B, 3);
+        ``goals`` (B, K) evaluates only those goal indices per frame (the goal axis then has K entries)."""
+        frames_t, pose_t = torch.as_tensor(frames), torch.as_tensor(pose, dtype=torch.long)
+        if goals is None:
+            return self.net(frames_t, pose_t)
+        return self.net.forward_cells(self.net.cell_features_of_frames(frames_t), pose_t, torch.as_tensor(goals))
 
-    def evaluate_layouts(self, codes: np.ndarray, pos: np.ndarray, direction: np.ndarray) -> torch.Tensor:
-        """Render the frames of layouts at the network's tile size and evaluate them."""
+    def evaluate_layouts(self, codes: np.ndarray, pos: np.ndarray, direction: np.ndarray, goals: np.ndarray | None = None) -> torch.Tensor:
+        """Render the frames of layouts at the network's tile size and evaluate them (see :meth:`evaluate`)."""
         frames = render_frames(self.voc.world, codes, pos, direction, self.tile_size)
         pose = np.concatenate([pos, direction[:, None]], axis=1)
-        return self.evaluate(frames, pose)
+        return self.evaluate(frames, pose, goals)
 
 
 def save_artifact(net: nn.Module, manifest: dict, path: str | Path) -> None:

@@ -19,8 +19,9 @@ class OracleValues:
         self.env, self.voc, self.tile_size = env, env.voc, 4
         self.rewards = RewardConfig()
 
-    def evaluate_layouts(self, codes, pos, direction) -> torch.Tensor:
-        return self.evaluate(None, np.concatenate([pos, direction[:, None]], axis=1))
+    def evaluate_layouts(self, codes, pos, direction, goals=None) -> torch.Tensor:
+        q = self.evaluate(None, np.concatenate([pos, direction[:, None]], axis=1))
+        return q if goals is None else q[torch.arange(len(q))[:, None], :, torch.as_tensor(goals)].permute(0, 2, 1, 3)
 
     def evaluate(self, frame, pose) -> torch.Tensor:
         r = self.rewards

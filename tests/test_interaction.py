@@ -1,6 +1,7 @@
 import random
 
 import pytest
+import torch
 
 from oracle import OracleValues, keyword_translate
 from robotask.core.attributes import THREE, TWO, ObjectDesc as O
@@ -116,3 +117,13 @@ def test_an_answer_that_does_not_narrow_is_asked_again():
     _, loop = make("two", BALLS, answers=["ball", "the ball", "a ball"])
     out = loop.run("the ball")
     assert out.status == "gave-up" and len(out.questions) == 3
+
+
+def test_a_state_met_again_gets_the_best_action_not_yet_taken_there():
+    from robotask.core.interaction import _untried_best
+
+    values = torch.tensor([0.2, 0.5, 0.9, 0.1])
+    assert _untried_best(values, set()) == 2
+    assert _untried_best(values, {2}) == 1
+    assert _untried_best(values, {2, 1, 0}) == 3
+    assert _untried_best(values, {0, 1, 2, 3}) == 2
