@@ -119,7 +119,6 @@ def train_translator_cmd(
     steps: int = typer.Option(None, "--steps", help="Supervised steps (default: the shipped configuration's)."),
     rl_steps: int = typer.Option(None, "--rl-steps", help="RL fine-tuning steps."),
     n_train: int = typer.Option(None, "--train-examples", help="Generated training examples."),
-    augment_rate: float = typer.Option(None, "--augment-rate", help="Share of training examples with a neutral word inserted at a random place (default 0)."),
     threads: int = typer.Option(0, "--threads", help="torch threads (0: torch's default)."),
 ) -> None:
     """Train the T5 translator of a world on a generated corpus (supervised, then RL fine-tuning), calibrate its
@@ -136,10 +135,6 @@ def train_translator_cmd(
             if value < 0 or (name != "rl_steps" and value == 0):
                 raise UsageError(f"--{name.replace('_', '-')} must be positive")
             setattr(config, name, value)
-    if augment_rate is not None:
-        if not 0 <= augment_rate <= 1:
-            raise UsageError("--augment-rate must be between 0 and 1")
-        config.augment_rate = augment_rate
     if threads:
         torch.set_num_threads(threads)
     out = out or translator_path(world)

@@ -107,12 +107,3 @@ def test_t5_lite_equals_transformers():
         enc = model.get_encoder()(input_ids=ids, attention_mask=mask)
         ref = model(encoder_outputs=enc, attention_mask=mask, decoder_input_ids=dec).logits
     assert torch.allclose(lite.logits(lite.encode(ids, mask), mask, dec), ref, atol=1e-4)
-
-
-def test_augment_inserts_one_neutral_word_and_keeps_the_target():
-    from robotask.core.language.corpus import NEUTRAL_WORDS, Example, augment
-
-    examples = [Example("pick up the red ball", "pickup_ball AND pickup_red", "full")] * 50
-    out = augment(examples, random.Random(0), 1.0)
-    assert all(len(e.text.split()) == 6 and e.target == examples[0].target for e in out)
-    assert set(NEUTRAL_WORDS) <= lexicon(TWO) and set(NEUTRAL_WORDS) <= lexicon(THREE)

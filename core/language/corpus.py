@@ -232,28 +232,8 @@ def _negations(voc: Vocabulary, rng: random.Random, patterns: list[str], n: int)
     return out
 
 
-# words that change no meaning wherever they stand (all in the lexicon); see augment()
-NEUTRAL_WORDS = FILLERS + ["in", "thing", "one", "please", "the", "that", "for", "me", "it", "this", "item"]
-
-
-def augment(examples: list[Example], rng: random.Random, rate: float) -> list[Example]:
-    """A share ``rate`` of the examples with one neutral word inserted at a random place: phrasings the templates
-    never produce, so that a word's position in a template is not what the model learns to read."""
-    out = []
-    for e in examples:
-        if e.family != "answer" and rng.random() < rate:
-            words = e.text.split()
-            words.insert(rng.randrange(len(words) + 1), rng.choice(NEUTRAL_WORDS))
-            e = Example(" ".join(words), e.target, e.family)
-        out.append(e)
-    return out
-
-
-def build_corpus(
-    voc: Vocabulary, seed: int, n_train: int = 40_000, n_held_out: int = 4_000, augment_rate: float = 0.0
-) -> tuple[list[Example], list[Example]]:
-    """(train, held-out) examples. The held-out set uses only templates that training never sees.
-    ``augment_rate``: see :func:`augment` (training examples only, from a generator of their own)."""
+def build_corpus(voc: Vocabulary, seed: int, n_train: int = 40_000, n_held_out: int = 4_000) -> tuple[list[Example], list[Example]]:
+    """(train, held-out) examples. The held-out set uses only templates that training never sees."""
     rng = random.Random(seed)
     share = {"referring": 0.55, "answer": 0.25, "disjunction": 0.1, "negation": 0.1}
 
@@ -275,10 +255,7 @@ def build_corpus(
         rng.shuffle(data)
         return data
 
-    train, held_out = make(n_train, False), make(n_held_out, True)
-    if augment_rate:
-        train = augment(train, random.Random(seed + 1), augment_rate)
-    return train, held_out
+    return make(n_train, False), make(n_held_out, True)
 
 
 # Attribute words of the wider world that name nothing in these worlds: the translator rejects them by name.

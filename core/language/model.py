@@ -45,8 +45,6 @@ class TranslatorConfig:
     """Training examples generated."""
     n_held_out: int = 4_000
     """Held-out examples (from held-out templates)."""
-    augment_rate: float = 0.0
-    """Share of training examples with a neutral word inserted at a random place (corpus.augment)."""
     batch_size: int = 64
     """Examples per supervised step."""
     steps: int = 4_000

@@ -74,7 +74,7 @@ def train_translator(
     torch.manual_seed(config.seed)
     rng = random.Random(config.seed)
     voc = vocabulary(config.world)
-    train, held_out = build_corpus(voc, config.seed, config.n_train, config.n_held_out, config.augment_rate)
+    train, held_out = build_corpus(voc, config.seed, config.n_train, config.n_held_out)
     model = build_t5(config, voc)
     translator = Translator(model, voc, {"metrics": {}})
     model.train()
