@@ -76,8 +76,13 @@ class TrainConfig:
     batch_size: int = 64
     """Replayed states per update; each trains all base tasks for goals_per_state goals, every action of it with
     all_actions."""
-    goals_per_state: int = 6
-    """Goals trained per transition: the objects in its layout, filled up with other goals of the goal buffer."""
+    goals_per_state: int = 8
+    """Goals trained per transition: the objects in its layout, then (with twin_goals) absent goals much like
+    them, filled up with other goals of the goal buffer."""
+    twin_goals: bool = True
+    """Fill the goals of a transition with absent goals that differ from a present object in one attribute: without
+    them a metal ball in view lends its value to the absent plastic one, and satisfiable goals name objects that
+    are not there."""
     pickup_fraction: float = 0.4
     """Share of each batch drawn from pickup (terminal) transitions."""
     noop_fraction: float = 0.1
@@ -347,15 +352,30 @@ class Progress:
     """Mean absolute error against the exact values on a fixed probe (with each evaluation)."""
 
 
-def select_goals(codes: np.ndarray, goal_buffer: np.ndarray, k: int, rng: np.random.Generator) -> np.ndarray:
-    """(B, k) goal indices per transition: the goals present in its layout first, then random goals of the buffer."""
+def select_goals(
+    codes: np.ndarray, goal_buffer: np.ndarray, k: int, rng: np.random.Generator, twins: np.ndarray | None = None
+) -> np.ndarray:
+    """(B, k) goal indices per transition: the goals present in its layout first, then absent goals that differ
+    from a present one in a single attribute (``twins`` (goal, goal) Boolean; their values must stay low although
+    something much like them is in view), then random goals of the buffer."""
     known = np.flatnonzero(goal_buffer)
     out = known[rng.integers(len(known), size=(len(codes), k))]
     for i, row in enumerate(codes):
         present = np.unique(row[row >= FIRST_OBJECT]).astype(np.int64) - FIRST_OBJECT
         present = present[goal_buffer[present]][:k]
-        out[i, : len(present)] = present
+        chosen = list(present)
+        if twins is not None and len(chosen) < k:
+            near = twins[present].any(axis=0) & goal_buffer
+            near[present] = False
+            candidates = np.flatnonzero(near)
+            chosen += list(rng.permutation(candidates)[: k - len(chosen)])
+        out[i, : len(chosen)] = chosen
     return out
+
+
+def twin_goals(voc: Vocabulary) -> np.ndarray:
+    """(goal, goal) Boolean: the pairs of goals that differ in exactly one attribute."""
+    return np.array([[sum(a.get(c) != b.get(c) for c in voc.class_names) == 1 for b in voc.goals] for a in voc.goals])
 
 
 def _targets(
@@ -418,6 +438,7 @@ def train_values(
     opt = torch.optim.Adam(net.parameters(), lr=config.lr)
     tiles = default_tiles(config.world, config.network.tile_size)
     member = torch.tensor(voc.membership())  # (T, G)
+    twins = twin_goals(voc)
     n_tasks, n_goals = len(voc.tokens), len(voc.goals)
 
     probe = value_probe(config.world, config.rewards, np.random.default_rng(config.seed + 2_000_003))
@@ -500,7 +521,7 @@ def train_values(
                 group["lr"] = config.lr_final + 0.5 * (config.lr - config.lr_final) * (1 + math.cos(math.pi * frac))
             idx = replay.sample(config.batch_size, config.pickup_fraction, rng, config.noop_fraction)
             b_codes = replay.codes[idx]
-            goals_np = select_goals(b_codes, goal_buffer, config.goals_per_state, rng)
+            goals_np = select_goals(b_codes, goal_buffer, config.goals_per_state, rng, twins if config.twin_goals else None)
             if config.all_actions:
                 # every action from each replayed state: the world is stepped once per action from it
                 b = len(idx)

@@ -133,3 +133,19 @@ def test_replay_draws_the_asked_share_of_no_op_transitions():
     assert replay.noops == [40]
     idx = replay.sample(10, 0.0, np.random.default_rng(0), noop_fraction=0.5)
     assert idx[0] == 40 and len(idx) == 10  # (never more draws from a pool than it holds)
+
+
+def test_select_goals_puts_present_goals_first_then_their_twins():
+    from robotask.core.training import select_goals, twin_goals
+
+    voc = vocabulary("three")
+    twins = twin_goals(voc)
+    assert twins.sum(axis=1).tolist() == [5] * 18 and not twins.diagonal().any()
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        scene = sample_scene("three", rng)
+        goals = select_goals(scene.codes().reshape(1, -1), np.ones(18, dtype=bool), 8, rng, twins)[0]
+        present = {voc.goal_index[o.desc] for o in scene.objects}
+        assert set(goals[: len(present)]) == present
+        rest = goals[len(present):]
+        assert all(twins[list(present)][:, g].any() for g in rest)  # 15 twins at least: no random fill needed
