@@ -43,6 +43,8 @@ def train_values_cmd(
     lr_final: float = typer.Option(None, "--lr-final", help="Learning rate at the end of the cosine schedule (default 1e-5)."),
     noop_fraction: float = typer.Option(None, "--noop-fraction", help="Share of each batch from transitions that left the agent in place (default 0.1)."),
     batch_size: int = typer.Option(None, "--batch-size", help="Replayed states per update (default 64)."),
+    goals_per_state: int = typer.Option(None, "--goals-per-state", help="Goals trained per replayed state (default 8)."),
+    twin_goals: bool = typer.Option(True, "--twin-goals/--no-twin-goals", help="Fill each state's goals with absent goals one attribute away from an object in view, or with random ones."),
     all_actions: bool = typer.Option(True, "--all-actions/--taken-action", help="Train every action of each replayed state (the world stepped once per action from it), or only the action taken."),
 ) -> None:
     """Learn the extended value functions of every base task of a world with deep Q-learning from the RGB frame.
@@ -74,7 +76,11 @@ def train_values_cmd(
         if batch_size <= 0:
             raise UsageError("--batch-size must be positive")
         config.batch_size = batch_size
-    config.all_actions = all_actions
+    if goals_per_state is not None:
+        if goals_per_state <= 0:
+            raise UsageError("--goals-per-state must be positive")
+        config.goals_per_state = goals_per_state
+    config.all_actions, config.twin_goals = all_actions, twin_goals
     if init_from is not None and not (init_from / "manifest.json").is_file():
         raise UsageError(f"--init-from {init_from}: no value-function artifact there (expected manifest.json)")
     console = Console(stderr=True)
