@@ -19,7 +19,7 @@ from robotask.core.attributes import ObjectDesc, Vocabulary, vocabulary
 from robotask.core.expr import Expr, Token, conjoin, canonical
 from robotask.core.planner import DROP, PICKUP
 from robotask.core.resolve import best_class, matches, options, profile_choice
-from robotask.core.values import ValueFunctions, compose, conjunction_values, goal_values, satisfiable
+from robotask.core.values import ValueFunctions, compose, conjunction_values, goal_values, satisfiable, untried_best
 from robotask.profiles.model import Profile
 
 MAX_ASKS = 3
@@ -116,15 +116,11 @@ def drive(loops: list[Generator[ValueRequest, torch.Tensor, object]]) -> list:
             looking = [i for i in group if pending[i].goal is None]
             acting = [i for i in group if pending[i].goal is not None]
             if looking:
-                pose = np.concatenate([pending[i].pose for i in looking])
-                codes = np.stack([pending[i].codes for i in looking])
-                q = values.evaluate_layouts(codes, pose[:, :2], pose[:, 2])  # type: ignore[attr-defined]
+                q = _evaluate([pending[i] for i in looking])
                 answers.update({i: q[k] for k, i in enumerate(looking)})
             if acting:  # the decisions of all acting interactions in one pass, each for its own goal only
-                pose = np.concatenate([pending[i].pose for i in acting])
-                codes = np.stack([pending[i].codes for i in acting])
                 goals = np.array([[pending[i].goal] for i in acting])
-                q = values.evaluate_layouts(codes, pose[:, :2], pose[:, 2], goals)  # type: ignore[attr-defined]
+                q = _evaluate([pending[i] for i in acting], goals)
                 tasks = _membership(values.voc)[:, goals[:, 0]].T  # type: ignore[attr-defined]
                 action_values = conjunction_values(q[:, :, 0, :], tasks)
                 answers.update({i: action_values[k] for k, i in enumerate(acting)})
@@ -132,6 +128,16 @@ def drive(loops: list[Generator[ValueRequest, torch.Tensor, object]]) -> list:
         for i in sorted(answers):
             advance(i, answers[i])
     return results
+
+
+def _evaluate(requests: list[ValueRequest], goals: np.ndarray | None = None) -> torch.Tensor:
+    """One forward pass over the layouts and poses of requests that share a values object."""
+    pose = np.concatenate([r.pose for r in requests])
+    codes = np.stack([r.codes for r in requests])
+    values = requests[0].values
+    if goals is None:
+        return values.evaluate_layouts(codes, pose[:, :2], pose[:, 2])  # type: ignore[attr-defined]
+    return values.evaluate_layouts(codes, pose[:, :2], pose[:, 2], goals)  # type: ignore[attr-defined]
 
 
 @lru_cache(maxsize=None)
@@ -202,12 +208,15 @@ class Interaction:
 
     # --- values from the current observation -------------------------------------------------------------
 
+    def _state(self) -> tuple[np.ndarray, np.ndarray, tuple[bytes, bytes]]:
+        """The current layout, the agent's pose (1, 3) and a key naming the state."""
+        codes = self.env.codes()  # type: ignore[attr-defined]
+        pose = np.array([[*self.env.agent_pos, self.env.agent_dir]])  # type: ignore[attr-defined]
+        return codes, pose, (codes.tobytes(), pose.tobytes())
+
     def _q(self) -> Generator[ValueRequest, torch.Tensor, torch.Tensor]:
         """The base-task values of the current observation, one request per distinct state (see :func:`drive`)."""
-        env = self.env
-        codes = env.codes()  # type: ignore[attr-defined]
-        pose = np.array([[*env.agent_pos, env.agent_dir]])  # type: ignore[attr-defined]
-        key = (codes.tobytes(), pose.tobytes())
+        codes, pose, key = self._state()
         if key not in self._cache:
             q = yield ValueRequest(self.values, codes, pose)
             self._cache.clear()
@@ -217,10 +226,7 @@ class Interaction:
     def _action_values(self, goal: int) -> Generator[ValueRequest, torch.Tensor, torch.Tensor]:
         """The action values (action,) towards goal index ``goal``: the conjunction of the target's full
         description with the target as its only goal (computed in a batch by :func:`drive` when the state is new)."""
-        env = self.env
-        codes = env.codes()  # type: ignore[attr-defined]
-        pose = np.array([[*env.agent_pos, env.agent_dir]])  # type: ignore[attr-defined]
-        key = (codes.tobytes(), pose.tobytes())
+        codes, pose, key = self._state()
         if key in self._cache:
             return goal_values(self._cache[key][None], torch.tensor([goal]), _membership(self.voc))[0]
         return (yield ValueRequest(self.values, codes, pose, goal))
@@ -381,11 +387,11 @@ class Interaction:
         assert out is not None
         goal = self.voc.goal_index[target]
         env = self.env
-        tried: dict[tuple, set[int]] = {}  # actions taken from each state of this approach
+        tried: dict[tuple[bytes, bytes], set[int]] = {}  # actions taken from each state of this approach
         while out.steps < self.max_steps:
             values = yield from self._action_values(goal)
-            state = (env.codes().tobytes(), *env.agent_pos, env.agent_dir)  # type: ignore[attr-defined]
-            action = _untried_best(values, tried.setdefault(state, set()))
+            state = self._state()[2]
+            action = untried_best(values, tried.setdefault(state, set()))
             tried[state].add(action)
             _, _, _, _, info = env.step(action)  # type: ignore[attr-defined]
             out.steps += 1
@@ -400,16 +406,6 @@ class Interaction:
         assert out is not None
         self.env.step(DROP)  # type: ignore[attr-defined]
         out.steps += 1
-
-
-def _untried_best(values: torch.Tensor, tried: set[int]) -> int:
-    """The greedy action, unless it was already taken from this state: the world is deterministic, so repeating
-    it would repeat the same loop until the steps run out. Then the best action not yet taken from here."""
-    best = int(values.argmax())
-    if best not in tried:
-        return best
-    order = sorted(range(len(values)), key=lambda a: -float(values[a]))
-    return next((a for a in order if a not in tried), best)
 
 
 _REJECTIONS = ("no", "nope", "wrong", "not that", "not this", "n")

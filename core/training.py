@@ -24,7 +24,7 @@ import torch.nn.functional as F
 from robotask.core.attributes import Vocabulary, vocabulary
 from robotask.core.planner import DIR_VEC, extended_values
 from robotask.core.values import (
-    N_ACTIONS, SCHEMA_VERSION, NetworkConfig, build_network, default_tiles, save_artifact,
+    N_ACTIONS, SCHEMA_VERSION, NetworkConfig, build_network, default_tiles, save_artifact, untried_best,
 )
 from robotask.core.world import EMPTY, FIRST_OBJECT, GRID_SIZE, MAX_STEPS, agent_tile_code, sample_scene
 
@@ -255,9 +255,7 @@ def rollout(net, world: str, scenes: list, select: np.ndarray, tiles: torch.Tens
         if untried:
             for i in np.flatnonzero(active):
                 done = tried[i].setdefault(tuple(pose[i]), set())
-                if actions[i] in done:
-                    order = np.argsort(-action_values[i].numpy(), kind="stable")
-                    actions[i] = next((a for a in order if a not in done), actions[i])
+                actions[i] = untried_best(action_values[i], done)
                 done.add(int(actions[i]))
         got, _ = vec.step(actions)
         newly = active & (got >= 0)
@@ -520,18 +518,18 @@ def train_values(
             for group in opt.param_groups:
                 group["lr"] = config.lr_final + 0.5 * (config.lr - config.lr_final) * (1 + math.cos(math.pi * frac))
             idx = replay.sample(config.batch_size, config.pickup_fraction, rng, config.noop_fraction)
-            b_codes = replay.codes[idx]
+            b_codes, b_pose = replay.codes[idx], replay.pose[idx]
             goals_np = select_goals(b_codes, goal_buffer, config.goals_per_state, rng, twins if config.twin_goals else None)
             if config.all_actions:
                 # every action from each replayed state: the world is stepped once per action from it
                 b = len(idx)
                 t_codes = np.repeat(b_codes, N_ACTIONS, axis=0)
-                t_pose = np.repeat(replay.pose[idx], N_ACTIONS, axis=0)
+                t_pose = np.repeat(b_pose, N_ACTIONS, axis=0)
                 t_action = np.tile(np.arange(N_ACTIONS), b)
                 t_next, t_picked = step_layouts(t_codes, t_pose, t_action)
                 t_goals, t_nsteps = np.repeat(goals_np, N_ACTIONS, axis=0), np.ones(len(t_codes), dtype=np.int64)
             else:
-                t_codes, t_pose, t_next = b_codes, replay.pose[idx], replay.next_pose[idx]
+                t_codes, t_next = b_codes, replay.next_pose[idx]
                 t_action, t_picked, t_goals, t_nsteps = replay.action[idx], replay.picked[idx], goals_np, replay.nsteps[idx]
             goals, t_goals = torch.as_tensor(goals_np), torch.as_tensor(t_goals)
             nxt = torch.as_tensor(agent_codes(config.world, t_codes, t_next))
@@ -541,8 +539,8 @@ def train_values(
                 best_a = q_next_online.argmax(-1, keepdim=True)
                 bootstrap = q_next_target.gather(-1, best_a).squeeze(-1)
                 y = _targets(config.rewards, member, t_goals, torch.as_tensor(t_picked), torch.as_tensor(t_nsteps), bootstrap)
-            cur = torch.as_tensor(agent_codes(config.world, b_codes, replay.pose[idx]))
-            q = net.forward_cells(net.cell_features_of_tiles(tiles)[cur], torch.as_tensor(replay.pose[idx]), goals)
+            cur = torch.as_tensor(agent_codes(config.world, b_codes, b_pose))
+            q = net.forward_cells(net.cell_features_of_tiles(tiles)[cur], torch.as_tensor(b_pose), goals)
             if config.all_actions:
                 q_sa, y = q, y.view(len(idx), N_ACTIONS, n_tasks, -1).permute(0, 2, 3, 1)
             else:

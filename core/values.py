@@ -90,9 +90,15 @@ def conjunction_values(q: torch.Tensor, tasks: torch.Tensor) -> torch.Tensor:
     return torch.where(tasks[:, :, None], q, torch.full_like(q, torch.inf)).min(dim=1).values
 
 
-def goal_actions(q_tasks: torch.Tensor, goals: torch.Tensor, membership: torch.Tensor) -> torch.Tensor:
-    """Greedy actions (N,) of :func:`goal_values`."""
-    return goal_values(q_tasks, goals, membership).argmax(dim=-1)
+def untried_best(values: torch.Tensor, tried: set[int]) -> int:
+    """The greedy action of action values (action,), unless it was already taken from this state: the world is
+    deterministic, so repeating it would repeat the same loop until the steps run out. Then the best action not yet
+    taken from here (ties: the lower action)."""
+    best = int(values.argmax())
+    if best not in tried:
+        return best
+    order = sorted(range(len(values)), key=lambda a: -float(values[a]))
+    return next((a for a in order if a not in tried), best)
 
 
 def satisfiable(q: torch.Tensor) -> torch.Tensor:

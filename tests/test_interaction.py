@@ -120,10 +120,10 @@ def test_an_answer_that_does_not_narrow_is_asked_again():
 
 
 def test_a_state_met_again_gets_the_best_action_not_yet_taken_there():
-    from robotask.core.interaction import _untried_best
+    from robotask.core.values import untried_best
 
     values = torch.tensor([0.2, 0.5, 0.9, 0.1])
-    assert _untried_best(values, set()) == 2
-    assert _untried_best(values, {2}) == 1
-    assert _untried_best(values, {2, 1, 0}) == 3
-    assert _untried_best(values, {0, 1, 2, 3}) == 2
+    assert untried_best(values, set()) == 2
+    assert untried_best(values, {2}) == 1
+    assert untried_best(values, {2, 1, 0}) == 3
+    assert untried_best(values, {0, 1, 2, 3}) == 2

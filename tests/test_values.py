@@ -10,7 +10,7 @@ from hypothesis.extra.numpy import arrays
 from robotask.core.attributes import TWO, vocabulary
 from robotask.core.expr import parse
 from robotask.core.values import (
-    ArtifactError, NetworkConfig, ValueFunctions, bounds, build_network, compose, default_tiles, goal_actions, policy,
+    ArtifactError, NetworkConfig, ValueFunctions, bounds, build_network, compose, default_tiles, goal_values, policy,
     q_and, q_not, q_or, satisfiable, save_artifact,
 )
 
@@ -106,12 +106,12 @@ def test_appendix_a_network_shape():
 
 
 @pytest.mark.parametrize("world", ["two", "three"])
-def test_goal_actions_are_the_policy_of_the_full_description_restricted_to_the_goal(world):
+def test_goal_values_give_the_policy_of_the_full_description_restricted_to_the_goal(world):
     voc = vocabulary(world)
     gen = torch.Generator().manual_seed(7)
     q = torch.randn(40, len(voc.tokens), len(voc.goals), 4, generator=gen)
     goals = torch.randint(len(voc.goals), (40,), generator=gen)
-    got = goal_actions(q, goals, torch.tensor(voc.membership()))
+    got = goal_values(q, goals, torch.tensor(voc.membership())).argmax(dim=-1)
     for n, g in enumerate(goals.tolist()):
         expr = parse(" AND ".join(voc.full_expression_tokens(voc.goals[g])))
         assert int(got[n]) == int(policy(compose(expr, q[n], voc)[g : g + 1]))
