@@ -2,6 +2,8 @@ import random
 
 import pytest
 import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from robotask.core.attributes import THREE, TWO
 from robotask.core.language.corpus import NO_PREFERENCE, build_corpus, lexicon, noise, typo
@@ -53,6 +55,41 @@ def test_constrained_decoding_never_leaves_the_world():
     logits = torch.randn(2, model.config.vocab_size)
     allowed = torch.isfinite(translator.constrained_logits(logits)).nonzero()[:, 1].unique().tolist()
     assert set(allowed) == {EOS, *range(N_BYTE_IDS, N_BYTE_IDS + len(translator.symbols))}
+
+
+def test_named_tokens_follow_the_words_typos_included_but_not_other_known_words():
+    checker = WordChecker(TWO)
+    assert checker.named_tokens("grab the gray balls") == {"pickup_grey", "pickup_ball"}  # 'grab' is no 'gray'
+    assert checker.named_tokens("the bleu boxes") == {"pickup_blue", "pickup_box"}
+    assert checker.named_tokens("either will do") == set()
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**31), st.sampled_from(["pick up the red ball", "either", "the bleu or green key",
+                                               "anything but a box", "the grey one", "xyz"]))
+def test_constrained_decoding_ends_in_an_expression_of_the_named_tokens(seed, text):
+    """Whatever the scores, decoding ends in a parsable expression (or ANY) of the tokens the text names, each once."""
+    torch.manual_seed(seed)
+    translator = _tiny_translator()
+    named = translator.words.named_tokens(text)
+    gen = torch.Generator().manual_seed(seed)
+
+    def random_choice(logp: torch.Tensor):
+        nxt = torch.distributions.Categorical(logits=logp + 3 * torch.randn(logp.shape, generator=gen)).sample()
+        return nxt, logp.gather(-1, nxt[:, None])[:, 0]
+
+    ids, mask = translator._input_ids([text] * 4)
+    for symbols in translator.generate(ids, mask, random_choice, [text] * 4)[0]:
+        if symbols == ["ANY"]:
+            continue
+        expr = parse_valid(" ".join(symbols), TWO)
+        tokens = [s for s in symbols if s.startswith("pickup_")]
+        assert set(tokens) <= named and len(tokens) == len(set(tokens)) and str(expr)
+
+
+def _tiny_translator() -> Translator:
+    config = TranslatorConfig(world="two", d_model=32, d_ff=32, num_layers=1, num_decoder_layers=1)
+    return Translator(build_t5(config, TWO), TWO, {"metrics": {}})
 
 
 def test_tiny_training_run_saves_and_loads(tmp_path):

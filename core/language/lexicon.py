@@ -57,6 +57,30 @@ class WordChecker:
                 out.append(word)
         return out
 
+    @cached_property
+    def _forms(self) -> dict[str, str]:
+        """Each word form that names an attribute value (plurals of types, 'gray') -> its base-task token."""
+        forms = {}
+        for cls in self.voc.classes:
+            for value in cls.values:
+                token = self.voc.token_of(value)
+                forms[value] = token
+                if cls.name == "type":
+                    forms[value + "s"] = forms[value + "es"] = token
+        if "grey" in forms:
+            forms["gray"] = forms["grey"]
+        return forms
+
+    def named_tokens(self, text: str) -> set[str]:
+        """The base-task tokens whose attribute words ``text`` names, one-character typos included: what an
+        expression of ``text`` may contain."""
+        out = set()
+        for word in set(WORD.findall(text.lower())):
+            if word in self.known and word not in self._forms:
+                continue  # a word of the lexicon is itself, not a typo ("grab" is no "gray")
+            out.update(token for form, token in self._forms.items() if within_one_edit(word, form))
+        return out
+
     def message(self, unknown: list[str]) -> str:
         listed = ", ".join(f"'{w}'" for w in unknown)
         hints = []

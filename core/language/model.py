@@ -12,6 +12,7 @@ import torch
 
 from robotask.core.attributes import Vocabulary, vocabulary
 from robotask.core.expr import Expr, ExprError, parse, validate
+from robotask.core.language.grammar import Prefix
 
 SCHEMA_VERSION = 1
 PAD, EOS, UNK = 0, 1, 2
@@ -157,6 +158,8 @@ class Translator:
         self.symbol_ids = symbols_to_ids or {s: N_BYTE_IDS + i for i, s in enumerate(self.symbols)}
         self.id_symbols = {i: s for s, i in self.symbol_ids.items()}
         self.allowed = torch.tensor([EOS, *self.symbol_ids.values()])
+        self.kind_ids = {"EOS": EOS, **{s: self.symbol_ids[s] for s in (*OPERATOR_SYMBOLS, ANY_SYMBOL) if s in self.symbol_ids}}
+        self.id_kinds = {i: k for k, i in self.kind_ids.items()}
         self.threshold = float(manifest.get("metrics", {}).get("confidence_threshold", 0.0))
         from robotask.core.language.lexicon import WordChecker
 
@@ -176,15 +179,34 @@ class Translator:
             input_ids[r, : len(row)] = torch.tensor(row)
         return input_ids, (input_ids != PAD).long()
 
-    def constrained_logits(self, logits: torch.Tensor) -> torch.Tensor:
-        """Logits with every id outside EOS and the world's symbols set to -inf."""
+    def constrained_logits(self, logits: torch.Tensor, grounded: torch.Tensor | None = None) -> torch.Tensor:
+        """Logits with every id outside EOS and the world's symbols set to -inf; with ``grounded`` (rows, ids)
+        Boolean, also every id a row may not produce (see :meth:`grounding`)."""
         masked = torch.full_like(logits, -math.inf)
         masked[..., self.allowed] = logits[..., self.allowed]
+        if grounded is not None:
+            masked = masked.masked_fill(~grounded, -math.inf)
         return masked
 
-    def generate(self, input_ids: torch.Tensor, mask: torch.Tensor, choose) -> tuple[list[list[str]], list[torch.Tensor]]:
+    def _grammar_mask(self, prefixes: list[Prefix], grounded: list[list[int]], width: int) -> torch.Tensor:
+        """(rows, width) Boolean: the ids each row may produce next. Base-task tokens only where the row's text
+        names their attribute value (a typo of it included), so a translation never adds an attribute nobody
+        asked for, and once each; operators only where the expression can still be completed (see
+        :class:`Prefix`)."""
+        mask = torch.zeros(len(prefixes), width, dtype=torch.bool)
+        for r, (prefix, tokens) in enumerate(zip(prefixes, grounded)):
+            tokens = [t for t in tokens if t not in prefix.used]
+            kinds = prefix.allowed(len(tokens))
+            ids = [self.kind_ids[k] for k in kinds if k in self.kind_ids]
+            if "token" in kinds:
+                ids.extend(tokens)
+            mask[r, ids or [EOS]] = True
+        return mask
+
+    def generate(self, input_ids: torch.Tensor, mask: torch.Tensor, choose, texts: list[str] | None = None) -> tuple[list[list[str]], list[torch.Tensor]]:
         """Constrained autoregressive decoding. ``choose(log_probs)`` returns (next ids, a per-row score of the
-        choice); returns the symbols of each row and the scores of each step (zero once a row has ended)."""
+        choice); with ``texts`` (the rows' inputs) each row produces only the ids :meth:`_grammar_mask` allows it.
+        Returns the symbols of each row and the scores of each step (zero once a row has ended)."""
         lite = _is_lite(self.model)
         if lite:
             encoder = self.model.encode(input_ids, mask)
@@ -194,14 +216,21 @@ class Translator:
         seq = torch.full((n, 1), PAD, dtype=torch.long)
         done = torch.zeros(n, dtype=torch.bool)
         scores = []
+        if texts is not None:
+            grounded = [[self.symbol_ids[t] for t in sorted(self.words.named_tokens(text)) if t in self.symbol_ids] for text in texts]
+            prefixes = [Prefix(MAX_OUTPUT) for _ in texts]
         for _ in range(MAX_OUTPUT):
             if lite:
                 logits = self.model.logits(encoder, mask, seq)[:, -1]
             else:
                 logits = self.model(encoder_outputs=encoder, attention_mask=mask, decoder_input_ids=seq).logits[:, -1]
-            nxt, score = choose(torch.log_softmax(self.constrained_logits(logits), dim=-1))
+            rows = self._grammar_mask(prefixes, grounded, logits.shape[-1]) if texts is not None else None
+            nxt, score = choose(torch.log_softmax(self.constrained_logits(logits, rows), dim=-1))
             scores.append(torch.where(done, torch.zeros_like(score), score))
             nxt = torch.where(done, torch.full_like(nxt, EOS), nxt)
+            if texts is not None:
+                for prefix, i in zip(prefixes, nxt.tolist()):
+                    prefix.push(self.id_kinds.get(i, "token"), i)
             seq = torch.cat([seq, nxt[:, None]], dim=1)
             done = done | (nxt == EOS)
             if done.all():
@@ -225,7 +254,7 @@ class Translator:
             best, nxt = logp.max(dim=-1)
             return nxt, best
 
-        symbols, scores = self.generate(input_ids, mask, greedy)
+        symbols, scores = self.generate(input_ids, mask, greedy, texts)
         conf = torch.stack(scores).min(dim=0).values.exp()  # ended rows score 0 = probability 1
         return [(s, float(c)) for s, c in zip(symbols, conf)]
 

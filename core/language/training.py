@@ -99,7 +99,7 @@ def train_translator(
     for step in range(config.rl_steps):
         batch = rng.sample(train, config.rl_batch_size)
         input_ids, mask, _ = _batch(translator, batch)
-        seq, logp = _sample(translator, input_ids, mask, config.temperature)
+        seq, logp = _sample(translator, input_ids, mask, config.temperature, [e.text for e in batch])
         rewards = torch.tensor(
             [1.0 if s == target_symbols(e.target) else -1.0 for s, e in zip(seq, batch)]
         )
@@ -147,13 +147,14 @@ def train_translator(
     return translator
 
 
-def _sample(translator: Translator, input_ids: torch.Tensor, mask: torch.Tensor, temperature: float):
-    """Temperature sampling of output symbols; returns the symbol lists and their summed log-probabilities."""
+def _sample(translator: Translator, input_ids: torch.Tensor, mask: torch.Tensor, temperature: float, texts: list[str]):
+    """Temperature sampling of output symbols under the decoder's constraints for ``texts`` (as at inference);
+    returns the symbol lists and their summed log-probabilities."""
 
     def sample(logp: torch.Tensor):
         dist = torch.distributions.Categorical(logits=logp / temperature)
         nxt = dist.sample()
         return nxt, dist.log_prob(nxt)
 
-    symbols, scores = translator.generate(input_ids, mask, sample)
+    symbols, scores = translator.generate(input_ids, mask, sample, texts)
     return symbols, torch.stack(scores).sum(dim=0)
