@@ -1,6 +1,6 @@
 """Figures of the shipped translators: held-out exact match, rejection of unknown words, latency, cold start.
 
-    python bench/translator.py [--world two|three]
+    python bench/translator.py [--world two|three] [--show-errors]
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ INVENTED = ["xyzzy", "blorf", "quux", "zarp", "flimble", "snorkel", "wibble", "g
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--world", default="two")
+    ap.add_argument("--show-errors", action="store_true", help="print every held-out example translated wrongly")
     args = ap.parse_args()
     tr = load_translator(args.world)
     seed = tr.manifest["corpus_seed"]
@@ -29,6 +30,10 @@ def main() -> None:
     right = [(r.no_preference and e.target == NO_PREFERENCE) or (r.expression is not None and str(r.expression) == e.target) for r, e in zip(results, held)]
     rejected = sum(not r.ok for r in results)
     print(f"held-out templates: exact match {sum(right) / len(held):.2%} ({len(held)} examples), false rejections {rejected / len(held):.2%}")
+    if args.show_errors:
+        for e, r, ok in zip(held, results, right):
+            if not ok:
+                print(f"  [{e.family}] {e.text!r} -> {r.expression if r.ok else 'rejected: ' + str(r.error)} (want {e.target})")
     families = {}
     for e, ok in zip(held, right):
         families.setdefault(e.family, []).append(ok)
