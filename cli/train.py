@@ -42,6 +42,8 @@ def train_values_cmd(
     eps_end: float = typer.Option(None, "--eps-end", help="Exploration rate after annealing (default 0.1)."),
     lr_final: float = typer.Option(None, "--lr-final", help="Learning rate at the end of the cosine schedule (default 1e-5)."),
     noop_fraction: float = typer.Option(None, "--noop-fraction", help="Share of each batch from transitions that left the agent in place (default 0.1)."),
+    revisit_fraction: float = typer.Option(None, "--revisit-fraction", help="Share of each batch from transitions out of a pose the episode had been at before (default 0)."),
+    greedy_envs: int = typer.Option(None, "--greedy-envs", help="Parallel environments that act without exploration once it has annealed (default 0 of 16)."),
     batch_size: int = typer.Option(None, "--batch-size", help="Replayed states per update (default 64)."),
     goals_per_state: int = typer.Option(None, "--goals-per-state", help="Goals trained per replayed state (default 8)."),
     twin_goals: bool = typer.Option(True, "--twin-goals/--no-twin-goals", help="Fill each state's goals with absent goals one attribute away from an object in view, or with random ones."),
@@ -65,13 +67,18 @@ def train_values_cmd(
     )
     if lr is not None:
         config.lr = lr
-    for name, value in (("eps_start", eps_start), ("eps_end", eps_end), ("noop_fraction", noop_fraction)):
+    for name, value in (("eps_start", eps_start), ("eps_end", eps_end), ("noop_fraction", noop_fraction),
+                        ("revisit_fraction", revisit_fraction)):
         if value is not None:
             if not 0 <= value <= 1:
                 raise UsageError(f"--{name.replace('_', '-')} must be between 0 and 1")
             setattr(config, name, value)
     if lr_final is not None:
         config.lr_final = lr_final
+    if greedy_envs is not None:
+        if not 0 <= greedy_envs <= config.n_envs:
+            raise UsageError(f"--greedy-envs must be between 0 and {config.n_envs}")
+        config.greedy_envs = greedy_envs
     if batch_size is not None:
         if batch_size <= 0:
             raise UsageError("--batch-size must be positive")

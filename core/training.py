@@ -89,6 +89,13 @@ class TrainConfig:
     """Share of each batch drawn from transitions that left the agent where it was (a pickup facing no object, a
     step into a wall): actions the near-greedy behaviour rarely takes; a greedy agent that values one of them too
     highly stands still until its steps run out."""
+    revisit_fraction: float = 0.0
+    """Share of each batch drawn from transitions out of a pose the episode had been at before: the states where
+    the acting policy turns in circles, whose values are inconsistent (a greedy loop is impossible under exact
+    values) and which uniform replay seldom draws."""
+    greedy_envs: int = 0
+    """Parallel environments that act greedily (no exploration) once exploration has annealed, so that the
+    replay holds the states where the greedy policy loops."""
     lr: float = 2e-3
     """Adam learning rate at the start; cosine-annealed to lr_final."""
     lr_final: float = 1e-5
@@ -190,15 +197,21 @@ class Replay:
         self.picked = np.zeros(capacity, dtype=np.int64)
         self.nsteps = np.ones(capacity, dtype=np.int64)
         self.size = self.head = 0
+        self.revisit = np.zeros(capacity, dtype=bool)
         self.pickups: list[int] = []
         self.noops: list[int] = []
+        self.revisits: list[int] = []
 
-    def add(self, codes: np.ndarray, pose: np.ndarray, action: int, next_pose: np.ndarray, picked: int, nsteps: int) -> None:
+    def add(self, codes: np.ndarray, pose: np.ndarray, action: int, next_pose: np.ndarray, picked: int, nsteps: int,
+            revisit: bool = False) -> None:
         """One n-step transition: ``nsteps`` actions from (codes, pose) starting with ``action``, ending with the
-        pickup of goal ``picked`` (terminal) or, when ``picked`` is -1, at ``next_pose`` (bootstrap)."""
+        pickup of goal ``picked`` (terminal) or, when ``picked`` is -1, at ``next_pose`` (bootstrap). ``revisit``:
+        its episode had been at this pose before."""
         h = self.head
         self.codes[h], self.pose[h], self.next_pose[h] = codes.reshape(-1), pose, next_pose
-        self.action[h], self.picked[h], self.nsteps[h] = action, picked, nsteps
+        self.action[h], self.picked[h], self.nsteps[h], self.revisit[h] = action, picked, nsteps, revisit
+        if revisit:
+            self.revisits.append(h)
         if picked >= 0:
             self.pickups.append(h)
         elif self._is_noop(h):
@@ -210,17 +223,21 @@ class Replay:
             self.pickups = [i for i in self.pickups if self.picked[i] >= 0][-self.capacity // 8:]
         if len(self.noops) > self.capacity // 4:
             self.noops = [i for i in self.noops if self._is_noop(i)][-self.capacity // 8:]
+        if len(self.revisits) > self.capacity // 4:
+            self.revisits = [i for i in self.revisits if self.revisit[i]][-self.capacity // 8:]
 
     def _is_noop(self, i: int) -> bool:
         """Transition ``i`` left the agent where it was (a pickup facing nothing, a step into a wall or object)."""
         return bool(self.picked[i] < 0 and self.nsteps[i] == 1 and (self.pose[i] == self.next_pose[i]).all()
                     and self.action[i] in (PICKUP, FORWARD))
 
-    def sample(self, n: int, pickup_fraction: float, rng: np.random.Generator, noop_fraction: float = 0.0) -> np.ndarray:
-        """``n`` indices: shares drawn from the pickup and the no-op transitions, the rest uniformly."""
+    def sample(self, n: int, pickup_fraction: float, rng: np.random.Generator, noop_fraction: float = 0.0,
+               revisit_fraction: float = 0.0) -> np.ndarray:
+        """``n`` indices: shares drawn from the pickup, the no-op and the revisit transitions, the rest uniformly."""
         parts = []
-        for pool, fraction in ((self.pickups, pickup_fraction), (self.noops, noop_fraction)):
-            k = min(int(n * fraction), len(pool))
+        pools = ((self.pickups, pickup_fraction), (self.noops, noop_fraction), (self.revisits, revisit_fraction))
+        for pool, fraction in pools:
+            k = min(int(n * fraction), len(pool), n - sum(len(p) for p in parts))
             if k:
                 parts.append(np.asarray(pool)[rng.integers(len(pool), size=k)])
         taken = sum(len(p) for p in parts)
@@ -442,7 +459,9 @@ def train_values(
     probe = value_probe(config.world, config.rewards, np.random.default_rng(config.seed + 2_000_003))
     envs = VecWorld(config.world, config.n_envs, rng)
     replay = Replay(config.buffer_size)
-    pending: list[list[tuple[np.ndarray, int]]] = [[] for _ in range(config.n_envs)]
+    pending: list[list[tuple[np.ndarray, int, bool]]] = [[] for _ in range(config.n_envs)]
+    visited: list[set[tuple[int, ...]]] = [set() for _ in range(config.n_envs)]  # poses of each running episode
+    greedy = np.arange(config.n_envs) < config.greedy_envs
     goal_buffer = np.zeros(n_goals, dtype=bool)
     # The behaviour policy pursues each episode's mission (its goal object) under a random base task containing it.
     behaviour_goal = np.zeros(config.n_envs, dtype=np.int64)
@@ -494,22 +513,27 @@ def train_values(
                     q = q[torch.arange(config.n_envs), torch.as_tensor(behaviour_task), torch.arange(config.n_envs)]
                     actions = q.argmax(-1).numpy()
                 explore = rng.random(config.n_envs) < epsilon()
+                if steps >= config.eps_fraction * config.env_steps:
+                    explore &= ~greedy
                 actions = np.where(explore, rng.integers(N_ACTIONS, size=config.n_envs), actions)
             picked, timeout = envs.step(actions)
             next_pose = envs.pose()
             for i in range(config.n_envs):
-                pending[i].append((pose[i], int(actions[i])))
+                key = tuple(pose[i])
+                pending[i].append((pose[i], int(actions[i]), key in visited[i]))
+                visited[i].add(key)
                 if picked[i] >= 0 or timeout[i] or len(pending[i]) == config.n_step:
                     flush = len(pending[i]) if (picked[i] >= 0 or timeout[i]) else 1
                     for j in range(flush):
-                        p_pose, p_action = pending[i][j]
-                        replay.add(codes[i], p_pose, p_action, next_pose[i], int(picked[i]), len(pending[i]) - j)
+                        p_pose, p_action, p_revisit = pending[i][j]
+                        replay.add(codes[i], p_pose, p_action, next_pose[i], int(picked[i]), len(pending[i]) - j, p_revisit)
                     del pending[i][:flush]
             steps += config.n_envs
             for i in np.flatnonzero((picked >= 0) | timeout):
                 if picked[i] >= 0:
                     goal_buffer[picked[i]] = True
                 _set_mission(int(i), envs.reset(int(i)))
+                visited[i].clear()
             if steps < config.warmup_steps:
                 continue
 
@@ -517,7 +541,7 @@ def train_values(
             frac = min(1.0, updates / total_updates)
             for group in opt.param_groups:
                 group["lr"] = config.lr_final + 0.5 * (config.lr - config.lr_final) * (1 + math.cos(math.pi * frac))
-            idx = replay.sample(config.batch_size, config.pickup_fraction, rng, config.noop_fraction)
+            idx = replay.sample(config.batch_size, config.pickup_fraction, rng, config.noop_fraction, config.revisit_fraction)
             b_codes, b_pose = replay.codes[idx], replay.pose[idx]
             goals_np = select_goals(b_codes, goal_buffer, config.goals_per_state, rng, twins if config.twin_goals else None)
             if config.all_actions:

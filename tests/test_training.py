@@ -135,6 +135,33 @@ def test_replay_draws_the_asked_share_of_no_op_transitions():
     assert idx[0] == 40 and len(idx) == 10  # (never more draws from a pool than it holds)
 
 
+def test_replay_draws_the_asked_share_of_revisits_and_forgets_overwritten_ones():
+    from robotask.core.training import Replay
+
+    replay = Replay(8)
+    codes = np.zeros(49, dtype=np.uint8)
+    pose = np.array([1, 1, 0])
+    for k in range(8):
+        replay.add(codes, pose, 0, pose, -1, 1, revisit=k == 3)
+    assert replay.revisits == [3]
+    idx = replay.sample(4, 0.0, np.random.default_rng(0), revisit_fraction=0.5)
+    assert idx[0] == 3 and len(idx) == 4
+    assert len(replay.sample(4, 0.9, np.random.default_rng(0), 0.9, 0.9)) == 4  # shares over 1 never overdraw
+    for _ in range(8):
+        replay.add(codes, pose, 0, pose, -1, 1)
+    assert not replay.revisit.any()
+
+
+def test_tiny_training_run_with_greedy_envs_and_revisit_replay(tmp_path):
+    config = TrainConfig(
+        world="two", env_steps=600, warmup_steps=100, n_envs=8, batch_size=16, eval_every=10_000, eval_episodes=2,
+        final_eval_episodes=2, buffer_size=2000, greedy_envs=4, revisit_fraction=0.2, eps_fraction=0.1,
+        network=NetworkConfig(hidden=32),
+    )
+    manifest = train_values(config, tmp_path / "vf")
+    assert manifest["updates"] > 0 and manifest["config"]["greedy_envs"] == 4
+
+
 def test_select_goals_puts_present_goals_first_then_their_twins():
     from robotask.core.training import select_goals, twin_goals
 
