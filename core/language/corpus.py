@@ -51,7 +51,9 @@ NO_PREFERENCE_TRAIN = ["either", "any", "either one", "any of them", "i don't mi
 NO_PREFERENCE_HELD_OUT = ["any one", "whichever one", "either will do", "it doesn't matter"]
 DISJUNCTION_TRAIN = ["{d} {c1} or {c2} {t}", "{d} {c1} or the {c2} {t}", "{d} {c1} {t} or the {c2} {t}",
                      "{d} {t} that is {c1} or {c2}", "either {d} {c1} or the {c2} {t}", "{d} {t}, {c1} or {c2}",
-                     "{d} {c1} {t} or {d} {c2} {t}", "{d} {t} which is {c1} or {c2}", "{d} {t} in {c1} or {c2}"]
+                     "{d} {c1} {t} or {d} {c2} {t}", "{d} {t} which is {c1} or {c2}", "{d} {t} in {c1} or {c2}",
+                     # one-anaphora: "one" after a colour is not only negation's ("anything but the red one")
+                     "{d} {c1} one or {d} {c2} one", "either the {c1} one or the {c2} one", "{d} {c1} or {d} {c2} one"]
 DISJUNCTION_HELD_OUT = ["a {t} that is {c1} or else {c2}", "{d} {c1} {t} or {d} {c2} one"]
 NEGATION_TRAIN = ["something other than {d} {t}", "{d} {t} other than the {c} one", "any {t} other than {d} {c} one",
                   "{d} {t} that is not {c}", "anything but {d} {c} one", "{d} {t} not the {c} one", "no {c} {t}s, any other {t}", "{d} {t} that isn't {c}", "anything but {d} {t}", "anything but {c}",
@@ -208,8 +210,10 @@ def _disjunctions(voc: Vocabulary, rng: random.Random, patterns: list[str], n: i
     while len(out) < n:
         c1, c2 = rng.sample(list(colours), 2)
         t = rng.choice(types)
-        text = rng.choice(patterns).format(d=rng.choice(DETERMINERS), c1=_colour_word(c1, rng), c2=_colour_word(c2, rng), t=t)
-        expr = canonical(And((Or((_tok(voc, c1), _tok(voc, c2))), _tok(voc, t))), voc)
+        pattern = rng.choice(patterns)
+        text = pattern.format(d=rng.choice(DETERMINERS), c1=_colour_word(c1, rng), c2=_colour_word(c2, rng), t=t)
+        either: Expr = Or((_tok(voc, c1), _tok(voc, c2)))
+        expr = canonical(And((either, _tok(voc, t))) if "{t}" in pattern else either, voc)
         out.append(Example(noise(text, rng), str(expr), "disjunction"))
     return out
 
