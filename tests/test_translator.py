@@ -64,6 +64,16 @@ def test_named_tokens_follow_the_words_typos_included_but_not_other_known_words(
     assert checker.named_tokens("either will do") == set()
 
 
+def test_every_corpus_target_uses_only_tokens_its_text_names(world):
+    """The decoder's grounding never rules out a right answer of the corpus, typos included."""
+    voc = {"two": TWO, "three": THREE}[world]
+    checker = WordChecker(voc)
+    train, held = build_corpus(voc, 3, 3000, 500)
+    for e in train + held:
+        if e.target != NO_PREFERENCE:
+            assert {t for t in e.target.replace("(", " ").replace(")", " ").split() if t.startswith("pickup_")} <= checker.named_tokens(e.text), e
+
+
 @settings(max_examples=30, deadline=None)
 @given(st.integers(0, 2**31), st.sampled_from(["pick up the red ball", "either", "the bleu or green key",
                                                "anything but a box", "the grey one", "xyz"]))

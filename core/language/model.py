@@ -181,7 +181,7 @@ class Translator:
 
     def constrained_logits(self, logits: torch.Tensor, grounded: torch.Tensor | None = None) -> torch.Tensor:
         """Logits with every id outside EOS and the world's symbols set to -inf; with ``grounded`` (rows, ids)
-        Boolean, also every id a row may not produce (see :meth:`grounding`)."""
+        Boolean, also every id a row may not produce (see :meth:`_grammar_mask`)."""
         masked = torch.full_like(logits, -math.inf)
         masked[..., self.allowed] = logits[..., self.allowed]
         if grounded is not None:
