@@ -1,11 +1,12 @@
 """Which output symbols may follow a partial expression, so that constrained decoding only ends in expressions the
 parser accepts: an operand (a token, NOT, '(') where one is due, an operator, ')' or the end after one, and ANY
-only on its own, and no base-task token twice (the corpus never names an attribute twice; a decoder that does is
+only on its own and only where the text names no attribute value (an answer without preference), and no base-task
+token twice (the corpus never names an attribute twice; a decoder that does is
 contradicting or repeating itself).
 
 >>> p = Prefix(room=12)
->>> sorted(p.allowed())
-['(', 'ANY', 'NOT', 'token']
+>>> sorted(p.allowed()), sorted(p.allowed(free=0))
+(['(', 'NOT', 'token'], ['ANY'])
 >>> p.push("token", 7); sorted(p.allowed())
 ['AND', 'EOS', 'OR']
 >>> sorted(p.allowed(free=0))
@@ -37,7 +38,7 @@ class Prefix:
             return {"EOS"}
         if not free:
             if self.expecting:
-                return {"ANY"} if self.length == 0 else set()
+                return {"ANY"} if self.length == 0 and not self.used else set()
             return {")"} if self.depth else {"EOS"}
         left = self.room - self.length - 1  # symbols left after the next one
         out = set()
@@ -48,8 +49,6 @@ class Prefix:
                 out.add("NOT")
             if self._to_finish(self.depth + 1, True) <= left:
                 out.add("(")
-            if self.length == 0:
-                out.add("ANY")
             return out
         if self.depth:
             out.add(")")
