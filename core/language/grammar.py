@@ -1,8 +1,7 @@
 """Which output symbols may follow a partial expression, so that constrained decoding only ends in expressions the
-parser accepts: an operand (a token, NOT, '(') where one is due, an operator, ')' or the end after one, and ANY
-only on its own and only where the text names no attribute value (an answer without preference), and no base-task
-token twice (the corpus never names an attribute twice; a decoder that does is
-contradicting or repeating itself).
+parser accepts. An operand (a token, NOT, '(') comes where one is due; an operator, ')' or the end after one. ANY
+stands alone, and only where the text names no attribute value (an answer without preference). No base-task token
+comes twice: the corpus never names an attribute twice, and a decoder that does contradicts or repeats itself.
 
 >>> p = Prefix(room=12)
 >>> sorted(p.allowed()), sorted(p.allowed(free=0))
@@ -14,9 +13,6 @@ contradicting or repeating itself).
 """
 
 from __future__ import annotations
-
-OPERAND = ("token", "NOT", "(")
-
 
 class Prefix:
     """The state of one partial expression of at most ``room`` symbols, the end of sequence included."""
@@ -61,8 +57,6 @@ class Prefix:
     def push(self, kind: str, symbol: int | None = None) -> None:
         """Record the next symbol: its kind (one :meth:`allowed` returned) and, for a token, its id."""
         self.length += 1
-        if kind == "token":
-            self.used.add(symbol)
         if kind == "ANY":
             self.any = True
         elif kind == "(":
@@ -70,6 +64,7 @@ class Prefix:
         elif kind == ")":
             self.depth -= 1
         elif kind == "token":
+            self.used.add(symbol)
             self.expecting = False
         elif kind in ("AND", "OR"):
             self.expecting = True
