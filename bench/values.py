@@ -1,7 +1,7 @@
 """Figures of the shipped value functions: base-task and composed success (greedy, and as the interaction loop
 acts: no action repeated from a pose it comes back to), satisfiable goals, decision latency.
 
-    python bench/values.py [--world two|three] [--episodes 1000] [--artifact DIR]
+    python bench/values.py [--world two|three] [--episodes 1000] [--models DIR]
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import torch
 from robotask.cli.models import load_values
 from robotask.core.expr import And, Token
 from robotask.core.training import base_task_outcomes, rollout, success_rates
-from robotask.core.values import ValueFunctions, compose, default_tiles, policy, satisfiable
+from robotask.core.values import compose, default_tiles, policy, satisfiable
 from robotask.core.world import PickupEnv, sample_scene
 
 
@@ -25,9 +25,9 @@ def main() -> None:
     ap.add_argument("--world", default="two")
     ap.add_argument("--episodes", type=int, default=1000)
     ap.add_argument("--seed", type=int, default=12345)
-    ap.add_argument("--artifact", type=Path, help="a values folder to measure instead of the shipped one")
+    ap.add_argument("--models", type=Path, help="a folder holding values-<world> to measure instead of the shipped one")
     args = ap.parse_args()
-    vf = ValueFunctions.load(args.artifact, args.world) if args.artifact else load_values(args.world)
+    vf = load_values(args.world, args.models)
     voc, net = vf.voc, vf.net
     tiles = default_tiles(args.world, vf.tile_size)
     rng = np.random.default_rng(args.seed)
