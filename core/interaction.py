@@ -223,10 +223,13 @@ class Interaction:
             self._cache[key] = q
         return self._cache[key]
 
-    def _action_values(self, goal: int) -> Generator[ValueRequest, torch.Tensor, torch.Tensor]:
-        """The action values (action,) towards goal index ``goal``: the conjunction of the target's full
-        description with the target as its only goal (computed in a batch by :func:`drive` when the state is new)."""
-        codes, pose, key = self._state()
+    def _action_values(
+        self, goal: int, state: tuple[np.ndarray, np.ndarray, tuple[bytes, bytes]]
+    ) -> Generator[ValueRequest, torch.Tensor, torch.Tensor]:
+        """The action values (action,) towards goal index ``goal`` in ``state`` (see :meth:`_state`): the
+        conjunction of the target's full description with the target as its only goal (computed in a batch by
+        :func:`drive` when the state is new)."""
+        codes, pose, key = state
         if key in self._cache:
             return goal_values(self._cache[key][None], torch.tensor([goal]), _membership(self.voc))[0]
         return (yield ValueRequest(self.values, codes, pose, goal))
@@ -389,10 +392,10 @@ class Interaction:
         env = self.env
         tried: dict[tuple[bytes, bytes], set[int]] = {}  # actions taken from each state of this approach
         while out.steps < self.max_steps:
-            values = yield from self._action_values(goal)
-            state = self._state()[2]
-            action = untried_best(values, tried.setdefault(state, set()))
-            tried[state].add(action)
+            here = self._state()
+            values = yield from self._action_values(goal, here)
+            action = untried_best(values, tried.setdefault(here[2], set()))
+            tried[here[2]].add(action)
             _, _, _, _, info = env.step(action)  # type: ignore[attr-defined]
             out.steps += 1
             self._emit("step", ("left", "right", "forward", "pickup")[action], action=action)
