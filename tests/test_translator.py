@@ -64,19 +64,37 @@ def test_named_tokens_follow_the_words_typos_included_but_not_other_known_words(
     assert checker.named_tokens("either will do") == set()
 
 
-def test_every_corpus_target_uses_only_tokens_its_text_names(world):
-    """The decoder's grounding never rules out a right answer of the corpus, typos included."""
+def test_every_corpus_target_meets_the_decoding_constraints(world):
+    """The decoder's constraints never rule out a right answer of the corpus, typos included: the target uses only
+    tokens its text names, accounts for every attribute word, and uses NOT and OR only where a word asks for them."""
     voc = {"two": TWO, "three": THREE}[world]
     checker = WordChecker(voc)
     train, held = build_corpus(voc, 3, 3000, 500)
     for e in train + held:
-        if e.target != NO_PREFERENCE:
-            assert {t for t in e.target.replace("(", " ").replace(")", " ").split() if t.startswith("pickup_")} <= checker.named_tokens(e.text), e
+        if e.target == NO_PREFERENCE:
+            assert not checker.named_tokens(e.text), e
+            continue
+        symbols = e.target.replace("(", " ").replace(")", " ").split()
+        tokens = {s for s in symbols if s.startswith("pickup_")}
+        assert tokens <= checker.named_tokens(e.text), e
+        assert all(group & tokens for group in checker.named_groups(e.text)), e
+        assert {s for s in symbols if s in ("NOT", "OR")} <= checker.operators(e.text), e
+
+
+def test_attribute_words_and_operator_words():
+    checker = WordChecker(TWO)
+    assert checker.named_groups("the gren ball") == [frozenset({"pickup_green", "pickup_grey"}), frozenset({"pickup_ball"})]
+    assert checker.named_groups("i ned the key") == [frozenset({"pickup_key"})]  # 'ned' may be 'need'
+    assert checker.operators("the red ball") == set()
+    assert checker.operators("anything othr than a key") == {"NOT"}
+    assert checker.operators("I don't want the red or the blue one") == {"NOT", "OR"}
+    assert checker.operators("the key then") == set()  # 'then' is a word of its own, not a typo of 'than'
 
 
 @settings(max_examples=30, deadline=None)
 @given(st.integers(0, 2**31), st.sampled_from(["pick up the red ball", "either", "the bleu or green key",
-                                               "anything but a box", "the grey one", "xyz"]))
+                                               "anything but a box", "the grey one", "xyz",
+                                               "the red or blue ball that is not a key"]))
 def test_constrained_decoding_ends_in_an_expression_of_the_named_tokens(seed, text):
     """Whatever the scores, decoding ends in a parsable expression (or ANY) of the tokens the text names, each once."""
     torch.manual_seed(seed)
@@ -95,6 +113,9 @@ def test_constrained_decoding_ends_in_an_expression_of_the_named_tokens(seed, te
         expr = parse_valid(" ".join(symbols), TWO)
         tokens = [s for s in symbols if s.startswith("pickup_")]
         assert set(tokens) <= named and len(tokens) == len(set(tokens)) and str(expr)
+        assert all(group & set(tokens) for group in translator.words.named_groups(text))
+        assert {s for s in symbols if s in ("NOT", "OR")} <= translator.words.operators(text)
+        assert "( pickup_" not in " ".join(symbols) or any(op in symbols for op in ("AND", "OR"))
 
 
 def _tiny_translator() -> Translator:

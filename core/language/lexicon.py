@@ -9,6 +9,10 @@ from robotask.core.attributes import Vocabulary
 from robotask.core.language.corpus import FOREIGN_ATTRIBUTE_WORDS, lexicon
 
 WORD = re.compile(r"[a-z]+(?:'[a-z]+)?")
+OPERATOR_WORDS = {
+    "NOT": {"not", "no", "non", "nor", "but", "except", "other", "than", "without", "besides", "excluding"},
+    "OR": {"or", "either", "else"},
+}
 
 
 def within_one_edit(a: str, b: str) -> bool:
@@ -74,11 +78,39 @@ class WordChecker:
     def named_tokens(self, text: str) -> set[str]:
         """The base-task tokens whose attribute words ``text`` names, one-character typos included: what an
         expression of ``text`` may contain."""
+        return {token for _, tokens in self._named(text) for token in tokens}
+
+    def named_groups(self, text: str) -> list[frozenset[str]]:
+        """What an expression of ``text`` must account for: per attribute word, the tokens it may name. A word of
+        the lexicon names its own token; a typo names each token it is one edit from ("gren": green or grey). A
+        word that may as well be a typo of another known word ("ned": need or red) is left out."""
+        return [tokens for required, tokens in self._named(text) if required]
+
+    def _named(self, text: str) -> list[tuple[bool, frozenset[str]]]:
+        out = []
+        for word in dict.fromkeys(WORD.findall(text.lower())):
+            if word in self._forms:
+                out.append((True, frozenset({self._forms[word]})))
+            elif word not in self.known:  # a word of the lexicon is itself, not a typo ("grab" is no "gray")
+                tokens = frozenset(t for form, t in self._forms.items() if within_one_edit(word, form))
+                if tokens:
+                    out.append((not any(within_one_edit(word, k) for k in self._plain), tokens))
+        return out
+
+    @cached_property
+    def _plain(self) -> set[str]:
+        """The known words that name no attribute value."""
+        return {k for k in self.known if k not in self._forms and len(k) >= 3}
+
+    def operators(self, text: str) -> set[str]:
+        """The operators beside AND that ``text`` has a word for: NOT ("not", "but", "except", "other than",
+        "isn't", ...) and OR ("or", "either", "else"); a word of four letters or more counts with a typo."""
         out = set()
-        for word in set(WORD.findall(text.lower())):
-            if word in self.known and word not in self._forms:
-                continue  # a word of the lexicon is itself, not a typo ("grab" is no "gray")
-            out.update(token for form, token in self._forms.items() if within_one_edit(word, form))
+        for word in WORD.findall(text.lower()):
+            for op, cues in OPERATOR_WORDS.items():
+                if word in cues or (op == "NOT" and word.endswith("n't")) or (
+                        word not in self.known and any(len(c) >= 4 and within_one_edit(word, c) for c in cues)):
+                    out.add(op)
         return out
 
     def message(self, unknown: list[str]) -> str:

@@ -188,20 +188,27 @@ class Translator:
             masked = masked.masked_fill(~grounded, -math.inf)
         return masked
 
-    def _grammar_mask(self, prefixes: list[Prefix], grounded: list[list[int]], width: int) -> torch.Tensor:
-        """(rows, width) Boolean: the ids each row may produce next. Base-task tokens only where the row's text
-        names their attribute value (a typo of it included), so a translation never adds an attribute nobody
-        asked for, and once each; operators only where the expression can still be completed (see
-        :class:`Prefix`)."""
+    def _grammar_mask(self, prefixes: list[Prefix], width: int) -> torch.Tensor:
+        """(rows, width) Boolean: the ids each row may produce next under its :class:`Prefix`."""
         mask = torch.zeros(len(prefixes), width, dtype=torch.bool)
-        for r, (prefix, tokens) in enumerate(zip(prefixes, grounded)):
-            tokens = [t for t in tokens if t not in prefix.used]
-            kinds = prefix.allowed(len(tokens))
+        for r, prefix in enumerate(prefixes):
+            kinds = prefix.kinds()
             ids = [self.kind_ids[k] for k in kinds if k in self.kind_ids]
             if "token" in kinds:
-                ids.extend(tokens)
+                ids.extend(prefix.tokens())
             mask[r, ids or [EOS]] = True
         return mask
+
+    def prefix(self, text: str) -> Prefix:
+        """The decoding constraints of one input: base-task tokens only where the text names their attribute value
+        (a typo of it included), so a translation never adds an attribute nobody asked for, and once each; every
+        attribute word accounted for, so none is dropped; NOT and OR only where a word of the text asks for them;
+        operators only where the expression can still be completed."""
+        def ids(tokens) -> list[int]:
+            return [self.symbol_ids[t] for t in sorted(tokens) if t in self.symbol_ids]
+
+        groups = [ids(g) for g in self.words.named_groups(text)]
+        return Prefix(MAX_OUTPUT, ids(self.words.named_tokens(text)), [g for g in groups if g], self.words.operators(text))
 
     def generate(self, input_ids: torch.Tensor, mask: torch.Tensor, choose, texts: list[str] | None = None) -> tuple[list[list[str]], list[torch.Tensor]]:
         """Constrained autoregressive decoding. ``choose(log_probs)`` returns (next ids, a per-row score of the
@@ -217,14 +224,13 @@ class Translator:
         done = torch.zeros(n, dtype=torch.bool)
         scores = []
         if texts is not None:
-            grounded = [[self.symbol_ids[t] for t in sorted(self.words.named_tokens(text)) if t in self.symbol_ids] for text in texts]
-            prefixes = [Prefix(MAX_OUTPUT) for _ in texts]
+            prefixes = [self.prefix(text) for text in texts]
         for _ in range(MAX_OUTPUT):
             if lite:
                 logits = self.model.logits(encoder, mask, seq)[:, -1]
             else:
                 logits = self.model(encoder_outputs=encoder, attention_mask=mask, decoder_input_ids=seq).logits[:, -1]
-            rows = self._grammar_mask(prefixes, grounded, logits.shape[-1]) if texts is not None else None
+            rows = self._grammar_mask(prefixes, logits.shape[-1]) if texts is not None else None
             nxt, score = choose(torch.log_softmax(self.constrained_logits(logits, rows), dim=-1))
             scores.append(torch.where(done, torch.zeros_like(score), score))
             nxt = torch.where(done, torch.full_like(nxt, EOS), nxt)
