@@ -1,6 +1,6 @@
 """Figures of the shipped translators: held-out exact match, rejection of unknown words, latency, cold start.
 
-    python bench/translator.py [--world two|three] [--show-errors]
+    python bench/translator.py [--world two|three] [--show-errors] [--models DIR]
 """
 
 from __future__ import annotations
@@ -10,6 +10,7 @@ import random
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 from robotask.cli.models import load_translator
 from robotask.core.language.corpus import FOREIGN_ATTRIBUTE_WORDS, NO_PREFERENCE, build_corpus
@@ -21,8 +22,9 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--world", default="two")
     ap.add_argument("--show-errors", action="store_true", help="print every held-out example translated wrongly")
+    ap.add_argument("--models", type=Path, help="a folder holding translator-<world> to measure instead of the shipped one")
     args = ap.parse_args()
-    tr = load_translator(args.world)
+    tr = load_translator(args.world, args.models)
     seed = tr.manifest["corpus_seed"]
     # a fresh held-out sample (another seed than training's), from the held-out templates only
     _, held = build_corpus(tr.voc, seed + 1, n_train=0, n_held_out=4000)
@@ -70,7 +72,8 @@ def main() -> None:
             best = min(best, time.perf_counter() - t0)
         return best
 
-    cold = timed(["robotask", "translate", "pick up the red ball", "--world", args.world])
+    models = ["--models", str(args.models)] if args.models else []
+    cold = timed(["robotask", "translate", "pick up the red ball", "--world", args.world, *models])
     base = timed([sys.executable, "-c", "import transformers"])
     t5 = timed([sys.executable, "-c", "from transformers import T5ForConditionalGeneration"])
     print(f"cold `robotask translate`: {cold:.2f} s; `import transformers`: {base:.2f} s; "

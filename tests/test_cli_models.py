@@ -105,3 +105,22 @@ def test_eval_is_deterministic(tmp_path):
                 "env_steps", "optimal_steps", "questions", "wrong_pickups", "translation_errors"):
         assert key in rows[0]
     assert 0 <= rows[0]["accuracy"] <= 1
+
+
+def test_shipped_translator_on_a_fixed_sample_of_each_corpus_family(world):
+    """Held-out templates (fixed corpus seed): every family translated right, rejections aside, almost always."""
+    from robotask.cli.models import load_translator
+    from robotask.core.attributes import vocabulary
+    from robotask.core.language.corpus import NO_PREFERENCE, build_corpus
+
+    translator = load_translator(world)
+    _, held = build_corpus(vocabulary(world), 11, n_train=0, n_held_out=800)
+    results = translator.translate_many([e.text for e in held])
+    by_family: dict[str, list[bool]] = {}
+    for e, tr in zip(held, results):
+        right = tr.no_preference if e.target == NO_PREFERENCE else (tr.ok and str(tr.expression) == e.target)
+        by_family.setdefault(e.family, []).append(right)
+    assert set(by_family) == {"full", "partial", "answer", "disjunction", "negation"}
+    for family, rights in by_family.items():
+        assert sum(rights) / len(rights) >= 0.96, family
+    assert sum(map(sum, by_family.values())) / len(held) >= 0.99

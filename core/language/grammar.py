@@ -33,29 +33,32 @@ class Prefix:
     """The state of one partial expression of at most ``room`` symbols, the end of sequence included."""
 
     def __init__(self, room: int, tokens: Iterable[int] = (), groups: Iterable[Collection[int]] = (),
-                 operators: Collection[str] = ("NOT", "OR")) -> None:
+                 operators: Collection[str] = ("NOT", "OR"), brackets: bool = True) -> None:
         self.room, self.depth, self.expecting, self.length, self.any = room, 0, True, 0, False
         self.free = list(dict.fromkeys(tokens))
         """The ids of the tokens the expression may still use."""
         self.unmet = [frozenset(g) for g in groups]
         """The groups none of whose tokens the expression holds yet."""
         self.operators = set(operators) & {"NOT", "OR"}
+        self.brackets = brackets
+        """Brackets only around an AND or OR; without, a bracket may close after any operand."""
         self.open: list[bool] = []
-        """Per open bracket, whether it holds an AND or OR yet (it may close only then)."""
+        """Per open bracket, whether it holds an AND or OR yet (with ``brackets`` it may close only then)."""
 
     def _fits(self, kind: str, token: int | None = None) -> bool:
         """Whether the expression can still be completed within the room after the symbol ``kind`` (``token``).
         Each open bracket without an AND or OR still needs 'AND token'; each unmet group a token of its own."""
-        expecting, depth, unflagged = self.expecting, self.depth, sum(not f for f in self.open)
+        expecting, depth = self.expecting, self.depth
+        unflagged = sum(not f for f in self.open) if self.brackets else 0
         free, unmet = len(self.free), len(self.unmet)
         if kind == "token":
             expecting, free, unmet = False, free - 1, sum(token not in g for g in self.unmet)
         elif kind == "(":
-            depth, unflagged = depth + 1, unflagged + 1
+            depth, unflagged = depth + 1, unflagged + self.brackets
         elif kind == ")":
-            depth, unflagged = depth - 1, unflagged - (not self.open[-1])
+            depth, unflagged = depth - 1, unflagged - (self.brackets and not self.open[-1])
         elif kind in ("AND", "OR"):
-            expecting, unflagged = True, unflagged - (bool(self.open) and not self.open[-1])
+            expecting, unflagged = True, unflagged - (self.brackets and bool(self.open) and not self.open[-1])
         tokens = max(unmet, int(expecting) + unflagged)
         needed = int(expecting) + 2 * (tokens - int(expecting)) + depth + 1
         return free >= tokens and needed <= self.room - self.length - 1
@@ -76,12 +79,12 @@ class Prefix:
             out = {"token"} if self.tokens() else set()
             if "NOT" in self.operators and self._fits("NOT"):
                 out.add("NOT")
-            if self.operators and self._fits("("):
+            if (self.operators or not self.brackets) and self.free and self._fits("("):
                 out.add("(")
             return out
         out = set()
         if self.depth:
-            if self.open[-1] and self._fits(")"):
+            if (self.open[-1] or not self.brackets) and self._fits(")"):
                 out.add(")")
         elif not self.unmet:
             out.add("EOS")

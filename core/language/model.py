@@ -199,20 +199,26 @@ class Translator:
             mask[r, ids or [EOS]] = True
         return mask
 
-    def prefix(self, text: str) -> Prefix:
-        """The decoding constraints of one input: base-task tokens only where the text names their attribute value
-        (a typo of it included), so a translation never adds an attribute nobody asked for, and once each; every
-        attribute word accounted for, so none is dropped; NOT and OR only where a word of the text asks for them;
-        operators only where the expression can still be completed."""
+    def prefix(self, text: str, rules: str = "all") -> Prefix:
+        """The decoding constraints of one input. ``rules`` 'grounding': base-task tokens only where the text names
+        their attribute value (a typo of it included), so a translation never adds an attribute nobody asked for,
+        and once each; symbols only where the expression can still be completed. 'all' adds: every attribute word
+        accounted for, so none is dropped; NOT and OR only where a word of the text asks for them; brackets only
+        around AND or OR."""
         def ids(tokens) -> list[int]:
             return [self.symbol_ids[t] for t in sorted(tokens) if t in self.symbol_ids]
 
+        tokens = ids(self.words.named_tokens(text))
+        if rules == "grounding":
+            return Prefix(MAX_OUTPUT, tokens, brackets=False)
         groups = [ids(g) for g in self.words.named_groups(text)]
-        return Prefix(MAX_OUTPUT, ids(self.words.named_tokens(text)), [g for g in groups if g], self.words.operators(text))
+        return Prefix(MAX_OUTPUT, tokens, [g for g in groups if g], self.words.operators(text))
 
-    def generate(self, input_ids: torch.Tensor, mask: torch.Tensor, choose, texts: list[str] | None = None) -> tuple[list[list[str]], list[torch.Tensor]]:
+    def generate(self, input_ids: torch.Tensor, mask: torch.Tensor, choose, texts: list[str] | None = None,
+                 rules: str = "all") -> tuple[list[list[str]], list[torch.Tensor]]:
         """Constrained autoregressive decoding. ``choose(log_probs)`` returns (next ids, a per-row score of the
-        choice); with ``texts`` (the rows' inputs) each row produces only the ids :meth:`_grammar_mask` allows it.
+        choice); with ``texts`` (the rows' inputs) each row produces only the ids its :meth:`prefix` under
+        ``rules`` allows.
         Returns the symbols of each row and the scores of each step (zero once a row has ended)."""
         lite = _is_lite(self.model)
         if lite:
@@ -224,7 +230,7 @@ class Translator:
         done = torch.zeros(n, dtype=torch.bool)
         scores = []
         if texts is not None:
-            prefixes = [self.prefix(text) for text in texts]
+            prefixes = [self.prefix(text, rules) for text in texts]
         for _ in range(MAX_OUTPUT):
             if lite:
                 logits = self.model.logits(encoder, mask, seq)[:, -1]

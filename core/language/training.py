@@ -148,13 +148,15 @@ def train_translator(
 
 
 def _sample(translator: Translator, input_ids: torch.Tensor, mask: torch.Tensor, temperature: float, texts: list[str]):
-    """Temperature sampling of output symbols under the decoder's constraints for ``texts`` (as at inference);
-    returns the symbol lists and their summed log-probabilities."""
+    """Temperature sampling of output symbols under the grounding rules of the decoder for ``texts``; returns the
+    symbol lists and their summed log-probabilities. Sampling leaves out the rules inference adds (every attribute
+    word used, NOT and OR only where asked for, brackets only around AND or OR), so that fine-tuning still
+    penalises those mistakes and the model learns to avoid them itself rather than leaning on the decoder."""
 
     def sample(logp: torch.Tensor):
         dist = torch.distributions.Categorical(logits=logp / temperature)
         nxt = dist.sample()
         return nxt, dist.log_prob(nxt)
 
-    symbols, scores = translator.generate(input_ids, mask, sample, texts)
+    symbols, scores = translator.generate(input_ids, mask, sample, texts, rules="grounding")
     return symbols, torch.stack(scores).sum(dim=0)
