@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import random
 import tomllib
+from bisect import bisect_right
 from collections.abc import Callable, Generator
 from dataclasses import asdict, dataclass, field, replace
+from itertools import accumulate
 from pathlib import Path
 
 import numpy as np
@@ -279,8 +281,8 @@ def episode_count(config: EvalConfig) -> int:
 
 def _draw(dist: dict[str, float], rng: np.random.Generator) -> str:
     values = list(dist)
-    cumulative = np.cumsum([dist[v] for v in values])
-    return values[min(int(np.searchsorted(cumulative, rng.random() * cumulative[-1], side="right")), len(values) - 1)]
+    cumulative = list(accumulate(dist[v] for v in values))
+    return values[min(bisect_right(cumulative, rng.random() * cumulative[-1]), len(values) - 1)]
 
 
 def _plain_translator(voc: Vocabulary) -> Callable[[str], Translation]:

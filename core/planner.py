@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Iterable
+from functools import lru_cache
 
 # minigrid's direction convention: 0 right, 1 down, 2 left, 3 up.
 DIR_VEC = ((1, 0), (0, 1), (-1, 0), (0, -1))
@@ -58,9 +59,51 @@ def shortest_pickup(
 def optimal_steps(
     start: Pose, blocked: set[tuple[int, int]], targets: Iterable[tuple[int, int]], size: int = 7
 ) -> int | None:
-    """The length of :func:`shortest_pickup`, or None when unreachable."""
-    path = shortest_pickup(start, blocked, targets, size)
-    return None if path is None else len(path)
+    """The length of :func:`shortest_pickup`, or None when unreachable: a breadth-first search over distances only,
+    on integer poses (evaluation runs it for every scene it samples)."""
+    left, right, ahead = _moves(size)
+    goal = bytearray(size * size * 4)  # poses facing a target
+    for tx, ty in targets:
+        for d, (dx, dy) in enumerate(DIR_VEC):
+            if 0 <= tx - dx < size and 0 <= ty - dy < size:
+                goal[((tx - dx) * size + ty - dy) * 4 + d] = 1
+    if not any(goal):
+        return None
+    free = bytearray(b"\1") * (size * size)
+    for bx, by in blocked:
+        free[bx * size + by] = 0
+    x, y, d = start
+    pose = (x * size + y) * 4 + d
+    seen = bytearray(size * size * 4)
+    seen[pose] = 1
+    frontier, steps = [pose], 1  # the pickup
+    while frontier:
+        nxt = []
+        for pose in frontier:
+            if goal[pose]:
+                return steps
+            cell = ahead[pose]
+            for succ in (left[pose], right[pose], pose if cell < 0 or not free[cell] else cell * 4 + pose % 4):
+                if not seen[succ]:
+                    seen[succ] = 1
+                    nxt.append(succ)
+        frontier, steps = nxt, steps + 1
+    return None
+
+
+@lru_cache(maxsize=None)
+def _moves(size: int) -> tuple[list[int], list[int], list[int]]:
+    """Per integer pose (x * size + y) * 4 + d: the pose after LEFT, after RIGHT, and the cell ahead (-1: a wall)."""
+    left, right, ahead = [], [], []
+    for x in range(size):
+        for y in range(size):
+            for d in range(4):
+                base = (x * size + y) * 4
+                left.append(base + (d - 1) % 4)
+                right.append(base + (d + 1) % 4)
+                nx, ny = x + DIR_VEC[d][0], y + DIR_VEC[d][1]
+                ahead.append(nx * size + ny if 0 < nx < size - 1 and 0 < ny < size - 1 else -1)
+    return left, right, ahead
 
 
 def extended_values(

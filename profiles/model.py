@@ -68,5 +68,6 @@ class Profile:
 
     def error(self, true: dict[str, dict[str, float]]) -> float:
         """Mean absolute error between the learned probabilities and a true distribution (per class, per value)."""
-        diffs = [abs(self.probabilities(c)[v] - p) for c, dist in true.items() for v, p in dist.items()]
+        learned = {c: self.probabilities(c) for c in true}
+        diffs = [abs(learned[c][v] - p) for c, dist in true.items() for v, p in dist.items()]
         return sum(diffs) / max(1, len(diffs))

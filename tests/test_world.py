@@ -4,6 +4,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from minigrid.core.grid import Grid
 
 from robotask.core import attributes, planner
@@ -74,6 +76,16 @@ def test_planner_hand_made():
     assert path is not None and len(path) == 9
     assert shortest_pickup((1, 1, 0), set(), []) is None
     assert RIGHT in shortest_pickup((1, 1, 3), {(2, 1)}, [(2, 1)])
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.permutations([(x, y) for x in range(1, 6) for y in range(1, 6)]), st.integers(1, 18), st.integers(0, 3),
+       st.integers(0, 3))
+def test_optimal_steps_is_the_length_of_the_shortest_pickup(cells, n_objects, direction, n_targets):
+    objects, start = cells[:n_objects], (*cells[n_objects], direction)
+    targets = objects[:n_targets]
+    path = shortest_pickup(start, set(objects), targets)
+    assert optimal_steps(start, set(objects), targets) == (None if path is None else len(path))
 
 
 def test_check_env():
