@@ -118,6 +118,17 @@ def test_constrained_decoding_ends_in_an_expression_of_the_named_tokens(seed, te
         assert "( pickup_" not in " ".join(symbols) or any(op in symbols for op in ("AND", "OR"))
 
 
+def test_rl_sampling_keeps_only_the_grounding_rules():
+    """Fine-tuning may still sample the mistakes the inference rules rule out, and is penalised for them."""
+    translator = _tiny_translator()
+    text = "the red ball"
+    grounding, full = translator.prefix(text, "grounding"), translator.prefix(text)
+    assert {"NOT", "("} <= grounding.kinds() and full.kinds() == {"token"}
+    for prefix in (grounding, full):
+        prefix.push("token", prefix.tokens()[0])
+    assert "EOS" in grounding.kinds() and "EOS" not in full.kinds()  # the other attribute word is still unmet
+
+
 def _tiny_translator() -> Translator:
     config = TranslatorConfig(world="two", d_model=32, d_ff=32, num_layers=1, num_decoder_layers=1)
     return Translator(build_t5(config, TWO), TWO, {"metrics": {}})

@@ -205,6 +205,7 @@ class Translator:
         and once each; symbols only where the expression can still be completed. 'all' adds: every attribute word
         accounted for, so none is dropped; NOT and OR only where a word of the text asks for them; brackets only
         around AND or OR."""
+
         def ids(tokens) -> list[int]:
             return [self.symbol_ids[t] for t in sorted(tokens) if t in self.symbol_ids]
 
