@@ -89,6 +89,8 @@ def test_attribute_words_and_operator_words():
     assert checker.operators("anything othr than a key") == {"NOT"}
     assert checker.operators("I don't want the red or the blue one") == {"NOT", "OR"}
     assert checker.operators("the key then") == set()  # 'then' is a word of its own, not a typo of 'than'
+    assert checker.operators("box thank you") == set()  # 'thank' may be 'thanks' as well as 'than'
+    assert checker.operators("a ball that isnt red") == {"NOT"}
 
 
 @settings(max_examples=30, deadline=None)

@@ -104,14 +104,25 @@ class WordChecker:
 
     def operators(self, text: str) -> set[str]:
         """The operators beside AND that ``text`` has a word for: NOT ("not", "but", "except", "other than",
-        "isn't", ...) and OR ("or", "either", "else"); a word of four letters or more counts with a typo."""
+        "isn't", "isnt", ...) and OR ("or", "either", "else"); a word of four letters or more counts with a typo."""
         out = set()
         for word in WORD.findall(text.lower()):
+            if word.endswith("n't") or (word.endswith("nt") and word[:-2] + "n't" in self.known):  # "isnt"
+                out.add("NOT")
             for op, cues in OPERATOR_WORDS.items():
-                if word in cues or (op == "NOT" and word.endswith("n't")) or (
-                        word not in self.known and any(len(c) >= 4 and within_one_edit(word, c) for c in cues)):
+                if word in cues or (word not in self.known and self._typo_of_cue(word, cues)):
                     out.add(op)
         return out
+
+    def _typo_of_cue(self, word: str, cues: set[str]) -> bool:
+        """A typo of a cue word of four letters or more, unless it may as well be a typo of another known word
+        ("thank": "thanks" or "than")."""
+        return any(len(c) >= 4 and within_one_edit(word, c) for c in cues) and not any(
+            within_one_edit(word, k) for k in self._plain - self._cues)
+
+    @cached_property
+    def _cues(self) -> set[str]:
+        return set().union(*OPERATOR_WORDS.values())
 
     def message(self, unknown: list[str]) -> str:
         listed = ", ".join(f"'{w}'" for w in unknown)
