@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from collections import deque
 from collections.abc import Iterable
 from functools import lru_cache
 
@@ -29,38 +28,9 @@ def shortest_pickup(
 
     >>> shortest_pickup((1, 1, 0), {(3, 1)}, [(3, 1)])
     [2, 3]
+
+    A breadth-first search on integer poses (x * size + y) * 4 + d: evaluation runs it for every scene it samples.
     """
-    targets = set(targets)
-    if not targets:
-        return None
-    parent: dict[Pose, tuple[Pose, int] | None] = {start: None}
-    queue = deque([start])
-    while queue:
-        pose = queue.popleft()
-        x, y, d = pose
-        dx, dy = DIR_VEC[d]
-        if (x + dx, y + dy) in targets:
-            actions = [PICKUP]
-            while parent[pose] is not None:
-                pose, action = parent[pose]
-                actions.append(action)
-            return actions[::-1]
-        successors = [((x, y, (d - 1) % 4), LEFT), ((x, y, (d + 1) % 4), RIGHT)]
-        nx, ny = x + dx, y + dy
-        if 0 < nx < size - 1 and 0 < ny < size - 1 and (nx, ny) not in blocked:
-            successors.append(((nx, ny, d), FORWARD))
-        for nxt, action in successors:
-            if nxt not in parent:
-                parent[nxt] = (pose, action)
-                queue.append(nxt)
-    return None
-
-
-def optimal_steps(
-    start: Pose, blocked: set[tuple[int, int]], targets: Iterable[tuple[int, int]], size: int = 7
-) -> int | None:
-    """The length of :func:`shortest_pickup`, or None when unreachable: a breadth-first search over distances only,
-    on integer poses (evaluation runs it for every scene it samples)."""
     left, right, ahead = _moves(size)
     goal = bytearray(size * size * 4)  # poses facing a target
     for tx, ty in targets:
@@ -73,22 +43,36 @@ def optimal_steps(
     for bx, by in blocked:
         free[bx * size + by] = 0
     x, y, d = start
-    pose = (x * size + y) * 4 + d
-    seen = bytearray(size * size * 4)
-    seen[pose] = 1
-    frontier, steps = [pose], 1  # the pickup
+    first = (x * size + y) * 4 + d
+    parent = [-1] * (size * size * 4)  # per reached pose: the pose it was reached from (itself for the start)
+    via = bytearray(size * size * 4)  # and the action that reached it
+    parent[first] = first
+    frontier = [first]
     while frontier:
         nxt = []
         for pose in frontier:
             if goal[pose]:
-                return steps
+                actions = [PICKUP]
+                while pose != first:
+                    actions.append(via[pose])
+                    pose = parent[pose]
+                return actions[::-1]
             cell = ahead[pose]
-            for succ in (left[pose], right[pose], pose if cell < 0 or not free[cell] else cell * 4 + pose % 4):
-                if not seen[succ]:
-                    seen[succ] = 1
+            forward = cell * 4 + pose % 4 if cell >= 0 and free[cell] else -1
+            for succ, action in ((left[pose], LEFT), (right[pose], RIGHT), (forward, FORWARD)):
+                if succ >= 0 and parent[succ] < 0:
+                    parent[succ], via[succ] = pose, action
                     nxt.append(succ)
-        frontier, steps = nxt, steps + 1
+        frontier = nxt
     return None
+
+
+def optimal_steps(
+    start: Pose, blocked: set[tuple[int, int]], targets: Iterable[tuple[int, int]], size: int = 7
+) -> int | None:
+    """The length of :func:`shortest_pickup`, or None when unreachable."""
+    path = shortest_pickup(start, blocked, targets, size)
+    return None if path is None else len(path)
 
 
 @lru_cache(maxsize=None)

@@ -1,4 +1,5 @@
 import doctest
+import itertools
 
 import gymnasium as gym
 import numpy as np
@@ -81,11 +82,34 @@ def test_planner_hand_made():
 @settings(max_examples=300, deadline=None)
 @given(st.permutations([(x, y) for x in range(1, 6) for y in range(1, 6)]), st.integers(1, 18), st.integers(0, 3),
        st.integers(0, 3))
-def test_optimal_steps_is_the_length_of_the_shortest_pickup(cells, n_objects, direction, n_targets):
+def test_shortest_pickup_is_a_shortest_pickup(cells, n_objects, direction, n_targets):
+    """Against brute force over every action sequence of up to 6 moves: the path is valid, ends facing a target,
+    and none shorter exists; optimal_steps is its length."""
     objects, start = cells[:n_objects], (*cells[n_objects], direction)
-    targets = objects[:n_targets]
-    path = shortest_pickup(start, set(objects), targets)
-    assert optimal_steps(start, set(objects), targets) == (None if path is None else len(path))
+    targets, blocked = set(objects[:n_targets]), set(objects)
+
+    def walk(pose, actions):
+        x, y, d = pose
+        for a in actions:
+            if a == FORWARD:
+                nx, ny = x + planner.DIR_VEC[d][0], y + planner.DIR_VEC[d][1]
+                if 0 < nx < 6 and 0 < ny < 6 and (nx, ny) not in blocked:
+                    x, y = nx, ny
+            else:
+                d = (d + (1 if a == RIGHT else -1)) % 4
+        return x, y, d
+
+    def faces_target(pose):
+        x, y, d = pose
+        return (x + planner.DIR_VEC[d][0], y + planner.DIR_VEC[d][1]) in targets
+
+    path = shortest_pickup(start, blocked, targets)
+    assert optimal_steps(start, blocked, targets) == (None if path is None else len(path))
+    if path is not None:
+        assert path[-1] == PICKUP and PICKUP not in path[:-1] and faces_target(walk(start, path[:-1]))
+    moves = len(path) - 1 if path is not None else 6
+    shorter = (seq for n in range(min(moves, 7)) for seq in itertools.product((LEFT, RIGHT, FORWARD), repeat=n))
+    assert not any(faces_target(walk(start, seq)) for seq in shorter)
 
 
 def test_check_env():
