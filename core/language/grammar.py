@@ -76,7 +76,7 @@ class Prefix:
         if self.expecting:
             if self.length == 0 and not self.free:
                 return {"ANY"}
-            out = {"token"} if self.tokens() else set()
+            out = {"token"} if any(self._fits("token", t) for t in self.free) else set()
             if "NOT" in self.operators and self._fits("NOT"):
                 out.add("NOT")
             if (self.operators or not self.brackets) and self.free and self._fits("("):

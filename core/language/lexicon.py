@@ -78,15 +78,17 @@ class WordChecker:
     def named_tokens(self, text: str) -> set[str]:
         """The base-task tokens whose attribute words ``text`` names, one-character typos included: what an
         expression of ``text`` may contain."""
-        return {token for _, tokens in self._named(text) for token in tokens}
+        return {token for _, tokens in self.attribute_words(text) for token in tokens}
 
     def named_groups(self, text: str) -> list[frozenset[str]]:
         """What an expression of ``text`` must account for: per attribute word, the tokens it may name. A word of
         the lexicon names its own token; a typo names each token it is one edit from ("gren": green or grey). A
         word that may as well be a typo of another known word ("ned": need or red) is left out."""
-        return [tokens for required, tokens in self._named(text) if required]
+        return [tokens for required, tokens in self.attribute_words(text) if required]
 
-    def _named(self, text: str) -> list[tuple[bool, frozenset[str]]]:
+    def attribute_words(self, text: str) -> list[tuple[bool, frozenset[str]]]:
+        """Per word of ``text`` that names attribute values (typos included): whether it must be accounted for
+        (see :meth:`named_groups`) and the tokens it may name."""
         out = []
         for word in dict.fromkeys(WORD.findall(text.lower())):
             if word in self._forms:

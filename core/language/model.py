@@ -209,10 +209,11 @@ class Translator:
         def ids(tokens) -> list[int]:
             return [self.symbol_ids[t] for t in sorted(tokens) if t in self.symbol_ids]
 
-        tokens = ids(self.words.named_tokens(text))
+        words = self.words.attribute_words(text)
+        tokens = ids({token for _, named in words for token in named})
         if rules == "grounding":
             return Prefix(MAX_OUTPUT, tokens, brackets=False)
-        groups = [ids(g) for g in self.words.named_groups(text)]
+        groups = [ids(named) for required, named in words if required]
         return Prefix(MAX_OUTPUT, tokens, [g for g in groups if g], self.words.operators(text))
 
     def generate(self, input_ids: torch.Tensor, mask: torch.Tensor, choose, texts: list[str] | None = None,
