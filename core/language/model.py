@@ -179,13 +179,13 @@ class Translator:
             input_ids[r, : len(row)] = torch.tensor(row)
         return input_ids, (input_ids != PAD).long()
 
-    def constrained_logits(self, logits: torch.Tensor, grounded: torch.Tensor | None = None) -> torch.Tensor:
-        """Logits with every id outside EOS and the world's symbols set to -inf; with ``grounded`` (rows, ids)
+    def constrained_logits(self, logits: torch.Tensor, rows: torch.Tensor | None = None) -> torch.Tensor:
+        """Logits with every id outside EOS and the world's symbols set to -inf; with ``rows`` (rows, ids)
         Boolean, also every id a row may not produce (see :meth:`_grammar_mask`)."""
         masked = torch.full_like(logits, -math.inf)
         masked[..., self.allowed] = logits[..., self.allowed]
-        if grounded is not None:
-            masked = masked.masked_fill(~grounded, -math.inf)
+        if rows is not None:
+            masked = masked.masked_fill(~rows, -math.inf)
         return masked
 
     def _grammar_mask(self, prefixes: list[Prefix], width: int) -> torch.Tensor:
