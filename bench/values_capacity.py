@@ -5,6 +5,7 @@ then reports its error against the exact values of held-out scenes and its greed
 reaches the success target, the network's architecture is not what limits deep Q-learning; if it does not, it is.
 
     python bench/values_capacity.py [--world two|three] [--updates 6000] [--hidden 128] [--conv 0]
+        [--arch egocentric|value-iteration] [--iterations 16]
 """
 
 from __future__ import annotations
@@ -31,6 +32,8 @@ def main() -> None:
     ap.add_argument("--lr", type=float, default=2e-3)
     ap.add_argument("--hidden", type=int, default=128)
     ap.add_argument("--conv", type=int, default=0, help="conv layers over the agent-centred canvas")
+    ap.add_argument("--arch", default="egocentric", help="egocentric or value-iteration")
+    ap.add_argument("--iterations", type=int, default=16, help="value-iteration: steps of the recurrence")
     ap.add_argument("--episodes", type=int, default=500, help="greedy episodes per base task at the end")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--seed", type=int, default=0)
@@ -49,7 +52,7 @@ def main() -> None:
     layouts = np.where(codes >= agent_tile_code(args.world, 0), 0, codes)  # agent codes back to layout codes for goal selection
     goal_buffer = np.ones(len(voc.goals), dtype=bool)
 
-    config = NetworkConfig(hidden=args.hidden, conv_layers=args.conv)
+    config = NetworkConfig(arch=args.arch, hidden=args.hidden, conv_layers=args.conv, iterations=args.iterations)
     net = build_network(config, voc)
     tiles = default_tiles(args.world, config.tile_size)
     opt = torch.optim.Adam(net.parameters(), lr=args.lr)

@@ -34,6 +34,11 @@ def train_values_cmd(
     eval_episodes: int = typer.Option(200, "--eval-episodes", help="Episodes per base task in each periodic evaluation."),
     final_episodes: int = typer.Option(1000, "--final-episodes", help="Episodes per base task in the final evaluation."),
     tile_size: int = typer.Option(8, "--tile-size", help="Pixels per cell of the RGB frame the network sees."),
+    arch: str = typer.Option("egocentric", "--arch", help="Network: 'value-iteration' (a learned map and a Bellman recurrence over it) or 'egocentric' (an agent-centred MLP)."),
+    iterations: int = typer.Option(16, "--iterations", help="value-iteration: steps of the recurrence (the longest path it plans)."),
+    cell_features: int = typer.Option(None, "--cell-features", help="Features the encoder reads per cell (default: 32 for value-iteration, 16 for egocentric)."),
+    model_loss: float = typer.Option(None, "--model-loss", help="value-iteration: weight of the loss on what transitions show of the map (default 1)."),
+    other_tasks: int = typer.Option(None, "--other-tasks", help="value-iteration: tasks trained per goal besides those it belongs to (default 1; -1: all)."),
     threads: int = typer.Option(0, "--threads", help="torch threads (0: torch's default)."),
     warmup: int = typer.Option(1000, "--warmup", help="Random-action steps before learning starts."),
     init_from: Path = typer.Option(None, "--init-from", help="Continue from this artifact's weights."),
@@ -59,11 +64,17 @@ def train_values_cmd(
     check_world(world)
     if steps <= 0 or eval_every <= 0 or eval_episodes <= 0 or final_episodes <= 0:
         raise UsageError("--steps, --eval-every, --eval-episodes and --final-episodes must be positive")
+    if arch not in ("value-iteration", "egocentric"):
+        raise UsageError(f"--arch must be 'value-iteration' or 'egocentric', not {arch!r}")
+    if iterations <= 1 or (cell_features is not None and cell_features <= 0):
+        raise UsageError("--iterations must be at least 2 and --cell-features positive")
+    network = NetworkConfig(arch=arch, tile_size=tile_size, iterations=iterations,
+                            cell_features=cell_features or (32 if arch == "value-iteration" else 16))
     out = out or values_path(world)
     config = TrainConfig(
         world=world, seed=seed, env_steps=steps, eval_every=eval_every, eval_episodes=eval_episodes,
         final_eval_episodes=final_episodes, threads=threads, warmup_steps=warmup,
-        network=NetworkConfig(tile_size=tile_size), init_from=str(init_from) if init_from else None,
+        network=network, init_from=str(init_from) if init_from else None,
     )
     if lr is not None:
         config.lr = lr
@@ -88,6 +99,14 @@ def train_values_cmd(
             raise UsageError("--goals-per-state must be positive")
         config.goals_per_state = goals_per_state
     config.all_actions, config.twin_goals = all_actions, twin_goals
+    if model_loss is not None:
+        if model_loss < 0:
+            raise UsageError("--model-loss must not be negative")
+        config.model_loss = model_loss
+    if other_tasks is not None:
+        if other_tasks < -1:
+            raise UsageError("--other-tasks must be -1 (all) or at least 0")
+        config.other_tasks = None if other_tasks == -1 else other_tasks
     if init_from is not None and not (init_from / "manifest.json").is_file():
         raise UsageError(f"--init-from {init_from}: no value-function artifact there (expected manifest.json)")
     console = Console(stderr=True)

@@ -24,7 +24,8 @@ import torch.nn.functional as F
 from robotask.core.attributes import Vocabulary, vocabulary
 from robotask.core.planner import DIR_VEC, extended_values
 from robotask.core.values import (
-    N_ACTIONS, SCHEMA_VERSION, NetworkConfig, build_network, default_tiles, save_artifact, untried_best,
+    N_ACTIONS, SCHEMA_VERSION, NetworkConfig, ValueIterationNet, build_network, default_tiles, save_artifact,
+    untried_best,
 )
 from robotask.core.world import EMPTY, FIRST_OBJECT, GRID_SIZE, MAX_STEPS, agent_tile_code, sample_scene
 
@@ -118,6 +119,14 @@ class TrainConfig:
     """Stop early once every base task reaches this greedy success in a periodic evaluation."""
     threads: int = 0
     """torch threads (0: torch's default)."""
+    model_loss: float = 1.0
+    """'value-iteration' network: weight of the loss on what transitions show about its map."""
+    other_tasks: int | None = 1
+    """'value-iteration' network: train each goal's member tasks and this many others per replayed state (None:
+    every task); each (task, goal) pair is a recurrence of its own, so fewer are cheaper."""
+    grad_backups: int | None = None
+    """'value-iteration' network: backpropagate through only the last that many backups of its recurrence (None:
+    all of them); the earlier ones run without gradients, several times cheaper."""
     init_from: str | None = None
     """Start from the weights of this artifact folder (continued training; its network config must match)."""
     rewards: RewardConfig = field(default_factory=RewardConfig)
@@ -247,6 +256,10 @@ class Replay:
 
 # --- evaluation --------------------------------------------------------------------------------------------------
 
+ROLLOUT_CHUNK = 512
+"""Episodes rolled out together with the value-iteration network."""
+
+
 
 @torch.no_grad()
 def rollout(net, world: str, scenes: list, select: np.ndarray, tiles: torch.Tensor, untried: bool = False) -> np.ndarray:
@@ -256,16 +269,26 @@ def rollout(net, world: str, scenes: list, select: np.ndarray, tiles: torch.Tens
 
     Returns the goal index picked up per episode (-1 when none within MAX_STEPS)."""
     n = len(scenes)
+    planning = isinstance(net, ValueIterationNet)
+    if planning and n > ROLLOUT_CHUNK:  # the value maps of every episode at once would take gigabytes
+        parts = [rollout(net, world, scenes[i:i + ROLLOUT_CHUNK], select[i:i + ROLLOUT_CHUNK], tiles, untried)
+                 for i in range(0, n, ROLLOUT_CHUNK)]
+        return np.concatenate(parts)
     vec = VecWorld(world, n, np.random.default_rng(0), scenes)
     picked = np.full(n, -1)
     active = np.ones(n, dtype=bool)
     mask = torch.as_tensor(select)[:, :, None, None]
     table = net.cell_features_of_tiles(tiles)
     tried: list[dict[tuple, set[int]]] = [{} for _ in range(n)]
+    if planning:  # a layout's map is the same from every pose: one recurrence per episode
+        pose = torch.as_tensor(vec.pose())
+        value_map = net.value_map(table[torch.as_tensor(agent_codes(world, vec.codes, vec.pose()))], pose)
     for _ in range(MAX_STEPS):
         pose = vec.pose()
-        cells = table[torch.as_tensor(agent_codes(world, vec.codes, pose))]
-        q = net.forward_cells(cells, torch.as_tensor(pose))
+        if planning:
+            q = net.values_at(*value_map, torch.as_tensor(pose)[:, None])[:, 0]
+        else:
+            q = net.forward_cells(table[torch.as_tensor(agent_codes(world, vec.codes, pose))], torch.as_tensor(pose))
         composed = torch.where(mask, q, torch.full_like(q, math.inf)).min(dim=1).values
         action_values = composed.max(dim=1).values  # (B, action)
         actions = action_values.argmax(dim=-1).numpy()
@@ -439,8 +462,13 @@ def train_values(
     eval_rng = np.random.default_rng(config.seed + 1_000_003)
     voc = vocabulary(config.world)
     net = build_network(config.network, voc)
-    if config.network.arch != "egocentric":
-        raise ValueError("training runs the 'egocentric' network; 'appendix-a' is provided for comparison only")
+    if config.network.arch == "appendix-a":
+        raise ValueError("training runs the 'egocentric' or 'value-iteration' network; 'appendix-a' is provided for comparison only")
+    planning = isinstance(net, ValueIterationNet)
+    if planning and not config.all_actions:
+        raise ValueError("the value-iteration network trains every action of a state: set all_actions")
+    if planning and config.network.gamma != config.rewards.gamma:
+        raise ValueError(f"the network's discount {config.network.gamma} is not the rewards' {config.rewards.gamma}")
     previous = None
     if config.init_from:
         from safetensors.torch import load_file
@@ -556,21 +584,14 @@ def train_values(
                 t_codes, t_next = b_codes, replay.next_pose[idx]
                 t_action, t_picked, t_goals, t_nsteps = replay.action[idx], replay.picked[idx], goals_np, replay.nsteps[idx]
             goals, t_goals = torch.as_tensor(goals_np), torch.as_tensor(t_goals)
-            nxt = torch.as_tensor(agent_codes(config.world, t_codes, t_next))
-            with torch.no_grad():
-                q_next_online = net.forward_cells(net.cell_features_of_tiles(tiles)[nxt], torch.as_tensor(t_next), t_goals)
-                q_next_target = target.forward_cells(target.cell_features_of_tiles(tiles)[nxt], torch.as_tensor(t_next), t_goals)
-                best_a = q_next_online.argmax(-1, keepdim=True)
-                bootstrap = q_next_target.gather(-1, best_a).squeeze(-1)
-                y = _targets(config.rewards, member, t_goals, torch.as_tensor(t_picked), torch.as_tensor(t_nsteps), bootstrap)
             cur = torch.as_tensor(agent_codes(config.world, b_codes, b_pose))
-            q = net.forward_cells(net.cell_features_of_tiles(tiles)[cur], torch.as_tensor(b_pose), goals)
-            if config.all_actions:
-                q_sa, y = q, y.view(len(idx), N_ACTIONS, n_tasks, -1).permute(0, 2, 3, 1)
+            if planning:
+                tasks = _sample_tasks(member.numpy(), goals_np, config.other_tasks, rng) if config.other_tasks is not None else None
+                loss = _planning_loss(net, target, tiles, cur, b_pose, t_next, t_picked, goals, member, config.rewards,
+                                      config.grad_backups, tasks, config.model_loss)
             else:
-                act = torch.as_tensor(t_action)[:, None, None, None].expand(-1, n_tasks, goals.shape[1], 1)
-                q_sa = q.gather(-1, act).squeeze(-1)
-            loss = F.smooth_l1_loss(q_sa, y)
+                loss = _mlp_loss(net, target, tiles, config, member, cur, b_pose, t_codes, t_next, t_action, t_picked,
+                                 goals, t_goals, t_nsteps, len(idx), n_tasks)
             opt.zero_grad(set_to_none=True)
             loss.backward()
             torch.nn.utils.clip_grad_norm_(net.parameters(), 10.0)
@@ -631,6 +652,77 @@ def train_values(
     save_artifact(net, manifest, out)
     return manifest
 
+
+def _mlp_loss(net, target, tiles, config: TrainConfig, member, cur, b_pose, t_codes, t_next, t_action, t_picked,
+              goals, t_goals, t_nsteps, b: int, n_tasks: int) -> torch.Tensor:
+    """Double-DQN loss of the agent-centred network: the next states are evaluated as frames of their own."""
+    nxt = torch.as_tensor(agent_codes(config.world, t_codes, t_next))
+    with torch.no_grad():
+        q_next_online = net.forward_cells(net.cell_features_of_tiles(tiles)[nxt], torch.as_tensor(t_next), t_goals)
+        q_next_target = target.forward_cells(target.cell_features_of_tiles(tiles)[nxt], torch.as_tensor(t_next), t_goals)
+        best_a = q_next_online.argmax(-1, keepdim=True)
+        bootstrap = q_next_target.gather(-1, best_a).squeeze(-1)
+        y = _targets(config.rewards, member, t_goals, torch.as_tensor(t_picked), torch.as_tensor(t_nsteps), bootstrap)
+    q = net.forward_cells(net.cell_features_of_tiles(tiles)[cur], torch.as_tensor(b_pose), goals)
+    if config.all_actions:
+        q_sa, y = q, y.view(b, N_ACTIONS, n_tasks, -1).permute(0, 2, 3, 1)
+    else:
+        act = torch.as_tensor(t_action)[:, None, None, None].expand(-1, n_tasks, goals.shape[1], 1)
+        q_sa = q.gather(-1, act).squeeze(-1)
+    return F.smooth_l1_loss(q_sa, y)
+
+
+def _sample_tasks(member: np.ndarray, goals: np.ndarray, others: int, rng: np.random.Generator) -> torch.Tensor:
+    """(B, G, T') task indices per (state, goal): every task the goal belongs to (the same number for every goal),
+    then ``others`` tasks it does not belong to, at random."""
+    m = member[:, goals].transpose(1, 2, 0)  # (B, G, T)
+    # random keys below 1 for non-member tasks and above 1 for member tasks: sorting puts members first
+    keys = rng.random(m.shape) + 2 * m
+    order = np.argsort(-keys, axis=-1)
+    return torch.as_tensor(order[..., : int(m[0, 0].sum()) + others])
+
+
+def _planning_loss(net, target, tiles, cur, b_pose, t_next, t_picked, goals, member, rewards: RewardConfig,
+                   grad_backups: int | None, tasks: torch.Tensor | None, model_loss: float) -> torch.Tensor:
+    """The loss of the value-iteration network on replayed states: double-DQN on every action, plus (weighted by
+    ``model_loss``) what each state's transitions show about the map in front of the agent: whether a step forward
+    moved it, whether a pickup picked something up, and the terminal rewards that brought.
+
+    The values of a layout's every pose come from one recurrence, so each state's next states (one per action) are
+    read from the map of its own layout instead of being evaluated as frames of their own. ``tasks`` (B, G, T'):
+    train only these tasks of each goal."""
+    b = len(cur)
+    pose = torch.as_tensor(b_pose)
+    next_pose = torch.as_tensor(t_next).view(b, N_ACTIONS, 3)
+    v, m = net.value_map(net.cell_features_of_tiles(tiles)[cur], pose, goals, grad_backups, tasks)
+    q = net.values_at(v, m, pose[:, None])[:, 0]  # (B, T', K, A)
+    with torch.no_grad():
+        q_next_online = net.values_at(v.detach(), {k: t.detach() for k, t in m.items()}, next_pose)  # (B, A, T', K, A')
+        vt, mt = target.value_map(target.cell_features_of_tiles(tiles)[cur], pose, goals, None, tasks)
+        q_next_target = target.values_at(vt, mt, next_pose)
+        bootstrap = q_next_target.gather(-1, q_next_online.argmax(-1, keepdim=True)).squeeze(-1)  # (B, A, T', K)
+        if tasks is None:
+            in_task = member[:, goals].permute(1, 0, 2)  # (B, T, K)
+        else:
+            in_task = member[tasks, goals[:, :, None]].permute(0, 2, 1)  # (B, T', K)
+        picked = torch.as_tensor(t_picked).view(b, N_ACTIONS)
+        is_goal = (picked[:, :, None] == goals[:, None, :])[:, :, None, :]  # (B, A, 1, K)
+        terminal = torch.where(is_goal, torch.where(in_task[:, None], rewards.r_max, rewards.r_min), rewards.r_min_bar)
+        y = torch.where((picked >= 0)[:, :, None, None], terminal, rewards.step + rewards.gamma * bootstrap)
+        y = y.clamp(rewards.r_min_bar, rewards.r_max)
+    # what the transitions show about the map: whether a step forward moved the agent, whether a pickup picked
+    # something up, and the terminal rewards it brought
+    ar = torch.arange(b)
+    dvec = torch.tensor(DIR_VEC)[pose[:, 2]]
+    front = (pose[:, 0] + dvec[:, 0]) * GRID_SIZE + pose[:, 1] + dvec[:, 1]
+    moved = (next_pose[:, FORWARD, :2] != pose[:, :2]).any(-1).float()
+    got = (picked[:, PICKUP] >= 0)
+    aux = F.binary_cross_entropy_with_logits(m["passable_logit"][ar, front], moved)
+    aux = aux + F.binary_cross_entropy_with_logits(m["holds_logit"][ar, front], got.float())
+    if got.any():
+        r = m["reward"][ar, :, :, front]  # (B, K, T')
+        aux = aux + F.smooth_l1_loss(r[got], terminal[:, PICKUP].permute(0, 2, 1)[got])
+    return F.smooth_l1_loss(q, y.permute(0, 2, 3, 1)) + model_loss * aux
 
 def _chain_total(previous: dict | None, key: str) -> float:
     """``key`` summed over the trainings a continued training started from (0 for a fresh one)."""

@@ -114,7 +114,8 @@ class NetworkConfig:
     """Architecture of the value network."""
 
     arch: str = "egocentric"
-    """'egocentric' (per-cell encoder, agent-centred canvas, goal-conditioned MLP) or 'appendix-a' (the thesis' CNN)."""
+    """'egocentric' (per-cell encoder, agent-centred canvas, goal-conditioned MLP), 'value-iteration' (per-cell
+    encoder, a learned map and a Bellman recurrence over it) or 'appendix-a' (the thesis' CNN)."""
     tile_size: int = 8
     """Pixels per grid cell of the RGB frame the network sees (12 gives the thesis' 84x84x3)."""
     cell_channels: int = 32
@@ -132,6 +133,10 @@ class NetworkConfig:
     (0: the canvas goes straight into the hidden layer)."""
     conv_channels: int = 16
     """Channels of those conv layers."""
+    iterations: int = 16
+    """'value-iteration': steps of the recurrence (the longest path it plans, in actions)."""
+    gamma: float = 0.97
+    """'value-iteration': the discount of the recurrence (training requires the rewards' discount)."""
 
 
 CANVAS = 2 * (GRID_SIZE - 3) + 1  # offsets -4..4 cover every cell of the room from any agent cell
@@ -239,6 +244,131 @@ class EgocentricValueNet(nn.Module):
         return self.forward_cells(self.cell_features_of_frames(frames), pose)
 
 
+INTERIOR = [x * GRID_SIZE + y for x in range(1, GRID_SIZE - 1) for y in range(1, GRID_SIZE - 1)]
+"""The cells the agent can stand on (the room's walls surround them)."""
+
+
+def _front_index() -> tuple[torch.Tensor, torch.Tensor]:
+    """For each heading and interior cell: the grid cell in front (4, interior) and, flattened over (heading,
+    interior + 1), the pose that a step forward reaches (the padding slot of the heading where it is a wall)."""
+    n = len(INTERIOR)
+    cell = torch.zeros(4, n, dtype=torch.long)
+    pose = torch.zeros(4, n, dtype=torch.long)
+    for d, (dx, dy) in enumerate(DIR_VEC):
+        for i, c in enumerate(INTERIOR):
+            ahead = (c // GRID_SIZE + dx) * GRID_SIZE + c % GRID_SIZE + dy
+            cell[d, i] = ahead
+            pose[d, i] = d * (n + 1) + (INTERIOR.index(ahead) if ahead in INTERIOR else n)
+    return cell, pose.flatten()
+
+
+class ValueIterationNet(nn.Module):
+    """Q[task, goal, action] from the RGB frame by a value-iteration network: the per-cell encoder reads a map from
+    the frame (how passable each cell is, whether it holds an object, and the terminal reward of picking that object
+    up for each task and goal), and ``iterations`` steps of a Bellman recurrence over every pose of the room turn it
+    into values. The map and the step reward are learned; the recurrence only knows what the
+    four actions do to a pose (turn, move to the cell in front, pick up what is in front).
+
+    The agent stands on a free cell, so its own cell counts as passable and empty whatever its tile shows: the map
+    of a layout is then the same from every pose, and one recurrence gives the values of all poses (training reads
+    the next states' values from it)."""
+
+    def __init__(self, config: NetworkConfig, n_tasks: int, n_goals: int) -> None:
+        super().__init__()
+        self.config, self.n_tasks, self.n_goals, self.gamma = config, n_tasks, n_goals, config.gamma
+        t, f = config.tile_size, config.cell_features
+        self.cell = nn.Sequential(
+            nn.Conv2d(3, config.cell_channels, t, stride=t), nn.ReLU(), nn.Conv2d(config.cell_channels, f, 1), nn.ReLU()
+        )
+        self.passable = nn.Linear(f, 1)
+        self.holds_object = nn.Linear(f, 1)
+        # the terminal reward of picking up each cell's object, per goal and task: a linear read-out of the cell
+        self.reward_maps = nn.Parameter(torch.randn(n_goals, n_tasks, f) * 0.01)
+        self.reward_bias = nn.Parameter(torch.zeros(n_goals, n_tasks))
+        self.step_reward = nn.Parameter(torch.zeros(()))
+        front_cell, front_pose = _front_index()
+        self.register_buffer("front_cell", front_cell, persistent=False)
+        self.register_buffer("front_pose", front_pose, persistent=False)
+        pose_slot = torch.full((GRID_SIZE * GRID_SIZE,), len(INTERIOR), dtype=torch.long)
+        pose_slot[INTERIOR] = torch.arange(len(INTERIOR))
+        self.register_buffer("pose_slot", pose_slot, persistent=False)
+
+    cell_features_of_frames = EgocentricValueNet.cell_features_of_frames
+    cell_features_of_tiles = EgocentricValueNet.cell_features_of_tiles
+
+    def value_map(self, cells: torch.Tensor, pose: torch.Tensor, goals: torch.Tensor | None = None,
+                  grad_backups: int | None = None, tasks: torch.Tensor | None = None):
+        """The recurrence over every pose: (values (B, G, T, 4, interior) after ``iterations - 1`` backups, the map
+        the last backup needs). ``grad_backups``: differentiate through only the last that many backups (and the
+        map), treating the values before them as constants (gradients of a fixed point without unrolling it all).
+        ``tasks`` (B, G, T'): only these tasks per goal (the task axis then has T' entries); every (task, goal) pair
+        has a recurrence of its own, so training may sample a few."""
+        b, n = len(cells), len(INTERIOR)
+        if goals is None:
+            goals = torch.arange(self.n_goals, device=cells.device)
+        if goals.dim() == 1:
+            goals = goals[None].expand(b, -1)
+        agent = torch.zeros(b, GRID_SIZE * GRID_SIZE, dtype=torch.bool, device=cells.device)
+        agent[torch.arange(b), pose[:, 0] * GRID_SIZE + pose[:, 1]] = True
+        passable_logit, holds_logit = self.passable(cells).squeeze(-1), self.holds_object(cells).squeeze(-1)
+        passable = torch.sigmoid(passable_logit).masked_fill(agent, 1.0)
+        holds = torch.sigmoid(holds_logit).masked_fill(agent, 0.0)
+        maps, bias = self.reward_maps[goals], self.reward_bias[goals]  # (B, G, T, F), (B, G, T)
+        if tasks is not None:
+            maps = torch.gather(maps, 2, tasks[..., None].expand(-1, -1, -1, maps.shape[-1]))
+            bias = torch.gather(bias, 2, tasks)
+        reward = torch.einsum("bcf,bgtf->bgtc", cells, maps) + bias[..., None]
+        g = self.gamma
+        m = {
+            "move": g * passable[:, self.front_cell][:, None, None],  # (B, 1, 1, 4, interior)
+            "stay_unless_object": 1 - holds[:, self.front_cell][:, None, None],
+            "pick_terminal": holds[:, self.front_cell][:, None, None] * reward[..., self.front_cell],
+            # the map itself, for training on what transitions show of it
+            "passable_logit": passable_logit, "holds_logit": holds_logit, "reward": reward,
+        }
+        # start from the value of never picking anything up, so that the recurrence need not run that long
+        v = (self.step_reward / (1 - self.gamma)).expand(*reward.shape[:3], 4, n)
+        backups = self.config.iterations - 1
+        free = backups if grad_backups is None else min(backups, grad_backups)
+        if free < backups:
+            with torch.no_grad():
+                for _ in range(backups - free):
+                    v = self._backup(v, m)
+        for _ in range(free):
+            v = self._backup(v, m)
+        return v, m
+
+    def _moves(self, v: torch.Tensor, m: dict) -> tuple[torch.Tensor, ...]:
+        """Action values of one backup of values (..., 4, interior): left, right, forward, pickup."""
+        g, s = self.gamma, self.step_reward
+        padded = torch.cat([v, v.new_zeros(*v.shape[:-1], 1)], -1).flatten(-2)
+        ahead = padded[..., self.front_pose].view(v.shape)
+        stay = s + g * v
+        forward = stay + m["move"] * (ahead - v)
+        pick = m["pick_terminal"] + m["stay_unless_object"] * stay
+        return s + g * v.roll(1, dims=-2), s + g * v.roll(-1, dims=-2), forward, pick
+
+    def _backup(self, v: torch.Tensor, m: dict) -> torch.Tensor:
+        left, right, forward, pick = self._moves(v, m)
+        return torch.maximum(torch.maximum(left, right), torch.maximum(forward, pick))
+
+    def values_at(self, v: torch.Tensor, m: dict, poses: torch.Tensor) -> torch.Tensor:
+        """The last backup at poses (B, P, 3) of each layout -> (B, P, task, goal, action)."""
+        q = torch.stack(self._moves(v, m), dim=-1).flatten(3, 4)  # (B, G, T, 4 * interior, A)
+        flat = poses[..., 2] * len(INTERIOR) + self.pose_slot[poses[..., 0] * GRID_SIZE + poses[..., 1]]  # (B, P)
+        idx = flat[:, None, None, :, None].expand(-1, q.shape[1], q.shape[2], -1, q.shape[-1])
+        return torch.gather(q, 3, idx).permute(0, 3, 2, 1, 4)
+
+    def forward_cells(self, cells: torch.Tensor, pose: torch.Tensor, goals: torch.Tensor | None = None) -> torch.Tensor:
+        """Values from cell features (B, 49, F) and agent poses (B, 3) -> (B, task, goal, action); ``goals`` as
+        :meth:`EgocentricValueNet.forward_cells` takes them."""
+        v, m = self.value_map(cells, pose, goals)
+        return self.values_at(v, m, pose[:, None])[:, 0]
+
+    def forward(self, frames: torch.Tensor, pose: torch.Tensor) -> torch.Tensor:
+        return self.forward_cells(self.cell_features_of_frames(frames), pose)
+
+
 class AppendixANet(nn.Module):
     """The thesis' Appendix-A DQN (84x84x3 -> three conv layers -> 3136 -> 512), goal one-hot at the FC layer."""
 
@@ -263,6 +393,8 @@ class AppendixANet(nn.Module):
 def build_network(config: NetworkConfig, voc: Vocabulary) -> nn.Module:
     if config.arch == "egocentric":
         return EgocentricValueNet(config, len(voc.tokens), len(voc.goals))
+    if config.arch == "value-iteration":
+        return ValueIterationNet(config, len(voc.tokens), len(voc.goals))
     if config.arch == "appendix-a":
         return AppendixANet(config, len(voc.tokens), len(voc.goals))
     raise ValueError(f"unknown network architecture {config.arch!r}")

@@ -34,6 +34,30 @@ def test_tiny_training_run_writes_a_loadable_artifact(tmp_path, world):
     assert again.manifest["total_env_steps"] == manifest["env_steps"] + again.manifest["env_steps"]
 
 
+@pytest.mark.parametrize("other_tasks", [1, None])
+def test_tiny_training_run_of_the_value_iteration_network(tmp_path, other_tasks):
+    config = TrainConfig(
+        world="three", env_steps=400, warmup_steps=200, n_envs=8, batch_size=8, goals_per_state=4, eval_every=10_000,
+        eval_episodes=2, final_eval_episodes=2, buffer_size=2000, other_tasks=other_tasks,
+        network=NetworkConfig(arch="value-iteration", iterations=6),
+    )
+    manifest = train_values(config, tmp_path / "vf")
+    assert manifest["updates"] > 0 and manifest["network"]["arch"] == "value-iteration"
+    vf = ValueFunctions.load(tmp_path / "vf", "three")
+    env = PickupEnv("three")
+    env.reset(seed=1)
+    q = vf.evaluate(env.frame(vf.tile_size)[None], np.array([[*env.agent_pos, env.agent_dir]]))
+    assert q.shape == (1, 8, 18, 4) and torch.isfinite(q).all()
+
+
+def test_value_iteration_training_needs_every_action_and_the_rewards_discount(tmp_path):
+    vin = NetworkConfig(arch="value-iteration")
+    with pytest.raises(ValueError, match="every action"):
+        train_values(TrainConfig(all_actions=False, network=vin, env_steps=10), tmp_path / "vf")
+    with pytest.raises(ValueError, match="discount"):
+        train_values(TrainConfig(network=NetworkConfig(arch="value-iteration", gamma=0.9), env_steps=10), tmp_path / "vf")
+
+
 def test_tiny_training_run_of_the_taken_actions_only(tmp_path):
     config = TrainConfig(
         world="two", env_steps=400, warmup_steps=200, n_envs=8, batch_size=16, eval_every=10_000, eval_episodes=2,

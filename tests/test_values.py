@@ -122,3 +122,38 @@ def test_cell_features_of_frames_equal_the_per_cell_conv():
     frames = torch.randint(0, 256, (3, 56, 56, 3), dtype=torch.uint8)
     conv = net.cell(frames.permute(0, 3, 1, 2).float() / 255.0).permute(0, 3, 2, 1).reshape(3, 49, -1)
     assert torch.allclose(net.cell_features_of_frames(frames), conv, atol=1e-5)
+
+
+@pytest.mark.parametrize("world", ["two", "three"])
+def test_value_iteration_recurrence_on_the_true_map_gives_the_exact_values(world):
+    """The value-iteration network's recurrence, fed the true map (free cells, objects, terminal rewards) and step
+    reward, reproduces the planner's exact extended values at every pose."""
+    from robotask.core.planner import extended_values
+    from robotask.core.training import RewardConfig
+    from robotask.core.values import INTERIOR, ValueIterationNet
+    from robotask.core.world import FIRST_OBJECT, sample_scene
+
+    voc, rw = vocabulary(world), RewardConfig()
+    net = build_network(NetworkConfig(arch="value-iteration", iterations=40), voc)
+    assert isinstance(net, ValueIterationNet)
+    member = np.asarray(voc.membership(), dtype=bool)
+    codes = sample_scene(world, np.random.default_rng(3)).codes()
+    exact = extended_values(codes, len(voc.goals), member, rw.r_max, rw.r_min, rw.r_min_bar, rw.step, rw.gamma, FIRST_OBJECT)
+    flat = torch.as_tensor(codes.reshape(-1).astype(np.int64))
+    holds = (flat >= FIRST_OBJECT).float()[None]
+    reward = torch.full((1, len(voc.goals), len(voc.tokens), 49), rw.r_min_bar)
+    for c in torch.nonzero(holds[0]).flatten().tolist():
+        o = int(flat[c]) - FIRST_OBJECT
+        reward[0, o, :, c] = torch.where(torch.as_tensor(member[:, o]), rw.r_max, rw.r_min)
+    front = net.front_cell
+    m = {"move": rw.gamma * (flat == 0).float()[None][:, front][:, None, None],
+         "stay_unless_object": 1 - holds[:, front][:, None, None], "pick_terminal": holds[:, front][:, None, None] * reward[..., front]}
+    with torch.no_grad():
+        net.step_reward.fill_(rw.step)
+        v = torch.zeros(1, len(voc.goals), len(voc.tokens), 4, len(INTERIOR))
+        for _ in range(39):
+            v = net._backup(v, m)
+        poses = torch.tensor([[c // 7, c % 7, d] for c in INTERIOR if codes.reshape(-1)[c] == 0 for d in range(4)])
+        q = net.values_at(v, m, poses[None])[0]  # (P, T, G, A)
+    want = torch.as_tensor(exact[poses[:, 0], poses[:, 1], poses[:, 2]], dtype=torch.float32)
+    assert torch.allclose(q, want, atol=1e-4)
