@@ -20,7 +20,7 @@ from torch.nn import functional as F
 from robotask.core.attributes import Vocabulary, vocabulary
 from robotask.core.expr import And, Expr, Not, Or, Token
 from robotask.core.planner import DIR_VEC
-from robotask.core.world import GRID_SIZE, render_frames, tile_table
+from robotask.core.world import GRID_SIZE, agent_tile_code, render_frames, tile_table
 
 SCHEMA_VERSION = 1
 N_ACTIONS = 4  # left, right, forward, pickup: drop is used only by the scripted correction step
@@ -416,6 +416,7 @@ class ValueFunctions:
     def __init__(self, net: nn.Module, voc: Vocabulary, manifest: dict) -> None:
         self.net, self.voc, self.manifest = net.eval(), voc, manifest
         self.tile_size = net.config.tile_size
+        self._tile_features: torch.Tensor | None = None  # the encoder's features of every tile, once
 
     @classmethod
     def load(cls, path: str | Path, world: str | None = None) -> ValueFunctions:
@@ -457,11 +458,24 @@ class ValueFunctions:
             return self.net(frames_t, pose_t)
         return self.net.forward_cells(self.net.cell_features_of_frames(frames_t), pose_t, torch.as_tensor(goals))
 
+    @torch.no_grad()
     def evaluate_layouts(self, codes: np.ndarray, pos: np.ndarray, direction: np.ndarray, goals: np.ndarray | None = None) -> torch.Tensor:
-        """Render the frames of layouts at the network's tile size and evaluate them (see :meth:`evaluate`)."""
-        frames = render_frames(self.voc.world, codes, pos, direction, self.tile_size)
+        """The values of the RGB frames of layouts (B, GRID_SIZE, GRID_SIZE) with the agent at ``pos`` facing
+        ``direction`` (see :meth:`evaluate`).
+
+        A frame is made of tiles and the encoder reads each tile on its own (kernel = stride = tile), so the
+        network's cell features of a frame are looked up from those of the tiles: the same values as
+        drawing the frame and encoding it (up to float rounding), without drawing it."""
         pose = np.concatenate([pos, direction[:, None]], axis=1)
-        return self.evaluate(frames, pose, goals)
+        if not hasattr(self.net, "cell_features_of_tiles"):
+            return self.evaluate(render_frames(self.voc.world, codes, pos, direction, self.tile_size), pose, goals)
+        if self._tile_features is None:
+            self._tile_features = self.net.cell_features_of_tiles(torch.as_tensor(tile_table(self.voc.world, self.tile_size)))
+        cells = codes.reshape(len(codes), GRID_SIZE, GRID_SIZE).astype(np.int64)  # a copy: the agent goes in next
+        cells[np.arange(len(cells)), pos[:, 0], pos[:, 1]] = agent_tile_code(self.voc.world, 0) + direction
+        features = self._tile_features[torch.from_numpy(cells.reshape(len(cells), -1))]
+        pose_t = torch.as_tensor(pose, dtype=torch.long)
+        return self.net.forward_cells(features, pose_t, None if goals is None else torch.as_tensor(goals))
 
 
 def save_artifact(net: nn.Module, manifest: dict, path: str | Path) -> None:

@@ -98,6 +98,24 @@ def test_artifact_errors(tmp_path):
         ValueFunctions.load(tmp_path / "a")
 
 
+@pytest.mark.parametrize("world", ["two", "three"])
+def test_layout_values_equal_the_values_of_the_rendered_frame(world):
+    from robotask.cli.models import load_values
+    from robotask.core.world import render_frames, sample_scene
+
+    vf = load_values(world)
+    rng = np.random.default_rng(3)
+    scenes = [sample_scene(world, rng) for _ in range(8)]
+    codes = np.stack([s.codes() for s in scenes])
+    pos, d = np.array([s.agent_pos for s in scenes]), np.array([s.agent_dir for s in scenes])
+    from_frames = vf.evaluate(render_frames(world, codes, pos, d, vf.tile_size), np.c_[pos, d])
+    assert torch.allclose(vf.evaluate_layouts(codes, pos, d), from_frames, atol=1e-4)
+    goals = rng.integers(len(vf.voc.goals), size=(8, 2))
+    goal_frames = vf.evaluate(render_frames(world, codes, pos, d, vf.tile_size), np.c_[pos, d], goals)
+    assert torch.allclose(vf.evaluate_layouts(codes, pos, d, goals), goal_frames, atol=1e-4)
+    assert np.array_equal(codes, np.stack([s.codes() for s in scenes]))  # the layouts are not written to
+
+
 def test_appendix_a_network_shape():
     voc = vocabulary("three")
     net = build_network(NetworkConfig(arch="appendix-a", tile_size=12), voc)
