@@ -281,8 +281,7 @@ def rollout(net, world: str, scenes: list, select: np.ndarray, tiles: torch.Tens
     table = net.cell_features_of_tiles(tiles)
     tried: list[dict[tuple, set[int]]] = [{} for _ in range(n)]
     if planning:  # a layout's map is the same from every pose: one recurrence per episode
-        pose = torch.as_tensor(vec.pose())
-        value_map = net.value_map(table[torch.as_tensor(agent_codes(world, vec.codes, vec.pose()))], pose)
+        value_map = net.value_map(table[torch.as_tensor(vec.codes.reshape(n, -1).astype(np.int64))])
     for _ in range(MAX_STEPS):
         pose = vec.pose()
         if planning:
@@ -587,7 +586,8 @@ def train_values(
             cur = torch.as_tensor(agent_codes(config.world, b_codes, b_pose))
             if planning:
                 tasks = _sample_tasks(member.numpy(), goals_np, config.other_tasks, rng) if config.other_tasks is not None else None
-                loss = _planning_loss(net, target, tiles, cur, b_pose, t_next, t_picked, goals, member, config.rewards,
+                layout = torch.as_tensor(b_codes.astype(np.int64))  # no agent: its cell is read as floor
+                loss = _planning_loss(net, target, tiles, layout, b_pose, t_next, t_picked, goals, member, config.rewards,
                                       config.grad_backups, tasks, config.model_loss)
             else:
                 loss = _mlp_loss(net, target, tiles, config, member, cur, b_pose, t_codes, t_next, t_action, t_picked,
@@ -682,7 +682,7 @@ def _sample_tasks(member: np.ndarray, goals: np.ndarray, others: int, rng: np.ra
     return torch.as_tensor(order[..., : int(m[0, 0].sum()) + others])
 
 
-def _planning_loss(net, target, tiles, cur, b_pose, t_next, t_picked, goals, member, rewards: RewardConfig,
+def _planning_loss(net, target, tiles, layout, b_pose, t_next, t_picked, goals, member, rewards: RewardConfig,
                    grad_backups: int | None, tasks: torch.Tensor | None, model_loss: float) -> torch.Tensor:
     """The loss of the value-iteration network on replayed states: double-DQN on every action, plus (weighted by
     ``model_loss``) what each state's transitions show about the map in front of the agent: whether a step forward
@@ -691,14 +691,14 @@ def _planning_loss(net, target, tiles, cur, b_pose, t_next, t_picked, goals, mem
     The values of a layout's every pose come from one recurrence, so each state's next states (one per action) are
     read from the map of its own layout instead of being evaluated as frames of their own. ``tasks`` (B, G, T'):
     train only these tasks of each goal."""
-    b = len(cur)
+    b = len(layout)
     pose = torch.as_tensor(b_pose)
     next_pose = torch.as_tensor(t_next).view(b, N_ACTIONS, 3)
-    v, m = net.value_map(net.cell_features_of_tiles(tiles)[cur], pose, goals, grad_backups, tasks)
+    v, m = net.value_map(net.cell_features_of_tiles(tiles)[layout], goals, grad_backups, tasks)
     q = net.values_at(v, m, pose[:, None])[:, 0]  # (B, T', K, A)
     with torch.no_grad():
         q_next_online = net.values_at(v.detach(), {k: t.detach() for k, t in m.items()}, next_pose)  # (B, A, T', K, A')
-        vt, mt = target.value_map(target.cell_features_of_tiles(tiles)[cur], pose, goals, None, tasks)
+        vt, mt = target.value_map(target.cell_features_of_tiles(tiles)[layout], goals, None, tasks)
         q_next_target = target.values_at(vt, mt, next_pose)
         bootstrap = q_next_target.gather(-1, q_next_online.argmax(-1, keepdim=True)).squeeze(-1)  # (B, A, T', K)
         if tasks is None:

@@ -266,12 +266,12 @@ class ValueIterationNet(nn.Module):
     """Q[task, goal, action] from the RGB frame by a value-iteration network: the per-cell encoder reads a map from
     the frame (how passable each cell is, whether it holds an object, and the terminal reward of picking that object
     up for each task and goal), and ``iterations`` steps of a Bellman recurrence over every pose of the room turn it
-    into values. The map and the step reward are learned; the recurrence only knows what the
-    four actions do to a pose (turn, move to the cell in front, pick up what is in front).
+    into values. The map and the step reward are learned; the recurrence only knows what the four actions do to a
+    pose (turn, move to the cell in front, pick up what is in front).
 
-    The agent stands on a free cell, so its own cell counts as passable and empty whatever its tile shows: the map
-    of a layout is then the same from every pose, and one recurrence gives the values of all poses (training reads
-    the next states' values from it)."""
+    The agent stands on floor, so its own cell is read as the floor tile: the map of a layout is then exactly the
+    same from every pose, and one recurrence gives the values of all of them (training reads the next states'
+    values from it; acting in an unchanged room needs no second recurrence)."""
 
     def __init__(self, config: NetworkConfig, n_tasks: int, n_goals: int) -> None:
         super().__init__()
@@ -292,14 +292,23 @@ class ValueIterationNet(nn.Module):
         pose_slot = torch.full((GRID_SIZE * GRID_SIZE,), len(INTERIOR), dtype=torch.long)
         pose_slot[INTERIOR] = torch.arange(len(INTERIOR))
         self.register_buffer("pose_slot", pose_slot, persistent=False)
+        self.register_buffer("floor_tile", torch.as_tensor(tile_table("two", t)[0]), persistent=False)
 
     cell_features_of_frames = EgocentricValueNet.cell_features_of_frames
     cell_features_of_tiles = EgocentricValueNet.cell_features_of_tiles
 
-    def value_map(self, cells: torch.Tensor, pose: torch.Tensor, goals: torch.Tensor | None = None,
-                  grad_backups: int | None = None, tasks: torch.Tensor | None = None):
-        """The recurrence over every pose: (values (B, G, T, 4, interior) after ``iterations - 1`` backups, the map
-        the last backup needs). ``grad_backups``: differentiate through only the last that many backups (and the
+    def without_agent(self, cells: torch.Tensor, pose: torch.Tensor) -> torch.Tensor:
+        """Cell features (B, 49, F) of frames with the agent's cell read as the floor it stands on."""
+        floor = self.cell_features_of_tiles(self.floor_tile[None])[0]
+        at = torch.zeros(cells.shape[:2], dtype=torch.bool, device=cells.device)
+        at[torch.arange(len(cells)), pose[:, 0] * GRID_SIZE + pose[:, 1]] = True
+        return torch.where(at[..., None], floor, cells)
+
+    def value_map(self, cells: torch.Tensor, goals: torch.Tensor | None = None, grad_backups: int | None = None,
+                  tasks: torch.Tensor | None = None):
+        """The recurrence over every pose of layouts whose cell features (B, 49, F) show no agent (see
+        :meth:`without_agent`): (values (B, G, T, 4, interior) after ``iterations - 1`` backups, the map the last
+        backup needs). ``grad_backups``: differentiate through only the last that many backups (and the
         map), treating the values before them as constants (gradients of a fixed point without unrolling it all).
         ``tasks`` (B, G, T'): only these tasks per goal (the task axis then has T' entries); every (task, goal) pair
         has a recurrence of its own, so training may sample a few."""
@@ -308,11 +317,8 @@ class ValueIterationNet(nn.Module):
             goals = torch.arange(self.n_goals, device=cells.device)
         if goals.dim() == 1:
             goals = goals[None].expand(b, -1)
-        agent = torch.zeros(b, GRID_SIZE * GRID_SIZE, dtype=torch.bool, device=cells.device)
-        agent[torch.arange(b), pose[:, 0] * GRID_SIZE + pose[:, 1]] = True
         passable_logit, holds_logit = self.passable(cells).squeeze(-1), self.holds_object(cells).squeeze(-1)
-        passable = torch.sigmoid(passable_logit).masked_fill(agent, 1.0)
-        holds = torch.sigmoid(holds_logit).masked_fill(agent, 0.0)
+        passable, holds = torch.sigmoid(passable_logit), torch.sigmoid(holds_logit)
         maps, bias = self.reward_maps[goals], self.reward_bias[goals]  # (B, G, T, F), (B, G, T)
         if tasks is not None:
             maps = torch.gather(maps, 2, tasks[..., None].expand(-1, -1, -1, maps.shape[-1]))
@@ -362,7 +368,7 @@ class ValueIterationNet(nn.Module):
     def forward_cells(self, cells: torch.Tensor, pose: torch.Tensor, goals: torch.Tensor | None = None) -> torch.Tensor:
         """Values from cell features (B, 49, F) and agent poses (B, 3) -> (B, task, goal, action); ``goals`` as
         :meth:`EgocentricValueNet.forward_cells` takes them."""
-        v, m = self.value_map(cells, pose, goals)
+        v, m = self.value_map(self.without_agent(cells, pose), goals)
         return self.values_at(v, m, pose[:, None])[:, 0]
 
     def forward(self, frames: torch.Tensor, pose: torch.Tensor) -> torch.Tensor:

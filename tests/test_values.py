@@ -175,3 +175,23 @@ def test_value_iteration_recurrence_on_the_true_map_gives_the_exact_values(world
         q = net.values_at(v, m, poses[None])[0]  # (P, T, G, A)
     want = torch.as_tensor(exact[poses[:, 0], poses[:, 1], poses[:, 2]], dtype=torch.float32)
     assert torch.allclose(q, want, atol=1e-4)
+
+
+def test_value_iteration_map_is_the_same_from_every_pose():
+    """The agent's cell is read as floor, so the values of every pose come from one recurrence over the layout."""
+    from robotask.core.training import agent_codes
+    from robotask.core.world import sample_scene
+
+    voc = vocabulary("two")
+    torch.manual_seed(0)
+    net = build_network(NetworkConfig(arch="value-iteration", iterations=8), voc)
+    scene = sample_scene("two", np.random.default_rng(4))
+    codes = scene.codes()
+    table = net.cell_features_of_tiles(default_tiles("two", 8))
+    free = [(x, y, d) for x in range(7) for y in range(7) for d in range(4) if codes[x, y] == 0]
+    poses = torch.tensor(free)
+    with torch.no_grad():
+        per_pose = net.forward_cells(table[torch.as_tensor(agent_codes("two", np.repeat(codes[None], len(free), 0), poses.numpy()))], poses)
+        v, m = net.value_map(table[torch.as_tensor(codes.reshape(1, -1).astype(np.int64))])
+        from_map = net.values_at(v, m, poses[None])[0]
+    assert torch.allclose(per_pose, from_map, atol=1e-6)
