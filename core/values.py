@@ -9,6 +9,7 @@ task of all goals and their AND the task of none).
 from __future__ import annotations
 
 import json
+from collections import OrderedDict
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -359,11 +360,27 @@ class ValueIterationNet(nn.Module):
         return torch.maximum(torch.maximum(left, right), torch.maximum(forward, pick))
 
     def values_at(self, v: torch.Tensor, m: dict, poses: torch.Tensor) -> torch.Tensor:
-        """The last backup at poses (B, P, 3) of each layout -> (B, P, task, goal, action)."""
-        q = torch.stack(self._moves(v, m), dim=-1).flatten(3, 4)  # (B, G, T, 4 * interior, A)
-        flat = poses[..., 2] * len(INTERIOR) + self.pose_slot[poses[..., 0] * GRID_SIZE + poses[..., 1]]  # (B, P)
-        idx = flat[:, None, None, :, None].expand(-1, q.shape[1], q.shape[2], -1, q.shape[-1])
-        return torch.gather(q, 3, idx).permute(0, 3, 2, 1, 4)
+        """The last backup at poses (B, P, 3) of each layout -> (B, P, task, goal, action) (the same values as
+        :meth:`_moves`, computed at those poses only)."""
+        n = len(INTERIOR)
+        slot = self.pose_slot[poses[..., 0] * GRID_SIZE + poses[..., 1]]  # (B, P)
+        d = poses[..., 2]
+        here, left, right = d * n + slot, (d - 1) % 4 * n + slot, (d + 1) % 4 * n + slot
+        ahead = self.front_pose[d * n + slot]  # into the padded (4, interior + 1) values
+        flat = v.flatten(-2)  # (B, G, T, 4 * interior)
+        padded = torch.cat([v, v.new_zeros(*v.shape[:-1], 1)], -1).flatten(-2)
+
+        def at(x: torch.Tensor, idx: torch.Tensor) -> torch.Tensor:  # x (B, g, t, N) -> (B, g, t, P)
+            return torch.gather(x, -1, idx[:, None, None, :].expand(*x.shape[:-1], -1))
+
+        g, s = self.gamma, self.step_reward
+        v_here = at(flat, here)
+        stay = s + g * v_here
+        move = at(m["move"].flatten(-2), here)
+        forward = stay + move * (at(padded, ahead) - v_here)
+        pick = at(m["pick_terminal"].flatten(-2), here) + at(m["stay_unless_object"].flatten(-2), here) * stay
+        q = torch.stack([s + g * at(flat, left), s + g * at(flat, right), forward, pick], dim=-1)  # (B, G, T, P, A)
+        return q.permute(0, 3, 2, 1, 4)
 
     def forward_cells(self, cells: torch.Tensor, pose: torch.Tensor, goals: torch.Tensor | None = None) -> torch.Tensor:
         """Values from cell features (B, 49, F) and agent poses (B, 3) -> (B, task, goal, action); ``goals`` as
@@ -423,6 +440,7 @@ class ValueFunctions:
         self.net, self.voc, self.manifest = net.eval(), voc, manifest
         self.tile_size = net.config.tile_size
         self._tile_features: torch.Tensor | None = None  # the encoder's features of every tile, once
+        self._maps: OrderedDict[bytes, tuple[torch.Tensor, dict]] = OrderedDict()  # value-iteration recurrences by layout
 
     @classmethod
     def load(cls, path: str | Path, world: str | None = None) -> ValueFunctions:
@@ -473,15 +491,52 @@ class ValueFunctions:
         network's cell features of a frame are looked up from those of the tiles: the same values as
         drawing the frame and encoding it (up to float rounding), without drawing it."""
         pose = np.concatenate([pos, direction[:, None]], axis=1)
+        if isinstance(self.net, ValueIterationNet):
+            return self._planned(codes, pose, goals)
         if not hasattr(self.net, "cell_features_of_tiles"):
             return self.evaluate(render_frames(self.voc.world, codes, pos, direction, self.tile_size), pose, goals)
-        if self._tile_features is None:
-            self._tile_features = self.net.cell_features_of_tiles(torch.as_tensor(tile_table(self.voc.world, self.tile_size)))
         cells = codes.reshape(len(codes), GRID_SIZE, GRID_SIZE).astype(np.int64)  # a copy: the agent goes in next
         cells[np.arange(len(cells)), pos[:, 0], pos[:, 1]] = agent_tile_code(self.voc.world, 0) + direction
-        features = self._tile_features[torch.from_numpy(cells.reshape(len(cells), -1))]
+        features = self._tiles()[torch.from_numpy(cells.reshape(len(cells), -1))]
         pose_t = torch.as_tensor(pose, dtype=torch.long)
         return self.net.forward_cells(features, pose_t, None if goals is None else torch.as_tensor(goals))
+
+
+    def _planned(self, codes: np.ndarray, pose: np.ndarray, goals: np.ndarray | None) -> torch.Tensor:
+        """:meth:`evaluate_layouts` of the value-iteration network: one recurrence per distinct layout, for every
+        goal, kept for later requests about the same layout (a layout's map is the same from every pose, so an
+        agent acting in an unchanged room reads its values from the recurrence it already has)."""
+        codes = codes.reshape(len(codes), -1)
+        keys = [row.tobytes() for row in codes]
+        maps = {k: self._maps[k] for k in keys if k in self._maps}
+        new = list(dict.fromkeys(k for k in keys if k not in maps))
+        if new:
+            first = {k: i for i, k in reversed(list(enumerate(keys)))}
+            v, m = self.net.value_map(self._tiles()[torch.as_tensor(codes[[first[k] for k in new]].astype(np.int64))])
+            maps.update({k: (v[j], {name: m[name][j] for name in MAP_PARTS}) for j, k in enumerate(new)})
+        for k in keys:
+            self._maps[k] = maps[k]
+            self._maps.move_to_end(k)
+        while len(self._maps) > MAPS_KEPT:
+            self._maps.popitem(last=False)
+        v = torch.stack([maps[k][0] for k in keys])
+        m = {name: torch.stack([maps[k][1][name] for k in keys]) for name in MAP_PARTS}
+        q = self.net.values_at(v, m, torch.as_tensor(pose, dtype=torch.long)[:, None])[:, 0]  # (B, T, G, A)
+        if goals is None:
+            return q
+        idx = torch.as_tensor(goals, dtype=torch.long)[:, None, :, None].expand(-1, q.shape[1], -1, q.shape[-1])
+        return torch.gather(q, 2, idx)
+
+    def _tiles(self) -> torch.Tensor:
+        if self._tile_features is None:
+            self._tile_features = self.net.cell_features_of_tiles(torch.as_tensor(tile_table(self.voc.world, self.tile_size)))
+        return self._tile_features
+
+
+MAP_PARTS = ("move", "stay_unless_object", "pick_terminal")
+"""What the last backup of the value-iteration network needs besides the values."""
+MAPS_KEPT = 1024
+"""Layouts whose recurrence a ValueFunctions object keeps (the least recently used go first)."""
 
 
 def save_artifact(net: nn.Module, manifest: dict, path: str | Path) -> None:

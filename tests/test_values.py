@@ -195,3 +195,27 @@ def test_value_iteration_map_is_the_same_from_every_pose():
         v, m = net.value_map(table[torch.as_tensor(codes.reshape(1, -1).astype(np.int64))])
         from_map = net.values_at(v, m, poses[None])[0]
     assert torch.allclose(per_pose, from_map, atol=1e-6)
+
+
+def test_value_iteration_layout_values_equal_those_of_the_frames_and_are_kept_per_layout():
+    from robotask.core.values import MAPS_KEPT
+    from robotask.core.world import render_frames, sample_scene
+
+    voc = vocabulary("three")
+    torch.manual_seed(1)
+    vf = ValueFunctions(build_network(NetworkConfig(arch="value-iteration", iterations=8), voc), voc, {})
+    scene = sample_scene("three", np.random.default_rng(5))
+    codes = scene.codes()
+    free = np.array([(x, y, d) for x in range(7) for y in range(7) for d in range(4) if codes[x, y] == 0][:12])
+    batch = np.repeat(codes[None], len(free), 0)
+    pos, d = free[:, :2], free[:, 2]
+    from_frames = vf.evaluate(render_frames("three", batch, pos, d, vf.tile_size), free)
+    assert torch.allclose(vf.evaluate_layouts(batch, pos, d), from_frames, atol=1e-5)
+    assert len(vf._maps) == 1  # one recurrence served every pose of the layout
+    goals = np.random.default_rng(0).integers(18, size=(len(free), 3))
+    picked = vf.evaluate_layouts(batch, pos, d, goals)
+    assert torch.allclose(picked, from_frames[torch.arange(len(free))[:, None], :, torch.as_tensor(goals)].permute(0, 2, 1, 3), atol=1e-5)
+    rng = np.random.default_rng(6)
+    others = np.stack([sample_scene("three", rng).codes() for _ in range(MAPS_KEPT + 5)])
+    vf.evaluate_layouts(others, np.tile([1, 1], (len(others), 1)), np.zeros(len(others), dtype=np.int64))
+    assert len(vf._maps) == MAPS_KEPT
