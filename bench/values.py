@@ -15,9 +15,10 @@ import torch
 
 from robotask.cli.models import load_values
 from robotask.core.expr import And, Token
-from robotask.core.training import base_task_outcomes, rollout, success_rates
+from robotask.core.planner import extended_values
+from robotask.core.training import RewardConfig, base_task_outcomes, rollout, success_rates
 from robotask.core.values import compose, default_tiles, policy, satisfiable
-from robotask.core.world import PickupEnv, sample_scene
+from robotask.core.world import FIRST_OBJECT, PickupEnv, sample_scene
 
 
 def main() -> None:
@@ -61,8 +62,11 @@ def main() -> None:
           f"mean steps {np.mean(steps):.2f} vs optimal {np.mean(optimal):.2f} ({np.mean(steps) / np.mean(optimal) - 1:+.1%}); "
           f"no repeated action from a pose: {np.mean(hits_again):.2%}")
 
-    # satisfiable goals against ground truth: single tokens and conjunctions
-    exact = 0
+    # satisfiable goals against ground truth: single tokens and conjunctions. Two references: the objects that match
+    # the expression, and the satisfiable goals of the exact values (value iteration), which leave out a matching
+    # object the agent cannot reach (walled in by other objects, or too far for a positive value)
+    exact = exact_values = 0
+    rewards, member = RewardConfig(), np.asarray(voc.membership(), dtype=bool)
     for i in range(args.episodes):
         s = sample_scene(args.world, rng)
         n = int(rng.integers(1, len(voc.classes) + 1))
@@ -74,7 +78,12 @@ def main() -> None:
         got = {voc.goals[g] for g in torch.nonzero(satisfiable(compose(expr, q, voc))).flatten().tolist()}
         truth = {o.desc for o in s.objects if all(o.desc.get(c) == goal.get(c) for c in classes)}
         exact += got == truth
-    print(f"satisfiable goals exact in {exact / args.episodes:.2%} of {args.episodes} scenes and expressions")
+        ev = extended_values(s.codes(), len(voc.goals), member, rewards.r_max, rewards.r_min, rewards.r_min_bar,
+                             rewards.step, rewards.gamma, FIRST_OBJECT)[s.agent_pos[0], s.agent_pos[1], s.agent_dir]
+        reachable = {voc.goals[g] for g in torch.nonzero(satisfiable(compose(expr, torch.as_tensor(ev), voc))).flatten().tolist()}
+        exact_values += got == reachable
+    print(f"satisfiable goals exact in {exact / args.episodes:.2%} of {args.episodes} scenes and expressions; "
+          f"equal to those of the exact values in {exact_values / args.episodes:.2%}")
 
     # one decision: forward pass + composition + action, from the RGB frame
     env = PickupEnv(args.world)
@@ -84,11 +93,24 @@ def main() -> None:
     expr = And((Token(voc.tokens[0]), Token(voc.tokens[3])))
     for _ in range(20):
         policy(compose(expr, vf.evaluate(frame, pose)[0], voc))
-    n = 500
+    n = 200
     t0 = time.perf_counter()
     for _ in range(n):
         policy(compose(expr, vf.evaluate(frame, pose)[0], voc))
     print(f"one decision (forward + composition + action): {(time.perf_counter() - t0) / n * 1000:.2f} ms")
+    # as the interaction loop asks: by layout and pose; a value-iteration network keeps each layout's recurrence, so
+    # the first decision in a room costs the recurrence and the next ones in the unchanged room read from it
+    codes, pos, direction = env.codes()[None], pose[:, :2], pose[:, 2]
+    scenes = [sample_scene(args.world, rng) for _ in range(n)]
+    t0 = time.perf_counter()
+    for s in scenes:
+        policy(compose(expr, vf.evaluate_layouts(s.codes()[None], np.array([s.agent_pos]), np.array([s.agent_dir]))[0], voc))
+    first = (time.perf_counter() - t0) / n
+    t0 = time.perf_counter()
+    for i in range(n):
+        policy(compose(expr, vf.evaluate_layouts(codes, pos, (direction + i) % 4)[0], voc))
+    again = (time.perf_counter() - t0) / n
+    print(f"a decision by layout: in a new room {first * 1000:.2f} ms, in the same room again {again * 1000:.2f} ms")
 
 
 def _steps(vf, scenes):

@@ -34,9 +34,10 @@ def train_values_cmd(
     eval_episodes: int = typer.Option(200, "--eval-episodes", help="Episodes per base task in each periodic evaluation."),
     final_episodes: int = typer.Option(1000, "--final-episodes", help="Episodes per base task in the final evaluation."),
     tile_size: int = typer.Option(8, "--tile-size", help="Pixels per cell of the RGB frame the network sees."),
-    arch: str = typer.Option("egocentric", "--arch", help="Network: 'value-iteration' (a learned map and a Bellman recurrence over it) or 'egocentric' (an agent-centred MLP)."),
+    arch: str = typer.Option("value-iteration", "--arch", help="Network: 'value-iteration' (a learned map and a Bellman recurrence over it) or 'egocentric' (an agent-centred MLP)."),
     iterations: int = typer.Option(16, "--iterations", help="value-iteration: steps of the recurrence (the longest path it plans)."),
     cell_features: int = typer.Option(None, "--cell-features", help="Features the encoder reads per cell (default: 32 for value-iteration, 16 for egocentric)."),
+    stop_success: float = typer.Option(None, "--stop-success", help="Stop once every base task reaches this greedy success in a periodic evaluation (default 0.995; above 1: never)."),
     model_loss: float = typer.Option(None, "--model-loss", help="value-iteration: weight of the loss on what transitions show of the map (default 1)."),
     other_tasks: int = typer.Option(None, "--other-tasks", help="value-iteration: tasks trained per goal besides those it belongs to (default 1; -1: all)."),
     threads: int = typer.Option(0, "--threads", help="torch threads (0: torch's default)."),
@@ -99,6 +100,8 @@ def train_values_cmd(
             raise UsageError("--goals-per-state must be positive")
         config.goals_per_state = goals_per_state
     config.all_actions, config.twin_goals = all_actions, twin_goals
+    if stop_success is not None:
+        config.stop_success = stop_success
     if model_loss is not None:
         if model_loss < 0:
             raise UsageError("--model-loss must not be negative")

@@ -294,6 +294,15 @@ class ValueIterationNet(nn.Module):
         pose_slot[INTERIOR] = torch.arange(len(INTERIOR))
         self.register_buffer("pose_slot", pose_slot, persistent=False)
         self.register_buffer("floor_tile", torch.as_tensor(tile_table("two", t)[0]), persistent=False)
+        # for the fast backup: the poses after left, right and forward over the flattened (heading, interior) values
+        # (forward into a wall points anywhere valid; ahead_open masks it out)
+        n = len(INTERIOR)
+        d, i = torch.arange(4).repeat_interleave(n), torch.arange(n).repeat(4)
+        ahead_slot = front_pose - d * (n + 1)  # the interior slot ahead, n where it is a wall
+        open_ = ahead_slot < n
+        ahead = torch.where(open_, d * n + ahead_slot.clamp(max=n - 1), d * n + i)
+        self.register_buffer("neighbours", torch.cat([(d - 1) % 4 * n + i, (d + 1) % 4 * n + i, ahead]), persistent=False)
+        self.register_buffer("ahead_open", open_.float().view(4, n), persistent=False)
 
     cell_features_of_frames = EgocentricValueNet.cell_features_of_frames
     cell_features_of_tiles = EgocentricValueNet.cell_features_of_tiles
@@ -327,7 +336,8 @@ class ValueIterationNet(nn.Module):
         reward = torch.einsum("bcf,bgtf->bgtc", cells, maps) + bias[..., None]
         g = self.gamma
         m = {
-            "move": g * passable[:, self.front_cell][:, None, None],  # (B, 1, 1, 4, interior)
+            "passable_f": passable[:, self.front_cell][:, None, None],  # (B, 1, 1, 4, interior)
+            "move": g * passable[:, self.front_cell][:, None, None],
             "stay_unless_object": 1 - holds[:, self.front_cell][:, None, None],
             "pick_terminal": holds[:, self.front_cell][:, None, None] * reward[..., self.front_cell],
             # the map itself, for training on what transitions show of it
@@ -336,6 +346,8 @@ class ValueIterationNet(nn.Module):
         # start from the value of never picking anything up, so that the recurrence need not run that long
         v = (self.step_reward / (1 - self.gamma)).expand(*reward.shape[:3], 4, n)
         backups = self.config.iterations - 1
+        if not torch.is_grad_enabled():
+            return self._iterate_fast(v, m, backups), m
         free = backups if grad_backups is None else min(backups, grad_backups)
         if free < backups:
             with torch.no_grad():
@@ -354,6 +366,33 @@ class ValueIterationNet(nn.Module):
         forward = stay + m["move"] * (ahead - v)
         pick = m["pick_terminal"] + m["stay_unless_object"] * stay
         return s + g * v.roll(1, dims=-2), s + g * v.roll(-1, dims=-2), forward, pick
+
+    def _iterate_fast(self, v: torch.Tensor, m: dict, backups: int) -> torch.Tensor:
+        """``backups`` backups without gradients: the same values as :meth:`_backup` (up to float rounding) in
+        fewer operations, max(s + gamma * max(left, right, (1 - p) v + p ahead), pickup) with one gather of the
+        three neighbouring poses, stopping early once the values no longer change (every further backup would
+        then give them again). The poses are laid out along the first axis, so that the gather copies rows."""
+        g, s = self.gamma, float(self.step_reward)
+        shape = v.shape
+        states = shape[-2] * shape[-1]
+
+        def rows(x: torch.Tensor) -> torch.Tensor:  # (..., 4, interior) -> (poses, everything else)
+            return x.expand(shape).reshape(-1, states).T.contiguous()
+
+        p, stay_unless_object, pick_terminal = rows(m["passable_f"]), rows(m["stay_unless_object"]), rows(m["pick_terminal"])
+        p_open = p * self.ahead_open.reshape(-1, 1)  # walking into a wall reaches the padding value 0
+        keep = 1 - p
+        v = rows(v)
+        for _ in range(backups):
+            near = v.index_select(0, self.neighbours).view(3, states, -1)
+            forward = torch.addcmul(keep * v, p_open, near[2])
+            best = torch.maximum(torch.maximum(near[0], near[1]), forward)
+            pick = torch.addcmul(pick_terminal, stay_unless_object, v * g + s)
+            new = torch.maximum(best.mul_(g).add_(s), pick)
+            if torch.equal(new, v):
+                break
+            v = new
+        return v.T.reshape(shape)
 
     def _backup(self, v: torch.Tensor, m: dict) -> torch.Tensor:
         left, right, forward, pick = self._moves(v, m)
@@ -533,7 +572,7 @@ class ValueFunctions:
         return self._tile_features
 
 
-MAP_PARTS = ("move", "stay_unless_object", "pick_terminal")
+MAP_PARTS = ("passable_f", "move", "stay_unless_object", "pick_terminal")
 """What the last backup of the value-iteration network needs besides the values."""
 MAPS_KEPT = 1024
 """Layouts whose recurrence a ValueFunctions object keeps (the least recently used go first)."""
