@@ -260,7 +260,6 @@ ROLLOUT_CHUNK = 512
 """Episodes rolled out together with the value-iteration network."""
 
 
-
 @torch.no_grad()
 def rollout(net, world: str, scenes: list, select: np.ndarray, tiles: torch.Tensor, untried: bool = False) -> np.ndarray:
     """Greedy episodes of conjunctions of base tasks: ``select`` (B, tasks) marks the tasks ANDed per episode.
@@ -583,13 +582,13 @@ def train_values(
                 t_codes, t_next = b_codes, replay.next_pose[idx]
                 t_action, t_picked, t_goals, t_nsteps = replay.action[idx], replay.picked[idx], goals_np, replay.nsteps[idx]
             goals, t_goals = torch.as_tensor(goals_np), torch.as_tensor(t_goals)
-            cur = torch.as_tensor(agent_codes(config.world, b_codes, b_pose))
             if planning:
                 tasks = _sample_tasks(member.numpy(), goals_np, config.other_tasks, rng) if config.other_tasks is not None else None
                 layout = torch.as_tensor(b_codes.astype(np.int64))  # no agent: its cell is read as floor
                 loss = _planning_loss(net, target, tiles, layout, b_pose, t_next, t_picked, goals, member, config.rewards,
                                       config.grad_backups, tasks, config.model_loss)
             else:
+                cur = torch.as_tensor(agent_codes(config.world, b_codes, b_pose))
                 loss = _mlp_loss(net, target, tiles, config, member, cur, b_pose, t_codes, t_next, t_action, t_picked,
                                  goals, t_goals, t_nsteps, len(idx), n_tasks)
             opt.zero_grad(set_to_none=True)
