@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import signal
 from pathlib import Path
 
@@ -42,7 +43,7 @@ def train_values_cmd(
     other_tasks: int = typer.Option(None, "--other-tasks", help="value-iteration: tasks trained per goal besides those it belongs to (default 1; -1: all)."),
     threads: int = typer.Option(0, "--threads", help="torch threads (0: torch's default)."),
     warmup: int = typer.Option(1000, "--warmup", help="Random-action steps before learning starts."),
-    init_from: Path = typer.Option(None, "--init-from", help="Continue from this artifact's weights."),
+    init_from: Path = typer.Option(None, "--init-from", help="Continue from this artifact's weights (and its network: --arch, --iterations and --cell-features are taken from it)."),
     lr: float = typer.Option(None, "--lr", help="Starting learning rate (default: the shipped configuration's)."),
     eps_start: float = typer.Option(None, "--eps-start", help="Starting exploration rate (default 1.0)."),
     eps_end: float = typer.Option(None, "--eps-end", help="Exploration rate after annealing (default 0.1)."),
@@ -110,8 +111,15 @@ def train_values_cmd(
         if other_tasks < -1:
             raise UsageError("--other-tasks must be -1 (all) or at least 0")
         config.other_tasks = None if other_tasks == -1 else other_tasks
-    if init_from is not None and not (init_from / "manifest.json").is_file():
-        raise UsageError(f"--init-from {init_from}: no value-function artifact there (expected manifest.json)")
+    if init_from is not None:
+        if not (init_from / "manifest.json").is_file():
+            raise UsageError(f"--init-from {init_from}: no value-function artifact there (expected manifest.json)")
+        try:
+            config.network = NetworkConfig(**json.loads((init_from / "manifest.json").read_text())["network"])
+        except (ValueError, KeyError, TypeError) as exc:
+            raise UsageError(f"--init-from {init_from}: not a value-function manifest ({exc})") from None
+        if config.network.arch == "value-iteration" and config.network.gamma != config.rewards.gamma:
+            raise UsageError(f"--init-from {init_from}: its network's discount is not {config.rewards.gamma}")
     console = Console(stderr=True)
     stop = {"flag": False}
 

@@ -33,3 +33,18 @@ def test_scene_bad_options():
         assert result.exit_code == 2, args
         assert needle in result.output
         assert "Traceback" not in result.output
+
+
+def test_train_values_tiny_run_and_continuation_keep_the_network(tmp_path):
+    import json
+
+    tiny = ["--steps", "300", "--warmup", "200", "--eval-every", "10000", "--eval-episodes", "2", "--final-episodes", "2",
+            "--batch-size", "4", "--goals-per-state", "3", "--threads", "1"]
+    first = runner.invoke(app, ["train", "values", "--world", "two", "--arch", "egocentric", "--out", str(tmp_path / "a"), *tiny])
+    assert first.exit_code == 0, first.output
+    # the continuation takes the artifact's network, whatever --arch says
+    again = runner.invoke(app, ["train", "values", "--world", "two", "--init-from", str(tmp_path / "a"), "--out", str(tmp_path / "b"), *tiny])
+    assert again.exit_code == 0, again.output
+    assert json.loads((tmp_path / "b" / "manifest.json").read_text())["network"]["arch"] == "egocentric"
+    bad = runner.invoke(app, ["train", "values", "--arch", "mlp", "--out", str(tmp_path / "c")])
+    assert bad.exit_code == 2 and "--arch must be" in bad.output and "Traceback" not in bad.output
