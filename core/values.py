@@ -379,16 +379,18 @@ class ValueIterationNet(nn.Module):
         def rows(x: torch.Tensor) -> torch.Tensor:  # (..., 4, interior) -> (poses, everything else)
             return x.expand(shape).reshape(-1, states).T.contiguous()
 
-        p, stay_unless_object, pick_terminal = rows(m["passable_f"]), rows(m["stay_unless_object"]), rows(m["pick_terminal"])
+        p, stay_unless_object = rows(m["passable_f"]), rows(m["stay_unless_object"])
         p_open = p * self.ahead_open.reshape(-1, 1)  # walking into a wall reaches the padding value 0
         keep = 1 - p
+        # pickup = terminal + stay_unless_object * (s + g v), as one multiply-add per backup
+        pick_base = rows(m["pick_terminal"]) + s * stay_unless_object
+        pick_scale = g * stay_unless_object
         v = rows(v)
         for _ in range(backups):
             near = v.index_select(0, self.neighbours).view(3, states, -1)
             forward = torch.addcmul(keep * v, p_open, near[2])
             best = torch.maximum(torch.maximum(near[0], near[1]), forward)
-            pick = torch.addcmul(pick_terminal, stay_unless_object, v * g + s)
-            new = torch.maximum(best.mul_(g).add_(s), pick)
+            new = torch.maximum(best.mul_(g).add_(s), torch.addcmul(pick_base, pick_scale, v))
             if torch.equal(new, v):
                 break
             v = new

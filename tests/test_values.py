@@ -219,3 +219,20 @@ def test_value_iteration_layout_values_equal_those_of_the_frames_and_are_kept_pe
     others = np.stack([sample_scene("three", rng).codes() for _ in range(MAPS_KEPT + 5)])
     vf.evaluate_layouts(others, np.tile([1, 1], (len(others), 1)), np.zeros(len(others), dtype=np.int64))
     assert len(vf._maps) == MAPS_KEPT
+
+
+@pytest.mark.parametrize("world", ["two", "three"])
+def test_value_iteration_fast_recurrence_equals_the_differentiable_one(world):
+    """Without gradients the recurrence runs a rearranged, early-stopping version: the same values."""
+    from robotask.cli.models import load_values
+    from robotask.core.world import sample_scene, tile_table
+
+    vf = load_values(world)
+    rng = np.random.default_rng(8)
+    codes = np.stack([sample_scene(world, rng).codes() for _ in range(16)]).reshape(16, -1).astype(np.int64)
+    cells = vf.net.cell_features_of_tiles(torch.as_tensor(tile_table(world, vf.tile_size)))[torch.as_tensor(codes)].detach()
+    with torch.no_grad():
+        fast, _ = vf.net.value_map(cells)
+    with torch.enable_grad():
+        slow, _ = vf.net.value_map(cells)
+    assert torch.allclose(fast, slow.detach(), atol=1e-4)
