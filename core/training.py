@@ -124,9 +124,6 @@ class TrainConfig:
     other_tasks: int | None = 1
     """'value-iteration' network: train each goal's member tasks and this many others per replayed state (None:
     every task); each (task, goal) pair is a recurrence of its own, so fewer are cheaper."""
-    grad_backups: int | None = None
-    """'value-iteration' network: backpropagate through only the last that many backups of its recurrence (None:
-    all of them); the earlier ones run without gradients, several times cheaper."""
     init_from: str | None = None
     """Start from the weights of this artifact folder (continued training; its network config must match)."""
     rewards: RewardConfig = field(default_factory=RewardConfig)
@@ -421,13 +418,16 @@ def _targets(
     picked: torch.Tensor,
     nsteps: torch.Tensor,
     bootstrap: torch.Tensor,
+    in_task: torch.Tensor | None = None,
 ) -> torch.Tensor:
     """n-step extended-reward targets (B, task, K) for goals (B, K).
 
     ``nsteps - 1`` step rewards, then the terminal reward of a pickup or ``gamma * bootstrap``; ``member`` (task,
-    goal) says which goals belong to which task."""
+    goal) says which goals belong to which task. ``in_task`` (B, T', K): that membership per row for other task
+    rows than all of ``member``'s (a sample of tasks per goal)."""
     is_goal = picked[:, None] == goals  # (B, K)
-    in_task = member[:, goals].permute(1, 0, 2)  # (B, T, K)
+    if in_task is None:
+        in_task = member[:, goals].permute(1, 0, 2)  # (B, T, K)
     terminal = torch.where(
         is_goal[:, None, :],
         torch.where(in_task, torch.tensor(rewards.r_max), torch.tensor(rewards.r_min)),
@@ -586,7 +586,7 @@ def train_values(
                 tasks = _sample_tasks(member.numpy(), goals_np, config.other_tasks, rng) if config.other_tasks is not None else None
                 layout = torch.as_tensor(b_codes.astype(np.int64))  # no agent: its cell is read as floor
                 loss = _planning_loss(net, target, tiles, layout, b_pose, t_next, t_picked, goals, member, config.rewards,
-                                      config.grad_backups, tasks, config.model_loss)
+                                      tasks, config.model_loss)
             else:
                 cur = torch.as_tensor(agent_codes(config.world, b_codes, b_pose))
                 loss = _mlp_loss(net, target, tiles, config, member, cur, b_pose, t_codes, t_next, t_action, t_picked,
@@ -682,7 +682,7 @@ def _sample_tasks(member: np.ndarray, goals: np.ndarray, others: int, rng: np.ra
 
 
 def _planning_loss(net, target, tiles, layout, b_pose, t_next, t_picked, goals, member, rewards: RewardConfig,
-                   grad_backups: int | None, tasks: torch.Tensor | None, model_loss: float) -> torch.Tensor:
+                   tasks: torch.Tensor | None, model_loss: float) -> torch.Tensor:
     """The loss of the value-iteration network on replayed states: double-DQN on every action, plus (weighted by
     ``model_loss``) what each state's transitions show about the map in front of the agent: whether a step forward
     moved it, whether a pickup picked something up, and the terminal rewards that brought.
@@ -693,34 +693,31 @@ def _planning_loss(net, target, tiles, layout, b_pose, t_next, t_picked, goals, 
     b = len(layout)
     pose = torch.as_tensor(b_pose)
     next_pose = torch.as_tensor(t_next).view(b, N_ACTIONS, 3)
-    v, m = net.value_map(net.cell_features_of_tiles(tiles)[layout], goals, grad_backups, tasks)
+    v, m = net.value_map(net.cell_features_of_tiles(tiles)[layout], goals, tasks)
     q = net.values_at(v, m, pose[:, None])[:, 0]  # (B, T', K, A)
     with torch.no_grad():
         q_next_online = net.values_at(v.detach(), {k: t.detach() for k, t in m.items()}, next_pose)  # (B, A, T', K, A')
-        vt, mt = target.value_map(target.cell_features_of_tiles(tiles)[layout], goals, None, tasks)
+        vt, mt = target.value_map(target.cell_features_of_tiles(tiles)[layout], goals, tasks)
         q_next_target = target.values_at(vt, mt, next_pose)
         bootstrap = q_next_target.gather(-1, q_next_online.argmax(-1, keepdim=True)).squeeze(-1)  # (B, A, T', K)
-        if tasks is None:
-            in_task = member[:, goals].permute(1, 0, 2)  # (B, T, K)
-        else:
-            in_task = member[tasks, goals[:, :, None]].permute(0, 2, 1)  # (B, T', K)
-        picked = torch.as_tensor(t_picked).view(b, N_ACTIONS)
-        is_goal = (picked[:, :, None] == goals[:, None, :])[:, :, None, :]  # (B, A, 1, K)
-        terminal = torch.where(is_goal, torch.where(in_task[:, None], rewards.r_max, rewards.r_min), rewards.r_min_bar)
-        y = torch.where((picked >= 0)[:, :, None, None], terminal, rewards.step + rewards.gamma * bootstrap)
-        y = y.clamp(rewards.r_min_bar, rewards.r_max)
+        in_task = None if tasks is None else member[tasks, goals[:, :, None]].permute(0, 2, 1)  # (B, T', K)
+        picked = torch.as_tensor(t_picked)
+        y = _targets(rewards, member, goals.repeat_interleave(N_ACTIONS, dim=0), picked,
+                     torch.ones(b * N_ACTIONS, dtype=torch.long), bootstrap.flatten(0, 1),
+                     None if in_task is None else in_task.repeat_interleave(N_ACTIONS, dim=0))
+        y = y.view(b, N_ACTIONS, *y.shape[1:])  # (B, A, T', K)
+        picked = picked.view(b, N_ACTIONS)
     # what the transitions show about the map: whether a step forward moved the agent, whether a pickup picked
     # something up, and the terminal rewards it brought
     ar = torch.arange(b)
-    dvec = torch.tensor(DIR_VEC)[pose[:, 2]]
-    front = (pose[:, 0] + dvec[:, 0]) * GRID_SIZE + pose[:, 1] + dvec[:, 1]
+    front = net.front_cell[pose[:, 2], net.pose_slot[pose[:, 0] * GRID_SIZE + pose[:, 1]]]
     moved = (next_pose[:, FORWARD, :2] != pose[:, :2]).any(-1).float()
     got = (picked[:, PICKUP] >= 0)
     aux = F.binary_cross_entropy_with_logits(m["passable_logit"][ar, front], moved)
     aux = aux + F.binary_cross_entropy_with_logits(m["holds_logit"][ar, front], got.float())
     if got.any():
         r = m["reward"][ar, :, :, front]  # (B, K, T')
-        aux = aux + F.smooth_l1_loss(r[got], terminal[:, PICKUP].permute(0, 2, 1)[got])
+        aux = aux + F.smooth_l1_loss(r[got], y[:, PICKUP].permute(0, 2, 1)[got])  # a pickup's target is its terminal reward
     return F.smooth_l1_loss(q, y.permute(0, 2, 3, 1)) + model_loss * aux
 
 def _chain_total(previous: dict | None, key: str) -> float:

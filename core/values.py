@@ -250,17 +250,17 @@ INTERIOR = [x * GRID_SIZE + y for x in range(1, GRID_SIZE - 1) for y in range(1,
 
 
 def _front_index() -> tuple[torch.Tensor, torch.Tensor]:
-    """For each heading and interior cell: the grid cell in front (4, interior) and, flattened over (heading,
-    interior + 1), the pose that a step forward reaches (the padding slot of the heading where it is a wall)."""
+    """For each heading and interior cell (4, interior): the grid cell in front, and the interior slot in front
+    (``interior`` where it is a wall)."""
     n = len(INTERIOR)
     cell = torch.zeros(4, n, dtype=torch.long)
-    pose = torch.zeros(4, n, dtype=torch.long)
+    slot = torch.zeros(4, n, dtype=torch.long)
     for d, (dx, dy) in enumerate(DIR_VEC):
         for i, c in enumerate(INTERIOR):
             ahead = (c // GRID_SIZE + dx) * GRID_SIZE + c % GRID_SIZE + dy
             cell[d, i] = ahead
-            pose[d, i] = d * (n + 1) + (INTERIOR.index(ahead) if ahead in INTERIOR else n)
-    return cell, pose.flatten()
+            slot[d, i] = INTERIOR.index(ahead) if ahead in INTERIOR else n
+    return cell, slot
 
 
 class ValueIterationNet(nn.Module):
@@ -287,20 +287,18 @@ class ValueIterationNet(nn.Module):
         self.reward_maps = nn.Parameter(torch.randn(n_goals, n_tasks, f) * 0.01)
         self.reward_bias = nn.Parameter(torch.zeros(n_goals, n_tasks))
         self.step_reward = nn.Parameter(torch.zeros(()))
-        front_cell, front_pose = _front_index()
+        front_cell, front_slot = _front_index()
         self.register_buffer("front_cell", front_cell, persistent=False)
-        self.register_buffer("front_pose", front_pose, persistent=False)
         pose_slot = torch.full((GRID_SIZE * GRID_SIZE,), len(INTERIOR), dtype=torch.long)
         pose_slot[INTERIOR] = torch.arange(len(INTERIOR))
         self.register_buffer("pose_slot", pose_slot, persistent=False)
         self.register_buffer("floor_tile", torch.as_tensor(tile_table("two", t)[0]), persistent=False)
-        # for the fast backup: the poses after left, right and forward over the flattened (heading, interior) values
-        # (forward into a wall points anywhere valid; ahead_open masks it out)
+        # the poses after left, right and forward over the flattened (heading, interior) values (forward into a wall
+        # points anywhere valid; ahead_open masks it out)
         n = len(INTERIOR)
         d, i = torch.arange(4).repeat_interleave(n), torch.arange(n).repeat(4)
-        ahead_slot = front_pose - d * (n + 1)  # the interior slot ahead, n where it is a wall
-        open_ = ahead_slot < n
-        ahead = torch.where(open_, d * n + ahead_slot.clamp(max=n - 1), d * n + i)
+        open_ = front_slot.flatten() < n
+        ahead = torch.where(open_, d * n + front_slot.flatten().clamp(max=n - 1), d * n + i)
         self.register_buffer("neighbours", torch.cat([(d - 1) % 4 * n + i, (d + 1) % 4 * n + i, ahead]), persistent=False)
         self.register_buffer("ahead_open", open_.float().view(4, n), persistent=False)
 
@@ -314,13 +312,10 @@ class ValueIterationNet(nn.Module):
         at[torch.arange(len(cells)), pose[:, 0] * GRID_SIZE + pose[:, 1]] = True
         return torch.where(at[..., None], floor, cells)
 
-    def value_map(self, cells: torch.Tensor, goals: torch.Tensor | None = None, grad_backups: int | None = None,
-                  tasks: torch.Tensor | None = None):
+    def value_map(self, cells: torch.Tensor, goals: torch.Tensor | None = None, tasks: torch.Tensor | None = None):
         """The recurrence over every pose of layouts whose cell features (B, 49, F) show no agent (see
         :meth:`without_agent`): (values (B, G, T, 4, interior) after ``iterations - 1`` backups, the map the last
-        backup needs). ``grad_backups``: differentiate through only the last that many backups (and the
-        map), treating the values before them as constants (gradients of a fixed point without unrolling it all).
-        ``tasks`` (B, G, T'): only these tasks per goal (the task axis then has T' entries); every (task, goal) pair
+        backup needs). ``tasks`` (B, G, T'): only these tasks per goal (the task axis then has T' entries); every (task, goal) pair
         has a recurrence of its own, so training may sample a few."""
         b, n = len(cells), len(INTERIOR)
         if goals is None:
@@ -334,10 +329,8 @@ class ValueIterationNet(nn.Module):
             maps = torch.gather(maps, 2, tasks[..., None].expand(-1, -1, -1, maps.shape[-1]))
             bias = torch.gather(bias, 2, tasks)
         reward = torch.einsum("bcf,bgtf->bgtc", cells, maps) + bias[..., None]
-        g = self.gamma
         m = {
             "passable_f": passable[:, self.front_cell][:, None, None],  # (B, 1, 1, 4, interior)
-            "move": g * passable[:, self.front_cell][:, None, None],
             "stay_unless_object": 1 - holds[:, self.front_cell][:, None, None],
             "pick_terminal": holds[:, self.front_cell][:, None, None] * reward[..., self.front_cell],
             # the map itself, for training on what transitions show of it
@@ -348,22 +341,16 @@ class ValueIterationNet(nn.Module):
         backups = self.config.iterations - 1
         if not torch.is_grad_enabled():
             return self._iterate_fast(v, m, backups), m
-        free = backups if grad_backups is None else min(backups, grad_backups)
-        if free < backups:
-            with torch.no_grad():
-                for _ in range(backups - free):
-                    v = self._backup(v, m)
-        for _ in range(free):
+        for _ in range(backups):
             v = self._backup(v, m)
         return v, m
 
     def _moves(self, v: torch.Tensor, m: dict) -> tuple[torch.Tensor, ...]:
         """Action values of one backup of values (..., 4, interior): left, right, forward, pickup."""
         g, s = self.gamma, self.step_reward
-        padded = torch.cat([v, v.new_zeros(*v.shape[:-1], 1)], -1).flatten(-2)
-        ahead = padded[..., self.front_pose].view(v.shape)
+        ahead = v.flatten(-2)[..., self.neighbours[2 * v.shape[-2] * v.shape[-1]:]].view(v.shape) * self.ahead_open
         stay = s + g * v
-        forward = stay + m["move"] * (ahead - v)
+        forward = stay + g * m["passable_f"] * (ahead - v)
         pick = m["pick_terminal"] + m["stay_unless_object"] * stay
         return s + g * v.roll(1, dims=-2), s + g * v.roll(-1, dims=-2), forward, pick
 
@@ -404,12 +391,9 @@ class ValueIterationNet(nn.Module):
         """The last backup at poses (B, P, 3) of each layout -> (B, P, task, goal, action) (the same values as
         :meth:`_moves`, computed at those poses only)."""
         n = len(INTERIOR)
-        slot = self.pose_slot[poses[..., 0] * GRID_SIZE + poses[..., 1]]  # (B, P)
-        d = poses[..., 2]
-        here, left, right = d * n + slot, (d - 1) % 4 * n + slot, (d + 1) % 4 * n + slot
-        ahead = self.front_pose[d * n + slot]  # into the padded (4, interior + 1) values
+        here = poses[..., 2] * n + self.pose_slot[poses[..., 0] * GRID_SIZE + poses[..., 1]]  # (B, P)
+        left, right, ahead = (self.neighbours[k * 4 * n + here] for k in range(3))
         flat = v.flatten(-2)  # (B, G, T, 4 * interior)
-        padded = torch.cat([v, v.new_zeros(*v.shape[:-1], 1)], -1).flatten(-2)
 
         def at(x: torch.Tensor, idx: torch.Tensor) -> torch.Tensor:  # x (B, g, t, N) -> (B, g, t, P)
             return torch.gather(x, -1, idx[:, None, None, :].expand(*x.shape[:-1], -1))
@@ -417,8 +401,9 @@ class ValueIterationNet(nn.Module):
         g, s = self.gamma, self.step_reward
         v_here = at(flat, here)
         stay = s + g * v_here
-        move = at(m["move"].flatten(-2), here)
-        forward = stay + move * (at(padded, ahead) - v_here)
+        move = g * at(m["passable_f"].flatten(-2), here)
+        # walking into a wall reaches the padding value 0
+        forward = stay + move * (at(flat, ahead) * self.ahead_open.flatten()[here][:, None, None, :] - v_here)
         pick = at(m["pick_terminal"].flatten(-2), here) + at(m["stay_unless_object"].flatten(-2), here) * stay
         q = torch.stack([s + g * at(flat, left), s + g * at(flat, right), forward, pick], dim=-1)  # (B, G, T, P, A)
         return q.permute(0, 3, 2, 1, 4)
@@ -542,7 +527,6 @@ class ValueFunctions:
         pose_t = torch.as_tensor(pose, dtype=torch.long)
         return self.net.forward_cells(features, pose_t, None if goals is None else torch.as_tensor(goals))
 
-
     def _planned(self, codes: np.ndarray, pose: np.ndarray, goals: np.ndarray | None) -> torch.Tensor:
         """:meth:`evaluate_layouts` of the value-iteration network: one recurrence per distinct layout, for every
         goal, kept for later requests about the same layout (a layout's map is the same from every pose, so an
@@ -574,7 +558,7 @@ class ValueFunctions:
         return self._tile_features
 
 
-MAP_PARTS = ("passable_f", "move", "stay_unless_object", "pick_terminal")
+MAP_PARTS = ("passable_f", "stay_unless_object", "pick_terminal")
 """What the last backup of the value-iteration network needs besides the values."""
 MAPS_KEPT = 1024
 """Layouts whose recurrence a ValueFunctions object keeps (the least recently used go first)."""

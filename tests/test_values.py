@@ -164,7 +164,7 @@ def test_value_iteration_recurrence_on_the_true_map_gives_the_exact_values(world
         o = int(flat[c]) - FIRST_OBJECT
         reward[0, o, :, c] = torch.where(torch.as_tensor(member[:, o]), rw.r_max, rw.r_min)
     front = net.front_cell
-    m = {"move": rw.gamma * (flat == 0).float()[None][:, front][:, None, None],
+    m = {"passable_f": (flat == 0).float()[None][:, front][:, None, None],
          "stay_unless_object": 1 - holds[:, front][:, None, None], "pick_terminal": holds[:, front][:, None, None] * reward[..., front]}
     with torch.no_grad():
         net.step_reward.fill_(rw.step)
