@@ -17,7 +17,7 @@ from robotask.cli.models import load_values
 from robotask.core.expr import And, Token
 from robotask.core.planner import extended_values
 from robotask.core.training import RewardConfig, base_task_outcomes, rollout, success_rates
-from robotask.core.values import compose, default_tiles, policy, satisfiable
+from robotask.core.values import compose, default_tiles, expression_tasks, policy, satisfiable
 from robotask.core.world import FIRST_OBJECT, PickupEnv, sample_scene
 
 
@@ -85,32 +85,40 @@ def main() -> None:
     print(f"satisfiable goals exact in {exact / args.episodes:.2%} of {args.episodes} scenes and expressions; "
           f"equal to those of the exact values in {exact_values / args.episodes:.2%}")
 
-    # one decision: forward pass + composition + action, from the RGB frame
+    # one decision: forward pass + composition + action, from the RGB frame; the forward pass evaluates the base tasks
+    # the expression reads (all of them: the figure before the colon)
     env = PickupEnv(args.world)
     env.reset(seed=1)
     frame = env.frame(vf.tile_size)[None]
     pose = np.array([[*env.agent_pos, env.agent_dir]])
     expr = And((Token(voc.tokens[0]), Token(voc.tokens[3])))
-    for _ in range(20):
-        policy(compose(expr, vf.evaluate(frame, pose)[0], voc))
+    tasks = expression_tasks(expr, voc)
     n = 200
-    t0 = time.perf_counter()
-    for _ in range(n):
-        policy(compose(expr, vf.evaluate(frame, pose)[0], voc))
-    print(f"one decision (forward + composition + action): {(time.perf_counter() - t0) / n * 1000:.2f} ms")
+    all_tasks = _per_call(n, lambda i: policy(compose(expr, vf.evaluate(frame, pose)[0], voc)))
+    named = _per_call(n, lambda i: policy(vf.composed(expr, frame, pose)[0]))
+    print(f"one decision (forward + composition + action) of {expr}: {named * 1000:.2f} ms "
+          f"(evaluating all base tasks: {all_tasks * 1000:.2f} ms)")
     # as the interaction loop asks: by layout and pose; a value-iteration network keeps each layout's recurrence, so
     # the first decision in a room costs the recurrence and the next ones in the unchanged room read from it
     codes, pos, direction = env.codes()[None], pose[:, :2], pose[:, 2]
     scenes = [sample_scene(args.world, rng) for _ in range(n)]
-    t0 = time.perf_counter()
-    for s in scenes:
-        policy(compose(expr, vf.evaluate_layouts(s.codes()[None], np.array([s.agent_pos]), np.array([s.agent_dir]))[0], voc))
-    first = (time.perf_counter() - t0) / n
+
+    def by_layout(codes, pos, direction):
+        return policy(compose(expr, vf.evaluate_layouts(codes, pos, direction, tasks=np.array([tasks]))[0], voc, tasks))
+
+    first = _per_call(n, lambda i: by_layout(scenes[i].codes()[None], np.array([scenes[i].agent_pos]), np.array([scenes[i].agent_dir])), warm=0)
+    again = _per_call(n, lambda i: by_layout(codes, pos, (direction + i) % 4))
+    print(f"a decision by layout: in a new room {first * 1000:.2f} ms, in the same room again {again * 1000:.2f} ms")
+
+
+def _per_call(n: int, call, warm: int = 20) -> float:
+    """Seconds per call of ``call(i)`` over ``n`` calls, after ``warm`` calls that are not timed."""
+    for i in range(warm):
+        call(i)
     t0 = time.perf_counter()
     for i in range(n):
-        policy(compose(expr, vf.evaluate_layouts(codes, pos, (direction + i) % 4)[0], voc))
-    again = (time.perf_counter() - t0) / n
-    print(f"a decision by layout: in a new room {first * 1000:.2f} ms, in the same room again {again * 1000:.2f} ms")
+        call(i)
+    return (time.perf_counter() - t0) / n
 
 
 def _steps(vf, scenes):

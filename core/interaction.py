@@ -19,7 +19,7 @@ from robotask.core.attributes import ObjectDesc, Vocabulary, vocabulary
 from robotask.core.expr import Expr, Token, conjoin, canonical
 from robotask.core.planner import DROP, PICKUP
 from robotask.core.resolve import best_class, matches, options, profile_choice
-from robotask.core.values import ValueFunctions, compose, conjunction_values, goal_values, satisfiable, untried_best
+from robotask.core.values import ValueFunctions, compose, expression_tasks, satisfiable, untried_best
 from robotask.profiles.model import Profile
 
 MAX_ASKS = 3
@@ -85,16 +85,18 @@ class ValueRequest:
     codes: np.ndarray
     pose: np.ndarray
     goal: int | None = None
-    """When set, the answer is the action values (action,) towards this goal index (see :func:`goal_values`),
-    computed from the values of that goal alone."""
+    """When set, the answer is the action values (action,) towards this goal index: the conjunction of the goal's
+    full description, computed from the values of that goal alone."""
+    tasks: tuple[int, ...] | None = None
+    """Otherwise the answer is the values (task, goal, action) of these base tasks (token indices; None: all)."""
 
 
 def drive(loops: list[Generator[ValueRequest, torch.Tensor, object]]) -> list:
     """Run generators that yield :class:`ValueRequest` until they return; returns their results in order.
 
     Each round answers the requests of all unfinished generators with one batched forward pass per value-function
-    object, so many episodes cost about as many forward passes as the longest of them. The order of requests in a
-    batch is the order of ``loops``, so a run is deterministic."""
+    object and kind of request, so many episodes cost about as many forward passes as the longest of them. The
+    order of requests in a batch is the order of ``loops``, so a run is deterministic."""
     results: list = [None] * len(loops)
     pending: dict[int, ValueRequest] = {}
 
@@ -107,47 +109,46 @@ def drive(loops: list[Generator[ValueRequest, torch.Tensor, object]]) -> list:
     for i in range(len(loops)):
         advance(i, None)
     while pending:
-        groups: dict[int, list[int]] = {}
+        groups: dict[tuple, list[int]] = {}
         for i, request in pending.items():
-            groups.setdefault(id(request.values), []).append(i)
+            # requests batch together when their answers have the same shape
+            shape = "act" if request.goal is not None else (None if request.tasks is None else len(request.tasks))
+            groups.setdefault((id(request.values), shape), []).append(i)
         answers: dict[int, torch.Tensor] = {}
-        for group in groups.values():
-            values = pending[group[0]].values
-            looking = [i for i in group if pending[i].goal is None]
-            acting = [i for i in group if pending[i].goal is not None]
-            if looking:
-                q = _evaluate([pending[i] for i in looking])
-                answers.update({i: q[k] for k, i in enumerate(looking)})
-            if acting:  # the decisions of all acting interactions in one pass, each for its own goal only
-                goals = np.array([[pending[i].goal] for i in acting])
-                q = _evaluate([pending[i] for i in acting], goals)
-                tasks = _membership(values.voc)[:, goals[:, 0]].T  # type: ignore[attr-defined]
-                action_values = conjunction_values(q[:, :, 0, :], tasks)
-                answers.update({i: action_values[k] for k, i in enumerate(acting)})
+        for (_, shape), group in groups.items():
+            requests = [pending[i] for i in group]
+            if shape == "act":  # the decisions of acting interactions, each for its own goal only
+                goals = np.array([[r.goal] for r in requests])
+                tasks = np.array([_goal_tasks(r.values.voc)[r.goal] for r in requests])  # type: ignore[attr-defined]
+                q = _evaluate(requests, goals, tasks)[:, :, 0, :]  # (B, T', A): the goal's own tasks
+                answer = q.min(dim=1).values
+            else:
+                answer = _evaluate(requests, None, None if shape is None else np.array([r.tasks for r in requests]))
+            answers.update({i: answer[k] for k, i in enumerate(group)})
         pending = {}
         for i in sorted(answers):
             advance(i, answers[i])
     return results
 
 
-def _evaluate(requests: list[ValueRequest], goals: np.ndarray | None = None) -> torch.Tensor:
+def _evaluate(requests: list[ValueRequest], goals: np.ndarray | None, tasks: np.ndarray | None) -> torch.Tensor:
     """One forward pass over the layouts and poses of requests that share a values object."""
     pose = np.concatenate([r.pose for r in requests])
     codes = np.stack([r.codes for r in requests])
     values = requests[0].values
-    if goals is None:
-        return values.evaluate_layouts(codes, pose[:, :2], pose[:, 2])  # type: ignore[attr-defined]
-    return values.evaluate_layouts(codes, pose[:, :2], pose[:, 2], goals)  # type: ignore[attr-defined]
+    options = {k: x for k, x in (("goals", goals), ("tasks", tasks)) if x is not None}
+    return values.evaluate_layouts(codes, pose[:, :2], pose[:, 2], **options)  # type: ignore[attr-defined]
 
 
 @lru_cache(maxsize=None)
-def _membership_of(world: str) -> torch.Tensor:
-    return torch.tensor(vocabulary(world).membership())
+def _goal_tasks_of(world: str) -> tuple[tuple[int, ...], ...]:
+    membership = np.asarray(vocabulary(world).membership(), dtype=bool)  # (task, goal)
+    return tuple(tuple(np.flatnonzero(column).tolist()) for column in membership.T)
 
 
-def _membership(voc: Vocabulary) -> torch.Tensor:
-    """(task, goal) Boolean: which goals belong to which base task."""
-    return _membership_of(voc.world)
+def _goal_tasks(voc: Vocabulary) -> tuple[tuple[int, ...], ...]:
+    """Per goal index, the base tasks that contain it (one per attribute class: its full description)."""
+    return _goal_tasks_of(voc.world)
 
 
 @dataclass
@@ -204,7 +205,8 @@ class Interaction:
     def __post_init__(self) -> None:
         self.voc: Vocabulary = self.values.voc
         self.outcome: Outcome | None = None
-        self._cache: dict = {}
+        self._cache_key: tuple[bytes, bytes] | None = None
+        self._cache: dict[tuple[int, ...], torch.Tensor] = {}  # values of the state _cache_key, by tasks
 
     # --- values from the current observation -------------------------------------------------------------
 
@@ -214,29 +216,20 @@ class Interaction:
         pose = np.array([[*self.env.agent_pos, self.env.agent_dir]])  # type: ignore[attr-defined]
         return codes, pose, (codes.tobytes(), pose.tobytes())
 
-    def _q(self) -> Generator[ValueRequest, torch.Tensor, torch.Tensor]:
-        """The base-task values of the current observation, one request per distinct state (see :func:`drive`)."""
+    def _q(self, tasks: tuple[int, ...]) -> Generator[ValueRequest, torch.Tensor, torch.Tensor]:
+        """The values (task, goal, action) of base tasks ``tasks`` in the current observation, one request per
+        distinct state and tasks (see :func:`drive`)."""
         codes, pose, key = self._state()
-        if key not in self._cache:
-            q = yield ValueRequest(self.values, codes, pose)
-            self._cache.clear()
-            self._cache[key] = q
-        return self._cache[key]
-
-    def _action_values(
-        self, goal: int, state: tuple[np.ndarray, np.ndarray, tuple[bytes, bytes]]
-    ) -> Generator[ValueRequest, torch.Tensor, torch.Tensor]:
-        """The action values (action,) towards goal index ``goal`` in ``state`` (see :meth:`_state`): the
-        conjunction of the target's full description with the target as its only goal (computed in a batch by
-        :func:`drive` when the state is new)."""
-        codes, pose, key = state
-        if key in self._cache:
-            return goal_values(self._cache[key][None], torch.tensor([goal]), _membership(self.voc))[0]
-        return (yield ValueRequest(self.values, codes, pose, goal))
+        if key != self._cache_key:
+            self._cache_key, self._cache = key, {}
+        if tasks not in self._cache:
+            self._cache[tasks] = yield ValueRequest(self.values, codes, pose, tasks=tasks)
+        return self._cache[tasks]
 
     def _candidates(self, expr: Expr) -> Generator[ValueRequest, torch.Tensor, list[ObjectDesc]]:
         """The goals the learned values say ``expr`` can reach in the current scene, best value first."""
-        q = compose(expr, (yield from self._q()), self.voc)
+        tasks = expression_tasks(expr, self.voc)
+        q = compose(expr, (yield from self._q(tasks)), self.voc, tasks)
         mask = satisfiable(q).tolist()
         order = q.max(dim=-1).values.argsort(descending=True).tolist()
         return [self.voc.goals[g] for g in order if mask[g]]
@@ -392,10 +385,10 @@ class Interaction:
         env = self.env
         tried: dict[tuple[bytes, bytes], set[int]] = {}  # actions taken from each state of this approach
         while out.steps < self.max_steps:
-            here = self._state()
-            values = yield from self._action_values(goal, here)
-            action = untried_best(values, tried.setdefault(here[2], set()))
-            tried[here[2]].add(action)
+            codes, pose, here = self._state()
+            values = yield ValueRequest(self.values, codes, pose, goal)
+            action = untried_best(values, tried.setdefault(here, set()))
+            tried[here].add(action)
             _, _, _, _, info = env.step(action)  # type: ignore[attr-defined]
             out.steps += 1
             self._emit("step", ("left", "right", "forward", "pickup")[action], action=action)

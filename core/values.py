@@ -42,23 +42,58 @@ def q_not(q: torch.Tensor, upper: torch.Tensor, lower: torch.Tensor) -> torch.Te
     return upper + lower - q
 
 
-def bounds(q_tasks: torch.Tensor, voc: Vocabulary) -> tuple[torch.Tensor, torch.Tensor]:
-    """(Q_upper, Q_lower) derived from the type tasks of ``q_tasks`` ``[..., task, goal, action]``."""
-    types = [voc.tokens.index(t) for t, c in voc.token_class.items() if c == "type"]
+def bounds(q_tasks: torch.Tensor, voc: Vocabulary, tasks: tuple[int, ...] | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+    """(Q_upper, Q_lower) derived from the type tasks of ``q_tasks`` ``[..., task, goal, action]`` (``tasks``: the
+    base tasks its task axis holds, as :func:`compose` takes them)."""
+    types = [_task_slot(voc.tokens.index(t), tasks) for t, c in voc.token_class.items() if c == "type"]
     q_types = q_tasks[..., types, :, :]
     return q_types.max(dim=-3).values, q_types.min(dim=-3).values
 
 
-def compose(expr: Expr, q_tasks: torch.Tensor, voc: Vocabulary) -> torch.Tensor:
-    """The extended values ``[..., goal, action]`` of ``expr`` composed from base-task values."""
+def expression_tasks(expr: Expr, voc: Vocabulary) -> tuple[int, ...]:
+    """The base tasks (token indices, ascending) whose values composing ``expr`` reads: its tokens, and the type
+    tasks that bound NOT. Evaluating only these gives the same composed values for less work."""
+    names: set[str] = set()
+    negated = False
+
+    def walk(e: Expr) -> None:
+        nonlocal negated
+        if isinstance(e, Token):
+            names.add(e.name)
+        elif isinstance(e, Not):
+            negated = True
+            walk(e.operand)
+        else:
+            for o in e.operands:
+                walk(o)
+
+    walk(expr)
+    if negated:
+        names.update(t for t, c in voc.token_class.items() if c == "type")
+    return tuple(sorted(voc.tokens.index(n) for n in names))
+
+
+def _task_slot(task: int, tasks: tuple[int, ...] | None) -> int:
+    if tasks is None:
+        return task
+    try:
+        return tasks.index(task)
+    except ValueError:
+        raise ValueError(f"the values hold tasks {tasks}, not task {task} that the expression needs") from None
+
+
+def compose(expr: Expr, q_tasks: torch.Tensor, voc: Vocabulary, tasks: tuple[int, ...] | None = None) -> torch.Tensor:
+    """The extended values ``[..., goal, action]`` of ``expr`` composed from base-task values. ``tasks``: the base
+    tasks (token indices) that the task axis of ``q_tasks`` holds, in order (default: all of them); it must hold
+    :func:`expression_tasks` of ``expr``."""
     upper_lower: list[tuple[torch.Tensor, torch.Tensor]] = []
 
     def ev(e: Expr) -> torch.Tensor:
         if isinstance(e, Token):
-            return q_tasks[..., voc.tokens.index(e.name), :, :]
+            return q_tasks[..., _task_slot(voc.tokens.index(e.name), tasks), :, :]
         if isinstance(e, Not):
             if not upper_lower:
-                upper_lower.append(bounds(q_tasks, voc))
+                upper_lower.append(bounds(q_tasks, voc, tasks))
             return q_not(ev(e.operand), *upper_lower[0])
         parts = [ev(o) for o in e.operands]
         op = q_and if isinstance(e, And) else q_or
@@ -75,20 +110,6 @@ def compose(expr: Expr, q_tasks: torch.Tensor, voc: Vocabulary) -> torch.Tensor:
 def policy(q: torch.Tensor) -> torch.Tensor:
     """The greedy action ``argmax_a max_g Q[g, a]`` of composed values ``[..., goal, action]``."""
     return q.max(dim=-2).values.argmax(dim=-1)
-
-
-def goal_values(q_tasks: torch.Tensor, goals: torch.Tensor, membership: torch.Tensor) -> torch.Tensor:
-    """Action values (N, action) towards one goal each: the conjunction of every base task that contains the goal
-    (its full description), restricted to that goal. ``q_tasks`` (N, task, goal, action), ``goals`` (N,),
-    ``membership`` (task, goal) Boolean."""
-    q = q_tasks[torch.arange(len(goals)), :, goals, :]  # (N, task, action)
-    return conjunction_values(q, membership[:, goals].T)
-
-
-def conjunction_values(q: torch.Tensor, tasks: torch.Tensor) -> torch.Tensor:
-    """The conjunction (min) of the tasks marked in ``tasks`` (N, task) Boolean, from the values of one goal
-    ``q`` (N, task, action) -> (N, action)."""
-    return torch.where(tasks[:, :, None], q, torch.full_like(q, torch.inf)).min(dim=1).values
 
 
 def untried_best(values: torch.Tensor, tried: set[int]) -> int:
@@ -305,9 +326,11 @@ class ValueIterationNet(nn.Module):
     cell_features_of_frames = EgocentricValueNet.cell_features_of_frames
     cell_features_of_tiles = EgocentricValueNet.cell_features_of_tiles
 
-    def without_agent(self, cells: torch.Tensor, pose: torch.Tensor) -> torch.Tensor:
-        """Cell features (B, 49, F) of frames with the agent's cell read as the floor it stands on."""
-        floor = self.cell_features_of_tiles(self.floor_tile[None])[0]
+    def without_agent(self, cells: torch.Tensor, pose: torch.Tensor, floor: torch.Tensor | None = None) -> torch.Tensor:
+        """Cell features (B, 49, F) of frames with the agent's cell read as the floor it stands on (``floor``: the
+        floor tile's features, where the caller has them)."""
+        if floor is None:
+            floor = self.cell_features_of_tiles(self.floor_tile[None])[0]
         at = torch.zeros(cells.shape[:2], dtype=torch.bool, device=cells.device)
         at[torch.arange(len(cells)), pose[:, 0] * GRID_SIZE + pose[:, 1]] = True
         return torch.where(at[..., None], floor, cells)
@@ -315,9 +338,32 @@ class ValueIterationNet(nn.Module):
     def value_map(self, cells: torch.Tensor, goals: torch.Tensor | None = None, tasks: torch.Tensor | None = None):
         """The recurrence over every pose of layouts whose cell features (B, 49, F) show no agent (see
         :meth:`without_agent`): (values (B, G, T, 4, interior) after ``iterations - 1`` backups, the map the last
-        backup needs). ``tasks`` (B, G, T'): only these tasks per goal (the task axis then has T' entries); every (task, goal) pair
-        has a recurrence of its own, so training may sample a few."""
-        b, n = len(cells), len(INTERIOR)
+        backup needs). ``tasks`` (B, G, T'): only these tasks per goal (the task axis then has T' entries); every
+        (task, goal) pair has a recurrence of its own, so training may sample a few."""
+        m = self._map(cells, goals, tasks)
+        # start from the value of never picking anything up, so that the recurrence need not run that long
+        v = (self.step_reward / (1 - self.gamma)).expand(m["pick_terminal"].shape)
+        backups = self.config.iterations - 1
+        if not torch.is_grad_enabled():
+            fast = self._fast_arrays(m)
+            return torch.from_numpy(self._iterate_fast(fast, backups)).T.reshape(v.shape), m
+        for _ in range(backups):
+            v = self._backup(v, m)
+        return v, m
+
+    @torch.no_grad()
+    def plan(self, cells: torch.Tensor, goals: torch.Tensor | None = None, tasks: torch.Tensor | None = None) -> torch.Tensor:
+        """The values at every pose of layouts (cell features as :meth:`value_map` takes them), without
+        gradients: (B, poses, task, goal, action), a pose's row given by :meth:`pose_rows`."""
+        m = self._map(cells, goals, tasks)
+        fast = self._fast_arrays(m)
+        q = self._actions_fast(fast, self._iterate_fast(fast, self.config.iterations - 1))  # (poses, B*G*T, A)
+        b, g, t = m["pick_terminal"].shape[:3]
+        return torch.from_numpy(q).view(len(q), b, g, t, N_ACTIONS).permute(1, 0, 3, 2, 4)
+
+    def _map(self, cells: torch.Tensor, goals: torch.Tensor | None, tasks: torch.Tensor | None) -> dict:
+        """The map of layouts read from their cell features; see :meth:`value_map`."""
+        b = len(cells)
         if goals is None:
             goals = torch.arange(self.n_goals, device=cells.device)
         if goals.dim() == 1:
@@ -329,21 +375,13 @@ class ValueIterationNet(nn.Module):
             maps = torch.gather(maps, 2, tasks[..., None].expand(-1, -1, -1, maps.shape[-1]))
             bias = torch.gather(bias, 2, tasks)
         reward = torch.einsum("bcf,bgtf->bgtc", cells, maps) + bias[..., None]
-        m = {
+        return {
             "passable_f": passable[:, self.front_cell][:, None, None],  # (B, 1, 1, 4, interior)
             "stay_unless_object": 1 - holds[:, self.front_cell][:, None, None],
             "pick_terminal": holds[:, self.front_cell][:, None, None] * reward[..., self.front_cell],
             # the map itself, for training on what transitions show of it
             "passable_logit": passable_logit, "holds_logit": holds_logit, "reward": reward,
         }
-        # start from the value of never picking anything up, so that the recurrence need not run that long
-        v = (self.step_reward / (1 - self.gamma)).expand(*reward.shape[:3], 4, n)
-        backups = self.config.iterations - 1
-        if not torch.is_grad_enabled():
-            return self._iterate_fast(v, m, backups), m
-        for _ in range(backups):
-            v = self._backup(v, m)
-        return v, m
 
     def _moves(self, v: torch.Tensor, m: dict) -> tuple[torch.Tensor, ...]:
         """Action values of one backup of values (..., 4, interior): left, right, forward, pickup."""
@@ -354,34 +392,70 @@ class ValueIterationNet(nn.Module):
         pick = m["pick_terminal"] + m["stay_unless_object"] * stay
         return s + g * v.roll(1, dims=-2), s + g * v.roll(-1, dims=-2), forward, pick
 
-    def _iterate_fast(self, v: torch.Tensor, m: dict, backups: int) -> torch.Tensor:
-        """``backups`` backups without gradients: the same values as :meth:`_backup` (up to float rounding) in
-        fewer operations, max(s + gamma * max(left, right, (1 - p) v + p ahead), pickup) with one gather of the
-        three neighbouring poses, stopping early once the values no longer change (every further backup would
-        then give them again). The poses are laid out along the first axis, so that the gather copies rows."""
-        g, s = self.gamma, float(self.step_reward)
-        shape = v.shape
+    # The no-gradient recurrence: the arrays are small (poses x goals x tasks), so its cost is per operation, and
+    # numpy's, into buffers allocated once, is a fraction of torch's. The poses are laid out along the first axis,
+    # so that the gather of neighbouring poses copies rows; every array has the full shape, as broadcasting costs
+    # more than the copy.
+
+    def _fast_arrays(self, m: dict) -> dict[str, np.ndarray]:
+        """What :meth:`_iterate_fast` and :meth:`_actions_fast` need of a map, as (poses, B * G * T) arrays."""
+        shape = m["pick_terminal"].shape  # (B, G, T, 4, interior)
         states = shape[-2] * shape[-1]
 
-        def rows(x: torch.Tensor) -> torch.Tensor:  # (..., 4, interior) -> (poses, everything else)
-            return x.expand(shape).reshape(-1, states).T.contiguous()
+        def rows(x: torch.Tensor) -> np.ndarray:
+            return np.ascontiguousarray(x.expand(shape).reshape(-1, states).T.numpy())
 
+        s, g = np.float32(self.step_reward), np.float32(self.gamma)
         p, stay_unless_object = rows(m["passable_f"]), rows(m["stay_unless_object"])
-        p_open = p * self.ahead_open.reshape(-1, 1)  # walking into a wall reaches the padding value 0
-        keep = 1 - p
-        # pickup = terminal + stay_unless_object * (s + g v), as one multiply-add per backup
-        pick_base = rows(m["pick_terminal"]) + s * stay_unless_object
-        pick_scale = g * stay_unless_object
-        v = rows(v)
+        return {
+            "keep": 1 - p,
+            "p_open": p * self.ahead_open.reshape(-1, 1).numpy(),  # walking into a wall reaches the padding value 0
+            # pickup = terminal + stay_unless_object * (s + g v), as one multiply and one add
+            "pick_base": rows(m["pick_terminal"]) + s * stay_unless_object,
+            "pick_scale": g * stay_unless_object,
+        }
+
+    def _iterate_fast(self, fast: dict[str, np.ndarray], backups: int) -> np.ndarray:
+        """``backups`` backups from the value of never picking anything up, without gradients: the values
+        (poses, B * G * T) of :meth:`_backup` (up to float rounding) as max(s + gamma * max(left, right,
+        (1 - p) v + p ahead), pickup) with one gather of the three neighbouring poses, stopping early once the values
+        no longer change (every further backup would then give them again)."""
+        s, g = np.float32(self.step_reward), np.float32(self.gamma)
+        keep, p_open, pick_base, pick_scale = fast["keep"], fast["p_open"], fast["pick_base"], fast["pick_scale"]
+        states = len(keep)
+        v = np.full_like(keep, s / (1 - g))
+        near = np.empty((3 * states, keep.shape[1]), np.float32)
+        left, right, ahead = near[:states], near[states : 2 * states], near[2 * states :]
+        neighbours = self.neighbours.numpy()
+        forward, scratch, new = np.empty_like(v), np.empty_like(v), np.empty_like(v)
         for _ in range(backups):
-            near = v.index_select(0, self.neighbours).view(3, states, -1)
-            forward = torch.addcmul(keep * v, p_open, near[2])
-            best = torch.maximum(torch.maximum(near[0], near[1]), forward)
-            new = torch.maximum(best.mul_(g).add_(s), torch.addcmul(pick_base, pick_scale, v))
-            if torch.equal(new, v):
+            v.take(neighbours, axis=0, out=near)
+            np.multiply(keep, v, out=forward)
+            forward += np.multiply(p_open, ahead, out=scratch)
+            np.maximum(left, right, out=new)
+            np.maximum(new, forward, out=new)
+            new *= g
+            new += s
+            np.multiply(pick_scale, v, out=scratch)
+            scratch += pick_base
+            np.maximum(new, scratch, out=new)
+            if new.tobytes() == v.tobytes():  # bit-equal (the fastest test of these small arrays)
                 break
-            v = new
-        return v.T.reshape(shape)
+            v, new = new, v
+        return v
+
+    def _actions_fast(self, fast: dict[str, np.ndarray], v: np.ndarray) -> np.ndarray:
+        """The last backup's action values (poses, B * G * T, action) of values from :meth:`_iterate_fast` (the
+        same values as :meth:`_moves`)."""
+        s, g = np.float32(self.step_reward), np.float32(self.gamma)
+        states = len(v)
+        near = v.take(self.neighbours.numpy(), axis=0)
+        q = np.empty((*v.shape, N_ACTIONS), np.float32)
+        q[..., 0] = s + g * near[:states]
+        q[..., 1] = s + g * near[states : 2 * states]
+        q[..., 2] = s + g * (fast["keep"] * v + fast["p_open"] * near[2 * states :])
+        q[..., 3] = fast["pick_base"] + fast["pick_scale"] * v
+        return q
 
     def _backup(self, v: torch.Tensor, m: dict) -> torch.Tensor:
         left, right, forward, pick = self._moves(v, m)
@@ -408,10 +482,27 @@ class ValueIterationNet(nn.Module):
         q = torch.stack([s + g * at(flat, left), s + g * at(flat, right), forward, pick], dim=-1)  # (B, G, T, P, A)
         return q.permute(0, 3, 2, 1, 4)
 
-    def forward_cells(self, cells: torch.Tensor, pose: torch.Tensor, goals: torch.Tensor | None = None) -> torch.Tensor:
+    @staticmethod
+    def pose_rows(pose: np.ndarray) -> np.ndarray:
+        """The rows of :meth:`plan` of poses (B, 3) (x, y, heading on interior cells)."""
+        slot = (pose[:, 0] - 1) * (GRID_SIZE - 2) + pose[:, 1] - 1
+        return pose[:, 2] * len(INTERIOR) + slot
+
+    def forward_cells(
+        self, cells: torch.Tensor, pose: torch.Tensor, goals: torch.Tensor | None = None,
+        tasks: torch.Tensor | None = None, floor: torch.Tensor | None = None,
+    ) -> torch.Tensor:
         """Values from cell features (B, 49, F) and agent poses (B, 3) -> (B, task, goal, action); ``goals`` as
-        :meth:`EgocentricValueNet.forward_cells` takes them."""
-        v, m = self.value_map(self.without_agent(cells, pose), goals)
+        :meth:`EgocentricValueNet.forward_cells` takes them; ``tasks`` (B, T') only these base tasks per sample
+        (the task axis then has T' entries); ``floor`` as :meth:`without_agent` takes it."""
+        if tasks is not None:
+            k = self.n_goals if goals is None else goals.shape[-1]
+            tasks = tasks[:, None, :].expand(-1, k, -1)
+        cells = self.without_agent(cells, pose, floor)
+        if not torch.is_grad_enabled():
+            q = self.plan(cells, goals, tasks)
+            return q[torch.arange(len(q)), torch.as_tensor(self.pose_rows(pose.numpy()))]
+        v, m = self.value_map(cells, goals, tasks)
         return self.values_at(v, m, pose[:, None])[:, 0]
 
     def forward(self, frames: torch.Tensor, pose: torch.Tensor) -> torch.Tensor:
@@ -466,7 +557,7 @@ class ValueFunctions:
         self.net, self.voc, self.manifest = net.eval(), voc, manifest
         self.tile_size = net.config.tile_size
         self._tile_features: torch.Tensor | None = None  # the encoder's features of every tile, once
-        self._maps: OrderedDict[bytes, tuple[torch.Tensor, dict]] = OrderedDict()  # value-iteration recurrences by layout
+        self._maps: OrderedDict[tuple[bytes, bytes, bytes], torch.Tensor] = OrderedDict()  # value-iteration values by layout
 
     @classmethod
     def load(cls, path: str | Path, world: str | None = None) -> ValueFunctions:
@@ -500,16 +591,33 @@ class ValueFunctions:
         save_artifact(self.net, self.manifest, path)
 
     @torch.no_grad()
-    def evaluate(self, frames: np.ndarray, pose: np.ndarray, goals: np.ndarray | None = None) -> torch.Tensor:
+    def evaluate(
+        self, frames: np.ndarray, pose: np.ndarray, goals: np.ndarray | None = None, tasks: np.ndarray | None = None
+    ) -> torch.Tensor:
         """Base-task values ``[batch, task, goal, action]`` of RGB frames (B, H, W, 3) and agent poses (B, 3);
-        ``goals`` (B, K) evaluates only those goal indices per frame (the goal axis then has K entries)."""
+        ``goals`` (B, K) evaluates only those goal indices per frame (the goal axis then has K entries), ``tasks``
+        (B, T') only those base tasks (the task axis then has T' entries, in that order)."""
         frames_t, pose_t = torch.as_tensor(frames), torch.as_tensor(pose, dtype=torch.long)
-        if goals is None:
-            return self.net(frames_t, pose_t)
-        return self.net.forward_cells(self.net.cell_features_of_frames(frames_t), pose_t, torch.as_tensor(goals))
+        goals_t = None if goals is None else torch.as_tensor(goals, dtype=torch.long)
+        tasks_t = None if tasks is None else torch.as_tensor(tasks, dtype=torch.long)
+        if isinstance(self.net, ValueIterationNet):  # it plans only the tasks asked for
+            return self.net.forward_cells(self.net.cell_features_of_frames(frames_t), pose_t, goals_t, tasks_t, self._tiles()[0])
+        if goals_t is None:
+            return _select_tasks(self.net(frames_t, pose_t), tasks_t)
+        return _select_tasks(self.net.forward_cells(self.net.cell_features_of_frames(frames_t), pose_t, goals_t), tasks_t)
+
+    def composed(self, expr: Expr, frames: np.ndarray, pose: np.ndarray) -> torch.Tensor:
+        """The values ``[batch, goal, action]`` of ``expr`` composed from frames and poses, evaluating only the base
+        tasks it reads (:func:`expression_tasks`)."""
+        tasks = expression_tasks(expr, self.voc)
+        q = self.evaluate(frames, pose, tasks=np.tile(tasks, (len(frames), 1)))
+        return compose(expr, q, self.voc, tasks)
 
     @torch.no_grad()
-    def evaluate_layouts(self, codes: np.ndarray, pos: np.ndarray, direction: np.ndarray, goals: np.ndarray | None = None) -> torch.Tensor:
+    def evaluate_layouts(
+        self, codes: np.ndarray, pos: np.ndarray, direction: np.ndarray, goals: np.ndarray | None = None,
+        tasks: np.ndarray | None = None,
+    ) -> torch.Tensor:
         """The values of the RGB frames of layouts (B, GRID_SIZE, GRID_SIZE) with the agent at ``pos`` facing
         ``direction`` (see :meth:`evaluate`).
 
@@ -518,39 +626,45 @@ class ValueFunctions:
         drawing the frame and encoding it (up to float rounding), without drawing it."""
         pose = np.concatenate([pos, direction[:, None]], axis=1)
         if isinstance(self.net, ValueIterationNet):
-            return self._planned(codes, pose, goals)
+            return self._planned(codes, pose, goals, tasks)
+        tasks_t = None if tasks is None else torch.as_tensor(tasks, dtype=torch.long)
         if not hasattr(self.net, "cell_features_of_tiles"):
-            return self.evaluate(render_frames(self.voc.world, codes, pos, direction, self.tile_size), pose, goals)
+            return self.evaluate(render_frames(self.voc.world, codes, pos, direction, self.tile_size), pose, goals, tasks)
         cells = codes.reshape(len(codes), GRID_SIZE, GRID_SIZE).astype(np.int64)  # a copy: the agent goes in next
         cells[np.arange(len(cells)), pos[:, 0], pos[:, 1]] = agent_tile_code(self.voc.world, 0) + direction
         features = self._tiles()[torch.from_numpy(cells.reshape(len(cells), -1))]
         pose_t = torch.as_tensor(pose, dtype=torch.long)
-        return self.net.forward_cells(features, pose_t, None if goals is None else torch.as_tensor(goals))
+        q = self.net.forward_cells(features, pose_t, None if goals is None else torch.as_tensor(goals))
+        return _select_tasks(q, tasks_t)
 
-    def _planned(self, codes: np.ndarray, pose: np.ndarray, goals: np.ndarray | None) -> torch.Tensor:
-        """:meth:`evaluate_layouts` of the value-iteration network: one recurrence per distinct layout, for every
-        goal, kept for later requests about the same layout (a layout's map is the same from every pose, so an
-        agent acting in an unchanged room reads its values from the recurrence it already has)."""
-        codes = codes.reshape(len(codes), -1)
-        keys = [row.tobytes() for row in codes]
-        maps = {k: self._maps[k] for k in keys if k in self._maps}
-        new = list(dict.fromkeys(k for k in keys if k not in maps))
+    def _planned(self, codes: np.ndarray, pose: np.ndarray, goals: np.ndarray | None, tasks: np.ndarray | None) -> torch.Tensor:
+        """:meth:`evaluate_layouts` of the value-iteration network: one recurrence per distinct layout and (goals,
+        tasks) asked for, whose values at every pose are kept for later requests about the same layout (a layout's
+        map is the same from every pose, so an agent acting in an unchanged room reads its values from the
+        recurrence it already has)."""
+        net = self.net
+        assert isinstance(net, ValueIterationNet)
+        b = len(codes)
+        codes = codes.reshape(b, -1)
+        goals = np.broadcast_to(np.arange(net.n_goals), (b, net.n_goals)) if goals is None else np.asarray(goals, dtype=np.int64)
+        tasks = np.broadcast_to(np.arange(net.n_tasks), (b, net.n_tasks)) if tasks is None else np.asarray(tasks, dtype=np.int64)
+        keys = [(codes[i].tobytes(), goals[i].tobytes(), tasks[i].tobytes()) for i in range(b)]
+        found = {k: self._maps[k] for k in keys if k in self._maps}
+        new = list(dict.fromkeys(k for k in keys if k not in found))
         if new:
             first = {k: i for i, k in reversed(list(enumerate(keys)))}
-            v, m = self.net.value_map(self._tiles()[torch.as_tensor(codes[[first[k] for k in new]].astype(np.int64))])
-            maps.update({k: (v[j], {name: m[name][j] for name in MAP_PARTS}) for j, k in enumerate(new)})
+            rows = [first[k] for k in new]
+            g = torch.as_tensor(goals[rows])
+            t = torch.as_tensor(tasks[rows])[:, None, :].expand(-1, g.shape[1], -1)
+            everywhere = net.plan(self._tiles()[torch.as_tensor(codes[rows].astype(np.int64))], g, t)  # (new, poses, T', K, A)
+            found.update({k: everywhere[j] for j, k in enumerate(new)})
         for k in keys:
-            self._maps[k] = maps[k]
+            self._maps[k] = found[k]
             self._maps.move_to_end(k)
         while len(self._maps) > MAPS_KEPT:
             self._maps.popitem(last=False)
-        v = torch.stack([maps[k][0] for k in keys])
-        m = {name: torch.stack([maps[k][1][name] for k in keys]) for name in MAP_PARTS}
-        q = self.net.values_at(v, m, torch.as_tensor(pose, dtype=torch.long)[:, None])[:, 0]  # (B, T, G, A)
-        if goals is None:
-            return q
-        idx = torch.as_tensor(goals, dtype=torch.long)[:, None, :, None].expand(-1, q.shape[1], -1, q.shape[-1])
-        return torch.gather(q, 2, idx)
+        rows = net.pose_rows(pose)
+        return torch.stack([found[k][r] for k, r in zip(keys, rows.tolist())])
 
     def _tiles(self) -> torch.Tensor:
         if self._tile_features is None:
@@ -558,10 +672,15 @@ class ValueFunctions:
         return self._tile_features
 
 
-MAP_PARTS = ("passable_f", "stay_unless_object", "pick_terminal")
-"""What the last backup of the value-iteration network needs besides the values."""
 MAPS_KEPT = 1024
-"""Layouts whose recurrence a ValueFunctions object keeps (the least recently used go first)."""
+"""Recurrences (layout, goals, tasks) whose values a ValueFunctions object keeps (the least recently used go first)."""
+
+
+def _select_tasks(q: torch.Tensor, tasks: torch.Tensor | None) -> torch.Tensor:
+    """Values (B, task, goal, action) of the base tasks ``tasks`` (B, T') only, in that order."""
+    if tasks is None:
+        return q
+    return torch.gather(q, 1, tasks[:, :, None, None].expand(-1, -1, *q.shape[2:]))
 
 
 def save_artifact(net: nn.Module, manifest: dict, path: str | Path) -> None:

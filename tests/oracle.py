@@ -19,9 +19,12 @@ class OracleValues:
         self.env, self.voc, self.tile_size = env, env.voc, 4
         self.rewards = RewardConfig()
 
-    def evaluate_layouts(self, codes, pos, direction, goals=None) -> torch.Tensor:
+    def evaluate_layouts(self, codes, pos, direction, goals=None, tasks=None) -> torch.Tensor:
         q = self.evaluate(None, np.concatenate([pos, direction[:, None]], axis=1))
-        return q if goals is None else q[torch.arange(len(q))[:, None], :, torch.as_tensor(goals)].permute(0, 2, 1, 3)
+        rows = torch.arange(len(q))[:, None]
+        if goals is not None:
+            q = q[rows, :, torch.as_tensor(goals)].permute(0, 2, 1, 3)
+        return q if tasks is None else q[rows, torch.as_tensor(tasks)]
 
     def evaluate(self, frame, pose) -> torch.Tensor:
         r = self.rewards

@@ -10,7 +10,7 @@ from hypothesis.extra.numpy import arrays
 from robotask.core.attributes import TWO, vocabulary
 from robotask.core.expr import parse
 from robotask.core.values import (
-    ArtifactError, NetworkConfig, ValueFunctions, bounds, build_network, compose, default_tiles, goal_values, policy,
+    ArtifactError, NetworkConfig, ValueFunctions, bounds, build_network, compose, default_tiles, expression_tasks, policy,
     q_and, q_not, q_or, satisfiable, save_artifact,
 )
 
@@ -123,16 +123,76 @@ def test_appendix_a_network_shape():
     assert q.shape == (2, 8, 18, 4)
 
 
+class _RandomValues:
+    """Random base-task values, one sample per x coordinate of the pose."""
+
+    def __init__(self, voc, q) -> None:
+        self.voc, self.q = voc, q
+
+    def evaluate_layouts(self, codes, pos, direction, goals=None, tasks=None):
+        q = self.q[torch.as_tensor(pos[:, 0])]
+        rows = torch.arange(len(q))[:, None]
+        if goals is not None:
+            q = q[rows, :, torch.as_tensor(goals)].permute(0, 2, 1, 3)
+        return q if tasks is None else q[rows, torch.as_tensor(tasks)]
+
+
 @pytest.mark.parametrize("world", ["two", "three"])
-def test_goal_values_give_the_policy_of_the_full_description_restricted_to_the_goal(world):
+def test_acting_requests_give_the_policy_of_the_full_description_restricted_to_the_goal(world):
+    from robotask.core.interaction import ValueRequest, drive
+
     voc = vocabulary(world)
     gen = torch.Generator().manual_seed(7)
     q = torch.randn(40, len(voc.tokens), len(voc.goals), 4, generator=gen)
-    goals = torch.randint(len(voc.goals), (40,), generator=gen)
-    got = goal_values(q, goals, torch.tensor(voc.membership())).argmax(dim=-1)
-    for n, g in enumerate(goals.tolist()):
+    goals = torch.randint(len(voc.goals), (40,), generator=gen).tolist()
+    values = _RandomValues(voc, q)
+
+    def act(n: int, g: int):
+        return (yield ValueRequest(values, np.zeros((7, 7), np.uint8), np.array([[n, 0, 0]]), g))
+
+    got = drive([act(n, g) for n, g in enumerate(goals)])
+    for n, g in enumerate(goals):
         expr = parse(" AND ".join(voc.full_expression_tokens(voc.goals[g])))
-        assert int(got[n]) == int(policy(compose(expr, q[n], voc)[g : g + 1]))
+        assert torch.allclose(got[n], compose(expr, q[n], voc)[g])
+
+
+EXPRESSIONS = ["pickup_red", "pickup_red AND pickup_ball", "pickup_ball AND NOT pickup_red",
+               "(pickup_blue OR pickup_green) AND NOT pickup_key", "NOT pickup_box"]
+
+
+@pytest.mark.parametrize("text", EXPRESSIONS)
+def test_composing_only_the_tasks_an_expression_reads_gives_the_same_values(text):
+    voc = TWO
+    expr = parse(text)
+    tasks = expression_tasks(expr, voc)
+    assert set(tasks) >= {voc.tokens.index(t) for t in text.replace("(", " ").replace(")", " ").split() if t.startswith("pickup_")}
+    q = torch.randn(3, len(voc.tokens), len(voc.goals), 4, generator=torch.Generator().manual_seed(1))
+    assert torch.equal(compose(expr, q[:, list(tasks)], voc, tasks), compose(expr, q, voc))
+    with pytest.raises(ValueError, match="not task"):
+        compose(expr, q[:, list(tasks[1:])], voc, tasks[1:])
+
+
+@pytest.mark.parametrize("world", ["two", "three"])
+def test_shipped_values_of_a_few_tasks_equal_those_of_all_tasks(world):
+    from robotask.cli.models import load_values
+    from robotask.core.world import render_frames, sample_scene
+
+    vf = load_values(world)
+    rng = np.random.default_rng(5)
+    scenes = [sample_scene(world, rng) for _ in range(6)]
+    codes = np.stack([s.codes() for s in scenes])
+    pos, d = np.array([s.agent_pos for s in scenes]), np.array([s.agent_dir for s in scenes])
+    full = vf.evaluate_layouts(codes, pos, d)
+    tasks = np.stack([rng.choice(len(vf.voc.tokens), size=2, replace=False) for _ in scenes])
+    chosen = full[torch.arange(len(scenes))[:, None], torch.as_tensor(tasks)]
+    assert torch.allclose(vf.evaluate_layouts(codes, pos, d, tasks=tasks), chosen, atol=1e-5)
+    frames = render_frames(world, codes, pos, d, vf.tile_size)
+    assert torch.allclose(vf.evaluate(frames, np.c_[pos, d], tasks=tasks), chosen, atol=1e-4)
+    goals = rng.integers(len(vf.voc.goals), size=(len(scenes), 1))
+    one = vf.evaluate_layouts(codes, pos, d, goals, tasks)
+    assert torch.allclose(one[:, :, 0], chosen[torch.arange(len(scenes)), :, goals[:, 0]], atol=1e-5)
+    expr = parse(f"{vf.voc.tokens[0]} AND NOT {vf.voc.tokens[-1]}")
+    assert torch.allclose(vf.composed(expr, frames, np.c_[pos, d]), compose(expr, full, vf.voc), atol=1e-4)
 
 
 def test_cell_features_of_frames_equal_the_per_cell_conv():
