@@ -283,7 +283,7 @@ def test_value_iteration_layout_values_equal_those_of_the_frames_and_are_kept_pe
 
 @pytest.mark.parametrize("world", ["two", "three"])
 def test_value_iteration_fast_recurrence_equals_the_differentiable_one(world):
-    """Without gradients the recurrence runs a rearranged, early-stopping version: the same values."""
+    """Without gradients the recurrence runs a rearranged, early-stopping version in numpy: the same values."""
     from robotask.cli.models import load_values
     from robotask.core.world import sample_scene, tile_table
 
@@ -293,6 +293,11 @@ def test_value_iteration_fast_recurrence_equals_the_differentiable_one(world):
     cells = vf.net.cell_features_of_tiles(torch.as_tensor(tile_table(world, vf.tile_size)))[torch.as_tensor(codes)].detach()
     with torch.no_grad():
         fast, _ = vf.net.value_map(cells)
+    poses = torch.tensor([(x, y, d) for x in range(1, 6) for y in range(1, 6) for d in range(4)])
     with torch.enable_grad():
-        slow, _ = vf.net.value_map(cells)
+        slow, m = vf.net.value_map(cells)
+        actions = vf.net.values_at(slow, m, poses.expand(len(cells), -1, -1)).detach()  # (B, P, T, G, A)
     assert torch.allclose(fast, slow.detach(), atol=1e-4)
+    # and the action values it keeps for every pose
+    planned = vf.net.plan(cells)[:, vf.net.pose_rows(poses.numpy())]
+    assert torch.allclose(planned, actions, atol=1e-4)
