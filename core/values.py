@@ -657,7 +657,8 @@ class ValueFunctions:
             g = torch.as_tensor(goals[rows])
             t = torch.as_tensor(tasks[rows])[:, None, :].expand(-1, g.shape[1], -1)
             everywhere = net.plan(self._tiles()[torch.as_tensor(codes[rows].astype(np.int64))], g, t)  # (new, poses, T', K, A)
-            found.update({k: everywhere[j] for j, k in enumerate(new)})
+            # a copy each, so that a kept layout does not hold on to the whole batch it came in
+            found.update({k: everywhere[j].contiguous() for j, k in enumerate(new)})
         for k in keys:
             self._maps[k] = found[k]
             self._maps.move_to_end(k)

@@ -99,7 +99,7 @@ def test_artifact_errors(tmp_path):
 
 
 @pytest.mark.parametrize("world", ["two", "three"])
-def test_layout_values_equal_the_values_of_the_rendered_frame(world):
+def test_layout_values_equal_the_values_of_the_rendered_frame_for_any_goals_and_tasks(world):
     from robotask.cli.models import load_values
     from robotask.core.world import render_frames, sample_scene
 
@@ -108,12 +108,23 @@ def test_layout_values_equal_the_values_of_the_rendered_frame(world):
     scenes = [sample_scene(world, rng) for _ in range(8)]
     codes = np.stack([s.codes() for s in scenes])
     pos, d = np.array([s.agent_pos for s in scenes]), np.array([s.agent_dir for s in scenes])
-    from_frames = vf.evaluate(render_frames(world, codes, pos, d, vf.tile_size), np.c_[pos, d])
-    assert torch.allclose(vf.evaluate_layouts(codes, pos, d), from_frames, atol=1e-4)
+    frames = render_frames(world, codes, pos, d, vf.tile_size)
+    from_frames = vf.evaluate(frames, np.c_[pos, d])
+    full = vf.evaluate_layouts(codes, pos, d)
+    assert torch.allclose(full, from_frames, atol=1e-4)
     goals = rng.integers(len(vf.voc.goals), size=(8, 2))
-    goal_frames = vf.evaluate(render_frames(world, codes, pos, d, vf.tile_size), np.c_[pos, d], goals)
+    goal_frames = vf.evaluate(frames, np.c_[pos, d], goals)
     assert torch.allclose(vf.evaluate_layouts(codes, pos, d, goals), goal_frames, atol=1e-4)
     assert np.array_equal(codes, np.stack([s.codes() for s in scenes]))  # the layouts are not written to
+    # a few tasks: the same values as those tasks of all of them
+    tasks = np.stack([rng.choice(len(vf.voc.tokens), size=2, replace=False) for _ in scenes])
+    chosen = full[torch.arange(len(scenes))[:, None], torch.as_tensor(tasks)]
+    assert torch.allclose(vf.evaluate_layouts(codes, pos, d, tasks=tasks), chosen, atol=1e-5)
+    assert torch.allclose(vf.evaluate(frames, np.c_[pos, d], tasks=tasks), chosen, atol=1e-4)
+    one = vf.evaluate_layouts(codes, pos, d, goals[:, :1], tasks)
+    assert torch.allclose(one[:, :, 0], chosen[torch.arange(len(scenes)), :, goals[:, 0]], atol=1e-5)
+    expr = parse(f"{vf.voc.tokens[0]} AND NOT {vf.voc.tokens[-1]}")
+    assert torch.allclose(vf.composed(expr, frames, np.c_[pos, d]), compose(expr, full, vf.voc), atol=1e-4)
 
 
 def test_appendix_a_network_shape():
@@ -170,29 +181,6 @@ def test_composing_only_the_tasks_an_expression_reads_gives_the_same_values(text
     assert torch.equal(compose(expr, q[:, list(tasks)], voc, tasks), compose(expr, q, voc))
     with pytest.raises(ValueError, match="not task"):
         compose(expr, q[:, list(tasks[1:])], voc, tasks[1:])
-
-
-@pytest.mark.parametrize("world", ["two", "three"])
-def test_shipped_values_of_a_few_tasks_equal_those_of_all_tasks(world):
-    from robotask.cli.models import load_values
-    from robotask.core.world import render_frames, sample_scene
-
-    vf = load_values(world)
-    rng = np.random.default_rng(5)
-    scenes = [sample_scene(world, rng) for _ in range(6)]
-    codes = np.stack([s.codes() for s in scenes])
-    pos, d = np.array([s.agent_pos for s in scenes]), np.array([s.agent_dir for s in scenes])
-    full = vf.evaluate_layouts(codes, pos, d)
-    tasks = np.stack([rng.choice(len(vf.voc.tokens), size=2, replace=False) for _ in scenes])
-    chosen = full[torch.arange(len(scenes))[:, None], torch.as_tensor(tasks)]
-    assert torch.allclose(vf.evaluate_layouts(codes, pos, d, tasks=tasks), chosen, atol=1e-5)
-    frames = render_frames(world, codes, pos, d, vf.tile_size)
-    assert torch.allclose(vf.evaluate(frames, np.c_[pos, d], tasks=tasks), chosen, atol=1e-4)
-    goals = rng.integers(len(vf.voc.goals), size=(len(scenes), 1))
-    one = vf.evaluate_layouts(codes, pos, d, goals, tasks)
-    assert torch.allclose(one[:, :, 0], chosen[torch.arange(len(scenes)), :, goals[:, 0]], atol=1e-5)
-    expr = parse(f"{vf.voc.tokens[0]} AND NOT {vf.voc.tokens[-1]}")
-    assert torch.allclose(vf.composed(expr, frames, np.c_[pos, d]), compose(expr, full, vf.voc), atol=1e-4)
 
 
 def test_cell_features_of_frames_equal_the_per_cell_conv():
@@ -279,6 +267,8 @@ def test_value_iteration_layout_values_equal_those_of_the_frames_and_are_kept_pe
     others = np.stack([sample_scene("three", rng).codes() for _ in range(MAPS_KEPT + 5)])
     vf.evaluate_layouts(others, np.tile([1, 1], (len(others), 1)), np.zeros(len(others), dtype=np.int64))
     assert len(vf._maps) == MAPS_KEPT
+    # each kept layout holds its own values, not the batch it was planned in
+    assert all(q.untyped_storage().nbytes() == q.numel() * q.element_size() for q in vf._maps.values())
 
 
 @pytest.mark.parametrize("world", ["two", "three"])
