@@ -590,7 +590,7 @@ class ValueFunctions:
     def save(self, path: str | Path) -> None:
         save_artifact(self.net, self.manifest, path)
 
-    @torch.no_grad()
+    @torch.inference_mode()
     def evaluate(
         self, frames: np.ndarray, pose: np.ndarray, goals: np.ndarray | None = None, tasks: np.ndarray | None = None
     ) -> torch.Tensor:
@@ -613,7 +613,7 @@ class ValueFunctions:
         q = self.evaluate(frames, pose, tasks=np.tile(tasks, (len(frames), 1)))
         return compose(expr, q, self.voc, tasks)
 
-    @torch.no_grad()
+    @torch.inference_mode()
     def evaluate_layouts(
         self, codes: np.ndarray, pos: np.ndarray, direction: np.ndarray, goals: np.ndarray | None = None,
         tasks: np.ndarray | None = None,
