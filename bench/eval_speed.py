@@ -3,7 +3,8 @@
     python bench/eval_speed.py [--episodes 100] [--runs 2] [--translator]
 
 Runs the experiments of ``robotask eval --suite thesis`` (without the translator row unless --translator) twice
-with the shipped models, prints episodes per second of each way and the ratio.
+with the shipped models, prints episodes per second of each way and the ratio, and the time each way spent outside
+the value requests: the per-episode work that batching cannot remove, which bounds the ratio.
 """
 
 from __future__ import annotations
@@ -18,6 +19,19 @@ from robotask.cli.models import load_translator, load_values
 from robotask.core.evaluation import episode_count, run_experiments
 
 
+class TimedValues:
+    """Value functions that add up the time of their calls."""
+
+    def __init__(self, values) -> None:
+        self.values, self.voc, self.seconds = values, values.voc, 0.0
+
+    def evaluate_layouts(self, *args, **kwargs):
+        t0 = time.perf_counter()
+        q = self.values.evaluate_layouts(*args, **kwargs)
+        self.seconds += time.perf_counter() - t0
+        return q
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--episodes", type=int, default=100)
@@ -27,19 +41,20 @@ def main() -> None:
     args = ap.parse_args()
     torch.set_num_threads(1)
     configs = [c for _, c in suite_configs(args.episodes, args.runs, args.init_episodes, 0) if args.translator or not c.translator]
-    values = {w: load_values(w) for w in ("two", "three")}
     translators = {w: load_translator(w) for w in ("two",)} if args.translator else {}
     n = sum(episode_count(c) for c in configs)
     times = {}
     for batched in (False, True):
+        values = {w: TimedValues(load_values(w)) for w in ("two", "three")}  # fresh: no layouts kept from before
         t0 = time.perf_counter()
         rows = run_experiments(configs, lambda env: values[env.voc.world], translators.get, batched=batched)
         times[batched] = time.perf_counter() - t0
+        rest = times[batched] - sum(v.seconds for v in values.values())
         mean = sum(r.accuracy for r in rows) / len(rows)
         label = "batched" if batched else "one at a time"
         print(f"{label:14s}: {n} episodes in {times[batched]:.1f} s ({n / times[batched]:.0f} episodes/s), "
-              f"mean row accuracy {mean:.2%}")
-    print(f"speed-up {times[False] / times[True]:.1f}x")
+              f"{rest:.1f} s of it outside value requests; mean row accuracy {mean:.2%}")
+    print(f"speed-up {times[False] / times[True]:.1f}x (at most {times[False] / rest:.1f}x if batched values cost nothing)")
 
 
 if __name__ == "__main__":
