@@ -65,7 +65,8 @@ def main() -> None:
     # satisfiable goals against ground truth: single tokens and conjunctions. Two references: the objects that match
     # the expression, and the satisfiable goals of the exact values (value iteration), which leave out a matching
     # object the agent cannot reach (walled in by other objects, or too far for a positive value)
-    exact = exact_values = 0
+    exact = exact_values = extra = 0
+    missed = [0, 0]  # matching objects left out that no path reaches, and that a path reaches
     rewards, member = RewardConfig(), np.asarray(voc.membership(), dtype=bool)
     for i in range(args.episodes):
         s = sample_scene(args.world, rng)
@@ -78,12 +79,17 @@ def main() -> None:
         got = {voc.goals[g] for g in torch.nonzero(satisfiable(compose(expr, q, voc))).flatten().tolist()}
         truth = {o.desc for o in s.objects if all(o.desc.get(c) == goal.get(c) for c in classes)}
         exact += got == truth
+        for desc in truth - got:  # a matching object the values call unsatisfiable: can any path reach it?
+            missed[s.steps_to_nearest(desc) is not None] += 1
+        extra += len(got - truth)
         ev = extended_values(s.codes(), len(voc.goals), member, rewards.r_max, rewards.r_min, rewards.r_min_bar,
                              rewards.step, rewards.gamma, FIRST_OBJECT)[s.agent_pos[0], s.agent_pos[1], s.agent_dir]
         reachable = {voc.goals[g] for g in torch.nonzero(satisfiable(compose(expr, torch.as_tensor(ev), voc))).flatten().tolist()}
         exact_values += got == reachable
     print(f"satisfiable goals exact in {exact / args.episodes:.2%} of {args.episodes} scenes and expressions; "
           f"equal to those of the exact values in {exact_values / args.episodes:.2%}")
+    print(f"  where they differ: {missed[0]} matching objects left out that no path reaches, {missed[1]} left out that "
+          f"a path reaches, {extra} goals in that do not match")
 
     # one decision: forward pass + composition + action, from the RGB frame; the forward pass evaluates the base tasks
     # the expression reads (all of them: the figure before the colon)
