@@ -92,7 +92,7 @@ def main() -> None:
           f"a path reaches, {extra} goals in that do not match")
 
     # one decision: forward pass + composition + action, from the RGB frame; the forward pass evaluates the base tasks
-    # the expression reads (all of them: the figure before the colon)
+    # the expression reads (in brackets: every base task)
     env = PickupEnv(args.world)
     env.reset(seed=1)
     frame = env.frame(vf.tile_size)[None]
