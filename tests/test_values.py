@@ -76,6 +76,11 @@ def test_frame_and_tile_paths_agree():
     frames = torch.as_tensor(render_frames("two", codes, pos, d, 8))
     via_tiles = net.forward_cells(net.cell_features_of_tiles(default_tiles("two", 8))[torch.as_tensor(agent_codes("two", codes, pose.numpy()))], pose)
     assert torch.allclose(net(frames, pose), via_tiles, atol=1e-5)
+    # a network that evaluates every task answers requests for a few of them with those tasks of all of them
+    vf = ValueFunctions(net, voc, {})
+    tasks, goals = np.array([[4, 0]] * 3), np.array([[2]] * 3)
+    full = vf.evaluate_layouts(codes, pos, d)
+    assert torch.allclose(vf.evaluate_layouts(codes, pos, d, goals, tasks), full[:, [4, 0]][:, :, [2]], atol=1e-5)
 
 
 def test_artifact_errors(tmp_path):
