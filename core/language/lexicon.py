@@ -78,15 +78,20 @@ class WordChecker:
     def named_tokens(self, text: str) -> set[str]:
         """The base-task tokens whose attribute words ``text`` names, one-character typos included: what an
         expression of ``text`` may contain."""
-        return {token for _, tokens in self.attribute_words(text) for token in tokens}
+        return self.named(text)[0]
 
     def named_groups(self, text: str) -> list[frozenset[str]]:
         """What an expression of ``text`` must account for: per attribute word, the tokens it may name. A word of
         the lexicon names its own token; a typo names each token it is one edit from ("gren": green or grey). A
         word that may as well be a typo of another known word ("ned": need or red) is left out."""
-        return [tokens for required, tokens in self.attribute_words(text) if required]
+        return self.named(text)[1]
 
-    def attribute_words(self, text: str) -> list[tuple[bool, frozenset[str]]]:
+    def named(self, text: str) -> tuple[set[str], list[frozenset[str]]]:
+        """:meth:`named_tokens` and :meth:`named_groups` of ``text``, from one reading of its words."""
+        words = self._attribute_words(text)
+        return {token for _, tokens in words for token in tokens}, [tokens for required, tokens in words if required]
+
+    def _attribute_words(self, text: str) -> list[tuple[bool, frozenset[str]]]:
         """Per word of ``text`` that names attribute values (typos included): whether it must be accounted for
         (see :meth:`named_groups`) and the tokens it may name."""
         out = []

@@ -209,11 +209,11 @@ class Translator:
         def ids(tokens) -> list[int]:
             return [self.symbol_ids[t] for t in sorted(tokens) if t in self.symbol_ids]
 
-        words = self.words.attribute_words(text)
-        tokens = ids({token for _, named in words for token in named})
+        named, named_groups = self.words.named(text)
+        tokens = ids(named)
         if rules == "grounding":
             return Prefix(MAX_OUTPUT, tokens, brackets=False)
-        groups = [ids(named) for required, named in words if required]
+        groups = [ids(g) for g in named_groups]
         return Prefix(MAX_OUTPUT, tokens, [g for g in groups if g], self.words.operators(text))
 
     def generate(self, input_ids: torch.Tensor, mask: torch.Tensor, choose, texts: list[str] | None = None,
