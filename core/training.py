@@ -707,10 +707,9 @@ def _planning_loss(net, target, tiles, layout, b_pose, t_next, t_picked, goals, 
                      None if in_task is None else in_task.repeat_interleave(N_ACTIONS, dim=0))
         y = y.view(b, N_ACTIONS, *y.shape[1:])  # (B, A, T', K)
         picked = picked.view(b, N_ACTIONS)
-    # what the transitions show about the map: whether a step forward moved the agent, whether a pickup picked
-    # something up, and the terminal rewards it brought
+    # what the transitions show about the map (see above)
     ar = torch.arange(b)
-    front = net.front_cell[pose[:, 2], net.pose_slot[pose[:, 0] * GRID_SIZE + pose[:, 1]]]
+    front = net.front_cell.flatten()[net.pose_rows(pose)]
     moved = (next_pose[:, FORWARD, :2] != pose[:, :2]).any(-1).float()
     got = (picked[:, PICKUP] >= 0)
     aux = F.binary_cross_entropy_with_logits(m["passable_logit"][ar, front], moved)
@@ -719,6 +718,7 @@ def _planning_loss(net, target, tiles, layout, b_pose, t_next, t_picked, goals, 
         r = m["reward"][ar, :, :, front]  # (B, K, T')
         aux = aux + F.smooth_l1_loss(r[got], y[:, PICKUP].permute(0, 2, 1)[got])  # a pickup's target is its terminal reward
     return F.smooth_l1_loss(q, y.permute(0, 2, 3, 1)) + model_loss * aux
+
 
 def _chain_total(previous: dict | None, key: str) -> float:
     """``key`` summed over the trainings a continued training started from (0 for a fresh one)."""

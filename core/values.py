@@ -310,9 +310,6 @@ class ValueIterationNet(nn.Module):
         self.step_reward = nn.Parameter(torch.zeros(()))
         front_cell, front_slot = _front_index()
         self.register_buffer("front_cell", front_cell, persistent=False)
-        pose_slot = torch.full((GRID_SIZE * GRID_SIZE,), len(INTERIOR), dtype=torch.long)
-        pose_slot[INTERIOR] = torch.arange(len(INTERIOR))
-        self.register_buffer("pose_slot", pose_slot, persistent=False)
         self.register_buffer("floor_tile", torch.as_tensor(tile_table("two", t)[0]), persistent=False)
         # the poses after left, right and forward over the flattened (heading, interior) values (forward into a wall
         # points anywhere valid; ahead_open masks it out)
@@ -341,12 +338,11 @@ class ValueIterationNet(nn.Module):
         backup needs). ``tasks`` (B, G, T'): only these tasks per goal (the task axis then has T' entries); every
         (task, goal) pair has a recurrence of its own, so training may sample a few."""
         m = self._map(cells, goals, tasks)
-        # start from the value of never picking anything up, so that the recurrence need not run that long
-        v = (self.step_reward / (1 - self.gamma)).expand(m["pick_terminal"].shape)
-        backups = self.config.iterations - 1
+        shape, backups = m["pick_terminal"].shape, self.config.iterations - 1
         if not torch.is_grad_enabled():
-            fast = self._fast_arrays(m)
-            return torch.from_numpy(self._iterate_fast(fast, backups)).T.reshape(v.shape), m
+            return torch.from_numpy(self._iterate_fast(self._fast_arrays(m), backups)).T.reshape(shape), m
+        # start from the value of never picking anything up, so that the recurrence need not run that long
+        v = (self.step_reward / (1 - self.gamma)).expand(shape)
         for _ in range(backups):
             v = self._backup(v, m)
         return v, m
@@ -465,7 +461,7 @@ class ValueIterationNet(nn.Module):
         """The last backup at poses (B, P, 3) of each layout -> (B, P, task, goal, action) (the same values as
         :meth:`_moves`, computed at those poses only)."""
         n = len(INTERIOR)
-        here = poses[..., 2] * n + self.pose_slot[poses[..., 0] * GRID_SIZE + poses[..., 1]]  # (B, P)
+        here = self.pose_rows(poses)  # (B, P)
         left, right, ahead = (self.neighbours[k * 4 * n + here] for k in range(3))
         flat = v.flatten(-2)  # (B, G, T, 4 * interior)
 
@@ -483,10 +479,12 @@ class ValueIterationNet(nn.Module):
         return q.permute(0, 3, 2, 1, 4)
 
     @staticmethod
-    def pose_rows(pose: np.ndarray) -> np.ndarray:
-        """The rows of :meth:`plan` of poses (B, 3) (x, y, heading on interior cells)."""
-        slot = (pose[:, 0] - 1) * (GRID_SIZE - 2) + pose[:, 1] - 1
-        return pose[:, 2] * len(INTERIOR) + slot
+    def pose_rows(pose):
+        """The index of poses (..., 3) (x, y, heading on interior cells, a numpy array or a tensor) among the
+        flattened (heading, interior cell) poses: the rows of :meth:`plan`, the entries of ``neighbours`` and of a
+        flattened ``front_cell``."""
+        slot = (pose[..., 0] - 1) * (GRID_SIZE - 2) + pose[..., 1] - 1
+        return pose[..., 2] * len(INTERIOR) + slot
 
     def forward_cells(
         self, cells: torch.Tensor, pose: torch.Tensor, goals: torch.Tensor | None = None,
@@ -501,7 +499,7 @@ class ValueIterationNet(nn.Module):
         cells = self.without_agent(cells, pose, floor)
         if not torch.is_grad_enabled():
             q = self.plan(cells, goals, tasks)
-            return q[torch.arange(len(q)), torch.as_tensor(self.pose_rows(pose.numpy()))]
+            return q[torch.arange(len(q)), self.pose_rows(pose)]
         v, m = self.value_map(cells, goals, tasks)
         return self.values_at(v, m, pose[:, None])[:, 0]
 
