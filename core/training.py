@@ -266,7 +266,7 @@ def rollout(net, world: str, scenes: list, select: np.ndarray, tiles: torch.Tens
     Returns the goal index picked up per episode (-1 when none within MAX_STEPS)."""
     n = len(scenes)
     planning = isinstance(net, ValueIterationNet)
-    if planning and n > ROLLOUT_CHUNK:  # the value maps of every episode at once would take gigabytes
+    if planning and n > ROLLOUT_CHUNK:  # the values of every episode at once would take gigabytes
         parts = [rollout(net, world, scenes[i:i + ROLLOUT_CHUNK], select[i:i + ROLLOUT_CHUNK], tiles, untried)
                  for i in range(0, n, ROLLOUT_CHUNK)]
         return np.concatenate(parts)
@@ -276,12 +276,12 @@ def rollout(net, world: str, scenes: list, select: np.ndarray, tiles: torch.Tens
     mask = torch.as_tensor(select)[:, :, None, None]
     table = net.cell_features_of_tiles(tiles)
     tried: list[dict[tuple, set[int]]] = [{} for _ in range(n)]
-    if planning:  # a layout's map is the same from every pose: one recurrence per episode
-        value_map = net.value_map(table[torch.as_tensor(vec.codes.reshape(n, -1).astype(np.int64))])
+    if planning:  # a layout's map is the same from every pose: one recurrence per episode, its values at every pose
+        everywhere = net.plan(table[torch.as_tensor(vec.codes.reshape(n, -1).astype(np.int64))])
     for _ in range(MAX_STEPS):
         pose = vec.pose()
         if planning:
-            q = net.values_at(*value_map, torch.as_tensor(pose)[:, None])[:, 0]
+            q = everywhere[torch.arange(n), net.pose_rows(torch.as_tensor(pose))]
         else:
             q = net.forward_cells(table[torch.as_tensor(agent_codes(world, vec.codes, pose))], torch.as_tensor(pose))
         composed = torch.where(mask, q, torch.full_like(q, math.inf)).min(dim=1).values
