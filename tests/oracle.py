@@ -12,6 +12,14 @@ from robotask.core.planner import extended_values
 from robotask.core.training import RewardConfig
 
 
+def select(q: torch.Tensor, goals=None, tasks=None) -> torch.Tensor:
+    """Values (B, task, goal, action) of the goals (B, K) and tasks (B, T') asked for, as ``evaluate_layouts`` answers."""
+    rows = torch.arange(len(q))[:, None]
+    if goals is not None:
+        q = q[rows, :, torch.as_tensor(goals)].permute(0, 2, 1, 3)
+    return q if tasks is None else q[rows, torch.as_tensor(tasks)]
+
+
 class OracleValues:
     """Exact extended values of the environment's current layout (value iteration), shaped like the network's."""
 
@@ -20,11 +28,7 @@ class OracleValues:
         self.rewards = RewardConfig()
 
     def evaluate_layouts(self, codes, pos, direction, goals=None, tasks=None) -> torch.Tensor:
-        q = self.evaluate(None, np.concatenate([pos, direction[:, None]], axis=1))
-        rows = torch.arange(len(q))[:, None]
-        if goals is not None:
-            q = q[rows, :, torch.as_tensor(goals)].permute(0, 2, 1, 3)
-        return q if tasks is None else q[rows, torch.as_tensor(tasks)]
+        return select(self.evaluate(None, np.concatenate([pos, direction[:, None]], axis=1)), goals, tasks)
 
     def evaluate(self, frame, pose) -> torch.Tensor:
         r = self.rewards

@@ -7,6 +7,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
+from oracle import select
+
 from robotask.core.attributes import TWO, vocabulary
 from robotask.core.expr import parse
 from robotask.core.values import (
@@ -146,11 +148,7 @@ class _RandomValues:
         self.voc, self.q = voc, q
 
     def evaluate_layouts(self, codes, pos, direction, goals=None, tasks=None):
-        q = self.q[torch.as_tensor(pos[:, 0])]
-        rows = torch.arange(len(q))[:, None]
-        if goals is not None:
-            q = q[rows, :, torch.as_tensor(goals)].permute(0, 2, 1, 3)
-        return q if tasks is None else q[rows, torch.as_tensor(tasks)]
+        return select(self.q[torch.as_tensor(pos[:, 0])], goals, tasks)
 
 
 @pytest.mark.parametrize("world", ["two", "three"])
