@@ -46,4 +46,13 @@ app.add_typer(profile_app, name="profile")
 
 def main() -> None:
     """Console-script entry point."""
+    import sys
+
+    # Text that is not valid UTF-8 is kept as lone surrogates on the way in (and reported as invalid text);
+    # on the way out it is escaped rather than raising in the middle of an interaction.
+    for stream in (sys.stdout, sys.stderr):
+        if hasattr(stream, "reconfigure"):
+            stream.reconfigure(errors="backslashreplace")
+    if sys.stdin is not None and hasattr(sys.stdin, "reconfigure"):
+        sys.stdin.reconfigure(errors="surrogateescape")
     app()

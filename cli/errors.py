@@ -1,22 +1,49 @@
-"""One place that turns errors into a sentence and an exit code."""
+"""One place that turns the project's errors into a sentence on stderr and an exit code.
+
+Exit codes: 2 bad input (an option, a name, a file the user gave), 1 a command that cannot complete (a corrupt or
+unwritable file, a missing model, nothing matches, no answer), 130 interrupted. Every command is wrapped in
+:func:`guarded`, so a new command gets this mapping for free.
+"""
 
 from __future__ import annotations
 
 import functools
+import sys
 from collections.abc import Callable
 from typing import Any, TypeVar
 
 import typer
 
+from robotask.core.errors import DataError, InvalidInput, Interrupted, RobotaskError
+
 F = TypeVar("F", bound=Callable[..., Any])
 
+EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 1, 2, 130
 
-class UsageError(Exception):
+
+class UsageError(InvalidInput):
     """Bad input from the user: printed as one line, exit code 2."""
 
 
-class CommandError(Exception):
+class CommandError(RobotaskError):
     """A command that cannot complete (missing model, nothing matches, no answer): one line, exit code 1."""
+
+
+def exit_code(exc: RobotaskError) -> int:
+    """The exit code of a project error (input errors before data errors: a bad user name is both)."""
+    if isinstance(exc, InvalidInput):
+        return EXIT_USAGE
+    if isinstance(exc, Interrupted):
+        return EXIT_INTERRUPTED
+    if isinstance(exc, DataError):
+        return EXIT_FAILED
+    return EXIT_FAILED
+
+
+def fail(exc: RobotaskError) -> typer.Exit:
+    """Print ``exc`` as one line on stderr; the Exit to raise."""
+    typer.echo(f"Error: {exc}", err=True)
+    return typer.Exit(exit_code(exc))
 
 
 def guarded(func: F) -> F:
@@ -26,14 +53,13 @@ def guarded(func: F) -> F:
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         try:
             return func(*args, **kwargs)
-        except UsageError as exc:
-            typer.echo(f"Error: {exc}", err=True)
-            raise typer.Exit(2) from None
-        except CommandError as exc:
-            typer.echo(f"Error: {exc}", err=True)
-            raise typer.Exit(1) from None
+        except RobotaskError as exc:
+            raise fail(exc) from None
         except KeyboardInterrupt:
             typer.echo("\nInterrupted.", err=True)
-            raise typer.Exit(130) from None
+            raise typer.Exit(EXIT_INTERRUPTED) from None
+        except BrokenPipeError:  # the reader of our stdout went away (`robotask ... | head`)
+            sys.stderr.close()
+            raise typer.Exit(EXIT_FAILED) from None
 
     return wrapper  # type: ignore[return-value]

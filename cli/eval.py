@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import typer
@@ -12,16 +10,17 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
 
-from robotask.cli.errors import UsageError, guarded
-from robotask.cli.options import World, check_world
+from robotask.cli.errors import CommandError, UsageError, guarded
+from robotask.cli.options import PATH, World, check_output_dir, check_output_file, check_world
+from robotask.core.artifacts import atomic_write_text
 
 
 def _write_atomic(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    with os.fdopen(fd, "w") as f:
-        f.write(text)
-    os.replace(tmp, path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(path, text)
+    except OSError as exc:
+        raise CommandError(f"cannot write {path}: {exc.strerror or exc}") from None
 
 
 def suite_configs(episodes: int, runs: int, init: int, seed: int):
@@ -73,17 +72,17 @@ def eval_(
     colour_dist: str = typer.Option(None, "--colour-dist", help="Simulated user's colour preferences: flat or skewed."),
     type_dist: str = typer.Option(None, "--type-dist", help="Simulated user's type preferences: flat or skewed."),
     material_dist: str = typer.Option(None, "--material-dist", help="Simulated user's material preferences: flat or skewed."),
-    preferences: Path = typer.Option(None, "--preferences", help="TOML file with one table of probabilities per class."),
+    preferences: Path = typer.Option(None, "--preferences", parser=PATH, help="TOML file with one table of probabilities per class."),
     episodes: int = typer.Option(100, "--episodes", help="Counted episodes per run."),
     runs: int = typer.Option(10, "--runs", help="Runs (mean and standard deviation over runs)."),
     init_episodes: int = typer.Option(60, "--init-episodes", help="Uncounted profile-learning episodes before each up/up+q run."),
-    seed: int = typer.Option(0, "--seed", help="Seed (the same seed gives the same JSON, byte for byte)."),
+    seed: int = typer.Option(0, "--seed", min=0, help="Seed (the same seed gives the same JSON, byte for byte)."),
     translator: bool = typer.Option(False, "--translator", help="Natural-language instructions and answers through the shipped T5."),
-    json_file: Path = typer.Option(None, "--json", help="Write the rows as a JSON list to this file."),
-    plots: Path = typer.Option(None, "--plots", help="Write PNG figures into this folder (needs the 'plots' extra)."),
+    json_file: Path = typer.Option(None, "--json", parser=PATH, help="Write the rows as a JSON list to this file."),
+    plots: Path = typer.Option(None, "--plots", parser=PATH, help="Write PNG figures into this folder (needs the 'plots' extra)."),
     suite: str = typer.Option(None, "--suite", help="'thesis': every table of the thesis, with a markdown report (into --out)."),
-    out: Path = typer.Option(Path("eval-report"), "--out", help="Folder of the --suite report."),
-    models: Path = typer.Option(None, "--models", help="Folder with values-<world> and translator-<world>."),
+    out: Path = typer.Option(Path("eval-report"), "--out", parser=PATH, help="Folder of the --suite report."),
+    models: Path = typer.Option(None, "--models", parser=PATH, help="Folder with values-<world> and translator-<world>."),
 ) -> None:
     """Run the thesis' experiments through the same interaction loop people use, with a simulated user who knows
     the wanted object and answers truthfully."""
@@ -110,10 +109,13 @@ def eval_(
     from robotask.core.evaluation import preferences as load_preferences
 
     if preferences is not None:
-        try:
-            load_preferences(world, dists, preferences)
-        except ValueError as exc:
-            raise UsageError(str(exc)) from None
+        load_preferences(world, dists, preferences)
+    if json_file is not None:
+        check_output_file(json_file, "--json")
+    if plots is not None:
+        check_output_dir(plots, "--plots")
+    if suite:
+        check_output_dir(out, "--out")
     from robotask.core.attributes import vocabulary
 
     if ambiguity != "all" and ambiguity not in vocabulary(world).class_names:

@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import math
+import os
+import tempfile
+from pathlib import Path
+
 import typer
 
 from robotask.cli.errors import UsageError
@@ -14,3 +19,76 @@ def check_world(world: str) -> str:
     if world not in ("two", "three"):
         raise UsageError(f"unknown world {world!r}: choose 'two' or 'three'")
     return world
+
+
+def _writable_folder(folder: Path, what: str) -> None:
+    """``folder`` exists and can be written in, or can be created (its nearest existing parent writable)."""
+    probe = folder
+    while not probe.exists():
+        if probe.parent == probe:
+            break
+        probe = probe.parent
+    if not probe.is_dir():
+        raise UsageError(f"{what} {folder}: {probe} is not a folder")
+    try:  # a real write: permissions, read-only file systems and quotas all show
+        with tempfile.TemporaryFile(dir=probe):
+            pass
+    except OSError as exc:
+        raise UsageError(f"{what} {folder}: cannot write in {probe} ({exc.strerror or exc})") from None
+
+
+def check_output_file(path: Path, what: str) -> Path:
+    """Refuse, before any work, an output file that is empty, a folder, or in a folder that cannot be written."""
+    if str(path).strip() == "":
+        raise UsageError(f"{what} is an empty path")
+    if path.is_dir():
+        raise UsageError(f"{what} {path} is a folder: give a file name")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise UsageError(f"{what} {path} cannot be written")
+    _writable_folder(path.parent if str(path.parent) else Path("."), what)
+    return path
+
+
+def check_output_dir(path: Path, what: str) -> Path:
+    """Refuse, before any work, an output folder that is empty, a file, or cannot be created or written."""
+    if str(path).strip() == "":
+        raise UsageError(f"{what} is an empty path")
+    if path.exists() and not path.is_dir():
+        raise UsageError(f"{what} {path} is a file, not a folder")
+    _writable_folder(path, what)
+    return path
+
+
+
+def PATH(value: str | Path) -> Path:
+    """Parser of path options: refuses the empty string (which ``Path`` would silently read as the current folder)."""
+    if isinstance(value, Path):
+        return value
+    if value.strip() == "":
+        raise typer.BadParameter("an empty path is not a file or folder name")
+    return Path(value)
+
+
+def _number(value: str | float, ok, what: str) -> float:
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise typer.BadParameter(f"{value!r} is not a number") from None
+    if not math.isfinite(x) or not ok(x):
+        raise typer.BadParameter(f"{value!r} is not {what}")
+    return x
+
+
+def POSITIVE(value: str | float) -> float:
+    """Parser of options that must be finite and > 0."""
+    return _number(value, lambda x: x > 0, "a finite number above 0")
+
+
+def NONNEGATIVE(value: str | float) -> float:
+    """Parser of options that must be finite and >= 0."""
+    return _number(value, lambda x: x >= 0, "a finite number >= 0")
+
+
+def FRACTION(value: str | float) -> float:
+    """Parser of options that must lie in [0, 1]."""
+    return _number(value, lambda x: 0 <= x <= 1, "a number between 0 and 1")

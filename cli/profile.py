@@ -8,11 +8,11 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from robotask.cli.errors import CommandError, UsageError, guarded
-from robotask.cli.options import World, check_world
+from robotask.cli.errors import CommandError, guarded
+from robotask.cli.options import PATH, World, check_world
 
 profile_app = typer.Typer(help="Show, list or reset users' preference profiles.", no_args_is_help=True)
-PROFILES_OPT = typer.Option(None, "--profiles-dir", help="Profile folder (default: $ROBOTASK_PROFILES, else your data directory).")
+PROFILES_OPT = typer.Option(None, "--profiles-dir", parser=PATH, help="Profile folder (default: $ROBOTASK_PROFILES, else your data directory).")
 
 
 def _store(profiles_dir: Path | None):
@@ -25,18 +25,16 @@ def _store(profiles_dir: Path | None):
 @guarded
 def show(user: str = typer.Option(..., "--user", "-u", help="Whose profile."), world: str = World, profiles_dir: Path = PROFILES_OPT) -> None:
     """A table per attribute class: value, count, probability with a bar, and the class's threshold."""
-    from robotask.profiles.store import ProfileError
-
     check_world(world)
     store = _store(profiles_dir)
-    try:
-        path = store.path(user)
-        profile = store.load(user, world)
-    except ProfileError as exc:
-        raise UsageError(str(exc)) if "invalid user name" in str(exc) else CommandError(str(exc)) from None
+    path = store.path(user)
+    profile = store.load(user, world)
+    if not path.exists():
+        known = store.users()
+        raise CommandError(f"{user} has no profile in {store.dir}; "
+                           + (f"known users: {', '.join(known)}" if known else "no user has one yet"))
     console = Console()
-    state = "" if path.exists() else " (new user: no interactions yet)"
-    console.print(f"[bold]{user}[/], {world}-attribute world{state}  [dim]{path}[/]")
+    console.print(f"[bold]{user}[/], {world}-attribute world  [dim]{path}[/]")
     for cls in profile.voc.classes:
         probs = profile.probabilities(cls.name)
         table = Table(title=f"{cls.name} (N = {profile.total(cls.name)}, threshold {profile.threshold(cls.name):.2f})", title_justify="left")
@@ -71,13 +69,8 @@ def reset(
     profiles_dir: Path = PROFILES_OPT,
 ) -> None:
     """Delete a user's profile (asks first unless --yes)."""
-    from robotask.profiles.store import ProfileError
-
     store = _store(profiles_dir)
-    try:
-        path = store.path(user)
-    except ProfileError as exc:
-        raise UsageError(str(exc)) from None
+    path = store.path(user)
     if not path.exists():
         typer.echo(f"{user} has no profile")
         return

@@ -11,37 +11,33 @@ import typer
 from rich.console import Console
 
 from robotask.cli.errors import CommandError, UsageError, guarded
-from robotask.cli.options import World, check_world
+from robotask.core.errors import check_text
+from robotask.cli.options import PATH, World, check_world
 from robotask.cli.session import (
     check_strategy, event_printer, load_models, make_user, show_scene, stdin_is_terminal, stdin_lines,
 )
 
 STRATEGY_OPT = typer.Option("up+q", "--strategy", help="r, r+q, q, up or up+q (profile when confident, else ask).")
-PROFILES_OPT = typer.Option(None, "--profiles-dir", help="Profile folder (default: $ROBOTASK_PROFILES, else your data directory).")
-MODELS_OPT = typer.Option(None, "--models", help="Folder with values-<world> and translator-<world> (default: shipped).")
-CHECKPOINT_OPT = typer.Option(None, "--checkpoint", help="A local pretrained T5 checkpoint to translate with.")
+PROFILES_OPT = typer.Option(None, "--profiles-dir", parser=PATH, help="Profile folder (default: $ROBOTASK_PROFILES, else your data directory).")
+MODELS_OPT = typer.Option(None, "--models", parser=PATH, help="Folder with values-<world> and translator-<world> (default: shipped).")
+CHECKPOINT_OPT = typer.Option(None, "--checkpoint", parser=PATH, help="A local pretrained T5 checkpoint to translate with.")
 
 
 def _store(profiles_dir: Path | None, user: str):
-    from robotask.profiles.store import ProfileError, ProfileStore, check_user
+    """The profile store, checked before any work: a valid name, a readable profile, a folder we can write in."""
+    from robotask.profiles.store import ProfileStore, check_user
 
-    try:
-        check_user(user)
-        store = ProfileStore(profiles_dir)
-        store.load(user, "two")  # refuse a corrupt profile before anything happens
-    except ProfileError as exc:
-        raise UsageError(str(exc)) from None
+    check_user(user)
+    store = ProfileStore(profiles_dir)
+    store.load(user, "two")  # refuse a corrupt profile before anything happens
+    store.check_writable()
     return store
 
 
 def _interact(console, store, user_name, world, env, values, translator, user, strategy, seed, instruction, quiet):
     from robotask.core.interaction import Interaction
-    from robotask.profiles.store import ProfileError
 
-    try:
-        profile = store.load(user_name, world)
-    except ProfileError as exc:
-        raise CommandError(str(exc)) from None
+    profile = store.load(user_name, world)
     printer = event_printer(console) if not quiet else None
     tr = translator.translate(instruction)
     if not quiet:
@@ -56,10 +52,7 @@ def _interact(console, store, user_name, world, env, values, translator, user, s
         printer.flush()
     updated = False
     if outcome.picked is not None and outcome.status == "done":
-        try:
-            store.update(user_name, world, lambda p: p.record(outcome.picked))
-        except ProfileError as exc:
-            raise CommandError(str(exc)) from None
+        store.update(user_name, world, lambda p: p.record(outcome.picked))
         updated = True
     return outcome, updated
 
@@ -69,7 +62,7 @@ def say(
     text: str = typer.Argument(..., help="The instruction, e.g. \"pick up the ball\"."),
     user: str = typer.Option(..., "--user", "-u", help="Whose preferences to use and update."),
     world: str = World,
-    seed: int = typer.Option(None, "--seed", "-s", help="Scene seed (default: random)."),
+    seed: int = typer.Option(None, "--seed", "-s", min=0, help="Scene seed (default: random)."),
     strategy: str = STRATEGY_OPT,
     answer: list[str] = typer.Option([], "--answer", "-a", help="An answer to the next question (repeat, in order)."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object with the whole interaction."),
@@ -81,6 +74,9 @@ def say(
     fit more than one object (unless your profile knows what you like), acts, and saves your profile."""
     check_world(world)
     check_strategy(strategy)
+    check_text(text, "the instruction")
+    for a in answer:
+        check_text(a, "an --answer")
     if not text.strip():
         raise UsageError("the instruction is empty: say what to pick up, e.g. \"pick up the ball\"")
     store = _store(profiles_dir, user)
@@ -113,7 +109,7 @@ def say(
 def chat(
     user: str = typer.Option(..., "--user", "-u", help="Whose preferences to use and update."),
     world: str = World,
-    seed: int = typer.Option(None, "--seed", "-s", help="Seed of the first scene (later scenes follow it)."),
+    seed: int = typer.Option(None, "--seed", "-s", min=0, help="Seed of the first scene (later scenes follow it)."),
     strategy: str = STRATEGY_OPT,
     profiles_dir: Path = PROFILES_OPT,
     models: Path = MODELS_OPT,

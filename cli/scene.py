@@ -14,7 +14,7 @@ from robotask.cli.render import render_scene
 @guarded
 def scene(
     world: str = World,
-    seed: int = typer.Option(0, "--seed", "-s", help="Seed of the scene sampler (same seed, same scene)."),
+    seed: int = typer.Option(0, "--seed", "-s", min=0, help="Seed of the scene sampler (same seed, same scene)."),
     setting: str = typer.Option(
         "random", "--setting", help="Distractors: 'random', or at least 1-4 sharing the goal's ambiguity attribute."
     ),

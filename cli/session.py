@@ -60,7 +60,11 @@ def stdin_lines() -> Iterator[str] | None:
     """The lines of a non-terminal stdin (None when there is no stdin)."""
     if sys.stdin is None or sys.stdin.closed:
         return None
-    return (line.rstrip("\n") for line in sys.stdin)
+    # invalid UTF-8 becomes lone surrogates, which the translator reports as invalid text, line by line
+    stream = getattr(sys.stdin, "buffer", None)
+    if stream is None:
+        return (line.rstrip("\n") for line in sys.stdin)
+    return (line.decode("utf-8", "surrogateescape").rstrip("\r\n") for line in stream)
 
 
 def make_user(answers: list[str], console: Console, lines: Iterator[str] | None = None):

@@ -4,17 +4,32 @@ from __future__ import annotations
 
 import json
 import signal
+import time
 from pathlib import Path
 
 import typer
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
-from robotask.cli.errors import UsageError, guarded
-from robotask.cli.models import translator_path, values_path
-from robotask.cli.options import World, check_world
+from robotask.cli.errors import EXIT_INTERRUPTED, UsageError, guarded
+from robotask.cli.options import FRACTION, NONNEGATIVE, PATH, POSITIVE, World, check_output_dir, check_world
 
 train_app = typer.Typer(help="Train the value functions or the translator of a world.", no_args_is_help=True)
+
+
+def _run_folder(kind: str, world: str) -> Path:
+    """A new folder for a training run: runs/<kind>-<world>-<time> (never models/)."""
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    path = Path("runs") / f"{kind}-{world}-{stamp}"
+    n = 1
+    while path.exists():
+        n += 1
+        path = Path("runs") / f"{kind}-{world}-{stamp}-{n}"
+    return path
+
+
+def _occupied(path: Path) -> bool:
+    return any(path.iterdir()) if path.is_dir() else path.exists()
 
 
 def _bar(console: Console) -> Progress:
@@ -28,28 +43,29 @@ def _bar(console: Console) -> Progress:
 @guarded
 def train_values_cmd(
     world: str = World,
-    out: Path = typer.Option(None, "--out", help="Output folder (default: models/values-<world>)."),
-    seed: int = typer.Option(0, "--seed", help="Seed of scenes, exploration, initialisation and replay."),
-    steps: int = typer.Option(1_000_000, "--steps", help="Environment steps in total, all base tasks together."),
-    eval_every: int = typer.Option(2000, "--eval-every", help="Network updates between greedy evaluations."),
-    eval_episodes: int = typer.Option(200, "--eval-episodes", help="Episodes per base task in each periodic evaluation."),
-    final_episodes: int = typer.Option(1000, "--final-episodes", help="Episodes per base task in the final evaluation."),
-    tile_size: int = typer.Option(8, "--tile-size", help="Pixels per cell of the RGB frame the network sees."),
+    out: Path = typer.Option(None, "--out", parser=PATH, help="Output folder (default: a new runs/values-<world>-<time>; an existing artifact needs --overwrite)."),
+    overwrite: bool = typer.Option(False, "--overwrite", help="Let --out name an existing artifact: it is replaced only by a network whose evaluated lowest task is at least as good (else the new one goes to runs/)."),
+    seed: int = typer.Option(0, "--seed", min=0, help="Seed of scenes, exploration, initialisation and replay."),
+    steps: int = typer.Option(1_000_000, "--steps", min=1, help="Environment steps in total, all base tasks together."),
+    eval_every: int = typer.Option(2000, "--eval-every", min=1, help="Network updates between greedy evaluations."),
+    eval_episodes: int = typer.Option(200, "--eval-episodes", min=1, help="Episodes per base task in each periodic evaluation (and in the short evaluation of an interrupted run)."),
+    final_episodes: int = typer.Option(1000, "--final-episodes", min=1, help="Episodes per base task in the final evaluation."),
+    tile_size: int = typer.Option(8, "--tile-size", min=1, max=64, help="Pixels per cell of the RGB frame the network sees."),
     arch: str = typer.Option("value-iteration", "--arch", help="Network: 'value-iteration' (a learned map and a Bellman recurrence over it) or 'egocentric' (an agent-centred MLP)."),
-    iterations: int = typer.Option(16, "--iterations", help="value-iteration: steps of the recurrence (the longest path it plans)."),
-    cell_features: int = typer.Option(None, "--cell-features", help="Features the encoder reads per cell (default: 32 for value-iteration, 16 for egocentric)."),
-    stop_success: float = typer.Option(None, "--stop-success", help="Stop once every base task reaches this greedy success in a periodic evaluation (default 0.995; above 1: never)."),
-    model_loss: float = typer.Option(None, "--model-loss", help="value-iteration: weight of the loss on what transitions show of the map (default 1)."),
+    iterations: int = typer.Option(16, "--iterations", min=2, max=1024, help="value-iteration: steps of the recurrence (the longest path it plans)."),
+    cell_features: int = typer.Option(None, "--cell-features", min=1, help="Features the encoder reads per cell (default: 32 for value-iteration, 16 for egocentric)."),
+    stop_success: float = typer.Option(None, "--stop-success", parser=NONNEGATIVE, help="Stop once every base task reaches this greedy success in a periodic evaluation (default 0.995; above 1: never)."),
+    model_loss: float = typer.Option(None, "--model-loss", parser=NONNEGATIVE, help="value-iteration: weight of the loss on what transitions show of the map (default 1)."),
     other_tasks: int = typer.Option(None, "--other-tasks", help="value-iteration: tasks trained per goal besides those it belongs to (default 1; -1: all)."),
-    threads: int = typer.Option(0, "--threads", help="torch threads (0: torch's default)."),
-    warmup: int = typer.Option(1000, "--warmup", help="Random-action steps before learning starts."),
-    init_from: Path = typer.Option(None, "--init-from", help="Continue from this artifact's weights (and its network: --arch, --iterations and --cell-features are taken from it)."),
-    lr: float = typer.Option(None, "--lr", help="Starting learning rate (default: the shipped configuration's)."),
-    eps_start: float = typer.Option(None, "--eps-start", help="Starting exploration rate (default 1.0)."),
-    eps_end: float = typer.Option(None, "--eps-end", help="Exploration rate after annealing (default 0.1)."),
-    lr_final: float = typer.Option(None, "--lr-final", help="Learning rate at the end of the cosine schedule (default 1e-5)."),
-    noop_fraction: float = typer.Option(None, "--noop-fraction", help="Share of each batch from transitions that left the agent in place (default 0.1)."),
-    revisit_fraction: float = typer.Option(None, "--revisit-fraction", help="Share of each batch from transitions out of a pose the episode had been at before (default 0)."),
+    threads: int = typer.Option(0, "--threads", min=0, max=256, help="torch threads (0: torch's default)."),
+    warmup: int = typer.Option(1000, "--warmup", min=0, help="Random-action steps before learning starts."),
+    init_from: Path = typer.Option(None, "--init-from", parser=PATH, help="Continue from this artifact's weights (and its network: --arch, --iterations and --cell-features are taken from it)."),
+    lr: float = typer.Option(None, "--lr", parser=POSITIVE, help="Starting learning rate (default: the shipped configuration's)."),
+    eps_start: float = typer.Option(None, "--eps-start", parser=FRACTION, help="Starting exploration rate (default 1.0)."),
+    eps_end: float = typer.Option(None, "--eps-end", parser=FRACTION, help="Exploration rate after annealing (default 0.1)."),
+    lr_final: float = typer.Option(None, "--lr-final", parser=POSITIVE, help="Learning rate at the end of the cosine schedule (default 1e-5)."),
+    noop_fraction: float = typer.Option(None, "--noop-fraction", parser=FRACTION, help="Share of each batch from transitions that left the agent in place (default 0.1)."),
+    revisit_fraction: float = typer.Option(None, "--revisit-fraction", parser=FRACTION, help="Share of each batch from transitions out of a pose the episode had been at before (default 0)."),
     greedy_envs: int = typer.Option(None, "--greedy-envs", help="Parallel environments that act without exploration once it has annealed (default 0 of 16)."),
     batch_size: int = typer.Option(None, "--batch-size", help="Replayed states per update (default 64)."),
     goals_per_state: int = typer.Option(None, "--goals-per-state", help="Goals trained per replayed state (default 8)."),
@@ -58,21 +74,27 @@ def train_values_cmd(
 ) -> None:
     """Learn the extended value functions of every base task of a world with deep Q-learning from the RGB frame.
 
-    Ctrl-C stops cleanly and saves the last evaluated checkpoint. The folder gets values.safetensors and a
-    manifest.json (config, seed, versions, environment steps, wall time, per-task success)."""
+    The folder gets values.safetensors and a manifest.json (config, seed, versions, environment steps, wall time,
+    per-task success, SHA-256 checksums). Ctrl-C stops training: the better of the best evaluated checkpoint and
+    the current network gets a short evaluation (--eval-episodes per task) and is saved by the rules of --out
+    (nothing is saved before the first update); the exit code is then 130. A second Ctrl-C stops at once and
+    saves nothing."""
     from robotask.core.training import TrainConfig, train_values
     from robotask.core.values import NetworkConfig
 
     check_world(world)
-    if steps <= 0 or eval_every <= 0 or eval_episodes <= 0 or final_episodes <= 0:
-        raise UsageError("--steps, --eval-every, --eval-episodes and --final-episodes must be positive")
     if arch not in ("value-iteration", "egocentric"):
         raise UsageError(f"--arch must be 'value-iteration' or 'egocentric', not {arch!r}")
     if iterations <= 1 or (cell_features is not None and cell_features <= 0):
         raise UsageError("--iterations must be at least 2 and --cell-features positive")
     network = NetworkConfig(arch=arch, tile_size=tile_size, iterations=iterations,
                             cell_features=cell_features or (32 if arch == "value-iteration" else 16))
-    out = out or values_path(world)
+    run = _run_folder("values", world)
+    if out is not None:
+        check_output_dir(out.parent, "--out")
+        if _occupied(out) and not overwrite:
+            raise UsageError(f"--out {out} already exists: choose a new folder, or add --overwrite to replace it "
+                             "with a checkpoint at least as good")
     config = TrainConfig(
         world=world, seed=seed, env_steps=steps, eval_every=eval_every, eval_episodes=eval_episodes,
         final_eval_episodes=final_episodes, threads=threads, warmup_steps=warmup,
@@ -83,8 +105,6 @@ def train_values_cmd(
     for name, value in (("eps_start", eps_start), ("eps_end", eps_end), ("noop_fraction", noop_fraction),
                         ("revisit_fraction", revisit_fraction)):
         if value is not None:
-            if not 0 <= value <= 1:
-                raise UsageError(f"--{name.replace('_', '-')} must be between 0 and 1")
             setattr(config, name, value)
     if lr_final is not None:
         config.lr_final = lr_final
@@ -126,7 +146,7 @@ def train_values_cmd(
     def on_sigint(signum, frame):  # first Ctrl-C: finish cleanly; second: default behaviour
         stop["flag"] = True
         signal.signal(signal.SIGINT, signal.default_int_handler)
-        console.print("[yellow]stopping: saving the last good checkpoint...")
+        console.print("[yellow]stopping: evaluating what training has so far (Ctrl-C again: stop at once, save nothing)...")
 
     previous = signal.signal(signal.SIGINT, on_sigint)
     try:
@@ -142,27 +162,34 @@ def train_values_cmd(
                                 + f"; |Q - exact| {p.value_error:.3f}")
                 bar.update(task, completed=p.env_steps, status=f"eps {p.epsilon:.2f} loss {p.loss:.4f} {state['success']}")
 
-            manifest = train_values(config, out, on_progress, should_stop=lambda: stop["flag"])
+            def on_status(text: str) -> None:
+                bar.update(task, status=text)
+
+            result = train_values(config, out or run, on_progress, should_stop=lambda: stop["flag"],
+                                  overwrite=overwrite, fallback=run if out is not None else None, on_status=on_status)
     finally:
         signal.signal(signal.SIGINT, previous)
-    metrics = manifest["metrics"]
-    console.print(f"saved {out} ({manifest['env_steps']} env steps, {manifest['wall_time_s']} s"
-                  + (", interrupted" if manifest["interrupted"] else "") + ")")
-    if metrics["base_task_success"]:
-        for token, value in metrics["base_task_success"].items():
+    console.print(result.note + ".")
+    if result.manifest is not None:
+        m = result.manifest
+        console.print(f"  {m['env_steps']} env steps, {m['updates']} updates, {m['wall_time_s']} s")
+        for token, value in (m["metrics"]["base_task_success"] or {}).items():
             console.print(f"  {token:16s} {value:.1%}")
+    if result.interrupted:
+        raise typer.Exit(EXIT_INTERRUPTED)
 
 
 @train_app.command("translator")
 @guarded
 def train_translator_cmd(
     world: str = World,
-    out: Path = typer.Option(None, "--out", help="Output folder (default: models/translator-<world>)."),
-    seed: int = typer.Option(0, "--seed", help="Seed of the corpus, initialisation and batching."),
+    out: Path = typer.Option(None, "--out", parser=PATH, help="Output folder (default: a new runs/translator-<world>-<time>; an existing artifact needs --overwrite)."),
+    overwrite: bool = typer.Option(False, "--overwrite", help="Let --out name an existing translator: it is replaced only by one whose held-out exact match is at least as high."),
+    seed: int = typer.Option(0, "--seed", min=0, help="Seed of the corpus, initialisation and batching."),
     steps: int = typer.Option(None, "--steps", help="Supervised steps (default: the shipped configuration's)."),
     rl_steps: int = typer.Option(None, "--rl-steps", help="RL fine-tuning steps."),
     n_train: int = typer.Option(None, "--train-examples", help="Generated training examples."),
-    threads: int = typer.Option(0, "--threads", help="torch threads (0: torch's default)."),
+    threads: int = typer.Option(0, "--threads", min=0, max=256, help="torch threads (0: torch's default)."),
 ) -> None:
     """Train the T5 translator of a world on a generated corpus (supervised, then RL fine-tuning), calibrate its
     confidence threshold on held-out templates, and write model.safetensors plus manifest.json."""
@@ -180,7 +207,11 @@ def train_translator_cmd(
             setattr(config, name, value)
     if threads:
         torch.set_num_threads(threads)
-    out = out or translator_path(world)
+    if out is not None:
+        check_output_dir(out.parent, "--out")
+        if _occupied(out) and not overwrite:
+            raise UsageError(f"--out {out} already exists: choose a new folder, or add --overwrite")
+    target = out or _run_folder("translator", world)
     console = Console(stderr=True)
     with _bar(console) as bar:
         sup = bar.add_task("supervised", total=config.steps, status="")
@@ -197,9 +228,22 @@ def train_translator_cmd(
                 bar.update(rl, completed=max(1, config.rl_steps))
 
         translator = train_translator(config, on_progress)
-    translator.save(out)
     m = translator.manifest["metrics"]
-    console.print(f"saved {out}: held-out exact match {m['held_out_exact_match']:.2%}, "
+    old = _held_out(target) if _occupied(target) else None
+    if old is not None and m["held_out_exact_match"] < old:
+        target = _run_folder("translator", world)
+        console.print(f"kept {out}: the new held-out exact match {m['held_out_exact_match']:.2%} is below its {old:.2%}")
+    translator.save(target)
+    console.print(f"saved {target}: held-out exact match {m['held_out_exact_match']:.2%}, "
                   f"threshold {m['confidence_threshold']:.3f}, {translator.manifest['wall_time_s']} s")
     for family, acc in m["held_out_by_family"].items():
         console.print(f"  {family:12s} {acc:.2%}")
+
+
+def _held_out(path: Path) -> float | None:
+    """The held-out exact match recorded by the translator manifest at ``path`` (None if unreadable)."""
+    try:
+        value = json.loads((path / "manifest.json").read_bytes().decode("utf-8"))["metrics"]["held_out_exact_match"]
+    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError):
+        return None
+    return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else None

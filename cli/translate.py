@@ -9,7 +9,19 @@ from pathlib import Path
 import typer
 
 from robotask.cli.errors import CommandError, guarded
-from robotask.cli.options import World, check_world
+from robotask.cli.options import PATH, World, check_world
+
+
+def read_stdin_lines() -> list[str]:
+    """Every line of stdin, decoded as UTF-8 with invalid bytes kept as lone surrogates, so that a bad line is
+    reported on its own (``invalid_text``) and the others are still translated."""
+    if sys.stdin is None or sys.stdin.closed:
+        raise CommandError("stdin is closed: pipe lines into `robotask translate -`, or give the text as an argument")
+    try:
+        data = sys.stdin.buffer.read()
+    except (OSError, ValueError) as exc:
+        raise CommandError(f"cannot read stdin: {exc}") from None
+    return data.decode("utf-8", "surrogateescape").splitlines()
 
 
 def _line(tr, as_json: bool) -> str:
@@ -25,8 +37,8 @@ def translate(
     text: str = typer.Argument(..., help="What you would say to the robot, or '-' to translate every line of stdin."),
     world: str = World,
     as_json: bool = typer.Option(False, "--json", help="Print {text, expression, tokens, confidence[, error]}."),
-    models: Path = typer.Option(None, "--models", help="Folder holding translator-<world> (default: shipped models)."),
-    checkpoint: Path = typer.Option(None, "--checkpoint", help="A local pretrained T5 checkpoint folder to use instead."),
+    models: Path = typer.Option(None, "--models", parser=PATH, help="Folder holding translator-<world> (default: shipped models)."),
+    checkpoint: Path = typer.Option(None, "--checkpoint", parser=PATH, help="A local pretrained T5 checkpoint folder to use instead."),
 ) -> None:
     """Translate an instruction into the canonical Boolean expression over base tasks.
 
@@ -37,10 +49,7 @@ def translate(
 
     translator = load_translator(world, models, checkpoint)
     if text == "-":
-        try:
-            lines = sys.stdin.read().splitlines()
-        except (OSError, UnicodeDecodeError) as exc:
-            raise CommandError(f"cannot read stdin: {exc}") from None
+        lines = read_stdin_lines()
         results = translator.translate_many(lines) if lines else []
         for tr in results:
             typer.echo(_line(tr, as_json))

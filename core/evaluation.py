@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import random
 import tomllib
 from bisect import bisect_right
@@ -13,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from robotask.core.attributes import ObjectDesc, Vocabulary, vocabulary
+from robotask.core.errors import InvalidInput
 from robotask.core.expr import And, Token, canonical
 from robotask.core.interaction import Interaction, SimulatedUser, ValueRequest, drive
 from robotask.core.language.model import Translation
@@ -42,6 +44,11 @@ def distribution(world: str, cls: str, kind: str) -> dict[str, float]:
     return {v: table[v] / total for v in values}
 
 
+def finite_probability(value: object) -> bool:
+    """A weight from a file: a real number (not a bool), finite and >= 0."""
+    return type(value) in (int, float) and math.isfinite(value) and value >= 0
+
+
 def preferences(world: str, dists: dict[str, str], file: Path | None = None) -> dict[str, dict[str, float]]:
     """The simulated user's distribution per class: 'flat' or 'skewed' per class (uniform where not given), or a
     TOML file with one table per class."""
@@ -52,19 +59,22 @@ def preferences(world: str, dists: dict[str, str], file: Path | None = None) -> 
         out[c] = distribution(world, c, dists[c]) if c in dists else {v: 1 / len(values) for v in values}
     if file is not None:
         try:
-            data = tomllib.loads(Path(file).read_text())
-        except (OSError, tomllib.TOMLDecodeError) as exc:
-            raise ValueError(f"cannot read the preferences file {file}: {exc}") from None
+            data = tomllib.loads(Path(file).read_bytes().decode("utf-8"))
+        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+            raise InvalidInput(f"cannot read the preferences file {file}: {exc}") from None
         for cls, table in data.items():
             if cls not in voc.class_names:
-                raise ValueError(f"{file}: the {world}-attribute world has no attribute class {cls!r}")
+                raise InvalidInput(f"{file}: the {world}-attribute world has no attribute class {cls!r}")
             values = voc.attribute_class(cls).values
+            if not isinstance(table, dict):
+                raise InvalidInput(f"{file}: [{cls}] must be a table of probabilities, e.g. [{cls}] {values[0]} = 0.5")
             unknown = [v for v in table if v not in values]
-            if unknown or any(not isinstance(p, (int, float)) or p < 0 for p in table.values()):
-                raise ValueError(f"{file}: bad [{cls}] table (values must be among {', '.join(values)}, probabilities >= 0)")
+            if unknown or not all(finite_probability(p) and p <= 1e6 for p in table.values()):
+                raise InvalidInput(f"{file}: bad [{cls}] table (values must be among {', '.join(values)}, "
+                                   "probabilities finite numbers >= 0)")
             total = float(sum(table.values()))
             if total <= 0:
-                raise ValueError(f"{file}: the [{cls}] probabilities sum to zero")
+                raise InvalidInput(f"{file}: the [{cls}] probabilities sum to zero")
             out[cls] = {v: float(table.get(v, 0.0)) / total for v in values}
     return out
 

@@ -22,6 +22,7 @@ import torch
 import torch.nn.functional as F
 
 from robotask.core.attributes import Vocabulary, vocabulary
+from robotask.core.errors import InvalidInput
 from robotask.core.planner import DIR_VEC, extended_values
 from robotask.core.values import (
     N_ACTIONS, SCHEMA_VERSION, NetworkConfig, ValueIterationNet, build_network, default_tiles, save_artifact,
@@ -441,16 +442,53 @@ def _targets(
     return y.clamp(rewards.r_min_bar, rewards.r_max)
 
 
+@dataclass
+class TrainOutcome:
+    """What a training run kept."""
+
+    manifest: dict | None
+    """The saved artifact's manifest; None when nothing was saved."""
+    path: Path | None
+    """Where it was saved."""
+    interrupted: bool
+    note: str
+    """One sentence for the person: what was saved where, or why nothing was."""
+
+
+def artifact_min_success(path: Path) -> float | None:
+    """The lowest base-task success recorded in the manifest at ``path`` (None if there is no readable one)."""
+    try:
+        manifest = json.loads((Path(path) / "manifest.json").read_bytes().decode("utf-8"))
+        value = manifest["metrics"]["min_base_task_success"]
+    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError):
+        return None
+    return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else None
+
+
 def train_values(
     config: TrainConfig,
     out: str | Path,
     on_progress: Callable[[Progress], None] | None = None,
     should_stop: Callable[[], bool] | None = None,
-) -> dict:
-    """Train the base tasks of ``config.world`` and write the artifact to ``out``. Returns the manifest.
+    overwrite: bool = False,
+    fallback: str | Path | None = None,
+    on_status: Callable[[str], None] | None = None,
+) -> TrainOutcome:
+    """Train the base tasks of ``config.world`` and write the artifact to ``out``.
 
-    A KeyboardInterrupt (or ``should_stop``) stops training cleanly: the best evaluated checkpoint (or the current
-    network) is evaluated and saved, and the manifest says training was interrupted."""
+    ``out`` may hold an artifact only with ``overwrite``, and it is then replaced only by a network whose evaluated
+    lowest base-task success is at least the one recorded there; otherwise the new artifact goes to ``fallback``
+    (or is not saved). The folder is written beside ``out`` and renamed into place, so an interruption never leaves
+    a half-written artifact.
+
+    A KeyboardInterrupt (or ``should_stop``) stops training: with no update yet nothing is saved; otherwise the
+    better of the best evaluated checkpoint and the current network is evaluated on ``config.eval_episodes``
+    episodes per task (the short evaluation) and saved as above, and the manifest says training was interrupted."""
+    out = Path(out)
+    occupied = any(out.iterdir()) if out.is_dir() else out.exists()
+    if occupied and not overwrite:
+        raise InvalidInput(f"{out} already exists: choose a new --out, or pass --overwrite to replace it with "
+                           "a checkpoint at least as good")
     if config.all_actions and config.n_step != 1:
         raise ValueError("all_actions trains one-step targets: set n_step to 1")
     if config.threads:
@@ -617,10 +655,17 @@ def train_values(
 
     # Keep the better of the best periodic checkpoint and the final network, then measure it on fresh episodes.
     wall = time.perf_counter() - start
+    if interrupted and updates == 0 and previous is None:
+        return TrainOutcome(None, None, True, "interrupted before the first update: nothing was saved")
+    if on_status:
+        on_status(f"evaluating the network ({config.eval_episodes} episodes per task)")
     final_periodic = evaluate(config.eval_episodes) if updates else None
     if best is not None and (final_periodic is None or min(final_periodic.values()) < best[0]):
         net.load_state_dict(best[1])
-    final = evaluate(config.final_eval_episodes) if updates else None
+    final_episodes = config.eval_episodes if interrupted else config.final_eval_episodes
+    if on_status and updates:
+        on_status(f"final evaluation ({final_episodes} episodes per task)")
+    final = evaluate(final_episodes) if updates else None
     manifest = {
         "kind": "values",
         "schema_version": SCHEMA_VERSION,
@@ -642,14 +687,29 @@ def train_values(
         "total_wall_time_s": round(wall + _chain_total(previous, "wall_time_s"), 1),
         "metrics": {
             "base_task_success": final,
-            "episodes_per_task": config.final_eval_episodes,
+            "episodes_per_task": final_episodes,
             "min_base_task_success": min(final.values()) if final else None,
             "value_error_exact": round(value_error(net, probe, tiles), 5),
         },
         "versions": {"robotask": _version(), "torch": torch.__version__, "python": platform.python_version()},
     }
-    save_artifact(net, manifest, out)
-    return manifest
+    return _place(net, manifest, out, overwrite, fallback, interrupted)
+
+
+def _place(net, manifest: dict, out: Path, overwrite: bool, fallback: str | Path | None, interrupted: bool) -> TrainOutcome:
+    """Save where the rules allow: ``out`` if it is new, or holds a no better artifact and ``overwrite`` is set."""
+    new = manifest["metrics"]["min_base_task_success"]
+    old = artifact_min_success(out) if out.exists() else None
+    how = "interrupted; " if interrupted else ""
+    if old is None or (new is not None and new >= old):
+        sealed = save_artifact(net, manifest, out)
+        verb = "replaced" if old is not None else "saved"
+        return TrainOutcome(sealed, out, interrupted, f"{how}{verb} {out}" + (f" (lowest task {new:.1%})" if new is not None else ""))
+    worse = f"its lowest task {new:.1%} is below the {old:.1%} of {out}" if new is not None else f"it was never evaluated"
+    if fallback is None:
+        return TrainOutcome(None, None, interrupted, f"{how}kept {out}: {worse}; nothing was saved")
+    sealed = save_artifact(net, manifest, fallback)
+    return TrainOutcome(sealed, Path(fallback), interrupted, f"{how}kept {out}: {worse}; saved the new network to {fallback}")
 
 
 def _mlp_loss(net, target, tiles, config: TrainConfig, member, cur, b_pose, t_codes, t_next, t_action, t_picked,

@@ -18,7 +18,9 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
+from robotask.core.artifacts import check_fields, check_header, read_manifest, write_artifact
 from robotask.core.attributes import Vocabulary, vocabulary
+from robotask.core.errors import ArtifactError
 from robotask.core.expr import And, Expr, Not, Or, Token
 from robotask.core.planner import DIR_VEC
 from robotask.core.world import GRID_SIZE, agent_tile_code, render_frames, tile_table
@@ -528,6 +530,9 @@ class AppendixANet(nn.Module):
         return self.out(h).view(b, g, self.n_tasks, N_ACTIONS).permute(0, 2, 1, 3)
 
 
+ARCHS = ("value-iteration", "egocentric", "appendix-a")
+
+
 def build_network(config: NetworkConfig, voc: Vocabulary) -> nn.Module:
     if config.arch == "egocentric":
         return EgocentricValueNet(config, len(voc.tokens), len(voc.goals))
@@ -541,11 +546,30 @@ def build_network(config: NetworkConfig, voc: Vocabulary) -> nn.Module:
 # --- artifacts -------------------------------------------------------------------------------------------------
 
 
-class ArtifactError(ValueError):
-    """A value-function artifact that is missing, corrupt or made for another world or schema."""
-
-
 WEIGHTS, MANIFEST = "values.safetensors", "manifest.json"
+
+NETWORK_RANGES = {
+    "arch": lambda v: v in ARCHS,
+    "tile_size": lambda v: 1 <= v <= 64,
+    "cell_channels": lambda v: v >= 1, "cell_features": lambda v: v >= 1, "context_channels": lambda v: v >= 1,
+    "goal_channels": lambda v: v >= 1, "hidden": lambda v: v >= 1, "conv_layers": lambda v: v >= 0,
+    "conv_channels": lambda v: v >= 1, "iterations": lambda v: 2 <= v <= 1024, "gamma": lambda v: 0 < v <= 1,
+}
+"""What a manifest's ``network`` may hold (its types come from :class:`NetworkConfig`)."""
+
+
+def check_values_manifest(manifest: dict, path: Path, world: str | None) -> str:
+    """Validate a value-function manifest (kind, schema, world, network, vocabulary); returns its world."""
+    found = check_header(manifest, path, "values", SCHEMA_VERSION, world)
+    check_fields(manifest.get("network"), NetworkConfig, f"{path}: field 'network'", NETWORK_RANGES)
+    voc = vocabulary(found)
+    if manifest.get("tokens") != list(voc.tokens):
+        raise ArtifactError(f"{path}: field 'tokens' does not match the {found}-attribute world's base tasks")
+    if manifest.get("goals") != [g.as_dict() for g in voc.goals]:
+        raise ArtifactError(f"{path}: field 'goals' does not match the {found}-attribute world's goals")
+    if not isinstance(manifest.get("metrics", {}), dict):
+        raise ArtifactError(f"{path}: field 'metrics' is not an object")
+    return found
 
 
 class ValueFunctions:
@@ -560,29 +584,17 @@ class ValueFunctions:
     @classmethod
     def load(cls, path: str | Path, world: str | None = None) -> ValueFunctions:
         """Load the artifact folder ``path``; refuse one made for another ``world`` or schema."""
+        from safetensors import SafetensorError
         from safetensors.torch import load_file
 
         path = Path(path)
-        manifest_path, weights_path = path / MANIFEST, path / WEIGHTS
-        if not manifest_path.is_file() or not weights_path.is_file():
-            raise ArtifactError(f"no value-function artifact at {path} (expected {MANIFEST} and {WEIGHTS})")
-        try:
-            manifest = json.loads(manifest_path.read_text())
-        except (OSError, json.JSONDecodeError) as exc:
-            raise ArtifactError(f"corrupt manifest {manifest_path}: {exc}") from None
-        if manifest.get("kind") != "values" or manifest.get("schema_version") != SCHEMA_VERSION:
-            raise ArtifactError(
-                f"{manifest_path} is not a schema-{SCHEMA_VERSION} value-function manifest "
-                f"(kind {manifest.get('kind')!r}, schema {manifest.get('schema_version')!r})"
-            )
-        if world is not None and manifest.get("world") != world:
-            raise ArtifactError(f"{manifest_path} holds values for the {manifest.get('world')}-attribute world, not {world}")
-        voc = vocabulary(manifest["world"])
+        manifest = read_manifest(path, [WEIGHTS], "value-function")
+        voc = vocabulary(check_values_manifest(manifest, path / MANIFEST, world))
         net = build_network(NetworkConfig(**manifest["network"]), voc)
         try:
-            net.load_state_dict(load_file(str(weights_path)))
-        except Exception as exc:  # safetensors raises several types for damaged files
-            raise ArtifactError(f"corrupt weights {weights_path}: {exc}") from None
+            net.load_state_dict(load_file(str(path / WEIGHTS)))
+        except (SafetensorError, RuntimeError, OSError, ValueError) as exc:  # wrong shapes or keys, or unreadable
+            raise ArtifactError(f"corrupt weights {path / WEIGHTS}: {exc}") from None
         return cls(net, voc, manifest)
 
     def save(self, path: str | Path) -> None:
@@ -682,18 +694,13 @@ def _select_tasks(q: torch.Tensor, tasks: torch.Tensor | None) -> torch.Tensor:
     return torch.gather(q, 1, tasks[:, :, None, None].expand(-1, -1, *q.shape[2:]))
 
 
-def save_artifact(net: nn.Module, manifest: dict, path: str | Path) -> None:
-    """Write weights and manifest into ``path`` atomically (each file via a temporary name and rename)."""
+def save_artifact(net: nn.Module, manifest: dict, path: str | Path) -> dict:
+    """Write weights and the sealed manifest (with checksums) as a new folder that replaces ``path`` at once;
+    returns the sealed manifest."""
     from safetensors.torch import save_file
 
-    path = Path(path)
-    path.mkdir(parents=True, exist_ok=True)
-    tmp = path / (WEIGHTS + ".tmp")
-    save_file({k: v.contiguous() for k, v in net.state_dict().items()}, str(tmp))
-    tmp.replace(path / WEIGHTS)
-    tmp = path / (MANIFEST + ".tmp")
-    tmp.write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")
-    tmp.replace(path / MANIFEST)
+    state = {k: v.contiguous() for k, v in net.state_dict().items()}
+    return write_artifact(Path(path), manifest, {WEIGHTS: lambda p: save_file(state, str(p))})
 
 
 def default_tiles(world: str, tile_size: int) -> torch.Tensor:

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+import errno
 import fcntl
 import os
 import re
-import tempfile
+import time
 import tomllib
 from collections.abc import Callable
 from contextlib import contextmanager
@@ -13,22 +14,29 @@ from pathlib import Path
 
 import tomli_w
 
+from robotask.core.artifacts import atomic_write_bytes, clean_stale_temps
 from robotask.core.attributes import vocabulary
+from robotask.core.errors import InvalidInput, ProfileBusy, ProfileError
 from robotask.profiles.model import Profile
 
 SCHEMA_VERSION = 1
 ENV_VAR = "ROBOTASK_PROFILES"
+LOCK_TIMEOUT_S = 5.0
+"""How long a command waits for another robotask process to release a profile before it gives up."""
+MAX_COUNT = 2**63 - 1  # TOML's integers are 64-bit
 _NAME = re.compile(r"[A-Za-z0-9_.-]{1,64}")
 
+__all__ = ["ProfileError", "ProfileBusy", "InvalidUserName", "ProfileStore", "check_user", "default_dir"]
 
-class ProfileError(ValueError):
-    """A bad user name or an unreadable, corrupt profile (reported with its path, left untouched)."""
+
+class InvalidUserName(ProfileError, InvalidInput):
+    """A user name that could not be a safe file name."""
 
 
 def check_user(name: str) -> str:
     """Refuse names that are not letters, digits, '-', '_', '.' (no leading dot), at most 64 characters."""
-    if not _NAME.fullmatch(name or "") or name.startswith("."):
-        raise ProfileError(
+    if not isinstance(name, str) or not _NAME.fullmatch(name) or name.startswith("."):
+        raise InvalidUserName(
             f"invalid user name {name!r}: use 1-64 letters, digits, '-', '_' or '.', not starting with a dot"
         )
     return name
@@ -43,11 +51,18 @@ def default_dir() -> Path:
     return Path(user_data_dir("robotask")) / "profiles"
 
 
+def _is_count(v: object) -> bool:
+    return type(v) is int and 0 <= v <= MAX_COUNT
+
+
 class ProfileStore:
     """Profiles under one directory: ``<dir>/<user>.toml``."""
 
-    def __init__(self, directory: str | Path | None = None) -> None:
-        self.dir = Path(directory) if directory else default_dir()
+    def __init__(self, directory: str | Path | None = None, lock_timeout_s: float = LOCK_TIMEOUT_S) -> None:
+        if directory is not None and str(directory).strip() == "":
+            raise InvalidInput("the profiles folder is an empty path: give a folder, or leave the option out")
+        self.dir = Path(directory) if directory is not None else default_dir()
+        self.lock_timeout_s = lock_timeout_s
 
     def path(self, user: str) -> Path:
         return self.dir / f"{check_user(user)}.toml"
@@ -57,15 +72,43 @@ class ProfileStore:
             return []
         return sorted(p.stem for p in self.dir.glob("*.toml") if _NAME.fullmatch(p.stem) and not p.stem.startswith("."))
 
+    def check_writable(self) -> None:
+        """Create the folder if needed and prove that a file can be written in it, before any work is done."""
+        if self.dir.exists() and not self.dir.is_dir():
+            raise ProfileError(f"the profiles folder {self.dir} is not a folder")
+        try:
+            self.dir.mkdir(parents=True, exist_ok=True)
+            probe = self.dir / f".write-test-{os.getpid()}.tmp"
+            with open(probe, "wb") as f:
+                f.write(b"")
+            probe.unlink()
+        except OSError as exc:
+            raise ProfileError(f"cannot write profiles in {self.dir}: {exc.strerror or exc} "
+                               f"(choose another folder with --profiles-dir or ${ENV_VAR})") from None
+
+    # --- reading --------------------------------------------------------------------------------------------
+
     def _read(self, path: Path) -> dict:
+        if path.is_dir():
+            raise ProfileError(f"the profile {path} is a folder, not a file (left untouched)")
         if not path.exists():
             return {"schema_version": SCHEMA_VERSION, "worlds": {}}
         try:
-            data = tomllib.loads(path.read_text(encoding="utf-8"))
+            data = tomllib.loads(path.read_bytes().decode("utf-8"))
         except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-            raise ProfileError(f"cannot read the profile {path}: {exc} (left untouched)") from None
-        if data.get("schema_version") != SCHEMA_VERSION or not isinstance(data.get("worlds", {}), dict):
-            raise ProfileError(f"the profile {path} has an unknown schema (left untouched)")
+            raise ProfileError(f"cannot read the profile {path}: {exc} (left untouched; "
+                               f"`robotask profile reset --user {path.stem}` deletes it)") from None
+        version = data.get("schema_version")
+        if type(version) is not int or version != SCHEMA_VERSION:
+            raise ProfileError(f"the profile {path} has schema_version {version!r}; this robotask reads "
+                               f"{SCHEMA_VERSION} (left untouched)")
+        worlds = data.get("worlds", {})
+        if not isinstance(worlds, dict) or any(not isinstance(t, dict) for t in worlds.values()):
+            raise ProfileError(f"the profile {path} has a malformed [worlds] table (left untouched)")
+        for world, classes in worlds.items():
+            for cls, table in classes.items():
+                if not isinstance(table, dict) or not all(_is_count(v) for v in table.values()):
+                    raise ProfileError(f"the profile {path} has invalid counts for {world}/{cls} (left untouched)")
         return data
 
     def _profile(self, data: dict, world: str, path: Path) -> Profile:
@@ -74,9 +117,7 @@ class ProfileStore:
         counts: dict[str, dict[str, int]] = {}
         for cls in voc.classes:
             table = raw.get(cls.name, {})
-            if not isinstance(table, dict) or any(
-                not isinstance(v, int) or isinstance(v, bool) or v < 0 for v in table.values()
-            ) or any(k not in cls.values for k in table):
+            if any(k not in cls.values for k in table):
                 raise ProfileError(f"the profile {path} has invalid counts for {world}/{cls.name} (left untouched)")
             counts[cls.name] = dict(table)
         return Profile(voc, counts)
@@ -86,25 +127,55 @@ class ProfileStore:
         path = self.path(user)
         return self._profile(self._read(path), world, path)
 
+    # --- writing --------------------------------------------------------------------------------------------
+
     @contextmanager
     def _locked(self, user: str):
-        self.dir.mkdir(parents=True, exist_ok=True)
+        self.check_writable()
         lock_path = self.dir / f".{check_user(user)}.lock"
-        with open(lock_path, "a") as lock:
-            fcntl.flock(lock, fcntl.LOCK_EX)
+        try:  # never follow a symlink planted at the lock's name
+            fd = os.open(lock_path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC, 0o600)
+        except OSError as exc:
+            if exc.errno == errno.ELOOP:
+                raise ProfileError(f"the lock file {lock_path} is a symbolic link: remove it") from None
+            raise ProfileError(f"cannot open the lock file {lock_path}: {exc.strerror or exc}") from None
+        try:
+            deadline = time.monotonic() + self.lock_timeout_s
+            while True:
+                try:
+                    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                    break
+                except BlockingIOError:
+                    if time.monotonic() >= deadline:
+                        holder = _read_pid(fd)
+                        raise ProfileBusy(
+                            f"the profile of {user} is in use by another robotask process"
+                            + (f" (pid {holder})" if holder else "") + f"; waited {self.lock_timeout_s:g} s. "
+                            "Finish or stop that process, then try again"
+                        ) from None
+                    time.sleep(0.05)
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
             try:
                 yield
             finally:
-                fcntl.flock(lock, fcntl.LOCK_UN)
+                fcntl.flock(fd, fcntl.LOCK_UN)
+        finally:
+            os.close(fd)
 
     def update(self, user: str, world: str, change: Callable[[Profile], None]) -> Profile:
-        """Read, change and write the user's profile under an exclusive lock, atomically."""
+        """Read, change and write the user's profile under an exclusive lock, atomically. Tables this version
+        does not know (another world's, another class's) are kept as they were."""
         path = self.path(user)
         with self._locked(user):
             data = self._read(path)
             profile = self._profile(data, world, path)
             change(profile)
-            data.setdefault("worlds", {})[world] = {c: dict(v) for c, v in profile.counts.items()}
+            table = data.setdefault("worlds", {}).setdefault(world, {})
+            for cls, values in profile.counts.items():
+                if any(v > MAX_COUNT for v in values.values()):
+                    raise ProfileError(f"the profile {path}: a count of {world}/{cls} would exceed TOML's integer range")
+                table[cls] = dict(values)
             data["schema_version"] = SCHEMA_VERSION
             data["user"] = user
             self._write(path, data)
@@ -113,20 +184,29 @@ class ProfileStore:
     def reset(self, user: str) -> bool:
         """Delete the user's profile; returns whether there was one."""
         path = self.path(user)
+        if path.is_dir():
+            raise ProfileError(f"the profile {path} is a folder, not a file (left untouched)")
         with self._locked(user):
-            if path.exists():
-                path.unlink()
-                return True
+            try:
+                if path.exists():
+                    path.unlink()
+                    return True
+            except OSError as exc:
+                raise ProfileError(f"cannot delete the profile {path}: {exc.strerror or exc}") from None
         return False
 
     def _write(self, path: Path, data: dict) -> None:
-        fd, tmp = tempfile.mkstemp(dir=self.dir, prefix=f".{path.stem}.", suffix=".tmp")
+        clean_stale_temps(self.dir, f".{path.stem}.")
         try:
-            with os.fdopen(fd, "wb") as f:
-                tomli_w.dump(data, f)
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+            atomic_write_bytes(path, tomli_w.dumps(data).encode("utf-8"))
+        except OSError as exc:
+            raise ProfileError(f"cannot write the profile {path}: {exc.strerror or exc} (left as it was)") from None
+
+
+def _read_pid(fd: int) -> int | None:
+    try:
+        text = os.pread(fd, 32, 0).decode().strip()
+        return int(text) if text.isdigit() else None
+    except (OSError, ValueError):
+        return None
+

@@ -104,3 +104,44 @@ def test_two_processes_never_lose_a_count(tmp_path):
     profile = ProfileStore(tmp_path).load("carol", "two")
     assert profile.total("colour") == 400 and profile.counts["type"]["key"] == 400
     assert not list(tmp_path.glob("*.tmp"))
+
+
+def test_unknown_tables_are_kept_on_save(tmp_path):
+    path = tmp_path / "fay.toml"
+    path.write_text('schema_version = 1\n[worlds.two.flavour]\nsweet = 3\n[worlds.five.type]\nbox = 1\n')
+    ProfileStore(tmp_path).update("fay", "two", lambda p: p.record(ObjectDesc("ball", "red")))
+    import tomllib
+
+    data = tomllib.loads(path.read_text())
+    assert data["worlds"]["two"]["flavour"] == {"sweet": 3} and data["worlds"]["five"] == {"type": {"box": 1}}
+    assert data["worlds"]["two"]["colour"]["red"] == 1
+
+
+def test_stale_temp_files_are_cleaned_on_the_next_write(tmp_path):
+    import os
+    import time
+
+    stale, fresh = tmp_path / ".gus.abc.tmp", tmp_path / ".gus.def.tmp"
+    stale.write_text("x")
+    fresh.write_text("x")
+    old = time.time() - 3600
+    os.utime(stale, (old, old))
+    ProfileStore(tmp_path).update("gus", "two", lambda p: p.record(ObjectDesc("ball", "red")))
+    assert not stale.exists() and fresh.exists()
+
+
+def test_a_held_lock_times_out_naming_the_process(tmp_path):
+    import fcntl
+    import os
+
+    from robotask.profiles.store import ProfileBusy
+
+    fd = os.open(tmp_path / ".hal.lock", os.O_RDWR | os.O_CREAT)
+    os.write(fd, b"777\n")
+    fcntl.flock(fd, fcntl.LOCK_EX)
+    try:
+        with pytest.raises(ProfileBusy, match=r"in use by another robotask process \(pid 777\)"):
+            ProfileStore(tmp_path, lock_timeout_s=0.2).update("hal", "two", lambda p: None)
+    finally:
+        os.close(fd)
+    assert not (tmp_path / "hal.toml").exists()

@@ -15,7 +15,7 @@ def test_tiny_training_run_writes_a_loadable_artifact(tmp_path, world):
         world=world, env_steps=600, warmup_steps=200, n_envs=8, batch_size=16, eval_every=10_000,
         eval_episodes=2, final_eval_episodes=2, buffer_size=2000, network=NetworkConfig(hidden=32),
     )
-    manifest = train_values(config, tmp_path / "vf")
+    manifest = train_values(config, tmp_path / "vf").manifest
     assert manifest["env_steps"] >= 600 and manifest["updates"] > 0
     assert set(manifest["metrics"]["base_task_success"]) == set(vocabulary(world).tokens)
     vf = ValueFunctions.load(tmp_path / "vf", world)
@@ -41,7 +41,7 @@ def test_tiny_training_run_of_the_value_iteration_network(tmp_path, other_tasks)
         eval_episodes=2, final_eval_episodes=2, buffer_size=2000, other_tasks=other_tasks,
         network=NetworkConfig(arch="value-iteration", iterations=6),
     )
-    manifest = train_values(config, tmp_path / "vf")
+    manifest = train_values(config, tmp_path / "vf").manifest
     assert manifest["updates"] > 0 and manifest["network"]["arch"] == "value-iteration"
     vf = ValueFunctions.load(tmp_path / "vf", "three")
     env = PickupEnv("three")
@@ -63,7 +63,7 @@ def test_tiny_training_run_of_the_taken_actions_only(tmp_path):
         world="two", env_steps=400, warmup_steps=200, n_envs=8, batch_size=16, eval_every=10_000, eval_episodes=2,
         final_eval_episodes=2, buffer_size=2000, all_actions=False, n_step=2, network=NetworkConfig(hidden=32),
     )
-    manifest = train_values(config, tmp_path / "vf")
+    manifest = train_values(config, tmp_path / "vf").manifest
     assert manifest["updates"] > 0 and manifest["config"]["all_actions"] is False
 
 
@@ -182,7 +182,7 @@ def test_tiny_training_run_with_greedy_envs_and_revisit_replay(tmp_path):
         final_eval_episodes=2, buffer_size=2000, greedy_envs=4, revisit_fraction=0.2, eps_fraction=0.1,
         network=NetworkConfig(hidden=32),
     )
-    manifest = train_values(config, tmp_path / "vf")
+    manifest = train_values(config, tmp_path / "vf").manifest
     assert manifest["updates"] > 0 and manifest["config"]["greedy_envs"] == 4
 
 

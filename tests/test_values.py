@@ -2,6 +2,8 @@ import json
 
 import numpy as np
 import pytest
+
+from robotask.core.artifacts import seal
 import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -89,18 +91,25 @@ def test_artifact_errors(tmp_path):
     with pytest.raises(ArtifactError, match="no value-function artifact"):
         ValueFunctions.load(tmp_path / "missing")
     net = build_network(NetworkConfig(), TWO)
-    manifest = {"kind": "values", "schema_version": 1, "world": "two", "network": NetworkConfig().__dict__}
-    save_artifact(net, manifest, tmp_path / "a")
+    manifest = {"kind": "values", "schema_version": 1, "world": "two", "network": NetworkConfig().__dict__,
+                "tokens": list(TWO.tokens), "goals": [g.as_dict() for g in TWO.goals]}
+    sealed = save_artifact(net, manifest, tmp_path / "a")
+    assert set(sealed["checksums"]) == {"values.safetensors", "manifest"}
     assert ValueFunctions.load(tmp_path / "a").voc.world == "two"
     with pytest.raises(ArtifactError, match="two-attribute world, not three"):
         ValueFunctions.load(tmp_path / "a", "three")
+    weights = (tmp_path / "a" / "values.safetensors").read_bytes()
     (tmp_path / "a" / "values.safetensors").write_bytes(b"garbage")
-    with pytest.raises(ArtifactError, match="corrupt weights"):
+    with pytest.raises(ArtifactError, match="damaged"):
         ValueFunctions.load(tmp_path / "a")
+    (tmp_path / "a" / "values.safetensors").write_bytes(weights)
     (tmp_path / "a" / "manifest.json").write_text("{nope")
     with pytest.raises(ArtifactError, match="corrupt manifest"):
         ValueFunctions.load(tmp_path / "a")
-    (tmp_path / "a" / "manifest.json").write_text(json.dumps({**manifest, "schema_version": 99}))
+    (tmp_path / "a" / "manifest.json").write_text(json.dumps({**sealed, "schema_version": 99}))
+    with pytest.raises(ArtifactError, match="changed after training"):
+        ValueFunctions.load(tmp_path / "a")
+    (tmp_path / "a" / "manifest.json").write_text(json.dumps(seal({**sealed, "schema_version": 99}, tmp_path / "a", ["values.safetensors"])))
     with pytest.raises(ArtifactError, match="schema"):
         ValueFunctions.load(tmp_path / "a")
 

@@ -10,7 +10,9 @@ from pathlib import Path
 
 import torch
 
+from robotask.core.artifacts import check_fields, check_header, read_manifest, write_artifact
 from robotask.core.attributes import Vocabulary, vocabulary
+from robotask.core.errors import ArtifactError, InvalidText, check_text
 from robotask.core.expr import Expr, ExprError, parse, validate
 from robotask.core.language.grammar import Prefix
 
@@ -125,6 +127,8 @@ class Translation:
     no_preference: bool = False
     error: str | None = None
     unknown_words: list[str] = field(default_factory=list)
+    error_kind: str | None = None
+    """Why it was rejected: 'invalid_text', 'empty', 'not_an_instruction', 'unknown_word', 'unsure'."""
 
     @property
     def ok(self) -> bool:
@@ -141,11 +145,38 @@ class Translation:
             out["no_preference"] = True
         if self.error:
             out["error"] = self.error
+            out["error_kind"] = self.error_kind
         return out
 
 
-class ModelError(ValueError):
+class ModelError(ArtifactError):
     """A translator artifact that is missing, corrupt or made for another world."""
+
+
+WEIGHTS = "model.safetensors"
+T5_RANGES = {"d_kv": lambda v: v >= 1, "d_model": lambda v: v >= 1, "num_heads": lambda v: v >= 1,
+             "num_layers": lambda v: v >= 1, "num_decoder_layers": lambda v: v >= 1,
+             "layer_norm_epsilon": lambda v: 0 < v < 1, "relative_attention_num_buckets": lambda v: v >= 1,
+             "relative_attention_max_distance": lambda v: v >= 1}
+
+
+def check_translator_manifest(manifest: dict, path: Path, world: str | None) -> str:
+    """Validate a translator manifest (kind, schema, world, config, the T5 shape, the threshold); returns its world."""
+    found = check_header(manifest, path, "translator", SCHEMA_VERSION, world)
+    check_fields(manifest.get("config"), TranslatorConfig, f"{path}: field 'config'", allow_missing=True)
+    t5 = manifest.get("t5")
+    if t5 is not None and (not isinstance(t5, dict) or any(k not in T5_RANGES and k != "scale_decoder_outputs" for k in t5)):
+        raise ArtifactError(f"{path}: field 't5' is not a T5 shape")
+    for key, ok in T5_RANGES.items():
+        if t5 is not None and key in t5 and not (type(t5[key]) in (int, float) and ok(t5[key])):
+            raise ArtifactError(f"{path}: field 't5.{key}' is out of range ({t5[key]!r})")
+    metrics = manifest.get("metrics")
+    threshold = metrics.get("confidence_threshold") if isinstance(metrics, dict) else None
+    if type(threshold) not in (int, float) or not 0 <= threshold <= 1:
+        raise ArtifactError(f"{path}: field 'metrics.confidence_threshold' must be a number in [0, 1], not {threshold!r}")
+    if manifest.get("symbols") is not None and list(manifest["symbols"]) != list(output_symbols(vocabulary(found))):
+        raise ArtifactError(f"{path}: field 'symbols' does not match the {found}-attribute world")
+    return found
 
 
 class Translator:
@@ -282,12 +313,23 @@ class Translator:
         results: list[Translation | None] = [None] * len(texts)
         todo = []
         for i, text in enumerate(texts):
+            try:
+                check_text(text, "the instruction")
+            except InvalidText as exc:
+                shown = text.encode("utf-8", "backslashreplace").decode("ascii", "backslashreplace")
+                results[i] = Translation(shown, None, [], 0.0, error=str(exc), error_kind="invalid_text")
+                continue
             if not text.strip():
-                results[i] = Translation(text, None, [], 0.0, error="the instruction is empty")
+                results[i] = Translation(text, None, [], 0.0, error="the instruction is empty", error_kind="empty")
+                continue
+            if not any(c.isalpha() for c in text):
+                results[i] = Translation(text, None, [], 0.0, error_kind="not_an_instruction",
+                                         error=f"{text.strip()!r} is not an instruction: say what to pick up, e.g. \"pick up the ball\"")
                 continue
             unknown = self.words.unknown(text)
             if unknown:
-                results[i] = Translation(text, None, [], 0.0, error=self.words.message(unknown), unknown_words=unknown)
+                results[i] = Translation(text, None, [], 0.0, error=self.words.message(unknown), unknown_words=unknown,
+                                         error_kind="unknown_word")
                 continue
             todo.append(i)
         if todo:
@@ -297,14 +339,15 @@ class Translator:
 
     def _finish(self, text: str, symbols: list[str], conf: float) -> Translation:
         if conf < self.threshold:
-            return Translation(text, None, symbols, conf, error=f"I did not understand {text.strip()!r} well enough to act on it")
+            return Translation(text, None, symbols, conf, error_kind="unsure",
+                               error=f"I did not understand {text.strip()!r} well enough to act on it")
         if symbols == [ANY_SYMBOL]:
             return Translation(text, None, symbols, conf, no_preference=True)
         try:
             expr = parse(" ".join(symbols))
             validate(expr, self.voc)
         except (ExprError, ValueError):
-            return Translation(text, None, symbols, conf, error=f"I did not understand {text.strip()!r}")
+            return Translation(text, None, symbols, conf, error=f"I did not understand {text.strip()!r}", error_kind="unsure")
         from robotask.core.expr import canonical
 
         return Translation(text, canonical(expr, self.voc), symbols, conf)
@@ -312,19 +355,16 @@ class Translator:
     # --- artifacts -------------------------------------------------------------------------------------------
 
     def save(self, path: str | Path) -> None:
+        """Write the weights and the sealed manifest as a new folder that replaces ``path`` at once."""
         from safetensors.torch import save_file, save_model
 
-        path = Path(path)
-        path.mkdir(parents=True, exist_ok=True)
-        tmp = path / "model.safetensors.tmp"
-        if _is_lite(self.model):
-            save_file({k: v.contiguous() for k, v in self.model.w.items()}, str(tmp))
-        else:
-            save_model(self.model, str(tmp))
-        tmp.replace(path / "model.safetensors")
-        tmp = path / "manifest.json.tmp"
-        tmp.write_text(json.dumps(self.manifest, indent=2, sort_keys=True) + "\n")
-        tmp.replace(path / "manifest.json")
+        def weights(p: Path) -> None:
+            if _is_lite(self.model):
+                save_file({k: v.contiguous() for k, v in self.model.w.items()}, str(p))
+            else:
+                save_model(self.model, str(p))
+
+        self.manifest = write_artifact(Path(path), self.manifest, {WEIGHTS: weights})
 
     @classmethod
     def load(cls, path: str | Path, world: str | None = None) -> Translator:
@@ -334,24 +374,16 @@ class Translator:
 
         from robotask.core.language.t5_lite import T5Lite
 
+        from safetensors import SafetensorError
+
         path = Path(path)
-        manifest_path, weights = path / "manifest.json", path / "model.safetensors"
-        if not manifest_path.is_file() or not weights.is_file():
-            raise ModelError(f"no translator at {path} (expected manifest.json and model.safetensors)")
-        try:
-            manifest = json.loads(manifest_path.read_text())
-        except (OSError, json.JSONDecodeError) as exc:
-            raise ModelError(f"corrupt manifest {manifest_path}: {exc}") from None
-        if manifest.get("kind") != "translator" or manifest.get("schema_version") != SCHEMA_VERSION:
-            raise ModelError(f"{manifest_path} is not a schema-{SCHEMA_VERSION} translator manifest")
-        if world is not None and manifest.get("world") != world:
-            raise ModelError(f"{manifest_path} is a translator for the {manifest.get('world')}-attribute world, not {world}")
-        voc = vocabulary(manifest["world"])
+        manifest = read_manifest(path, [WEIGHTS], "translator")
+        voc = vocabulary(check_translator_manifest(manifest, path / "manifest.json", world))
         try:
             config = TranslatorConfig(**manifest["config"])
-            model = T5Lite(load_file(str(weights)), manifest.get("t5") or default_lite_config(config))
+            model = T5Lite(load_file(str(path / WEIGHTS)), manifest.get("t5") or default_lite_config(config))
             model.encode(torch.tensor([[EOS]]), torch.tensor([[1]]))  # every weight the model needs is there
-        except Exception as exc:
+        except (SafetensorError, RuntimeError, KeyError, ValueError, TypeError, OSError) as exc:
             raise ModelError(f"corrupt translator {path}: {exc}") from None
         return cls(model, voc, manifest)
 

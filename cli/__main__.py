@@ -1,0 +1,5 @@
+"""`python -m robotask.cli`: the same as the `robotask` command."""
+
+from robotask.cli.app import main
+
+main()

@@ -1,0 +1,57 @@
+"""The project's exception family: every error a user can cause or meet is one of these.
+
+``cli/errors.py`` maps each family to a one-line message and an exit code, so a new command gets the mapping for
+free. Code that catches errors catches these (or the precise OS error it expects), never ``Exception``.
+"""
+
+from __future__ import annotations
+
+
+class RobotaskError(Exception):
+    """The base of every error robotask reports to a person."""
+
+
+class InvalidInput(RobotaskError, ValueError):
+    """A value the user gave is out of range, malformed or contradictory (exit code 2)."""
+
+
+class InvalidText(InvalidInput):
+    """Text that cannot be read as text: invalid UTF-8 (a lone surrogate after decoding) or control bytes."""
+
+    error_kind = "invalid_text"
+
+
+class DataError(RobotaskError, ValueError):
+    """A file robotask reads or writes is missing, corrupt, unreadable or unwritable (exit code 1)."""
+
+
+class ArtifactError(DataError):
+    """A model artifact that is missing, corrupt, tampered with or made for another world or schema."""
+
+
+class ProfileError(DataError):
+    """An unreadable, corrupt or unwritable profile (reported with its path, left untouched)."""
+
+
+class ProfileBusy(ProfileError):
+    """Another robotask process holds the lock of a profile for longer than the timeout."""
+
+
+class Interrupted(RobotaskError):
+    """The user interrupted a long run (Ctrl-C); what was kept is in the message (exit code 130)."""
+
+
+def check_text(text: str, what: str = "the text") -> str:
+    """Refuse text that is not valid Unicode text: lone surrogates (what invalid UTF-8 bytes in an argument or on
+    stdin decode to under Python's ``surrogateescape``) and NUL bytes.
+
+    >>> check_text("pick up the ball")
+    'pick up the ball'
+    """
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        raise InvalidText(f"{what} is not valid UTF-8 text") from None
+    if "\x00" in text:
+        raise InvalidText(f"{what} contains a NUL byte")
+    return text
