@@ -14,3 +14,5 @@ robotask eval --world three --strategy baseline --strategy q --setting random --
 robotask eval --world two --strategy up+q --setting 2 --colour-dist skewed --type-dist skewed --episodes 100 --runs 10 --json runs/eval-upq.json
 robotask eval --world two --strategy up+q --setting 2 --colour-dist skewed --type-dist skewed --translator --episodes 100 --runs 10 --json runs/eval-upq-t5.json
 echo "== the whole thesis suite, 10 runs"; time robotask eval --suite thesis --runs 10 --out runs/eval-report > /dev/null
+echo "== preferences beyond the thesis"; time robotask eval --suite beyond --runs 10 --episodes 100 --seed 99 --out runs/eval-beyond > /dev/null
+cat runs/eval-beyond/report.md

@@ -1,7 +1,8 @@
 """One place that turns the project's errors into a sentence on stderr and an exit code.
 
-Exit codes: 2 bad input (an option, a name, a file the user gave), 1 a command that cannot complete (a corrupt or
-unwritable file, a missing model, nothing matches, no answer), 130 interrupted. Every command is wrapped in
+Exit codes: 2 bad input (an option, a name, a file the user gave or owns: a preferences file, a profile or its
+folder), 1 a command that cannot complete (a busy profile, a missing or damaged model, nothing matches, no answer),
+130 interrupted. Every command is wrapped in
 :func:`guarded`, so a new command gets this mapping for free.
 """
 
@@ -14,7 +15,7 @@ from typing import Any, TypeVar
 
 import typer
 
-from robotask.core.errors import DataError, InvalidInput, Interrupted, RobotaskError
+from robotask.core.errors import DataError, InvalidInput, Interrupted, ProfileBusy, RobotaskError
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -31,6 +32,8 @@ class CommandError(RobotaskError):
 
 def exit_code(exc: RobotaskError) -> int:
     """The exit code of a project error (input errors before data errors: a bad user name is both)."""
+    if isinstance(exc, ProfileBusy):
+        return EXIT_FAILED
     if isinstance(exc, InvalidInput):
         return EXIT_USAGE
     if isinstance(exc, Interrupted):

@@ -49,16 +49,20 @@ def _table(title: str, rows: list[tuple[object, dict]]) -> Table:
     from robotask.core.thesis import thesis_accuracy
 
     table = Table(title=title, title_justify="left")
-    for col in ("world", "strategy", "setting", "ambiguity", "dists", "accuracy", "thesis", "Δ", "steps", "optimal", "questions", "wrong", "transl. err"):
-        table.add_column(col, justify="right" if col not in ("world", "strategy", "ambiguity", "dists") else "left")
+    for col in ("world", "strategy", "rule", "setting", "ambiguity", "dists", "accuracy", "thesis", "Δ", "steps", "optimal", "questions", "wrong", "first pick", "confirm", "transl. err"):
+        table.add_column(col, justify="right" if col not in ("world", "strategy", "rule", "ambiguity", "dists") else "left")
     for row, dists in rows:
-        ref = thesis_accuracy(row.world, row.strategy, row.setting, row.translator, dists)
+        ref = thesis_accuracy(row.world, row.strategy, row.setting, row.translator, dists) if row.rule == "thesis" else None
         table.add_row(
-            row.world, row.strategy + (" +T5" if row.translator else ""), row.setting, row.ambiguity,
+            row.world, row.strategy + (" +T5" if row.translator else ""),
+            row.rule if row.rule == "thesis" else f"{row.rule} {row.risk:g}" + (f" hl {row.half_life:g}" if row.rule == "risk" else "")
+            + (" pooled prior" if row.prior == "population" else ""),
+            row.setting, row.ambiguity,
             ",".join(f"{k[0]}:{v}" for k, v in dists.items()) or "-",
             f"{row.accuracy:.2%} ± {row.accuracy_std:.1%}", f"{ref[0]:.2%}" if ref else "-",
             f"{row.accuracy - ref[0]:+.2%}" if ref else "-", f"{row.env_steps:.2f}", f"{row.optimal_steps:.2f}",
-            f"{row.questions:.2f}", f"{row.wrong_pickups:.2f}", f"{row.translation_errors:.2f}",
+            f"{row.questions:.3f}", f"{row.wrong_pickups:.3f}", f"{row.first_pick_accuracy:.1%}", f"{row.confirmations:.2f}",
+            f"{row.translation_errors:.2f}",
         )
     return table
 
@@ -80,7 +84,13 @@ def eval_(
     translator: bool = typer.Option(False, "--translator", help="Natural-language instructions and answers through the shipped T5."),
     json_file: Path = typer.Option(None, "--json", parser=PATH, help="Write the rows as a JSON list to this file."),
     plots: Path = typer.Option(None, "--plots", parser=PATH, help="Write PNG figures into this folder (needs the 'plots' extra)."),
-    suite: str = typer.Option(None, "--suite", help="'thesis': every table of the thesis, with a markdown report (into --out)."),
+    rule: str = typer.Option("thesis", "--rule", help="up/up+q: 'thesis' (the threshold rule: the thesis' tables), 'risk' (pick only when the posterior says the pick is right with probability >= 1 - risk) or 'oracle' (the risk rule on the simulated user's true distribution: the fewest questions any rule can ask at that risk)."),
+    risk: float = typer.Option(0.05, "--risk", min=0.0, max=1.0, help="The risk of --rule risk|oracle, strictly between 0 and 1."),
+    half_life: float = typer.Option(None, "--half-life", min=0.0, help="--rule risk: interactions after which a choice counts half (0: never forget; default 30)."),
+    population: int = typer.Option(0, "--population", min=0, help="Draw each run's user and N others from a population sharing the row's tendency; the others' pooled counts are the new user's prior."),
+    population_prior: bool = typer.Option(True, "--population-prior/--no-population-prior", help="With --population: start from the pooled prior, or from the uniform one (same users)."),
+    switch_at: int = typer.Option(None, "--switch-at", min=0, help="Counted episode at which the simulated user's taste changes (each class's probabilities move one value along)."),
+    suite: str = typer.Option(None, "--suite", help="'thesis': every table of the thesis (thesis rule); 'beyond': calibration, cold start and drift of the risk rule; each with a markdown report (into --out)."),
     out: Path = typer.Option(Path("eval-report"), "--out", parser=PATH, help="Folder of the --suite report."),
     models: Path = typer.Option(None, "--models", parser=PATH, help="Folder with values-<world> and translator-<world>."),
 ) -> None:
@@ -98,8 +108,16 @@ def eval_(
             raise UsageError(f"unknown setting {s!r}: choose from {', '.join(SETTINGS)}")
     if episodes <= 0 or runs <= 0 or init_episodes < 0:
         raise UsageError("--episodes and --runs must be positive and --init-episodes not negative")
-    if suite not in (None, "thesis"):
-        raise UsageError(f"unknown suite {suite!r}: the only suite is 'thesis'")
+    if suite not in (None, "thesis", "beyond"):
+        raise UsageError(f"unknown suite {suite!r}: choose 'thesis' or 'beyond'")
+    if rule not in ("thesis", "risk", "oracle"):
+        raise UsageError(f"unknown rule {rule!r}: choose thesis, risk or oracle")
+    from robotask.profiles.rules import DEFAULT_HALF_LIFE, check_half_life, check_risk
+
+    check_risk(risk)
+    half_life = check_half_life(half_life if half_life is not None else (DEFAULT_HALF_LIFE if rule == "risk" else 0.0))
+    if rule != "thesis" and any(s not in ("up", "up+q") for s in strategy) and not suite:
+        raise UsageError("--rule risk|oracle applies to the strategies up and up+q")
     dists = {k: v for k, v in (("colour", colour_dist), ("type", type_dist), ("material", material_dist)) if v}
     for k, v in dists.items():
         if v not in ("flat", "skewed"):
@@ -126,12 +144,18 @@ def eval_(
         except ImportError:
             raise UsageError("plots need matplotlib: pip install 'robotask[plots]'") from None
 
-    if suite:
+    if suite == "thesis":
         experiments = suite_configs(episodes, runs, init_episodes, seed)
+    elif suite == "beyond":
+        from robotask.core.evaluation import beyond_configs
+
+        experiments = beyond_configs(episodes, runs, seed, half_life if rule == "risk" else DEFAULT_HALF_LIFE)
     else:
         experiments = [
             ("", EvalConfig(world=world, strategy=s, setting=x, ambiguity=ambiguity, episodes=episodes, runs=runs,
-                            init_episodes=init_episodes, seed=seed, translator=translator, dists=dict(dists)))
+                            init_episodes=init_episodes, seed=seed, translator=translator, dists=dict(dists),
+                            rule=rule, risk=risk, half_life=half_life if rule == "risk" else 0.0,
+                            population=population, population_prior=population_prior, switch_at=switch_at))
             for s in strategy for x in setting
         ]
     from robotask.cli.models import load_translator, load_values
@@ -164,16 +188,17 @@ def eval_(
 
     screen = Console(width=None if sys.stdout.isatty() else 170)
     for table, rows in by_table.items():
-        screen.print(_table(f"Table {table}" if table else "robotask eval", rows))
+        title = (f"Table {table}" if suite == "thesis" else f"{table}") if table else "robotask eval"
+        screen.print(_table(title, rows))
     payload = json.dumps([{**r.as_json(), "dists": d, **({"table": t} if t else {})} for t, r, d in results], indent=2, sort_keys=True) + "\n"
     if json_file is not None:
         _write_atomic(json_file, payload)
         screen.print(f"wrote {json_file}")
     if suite:
-        from robotask.cli.report import write_report
+        from robotask.cli.report import write_beyond_report, write_report
 
         _write_atomic(out / "results.json", payload)
-        write_report(out, results)
+        (write_report if suite == "thesis" else write_beyond_report)(out, results)
         screen.print(f"wrote the report to {out / 'report.md'}")
     if plots is not None:
         from robotask.cli.report import write_plots

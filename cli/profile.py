@@ -8,7 +8,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from robotask.cli.errors import CommandError, guarded
+from robotask.cli.errors import CommandError, UsageError, guarded
 from robotask.cli.options import PATH, World, check_world
 
 profile_app = typer.Typer(help="Show, list or reset users' preference profiles.", no_args_is_help=True)
@@ -23,8 +23,21 @@ def _store(profiles_dir: Path | None):
 
 @profile_app.command("show")
 @guarded
-def show(user: str = typer.Option(..., "--user", "-u", help="Whose profile."), world: str = World, profiles_dir: Path = PROFILES_OPT) -> None:
-    """A table per attribute class: value, count, probability with a bar, and the class's threshold."""
+def show(
+    user: str = typer.Option(..., "--user", "-u", help="Whose profile."),
+    world: str = World,
+    rule: str = typer.Option(None, "--rule", help="Explain the 'risk' rule (default) or the 'thesis' rule."),
+    risk: float = typer.Option(None, "--risk", min=0.0, max=1.0, help="Explain with this risk (default: the profile's, else 0.05)."),
+    half_life: float = typer.Option(None, "--half-life", min=0.0, help="Explain with this half-life (default: the profile's, else 30)."),
+    population_prior: bool = typer.Option(True, "--population-prior/--no-population-prior", help="Include the prior pooled from the other users."),
+    profiles_dir: Path = PROFILES_OPT,
+) -> None:
+    """A table per attribute class (value, count, probability with a bar) and one line per class saying what the
+    robot will do next time the choice is open in that class, and why.
+
+    Example: robotask profile show --user alice --world two"""
+    from robotask.profiles.preferences import beliefs, class_plans, resolve_settings
+
     check_world(world)
     store = _store(profiles_dir)
     path = store.path(user)
@@ -33,19 +46,63 @@ def show(user: str = typer.Option(..., "--user", "-u", help="Whose profile."), w
         known = store.users()
         raise CommandError(f"{user} has no profile in {store.dir}; "
                            + (f"known users: {', '.join(known)}" if known else "no user has one yet"))
+    settings = resolve_settings(store.settings(user), rule, risk, half_life, population_prior)
+    belief = beliefs(profile, settings, store.population(world, user) if settings.population_prior else None)
+    thesis = settings.rule == "thesis"
+    probs = {c: profile.probabilities(c) for c in profile.voc.class_names} if thesis else belief.probs
     console = Console()
     console.print(f"[bold]{user}[/], {world}-attribute world  [dim]{path}[/]")
+    if thesis:
+        console.print("rule: thesis (P = f/N; picks when the lead over the next candidate is at least the class's threshold)")
+    else:
+        forget = "never forgets" if settings.half_life == 0 else f"half-life {settings.half_life:g} interactions"
+        console.print(f"rule: risk {settings.risk:g} (picks only when it is right with probability >= {1 - settings.risk:g}), "
+                      f"{forget}, prior: {'pooled from the other users' if belief.source == 'population' else 'uniform'}")
     for cls in profile.voc.classes:
-        probs = profile.probabilities(cls.name)
-        table = Table(title=f"{cls.name} (N = {profile.total(cls.name)}, threshold {profile.threshold(cls.name):.2f})", title_justify="left")
+        n = profile.total(cls.name)
+        title = f"{cls.name} (N = {n}" + (f", threshold {profile.threshold(cls.name):.2f})" if thesis else ")")
+        table = Table(title=title, title_justify="left")
         table.add_column("value")
         table.add_column("count", justify="right")
         table.add_column("P", justify="right")
         table.add_column("")
         for value in cls.values:
-            p = probs[value]
+            p = probs[cls.name][value]
             table.add_row(value, str(profile.counts[cls.name][value]), f"{p:.2f}", "█" * round(p * 20))
         console.print(table)
+    if not thesis:
+        for plan in class_plans(belief.probs, settings.risk):
+            f = profile.counts[plan.cls][plan.favourite]
+            if plan.picks:
+                console.print(f"next time, {plan.cls}: picks {plan.favourite} without asking, even against "
+                              f"{plan.runner_up} (P {plan.confidence:.2f} >= {1 - settings.risk:g}; {f} of "
+                              f"{profile.total(plan.cls)} choices)")
+            else:
+                console.print(f"next time, {plan.cls}: asks when the choice is {plan.favourite} or {plan.runner_up} "
+                              f"(P {plan.confidence:.2f} < {1 - settings.risk:g}; {f} of {profile.total(plan.cls)} "
+                              f"choices were {plan.favourite})")
+
+
+@profile_app.command("set")
+@guarded
+def set_(
+    user: str = typer.Option(..., "--user", "-u", help="Whose profile."),
+    risk: float = typer.Option(None, "--risk", min=0.0, max=1.0, help="The user's own risk (strictly between 0 and 1)."),
+    half_life: float = typer.Option(None, "--half-life", min=0.0, help="The user's own half-life in interactions (0: never forget)."),
+    clear: bool = typer.Option(False, "--clear", help="Remove the user's own settings (back to the defaults)."),
+    profiles_dir: Path = PROFILES_OPT,
+) -> None:
+    """Set a user's own risk or half-life, used by say and chat when the option is not given.
+
+    Example: robotask profile set --user alice --risk 0.02"""
+    store = _store(profiles_dir)
+    if clear:
+        settings = store.set_settings(user, risk=None, half_life=None)
+    elif risk is None and half_life is None:
+        raise UsageError("give --risk, --half-life or --clear")
+    else:
+        settings = store.set_settings(user, **{k: v for k, v in (("risk", risk), ("half_life", half_life)) if v is not None})
+    typer.echo(f"{user}: " + (", ".join(f"{k} = {v:g}" for k, v in settings.items()) or "default settings"))
 
 
 @profile_app.command("list")

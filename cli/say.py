@@ -34,16 +34,31 @@ def _store(profiles_dir: Path | None, user: str):
     return store
 
 
-def _interact(console, store, user_name, world, env, values, translator, user, strategy, seed, instruction, quiet):
+RULE_OPT = typer.Option(None, "--rule", help="When the profile picks without asking: 'risk' (only when it is right with probability >= 1 - risk; the default) or 'thesis' (the thesis' threshold rule).")
+RISK_OPT = typer.Option(None, "--risk", min=0.0, max=1.0, help="The risk rule's bound on a wrong pick, strictly between 0 and 1 (default: the profile's setting, else 0.05).")
+HALF_LIFE_OPT = typer.Option(None, "--half-life", min=0.0, help="Interactions after which a choice counts half (0: never forget; default: the profile's setting, else 30).")
+POPULATION_OPT = typer.Option(True, "--population-prior/--no-population-prior", help="Start a new user from what the other users of the profile folder choose (pooled), or from a uniform prior.")
+
+
+def _settings(store, user, rule, risk, half_life, population_prior):
+    from robotask.profiles.preferences import resolve_settings
+
+    return resolve_settings(store.settings(user), rule, risk, half_life, population_prior)
+
+
+def _interact(console, store, user_name, world, env, values, translator, user, strategy, seed, instruction, quiet, settings):
     from robotask.core.interaction import Interaction
+    from robotask.profiles.preferences import beliefs
 
     profile = store.load(user_name, world)
+    belief = beliefs(profile, settings, store.population(world, user_name) if settings.population_prior else None)
     printer = event_printer(console) if not quiet else None
     tr = translator.translate(instruction)
     if not quiet:
         if tr.ok and tr.expression is not None:
             console.print(f"[bold]understood[/]: {tr.expression}  [dim](confidence {tr.confidence:.2f})[/]")
-    loop = Interaction(env, values, translator.translate, user, profile, strategy, random.Random(seed), printer)
+    loop = Interaction(env, values, translator.translate, user, profile, strategy, random.Random(seed), printer,
+                       rule=settings.rule, risk=settings.risk, preferences=belief.probs, prior_source=belief.source)
     if tr.ok and tr.expression is not None:
         outcome = loop.run(instruction, tr.expression)
     else:
@@ -52,7 +67,10 @@ def _interact(console, store, user_name, world, env, values, translator, user, s
         printer.flush()
     updated = False
     if outcome.picked is not None and outcome.status == "done":
-        store.update(user_name, world, lambda p: p.record(outcome.picked))
+        # the thesis counts every attribute of what the user got; the risk rule only what the user named,
+        # answered or confirmed
+        shown = None if settings.rule == "thesis" else outcome.shown
+        store.update(user_name, world, lambda p: p.record(outcome.picked, shown))
         updated = True
     return outcome, updated
 
@@ -66,6 +84,10 @@ def say(
     strategy: str = STRATEGY_OPT,
     answer: list[str] = typer.Option([], "--answer", "-a", help="An answer to the next question (repeat, in order)."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object with the whole interaction."),
+    rule: str = RULE_OPT,
+    risk: float = RISK_OPT,
+    half_life: float = HALF_LIFE_OPT,
+    population_prior: bool = POPULATION_OPT,
     profiles_dir: Path = PROFILES_OPT,
     models: Path = MODELS_OPT,
     checkpoint: Path = CHECKPOINT_OPT,
@@ -80,6 +102,7 @@ def say(
     if not text.strip():
         raise UsageError("the instruction is empty: say what to pick up, e.g. \"pick up the ball\"")
     store = _store(profiles_dir, user)
+    settings = _settings(store, user, rule, risk, half_life, population_prior)
     console = Console(stderr=as_json, quiet=as_json)
     seed = seed if seed is not None else random.SystemRandom().randrange(2**31)
     from robotask.core.world import PickupEnv
@@ -92,7 +115,7 @@ def say(
 
     user_io = make_user(answer, console)
     try:
-        outcome, updated = _interact(console, store, user, world, env, values, translator, user_io, strategy, seed, text, as_json)
+        outcome, updated = _interact(console, store, user, world, env, values, translator, user_io, strategy, seed, text, as_json, settings)
     except NoAnswer as exc:
         raise CommandError(f"{exc}; the profile is unchanged") from None
     if outcome.status == "no-answer":
@@ -111,6 +134,10 @@ def chat(
     world: str = World,
     seed: int = typer.Option(None, "--seed", "-s", min=0, help="Seed of the first scene (later scenes follow it)."),
     strategy: str = STRATEGY_OPT,
+    rule: str = RULE_OPT,
+    risk: float = RISK_OPT,
+    half_life: float = HALF_LIFE_OPT,
+    population_prior: bool = POPULATION_OPT,
     profiles_dir: Path = PROFILES_OPT,
     models: Path = MODELS_OPT,
     checkpoint: Path = CHECKPOINT_OPT,
@@ -120,6 +147,7 @@ def chat(
     check_world(world)
     check_strategy(strategy)
     store = _store(profiles_dir, user)
+    settings = _settings(store, user, rule, risk, half_life, population_prior)
     console = Console()
     rng = np.random.default_rng(seed)
     from robotask.core.interaction import NoAnswer
@@ -152,7 +180,7 @@ def chat(
             continue
         user_io = make_user([], console, lines)
         try:
-            outcome, _ = _interact(console, store, user, world, env, values, translator, user_io, strategy, scene_seed, text, False)
+            outcome, _ = _interact(console, store, user, world, env, values, translator, user_io, strategy, scene_seed, text, False, settings)
         except NoAnswer:
             console.print("bye.")
             return

@@ -29,12 +29,13 @@ class ArtifactError(DataError):
     """A model artifact that is missing, corrupt, tampered with or made for another world or schema."""
 
 
-class ProfileError(DataError):
-    """An unreadable, corrupt or unwritable profile (reported with its path, left untouched)."""
+class ProfileError(DataError, InvalidInput):
+    """An unreadable, corrupt, unwritable or future-version profile, or a profile folder that cannot be used
+    (reported with its path, left untouched). A profile is the user's own file, so this is bad input (exit 2)."""
 
 
 class ProfileBusy(ProfileError):
-    """Another robotask process holds the lock of a profile for longer than the timeout."""
+    """Another robotask process holds the lock of a profile for longer than the timeout (exit code 1)."""
 
 
 class Interrupted(RobotaskError):

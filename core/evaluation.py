@@ -103,6 +103,23 @@ class EvalConfig:
     """Phrase instructions and answers in natural language and translate them with the shipped translator."""
     dists: dict[str, str] = field(default_factory=dict)
     """'flat' or 'skewed' per class."""
+    rule: str = "thesis"
+    """up / up+q: 'thesis' (the threshold rule on f/N: the thesis' tables), 'risk' (the risk rule on the profile's
+    posterior) or 'oracle' (the risk rule on the simulated user's true distribution: the fewest questions any rule
+    can ask at that risk)."""
+    risk: float = 0.05
+    """The risk rule's bound on the probability of a wrong pick."""
+    half_life: float = 0.0
+    """Interactions after which a counted choice weighs half in the posterior (0: never forget)."""
+    population: int = 0
+    """Simulated users of a population (0: none). Each run's user and ``population`` others draw their
+    distribution per class from Dirichlet(POPULATION_CONCENTRATION x the row's distribution); the others' counts
+    (POPULATION_CHOICES choices each) are pooled into the new user's prior."""
+    population_prior: bool = True
+    """With ``population``: start from the pooled prior (else from the uniform one, with the same users)."""
+    switch_at: int | None = None
+    """Counted episode at which the simulated user's distribution changes (each class's probabilities move one
+    value along the vocabulary's order); None: never."""
 
 
 @dataclass
@@ -126,6 +143,20 @@ class Row:
     run_accuracies: list[float] = field(default_factory=list)
     learned_profile: dict[str, dict[str, float]] = field(default_factory=dict)
     true_profile: dict[str, dict[str, float]] = field(default_factory=dict)
+    first_pick_accuracy: float = 0.0
+    """Share of counted episodes whose first pickup was the wanted object."""
+    confirmations: float = 0.0
+    """Picks read back for the user to accept, per episode (not counted among questions)."""
+    rule: str = "thesis"
+    risk: float | None = None
+    half_life: float = 0.0
+    questions_curve: list[float] = field(default_factory=list)
+    """Questions per counted episode, mean over runs (for windows: cold start, drift)."""
+    wrong_curve: list[float] = field(default_factory=list)
+    """Wrong pickups per counted episode, mean over runs."""
+    prior: str = "uniform"
+    """The risk rule's prior: 'uniform', or 'population' (pooled from the other users of a simulated population)."""
+    switch_at: int | None = None
 
     def as_json(self) -> dict:
         return {k: (round(v, 6) if isinstance(v, float) else v) for k, v in asdict(self).items()}
@@ -157,7 +188,52 @@ class RunResult:
     translation_errors: list[int] = field(default_factory=list)
     preference_error: list[float] = field(default_factory=list)
     attempts: list[int] = field(default_factory=list)
+    first_hits: list[bool] = field(default_factory=list)
+    confirmations: list[int] = field(default_factory=list)
     profile: Profile | None = None
+    dist: dict[str, dict[str, float]] | None = None
+
+
+POPULATION_CONCENTRATION = 10.0
+"""Dirichlet concentration of a population's users around the row's distribution (10: users share the tendency,
+each with tastes of their own)."""
+POPULATION_CHOICES = 20
+"""Choices counted in each other user's profile of a simulated population."""
+
+
+def _population(config: EvalConfig, dist: dict[str, dict[str, float]], rng: np.random.Generator):
+    """A run's user drawn from the population around ``dist``, and the prior pooled from ``config.population``
+    other users of it (None with ``population_prior`` off)."""
+    from robotask.profiles.population import fit_prior
+
+    def draw() -> dict[str, dict[str, float]]:
+        out = {}
+        for cls, table in dist.items():
+            values = list(table)
+            p = rng.dirichlet([POPULATION_CONCENTRATION * max(table[v], 1e-3) for v in values])
+            out[cls] = dict(zip(values, (float(x) for x in p)))
+        return out
+
+    user = draw()
+    others = []
+    for _ in range(config.population):
+        d = draw()
+        others.append({cls: {v: 0 for v in t} for cls, t in d.items()})
+        for _ in range(POPULATION_CHOICES):
+            for cls, t in d.items():
+                others[-1][cls][_draw(t, rng)] += 1
+    if not config.population_prior:
+        return user, None
+    return user, {cls: fit_prior([o[cls] for o in others]) for cls in dist}
+
+
+def _switched(dist: dict[str, dict[str, float]]) -> dict[str, dict[str, float]]:
+    """Each class's probabilities moved one value along (the drift experiment's change of taste)."""
+    out = {}
+    for cls, table in dist.items():
+        values = list(table)
+        out[cls] = {v: table[values[i - 1]] for i, v in enumerate(values)}
+    return out
 
 
 def _run(config: EvalConfig, seed: int, values_for, translate, dist, on_episode) -> Generator[ValueRequest, object, RunResult]:
@@ -165,18 +241,32 @@ def _run(config: EvalConfig, seed: int, values_for, translate, dist, on_episode)
     voc = vocabulary(config.world)
     rng = np.random.default_rng(seed)
     prng = random.Random(int(rng.integers(2**63)))
+    prior = None
+    if config.population:
+        dist, prior = _population(config, dist, np.random.default_rng(seed + 17))
     env = PickupEnv(config.world, observe=False)  # the loop reads the layout itself
     profile = Profile(voc)
     warm = config.init_episodes if config.strategy in ("up", "up+q") else 0
-    out = RunResult(profile=profile)
+    out = RunResult(profile=profile, dist=dist)
     named = voc.class_names if config.strategy == "baseline" else [config.ambiguity]
     strategy = "q" if config.strategy == "baseline" else config.strategy
+    thesis = config.rule == "thesis"
     for ep in range(warm + config.episodes):
+        if config.switch_at is not None and ep == warm + config.switch_at:
+            dist = _switched(dist)
         wanted = ObjectDesc(*[_draw(dist[c], rng) for c in voc.class_names])
         scene = sample_scene(config.world, rng, config.setting, config.ambiguity, goal=wanted)
         env.reset(options={"scene": scene})
         phrase = (lambda v: prng.choice(ANSWER_PHRASES).format(v=v)) if config.translator else None
-        loop = Interaction(env, values_for(env), translate, SimulatedUser(wanted, voc, phrase), profile, strategy, prng)
+        if config.rule == "oracle":
+            prefs = dist
+        elif config.rule == "risk":
+            prefs = {c: profile.posterior(c, prior[c] if prior else None, config.half_life) for c in voc.class_names}
+        else:
+            prefs = None
+        loop = Interaction(env, values_for(env), translate, SimulatedUser(wanted, voc, phrase), profile, strategy, prng,
+                           rule="thesis" if thesis else "risk", risk=config.risk, preferences=prefs,
+                           prior_source="population" if prior else "uniform")
         if config.translator:
             text = prng.choice(INSTRUCTION_PHRASES).format(np=_np(voc, wanted, list(named)))
             outcome = yield from loop.steps(text)
@@ -185,7 +275,8 @@ def _run(config: EvalConfig, seed: int, values_for, translate, dist, on_episode)
             expr = canonical(tokens[0] if len(tokens) == 1 else And(tuple(tokens)), voc)
             outcome = yield from loop.steps(" ".join(t.name for t in tokens), expr)
         if outcome.picked is not None:
-            profile.record(outcome.picked)
+            # the thesis counts every attribute of what the user got; the risk rule what the user showed
+            profile.record(outcome.picked, None if thesis else outcome.shown)
         out.preference_error.append(profile.error(dist))
         out.attempts.append(1 + outcome.wrong_pickups)
         if on_episode:
@@ -193,6 +284,8 @@ def _run(config: EvalConfig, seed: int, values_for, translate, dist, on_episode)
         if ep < warm:
             continue
         out.hits.append(outcome.picked == wanted)
+        out.first_hits.append(outcome.first_pick == wanted)
+        out.confirmations.append(outcome.confirmations)
         out.steps.append(outcome.steps)
         out.questions.append(len(outcome.questions))
         out.wrong.append(outcome.wrong_pickups)
@@ -214,12 +307,16 @@ def _row(config: EvalConfig, dist: dict[str, dict[str, float]], runs: list[RunRe
     learns = config.strategy in ("up", "up+q")
     profile = runs[-1].profile
     assert profile is not None
+    dist = runs[-1].dist or dist
     return Row(
         config.world, config.strategy, config.setting, config.ambiguity, config.translator, config.episodes,
         config.runs, float(np.mean(accs)), float(np.std(accs)), mean("steps"), mean("optimal"), mean("questions"),
         mean("wrong"), mean("translation_errors"), curve("preference_error", 5), curve("attempts", 4), accs,
         {c: {v: round(p, 5) for v, p in profile.probabilities(c).items()} for c in voc.class_names} if learns else {},
         {c: {v: round(p, 5) for v, p in d.items()} for c, d in dist.items()} if learns else {},
+        mean("first_hits"), mean("confirmations"), config.rule, config.risk if config.rule != "thesis" else None,
+        config.half_life, curve("questions", 4), curve("wrong", 4),
+        "population" if config.population and config.population_prior else "uniform", config.switch_at,
     )
 
 
@@ -236,7 +333,11 @@ def _combine(config: EvalConfig, rows: list[Row]) -> Row:
         mean("questions"), mean("wrong_pickups"), mean("translation_errors"),
         [round(float(x), 5) for x in np.mean([r.preference_error for r in rows], axis=0)],
         [round(float(x), 4) for x in np.mean([r.attempts for r in rows], axis=0)], [float(x) for x in per_run],
-        rows[-1].learned_profile, rows[-1].true_profile,
+        rows[-1].learned_profile, rows[-1].true_profile, mean("first_pick_accuracy"), mean("confirmations"),
+        config.rule, rows[-1].risk, config.half_life,
+        [round(float(x), 4) for x in np.mean([r.questions_curve for r in rows], axis=0)],
+        [round(float(x), 4) for x in np.mean([r.wrong_curve for r in rows], axis=0)],
+        rows[-1].prior, config.switch_at,
     )
 
 
@@ -308,3 +409,24 @@ def _plain_translator(voc: Vocabulary) -> Callable[[str], Translation]:
         return Translation(text, None, [], 0.0, error=f"not an attribute value: {text!r}")
 
     return translate
+
+
+def beyond_configs(episodes: int, runs: int, seed: int, half_life: float) -> list[tuple[str, EvalConfig]]:
+    """The experiments beyond the thesis (two-attribute world, setting 2, skewed colour and type), as (experiment,
+    row): calibration of the risk rule against the thesis rule and the oracle, cold start with and without the
+    population prior, and a change of taste with and without forgetting."""
+    base = dict(world="two", setting="2", ambiguity="all", runs=runs, seed=seed,
+                dists={"colour": "skewed", "type": "skewed"})
+    out: list[tuple[str, EvalConfig]] = [("calibration", EvalConfig(strategy="up+q", episodes=episodes, **base))]
+    for risk in (0.01, 0.05, 0.10, 0.20, 0.50):
+        out.append(("calibration", EvalConfig(strategy="up+q", rule="risk", risk=risk, half_life=half_life, episodes=episodes, **base)))
+        out.append(("calibration", EvalConfig(strategy="up+q", rule="oracle", risk=risk, episodes=episodes, **base)))
+    for prior in (True, False):
+        out.append(("cold start", EvalConfig(strategy="up+q", rule="risk", risk=0.05, half_life=half_life, episodes=20,
+                                            init_episodes=0, population=20, population_prior=prior, **base)))
+    switch = max(1, episodes // 2)
+    for strategy in ("up+q", "up"):
+        for h in (half_life, 0.0):
+            out.append(("drift", EvalConfig(strategy=strategy, rule="risk", risk=0.05, half_life=h, episodes=2 * episodes,
+                                           switch_at=switch, **base)))
+    return out

@@ -18,9 +18,10 @@ import torch
 from robotask.core.attributes import ObjectDesc, Vocabulary, vocabulary
 from robotask.core.expr import Expr, Token, conjoin, canonical
 from robotask.core.planner import DROP, PICKUP
-from robotask.core.resolve import best_class, matches, options, profile_choice
+from robotask.core.resolve import best_class, differing_classes, matches, options, profile_choice
 from robotask.core.values import ValueFunctions, compose, expression_tasks, satisfiable, untried_best
 from robotask.profiles.model import Profile
+from robotask.profiles.rules import RiskRule
 
 MAX_ASKS = 3
 
@@ -171,6 +172,12 @@ class Outcome:
     translation_errors: int = 0
     status: str = "done"  # done, nothing-matches, no-answer, gave-up, out-of-steps, not-understood
     message: str = ""
+    confirmations: int = 0
+    """Picks read back for the user to accept (counted apart from questions)."""
+    first_pick: ObjectDesc | None = None
+    """The first object picked up (None: nothing was)."""
+    shown: list[str] = field(default_factory=list)
+    """The classes whose value of ``picked`` the user named, answered or confirmed (what a profile may count)."""
 
     def as_json(self, profile_updated: bool) -> dict:
         return {
@@ -184,6 +191,8 @@ class Outcome:
             "wrong_pickups": self.wrong_pickups,
             "status": self.status,
             "message": self.message,
+            "confirmations": self.confirmations,
+            "shown": self.shown,
             "profile_updated": profile_updated,
         }
 
@@ -201,6 +210,14 @@ class Interaction:
     rng: random.Random = field(default_factory=random.Random)
     on_event: Callable[[Event], None] | None = None
     max_steps: int = 20
+    rule: str = "thesis"
+    """When the profile picks without asking: 'thesis' (the threshold rule on f/N) or 'risk' (:class:`RiskRule`)."""
+    risk: float = 0.05
+    """The risk rule's bound on the probability of a wrong pick."""
+    preferences: dict[str, dict[str, float]] | None = None
+    """The risk rule's value probabilities per class (default: the profile's posterior with Jeffreys' prior)."""
+    prior_source: str = "uniform"
+    """Where the risk rule's prior came from ('uniform' or 'population'), for the words that explain a pick."""
 
     def __post_init__(self) -> None:
         self.voc: Vocabulary = self.values.voc
@@ -257,6 +274,8 @@ class Interaction:
                 return out
             expression = tr.expression
         expr = canonical(expression, self.voc)
+        self._shown: set[str] = set(named_classes(expr, self.voc))
+        self._left_open: set[str] = set()  # classes the user answered "either" about
         cands = yield from self._candidates(expr)
         out.candidates = cands
         out.expression = str(expr)
@@ -266,6 +285,7 @@ class Interaction:
             self._emit("outcome", out.message)
             return out
         self._emit("candidates", f"{len(cands)} candidate(s): " + ", ".join(c.words() for c in cands), candidates=cands)
+        open_classes = set(differing_classes(cands, self.voc))  # what the words left open
         rejected: list[ObjectDesc] = []
         ask_next = self.strategy == "q"
         while out.steps < self.max_steps:
@@ -280,6 +300,8 @@ class Interaction:
             acted = expr if reason in ("asked", "unambiguous") else conjoin(expr, *[Token(t) for t in self.voc.full_expression_tokens(target)])
             out.expression = str(canonical(acted, self.voc))
             picked = yield from self._act(target)
+            if out.first_pick is None and picked is not None:
+                out.first_pick = picked
             if picked is None:
                 out.status, out.message = "out-of-steps", f"I ran out of steps before reaching the {target.words()}."
                 break
@@ -294,6 +316,7 @@ class Interaction:
                 out.picked = picked
                 out.status, out.message = "done", f"I picked up the {picked.words()}."
                 break
+            out.confirmations += 1
             # a pick the user did not specify: show it, take a rejection
             if isinstance(self.user, SimulatedUser):
                 self.user.last_pick = picked
@@ -312,9 +335,17 @@ class Interaction:
                 tr = self.translate(correction)
                 if tr.ok and tr.expression is not None and (yield from self._candidates(conjoin(expr, tr.expression))):
                     expr = conjoin(expr, tr.expression)
+                    self._shown |= set(named_classes(tr.expression, self.voc))
             ask_next = self.strategy in ("r+q", "up+q", "q")
         else:
             out.status, out.message = "out-of-steps", "I ran out of steps."
+        if out.picked is not None:
+            if rejected or (out.confirmations and out.status == "done"):
+                # the user accepted this pick, or rejected the others until it was left: a choice in every class
+                # the words left open
+                self._shown |= open_classes
+            self._shown -= self._left_open
+            out.shown = [c for c in self.voc.class_names if c in self._shown and out.picked.get(c) is not None]
         self._emit("outcome", out.message)
         return out
 
@@ -328,6 +359,8 @@ class Interaction:
         if not ask and strategy in ("r", "r+q"):
             target = self.rng.choice(cands)
             return target, " (chosen at random)", expr
+        if not ask and strategy in ("up", "up+q") and self.rule == "risk":
+            return self._resolve_risk(expr, cands)
         if not ask and strategy in ("up", "up+q"):
             chosen, undecided = profile_choice(cands, self.voc, self.profile, confident_only=strategy == "up+q")
             remaining = [c for c in cands if all(c.get(k) == v for k, v in chosen.items())]
@@ -340,39 +373,71 @@ class Interaction:
             cands = remaining
         return self._ask(expr, cands)
 
-    def _ask(self, expr: Expr, cands: list[ObjectDesc]) -> tuple[ObjectDesc | None, str, Expr]:
+    def _resolve_risk(self, expr: Expr, cands: list[ObjectDesc]) -> tuple[ObjectDesc | None, str, Expr]:
+        """The risk rule: pick when P(pick is wanted) >= 1 - risk (``up``: always pick), else ask one question
+        (the fewest expected follow-ups) and look again."""
+        rule = RiskRule(self.risk)
+        probs = self.preferences or {c: self.profile.posterior(c) for c in self.voc.class_names}
+        while True:
+            if len(set(cands)) == 1:
+                return cands[0], "asked", expr
+            target, p = rule.pick(cands, probs)
+            if self.strategy == "up" or p >= 1 - self.risk - 1e-12:
+                return target, pick_reason(target, cands, self.profile, probs, p, self.prior_source, self.voc), expr
+            cls = rule.question(cands, probs, self.voc)
+            asked = self._ask_one(expr, cands, cls)
+            if asked is None:
+                return None, "", expr
+            if asked[0] is not None and len(asked[1]) == 1 and asked[2] == "either":
+                return asked[1][0], "asked", asked[0]
+            expr, cands = asked[0], asked[1]
+
+    def _ask_one(self, expr: Expr, cands: list[ObjectDesc], cls: str) -> tuple[Expr, list[ObjectDesc], str] | None:
+        """Ask about ``cls`` (up to MAX_ASKS tries): the narrowed expression and candidates and how the user
+        answered ('value' or 'either'), or None when there was no usable answer (status set)."""
         out = self.outcome
         assert out is not None
-        while len(set(cands)) > 1:
-            cls = best_class(cands, self.voc, self.profile)
-            opts = options(cands, cls, self.voc)
-            question = Question(self.voc.attribute_class(cls).question(opts), "clarify", opts)
-            for attempt in range(MAX_ASKS):
-                out.questions.append(str(question))
-                self._emit("question", str(question))
-                try:
-                    reply = self.user.answer(question)
-                except NoAnswer as exc:
-                    out.status, out.message = "no-answer", str(exc)
-                    return None, "", expr
-                out.answers.append(reply)
-                tr = self.translate(reply)
-                if tr.ok and tr.no_preference:
-                    nearest = cands[0]  # candidates are ordered by value: the nearest first
-                    return nearest, "asked", conjoin(expr, *[Token(t) for t in self.voc.full_expression_tokens(nearest)])
-                if not tr.ok or tr.expression is None:
-                    out.translation_errors += 1
-                    question = Question(f"Sorry, {tr.error or 'I did not get that'}. " + self.voc.attribute_class(cls).question(opts), "clarify", opts)
-                    continue
-                # the answer picks among the candidates the values found; it must leave some and drop some
-                left = [c for c in cands if matches(tr.expression, c, self.voc)]
-                if left and len(set(left)) < len(set(cands)):
-                    expr, cands = conjoin(expr, tr.expression), left
-                    break
-                question = Question(f"None of those is here. " + self.voc.attribute_class(cls).question(opts), "clarify", opts)
+        opts = options(cands, cls, self.voc)
+        question = Question(self.voc.attribute_class(cls).question(opts), "clarify", opts)
+        for attempt in range(MAX_ASKS):
+            out.questions.append(str(question))
+            self._emit("question", str(question))
+            try:
+                reply = self.user.answer(question)
+            except NoAnswer as exc:
+                out.status, out.message = "no-answer", str(exc)
+                return None
+            out.answers.append(reply)
+            tr = self.translate(reply)
+            if tr.ok and tr.no_preference:
+                nearest = cands[0]  # candidates are ordered by value: the nearest first
+                self._left_open |= set(differing_classes(cands, self.voc))
+                return conjoin(expr, *[Token(t) for t in self.voc.full_expression_tokens(nearest)]), [nearest], "either"
+            if not tr.ok or tr.expression is None:
+                out.translation_errors += 1
+                question = Question(f"Sorry, {tr.error or 'I did not get that'}. " + self.voc.attribute_class(cls).question(opts), "clarify", opts)
+                continue
+            # the answer picks among the candidates the values found; it must leave some and drop some
+            left = [c for c in cands if matches(tr.expression, c, self.voc)]
+            if left and len(set(left)) < len(set(cands)):
+                self._shown |= set(named_classes(tr.expression, self.voc))
+                return conjoin(expr, tr.expression), left, "value"
+            said = describe_expression(tr.expression, self.voc)
+            if not left:
+                lead = f"There is no {said[2:] if said.startswith('a ') else said[3:]} among them."
             else:
-                out.status, out.message = "gave-up", f"I still don't know which one you mean after {MAX_ASKS} tries, so I stopped."
+                lead = f"All of them fit {tr.text.strip()!r}."
+            question = Question(f"{lead} " + self.voc.attribute_class(cls).question(opts), "clarify", opts)
+        out.status, out.message = "gave-up", f"I still don't know which one you mean after {MAX_ASKS} tries, so I stopped."
+        return None
+
+    def _ask(self, expr: Expr, cands: list[ObjectDesc]) -> tuple[ObjectDesc | None, str, Expr]:
+        """Ask until one candidate is left, each question about the class with the fewest expected follow-ups."""
+        while len(set(cands)) > 1:
+            asked = self._ask_one(expr, cands, best_class(cands, self.voc, self.profile))
+            if asked is None:
                 return None, "", expr
+            expr, cands = asked[0], asked[1]
         return cands[0], "asked", expr
 
     def _act(self, target: ObjectDesc) -> Generator[ValueRequest, torch.Tensor, ObjectDesc | None]:
@@ -438,3 +503,33 @@ def describe_expression(expr: Expr, voc: Vocabulary) -> str:
     if not any(isinstance(t, Token) and voc.token_class.get(t.name) == "type" for t in ([expr] if isinstance(expr, Token) else getattr(expr, "operands", ()))):
         text += " object"
     return ("an " if text[0] in "aeiou" else "a ") + text
+
+
+def named_classes(expr: Expr, voc: Vocabulary) -> list[str]:
+    """The classes whose value ``expr`` states outright: its tokens, or those of a top-level AND (a value under
+    NOT or inside OR names no single value)."""
+    from robotask.core.expr import And
+
+    parts = expr.operands if isinstance(expr, And) else (expr,)
+    return [voc.token_class[p.name] for p in parts if isinstance(p, Token)]
+
+
+def pick_reason(picked: ObjectDesc, cands: list[ObjectDesc], profile: Profile, probs: dict[str, dict[str, float]],
+                p: float, prior_source: str, voc: Vocabulary) -> str:
+    """Why the risk rule picked ``picked``, in words that claim no more than the profile shows: "you usually
+    choose red: 7 of 9 times" only with at least 3 counted choices and a posterior of 0.5 or more; else "you chose
+    red last time", "most people here choose red", or "a guess"."""
+    parts = []
+    for cls in differing_classes(cands, voc):
+        value = picked.get(cls)
+        n, f = profile.total(cls), profile.counts[cls][value]
+        last = next((e.values[cls] for e in reversed(profile.events) if cls in e.values), None)
+        if n >= 3 and probs[cls][value] >= 0.5 and f > n / 2:
+            parts.append(f"you usually choose {value}: {f} of {n} times")
+        elif last == value:
+            parts.append(f"you chose {value} last time")
+        elif prior_source == "population" and probs[cls][value] == max(probs[cls][v] for v in options(cands, cls, voc)):
+            parts.append(f"most people here choose {value}")
+        else:
+            parts.append(f"a guess at {value}")
+    return f" ({'; '.join(parts)}; {p:.0%} sure)" if parts else f" ({p:.0%} sure)"

@@ -17,9 +17,15 @@ import tomli_w
 from robotask.core.artifacts import atomic_write_bytes, clean_stale_temps
 from robotask.core.attributes import vocabulary
 from robotask.core.errors import InvalidInput, ProfileBusy, ProfileError
-from robotask.profiles.model import Profile
+from robotask.profiles.model import Event, Profile
+from robotask.profiles.rules import check_half_life, check_risk
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
+"""2: counts plus the events behind them (sequence numbers for forgetting) and per-user settings; a version-1 file
+(counts only) is read as it is and written back as version 2 with its counts unchanged."""
+READABLE_VERSIONS = (1, 2)
+WORLD_KEYS = ("seq", "legacy_seq", "events")
+"""Keys of a world's table that are not attribute classes."""
 ENV_VAR = "ROBOTASK_PROFILES"
 LOCK_TIMEOUT_S = 5.0
 """How long a command waits for another robotask process to release a profile before it gives up."""
@@ -99,16 +105,28 @@ class ProfileStore:
             raise ProfileError(f"cannot read the profile {path}: {exc} (left untouched; "
                                f"`robotask profile reset --user {path.stem}` deletes it)") from None
         version = data.get("schema_version")
-        if type(version) is not int or version != SCHEMA_VERSION:
+        if type(version) is not int or version not in READABLE_VERSIONS:
             raise ProfileError(f"the profile {path} has schema_version {version!r}; this robotask reads "
-                               f"{SCHEMA_VERSION} (left untouched)")
+                               f"{', '.join(map(str, READABLE_VERSIONS))} (left untouched)")
         worlds = data.get("worlds", {})
         if not isinstance(worlds, dict) or any(not isinstance(t, dict) for t in worlds.values()):
             raise ProfileError(f"the profile {path} has a malformed [worlds] table (left untouched)")
         for world, classes in worlds.items():
             for cls, table in classes.items():
+                if cls in WORLD_KEYS and version >= 2:
+                    continue
                 if not isinstance(table, dict) or not all(_is_count(v) for v in table.values()):
                     raise ProfileError(f"the profile {path} has invalid counts for {world}/{cls} (left untouched)")
+        settings = data.get("settings", {})
+        if not isinstance(settings, dict):
+            raise ProfileError(f"the profile {path} has a malformed [settings] table (left untouched)")
+        try:
+            if "risk" in settings:
+                check_risk(settings["risk"])
+            if "half_life" in settings:
+                check_half_life(settings["half_life"])
+        except InvalidInput as exc:
+            raise ProfileError(f"the profile {path}: [settings] {exc} (left untouched)") from None
         return data
 
     def _profile(self, data: dict, world: str, path: Path) -> Profile:
@@ -120,7 +138,64 @@ class ProfileStore:
             if any(k not in cls.values for k in table):
                 raise ProfileError(f"the profile {path} has invalid counts for {world}/{cls.name} (left untouched)")
             counts[cls.name] = dict(table)
-        return Profile(voc, counts)
+        seq, legacy_seq = raw.get("seq", 0), raw.get("legacy_seq", 0)
+        if not (_is_count(seq) and _is_count(legacy_seq) and legacy_seq <= seq):
+            raise ProfileError(f"the profile {path} has an invalid sequence number in {world} (left untouched)")
+        events = []
+        last = legacy_seq
+        for e in raw.get("events", []):
+            if not isinstance(e, dict) or not _is_count(e.get("seq")) or not last < e["seq"] <= seq or any(
+                k != "seq" and (k not in voc.class_names or e[k] not in voc.attribute_class(k).values) for k in e
+            ):
+                raise ProfileError(f"the profile {path} has an invalid event in {world}: {e!r} (left untouched)")
+            last = e["seq"]
+            events.append(Event(e["seq"], {k: v for k, v in e.items() if k != "seq"}))
+        profile = Profile(voc, counts, events, seq, legacy_seq)
+        for cls in voc.class_names:
+            if any(n < 0 for n in profile.legacy(cls).values()):
+                raise ProfileError(f"the profile {path} lists more {world}/{cls} events than it counts: its counts "
+                                   "would decay below zero (left untouched)")
+        return profile
+
+    def settings(self, user: str) -> dict:
+        """The user's own settings (``risk``, ``half_life``), as far as the profile sets them."""
+        return dict(self._read(self.path(user)).get("settings", {}))
+
+    def population(self, world: str, exclude: str) -> dict[str, list[dict[str, int]]]:
+        """Per class, the count tables of every other readable profile in the store (for a pooled prior; no
+        names leave this method). Unreadable profiles are skipped: they are reported to their own users."""
+        out: dict[str, list[dict[str, int]]] = {c: [] for c in vocabulary(world).class_names}
+        for name in self.users():
+            if name == exclude:
+                continue
+            try:
+                profile = self.load(name, world)
+            except ProfileError:
+                continue
+            for cls in out:
+                out[cls].append(dict(profile.counts[cls]))
+        return out
+
+    def set_settings(self, user: str, **values: float | None) -> dict:
+        """Set (a value) or clear (None) the user's settings, under the lock; returns them."""
+        for key, value in values.items():
+            if key == "risk" and value is not None:
+                check_risk(value)
+            if key == "half_life" and value is not None:
+                check_half_life(value)
+        path = self.path(user)
+        with self._locked(user):
+            data = self._read(path)
+            settings = data.setdefault("settings", {})
+            for key, value in values.items():
+                if value is None:
+                    settings.pop(key, None)
+                else:
+                    settings[key] = float(value)
+            data["schema_version"] = SCHEMA_VERSION
+            data["user"] = user
+            self._write(path, data)
+        return dict(settings)
 
     def load(self, user: str, world: str) -> Profile:
         """The user's profile in ``world`` (uniform when the user is new)."""
@@ -176,6 +251,8 @@ class ProfileStore:
                 if any(v > MAX_COUNT for v in values.values()):
                     raise ProfileError(f"the profile {path}: a count of {world}/{cls} would exceed TOML's integer range")
                 table[cls] = dict(values)
+            table["seq"], table["legacy_seq"] = profile.seq, profile.legacy_seq
+            table["events"] = [{"seq": e.seq, **e.values} for e in profile.events]
             data["schema_version"] = SCHEMA_VERSION
             data["user"] = user
             self._write(path, data)

@@ -64,7 +64,7 @@ SAY = ["say", "pick up the ball", "--user", "alice", "--seed", "1", "--answer", 
 def test_profiles_dir_that_is_a_file(tmp_path):
     f = tmp_path / "file"
     f.write_text("x")
-    _check([*SAY, "--profiles-dir", str(f)], 1, "not a folder", [f])
+    _check([*SAY, "--profiles-dir", str(f)], 2, "not a folder", [f])
 
 
 def test_profiles_dir_empty_path(tmp_path):
@@ -72,13 +72,13 @@ def test_profiles_dir_empty_path(tmp_path):
 
 
 def test_profiles_dir_that_cannot_be_created(tmp_path):
-    _check([*SAY, "--profiles-dir", "/proc/robotask-no-such-folder"], 1, "cannot write profiles", [])
+    _check([*SAY, "--profiles-dir", "/proc/robotask-no-such-folder"], 2, "cannot write profiles", [])
 
 
 def test_unwritable_home_without_profiles_dir(tmp_path, monkeypatch):
     monkeypatch.delenv("ROBOTASK_PROFILES", raising=False)
     monkeypatch.delenv("XDG_DATA_HOME", raising=False)
-    _check(SAY, 1, "cannot write profiles", [], env={"HOME": "/proc/robotask-home", "ROBOTASK_PROFILES": ""})
+    _check(SAY, 2, "cannot write profiles", [], env={"HOME": "/proc/robotask-home", "ROBOTASK_PROFILES": ""})
 
 
 CORRUPT_PROFILES = {
@@ -89,6 +89,8 @@ CORRUPT_PROFILES = {
     "schema_version true": "schema_version = true\n",
     "schema_version 1.0": "schema_version = 1.0\n",
     "future schema": "schema_version = 99\n",
+    "settings risk 2": "schema_version = 2\n[settings]\nrisk = 2.0\n",
+    "events beyond counts": 'schema_version = 2\n[worlds.two]\nseq = 1\nevents = [{seq = 1, colour = "red"}]\n',
     "negative count": "schema_version = 1\n[worlds.two.colour]\nred = -3\n",
     "count beyond 64 bits": f"schema_version = 1\n[worlds.two.colour]\nred = {2**70}\n",
     "boolean count": "schema_version = 1\n[worlds.two.colour]\nred = true\n",
@@ -104,13 +106,13 @@ def test_corrupt_profile_same_message_and_code_everywhere(profiles, case, comman
     content = CORRUPT_PROFILES[case]
     path.write_bytes(content if isinstance(content, bytes) else content.encode())
     args = SAY if command == "say" else ["profile", "show", "--user", "alice"]
-    _check(args, 1, str(path), [profiles])
+    _check(args, 2, str(path), [profiles])
 
 
 def test_profile_that_is_a_folder(profiles):
     (profiles / "alice.toml").mkdir()
-    _check(["profile", "reset", "--user", "alice", "--yes"], 1, "is a folder", [profiles])
-    _check(SAY, 1, "is a folder", [profiles])
+    _check(["profile", "reset", "--user", "alice", "--yes"], 2, "is a folder", [profiles])
+    _check(SAY, 2, "is a folder", [profiles])
 
 
 def test_profile_show_unknown_user_names_the_known_ones(profiles):
@@ -148,7 +150,7 @@ def test_lock_file_symlink_is_not_followed(profiles, tmp_path):
     target = tmp_path / "elsewhere"
     (profiles / "alice.toml").write_text("schema_version = 1\n")
     (profiles / ".alice.lock").symlink_to(target)
-    _check(["profile", "reset", "--user", "alice", "--yes"], 1, "symbolic link", [profiles])
+    _check(["profile", "reset", "--user", "alice", "--yes"], 2, "symbolic link", [profiles])
     assert not target.exists()
 
 
@@ -378,3 +380,11 @@ def test_sigint_at_a_random_moment_of_training_never_changes_a_model(tmp_path):
     # what the interrupted runs kept went to runs/, never over the good artifact
     for run in (tmp_path / "runs").glob("values-two-*"):
         assert (run / "manifest.json").is_file() and (run / "values.safetensors").is_file()
+
+
+@pytest.mark.parametrize("args", [["--risk", "0"], ["--risk", "1"], ["--risk", "nan"], ["--risk", "-0.1"],
+                                  ["--half-life", "-1"], ["--half-life", "nan"], ["--rule", "bayes"]])
+def test_bad_preference_options(profiles, args):
+    (profiles / "alice.toml").write_text("schema_version = 2\n")
+    _check([*SAY, *args], 2, "", [profiles])
+    _check(["eval", "--strategy", "up+q", "--episodes", "1", "--runs", "1", *args], 2, "", [profiles])

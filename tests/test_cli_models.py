@@ -87,7 +87,21 @@ def test_profile_commands(profiles):
     ProfileStore(profiles).update("erin", "two", lambda p: p.record(ObjectDesc("ball", "red")))
     assert "erin" in runner.invoke(app, ["profile", "list"]).output
     shown = runner.invoke(app, ["profile", "show", "--user", "erin"])
-    assert shown.exit_code == 0 and "threshold" in shown.output
+    assert shown.exit_code == 0 and "next time, colour: asks when the choice is red or" in " ".join(shown.output.split())
+    thesis = runner.invoke(app, ["profile", "show", "--user", "erin", "--rule", "thesis"])
+    assert thesis.exit_code == 0 and "threshold" in thesis.output and "next time" not in thesis.output
+    for _ in range(30):
+        ProfileStore(profiles).update("erin", "two", lambda p: p.record(ObjectDesc("ball", "red")))
+    shown = runner.invoke(app, ["profile", "show", "--user", "erin"])
+    assert "next time, colour: picks red without asking" in " ".join(shown.output.split())
+    assert runner.invoke(app, ["profile", "set", "--user", "erin", "--risk", "0.2", "--half-life", "10"]).exit_code == 0
+    shown = runner.invoke(app, ["profile", "show", "--user", "erin"])
+    assert "rule: risk 0.2" in " ".join(shown.output.split()) and "half-life 10 " in " ".join(shown.output.split())
+    for bad in (["--risk", "0"], ["--risk", "nan"], ["--half-life", "-1"], []):
+        result = runner.invoke(app, ["profile", "set", "--user", "erin", *bad])
+        assert result.exit_code == 2 and "Traceback" not in result.output, bad
+    assert runner.invoke(app, ["profile", "set", "--user", "erin", "--clear"]).exit_code == 0
+    assert "rule: risk 0.05" in runner.invoke(app, ["profile", "show", "--user", "erin"]).output
     assert runner.invoke(app, ["profile", "reset", "--user", "erin"], input="n\n").exit_code == 0
     assert (profiles / "erin.toml").exists()
     assert runner.invoke(app, ["profile", "reset", "--user", "erin", "--yes"]).exit_code == 0

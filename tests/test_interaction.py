@@ -127,3 +127,78 @@ def test_a_state_met_again_gets_the_best_action_not_yet_taken_there():
     assert untried_best(values, {2}) == 1
     assert untried_best(values, {2, 1, 0}) == 3
     assert untried_best(values, {0, 1, 2, 3}) == 2
+
+
+# --- the risk rule in the loop: what is asked, what is counted, what is said ---------------------------------
+
+
+def make_risk(objects, answers=(), profile=None, risk=0.05, strategy="up+q"):
+    env, loop = make("two", objects, strategy=strategy, answers=answers, profile=profile)
+    loop.rule, loop.risk = "risk", risk
+    loop.preferences = {c: loop.profile.posterior(c) for c in TWO.class_names}
+    return env, loop
+
+
+def test_risk_rule_asks_a_new_user_and_counts_what_was_answered():
+    _, loop = make_risk(BALLS, answers=["blue"])
+    out = loop.run("pick up the ball")
+    assert out.questions == ["Which colour would you like: red or blue?"]
+    assert out.picked == O("ball", "blue") and out.shown == ["type", "colour"] and out.confirmations == 0
+
+
+def test_one_answer_is_not_a_habit():
+    profile = Profile(TWO)
+    profile.record(O("ball", "red"))
+    _, loop = make_risk(BALLS, answers=["red"], profile=profile)
+    out = loop.run("pick up the ball")
+    assert out.questions, "after one answer the posterior is far from 1 - risk: it asks"
+
+
+def test_a_clear_habit_picks_and_says_so_with_counts():
+    profile = Profile(TWO)
+    for _ in range(12):
+        profile.record(O("ball", "red"))
+    events = []
+    _, loop = make_risk(BALLS, profile=profile)
+    loop.on_event = events.append
+    user = ScriptedUser([""])  # Enter accepts the pick
+    loop.user = user
+    out = loop.run("pick up the ball")
+    assert out.questions == [] and out.picked == O("ball", "red") and out.confirmations == 1
+    assert out.shown == ["type", "colour"]
+
+
+def test_either_counts_nothing_for_the_classes_it_left_open():
+    _, loop = make_risk(BALLS, answers=["either"])
+    out = loop.run("pick up the ball")
+    assert out.status == "done" and out.picked is not None
+    assert out.shown == ["type"], "the type was named; the colour was left open"
+
+
+def test_thesis_rule_is_the_default_and_records_nothing_new():
+    _, loop = make("two", BALLS, strategy="up+q", answers=["blue"])
+    assert loop.rule == "thesis"
+    out = loop.run("pick up the ball")
+    assert out.picked == O("ball", "blue")
+
+
+def test_pick_reason_claims_no_more_than_the_profile_shows():
+    from robotask.core.interaction import pick_reason
+
+    cands = [O("ball", "red"), O("ball", "blue")]
+    p = Profile(TWO)
+    p.record(O("ball", "red"))
+    probs = {c: p.posterior(c) for c in TWO.class_names}
+    assert "you chose red last time" in pick_reason(cands[0], cands, p, probs, 0.6, "uniform", TWO)
+    assert "usually" not in pick_reason(cands[0], cands, p, probs, 0.6, "uniform", TWO)
+    for _ in range(6):
+        p.record(O("ball", "red"))
+    p.record(O("ball", "blue"))
+    probs = {c: p.posterior(c) for c in TWO.class_names}
+    assert "you usually choose red: 7 of 8 times" in pick_reason(cands[0], cands, p, probs, 0.9, "uniform", TWO)
+    q = Profile(TWO)
+    for colour in ("blue", "red", "red", "red", "red", "red", "green"):
+        q.record(O("ball", colour))
+    probs = {c: q.posterior(c) for c in TWO.class_names}
+    reason = pick_reason(cands[1], cands, q, probs, 0.2, "uniform", TWO)
+    assert "usually" not in reason and "a guess at blue" in reason  # 1 of 7 is no habit
