@@ -138,3 +138,25 @@ def test_shipped_translator_on_a_fixed_sample_of_each_corpus_family(world):
     for family, rights in by_family.items():
         assert sum(rights) / len(rights) >= 0.96, family
     assert sum(map(sum, by_family.values())) / len(held) >= 0.99
+
+
+def test_eval_risk_rule_rows_and_the_beyond_suite(tmp_path):
+    args = ["eval", "--strategy", "up+q", "--setting", "2", "--colour-dist", "skewed", "--type-dist", "skewed",
+            "--episodes", "10", "--runs", "2", "--init-episodes", "10", "--seed", "3"]
+    rows = {}
+    for rule in ("thesis", "risk", "oracle"):
+        result = runner.invoke(app, [*args, "--rule", rule, "--json", str(tmp_path / f"{rule}.json")])
+        assert result.exit_code == 0, result.output
+        rows[rule] = json.loads((tmp_path / f"{rule}.json").read_text())[0]
+    for rule, row in rows.items():
+        assert row["rule"] == rule and 0 <= row["first_pick_accuracy"] <= 1 and row["confirmations"] >= 0
+    assert rows["thesis"]["risk"] is None and rows["risk"]["risk"] == 0.05 and rows["risk"]["half_life"] == 30
+    cold = runner.invoke(app, [*args, "--rule", "risk", "--init-episodes", "0", "--population", "5", "--json", str(tmp_path / "c.json")])
+    assert cold.exit_code == 0 and json.loads((tmp_path / "c.json").read_text())[0]["prior"] == "population"
+    drift = runner.invoke(app, [*args, "--rule", "risk", "--switch-at", "5", "--json", str(tmp_path / "d.json")])
+    assert drift.exit_code == 0 and len(json.loads((tmp_path / "d.json").read_text())[0]["wrong_curve"]) == 10
+    suite = runner.invoke(app, ["eval", "--suite", "beyond", "--episodes", "4", "--runs", "1", "--out", str(tmp_path / "b")])
+    assert suite.exit_code == 0, suite.output
+    report = (tmp_path / "b" / "report.md").read_text()
+    assert "## calibration" in report and "## cold start" in report and "## drift" in report
+    assert {p.name for p in (tmp_path / "b").glob("*.png")} == {"calibration.png", "cold_start.png", "drift.png"}
