@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import typer
 
+from robotask.cli.options import Command
+
 from robotask import __version__
 from robotask.cli.scene import scene
 from robotask.cli.train import train_app
@@ -13,9 +15,12 @@ from robotask.cli.profile import profile_app
 from robotask.cli.eval import eval_
 
 app = typer.Typer(
+    rich_markup_mode=None,
     name="robotask",
     help="Tell a simulated robot what to fetch. robotask translates your words into Boolean expressions over "
-    "learned value functions, asks when the words fit more than one object, learns your preferences, and acts.",
+    "learned value functions, asks when the words fit more than one object, learns your preferences, and acts."
+    "\n\n\b\nExamples:\n  robotask scene --seed 7\n  robotask say \"pick up the ball\" --user alice\n"
+    "  robotask chat --user alice\n  robotask profile show --user alice\n  robotask eval --suite thesis --out eval-report",
     no_args_is_help=True,
     pretty_exceptions_enable=False,
     add_completion=False,
@@ -32,14 +37,23 @@ def _version(value: bool) -> None:
 def root(
     version: bool = typer.Option(False, "--version", callback=_version, is_eager=True, help="Print the version and exit."),
 ) -> None:
-    """robotask: compositional value functions, a T5 translator, clarifying questions and preference profiles."""
+    """robotask: compositional value functions, a T5 translator, clarifying questions and preference profiles.
+
+    \b
+    Examples:
+      robotask scene --seed 7
+      robotask say "pick up the ball" --user alice
+      robotask chat --user alice
+      robotask profile show --user alice
+      robotask eval --suite thesis --out eval-report
+    """
 
 
-app.command()(scene)
-app.command()(translate)
-app.command()(say)
-app.command()(chat)
-app.command("eval")(eval_)
+app.command(cls=Command)(scene)
+app.command(cls=Command)(translate)
+app.command(cls=Command)(say)
+app.command(cls=Command)(chat)
+app.command("eval", cls=Command)(eval_)
 app.add_typer(train_app, name="train")
 app.add_typer(profile_app, name="profile")
 

@@ -11,7 +11,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from robotask.cli.errors import CommandError, UsageError, guarded
-from robotask.cli.options import PATH, World, check_output_dir, check_output_file, check_world
+from robotask.cli.options import AmbiguityName, DistName, EvalRuleName, EvalStrategyName, SettingName, SuiteName, WorldName, value, PATH, World, check_output_dir, check_output_file, check_world
 from robotask.core.artifacts import atomic_write_text
 
 
@@ -69,37 +69,66 @@ def _table(title: str, rows: list[tuple[object, dict]]) -> Table:
 
 @guarded
 def eval_(
-    world: str = World,
-    strategy: list[str] = typer.Option(["q"], "--strategy", help="baseline, r, r+q, q, up, up+q (repeat for several)."),
-    setting: list[str] = typer.Option(["2"], "--setting", help="random, 1, 2, 3, 4 (repeat for several)."),
-    ambiguity: str = typer.Option("all", "--ambiguity", help="type, colour, material, or all (each class, combined)."),
-    colour_dist: str = typer.Option(None, "--colour-dist", help="Simulated user's colour preferences: flat or skewed."),
-    type_dist: str = typer.Option(None, "--type-dist", help="Simulated user's type preferences: flat or skewed."),
-    material_dist: str = typer.Option(None, "--material-dist", help="Simulated user's material preferences: flat or skewed."),
-    preferences: Path = typer.Option(None, "--preferences", parser=PATH, help="TOML file with one table of probabilities per class."),
-    episodes: int = typer.Option(100, "--episodes", help="Counted episodes per run."),
-    runs: int = typer.Option(10, "--runs", help="Runs (mean and standard deviation over runs)."),
-    init_episodes: int = typer.Option(60, "--init-episodes", help="Uncounted profile-learning episodes before each up/up+q run."),
-    seed: int = typer.Option(0, "--seed", min=0, help="Seed (the same seed gives the same JSON, byte for byte)."),
+    world: WorldName = World,
+    strategy: list[EvalStrategyName] = typer.Option([EvalStrategyName.q], "--strategy", metavar="[baseline|r|r+q|q|up|up+q]", help="Repeat for several rows. baseline: the full description, never ambiguous (Table 4.1); r: a random candidate, after a wrong pickup another; r+q: random, then ask after a wrong pickup; q: ask upfront; up: the profile only; up+q: the profile when its rule allows, else ask."),
+    setting: list[SettingName] = typer.Option([SettingName.two], "--setting", metavar="[random|1|2|3|4]", help="Distractors (repeat for several): random, or 1-4 = at least that many distractors share the wanted object's value of the ambiguity class."),
+    ambiguity: AmbiguityName = typer.Option(AmbiguityName.all, "--ambiguity", help="The class the instruction names and the distractors share (the others are left open); all: each class of the world in turn, combined with equal weight."),
+    colour_dist: DistName = typer.Option(None, "--colour-dist", show_default=False, help="The simulated user's colour preferences (thesis Table 4.4); default uniform."),
+    type_dist: DistName = typer.Option(None, "--type-dist", show_default=False, help="The simulated user's type preferences (thesis Table 4.4); default uniform."),
+    material_dist: DistName = typer.Option(None, "--material-dist", show_default=False, help="The simulated user's material preferences; default uniform."),
+    preferences: Path = typer.Option(None, "--preferences", metavar="FILE", parser=PATH, help="TOML file with one table of probabilities per class."),
+    episodes: int = typer.Option(100, "--episodes", metavar="N", help="Counted episodes per run."),
+    runs: int = typer.Option(10, "--runs", metavar="N", help="Runs (mean and standard deviation over runs)."),
+    init_episodes: int = typer.Option(60, "--init-episodes", metavar="N", help="Uncounted profile-learning episodes before each up/up+q run."),
+    seed: int = typer.Option(0, "--seed", metavar="N", min=0, help="Seed (the same seed gives the same JSON, byte for byte)."),
     translator: bool = typer.Option(False, "--translator", help="Natural-language instructions and answers through the shipped T5."),
-    json_file: Path = typer.Option(None, "--json", parser=PATH, help="Write the rows as a JSON list to this file."),
-    plots: Path = typer.Option(None, "--plots", parser=PATH, help="Write PNG figures into this folder (needs the 'plots' extra)."),
-    rule: str = typer.Option("thesis", "--rule", help="up/up+q: 'thesis' (the threshold rule: the thesis' tables), 'risk' (pick only when the posterior says the pick is right with probability >= 1 - risk) or 'oracle' (the risk rule on the simulated user's true distribution: the fewest questions any rule can ask at that risk)."),
-    risk: float = typer.Option(0.05, "--risk", min=0.0, max=1.0, help="The risk of --rule risk|oracle, strictly between 0 and 1."),
-    half_life: float = typer.Option(None, "--half-life", min=0.0, help="--rule risk: interactions after which a choice counts half (0: never forget; default 30)."),
-    population: int = typer.Option(0, "--population", min=0, help="Draw each run's user and N others from a population sharing the row's tendency; the others' pooled counts are the new user's prior."),
+    json_file: Path = typer.Option(None, "--json", metavar="FILE", parser=PATH, help="Write the rows as a JSON list to this file."),
+    plots: Path = typer.Option(None, "--plots", metavar="DIR", parser=PATH, help="Write PNG figures into this folder (needs the 'plots' extra)."),
+    rule: EvalRuleName = typer.Option(EvalRuleName.thesis, "--rule", help="up/up+q: 'thesis' (the threshold rule: the thesis' tables), 'risk' (pick only when the posterior says the pick is right with probability >= 1 - risk) or 'oracle' (the risk rule on the simulated user's true distribution: the fewest questions any rule can ask at that risk)."),
+    risk: float = typer.Option(0.05, "--risk", metavar="R", min=0.0, max=1.0, help="The risk of --rule risk|oracle, strictly between 0 and 1."),
+    half_life: float = typer.Option(None, "--half-life", metavar="N", min=0.0, help="--rule risk: interactions after which a choice counts half (0: never forget; default 30)."),
+    population: int = typer.Option(0, "--population", metavar="N", min=0, help="Draw each run's user and N others from a population sharing the row's tendency; the others' pooled counts are the new user's prior."),
     population_prior: bool = typer.Option(True, "--population-prior/--no-population-prior", help="With --population: start from the pooled prior, or from the uniform one (same users)."),
-    switch_at: int = typer.Option(None, "--switch-at", min=0, help="Counted episode at which the simulated user's taste changes (each class's probabilities move one value along)."),
-    suite: str = typer.Option(None, "--suite", help="'thesis': every table of the thesis (thesis rule); 'beyond': calibration, cold start and drift of the risk rule; each with a markdown report (into --out)."),
-    out: Path = typer.Option(Path("eval-report"), "--out", parser=PATH, help="Folder of the --suite report."),
-    models: Path = typer.Option(None, "--models", parser=PATH, help="Folder with values-<world> and translator-<world>."),
+    switch_at: int = typer.Option(None, "--switch-at", metavar="K", min=0, help="Counted episode at which the simulated user's taste changes (each class's probabilities move one value along)."),
+    suite: SuiteName = typer.Option(None, "--suite", show_default=False, help="'thesis': every table of the thesis (thesis rule); 'beyond': calibration, cold start and drift of the risk rule; each with a markdown report (into --out)."),
+    out: Path = typer.Option(Path("eval-report"), "--out", metavar="DIR", parser=PATH, help="Folder of the --suite report."),
+    models: Path = typer.Option(None, "--models", metavar="DIR", parser=PATH, help="Folder with values-<world> and translator-<world>."),
 ) -> None:
     """Run the thesis' experiments through the same interaction loop people use, with a simulated user who knows
-    the wanted object and answers truthfully."""
+    the wanted object (drawn from its preferences) and answers truthfully.
+
+    A row is one strategy in one setting: each episode samples a scene whose distractors share the wanted
+    object's value of the ambiguity class, and the instruction names only that value, so the words fit several
+    objects; the strategy resolves that. The baseline names the whole object and is never ambiguous.
+
+    \b
+    Columns:
+      accuracy     episodes that end holding the wanted object
+                   (± the standard deviation over runs, with several runs)
+      thesis, Δ    the thesis' figure for this row (its table) and ours minus it
+      steps        environment steps per episode
+      optimal      the planner's shortest path to the wanted object
+      questions    clarifying questions per episode
+      wrong        pickups of an object that was not wanted, per episode
+      first pick   episodes whose first pickup was the wanted object
+      confirm      picks read back for the user to accept, per episode
+                   (not counted among the questions)
+      transl. err  instructions or answers the translator could not read
+
+    \b
+    Examples:
+      robotask eval --strategy q --setting 2
+      robotask eval --strategy up+q --colour-dist skewed --type-dist skewed --rule risk --risk 0.05
+      robotask eval --suite thesis --runs 10 --out eval-report
+      robotask eval --suite beyond --out eval-beyond
+    """
     from robotask.core.evaluation import EVAL_STRATEGIES, EvalConfig, episode_count, run_experiments
     from robotask.core.world import SETTINGS
 
-    check_world(world)
+    world = check_world(world)
+    strategy, setting = [value(x) for x in strategy], [value(x) for x in setting]
+    ambiguity, rule, suite = value(ambiguity), value(rule), value(suite)
+    colour_dist, type_dist, material_dist = value(colour_dist), value(type_dist), value(material_dist)
     for s in strategy:
         if s not in EVAL_STRATEGIES:
             raise UsageError(f"unknown strategy {s!r}: choose from {', '.join(EVAL_STRATEGIES)}")

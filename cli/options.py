@@ -7,15 +7,92 @@ import os
 import tempfile
 from pathlib import Path
 
+from enum import Enum
+
 import typer
 
 from robotask.cli.errors import UsageError
 
-WORLD_HELP = "World: 'two' (type x colour) or 'three' (type x colour x material)."
-World = typer.Option("two", "--world", "-w", help=WORLD_HELP)
+class WorldName(str, Enum):
+    two = "two"
+    three = "three"
 
 
-def check_world(world: str) -> str:
+class StrategyName(str, Enum):
+    r = "r"
+    rq = "r+q"
+    q = "q"
+    up = "up"
+    upq = "up+q"
+
+
+class EvalStrategyName(str, Enum):
+    baseline = "baseline"
+    r = "r"
+    rq = "r+q"
+    q = "q"
+    up = "up"
+    upq = "up+q"
+
+
+class RuleName(str, Enum):
+    risk = "risk"
+    thesis = "thesis"
+
+
+class EvalRuleName(str, Enum):
+    thesis = "thesis"
+    risk = "risk"
+    oracle = "oracle"
+
+
+class SettingName(str, Enum):
+    random = "random"
+    one = "1"
+    two = "2"
+    three = "3"
+    four = "4"
+
+
+class ClassName(str, Enum):
+    type = "type"
+    colour = "colour"
+    material = "material"
+
+
+class AmbiguityName(str, Enum):
+    all = "all"
+    type = "type"
+    colour = "colour"
+    material = "material"
+
+
+class DistName(str, Enum):
+    flat = "flat"
+    skewed = "skewed"
+
+
+class SuiteName(str, Enum):
+    thesis = "thesis"
+    beyond = "beyond"
+
+
+class ArchName(str, Enum):
+    value_iteration = "value-iteration"
+    egocentric = "egocentric"
+
+
+def value(choice):
+    """The plain value of an Enum option (None stays None)."""
+    return choice.value if isinstance(choice, Enum) else choice
+
+
+WORLD_HELP = "The world: two (type x colour) or three (type x colour x material)."
+World = typer.Option(WorldName.two, "--world", "-w", help=WORLD_HELP)
+
+
+def check_world(world) -> str:
+    world = value(world)
     if world not in ("two", "three"):
         raise UsageError(f"unknown world {world!r}: choose 'two' or 'three'")
     return world
@@ -92,3 +169,27 @@ def NONNEGATIVE(value: str | float) -> float:
 def FRACTION(value: str | float) -> float:
     """Parser of options that must lie in [0, 1]."""
     return _number(value, lambda x: 0 <= x <= 1, "a number between 0 and 1")
+
+
+from typer.core import TyperArgument, TyperCommand  # noqa: E402
+
+
+class _PlainArgument(TyperArgument):
+    """An argument shown as click shows one (``TEXT`` in the usage line, no ``<str>`` after its name)."""
+
+    def _usage_display_name(self) -> str:
+        name = self.display_name_raw
+        return name if self.required else f"[{name}]"
+
+    def display_type(self, ctx):  # noqa: D102 - the metavar says it
+        return None
+
+
+class Command(TyperCommand):
+    """Every robotask command: arguments in click's plain style."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        for param in self.params:
+            if type(param) is TyperArgument:
+                param.__class__ = _PlainArgument

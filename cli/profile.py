@@ -9,10 +9,10 @@ from rich.console import Console
 from rich.table import Table
 
 from robotask.cli.errors import CommandError, UsageError, guarded
-from robotask.cli.options import PATH, World, check_world
+from robotask.cli.options import Command, RuleName, WorldName, value, PATH, World, check_world
 
-profile_app = typer.Typer(help="Show, list or reset users' preference profiles.", no_args_is_help=True)
-PROFILES_OPT = typer.Option(None, "--profiles-dir", parser=PATH, help="Profile folder (default: $ROBOTASK_PROFILES, else your data directory).")
+profile_app = typer.Typer(rich_markup_mode=None, help="Show, list, set or reset users' preference profiles.\n\n\b\nExamples:\n  robotask profile list\n  robotask profile show --user alice", no_args_is_help=True)
+PROFILES_OPT = typer.Option(None, "--profiles-dir", metavar="DIR", parser=PATH, help="Profile folder (default: $ROBOTASK_PROFILES, else your data directory).")
 
 
 def _store(profiles_dir: Path | None):
@@ -21,24 +21,28 @@ def _store(profiles_dir: Path | None):
     return ProfileStore(profiles_dir)
 
 
-@profile_app.command("show")
+@profile_app.command("show", cls=Command)
 @guarded
 def show(
-    user: str = typer.Option(..., "--user", "-u", help="Whose profile."),
-    world: str = World,
-    rule: str = typer.Option(None, "--rule", help="Explain the 'risk' rule (default) or the 'thesis' rule."),
-    risk: float = typer.Option(None, "--risk", min=0.0, max=1.0, help="Explain with this risk (default: the profile's, else 0.05)."),
-    half_life: float = typer.Option(None, "--half-life", min=0.0, help="Explain with this half-life (default: the profile's, else 30)."),
+    user: str = typer.Option(..., "--user", "-u", metavar="NAME", help="Whose profile."),
+    world: WorldName = World,
+    rule: RuleName = typer.Option(None, "--rule", show_default=False, help="Explain the risk rule (the default) or the thesis rule."),
+    risk: float = typer.Option(None, "--risk", metavar="R", min=0.0, max=1.0, help="Explain with this risk (default: the profile's, else 0.05)."),
+    half_life: float = typer.Option(None, "--half-life", metavar="N", min=0.0, help="Explain with this half-life (default: the profile's, else 30)."),
     population_prior: bool = typer.Option(True, "--population-prior/--no-population-prior", help="Include the prior pooled from the other users."),
     profiles_dir: Path = PROFILES_OPT,
 ) -> None:
     """A table per attribute class (value, count, probability with a bar) and one line per class saying what the
     robot will do next time the choice is open in that class, and why.
 
-    Example: robotask profile show --user alice --world two"""
+    \b
+    Example:
+      robotask profile show --user alice --world two
+    """
     from robotask.profiles.preferences import beliefs, class_plans, resolve_settings
 
-    check_world(world)
+    world = check_world(world)
+    rule = value(rule)
     store = _store(profiles_dir)
     path = store.path(user)
     profile = store.load(user, world)
@@ -83,18 +87,22 @@ def show(
                               f"choices were {plan.favourite})")
 
 
-@profile_app.command("set")
+@profile_app.command("set", cls=Command)
 @guarded
 def set_(
-    user: str = typer.Option(..., "--user", "-u", help="Whose profile."),
-    risk: float = typer.Option(None, "--risk", min=0.0, max=1.0, help="The user's own risk (strictly between 0 and 1)."),
-    half_life: float = typer.Option(None, "--half-life", min=0.0, help="The user's own half-life in interactions (0: never forget)."),
+    user: str = typer.Option(..., "--user", "-u", metavar="NAME", help="Whose profile."),
+    risk: float = typer.Option(None, "--risk", metavar="R", min=0.0, max=1.0, help="The user's own risk (strictly between 0 and 1)."),
+    half_life: float = typer.Option(None, "--half-life", metavar="N", min=0.0, help="The user's own half-life in interactions (0: never forget)."),
     clear: bool = typer.Option(False, "--clear", help="Remove the user's own settings (back to the defaults)."),
     profiles_dir: Path = PROFILES_OPT,
 ) -> None:
     """Set a user's own risk or half-life, used by say and chat when the option is not given.
 
-    Example: robotask profile set --user alice --risk 0.02"""
+    \b
+    Examples:
+      robotask profile set --user alice --risk 0.02
+      robotask profile set --user alice --clear
+    """
     store = _store(profiles_dir)
     if clear:
         settings = store.set_settings(user, risk=None, half_life=None)
@@ -105,10 +113,15 @@ def set_(
     typer.echo(f"{user}: " + (", ".join(f"{k} = {v:g}" for k, v in settings.items()) or "default settings"))
 
 
-@profile_app.command("list")
+@profile_app.command("list", cls=Command)
 @guarded
 def list_(profiles_dir: Path = PROFILES_OPT) -> None:
-    """The users that have a profile."""
+    """The users that have a profile.
+
+    \b
+    Example:
+      robotask profile list --profiles-dir ./profiles
+    """
     store = _store(profiles_dir)
     users = store.users()
     if not users:
@@ -118,14 +131,19 @@ def list_(profiles_dir: Path = PROFILES_OPT) -> None:
         typer.echo(name)
 
 
-@profile_app.command("reset")
+@profile_app.command("reset", cls=Command)
 @guarded
 def reset(
-    user: str = typer.Option(..., "--user", "-u", help="Whose profile."),
+    user: str = typer.Option(..., "--user", "-u", metavar="NAME", help="Whose profile."),
     yes: bool = typer.Option(False, "--yes", "-y", help="Do not ask for confirmation."),
     profiles_dir: Path = PROFILES_OPT,
 ) -> None:
-    """Delete a user's profile (asks first unless --yes)."""
+    """Delete a user's profile (asks first unless --yes).
+
+    \b
+    Example:
+      robotask profile reset --user alice --yes
+    """
     store = _store(profiles_dir)
     path = store.path(user)
     if not path.exists():

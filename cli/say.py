@@ -12,15 +12,15 @@ from rich.console import Console
 
 from robotask.cli.errors import CommandError, UsageError, guarded
 from robotask.core.errors import check_text
-from robotask.cli.options import PATH, World, check_world
+from robotask.cli.options import RuleName, StrategyName, WorldName, value, PATH, World, check_world
 from robotask.cli.session import (
-    check_strategy, event_printer, load_models, make_user, show_scene, stdin_is_terminal, stdin_lines,
+    event_printer, load_models, make_user, show_scene, stdin_is_terminal, stdin_lines,
 )
 
-STRATEGY_OPT = typer.Option("up+q", "--strategy", help="r, r+q, q, up or up+q (profile when confident, else ask).")
-PROFILES_OPT = typer.Option(None, "--profiles-dir", parser=PATH, help="Profile folder (default: $ROBOTASK_PROFILES, else your data directory).")
-MODELS_OPT = typer.Option(None, "--models", parser=PATH, help="Folder with values-<world> and translator-<world> (default: shipped).")
-CHECKPOINT_OPT = typer.Option(None, "--checkpoint", parser=PATH, help="A local pretrained T5 checkpoint to translate with.")
+STRATEGY_OPT = typer.Option(StrategyName.upq, "--strategy", help="How to resolve ambiguity: r random pick, r+q random then ask, q ask upfront, up the profile only, up+q the profile when its rule allows, else ask.")
+PROFILES_OPT = typer.Option(None, "--profiles-dir", metavar="DIR", parser=PATH, help="Profile folder (default: $ROBOTASK_PROFILES, else your data directory).")
+MODELS_OPT = typer.Option(None, "--models", metavar="DIR", parser=PATH, help="Folder with values-<world> and translator-<world> (default: shipped).")
+CHECKPOINT_OPT = typer.Option(None, "--checkpoint", metavar="DIR", parser=PATH, help="A local pretrained T5 checkpoint to translate with.")
 
 
 def _store(profiles_dir: Path | None, user: str):
@@ -34,9 +34,9 @@ def _store(profiles_dir: Path | None, user: str):
     return store
 
 
-RULE_OPT = typer.Option(None, "--rule", help="When the profile picks without asking: 'risk' (only when it is right with probability >= 1 - risk; the default) or 'thesis' (the thesis' threshold rule).")
-RISK_OPT = typer.Option(None, "--risk", min=0.0, max=1.0, help="The risk rule's bound on a wrong pick, strictly between 0 and 1 (default: the profile's setting, else 0.05).")
-HALF_LIFE_OPT = typer.Option(None, "--half-life", min=0.0, help="Interactions after which a choice counts half (0: never forget; default: the profile's setting, else 30).")
+RULE_OPT = typer.Option(None, "--rule", show_default=False, help="When the profile picks without asking: 'risk' (only when it is right with probability >= 1 - risk; the default) or 'thesis' (the thesis' threshold rule).")
+RISK_OPT = typer.Option(None, "--risk", metavar="R", min=0.0, max=1.0, help="The risk rule's bound on a wrong pick, strictly between 0 and 1 (default: the profile's setting, else 0.05).")
+HALF_LIFE_OPT = typer.Option(None, "--half-life", metavar="N", min=0.0, help="Interactions after which a choice counts half (0: never forget; default: the profile's setting, else 30).")
 POPULATION_OPT = typer.Option(True, "--population-prior/--no-population-prior", help="Start a new user from what the other users of the profile folder choose (pooled), or from a uniform prior.")
 
 
@@ -77,14 +77,14 @@ def _interact(console, store, user_name, world, env, values, translator, user, s
 
 @guarded
 def say(
-    text: str = typer.Argument(..., help="The instruction, e.g. \"pick up the ball\"."),
-    user: str = typer.Option(..., "--user", "-u", help="Whose preferences to use and update."),
-    world: str = World,
-    seed: int = typer.Option(None, "--seed", "-s", min=0, help="Scene seed (default: random)."),
-    strategy: str = STRATEGY_OPT,
-    answer: list[str] = typer.Option([], "--answer", "-a", help="An answer to the next question (repeat, in order)."),
+    text: str = typer.Argument(..., metavar="TEXT", help="The instruction, e.g. \"pick up the ball\"."),
+    user: str = typer.Option(..., "--user", "-u", metavar="NAME", help="Whose preferences to use and update."),
+    world: WorldName = World,
+    seed: int = typer.Option(None, "--seed", "-s", metavar="N", min=0, help="Scene seed (default: random)."),
+    strategy: StrategyName = STRATEGY_OPT,
+    answer: list[str] = typer.Option([], "--answer", "-a", metavar="TEXT", help="An answer to the next question (repeat, in order)."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object with the whole interaction."),
-    rule: str = RULE_OPT,
+    rule: RuleName = RULE_OPT,
     risk: float = RISK_OPT,
     half_life: float = HALF_LIFE_OPT,
     population_prior: bool = POPULATION_OPT,
@@ -93,9 +93,18 @@ def say(
     checkpoint: Path = CHECKPOINT_OPT,
 ) -> None:
     """Tell the robot what to fetch in a new scene: it shows the scene, what it understood, asks when your words
-    fit more than one object (unless your profile knows what you like), acts, and saves your profile."""
-    check_world(world)
-    check_strategy(strategy)
+    fit more than one object (unless your profile knows what you like), acts, and saves your profile.
+
+    Answers come from --answer (in order), else from stdin when it is not a terminal, else from a prompt.
+
+    \b
+    Examples:
+      robotask say "pick up the ball" --user alice
+      robotask say "pick up the key" --user alice --seed 3 --answer red
+      robotask say "the red ball" --user bob --json --rule thesis
+    """
+    world = check_world(world)
+    strategy, rule = value(strategy), value(rule)
     check_text(text, "the instruction")
     for a in answer:
         check_text(a, "an --answer")
@@ -130,11 +139,11 @@ def say(
 
 @guarded
 def chat(
-    user: str = typer.Option(..., "--user", "-u", help="Whose preferences to use and update."),
-    world: str = World,
-    seed: int = typer.Option(None, "--seed", "-s", min=0, help="Seed of the first scene (later scenes follow it)."),
-    strategy: str = STRATEGY_OPT,
-    rule: str = RULE_OPT,
+    user: str = typer.Option(..., "--user", "-u", metavar="NAME", help="Whose preferences to use and update."),
+    world: WorldName = World,
+    seed: int = typer.Option(None, "--seed", "-s", metavar="N", min=0, help="Seed of the first scene (later scenes follow it)."),
+    strategy: StrategyName = STRATEGY_OPT,
+    rule: RuleName = RULE_OPT,
     risk: float = RISK_OPT,
     half_life: float = HALF_LIFE_OPT,
     population_prior: bool = POPULATION_OPT,
@@ -142,10 +151,16 @@ def chat(
     models: Path = MODELS_OPT,
     checkpoint: Path = CHECKPOINT_OPT,
 ) -> None:
-    """Several instructions in a row, a new scene after each; 'quit' or Ctrl-D leaves. The profile is saved after
-    every interaction."""
-    check_world(world)
-    check_strategy(strategy)
+    """Several instructions in a row. The scene stays until an instruction is carried out or you type 'new';
+    'help' lists what you can say; 'quit' or Ctrl-D leaves. The profile is saved after every interaction.
+
+    \b
+    Examples:
+      robotask chat --user alice
+      robotask chat --user alice --world three --seed 5
+    """
+    world = check_world(world)
+    strategy, rule = value(strategy), value(rule)
     store = _store(profiles_dir, user)
     settings = _settings(store, user, rule, risk, half_life, population_prior)
     console = Console()

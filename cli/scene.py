@@ -7,23 +7,34 @@ import typer
 from rich.console import Console
 
 from robotask.cli.errors import UsageError, guarded
-from robotask.cli.options import World, check_world
+from robotask.cli.options import ClassName, SettingName, WorldName, value, World, check_world
 from robotask.cli.render import render_scene
 
 
 @guarded
 def scene(
-    world: str = World,
-    seed: int = typer.Option(0, "--seed", "-s", min=0, help="Seed of the scene sampler (same seed, same scene)."),
-    setting: str = typer.Option(
-        "random", "--setting", help="Distractors: 'random', or at least 1-4 sharing the goal's ambiguity attribute."
+    world: WorldName = World,
+    seed: int = typer.Option(0, "--seed", "-s", metavar="N", min=0, help="Seed of the scene sampler (same seed, same scene)."),
+    setting: SettingName = typer.Option(
+        SettingName.random, "--setting", help="Distractors: random, or at least 1-4 of them sharing the goal's value of the ambiguity class."
     ),
-    ambiguity: str = typer.Option("type", "--ambiguity", help="Attribute class the distractors share: type, colour, material."),
+    ambiguity: ClassName = typer.Option(ClassName.type, "--ambiguity", help="The class whose value the distractors share (setting 1-4)."),
 ) -> None:
-    """Sample a scene of a pickup world and render it as text, with a legend in words."""
+    """Sample a scene of a pickup world and render it as text, with a legend in words.
+
+    Each object shows its type by a glyph, its colour by a letter and its hue, and metal by a ring; rows and
+    columns are numbered. --plain gives the same information in ASCII without colour.
+
+    \b
+    Examples:
+      robotask scene --seed 7
+      robotask scene --world three --setting 2 --ambiguity colour
+      robotask scene --seed 7 --plain
+    """
     from robotask.core.world import SceneError, sample_scene
 
-    check_world(world)
+    world = check_world(world)
+    setting, ambiguity = value(setting), value(ambiguity)
     try:
         sc = sample_scene(world, np.random.default_rng(seed), setting, ambiguity)
     except SceneError as exc:

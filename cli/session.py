@@ -9,15 +9,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.prompt import Prompt
 
-from robotask.cli.errors import UsageError
 from robotask.cli.render import render_scene
-from robotask.core.resolve import STRATEGIES
-
-
-def check_strategy(strategy: str) -> str:
-    if strategy not in STRATEGIES:
-        raise UsageError(f"unknown strategy {strategy!r}: choose one of {', '.join(STRATEGIES)}")
-    return strategy
 
 
 class TerminalUser:

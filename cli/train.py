@@ -12,9 +12,9 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
 from robotask.cli.errors import EXIT_INTERRUPTED, UsageError, guarded
-from robotask.cli.options import FRACTION, NONNEGATIVE, PATH, POSITIVE, World, check_output_dir, check_world
+from robotask.cli.options import Command, ArchName, WorldName, value, FRACTION, NONNEGATIVE, PATH, POSITIVE, World, check_output_dir, check_world
 
-train_app = typer.Typer(help="Train the value functions or the translator of a world.", no_args_is_help=True)
+train_app = typer.Typer(rich_markup_mode=None, help="Train the value functions or the translator of a world.\n\n\b\nExamples:\n  robotask train values --world two\n  robotask train translator --world two", no_args_is_help=True)
 
 
 def _run_folder(kind: str, world: str) -> Path:
@@ -39,36 +39,36 @@ def _bar(console: Console) -> Progress:
     )
 
 
-@train_app.command("values")
+@train_app.command("values", cls=Command)
 @guarded
 def train_values_cmd(
-    world: str = World,
-    out: Path = typer.Option(None, "--out", parser=PATH, help="Output folder (default: a new runs/values-<world>-<time>; an existing artifact needs --overwrite)."),
+    world: WorldName = World,
+    out: Path = typer.Option(None, "--out", metavar="DIR", parser=PATH, help="Output folder (default: a new runs/values-<world>-<time>; an existing artifact needs --overwrite)."),
     overwrite: bool = typer.Option(False, "--overwrite", help="Let --out name an existing artifact: it is replaced only by a network whose evaluated lowest task is at least as good (else the new one goes to runs/)."),
-    seed: int = typer.Option(0, "--seed", min=0, help="Seed of scenes, exploration, initialisation and replay."),
-    steps: int = typer.Option(1_000_000, "--steps", min=1, help="Environment steps in total, all base tasks together."),
-    eval_every: int = typer.Option(2000, "--eval-every", min=1, help="Network updates between greedy evaluations."),
-    eval_episodes: int = typer.Option(200, "--eval-episodes", min=1, help="Episodes per base task in each periodic evaluation (and in the short evaluation of an interrupted run)."),
-    final_episodes: int = typer.Option(1000, "--final-episodes", min=1, help="Episodes per base task in the final evaluation."),
-    tile_size: int = typer.Option(8, "--tile-size", min=1, max=64, help="Pixels per cell of the RGB frame the network sees."),
-    arch: str = typer.Option("value-iteration", "--arch", help="Network: 'value-iteration' (a learned map and a Bellman recurrence over it) or 'egocentric' (an agent-centred MLP)."),
-    iterations: int = typer.Option(16, "--iterations", min=2, max=1024, help="value-iteration: steps of the recurrence (the longest path it plans)."),
-    cell_features: int = typer.Option(None, "--cell-features", min=1, help="Features the encoder reads per cell (default: 32 for value-iteration, 16 for egocentric)."),
-    stop_success: float = typer.Option(None, "--stop-success", parser=NONNEGATIVE, help="Stop once every base task reaches this greedy success in a periodic evaluation (default 0.995; above 1: never)."),
-    model_loss: float = typer.Option(None, "--model-loss", parser=NONNEGATIVE, help="value-iteration: weight of the loss on what transitions show of the map (default 1)."),
-    other_tasks: int = typer.Option(None, "--other-tasks", help="value-iteration: tasks trained per goal besides those it belongs to (default 1; -1: all)."),
-    threads: int = typer.Option(0, "--threads", min=0, max=256, help="torch threads (0: torch's default)."),
-    warmup: int = typer.Option(1000, "--warmup", min=0, help="Random-action steps before learning starts."),
-    init_from: Path = typer.Option(None, "--init-from", parser=PATH, help="Continue from this artifact's weights (and its network: --arch, --iterations and --cell-features are taken from it)."),
-    lr: float = typer.Option(None, "--lr", parser=POSITIVE, help="Starting learning rate (default: the shipped configuration's)."),
-    eps_start: float = typer.Option(None, "--eps-start", parser=FRACTION, help="Starting exploration rate (default 1.0)."),
-    eps_end: float = typer.Option(None, "--eps-end", parser=FRACTION, help="Exploration rate after annealing (default 0.1)."),
-    lr_final: float = typer.Option(None, "--lr-final", parser=POSITIVE, help="Learning rate at the end of the cosine schedule (default 1e-5)."),
-    noop_fraction: float = typer.Option(None, "--noop-fraction", parser=FRACTION, help="Share of each batch from transitions that left the agent in place (default 0.1)."),
-    revisit_fraction: float = typer.Option(None, "--revisit-fraction", parser=FRACTION, help="Share of each batch from transitions out of a pose the episode had been at before (default 0)."),
-    greedy_envs: int = typer.Option(None, "--greedy-envs", help="Parallel environments that act without exploration once it has annealed (default 0 of 16)."),
-    batch_size: int = typer.Option(None, "--batch-size", help="Replayed states per update (default 64)."),
-    goals_per_state: int = typer.Option(None, "--goals-per-state", help="Goals trained per replayed state (default 8)."),
+    seed: int = typer.Option(0, "--seed", metavar="N", min=0, help="Seed of scenes, exploration, initialisation and replay."),
+    steps: int = typer.Option(1_000_000, "--steps", metavar="N", min=1, help="Environment steps in total, all base tasks together."),
+    eval_every: int = typer.Option(2000, "--eval-every", metavar="N", min=1, help="Network updates between greedy evaluations."),
+    eval_episodes: int = typer.Option(200, "--eval-episodes", metavar="N", min=1, help="Episodes per base task in each periodic evaluation (and in the short evaluation of an interrupted run)."),
+    final_episodes: int = typer.Option(1000, "--final-episodes", metavar="N", min=1, help="Episodes per base task in the final evaluation."),
+    tile_size: int = typer.Option(8, "--tile-size", metavar="PIXELS", min=1, max=64, help="Pixels per cell of the RGB frame the network sees."),
+    arch: ArchName = typer.Option(ArchName.value_iteration, "--arch", help="Network: 'value-iteration' (a learned map and a Bellman recurrence over it) or 'egocentric' (an agent-centred MLP)."),
+    iterations: int = typer.Option(16, "--iterations", metavar="N", min=2, max=1024, help="value-iteration: steps of the recurrence (the longest path it plans)."),
+    cell_features: int = typer.Option(None, "--cell-features", metavar="N", min=1, help="Features the encoder reads per cell (default: 32 for value-iteration, 16 for egocentric)."),
+    stop_success: float = typer.Option(None, "--stop-success", metavar="RATE", parser=NONNEGATIVE, help="Stop once every base task reaches this greedy success in a periodic evaluation (default 0.995; above 1: never)."),
+    model_loss: float = typer.Option(None, "--model-loss", metavar="WEIGHT", parser=NONNEGATIVE, help="value-iteration: weight of the loss on what transitions show of the map (default 1)."),
+    other_tasks: int = typer.Option(None, "--other-tasks", metavar="N", help="value-iteration: tasks trained per goal besides those it belongs to (default 1; -1: all)."),
+    threads: int = typer.Option(0, "--threads", metavar="N", min=0, max=256, help="torch threads (0: torch's default)."),
+    warmup: int = typer.Option(1000, "--warmup", metavar="N", min=0, help="Random-action steps before learning starts."),
+    init_from: Path = typer.Option(None, "--init-from", metavar="DIR", parser=PATH, help="Continue from this artifact's weights (and its network: --arch, --iterations and --cell-features are taken from it)."),
+    lr: float = typer.Option(None, "--lr", metavar="RATE", parser=POSITIVE, help="Starting learning rate (default: the shipped configuration's)."),
+    eps_start: float = typer.Option(None, "--eps-start", metavar="RATE", parser=FRACTION, help="Starting exploration rate (default 1.0)."),
+    eps_end: float = typer.Option(None, "--eps-end", metavar="RATE", parser=FRACTION, help="Exploration rate after annealing (default 0.1)."),
+    lr_final: float = typer.Option(None, "--lr-final", metavar="RATE", parser=POSITIVE, help="Learning rate at the end of the cosine schedule (default 1e-5)."),
+    noop_fraction: float = typer.Option(None, "--noop-fraction", metavar="SHARE", parser=FRACTION, help="Share of each batch from transitions that left the agent in place (default 0.1)."),
+    revisit_fraction: float = typer.Option(None, "--revisit-fraction", metavar="SHARE", parser=FRACTION, help="Share of each batch from transitions out of a pose the episode had been at before (default 0)."),
+    greedy_envs: int = typer.Option(None, "--greedy-envs", metavar="N", help="Parallel environments that act without exploration once it has annealed (default 0 of 16)."),
+    batch_size: int = typer.Option(None, "--batch-size", metavar="N", help="Replayed states per update (default 64)."),
+    goals_per_state: int = typer.Option(None, "--goals-per-state", metavar="N", help="Goals trained per replayed state (default 8)."),
     twin_goals: bool = typer.Option(True, "--twin-goals/--no-twin-goals", help="Fill each state's goals with absent goals one attribute away from an object in view, or with random ones."),
     all_actions: bool = typer.Option(True, "--all-actions/--taken-action", help="Train every action of each replayed state (the world stepped once per action from it), or only the action taken."),
 ) -> None:
@@ -78,11 +78,18 @@ def train_values_cmd(
     per-task success, SHA-256 checksums). Ctrl-C stops training: the better of the best evaluated checkpoint and
     the current network gets a short evaluation (--eval-episodes per task) and is saved by the rules of --out
     (nothing is saved before the first update); the exit code is then 130. A second Ctrl-C stops at once and
-    saves nothing."""
+    saves nothing.
+
+    \b
+    Examples:
+      robotask train values --world two --steps 160000 --threads 1
+      robotask train values --world two --init-from runs/vin2-two --out models/values-two --overwrite
+    """
     from robotask.core.training import TrainConfig, train_values
     from robotask.core.values import NetworkConfig
 
-    check_world(world)
+    world = check_world(world)
+    arch = value(arch)
     if arch not in ("value-iteration", "egocentric"):
         raise UsageError(f"--arch must be 'value-iteration' or 'egocentric', not {arch!r}")
     if iterations <= 1 or (cell_features is not None and cell_features <= 0):
@@ -102,10 +109,10 @@ def train_values_cmd(
     )
     if lr is not None:
         config.lr = lr
-    for name, value in (("eps_start", eps_start), ("eps_end", eps_end), ("noop_fraction", noop_fraction),
+    for name, given in (("eps_start", eps_start), ("eps_end", eps_end), ("noop_fraction", noop_fraction),
                         ("revisit_fraction", revisit_fraction)):
-        if value is not None:
-            setattr(config, name, value)
+        if given is not None:
+            setattr(config, name, given)
     if lr_final is not None:
         config.lr_final = lr_final
     if greedy_envs is not None:
@@ -173,38 +180,44 @@ def train_values_cmd(
     if result.manifest is not None:
         m = result.manifest
         console.print(f"  {m['env_steps']} env steps, {m['updates']} updates, {m['wall_time_s']} s")
-        for token, value in (m["metrics"]["base_task_success"] or {}).items():
-            console.print(f"  {token:16s} {value:.1%}")
+        for token, rate in (m["metrics"]["base_task_success"] or {}).items():
+            console.print(f"  {token:16s} {rate:.1%}")
     if result.interrupted:
         raise typer.Exit(EXIT_INTERRUPTED)
 
 
-@train_app.command("translator")
+@train_app.command("translator", cls=Command)
 @guarded
 def train_translator_cmd(
-    world: str = World,
-    out: Path = typer.Option(None, "--out", parser=PATH, help="Output folder (default: a new runs/translator-<world>-<time>; an existing artifact needs --overwrite)."),
+    world: WorldName = World,
+    out: Path = typer.Option(None, "--out", metavar="DIR", parser=PATH, help="Output folder (default: a new runs/translator-<world>-<time>; an existing artifact needs --overwrite)."),
     overwrite: bool = typer.Option(False, "--overwrite", help="Let --out name an existing translator: it is replaced only by one whose held-out exact match is at least as high."),
-    seed: int = typer.Option(0, "--seed", min=0, help="Seed of the corpus, initialisation and batching."),
-    steps: int = typer.Option(None, "--steps", help="Supervised steps (default: the shipped configuration's)."),
-    rl_steps: int = typer.Option(None, "--rl-steps", help="RL fine-tuning steps."),
-    n_train: int = typer.Option(None, "--train-examples", help="Generated training examples."),
-    threads: int = typer.Option(0, "--threads", min=0, max=256, help="torch threads (0: torch's default)."),
+    seed: int = typer.Option(0, "--seed", metavar="N", min=0, help="Seed of the corpus, initialisation and batching."),
+    steps: int = typer.Option(None, "--steps", metavar="N", help="Supervised steps (default: the shipped configuration's)."),
+    rl_steps: int = typer.Option(None, "--rl-steps", metavar="N", help="RL fine-tuning steps."),
+    n_train: int = typer.Option(None, "--train-examples", metavar="N", help="Generated training examples."),
+    threads: int = typer.Option(0, "--threads", metavar="N", min=0, max=256, help="torch threads (0: torch's default)."),
 ) -> None:
     """Train the T5 translator of a world on a generated corpus (supervised, then RL fine-tuning), calibrate its
-    confidence threshold on held-out templates, and write model.safetensors plus manifest.json."""
+    confidence threshold on held-out templates, and write model.safetensors plus manifest.json.
+
+    \b
+    Examples:
+      robotask train translator --world two --threads 2
+      robotask train translator --world three --out models/translator-three --overwrite
+    """
     import torch
 
     from robotask.core.language.model import TranslatorConfig
     from robotask.core.language.training import train_translator
 
-    check_world(world)
+    world = check_world(world)
     config = TranslatorConfig(world=world, seed=seed)
-    for name, value in (("steps", steps), ("rl_steps", rl_steps), ("n_train", n_train)):
-        if value is not None:
-            if value < 0 or (name != "rl_steps" and value == 0):
+    for name, given in (("steps", steps), ("rl_steps", rl_steps), ("n_train", n_train)):
+        if given is not None:
+            if given < 0 or (name != "rl_steps" and given == 0):
                 raise UsageError(f"--{name.replace('_', '-')} must be positive")
-            setattr(config, name, value)
+            setattr(config, name, given)
     if threads:
         torch.set_num_threads(threads)
     if out is not None:

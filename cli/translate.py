@@ -9,7 +9,7 @@ from pathlib import Path
 import typer
 
 from robotask.cli.errors import CommandError, guarded
-from robotask.cli.options import PATH, World, check_world
+from robotask.cli.options import WorldName, value, PATH, World, check_world
 
 
 def read_stdin_lines() -> list[str]:
@@ -34,17 +34,23 @@ def _line(tr, as_json: bool) -> str:
 
 @guarded
 def translate(
-    text: str = typer.Argument(..., help="What you would say to the robot, or '-' to translate every line of stdin."),
-    world: str = World,
+    text: str = typer.Argument(..., metavar="TEXT", help="What you would say to the robot, or '-' to translate every line of stdin."),
+    world: WorldName = World,
     as_json: bool = typer.Option(False, "--json", help="Print {text, expression, tokens, confidence[, error]}."),
-    models: Path = typer.Option(None, "--models", parser=PATH, help="Folder holding translator-<world> (default: shipped models)."),
-    checkpoint: Path = typer.Option(None, "--checkpoint", parser=PATH, help="A local pretrained T5 checkpoint folder to use instead."),
+    models: Path = typer.Option(None, "--models", metavar="DIR", parser=PATH, help="Folder holding translator-<world> (default: shipped models)."),
+    checkpoint: Path = typer.Option(None, "--checkpoint", metavar="DIR", parser=PATH, help="A local pretrained T5 checkpoint folder to use instead."),
 ) -> None:
     """Translate an instruction into the canonical Boolean expression over base tasks.
 
+    \b
+    Examples:
+      robotask translate "pick up the red ball"
+      robotask translate "the green box or the red ball" --json
+      printf 'the red key\\nthe ball\\n' | robotask translate -
+
     Prints the expression and exits 0, or the reason it was rejected and exits 1 (unknown words are named).
     'ANY' means no preference ("either"). With '-', every stdin line gets one output line, in order, exit 0."""
-    check_world(world)
+    world = check_world(world)
     from robotask.cli.models import load_translator
 
     translator = load_translator(world, models, checkpoint)

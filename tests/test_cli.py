@@ -25,8 +25,8 @@ def test_scene_renders_with_legend():
 
 def test_scene_bad_options():
     for args, needle in (
-        (["--world", "four"], "unknown world"),
-        (["--setting", "7"], "unknown setting"),
+        (["--world", "four"], "'four' is not one of 'two', 'three'"),
+        (["--setting", "7"], "'7' is not one of"),
         (["--world", "two", "--ambiguity", "material", "--setting", "2"], "no attribute class 'material'"),
     ):
         result = runner.invoke(app, ["scene", *args])
