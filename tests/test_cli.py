@@ -47,4 +47,4 @@ def test_train_values_tiny_run_and_continuation_keep_the_network(tmp_path):
     assert again.exit_code == 0, again.output
     assert json.loads((tmp_path / "b" / "manifest.json").read_text())["network"]["arch"] == "egocentric"
     bad = runner.invoke(app, ["train", "values", "--arch", "mlp", "--out", str(tmp_path / "c")])
-    assert bad.exit_code == 2 and "--arch must be" in bad.output and "Traceback" not in bad.output
+    assert bad.exit_code == 2 and "'mlp' is not one of" in bad.output and "Traceback" not in bad.output
