@@ -14,7 +14,7 @@ from robotask.cli.errors import CommandError, UsageError, guarded
 from robotask.core.errors import check_text
 from robotask.cli.options import RuleName, StrategyName, WorldName, value, PATH, World, check_world
 from robotask.cli.session import (
-    event_printer, load_models, make_user, show_scene, stdin_is_terminal, stdin_lines,
+    PLAIN_OPT, event_printer, load_models, make_console, make_user, show_scene, stdin_is_terminal, stdin_lines,
 )
 
 STRATEGY_OPT = typer.Option(StrategyName.upq, "--strategy", help="How to resolve ambiguity: r random pick, r+q random then ask, q ask upfront, up the profile only, up+q the profile when its rule allows, else ask.")
@@ -46,13 +46,14 @@ def _settings(store, user, rule, risk, half_life, population_prior):
     return resolve_settings(store.settings(user), rule, risk, half_life, population_prior)
 
 
-def _interact(console, store, user_name, world, env, values, translator, user, strategy, seed, instruction, quiet, settings):
+def _interact(console, store, user_name, world, env, values, translator, user, strategy, seed, instruction, quiet, settings,
+              plain: bool = False):
     from robotask.core.interaction import Interaction
     from robotask.profiles.preferences import beliefs
 
     profile = store.load(user_name, world)
     belief = beliefs(profile, settings, store.population(world, user_name) if settings.population_prior else None)
-    printer = event_printer(console) if not quiet else None
+    printer = event_printer(console, plain) if not quiet else None
     tr = translator.translate(instruction)
     if not quiet:
         if tr.ok and tr.expression is not None:
@@ -88,6 +89,7 @@ def say(
     risk: float = RISK_OPT,
     half_life: float = HALF_LIFE_OPT,
     population_prior: bool = POPULATION_OPT,
+    plain: bool = PLAIN_OPT,
     profiles_dir: Path = PROFILES_OPT,
     models: Path = MODELS_OPT,
     checkpoint: Path = CHECKPOINT_OPT,
@@ -112,29 +114,37 @@ def say(
         raise UsageError("the instruction is empty: say what to pick up, e.g. \"pick up the ball\"")
     store = _store(profiles_dir, user)
     settings = _settings(store, user, rule, risk, half_life, population_prior)
-    console = Console(stderr=as_json, quiet=as_json)
+    console = make_console(plain, stderr=as_json, quiet=as_json)
     seed = seed if seed is not None else random.SystemRandom().randrange(2**31)
     from robotask.core.world import PickupEnv
 
     env = PickupEnv(world)
     env.reset(seed=seed)
-    show_scene(console, env, title=f"{world}-attribute world, seed {seed}")
-    values, translator = load_models(console, world, models, checkpoint, as_json)
+    show_scene(console, env, title=f"{world}-attribute world, seed {seed}", plain=plain)
+    values, translator = load_models(console, world, models, checkpoint, as_json or plain)
     from robotask.core.interaction import NoAnswer
 
     user_io = make_user(answer, console)
     try:
-        outcome, updated = _interact(console, store, user, world, env, values, translator, user_io, strategy, seed, text, as_json, settings)
+        outcome, updated = _interact(console, store, user, world, env, values, translator, user_io, strategy, seed, text, as_json, settings, plain)
     except NoAnswer as exc:
         raise CommandError(f"{exc}; the profile is unchanged") from None
     if outcome.status == "no-answer":
         raise CommandError(f"{outcome.message}; the profile is unchanged")
     if not as_json and outcome.steps:
-        show_scene(console, env, title="after")
+        show_scene(console, env, title="after", plain=plain)
     if as_json:
         typer.echo(json.dumps(outcome.as_json(updated)))
     if outcome.status != "done":
         raise typer.Exit(1)  # the outcome was shown above (or is in the JSON)
+
+
+CHAT_HELP = """You can say what to fetch in your own words, e.g.
+  pick up the ball          the red key          a box or a key
+  anything but the green one
+When your words fit more than one object I ask which one you mean, unless your profile knows.
+After a pick you did not fully specify, press Enter to accept it or say "no, the blue one".
+Commands: new (another scene), profile (what I have learned about you), help or ? (this), quit (or Ctrl-D)."""
 
 
 @guarded
@@ -147,6 +157,7 @@ def chat(
     risk: float = RISK_OPT,
     half_life: float = HALF_LIFE_OPT,
     population_prior: bool = POPULATION_OPT,
+    plain: bool = PLAIN_OPT,
     profiles_dir: Path = PROFILES_OPT,
     models: Path = MODELS_OPT,
     checkpoint: Path = CHECKPOINT_OPT,
@@ -163,7 +174,7 @@ def chat(
     strategy, rule = value(strategy), value(rule)
     store = _store(profiles_dir, user)
     settings = _settings(store, user, rule, risk, half_life, population_prior)
-    console = Console()
+    console = make_console(plain)
     rng = np.random.default_rng(seed)
     from robotask.core.interaction import NoAnswer
     from robotask.core.world import PickupEnv
@@ -172,32 +183,66 @@ def chat(
     values = translator = None
     interactive = stdin_is_terminal()
     lines = None if interactive else (stdin_lines() or iter(()))
+    console.print(f"Hello {user}. Tell me what to fetch, for example \"pick up the ball\" or \"the red key\". "
+                  "Type help for more, quit to leave.")
+    fresh = True
     while True:
-        scene_seed = int(rng.integers(2**31))
-        env.reset(seed=scene_seed)
-        show_scene(console, env, title=f"scene {scene_seed}")
+        if fresh:
+            scene_seed = int(rng.integers(2**31))
+            env.reset(seed=scene_seed)
+            show_scene(console, env, title=f"scene {scene_seed}", plain=plain)
+            fresh = False
         if values is None:
-            values, translator = load_models(console, world, models, checkpoint, False)
+            values, translator = load_models(console, world, models, checkpoint, plain)
         try:
             if interactive:
                 text = console.input("[bold]you[/]: ")
             else:
                 text = next(lines)
-                console.print(f"[bold]you[/]: {text}")
-        except (EOFError, StopIteration):
+                console.print(f"[bold]you[/]: {text}", markup=True, highlight=False)
+        except (EOFError, StopIteration, KeyboardInterrupt):
             console.print("bye.")
             return
-        if text.strip().lower() in ("quit", "exit", "q"):
+        command = text.strip().lower()
+        if command in ("quit", "exit", "q", "bye"):
             console.print("bye.")
             return
-        if not text.strip():
-            console.print("Say what to pick up, e.g. \"pick up the ball\", or 'quit'.")
+        if command in ("help", "?", "h"):
+            console.print(CHAT_HELP, markup=False)
+            continue
+        if command == "new":
+            fresh = True
+            continue
+        if command == "profile":
+            _profile_summary(console, store, user, world, settings)
+            continue
+        if not command:
+            console.print("Say what to pick up, e.g. \"pick up the ball\"; help lists what you can say.")
             continue
         user_io = make_user([], console, lines)
         try:
-            outcome, _ = _interact(console, store, user, world, env, values, translator, user_io, strategy, scene_seed, text, False, settings)
+            outcome, updated = _interact(console, store, user, world, env, values, translator, user_io, strategy,
+                                         scene_seed, text, False, settings, plain)
         except NoAnswer:
             console.print("bye.")
             return
-        if outcome.status not in ("done",):
-            console.print(f"[yellow]{outcome.message}[/]")
+        if outcome.status == "done":
+            if updated:
+                console.print("[dim](profile saved)[/]")
+            fresh = True  # carried out: the next instruction gets a new scene
+        # otherwise the message was said once by the loop, and the same scene stays for another wording
+
+
+def _profile_summary(console, store, user: str, world: str, settings) -> None:
+    """One line per class: the favourite value, its count and what the rule will do."""
+    from robotask.profiles.preferences import beliefs, class_plans
+
+    profile = store.load(user, world)
+    belief = beliefs(profile, settings, store.population(world, user) if settings.population_prior else None)
+    for plan in class_plans(belief.probs, settings.risk):
+        n, f = profile.total(plan.cls), profile.counts[plan.cls][plan.favourite]
+        if n == 0:
+            console.print(f"{plan.cls}: no choices counted yet, so I ask")
+        else:
+            what = f"I pick {plan.favourite} without asking" if plan.picks else f"I still ask (P {plan.confidence:.2f})"
+            console.print(f"{plan.cls}: {plan.favourite} {f} of {n} times; {what}")

@@ -9,6 +9,7 @@ from rich.console import Console
 from robotask.cli.errors import UsageError, guarded
 from robotask.cli.options import ClassName, SettingName, WorldName, value, World, check_world
 from robotask.cli.render import render_scene
+from robotask.cli.session import PLAIN_OPT, make_console
 
 
 @guarded
@@ -19,11 +20,13 @@ def scene(
         SettingName.random, "--setting", help="Distractors: random, or at least 1-4 of them sharing the goal's value of the ambiguity class."
     ),
     ambiguity: ClassName = typer.Option(ClassName.type, "--ambiguity", help="The class whose value the distractors share (setting 1-4)."),
+    plain: bool = PLAIN_OPT,
 ) -> None:
     """Sample a scene of a pickup world and render it as text, with a legend in words.
 
-    Each object shows its type by a glyph, its colour by a letter and its hue, and metal by a ring; rows and
-    columns are numbered. --plain gives the same information in ASCII without colour.
+    Each object shows its type by a glyph, its colour by a letter as well as its hue, and its material by a
+    letter (m metal, p plastic); rows and columns are numbered. --plain gives the same information in ASCII
+    without colour.
 
     \b
     Examples:
@@ -40,5 +43,5 @@ def scene(
     except SceneError as exc:
         raise UsageError(str(exc)) from None
     title = f"{world}-attribute world, seed {seed}, setting {setting}" + (f", sharing {ambiguity}" if setting != "random" else "")
-    Console().print(render_scene([(o.desc, o.pos) for o in sc.objects], sc.agent_pos, sc.agent_dir, title=title))
+    make_console(plain).print(render_scene([(o.desc, o.pos) for o in sc.objects], sc.agent_pos, sc.agent_dir, title=title, plain=plain))
     typer.echo(f"goal: the {sc.goal_object.desc.words()}")

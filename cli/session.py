@@ -9,7 +9,21 @@ from pathlib import Path
 from rich.console import Console
 from rich.prompt import Prompt
 
-from robotask.cli.render import render_scene
+import typer
+
+from robotask.cli.render import MOVES, PLAIN_MOVES, moves_line, render_scene
+
+
+QUIT_WORDS = ("quit", "exit", "bye")
+
+
+def _leave_on_quit(reply: str) -> str:
+    """A person who answers a question with 'quit' wants to leave."""
+    from robotask.core.interaction import NoAnswer
+
+    if reply.strip().lower() in QUIT_WORDS:
+        raise NoAnswer("you asked to leave")
+    return reply
 
 
 class TerminalUser:
@@ -19,7 +33,8 @@ class TerminalUser:
         self.console = console
 
     def answer(self, question) -> str:
-        return Prompt.ask(f"[bold cyan]robot[/]: {question}\n[bold]you[/]", console=self.console, default="", show_default=False)
+        reply = Prompt.ask(f"[bold cyan]robot[/]: {question}\n[bold]you[/]", console=self.console, default="", show_default=False)
+        return _leave_on_quit(reply)
 
 
 class LineUser:
@@ -40,8 +55,8 @@ class LineUser:
                 if question.kind == "confirm":
                     return ""
                 raise NoAnswer(f"an answer was needed for {str(question)!r} and none was given (use --answer)")
-        self.console.print(f"[bold]you[/]: {reply}")
-        return reply
+        self.console.print(f"[bold]you[/]: {reply}", highlight=False)
+        return _leave_on_quit(reply)
 
 
 def stdin_is_terminal() -> bool:
@@ -66,21 +81,34 @@ def make_user(answers: list[str], console: Console, lines: Iterator[str] | None 
     return TerminalUser(console)
 
 
-def show_scene(console: Console, env, title: str | None = None) -> None:
+PLAIN_OPT = typer.Option(False, "--plain", help="ASCII only and no colour, the same information (for fonts without the glyphs, screen readers and logs).")
+
+
+def make_console(plain: bool = False, **kwargs) -> Console:
+    """The console of a command; ``plain``: no colour and no terminal effects."""
+    if plain:
+        return Console(color_system=None, highlight=False, emoji=False, **kwargs)
+    return Console(**kwargs)
+
+
+def show_scene(console: Console, env, title: str | None = None, plain: bool = False) -> None:
     objects = [(o.desc, o.pos) for o in env.objects()]
     from robotask.core.world import describe
 
     carrying = describe(env.carrying) if env.carrying is not None else None
-    console.print(render_scene(objects, tuple(env.agent_pos), int(env.agent_dir), carrying=carrying, title=title))
+    console.print(render_scene(objects, tuple(env.agent_pos), int(env.agent_dir), carrying=carrying, title=title, plain=plain))
 
 
-def event_printer(console: Console):
+def event_printer(console: Console, plain: bool = False):
     moves: list[str] = []
-    arrows = {"left": "↺", "right": "↻", "forward": "↑", "pickup": "✋"}
+    arrows = PLAIN_MOVES if plain else MOVES
 
     def flush() -> None:
         if moves:
-            console.print("[dim]moves:[/] " + " ".join(moves))
+            if not getattr(console, "_moves_explained", False):  # the legend once per session
+                console.print("[dim]" + moves_line(plain) + "[/]")
+                console._moves_explained = True  # type: ignore[attr-defined]
+            console.print("moved: " + " ".join(moves))
             moves.clear()
 
     def on_event(event) -> None:
@@ -90,8 +118,10 @@ def event_printer(console: Console):
         flush()
         if event.kind == "candidates":
             console.print(f"[bold]candidates[/]: {event.text.split(': ', 1)[1]}")
-        elif event.kind in ("pickup", "drop"):
-            console.print(f"[green]{event.text}[/]" if event.kind == "pickup" else f"[yellow]{event.text}[/]")
+        elif event.kind == "drop":
+            console.print(f"[yellow]{event.text}[/]")
+        elif event.kind == "message":
+            console.print(event.text)
         elif event.kind == "outcome":
             console.print(f"[bold]{event.text}[/]")
 
@@ -100,6 +130,7 @@ def event_printer(console: Console):
 
 
 def load_models(console: Console, world: str, models: Path | None, checkpoint: Path | None, quiet: bool):
+    """The value functions and the translator of ``world``, with a spinner unless ``quiet``."""
     from robotask.cli.models import load_translator, load_values
 
     with console.status("loading the value functions and the translator...", spinner="dots") if not quiet else _null():

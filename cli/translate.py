@@ -36,7 +36,7 @@ def _line(tr, as_json: bool) -> str:
 def translate(
     text: str = typer.Argument(..., metavar="TEXT", help="What you would say to the robot, or '-' to translate every line of stdin."),
     world: WorldName = World,
-    as_json: bool = typer.Option(False, "--json", help="Print {text, expression, tokens, confidence[, error]}."),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object per line: text, expression, tokens, confidence, and error and error_kind when rejected."),
     models: Path = typer.Option(None, "--models", metavar="DIR", parser=PATH, help="Folder holding translator-<world> (default: shipped models)."),
     checkpoint: Path = typer.Option(None, "--checkpoint", metavar="DIR", parser=PATH, help="A local pretrained T5 checkpoint folder to use instead."),
 ) -> None:

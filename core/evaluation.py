@@ -264,7 +264,9 @@ def _run(config: EvalConfig, seed: int, values_for, translate, dist, on_episode)
             prefs = {c: profile.posterior(c, prior[c] if prior else None, config.half_life) for c in voc.class_names}
         else:
             prefs = None
-        loop = Interaction(env, values_for(env), translate, SimulatedUser(wanted, voc, phrase), profile, strategy, prng,
+        # the thesis' protocol learns the profile in its initialisation episodes without asking (§4.2.2)
+        acting = "up" if thesis and ep < warm else strategy
+        loop = Interaction(env, values_for(env), translate, SimulatedUser(wanted, voc, phrase), profile, acting, prng,
                            rule="thesis" if thesis else "risk", risk=config.risk, preferences=prefs,
                            prior_source="population" if prior else "uniform")
         if config.translator:

@@ -24,6 +24,8 @@ from robotask.profiles.model import Profile
 from robotask.profiles.rules import RiskRule
 
 MAX_ASKS = 3
+MAX_EMPTY = 5
+"""Empty answers to one question that are asked again before they count as tries."""
 
 
 class Question(str):
@@ -309,7 +311,9 @@ class Interaction:
                 # the agent holds something it did not aim for (what it holds is part of its observation, the goal
                 # buffer): put it back and try again
                 out.wrong_pickups += 1
-                self._drop()
+                if not self._drop():
+                    out.status, out.message = "out-of-steps", f"I picked up the {picked.words()} by mistake and ran out of steps."
+                    break
                 self._emit("drop", f"That is the {picked.words()}, not the {target.words()}: I put it down again.")
                 continue
             if reason in ("asked", "unambiguous"):
@@ -328,15 +332,24 @@ class Interaction:
             out.answers.append(reply)
             out.wrong_pickups += 1
             rejected.append(picked)
-            self._drop()
+            if not self._drop():
+                out.status, out.message = "out-of-steps", f"I ran out of steps holding the {picked.words()}."
+                break
             self._emit("drop", f"Sorry. I put the {picked.words()} down again.")
+            ask_next = self.strategy in ("r+q", "up+q", "q")
             correction = _correction_text(reply)
             if correction:
                 tr = self.translate(correction)
-                if tr.ok and tr.expression is not None and (yield from self._candidates(conjoin(expr, tr.expression))):
-                    expr = conjoin(expr, tr.expression)
+                narrowed = conjoin(expr, tr.expression) if tr.ok and tr.expression is not None else None
+                left = [c for c in (yield from self._candidates(narrowed)) if c not in rejected] if narrowed is not None else []
+                if left:
+                    expr = narrowed
                     self._shown |= set(named_classes(tr.expression, self.voc))
-            ask_next = self.strategy in ("r+q", "up+q", "q")
+                else:
+                    # never act on a correction that fits nothing here: say so, and ask among what is left
+                    said = describe_expression(narrowed, self.voc) if narrowed is not None else None
+                    self._emit("message", f"I can't see {said} here." if said else (tr.error or "I did not get that."))
+                    ask_next = True
         else:
             out.status, out.message = "out-of-steps", "I ran out of steps."
         if out.picked is not None:
@@ -399,7 +412,8 @@ class Interaction:
         assert out is not None
         opts = options(cands, cls, self.voc)
         question = Question(self.voc.attribute_class(cls).question(opts), "clarify", opts)
-        for attempt in range(MAX_ASKS):
+        tries = empties = 0
+        while tries < MAX_ASKS:
             out.questions.append(str(question))
             self._emit("question", str(question))
             try:
@@ -407,6 +421,12 @@ class Interaction:
             except NoAnswer as exc:
                 out.status, out.message = "no-answer", str(exc)
                 return None
+            if not reply.strip() and empties < MAX_EMPTY:  # an empty Enter asks again without using a try
+                empties += 1
+                out.questions.pop()
+                question = Question(self.voc.attribute_class(cls).question(opts), "clarify", opts)
+                continue
+            tries += 1
             out.answers.append(reply)
             tr = self.translate(reply)
             if tr.ok and tr.no_preference:
@@ -422,11 +442,12 @@ class Interaction:
             if left and len(set(left)) < len(set(cands)):
                 self._shown |= set(named_classes(tr.expression, self.voc))
                 return conjoin(expr, tr.expression), left, "value"
-            said = describe_expression(tr.expression, self.voc)
             if not left:
-                lead = f"There is no {said[2:] if said.startswith('a ') else said[3:]} among them."
+                words = describe_expression(tr.expression, self.voc).split(" ", 1)[1]  # "green object", "red key"
+                words = words.removesuffix(" object") + " one" if words.endswith(" object") else words
+                lead = f"There is no {words} among them."
             else:
-                lead = f"All of them fit {tr.text.strip()!r}."
+                lead = f"{'Both' if len(set(cands)) == 2 else 'All of them'} fit {tr.text.strip()!r}."
             question = Question(f"{lead} " + self.voc.attribute_class(cls).question(opts), "clarify", opts)
         out.status, out.message = "gave-up", f"I still don't know which one you mean after {MAX_ASKS} tries, so I stopped."
         return None
@@ -462,11 +483,16 @@ class Interaction:
                 return info["picked"]
         return None
 
-    def _drop(self) -> None:
+    def _drop(self) -> bool:
+        """Put down what the agent holds, if the step budget allows (returns whether it did)."""
         out = self.outcome
         assert out is not None
+        if out.steps >= self.max_steps:
+            return False
         self.env.step(DROP)  # type: ignore[attr-defined]
         out.steps += 1
+        self._emit("step", "drop", action=DROP)
+        return True
 
 
 _REJECTIONS = ("no", "nope", "wrong", "not that", "not this", "n")

@@ -1,3 +1,4 @@
+import pytest
 from typer.testing import CliRunner
 
 from robotask import __version__
@@ -48,3 +49,58 @@ def test_train_values_tiny_run_and_continuation_keep_the_network(tmp_path):
     assert json.loads((tmp_path / "b" / "manifest.json").read_text())["network"]["arch"] == "egocentric"
     bad = runner.invoke(app, ["train", "values", "--arch", "mlp", "--out", str(tmp_path / "c")])
     assert bad.exit_code == 2 and "'mlp' is not one of" in bad.output and "Traceback" not in bad.output
+
+
+COMMANDS = [[], ["scene"], ["translate"], ["say"], ["chat"], ["eval"], ["profile"], ["profile", "show"],
+            ["profile", "list"], ["profile", "reset"], ["profile", "set"], ["train"], ["train", "values"],
+            ["train", "translator"]]
+
+
+@pytest.mark.parametrize("command", COMMANDS, ids=lambda c: " ".join(c) or "robotask")
+def test_every_help_teaches_with_an_example_and_no_type_metavars(command):
+    result = runner.invoke(app, [*command, "--help"])
+    assert result.exit_code == 0
+    assert "Example" in result.output and "robotask " in result.output.split("Example", 1)[1]
+    for metavar in ("<bool>", "<str>", "<int", "<float", "<list", "<Path>", "{TEXT}", "{text}"):
+        assert metavar not in result.output, (command, metavar)
+
+
+@pytest.mark.parametrize("world", ["two", "three"])
+@pytest.mark.parametrize("seed", [0, 7, 31])
+def test_plain_scene_is_ascii_and_names_every_object_by_letters(world, seed):
+    import numpy as np
+
+    from robotask.cli.render import COLOUR_LETTERS, MATERIAL_LETTERS, PLAIN_GLYPHS
+    from robotask.core.world import sample_scene
+
+    result = runner.invoke(app, ["scene", "--world", world, "--seed", str(seed), "--plain"])
+    assert result.exit_code == 0
+    result.output.encode("ascii")  # pure ASCII
+    assert "\x1b" not in result.output
+    sc = sample_scene(world, np.random.default_rng(seed), "random", "type")
+    grid = result.output.split("agent ")[0]
+    for obj in sc.objects:
+        code = PLAIN_GLYPHS[obj.desc.type] + COLOUR_LETTERS[obj.desc.colour] + (MATERIAL_LETTERS[obj.desc.material] if obj.desc.material else "")
+        row = next(line for line in grid.splitlines() if line[:3].strip() == str(obj.pos[1]))
+        width = 4 if world == "three" else 3
+        assert row[3 + width * obj.pos[0]:][: len(code)] == code, (obj, row)
+        assert f"{code}  {obj.desc.words()} at column {obj.pos[0]}, row {obj.pos[1]}" in result.output
+
+
+def test_scene_glyphs_are_in_dejavu_sans_mono():
+    """Every glyph the rich scene and the moves use is in a common terminal font (checked with fontconfig
+    where it is installed)."""
+    import shutil
+    import subprocess
+
+    from robotask.cli.render import ARROWS, GLYPHS, MOVES
+
+    if not shutil.which("fc-list"):
+        pytest.skip("fontconfig is not installed")
+    fonts = subprocess.run(["fc-list", ":family=DejaVu Sans Mono", "family"], capture_output=True, text=True).stdout
+    if "DejaVu Sans Mono" not in fonts:
+        pytest.skip("DejaVu Sans Mono is not installed")
+    for glyph in [*GLYPHS.values(), *ARROWS, *MOVES.values(), "█", "·"]:
+        out = subprocess.run(["fc-list", f":family=DejaVu Sans Mono:charset={ord(glyph):x}", "family"],
+                             capture_output=True, text=True).stdout
+        assert "DejaVu Sans Mono" in out, f"{glyph!r} (U+{ord(glyph):04X}) is not in DejaVu Sans Mono"
