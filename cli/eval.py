@@ -49,17 +49,20 @@ def _table(title: str, rows: list[tuple[object, dict]]) -> Table:
     from robotask.core.thesis import thesis_accuracy
 
     table = Table(title=title, title_justify="left")
-    for col in ("world", "strategy", "rule", "setting", "ambiguity", "dists", "accuracy", "thesis", "Δ", "steps", "optimal", "questions", "wrong", "first pick", "confirm", "transl. err"):
-        table.add_column(col, justify="right" if col not in ("world", "strategy", "rule", "ambiguity", "dists") else "left")
+    columns = ("world", "strategy", "rule", "setting", "ambiguity", "simulated user", "accuracy", "thesis", "Δ",
+               "steps", "optimal steps", "questions", "wrong pickups", "first pick right", "confirmations",
+               "translation errors")
+    for col in columns:
+        table.add_column(col, justify="left" if col in ("world", "strategy", "rule", "ambiguity", "simulated user", "thesis") else "right")
     for row, dists in rows:
         ref = thesis_accuracy(row.world, row.strategy, row.setting, row.translator, dists) if row.rule == "thesis" else None
+        spread = f" ± {row.accuracy_std:.1%}" if row.runs > 1 else ""
+        rule = row.rule if row.rule == "thesis" else f"{row.rule} {row.risk:g}" + (f", half-life {row.half_life:g}" if row.rule == "risk" else "")
+        rule += ", pooled prior" if row.prior == "population" else ""
         table.add_row(
-            row.world, row.strategy + (" +T5" if row.translator else ""),
-            row.rule if row.rule == "thesis" else f"{row.rule} {row.risk:g}" + (f" hl {row.half_life:g}" if row.rule == "risk" else "")
-            + (" pooled prior" if row.prior == "population" else ""),
-            row.setting, row.ambiguity,
-            ",".join(f"{k[0]}:{v}" for k, v in dists.items()) or "-",
-            f"{row.accuracy:.2%} ± {row.accuracy_std:.1%}", f"{ref[0]:.2%}" if ref else "-",
+            row.world, row.strategy + (" +T5" if row.translator else ""), rule if row.strategy in ("up", "up+q") else "-",
+            row.setting, row.ambiguity, ", ".join(f"{k} {v}" for k, v in dists.items()) or "uniform",
+            f"{row.accuracy:.2%}{spread}", f"{ref[0]:.2%} (Table {ref[1]})" if ref else "-",
             f"{row.accuracy - ref[0]:+.2%}" if ref else "-", f"{row.env_steps:.2f}", f"{row.optimal_steps:.2f}",
             f"{row.questions:.3f}", f"{row.wrong_pickups:.3f}", f"{row.first_pick_accuracy:.1%}", f"{row.confirmations:.2f}",
             f"{row.translation_errors:.2f}",

@@ -34,12 +34,15 @@ def write_report(out: Path, results: list) -> Path:
     return path
 
 
-def write_plots(directory: Path, results: list, values: dict | None) -> list[Path]:
-    """PNG figures like the thesis' Figures 4.2-4.13."""
+def write_plots(directory: Path, results: list, values: dict | None = None) -> list[Path]:
+    """PNG figures of an evaluation: accuracy beside the thesis' figure (error bars over runs), steps beside the
+    planner's optimum, questions and wrong pickups per row, and the preference learning curves with the uncounted
+    initialisation episodes shaded (like the thesis' Figures 4.2-4.13)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import numpy as np
 
     directory.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
@@ -51,60 +54,90 @@ def write_plots(directory: Path, results: list, values: dict | None) -> list[Pat
         plt.close(fig)
         written.append(path)
 
-    if values:
-        for world, vf in sorted(values.items()):
-            success = vf.manifest.get("metrics", {}).get("base_task_success") or {}
-            if success:
-                fig, ax = plt.subplots(figsize=(6, 3))
-                ax.bar([k[7:] for k in success], [v * 100 for v in success.values()])
-                ax.set_ylim(0, 100)
-                ax.set_ylabel("greedy success (%)")
-                ax.set_title(f"base tasks, {world}-attribute world")
-                save(fig, f"base_tasks_{world}.png")
+    def name(table: str, r, dists: dict) -> str:
+        rule = "" if r.rule == "thesis" else f" {r.rule} {r.risk:g}"
+        user = " ".join(f"{k[0]}:{v}" for k, v in dists.items())
+        return (f"{r.strategy}{' +T5' if r.translator else ''}{rule}\nsetting {r.setting}" + (f"\n{user}" if user else "")
+                + (f"\nTable {table}" if table else ""))
 
-    rows = [r for _, r, _ in results]
-    for metric, label in (("env_steps", "environment interactions"), ("questions", "user interactions (questions)")):
-        groups = {}
-        for r in rows:
-            groups.setdefault(r.world, []).append(r)
-        for world, rs in groups.items():
-            fig, ax = plt.subplots(figsize=(7, 3))
-            names = [f"{r.strategy}{'+T5' if r.translator else ''}\n{r.setting}" for r in rs]
-            ax.bar(range(len(rs)), [getattr(r, metric) for r in rs])
-            ax.set_xticks(range(len(rs)), names, fontsize=6)
-            ax.set_ylabel(label)
-            ax.set_title(f"{label}, {world}-attribute world")
-            save(fig, f"{metric}_{world}.png")
+    by_world: dict[str, list] = {}
+    for table, r, dists in results:
+        by_world.setdefault(r.world, []).append((table, r, dists))
+    for world, entries in by_world.items():
+        labels = [name(t, r, d) for t, r, d in entries]
+        x = np.arange(len(entries))
+        width = max(6.0, 0.75 * len(entries) + 2)
+        rotate = 60 if len(entries) > 6 else 0
 
-    pref_rows = [r for r in rows if r.strategy in ("up", "up+q") and r.preference_error]
-    if pref_rows:
-        fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3))
-        for r in pref_rows:
-            label = f"{r.world} {r.strategy}{' +T5' if r.translator else ''}"
-            a1.plot(r.preference_error, label=label, linewidth=0.8)
-            a2.plot(r.attempts, label=label, linewidth=0.8)
-        a1.set_xlabel("episode")
-        a1.set_ylabel("preference error (MAE)")
-        a2.set_xlabel("episode")
-        a2.set_ylabel("attempts")
-        a1.legend(fontsize=5)
+        fig, ax = plt.subplots(figsize=(width, 4.2))
+        ours = [r.accuracy * 100 for _, r, _ in entries]
+        err = [r.accuracy_std * 100 if r.runs > 1 else 0 for _, r, _ in entries]
+        refs = [thesis_accuracy(r.world, r.strategy, r.setting, r.translator, d) if r.rule == "thesis" else None for _, r, d in entries]
+        ax.bar(x - 0.2, ours, 0.4, yerr=err, capsize=3, label="robotask (± sd over runs)")
+        ax.bar(x + 0.2, [ref[0] * 100 if ref else 0 for ref in refs], 0.4, label="thesis", color="tab:grey")
+        ax.set_ylim(min([80.0] + [v - 2 for v in ours]), 100.5)
+        ax.set_ylabel("accuracy (%)")
+        ax.set_title(f"accuracy per row, {world}-attribute world")
+        ax.set_xticks(x, labels, fontsize=7, rotation=rotate, ha="right" if rotate else "center")
+        ax.legend(fontsize=8, loc="lower right")
+        save(fig, f"accuracy_{world}.png")
+
+        fig, ax = plt.subplots(figsize=(width, 4.2))
+        ax.bar(x - 0.2, [r.env_steps for _, r, _ in entries], 0.4, label="robotask: steps per episode")
+        ax.bar(x + 0.2, [r.optimal_steps for _, r, _ in entries], 0.4, label="optimum: the planner's shortest path", color="tab:green")
+        ax.set_ylim(0, 1.3 * max([r.env_steps for _, r, _ in entries] + [1]))  # room for the legend
+        ax.set_ylabel("environment steps per episode")
+        ax.set_title(f"environment steps against the optimum, {world}-attribute world")
+        ax.set_xticks(x, labels, fontsize=7, rotation=rotate, ha="right" if rotate else "center")
+        ax.legend(fontsize=8)
+        save(fig, f"env_steps_{world}.png")
+
+        fig, ax = plt.subplots(figsize=(width, 4.2))
+        ax.bar(x - 0.2, [r.questions for _, r, _ in entries], 0.4, label="questions per episode")
+        ax.bar(x + 0.2, [r.wrong_pickups for _, r, _ in entries], 0.4, label="wrong pickups per episode", color="tab:red")
+        ax.set_ylim(0, 1.3 * max([max(r.questions, r.wrong_pickups) for _, r, _ in entries] + [0.1]))
+        ax.set_ylabel("per episode")
+        ax.set_title(f"user interactions: questions and wrong pickups, {world}-attribute world")
+        ax.set_xticks(x, labels, fontsize=7, rotation=rotate, ha="right" if rotate else "center")
+        ax.legend(fontsize=8)
+        save(fig, f"questions_{world}.png")
+
+    pref = [(t, r, d) for t, r, d in results if r.strategy in ("up", "up+q") and r.preference_error]
+    if pref:
+        fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
+        for t, r, d in pref:
+            user = ", ".join(f"{k} {v}" for k, v in d.items()) or "uniform user"
+            label = f"{r.world} {r.strategy}{' +T5' if r.translator else ''}, {user}" + (f" (Table {t})" if t else "")
+            a1.plot(np.arange(1, len(r.preference_error) + 1), r.preference_error, label=label, linewidth=1)
+            a2.plot(np.arange(1, len(r.attempts) + 1), r.attempts, label=label, linewidth=1)
+        init = pref[0][1].init_episodes
+        for ax in (a1, a2):
+            if init:
+                ax.axvspan(0.5, init + 0.5, color="grey", alpha=0.15, label="initialisation (not counted)")
+            ax.set_xlabel("episode")
+        a1.set_ylabel("mean absolute error of the learned preferences")
+        a1.set_title("how fast the profile learns the user")
+        a2.set_ylabel("pickups until the wanted object (1 = first try)")
+        a2.set_title("attempts per episode")
+        a1.legend(fontsize=8)
         save(fig, "preference_learning.png")
-    for i, r in enumerate(r for r in pref_rows if r.learned_profile):
+    for i, (t, r) in enumerate((t, r) for t, r, _ in pref if r.learned_profile):
         classes = list(r.learned_profile)
-        fig, axes = plt.subplots(1, len(classes), figsize=(4 * len(classes), 3))
-        for ax, cls in zip(axes if len(classes) > 1 else [axes], classes):
+        fig, axes = plt.subplots(1, len(classes), figsize=(4.5 * len(classes), 3.5))
+        axes_list = list(np.atleast_1d(axes))
+        for ax, cls in zip(axes_list, classes):
             values = list(r.true_profile[cls])
-            x = range(len(values))
-            ax.bar([v - 0.2 for v in x], [r.true_profile[cls][v] for v in values], width=0.4, label="true")
-            ax.bar([v + 0.2 for v in x], [r.learned_profile[cls][v] for v in values], width=0.4, label="learned")
-            ax.set_xticks(list(x), values, fontsize=7)
+            xs = np.arange(len(values))
+            ax.bar(xs - 0.2, [r.true_profile[cls][v] for v in values], width=0.4, label="the simulated user's")
+            ax.bar(xs + 0.2, [r.learned_profile[cls][v] for v in values], width=0.4, label="learned")
+            ax.set_xticks(xs, values, fontsize=8)
+            ax.set_ylabel("probability")
             ax.set_title(cls)
-        axes_list = axes if len(classes) > 1 else [axes]
-        axes_list[0].legend(fontsize=6)
-        fig.suptitle(f"learned vs true profile: {r.world} {r.strategy}{' +T5' if r.translator else ''}", fontsize=9)
+        axes_list[0].legend(fontsize=8)
+        fig.suptitle(f"learned against true preferences: {r.world} {r.strategy}{' +T5' if r.translator else ''}"
+                     + (f" (Table {t})" if t else ""), fontsize=10)
         save(fig, f"profile_{i}_{r.world}_{r.strategy.replace('+', '')}.png")
     return written
-
 
 def _label(row) -> str:
     if row.rule == "thesis":

@@ -154,6 +154,8 @@ class Row:
     """Questions per counted episode, mean over runs (for windows: cold start, drift)."""
     wrong_curve: list[float] = field(default_factory=list)
     """Wrong pickups per counted episode, mean over runs."""
+    init_episodes: int = 0
+    """Uncounted initialisation episodes at the start of each run (the curves include them)."""
     prior: str = "uniform"
     """The risk rule's prior: 'uniform', or 'population' (pooled from the other users of a simulated population)."""
     switch_at: int | None = None
@@ -318,6 +320,7 @@ def _row(config: EvalConfig, dist: dict[str, dict[str, float]], runs: list[RunRe
         {c: {v: round(p, 5) for v, p in d.items()} for c, d in dist.items()} if learns else {},
         mean("first_hits"), mean("confirmations"), config.rule, config.risk if config.rule != "thesis" else None,
         config.half_life, curve("questions", 4), curve("wrong", 4),
+        config.init_episodes if learns else 0,
         "population" if config.population and config.population_prior else "uniform", config.switch_at,
     )
 
@@ -339,7 +342,7 @@ def _combine(config: EvalConfig, rows: list[Row]) -> Row:
         config.rule, rows[-1].risk, config.half_life,
         [round(float(x), 4) for x in np.mean([r.questions_curve for r in rows], axis=0)],
         [round(float(x), 4) for x in np.mean([r.wrong_curve for r in rows], axis=0)],
-        rows[-1].prior, config.switch_at,
+        rows[-1].init_episodes, rows[-1].prior, config.switch_at,
     )
 
 

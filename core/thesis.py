@@ -27,9 +27,11 @@ def thesis_accuracy(world: str, strategy: str, setting: str, translator: bool, d
         return TABLE_4_2[setting][("r", "r+q", "q").index(strategy)], "4.2"
     if world == "three" and strategy == "q" and setting == "2":
         return 0.9660, "4.3"
-    if world == "two" and strategy in ("up", "up+q") and setting == "2":
-        key = (dists.get("colour", "flat"), dists.get("type", "flat"))
+    # the preference tables hold users with a given (flat or skewed) distribution per class: a uniform simulated
+    # user (no distribution given) is its own setting, compared with nothing
+    if world == "two" and strategy in ("up", "up+q") and setting == "2" and "colour" in dists and "type" in dists:
+        key = (dists["colour"], dists["type"])
         return TABLE_4_5[key][0 if strategy == "up" else 1], "4.5"
-    if world == "three" and strategy == "up+q" and setting == "2":
+    if world == "three" and strategy == "up+q" and setting == "2" and all(dists.get(c) == "skewed" for c in ("colour", "type", "material")):
         return 0.9505, "4.6"
     return None
