@@ -1,6 +1,7 @@
 """Figures of the shipped translators: held-out exact match, rejection of unknown words, latency, cold start.
 
     python bench/translator.py [--world two|three] [--show-errors] [--models DIR]
+    python bench/translator.py --outside [--show-errors]   (the frozen outside set, both worlds)
 """
 
 from __future__ import annotations
@@ -23,7 +24,10 @@ def main() -> None:
     ap.add_argument("--world", default="two")
     ap.add_argument("--show-errors", action="store_true", help="print every held-out example translated wrongly")
     ap.add_argument("--models", type=Path, help="a folder holding translator-<world> to measure instead of the shipped one")
+    ap.add_argument("--outside", action="store_true", help="judge the frozen outside set of both worlds, by category")
     args = ap.parse_args()
+    if args.outside:
+        return outside(args)
     tr = load_translator(args.world, args.models)
     seed = tr.manifest["corpus_seed"]
     # a fresh held-out sample (another seed than training's), from the held-out templates only
@@ -31,7 +35,9 @@ def main() -> None:
     results = tr.translate_many([e.text for e in held])
     right = [(r.no_preference and e.target == NO_PREFERENCE) or (r.expression is not None and str(r.expression) == e.target) for r, e in zip(results, held)]
     rejected = sum(not r.ok for r in results)
-    print(f"held-out templates: exact match {sum(right) / len(held):.2%} ({len(held)} examples), false rejections {rejected / len(held):.2%}")
+    confirmed = sum(r.confirm for r in results)
+    print(f"held-out templates: exact match {sum(right) / len(held):.2%} ({len(held)} examples), false rejections "
+          f"{rejected / len(held):.2%}, read back for confirmation {confirmed / len(held):.2%}")
     if args.show_errors:
         for e, r, ok in zip(held, results, right):
             if not ok:
@@ -74,10 +80,44 @@ def main() -> None:
 
     models = ["--models", str(args.models)] if args.models else []
     cold = timed(["robotask", "translate", "pick up the red ball", "--world", args.world, *models])
+    torch_only = timed([sys.executable, "-c", "import torch"])
     base = timed([sys.executable, "-c", "import transformers"])
     t5 = timed([sys.executable, "-c", "from transformers import T5ForConditionalGeneration"])
-    print(f"cold `robotask translate`: {cold:.2f} s; `import transformers`: {base:.2f} s; "
-          f"`from transformers import T5ForConditionalGeneration`: {t5:.2f} s (best of 3)")
+    print(f"cold `robotask translate`: {cold:.2f} s ({cold / torch_only:.2f}x `import torch`: {torch_only:.2f} s); "
+          f"`import transformers`: {base:.2f} s; `from transformers import T5ForConditionalGeneration`: {t5:.2f} s "
+          "(best of 3)")
+
+
+def outside(args) -> None:
+    """The frozen outside set: per category, how many lines were right, confirmed, refused, wrong or dropped."""
+    from collections import Counter
+
+    from robotask.core.language.outside import VERDICTS, judge, load
+
+    lines = load()
+    translators = {w: load_translator(w, args.models) for w in sorted({l.world for l in lines})}
+    results, counts = judge(translators, lines)
+    width = max(len(c) for c in counts)
+    print(f"{'category':{width}s} {'lines':>5s} " + " ".join(f"{v:>17s}" for v in VERDICTS))
+    total = Counter()
+    for cat, c in counts.items():
+        total.update(c)
+        print(f"{cat:{width}s} {sum(c.values()):5d} " + " ".join(f"{c[v]:17d}" for v in VERDICTS))
+    n = sum(total.values())
+    print(f"{'all':{width}s} {n:5d} " + " ".join(f"{total[v]:17d}" for v in VERDICTS))
+    answerable = sum(1 for l in lines if not l.meaning.startswith("!"))
+    right = total["right"] + total["confirmed"]
+    print(f"right {right / n:.1%} of all lines (at once {total['right'] / n:.1%}, after a confirmation "
+          f"{total['confirmed'] / n:.1%}); confidently wrong {total['confidently wrong'] / n:.1%}; silently dropped "
+          f"{total['silently dropped'] / n:.1%}; refused {total['refused'] / answerable:.1%} of {answerable} answerable lines; "
+          f"read back with another meaning {total['asked back wrong'] / n:.1%}")
+    kinds = Counter((l.meaning[1:], t.error_kind) for l, t, _ in results if l.meaning.startswith("!"))
+    print("error kinds of the must-not-act lines: " + ", ".join(f"{w} -> {g}: {k}" for (w, g), k in sorted(kinds.items(), key=str)))
+    if args.show_errors:
+        for line, tr, v in results:
+            if v not in ("right", "confirmed"):
+                got = tr.expression if tr.ok else f"rejected ({tr.error_kind}): {tr.error}"
+                print(f"  [{v}] {line.world} {line.text!r} -> {got} (want {line.meaning})")
 
 
 if __name__ == "__main__":

@@ -13,8 +13,9 @@ import torch
 from robotask.core.artifacts import check_fields, check_header, read_manifest, write_artifact
 from robotask.core.attributes import Vocabulary, vocabulary
 from robotask.core.errors import ArtifactError, InvalidText, check_text
-from robotask.core.expr import Expr, ExprError, parse, validate
+from robotask.core.expr import Expr, ExprError, canonical, parse, validate
 from robotask.core.language.grammar import Prefix
+from robotask.core.language.reader import Reading
 
 SCHEMA_VERSION = 1
 PAD, EOS, UNK = 0, 1, 2
@@ -128,7 +129,11 @@ class Translation:
     error: str | None = None
     unknown_words: list[str] = field(default_factory=list)
     error_kind: str | None = None
-    """Why it was rejected: 'invalid_text', 'empty', 'not_an_instruction', 'unknown_word', 'unsure'."""
+    """Why it was rejected: 'invalid_text', 'empty', 'not_an_instruction', 'unknown_word', 'unsure',
+    'unsupported_relation', 'unsupported_history', 'two_objects', 'unsupported_verb', 'none_wanted'."""
+    confirm: bool = False
+    """The reading should be read back and confirmed before acting on it: the T5 and the rule-based reader
+    disagree, or one of them has no reading."""
 
     @property
     def ok(self) -> bool:
@@ -146,6 +151,8 @@ class Translation:
         if self.error:
             out["error"] = self.error
             out["error_kind"] = self.error_kind
+        if self.confirm:
+            out["confirm"] = True
         return out
 
 
@@ -195,6 +202,9 @@ class Translator:
         from robotask.core.language.lexicon import WordChecker
 
         self.words = WordChecker(voc)
+        from robotask.core.language.reader import Reader
+
+        self.reader = Reader(voc, self.words.known, self.words.foreign)
         self.tokenizer = None  # set for a user's own pretrained checkpoint
 
     # --- decoding --------------------------------------------------------------------------------------------
@@ -311,6 +321,7 @@ class Translator:
     def translate_many(self, texts: list[str]) -> list[Translation]:
         """Translate texts in one batch; rejections carry a message naming what was not understood."""
         results: list[Translation | None] = [None] * len(texts)
+        readings: dict[int, Reading] = {}
         todo = []
         for i, text in enumerate(texts):
             try:
@@ -326,16 +337,51 @@ class Translator:
                 results[i] = Translation(text, None, [], 0.0, error_kind="not_an_instruction",
                                          error=f"{text.strip()!r} is not an instruction: say what to pick up, e.g. \"pick up the ball\"")
                 continue
-            unknown = self.words.unknown(text)
-            if unknown:
-                results[i] = Translation(text, None, [], 0.0, error=self.words.message(unknown), unknown_words=unknown,
-                                         error_kind="unknown_word")
+            reading = self.reader.read(text)
+            if reading.error_kind is not None:
+                results[i] = self._refusal(text, reading)
                 continue
+            readings[i] = reading
             todo.append(i)
         if todo:
             for i, (symbols, conf) in zip(todo, self.decode([texts[i] for i in todo])):
-                results[i] = self._finish(texts[i], symbols, conf)
+                results[i] = self._combine(self._finish(texts[i], symbols, conf), readings[i])
         return results  # type: ignore[return-value]
+
+    def _refusal(self, text: str, reading: Reading) -> Translation:
+        """A rejection naming what the robot cannot do, or the words it does not know."""
+        kind, words = reading.error_kind, reading.words
+        if kind == "unknown_word":
+            return Translation(text, None, [], 0.0, error=self.words.message(words), unknown_words=words, error_kind=kind)
+        said = ", ".join(f"'{w}'" for w in words)
+        message = {
+            "unsupported_relation": f"I can't tell where things are yet ({said}): say which one by its colour or "
+                                    "type, e.g. \"the red one\"",
+            "unsupported_history": f"I don't remember earlier requests yet ({said}): say what you want, e.g. "
+                                   "\"the red ball\"",
+            "two_objects": "I can only fetch one object at a time: which one first?",
+            "unsupported_verb": f"I can only pick things up and bring them, not {said}",
+            "none_wanted": "Then none of these is what you want",
+            "not_an_instruction": f"{text.strip()!r} is not an instruction: say what to pick up, e.g. \"pick up the ball\"",
+        }.get(kind, f"I did not understand {text.strip()!r}")
+        return Translation(text, None, [], 0.0, error=message, error_kind=kind)
+
+    def _combine(self, model: Translation, reading: Reading) -> Translation:
+        """Act when the T5 and the reader mean the same (the same objects of the world); otherwise offer the
+        reader's reading for confirmation."""
+        if model.ok and self.same_meaning(model, reading):
+            return model
+        expr = reading.expression
+        return Translation(model.text, None if expr is None else canonical(expr, self.voc), model.symbols,
+                           model.confidence, no_preference=reading.no_preference, confirm=True)
+
+    def same_meaning(self, model: Translation, reading: Reading) -> bool:
+        from robotask.core.resolve import matches
+
+        def table(expr, anything: bool) -> tuple[bool, ...]:
+            return tuple(True if anything else matches(expr, g, self.voc) for g in self.voc.goals)
+
+        return table(model.expression, model.no_preference) == table(reading.expression, reading.no_preference)
 
     def _finish(self, text: str, symbols: list[str], conf: float) -> Translation:
         if conf < self.threshold:
@@ -348,8 +394,6 @@ class Translator:
             validate(expr, self.voc)
         except (ExprError, ValueError):
             return Translation(text, None, symbols, conf, error=f"I did not understand {text.strip()!r}", error_kind="unsure")
-        from robotask.core.expr import canonical
-
         return Translation(text, canonical(expr, self.voc), symbols, conf)
 
     # --- artifacts -------------------------------------------------------------------------------------------

@@ -1,0 +1,74 @@
+"""The frozen outside test set (``tests/data/outside_requests.tsv``) and how a translation is judged on it: by
+meaning (the objects of the world an expression selects), never by its string."""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass
+from pathlib import Path
+
+from robotask.core.attributes import vocabulary
+from robotask.core.expr import parse
+
+OUTSIDE_SET = Path(__file__).resolve().parents[2] / "tests" / "data" / "outside_requests.tsv"
+VERDICTS = ("right", "confirmed", "refused", "confidently wrong", "silently dropped", "asked back wrong")
+"""right: acted on the meaning (at once); confirmed: the meaning read back and confirmed; refused: an answerable
+request rejected; confidently wrong: acted at once on another meaning; silently dropped: acted on a request that
+needed a relation, history, two objects or another verb; asked back wrong: another meaning read back for confirmation
+(the user says no: not acted on)."""
+
+
+@dataclass(frozen=True)
+class Line:
+    world: str
+    category: str
+    text: str
+    meaning: str  # an expression, ANY, or !kind
+
+
+def load(path: Path = OUTSIDE_SET) -> list[Line]:
+    out = []
+    for raw in path.read_text(encoding="utf-8").splitlines():
+        if not raw.strip() or raw.startswith("#"):
+            continue
+        world, category, text, meaning = raw.split("\t")
+        out.append(Line(world, category, text, meaning.strip()))
+    return out
+
+
+def truth(world: str, expr=None, anything: bool = False) -> tuple[bool, ...]:
+    from robotask.core.resolve import matches
+
+    voc = vocabulary(world)
+    return tuple(True if anything else matches(expr, g, voc) for g in voc.goals)
+
+
+def verdict(line: Line, tr) -> str:
+    """How the translation ``tr`` of ``line`` fares (one of :data:`VERDICTS`)."""
+    acted = tr.ok and (tr.expression is not None or tr.no_preference)
+    if line.meaning.startswith("!"):
+        if not acted or tr.confirm:
+            return "right"
+        return "silently dropped" if line.meaning[1:] in ("relation", "history", "two_objects", "verb") else "confidently wrong"
+    if not acted:
+        return "refused"
+    want = truth(line.world, anything=True) if line.meaning == "ANY" else truth(line.world, parse(line.meaning))
+    got = truth(line.world, tr.expression, tr.no_preference)
+    if got == want:
+        return "confirmed" if tr.confirm else "right"
+    return "asked back wrong" if tr.confirm else "confidently wrong"
+
+
+def judge(translators: dict, lines: list[Line] | None = None) -> tuple[list[tuple[Line, object, str]], dict]:
+    """Translate every line with the translator of its world; returns (line, translation, verdict) and the counts
+    per category and verdict."""
+    lines = lines if lines is not None else load()
+    results = []
+    for world in sorted({l.world for l in lines}):
+        mine = [l for l in lines if l.world == world]
+        for line, tr in zip(mine, translators[world].translate_many([l.text for l in mine])):
+            results.append((line, tr, verdict(line, tr)))
+    counts: dict = {}
+    for line, _, v in results:
+        counts.setdefault(line.category, Counter())[v] += 1
+    return results, counts

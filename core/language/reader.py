@@ -1,0 +1,501 @@
+"""A second, rule-based reading of a request: the meaning of the operators in everyday speech.
+
+The T5 translator learns the corpus's phrasings; this reader knows what "or", "not", "no", "don't want", "except",
+"other than", "neither ... nor" and "one" do to the noun phrases around them, whatever the words between. It also
+says what the robot cannot do (relations, history, two objects, other verbs) instead of dropping it, and which
+words are harmless English (a maintained word list, ``wordfreq``) rather than unknown.
+
+The translator acts when both readings agree; when they differ, or only one of them has a reading, it reads the
+request back for confirmation (see :meth:`robotask.core.language.model.Translator.translate_many`).
+
+Grammar, informally: a request is groups joined by AND (commas, "and", "but"); a group is an optional negation
+and a disjunction of noun phrases ("or"); a noun phrase is attribute words and a head ("ball", "one", "thing").
+"one" takes the type of the noun phrase before it ("the red ball or the blue one"), and attribute words without a
+head take the type of the noun phrase that follows ("a red or blue key").
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from functools import cached_property, lru_cache
+
+from robotask.core.attributes import Vocabulary
+from robotask.core.expr import And, Expr, Not, Or, Token, canonical
+
+WORD = re.compile(r"[a-z]+|[,;.!?]")
+CONTRACTIONS = [
+    (r"\bcan't\b", "can not"), (r"\bwon't\b", "will not"), (r"\bshan't\b", "shall not"), (r"n't\b", " not"),
+    (r"'re\b", " are"), (r"'ll\b", " will"), (r"'ve\b", " have"), (r"'d\b", " would"), (r"'m\b", " am"),
+    (r"\b(it|that|what|there|here|he|she)'s\b", r"\1 is"), (r"'s\b", ""), (r"\bdont\b", "do not"),
+    (r"\bdoesnt\b", "does not"), (r"\bisnt\b", "is not"), (r"\barent\b", "are not"), (r"\bwont\b", "will not"),
+]
+PHRASES = [(r"\b(one|any|either|some|each)\s+of\b", " "), (r"\b(other|rather)\s+(\w+\s+)?than\b", " except "), (r"\binstead\s+of\b", " except "),
+           (r"\bapart\s+from\b", " except "), (r"\b(that|which|who)\s+(is|are)\b", " ; ")]
+"""Several words that do the work of one."""
+HEADS = {"one", "ones", "thing", "things", "object", "objects", "item", "items", "stuff", "something", "anything",
+         "everything", "colour", "color", "colours", "colors", "kind", "sort", "type", "material"}
+NEGATORS = {"not", "no", "without", "except", "excluding", "never", "nothing", "none", "neither", "nor", "besides"}
+EVERYTHING = {"anything", "everything", "all", "any", "whatever", "whichever", "colour", "color", "kind", "sort"}
+NO_PREFERENCE = {"either", "whichever", "whatever", "any", "anything", "mind", "matter", "care", "dont", "preference",
+                 "indifferent", "both"}
+RELATIONS = {"left", "right", "next", "beside", "besides", "behind", "front", "near", "nearest", "closest", "nearer",
+             "closer", "far", "farthest", "furthest", "farther", "further", "second", "third", "fourth", "biggest",
+             "smallest", "largest", "bigger", "smaller", "larger", "big", "small", "large", "little", "huge", "tall",
+             "top", "bottom", "above", "below", "under", "underneath", "between", "middle", "corner", "side",
+             "row", "wall", "away", "opposite", "around", "across", "facing", "upper", "lower", "other", "first"}
+HISTORY = {"before", "earlier", "again", "usual", "yesterday", "previous", "previously", "same", "last", "today",
+           "ago", "already", "once"}
+SEQUENCE = {"then", "after", "afterwards", "both", "all", "every", "each", "plus", "two", "three", "four", "five",
+            "several", "many", "pair", "couple"}
+VERBS = {"drop", "open", "close", "shut", "put", "place", "push", "pull", "throw", "toss", "kick", "move", "unlock",
+         "lock", "paint", "break", "hide", "stack", "shake", "roll", "spin", "hit", "touch", "clean", "wash", "eat",
+         "fill", "empty", "cut", "fold", "point", "look", "watch", "leave", "release", "swap", "turn", "rotate",
+         "bounce", "smash", "destroy", "build", "make", "count", "arrange", "store", "show", "sell", "buy",
+         "wrap", "cook", "use"}
+FETCH = {"pick", "up", "grab", "get", "fetch", "bring", "hand", "pass", "give", "take", "retrieve", "collect", "lift",
+         "find", "choose", "select", "want", "need", "like", "prefer", "have", "gimme", "go", "would", "could", "can",
+         "please", "me", "i", "you", "the", "a", "an", "for", "it", "is", "that", "this", "my", "of", "made", "in",
+         "over", "there", "here", "so", "ok", "okay", "now", "just", "then"}
+DETERMINERS = {"the", "a", "an", "that", "this", "those", "these", "my", "your", "some", "any", "its", "of"}
+TRAILERS = {"please", "pls", "thanks", "thank", "now", "then", "too", "instead", "thx"}
+CUES = {"other", "except", "without", "either", "neither", "rather", "never", "nothing", "excluding", "whichever",
+        "whatever", "matter", "instead", "apart"}
+"""Words whose typos are corrected before reading, because they change the meaning."""
+REAL_WORD_ZIPF = 3.5
+"""From this frequency on, a word one wrong letter away from an attribute word is a word of its own ("bell")."""
+MIN_ZIPF = 2.5
+"""The least English word frequency (wordfreq's Zipf scale) at which an unknown word counts as harmless."""
+
+
+@dataclass
+class Reading:
+    """The reader's outcome for one text."""
+
+    expression: Expr | None = None
+    """The meaning (None: no reading)."""
+    no_preference: bool = False
+    error_kind: str | None = None
+    """Why there is no reading: 'unsupported_relation', 'unsupported_history', 'two_objects', 'unsupported_verb',
+    'unknown_word', 'not_an_instruction', 'none_wanted' (neither / none of them), 'unsure' (words it could not place)."""
+    words: list[str] = field(default_factory=list)
+    """The words that caused the error (the relation, the verb, the unknown words)."""
+    operators: bool = False
+    """Whether the reading used NOT or OR (where the T5 is weakest)."""
+    corrected: bool = False
+    """Whether a typo or a joined word was corrected."""
+
+
+@dataclass
+class _Word:
+    kind: str  # attr, head, or, not, sep, ignore, any, unknown
+    text: str
+    cls: str | None = None
+    value: str | None = None
+
+
+class Reader:
+    """Reads requests of one world."""
+
+    def __init__(self, voc: Vocabulary, known: set[str], foreign: set[str]) -> None:
+        self.voc, self.known, self.foreign = voc, known, foreign
+
+    @cached_property
+    def forms(self) -> dict[str, tuple[str, str]]:
+        """Each word form that names an attribute value -> (class, value): values, plurals, synonyms."""
+        out: dict[str, tuple[str, str]] = {}
+        for cls in self.voc.classes:
+            for value in cls.values:
+                out[value] = (cls.name, value)
+                if cls.name == "type":
+                    out[value + "s"] = out[value + "es"] = (cls.name, value)
+        synonyms = {"gray": "grey", "metallic": "metal", "plastics": "plastic", "metals": "metal", "balls": "ball"}
+        for word, value in synonyms.items():
+            for cls in self.voc.classes:
+                if value in cls.values:
+                    out[word] = (cls.name, value)
+        return out
+
+    # --- words ------------------------------------------------------------------------------------------------
+
+    def words(self, text: str) -> tuple[list[str], bool]:
+        """The words of ``text`` (contractions expanded, joined words split) and whether any was split."""
+        text = text.lower().replace("’", "'")
+        for pattern, repl in CONTRACTIONS:
+            text = re.sub(pattern, repl, text)
+        text = re.sub(r"[a-z]+", lambda m: self._cue(m.group(0)), text)
+        text = self._glue(text)
+        for phrase, repl in PHRASES:
+            text = re.sub(phrase, repl, text)
+        out, split = [], False
+        for w in WORD.findall(text):
+            parts = self._split(w)
+            split |= len(parts) > 1
+            out.extend(parts)
+        return out, split
+
+    def _cue(self, word: str) -> str:
+        """A typo of a word that changes the meaning ("oter" than, "exept", "ither") corrected to it: the cheapest
+        edit, unique."""
+        if word in self.known or word in self.forms or len(word) < 4 or word in CUES:
+            return word
+        costs = {c: _edit_cost(word, c) for c in CUES}
+        costs = {c: k for c, k in costs.items() if k is not None}
+        if not costs:
+            return word
+        best = min(costs.values())
+        fixes = [c for c, k in costs.items() if k == best]
+        return fixes[0] if len(fixes) == 1 else word
+
+    @staticmethod
+    def _glue(text: str) -> str:
+        """Words that tie a clause to its noun, typos included: "that is" / "which are" (a relative clause, joined by
+        AND) and "other than" (except)."""
+        words = text.split()
+        out = []
+        i = 0
+        while i < len(words):
+            w = words[i]
+            nxt = words[i + 1] if i + 1 < len(words) else ""
+            core = re.sub(r"[^a-z]", "", w)
+            if nxt in ("is", "are") and core and core not in ("it", "what", "there", "here", "this") and (
+                    _edit_cost(core, "that") is not None or _edit_cost(core, "which") is not None or core == "who"):
+                out.append(" ; ")
+                i += 2
+                continue
+            if core in ("other", "rather"):
+                ahead = [re.sub(r"[^a-z]", "", x) for x in words[i + 1:i + 3]]
+                hit = next((k for k, x in enumerate(ahead) if x and len(x) <= 5 and _edit_cost(x, "than") is not None), None)
+                if hit is not None:
+                    out.append(" except ")
+                    i += 2 + hit
+                    continue
+            out.append(w)
+            i += 1
+        return " ".join(out)
+
+    def _split(self, word: str) -> list[str]:
+        """A word written together with its neighbour ("redball", "pickup", "upthe"), split at the one place where
+        both halves are words this world knows; else the word itself."""
+        if word in self.known or word in self.forms or len(word) < 5:
+            return [word]
+        vocab = self.known | set(self.forms)
+        cuts = [(word[:i], word[i:]) for i in range(2, len(word) - 1) if word[:i] in vocab and word[i:] in vocab]
+        return list(cuts[0]) if len(cuts) == 1 else [word]
+
+    def classify(self, word: str) -> tuple[_Word, bool]:
+        """What one word is, and whether a typo was corrected to get there."""
+        if word in ",;.!?":
+            return _Word("sep", word), False
+        if word in self.foreign:  # an attribute word of the wider world: never a typo of a known word
+            return _Word("unknown", word), False
+        if word in self.forms:
+            cls, value = self.forms[word]
+            return _Word("attr", word, cls, value), False
+        if word in HEADS:
+            return _Word("head", word), False
+        if word in ("or", "either", "else", "otherwise"):
+            return _Word("or", word), False
+        if word in NEGATORS:
+            return _Word("not", word), False
+        if word in ("and", "but", "while", "with"):
+            return _Word("sep", word), False
+        if word in self.known or word in FETCH or word in TRAILERS or word in EVERYTHING or word in NO_PREFERENCE:
+            return _Word("ignore", word), False
+        typo = self._typo(word)
+        if typo is not None:
+            cls, value = self.forms[typo]
+            return _Word("attr", word, cls, value), True
+        if self._typo_of_known(word):
+            return _Word("ignore", word), True
+        return _Word("unknown", word), False
+
+    def _typo(self, word: str) -> str | None:
+        """The attribute form ``word`` is a typo of: the cheapest edit (a dropped, doubled or swapped letter before a
+        wrong one), unique; None otherwise."""
+        if len(word) < 3 or word in self.foreign:
+            return None
+        costs = {}
+        english = _zipf(word) >= REAL_WORD_ZIPF  # "bell" is a word, not a wrong letter in "ball"
+        for form in self.forms:
+            c = _edit_cost(word, form)
+            if c is not None and (c < 1.0 or (len(form) >= 4 and not english) or (len(form) == 3 and _zipf(word) < 3.0)):
+                costs[form] = c
+        if not costs:
+            return None
+        best = min(costs.values())
+        winners = {self.forms[f] for f, c in costs.items() if c == best}
+        if len(winners) != 1:
+            return None
+        return next(f for f, c in costs.items() if c == best)
+
+    def _typo_of_known(self, word: str) -> bool:
+        """A typo of a known word that names nothing ("teh", "plese"); a common English word is itself ("hat")."""
+        return len(word) >= 3 and _zipf(word) < 4.0 and any(_edit_cost(word, k) is not None for k in self.known if len(k) >= 3)
+
+    # --- reading ----------------------------------------------------------------------------------------------
+
+    def read(self, text: str) -> Reading:
+        words, split = self.words(text)
+        if not any(c.isalpha() for c in text):
+            return Reading(error_kind="not_an_instruction")
+        found = self._several(words) or self._unsupported(words)
+        if found is not None:
+            return found
+        classified = []
+        corrected = split
+        for w in words:
+            item, typo = self.classify(w)
+            corrected |= typo
+            classified.append(item)
+        unknown = [c.text for c in classified if c.kind == "unknown"]
+        content = self._content_words(classified)
+        if content:
+            return Reading(error_kind="unknown_word", words=content)
+        strange = [w for w in unknown if _zipf(w) < MIN_ZIPF]
+        if strange:
+            return Reading(error_kind="unknown_word", words=list(dict.fromkeys(strange)))
+        items = [c for c in classified if c.kind not in ("ignore", "unknown")]
+        if not any(c.kind in ("attr", "head") for c in items):
+            bare = {w for w in words if w.isalpha()}
+            if bare & {"neither", "none", "nor"}:
+                return Reading(error_kind="none_wanted")
+            if bare & NO_PREFERENCE:
+                return Reading(no_preference=True)
+            if unknown:  # words, but none that names anything here: say which
+                return Reading(error_kind="unknown_word", words=list(dict.fromkeys(unknown)))
+            return Reading(error_kind="not_an_instruction")
+        expr, operators = self._parse(items)
+        if expr is None:
+            return Reading(no_preference=True, corrected=corrected)
+        return Reading(expression=canonical(expr, self.voc), operators=operators, corrected=corrected)
+
+    def _unsupported(self, words: list[str]) -> Reading | None:
+        bare = [w for w in words if w.isalpha()]
+        joined = " ".join(bare)
+        for kind, vocabulary in (("unsupported_relation", RELATIONS), ("unsupported_history", HISTORY)):
+            hits = [w for w in bare if w in vocabulary]
+            if kind == "unsupported_relation":
+                hits = [w for i, w in enumerate(bare) if w in vocabulary and not _harmless_use(bare, i)]
+            if hits:
+                return Reading(error_kind=kind, words=hits)
+        if re.search(r"\b(last time|as before|same as)\b", joined):
+            return Reading(error_kind="unsupported_history", words=["last time"])
+        verbs = [w for w in bare if w in VERBS and w not in self.forms]
+        if verbs:
+            return Reading(error_kind="unsupported_verb", words=verbs)
+        seq = [w for w in bare if w in SEQUENCE]
+        return None
+
+    def _several(self, words: list[str]) -> Reading | None:
+        """Two objects or a sequence: "the ball and the key", "first X then Y", "both", "all the keys"."""
+        bare = [w for w in words if w.isalpha()]
+        seq = [w for i, w in enumerate(bare) if w in SEQUENCE and w not in ("then", "all")]
+        seq += [w for i, w in enumerate(bare) if w == "all" and i + 1 < len(bare)
+                and (bare[i + 1] in DETERMINERS or bare[i + 1] in self.forms or bare[i + 1] in HEADS)]
+        if self._two_heads(bare):
+            seq.append("then")
+        if seq:
+            return Reading(error_kind="two_objects", words=seq)
+        if self._two_heads(bare, conjunction=True):
+            return Reading(error_kind="two_objects", words=["and"])
+        return None
+
+    def _two_heads(self, bare: list[str], conjunction: bool = False) -> bool:
+        """Whether "and" (or "then") joins two noun phrases that each have a head of their own."""
+        joins = [i for i, w in enumerate(bare) if w in (("and", "plus") if conjunction else ("then",))]
+        for i in joins:
+            left, right = bare[:i], bare[i + 1:]
+
+            def head(ws):
+                return any(w in HEADS - EVERYTHING or self.forms.get(w, ("", ""))[0] == "type" for w in ws)
+
+            def named(ws):  # the second phrase must name something of its own
+                return any(w in self.forms for w in ws)
+            negated = any(w in NEGATORS or w in ("or", "either") for w in left[-2:]) or any(w in NEGATORS for w in right[:2])
+            if head(left) and head(right) and named(right) and not negated:
+                return True
+        return False
+
+    def _content_words(self, classified: list[_Word]) -> list[str]:
+        """Unknown words that name something the world lacks: an attribute word of the wider world, or a word in
+        the place of a noun (after a determiner or an attribute, before the end of a phrase)."""
+        out = []
+        for i, c in enumerate(classified):
+            if c.kind != "unknown":
+                continue
+            if c.text in self.foreign:
+                out.append(c.text)
+                continue
+            before = classified[i - 1] if i else None
+            after = classified[i + 1] if i + 1 < len(classified) else None
+            noun_place = before is not None and (before.kind == "attr" or before.text in DETERMINERS)
+            ends = after is None or after.text in TRAILERS or after.text in (".", "!", "?")
+            # a word between a determiner and the noun describes the object: an attribute the world lacks
+            described = after is not None and ((after.kind == "head" and after.text not in EVERYTHING)
+                                               or (after.kind == "attr" and after.cls == "type"))
+            adjective_place = before is None or before.kind == "attr" or before.text in DETERMINERS
+            if (noun_place and ends) or (described and adjective_place):
+                out.append(c.text)
+        return list(dict.fromkeys(out))
+
+    def _parse(self, items: list[_Word]) -> tuple[Expr | None, bool]:
+        """Groups joined by AND; each an optional NOT over a disjunction of noun phrases."""
+        groups: list[tuple[bool, list[dict[str, set[str]]], list[bool]]] = []  # (negated, phrases, has-head)
+        negated, phrases, heads = False, [{}], [False]
+        operators = False
+        pending_or = False
+
+        def close() -> None:
+            nonlocal negated, phrases, heads
+            if any(phrases) or any(heads):
+                groups.append((negated, [p for p, h in zip(phrases, heads) if p or h], [h for p, h in zip(phrases, heads) if p or h]))
+            negated, phrases, heads = False, [{}], [False]
+
+        previous_everything = False
+        for k, item in enumerate(items):
+            if item.kind == "attr":
+                phrases[-1].setdefault(item.cls, set()).add(item.value)
+                if item.cls == "type":
+                    heads[-1] = heads[-1] or "type"
+                pending_or = False
+            elif item.kind == "head":
+                heads[-1] = heads[-1] or item.text
+                previous_everything = item.text in EVERYTHING
+                pending_or = False
+            elif item.kind == "or":
+                if item.text == "either":
+                    continue
+                if phrases[-1] or heads[-1]:
+                    phrases.append({})
+                    heads.append(False)
+                    operators = True
+                pending_or = True
+            elif item.kind == "not":
+                if item.text == "no" and k + 1 < len(items) and items[k + 1].kind == "sep":
+                    continue  # "no, not the box": an interjection
+                if phrases[-1] or heads[-1] or groups:
+                    if phrases[-1] or heads[-1]:
+                        close()
+                negated, operators = True, True
+            elif item.kind == "sep":
+                nxt = items[k + 1] if k + 1 < len(items) else None
+                if item.text == "but" and previous_everything and not (phrases[-1] and any(phrases[-1].values())):
+                    # "anything but a box": but = except
+                    close()
+                    negated, operators = True, True
+                    continue
+                if nxt is not None and nxt.kind == "or":
+                    continue  # ", or maybe the key": the disjunction goes on
+                if item.text == "," and self._list_continues(items, k) and not negated:
+                    phrases.append({})
+                    heads.append(False)
+                    operators = True
+                    continue
+                close()
+        close()
+        if not groups:
+            return None, operators
+        return self._meaning(groups), operators
+
+    @staticmethod
+    def _list_continues(items: list[_Word], k: int) -> bool:
+        """A comma inside a list of alternatives ("red, blue or green"): an "or" follows before any other
+        separator, and no negation."""
+        for item in items[k + 1:]:
+            if item.kind == "or":
+                return True
+            if item.kind in ("sep", "not"):
+                return False
+        return False
+
+    def _meaning(self, groups) -> Expr | None:
+        """The expression of the groups, with "one" and headless phrases taking a type from their neighbours."""
+        flat = [(gi, pi) for gi, (_, phrases, _) in enumerate(groups) for pi in range(len(phrases))]
+        types: dict[tuple[int, int], set[str] | None] = {}
+        for gi, pi in flat:
+            types[gi, pi] = groups[gi][1][pi].get("type")
+        # a phrase without a type takes the type of the phrase before it ("one") or, within a disjunction of
+        # headless phrases, of the phrase after it ("a red or blue key")
+        for n, (gi, pi) in enumerate(flat):
+            phrase, has_head = groups[gi][1][pi], groups[gi][2][pi]
+            if "type" in phrase or not phrase:
+                continue
+            later = [types[f] for f in flat[n + 1:] if f[0] == gi and types[f]]
+            earlier = [types[f] for f in flat[:n] if types[f]]
+            if not has_head and later:
+                phrase["type"] = set(later[0])
+            elif groups[gi][2][pi] and earlier and self._anaphoric(groups, gi, pi):
+                phrase["type"] = set(earlier[-1])
+        parts: list[Expr] = []
+        for negated, phrases, _ in groups:
+            alts = [self._phrase(p) for p in phrases]
+            alts = [a for a in alts if a is not None]
+            if not alts:
+                if negated:
+                    return None  # "not anything": nothing to fetch
+                continue
+            e = alts[0] if len(alts) == 1 else Or(tuple(alts))
+            parts.append(Not(e) if negated else e)
+        if not parts:
+            return None
+        return parts[0] if len(parts) == 1 else And(tuple(parts))
+
+    @staticmethod
+    def _anaphoric(groups, gi, pi) -> bool:
+        """Whether the phrase's head is "one"/"ones" (it refers back), not "thing" or "something"."""
+        return groups[gi][2][pi] in ("one", "ones")
+
+    def _phrase(self, phrase: dict[str, set[str]]) -> Expr | None:
+        parts: list[Expr] = []
+        for cls in self.voc.class_names:
+            values = sorted(phrase.get(cls, ()))
+            if not values:
+                continue
+            tokens = [Token(self.voc.token_of(v)) for v in values]
+            parts.append(tokens[0] if len(tokens) == 1 else Or(tuple(tokens)))
+        if not parts:
+            return None
+        return parts[0] if len(parts) == 1 else And(tuple(parts))
+
+
+def _harmless_use(words: list[str], i: int) -> bool:
+    """Relation words in uses that are not relations: "right now", "that's right", "all right", "the other one"
+    handled elsewhere."""
+    w = words[i]
+    nxt = words[i + 1] if i + 1 < len(words) else ""
+    prev = words[i - 1] if i else ""
+    if w == "right" and (nxt in ("now", "away") or prev in ("all", "is", "alright")):
+        return True
+    if w == "other" and nxt == "than":
+        return True
+    return False
+
+
+def _edit_cost(a: str, b: str) -> float | None:
+    """The cost of the one edit that turns ``a`` into ``b`` (swap 0.8, dropped or doubled letter 0.9, wrong letter
+    1.0), or None when more than one edit is needed."""
+    if a == b:
+        return 0.0
+    la, lb = len(a), len(b)
+    if abs(la - lb) > 1:
+        return None
+    if la == lb:
+        diff = [i for i in range(la) if a[i] != b[i]]
+        if len(diff) == 1:
+            return 1.0
+        if len(diff) == 2 and diff[1] == diff[0] + 1 and a[diff[0]] == b[diff[1]] and a[diff[1]] == b[diff[0]]:
+            return 0.8
+        return None
+    short, long_ = (a, b) if la < lb else (b, a)
+    i = 0
+    while i < len(short) and short[i] == long_[i]:
+        i += 1
+    return 0.9 if short[i:] == long_[i + 1:] else None
+
+
+@lru_cache(maxsize=4096)
+def _zipf(word: str) -> float:
+    from wordfreq import zipf_frequency
+
+    return zipf_frequency(word, "en")
