@@ -51,7 +51,7 @@ def _table(title: str, rows: list[tuple[object, dict]]) -> Table:
     table = Table(title=title, title_justify="left")
     columns = ("world", "strategy", "rule", "setting", "ambiguity", "simulated user", "accuracy", "thesis", "Δ",
                "steps", "optimal steps", "questions", "wrong pickups", "first pick right", "confirmations",
-               "translation errors")
+               "translation errors", "rejected", "read back")
     for col in columns:
         table.add_column(col, justify="left" if col in ("world", "strategy", "rule", "ambiguity", "simulated user", "thesis") else "right")
     for row, dists in rows:
@@ -65,7 +65,8 @@ def _table(title: str, rows: list[tuple[object, dict]]) -> Table:
             f"{row.accuracy:.2%}{spread}", f"{ref[0]:.2%} (Table {ref[1]})" if ref else "-",
             f"{row.accuracy - ref[0]:+.2%}" if ref else "-", f"{row.env_steps:.2f}", f"{row.optimal_steps:.2f}",
             f"{row.questions:.3f}", f"{row.wrong_pickups:.3f}", f"{row.first_pick_accuracy:.1%}", f"{row.confirmations:.2f}",
-            f"{row.translation_errors:.2f}",
+            f"{row.translation_errors:.2f}", f"{row.rejections:.1%}" if row.translator else "-",
+            f"{row.reading_confirmations:.1%}" if row.translator else "-",
         )
     return table
 
@@ -84,7 +85,8 @@ def eval_(
     runs: int = typer.Option(10, "--runs", metavar="N", help="Runs (mean and standard deviation over runs)."),
     init_episodes: int = typer.Option(60, "--init-episodes", metavar="N", help="Uncounted profile-learning episodes before each up/up+q run."),
     seed: int = typer.Option(0, "--seed", metavar="N", min=0, help="Seed (the same seed gives the same JSON, byte for byte)."),
-    translator: bool = typer.Option(False, "--translator", help="Natural-language instructions and answers through the shipped T5."),
+    translator: bool = typer.Option(False, "--translator", help="Natural-language instructions and answers through the shipped translator."),
+    outside: bool = typer.Option(False, "--outside-phrasing", help="With --translator: phrase requests and answers with a second generator kept out of the translator's training (default: corpus-like wordings, the thesis' Table 4.7)."),
     json_file: Path = typer.Option(None, "--json", metavar="FILE", parser=PATH, help="Write the rows as a JSON list to this file."),
     plots: Path = typer.Option(None, "--plots", metavar="DIR", parser=PATH, help="Write PNG figures into this folder (needs the 'plots' extra)."),
     rule: EvalRuleName = typer.Option(EvalRuleName.thesis, "--rule", help="up/up+q: 'thesis' (the threshold rule: the thesis' tables), 'risk' (pick only when the posterior says the pick is right with probability >= 1 - risk) or 'oracle' (the risk rule on the simulated user's true distribution: the fewest questions any rule can ask at that risk)."),
@@ -117,6 +119,8 @@ def eval_(
       confirm      picks read back for the user to accept, per episode
                    (not counted among the questions)
       transl. err  instructions or answers the translator could not read
+      rejected     (--translator) episodes whose instruction was rejected
+      read back    (--translator) episodes whose instruction was read back to confirm
 
     \b
     Examples:
@@ -185,7 +189,8 @@ def eval_(
     else:
         experiments = [
             ("", EvalConfig(world=world, strategy=s, setting=x, ambiguity=ambiguity, episodes=episodes, runs=runs,
-                            init_episodes=init_episodes, seed=seed, translator=translator, dists=dict(dists),
+                            init_episodes=init_episodes, seed=seed, translator=translator or outside, dists=dict(dists),
+                            phrasing="outside" if outside else "corpus",
                             rule=rule, risk=risk, half_life=half_life if rule == "risk" else 0.0,
                             population=population, population_prior=population_prior, switch_at=switch_at))
             for s in strategy for x in setting

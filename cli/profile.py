@@ -70,9 +70,9 @@ def show(
         table.add_column("count", justify="right")
         table.add_column("P", justify="right")
         table.add_column("")
-        for value in cls.values:
-            p = probs[cls.name][value]
-            table.add_row(value, str(profile.counts[cls.name][value]), f"{p:.2f}", "█" * round(p * 20))
+        for v in cls.values:
+            p = probs[cls.name][v]
+            table.add_row(v, str(profile.counts[cls.name][v]), f"{p:.2f}", "█" * round(p * 20))
         console.print(table)
     if not thesis:
         for plan in class_plans(belief.probs, settings.risk):

@@ -55,15 +55,11 @@ def _interact(console, store, user_name, world, env, values, translator, user, s
     belief = beliefs(profile, settings, store.population(world, user_name) if settings.population_prior else None)
     printer = event_printer(console, plain) if not quiet else None
     tr = translator.translate(instruction)
-    if not quiet:
-        if tr.ok and tr.expression is not None:
-            console.print(f"[bold]understood[/]: {tr.expression}  [dim](confidence {tr.confidence:.2f})[/]")
+    if not quiet and tr.ok and tr.expression is not None and not tr.confirm:
+        console.print(f"[bold]understood[/]: {tr.expression}  [dim](confidence {tr.confidence:.2f})[/]")
     loop = Interaction(env, values, translator.translate, user, profile, strategy, random.Random(seed), printer,
                        rule=settings.rule, risk=settings.risk, preferences=belief.probs, prior_source=belief.source)
-    if tr.ok and tr.expression is not None:
-        outcome = loop.run(instruction, tr.expression)
-    else:
-        outcome = loop.run(instruction)
+    outcome = loop.run(instruction, translation=tr)
     if printer:
         printer.flush()
     updated = False
@@ -129,8 +125,8 @@ def say(
         outcome, updated = _interact(console, store, user, world, env, values, translator, user_io, strategy, seed, text, as_json, settings, plain)
     except NoAnswer as exc:
         raise CommandError(f"{exc}; the profile is unchanged") from None
-    if outcome.status == "no-answer":
-        raise CommandError(f"{outcome.message}; the profile is unchanged")
+    if outcome.status == "no-answer" and not as_json:
+        console.print("[dim](the profile is unchanged)[/]")  # the loop said what was missing, once
     if not as_json and outcome.steps:
         show_scene(console, env, title="after", plain=plain)
     if as_json:

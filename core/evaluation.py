@@ -101,6 +101,9 @@ class EvalConfig:
     """Seed of scenes, wanted objects and random choices."""
     translator: bool = False
     """Phrase instructions and answers in natural language and translate them with the shipped translator."""
+    phrasing: str = "corpus"
+    """With ``translator``: 'corpus' (wordings like the translator's training templates, the thesis' Table 4.7) or
+    'outside' (a second generator kept out of training)."""
     dists: dict[str, str] = field(default_factory=dict)
     """'flat' or 'skewed' per class."""
     rule: str = "thesis"
@@ -156,6 +159,11 @@ class Row:
     """Wrong pickups per counted episode, mean over runs."""
     init_episodes: int = 0
     """Uncounted initialisation episodes at the start of each run (the curves include them)."""
+    phrasing: str = "corpus"
+    rejections: float = 0.0
+    """Episodes whose instruction the translator rejected (or whose reading the user turned down)."""
+    reading_confirmations: float = 0.0
+    """Episodes whose instruction was read back for confirmation."""
     prior: str = "uniform"
     """The risk rule's prior: 'uniform', or 'population' (pooled from the other users of a simulated population)."""
     switch_at: int | None = None
@@ -169,6 +177,14 @@ INSTRUCTION_PHRASES = [
     "bring me the {np}", "grab the {np}", "can i have the {np}", "hand me the {np} please",
 ]
 ANSWER_PHRASES = ["{v}", "the {v} one", "{v} please", "i want the {v} one", "{v}, thanks"]
+# A second generator, kept out of the translator's training: wordings the corpus has no template for.
+OUTSIDE_INSTRUCTION_PHRASES = [
+    "I'd love {np_a}", "{np_a}, if you can", "could I maybe get {np}", "honestly I want {np}", "my pick would be {np}",
+    "go on, fetch {np}", "I was hoping for {np}", "robot, {np} please", "I'll go for {np}", "{np}, that's what I need",
+    "hey, grab {np} for me", "would be great to have {np}",
+]
+OUTSIDE_ANSWER_PHRASES = ["I'll go with {v}", "{v} I think", "hmm, {v}", "the {v} one please", "{v}, definitely",
+                          "let's say {v}", "probably {v}"]
 
 
 def _np(voc: Vocabulary, desc: ObjectDesc, classes: list[str]) -> str:
@@ -192,6 +208,8 @@ class RunResult:
     attempts: list[int] = field(default_factory=list)
     first_hits: list[bool] = field(default_factory=list)
     confirmations: list[int] = field(default_factory=list)
+    rejections: list[bool] = field(default_factory=list)
+    reading_confirmations: list[bool] = field(default_factory=list)
     profile: Profile | None = None
     dist: dict[str, dict[str, float]] | None = None
 
@@ -259,7 +277,8 @@ def _run(config: EvalConfig, seed: int, values_for, translate, dist, on_episode)
         wanted = ObjectDesc(*[_draw(dist[c], rng) for c in voc.class_names])
         scene = sample_scene(config.world, rng, config.setting, config.ambiguity, goal=wanted)
         env.reset(options={"scene": scene})
-        phrase = (lambda v: prng.choice(ANSWER_PHRASES).format(v=v)) if config.translator else None
+        answers = OUTSIDE_ANSWER_PHRASES if config.phrasing == "outside" else ANSWER_PHRASES
+        phrase = (lambda v: prng.choice(answers).format(v=v)) if config.translator else None
         if config.rule == "oracle":
             prefs = dist
         elif config.rule == "risk":
@@ -272,7 +291,10 @@ def _run(config: EvalConfig, seed: int, values_for, translate, dist, on_episode)
                            rule="thesis" if thesis else "risk", risk=config.risk, preferences=prefs,
                            prior_source="population" if prior else "uniform")
         if config.translator:
-            text = prng.choice(INSTRUCTION_PHRASES).format(np=_np(voc, wanted, list(named)))
+            np_ = _np(voc, wanted, list(named))
+            phrases = OUTSIDE_INSTRUCTION_PHRASES if config.phrasing == "outside" else INSTRUCTION_PHRASES
+            text = prng.choice(phrases).format(np=f"the {np_}", np_a=("an " if np_[0] in "aeiou" else "a ") + np_) \
+                if config.phrasing == "outside" else prng.choice(phrases).format(np=np_)
             outcome = yield from loop.steps(text)
         else:
             tokens = [Token(voc.token_of(wanted.get(c))) for c in named]
@@ -294,6 +316,8 @@ def _run(config: EvalConfig, seed: int, values_for, translate, dist, on_episode)
         out.questions.append(len(outcome.questions))
         out.wrong.append(outcome.wrong_pickups)
         out.translation_errors.append(outcome.translation_errors)
+        out.rejections.append(outcome.status == "not-understood")
+        out.reading_confirmations.append(outcome.confirmed_reading is not None or outcome.status == "not-understood" and outcome.confirmations > 0)
         out.optimal.append(scene.steps_to_nearest(wanted))
     return out
 
@@ -320,7 +344,7 @@ def _row(config: EvalConfig, dist: dict[str, dict[str, float]], runs: list[RunRe
         {c: {v: round(p, 5) for v, p in d.items()} for c, d in dist.items()} if learns else {},
         mean("first_hits"), mean("confirmations"), config.rule, config.risk if config.rule != "thesis" else None,
         config.half_life, curve("questions", 4), curve("wrong", 4),
-        config.init_episodes if learns else 0,
+        config.init_episodes if learns else 0, config.phrasing, mean("rejections"), mean("reading_confirmations"),
         "population" if config.population and config.population_prior else "uniform", config.switch_at,
     )
 
@@ -342,7 +366,8 @@ def _combine(config: EvalConfig, rows: list[Row]) -> Row:
         config.rule, rows[-1].risk, config.half_life,
         [round(float(x), 4) for x in np.mean([r.questions_curve for r in rows], axis=0)],
         [round(float(x), 4) for x in np.mean([r.wrong_curve for r in rows], axis=0)],
-        rows[-1].init_episodes, rows[-1].prior, config.switch_at,
+        rows[-1].init_episodes, config.phrasing, mean("rejections"), mean("reading_confirmations"),
+        rows[-1].prior, config.switch_at,
     )
 
 

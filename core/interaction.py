@@ -16,7 +16,7 @@ import numpy as np
 import torch
 
 from robotask.core.attributes import ObjectDesc, Vocabulary, vocabulary
-from robotask.core.expr import Expr, Token, conjoin, canonical
+from robotask.core.expr import Expr, Or, Token, conjoin, canonical
 from robotask.core.planner import DROP, PICKUP
 from robotask.core.resolve import best_class, differing_classes, matches, options, profile_choice
 from robotask.core.values import ValueFunctions, compose, expression_tasks, satisfiable, untried_best
@@ -62,6 +62,21 @@ class ScriptedUser:
         raise NoAnswer(f"an answer is needed for: {question}")
 
 
+YES = ("yes", "y", "yeah", "yep", "yup", "right", "correct", "sure", "ok", "okay", "exactly", "indeed", "please")
+
+
+@dataclass
+class _Refused:
+    """A translation the user turned down or that stayed unsure."""
+
+    text: str
+    error: str
+    expression: Expr | None = None
+    ok: bool = False
+    no_preference: bool = False
+    confirm: bool = False
+
+
 class SimulatedUser:
     """Knows the object it wants and answers truthfully (evaluation); ``phrase`` words its answers."""
 
@@ -73,6 +88,9 @@ class SimulatedUser:
     def answer(self, question: Question) -> str:
         if question.kind == "confirm":
             return "" if self.last_pick == self.wanted else "no"
+        if question.kind == "confirm_reading":
+            reading = getattr(question, "reading", None)
+            return "yes" if reading is None or matches_desc(reading, self.wanted, self.voc) else "no"
         for cls in self.voc.classes:
             if question.options and all(o in cls.values for o in question.options):
                 return self.phrase(self.wanted.get(cls.name))
@@ -175,7 +193,9 @@ class Outcome:
     status: str = "done"  # done, nothing-matches, no-answer, gave-up, out-of-steps, not-understood
     message: str = ""
     confirmations: int = 0
-    """Picks read back for the user to accept (counted apart from questions)."""
+    """Readings and picks read back for the user to accept (counted apart from questions)."""
+    confirmed_reading: str | None = None
+    """The reading of the instruction the user confirmed, when it was read back."""
     first_pick: ObjectDesc | None = None
     """The first object picked up (None: nothing was)."""
     shown: list[str] = field(default_factory=list)
@@ -194,6 +214,7 @@ class Outcome:
             "status": self.status,
             "message": self.message,
             "confirmations": self.confirmations,
+            "confirmed_reading": self.confirmed_reading,
             "shown": self.shown,
             "profile_updated": profile_updated,
         }
@@ -259,16 +280,18 @@ class Interaction:
 
     # --- the loop ------------------------------------------------------------------------------------------
 
-    def run(self, instruction: str, expression: Expr | None = None) -> Outcome:
-        """Carry out ``instruction`` (translated unless ``expression`` is given)."""
-        return drive([self.steps(instruction, expression)])[0]
+    def run(self, instruction: str, expression: Expr | None = None, translation=None) -> Outcome:
+        """Carry out ``instruction`` (translated unless ``expression`` or its ``translation`` is given)."""
+        return drive([self.steps(instruction, expression, translation)])[0]
 
-    def steps(self, instruction: str, expression: Expr | None = None) -> Generator[ValueRequest, torch.Tensor, Outcome]:
+    def steps(self, instruction: str, expression: Expr | None = None, translation=None) -> Generator[ValueRequest, torch.Tensor, Outcome]:
         """:meth:`run` as a generator that yields a :class:`ValueRequest` whenever it needs values, so that many
         interactions can share one forward pass (:func:`drive`)."""
         out = self.outcome = Outcome(instruction, None, [])
         if expression is None:
-            tr = self.translate(instruction)
+            tr = self._confirmed(translation or self.translate(instruction))
+            if tr.ok and tr.no_preference:  # "anything": any object will do
+                tr.expression = Or(tuple(Token(t) for t, c in self.voc.token_class.items() if c == "type"))
             if not tr.ok or tr.expression is None:
                 out.status, out.message = "not-understood", tr.error or "that is not an object to pick up"
                 out.translation_errors += 1
@@ -362,6 +385,36 @@ class Interaction:
         self._emit("outcome", out.message)
         return out
 
+    def _confirmed(self, tr, tries: int = 2):
+        """A reading marked for confirmation read back to the user: yes (or Enter) acts on it, no asks for another
+        wording, anything else is that other wording (translated and, if need be, confirmed in turn)."""
+        out = self.outcome
+        assert out is not None
+        while tr.ok and getattr(tr, "confirm", False) and tries > 0:
+            tries -= 1
+            reading = tr.expression if tr.expression is not None else None
+            said = "anything at all" if reading is None else say_expression(reading, self.voc)
+            question = Question(f"You'd like {said}, right? (Enter or yes acts on it; no, or say it another way)",
+                                "confirm_reading")
+            question.reading = reading
+            out.confirmations += 1
+            try:
+                reply = self.user.answer(question)
+            except NoAnswer:
+                reply = "no"
+            words = reply.strip().lower().strip("!.").split()
+            if not words or words[0] in YES:
+                tr.confirm = False
+                out.confirmed_reading = None if reading is None else str(canonical(reading, self.voc))
+                return tr
+            if words[0] in ("no", "nope", "n", "wrong") and len(words) <= 2:
+                return _Refused(tr.text, "Then please say it another way")
+            out.answers.append(reply)
+            tr = self.translate(reply)
+        if tr.ok and getattr(tr, "confirm", False):
+            return _Refused(tr.text, "I am still not sure what you mean: please say it another way")
+        return tr
+
     def _resolve(self, expr: Expr, cands: list[ObjectDesc], ask: bool) -> tuple[ObjectDesc | None, str, Expr]:
         """Choose the target among the candidates: returns (target, reason, expression)."""
         out = self.outcome
@@ -433,6 +486,9 @@ class Interaction:
                 nearest = cands[0]  # candidates are ordered by value: the nearest first
                 self._left_open |= set(differing_classes(cands, self.voc))
                 return conjoin(expr, *[Token(t) for t in self.voc.full_expression_tokens(nearest)]), [nearest], "either"
+            if getattr(tr, "error_kind", None) == "none_wanted":
+                out.status, out.message = "none-wanted", "Then none of these: tell me what you would like instead."
+                return None
             if not tr.ok or tr.expression is None:
                 out.translation_errors += 1
                 question = Question(f"Sorry, {tr.error or 'I did not get that'}. " + self.voc.attribute_class(cls).question(opts), "clarify", opts)
@@ -529,6 +585,48 @@ def describe_expression(expr: Expr, voc: Vocabulary) -> str:
     if not any(isinstance(t, Token) and voc.token_class.get(t.name) == "type" for t in ([expr] if isinstance(expr, Token) else getattr(expr, "operands", ()))):
         text += " object"
     return ("an " if text[0] in "aeiou" else "a ") + text
+
+
+def matches_desc(expr: Expr, desc: ObjectDesc, voc: Vocabulary) -> bool:
+    return matches(expr, desc, voc)
+
+
+def say_expression(expr: Expr, voc: Vocabulary) -> str:
+    """A reading in words, for confirmation: "a box or a key", "anything but the purple ball", "a ball that is
+    not red"."""
+    from robotask.core.expr import And, Not, Or
+
+    def noun_phrase(tokens: list[Token], article: bool = True) -> str:
+        values = [voc.value_of(t.name) for t in tokens]
+        types = [v for t, v in zip(tokens, values) if voc.token_class.get(t.name) == "type"]
+        adjectives = [v for t, v in zip(tokens, values) if voc.token_class.get(t.name) != "type"]
+        text = " ".join(adjectives + (types or ["one" if adjectives else "thing"]))
+        return (("an " if text[0] in "aeiou" else "a ") + text) if article else text
+
+    def words(e: Expr) -> str:
+        if isinstance(e, Token):
+            return noun_phrase([e])
+        if isinstance(e, Not):
+            return "anything but " + words(e.operand)
+        if isinstance(e, Or):
+            if all(isinstance(o, Token) for o in e.operands):
+                values = [voc.value_of(o.name) for o in e.operands]
+                return "something " + " or ".join(values) if not any(voc.token_class[o.name] == "type" for o in e.operands) else " or ".join(words(o) for o in e.operands)
+            return " or ".join(words(o) for o in e.operands)
+        tokens = [o for o in e.operands if isinstance(o, Token)]
+        rest = [o for o in e.operands if not isinstance(o, Token)]
+        text = noun_phrase(tokens) if tokens else "something"
+        clauses = []
+        for r in rest:
+            if isinstance(r, Not):
+                clauses.append("not " + (voc.value_of(r.operand.name) if isinstance(r.operand, Token) else words(r.operand)))
+            elif isinstance(r, Or) and all(isinstance(o, Token) for o in r.operands):
+                clauses.append(" or ".join(voc.value_of(o.name) for o in r.operands))
+            else:
+                clauses.append(words(r))
+        return text + ("" if not clauses else " that is " + " and ".join(clauses))
+
+    return words(canonical(expr, voc))
 
 
 def named_classes(expr: Expr, voc: Vocabulary) -> list[str]:
