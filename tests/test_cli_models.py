@@ -160,3 +160,49 @@ def test_eval_risk_rule_rows_and_the_beyond_suite(tmp_path):
     report = (tmp_path / "b" / "report.md").read_text()
     assert "## calibration" in report and "## cold start" in report and "## drift" in report
     assert {p.name for p in (tmp_path / "b").glob("*.png")} == {"calibration.png", "cold_start.png", "drift.png"}
+
+
+@pytest.mark.parametrize("text, kind", [
+    ("the ball on the left", "unsupported_relation"),
+    ("the same as last time", "unsupported_history"),
+    ("the ball and the key", "two_objects"),
+    ("open the box", "unsupported_verb"),
+    ("the orange ball", "unknown_word"),
+    ("12345", "not_an_instruction"),
+    ("?!.,", "not_an_instruction"),
+])
+def test_translate_json_names_the_error_kind(text, kind):
+    result = runner.invoke(app, ["translate", text, "--json"])
+    assert result.exit_code == 1
+    assert json.loads(result.output)["error_kind"] == kind
+
+
+def test_an_unsure_reading_is_confirmed_before_acting(profiles):
+    base = ["say", "a box or a key", "--user", "cy", "--seed", "25", "--json", "--strategy", "q"]
+    yes = runner.invoke(app, [*base, "--answer", "yes", "--answer", "box", "--answer", "red"])
+    data = json.loads(yes.output.strip().splitlines()[-1])
+    assert data["confirmed_reading"] in ("pickup_box OR pickup_key", "pickup_key OR pickup_box")
+    assert data["confirmations"] >= 1 and data["picked"]["type"] in ("box", "key")
+    no = runner.invoke(app, [*base, "--answer", "no"])
+    data = json.loads(no.output.strip().splitlines()[-1])
+    assert no.exit_code == 1 and data["status"] == "not-understood" and data["picked"] is None
+    assert data["confirmed_reading"] is None and not (profiles / "cz.toml").exists()
+    reworded = runner.invoke(app, [*base, "--answer", "the red box"])
+    data = json.loads(reworded.output.strip().splitlines()[-1])
+    assert data["picked"] == {"type": "box", "colour": "red", "material": None}
+
+
+def test_answers_go_through_the_same_understanding(profiles):
+    base = ["say", "pick up the ball", "--user", "dee", "--seed", "25", "--json", "--strategy", "q"]
+    relation = runner.invoke(app, [*base, "--answer", "the left one", "--answer", "blue"])
+    data = json.loads(relation.output.strip().splitlines()[-1])
+    assert data["picked"]["colour"] == "blue" and len(data["questions"]) == 2
+    assert "tell where things are" in data["questions"][1]
+    neither = runner.invoke(app, [*base, "--answer", "neither"])
+    data = json.loads(neither.output.strip().splitlines()[-1])
+    assert data["status"] == "none-wanted" and data["picked"] is None
+    negated = runner.invoke(app, [*base, "--answer", "not red"])
+    assert json.loads(negated.output.strip().splitlines()[-1])["picked"]["colour"] == "blue"
+    whichever = runner.invoke(app, [*base, "--answer", "I don't mind"])
+    data = json.loads(whichever.output.strip().splitlines()[-1])
+    assert data["status"] == "done" and data["shown"] == ["type"]

@@ -30,7 +30,7 @@ CONTRACTIONS = [
     (r"\b(it|that|what|there|here|he|she)'s\b", r"\1 is"), (r"'s\b", ""), (r"\bdont\b", "do not"),
     (r"\bdoesnt\b", "does not"), (r"\bisnt\b", "is not"), (r"\barent\b", "are not"), (r"\bwont\b", "will not"),
 ]
-PHRASES = [(r"\b(one|any|either|some|each)\s+of\b", " "), (r"\b(other|rather)\s+(\w+\s+)?than\b", " except "), (r"\binstead\s+of\b", " except "),
+PHRASES = [(r"\b(one|any|either|some|each)\s+of\s+(?=the\b|those\b|these\b|my\b)", " "), (r"\b(other|rather)\s+(\w+\s+)?than\b", " except "), (r"\binstead\s+of\b", " except "),
            (r"\bapart\s+from\b", " except "), (r"\b(that|which|who)\s+(is|are)\b", " ; ")]
 """Several words that do the work of one."""
 HEADS = {"one", "ones", "thing", "things", "object", "objects", "item", "items", "stuff", "something", "anything",

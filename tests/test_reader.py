@@ -1,0 +1,119 @@
+"""The rule-based reader: operators in everyday speech, what the robot cannot do, harmless and unknown words; and the
+frozen outside set as a regression floor."""
+
+from __future__ import annotations
+
+import pytest
+
+from robotask.core.attributes import vocabulary
+from robotask.core.expr import parse
+from robotask.core.language.lexicon import WordChecker
+from robotask.core.language.outside import load, truth
+from robotask.core.language.reader import Reader
+
+
+def reader(world: str) -> Reader:
+    words = WordChecker(vocabulary(world))
+    return Reader(vocabulary(world), words.known, words.foreign)
+
+
+@pytest.mark.parametrize("text, meaning", [
+    ("I really do not want any purple key", "NOT (pickup_purple AND pickup_key)"),
+    ("no boxes at all", "NOT pickup_box"),
+    ("whatever you like except green", "NOT pickup_green"),
+    ("a key that is neither red nor grey", "pickup_key AND NOT pickup_red AND NOT pickup_grey"),
+    ("the yellow box, not the yellow ball", "pickup_yellow AND pickup_box"),
+    ("any box but not a blue one", "pickup_box AND NOT pickup_blue"),
+    ("all except the balls", None),  # "all" here is not two objects, the reading must be NOT ball
+])
+def test_negation_scopes_over_the_whole_noun_phrase(text, meaning):
+    r = reader("two").read(text)
+    if meaning is None:
+        assert r.error_kind is None and truth("two", r.expression) == truth("two", parse("NOT pickup_ball"))
+        return
+    assert r.error_kind is None, r
+    assert truth("two", r.expression) == truth("two", parse(meaning)), r.expression
+
+
+@pytest.mark.parametrize("text, meaning", [
+    ("a grey key or else a purple box", "(pickup_grey AND pickup_key) OR (pickup_purple AND pickup_box)"),
+    ("the purple ball or the grey one", "pickup_ball AND (pickup_purple OR pickup_grey)"),
+    ("a blue or a green one", "pickup_blue OR pickup_green"),
+    ("keys or balls", "pickup_key OR pickup_ball"),
+    ("a red, green or yellow ball", "pickup_ball AND (pickup_red OR pickup_green OR pickup_yellow)"),
+])
+def test_a_disjunction_of_noun_phrases_is_the_or_of_the_whole_phrases(text, meaning):
+    r = reader("two").read(text)
+    assert truth("two", r.expression) == truth("two", parse(meaning)), r.expression
+    assert r.operators
+
+
+@pytest.mark.parametrize("text, kind, word", [
+    ("the box to the left of the key", "unsupported_relation", "left"),
+    ("bring the one you brought before", "unsupported_history", "before"),
+    ("the red box and the green ball", "two_objects", "and"),
+    ("toss me the ball", "unsupported_verb", "toss"),
+    ("the orange key", "unknown_word", "orange"),
+    ("fetch the red spoon", "unknown_word", "spoon"),
+    ("good morning", "unknown_word", None),
+    ("12 34", "not_an_instruction", None),
+    ("none of them", "none_wanted", None),
+])
+def test_what_the_robot_cannot_do_is_named(text, kind, word):
+    r = reader("two").read(text)
+    assert r.error_kind == kind, r
+    if word:
+        assert word in r.words
+
+
+@pytest.mark.parametrize("text", ["I would prefer the red key", "maybe the red key", "my favourite is the red key",
+                                  "honestly, the red key", "the red key, cheers"])
+def test_harmless_english_words_are_not_a_reason_to_reject(text):
+    r = reader("two").read(text)
+    assert r.error_kind is None and truth("two", r.expression) == truth("two", parse("pickup_red AND pickup_key"))
+
+
+@pytest.mark.parametrize("text", ["whichever", "I don't mind", "it doesn't matter", "either is fine", "any of them"])
+def test_no_preference_answers(text):
+    assert reader("two").read(text).no_preference
+
+
+def test_a_real_word_is_not_a_typo_of_an_attribute():
+    assert reader("two").read("the red bell").error_kind == "unknown_word"
+    assert reader("two").read("the red bal").expression is not None
+
+
+# --- the frozen outside set: a floor that a change may not lower --------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def judged():
+    from robotask.cli.models import load_translator
+    from robotask.core.language.outside import judge
+
+    results, counts = judge({w: load_translator(w) for w in ("two", "three")})
+    return results, counts
+
+
+def test_outside_set_is_frozen_and_large_enough():
+    lines = load()
+    assert len(lines) >= 363 and {l.world for l in lines} == {"two", "three"}
+    assert len({l.category for l in lines}) >= 10
+
+
+def test_outside_set_regression_floor(judged):
+    results, _ = judged
+    verdicts = [v for _, _, v in results]
+    n = len(verdicts)
+    right = verdicts.count("right") + verdicts.count("confirmed")
+    assert right >= 361, f"right {right} of {n}"
+    assert verdicts.count("confidently wrong") == 0
+    assert verdicts.count("silently dropped") == 0
+    assert verdicts.count("refused") == 0
+    assert verdicts.count("confirmed") <= 85, "confirmations must stay rare"
+
+
+def test_plain_requests_are_rarely_confirmed(judged):
+    _, counts = judged
+    plain = counts["paraphrase"]
+    assert plain["confirmed"] <= 0.03 * sum(plain.values())
