@@ -10,7 +10,8 @@ from robotask.core.language.corpus import FOREIGN_ATTRIBUTE_WORDS, lexicon
 
 WORD = re.compile(r"[a-z]+(?:'[a-z]+)?")
 OPERATOR_WORDS = {
-    "NOT": {"not", "no", "non", "nor", "but", "except", "other", "than", "without", "besides", "excluding"},
+    "NOT": {"not", "no", "non", "nor", "neither", "never", "nothing", "but", "except", "other", "than", "without",
+            "besides", "excluding"},
     "OR": {"or", "either", "else"},
 }
 
