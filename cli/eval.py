@@ -74,9 +74,9 @@ def _table(title: str, rows: list[tuple[object, dict]]) -> Table:
 @guarded
 def eval_(
     world: WorldName = World,
-    strategy: list[EvalStrategyName] = typer.Option([EvalStrategyName.q], "--strategy", metavar="[baseline|r|r+q|q|up|up+q]", help="Repeat for several rows. baseline: the full description, never ambiguous (Table 4.1); r: a random candidate, after a wrong pickup another; r+q: random, then ask after a wrong pickup; q: ask upfront; up: the profile only; up+q: the profile when its rule allows, else ask."),
-    setting: list[SettingName] = typer.Option([SettingName.two], "--setting", metavar="[random|1|2|3|4]", help="Distractors (repeat for several): random, or 1-4 = at least that many distractors share the wanted object's value of the ambiguity class."),
-    ambiguity: AmbiguityName = typer.Option(AmbiguityName.all, "--ambiguity", help="The class the instruction names and the distractors share (the others are left open); all: each class of the world in turn, combined with equal weight."),
+    strategy: list[EvalStrategyName] = typer.Option([EvalStrategyName("q")], "--strategy", metavar="[baseline|r|r+q|q|up|up+q]", help="Repeat for several rows. baseline: the full description, never ambiguous (Table 4.1); r: a random candidate, after a wrong pickup another; r+q: random, then ask after a wrong pickup; q: ask upfront; up: the profile only; up+q: the profile when its rule allows, else ask."),
+    setting: list[SettingName] = typer.Option([SettingName("2")], "--setting", metavar="[random|1|2|3|4]", help="Distractors (repeat for several): random, or 1-4 = at least that many distractors share the wanted object's value of the ambiguity class."),
+    ambiguity: AmbiguityName = typer.Option(AmbiguityName("all"), "--ambiguity", help="The class the instruction names and the distractors share (the others are left open); all: each class of the world in turn, combined with equal weight."),
     colour_dist: DistName = typer.Option(None, "--colour-dist", show_default=False, help="The simulated user's colour preferences (thesis Table 4.4); default uniform."),
     type_dist: DistName = typer.Option(None, "--type-dist", show_default=False, help="The simulated user's type preferences (thesis Table 4.4); default uniform."),
     material_dist: DistName = typer.Option(None, "--material-dist", show_default=False, help="The simulated user's material preferences; default uniform."),
@@ -89,7 +89,7 @@ def eval_(
     outside: bool = typer.Option(False, "--outside-phrasing", help="With --translator: phrase requests and answers with a second generator kept out of the translator's training (default: corpus-like wordings, the thesis' Table 4.7)."),
     json_file: Path = typer.Option(None, "--json", metavar="FILE", parser=PATH, help="Write the rows as a JSON list to this file."),
     plots: Path = typer.Option(None, "--plots", metavar="DIR", parser=PATH, help="Write PNG figures into this folder (needs the 'plots' extra)."),
-    rule: EvalRuleName = typer.Option(EvalRuleName.thesis, "--rule", help="up/up+q: 'thesis' (the threshold rule: the thesis' tables), 'risk' (pick only when the posterior says the pick is right with probability >= 1 - risk) or 'oracle' (the risk rule on the simulated user's true distribution: the fewest questions any rule can ask at that risk)."),
+    rule: EvalRuleName = typer.Option(EvalRuleName("thesis"), "--rule", help="up/up+q: 'thesis' (the threshold rule: the thesis' tables), 'risk' (pick only when the posterior says the pick is right with probability >= 1 - risk) or 'oracle' (the risk rule on the simulated user's true distribution: the fewest questions any rule can ask at that risk)."),
     risk: float = typer.Option(0.05, "--risk", metavar="R", min=0.0, max=1.0, help="The risk of --rule risk|oracle, strictly between 0 and 1."),
     half_life: float = typer.Option(None, "--half-life", metavar="N", min=0.0, help="--rule risk: interactions after which a choice counts half (0: never forget; default 30)."),
     population: int = typer.Option(0, "--population", metavar="N", min=0, help="Draw each run's user and N others from a population sharing the row's tendency; the others' pooled counts are the new user's prior."),

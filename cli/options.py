@@ -12,74 +12,25 @@ from enum import Enum
 import typer
 
 from robotask.cli.errors import UsageError
+from robotask.core.resolve import STRATEGIES
+from robotask.profiles.rules import RULES
 
-class WorldName(str, Enum):
-    two = "two"
-    three = "three"
-
-
-class StrategyName(str, Enum):
-    r = "r"
-    rq = "r+q"
-    q = "q"
-    up = "up"
-    upq = "up+q"
+def _choices(name: str, values) -> type[Enum]:
+    """A str Enum whose members are ``values`` (so that --help lists them and Typer checks them)."""
+    return Enum(name, {v: v for v in values}, type=str)
 
 
-class EvalStrategyName(str, Enum):
-    baseline = "baseline"
-    r = "r"
-    rq = "r+q"
-    q = "q"
-    up = "up"
-    upq = "up+q"
-
-
-class RuleName(str, Enum):
-    risk = "risk"
-    thesis = "thesis"
-
-
-class EvalRuleName(str, Enum):
-    thesis = "thesis"
-    risk = "risk"
-    oracle = "oracle"
-
-
-class SettingName(str, Enum):
-    random = "random"
-    one = "1"
-    two = "2"
-    three = "3"
-    four = "4"
-
-
-class ClassName(str, Enum):
-    type = "type"
-    colour = "colour"
-    material = "material"
-
-
-class AmbiguityName(str, Enum):
-    all = "all"
-    type = "type"
-    colour = "colour"
-    material = "material"
-
-
-class DistName(str, Enum):
-    flat = "flat"
-    skewed = "skewed"
-
-
-class SuiteName(str, Enum):
-    thesis = "thesis"
-    beyond = "beyond"
-
-
-class ArchName(str, Enum):
-    value_iteration = "value-iteration"
-    egocentric = "egocentric"
+WorldName = _choices("WorldName", ("two", "three"))
+StrategyName = _choices("StrategyName", STRATEGIES)
+EvalStrategyName = _choices("EvalStrategyName", ("baseline", *STRATEGIES))
+RuleName = _choices("RuleName", RULES)
+EvalRuleName = _choices("EvalRuleName", ("thesis", "risk", "oracle"))
+SettingName = _choices("SettingName", ("random", "1", "2", "3", "4"))  # core.world.SETTINGS, without importing minigrid
+ClassName = _choices("ClassName", ("type", "colour", "material"))
+AmbiguityName = _choices("AmbiguityName", ("all", "type", "colour", "material"))
+DistName = _choices("DistName", ("flat", "skewed"))
+SuiteName = _choices("SuiteName", ("thesis", "beyond"))
+ArchName = _choices("ArchName", ("value-iteration", "egocentric"))
 
 
 def value(choice):
@@ -88,7 +39,7 @@ def value(choice):
 
 
 WORLD_HELP = "The world: two (type x colour) or three (type x colour x material)."
-World = typer.Option(WorldName.two, "--world", "-w", help=WORLD_HELP)
+World = typer.Option(WorldName("two"), "--world", "-w", help=WORLD_HELP)
 
 
 def check_world(world) -> str:

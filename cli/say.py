@@ -17,7 +17,7 @@ from robotask.cli.session import (
     PLAIN_OPT, event_printer, load_models, make_console, make_user, show_scene, stdin_is_terminal, stdin_lines,
 )
 
-STRATEGY_OPT = typer.Option(StrategyName.upq, "--strategy", help="How to resolve ambiguity: r random pick, r+q random then ask, q ask upfront, up the profile only, up+q the profile when its rule allows, else ask.")
+STRATEGY_OPT = typer.Option(StrategyName("up+q"), "--strategy", help="How to resolve ambiguity: r random pick, r+q random then ask, q ask upfront, up the profile only, up+q the profile when its rule allows, else ask.")
 PROFILES_OPT = typer.Option(None, "--profiles-dir", metavar="DIR", parser=PATH, help="Profile folder (default: $ROBOTASK_PROFILES, else your data directory).")
 MODELS_OPT = typer.Option(None, "--models", metavar="DIR", parser=PATH, help="Folder with values-<world> and translator-<world> (default: shipped).")
 CHECKPOINT_OPT = typer.Option(None, "--checkpoint", metavar="DIR", parser=PATH, help="A local pretrained T5 checkpoint to translate with.")

@@ -17,9 +17,9 @@ def scene(
     world: WorldName = World,
     seed: int = typer.Option(0, "--seed", "-s", metavar="N", min=0, help="Seed of the scene sampler (same seed, same scene)."),
     setting: SettingName = typer.Option(
-        SettingName.random, "--setting", help="Distractors: random, or at least 1-4 of them sharing the goal's value of the ambiguity class."
+        SettingName("random"), "--setting", help="Distractors: random, or at least 1-4 of them sharing the goal's value of the ambiguity class."
     ),
-    ambiguity: ClassName = typer.Option(ClassName.type, "--ambiguity", help="The class whose value the distractors share (setting 1-4)."),
+    ambiguity: ClassName = typer.Option(ClassName("type"), "--ambiguity", help="The class whose value the distractors share (setting 1-4)."),
     plain: bool = PLAIN_OPT,
 ) -> None:
     """Sample a scene of a pickup world and render it as text, with a legend in words.

@@ -51,7 +51,7 @@ def train_values_cmd(
     eval_episodes: int = typer.Option(200, "--eval-episodes", metavar="N", min=1, help="Episodes per base task in each periodic evaluation (and in the short evaluation of an interrupted run)."),
     final_episodes: int = typer.Option(1000, "--final-episodes", metavar="N", min=1, help="Episodes per base task in the final evaluation."),
     tile_size: int = typer.Option(8, "--tile-size", metavar="PIXELS", min=1, max=64, help="Pixels per cell of the RGB frame the network sees."),
-    arch: ArchName = typer.Option(ArchName.value_iteration, "--arch", help="Network: 'value-iteration' (a learned map and a Bellman recurrence over it) or 'egocentric' (an agent-centred MLP)."),
+    arch: ArchName = typer.Option(ArchName("value-iteration"), "--arch", help="Network: 'value-iteration' (a learned map and a Bellman recurrence over it) or 'egocentric' (an agent-centred MLP)."),
     iterations: int = typer.Option(16, "--iterations", metavar="N", min=2, max=1024, help="value-iteration: steps of the recurrence (the longest path it plans)."),
     cell_features: int = typer.Option(None, "--cell-features", metavar="N", min=1, help="Features the encoder reads per cell (default: 32 for value-iteration, 16 for egocentric)."),
     stop_success: float = typer.Option(None, "--stop-success", metavar="RATE", parser=NONNEGATIVE, help="Stop once every base task reaches this greedy success in a periodic evaluation (default 0.995; above 1: never)."),

@@ -16,29 +16,39 @@ OPERATOR_WORDS = {
 }
 
 
+def edit_cost(a: str, b: str) -> float | None:
+    """The cost of the one edit that turns ``a`` into ``b`` (swap of neighbours 0.8, a dropped or doubled letter 0.9,
+    a wrong letter 1.0; 0 when equal), or None when more than one edit is needed.
+
+    >>> edit_cost("rde", "red"), edit_cost("gren", "green"), edit_cost("gren", "grey"), edit_cost("orange", "green")
+    (0.8, 0.9, 1.0, None)
+    """
+    if a == b:
+        return 0.0
+    la, lb = len(a), len(b)
+    if abs(la - lb) > 1:
+        return None
+    if la == lb:
+        diff = [i for i in range(la) if a[i] != b[i]]
+        if len(diff) == 1:
+            return 1.0
+        if len(diff) == 2 and diff[1] == diff[0] + 1 and a[diff[0]] == b[diff[1]] and a[diff[1]] == b[diff[0]]:
+            return 0.8
+        return None
+    short, long_ = (a, b) if la < lb else (b, a)
+    i = 0
+    while i < len(short) and short[i] == long_[i]:
+        i += 1
+    return 0.9 if short[i:] == long_[i + 1:] else None
+
+
 def within_one_edit(a: str, b: str) -> bool:
     """Whether ``a`` becomes ``b`` by at most one insertion, deletion, substitution or swap of neighbours.
 
     >>> within_one_edit("bleu", "blue"), within_one_edit("rde", "red"), within_one_edit("orange", "green")
     (True, True, False)
     """
-    if a == b:
-        return True
-    la, lb = len(a), len(b)
-    if abs(la - lb) > 1:
-        return False
-    if la == lb:
-        diff = [i for i in range(la) if a[i] != b[i]]
-        if len(diff) == 1:
-            return True
-        return len(diff) == 2 and diff[1] == diff[0] + 1 and a[diff[0]] == b[diff[1]] and a[diff[1]] == b[diff[0]]
-    if la > lb:
-        a, b = b, a
-    i = 0
-    while i < len(a) and a[i] == b[i]:
-        i += 1
-    return a[i:] == b[i + 1:]
-
+    return edit_cost(a, b) is not None
 
 class WordChecker:
     """Known words are the corpus lexicon; a word one edit away from a known word is a typo of it, unless it is an

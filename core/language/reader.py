@@ -22,6 +22,7 @@ from functools import cached_property, lru_cache
 
 from robotask.core.attributes import Vocabulary
 from robotask.core.expr import And, Expr, Not, Or, Token, canonical
+from robotask.core.language.lexicon import edit_cost
 
 WORD = re.compile(r"[a-z]+|[,;.!?]")
 CONTRACTIONS = [
@@ -139,7 +140,7 @@ class Reader:
         edit, unique."""
         if word in self.known or word in self.forms or len(word) < 4 or word in CUES:
             return word
-        costs = {c: _edit_cost(word, c) for c in CUES}
+        costs = {c: edit_cost(word, c) for c in CUES}
         costs = {c: k for c, k in costs.items() if k is not None}
         if not costs:
             return word
@@ -159,13 +160,13 @@ class Reader:
             nxt = words[i + 1] if i + 1 < len(words) else ""
             core = re.sub(r"[^a-z]", "", w)
             if nxt in ("is", "are") and core and core not in ("it", "what", "there", "here", "this") and (
-                    _edit_cost(core, "that") is not None or _edit_cost(core, "which") is not None or core == "who"):
+                    edit_cost(core, "that") is not None or edit_cost(core, "which") is not None or core == "who"):
                 out.append(" ; ")
                 i += 2
                 continue
             if core in ("other", "rather"):
                 ahead = [re.sub(r"[^a-z]", "", x) for x in words[i + 1:i + 3]]
-                hit = next((k for k, x in enumerate(ahead) if x and len(x) <= 5 and _edit_cost(x, "than") is not None), None)
+                hit = next((k for k, x in enumerate(ahead) if x and len(x) <= 5 and edit_cost(x, "than") is not None), None)
                 if hit is not None:
                     out.append(" except ")
                     i += 2 + hit
@@ -218,7 +219,7 @@ class Reader:
         costs = {}
         english = _zipf(word) >= REAL_WORD_ZIPF  # "bell" is a word, not a wrong letter in "ball"
         for form in self.forms:
-            c = _edit_cost(word, form)
+            c = edit_cost(word, form)
             if c is not None and (c < 1.0 or (len(form) >= 4 and not english) or (len(form) == 3 and _zipf(word) < 3.0)):
                 costs[form] = c
         if not costs:
@@ -231,7 +232,7 @@ class Reader:
 
     def _typo_of_known(self, word: str) -> bool:
         """A typo of a known word that names nothing ("teh", "plese"); a common English word is itself ("hat")."""
-        return len(word) >= 3 and _zipf(word) < 4.0 and any(_edit_cost(word, k) is not None for k in self.known if len(k) >= 3)
+        return len(word) >= 3 and _zipf(word) < 4.0 and any(edit_cost(word, k) is not None for k in self.known if len(k) >= 3)
 
     # --- reading ----------------------------------------------------------------------------------------------
 
@@ -470,28 +471,6 @@ def _harmless_use(words: list[str], i: int) -> bool:
     if w == "other" and nxt == "than":
         return True
     return False
-
-
-def _edit_cost(a: str, b: str) -> float | None:
-    """The cost of the one edit that turns ``a`` into ``b`` (swap 0.8, dropped or doubled letter 0.9, wrong letter
-    1.0), or None when more than one edit is needed."""
-    if a == b:
-        return 0.0
-    la, lb = len(a), len(b)
-    if abs(la - lb) > 1:
-        return None
-    if la == lb:
-        diff = [i for i in range(la) if a[i] != b[i]]
-        if len(diff) == 1:
-            return 1.0
-        if len(diff) == 2 and diff[1] == diff[0] + 1 and a[diff[0]] == b[diff[1]] and a[diff[1]] == b[diff[0]]:
-            return 0.8
-        return None
-    short, long_ = (a, b) if la < lb else (b, a)
-    i = 0
-    while i < len(short) and short[i] == long_[i]:
-        i += 1
-    return 0.9 if short[i:] == long_[i + 1:] else None
 
 
 @lru_cache(maxsize=4096)
