@@ -34,19 +34,29 @@ def main() -> None:
     _, held = build_corpus(tr.voc, seed + 1, n_train=0, n_held_out=4000)
     results = tr.translate_many([e.text for e in held])
     right = [(r.no_preference and e.target == NO_PREFERENCE) or (r.expression is not None and str(r.expression) == e.target) for r, e in zip(results, held)]
+    from robotask.core.expr import parse
+    from robotask.core.language.outside import truth
+
+    def meaning(r, e) -> bool:  # the same objects of the world, whatever the string
+        if not r.ok:
+            return False
+        want = truth(args.world, anything=True) if e.target == NO_PREFERENCE else truth(args.world, parse(e.target))
+        return truth(args.world, r.expression, r.no_preference) == want
+    by_meaning = [meaning(r, e) for r, e in zip(results, held)]
     rejected = sum(not r.ok for r in results)
     confirmed = sum(r.confirm for r in results)
-    print(f"held-out templates: exact match {sum(right) / len(held):.2%} ({len(held)} examples), false rejections "
-          f"{rejected / len(held):.2%}, read back for confirmation {confirmed / len(held):.2%}")
+    print(f"held-out templates: exact match {sum(right) / len(held):.2%} ({len(held)} examples), the same meaning "
+          f"{sum(by_meaning) / len(held):.2%}, false rejections {rejected / len(held):.2%}, read back for confirmation "
+          f"{confirmed / len(held):.2%}")
     if args.show_errors:
         for e, r, ok in zip(held, results, right):
             if not ok:
                 print(f"  [{e.family}] {e.text!r} -> {r.expression if r.ok else 'rejected: ' + str(r.error)} (want {e.target})")
     families = {}
-    for e, ok in zip(held, right):
-        families.setdefault(e.family, []).append(ok)
+    for e, ok, same in zip(held, right, by_meaning):
+        families.setdefault(e.family, []).append((ok, same))
     for f, v in sorted(families.items()):
-        print(f"  {f:12s} {sum(v) / len(v):.2%} ({len(v)})")
+        print(f"  {f:12s} exact {sum(a for a, _ in v) / len(v):.2%}, meaning {sum(b for _, b in v) / len(v):.2%} ({len(v)})")
 
     rng = random.Random(0)
     known = set(tr.words.known)

@@ -61,25 +61,6 @@ NEGATION_TRAIN = ["something other than {d} {t}", "{d} {t} other than the {c} on
                   "{d} {t} which is not {c}", "not {d} {t}"]
 NEGATION_HELD_OUT = ["{d} {t} that's not {c}", "anything other than {d} {t}", "any {t} but not the {c} one"]
 
-# Negated wishes and disjunctions of whole noun phrases: (text, meaning) over slots {c} {c2} colours, {t} {t1} {t2}
-# types, {d} a determiner; the meaning's slots become base-task tokens.
-WISH_TRAIN = [
-    ("i don't want {d} {c} {t}", "NOT ({c} AND {t})"), ("i do not want {d} {t}", "NOT {t}"),
-    ("no {ts} please", "NOT {t}"), ("please don't bring me {ts}", "NOT {t}"),
-    ("not {c} and not {c2}", "NOT {c} AND NOT {c2}"), ("neither {c} nor {c2}", "NOT {c} AND NOT {c2}"),
-    ("{d} {c} {t}, not the {c2} one", "{c} AND {t} AND NOT {c2}"), ("i don't want anything {c}", "NOT {c}"),
-    ("don't pick {d} {c} {t}", "NOT ({c} AND {t})"),
-    ("i'd rather not have {d} {c} one", "NOT {c}"), ("nothing {c}", "NOT {c}"),
-    ("{d} {t1} or {d} {t2}", "{t1} OR {t2}"), ("either {d} {c} {t1} or {d} {c2} {t2}", "({c} AND {t1}) OR ({c2} AND {t2})"),
-    ("{d} {c} {t1} or {d} {t2}", "({c} AND {t1}) OR {t2}"), ("{d} {t1} or {d} {c} {t2}", "{t1} OR ({c} AND {t2})"),
-    ("{t1} or {t2}, i don't mind which", "{t1} OR {t2}"),
-]
-WISH_HELD_OUT = [
-    ("i really don't want {d} {c} {t}", "NOT ({c} AND {t})"), ("no {c} please", "NOT {c}"),
-    ("{d} {t1} or else {d} {t2}", "{t1} OR {t2}"), ("{d} {c} {t} but not {d} {c2} one", "{c} AND {t} AND NOT {c2}"),
-    ("please no {ts}", "NOT {t}"),
-]
-
 FILLERS = ["just", "um", "uh", "now", "then", "quickly", "kindly", "also", "ok", "so", "well"]
 EXTRA_WORDS = FILLERS + ["gray", "and", "or", "not", "but", "isn't", "that's", "thanks", "else", "other", "than", "in",
                "non", "coloured", "made", "of", "which", "is", "me", "you", "for", "it", "fine", "will", "do"]
@@ -90,7 +71,7 @@ def _words(*chunks: list[str] | dict) -> set[str]:
     for chunk in chunks:
         items = [x for v in chunk.values() for x in v] if isinstance(chunk, dict) else chunk
         for item in items:
-            out.update(w for w in re.findall(r"[a-z']+", item.lower()) if w not in {"v", "c", "m", "t", "n", "d", "np", "verb", "c1", "c2", "t1", "t2", "ts"})
+            out.update(w for w in re.findall(r"[a-z']+", item.lower()) if w not in {"v", "c", "m", "t", "n", "d", "np", "verb", "c1", "c2"})
     return out
 
 
@@ -98,8 +79,7 @@ def lexicon(voc: Vocabulary) -> set[str]:
     """Every word the corpus of ``voc`` can contain (before typos)."""
     words = _words(VERBS, HELD_OUT_VERBS, GENERIC_NOUNS, DETERMINERS, WRAPPERS_TRAIN, WRAPPERS_HELD_OUT, NP_TRAIN,
                    NP_HELD_OUT, ANSWERS_TRAIN, ANSWERS_HELD_OUT, NO_PREFERENCE_TRAIN, NO_PREFERENCE_HELD_OUT,
-                   DISJUNCTION_TRAIN, DISJUNCTION_HELD_OUT, NEGATION_TRAIN, NEGATION_HELD_OUT, EXTRA_WORDS,
-                   [t for t, _ in WISH_TRAIN + WISH_HELD_OUT])
+                   DISJUNCTION_TRAIN, DISJUNCTION_HELD_OUT, NEGATION_TRAIN, NEGATION_HELD_OUT, EXTRA_WORDS)
     for cls in voc.classes:
         words.update(cls.values)
     if "grey" in words:
@@ -256,29 +236,10 @@ def _negations(voc: Vocabulary, rng: random.Random, patterns: list[str], n: int)
     return out
 
 
-def _wishes(voc: Vocabulary, rng: random.Random, patterns: list[tuple[str, str]], n: int) -> list[Example]:
-    """Negated wishes ("i don't want the red ball") and disjunctions of whole noun phrases ("a box or a key")."""
-    from robotask.core.expr import parse
-
-    out = []
-    colours = list(voc.attribute_class("colour").values)
-    types = list(voc.attribute_class("type").values)
-    while len(out) < n:
-        text, meaning = rng.choice(patterns)
-        c, c2 = rng.sample(colours, 2)
-        t1, t2 = rng.sample(types, 2)
-        words = {"d": rng.choice(DETERMINERS), "c": _colour_word(c, rng), "c2": _colour_word(c2, rng), "t": t1, "t1": t1,
-                 "t2": t2, "ts": t1 + ("es" if t1.endswith("x") else "s")}
-        tokens = {"c": voc.token_of(c), "c2": voc.token_of(c2), "t": voc.token_of(t1), "t1": voc.token_of(t1), "t2": voc.token_of(t2)}
-        expr = canonical(parse(meaning.format(**tokens)), voc)
-        out.append(Example(noise(text.format(**words), rng), str(expr), "wish"))
-    return out
-
-
 def build_corpus(voc: Vocabulary, seed: int, n_train: int = 40_000, n_held_out: int = 4_000) -> tuple[list[Example], list[Example]]:
     """(train, held-out) examples. The held-out set uses only templates that training never sees."""
     rng = random.Random(seed)
-    share = {"referring": 0.5, "answer": 0.22, "disjunction": 0.09, "negation": 0.09, "wish": 0.1}
+    share = {"referring": 0.55, "answer": 0.25, "disjunction": 0.1, "negation": 0.1}
 
     def make(n: int, held_out: bool) -> list[Example]:
         if held_out:
@@ -289,13 +250,11 @@ def build_corpus(voc: Vocabulary, seed: int, n_train: int = 40_000, n_held_out: 
             ans = _answers(voc, rng, ANSWERS_HELD_OUT, NO_PREFERENCE_HELD_OUT, int(n * share["answer"]))
             dis = _disjunctions(voc, rng, DISJUNCTION_HELD_OUT, int(n * share["disjunction"]))
             neg = _negations(voc, rng, NEGATION_HELD_OUT, int(n * share["negation"]))
-            neg += _wishes(voc, rng, WISH_HELD_OUT, int(n * share["wish"]))
         else:
             ref = _referring(voc, rng, WRAPPERS_TRAIN, NP_TRAIN, VERBS, int(n * share["referring"]))
             ans = _answers(voc, rng, ANSWERS_TRAIN, NO_PREFERENCE_TRAIN, int(n * share["answer"]))
             dis = _disjunctions(voc, rng, DISJUNCTION_TRAIN, int(n * share["disjunction"]))
             neg = _negations(voc, rng, NEGATION_TRAIN, int(n * share["negation"]))
-            neg += _wishes(voc, rng, WISH_TRAIN, int(n * share["wish"]))
         data = ref + ans + dis + neg
         rng.shuffle(data)
         return data
