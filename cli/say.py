@@ -8,7 +8,6 @@ from pathlib import Path
 
 import numpy as np
 import typer
-from rich.console import Console
 
 from robotask.cli.errors import CommandError, UsageError, guarded
 from robotask.core.errors import check_text

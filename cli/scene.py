@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import typer
-from rich.console import Console
 
 from robotask.cli.errors import UsageError, guarded
 from robotask.cli.options import ClassName, SettingName, WorldName, value, World, check_world

@@ -9,7 +9,7 @@ from pathlib import Path
 import typer
 
 from robotask.cli.errors import CommandError, guarded
-from robotask.cli.options import WorldName, value, PATH, World, check_world
+from robotask.cli.options import WorldName, PATH, World, check_world
 
 
 def read_stdin_lines() -> list[str]:

@@ -569,7 +569,7 @@ def _correction_text(reply: str) -> str:
 
 def describe_expression(expr: Expr, voc: Vocabulary) -> str:
     """Words for an expression: ``pickup_purple AND pickup_key`` -> "a purple key"."""
-    from robotask.core.expr import And, Not, Or
+    from robotask.core.expr import Not, Or
 
     def words(e: Expr) -> str:
         if isinstance(e, Token):
@@ -594,7 +594,7 @@ def matches_desc(expr: Expr, desc: ObjectDesc, voc: Vocabulary) -> bool:
 def say_expression(expr: Expr, voc: Vocabulary) -> str:
     """A reading in words, for confirmation: "a box or a key", "anything but the purple ball", "a ball that is
     not red"."""
-    from robotask.core.expr import And, Not, Or
+    from robotask.core.expr import Not, Or
 
     def noun_phrase(tokens: list[Token], article: bool = True) -> str:
         values = [voc.value_of(t.name) for t in tokens]

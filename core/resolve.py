@@ -24,7 +24,7 @@ STRATEGY_HELP = {
 
 def matches(expr, desc: ObjectDesc, voc: Vocabulary) -> bool:
     """Whether the object ``desc`` satisfies the Boolean expression ``expr`` (logic on the descriptor)."""
-    from robotask.core.expr import And, Not, Or, Token
+    from robotask.core.expr import And, Not, Token
 
     if isinstance(expr, Token):
         return voc.satisfies(desc, expr.name)

@@ -705,7 +705,7 @@ def _place(net, manifest: dict, out: Path, overwrite: bool, fallback: str | Path
         sealed = save_artifact(net, manifest, out)
         verb = "replaced" if old is not None else "saved"
         return TrainOutcome(sealed, out, interrupted, f"{how}{verb} {out}" + (f" (lowest task {new:.1%})" if new is not None else ""))
-    worse = f"its lowest task {new:.1%} is below the {old:.1%} of {out}" if new is not None else f"it was never evaluated"
+    worse = f"its lowest task {new:.1%} is below the {old:.1%} of {out}" if new is not None else "it was never evaluated"
     if fallback is None:
         return TrainOutcome(None, None, interrupted, f"{how}kept {out}: {worse}; nothing was saved")
     sealed = save_artifact(net, manifest, fallback)

@@ -8,7 +8,6 @@ task of all goals and their AND the task of none).
 
 from __future__ import annotations
 
-import json
 from collections import OrderedDict
 from dataclasses import dataclass
 from pathlib import Path

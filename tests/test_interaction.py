@@ -1,11 +1,10 @@
 import random
 
-import pytest
 import torch
 
 from oracle import OracleValues, keyword_translate
 from robotask.core.attributes import THREE, TWO, ObjectDesc as O
-from robotask.core.interaction import Interaction, NoAnswer, ScriptedUser, SimulatedUser, describe_expression
+from robotask.core.interaction import Interaction, ScriptedUser, SimulatedUser, describe_expression
 from robotask.core.expr import parse
 from robotask.core.world import PickupEnv, PlacedObject, Scene
 from robotask.profiles.model import Profile

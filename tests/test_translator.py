@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from robotask.core.attributes import THREE, TWO
-from robotask.core.language.corpus import NO_PREFERENCE, build_corpus, lexicon, noise, typo
+from robotask.core.language.corpus import NO_PREFERENCE, build_corpus, noise, typo
 from robotask.core.language.lexicon import WordChecker, within_one_edit
 from robotask.core.language.model import EOS, N_BYTE_IDS, Translator, TranslatorConfig, build_t5, encode_text
 from robotask.core.language.training import train_translator

@@ -7,7 +7,6 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from minigrid.core.grid import Grid
 
 from robotask.core import attributes, planner
 from robotask.core.attributes import ObjectDesc, vocabulary

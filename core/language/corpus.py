@@ -10,7 +10,6 @@ from __future__ import annotations
 import random
 import re
 from dataclasses import dataclass
-from itertools import product
 
 from robotask.core.attributes import ObjectDesc, Vocabulary
 from robotask.core.expr import And, Expr, Not, Or, Token, canonical

@@ -285,7 +285,6 @@ class Reader:
         verbs = [w for w in bare if w in VERBS and w not in self.forms]
         if verbs:
             return Reading(error_kind="unsupported_verb", words=verbs)
-        seq = [w for w in bare if w in SEQUENCE]
         return None
 
     def _several(self, words: list[str]) -> Reading | None:
@@ -342,10 +341,10 @@ class Reader:
 
     def _parse(self, items: list[_Word]) -> tuple[Expr | None, bool]:
         """Groups joined by AND; each an optional NOT over a disjunction of noun phrases."""
-        groups: list[tuple[bool, list[dict[str, set[str]]], list[bool]]] = []  # (negated, phrases, has-head)
+        # (negated, phrases, heads): a head is the word that ended a phrase ("ball" as "type", "one", "thing") or False
+        groups: list[tuple[bool, list[dict[str, set[str]]], list[str | bool]]] = []
         negated, phrases, heads = False, [{}], [False]
         operators = False
-        pending_or = False
 
         def close() -> None:
             nonlocal negated, phrases, heads
@@ -359,11 +358,9 @@ class Reader:
                 phrases[-1].setdefault(item.cls, set()).add(item.value)
                 if item.cls == "type":
                     heads[-1] = heads[-1] or "type"
-                pending_or = False
             elif item.kind == "head":
                 heads[-1] = heads[-1] or item.text
                 previous_everything = item.text in EVERYTHING
-                pending_or = False
             elif item.kind == "or":
                 if item.text == "either":
                     continue
@@ -371,13 +368,11 @@ class Reader:
                     phrases.append({})
                     heads.append(False)
                     operators = True
-                pending_or = True
             elif item.kind == "not":
                 if item.text == "no" and k + 1 < len(items) and items[k + 1].kind == "sep":
                     continue  # "no, not the box": an interjection
-                if phrases[-1] or heads[-1] or groups:
-                    if phrases[-1] or heads[-1]:
-                        close()
+                if phrases[-1] or heads[-1]:
+                    close()
                 negated, operators = True, True
             elif item.kind == "sep":
                 nxt = items[k + 1] if k + 1 < len(items) else None
@@ -443,7 +438,7 @@ class Reader:
         return parts[0] if len(parts) == 1 else And(tuple(parts))
 
     @staticmethod
-    def _anaphoric(groups, gi, pi) -> bool:
+    def _anaphoric(groups: list, gi: int, pi: int) -> bool:
         """Whether the phrase's head is "one"/"ones" (it refers back), not "thing" or "something"."""
         return groups[gi][2][pi] in ("one", "ones")
 

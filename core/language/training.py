@@ -16,7 +16,7 @@ from robotask.core.attributes import vocabulary
 from robotask.core.language.corpus import Example, build_corpus
 from robotask.core.language.t5_lite import lite_config
 from robotask.core.language.model import (
-    EOS, PAD, SCHEMA_VERSION, Translator, TranslatorConfig, build_t5, encode_text, target_symbols,
+    EOS, PAD, SCHEMA_VERSION, Translator, TranslatorConfig, build_t5, target_symbols,
 )
 
 
