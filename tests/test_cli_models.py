@@ -206,3 +206,13 @@ def test_answers_go_through_the_same_understanding(profiles):
     whichever = runner.invoke(app, [*base, "--answer", "I don't mind"])
     data = json.loads(whichever.output.strip().splitlines()[-1])
     assert data["status"] == "done" and data["shown"] == ["type"]
+
+
+def test_eval_plots_answer_the_question(tmp_path):
+    args = ["eval", "--strategy", "q", "--strategy", "up+q", "--setting", "2", "--colour-dist", "skewed",
+            "--type-dist", "skewed", "--episodes", "5", "--runs", "2", "--init-episodes", "5", "--plots", str(tmp_path)]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 0, result.output
+    names = {p.name for p in tmp_path.glob("*.png")}
+    assert {"accuracy_two.png", "env_steps_two.png", "questions_two.png", "preference_learning.png"} <= names
+    assert "base_tasks_two.png" not in names  # the manifest's figures are not this run's
