@@ -442,7 +442,7 @@ class Translator:
         try:
             model = T5ForConditionalGeneration.from_pretrained(str(path), local_files_only=True)
             tokenizer = AutoTokenizer.from_pretrained(str(path), local_files_only=True)
-        except Exception as exc:
+        except (OSError, ValueError, KeyError, TypeError, RuntimeError) as exc:  # what loading a folder raises
             raise ModelError(f"cannot load the T5 checkpoint at {path}: {exc}") from None
         voc = vocabulary(world)
         ids = {}
