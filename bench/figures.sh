@@ -6,6 +6,7 @@ for w in two three; do
     echo "== value functions, $w-attribute world"; python bench/values.py --world "$w" --episodes 1000
     echo "== translator, $w-attribute world"; python bench/translator.py --world "$w"
 done
+echo "== translator, the frozen outside set"; python bench/translator.py --outside
 echo "== say start-up"; python bench/say.py
 echo "== evaluation speed"; python bench/eval_speed.py --episodes 100 --runs 2
 echo "== evaluation targets"
@@ -13,6 +14,7 @@ robotask eval --world two --strategy baseline --strategy q --setting random --se
 robotask eval --world three --strategy baseline --strategy q --setting random --setting 2 --episodes 100 --runs 10 --json runs/eval-three.json
 robotask eval --world two --strategy up+q --setting 2 --colour-dist skewed --type-dist skewed --episodes 100 --runs 10 --json runs/eval-upq.json
 robotask eval --world two --strategy up+q --setting 2 --colour-dist skewed --type-dist skewed --translator --episodes 100 --runs 10 --json runs/eval-upq-t5.json
+robotask eval --world two --strategy up+q --setting 2 --colour-dist skewed --type-dist skewed --translator --outside-phrasing --episodes 100 --runs 3 --json runs/eval-upq-outside.json
 echo "== the whole thesis suite, 10 runs"; time robotask eval --suite thesis --runs 10 --out runs/eval-report > /dev/null
 echo "== preferences beyond the thesis"; time robotask eval --suite beyond --runs 10 --episodes 100 --seed 99 --out runs/eval-beyond > /dev/null
 cat runs/eval-beyond/report.md
