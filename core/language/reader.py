@@ -31,7 +31,9 @@ CONTRACTIONS = [
     (r"\b(it|that|what|there|here|he|she)'s\b", r"\1 is"), (r"'s\b", ""), (r"\bdont\b", "do not"),
     (r"\bdoesnt\b", "does not"), (r"\bisnt\b", "is not"), (r"\barent\b", "are not"), (r"\bwont\b", "will not"),
 ]
-PHRASES = [(r"\b(one|any|either|some|each)\s+of\s+(?=the\b|those\b|these\b|my\b)", " "), (r"\b(other|rather)\s+(\w+\s+)?than\b", " except "), (r"\binstead\s+of\b", " except "),
+PHRASES = [(r"\b(if|unless|in case|provided)\b[^,;]*", " "),  # a condition says when, not what
+           (r"\b(one|any|either|some)\s+of\s+(?=the\b|those\b|these\b|my\b)", " "),
+           (r"\b(as well as|along with|together with)\b", " and "), (r"\b(other|rather)\s+(\w+\s+)?than\b", " except "), (r"\binstead\s+of\b", " except "),
            (r"\bapart\s+from\b", " except "), (r"\b(that|which|who)\s+(is|are)\b", " ; ")]
 """Several words that do the work of one."""
 HEADS = {"one", "ones", "thing", "things", "object", "objects", "item", "items", "stuff", "something", "anything",
@@ -47,7 +49,7 @@ RELATIONS = {"left", "right", "next", "beside", "besides", "behind", "front", "n
              "row", "wall", "away", "opposite", "around", "across", "facing", "upper", "lower", "other", "first"}
 HISTORY = {"before", "earlier", "again", "usual", "yesterday", "previous", "previously", "same", "last", "today",
            "ago", "already", "once"}
-SEQUENCE = {"then", "after", "afterwards", "both", "all", "every", "each", "plus", "two", "three", "four", "five",
+SEQUENCE = {"then", "afterwards", "both", "all", "every", "each", "plus", "two", "three", "four", "five",
             "several", "many", "pair", "couple"}
 VERBS = {"drop", "open", "close", "shut", "put", "place", "push", "pull", "throw", "toss", "kick", "move", "unlock",
          "lock", "paint", "break", "hide", "stack", "shake", "roll", "spin", "hit", "touch", "clean", "wash", "eat",
@@ -291,6 +293,7 @@ class Reader:
         """Two objects or a sequence: "the ball and the key", "first X then Y", "both", "all the keys"."""
         bare = [w for w in words if w.isalpha()]
         seq = [w for i, w in enumerate(bare) if w in SEQUENCE and w not in ("then", "all")]
+        seq += [w for i, w in enumerate(bare) if w == "after" and i + 1 < len(bare) and bare[i + 1] in ("that", "this", "it", "which")]
         seq += [w for i, w in enumerate(bare) if w == "all" and i + 1 < len(bare)
                 and (bare[i + 1] in DETERMINERS or bare[i + 1] in self.forms or bare[i + 1] in HEADS)]
         if self._two_heads(bare):
@@ -329,7 +332,8 @@ class Reader:
                 continue
             before = classified[i - 1] if i else None
             after = classified[i + 1] if i + 1 < len(classified) else None
-            noun_place = before is not None and (before.kind == "attr" or before.text in DETERMINERS)
+            # after a determiner or an adjective ("the red chair"), not after the noun ("the red box asap")
+            noun_place = before is not None and ((before.kind == "attr" and before.cls != "type") or before.text in DETERMINERS)
             ends = after is None or after.text in TRAILERS or after.text in (".", "!", "?")
             # a word between a determiner and the noun describes the object: an attribute the world lacks
             described = after is not None and ((after.kind == "head" and after.text not in EVERYTHING)
