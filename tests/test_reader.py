@@ -97,7 +97,7 @@ def judged():
 
 def test_outside_set_is_frozen_and_large_enough():
     lines = load()
-    assert len(lines) >= 408 and {l.world for l in lines} == {"two", "three"}
+    assert len(lines) >= 451 and {l.world for l in lines} == {"two", "three"}
     assert len({l.category for l in lines}) >= 10
 
 
@@ -106,11 +106,11 @@ def test_outside_set_regression_floor(judged):
     verdicts = [v for _, _, v in results]
     n = len(verdicts)
     right = verdicts.count("right") + verdicts.count("confirmed")
-    assert right >= 406, f"right {right} of {n}"
+    assert right >= 449, f"right {right} of {n}"
     assert verdicts.count("confidently wrong") == 0
     assert verdicts.count("silently dropped") == 0
     assert verdicts.count("refused") == 0
-    assert verdicts.count("confirmed") <= 95, "confirmations must stay rare"
+    assert verdicts.count("confirmed") <= 105, "confirmations must stay rare"
 
 
 def test_plain_requests_are_rarely_confirmed(judged):

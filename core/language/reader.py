@@ -31,9 +31,11 @@ CONTRACTIONS = [
     (r"\b(it|that|what|there|here|he|she)'s\b", r"\1 is"), (r"'s\b", ""), (r"\bdont\b", "do not"),
     (r"\bdoesnt\b", "does not"), (r"\bisnt\b", "is not"), (r"\barent\b", "are not"), (r"\bwont\b", "will not"),
 ]
-PHRASES = [(r"\b(if|unless|in case|provided)\b[^,;]*", " "),  # a condition says when, not what
+PHRASES = [(r"\b(failing that|or if not|if not|otherwise)\b", " or "),
+           (r"\b(if|unless|in case|provided)\b[^,;]*", " "),  # a condition says when, not what
            (r"\b(one|any|either|some)\s+of\s+(?=the\b|those\b|these\b|my\b)", " "),
-           (r"\b(as well as|along with|together with)\b", " and "), (r"\b(other|rather)\s+(\w+\s+)?than\b", " except "), (r"\binstead\s+of\b", " except "),
+           (r"\b(as well as|along with|together with)\b", " and "),
+           (r"\b(other|rather)\s+(\w+\s+)?than\b", " except "), (r"\binstead\s+of\b", " except "),
            (r"\bapart\s+from\b", " except "), (r"\b(that|which|who)\s+(is|are)\b", " ; ")]
 """Several words that do the work of one."""
 HEADS = {"one", "ones", "thing", "things", "object", "objects", "item", "items", "stuff", "something", "anything",
@@ -142,6 +144,8 @@ class Reader:
         edit, unique."""
         if word in self.known or word in self.forms or len(word) < 4 or word in CUES:
             return word
+        if any(edit_cost(word, k) is not None for k in self.known if len(k) >= 3 and k not in CUES):
+            return word  # "ther" may as well be "the" as "other"
         costs = {c: edit_cost(word, c) for c in CUES}
         costs = {c: k for c, k in costs.items() if k is not None}
         if not costs:
@@ -380,6 +384,8 @@ class Reader:
                 negated, operators = True, True
             elif item.kind == "sep":
                 nxt = items[k + 1] if k + 1 < len(items) else None
+                if k and items[k - 1].kind == "or":
+                    continue  # "or, failing that, a box": the disjunction goes on
                 if item.text == "but" and previous_everything and not (phrases[-1] and any(phrases[-1].values())):
                     # "anything but a box": but = except
                     close()
