@@ -106,7 +106,7 @@ def test_outside_set_regression_floor(judged):
     verdicts = [v for _, _, v in results]
     n = len(verdicts)
     right = verdicts.count("right") + verdicts.count("confirmed")
-    assert right >= 449, f"right {right} of {n}"
+    assert right >= 451, f"right {right} of {n}"
     assert verdicts.count("confidently wrong") == 0
     assert verdicts.count("silently dropped") == 0
     assert verdicts.count("refused") == 0

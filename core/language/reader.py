@@ -226,7 +226,7 @@ class Reader:
         english = _zipf(word) >= REAL_WORD_ZIPF  # "bell" is a word, not a wrong letter in "ball"
         for form in self.forms:
             c = edit_cost(word, form)
-            if c is not None and (c < 1.0 or (len(form) >= 4 and not english) or (len(form) == 3 and _zipf(word) < 3.0)):
+            if c is not None and (c < 1.0 or not english):
                 costs[form] = c
         if not costs:
             return None
