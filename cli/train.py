@@ -12,6 +12,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
 from robotask.cli.errors import EXIT_INTERRUPTED, UsageError, guarded
+from robotask.core.artifacts import is_occupied, recorded_metric
 from robotask.cli.options import Command, ArchName, WorldName, value, FRACTION, NONNEGATIVE, PATH, POSITIVE, World, check_output_dir, check_world
 
 train_app = typer.Typer(rich_markup_mode=None, help="Train the value functions or the translator of a world.\n\n\b\nExamples:\n  robotask train values --world two\n  robotask train translator --world two", no_args_is_help=True)
@@ -26,10 +27,6 @@ def _run_folder(kind: str, world: str) -> Path:
         n += 1
         path = Path("runs") / f"{kind}-{world}-{stamp}-{n}"
     return path
-
-
-def _occupied(path: Path) -> bool:
-    return any(path.iterdir()) if path.is_dir() else path.exists()
 
 
 def _bar(console: Console) -> Progress:
@@ -89,19 +86,12 @@ def train_values_cmd(
     from robotask.core.values import NetworkConfig
 
     world = check_world(world)
-    arch = value(arch)
-    if arch not in ("value-iteration", "egocentric"):
-        raise UsageError(f"--arch must be 'value-iteration' or 'egocentric', not {arch!r}")
-    if iterations <= 1 or (cell_features is not None and cell_features <= 0):
-        raise UsageError("--iterations must be at least 2 and --cell-features positive")
+    arch = value(arch)  # the Enum, --iterations' and --cell-features' bounds have checked the network options
     network = NetworkConfig(arch=arch, tile_size=tile_size, iterations=iterations,
                             cell_features=cell_features or (32 if arch == "value-iteration" else 16))
     run = _run_folder("values", world)
     if out is not None:
-        check_output_dir(out.parent, "--out")
-        if _occupied(out) and not overwrite:
-            raise UsageError(f"--out {out} already exists: choose a new folder, or add --overwrite to replace it "
-                             "with a checkpoint at least as good")
+        check_output_dir(out.parent, "--out")  # train_values refuses an existing artifact without --overwrite
     config = TrainConfig(
         world=world, seed=seed, env_steps=steps, eval_every=eval_every, eval_episodes=eval_episodes,
         final_eval_episodes=final_episodes, threads=threads, warmup_steps=warmup,
@@ -222,7 +212,7 @@ def train_translator_cmd(
         torch.set_num_threads(threads)
     if out is not None:
         check_output_dir(out.parent, "--out")
-        if _occupied(out) and not overwrite:
+        if is_occupied(out) and not overwrite:
             raise UsageError(f"--out {out} already exists: choose a new folder, or add --overwrite")
     target = out or _run_folder("translator", world)
     console = Console(stderr=True)
@@ -242,7 +232,7 @@ def train_translator_cmd(
 
         translator = train_translator(config, on_progress)
     m = translator.manifest["metrics"]
-    old = _held_out(target) if _occupied(target) else None
+    old = recorded_metric(target, "held_out_exact_match") if is_occupied(target) else None
     if old is not None and m["held_out_exact_match"] < old:
         target = _run_folder("translator", world)
         console.print(f"kept {out}: the new held-out exact match {m['held_out_exact_match']:.2%} is below its {old:.2%}")
@@ -252,11 +242,3 @@ def train_translator_cmd(
     for family, acc in m["held_out_by_family"].items():
         console.print(f"  {family:12s} {acc:.2%}")
 
-
-def _held_out(path: Path) -> float | None:
-    """The held-out exact match recorded by the translator manifest at ``path`` (None if unreadable)."""
-    try:
-        value = json.loads((path / "manifest.json").read_bytes().decode("utf-8"))["metrics"]["held_out_exact_match"]
-    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError):
-        return None
-    return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else None

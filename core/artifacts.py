@@ -96,6 +96,21 @@ def replace_folder(dest: Path, write: Callable[[Path], None]) -> None:
         raise
 
 
+def is_occupied(path: str | Path) -> bool:
+    """Whether ``path`` is a file, or a folder with anything in it (an artifact that writing there would replace)."""
+    path = Path(path)
+    return any(path.iterdir()) if path.is_dir() else path.exists()
+
+
+def recorded_metric(folder: str | Path, key: str) -> float | None:
+    """The number ``metrics[key]`` that the manifest in ``folder`` records (None when there is no readable one)."""
+    try:
+        value = json.loads((Path(folder) / MANIFEST).read_bytes().decode("utf-8"))["metrics"][key]
+    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError):
+        return None
+    return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else None
+
+
 # --- checksums ------------------------------------------------------------------------------------------------
 
 

@@ -178,10 +178,10 @@ INSTRUCTION_PHRASES = [
 ]
 ANSWER_PHRASES = ["{v}", "the {v} one", "{v} please", "i want the {v} one", "{v}, thanks"]
 # A second generator, kept out of the translator's training: wordings the corpus has no template for.
-OUTSIDE_INSTRUCTION_PHRASES = [
-    "I'd love {np_a}", "{np_a}, if you can", "could I maybe get {np}", "honestly I want {np}", "my pick would be {np}",
-    "go on, fetch {np}", "I was hoping for {np}", "robot, {np} please", "I'll go for {np}", "{np}, that's what I need",
-    "hey, grab {np} for me", "would be great to have {np}",
+OUTSIDE_INSTRUCTION_PHRASES = [  # {np_a}: the noun phrase with "a" or "an"
+    "I'd love {np_a}", "{np_a}, if you can", "could I maybe get the {np}", "honestly I want the {np}",
+    "my pick would be the {np}", "go on, fetch the {np}", "I was hoping for the {np}", "robot, the {np} please",
+    "I'll go for the {np}", "the {np}, that's what I need", "hey, grab the {np} for me", "would be great to have the {np}",
 ]
 OUTSIDE_ANSWER_PHRASES = ["I'll go with {v}", "{v} I think", "hmm, {v}", "the {v} one please", "{v}, definitely",
                           "let's say {v}", "probably {v}"]
@@ -293,8 +293,7 @@ def _run(config: EvalConfig, seed: int, values_for, translate, dist, on_episode)
         if config.translator:
             np_ = _np(voc, wanted, list(named))
             phrases = OUTSIDE_INSTRUCTION_PHRASES if config.phrasing == "outside" else INSTRUCTION_PHRASES
-            text = prng.choice(phrases).format(np=f"the {np_}", np_a=("an " if np_[0] in "aeiou" else "a ") + np_) \
-                if config.phrasing == "outside" else prng.choice(phrases).format(np=np_)
+            text = prng.choice(phrases).format(np=np_, np_a=("an " if np_[0] in "aeiou" else "a ") + np_)
             outcome = yield from loop.steps(text)
         else:
             tokens = [Token(voc.token_of(wanted.get(c))) for c in named]
@@ -317,7 +316,9 @@ def _run(config: EvalConfig, seed: int, values_for, translate, dist, on_episode)
         out.wrong.append(outcome.wrong_pickups)
         out.translation_errors.append(outcome.translation_errors)
         out.rejections.append(outcome.status == "not-understood")
-        out.reading_confirmations.append(outcome.confirmed_reading is not None or outcome.status == "not-understood" and outcome.confirmations > 0)
+        # read back: confirmed, or read back and turned down
+        out.reading_confirmations.append(outcome.confirmed_reading is not None
+                                         or (outcome.status == "not-understood" and outcome.confirmations > 0))
         out.optimal.append(scene.steps_to_nearest(wanted))
     return out
 

@@ -90,7 +90,7 @@ class SimulatedUser:
             return "" if self.last_pick == self.wanted else "no"
         if question.kind == "confirm_reading":
             reading = getattr(question, "reading", None)
-            return "yes" if reading is None or matches_desc(reading, self.wanted, self.voc) else "no"
+            return "yes" if reading is None or matches(reading, self.wanted, self.voc) else "no"
         for cls in self.voc.classes:
             if question.options and all(o in cls.values for o in question.options):
                 return self.phrase(self.wanted.get(cls.name))
@@ -392,7 +392,7 @@ class Interaction:
         assert out is not None
         while tr.ok and getattr(tr, "confirm", False) and tries > 0:
             tries -= 1
-            reading = tr.expression if tr.expression is not None else None
+            reading = tr.expression
             said = "anything at all" if reading is None else say_expression(reading, self.voc)
             question = Question(f"You'd like {said}, right? (Enter or yes acts on it; no, or say it another way)",
                                 "confirm_reading")
@@ -447,20 +447,17 @@ class Interaction:
         while True:
             if len(set(cands)) == 1:
                 return cands[0], "asked", expr
-            target, p = rule.pick(cands, probs)
-            if self.strategy == "up" or p >= 1 - self.risk - 1e-12:
+            if self.strategy == "up" or rule.confident(cands, probs):
+                target, p = rule.pick(cands, probs)
                 return target, pick_reason(target, cands, self.profile, probs, p, self.prior_source, self.voc), expr
-            cls = rule.question(cands, probs, self.voc)
-            asked = self._ask_one(expr, cands, cls)
+            asked = self._ask_one(expr, cands, rule.question(cands, probs, self.voc))
             if asked is None:
                 return None, "", expr
-            if asked[0] is not None and len(asked[1]) == 1 and asked[2] == "either":
-                return asked[1][0], "asked", asked[0]
-            expr, cands = asked[0], asked[1]
+            expr, cands = asked  # "either" leaves one candidate: the loop picks it as asked
 
-    def _ask_one(self, expr: Expr, cands: list[ObjectDesc], cls: str) -> tuple[Expr, list[ObjectDesc], str] | None:
-        """Ask about ``cls`` (up to MAX_ASKS tries): the narrowed expression and candidates and how the user
-        answered ('value' or 'either'), or None when there was no usable answer (status set)."""
+    def _ask_one(self, expr: Expr, cands: list[ObjectDesc], cls: str) -> tuple[Expr, list[ObjectDesc]] | None:
+        """Ask about ``cls`` (up to MAX_ASKS tries): the narrowed expression and candidates ("either": the nearest
+        alone), or None when there was no usable answer (status set)."""
         out = self.outcome
         assert out is not None
         opts = options(cands, cls, self.voc)
@@ -485,7 +482,7 @@ class Interaction:
             if tr.ok and tr.no_preference:
                 nearest = cands[0]  # candidates are ordered by value: the nearest first
                 self._left_open |= set(differing_classes(cands, self.voc))
-                return conjoin(expr, *[Token(t) for t in self.voc.full_expression_tokens(nearest)]), [nearest], "either"
+                return conjoin(expr, *[Token(t) for t in self.voc.full_expression_tokens(nearest)]), [nearest]
             if getattr(tr, "error_kind", None) == "none_wanted":
                 out.status, out.message = "none-wanted", "Then none of these: tell me what you would like instead."
                 return None
@@ -497,7 +494,7 @@ class Interaction:
             left = [c for c in cands if matches(tr.expression, c, self.voc)]
             if left and len(set(left)) < len(set(cands)):
                 self._shown |= set(named_classes(tr.expression, self.voc))
-                return conjoin(expr, tr.expression), left, "value"
+                return conjoin(expr, tr.expression), left
             if not left:
                 words = describe_expression(tr.expression, self.voc).split(" ", 1)[1]  # "green object", "red key"
                 words = words.removesuffix(" object") + " one" if words.endswith(" object") else words
@@ -514,7 +511,7 @@ class Interaction:
             asked = self._ask_one(expr, cands, best_class(cands, self.voc, self.profile))
             if asked is None:
                 return None, "", expr
-            expr, cands = asked[0], asked[1]
+            expr, cands = asked
         return cands[0], "asked", expr
 
     def _act(self, target: ObjectDesc) -> Generator[ValueRequest, torch.Tensor, ObjectDesc | None]:
@@ -585,10 +582,6 @@ def describe_expression(expr: Expr, voc: Vocabulary) -> str:
     if not any(isinstance(t, Token) and voc.token_class.get(t.name) == "type" for t in ([expr] if isinstance(expr, Token) else getattr(expr, "operands", ()))):
         text += " object"
     return ("an " if text[0] in "aeiou" else "a ") + text
-
-
-def matches_desc(expr: Expr, desc: ObjectDesc, voc: Vocabulary) -> bool:
-    return matches(expr, desc, voc)
 
 
 def say_expression(expr: Expr, voc: Vocabulary) -> str:

@@ -34,6 +34,12 @@ def matches(expr, desc: ObjectDesc, voc: Vocabulary) -> bool:
     return all(results) if isinstance(expr, And) else any(results)
 
 
+def truth_table(expr, voc: Vocabulary, anything: bool = False) -> tuple[bool, ...]:
+    """Which goals of the world ``expr`` selects (``anything``: every goal, a request with no preference): two
+    expressions mean the same when their tables are equal."""
+    return tuple(anything or matches(expr, g, voc) for g in voc.goals)
+
+
 def differing_classes(candidates: Sequence[ObjectDesc], voc: Vocabulary) -> list[str]:
     """The attribute classes in which the candidates differ, in the world's class order."""
     return [c for c in voc.class_names if len({d.get(c) for d in candidates}) > 1]

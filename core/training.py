@@ -21,6 +21,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from robotask.core.artifacts import is_occupied, recorded_metric
 from robotask.core.attributes import Vocabulary, vocabulary
 from robotask.core.errors import InvalidInput
 from robotask.core.planner import DIR_VEC, extended_values
@@ -455,16 +456,6 @@ class TrainOutcome:
     """One sentence for the person: what was saved where, or why nothing was."""
 
 
-def artifact_min_success(path: Path) -> float | None:
-    """The lowest base-task success recorded in the manifest at ``path`` (None if there is no readable one)."""
-    try:
-        manifest = json.loads((Path(path) / "manifest.json").read_bytes().decode("utf-8"))
-        value = manifest["metrics"]["min_base_task_success"]
-    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError):
-        return None
-    return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else None
-
-
 def train_values(
     config: TrainConfig,
     out: str | Path,
@@ -485,8 +476,7 @@ def train_values(
     better of the best evaluated checkpoint and the current network is evaluated on ``config.eval_episodes``
     episodes per task (the short evaluation) and saved as above, and the manifest says training was interrupted."""
     out = Path(out)
-    occupied = any(out.iterdir()) if out.is_dir() else out.exists()
-    if occupied and not overwrite:
+    if is_occupied(out) and not overwrite:
         raise InvalidInput(f"{out} already exists: choose a new --out, or pass --overwrite to replace it with "
                            "a checkpoint at least as good")
     if config.all_actions and config.n_step != 1:
@@ -699,7 +689,7 @@ def train_values(
 def _place(net, manifest: dict, out: Path, overwrite: bool, fallback: str | Path | None, interrupted: bool) -> TrainOutcome:
     """Save where the rules allow: ``out`` if it is new, or holds a no better artifact and ``overwrite`` is set."""
     new = manifest["metrics"]["min_base_task_success"]
-    old = artifact_min_success(out) if out.exists() else None
+    old = recorded_metric(out, "min_base_task_success") if out.exists() else None
     how = "interrupted; " if interrupted else ""
     if old is None or (new is not None and new >= old):
         sealed = save_artifact(net, manifest, out)

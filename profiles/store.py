@@ -78,12 +78,20 @@ class ProfileStore:
             return []
         return sorted(p.stem for p in self.dir.glob("*.toml") if _NAME.fullmatch(p.stem) and not p.stem.startswith("."))
 
-    def check_writable(self) -> None:
-        """Create the folder if needed and prove that a file can be written in it, before any work is done."""
+    def _ensure_dir(self) -> None:
+        """Create the folder if needed (a clear error when that is not possible)."""
         if self.dir.exists() and not self.dir.is_dir():
             raise ProfileError(f"the profiles folder {self.dir} is not a folder")
         try:
             self.dir.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ProfileError(f"cannot write profiles in {self.dir}: {exc.strerror or exc} "
+                               f"(choose another folder with --profiles-dir or ${ENV_VAR})") from None
+
+    def check_writable(self) -> None:
+        """Create the folder if needed and prove that a file can be written in it, before any work is done."""
+        self._ensure_dir()
+        try:
             probe = self.dir / f".write-test-{os.getpid()}.tmp"
             with open(probe, "wb") as f:
                 f.write(b"")
@@ -206,7 +214,7 @@ class ProfileStore:
 
     @contextmanager
     def _locked(self, user: str):
-        self.check_writable()
+        self._ensure_dir()  # opening the lock and the atomic write report an unwritable folder themselves
         lock_path = self.dir / f".{check_user(user)}.lock"
         try:  # never follow a symlink planted at the lock's name
             fd = os.open(lock_path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC, 0o600)

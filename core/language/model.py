@@ -332,11 +332,7 @@ class Translator:
             if not text.strip():
                 results[i] = Translation(text, None, [], 0.0, error="the instruction is empty", error_kind="empty")
                 continue
-            if not any(c.isalpha() for c in text):
-                results[i] = Translation(text, None, [], 0.0, error_kind="not_an_instruction",
-                                         error=f"{text.strip()!r} is not an instruction: say what to pick up, e.g. \"pick up the ball\"")
-                continue
-            reading = self.reader.read(text)
+            reading = self.reader.read(text)  # also what is not an instruction at all (digits, punctuation)
             if reading.error_kind is not None:
                 results[i] = self._refusal(text, reading)
                 continue
@@ -375,12 +371,10 @@ class Translator:
                            model.confidence, no_preference=reading.no_preference, confirm=True)
 
     def same_meaning(self, model: Translation, reading: Reading) -> bool:
-        from robotask.core.resolve import matches
+        from robotask.core.resolve import truth_table
 
-        def table(expr, anything: bool) -> tuple[bool, ...]:
-            return tuple(True if anything else matches(expr, g, self.voc) for g in self.voc.goals)
-
-        return table(model.expression, model.no_preference) == table(reading.expression, reading.no_preference)
+        return (truth_table(model.expression, self.voc, model.no_preference)
+                == truth_table(reading.expression, self.voc, reading.no_preference))
 
     def _finish(self, text: str, symbols: list[str], conf: float) -> Translation:
         if conf < self.threshold:

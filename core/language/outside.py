@@ -37,10 +37,10 @@ def load(path: Path = OUTSIDE_SET) -> list[Line]:
 
 
 def truth(world: str, expr=None, anything: bool = False) -> tuple[bool, ...]:
-    from robotask.core.resolve import matches
+    """The truth table of ``expr`` over every object of ``world`` (:func:`robotask.core.resolve.truth_table`)."""
+    from robotask.core.resolve import truth_table
 
-    voc = vocabulary(world)
-    return tuple(True if anything else matches(expr, g, voc) for g in voc.goals)
+    return truth_table(expr, vocabulary(world), anything)
 
 
 def verdict(line: Line, tr) -> str:

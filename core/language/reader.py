@@ -87,8 +87,6 @@ class Reading:
     """The words that caused the error (the relation, the verb, the unknown words)."""
     operators: bool = False
     """Whether the reading used NOT or OR (where the T5 is weakest)."""
-    corrected: bool = False
-    """Whether a typo or a joined word was corrected."""
 
 
 @dataclass
@@ -123,8 +121,8 @@ class Reader:
 
     # --- words ------------------------------------------------------------------------------------------------
 
-    def words(self, text: str) -> tuple[list[str], bool]:
-        """The words of ``text`` (contractions expanded, joined words split) and whether any was split."""
+    def words(self, text: str) -> list[str]:
+        """The words of ``text`` (contractions expanded, typos of meaning words corrected, joined words split)."""
         text = text.lower().replace("’", "'")
         for pattern, repl in CONTRACTIONS:
             text = re.sub(pattern, repl, text)
@@ -132,12 +130,7 @@ class Reader:
         text = self._glue(text)
         for phrase, repl in PHRASES:
             text = re.sub(phrase, repl, text)
-        out, split = [], False
-        for w in WORD.findall(text):
-            parts = self._split(w)
-            split |= len(parts) > 1
-            out.extend(parts)
-        return out, split
+        return [part for w in WORD.findall(text) for part in self._split(w)]
 
     def _cue(self, word: str) -> str:
         """A typo of a word that changes the meaning ("oter" than, "exept", "ither") corrected to it: the cheapest
@@ -190,32 +183,32 @@ class Reader:
         cuts = [(word[:i], word[i:]) for i in range(2, len(word) - 1) if word[:i] in vocab and word[i:] in vocab]
         return list(cuts[0]) if len(cuts) == 1 else [word]
 
-    def classify(self, word: str) -> tuple[_Word, bool]:
-        """What one word is, and whether a typo was corrected to get there."""
+    def classify(self, word: str) -> _Word:
+        """What one word is (a typo taken for the word it is one of)."""
         if word in ",;.!?":
-            return _Word("sep", word), False
+            return _Word("sep", word)
         if word in self.foreign:  # an attribute word of the wider world: never a typo of a known word
-            return _Word("unknown", word), False
+            return _Word("unknown", word)
         if word in self.forms:
             cls, value = self.forms[word]
-            return _Word("attr", word, cls, value), False
+            return _Word("attr", word, cls, value)
         if word in HEADS:
-            return _Word("head", word), False
+            return _Word("head", word)
         if word in ("or", "either", "else", "otherwise"):
-            return _Word("or", word), False
+            return _Word("or", word)
         if word in NEGATORS:
-            return _Word("not", word), False
+            return _Word("not", word)
         if word in ("and", "but", "while", "with"):
-            return _Word("sep", word), False
+            return _Word("sep", word)
         if word in self.known or word in FETCH or word in TRAILERS or word in EVERYTHING or word in NO_PREFERENCE:
-            return _Word("ignore", word), False
+            return _Word("ignore", word)
         typo = self._typo(word)
         if typo is not None:
             cls, value = self.forms[typo]
-            return _Word("attr", word, cls, value), True
+            return _Word("attr", word, cls, value)
         if self._typo_of_known(word):
-            return _Word("ignore", word), True
-        return _Word("unknown", word), False
+            return _Word("ignore", word)
+        return _Word("unknown", word)
 
     def _typo(self, word: str) -> str | None:
         """The attribute form ``word`` is a typo of: the cheapest edit (a dropped, doubled or swapped letter before a
@@ -243,18 +236,13 @@ class Reader:
     # --- reading ----------------------------------------------------------------------------------------------
 
     def read(self, text: str) -> Reading:
-        words, split = self.words(text)
+        words = self.words(text)
         if not any(c.isalpha() for c in text):
             return Reading(error_kind="not_an_instruction")
         found = self._several(words) or self._unsupported(words)
         if found is not None:
             return found
-        classified = []
-        corrected = split
-        for w in words:
-            item, typo = self.classify(w)
-            corrected |= typo
-            classified.append(item)
+        classified = [self.classify(w) for w in words]
         unknown = [c.text for c in classified if c.kind == "unknown"]
         content = self._content_words(classified)
         if content:
@@ -274,8 +262,8 @@ class Reader:
             return Reading(error_kind="not_an_instruction")
         expr, operators = self._parse(items)
         if expr is None:
-            return Reading(no_preference=True, corrected=corrected)
-        return Reading(expression=canonical(expr, self.voc), operators=operators, corrected=corrected)
+            return Reading(no_preference=True)
+        return Reading(expression=canonical(expr, self.voc), operators=operators)
 
     def _unsupported(self, words: list[str]) -> Reading | None:
         bare = [w for w in words if w.isalpha()]
@@ -424,14 +412,14 @@ class Reader:
         # a phrase without a type takes the type of the phrase before it ("one") or, within a disjunction of
         # headless phrases, of the phrase after it ("a red or blue key")
         for n, (gi, pi) in enumerate(flat):
-            phrase, has_head = groups[gi][1][pi], groups[gi][2][pi]
+            phrase, has_head = groups[gi][1][pi], bool(groups[gi][2][pi])
             if "type" in phrase or not phrase:
                 continue
             later = [types[f] for f in flat[n + 1:] if f[0] == gi and types[f]]
             earlier = [types[f] for f in flat[:n] if types[f]]
             if not has_head and later:
                 phrase["type"] = set(later[0])
-            elif groups[gi][2][pi] and earlier and self._anaphoric(groups, gi, pi):
+            elif earlier and groups[gi][2][pi] in ("one", "ones"):  # "one" refers back; "thing" does not
                 phrase["type"] = set(earlier[-1])
         parts: list[Expr] = []
         for negated, phrases, _ in groups:
@@ -446,11 +434,6 @@ class Reader:
         if not parts:
             return None
         return parts[0] if len(parts) == 1 else And(tuple(parts))
-
-    @staticmethod
-    def _anaphoric(groups: list, gi: int, pi: int) -> bool:
-        """Whether the phrase's head is "one"/"ones" (it refers back), not "thing" or "something"."""
-        return groups[gi][2][pi] in ("one", "ones")
 
     def _phrase(self, phrase: dict[str, set[str]]) -> Expr | None:
         parts: list[Expr] = []
