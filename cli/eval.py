@@ -205,6 +205,12 @@ def eval_(
             loaded[("v", world_name)] = load_values(world_name, models)
         return loaded[("v", world_name)]
 
+    def served(spec):
+        """One value-functions object per world served (its cache of recurrences is shared by the episodes)."""
+        if ("s", spec) not in loaded:
+            loaded[("s", spec)] = values_for(spec.world).serving(spec)
+        return loaded[("s", spec)]
+
     def translator_for(world_name):
         if ("t", world_name) not in loaded:
             loaded[("t", world_name)] = load_translator(world_name, models)
@@ -214,7 +220,7 @@ def eval_(
                   TimeRemainingColumn(), console=console) as bar:
         task = bar.add_task("episodes", total=sum(episode_count(c) for _, c in experiments))
         rows = run_experiments(
-            [cfg for _, cfg in experiments], lambda env: values_for(env.voc.world),
+            [cfg for _, cfg in experiments], lambda env: served(env.world_spec),
             translator_for, preferences, lambda: bar.advance(task),
         )
         results = [(table, row, cfg.dists) for (table, cfg), row in zip(experiments, rows)]

@@ -24,13 +24,15 @@ def _inference_threads() -> None:
     torch.set_num_threads(1)
 
 
-def load_values(world: str, models: Path | None = None):
-    from robotask.core.values import ArtifactError, ValueFunctions
+def load_values(world: str, models: Path | None = None, spec=None):
+    """The value functions of ``world`` serving ``spec`` (a WorldSpec; default: the room they were trained in)."""
+    from robotask.core.errors import ArtifactError
+    from robotask.core.values import ValueFunctions
 
     _inference_threads()
     path = values_path(world, models)
     try:
-        return ValueFunctions.load(path, world)
+        return ValueFunctions.load(path, world, spec)
     except ArtifactError as exc:
         raise CommandError(f"{exc}. Train it with: robotask train values --world {world}") from None
 

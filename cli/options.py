@@ -42,6 +42,22 @@ WORLD_HELP = "The world: two (type x colour) or three (type x colour x material)
 World = typer.Option(WorldName("two"), "--world", "-w", help=WORLD_HELP)
 
 
+ROOM_HELP = "Cells per side of the room inside the walls: 5 is the thesis' world; up to 16."
+Room = typer.Option(5, "--room", metavar="N", min=3, max=16, help=ROOM_HELP)
+DISTRACTORS_HELP = "Objects beside the goal (default: 4 in rooms up to 5x5, else one per row: 8 in an 8x8 room)."
+Distractors = typer.Option(None, "--distractors", metavar="K", min=0, help=DISTRACTORS_HELP)
+
+
+def world_spec(world, room: int = 5, distractors: int | None = None):
+    """The WorldSpec of the options, or a usage error saying what does not fit."""
+    from robotask.core.spec import WorldSpec
+
+    try:
+        return WorldSpec(check_world(world), room, -1 if distractors is None else distractors)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+
+
 def check_world(world) -> str:
     world = value(world)
     if world not in ("two", "three"):

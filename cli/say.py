@@ -11,9 +11,10 @@ import typer
 
 from robotask.cli.errors import CommandError, UsageError, guarded
 from robotask.core.errors import check_text
-from robotask.cli.options import RuleName, StrategyName, WorldName, value, PATH, World, check_world
+from robotask.cli.options import Distractors, Room, RuleName, StrategyName, WorldName, value, PATH, World, world_spec
 from robotask.cli.session import (
-    PLAIN_OPT, event_printer, load_models, make_console, make_user, show_scene, stdin_is_terminal, stdin_lines,
+    PLAIN_OPT, event_printer, load_models, make_console, make_user, scene_title, show_scene, stdin_is_terminal,
+    stdin_lines,
 )
 
 STRATEGY_OPT = typer.Option(StrategyName("up+q"), "--strategy", help="How to resolve ambiguity: r random pick, r+q random then ask, q ask upfront, up the profile only, up+q the profile when its rule allows, else ask.")
@@ -76,6 +77,8 @@ def say(
     text: str = typer.Argument(..., metavar="TEXT", help="The instruction, e.g. \"pick up the ball\"."),
     user: str = typer.Option(..., "--user", "-u", metavar="NAME", help="Whose preferences to use and update."),
     world: WorldName = World,
+    room: int = Room,
+    distractors: int = Distractors,
     seed: int = typer.Option(None, "--seed", "-s", metavar="N", min=0, help="Scene seed (default: random)."),
     strategy: StrategyName = STRATEGY_OPT,
     answer: list[str] = typer.Option([], "--answer", "-a", metavar="TEXT", help="An answer to the next question (repeat, in order)."),
@@ -99,8 +102,10 @@ def say(
       robotask say "pick up the ball" --user alice
       robotask say "pick up the key" --user alice --seed 3 --answer red
       robotask say "the red ball" --user bob --json --rule thesis
+      robotask say "pick up the blue key" --user alice --room 12 --seed 4
     """
-    world = check_world(world)
+    spec = world_spec(world, room, distractors)
+    world = spec.world
     strategy, rule = value(strategy), value(rule)
     check_text(text, "the instruction")
     for a in answer:
@@ -113,10 +118,10 @@ def say(
     seed = seed if seed is not None else random.SystemRandom().randrange(2**31)
     from robotask.core.world import PickupEnv
 
-    env = PickupEnv(world)
+    env = PickupEnv(spec)
     env.reset(seed=seed)
-    show_scene(console, env, title=f"{world}-attribute world, seed {seed}", plain=plain)
-    values, translator = load_models(console, world, models, checkpoint, as_json or plain)
+    show_scene(console, env, title=scene_title(spec, f"seed {seed}"), plain=plain)
+    values, translator = load_models(console, spec, models, checkpoint, as_json or plain)
     from robotask.core.interaction import NoAnswer
 
     user_io = make_user(answer, console)
@@ -146,6 +151,8 @@ Commands: new (another scene), profile (what I have learned about you), help or 
 def chat(
     user: str = typer.Option(..., "--user", "-u", metavar="NAME", help="Whose preferences to use and update."),
     world: WorldName = World,
+    room: int = Room,
+    distractors: int = Distractors,
     seed: int = typer.Option(None, "--seed", "-s", metavar="N", min=0, help="Seed of the first scene (later scenes follow it)."),
     strategy: StrategyName = STRATEGY_OPT,
     rule: RuleName = RULE_OPT,
@@ -164,8 +171,10 @@ def chat(
     Examples:
       robotask chat --user alice
       robotask chat --user alice --world three --seed 5
+      robotask chat --user alice --room 8
     """
-    world = check_world(world)
+    spec = world_spec(world, room, distractors)
+    world = spec.world
     strategy, rule = value(strategy), value(rule)
     store = _store(profiles_dir, user)
     settings = _settings(store, user, rule, risk, half_life, population_prior)
@@ -174,7 +183,7 @@ def chat(
     from robotask.core.interaction import NoAnswer
     from robotask.core.world import PickupEnv
 
-    env = PickupEnv(world)
+    env = PickupEnv(spec)
     values = translator = None
     interactive = stdin_is_terminal()
     lines = None if interactive else (stdin_lines() or iter(()))
@@ -185,10 +194,10 @@ def chat(
         if fresh:
             scene_seed = int(rng.integers(2**31))
             env.reset(seed=scene_seed)
-            show_scene(console, env, title=f"scene {scene_seed}", plain=plain)
+            show_scene(console, env, title=scene_title(spec, f"scene {scene_seed}"), plain=plain)
             fresh = False
         if values is None:
-            values, translator = load_models(console, world, models, checkpoint, plain)
+            values, translator = load_models(console, spec, models, checkpoint, plain)
         try:
             if interactive:
                 text = console.input("[bold]you[/]: ")

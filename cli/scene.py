@@ -6,7 +6,7 @@ import numpy as np
 import typer
 
 from robotask.cli.errors import UsageError, guarded
-from robotask.cli.options import ClassName, SettingName, WorldName, value, World, check_world
+from robotask.cli.options import ClassName, Distractors, Room, SettingName, WorldName, value, World, world_spec
 from robotask.cli.render import render_scene
 from robotask.cli.session import PLAIN_OPT, make_console
 
@@ -14,6 +14,8 @@ from robotask.cli.session import PLAIN_OPT, make_console
 @guarded
 def scene(
     world: WorldName = World,
+    room: int = Room,
+    distractors: int = Distractors,
     seed: int = typer.Option(0, "--seed", "-s", metavar="N", min=0, help="Seed of the scene sampler (same seed, same scene)."),
     setting: SettingName = typer.Option(
         SettingName("random"), "--setting", help="Distractors: random, or at least 1-4 of them sharing the goal's value of the ambiguity class."
@@ -32,15 +34,19 @@ def scene(
       robotask scene --seed 7
       robotask scene --world three --setting 2 --ambiguity colour
       robotask scene --seed 7 --plain
+      robotask scene --room 12 --seed 3
     """
     from robotask.core.world import SceneError, sample_scene
 
-    world = check_world(world)
+    spec = world_spec(world, room, distractors)
     setting, ambiguity = value(setting), value(ambiguity)
     try:
-        sc = sample_scene(world, np.random.default_rng(seed), setting, ambiguity)
+        sc = sample_scene(spec, np.random.default_rng(seed), setting, ambiguity)
     except SceneError as exc:
         raise UsageError(str(exc)) from None
-    title = f"{world}-attribute world, seed {seed}, setting {setting}" + (f", sharing {ambiguity}" if setting != "random" else "")
-    make_console(plain).print(render_scene([(o.desc, o.pos) for o in sc.objects], sc.agent_pos, sc.agent_dir, title=title, plain=plain))
+    title = f"{spec.world}-attribute world, seed {seed}, setting {setting}" + (f", sharing {ambiguity}" if setting != "random" else "")
+    if not spec.is_thesis_room:
+        title += f", {spec.label()}"
+    make_console(plain).print(render_scene([(o.desc, o.pos) for o in sc.objects], sc.agent_pos, sc.agent_dir,
+                                           title=title, plain=plain, size=spec.grid))
     typer.echo(f"goal: the {sc.goal_object.desc.words()}")

@@ -96,7 +96,8 @@ def show_scene(console: Console, env, title: str | None = None, plain: bool = Fa
     from robotask.core.world import describe
 
     carrying = describe(env.carrying) if env.carrying is not None else None
-    console.print(render_scene(objects, tuple(env.agent_pos), int(env.agent_dir), carrying=carrying, title=title, plain=plain))
+    console.print(render_scene(objects, tuple(env.agent_pos), int(env.agent_dir), size=env.world_spec.grid,
+                               carrying=carrying, title=title, plain=plain))
 
 
 def event_printer(console: Console, plain: bool = False):
@@ -129,13 +130,19 @@ def event_printer(console: Console, plain: bool = False):
     return on_event
 
 
-def load_models(console: Console, world: str, models: Path | None, checkpoint: Path | None, quiet: bool):
-    """The value functions and the translator of ``world``, with a spinner unless ``quiet``."""
+def scene_title(spec, what: str) -> str:
+    """``"two-attribute world, seed 3"``, with the room where it is not the thesis' 5x5."""
+    room = "" if spec.is_thesis_room else f", {spec.label()}"
+    return f"{spec.world}-attribute world{room}, {what}"
+
+
+def load_models(console: Console, spec, models: Path | None, checkpoint: Path | None, quiet: bool):
+    """The value functions serving the world ``spec`` and its translator, with a spinner unless ``quiet``."""
     from robotask.cli.models import load_translator, load_values
 
     with console.status("loading the value functions and the translator...", spinner="dots") if not quiet else _null():
-        values = load_values(world, models)
-        translator = load_translator(world, models, checkpoint)
+        values = load_values(spec.world, models, spec)
+        translator = load_translator(spec.world, models, checkpoint)
     return values, translator
 
 

@@ -18,6 +18,7 @@ from robotask.core.errors import InvalidInput
 from robotask.core.expr import And, Token, canonical
 from robotask.core.interaction import Interaction, SimulatedUser, ValueRequest, drive
 from robotask.core.language.model import Translation
+from robotask.core.spec import WorldSpec
 from robotask.core.world import PickupEnv, sample_scene
 from robotask.profiles.model import Profile
 
@@ -85,6 +86,10 @@ class EvalConfig:
 
     world: str = "two"
     """'two' or 'three'."""
+    room: int = 5
+    """The room, cells inside the walls (5: the thesis' world)."""
+    distractors: int = -1
+    """Distractors beside the goal (-1: the room's default, 4 in the 5x5 room)."""
     strategy: str = "q"
     """baseline (full instruction), r, r+q, q, up, up+q."""
     setting: str = "random"
@@ -123,6 +128,10 @@ class EvalConfig:
     switch_at: int | None = None
     """Counted episode at which the simulated user's distribution changes (each class's probabilities move one
     value along the vocabulary's order); None: never."""
+
+    @property
+    def spec(self) -> WorldSpec:
+        return WorldSpec(self.world, self.room, self.distractors)
 
 
 @dataclass
@@ -167,6 +176,8 @@ class Row:
     prior: str = "uniform"
     """The risk rule's prior: 'uniform', or 'population' (pooled from the other users of a simulated population)."""
     switch_at: int | None = None
+    room: int = 5
+    distractors: int = 4
 
     def as_json(self) -> dict:
         return {k: (round(v, 6) if isinstance(v, float) else v) for k, v in asdict(self).items()}
@@ -264,7 +275,7 @@ def _run(config: EvalConfig, seed: int, values_for, translate, dist, on_episode)
     prior = None
     if config.population:
         dist, prior = _population(config, dist, np.random.default_rng(seed + 17))
-    env = PickupEnv(config.world, observe=False)  # the loop reads the layout itself
+    env = PickupEnv(config.spec, observe=False)  # the loop reads the layout itself
     profile = Profile(voc)
     warm = config.init_episodes if config.strategy in ("up", "up+q") else 0
     out = RunResult(profile=profile, dist=dist)
@@ -275,7 +286,7 @@ def _run(config: EvalConfig, seed: int, values_for, translate, dist, on_episode)
         if config.switch_at is not None and ep == warm + config.switch_at:
             dist = _switched(dist)
         wanted = ObjectDesc(*[_draw(dist[c], rng) for c in voc.class_names])
-        scene = sample_scene(config.world, rng, config.setting, config.ambiguity, goal=wanted)
+        scene = sample_scene(config.spec, rng, config.setting, config.ambiguity, goal=wanted)
         env.reset(options={"scene": scene})
         answers = OUTSIDE_ANSWER_PHRASES if config.phrasing == "outside" else ANSWER_PHRASES
         phrase = (lambda v: prng.choice(answers).format(v=v)) if config.translator else None
@@ -347,6 +358,7 @@ def _row(config: EvalConfig, dist: dict[str, dict[str, float]], runs: list[RunRe
         config.half_life, curve("questions", 4), curve("wrong", 4),
         config.init_episodes if learns else 0, config.phrasing, mean("rejections"), mean("reading_confirmations"),
         "population" if config.population and config.population_prior else "uniform", config.switch_at,
+        config.spec.room, config.spec.distractors,
     )
 
 
@@ -368,7 +380,7 @@ def _combine(config: EvalConfig, rows: list[Row]) -> Row:
         [round(float(x), 4) for x in np.mean([r.questions_curve for r in rows], axis=0)],
         [round(float(x), 4) for x in np.mean([r.wrong_curve for r in rows], axis=0)],
         rows[-1].init_episodes, config.phrasing, mean("rejections"), mean("reading_confirmations"),
-        rows[-1].prior, config.switch_at,
+        rows[-1].prior, config.switch_at, config.spec.room, config.spec.distractors,
     )
 
 

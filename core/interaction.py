@@ -17,9 +17,9 @@ import torch
 
 from robotask.core.attributes import ObjectDesc, Vocabulary, vocabulary
 from robotask.core.expr import Expr, Or, Token, conjoin, canonical
-from robotask.core.planner import DROP, PICKUP
+from robotask.core.dynamics import DROP, PICKUP
 from robotask.core.resolve import best_class, differing_classes, matches, options, profile_choice
-from robotask.core.values import ValueFunctions, compose, expression_tasks, satisfiable, untried_best
+from robotask.core.values import ValueFunctions, compose, expression_tasks, untried_best
 from robotask.profiles.model import Profile
 from robotask.profiles.rules import RiskRule
 
@@ -100,7 +100,7 @@ class SimulatedUser:
 @dataclass
 class ValueRequest:
     """What an interaction needs next: the base-task values of one observation, the RGB frame of the layout
-    ``codes`` (GRID_SIZE, GRID_SIZE) with the agent at ``pose`` (1, 3), which :func:`drive` renders."""
+    ``codes`` (side, side) with the agent at ``pose`` (1, 3), which :func:`drive` renders."""
 
     values: object
     codes: np.ndarray
@@ -232,7 +232,8 @@ class Interaction:
     strategy: str = "up+q"
     rng: random.Random = field(default_factory=random.Random)
     on_event: Callable[[Event], None] | None = None
-    max_steps: int = 20
+    max_steps: int | None = None
+    """The step budget (default: the world's, 20 in the 5x5 room)."""
     rule: str = "thesis"
     """When the profile picks without asking: 'thesis' (the threshold rule on f/N) or 'risk' (:class:`RiskRule`)."""
     risk: float = 0.05
@@ -244,6 +245,8 @@ class Interaction:
 
     def __post_init__(self) -> None:
         self.voc: Vocabulary = self.values.voc
+        if self.max_steps is None:
+            self.max_steps = self.values.spec.budget
         self.outcome: Outcome | None = None
         self._cache_key: tuple[bytes, bytes] | None = None
         self._cache: dict[tuple[int, ...], torch.Tensor] = {}  # values of the state _cache_key, by tasks
@@ -267,10 +270,14 @@ class Interaction:
         return self._cache[tasks]
 
     def _candidates(self, expr: Expr) -> Generator[ValueRequest, torch.Tensor, list[ObjectDesc]]:
-        """The goals the learned values say ``expr`` can reach in the current scene, best value first."""
+        """The goals the learned values say match ``expr`` and can be reached with the steps left, best value
+        first."""
         tasks = expression_tasks(expr, self.voc)
         q = compose(expr, (yield from self._q(tasks)), self.voc, tasks)
-        mask = satisfiable(q).tolist()
+        codes, pose, _ = self._state()
+        out = self.outcome
+        left = self.max_steps - (out.steps if out is not None else 0)  # type: ignore[operator]
+        mask = self.values.satisfiable_goals(expr, codes, pose[0], left).tolist()
         order = q.max(dim=-1).values.argsort(descending=True).tolist()
         return [self.voc.goals[g] for g in order if mask[g]]
 

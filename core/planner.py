@@ -3,17 +3,14 @@
 from __future__ import annotations
 
 from collections.abc import Iterable
-from functools import lru_cache
 
-# minigrid's direction convention: 0 right, 1 down, 2 left, 3 up.
-DIR_VEC = ((1, 0), (0, 1), (-1, 0), (0, -1))
-LEFT, RIGHT, FORWARD, PICKUP, DROP = range(5)
+from robotask.core.dynamics import DIR_VEC, FORWARD, LEFT, PICKUP, RIGHT, integer_moves
 
 Pose = tuple[int, int, int]
 
 
 def shortest_pickup(
-    start: Pose, blocked: set[tuple[int, int]], targets: Iterable[tuple[int, int]], size: int = 7
+    start: Pose, blocked: set[tuple[int, int]], targets: Iterable[tuple[int, int]], *, size: int
 ) -> list[int] | None:
     """The shortest action sequence from ``start`` that ends by picking up an object at one of ``targets``.
 
@@ -26,12 +23,12 @@ def shortest_pickup(
     Returns:
         The actions (ending with PICKUP), or None when no target can be reached.
 
-    >>> shortest_pickup((1, 1, 0), {(3, 1)}, [(3, 1)])
+    >>> shortest_pickup((1, 1, 0), {(3, 1)}, [(3, 1)], size=7)
     [2, 3]
 
     A breadth-first search on integer poses (x * size + y) * 4 + d: evaluation runs it for every scene it samples.
     """
-    left, right, ahead = _moves(size)
+    left, right, ahead = integer_moves(size)
     goal = bytearray(size * size * 4)  # poses facing a target
     for tx, ty in targets:
         for d, (dx, dy) in enumerate(DIR_VEC):
@@ -68,26 +65,11 @@ def shortest_pickup(
 
 
 def optimal_steps(
-    start: Pose, blocked: set[tuple[int, int]], targets: Iterable[tuple[int, int]], size: int = 7
+    start: Pose, blocked: set[tuple[int, int]], targets: Iterable[tuple[int, int]], *, size: int
 ) -> int | None:
     """The length of :func:`shortest_pickup`, or None when unreachable."""
-    path = shortest_pickup(start, blocked, targets, size)
+    path = shortest_pickup(start, blocked, targets, size=size)
     return None if path is None else len(path)
-
-
-@lru_cache(maxsize=None)
-def _moves(size: int) -> tuple[list[int], list[int], list[int]]:
-    """Per integer pose (x * size + y) * 4 + d: the pose after LEFT, after RIGHT, and the cell ahead (-1: a wall)."""
-    left, right, ahead = [], [], []
-    for x in range(size):
-        for y in range(size):
-            for d in range(4):
-                base = (x * size + y) * 4
-                left.append(base + (d - 1) % 4)
-                right.append(base + (d + 1) % 4)
-                nx, ny = x + DIR_VEC[d][0], y + DIR_VEC[d][1]
-                ahead.append(nx * size + ny if 0 < nx < size - 1 and 0 < ny < size - 1 else -1)
-    return left, right, ahead
 
 
 def extended_values(

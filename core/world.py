@@ -16,15 +16,14 @@ from minigrid.core.world_object import Ball, Box, Key, Wall
 from minigrid.minigrid_env import MiniGridEnv
 
 from robotask.core.attributes import ObjectDesc, Vocabulary, vocabulary
+from robotask.core.dynamics import EMPTY, FIRST_OBJECT, WALL
 from robotask.core.planner import optimal_steps
+from robotask.core.spec import WorldSpec
 
-GRID_SIZE = 7
-MAX_STEPS = 20
-N_DISTRACTORS = 4
 SETTINGS = ("random", "1", "2", "3", "4")
 METAL_SHADE = 0.55
-# Cell codes of the compact layout: 0 empty floor, 1 wall, 2 + goal index for an object.
-EMPTY, WALL, FIRST_OBJECT = 0, 1, 2
+SAMPLE_TRIES = 10_000
+"""Layouts drawn for one scene before the request is called impossible (a goal walled in by distractors)."""
 
 
 def shade(colour: str, material: str | None) -> tuple[int, int, int]:
@@ -43,13 +42,17 @@ class PlacedObject:
 
 @dataclass(frozen=True)
 class Scene:
-    """A layout: the goal object first, then the distractors, and the agent's pose."""
+    """A layout of the world ``spec``: the goal object first, then the distractors, and the agent's pose."""
 
-    world: str
+    spec: WorldSpec
     objects: tuple[PlacedObject, ...]
     agent_pos: tuple[int, int]
     agent_dir: int
     goal: int = 0
+
+    @property
+    def world(self) -> str:
+        return self.spec.world
 
     @property
     def goal_object(self) -> PlacedObject:
@@ -59,12 +62,12 @@ class Scene:
         """The planner's fewest steps from the agent's pose to pick up an object identical to ``desc`` (the
         reference of evaluation; None when none can be reached)."""
         return optimal_steps((*self.agent_pos, self.agent_dir), {o.pos for o in self.objects},
-                             [o.pos for o in self.objects if o.desc == desc])
+                             [o.pos for o in self.objects if o.desc == desc], size=self.spec.grid)
 
     def codes(self) -> np.ndarray:
-        """The compact layout: a (GRID_SIZE, GRID_SIZE) uint8 array indexed [x, y]."""
+        """The compact layout: a (grid, grid) uint8 array indexed [x, y]."""
         voc = vocabulary(self.world)
-        grid = np.full((GRID_SIZE, GRID_SIZE), WALL, dtype=np.uint8)
+        grid = np.full((self.spec.grid, self.spec.grid), WALL, dtype=np.uint8)
         grid[1:-1, 1:-1] = EMPTY
         for obj in self.objects:
             grid[obj.pos] = FIRST_OBJECT + voc.goal_index[obj.desc]
@@ -93,41 +96,46 @@ def _random_desc(voc: Vocabulary, rng: np.random.Generator, fixed: dict[str, str
 
 
 def sample_scene(
-    world: str,
+    spec: WorldSpec,
     rng: np.random.Generator,
     setting: str = "random",
     ambiguity: str = "type",
     goal: ObjectDesc | None = None,
 ) -> Scene:
-    """Sample a solvable scene.
+    """Sample a scene whose goal can be picked up within the step budget.
 
     Args:
-        world: ``"two"`` or ``"three"``.
+        spec: the world: attributes, room, number of distractors, step budget.
         rng: the random generator (seeded by the caller for reproducibility).
         setting: ``"random"`` distractors, or ``"1"``-``"4"``: at least that many distractors share the goal's
             value of the ``ambiguity`` class (they may be identical to the goal).
         ambiguity: the attribute class the distractors share with the goal.
         goal: the goal object; sampled uniformly when None.
     """
-    check_setting(world, setting, ambiguity)
-    voc = vocabulary(world)
+    check_setting(spec.world, setting, ambiguity)
+    voc = spec.voc
     goal = goal or _random_desc(voc, rng)
     sharing = 0 if setting == "random" else int(setting)
-    cells = [(x, y) for x in range(1, GRID_SIZE - 1) for y in range(1, GRID_SIZE - 1)]
-    while True:
+    if sharing > spec.distractors:
+        raise SceneError(f"setting {setting} needs {sharing} distractors; the world has {spec.distractors}")
+    size = spec.grid
+    cells = [(x, y) for x in range(1, size - 1) for y in range(1, size - 1)]
+    for _ in range(SAMPLE_TRIES):
         distractors = [_random_desc(voc, rng, {ambiguity: goal.get(ambiguity)}) for _ in range(sharing)]
-        distractors += [_random_desc(voc, rng) for _ in range(N_DISTRACTORS - sharing)]
+        distractors += [_random_desc(voc, rng) for _ in range(spec.distractors - sharing)]
         rng.shuffle(distractors)  # type: ignore[arg-type]
-        picks = rng.choice(len(cells), size=2 + N_DISTRACTORS, replace=False)
+        picks = rng.choice(len(cells), size=2 + spec.distractors, replace=False)
         positions = [cells[i] for i in picks]
         objects = tuple(PlacedObject(d, p) for d, p in zip([goal, *distractors], positions[1:]))
         agent = positions[0]
         direction = int(rng.integers(4))
-        scene = Scene(world, objects, agent, direction)
+        scene = Scene(spec, objects, agent, direction)
         blocked = {o.pos for o in objects}
-        steps = optimal_steps((*agent, direction), blocked, [objects[0].pos])
-        if steps is not None and steps <= MAX_STEPS:
+        steps = optimal_steps((*agent, direction), blocked, [objects[0].pos], size=size)
+        if steps is not None and steps <= spec.budget:
             return scene
+    raise SceneError(f"no scene of {SAMPLE_TRIES} drawn lets the agent reach its goal within {spec.budget} steps "
+                     f"({spec.label()}): use fewer distractors or more steps")
 
 
 # --- objects with a material -------------------------------------------------------------------------------
@@ -204,7 +212,7 @@ def render_frames(world: str, codes: np.ndarray, pos: np.ndarray, direction: np.
     """RGB frames of a batch of layouts, bit-identical to minigrid's ``get_frame`` of the same grids.
 
     Args:
-        codes: (B, GRID_SIZE, GRID_SIZE) layouts indexed [b, x, y].
+        codes: (B, grid, grid) layouts indexed [b, x, y].
         pos: (B, 2) agent positions. direction: (B,) agent directions.
 
     Returns:
@@ -220,10 +228,10 @@ def render_frames(world: str, codes: np.ndarray, pos: np.ndarray, direction: np.
 
 
 def symbolic_grid(world: str, codes: np.ndarray, pos: tuple[int, int], direction: int) -> np.ndarray:
-    """The symbolic encoding, (GRID_SIZE, GRID_SIZE, 4) uint8 indexed [x, y]:
+    """The symbolic encoding, (grid, grid, 4) uint8 indexed [x, y]:
     minigrid object index, colour index, material (0 none, 1 metal, 2 plastic), agent direction + 1 (0 elsewhere).
     """
-    out = np.zeros((GRID_SIZE, GRID_SIZE, 4), dtype=np.uint8)
+    out = np.zeros((*codes.shape, 4), dtype=np.uint8)
     out[..., :3] = _symbol_table(world)[codes]
     out[pos[0], pos[1], 3] = direction + 1
     return out
@@ -249,7 +257,8 @@ def _symbol_table(world: str) -> np.ndarray:
 class PickupEnv(MiniGridEnv):
     """
     ## Description
-    A 5x5 room (grid size 7 with the walls) holding one goal object and four distractors, fully observable.
+    A square room (5x5 by default, the thesis' world; up to 16x16) holding one goal object and its distractors
+    (four in the 5x5 room), fully observable: the :class:`~robotask.core.spec.WorldSpec` says which.
     Objects are a box, ball or key of a colour and, in the three-attribute world, of a material (metal is drawn in
     a darker shade of its colour than plastic). The agent starts at a random cell facing a random direction.
 
@@ -273,45 +282,48 @@ class PickupEnv(MiniGridEnv):
     ``1 - 0.9 * (step_count / max_steps)`` for picking up an object identical to the goal, 0 otherwise.
 
     ## Termination
-    The episode ends when an object identical to the goal is picked up, and is truncated after ``max_steps`` (20)
-    steps. A wrong pickup does not end it: the object can be dropped again.
+    The episode ends when an object identical to the goal is picked up, and is truncated after the world's step
+    budget (20 steps in the 5x5 room). A wrong pickup does not end it: the object can be dropped again.
     """
 
     def __init__(
         self,
-        world: str = "two",
+        world_spec: WorldSpec | None = None,
         tile_size: int = 12,
         setting: str = "random",
         ambiguity: str = "type",
-        max_steps: int = MAX_STEPS,
         render_mode: str | None = None,
         observe: bool = True,
     ) -> None:
-        """``observe``: build the observation on every step and reset. False returns an empty observation, for
-        callers that read the state through :meth:`codes` and :meth:`frame` when they need it (evaluation)."""
-        check_setting(world, setting, ambiguity)
+        """``world_spec``: the world (default: the thesis' two-attribute 5x5 room). ``observe``: build the
+        observation on every step and reset. False returns an empty observation, for callers that read the state
+        through :meth:`codes` and :meth:`frame` when they need it (evaluation)."""
+        self.world_spec = spec = world_spec or WorldSpec()
+        check_setting(spec.world, setting, ambiguity)
+        if setting != "random" and int(setting) > spec.distractors:
+            raise SceneError(f"setting {setting} needs {setting} distractors; the world has {spec.distractors}")
         self.observe = observe
-        self.world = world
-        self.voc = vocabulary(world)
+        self.world = spec.world
+        self.voc = spec.voc
         self.setting, self.ambiguity, self.frame_tile = setting, ambiguity, tile_size
         self.scene: Scene | None = None
         self._requested: Scene | None = None
         self._codes: np.ndarray | None = None
         super().__init__(
             mission_space=MissionSpace(mission_func=lambda: "pick up the object"),
-            grid_size=GRID_SIZE,
-            max_steps=max_steps,
+            grid_size=spec.grid,
+            max_steps=spec.budget,
             see_through_walls=True,
             render_mode=render_mode,
             tile_size=tile_size,
             highlight=False,
         )
         self.action_space = spaces.Discrete(5)
-        side = GRID_SIZE * tile_size
+        side = spec.grid * tile_size
         self.observation_space = spaces.Dict(
             {
                 "rgb": spaces.Box(0, 255, (side, side, 3), dtype=np.uint8),
-                "grid": spaces.Box(0, 255, (GRID_SIZE, GRID_SIZE, 4), dtype=np.uint8),
+                "grid": spaces.Box(0, 255, (spec.grid, spec.grid, 4), dtype=np.uint8),
             }
         )
 
@@ -320,7 +332,10 @@ class PickupEnv(MiniGridEnv):
         return super().reset(seed=seed)
 
     def _gen_grid(self, width: int, height: int) -> None:
-        scene = self._requested or sample_scene(self.world, self.np_random, self.setting, self.ambiguity)
+        scene = self._requested or sample_scene(self.world_spec, self.np_random, self.setting, self.ambiguity)
+        if scene.spec.grid != width:
+            raise SceneError(f"a scene of a {scene.spec.room}x{scene.spec.room} room does not fit this "
+                             f"{self.world_spec.room}x{self.world_spec.room} environment")
         self.scene = scene
         self._codes = None
         self.grid = Grid(width, height)
@@ -342,10 +357,11 @@ class PickupEnv(MiniGridEnv):
         return self._codes
 
     def _read_codes(self) -> np.ndarray:
-        grid = np.full((GRID_SIZE, GRID_SIZE), WALL, dtype=np.uint8)
+        size = self.world_spec.grid
+        grid = np.full((size, size), WALL, dtype=np.uint8)
         grid[1:-1, 1:-1] = EMPTY
-        for x in range(1, GRID_SIZE - 1):
-            for y in range(1, GRID_SIZE - 1):
+        for x in range(1, size - 1):
+            for y in range(1, size - 1):
                 obj = self.grid.get(x, y)
                 if obj is not None:
                     grid[x, y] = FIRST_OBJECT + self.voc.goal_index[describe(obj)]
@@ -393,11 +409,26 @@ class PickupEnv(MiniGridEnv):
         return obs, reward, terminated, truncated, info
 
 
+ROOM_IDS = (8, 12, 16)
+"""Rooms beside the thesis' 5x5 that have gymnasium ids of their own (any other size: pass a WorldSpec)."""
+
+
+def env_ids() -> dict[str, WorldSpec]:
+    """The gymnasium ids and their worlds: ``robotask/Pickup2-v0`` and ``robotask/Pickup3-v0`` (the thesis' 5x5
+    room), and ``robotask/Pickup2-8x8-v0`` ... ``robotask/Pickup3-16x16-v0`` (default distractors and budget)."""
+    ids = {}
+    for world, digit in (("two", 2), ("three", 3)):
+        ids[f"robotask/Pickup{digit}-v0"] = WorldSpec(world)
+        for room in ROOM_IDS:
+            ids[f"robotask/Pickup{digit}-{room}x{room}-v0"] = WorldSpec(world, room)
+    return ids
+
+
 def register_envs() -> None:
-    """Register the gymnasium ids ``robotask/Pickup2-v0`` and ``robotask/Pickup3-v0``."""
-    for world, name in (("two", "robotask/Pickup2-v0"), ("three", "robotask/Pickup3-v0")):
+    """Register :func:`env_ids` with gymnasium."""
+    for name, spec in env_ids().items():
         if name not in gym.registry:
-            gym.register(id=name, entry_point="robotask.core.world:PickupEnv", kwargs={"world": world})
+            gym.register(id=name, entry_point="robotask.core.world:PickupEnv", kwargs={"world_spec": spec})
 
 
 register_envs()

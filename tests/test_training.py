@@ -5,22 +5,27 @@ from robotask.core.attributes import vocabulary
 from robotask.core.planner import extended_values
 import pytest
 
-from robotask.core.training import RewardConfig, TrainConfig, VecWorld, _targets, step_layouts, train_values
+from robotask.core.dynamics import step_layouts
+from robotask.core.spec import WorldSpec
+from robotask.core.training import RewardConfig, TrainConfig, VecWorld, targets, train_values
 from robotask.core.values import NetworkConfig, ValueFunctions
 from robotask.core.world import PickupEnv, sample_scene
+
+TINY = NetworkConfig(cell_channels=8, cell_features=8, iterations=6)
 
 
 def test_tiny_training_run_writes_a_loadable_artifact(tmp_path, world):
     config = TrainConfig(
         world=world, env_steps=600, warmup_steps=200, n_envs=8, batch_size=16, eval_every=10_000,
-        eval_episodes=2, final_eval_episodes=2, buffer_size=2000, network=NetworkConfig(hidden=32),
+        eval_episodes=2, final_eval_episodes=2, buffer_size=2000, network=TINY,
     )
     manifest = train_values(config, tmp_path / "vf").manifest
     assert manifest["env_steps"] >= 600 and manifest["updates"] > 0
     assert set(manifest["metrics"]["base_task_success"]) == set(vocabulary(world).tokens)
     vf = ValueFunctions.load(tmp_path / "vf", world)
-    assert vf.manifest["seed"] == 0 and vf.manifest["schema_version"] == 1
-    env = PickupEnv(world)
+    assert vf.manifest["seed"] == 0 and vf.manifest["schema_version"] == 2
+    assert vf.manifest["spec"] == {"world": world, "room": 5, "distractors": 4, "budget": 20}
+    env = PickupEnv(WorldSpec(world))
     env.reset(seed=1)
     q = vf.evaluate(env.frame(vf.tile_size)[None], np.array([[*env.agent_pos, env.agent_dir]]))
     assert q.shape == (1, len(vocabulary(world).tokens), 18, 4)
@@ -44,7 +49,7 @@ def test_tiny_training_run_of_the_value_iteration_network(tmp_path, other_tasks)
     manifest = train_values(config, tmp_path / "vf").manifest
     assert manifest["updates"] > 0 and manifest["network"]["arch"] == "value-iteration"
     vf = ValueFunctions.load(tmp_path / "vf", "three")
-    env = PickupEnv("three")
+    env = PickupEnv(WorldSpec("three"))
     env.reset(seed=1)
     q = vf.evaluate(env.frame(vf.tile_size)[None], np.array([[*env.agent_pos, env.agent_dir]]))
     assert q.shape == (1, 8, 18, 4) and torch.isfinite(q).all()
@@ -58,13 +63,21 @@ def test_value_iteration_training_needs_every_action_and_the_rewards_discount(tm
         train_values(TrainConfig(network=NetworkConfig(arch="value-iteration", gamma=0.9), env_steps=10), tmp_path / "vf")
 
 
-def test_tiny_training_run_of_the_taken_actions_only(tmp_path):
+def test_a_training_run_in_another_room_records_it_and_serves_any_room(tmp_path):
     config = TrainConfig(
-        world="two", env_steps=400, warmup_steps=200, n_envs=8, batch_size=16, eval_every=10_000, eval_episodes=2,
-        final_eval_episodes=2, buffer_size=2000, all_actions=False, n_step=2, network=NetworkConfig(hidden=32),
+        world="two", room=6, distractors=3, env_steps=300, warmup_steps=150, n_envs=8, batch_size=8, goals_per_state=4,
+        eval_every=10_000, eval_episodes=2, final_eval_episodes=2, buffer_size=2000, network=TINY,
     )
     manifest = train_values(config, tmp_path / "vf").manifest
-    assert manifest["updates"] > 0 and manifest["config"]["all_actions"] is False
+    assert manifest["spec"] == {"world": "two", "room": 6, "distractors": 3, "budget": 24}
+    assert manifest["observation"]["frame"] == [8 * 8, 8 * 8, 3]
+    big = WorldSpec("two", 9)
+    vf = ValueFunctions.load(tmp_path / "vf", spec=big)
+    assert vf.trained.room == 6 and vf.spec == big and vf.iterations == big.budget
+    env = PickupEnv(big)
+    env.reset(seed=2)
+    q = vf.evaluate(env.frame(vf.tile_size)[None], np.array([[*env.agent_pos, env.agent_dir]]))
+    assert q.shape == (1, len(vocabulary("two").tokens), 18, 4) and torch.isfinite(q).all()
 
 
 def test_all_actions_needs_one_step_targets(tmp_path):
@@ -87,10 +100,10 @@ def test_step_layouts_expands_every_action_of_a_state():
 def test_vec_world_matches_minigrid_env():
     rng = np.random.default_rng(3)
     for _ in range(5):
-        scene = sample_scene("two", rng)
-        env = PickupEnv("two")
+        scene = sample_scene(WorldSpec("two"), rng)
+        env = PickupEnv(WorldSpec("two"))
         env.reset(options={"scene": scene})
-        vec = VecWorld("two", 1, np.random.default_rng(0))
+        vec = VecWorld(WorldSpec("two"), 1, np.random.default_rng(0))
         vec.reset(0, scene)
         for action in rng.integers(4, size=20):
             _, _, terminated, _, info = env.step(int(action))
@@ -108,19 +121,19 @@ def test_targets_follow_the_extended_reward():
     r = RewardConfig()
     goals = torch.tensor([[0, 1]])  # box red, box green
     bootstrap = torch.zeros(1, len(voc.tokens), 2)
-    y = _targets(r, member, goals, torch.tensor([0]), torch.tensor([1]), bootstrap)
+    y = targets(r, member, goals, torch.tensor([0]), torch.tensor([1]), bootstrap)
     box, red = voc.tokens.index("pickup_box"), voc.tokens.index("pickup_red")
     ball = voc.tokens.index("pickup_ball")
     assert y[0, box, 0] == r.r_max and y[0, red, 0] == r.r_max and y[0, ball, 0] == r.r_min
     assert torch.all(y[0, :, 1] == r.r_min_bar)  # ended at an object other than goal 1
-    y = _targets(r, member, goals, torch.tensor([-1]), torch.tensor([2]), torch.ones(1, len(voc.tokens), 2))
+    y = targets(r, member, goals, torch.tensor([-1]), torch.tensor([2]), torch.ones(1, len(voc.tokens), 2))
     assert torch.allclose(y, torch.full_like(y, r.step + r.gamma * (r.step + r.gamma * 1.0)))
 
 
 def test_exact_values_are_consistent_with_the_planner():
     voc = vocabulary("two")
     r = RewardConfig()
-    scene = sample_scene("two", np.random.default_rng(11))
+    scene = sample_scene(WorldSpec("two"), np.random.default_rng(11))
     q = extended_values(scene.codes(), 18, voc.membership(), r.r_max, r.r_min, r.r_min_bar, r.step, r.gamma)
     x, y = scene.agent_pos
     goal = voc.goal_index[scene.goal_object.desc]
@@ -131,7 +144,7 @@ def test_exact_values_are_consistent_with_the_planner():
 def test_value_probe_error_is_zero_for_the_exact_values_and_counts_only_reachable_goals():
     from robotask.core.training import value_error, value_probe
 
-    probe = value_probe("two", RewardConfig(), np.random.default_rng(0), scenes=2)
+    probe = value_probe(WorldSpec("two"), RewardConfig(), np.random.default_rng(0), scenes=2)
     assert probe.mask.any() and not probe.mask.all()  # absent goals are left out
 
     class Exact:
@@ -147,7 +160,7 @@ def test_value_probe_error_is_zero_for_the_exact_values_and_counts_only_reachabl
 def test_replay_draws_the_asked_share_of_no_op_transitions():
     from robotask.core.training import Replay
 
-    replay = Replay(100)
+    replay = Replay(100, 49)
     codes = np.zeros(49, dtype=np.uint8)
     here, there = np.array([1, 1, 0]), np.array([2, 1, 0])
     for _ in range(20):
@@ -162,7 +175,7 @@ def test_replay_draws_the_asked_share_of_no_op_transitions():
 def test_replay_draws_the_asked_share_of_revisits_and_forgets_overwritten_ones():
     from robotask.core.training import Replay
 
-    replay = Replay(8)
+    replay = Replay(8, 49)
     codes = np.zeros(49, dtype=np.uint8)
     pose = np.array([1, 1, 0])
     for k in range(8):
@@ -180,7 +193,7 @@ def test_tiny_training_run_with_greedy_envs_and_revisit_replay(tmp_path):
     config = TrainConfig(
         world="two", env_steps=600, warmup_steps=100, n_envs=8, batch_size=16, eval_every=10_000, eval_episodes=2,
         final_eval_episodes=2, buffer_size=2000, greedy_envs=4, revisit_fraction=0.2, eps_fraction=0.1,
-        network=NetworkConfig(hidden=32),
+        network=TINY,
     )
     manifest = train_values(config, tmp_path / "vf").manifest
     assert manifest["updates"] > 0 and manifest["config"]["greedy_envs"] == 4
@@ -194,7 +207,7 @@ def test_select_goals_puts_present_goals_first_then_their_twins():
     assert twins.sum(axis=1).tolist() == [5] * 18 and not twins.diagonal().any()
     rng = np.random.default_rng(0)
     for _ in range(20):
-        scene = sample_scene("three", rng)
+        scene = sample_scene(WorldSpec("three"), rng)
         goals = select_goals(scene.codes().reshape(1, -1), np.ones(18, dtype=bool), 8, rng, twins)[0]
         present = {voc.goal_index[o.desc] for o in scene.objects}
         assert set(goals[: len(present)]) == present

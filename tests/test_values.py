@@ -13,8 +13,10 @@ from oracle import select
 
 from robotask.core.attributes import TWO, vocabulary
 from robotask.core.expr import parse
+from robotask.core.errors import ArtifactError
+from robotask.core.spec import WorldSpec
 from robotask.core.values import (
-    ArtifactError, NetworkConfig, ValueFunctions, bounds, build_network, compose, default_tiles, expression_tasks, policy,
+    NetworkConfig, ValueFunctions, bounds, build_network, compose, default_tiles, expression_tasks, policy,
     q_and, q_not, q_or, satisfiable, save_artifact,
 )
 
@@ -72,7 +74,7 @@ def test_frame_and_tile_paths_agree():
     from robotask.core.world import render_frames, sample_scene
 
     rng = np.random.default_rng(0)
-    scenes = [sample_scene("two", rng) for _ in range(3)]
+    scenes = [sample_scene(WorldSpec("two"), rng) for _ in range(3)]
     codes = np.stack([s.codes() for s in scenes])
     pos = np.array([s.agent_pos for s in scenes])
     d = np.array([s.agent_dir for s in scenes])
@@ -91,7 +93,8 @@ def test_artifact_errors(tmp_path):
     with pytest.raises(ArtifactError, match="no value-function artifact"):
         ValueFunctions.load(tmp_path / "missing")
     net = build_network(NetworkConfig(), TWO)
-    manifest = {"kind": "values", "schema_version": 1, "world": "two", "network": NetworkConfig().__dict__,
+    manifest = {"kind": "values", "schema_version": 2, "world": "two", "network": NetworkConfig().__dict__,
+                "spec": WorldSpec().as_dict(),
                 "tokens": list(TWO.tokens), "goals": [g.as_dict() for g in TWO.goals]}
     sealed = save_artifact(net, manifest, tmp_path / "a")
     assert set(sealed["checksums"]) == {"values.safetensors", "manifest"}
@@ -121,7 +124,7 @@ def test_layout_values_equal_the_values_of_the_rendered_frame_for_any_goals_and_
 
     vf = load_values(world)
     rng = np.random.default_rng(3)
-    scenes = [sample_scene(world, rng) for _ in range(8)]
+    scenes = [sample_scene(WorldSpec(world), rng) for _ in range(8)]
     codes = np.stack([s.codes() for s in scenes])
     pos, d = np.array([s.agent_pos for s in scenes]), np.array([s.agent_dir for s in scenes])
     frames = render_frames(world, codes, pos, d, vf.tile_size)
@@ -141,13 +144,6 @@ def test_layout_values_equal_the_values_of_the_rendered_frame_for_any_goals_and_
     assert torch.allclose(one[:, :, 0], chosen[torch.arange(len(scenes)), :, goals[:, 0]], atol=1e-5)
     expr = parse(f"{vf.voc.tokens[0]} AND NOT {vf.voc.tokens[-1]}")
     assert torch.allclose(vf.composed(expr, frames, np.c_[pos, d]), compose(expr, full, vf.voc), atol=1e-4)
-
-
-def test_appendix_a_network_shape():
-    voc = vocabulary("three")
-    net = build_network(NetworkConfig(arch="appendix-a", tile_size=12), voc)
-    q = net(torch.zeros(2, 84, 84, 3, dtype=torch.uint8), torch.zeros(2, 3, dtype=torch.long))
-    assert q.shape == (2, 8, 18, 4)
 
 
 class _RandomValues:
@@ -208,14 +204,15 @@ def test_value_iteration_recurrence_on_the_true_map_gives_the_exact_values(world
     reward, reproduces the planner's exact extended values at every pose."""
     from robotask.core.planner import extended_values
     from robotask.core.training import RewardConfig
-    from robotask.core.values import INTERIOR, ValueIterationNet
+    from robotask.core.dynamics import room_geometry
+    from robotask.core.values import ValueIterationNet
     from robotask.core.world import FIRST_OBJECT, sample_scene
 
     voc, rw = vocabulary(world), RewardConfig()
     net = build_network(NetworkConfig(arch="value-iteration", iterations=40), voc)
     assert isinstance(net, ValueIterationNet)
     member = np.asarray(voc.membership(), dtype=bool)
-    codes = sample_scene(world, np.random.default_rng(3)).codes()
+    codes = sample_scene(WorldSpec(world), np.random.default_rng(3)).codes()
     exact = extended_values(codes, len(voc.goals), member, rw.r_max, rw.r_min, rw.r_min_bar, rw.step, rw.gamma, FIRST_OBJECT)
     flat = torch.as_tensor(codes.reshape(-1).astype(np.int64))
     holds = (flat >= FIRST_OBJECT).float()[None]
@@ -223,15 +220,16 @@ def test_value_iteration_recurrence_on_the_true_map_gives_the_exact_values(world
     for c in torch.nonzero(holds[0]).flatten().tolist():
         o = int(flat[c]) - FIRST_OBJECT
         reward[0, o, :, c] = torch.where(torch.as_tensor(member[:, o]), rw.r_max, rw.r_min)
-    front = net.front_cell
-    m = {"passable_f": (flat == 0).float()[None][:, front][:, None, None],
+    geo = room_geometry(7)
+    front = torch.from_numpy(geo.front_cell)
+    m = {"size": 7, "passable_f": (flat == 0).float()[None][:, front][:, None, None],
          "stay_unless_object": 1 - holds[:, front][:, None, None], "pick_terminal": holds[:, front][:, None, None] * reward[..., front]}
     with torch.no_grad():
         net.step_reward.fill_(rw.step)
-        v = torch.zeros(1, len(voc.goals), len(voc.tokens), 4, len(INTERIOR))
+        v = torch.zeros(1, len(voc.goals), len(voc.tokens), 4, len(geo.interior))
         for _ in range(39):
             v = net._backup(v, m)
-        poses = torch.tensor([[c // 7, c % 7, d] for c in INTERIOR if codes.reshape(-1)[c] == 0 for d in range(4)])
+        poses = torch.tensor([[c // 7, c % 7, d] for c in geo.interior.tolist() if codes.reshape(-1)[c] == 0 for d in range(4)])
         q = net.values_at(v, m, poses[None])[0]  # (P, T, G, A)
     want = torch.as_tensor(exact[poses[:, 0], poses[:, 1], poses[:, 2]], dtype=torch.float32)
     assert torch.allclose(q, want, atol=1e-4)
@@ -245,7 +243,7 @@ def test_value_iteration_map_is_the_same_from_every_pose():
     voc = vocabulary("two")
     torch.manual_seed(0)
     net = build_network(NetworkConfig(arch="value-iteration", iterations=8), voc)
-    scene = sample_scene("two", np.random.default_rng(4))
+    scene = sample_scene(WorldSpec("two"), np.random.default_rng(4))
     codes = scene.codes()
     table = net.cell_features_of_tiles(default_tiles("two", 8))
     free = [(x, y, d) for x in range(7) for y in range(7) for d in range(4) if codes[x, y] == 0]
@@ -264,7 +262,7 @@ def test_value_iteration_layout_values_equal_those_of_the_frames_and_are_kept_pe
     voc = vocabulary("three")
     torch.manual_seed(1)
     vf = ValueFunctions(build_network(NetworkConfig(arch="value-iteration", iterations=8), voc), voc, {})
-    scene = sample_scene("three", np.random.default_rng(5))
+    scene = sample_scene(WorldSpec("three"), np.random.default_rng(5))
     codes = scene.codes()
     free = np.array([(x, y, d) for x in range(7) for y in range(7) for d in range(4) if codes[x, y] == 0][:12])
     batch = np.repeat(codes[None], len(free), 0)
@@ -276,7 +274,7 @@ def test_value_iteration_layout_values_equal_those_of_the_frames_and_are_kept_pe
     picked = vf.evaluate_layouts(batch, pos, d, goals)
     assert torch.allclose(picked, from_frames[torch.arange(len(free))[:, None], :, torch.as_tensor(goals)].permute(0, 2, 1, 3), atol=1e-5)
     rng = np.random.default_rng(6)
-    others = np.stack([sample_scene("three", rng).codes() for _ in range(MAPS_KEPT + 5)])
+    others = np.stack([sample_scene(WorldSpec("three"), rng).codes() for _ in range(MAPS_KEPT + 5)])
     vf.evaluate_layouts(others, np.tile([1, 1], (len(others), 1)), np.zeros(len(others), dtype=np.int64))
     assert len(vf._maps) == MAPS_KEPT
     # each kept layout holds its own values, not the batch it was planned in
@@ -291,7 +289,7 @@ def test_value_iteration_fast_recurrence_equals_the_differentiable_one(world):
 
     vf = load_values(world)
     rng = np.random.default_rng(8)
-    codes = np.stack([sample_scene(world, rng).codes() for _ in range(16)]).reshape(16, -1).astype(np.int64)
+    codes = np.stack([sample_scene(WorldSpec(world), rng).codes() for _ in range(16)]).reshape(16, -1).astype(np.int64)
     cells = vf.net.cell_features_of_tiles(torch.as_tensor(tile_table(world, vf.tile_size)))[torch.as_tensor(codes)].detach()
     with torch.no_grad():
         fast, _ = vf.net.value_map(cells)
@@ -301,5 +299,5 @@ def test_value_iteration_fast_recurrence_equals_the_differentiable_one(world):
         actions = vf.net.values_at(slow, m, poses.expand(len(cells), -1, -1)).detach()  # (B, P, T, G, A)
     assert torch.allclose(fast, slow.detach(), atol=1e-4)
     # and the action values it keeps for every pose
-    planned = vf.net.plan(cells)[:, vf.net.pose_rows(poses.numpy())]
+    planned = vf.net.plan(cells)[:, vf.net.pose_rows(poses.numpy(), 7)]
     assert torch.allclose(planned, actions, atol=1e-4)

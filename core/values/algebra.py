@@ -1,0 +1,116 @@
+"""The Boolean algebra on extended values: composition, bounds, the greedy policy, satisfiable goals.
+
+Value tensors are shaped ``[..., task, goal, action]`` for the base tasks and ``[..., goal, action]`` once
+composed. Composition never retrains: AND = min, OR = max, NOT = Q_upper + Q_lower - Q, where the bounding
+tasks are derived from the base tasks (every object has exactly one type, so the OR of the type tasks is the
+task of all goals and their AND the task of none).
+"""
+
+from __future__ import annotations
+
+import torch
+
+from robotask.core.attributes import Vocabulary
+from robotask.core.expr import And, Expr, Not, Or, Token
+
+
+def q_and(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+    return torch.minimum(a, b)
+
+
+def q_or(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+    return torch.maximum(a, b)
+
+
+def q_not(q: torch.Tensor, upper: torch.Tensor, lower: torch.Tensor) -> torch.Tensor:
+    return upper + lower - q
+
+
+def bounds(q_tasks: torch.Tensor, voc: Vocabulary, tasks: tuple[int, ...] | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+    """(Q_upper, Q_lower) derived from the type tasks of ``q_tasks`` ``[..., task, goal, action]`` (``tasks``: the
+    base tasks its task axis holds, as :func:`compose` takes them)."""
+    types = [_task_slot(voc.tokens.index(t), tasks) for t, c in voc.token_class.items() if c == "type"]
+    q_types = q_tasks[..., types, :, :]
+    return q_types.max(dim=-3).values, q_types.min(dim=-3).values
+
+
+def expression_tasks(expr: Expr, voc: Vocabulary) -> tuple[int, ...]:
+    """The base tasks (token indices, ascending) whose values composing ``expr`` reads: its tokens, and the type
+    tasks that bound NOT. Evaluating only these gives the same composed values for less work."""
+    names: set[str] = set()
+    negated = False
+
+    def walk(e: Expr) -> None:
+        nonlocal negated
+        if isinstance(e, Token):
+            names.add(e.name)
+        elif isinstance(e, Not):
+            negated = True
+            walk(e.operand)
+        else:
+            for o in e.operands:
+                walk(o)
+
+    walk(expr)
+    if negated:
+        names.update(t for t, c in voc.token_class.items() if c == "type")
+    return tuple(sorted(voc.tokens.index(n) for n in names))
+
+
+def _task_slot(task: int, tasks: tuple[int, ...] | None) -> int:
+    if tasks is None:
+        return task
+    try:
+        return tasks.index(task)
+    except ValueError:
+        raise ValueError(f"the values hold tasks {tasks}, not task {task} that the expression needs") from None
+
+
+def compose(expr: Expr, q_tasks: torch.Tensor, voc: Vocabulary, tasks: tuple[int, ...] | None = None) -> torch.Tensor:
+    """The extended values ``[..., goal, action]`` of ``expr`` composed from base-task values. ``tasks``: the base
+    tasks (token indices) that the task axis of ``q_tasks`` holds, in order (default: all of them); it must hold
+    :func:`expression_tasks` of ``expr``."""
+    upper_lower: list[tuple[torch.Tensor, torch.Tensor]] = []
+
+    def ev(e: Expr) -> torch.Tensor:
+        if isinstance(e, Token):
+            return q_tasks[..., _task_slot(voc.tokens.index(e.name), tasks), :, :]
+        if isinstance(e, Not):
+            if not upper_lower:
+                upper_lower.append(bounds(q_tasks, voc, tasks))
+            return q_not(ev(e.operand), *upper_lower[0])
+        parts = [ev(o) for o in e.operands]
+        op = q_and if isinstance(e, And) else q_or
+        out = parts[0]
+        for p in parts[1:]:
+            out = op(out, p)
+        return out
+
+    if not isinstance(e := expr, (Token, Not, And, Or)):
+        raise TypeError(f"not an expression: {e!r}")
+    return ev(expr)
+
+
+def policy(q: torch.Tensor) -> torch.Tensor:
+    """The greedy action ``argmax_a max_g Q[g, a]`` of composed values ``[..., goal, action]``."""
+    return q.max(dim=-2).values.argmax(dim=-1)
+
+
+def untried_best(values: torch.Tensor, tried: set[int]) -> int:
+    """The greedy action of action values (action,), unless it was already taken from this state: the world is
+    deterministic, so repeating it would repeat the same loop until the steps run out. Then the best action not yet
+    taken from here (ties: the lower action)."""
+    best = int(values.argmax())
+    if best not in tried:
+        return best
+    order = sorted(range(len(values)), key=lambda a: -float(values[a]))
+    return next((a for a in order if a not in tried), best)
+
+
+def satisfiable(q: torch.Tensor, threshold: float = 0.0) -> torch.Tensor:
+    """The goals of composed values ``[..., goal, action]`` whose best action value exceeds ``threshold``.
+
+    Applied to the pickup values of the poses the agent can reach within its steps (as
+    :meth:`ValueFunctions.satisfiable_goals` does) it gives the goals that match and can be reached; applied to the
+    values at the agent's pose alone, the discount makes far objects look unsatisfiable."""
+    return q.max(dim=-1).values > threshold

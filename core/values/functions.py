@@ -1,0 +1,229 @@
+"""Loaded value functions: evaluate layouts (with a cache of recurrences), satisfiable goals, artifacts."""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from robotask.core.artifacts import check_fields, check_header, read_manifest, write_artifact
+from robotask.core.attributes import Vocabulary, vocabulary
+from robotask.core.dynamics import PICKUP, reachable_rows, room_geometry
+from robotask.core.errors import ArtifactError
+from robotask.core.expr import Expr
+from robotask.core.spec import WorldSpec
+from robotask.core.values.algebra import compose, expression_tasks, satisfiable
+from robotask.core.values.nets import ARCHS, NETWORK_RANGES, NetworkConfig, ValueNet, build_network, network_class
+from robotask.core.world import render_frames, tile_table
+
+SCHEMA_VERSION = 2
+"""2: the manifest records the world specification the network was trained in (``spec``)."""
+WEIGHTS, MANIFEST = "values.safetensors", "manifest.json"
+MAPS_KEPT = 1024
+"""Recurrences (layout, goals, tasks) whose values a ValueFunctions object keeps (the least recently used go first)."""
+
+
+def trained_spec(manifest: dict, path: Path) -> WorldSpec:
+    """The world a value-function manifest says its network was trained in."""
+    raw = manifest.get("spec")
+    if not isinstance(raw, dict) or set(raw) != {"world", "room", "distractors", "budget"}:
+        raise ArtifactError(f"{path}: field 'spec' must hold world, room, distractors and budget")
+    if not all(type(raw[k]) is int for k in ("room", "distractors", "budget")):
+        raise ArtifactError(f"{path}: field 'spec' has the wrong types ({raw!r})")
+    try:
+        spec = WorldSpec.from_dict(raw)
+    except ValueError as exc:
+        raise ArtifactError(f"{path}: field 'spec': {exc}") from None
+    if spec.world != manifest.get("world"):
+        raise ArtifactError(f"{path}: field 'spec' names the {spec.world}-attribute world, not {manifest.get('world')}")
+    return spec
+
+
+def check_values_manifest(manifest: dict, path: Path, world: str | None) -> str:
+    """Validate a value-function manifest (kind, schema, world, spec, network, vocabulary); returns its world."""
+    found = check_header(manifest, path, "values", SCHEMA_VERSION, world)
+    trained_spec(manifest, path)
+    network = manifest.get("network")
+    if isinstance(network, dict) and network.get("arch") not in ARCHS:
+        raise ArtifactError(f"{path}: field 'network': architecture {network.get('arch')!r} is not one of {', '.join(ARCHS)}")
+    check_fields(network, NetworkConfig, f"{path}: field 'network'", NETWORK_RANGES)
+    voc = vocabulary(found)
+    if manifest.get("tokens") != list(voc.tokens):
+        raise ArtifactError(f"{path}: field 'tokens' does not match the {found}-attribute world's base tasks")
+    if manifest.get("goals") != [g.as_dict() for g in voc.goals]:
+        raise ArtifactError(f"{path}: field 'goals' does not match the {found}-attribute world's goals")
+    if not isinstance(manifest.get("metrics", {}), dict):
+        raise ArtifactError(f"{path}: field 'metrics' is not an object")
+    return found
+
+
+def match_threshold(manifest: dict) -> float:
+    """Halfway between the terminal rewards of picking up a goal in the task and one outside it: a composed pickup
+    value above it says the object in front matches the expression."""
+    rewards = (manifest.get("config") or {}).get("rewards") or {}
+    r_max, r_min = rewards.get("r_max", 2.0), rewards.get("r_min", -0.1)
+    return (float(r_max) + float(r_min)) / 2
+
+
+class ValueFunctions:
+    """Loaded base-task value functions serving one world: evaluate an observation once, then compose and act.
+
+    ``spec``: the world it serves (default: the one it was trained in); the recurrence plans at least as many
+    steps as its step budget."""
+
+    def __init__(self, net: ValueNet, voc: Vocabulary, manifest: dict, spec: WorldSpec | None = None) -> None:
+        self.net, self.voc, self.manifest = net.eval(), voc, manifest  # type: ignore[attr-defined]
+        self.trained = trained_spec(manifest, Path(MANIFEST)) if "spec" in manifest else WorldSpec(voc.world)
+        self.spec = spec or self.trained
+        if self.spec.world != voc.world:
+            raise ArtifactError(f"values of the {voc.world}-attribute world cannot serve the {self.spec.world}-attribute world")
+        reason = type(net).refusal(self.trained, self.spec)
+        if reason:
+            raise ArtifactError(f"the {net.config.arch} network cannot serve a {self.spec.label()}: {reason}")
+        self.iterations = max(net.config.iterations, self.spec.budget)
+        self.threshold = match_threshold(manifest)
+        self.tile_size = net.config.tile_size
+        self._tile_features: torch.Tensor | None = None  # the encoder's features of every tile, once
+        self._maps: OrderedDict[tuple[bytes, bytes, bytes], torch.Tensor] = OrderedDict()  # values by layout
+
+    @classmethod
+    def load(cls, path: str | Path, world: str | None = None, spec: WorldSpec | None = None) -> ValueFunctions:
+        """Load the artifact folder ``path`` to serve ``spec`` (default: the world it was trained in); refuse one
+        made for another world or schema, or a network that cannot serve that room."""
+        from safetensors import SafetensorError
+        from safetensors.torch import load_file
+
+        path = Path(path)
+        if spec is not None:
+            world = spec.world
+        manifest = read_manifest(path, [WEIGHTS], "value-function")
+        voc = vocabulary(check_values_manifest(manifest, path / MANIFEST, world))
+        net = build_network(NetworkConfig(**manifest["network"]), voc)
+        try:
+            net.load_state_dict(load_file(str(path / WEIGHTS)))  # type: ignore[attr-defined]
+        except (SafetensorError, RuntimeError, OSError, ValueError) as exc:  # wrong shapes or keys, or unreadable
+            raise ArtifactError(f"corrupt weights {path / WEIGHTS}: {exc}") from None
+        return cls(net, voc, manifest, spec)
+
+    def serving(self, spec: WorldSpec) -> ValueFunctions:
+        """The same network serving the world ``spec`` (refused as :meth:`load` refuses)."""
+        return self if spec == self.spec else ValueFunctions(self.net, self.voc, self.manifest, spec)
+
+    def save(self, path: str | Path) -> None:
+        save_artifact(self.net, self.manifest, path)
+
+    @torch.inference_mode()
+    def evaluate(
+        self, frames: np.ndarray, pose: np.ndarray, goals: np.ndarray | None = None, tasks: np.ndarray | None = None
+    ) -> torch.Tensor:
+        """Base-task values ``[batch, task, goal, action]`` of RGB frames (B, H, W, 3) and agent poses (B, 3);
+        ``goals`` (B, K) evaluates only those goal indices per frame (the goal axis then has K entries), ``tasks``
+        (B, T') only those base tasks (the task axis then has T' entries, in that order)."""
+        frames_t, pose_t = torch.as_tensor(frames), torch.as_tensor(pose, dtype=torch.long)
+        goals_t = None if goals is None else torch.as_tensor(goals, dtype=torch.long)
+        tasks_t = None if tasks is None else torch.as_tensor(tasks, dtype=torch.long)
+        cells = self.net.cell_features_of_frames(frames_t)
+        return self.net.forward_cells(cells, pose_t, goals_t, tasks_t, self._tiles()[0], self.iterations)
+
+    def composed(self, expr: Expr, frames: np.ndarray, pose: np.ndarray) -> torch.Tensor:
+        """The values ``[batch, goal, action]`` of ``expr`` composed from frames and poses, evaluating only the base
+        tasks it reads (:func:`expression_tasks`)."""
+        tasks = expression_tasks(expr, self.voc)
+        q = self.evaluate(frames, pose, tasks=np.tile(tasks, (len(frames), 1)))
+        return compose(expr, q, self.voc, tasks)
+
+    @torch.inference_mode()
+    def evaluate_layouts(
+        self, codes: np.ndarray, pos: np.ndarray, direction: np.ndarray, goals: np.ndarray | None = None,
+        tasks: np.ndarray | None = None,
+    ) -> torch.Tensor:
+        """The values of the RGB frames of layouts (B, side, side) with the agent at ``pos`` facing ``direction``
+        (see :meth:`evaluate`).
+
+        A frame is made of tiles and the encoder reads each tile on its own (kernel = stride = tile), so the
+        network's cell features of a frame are looked up from those of the tiles: the same values as drawing the
+        frame and encoding it (up to float rounding), without drawing it. One recurrence per distinct layout and
+        (goals, tasks) asked for, whose values at every pose are kept for later requests about the same layout (a
+        layout's map is the same from every pose, so an agent acting in an unchanged room reads its values from the
+        recurrence it already has)."""
+        pose = np.concatenate([pos, direction[:, None]], axis=1)
+        everywhere = self._everywhere(codes, goals, tasks)
+        rows = room_geometry(codes.shape[-1]).pose_rows(pose)
+        return torch.stack([e[r] for e, r in zip(everywhere, rows.tolist())])
+
+    def _everywhere(self, codes: np.ndarray, goals: np.ndarray | None, tasks: np.ndarray | None) -> list[torch.Tensor]:
+        """Per layout (B, side, side): its values at every pose (poses, T', K, A), from the cache or one batched
+        recurrence over the layouts not in it."""
+        net = self.net
+        b = len(codes)
+        flat = codes.reshape(b, -1)
+        goals = np.broadcast_to(np.arange(net.n_goals), (b, net.n_goals)) if goals is None else np.asarray(goals, dtype=np.int64)
+        tasks = np.broadcast_to(np.arange(net.n_tasks), (b, net.n_tasks)) if tasks is None else np.asarray(tasks, dtype=np.int64)
+        keys = [(flat[i].tobytes(), goals[i].tobytes(), tasks[i].tobytes()) for i in range(b)]
+        found = {k: self._maps[k] for k in keys if k in self._maps}
+        new = list(dict.fromkeys(k for k in keys if k not in found))
+        if new:
+            first = {k: i for i, k in reversed(list(enumerate(keys)))}
+            rows = [first[k] for k in new]
+            g = torch.as_tensor(goals[rows])
+            t = torch.as_tensor(tasks[rows])[:, None, :].expand(-1, g.shape[1], -1)
+            cells = self._tiles()[torch.as_tensor(flat[rows].astype(np.int64))]
+            everywhere = net.plan(cells, g, t, self.iterations)  # (new, poses, T', K, A)
+            # a copy each, so that a kept layout does not hold on to the whole batch it came in
+            found.update({k: everywhere[j].contiguous() for j, k in enumerate(new)})
+        for k in keys:
+            self._maps[k] = found[k]
+            self._maps.move_to_end(k)
+        while len(self._maps) > MAPS_KEPT:
+            self._maps.popitem(last=False)
+        return [found[k] for k in keys]
+
+    @torch.inference_mode()
+    def satisfiable_goals(self, expr: Expr, codes: np.ndarray, pose: np.ndarray, steps: int) -> np.ndarray:
+        """(goal,) Boolean: the goals that match ``expr`` and that the agent at ``pose`` (3,) can pick up within
+        ``steps`` actions in the layout ``codes`` (side, side), all read from the learned values.
+
+        The composed pickup values of the poses facing an object say what matches there: a pickup ends the
+        episode, so its value is the composed terminal reward, undiscounted however far the object is. The poses the
+        agent can reach in ``steps - 1`` moves come from the network's map of which cells can be entered."""
+        tasks = expression_tasks(expr, self.voc)
+        everywhere = self._everywhere(codes[None], None, np.array([tasks]))[0]  # (poses, T', G, A)
+        composed = compose(expr, everywhere, self.voc, tasks)  # (poses, G, A)
+        size = codes.shape[-1]
+        geo = room_geometry(size)
+        cells = self._tiles()[torch.as_tensor(codes.reshape(1, -1).astype(np.int64))]
+        passable, holds = (x[0].numpy() for x in self.net.cell_map(cells))
+        reach = reachable_rows(geo, passable[geo.front_cell] > 0.5, int(geo.pose_rows(np.asarray(pose))), steps - 1)
+        at = torch.from_numpy(reach & (holds[geo.front_cell] > 0.5).reshape(-1))
+        if not bool(at.any()):
+            return np.zeros(len(self.voc.goals), dtype=bool)
+        # the poses become the last axis: a goal is satisfiable when its pickup value is above the threshold at any
+        return satisfiable(composed[at][..., PICKUP].T, self.threshold).numpy()
+
+    def _tiles(self) -> torch.Tensor:
+        if self._tile_features is None:
+            self._tile_features = self.net.cell_features_of_tiles(torch.as_tensor(tile_table(self.voc.world, self.tile_size)))
+        return self._tile_features
+
+    def frames(self, codes: np.ndarray, pos: np.ndarray, direction: np.ndarray) -> np.ndarray:
+        """RGB frames of layouts as this network sees them."""
+        return render_frames(self.voc.world, codes, pos, direction, self.tile_size)
+
+
+def save_artifact(net: ValueNet, manifest: dict, path: str | Path) -> dict:
+    """Write weights and the sealed manifest (with checksums) as a new folder that replaces ``path`` at once;
+    returns the sealed manifest."""
+    from safetensors.torch import save_file
+
+    state = {k: v.contiguous() for k, v in net.state_dict().items()}  # type: ignore[attr-defined]
+    return write_artifact(Path(path), manifest, {WEIGHTS: lambda p: save_file(state, str(p))})
+
+
+def default_tiles(world: str, tile_size: int) -> torch.Tensor:
+    return torch.as_tensor(tile_table(world, tile_size))
+
+
+__all__ = ["MANIFEST", "MAPS_KEPT", "SCHEMA_VERSION", "WEIGHTS", "ValueFunctions", "check_values_manifest",
+           "default_tiles", "match_threshold", "network_class", "save_artifact", "trained_spec"]

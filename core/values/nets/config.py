@@ -1,0 +1,33 @@
+"""The architecture settings every value network is built from (recorded in each artifact's manifest)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass
+class NetworkConfig:
+    """Architecture of the value network."""
+
+    arch: str = "value-iteration"
+    """The registered network (:data:`robotask.core.values.nets.NETWORKS`)."""
+    tile_size: int = 8
+    """Pixels per grid cell of the RGB frame the network sees (12 gives the thesis' 84x84x3)."""
+    cell_channels: int = 32
+    """Channels of the per-cell convolution (kernel = stride = tile size)."""
+    cell_features: int = 16
+    """Features per cell after the 1x1 layer."""
+    iterations: int = 16
+    """Steps of the recurrence in training (the longest path it plans, in actions); acting runs at least as many
+    as the world's step budget."""
+    gamma: float = 0.97
+    """The discount of the recurrence (training requires the rewards' discount)."""
+
+
+NETWORK_RANGES = {
+    "tile_size": lambda v: 1 <= v <= 64,
+    "cell_channels": lambda v: v >= 1, "cell_features": lambda v: v >= 1,
+    "iterations": lambda v: 2 <= v <= 1024, "gamma": lambda v: 0 < v <= 1,
+}
+"""What a manifest's ``network`` may hold (its types come from :class:`NetworkConfig`; ``arch`` is checked
+against the registry)."""

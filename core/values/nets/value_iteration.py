@@ -1,0 +1,285 @@
+"""The value-iteration network: a learned map of the room and a Bellman recurrence over its every pose."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+from robotask.core.dynamics import N_ACTIONS, room_geometry, side_of
+from robotask.core.spec import WorldSpec
+from robotask.core.values.nets.config import NetworkConfig
+from robotask.core.world import tile_table
+
+
+@lru_cache(maxsize=None)
+def _room(size: int) -> dict[str, torch.Tensor]:
+    """The room geometry of side ``size`` as tensors: the cell in front of each pose (4, n), the neighbouring pose
+    rows (3 * 4n,) and where forward can lead anywhere (4, n) as floats."""
+    geo = room_geometry(size)
+    return {"front_cell": torch.from_numpy(geo.front_cell), "neighbours": torch.from_numpy(geo.neighbours),
+            "ahead_open": torch.from_numpy(geo.ahead_open.astype(np.float32))}
+
+
+def _size_of_poses(v: torch.Tensor) -> int:
+    """The room side of values (..., 4, interior)."""
+    inner = int(round(v.shape[-1] ** 0.5))
+    return inner + 2
+
+
+class ValueIterationNet(nn.Module):
+    """Q[task, goal, action] from the RGB frame by a value-iteration network: the per-cell encoder reads a map from
+    the frame (how passable each cell is, whether it holds an object, and the terminal reward of picking that object
+    up for each task and goal), and a Bellman recurrence over every pose of the room turns it into values. The map
+    and the step reward are learned; the recurrence only knows what the four actions do to a pose (turn, move to the
+    cell in front, pick up what is in front). Nothing in it is tied to a room's size: the same weights serve any
+    room, the recurrence running as many steps as the world's step budget.
+
+    The agent stands on floor, so its own cell is read as the floor tile: the map of a layout is then exactly the
+    same from every pose, and one recurrence gives the values of all of them (training reads the next states'
+    values from it; acting in an unchanged room needs no second recurrence)."""
+
+    def __init__(self, config: NetworkConfig, n_tasks: int, n_goals: int) -> None:
+        super().__init__()
+        self.config, self.n_tasks, self.n_goals, self.gamma = config, n_tasks, n_goals, config.gamma
+        t, f = config.tile_size, config.cell_features
+        self.cell = nn.Sequential(
+            nn.Conv2d(3, config.cell_channels, t, stride=t), nn.ReLU(), nn.Conv2d(config.cell_channels, f, 1), nn.ReLU()
+        )
+        self.passable = nn.Linear(f, 1)
+        self.holds_object = nn.Linear(f, 1)
+        # the terminal reward of picking up each cell's object, per goal and task: a linear read-out of the cell
+        self.reward_maps = nn.Parameter(torch.randn(n_goals, n_tasks, f) * 0.01)
+        self.reward_bias = nn.Parameter(torch.zeros(n_goals, n_tasks))
+        self.step_reward = nn.Parameter(torch.zeros(()))
+        self.register_buffer("floor_tile", torch.as_tensor(tile_table("two", t)[0]), persistent=False)
+
+    @staticmethod
+    def refusal(trained: WorldSpec, spec: WorldSpec) -> str | None:
+        """None: the recurrence plans over any room and runs as far as the step budget asks."""
+        return None
+
+    # --- the encoder ------------------------------------------------------------------------------------------
+
+    def cell_features_of_frames(self, frames: torch.Tensor) -> torch.Tensor:
+        """(B, H, W, 3) uint8 frames -> (B, side * side, F), cells ordered x * side + y."""
+        # kernel = stride = tile: the first conv is one matrix product over each cell's pixels (the same function
+        # as the conv, several times faster on small batches)
+        t, b = self.config.tile_size, len(frames)
+        side = frames.shape[1] // t
+        patches = frames.reshape(b, side, t, side, t, 3).permute(0, 3, 1, 5, 2, 4)  # (B, x, y, 3, t, t)
+        conv, pointwise = self.cell[0], self.cell[2]
+        x = patches.reshape(b * side * side, -1).float() / 255.0
+        h = torch.relu(F.linear(x, conv.weight.flatten(1), conv.bias))
+        feats = torch.relu(F.linear(h, pointwise.weight.flatten(1), pointwise.bias))
+        return feats.view(b, side * side, -1)
+
+    def cell_features_of_tiles(self, tiles: torch.Tensor) -> torch.Tensor:
+        """The same encoder on single tiles (N, t, t, 3) -> (N, F): a frame's cell features are its tiles'."""
+        return self.cell(tiles.permute(0, 3, 1, 2).float() / 255.0).flatten(1)
+
+    def without_agent(self, cells: torch.Tensor, pose: torch.Tensor, floor: torch.Tensor | None = None) -> torch.Tensor:
+        """Cell features (B, cells, F) of frames with the agent's cell read as the floor it stands on (``floor``:
+        the floor tile's features, where the caller has them)."""
+        if floor is None:
+            floor = self.cell_features_of_tiles(self.floor_tile[None])[0]
+        side = side_of(cells.shape[1])
+        at = torch.zeros(cells.shape[:2], dtype=torch.bool, device=cells.device)
+        at[torch.arange(len(cells)), pose[:, 0] * side + pose[:, 1]] = True
+        return torch.where(at[..., None], floor, cells)
+
+    def cell_map(self, cells: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """(passable, holds an object) probabilities per cell (B, cells) of cell features (B, cells, F)."""
+        return torch.sigmoid(self.passable(cells).squeeze(-1)), torch.sigmoid(self.holds_object(cells).squeeze(-1))
+
+    # --- the recurrence ---------------------------------------------------------------------------------------
+
+    def value_map(self, cells: torch.Tensor, goals: torch.Tensor | None = None, tasks: torch.Tensor | None = None,
+                  iterations: int | None = None):
+        """The recurrence over every pose of layouts whose cell features (B, cells, F) show no agent (see
+        :meth:`without_agent`): (values (B, G, T, 4, interior) after ``iterations - 1`` backups, the map the last
+        backup needs). ``tasks`` (B, G, T'): only these tasks per goal (the task axis then has T' entries); every
+        (task, goal) pair has a recurrence of its own, so training may sample a few."""
+        m = self._map(cells, goals, tasks)
+        shape, backups = m["pick_terminal"].shape, (iterations or self.config.iterations) - 1
+        if not torch.is_grad_enabled():
+            return torch.from_numpy(self._iterate_fast(self._fast_arrays(m), backups, m["size"])).T.reshape(shape), m
+        # start from the value of never picking anything up, so that the recurrence need not run that long
+        v = (self.step_reward / (1 - self.gamma)).expand(shape)
+        for _ in range(backups):
+            v = self._backup(v, m)
+        return v, m
+
+    @torch.no_grad()
+    def plan(self, cells: torch.Tensor, goals: torch.Tensor | None = None, tasks: torch.Tensor | None = None,
+             iterations: int | None = None) -> torch.Tensor:
+        """The values at every pose of layouts (cell features as :meth:`value_map` takes them), without
+        gradients: (B, poses, task, goal, action), a pose's row given by :meth:`pose_rows`."""
+        m = self._map(cells, goals, tasks)
+        fast = self._fast_arrays(m)
+        backups = (iterations or self.config.iterations) - 1
+        q = self._actions_fast(fast, self._iterate_fast(fast, backups, m["size"]), m["size"])  # (poses, B*G*T, A)
+        b, g, t = m["pick_terminal"].shape[:3]
+        return torch.from_numpy(q).view(len(q), b, g, t, N_ACTIONS).permute(1, 0, 3, 2, 4)
+
+    def _map(self, cells: torch.Tensor, goals: torch.Tensor | None, tasks: torch.Tensor | None) -> dict:
+        """The map of layouts read from their cell features; see :meth:`value_map`."""
+        b = len(cells)
+        size = side_of(cells.shape[1])
+        front = _room(size)["front_cell"]
+        if goals is None:
+            goals = torch.arange(self.n_goals, device=cells.device)
+        if goals.dim() == 1:
+            goals = goals[None].expand(b, -1)
+        passable_logit, holds_logit = self.passable(cells).squeeze(-1), self.holds_object(cells).squeeze(-1)
+        passable, holds = torch.sigmoid(passable_logit), torch.sigmoid(holds_logit)
+        maps, bias = self.reward_maps[goals], self.reward_bias[goals]  # (B, G, T, F), (B, G, T)
+        if tasks is not None:
+            maps = torch.gather(maps, 2, tasks[..., None].expand(-1, -1, -1, maps.shape[-1]))
+            bias = torch.gather(bias, 2, tasks)
+        reward = torch.einsum("bcf,bgtf->bgtc", cells, maps) + bias[..., None]
+        return {
+            "size": size,
+            "passable_f": passable[:, front][:, None, None],  # (B, 1, 1, 4, interior)
+            "stay_unless_object": 1 - holds[:, front][:, None, None],
+            "pick_terminal": holds[:, front][:, None, None] * reward[..., front],
+            # the map itself, for training on what transitions show of it
+            "passable_logit": passable_logit, "holds_logit": holds_logit, "reward": reward,
+        }
+
+    def _moves(self, v: torch.Tensor, m: dict) -> tuple[torch.Tensor, ...]:
+        """Action values of one backup of values (..., 4, interior): left, right, forward, pickup."""
+        g, s = self.gamma, self.step_reward
+        room = _room(m["size"])
+        ahead = v.flatten(-2)[..., room["neighbours"][2 * v.shape[-2] * v.shape[-1]:]].view(v.shape) * room["ahead_open"]
+        stay = s + g * v
+        forward = stay + g * m["passable_f"] * (ahead - v)
+        pick = m["pick_terminal"] + m["stay_unless_object"] * stay
+        return s + g * v.roll(1, dims=-2), s + g * v.roll(-1, dims=-2), forward, pick
+
+    # The no-gradient recurrence: the arrays are small (poses x goals x tasks), so its cost is per operation, and
+    # numpy's, into buffers allocated once, is a fraction of torch's. The poses are laid out along the first axis,
+    # so that the gather of neighbouring poses copies rows; every array has the full shape, as broadcasting costs
+    # more than the copy.
+
+    def _fast_arrays(self, m: dict) -> dict[str, np.ndarray]:
+        """What :meth:`_iterate_fast` and :meth:`_actions_fast` need of a map, as (poses, B * G * T) arrays."""
+        shape = m["pick_terminal"].shape  # (B, G, T, 4, interior)
+        states = shape[-2] * shape[-1]
+
+        def rows(x: torch.Tensor) -> np.ndarray:
+            return np.ascontiguousarray(x.expand(shape).reshape(-1, states).T.numpy())
+
+        s = np.float32(self.step_reward)
+        p, stay_unless_object = rows(m["passable_f"]), rows(m["stay_unless_object"])
+        return {
+            "keep": 1 - p,
+            # walking into a wall reaches the padding value 0
+            "p_open": p * _room(m["size"])["ahead_open"].reshape(-1, 1).numpy(),
+            # pickup = terminal + stay_unless_object * (s + g v), as one multiply and one add
+            "pick_base": rows(m["pick_terminal"]) + s * stay_unless_object,
+            "pick_scale": np.float32(self.gamma) * stay_unless_object,
+        }
+
+    def _iterate_fast(self, fast: dict[str, np.ndarray], backups: int, size: int) -> np.ndarray:
+        """``backups`` backups from the value of never picking anything up, without gradients: the values
+        (poses, B * G * T) of :meth:`_backup` (up to float rounding) as max(s + gamma * max(left, right,
+        (1 - p) v + p ahead), pickup) with one gather of the three neighbouring poses, stopping early once the values
+        no longer change (every further backup would then give them again)."""
+        s, g = np.float32(self.step_reward), np.float32(self.gamma)
+        keep, p_open, pick_base, pick_scale = fast["keep"], fast["p_open"], fast["pick_base"], fast["pick_scale"]
+        states = len(keep)
+        v = np.full_like(keep, s / (1 - g))
+        near = np.empty((3 * states, keep.shape[1]), np.float32)
+        left, right, ahead = near[:states], near[states : 2 * states], near[2 * states :]
+        neighbours = room_geometry(size).neighbours
+        forward, scratch, new = np.empty_like(v), np.empty_like(v), np.empty_like(v)
+        for _ in range(backups):
+            v.take(neighbours, axis=0, out=near)
+            np.multiply(keep, v, out=forward)
+            forward += np.multiply(p_open, ahead, out=scratch)
+            np.maximum(left, right, out=new)
+            np.maximum(new, forward, out=new)
+            new *= g
+            new += s
+            np.multiply(pick_scale, v, out=scratch)
+            scratch += pick_base
+            np.maximum(new, scratch, out=new)
+            if new.tobytes() == v.tobytes():  # bit-equal (the fastest test of these small arrays)
+                break
+            v, new = new, v
+        return v
+
+    def _actions_fast(self, fast: dict[str, np.ndarray], v: np.ndarray, size: int) -> np.ndarray:
+        """The last backup's action values (poses, B * G * T, action) of values from :meth:`_iterate_fast` (the
+        same values as :meth:`_moves`)."""
+        s, g = np.float32(self.step_reward), np.float32(self.gamma)
+        states = len(v)
+        near = v.take(room_geometry(size).neighbours, axis=0)
+        q = np.empty((*v.shape, N_ACTIONS), np.float32)
+        q[..., 0] = s + g * near[:states]
+        q[..., 1] = s + g * near[states : 2 * states]
+        q[..., 2] = s + g * (fast["keep"] * v + fast["p_open"] * near[2 * states :])
+        q[..., 3] = fast["pick_base"] + fast["pick_scale"] * v
+        return q
+
+    def _backup(self, v: torch.Tensor, m: dict) -> torch.Tensor:
+        left, right, forward, pick = self._moves(v, m)
+        return torch.maximum(torch.maximum(left, right), torch.maximum(forward, pick))
+
+    def values_at(self, v: torch.Tensor, m: dict, poses: torch.Tensor) -> torch.Tensor:
+        """The last backup at poses (B, P, 3) of each layout -> (B, P, task, goal, action) (the same values as
+        :meth:`_moves`, computed at those poses only)."""
+        size = m["size"]
+        room = _room(size)
+        n = (size - 2) ** 2
+        here = self.pose_rows(poses, size)  # (B, P)
+        left, right, ahead = (room["neighbours"][k * 4 * n + here] for k in range(3))
+        flat = v.flatten(-2)  # (B, G, T, 4 * interior)
+
+        def at(x: torch.Tensor, idx: torch.Tensor) -> torch.Tensor:  # x (B, g, t, N) -> (B, g, t, P)
+            return torch.gather(x, -1, idx[:, None, None, :].expand(*x.shape[:-1], -1))
+
+        g, s = self.gamma, self.step_reward
+        v_here = at(flat, here)
+        stay = s + g * v_here
+        move = g * at(m["passable_f"].flatten(-2), here)
+        # walking into a wall reaches the padding value 0
+        forward = stay + move * (at(flat, ahead) * room["ahead_open"].flatten()[here][:, None, None, :] - v_here)
+        pick = at(m["pick_terminal"].flatten(-2), here) + at(m["stay_unless_object"].flatten(-2), here) * stay
+        q = torch.stack([s + g * at(flat, left), s + g * at(flat, right), forward, pick], dim=-1)  # (B, G, T, P, A)
+        return q.permute(0, 3, 2, 1, 4)
+
+    @staticmethod
+    def pose_rows(pose, size: int):
+        """The rows of poses (..., 3) among the flattened (heading, interior cell) poses of a room of side ``size``
+        (see :meth:`robotask.core.dynamics.RoomGeometry.pose_rows`)."""
+        return room_geometry(size).pose_rows(pose)
+
+    def front_cells(self, pose: torch.Tensor, size: int) -> torch.Tensor:
+        """The grid cell in front of poses (B, 3)."""
+        return _room(size)["front_cell"].flatten()[self.pose_rows(pose, size)]
+
+    def forward_cells(
+        self, cells: torch.Tensor, pose: torch.Tensor, goals: torch.Tensor | None = None,
+        tasks: torch.Tensor | None = None, floor: torch.Tensor | None = None, iterations: int | None = None,
+    ) -> torch.Tensor:
+        """Values from cell features (B, cells, F) and agent poses (B, 3) -> (B, task, goal, action); ``goals``
+        (K,) for every sample or (B, K) per sample; ``tasks`` (B, T') only these base tasks per sample (the task
+        axis then has T' entries); ``floor`` as :meth:`without_agent` takes it."""
+        if tasks is not None:
+            k = self.n_goals if goals is None else goals.shape[-1]
+            tasks = tasks[:, None, :].expand(-1, k, -1)
+        size = side_of(cells.shape[1])
+        cells = self.without_agent(cells, pose, floor)
+        if not torch.is_grad_enabled():
+            q = self.plan(cells, goals, tasks, iterations)
+            return q[torch.arange(len(q)), self.pose_rows(pose, size)]
+        v, m = self.value_map(cells, goals, tasks, iterations)
+        return self.values_at(v, m, pose[:, None])[:, 0]
+
+    def forward(self, frames: torch.Tensor, pose: torch.Tensor) -> torch.Tensor:
+        return self.forward_cells(self.cell_features_of_frames(frames), pose)
