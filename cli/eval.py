@@ -23,28 +23,6 @@ def _write_atomic(path: Path, text: str) -> None:
         raise CommandError(f"cannot write {path}: {exc.strerror or exc}") from None
 
 
-def suite_configs(episodes: int, runs: int, init: int, seed: int):
-    """Every experiment of the thesis' Tables 4.1, 4.2, 4.3, 4.5, 4.6 and 4.7."""
-    from robotask.core.evaluation import EvalConfig
-
-    out = []
-    base = dict(episodes=episodes, runs=runs, init_episodes=init, seed=seed, ambiguity="all")
-    for world in ("two", "three"):
-        for setting in ("random", "1", "2", "3", "4"):
-            out.append(("4.1", EvalConfig(world=world, strategy="baseline", setting=setting, **base)))
-    for strategy in ("r", "r+q", "q"):
-        for setting in ("random", "1", "2", "3", "4"):
-            out.append(("4.2", EvalConfig(world="two", strategy=strategy, setting=setting, **base)))
-    out.append(("4.3", EvalConfig(world="three", strategy="q", setting="2", **base)))
-    for colour in ("flat", "skewed"):
-        for typ in ("flat", "skewed"):
-            for strategy in ("up", "up+q"):
-                out.append(("4.5", EvalConfig(world="two", strategy=strategy, setting="2", dists={"colour": colour, "type": typ}, **base)))
-    out.append(("4.6", EvalConfig(world="three", strategy="up+q", setting="2", dists={"colour": "skewed", "type": "skewed", "material": "skewed"}, **base)))
-    out.append(("4.7", EvalConfig(world="two", strategy="up+q", setting="2", translator=True, dists={"colour": "skewed", "type": "skewed"}, **base)))
-    return out
-
-
 def _table(title: str, rows: list[tuple[object, dict]]) -> Table:
     from robotask.core.thesis import thesis_accuracy
 
@@ -181,7 +159,9 @@ def eval_(
             raise UsageError("plots need matplotlib: pip install 'robotask[plots]'") from None
 
     if suite == "thesis":
-        experiments = suite_configs(episodes, runs, init_episodes, seed)
+        from robotask.core.evaluation import thesis_configs
+
+        experiments = thesis_configs(episodes, runs, init_episodes, seed)
     elif suite == "beyond":
         from robotask.core.evaluation import beyond_configs
 

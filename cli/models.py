@@ -5,16 +5,15 @@ from __future__ import annotations
 from pathlib import Path
 
 from robotask.cli.errors import CommandError
-
-MODELS = Path(__file__).resolve().parent.parent / "models"
+from robotask.core.artifacts import SHIPPED as MODELS, shipped_artifact
 
 
 def values_path(world: str, models: Path | None = None) -> Path:
-    return (models or MODELS) / f"values-{world}"
+    return shipped_artifact("values", world, models)
 
 
 def translator_path(world: str, models: Path | None = None) -> Path:
-    return (models or MODELS) / f"translator-{world}"
+    return shipped_artifact("translator", world, models)
 
 
 def _inference_threads() -> None:

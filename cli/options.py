@@ -30,7 +30,6 @@ ClassName = _choices("ClassName", ("type", "colour", "material"))
 AmbiguityName = _choices("AmbiguityName", ("all", "type", "colour", "material"))
 DistName = _choices("DistName", ("flat", "skewed"))
 SuiteName = _choices("SuiteName", ("thesis", "beyond"))
-ArchName = _choices("ArchName", ("value-iteration", "egocentric"))
 
 
 def value(choice):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import signal
 import time
@@ -13,7 +14,8 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from robotask.cli.errors import EXIT_INTERRUPTED, UsageError, guarded
 from robotask.core.artifacts import is_occupied, recorded_metric
-from robotask.cli.options import Command, ArchName, WorldName, value, FRACTION, NONNEGATIVE, PATH, POSITIVE, World, check_output_dir, check_world
+from robotask.cli.config_options import config_parameters, with_parameters
+from robotask.cli.options import Command, WorldName, _choices, value, PATH, World, check_output_dir, check_world
 
 train_app = typer.Typer(rich_markup_mode=None, help="Train the value functions or the translator of a world.\n\n\b\nExamples:\n  robotask train values --world two\n  robotask train translator --world two", no_args_is_help=True)
 
@@ -36,107 +38,76 @@ def _bar(console: Console) -> Progress:
     )
 
 
-@train_app.command("values", cls=Command)
-@guarded
+SKIPPED = {"world", "all_actions", "n_step", "rewards", "network"}
+"""TrainConfig fields without an option: the world has its own; the value-iteration network trains every action
+of a state with one-step targets; the extended rewards are the thesis'."""
+RENAMED = {"env_steps": "steps", "warmup_steps": "warmup", "final_eval_episodes": "final-episodes"}
+
+
+def _train_parameters():
+    from robotask.core.training.config import LIMITS, TrainConfig
+    from robotask.core.values.nets import ARCHS, NetworkConfig
+
+    arch = _choices("ArchName", ARCHS)
+    return (config_parameters(TrainConfig, skip=SKIPPED, rename=RENAMED, limits=LIMITS)
+            + config_parameters(NetworkConfig, skip={"gamma"}, choices={"arch": arch},
+                                limits={"tile_size": (1, 64), "cell_channels": (1, None), "cell_features": (1, None),
+                                        "iterations": (2, 1024)}))
+
+
 def train_values_cmd(
     world: WorldName = World,
     out: Path = typer.Option(None, "--out", metavar="DIR", parser=PATH, help="Output folder (default: a new runs/values-<world>-<time>; an existing artifact needs --overwrite)."),
     overwrite: bool = typer.Option(False, "--overwrite", help="Let --out name an existing artifact: it is replaced only by a network whose evaluated lowest task is at least as good (else the new one goes to runs/)."),
-    seed: int = typer.Option(0, "--seed", metavar="N", min=0, help="Seed of scenes, exploration, initialisation and replay."),
-    steps: int = typer.Option(1_000_000, "--steps", metavar="N", min=1, help="Environment steps in total, all base tasks together."),
-    eval_every: int = typer.Option(2000, "--eval-every", metavar="N", min=1, help="Network updates between greedy evaluations."),
-    eval_episodes: int = typer.Option(200, "--eval-episodes", metavar="N", min=1, help="Episodes per base task in each periodic evaluation (and in the short evaluation of an interrupted run)."),
-    final_episodes: int = typer.Option(1000, "--final-episodes", metavar="N", min=1, help="Episodes per base task in the final evaluation."),
-    tile_size: int = typer.Option(8, "--tile-size", metavar="PIXELS", min=1, max=64, help="Pixels per cell of the RGB frame the network sees."),
-    arch: ArchName = typer.Option(ArchName("value-iteration"), "--arch", help="Network: 'value-iteration' (a learned map and a Bellman recurrence over it) or 'egocentric' (an agent-centred MLP)."),
-    iterations: int = typer.Option(16, "--iterations", metavar="N", min=2, max=1024, help="value-iteration: steps of the recurrence (the longest path it plans)."),
-    cell_features: int = typer.Option(None, "--cell-features", metavar="N", min=1, help="Features the encoder reads per cell (default: 32 for value-iteration, 16 for egocentric)."),
-    stop_success: float = typer.Option(None, "--stop-success", metavar="RATE", parser=NONNEGATIVE, help="Stop once every base task reaches this greedy success in a periodic evaluation (default 0.995; above 1: never)."),
-    model_loss: float = typer.Option(None, "--model-loss", metavar="WEIGHT", parser=NONNEGATIVE, help="value-iteration: weight of the loss on what transitions show of the map (default 1)."),
-    other_tasks: int = typer.Option(None, "--other-tasks", metavar="N", help="value-iteration: tasks trained per goal besides those it belongs to (default 1; -1: all)."),
-    threads: int = typer.Option(0, "--threads", metavar="N", min=0, max=256, help="torch threads (0: torch's default)."),
-    warmup: int = typer.Option(1000, "--warmup", metavar="N", min=0, help="Random-action steps before learning starts."),
-    init_from: Path = typer.Option(None, "--init-from", metavar="DIR", parser=PATH, help="Continue from this artifact's weights (and its network: --arch, --iterations and --cell-features are taken from it)."),
-    lr: float = typer.Option(None, "--lr", metavar="RATE", parser=POSITIVE, help="Starting learning rate (default: the shipped configuration's)."),
-    eps_start: float = typer.Option(None, "--eps-start", metavar="RATE", parser=FRACTION, help="Starting exploration rate (default 1.0)."),
-    eps_end: float = typer.Option(None, "--eps-end", metavar="RATE", parser=FRACTION, help="Exploration rate after annealing (default 0.1)."),
-    lr_final: float = typer.Option(None, "--lr-final", metavar="RATE", parser=POSITIVE, help="Learning rate at the end of the cosine schedule (default 1e-5)."),
-    noop_fraction: float = typer.Option(None, "--noop-fraction", metavar="SHARE", parser=FRACTION, help="Share of each batch from transitions that left the agent in place (default 0.1)."),
-    revisit_fraction: float = typer.Option(None, "--revisit-fraction", metavar="SHARE", parser=FRACTION, help="Share of each batch from transitions out of a pose the episode had been at before (default 0)."),
-    greedy_envs: int = typer.Option(None, "--greedy-envs", metavar="N", help="Parallel environments that act without exploration once it has annealed (default 0 of 16)."),
-    batch_size: int = typer.Option(None, "--batch-size", metavar="N", help="Replayed states per update (default 64)."),
-    goals_per_state: int = typer.Option(None, "--goals-per-state", metavar="N", help="Goals trained per replayed state (default 8)."),
-    twin_goals: bool = typer.Option(True, "--twin-goals/--no-twin-goals", help="Fill each state's goals with absent goals one attribute away from an object in view, or with random ones."),
-    all_actions: bool = typer.Option(True, "--all-actions/--taken-action", help="Train every action of each replayed state (the world stepped once per action from it), or only the action taken."),
+    **settings,
 ) -> None:
     """Learn the extended value functions of every base task of a world with deep Q-learning from the RGB frame.
 
-    The folder gets values.safetensors and a manifest.json (config, seed, versions, environment steps, wall time,
-    per-task success, SHA-256 checksums). Ctrl-C stops training: the better of the best evaluated checkpoint and
-    the current network gets a short evaluation (--eval-episodes per task) and is saved by the rules of --out
-    (nothing is saved before the first update); the exit code is then 130. A second Ctrl-C stops at once and
-    saves nothing.
+    Every setting of the run has an option (generated from the training configuration, with its default); the
+    folder gets values.safetensors and a manifest.json (config, world specification, seed, versions, environment
+    steps, wall time, per-task success, SHA-256 checksums). Ctrl-C stops training: the better of the best evaluated
+    checkpoint and the current network gets a short evaluation (--eval-episodes per task) and is saved by the rules
+    of --out (nothing is saved before the first update); the exit code is then 130. A second Ctrl-C stops at once
+    and saves nothing.
 
     \b
     Examples:
       robotask train values --world two --steps 160000 --threads 1
       robotask train values --world two --init-from runs/vin2-two --out models/values-two --overwrite
+      robotask train values --world two --room 8 --steps 20000 --out runs/room8
     """
+    from robotask.core.spec import WorldSpec
     from robotask.core.training import TrainConfig, train_values
     from robotask.core.values import NetworkConfig
 
     world = check_world(world)
-    arch = value(arch)  # the Enum, --iterations' and --cell-features' bounds have checked the network options
-    network = NetworkConfig(arch=arch, tile_size=tile_size, iterations=iterations,
-                            cell_features=cell_features or (32 if arch == "value-iteration" else 16))
+    network_names = {f.name for f in dataclasses.fields(NetworkConfig)}
+    network = NetworkConfig(**{k: value(v) for k, v in settings.items() if k in network_names})
+    config = TrainConfig(world=world, network=network,
+                         **{k: value(v) for k, v in settings.items() if k not in network_names})
+    config.init_from = str(config.init_from) if config.init_from else None
+    if config.other_tasks == -1:
+        config.other_tasks = None
+    if config.greedy_envs > config.n_envs:
+        raise UsageError(f"--greedy-envs must be between 0 and --n-envs ({config.n_envs})")
+    try:
+        WorldSpec(world, config.room, config.distractors, config.budget)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
     run = _run_folder("values", world)
     if out is not None:
         check_output_dir(out.parent, "--out")  # train_values refuses an existing artifact without --overwrite
-    config = TrainConfig(
-        world=world, seed=seed, env_steps=steps, eval_every=eval_every, eval_episodes=eval_episodes,
-        final_eval_episodes=final_episodes, threads=threads, warmup_steps=warmup,
-        network=network, init_from=str(init_from) if init_from else None,
-    )
-    if lr is not None:
-        config.lr = lr
-    for name, given in (("eps_start", eps_start), ("eps_end", eps_end), ("noop_fraction", noop_fraction),
-                        ("revisit_fraction", revisit_fraction)):
-        if given is not None:
-            setattr(config, name, given)
-    if lr_final is not None:
-        config.lr_final = lr_final
-    if greedy_envs is not None:
-        if not 0 <= greedy_envs <= config.n_envs:
-            raise UsageError(f"--greedy-envs must be between 0 and {config.n_envs}")
-        config.greedy_envs = greedy_envs
-    if batch_size is not None:
-        if batch_size <= 0:
-            raise UsageError("--batch-size must be positive")
-        config.batch_size = batch_size
-    if goals_per_state is not None:
-        if goals_per_state <= 0:
-            raise UsageError("--goals-per-state must be positive")
-        config.goals_per_state = goals_per_state
-    config.all_actions, config.twin_goals = all_actions, twin_goals
-    if stop_success is not None:
-        config.stop_success = stop_success
-    if model_loss is not None:
-        if model_loss < 0:
-            raise UsageError("--model-loss must not be negative")
-        config.model_loss = model_loss
-    if other_tasks is not None:
-        if other_tasks < -1:
-            raise UsageError("--other-tasks must be -1 (all) or at least 0")
-        config.other_tasks = None if other_tasks == -1 else other_tasks
-    if init_from is not None:
+    if config.init_from is not None:
+        init_from = Path(config.init_from)
         if not (init_from / "manifest.json").is_file():
             raise UsageError(f"--init-from {init_from}: no value-function artifact there (expected manifest.json)")
         try:
             config.network = NetworkConfig(**json.loads((init_from / "manifest.json").read_text())["network"])
         except (ValueError, KeyError, TypeError) as exc:
             raise UsageError(f"--init-from {init_from}: not a value-function manifest ({exc})") from None
-        if config.network.arch == "value-iteration" and config.network.gamma != config.rewards.gamma:
+        if config.network.gamma != config.rewards.gamma:
             raise UsageError(f"--init-from {init_from}: its network's discount is not {config.rewards.gamma}")
+    steps = config.env_steps
     console = Console(stderr=True)
     stop = {"flag": False}
 
@@ -174,6 +145,9 @@ def train_values_cmd(
             console.print(f"  {token:16s} {rate:.1%}")
     if result.interrupted:
         raise typer.Exit(EXIT_INTERRUPTED)
+
+
+train_app.command("values", cls=Command)(guarded(with_parameters(train_values_cmd, _train_parameters())))
 
 
 @train_app.command("translator", cls=Command)

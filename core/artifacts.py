@@ -25,6 +25,13 @@ from typing import Any
 from robotask.core.errors import ArtifactError
 
 MANIFEST = "manifest.json"
+SHIPPED = Path(__file__).resolve().parent.parent / "models"
+"""The artifacts shipped with robotask (the installed ``robotask.models`` package)."""
+
+
+def shipped_artifact(kind: str, world: str, models: Path | None = None) -> Path:
+    """The folder ``<kind>-<world>`` of the shipped artifacts (or of ``models``), e.g. ``models/values-two``."""
+    return (models or SHIPPED) / f"{kind}-{world}"
 MANIFEST_DIGEST = "manifest"  # the checksums entry of the manifest's own content
 
 

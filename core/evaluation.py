@@ -454,6 +454,26 @@ def _plain_translator(voc: Vocabulary) -> Callable[[str], Translation]:
     return translate
 
 
+def thesis_configs(episodes: int, runs: int, init: int, seed: int) -> list[tuple[str, EvalConfig]]:
+    """Every experiment of the thesis' Tables 4.1, 4.2, 4.3, 4.5, 4.6 and 4.7."""
+    out = []
+    base = dict(episodes=episodes, runs=runs, init_episodes=init, seed=seed, ambiguity="all")
+    for world in ("two", "three"):
+        for setting in ("random", "1", "2", "3", "4"):
+            out.append(("4.1", EvalConfig(world=world, strategy="baseline", setting=setting, **base)))
+    for strategy in ("r", "r+q", "q"):
+        for setting in ("random", "1", "2", "3", "4"):
+            out.append(("4.2", EvalConfig(world="two", strategy=strategy, setting=setting, **base)))
+    out.append(("4.3", EvalConfig(world="three", strategy="q", setting="2", **base)))
+    for colour in ("flat", "skewed"):
+        for typ in ("flat", "skewed"):
+            for strategy in ("up", "up+q"):
+                out.append(("4.5", EvalConfig(world="two", strategy=strategy, setting="2", dists={"colour": colour, "type": typ}, **base)))
+    out.append(("4.6", EvalConfig(world="three", strategy="up+q", setting="2", dists={"colour": "skewed", "type": "skewed", "material": "skewed"}, **base)))
+    out.append(("4.7", EvalConfig(world="two", strategy="up+q", setting="2", translator=True, dists={"colour": "skewed", "type": "skewed"}, **base)))
+    return out
+
+
 def beyond_configs(episodes: int, runs: int, seed: int, half_life: float) -> list[tuple[str, EvalConfig]]:
     """The experiments beyond the thesis (two-attribute world, setting 2, skewed colour and type), as (experiment,
     row): calibration of the risk rule against the thesis rule and the oracle, cold start with and without the

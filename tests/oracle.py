@@ -8,7 +8,8 @@ import torch
 from robotask.core.attributes import vocabulary
 from robotask.core.expr import And, Token, canonical
 from robotask.core.language.model import Translation
-from robotask.core.planner import extended_values
+from robotask.core.planner import extended_values, optimal_steps
+from robotask.core.resolve import matches
 from robotask.core.training import RewardConfig
 
 
@@ -25,7 +26,19 @@ class OracleValues:
 
     def __init__(self, env) -> None:
         self.env, self.voc, self.tile_size = env, env.voc, 4
+        self.spec = env.world_spec
         self.rewards = RewardConfig()
+
+    def satisfiable_goals(self, expr, codes, pose, steps) -> np.ndarray:
+        """The goals of the objects that match ``expr`` and that the planner reaches within ``steps``."""
+        objects = self.env.objects()
+        blocked = {o.pos for o in objects}
+        out = np.zeros(len(self.voc.goals), dtype=bool)
+        for o in objects:
+            if matches(expr, o.desc, self.voc):
+                n = optimal_steps(tuple(int(v) for v in pose), blocked, [o.pos], size=codes.shape[-1])
+                out[self.voc.goal_index[o.desc]] |= n is not None and n <= steps
+        return out
 
     def evaluate_layouts(self, codes, pos, direction, goals=None, tasks=None) -> torch.Tensor:
         return select(self.evaluate(None, np.concatenate([pos, direction[:, None]], axis=1)), goals, tasks)

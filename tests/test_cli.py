@@ -41,12 +41,17 @@ def test_train_values_tiny_run_and_continuation_keep_the_network(tmp_path):
 
     tiny = ["--steps", "300", "--warmup", "200", "--eval-every", "10000", "--eval-episodes", "2", "--final-episodes", "2",
             "--batch-size", "4", "--goals-per-state", "3", "--threads", "1"]
-    first = runner.invoke(app, ["train", "values", "--world", "two", "--arch", "egocentric", "--out", str(tmp_path / "a"), *tiny])
+    first = runner.invoke(app, ["train", "values", "--world", "two", "--iterations", "5", "--cell-features", "8",
+                                "--room", "4", "--out", str(tmp_path / "a"), *tiny])
     assert first.exit_code == 0, first.output
-    # the continuation takes the artifact's network, whatever --arch says
-    again = runner.invoke(app, ["train", "values", "--world", "two", "--init-from", str(tmp_path / "a"), "--out", str(tmp_path / "b"), *tiny])
+    made = json.loads((tmp_path / "a" / "manifest.json").read_text())
+    assert made["spec"] == {"world": "two", "room": 4, "distractors": 4, "budget": 16}
+    assert made["config"]["batch_size"] == 4 and made["network"]["cell_features"] == 8
+    # the continuation takes the artifact's network, whatever --iterations says
+    again = runner.invoke(app, ["train", "values", "--world", "two", "--init-from", str(tmp_path / "a"), "--iterations", "9",
+                                "--out", str(tmp_path / "b"), *tiny])
     assert again.exit_code == 0, again.output
-    assert json.loads((tmp_path / "b" / "manifest.json").read_text())["network"]["arch"] == "egocentric"
+    assert json.loads((tmp_path / "b" / "manifest.json").read_text())["network"]["iterations"] == 5
     bad = runner.invoke(app, ["train", "values", "--arch", "mlp", "--out", str(tmp_path / "c")])
     assert bad.exit_code == 2 and "'mlp' is not one of" in bad.output and "Traceback" not in bad.output
 
@@ -71,13 +76,14 @@ def test_plain_scene_is_ascii_and_names_every_object_by_letters(world, seed):
     import numpy as np
 
     from robotask.cli.render import COLOUR_LETTERS, MATERIAL_LETTERS, PLAIN_GLYPHS
+    from robotask.core.spec import WorldSpec
     from robotask.core.world import sample_scene
 
     result = runner.invoke(app, ["scene", "--world", world, "--seed", str(seed), "--plain"])
     assert result.exit_code == 0
     result.output.encode("ascii")  # pure ASCII
     assert "\x1b" not in result.output
-    sc = sample_scene(world, np.random.default_rng(seed), "random", "type")
+    sc = sample_scene(WorldSpec(world), np.random.default_rng(seed), "random", "type")
     grid = result.output.split("agent ")[0]
     for obj in sc.objects:
         code = PLAIN_GLYPHS[obj.desc.type] + COLOUR_LETTERS[obj.desc.colour] + (MATERIAL_LETTERS[obj.desc.material] if obj.desc.material else "")

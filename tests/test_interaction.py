@@ -6,13 +6,14 @@ from oracle import OracleValues, keyword_translate
 from robotask.core.attributes import THREE, TWO, ObjectDesc as O
 from robotask.core.interaction import Interaction, ScriptedUser, SimulatedUser, describe_expression
 from robotask.core.expr import parse
+from robotask.core.spec import WorldSpec
 from robotask.core.world import PickupEnv, PlacedObject, Scene
 from robotask.profiles.model import Profile
 
 
 def make(world, objects, agent=(3, 3), direction=3, strategy="q", answers=(), profile=None, user=None):
-    env = PickupEnv(world)
-    scene = Scene(world, tuple(PlacedObject(d, p) for d, p in objects), agent, direction)
+    env = PickupEnv(WorldSpec(world))
+    scene = Scene(WorldSpec(world), tuple(PlacedObject(d, p) for d, p in objects), agent, direction)
     env.reset(options={"scene": scene})
     voc = env.voc
     loop = Interaction(

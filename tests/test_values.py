@@ -13,6 +13,7 @@ from oracle import select
 
 from robotask.core.attributes import TWO, vocabulary
 from robotask.core.expr import parse
+from robotask.core.world import sample_scene
 from robotask.core.errors import ArtifactError
 from robotask.core.spec import WorldSpec
 from robotask.core.values import (
@@ -301,3 +302,72 @@ def test_value_iteration_fast_recurrence_equals_the_differentiable_one(world):
     # and the action values it keeps for every pose
     planned = vf.net.plan(cells)[:, vf.net.pose_rows(poses.numpy(), 7)]
     assert torch.allclose(planned, actions, atol=1e-4)
+
+
+FAR_OBJECTS = [(1725, "random"), (2907, "2"), (3672, "2"), (5617, "2")]
+"""Scenes of the two-attribute world (ambiguity type) with an object 17 or 18 actions away, within the 20 allowed."""
+
+
+@pytest.mark.parametrize("seed, setting", FAR_OBJECTS)
+def test_far_objects_within_the_budget_are_satisfiable(seed, setting):
+    from robotask.cli.models import load_values
+    from robotask.core.world import PickupEnv
+
+    vf = load_values("two")
+    env = PickupEnv(WorldSpec("two"), setting=setting)
+    env.reset(seed=seed)
+    scene, voc = env.scene, vf.voc
+    pose = np.array([*scene.agent_pos, scene.agent_dir])
+    far = [o for o in scene.objects if scene.steps_to_nearest(o.desc) >= 17]
+    assert far, "the scene has its far object"
+    for obj in scene.objects:
+        expr = parse(" AND ".join(voc.full_expression_tokens(obj.desc)))
+        steps = scene.steps_to_nearest(obj.desc)
+        assert vf.satisfiable_goals(expr, env.codes(), pose, 20)[voc.goal_index[obj.desc]], obj
+        # one step fewer than the shortest path: out of reach
+        assert not vf.satisfiable_goals(expr, env.codes(), pose, steps - 1)[voc.goal_index[obj.desc]], obj
+
+
+def test_pick_up_the_far_red_ball():
+    from robotask.cli.models import load_translator, load_values
+    from robotask.core.interaction import Interaction, ScriptedUser
+    from robotask.core.world import PickupEnv
+    from robotask.profiles.model import Profile
+
+    vf, tr = load_values("two"), load_translator("two")
+    env = PickupEnv(WorldSpec("two"))
+    env.reset(seed=1725)
+    out = Interaction(env, vf, tr.translate, ScriptedUser([]), Profile(vf.voc), "q").run("pick up the red ball")
+    assert out.status == "done" and out.picked.words() == "red ball" and out.steps == 17
+
+
+@pytest.mark.parametrize("room", [8, 12])
+def test_satisfiable_goals_are_the_reachable_matching_objects_in_bigger_rooms(room):
+    from robotask.cli.models import load_values
+    from robotask.core.expr import And, Token
+
+    spec = WorldSpec("three", room)
+    vf = load_values("three", spec=spec)
+    voc, rng = vf.voc, np.random.default_rng(room)
+    for _ in range(15):
+        s = sample_scene(spec, rng)
+        goal = s.objects[int(rng.integers(len(s.objects)))].desc
+        classes = list(rng.choice(voc.class_names, size=int(rng.integers(1, 4)), replace=False))
+        expr = And(tuple(Token(voc.token_of(goal.get(c))) for c in classes))
+        got = {voc.goals[g] for g in np.flatnonzero(vf.satisfiable_goals(expr, s.codes(), np.array([*s.agent_pos, s.agent_dir]), spec.budget))}
+        truth = {o.desc for o in s.objects if all(o.desc.get(c) == goal.get(c) for c in classes)
+                 and s.steps_to_nearest(o.desc) is not None and s.steps_to_nearest(o.desc) <= spec.budget}
+        assert got == truth
+
+
+def test_a_network_that_cannot_serve_a_room_is_refused(monkeypatch):
+    from robotask.cli.models import values_path
+    from robotask.core.values import ValueIterationNet
+
+    vf = ValueFunctions.load(values_path("two"), spec=WorldSpec("two", 12))
+    assert vf.trained == WorldSpec("two") and vf.iterations == 48
+    monkeypatch.setattr(ValueIterationNet, "refusal", staticmethod(
+        lambda trained, spec: None if spec.room == trained.room else f"it was trained for {trained.room}x{trained.room} only"))
+    assert ValueFunctions.load(values_path("two")).spec.room == 5
+    with pytest.raises(ArtifactError, match="cannot serve a 8x8 room.*trained for 5x5 only"):
+        ValueFunctions.load(values_path("two"), spec=WorldSpec("two", 8))

@@ -115,3 +115,15 @@ class TrainConfig:
     def spec(self) -> WorldSpec:
         """The world it trains in."""
         return WorldSpec(self.world, self.room, self.distractors, self.budget)
+
+
+LIMITS: dict[str, tuple[float | None, float | None]] = {
+    "room": (3, 16), "distractors": (-1, None), "budget": (-1, None), "seed": (0, None), "env_steps": (1, None),
+    "n_envs": (1, 4096), "warmup_steps": (0, None), "buffer_size": (1, None), "batch_size": (1, None),
+    "goals_per_state": (1, None), "pickup_fraction": (0, 1), "noop_fraction": (0, 1), "revisit_fraction": (0, 1),
+    "greedy_envs": (0, 4096), "lr": (0, None), "lr_final": (0, None), "tau": (0, 1), "eps_start": (0, 1),
+    "eps_end": (0, 1), "eps_fraction": (0, 1), "eval_every": (1, None), "eval_episodes": (1, None),
+    "final_eval_episodes": (1, None), "stop_success": (0, None), "threads": (0, 256), "model_loss": (0, None),
+    "other_tasks": (-1, None),
+}
+"""The range of each numeric setting (inclusive; None: unbounded), checked before a run starts."""

@@ -47,7 +47,7 @@ def check_values_manifest(manifest: dict, path: Path, world: str | None) -> str:
     trained_spec(manifest, path)
     network = manifest.get("network")
     if isinstance(network, dict) and network.get("arch") not in ARCHS:
-        raise ArtifactError(f"{path}: field 'network': architecture {network.get('arch')!r} is not one of {', '.join(ARCHS)}")
+        raise ArtifactError(f"{path}: field 'network': field 'arch' is {network.get('arch')!r}, not one of {', '.join(ARCHS)}")
     check_fields(network, NetworkConfig, f"{path}: field 'network'", NETWORK_RANGES)
     voc = vocabulary(found)
     if manifest.get("tokens") != list(voc.tokens):
@@ -188,6 +188,8 @@ class ValueFunctions:
         The composed pickup values of the poses facing an object say what matches there: a pickup ends the
         episode, so its value is the composed terminal reward, undiscounted however far the object is. The poses the
         agent can reach in ``steps - 1`` moves come from the network's map of which cells can be entered."""
+        if steps < 1:
+            return np.zeros(len(self.voc.goals), dtype=bool)
         tasks = expression_tasks(expr, self.voc)
         everywhere = self._everywhere(codes[None], None, np.array([tasks]))[0]  # (poses, T', G, A)
         composed = compose(expr, everywhere, self.voc, tasks)  # (poses, G, A)

@@ -15,7 +15,7 @@ class NetworkConfig:
     """Pixels per grid cell of the RGB frame the network sees (12 gives the thesis' 84x84x3)."""
     cell_channels: int = 32
     """Channels of the per-cell convolution (kernel = stride = tile size)."""
-    cell_features: int = 16
+    cell_features: int = 32
     """Features per cell after the 1x1 layer."""
     iterations: int = 16
     """Steps of the recurrence in training (the longest path it plans, in actions); acting runs at least as many

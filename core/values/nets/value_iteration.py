@@ -20,8 +20,9 @@ def _room(size: int) -> dict[str, torch.Tensor]:
     """The room geometry of side ``size`` as tensors: the cell in front of each pose (4, n), the neighbouring pose
     rows (3 * 4n,) and where forward can lead anywhere (4, n) as floats."""
     geo = room_geometry(size)
-    return {"front_cell": torch.from_numpy(geo.front_cell), "neighbours": torch.from_numpy(geo.neighbours),
-            "ahead_open": torch.from_numpy(geo.ahead_open.astype(np.float32))}
+    with torch.inference_mode(False):  # cached: usable in training too, whoever asked first
+        return {"front_cell": torch.from_numpy(geo.front_cell), "neighbours": torch.from_numpy(geo.neighbours),
+                "ahead_open": torch.from_numpy(geo.ahead_open.astype(np.float32))}
 
 
 def _size_of_poses(v: torch.Tensor) -> int:
