@@ -10,6 +10,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
 
+from robotask.core.strategies import learns_profile
 from robotask.cli.errors import CommandError, UsageError, guarded
 from robotask.cli.options import AmbiguityName, DistName, EvalRuleName, EvalStrategyName, SettingName, SuiteName, WorldName, value, PATH, World, check_output_dir, check_output_file, check_world
 from robotask.core.artifacts import atomic_write_text
@@ -38,7 +39,7 @@ def _table(title: str, rows: list[tuple[object, dict]]) -> Table:
         rule = row.rule if row.rule == "thesis" else f"{row.rule} {row.risk:g}" + (f", half-life {row.half_life:g}" if row.rule == "risk" else "")
         rule += ", pooled prior" if row.prior == "population" else ""
         table.add_row(
-            row.world, row.strategy + (" +T5" if row.translator else ""), rule if row.strategy in ("up", "up+q") else "-",
+            row.world, row.strategy + (" +T5" if row.translator else ""), rule if learns_profile(row.strategy) else "-",
             row.setting, row.ambiguity, ", ".join(f"{k} {v}" for k, v in dists.items()) or "uniform",
             f"{row.accuracy:.2%}{spread}", f"{ref[0]:.2%} (Table {ref[1]})" if ref else "-",
             f"{row.accuracy - ref[0]:+.2%}" if ref else "-", f"{row.env_steps:.2f}", f"{row.optimal_steps:.2f}",
@@ -130,7 +131,7 @@ def eval_(
 
     check_risk(risk)
     half_life = check_half_life(half_life if half_life is not None else (DEFAULT_HALF_LIFE if rule == "risk" else 0.0))
-    if rule != "thesis" and any(s not in ("up", "up+q") for s in strategy) and not suite:
+    if rule != "thesis" and any(not learns_profile(s) for s in strategy) and not suite:
         raise UsageError("--rule risk|oracle applies to the strategies up and up+q")
     dists = {k: v for k, v in (("colour", colour_dist), ("type", type_dist), ("material", material_dist)) if v}
     for k, v in dists.items():

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from robotask.cli.errors import CommandError
-from robotask.core.artifacts import SHIPPED as MODELS, shipped_artifact
+from robotask.core.artifacts import shipped_artifact
 
 
 def values_path(world: str, models: Path | None = None) -> Path:

@@ -12,7 +12,7 @@ from enum import Enum
 import typer
 
 from robotask.cli.errors import UsageError
-from robotask.core.resolve import STRATEGIES
+from robotask.core.strategies import STRATEGIES
 from robotask.profiles.rules import RULES
 
 def _choices(name: str, values) -> type[Enum]:

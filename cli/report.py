@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from robotask.core.strategies import learns_profile
+
 from pathlib import Path
 
 from robotask.core.thesis import thesis_accuracy
@@ -102,7 +104,7 @@ def write_plots(directory: Path, results: list, values: dict | None = None) -> l
         ax.legend(fontsize=8)
         save(fig, f"questions_{world}.png")
 
-    pref = [(t, r, d) for t, r, d in results if r.strategy in ("up", "up+q") and r.preference_error]
+    pref = [(t, r, d) for t, r, d in results if learns_profile(r.strategy) and r.preference_error]
     if pref:
         fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
         for t, r, d in pref:

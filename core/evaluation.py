@@ -19,10 +19,12 @@ from robotask.core.expr import And, Token, canonical
 from robotask.core.interaction import Interaction, SimulatedUser, ValueRequest, drive
 from robotask.core.language.model import Translation
 from robotask.core.spec import WorldSpec
+from robotask.core.strategies import STRATEGIES, learns_profile
 from robotask.core.world import PickupEnv, sample_scene
 from robotask.profiles.model import Profile
 
-EVAL_STRATEGIES = ("baseline", "r", "r+q", "q", "up", "up+q")
+EVAL_STRATEGIES = ("baseline", *STRATEGIES)
+"""The strategies and the thesis' baseline (the full description named: nothing is ambiguous)."""
 
 # Thesis Table 4.4 (two-attribute world). The three-attribute world's colours are those values renormalised over
 # red, green and blue; its material distributions are ours (the thesis gives none).
@@ -277,7 +279,7 @@ def _run(config: EvalConfig, seed: int, values_for, translate, dist, on_episode)
         dist, prior = _population(config, dist, np.random.default_rng(seed + 17))
     env = PickupEnv(config.spec, observe=False)  # the loop reads the layout itself
     profile = Profile(voc)
-    warm = config.init_episodes if config.strategy in ("up", "up+q") else 0
+    warm = config.init_episodes if learns_profile(config.strategy) else 0
     out = RunResult(profile=profile, dist=dist)
     named = voc.class_names if config.strategy == "baseline" else [config.ambiguity]
     strategy = "q" if config.strategy == "baseline" else config.strategy
@@ -344,7 +346,7 @@ def _row(config: EvalConfig, dist: dict[str, dict[str, float]], runs: list[RunRe
     def curve(name: str, digits: int) -> list[float]:
         return [round(float(x), digits) for x in np.mean([getattr(r, name) for r in runs], axis=0)]
 
-    learns = config.strategy in ("up", "up+q")
+    learns = learns_profile(config.strategy)
     profile = runs[-1].profile
     assert profile is not None
     dist = runs[-1].dist or dist
@@ -429,7 +431,7 @@ def run_experiments(
 def episode_count(config: EvalConfig) -> int:
     """Episodes a row runs, the uncounted initialisation phase included (for progress bars and rates)."""
     classes = len(vocabulary(config.world).class_names) if config.ambiguity == "all" else 1
-    warm = config.init_episodes if config.strategy in ("up", "up+q") else 0
+    warm = config.init_episodes if learns_profile(config.strategy) else 0
     return classes * config.runs * (config.episodes + warm)
 
 

@@ -18,6 +18,7 @@ import torch
 from robotask.core.attributes import ObjectDesc, Vocabulary, vocabulary
 from robotask.core.expr import Expr, Or, Token, conjoin, canonical
 from robotask.core.dynamics import DROP, PICKUP
+from robotask.core.strategies import strategy as strategy_named
 from robotask.core.resolve import best_class, differing_classes, matches, options, profile_choice
 from robotask.core.values import ValueFunctions, compose, expression_tasks, untried_best
 from robotask.profiles.model import Profile
@@ -245,6 +246,7 @@ class Interaction:
 
     def __post_init__(self) -> None:
         self.voc: Vocabulary = self.values.voc
+        self._strategy = strategy_named(self.strategy)
         if self.max_steps is None:
             self.max_steps = self.values.spec.budget
         self.outcome: Outcome | None = None
@@ -319,7 +321,7 @@ class Interaction:
         self._emit("candidates", f"{len(cands)} candidate(s): " + ", ".join(c.words() for c in cands), candidates=cands)
         open_classes = set(differing_classes(cands, self.voc))  # what the words left open
         rejected: list[ObjectDesc] = []
-        ask_next = self.strategy == "q"
+        ask_next = self._strategy.asks_first
         while out.steps < self.max_steps:
             cands = [c for c in (yield from self._candidates(expr)) if c not in rejected]
             if not cands:
@@ -366,7 +368,7 @@ class Interaction:
                 out.status, out.message = "out-of-steps", f"I ran out of steps holding the {picked.words()}."
                 break
             self._emit("drop", f"Sorry. I put the {picked.words()} down again.")
-            ask_next = self.strategy in ("r+q", "up+q", "q")
+            ask_next = self._strategy.asks_after_rejection
             correction = _correction_text(reply)
             if correction:
                 tr = self.translate(correction)
@@ -428,33 +430,33 @@ class Interaction:
         assert out is not None
         if len(set(cands)) == 1:
             return cands[0], "unambiguous", expr
-        strategy = self.strategy
-        if not ask and strategy in ("r", "r+q"):
-            target = self.rng.choice(cands)
-            return target, " (chosen at random)", expr
-        if not ask and strategy in ("up", "up+q") and self.rule == "risk":
-            return self._resolve_risk(expr, cands)
-        if not ask and strategy in ("up", "up+q"):
-            chosen, undecided = profile_choice(cands, self.voc, self.profile, confident_only=strategy == "up+q")
-            remaining = [c for c in cands if all(c.get(k) == v for k, v in chosen.items())]
-            if len(set(remaining)) == 1 or (strategy == "up" and remaining):
-                target = remaining[0] if len(set(remaining)) == 1 else self.rng.choice(remaining)
-                why = ", ".join(f"{v}" for v in chosen.values())
-                return target, f" (you usually choose {why})" if why else " (chosen at random)", expr
-            # not confident: ask about what the profile could not decide
-            expr = conjoin(expr, *[Token(self.voc.token_of(v)) for v in chosen.values()])
-            cands = remaining
-        return self._ask(expr, cands)
+        chosen = None if ask else self._strategy.choose(self, expr, cands)
+        return chosen if chosen is not None else self._ask(expr, cands)
 
-    def _resolve_risk(self, expr: Expr, cands: list[ObjectDesc]) -> tuple[ObjectDesc | None, str, Expr]:
-        """The risk rule: pick when P(pick is wanted) >= 1 - risk (``up``: always pick), else ask one question
-        (the fewest expected follow-ups) and look again."""
+    def profile_choice(self, expr: Expr, cands: list[ObjectDesc], confident_only: bool) -> tuple[ObjectDesc | None, str, Expr]:
+        """Choose by the profile, under the loop's rule; ``confident_only``: where the rule is not confident, ask
+        about what it could not decide (else pick anyway)."""
+        if self.rule == "risk":
+            return self._resolve_risk(expr, cands, confident_only)
+        chosen, undecided = profile_choice(cands, self.voc, self.profile, confident_only=confident_only)
+        remaining = [c for c in cands if all(c.get(k) == v for k, v in chosen.items())]
+        if len(set(remaining)) == 1 or (not confident_only and remaining):
+            target = remaining[0] if len(set(remaining)) == 1 else self.rng.choice(remaining)
+            why = ", ".join(f"{v}" for v in chosen.values())
+            return target, f" (you usually choose {why})" if why else " (chosen at random)", expr
+        # not confident: ask about what the profile could not decide
+        expr = conjoin(expr, *[Token(self.voc.token_of(v)) for v in chosen.values()])
+        return self._ask(expr, remaining)
+
+    def _resolve_risk(self, expr: Expr, cands: list[ObjectDesc], confident_only: bool) -> tuple[ObjectDesc | None, str, Expr]:
+        """The risk rule: pick when P(pick is wanted) >= 1 - risk (not ``confident_only``: always pick), else ask
+        one question (the fewest expected follow-ups) and look again."""
         rule = RiskRule(self.risk)
         probs = self.preferences or {c: self.profile.posterior(c) for c in self.voc.class_names}
         while True:
             if len(set(cands)) == 1:
                 return cands[0], "asked", expr
-            if self.strategy == "up" or rule.confident(cands, probs):
+            if not confident_only or rule.confident(cands, probs):
                 target, p = rule.pick(cands, probs)
                 return target, pick_reason(target, cands, self.profile, probs, p, self.prior_source, self.voc), expr
             asked = self._ask_one(expr, cands, rule.question(cands, probs, self.voc))

@@ -12,14 +12,6 @@ from functools import lru_cache
 from robotask.core.attributes import ObjectDesc, Vocabulary
 from robotask.profiles.model import Profile
 
-STRATEGIES = ("r", "r+q", "q", "up", "up+q")
-STRATEGY_HELP = {
-    "r": "pick a candidate at random; after a wrong pickup drop it and try another",
-    "r+q": "random first; after a wrong pickup drop it and ask",
-    "q": "ask upfront (clarifying questions)",
-    "up": "the user's profile only",
-    "up+q": "the profile when it is confident, else ask; after a wrong pickup drop it and ask",
-}
 
 
 def matches(expr, desc: ObjectDesc, voc: Vocabulary) -> bool:
