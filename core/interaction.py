@@ -20,7 +20,7 @@ from robotask.core.expr import Expr, Or, Token, conjoin, canonical
 from robotask.core.dynamics import DROP, PICKUP
 from robotask.core.strategies import strategy as strategy_named
 from robotask.core.resolve import best_class, differing_classes, matches, options, profile_choice
-from robotask.core.values import ValueFunctions, compose, expression_tasks, untried_best
+from robotask.core.values import ValueFunctions, expression_tasks, untried_best
 from robotask.profiles.model import Profile
 from robotask.profiles.rules import RiskRule
 
@@ -111,6 +111,10 @@ class ValueRequest:
     full description, computed from the values of that goal alone."""
     tasks: tuple[int, ...] | None = None
     """Otherwise the answer is the values (task, goal, action) of these base tasks (token indices; None: all)."""
+    expr: Expr | None = None
+    """With ``tasks`` (those ``expr`` reads): the answer is (the composed values (goal, action), the satisfiable
+    goals (goal,) with ``steps`` left)."""
+    steps: int = 0
 
 
 def drive(loops: list[Generator[ValueRequest, torch.Tensor, object]]) -> list:
@@ -135,6 +139,8 @@ def drive(loops: list[Generator[ValueRequest, torch.Tensor, object]]) -> list:
         for i, request in pending.items():
             # requests batch together when their answers have the same shape
             shape = "act" if request.goal is not None else (None if request.tasks is None else len(request.tasks))
+            if request.expr is not None:
+                shape = ("candidates", shape)
             groups.setdefault((id(request.values), shape), []).append(i)
         answers: dict[int, torch.Tensor] = {}
         for (_, shape), group in groups.items():
@@ -144,6 +150,10 @@ def drive(loops: list[Generator[ValueRequest, torch.Tensor, object]]) -> list:
                 tasks = np.array([_goal_tasks(r.values.voc)[r.goal] for r in requests])  # type: ignore[attr-defined]
                 q = _evaluate(requests, goals, tasks)[:, :, 0, :]  # (B, T', A): the goal's own tasks
                 answer = q.min(dim=1).values
+            elif isinstance(shape, tuple):  # candidates: composed values and satisfiable goals
+                answer = requests[0].values.candidates(  # type: ignore[attr-defined]
+                    np.stack([r.codes for r in requests]), np.concatenate([r.pose for r in requests]),
+                    [r.expr for r in requests], [r.steps for r in requests])
             else:
                 answer = _evaluate(requests, None, None if shape is None else np.array([r.tasks for r in requests]))
             answers.update({i: answer[k] for k, i in enumerate(group)})
@@ -251,7 +261,7 @@ class Interaction:
             self.max_steps = self.values.spec.budget
         self.outcome: Outcome | None = None
         self._cache_key: tuple[bytes, bytes] | None = None
-        self._cache: dict[tuple[int, ...], torch.Tensor] = {}  # values of the state _cache_key, by tasks
+        self._cache: dict[tuple[str, int], tuple] = {}  # candidates of the state _cache_key, by expression and steps
 
     # --- values from the current observation -------------------------------------------------------------
 
@@ -261,25 +271,19 @@ class Interaction:
         pose = np.array([[*self.env.agent_pos, self.env.agent_dir]])  # type: ignore[attr-defined]
         return codes, pose, (codes.tobytes(), pose.tobytes())
 
-    def _q(self, tasks: tuple[int, ...]) -> Generator[ValueRequest, torch.Tensor, torch.Tensor]:
-        """The values (task, goal, action) of base tasks ``tasks`` in the current observation, one request per
-        distinct state and tasks (see :func:`drive`)."""
-        codes, pose, key = self._state()
-        if key != self._cache_key:
-            self._cache_key, self._cache = key, {}
-        if tasks not in self._cache:
-            self._cache[tasks] = yield ValueRequest(self.values, codes, pose, tasks=tasks)
-        return self._cache[tasks]
-
-    def _candidates(self, expr: Expr) -> Generator[ValueRequest, torch.Tensor, list[ObjectDesc]]:
+    def _candidates(self, expr: Expr) -> Generator[ValueRequest, object, list[ObjectDesc]]:
         """The goals the learned values say match ``expr`` and can be reached with the steps left, best value
-        first."""
-        tasks = expression_tasks(expr, self.voc)
-        q = compose(expr, (yield from self._q(tasks)), self.voc, tasks)
-        codes, pose, _ = self._state()
+        first (one request per distinct state, expression and steps left; see :func:`drive`)."""
+        codes, pose, key = self._state()
         out = self.outcome
         left = self.max_steps - (out.steps if out is not None else 0)  # type: ignore[operator]
-        mask = self.values.satisfiable_goals(expr, codes, pose[0], left).tolist()
+        if key != self._cache_key:
+            self._cache_key, self._cache = key, {}
+        ask = (str(expr), left)
+        if ask not in self._cache:
+            self._cache[ask] = yield ValueRequest(self.values, codes, pose, tasks=expression_tasks(expr, self.voc),
+                                                  expr=expr, steps=left)
+        q, mask = self._cache[ask]  # type: ignore[misc]
         order = q.max(dim=-1).values.argsort(descending=True).tolist()
         return [self.voc.goals[g] for g in order if mask[g]]
 

@@ -10,6 +10,7 @@ from robotask.core.expr import And, Token, canonical
 from robotask.core.language.model import Translation
 from robotask.core.planner import extended_values, optimal_steps
 from robotask.core.resolve import matches
+from robotask.core.values import compose
 from robotask.core.training import RewardConfig
 
 
@@ -39,6 +40,11 @@ class OracleValues:
                 n = optimal_steps(tuple(int(v) for v in pose), blocked, [o.pos], size=codes.shape[-1])
                 out[self.voc.goal_index[o.desc]] |= n is not None and n <= steps
         return out
+
+    def candidates(self, codes, pose, exprs, steps) -> list:
+        """As :meth:`ValueFunctions.candidates`: composed values at each pose and the satisfiable goals."""
+        return [(compose(e, self.evaluate(None, p[None])[0], self.voc), self.satisfiable_goals(e, c, p, n))
+                for c, p, e, n in zip(codes, pose, exprs, steps)]
 
     def evaluate_layouts(self, codes, pos, direction, goals=None, tasks=None) -> torch.Tensor:
         return select(self.evaluate(None, np.concatenate([pos, direction[:, None]], axis=1)), goals, tasks)

@@ -42,7 +42,15 @@ def rollout(net, spec: WorldSpec, scenes: list, select: np.ndarray, tiles: torch
     tried: list[dict[tuple, set[int]]] = [{} for _ in range(n)]
     # a layout's map is the same from every pose: one recurrence per episode, its values at every pose
     iterations = iterations or max(net.config.iterations, spec.budget)
-    everywhere = net.plan(table[torch.as_tensor(vec.codes.reshape(n, -1).astype(np.int64))], iterations=iterations)
+    cells = table[torch.as_tensor(vec.codes.reshape(n, -1).astype(np.int64))]
+    counts = select.sum(axis=1)
+    if (counts == counts[0]).all() and counts[0] < select.shape[1]:
+        # as many tasks ANDed in every episode: plan only those (each (task, goal) pair is a recurrence of its own)
+        chosen = torch.as_tensor(np.stack([np.flatnonzero(row) for row in select]))  # (B, k)
+        everywhere = net.plan(cells, None, chosen[:, None, :].expand(-1, net.n_goals, -1), iterations=iterations)
+        mask = torch.ones(n, chosen.shape[1], 1, 1, dtype=torch.bool)
+    else:
+        everywhere = net.plan(cells, iterations=iterations)
     geo = room_geometry(spec.grid)
     for _ in range(spec.budget):
         pose = vec.pose()

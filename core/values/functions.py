@@ -183,26 +183,40 @@ class ValueFunctions:
     @torch.inference_mode()
     def satisfiable_goals(self, expr: Expr, codes: np.ndarray, pose: np.ndarray, steps: int) -> np.ndarray:
         """(goal,) Boolean: the goals that match ``expr`` and that the agent at ``pose`` (3,) can pick up within
-        ``steps`` actions in the layout ``codes`` (side, side), all read from the learned values.
+        ``steps`` actions in the layout ``codes`` (side, side), all read from the learned values (see
+        :meth:`candidates`)."""
+        return self.candidates(codes[None], np.asarray(pose)[None], [expr], [steps])[0][1]
 
-        The composed pickup values of the poses facing an object say what matches there: a pickup ends the
-        episode, so its value is the composed terminal reward, undiscounted however far the object is. The poses the
-        agent can reach in ``steps - 1`` moves come from the network's map of which cells can be entered."""
-        if steps < 1:
-            return np.zeros(len(self.voc.goals), dtype=bool)
-        tasks = expression_tasks(expr, self.voc)
-        everywhere = self._everywhere(codes[None], None, np.array([tasks]))[0]  # (poses, T', G, A)
-        composed = compose(expr, everywhere, self.voc, tasks)  # (poses, G, A)
+    @torch.inference_mode()
+    def candidates(self, codes: np.ndarray, pose: np.ndarray, exprs: list[Expr], steps: list[int]) -> list[tuple[torch.Tensor, np.ndarray]]:
+        """Per layout (B, side, side), agent pose (B, 3), expression and steps left: the composed values at the
+        pose (goal, action) and the satisfiable goals (goal,) Boolean, from one batched recurrence over the
+        layouts not in the cache (the expressions must read as many base tasks each).
+
+        A goal is satisfiable when it matches the expression and the agent can pick it up within its steps. The
+        composed pickup values of the poses facing an object say what matches there: a pickup ends the episode, so
+        its value is the composed terminal reward, undiscounted however far the object is. The poses the agent can
+        reach in ``steps - 1`` moves come from the network's map of which cells can be entered."""
+        tasks = [expression_tasks(e, self.voc) for e in exprs]
+        everywhere = self._everywhere(codes, None, np.array(tasks))
         size = codes.shape[-1]
         geo = room_geometry(size)
-        cells = self._tiles()[torch.as_tensor(codes.reshape(1, -1).astype(np.int64))]
-        passable, holds = (x[0].numpy() for x in self.net.cell_map(cells))
-        reach = reachable_rows(geo, passable[geo.front_cell] > 0.5, int(geo.pose_rows(np.asarray(pose))), steps - 1)
-        at = torch.from_numpy(reach & (holds[geo.front_cell] > 0.5).reshape(-1))
-        if not bool(at.any()):
-            return np.zeros(len(self.voc.goals), dtype=bool)
-        # the poses become the last axis: a goal is satisfiable when its pickup value is above the threshold at any
-        return satisfiable(composed[at][..., PICKUP].T, self.threshold).numpy()
+        cells = self._tiles()[torch.as_tensor(codes.reshape(len(codes), -1).astype(np.int64))]
+        passable, holds = (x.numpy() for x in self.net.cell_map(cells))
+        rows = geo.pose_rows(np.asarray(pose))
+        out = []
+        for i, (expr, t) in enumerate(zip(exprs, tasks)):
+            composed = compose(expr, everywhere[i], self.voc, t)  # (poses, G, A)
+            mask = np.zeros(len(self.voc.goals), dtype=bool)
+            if steps[i] >= 1:
+                reach = reachable_rows(geo, passable[i][geo.front_cell] > 0.5, int(rows[i]), steps[i] - 1)
+                at = torch.from_numpy(reach & (holds[i][geo.front_cell] > 0.5).reshape(-1))
+                if bool(at.any()):
+                    # the poses become the last axis: a goal is satisfiable when its pickup value is above the
+                    # threshold at any of them
+                    mask = satisfiable(composed[at][..., PICKUP].T, self.threshold).numpy()
+            out.append((composed[int(rows[i])], mask))
+        return out
 
     def _tiles(self) -> torch.Tensor:
         if self._tile_features is None:
