@@ -14,22 +14,29 @@ import time
 
 import torch
 
-from robotask.cli.eval import suite_configs
-from robotask.cli.models import load_translator, load_values
-from robotask.core.evaluation import episode_count, run_experiments
+from robotask.core.artifacts import shipped_artifact
+from robotask.core.evaluation import episode_count, run_experiments, thesis_configs
+from robotask.core.language.model import Translator
+from robotask.core.values import ValueFunctions
 
 
 class TimedValues:
     """Value functions that add up the time of their calls."""
 
     def __init__(self, values) -> None:
-        self.values, self.voc, self.seconds = values, values.voc, 0.0
+        self.values, self.voc, self.spec, self.seconds = values, values.voc, values.spec, 0.0
 
     def evaluate_layouts(self, *args, **kwargs):
+        return self._timed(self.values.evaluate_layouts, *args, **kwargs)
+
+    def candidates(self, *args, **kwargs):
+        return self._timed(self.values.candidates, *args, **kwargs)
+
+    def _timed(self, call, *args, **kwargs):
         t0 = time.perf_counter()
-        q = self.values.evaluate_layouts(*args, **kwargs)
+        out = call(*args, **kwargs)
         self.seconds += time.perf_counter() - t0
-        return q
+        return out
 
 
 def main() -> None:
@@ -40,12 +47,12 @@ def main() -> None:
     ap.add_argument("--translator", action="store_true")
     args = ap.parse_args()
     torch.set_num_threads(1)
-    configs = [c for _, c in suite_configs(args.episodes, args.runs, args.init_episodes, 0) if args.translator or not c.translator]
-    translators = {w: load_translator(w) for w in ("two",)} if args.translator else {}
+    configs = [c for _, c in thesis_configs(args.episodes, args.runs, args.init_episodes, 0) if args.translator or not c.translator]
+    translators = {w: Translator.load(shipped_artifact("translator", w), w) for w in ("two",)} if args.translator else {}
     n = sum(episode_count(c) for c in configs)
     times = {}
     for batched in (False, True):
-        values = {w: TimedValues(load_values(w)) for w in ("two", "three")}  # fresh: no layouts kept from before
+        values = {w: TimedValues(ValueFunctions.load(shipped_artifact("values", w), w)) for w in ("two", "three")}  # fresh: no layouts kept from before
         t0 = time.perf_counter()
         rows = run_experiments(configs, lambda env: values[env.voc.world], translators.get, batched=batched)
         times[batched] = time.perf_counter() - t0

@@ -13,8 +13,14 @@ import sys
 import time
 from pathlib import Path
 
-from robotask.cli.models import load_translator
+from robotask.core.artifacts import shipped_artifact
 from robotask.core.language.corpus import FOREIGN_ATTRIBUTE_WORDS, NO_PREFERENCE, build_corpus
+from robotask.core.language.model import Translator
+
+
+def load_translator(world: str, models=None) -> Translator:
+    return Translator.load(shipped_artifact("translator", world, models), world)
+
 
 INVENTED = ["xyzzy", "blorf", "quux", "zarp", "flimble", "snorkel", "wibble", "grommet", "plinth", "fnord"]
 

@@ -4,8 +4,7 @@ Fits a freshly initialised network by regression onto the exact values (value it
 then reports its error against the exact values of held-out scenes and its greedy base-task success. If the fit
 reaches the success target, the network's architecture is not what limits deep Q-learning; if it does not, it is.
 
-    python bench/values_capacity.py [--world two|three] [--updates 6000] [--hidden 128] [--conv 0]
-        [--arch egocentric|value-iteration] [--iterations 16]
+    python bench/values_capacity.py [--world two|three] [--updates 6000] [--arch value-iteration] [--iterations 16]
 """
 
 from __future__ import annotations
@@ -17,7 +16,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from robotask.core.attributes import vocabulary
+from robotask.core.spec import WorldSpec
 from robotask.core.training import RewardConfig, base_task_success, select_goals, value_error, value_probe
 from robotask.core.values import NetworkConfig, build_network, default_tiles
 from robotask.core.world import agent_tile_code
@@ -30,10 +29,8 @@ def main() -> None:
     ap.add_argument("--updates", type=int, default=6000)
     ap.add_argument("--batch", type=int, default=128)
     ap.add_argument("--lr", type=float, default=2e-3)
-    ap.add_argument("--hidden", type=int, default=128)
-    ap.add_argument("--conv", type=int, default=0, help="conv layers over the agent-centred canvas")
-    ap.add_argument("--arch", default="egocentric", help="egocentric or value-iteration")
-    ap.add_argument("--iterations", type=int, default=16, help="value-iteration: steps of the recurrence")
+    ap.add_argument("--arch", default="value-iteration", help="a registered network (robotask.core.values.nets)")
+    ap.add_argument("--iterations", type=int, default=16, help="steps of the recurrence")
     ap.add_argument("--episodes", type=int, default=500, help="greedy episodes per base task at the end")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--seed", type=int, default=0)
@@ -41,18 +38,19 @@ def main() -> None:
     torch.set_num_threads(args.threads)
     torch.manual_seed(args.seed)
     rng = np.random.default_rng(args.seed)
-    voc = vocabulary(args.world)
+    spec = WorldSpec(args.world)
+    voc = spec.voc
     rewards = RewardConfig()
     t0 = time.perf_counter()
-    data = value_probe(args.world, rewards, rng, scenes=args.scenes)
-    held_out = value_probe(args.world, rewards, np.random.default_rng(args.seed + 1), scenes=32)
+    data = value_probe(spec, rewards, rng, scenes=args.scenes)
+    held_out = value_probe(spec, rewards, np.random.default_rng(args.seed + 1), scenes=32)
     print(f"{len(data.pose)} states of {args.scenes} scenes with exact values in {time.perf_counter() - t0:.1f} s")
     exact = torch.as_tensor(np.clip(data.exact, rewards.r_min_bar, rewards.r_max), dtype=torch.float32)
     codes = data.codes
     layouts = np.where(codes >= agent_tile_code(args.world, 0), 0, codes)  # agent codes back to layout codes for goal selection
     goal_buffer = np.ones(len(voc.goals), dtype=bool)
 
-    config = NetworkConfig(arch=args.arch, hidden=args.hidden, conv_layers=args.conv, iterations=args.iterations)
+    config = NetworkConfig(arch=args.arch, iterations=args.iterations)
     net = build_network(config, voc)
     tiles = default_tiles(args.world, config.tile_size)
     opt = torch.optim.Adam(net.parameters(), lr=args.lr)
@@ -73,7 +71,7 @@ def main() -> None:
             print(f"update {u}: loss {float(loss):.5f}, |Q - exact| held out {value_error(net, held_out, tiles):.4f}, "
                   f"{u / (time.perf_counter() - t0):.1f} updates/s", flush=True)
     net.eval()
-    success = base_task_success(net, voc, args.episodes, np.random.default_rng(args.seed + 2), tiles)
+    success = base_task_success(net, spec, args.episodes, np.random.default_rng(args.seed + 2), tiles)
     print(f"greedy base-task success ({args.episodes} episodes each): min {min(success.values()):.2%}, "
           f"mean {np.mean(list(success.values())):.2%}")
     for token, value in success.items():
