@@ -12,7 +12,7 @@ from rich.table import Table
 
 from robotask.core.strategies import learns_profile
 from robotask.cli.errors import CommandError, UsageError, guarded
-from robotask.cli.options import AmbiguityName, DistName, EvalRuleName, EvalStrategyName, SettingName, SuiteName, WorldName, value, PATH, World, check_output_dir, check_output_file, check_world
+from robotask.cli.options import AmbiguityName, DistName, EvalRuleName, EvalStrategyName, SettingName, SuiteName, WorldName, value, PATH, World, check_output_dir, check_output_file, check_world, Room, Distractors, world_spec
 from robotask.core.artifacts import atomic_write_text
 
 
@@ -34,12 +34,12 @@ def _table(title: str, rows: list[tuple[object, dict]]) -> Table:
     for col in columns:
         table.add_column(col, justify="left" if col in ("world", "strategy", "rule", "ambiguity", "simulated user", "thesis") else "right")
     for row, dists in rows:
-        ref = thesis_accuracy(row.world, row.strategy, row.setting, row.translator, dists) if row.rule == "thesis" else None
+        ref = thesis_accuracy(row.world, row.strategy, row.setting, row.translator, dists) if row.rule == "thesis" and row.room == 5 else None
         spread = f" ± {row.accuracy_std:.1%}" if row.runs > 1 else ""
         rule = row.rule if row.rule == "thesis" else f"{row.rule} {row.risk:g}" + (f", half-life {row.half_life:g}" if row.rule == "risk" else "")
         rule += ", pooled prior" if row.prior == "population" else ""
         table.add_row(
-            row.world, row.strategy + (" +T5" if row.translator else ""), rule if learns_profile(row.strategy) else "-",
+            row.world + ("" if row.room == 5 else f" {row.room}x{row.room}"), row.strategy + (" +T5" if row.translator else ""), rule if learns_profile(row.strategy) else "-",
             row.setting, row.ambiguity, ", ".join(f"{k} {v}" for k, v in dists.items()) or "uniform",
             f"{row.accuracy:.2%}{spread}", f"{ref[0]:.2%} (Table {ref[1]})" if ref else "-",
             f"{row.accuracy - ref[0]:+.2%}" if ref else "-", f"{row.env_steps:.2f}", f"{row.optimal_steps:.2f}",
@@ -53,6 +53,8 @@ def _table(title: str, rows: list[tuple[object, dict]]) -> Table:
 @guarded
 def eval_(
     world: WorldName = World,
+    room: int = Room,
+    distractors: int = Distractors,
     strategy: list[EvalStrategyName] = typer.Option([EvalStrategyName("q")], "--strategy", metavar="[baseline|r|r+q|q|up|up+q]", help="Repeat for several rows. baseline: the full description, never ambiguous (Table 4.1); r: a random candidate, after a wrong pickup another; r+q: random, then ask after a wrong pickup; q: ask upfront; up: the profile only; up+q: the profile when its rule allows, else ask."),
     setting: list[SettingName] = typer.Option([SettingName("2")], "--setting", metavar="[random|1|2|3|4]", help="Distractors (repeat for several): random, or 1-4 = at least that many distractors share the wanted object's value of the ambiguity class."),
     ambiguity: AmbiguityName = typer.Option(AmbiguityName("all"), "--ambiguity", help="The class the instruction names and the distractors share (the others are left open); all: each class of the world in turn, combined with equal weight."),
@@ -107,6 +109,7 @@ def eval_(
       robotask eval --strategy up+q --colour-dist skewed --type-dist skewed --rule risk --risk 0.05
       robotask eval --suite thesis --runs 10 --out eval-report
       robotask eval --suite beyond --out eval-beyond
+      robotask eval --room 8 --distractors 8 --strategy baseline --strategy q --setting 2
     """
     from robotask.core.evaluation import EVAL_STRATEGIES, EvalConfig, episode_count, run_experiments
     from robotask.core.world import SETTINGS
@@ -159,6 +162,12 @@ def eval_(
         except ImportError:
             raise UsageError("plots need matplotlib: pip install 'robotask[plots]'") from None
 
+    spec = world_spec(world, room, distractors)
+    if suite and not spec.is_thesis_room:
+        raise UsageError("--suite runs the thesis' 5x5 room: leave out --room and --distractors")
+    for x in setting:
+        if x != "random" and int(x) > spec.distractors:
+            raise UsageError(f"setting {x} needs {x} distractors; the world has {spec.distractors}")
     if suite == "thesis":
         from robotask.core.evaluation import thesis_configs
 
@@ -169,7 +178,7 @@ def eval_(
         experiments = beyond_configs(episodes, runs, seed, half_life if rule == "risk" else DEFAULT_HALF_LIFE)
     else:
         experiments = [
-            ("", EvalConfig(world=world, strategy=s, setting=x, ambiguity=ambiguity, episodes=episodes, runs=runs,
+            ("", EvalConfig(world=world, room=spec.room, distractors=spec.distractors, strategy=s, setting=x, ambiguity=ambiguity, episodes=episodes, runs=runs,
                             init_episodes=init_episodes, seed=seed, translator=translator or outside, dists=dict(dists),
                             phrasing="outside" if outside else "corpus",
                             rule=rule, risk=risk, half_life=half_life if rule == "risk" else 0.0,
