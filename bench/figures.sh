@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
-# Every figure quoted in the README, in one run (about 30 minutes on a 2-core CPU). Output: stdout.
+# Every figure quoted in the README, in one run (about an hour on a 2-core CPU). Output: stdout.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 for w in two three; do
     echo "== value functions, $w-attribute world"; python bench/values.py --world "$w" --episodes 1000
+    for r in 8 12; do echo "== value functions, $w-attribute world, room $r"; python bench/values.py --world "$w" --room "$r" --episodes 1000; done
+    echo "== value functions, $w-attribute world, room 16"; python bench/values.py --world "$w" --room 16 --episodes 1000 --skip-base
     echo "== translator, $w-attribute world"; python bench/translator.py --world "$w"
 done
 echo "== translator, the frozen outside set"; python bench/translator.py --outside
@@ -15,6 +17,8 @@ robotask eval --world three --strategy baseline --strategy q --setting random --
 robotask eval --world two --strategy up+q --setting 2 --colour-dist skewed --type-dist skewed --episodes 100 --runs 10 --json runs/eval-upq.json
 robotask eval --world two --strategy up+q --setting 2 --colour-dist skewed --type-dist skewed --translator --episodes 100 --runs 10 --json runs/eval-upq-t5.json
 robotask eval --world two --strategy up+q --setting 2 --colour-dist skewed --type-dist skewed --translator --outside-phrasing --episodes 100 --runs 3 --json runs/eval-upq-outside.json
+robotask eval --room 8 --distractors 8 --strategy baseline --strategy q --setting 2 --episodes 100 --runs 10 --json runs/eval-room8.json
+robotask eval --room 8 --distractors 8 --strategy up+q --setting 2 --colour-dist skewed --type-dist skewed --episodes 100 --runs 10 --json runs/eval-room8-upq.json
 echo "== the whole thesis suite, 10 runs"; time robotask eval --suite thesis --runs 10 --out runs/eval-report > /dev/null
 echo "== preferences beyond the thesis"; time robotask eval --suite beyond --runs 10 --episodes 100 --seed 99 --out runs/eval-beyond > /dev/null
 cat runs/eval-beyond/report.md
