@@ -112,7 +112,7 @@ def eval_(
       robotask eval --room 8 --distractors 8 --strategy baseline --strategy q --setting 2
     """
     from robotask.core.evaluation import EVAL_STRATEGIES, EvalConfig, episode_count, run_experiments
-    from robotask.core.world import SETTINGS
+    from robotask.core.world import SETTINGS, SceneError, check_setting
 
     world = check_world(world)
     strategy, setting = [value(x) for x in strategy], [value(x) for x in setting]
@@ -165,9 +165,11 @@ def eval_(
     spec = world_spec(world, room, distractors)
     if suite and not spec.is_thesis_room:
         raise UsageError("--suite runs the thesis' 5x5 room: leave out --room and --distractors")
-    for x in setting:
-        if x != "random" and int(x) > spec.distractors:
-            raise UsageError(f"setting {x} needs {x} distractors; the world has {spec.distractors}")
+    try:
+        for x in setting:
+            check_setting(spec, x, "type")
+    except SceneError as exc:
+        raise UsageError(str(exc)) from None
     if suite == "thesis":
         from robotask.core.evaluation import thesis_configs
 

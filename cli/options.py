@@ -12,6 +12,7 @@ from enum import Enum
 import typer
 
 from robotask.cli.errors import UsageError
+from robotask.core.spec import MAX_ROOM, MIN_ROOM, THESIS_ROOM
 from robotask.core.strategies import STRATEGIES
 from robotask.profiles.rules import RULES
 
@@ -41,8 +42,8 @@ WORLD_HELP = "The world: two (type x colour) or three (type x colour x material)
 World = typer.Option(WorldName("two"), "--world", "-w", help=WORLD_HELP)
 
 
-ROOM_HELP = "Cells per side of the room inside the walls: 5 is the thesis' world; up to 16."
-Room = typer.Option(5, "--room", metavar="N", min=3, max=16, help=ROOM_HELP)
+ROOM_HELP = f"Cells per side of the room inside the walls: {THESIS_ROOM} is the thesis' world; up to {MAX_ROOM}."
+Room = typer.Option(THESIS_ROOM, "--room", metavar="N", min=MIN_ROOM, max=MAX_ROOM, help=ROOM_HELP)
 DISTRACTORS_HELP = "Objects beside the goal (default: 4 in rooms up to 5x5, else one per row: 8 in an 8x8 room)."
 Distractors = typer.Option(None, "--distractors", metavar="K", min=0, help=DISTRACTORS_HELP)
 

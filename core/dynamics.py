@@ -44,12 +44,6 @@ class RoomGeometry:
         inner = self.size - 2
         return pose[..., 2] * (inner * inner) + (pose[..., 0] - 1) * inner + pose[..., 1] - 1
 
-    def row_poses(self) -> np.ndarray:
-        """(4n, 3) the pose of every row."""
-        n = len(self.interior)
-        cells = np.tile(self.interior, 4)
-        return np.stack([cells // self.size, cells % self.size, np.repeat(np.arange(4), n)], axis=1)
-
 
 @lru_cache(maxsize=None)
 def room_geometry(size: int) -> RoomGeometry:
@@ -75,7 +69,7 @@ def room_geometry(size: int) -> RoomGeometry:
 def step_layouts(codes: np.ndarray, pose: np.ndarray, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The world's dynamics on a batch: layouts (B, size, size) (or flattened), poses (B, 3) and actions (B,) ->
     (next poses (B, 3), goal index picked up or -1). A pickup ends the episode; the layout itself never changes."""
-    size = _side(codes)
+    size = codes.shape[1] if codes.ndim == 3 else side_of(codes.shape[-1])
     codes = codes.reshape(len(codes), size, size)
     pos, direction = pose[:, :2], pose[:, 2]
     front = pos + np.array(DIR_VEC)[direction]
@@ -85,16 +79,6 @@ def step_layouts(codes: np.ndarray, pose: np.ndarray, actions: np.ndarray) -> tu
     new_pos = np.where(move[:, None], front, pos)
     picked = np.where((actions == PICKUP) & (cell >= FIRST_OBJECT), cell.astype(np.int64) - FIRST_OBJECT, -1)
     return np.concatenate([new_pos, new_dir[:, None]], axis=1), picked
-
-
-def _side(codes: np.ndarray) -> int:
-    """The side of square layouts (B, size, size) or (B, size * size)."""
-    if codes.ndim == 3:
-        return codes.shape[1]
-    side = int(round(codes.shape[-1] ** 0.5))
-    if side * side != codes.shape[-1]:
-        raise ValueError(f"layouts of {codes.shape[-1]} cells are not square")
-    return side
 
 
 def side_of(cells: int) -> int:

@@ -78,11 +78,14 @@ class SceneError(ValueError):
     """A scene request that cannot be met."""
 
 
-def check_setting(world: str, setting: str, ambiguity: str) -> None:
-    """Raise :class:`SceneError` when the setting or ambiguity class does not exist in ``world``."""
-    voc = vocabulary(world)
+def check_setting(spec: WorldSpec, setting: str, ambiguity: str) -> None:
+    """Raise :class:`SceneError` when the setting or ambiguity class does not exist in the world ``spec``, or the
+    setting asks for more distractors than it has."""
+    world, voc = spec.world, spec.voc
     if setting not in SETTINGS:
         raise SceneError(f"unknown setting {setting!r}: choose one of {', '.join(SETTINGS)}")
+    if setting != "random" and int(setting) > spec.distractors:
+        raise SceneError(f"setting {setting} needs {setting} distractors; the world has {spec.distractors}")
     if ambiguity not in voc.class_names:
         raise SceneError(
             f"the {world}-attribute world has no attribute class {ambiguity!r}: "
@@ -112,12 +115,10 @@ def sample_scene(
         ambiguity: the attribute class the distractors share with the goal.
         goal: the goal object; sampled uniformly when None.
     """
-    check_setting(spec.world, setting, ambiguity)
+    check_setting(spec, setting, ambiguity)
     voc = spec.voc
     goal = goal or _random_desc(voc, rng)
     sharing = 0 if setting == "random" else int(setting)
-    if sharing > spec.distractors:
-        raise SceneError(f"setting {setting} needs {sharing} distractors; the world has {spec.distractors}")
     size = spec.grid
     cells = [(x, y) for x in range(1, size - 1) for y in range(1, size - 1)]
     for _ in range(SAMPLE_TRIES):
@@ -299,9 +300,7 @@ class PickupEnv(MiniGridEnv):
         observation on every step and reset. False returns an empty observation, for callers that read the state
         through :meth:`codes` and :meth:`frame` when they need it (evaluation)."""
         self.world_spec = spec = world_spec or WorldSpec()
-        check_setting(spec.world, setting, ambiguity)
-        if setting != "random" and int(setting) > spec.distractors:
-            raise SceneError(f"setting {setting} needs {setting} distractors; the world has {spec.distractors}")
+        check_setting(spec, setting, ambiguity)
         self.observe = observe
         self.world = spec.world
         self.voc = spec.voc

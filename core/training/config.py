@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from robotask.core.spec import WorldSpec
+from robotask.core.spec import MAX_ROOM, MIN_ROOM, WorldSpec
 from robotask.core.values.nets import NetworkConfig
 
 
@@ -118,7 +118,7 @@ class TrainConfig:
 
 
 LIMITS: dict[str, tuple[float | None, float | None]] = {
-    "room": (3, 16), "distractors": (-1, None), "budget": (-1, None), "seed": (0, None), "env_steps": (1, None),
+    "room": (MIN_ROOM, MAX_ROOM), "distractors": (-1, None), "budget": (-1, None), "seed": (0, None), "env_steps": (1, None),
     "n_envs": (1, 4096), "warmup_steps": (0, None), "buffer_size": (1, None), "batch_size": (1, None),
     "goals_per_state": (1, None), "pickup_fraction": (0, 1), "noop_fraction": (0, 1), "revisit_fraction": (0, 1),
     "greedy_envs": (0, 4096), "lr": (0, None), "lr_final": (0, None), "tau": (0, 1), "eps_start": (0, 1),

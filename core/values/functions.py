@@ -15,8 +15,8 @@ from robotask.core.errors import ArtifactError
 from robotask.core.expr import Expr
 from robotask.core.spec import WorldSpec
 from robotask.core.values.algebra import compose, expression_tasks, satisfiable
-from robotask.core.values.nets import ARCHS, NETWORK_RANGES, NetworkConfig, ValueNet, build_network, network_class
-from robotask.core.world import render_frames, tile_table
+from robotask.core.values.nets import ARCHS, NETWORK_RANGES, NetworkConfig, ValueNet, build_network
+from robotask.core.world import tile_table
 
 SCHEMA_VERSION = 2
 """2: the manifest records the world specification the network was trained in (``spec``)."""
@@ -86,6 +86,7 @@ class ValueFunctions:
         self.threshold = match_threshold(manifest)
         self.tile_size = net.config.tile_size
         self._tile_features: torch.Tensor | None = None  # the encoder's features of every tile, once
+        self._tile_map: tuple[np.ndarray, np.ndarray] | None = None  # per tile: passable, holds an object
         self._maps: OrderedDict[tuple[bytes, bytes, bytes], torch.Tensor] = OrderedDict()  # values by layout
 
     @classmethod
@@ -201,8 +202,9 @@ class ValueFunctions:
         everywhere = self._everywhere(codes, None, np.array(tasks))
         size = codes.shape[-1]
         geo = room_geometry(size)
-        cells = self._tiles()[torch.as_tensor(codes.reshape(len(codes), -1).astype(np.int64))]
-        passable, holds = (x.numpy() for x in self.net.cell_map(cells))
+        # a layout's cells are its tiles: their map is looked up, as their features are
+        flat = codes.reshape(len(codes), -1).astype(np.int64)
+        passable, holds = (per_tile[flat] for per_tile in self._map_of_tiles())
         rows = geo.pose_rows(np.asarray(pose))
         out = []
         for i, (expr, t) in enumerate(zip(exprs, tasks)):
@@ -218,14 +220,17 @@ class ValueFunctions:
             out.append((composed[int(rows[i])], mask))
         return out
 
+    def _map_of_tiles(self) -> tuple[np.ndarray, np.ndarray]:
+        """What the network reads of each tile: (passable, holds an object) probabilities, once."""
+        if self._tile_map is None:
+            passable, holds = self.net.cell_map(self._tiles()[None])
+            self._tile_map = (passable[0].numpy(), holds[0].numpy())
+        return self._tile_map
+
     def _tiles(self) -> torch.Tensor:
         if self._tile_features is None:
             self._tile_features = self.net.cell_features_of_tiles(torch.as_tensor(tile_table(self.voc.world, self.tile_size)))
         return self._tile_features
-
-    def frames(self, codes: np.ndarray, pos: np.ndarray, direction: np.ndarray) -> np.ndarray:
-        """RGB frames of layouts as this network sees them."""
-        return render_frames(self.voc.world, codes, pos, direction, self.tile_size)
 
 
 def save_artifact(net: ValueNet, manifest: dict, path: str | Path) -> dict:
@@ -242,4 +247,4 @@ def default_tiles(world: str, tile_size: int) -> torch.Tensor:
 
 
 __all__ = ["MANIFEST", "MAPS_KEPT", "SCHEMA_VERSION", "WEIGHTS", "ValueFunctions", "check_values_manifest",
-           "default_tiles", "match_threshold", "network_class", "save_artifact", "trained_spec"]
+           "default_tiles", "match_threshold", "save_artifact", "trained_spec"]

@@ -25,12 +25,6 @@ def _room(size: int) -> dict[str, torch.Tensor]:
                 "ahead_open": torch.from_numpy(geo.ahead_open.astype(np.float32))}
 
 
-def _size_of_poses(v: torch.Tensor) -> int:
-    """The room side of values (..., 4, interior)."""
-    inner = int(round(v.shape[-1] ** 0.5))
-    return inner + 2
-
-
 class ValueIterationNet(nn.Module):
     """Q[task, goal, action] from the RGB frame by a value-iteration network: the per-cell encoder reads a map from
     the frame (how passable each cell is, whether it holds an object, and the terminal reward of picking that object
