@@ -1,5 +1,5 @@
 """`python -m robotask.cli`: the same as the `robotask` command."""
 
-from robotask.cli.app import main
+from robotask.cli.entry import main
 
 main()

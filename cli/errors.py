@@ -19,7 +19,9 @@ from robotask.core.errors import DataError, InvalidInput, Interrupted, ProfileBu
 
 F = TypeVar("F", bound=Callable[..., Any])
 
-EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 1, 2, 130
+from robotask.cli.entry import EXIT_INTERRUPTED
+
+EXIT_FAILED, EXIT_USAGE = 1, 2
 
 
 class UsageError(InvalidInput):
@@ -45,7 +47,9 @@ def exit_code(exc: RobotaskError) -> int:
 
 def fail(exc: RobotaskError) -> typer.Exit:
     """Print ``exc`` as one line on stderr; the Exit to raise."""
-    typer.echo(f"Error: {exc}", err=True)
+    from robotask.cli.text import visible
+
+    typer.echo(f"Error: {visible(exc)}", err=True)
     return typer.Exit(exit_code(exc))
 
 
@@ -64,5 +68,8 @@ def guarded(func: F) -> F:
         except BrokenPipeError:  # the reader of our stdout went away (`robotask ... | head`)
             sys.stderr.close()
             raise typer.Exit(EXIT_FAILED) from None
+        except OSError as exc:  # what the file system says where no check foresaw it (a full disk mid-write)
+            where = f" ({exc.filename})" if exc.filename else ""
+            raise fail(DataError(f"{exc.strerror or exc}{where}; files were left as they were")) from None
 
     return wrapper  # type: ignore[return-value]

@@ -12,8 +12,13 @@ from rich.table import Table
 
 from robotask.core.strategies import learns_profile
 from robotask.cli.errors import CommandError, UsageError, guarded
+from robotask.cli.text import shown
 from robotask.cli.options import AmbiguityName, DistName, EvalRuleName, EvalStrategyName, SettingName, SuiteName, WorldName, value, PATH, World, check_output_dir, check_output_file, check_world, Room, Distractors, world_spec
 from robotask.core.artifacts import atomic_write_text
+from robotask.core.spec import MAX_SEED
+
+MAX_EPISODES, MAX_RUNS, MAX_POPULATION = 1_000_000, 10_000, 10_000
+"""What an evaluation can be asked for: beyond these a run would take days (or overflow an array), so it is refused."""
 
 
 def _write_atomic(path: Path, text: str) -> None:
@@ -62,10 +67,10 @@ def eval_(
     type_dist: DistName = typer.Option(None, "--type-dist", show_default=False, help="The simulated user's type preferences (thesis Table 4.4); default uniform."),
     material_dist: DistName = typer.Option(None, "--material-dist", show_default=False, help="The simulated user's material preferences; default uniform."),
     preferences: Path = typer.Option(None, "--preferences", metavar="FILE", parser=PATH, help="TOML file with one table of probabilities per class."),
-    episodes: int = typer.Option(100, "--episodes", metavar="N", help="Counted episodes per run."),
-    runs: int = typer.Option(10, "--runs", metavar="N", help="Runs (mean and standard deviation over runs)."),
-    init_episodes: int = typer.Option(60, "--init-episodes", metavar="N", help="Uncounted profile-learning episodes before each up/up+q run."),
-    seed: int = typer.Option(0, "--seed", metavar="N", min=0, help="Seed (the same seed gives the same JSON, byte for byte)."),
+    episodes: int = typer.Option(100, "--episodes", metavar="N", max=MAX_EPISODES, help="Counted episodes per run."),
+    runs: int = typer.Option(10, "--runs", metavar="N", max=MAX_RUNS, help="Runs (mean and standard deviation over runs)."),
+    init_episodes: int = typer.Option(60, "--init-episodes", metavar="N", max=MAX_EPISODES, help="Uncounted profile-learning episodes before each up/up+q run."),
+    seed: int = typer.Option(0, "--seed", metavar="N", min=0, max=MAX_SEED, help="Seed (the same seed gives the same JSON, byte for byte)."),
     translator: bool = typer.Option(False, "--translator", help="Natural-language instructions and answers through the shipped translator."),
     outside: bool = typer.Option(False, "--outside-phrasing", help="With --translator: phrase requests and answers with a second generator kept out of the translator's training (default: corpus-like wordings, the thesis' Table 4.7)."),
     json_file: Path = typer.Option(None, "--json", metavar="FILE", parser=PATH, help="Write the rows as a JSON list to this file."),
@@ -73,9 +78,9 @@ def eval_(
     rule: EvalRuleName = typer.Option(EvalRuleName("thesis"), "--rule", help="up/up+q: 'thesis' (the threshold rule: the thesis' tables), 'risk' (pick only when the posterior says the pick is right with probability >= 1 - risk) or 'oracle' (the risk rule on the simulated user's true distribution: the fewest questions any rule can ask at that risk)."),
     risk: float = typer.Option(0.05, "--risk", metavar="R", min=0.0, max=1.0, help="The risk of --rule risk|oracle, strictly between 0 and 1."),
     half_life: float = typer.Option(None, "--half-life", metavar="N", min=0.0, help="--rule risk: interactions after which a choice counts half (0: never forget; default 30)."),
-    population: int = typer.Option(0, "--population", metavar="N", min=0, help="Draw each run's user and N others from a population sharing the row's tendency; the others' pooled counts are the new user's prior."),
+    population: int = typer.Option(0, "--population", metavar="N", min=0, max=MAX_POPULATION, help="Draw each run's user and N others from a population sharing the row's tendency; the others' pooled counts are the new user's prior."),
     population_prior: bool = typer.Option(True, "--population-prior/--no-population-prior", help="With --population: start from the pooled prior, or from the uniform one (same users)."),
-    switch_at: int = typer.Option(None, "--switch-at", metavar="K", min=0, help="Counted episode at which the simulated user's taste changes (each class's probabilities move one value along)."),
+    switch_at: int = typer.Option(None, "--switch-at", metavar="K", min=0, max=MAX_EPISODES, help="Counted episode at which the simulated user's taste changes (each class's probabilities move one value along)."),
     suite: SuiteName = typer.Option(None, "--suite", show_default=False, help="'thesis': every table of the thesis (thesis rule); 'beyond': calibration, cold start and drift of the risk rule; each with a markdown report (into --out)."),
     out: Path = typer.Option(Path("eval-report"), "--out", metavar="DIR", parser=PATH, help="Folder of the --suite report."),
     models: Path = typer.Option(None, "--models", metavar="DIR", parser=PATH, help="Folder with values-<world> and translator-<world>."),
@@ -126,6 +131,9 @@ def eval_(
             raise UsageError(f"unknown setting {s!r}: choose from {', '.join(SETTINGS)}")
     if episodes <= 0 or runs <= 0 or init_episodes < 0:
         raise UsageError("--episodes and --runs must be positive and --init-episodes not negative")
+    if (episodes + init_episodes) * runs > MAX_EPISODES * 10:
+        raise UsageError(f"--runs x (--episodes + --init-episodes) is {(episodes + init_episodes) * runs:,} episodes; "
+                         f"the limit is {MAX_EPISODES * 10:,}")
     if suite not in (None, "thesis", "beyond"):
         raise UsageError(f"unknown suite {suite!r}: choose 'thesis' or 'beyond'")
     if rule not in ("thesis", "risk", "oracle"):
@@ -228,15 +236,15 @@ def eval_(
     payload = json.dumps([{**r.as_json(), "dists": d, **({"table": t} if t else {})} for t, r, d in results], indent=2, sort_keys=True) + "\n"
     if json_file is not None:
         _write_atomic(json_file, payload)
-        screen.print(f"wrote {json_file}")
+        screen.print(f"wrote {shown(json_file)}")
     if suite:
         from robotask.cli.report import write_beyond_report, write_report
 
         _write_atomic(out / "results.json", payload)
         (write_report if suite == "thesis" else write_beyond_report)(out, results)
-        screen.print(f"wrote the report to {out / 'report.md'}")
+        screen.print(f"wrote the report to {shown(out / 'report.md')}")
     if plots is not None:
         from robotask.cli.report import write_plots
 
         for name in write_plots(plots, results, {w: values_for(w) for w in {r.world for _, r, _ in results}}):
-            screen.print(f"wrote {name}")
+            screen.print(f"wrote {shown(name)}")

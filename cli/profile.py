@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import typer
@@ -9,6 +10,8 @@ from rich.console import Console
 from rich.table import Table
 
 from robotask.cli.errors import CommandError, UsageError, guarded
+from robotask.cli.session import household
+from robotask.cli.text import shown, visible
 from robotask.cli.options import Command, RuleName, WorldName, value, PATH, World, check_world
 
 profile_app = typer.Typer(rich_markup_mode=None, help="Show, list, set or reset users' preference profiles.\n\n\b\nExamples:\n  robotask profile list\n  robotask profile show --user alice", no_args_is_help=True)
@@ -51,11 +54,11 @@ def show(
         raise CommandError(f"{user} has no profile in {store.dir}; "
                            + (f"known users: {', '.join(known)}" if known else "no user has one yet"))
     settings = resolve_settings(store.settings(user), rule, risk, half_life, population_prior)
-    belief = beliefs(profile, settings, store.population(world, user) if settings.population_prior else None)
+    belief = beliefs(profile, settings, household(store, world, user, settings))
     thesis = settings.rule == "thesis"
     probs = {c: profile.probabilities(c) for c in profile.voc.class_names} if thesis else belief.probs
     console = Console()
-    console.print(f"[bold]{user}[/], {world}-attribute world  [dim]{path}[/]")
+    console.print(f"[bold]{shown(user)}[/], {world}-attribute world  [dim]{shown(path)}[/]")
     if thesis:
         console.print("rule: thesis (P = f/N; picks when the lead over the next candidate is at least the class's threshold)")
     else:
@@ -103,6 +106,8 @@ def set_(
       robotask profile set --user alice --risk 0.02
       robotask profile set --user alice --clear
     """
+    if clear and (risk is not None or half_life is not None):
+        raise UsageError("--clear removes the user's settings: give it alone, or --risk / --half-life without it")
     store = _store(profiles_dir)
     if clear:
         settings = store.set_settings(user, risk=None, half_life=None)
@@ -125,10 +130,11 @@ def list_(profiles_dir: Path = PROFILES_OPT) -> None:
     store = _store(profiles_dir)
     users = store.users()
     if not users:
-        typer.echo(f"no profiles in {store.dir}")
+        typer.echo(f"no profiles in {visible(store.dir)}")
         return
     for name in users:
-        typer.echo(name)
+        why = store.unreadable("two", name) or store.unreadable("three", name)
+        typer.echo(name if why is None else f"{name}  (unreadable: {visible(why)})")
 
 
 @profile_app.command("reset", cls=Command)
@@ -149,8 +155,15 @@ def reset(
     if not path.exists():
         typer.echo(f"{user} has no profile")
         return
-    if not yes and not typer.confirm(f"Delete the profile of {user} ({path})?", default=False):
-        typer.echo("kept")
-        return
+    if not yes:
+        if sys.stdin is None or sys.stdin.closed:
+            raise UsageError("deleting a profile needs a confirmation and stdin is closed: add --yes")
+        try:
+            confirmed = typer.confirm(f"Delete the profile of {user} ({visible(path)})?", default=False)
+        except (EOFError, RuntimeError):  # stdin ended before an answer (typer.Abort is raised for EOF at a prompt)
+            confirmed = False
+        if not confirmed:
+            typer.echo("kept")
+            return
     store.reset(user)
     typer.echo(f"deleted the profile of {user}")

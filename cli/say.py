@@ -6,14 +6,15 @@ import json
 import random
 from pathlib import Path
 
-import numpy as np
 import typer
 
+from robotask.core.spec import MAX_SEED
 from robotask.cli.errors import CommandError, UsageError, guarded
+from robotask.cli.text import shown
 from robotask.core.errors import check_text
 from robotask.cli.options import Distractors, Room, RuleName, StrategyName, WorldName, value, PATH, World, world_spec
 from robotask.cli.session import (
-    PLAIN_OPT, event_printer, load_models, make_console, make_user, scene_title, show_scene, stdin_is_terminal,
+    PLAIN_OPT, event_printer, household, load_models, make_console, make_user, scene_title, show_scene, stdin_is_terminal,
     stdin_lines,
 )
 
@@ -52,11 +53,11 @@ def _interact(console, store, user_name, world, env, values, translator, user, s
     from robotask.profiles.preferences import beliefs
 
     profile = store.load(user_name, world)
-    belief = beliefs(profile, settings, store.population(world, user_name) if settings.population_prior else None)
+    belief = beliefs(profile, settings, household(store, world, user_name, settings))
     printer = event_printer(console, plain) if not quiet else None
     tr = translator.translate(instruction)
     if not quiet and tr.ok and tr.expression is not None and not tr.confirm:
-        console.print(f"[bold]understood[/]: {tr.expression}  [dim](confidence {tr.confidence:.2f})[/]")
+        console.print(f"[bold]understood[/]: {shown(tr.expression)}  [dim](confidence {tr.confidence:.2f})[/]")
     loop = Interaction(env, values, translator.translate, user, profile, strategy, random.Random(seed), printer,
                        rule=settings.rule, risk=settings.risk, preferences=belief.probs, prior_source=belief.source)
     outcome = loop.run(instruction, translation=tr)
@@ -66,8 +67,8 @@ def _interact(console, store, user_name, world, env, values, translator, user, s
     if outcome.picked is not None and outcome.status == "done":
         # the thesis counts every attribute of what the user got; the risk rule only what the user named,
         # answered or confirmed
-        shown = None if settings.rule == "thesis" else outcome.shown
-        store.update(user_name, world, lambda p: p.record(outcome.picked, shown))
+        named = None if settings.rule == "thesis" else outcome.shown
+        store.update(user_name, world, lambda p: p.record(outcome.picked, named))
         updated = True
     return outcome, updated
 
@@ -79,7 +80,7 @@ def say(
     world: WorldName = World,
     room: int = Room,
     distractors: int = Distractors,
-    seed: int = typer.Option(None, "--seed", "-s", metavar="N", min=0, help="Scene seed (default: random)."),
+    seed: int = typer.Option(None, "--seed", "-s", metavar="N", min=0, max=MAX_SEED, help="Scene seed (default: random)."),
     strategy: StrategyName = STRATEGY_OPT,
     answer: list[str] = typer.Option([], "--answer", "-a", metavar="TEXT", help="An answer to the next question (repeat, in order)."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object with the whole interaction."),
@@ -153,7 +154,7 @@ def chat(
     world: WorldName = World,
     room: int = Room,
     distractors: int = Distractors,
-    seed: int = typer.Option(None, "--seed", "-s", metavar="N", min=0, help="Seed of the first scene (later scenes follow it)."),
+    seed: int = typer.Option(None, "--seed", "-s", metavar="N", min=0, max=MAX_SEED, help="Seed of the first scene (later scenes follow it)."),
     strategy: StrategyName = STRATEGY_OPT,
     rule: RuleName = RULE_OPT,
     risk: float = RISK_OPT,
@@ -179,15 +180,18 @@ def chat(
     store = _store(profiles_dir, user)
     settings = _settings(store, user, rule, risk, half_life, population_prior)
     console = make_console(plain)
-    rng = np.random.default_rng(seed)
+    import numpy as np
+
     from robotask.core.interaction import NoAnswer
+
+    rng = np.random.default_rng(seed)
     from robotask.core.world import PickupEnv
 
     env = PickupEnv(spec)
     values = translator = None
     interactive = stdin_is_terminal()
     lines = None if interactive else (stdin_lines() or iter(()))
-    console.print(f"Hello {user}. Tell me what to fetch, for example \"pick up the ball\" or \"the red key\". "
+    console.print(f"Hello {shown(user)}. Tell me what to fetch, for example \"pick up the ball\" or \"the red key\". "
                   "Type help for more, quit to leave.")
     fresh = True
     while True:
@@ -203,7 +207,7 @@ def chat(
                 text = console.input("[bold]you[/]: ")
             else:
                 text = next(lines)
-                console.print(f"[bold]you[/]: {text}", markup=True, highlight=False)
+                console.print(f"[bold]you[/]: {shown(text)}", highlight=False)
         except (EOFError, StopIteration, KeyboardInterrupt):
             console.print("bye.")
             return
@@ -242,7 +246,7 @@ def _profile_summary(console, store, user: str, world: str, settings) -> None:
     from robotask.profiles.preferences import beliefs, class_plans
 
     profile = store.load(user, world)
-    belief = beliefs(profile, settings, store.population(world, user) if settings.population_prior else None)
+    belief = beliefs(profile, settings, household(store, world, user, settings))
     for plan in class_plans(belief.probs, settings.risk):
         n, f = profile.total(plan.cls), profile.counts[plan.cls][plan.favourite]
         if n == 0:

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-import numpy as np
 import typer
 
+from robotask.core.spec import MAX_SEED
 from robotask.cli.errors import UsageError, guarded
 from robotask.cli.options import ClassName, Distractors, Room, SettingName, WorldName, value, World, world_spec
 from robotask.cli.render import render_scene
@@ -16,7 +16,7 @@ def scene(
     world: WorldName = World,
     room: int = Room,
     distractors: int = Distractors,
-    seed: int = typer.Option(0, "--seed", "-s", metavar="N", min=0, help="Seed of the scene sampler (same seed, same scene)."),
+    seed: int = typer.Option(0, "--seed", "-s", metavar="N", min=0, max=MAX_SEED, help="Seed of the scene sampler (same seed, same scene)."),
     setting: SettingName = typer.Option(
         SettingName("random"), "--setting", help="Distractors: random, or at least 1-4 of them sharing the goal's value of the ambiguity class."
     ),
@@ -36,6 +36,8 @@ def scene(
       robotask scene --seed 7 --plain
       robotask scene --room 12 --seed 3
     """
+    import numpy as np
+
     from robotask.core.world import SceneError, sample_scene
 
     spec = world_spec(world, room, distractors)

@@ -12,6 +12,7 @@ from rich.prompt import Prompt
 import typer
 
 from robotask.cli.render import MOVES, PLAIN_MOVES, moves_line, render_scene
+from robotask.cli.text import shown, visible
 
 
 QUIT_WORDS = ("quit", "exit", "bye")
@@ -33,7 +34,7 @@ class TerminalUser:
         self.console = console
 
     def answer(self, question) -> str:
-        reply = Prompt.ask(f"[bold cyan]robot[/]: {question}\n[bold]you[/]", console=self.console, default="", show_default=False)
+        reply = Prompt.ask(f"[bold cyan]robot[/]: {shown(question)}\n[bold]you[/]", console=self.console, default="", show_default=False)
         return _leave_on_quit(reply)
 
 
@@ -46,7 +47,7 @@ class LineUser:
     def answer(self, question) -> str:
         from robotask.core.interaction import NoAnswer
 
-        self.console.print(f"[bold cyan]robot[/]: {question}")
+        self.console.print(f"[bold cyan]robot[/]: {shown(question)}")
         if self.answers:
             reply = self.answers.pop(0)
         else:
@@ -55,7 +56,7 @@ class LineUser:
                 if question.kind == "confirm":
                     return ""
                 raise NoAnswer(f"an answer was needed for {str(question)!r} and none was given (use --answer)")
-        self.console.print(f"[bold]you[/]: {reply}", highlight=False)
+        self.console.print(f"[bold]you[/]: {shown(reply)}", highlight=False)
         return _leave_on_quit(reply)
 
 
@@ -118,16 +119,28 @@ def event_printer(console: Console, plain: bool = False):
             return
         flush()
         if event.kind == "candidates":
-            console.print(f"[bold]candidates[/]: {event.text.split(': ', 1)[1]}")
+            console.print(f"[bold]candidates[/]: {shown(event.text.split(': ', 1)[1])}")
         elif event.kind == "drop":
-            console.print(f"[yellow]{event.text}[/]")
+            console.print(f"[yellow]{shown(event.text)}[/]")
         elif event.kind == "message":
-            console.print(event.text)
+            console.print(shown(event.text))
         elif event.kind == "outcome":
-            console.print(f"[bold]{event.text}[/]")
+            console.print(f"[bold]{shown(event.text)}[/]")
 
     on_event.flush = flush  # type: ignore[attr-defined]
     return on_event
+
+
+def household(store, world: str, user: str, settings):
+    """The other users' counts for the pooled prior (None when it is off); a profile that cannot be read is
+    skipped with a warning naming it."""
+    if not settings.population_prior:
+        return None
+
+    def warn(why: str) -> None:
+        typer.echo(f"Warning: {visible(why)}; it is left out of the household prior", err=True)
+
+    return store.population(world, user, on_skip=warn)
 
 
 def scene_title(spec, what: str) -> str:

@@ -13,8 +13,10 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
 from robotask.cli.errors import EXIT_INTERRUPTED, UsageError, guarded
+from robotask.cli.text import shown
 from robotask.core.artifacts import is_occupied, recorded_metric
 from robotask.cli.config_options import config_parameters, with_parameters
+from robotask.core.spec import MAX_SEED
 from robotask.cli.options import Command, WorldName, _choices, value, PATH, World, check_output_dir, check_world
 
 train_app = typer.Typer(rich_markup_mode=None, help="Train the value functions or the translator of a world.\n\n\b\nExamples:\n  robotask train values --world two\n  robotask train translator --world two", no_args_is_help=True)
@@ -88,6 +90,11 @@ def train_values_cmd(
     config.init_from = str(config.init_from) if config.init_from else None
     if config.other_tasks == -1:
         config.other_tasks = None
+    from robotask.core.training.config import REPLAY_FRACTIONS
+
+    if sum(getattr(config, name) for name in REPLAY_FRACTIONS) > 1:
+        names = ", ".join("--" + name.replace("_", "-") for name in REPLAY_FRACTIONS)
+        raise UsageError(f"{names} are shares of one batch: together they must be at most 1")
     if config.greedy_envs > config.n_envs:
         raise UsageError(f"--greedy-envs must be between 0 and --n-envs ({config.n_envs})")
     try:
@@ -137,7 +144,7 @@ def train_values_cmd(
                                   overwrite=overwrite, fallback=run if out is not None else None, on_status=on_status)
     finally:
         signal.signal(signal.SIGINT, previous)
-    console.print(result.note + ".")
+    console.print(shown(result.note) + ".")
     if result.manifest is not None:
         m = result.manifest
         console.print(f"  {m['env_steps']} env steps, {m['updates']} updates, {m['wall_time_s']} s")
@@ -156,10 +163,10 @@ def train_translator_cmd(
     world: WorldName = World,
     out: Path = typer.Option(None, "--out", metavar="DIR", parser=PATH, help="Output folder (default: a new runs/translator-<world>-<time>; an existing artifact needs --overwrite)."),
     overwrite: bool = typer.Option(False, "--overwrite", help="Let --out name an existing translator: it is replaced only by one whose held-out exact match is at least as high."),
-    seed: int = typer.Option(0, "--seed", metavar="N", min=0, help="Seed of the corpus, initialisation and batching."),
-    steps: int = typer.Option(None, "--steps", metavar="N", help="Supervised steps (default: the shipped configuration's)."),
-    rl_steps: int = typer.Option(None, "--rl-steps", metavar="N", help="RL fine-tuning steps."),
-    n_train: int = typer.Option(None, "--train-examples", metavar="N", help="Generated training examples."),
+    seed: int = typer.Option(0, "--seed", metavar="N", min=0, max=MAX_SEED, help="Seed of the corpus, initialisation and batching."),
+    steps: int = typer.Option(None, "--steps", metavar="N", min=1, max=10_000_000, help="Supervised steps (default: the shipped configuration's)."),
+    rl_steps: int = typer.Option(None, "--rl-steps", metavar="N", min=0, max=10_000_000, help="RL fine-tuning steps."),
+    n_train: int = typer.Option(None, "--train-examples", metavar="N", min=1, max=100_000_000, help="Generated training examples."),
     threads: int = typer.Option(0, "--threads", metavar="N", min=0, max=256, help="torch threads (0: torch's default)."),
 ) -> None:
     """Train the T5 translator of a world on a generated corpus (supervised, then RL fine-tuning), calibrate its
@@ -209,9 +216,9 @@ def train_translator_cmd(
     old = recorded_metric(target, "held_out_exact_match") if is_occupied(target) else None
     if old is not None and m["held_out_exact_match"] < old:
         target = _run_folder("translator", world)
-        console.print(f"kept {out}: the new held-out exact match {m['held_out_exact_match']:.2%} is below its {old:.2%}")
+        console.print(f"kept {shown(out)}: the new held-out exact match {m['held_out_exact_match']:.2%} is below its {old:.2%}")
     translator.save(target)
-    console.print(f"saved {target}: held-out exact match {m['held_out_exact_match']:.2%}, "
+    console.print(f"saved {shown(target)}: held-out exact match {m['held_out_exact_match']:.2%}, "
                   f"threshold {m['confidence_threshold']:.3f}, {translator.manifest['wall_time_s']} s")
     for family, acc in m["held_out_by_family"].items():
         console.print(f"  {family:12s} {acc:.2%}")

@@ -10,6 +10,7 @@ import typer
 
 from robotask.cli.errors import CommandError, guarded
 from robotask.cli.options import WorldName, PATH, World, check_world
+from robotask.cli.text import visible
 
 
 def read_stdin_lines() -> list[str]:
@@ -21,15 +22,21 @@ def read_stdin_lines() -> list[str]:
         data = sys.stdin.buffer.read()
     except (OSError, ValueError) as exc:
         raise CommandError(f"cannot read stdin: {exc}") from None
-    return data.decode("utf-8", "surrogateescape").splitlines()
+    text = data.decode("utf-8", "surrogateescape")
+    # lines end at "\n" (or "\r\n") only: str.splitlines would also split at a lone CR, a form feed, U+2028 ...,
+    # and a batch's outputs would no longer line up with its inputs
+    lines = text.split("\n")
+    if lines[-1] == "":
+        lines.pop()
+    return [line.removesuffix("\r") for line in lines]
 
 
 def _line(tr, as_json: bool) -> str:
     if as_json:
         return json.dumps(tr.as_json())
     if not tr.ok:
-        return f"error: {tr.error}"
-    return "ANY" if tr.no_preference else str(tr.expression)
+        return f"error: {visible(tr.error)}"
+    return "ANY" if tr.no_preference else visible(tr.expression)
 
 
 @guarded

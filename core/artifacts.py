@@ -9,12 +9,14 @@ through ``robotask train ...``, which writes a new, sealed artifact.
 from __future__ import annotations
 
 import dataclasses
+import errno
 import hashlib
 import json
 import math
 import os
 import shutil
 import signal
+import stat
 import tempfile
 import time
 import typing
@@ -38,17 +40,47 @@ MANIFEST_DIGEST = "manifest"  # the checksums entry of the manifest's own conten
 # --- atomic writes --------------------------------------------------------------------------------------------
 
 
-def atomic_write_bytes(path: str | Path, data: bytes) -> None:
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def write_target(path: str | Path) -> Path:
+    """Where a write to ``path`` lands: ``path`` itself, or the file a symbolic link there points to (so the link
+    stays a link). Refuses, with the OS error a write would meet, a target that exists and is not a regular file
+    (a FIFO would block, a device would be replaced)."""
+    target = Path(os.path.realpath(path)) if os.path.islink(path) else Path(path)
+    try:
+        st = os.stat(target)
+    except FileNotFoundError:
+        return target
+    if not stat.S_ISREG(st.st_mode):
+        raise OSError(errno.EINVAL, "not a regular file", str(path))
+    return target
+
+
+def atomic_write_bytes(path: str | Path, data: bytes, new_mode: int | None = None) -> None:
     """Write ``data`` to ``path`` through a temporary file in the same folder, fsync'd, then renamed over it: a
-    reader sees the old file or the new one, never a part."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    reader sees the old file or the new one, never a part.
+
+    A symbolic link is written through (its target is replaced, the link kept); an existing file keeps its mode;
+    a new one gets ``new_mode``, or by default what the umask gives any new file (0644 under the usual 022). A
+    target that is not a regular file is refused (:func:`write_target`). A failed write (a full disk, a read-only
+    file system) raises its ``OSError`` and leaves the old file as it was."""
+    target = write_target(path)
+    try:
+        mode = stat.S_IMODE(os.stat(target).st_mode)
+    except FileNotFoundError:
+        mode = new_mode if new_mode is not None else 0o666 & ~_umask()
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "wb") as f:
+            os.fchmod(f.fileno(), mode)
             f.write(data)
             f.flush()
             os.fsync(f.fileno())
-        os.replace(tmp, path)
+        os.replace(tmp, target)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise

@@ -42,9 +42,14 @@ class Interrupted(RobotaskError):
     """The user interrupted a long run (Ctrl-C); what was kept is in the message (exit code 130)."""
 
 
+MAX_TEXT_CHARS = 1000
+"""The longest instruction or answer robotask reads (a request is a sentence; a megabyte line is refused at once
+instead of being read word by word)."""
+
+
 def check_text(text: str, what: str = "the text") -> str:
     """Refuse text that is not valid Unicode text: lone surrogates (what invalid UTF-8 bytes in an argument or on
-    stdin decode to under Python's ``surrogateescape``) and NUL bytes.
+    stdin decode to under Python's ``surrogateescape``), NUL bytes, and text longer than :data:`MAX_TEXT_CHARS`.
 
     >>> check_text("pick up the ball")
     'pick up the ball'
@@ -53,6 +58,8 @@ def check_text(text: str, what: str = "the text") -> str:
         text.encode("utf-8")
     except UnicodeEncodeError:
         raise InvalidText(f"{what} is not valid UTF-8 text") from None
+    if len(text) > MAX_TEXT_CHARS:
+        raise InvalidText(f"{what} is {len(text):,} characters long; the limit is {MAX_TEXT_CHARS:,}")
     if "\x00" in text:
         raise InvalidText(f"{what} contains a NUL byte")
     return text

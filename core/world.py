@@ -406,28 +406,3 @@ class PickupEnv(MiniGridEnv):
                 terminated = True
                 reward = float(self._reward())
         return obs, reward, terminated, truncated, info
-
-
-ROOM_IDS = (8, 12, 16)
-"""Rooms beside the thesis' 5x5 that have gymnasium ids of their own (any other size: pass a WorldSpec)."""
-
-
-def env_ids() -> dict[str, WorldSpec]:
-    """The gymnasium ids and their worlds: ``robotask/Pickup2-v0`` and ``robotask/Pickup3-v0`` (the thesis' 5x5
-    room), and ``robotask/Pickup2-8x8-v0`` ... ``robotask/Pickup3-16x16-v0`` (default distractors and budget)."""
-    ids = {}
-    for world, digit in (("two", 2), ("three", 3)):
-        ids[f"robotask/Pickup{digit}-v0"] = WorldSpec(world)
-        for room in ROOM_IDS:
-            ids[f"robotask/Pickup{digit}-{room}x{room}-v0"] = WorldSpec(world, room)
-    return ids
-
-
-def register_envs() -> None:
-    """Register :func:`env_ids` with gymnasium."""
-    for name, spec in env_ids().items():
-        if name not in gym.registry:
-            gym.register(id=name, entry_point="robotask.core.world:PickupEnv", kwargs={"world_spec": spec})
-
-
-register_envs()

@@ -6,6 +6,7 @@ import errno
 import fcntl
 import os
 import re
+import stat
 import time
 import tomllib
 from collections.abc import Callable
@@ -30,6 +31,8 @@ ENV_VAR = "ROBOTASK_PROFILES"
 LOCK_TIMEOUT_S = 5.0
 """How long a command waits for another robotask process to release a profile before it gives up."""
 MAX_COUNT = 2**63 - 1  # TOML's integers are 64-bit
+MAX_PROFILE_BYTES = 4 * 2**20
+"""A profile larger than this is not one robotask wrote (a year of daily use is a few hundred kB)."""
 _NAME = re.compile(r"[A-Za-z0-9_.-]{1,64}")
 
 __all__ = ["ProfileError", "ProfileBusy", "InvalidUserName", "ProfileStore", "check_user", "default_dir"]
@@ -69,6 +72,12 @@ class ProfileStore:
             raise InvalidInput("the profiles folder is an empty path: give a folder, or leave the option out")
         self.dir = Path(directory) if directory is not None else default_dir()
         self.lock_timeout_s = lock_timeout_s
+        try:
+            is_file = self.dir.exists() and not self.dir.is_dir()
+        except OSError as exc:  # a name too long, a loop of links, a folder that cannot be searched
+            raise ProfileError(f"cannot use the profiles folder {self.dir}: {exc.strerror or exc}") from None
+        if is_file:
+            raise ProfileError(f"the profiles folder {self.dir} is not a folder")
 
     def path(self, user: str) -> Path:
         return self.dir / f"{check_user(user)}.toml"
@@ -76,7 +85,19 @@ class ProfileStore:
     def users(self) -> list[str]:
         if not self.dir.is_dir():
             return []
-        return sorted(p.stem for p in self.dir.glob("*.toml") if _NAME.fullmatch(p.stem) and not p.stem.startswith("."))
+        try:
+            names = [p.stem for p in self.dir.glob("*.toml")]
+        except OSError as exc:
+            raise ProfileError(f"cannot list the profiles in {self.dir}: {exc.strerror or exc}") from None
+        return sorted(n for n in names if _NAME.fullmatch(n) and not n.startswith("."))
+
+    def unreadable(self, world: str, user: str) -> str | None:
+        """Why the user's profile cannot be used in ``world`` (None when it can)."""
+        try:
+            self.load(user, world)
+        except ProfileError as exc:
+            return str(exc)
+        return None
 
     def _ensure_dir(self) -> None:
         """Create the folder if needed (a clear error when that is not possible)."""
@@ -102,15 +123,45 @@ class ProfileStore:
 
     # --- reading --------------------------------------------------------------------------------------------
 
+    def _read_bytes(self, path: Path) -> bytes | None:
+        """The file's bytes (None when there is no profile). Only a regular file is read: it is opened without
+        blocking, so a FIFO or a device at the profile's name is reported instead of hanging or reading forever."""
+        try:
+            fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | os.O_CLOEXEC)
+        except FileNotFoundError:
+            return None
+        except OSError as exc:
+            if exc.errno == errno.EISDIR:
+                raise ProfileError(f"the profile {path} is a folder, not a file (left untouched)") from None
+            raise ProfileError(f"cannot read the profile {path}: {exc.strerror or exc} (left untouched)") from None
+        try:
+            st = os.fstat(fd)
+            if stat.S_ISDIR(st.st_mode):
+                raise ProfileError(f"the profile {path} is a folder, not a file (left untouched)")
+            if not stat.S_ISREG(st.st_mode):
+                raise ProfileError(f"the profile {path} is not a regular file (left untouched)")
+            if st.st_size > MAX_PROFILE_BYTES:
+                raise ProfileError(f"the profile {path} is {st.st_size:,} bytes, more than any profile robotask "
+                                   f"writes ({MAX_PROFILE_BYTES:,}; left untouched)")
+            chunks, size = [], 0
+            while size <= MAX_PROFILE_BYTES and (chunk := os.read(fd, 1 << 16)):
+                chunks.append(chunk)
+                size += len(chunk)
+            return b"".join(chunks)
+        except OSError as exc:
+            raise ProfileError(f"cannot read the profile {path}: {exc.strerror or exc} (left untouched)") from None
+        finally:
+            os.close(fd)
+
     def _read(self, path: Path) -> dict:
-        if path.is_dir():
-            raise ProfileError(f"the profile {path} is a folder, not a file (left untouched)")
-        if not path.exists():
+        raw = self._read_bytes(path)
+        if raw is None:
             return {"schema_version": SCHEMA_VERSION, "worlds": {}}
         try:
-            data = tomllib.loads(path.read_bytes().decode("utf-8"))
-        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-            raise ProfileError(f"cannot read the profile {path}: {exc} (left untouched; "
+            data = tomllib.loads(raw.decode("utf-8"))
+        except (UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError) as exc:
+            why = "its tables are nested too deeply" if isinstance(exc, RecursionError) else str(exc).splitlines()[0]
+            raise ProfileError(f"cannot read the profile {path}: {why} (left untouched; "
                                f"`robotask profile reset --user {path.stem}` deletes it)") from None
         version = data.get("schema_version")
         if type(version) is not int or version not in READABLE_VERSIONS:
@@ -121,6 +172,8 @@ class ProfileStore:
             raise ProfileError(f"the profile {path} has a malformed [worlds] table (left untouched)")
         for world, classes in worlds.items():
             for cls, table in classes.items():
+                if cls == "events" and version >= 2 and not isinstance(table, list):
+                    raise ProfileError(f"the profile {path} has a malformed event list in {world} (left untouched)")
                 if cls in WORLD_KEYS and version >= 2:
                     continue
                 if not isinstance(table, dict) or not all(_is_count(v) for v in table.values()):
@@ -169,16 +222,20 @@ class ProfileStore:
         """The user's own settings (``risk``, ``half_life``), as far as the profile sets them."""
         return dict(self._read(self.path(user)).get("settings", {}))
 
-    def population(self, world: str, exclude: str) -> dict[str, list[dict[str, int]]]:
+    def population(self, world: str, exclude: str,
+                   on_skip: Callable[[str], None] | None = None) -> dict[str, list[dict[str, int]]]:
         """Per class, the count tables of every other readable profile in the store (for a pooled prior; no
-        names leave this method). Unreadable profiles are skipped: they are reported to their own users."""
+        counts leave this method by name). An unreadable profile is skipped, and ``on_skip`` gets the reason: one
+        user's broken file never breaks another user's command."""
         out: dict[str, list[dict[str, int]]] = {c: [] for c in vocabulary(world).class_names}
         for name in self.users():
             if name == exclude:
                 continue
             try:
                 profile = self.load(name, world)
-            except ProfileError:
+            except ProfileError as exc:
+                if on_skip is not None:
+                    on_skip(str(exc))
                 continue
             for cls in out:
                 out[cls].append(dict(profile.counts[cls]))
@@ -237,8 +294,11 @@ class ProfileStore:
                             "Finish or stop that process, then try again"
                         ) from None
                     time.sleep(0.05)
-            os.ftruncate(fd, 0)
-            os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+            try:  # who holds the lock, for the message of a process that gives up waiting; a full disk is no reason to fail
+                os.ftruncate(fd, 0)
+                os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+            except OSError:
+                pass
             try:
                 yield
             finally:
@@ -259,6 +319,9 @@ class ProfileStore:
                 if any(v > MAX_COUNT for v in values.values()):
                     raise ProfileError(f"the profile {path}: a count of {world}/{cls} would exceed TOML's integer range")
                 table[cls] = dict(values)
+            if profile.seq > MAX_COUNT:
+                raise ProfileError(f"the profile {path}: its sequence number in {world} would exceed TOML's integer "
+                                   "range (left as it was; `robotask profile reset` starts it again)")
             table["seq"], table["legacy_seq"] = profile.seq, profile.legacy_seq
             table["events"] = [{"seq": e.seq, **e.values} for e in profile.events]
             data["schema_version"] = SCHEMA_VERSION
@@ -271,6 +334,8 @@ class ProfileStore:
         path = self.path(user)
         if path.is_dir():
             raise ProfileError(f"the profile {path} is a folder, not a file (left untouched)")
+        if path.exists() and not path.is_file():
+            raise ProfileError(f"the profile {path} is not a regular file (left untouched)")
         with self._locked(user):
             try:
                 if path.exists():
@@ -283,7 +348,7 @@ class ProfileStore:
     def _write(self, path: Path, data: dict) -> None:
         clean_stale_temps(self.dir, f".{path.stem}.")
         try:
-            atomic_write_bytes(path, tomli_w.dumps(data).encode("utf-8"))
+            atomic_write_bytes(path, tomli_w.dumps(data).encode("utf-8"), new_mode=0o600)
         except OSError as exc:
             raise ProfileError(f"cannot write the profile {path}: {exc.strerror or exc} (left as it was)") from None
 

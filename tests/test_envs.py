@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from robotask.core.world import env_ids
+from robotask.core.registration import env_ids
 
 IDS = sorted(env_ids())
 STEPS = 60

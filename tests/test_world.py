@@ -11,9 +11,10 @@ from hypothesis import strategies as st
 from robotask.core import attributes, planner
 from robotask.core.attributes import ObjectDesc, vocabulary
 from robotask.core.planner import FORWARD, LEFT, PICKUP, RIGHT, optimal_steps, shortest_pickup
+from robotask.core.registration import env_ids
 from robotask.core.spec import WorldSpec
 from robotask.core.world import (
-    PickupEnv, PlacedObject, Scene, SceneError, env_ids, render_frames, sample_scene, shade,
+    PickupEnv, PlacedObject, Scene, SceneError, render_frames, sample_scene, shade,
 )
 
 

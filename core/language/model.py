@@ -409,7 +409,7 @@ class Translator:
         transformers import)."""
         from safetensors.torch import load_file
 
-        from robotask.core.language.t5_lite import T5Lite
+        from robotask.core.language.t5_lite import T5Lite, shape_mismatch
 
         from safetensors import SafetensorError
 
@@ -418,8 +418,15 @@ class Translator:
         voc = vocabulary(check_translator_manifest(manifest, path / "manifest.json", world))
         try:
             config = TranslatorConfig(**manifest["config"])
-            model = T5Lite(load_file(str(path / WEIGHTS)), manifest.get("t5") or default_lite_config(config))
+            weights, t5 = load_file(str(path / WEIGHTS)), manifest.get("t5") or default_lite_config(config)
+            wrong = shape_mismatch(weights, t5, N_BYTE_IDS + len(output_symbols(voc)), config.d_ff)
+            if wrong is not None:
+                raise ModelError(f"translator {path}: its weights do not match its manifest (the {voc.world}-attribute "
+                                 f"world's T5): {wrong}")
+            model = T5Lite(weights, t5)
             model.encode(torch.tensor([[EOS]]), torch.tensor([[1]]))  # every weight the model needs is there
+        except ModelError:
+            raise
         except (SafetensorError, RuntimeError, KeyError, ValueError, TypeError, OSError) as exc:
             raise ModelError(f"corrupt translator {path}: {exc}") from None
         return cls(model, voc, manifest)

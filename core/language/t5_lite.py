@@ -38,6 +38,45 @@ def _bucket(relative: torch.Tensor, bidirectional: bool, num_buckets: int, max_d
     return buckets + torch.where(is_small, relative, large)
 
 
+EMBEDDINGS = ("shared.weight", "encoder.embed_tokens.weight", "decoder.embed_tokens.weight", "lm_head.weight")
+
+
+def expected_shapes(config: dict, vocab_size: int, d_ff: int) -> dict[str, tuple[int, ...]]:
+    """The shape of every weight a T5 of ``config`` has (the embeddings under each name they may be saved as)."""
+    d, inner, buckets = config["d_model"], config["num_heads"] * config["d_kv"], config["relative_attention_num_buckets"]
+    shapes = {name: (vocab_size, d) for name in EMBEDDINGS}
+    attention = {f"{w}.weight": (inner, d) for w in "qkv"} | {"o.weight": (d, inner)}
+    ff = {"DenseReluDense.wi.weight": (d_ff, d), "DenseReluDense.wo.weight": (d, d_ff), "layer_norm.weight": (d,)}
+    for stack, layers, parts in (("encoder", config["num_layers"], ("SelfAttention",)),
+                                 ("decoder", config["num_decoder_layers"], ("SelfAttention", "EncDecAttention"))):
+        for i in range(layers):
+            for j, part in enumerate(parts):
+                prefix = f"{stack}.block.{i}.layer.{j}"
+                shapes |= {f"{prefix}.{part}.{k}": v for k, v in attention.items()}
+                shapes[f"{prefix}.layer_norm.weight"] = (d,)
+                if i == 0 and part == "SelfAttention":
+                    shapes[f"{prefix}.{part}.relative_attention_bias.weight"] = (buckets, config["num_heads"])
+            shapes |= {f"{stack}.block.{i}.layer.{len(parts)}.{k}": v for k, v in ff.items()}
+        shapes[f"{stack}.final_layer_norm.weight"] = (d,)
+    return shapes
+
+
+def shape_mismatch(weights: dict[str, torch.Tensor], config: dict, vocab_size: int, d_ff: int) -> str | None:
+    """What in ``weights`` disagrees with the architecture ``config`` describes (None when nothing does)."""
+    expected = expected_shapes(config, vocab_size, d_ff)
+    for name, tensor in sorted(weights.items()):
+        if name not in expected:
+            return f"a weight {name} that such a T5 does not have"
+        if tuple(tensor.shape) != expected[name]:
+            return f"{name} is {tuple(tensor.shape)}, where the manifest's architecture needs {expected[name]}"
+    missing = sorted(n for n in expected if n not in EMBEDDINGS and n not in weights)
+    if missing:
+        return f"no weight {missing[0]}" + (f" (and {len(missing) - 1} more)" if len(missing) > 1 else "")
+    if not any(n in weights for n in EMBEDDINGS):
+        return "no embedding"
+    return None
+
+
 class T5Lite:
     """Encoder and decoder of a T5 with ReLU feed-forward layers, from a state dict."""
 

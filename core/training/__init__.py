@@ -1,17 +1,20 @@
 """Value-function training: settings (:mod:`.config`), worlds in numpy (:mod:`.vecworld`), replay, losses,
-diagnostics and the loop (:mod:`.loop`)."""
+diagnostics and the loop (:mod:`.loop`).
 
-from robotask.core.training.config import RewardConfig, TrainConfig
-from robotask.core.training.diagnostics import (
-    ValueProbe, base_task_outcomes, base_task_success, rollout, success_rates, value_error, value_probe,
-)
-from robotask.core.training.loop import Progress, TrainOutcome, train_values
-from robotask.core.training.losses import select_goals, targets, twin_goals
-from robotask.core.training.replay import Replay
-from robotask.core.training.vecworld import VecWorld, agent_codes
+Names load on first use, so that the training configuration (the options of ``robotask train values``) can be read
+without importing torch.
+"""
 
-__all__ = [
-    "Progress", "Replay", "RewardConfig", "TrainConfig", "TrainOutcome", "ValueProbe", "VecWorld", "agent_codes",
-    "base_task_outcomes", "base_task_success", "rollout", "select_goals", "success_rates", "targets", "train_values",
-    "twin_goals", "value_error", "value_probe",
-]
+from robotask.core.lazy import lazy_exports
+
+_EXPORTS = {
+    **dict.fromkeys(["RewardConfig", "TrainConfig"], "config"),
+    **dict.fromkeys(["ValueProbe", "base_task_outcomes", "base_task_success", "rollout", "success_rates",
+                     "value_error", "value_probe"], "diagnostics"),
+    **dict.fromkeys(["Progress", "TrainOutcome", "train_values"], "loop"),
+    **dict.fromkeys(["select_goals", "targets", "twin_goals"], "losses"),
+    "Replay": "replay",
+    **dict.fromkeys(["VecWorld", "agent_codes"], "vecworld"),
+}
+__getattr__ = lazy_exports(__name__, _EXPORTS)
+__all__ = sorted(_EXPORTS)

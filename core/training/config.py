@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from robotask.core.spec import MAX_ROOM, MIN_ROOM, WorldSpec
+from robotask.core.spec import MAX_ROOM, MAX_SEED, MIN_ROOM, WorldSpec
 from robotask.core.values.nets import NetworkConfig
 
 
@@ -118,12 +118,17 @@ class TrainConfig:
 
 
 LIMITS: dict[str, tuple[float | None, float | None]] = {
-    "room": (MIN_ROOM, MAX_ROOM), "distractors": (-1, None), "budget": (-1, None), "seed": (0, None), "env_steps": (1, None),
-    "n_envs": (1, 4096), "warmup_steps": (0, None), "buffer_size": (1, None), "batch_size": (1, None),
-    "goals_per_state": (1, None), "pickup_fraction": (0, 1), "noop_fraction": (0, 1), "revisit_fraction": (0, 1),
+    "room": (MIN_ROOM, MAX_ROOM), "distractors": (-1, 10_000), "budget": (-1, 100_000), "seed": (0, MAX_SEED),
+    "env_steps": (1, 100_000_000), "n_envs": (1, 4096), "warmup_steps": (0, 100_000_000),
+    "buffer_size": (1, 10_000_000), "batch_size": (1, 65_536), "goals_per_state": (1, 4096),
+    "pickup_fraction": (0, 1), "noop_fraction": (0, 1), "revisit_fraction": (0, 1),
     "greedy_envs": (0, 4096), "lr": (0, None), "lr_final": (0, None), "tau": (0, 1), "eps_start": (0, 1),
-    "eps_end": (0, 1), "eps_fraction": (0, 1), "eval_every": (1, None), "eval_episodes": (1, None),
-    "final_eval_episodes": (1, None), "stop_success": (0, None), "threads": (0, 256), "model_loss": (0, None),
-    "other_tasks": (-1, None),
+    "eps_end": (0, 1), "eps_fraction": (0, 1), "eval_every": (1, 100_000_000), "eval_episodes": (1, 1_000_000),
+    "final_eval_episodes": (1, 1_000_000), "stop_success": (0, None), "threads": (0, 256), "model_loss": (0, None),
+    "other_tasks": (-1, 4096),
 }
-"""The range of each numeric setting (inclusive; None: unbounded), checked before a run starts."""
+"""The range of each numeric setting (inclusive; None: unbounded), checked before a run starts. Every integer has
+an upper bound that a run can meet: a larger number is refused with a message instead of hanging or overflowing."""
+
+REPLAY_FRACTIONS = ("pickup_fraction", "noop_fraction", "revisit_fraction")
+"""Shares of each batch drawn from the replay's special pools: together at most the whole batch."""

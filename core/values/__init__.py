@@ -3,21 +3,18 @@
 - :mod:`.algebra`: AND, OR, NOT on value tensors, the greedy policy, satisfiable goals;
 - :mod:`.nets`: the value networks (a :class:`~.nets.ValueNet` protocol and a registry by name);
 - :mod:`.functions`: :class:`ValueFunctions` (loading, evaluation with a cache, satisfiable goals) and artifacts.
+
+Names load on first use, so that the network's configuration can be read without importing torch.
 """
 
-from robotask.core.dynamics import N_ACTIONS
-from robotask.core.values.algebra import (
-    bounds, compose, expression_tasks, policy, q_and, q_not, q_or, satisfiable, untried_best,
-)
-from robotask.core.values.functions import (
-    MANIFEST, MAPS_KEPT, SCHEMA_VERSION, WEIGHTS, ValueFunctions, check_values_manifest, default_tiles,
-    save_artifact, trained_spec,
-)
-from robotask.core.values.nets import ARCHS, NETWORKS, NetworkConfig, ValueIterationNet, ValueNet, build_network
+from robotask.core.lazy import lazy_exports
 
-__all__ = [
-    "ARCHS", "MANIFEST", "MAPS_KEPT", "NETWORKS", "N_ACTIONS", "NetworkConfig", "SCHEMA_VERSION", "ValueFunctions",
-    "ValueIterationNet", "ValueNet", "WEIGHTS", "bounds", "build_network", "check_values_manifest", "compose",
-    "default_tiles", "expression_tasks", "policy", "q_and", "q_not", "q_or", "satisfiable", "save_artifact",
-    "trained_spec", "untried_best",
-]
+_EXPORTS = {
+    **dict.fromkeys(["bounds", "compose", "expression_tasks", "policy", "q_and", "q_not", "q_or", "satisfiable",
+                     "untried_best"], "algebra"),
+    **dict.fromkeys(["MANIFEST", "MAPS_KEPT", "SCHEMA_VERSION", "WEIGHTS", "ValueFunctions", "check_values_manifest",
+                     "default_tiles", "save_artifact", "trained_spec"], "functions"),
+    **dict.fromkeys(["ARCHS", "NETWORKS", "NetworkConfig", "ValueIterationNet", "ValueNet", "build_network"], "nets"),
+}
+__getattr__ = lazy_exports(__name__, _EXPORTS)
+__all__ = sorted(_EXPORTS)

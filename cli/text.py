@@ -1,0 +1,47 @@
+"""Text that came from a person, a file or a model is data: shown as it is, never as markup or terminal control.
+
+:func:`visible` replaces every control character (C0, DEL, C1, the Unicode line and paragraph separators and the
+bidirectional overrides) by its escape, so ``\\x1b[2J`` prints as those characters instead of clearing the screen;
+:func:`shown` also escapes rich markup, for text placed inside a markup string. Every place that prints such text
+uses one of the two.
+"""
+
+from __future__ import annotations
+
+import re
+
+_CONTROL = re.compile(r"[\x00-\x09\x0b-\x1f\x7f-\x9f\u2028\u2029\u200e\u200f\u202a-\u202e\u2066-\u2069\ufeff]")
+_CONTROL_OR_NEWLINE = re.compile(_CONTROL.pattern[:-1] + r"\n]")
+
+
+_NAMED = {"\n": "\\n", "\r": "\\r", "\t": "\\t"}
+
+
+def _escape(match: re.Match[str]) -> str:
+    char = match.group()
+    if char in _NAMED:
+        return _NAMED[char]
+    code = ord(char)
+    return f"\\x{code:02x}" if code < 0x100 else f"\\u{code:04x}"
+
+
+def visible(text: object, *, lines: bool = False) -> str:
+    """``text`` with its control characters written as escapes (``\\n`` kept only where ``lines`` is true).
+
+    >>> visible("re\\x1b[2Jd")
+    're\\\\x1b[2Jd'
+    >>> visible("two\\nlines")
+    'two\\\\nlines'
+    """
+    return (_CONTROL if lines else _CONTROL_OR_NEWLINE).sub(_escape, str(text))
+
+
+def shown(text: object, *, lines: bool = False) -> str:
+    """:func:`visible`, then escaped for rich markup: safe inside ``console.print(f"[bold]...[/] {shown(x)}")``.
+
+    >>> shown("pick up the [/] ball")
+    'pick up the \\\\[/] ball'
+    """
+    from rich.markup import escape
+
+    return escape(visible(text, lines=lines))
