@@ -6,9 +6,22 @@ this module imports nothing of robotask's before it can catch one.
 
 from __future__ import annotations
 
+import signal
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 EXIT_INTERRUPTED = 130
+
+
+@contextmanager
+def _sigint_held() -> Iterator[None]:
+    """Ctrl-C waits until the block is done, then arrives as usual (as KeyboardInterrupt)."""
+    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
 
 
 def _interrupted() -> None:
@@ -19,6 +32,9 @@ def _interrupted() -> None:
 def main() -> None:
     """Run the ``robotask`` command."""
     try:
+        from robotask.core.import_hooks import around_import
+
+        around_import("torch", _sigint_held)  # an interrupt inside torch's C++ start-up would abort the process
         from robotask.cli.app import main as run
 
         run()

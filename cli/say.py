@@ -10,7 +10,7 @@ import typer
 
 from robotask.core.spec import MAX_SEED
 from robotask.cli.errors import CommandError, UsageError, guarded
-from robotask.cli.text import shown
+from robotask.cli.text import echoed, shown
 from robotask.core.errors import check_text
 from robotask.cli.options import Distractors, Room, RuleName, StrategyName, WorldName, value, PATH, World, world_spec
 from robotask.cli.session import (
@@ -207,7 +207,7 @@ def chat(
                 text = console.input("[bold]you[/]: ")
             else:
                 text = next(lines)
-                console.print(f"[bold]you[/]: {shown(text)}", highlight=False)
+                console.print(f"[bold]you[/]: {echoed(text)}", highlight=False)
         except (EOFError, StopIteration, KeyboardInterrupt):
             console.print("bye.")
             return

@@ -12,7 +12,7 @@ from rich.prompt import Prompt
 import typer
 
 from robotask.cli.render import MOVES, PLAIN_MOVES, moves_line, render_scene
-from robotask.cli.text import shown, visible
+from robotask.cli.text import echoed, shown, visible
 
 
 QUIT_WORDS = ("quit", "exit", "bye")
@@ -56,7 +56,7 @@ class LineUser:
                 if question.kind == "confirm":
                     return ""
                 raise NoAnswer(f"an answer was needed for {str(question)!r} and none was given (use --answer)")
-        self.console.print(f"[bold]you[/]: {shown(reply)}", highlight=False)
+        self.console.print(f"[bold]you[/]: {echoed(reply)}", highlight=False)
         return _leave_on_quit(reply)
 
 

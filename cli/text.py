@@ -36,6 +36,19 @@ def visible(text: object, *, lines: bool = False) -> str:
     return (_CONTROL if lines else _CONTROL_OR_NEWLINE).sub(_escape, str(text))
 
 
+ECHO_CHARS = 200
+"""How much of a person's line is echoed back (a line past the length limit is refused, not repeated whole)."""
+
+
+def echoed(text: str) -> str:
+    """:func:`shown` of at most :data:`ECHO_CHARS` characters of a line a person typed.
+
+    >>> echoed("x" * 300).endswith("…")
+    True
+    """
+    return shown(text[:ECHO_CHARS]) + ("…" if len(text) > ECHO_CHARS else "")
+
+
 def shown(text: object, *, lines: bool = False) -> str:
     """:func:`visible`, then escaped for rich markup: safe inside ``console.print(f"[bold]...[/] {shown(x)}")``.
 

@@ -9,12 +9,11 @@ minigrid nor torch.
 
 from __future__ import annotations
 
-import importlib.abc
-import importlib.util
 import sys
-from collections.abc import Callable
-from types import ModuleType
+from collections.abc import Iterator
+from contextlib import contextmanager
 
+from robotask.core.import_hooks import around_import
 from robotask.core.spec import WorldSpec
 
 ROOM_IDS = (8, 12, 16)
@@ -41,40 +40,15 @@ def register_envs() -> None:
             gym.register(id=name, entry_point="robotask.core.world:PickupEnv", kwargs={"world_spec": spec})
 
 
-class _AfterImport(importlib.abc.MetaPathFinder):
-    """Finds one top-level module the usual way and runs ``then`` once that module has been executed."""
-
-    def __init__(self, name: str, then: Callable[[], None]) -> None:
-        self.name, self.then = name, then
-
-    def find_spec(self, fullname, path, target=None):  # noqa: D102 (importlib's signature)
-        if fullname != self.name:
-            return None
-        sys.meta_path.remove(self)
-        spec = importlib.util.find_spec(fullname)
-        if spec is not None and spec.loader is not None:
-            spec.loader = _ThenLoader(spec.loader, self.then)
-        return spec
-
-
-class _ThenLoader(importlib.abc.Loader):
-    def __init__(self, loader: importlib.abc.Loader, then: Callable[[], None]) -> None:
-        self._loader, self._then = loader, then
-
-    def create_module(self, spec):  # noqa: D102
-        return self._loader.create_module(spec)
-
-    def exec_module(self, module: ModuleType) -> None:  # noqa: D102
-        self._loader.exec_module(module)
-        self._then()
-
-    def __getattr__(self, name: str):
-        return getattr(self._loader, name)
-
-
 def register_when_gymnasium_loads() -> None:
     """Register the ids now if gymnasium is imported, else as soon as it is."""
     if "gymnasium" in sys.modules:
         register_envs()
-    elif not any(isinstance(f, _AfterImport) and f.name == "gymnasium" for f in sys.meta_path):
-        sys.meta_path.insert(0, _AfterImport("gymnasium", register_envs))
+    else:
+        around_import("gymnasium", _then_register)
+
+
+@contextmanager
+def _then_register() -> Iterator[None]:
+    yield
+    register_envs()

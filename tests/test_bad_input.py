@@ -388,3 +388,343 @@ def test_bad_preference_options(profiles, args):
     (profiles / "alice.toml").write_text("schema_version = 2\n")
     _check([*SAY, *args], 2, "", [profiles])
     _check(["eval", "--strategy", "up+q", "--episodes", "1", "--runs", "1", *args], 2, "", [profiles])
+
+
+# === hardening 2: new classes of hostile input =================================================================
+# Each case: the exit code, one line on stderr, no traceback, no hang (a timeout), every touched file unchanged.
+
+
+def _one_line_error(stderr: str) -> None:
+    lines = [line for line in stderr.splitlines() if line.strip()]
+    errors = [line for line in lines if line.startswith("Error:")]
+    assert len(errors) == 1, stderr
+    assert "Traceback" not in stderr
+
+
+def _cli(args: list[str], input: bytes | None = None, timeout: float = 60, env: dict | None = None,
+         stdin=None) -> subprocess.CompletedProcess:
+    """The real command in a child process (for what CliRunner cannot show: a hang, a signal, stdin)."""
+    return subprocess.run([sys.executable, "-m", "robotask.cli", *args], input=input, capture_output=True,
+                          timeout=timeout, env={**os.environ, **(env or {})}, stdin=stdin)
+
+
+# --- terminal injection and rich markup in what people type ---
+
+
+@pytest.mark.parametrize("args", [
+    ["say", "pick up the \x1b[31mred ball", "--user", "alice", "--seed", "25", "--answer", "red"],
+    [*SAY[:-1], "re\x1b[2Jd"],
+    [*SAY[:-1], "re\x07d"],
+    ["say", "pick up the [/] ball", "--user", "alice", "--seed", "25", "--answer", "red"],
+    [*SAY[:-1], "[/red]"],
+    [*SAY[:-1], "[bold]red"],
+])
+def test_typed_escapes_and_markup_are_shown_as_text(profiles, args):
+    result = runner.invoke(app, args)
+    assert result.exception is None or isinstance(result.exception, SystemExit), repr(result.exception)
+    assert "\x1b" not in result.output and "\x07" not in result.output, result.output
+    assert "MarkupError" not in result.output
+
+
+def test_chat_lines_with_markup_and_escapes(profiles):
+    result = runner.invoke(app, ["chat", "--user", "alice", "--seed", "3"],
+                           input="pick up the [/] ball\n\x1b[2Jpick up the \x1b]0;x\x07key\n[/red]\nquit\n")
+    assert result.exit_code == 0, result.output
+    assert "\x1b" not in result.output and "\x07" not in result.output
+    assert "[/]" in result.output  # the person's text is shown as typed, not swallowed as markup
+
+
+def test_translate_echoes_no_control_bytes():
+    for text in ("pick up the \x1b[31mred ball", "pick up the \x1b[31mxyzzy\x07 ball"):
+        result = runner.invoke(app, ["translate", text])
+        assert result.exit_code in (0, 1) and "\x1b" not in result.output and "\x07" not in result.output
+
+
+def test_error_messages_are_one_line_with_control_bytes_escaped(profiles):
+    result = runner.invoke(app, ["say", "pick up the ball", "--user", "bad\nname\x1b"])
+    assert result.exit_code == 2
+    _one_line_error(result.stderr)
+    assert "\x1b" not in result.stderr
+
+
+# --- size ---
+
+
+def test_a_megabyte_line_to_chat_is_refused_at_once(profiles):
+    start = time.monotonic()
+    result = runner.invoke(app, ["chat", "--user", "alice", "--seed", "3"], input="x" * 1_000_000 + "\nquit\n")
+    assert time.monotonic() - start < 30
+    assert result.exit_code == 0 and "limit is 1,000" in result.output
+    assert len(result.output) < 20_000  # the line is not echoed back whole
+
+
+def test_a_megabyte_answer_is_refused_at_once(profiles):
+    start = time.monotonic()
+    _check([*SAY[:-1], "r" * 1_000_000], 2, "limit is 1,000", [profiles])
+    assert time.monotonic() - start < 30
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["eval", "--episodes", str(2**63)], "--episodes"),
+    (["eval", "--runs", str(2**70)], "--runs"),
+    (["eval", "--episodes", "1000000", "--runs", "10000"], "the limit is"),
+    (["eval", "--init-episodes", str(2**40)], "--init-episodes"),
+    (["eval", "--seed", str(2**64)], "--seed"),
+    (["say", "the ball", "--user", "alice", "--seed", str(2**64)], "--seed"),
+    (["scene", "--seed", str(2**80)], "--seed"),
+    (["train", "translator", "--steps", str(2**63)], "--steps"),
+    (["train", "values", "--steps", str(2**63)], "--steps"),
+])
+def test_counts_and_seeds_have_upper_bounds(profiles, args, needle):
+    _check(args, 2, needle, [profiles])
+
+
+# --- the file system ---
+
+
+def test_a_profile_that_is_a_fifo_is_refused_without_blocking(profiles):
+    os.mkfifo(profiles / "alice.toml")
+    for args in (SAY, ["profile", "show", "--user", "alice"], ["profile", "set", "--user", "alice", "--risk", "0.1"]):
+        proc = _cli(args, timeout=60, env={"ROBOTASK_PROFILES": str(profiles)}, stdin=subprocess.DEVNULL)
+        assert proc.returncode == 2, proc.stderr
+        _one_line_error(proc.stderr.decode())
+        assert b"not a regular file" in proc.stderr
+
+
+def test_another_users_fifo_does_not_block_alice(profiles):
+    os.mkfifo(profiles / "bob.toml")
+    (profiles / "carol.toml").write_text('schema_version = 2\nuser = "carol"\n')
+    proc = _cli(SAY, timeout=120, env={"ROBOTASK_PROFILES": str(profiles)}, stdin=subprocess.DEVNULL)
+    assert proc.returncode == 0, proc.stderr
+    assert b"bob.toml" in proc.stderr and b"Traceback" not in proc.stderr
+    assert (profiles / "alice.toml").is_file()
+
+
+def test_a_profile_linked_to_a_device_is_refused(profiles):
+    (profiles / "alice.toml").symlink_to("/dev/zero")
+    _check(["profile", "show", "--user", "alice"], 2, "not a regular file", [profiles])
+    _check(SAY, 2, "not a regular file", [profiles])
+
+
+@pytest.mark.parametrize("make", [
+    lambda tmp: tmp / ("x" * 300) / "profiles",  # one component longer than NAME_MAX
+    lambda tmp: tmp.joinpath(*(["y" * 200] * 30)),  # a path longer than PATH_MAX
+])
+def test_profiles_paths_too_long(tmp_path, make):
+    folder = make(tmp_path)
+    for args in (SAY, ["profile", "list"], ["profile", "show", "--user", "alice"], ["profile", "reset", "--user", "alice", "--yes"]):
+        result = _check([*args, "--profiles-dir", str(folder)], 2, "profiles folder", [tmp_path])
+        _one_line_error(result.stderr)
+
+
+@pytest.mark.parametrize("command", [["profile", "show", "--user", "alice"], ["profile", "list"],
+                                     ["profile", "reset", "--user", "alice", "--yes"],
+                                     ["profile", "set", "--user", "alice", "--risk", "0.1"]])
+def test_profiles_dir_that_is_a_file_is_bad_input_everywhere(tmp_path, command):
+    f = tmp_path / "file"
+    f.write_text("x")
+    _check([*command, "--profiles-dir", str(f)], 2, "not a folder", [f])
+
+
+@pytest.mark.parametrize("command", [SAY, ["profile", "set", "--user", "alice", "--risk", "0.1"]])
+def test_a_full_disk_while_writing_the_profile(profiles, monkeypatch, command):
+    runner.invoke(app, ["profile", "set", "--user", "alice", "--half-life", "20"])
+    before = (profiles / "alice.toml").read_bytes()
+
+    def full(fd):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(os, "fsync", full)
+    result = _check(command, None, "No space left on device", [profiles])
+    _one_line_error(result.stderr)
+    assert (profiles / "alice.toml").read_bytes() == before
+    assert not [p for p in profiles.iterdir() if p.name.endswith(".tmp")]
+
+
+# --- outputs ---
+
+
+EVAL_SMALL = ["eval", "--strategy", "baseline", "--episodes", "2", "--runs", "1"]
+
+
+def test_json_through_a_symlink_keeps_the_link_and_updates_its_target(tmp_path):
+    target = tmp_path / "real.json"
+    target.write_text("old")
+    link = tmp_path / "link.json"
+    link.symlink_to(target)
+    result = runner.invoke(app, [*EVAL_SMALL, "--json", str(link)])
+    assert result.exit_code == 0, result.output
+    assert link.is_symlink() and json.loads(target.read_text())
+
+
+def test_json_over_a_file_keeps_its_mode_and_a_new_file_follows_the_umask(tmp_path):
+    old = tmp_path / "old.json"
+    old.write_text("old")
+    old.chmod(0o644)
+    assert runner.invoke(app, [*EVAL_SMALL, "--json", str(old)]).exit_code == 0
+    assert old.stat().st_mode & 0o777 == 0o644
+    mask = os.umask(0o022)
+    try:
+        new = tmp_path / "new.json"
+        assert runner.invoke(app, [*EVAL_SMALL, "--json", str(new)]).exit_code == 0
+        assert new.stat().st_mode & 0o777 == 0o644
+    finally:
+        os.umask(mask)
+
+
+def test_a_json_output_that_is_a_fifo_is_refused(tmp_path):
+    fifo = tmp_path / "out.json"
+    os.mkfifo(fifo)
+    proc = _cli([*EVAL_SMALL, "--json", str(fifo)], timeout=120)
+    assert proc.returncode != 0 and b"Traceback" not in proc.stderr
+    _one_line_error(proc.stderr.decode())
+
+
+def test_a_symlinked_profile_stays_a_link(profiles, tmp_path):
+    real = tmp_path / "elsewhere.toml"
+    real.write_text('schema_version = 2\nuser = "alice"\n')
+    (profiles / "alice.toml").symlink_to(real)
+    assert runner.invoke(app, SAY).exit_code == 0
+    assert (profiles / "alice.toml").is_symlink() and "[worlds" in real.read_text()
+
+
+# --- corrupt profiles ---
+
+
+@pytest.mark.parametrize("text", [
+    'schema_version = 2\n[worlds.two]\nseq = 1\nevents = 3\n',
+    'schema_version = 2\n[worlds.two]\nseq = 1\nevents = "x"\n',
+    'schema_version = 2\n[worlds.two]\nseq = 1\nevents = [3]\n',
+    'schema_version = 2\n[worlds.two]\nseq = 1\nevents = [{seq = 1, colour = [1]}]\n',
+    'schema_version = 2\nworlds = 3\n',
+    "schema_version = 2\n" + "x = " + "[" * 3000 + "]" * 3000 + "\n",
+    "schema_version = 2\n" + "".join(f"[{'a.' * i}a]\n" for i in range(1, 40)) + "\n",
+    "schema_version = 2\nx = " + "{a = " * 3000 + "1" + "}" * 3000 + "\n",
+])
+def test_malformed_profiles_are_reported_not_crashed_on(profiles, text):
+    (profiles / "alice.toml").write_text(text)
+    for command in (SAY, ["profile", "show", "--user", "alice"]):
+        result = runner.invoke(app, command)
+        assert result.exception is None or isinstance(result.exception, SystemExit), repr(result.exception)
+        assert "Traceback" not in result.output and "RecursionError" not in result.output
+
+
+def test_sequence_at_the_end_of_tomls_range_is_refused_not_written(profiles):
+    top = 2**63 - 1
+    (profiles / "alice.toml").write_text(
+        f'schema_version = 2\nuser = "alice"\n[worlds.two]\nseq = {top}\nlegacy_seq = {top}\nevents = []\n'
+        "[worlds.two.colour]\nred = 3\n[worlds.two.type]\nball = 3\n")
+    result = _check(SAY, 2, "TOML's integer range", [profiles / "alice.toml"])
+    _one_line_error(result.stderr)
+    assert runner.invoke(app, ["profile", "show", "--user", "alice"]).exit_code == 0
+
+
+# --- another user's profile ---
+
+
+@pytest.mark.parametrize("bad", ['schema_version = 2\n[worlds.two]\nseq = 1\nevents = 3\n', "not toml [",
+                                 "schema_version = 2\nx = " + "[" * 3000 + "]" * 3000 + "\n"])
+def test_bobs_corrupt_profile_never_breaks_alices(profiles, bad):
+    (profiles / "bob.toml").write_text(bad)
+    (profiles / "carol.toml").write_text('schema_version = 2\nuser = "carol"\n')
+    bob = (profiles / "bob.toml").read_bytes()
+    result = runner.invoke(app, SAY)
+    assert result.exit_code == 0, result.output
+    assert "bob.toml" in result.stderr and "household prior" in result.stderr
+    assert "[worlds.two" in (profiles / "alice.toml").read_text()  # alice's update is kept
+    assert (profiles / "bob.toml").read_bytes() == bob
+    listed = runner.invoke(app, ["profile", "list"])
+    assert listed.exit_code == 0 and "bob  (unreadable" in listed.output and "alice\n" in listed.output
+    assert runner.invoke(app, ["profile", "show", "--user", "alice"]).exit_code == 0
+
+
+# --- models checked against what they are ---
+
+
+def test_a_translator_folder_with_the_other_worlds_weights(tmp_path):
+    models = _models_copy(tmp_path)
+    shutil.copy(models / "translator-three" / "model.safetensors", models / "translator-two" / "model.safetensors")
+    _edit_manifest(models, "translator-two", lambda m: m, reseal=True)
+    result = _check(["translate", "the red ball", "--models", str(models)], 1, "do not match its manifest", [models])
+    _one_line_error(result.stderr)
+    assert str(models / "translator-two") in result.stderr
+
+
+@pytest.mark.parametrize("field, value", [("t5.d_model", 999), ("t5.num_heads", 8), ("t5.num_layers", 3),
+                                          ("config.d_ff", 256)])
+def test_a_translator_manifest_edited_and_resealed(tmp_path, field, value):
+    models = _models_copy(tmp_path)
+    _edit_manifest(models, "translator-two", _set(field, value), reseal=True)
+    result = _check(["translate", "the red ball", "--models", str(models)], 1, "translator", [models])
+    _one_line_error(result.stderr)
+
+
+# --- signals ---
+
+
+# from 0.3 s on: an interrupt during the interpreter's own start-up (site, runpy) lands before any robotask code
+@pytest.mark.parametrize("delay", [0.3, 0.5, 0.8, 1.2])
+@pytest.mark.parametrize("command", ["say", "reset", "eval"])
+def test_ctrl_c_early_is_one_line_and_exit_130(tmp_path, delay, command):
+    import signal
+
+    profiles = tmp_path / "profiles"
+    profiles.mkdir()
+    (profiles / "alice.toml").write_text('schema_version = 2\nuser = "alice"\n')
+    before = _snapshot(profiles)
+    args = {"say": SAY, "reset": ["profile", "reset", "--user", "alice", "--yes"],
+            "eval": [*EVAL_SMALL, "--json", str(tmp_path / "out.json")]}[command]
+    script = Path(sys.executable).parent / "robotask"  # the console script people run
+    proc = subprocess.Popen([str(script), *args], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, env={**os.environ, "ROBOTASK_PROFILES": str(profiles)})
+    time.sleep(delay)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    if proc.returncode == 0:  # it finished before the signal
+        return
+    assert proc.returncode == 130, (proc.returncode, err)
+    assert b"Traceback" not in err and err.decode().strip().splitlines()[-1] == "Interrupted.", err
+    after = _snapshot(profiles)
+    assert after == before or command == "reset" and after == {}  # a profile is deleted whole, or not at all
+    assert not (tmp_path / "out.json").exists() or json.loads((tmp_path / "out.json").read_text())
+
+
+# --- translate -: one output line per input line ---
+
+
+@pytest.mark.parametrize("separator", ["\u2028", "\u2029", "\x85", "\x0c", "\x0b", "\x1c", "\x1e", "\r"])
+def test_translate_stdin_splits_on_newlines_only(separator):
+    lines = [f"the red{separator}ball", "the blue key", f"a box{separator}"]
+    proc = _cli(["translate", "-", "--json"], input=("\n".join(lines) + "\r\n").encode())
+    assert proc.returncode == 0, proc.stderr
+    rows = proc.stdout.decode().split("\n")
+    assert rows[-1] == "" and len(rows) - 1 == len(lines)
+    assert json.loads(rows[1])["expression"] == "pickup_blue AND pickup_key"
+
+
+# --- options that contradict each other or cannot be met ---
+
+
+def test_clear_with_a_setting_is_refused(profiles):
+    runner.invoke(app, ["profile", "set", "--user", "alice", "--risk", "0.2"])
+    _check(["profile", "set", "--user", "alice", "--clear", "--risk", "0.1"], 2, "--clear", [profiles])
+    _check(["profile", "set", "--user", "alice", "--clear", "--half-life", "3"], 2, "--clear", [profiles])
+
+
+def test_replay_fractions_past_one_are_refused(tmp_path):
+    _check(["train", "values", "--pickup-fraction", "0.7", "--noop-fraction", "0.4", "--out", str(tmp_path / "v")],
+           2, "at most 1", [tmp_path])
+    assert not (tmp_path / "v").exists()
+
+
+def test_reset_with_stdin_closed_asks_for_yes(profiles):
+    runner.invoke(app, ["profile", "set", "--user", "alice", "--risk", "0.2"])
+    before = _snapshot(profiles)
+    proc = _cli(["profile", "reset", "--user", "alice"], env={"ROBOTASK_PROFILES": str(profiles)},
+                stdin=subprocess.DEVNULL)
+    assert proc.returncode == 0 and b"kept" in proc.stdout  # stdin at its end: not confirmed
+    proc = subprocess.run(f"{sys.executable} -m robotask.cli profile reset --user alice <&-", shell=True,
+                          capture_output=True, env={**os.environ, "ROBOTASK_PROFILES": str(profiles)}, timeout=60)
+    assert proc.returncode == 2 and b"--yes" in proc.stderr
+    _one_line_error(proc.stderr.decode())
+    assert _snapshot(profiles) == before
