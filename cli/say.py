@@ -47,14 +47,34 @@ def _settings(store, user, rule, risk, half_life, population_prior):
     return resolve_settings(store.settings(user), rule, risk, half_life, population_prior)
 
 
+def replay_record(spec, seed: int, env_before: dict, moves: list[str]) -> dict:
+    """What ``say --json`` adds so that a run can be replayed: the world, the scene's seed and layout, the moves."""
+    return {**spec.as_dict(), "seed": seed, "scene": env_before, "moves": moves}
+
+
+def scene_record(env) -> dict:
+    """The objects and the agent's pose of the scene ``env`` shows now, in grid coordinates (the walls are 0)."""
+    return {"agent": {"x": int(env.agent_pos[0]), "y": int(env.agent_pos[1]), "direction": int(env.agent_dir)},
+            "objects": [{**o.desc.as_dict(), "x": o.pos[0], "y": o.pos[1]} for o in env.objects()]}
+
+
 def _interact(console, store, user_name, world, env, values, translator, user, strategy, seed, instruction, quiet, settings,
-              plain: bool = False):
+              plain: bool = False, moves: list[str] | None = None):
     from robotask.core.interaction import Interaction
     from robotask.profiles.preferences import beliefs
 
     profile = store.load(user_name, world)
     belief = beliefs(profile, settings, household(store, world, user_name, settings))
-    printer = event_printer(console, plain) if not quiet else None
+    show = event_printer(console, plain) if not quiet else None
+    printer = show
+    if moves is not None:
+        def printer(event) -> None:  # also keeps the moves, for the JSON record
+            if event.kind == "step":
+                moves.append(event.text)
+            if show is not None:
+                show(event)
+
+        printer.flush = show.flush if show is not None else (lambda: None)  # type: ignore[attr-defined]
     tr = translator.translate(instruction)
     if not quiet and tr.ok and tr.expression is not None and not tr.confirm:
         console.print(f"[bold]understood[/]: {shown(tr.expression)}  [dim](confidence {tr.confidence:.2f})[/]")
@@ -116,18 +136,27 @@ def say(
     store = _store(profiles_dir, user)
     settings = _settings(store, user, rule, risk, half_life, population_prior)
     console = make_console(plain, stderr=as_json, quiet=as_json)
-    seed = seed if seed is not None else random.SystemRandom().randrange(2**31)
     from robotask.core.world import PickupEnv
 
     env = PickupEnv(spec)
-    env.reset(seed=seed)
-    show_scene(console, env, title=scene_title(spec, f"seed {seed}"), plain=plain)
-    values, translator = load_models(console, spec, models, checkpoint, as_json or plain)
+    if seed is not None:  # the scene of that seed, on screen before the models load
+        env.reset(seed=seed)
+        show_scene(console, env, title=scene_title(spec, f"seed {seed}"), plain=plain)
+        values, translator = load_models(console, spec, models, checkpoint, as_json or plain)
+    else:  # a new scene that holds something the words fit
+        values, translator = load_models(console, spec, models, checkpoint, as_json or plain)
+        from robotask.core.world import reset_to_a_scene_for
+
+        tr = translator.translate(text)
+        seed = reset_to_a_scene_for(env, tr.expression if tr.ok and not tr.no_preference else None,
+                                    random.Random(random.SystemRandom().randrange(2**63)))
+        show_scene(console, env, title=scene_title(spec, f"seed {seed}"), plain=plain)
     from robotask.core.interaction import NoAnswer
 
+    before, moves = scene_record(env), []
     user_io = make_user(answer, console)
     try:
-        outcome, updated = _interact(console, store, user, world, env, values, translator, user_io, strategy, seed, text, as_json, settings, plain)
+        outcome, updated = _interact(console, store, user, world, env, values, translator, user_io, strategy, seed, text, as_json, settings, plain, moves)
     except NoAnswer as exc:
         raise CommandError(f"{exc}; the profile is unchanged") from None
     if outcome.status == "no-answer" and not as_json:
@@ -135,7 +164,7 @@ def say(
     if not as_json and outcome.steps:
         show_scene(console, env, title="after", plain=plain)
     if as_json:
-        typer.echo(json.dumps(outcome.as_json(updated)))
+        typer.echo(json.dumps({**outcome.as_json(updated), **replay_record(spec, seed, before, moves)}))
     if outcome.status != "done":
         raise typer.Exit(1)  # the outcome was shown above (or is in the JSON)
 

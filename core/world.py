@@ -406,3 +406,28 @@ class PickupEnv(MiniGridEnv):
                 terminated = True
                 reward = float(self._reward())
         return obs, reward, terminated, truncated, info
+
+
+SCENE_DRAWS = 1000
+"""Scenes tried for one that holds an object the words fit, before the last one drawn is used as it is."""
+
+
+def reset_to_a_scene_for(env: PickupEnv, expr, rng, draws: int = SCENE_DRAWS) -> int:
+    """Reset ``env`` to a new scene that holds at least one object ``expr`` fits (any scene when ``expr`` is None),
+    as the thesis' episodes always hold their target; returns the scene's seed (``env.reset(seed=...)`` gives it
+    again). The object list only chooses the scene: what the robot then does comes from its learned values alone.
+
+    Args:
+        env: the environment to reset.
+        expr: the request's expression, or None.
+        rng: a ``random.Random`` that draws the seeds.
+        draws: scenes tried before the last one is kept as it is.
+    """
+    from robotask.core.resolve import matches
+
+    for _ in range(draws):
+        seed = rng.randrange(2**31)
+        env.reset(seed=seed)
+        if expr is None or any(matches(expr, o.desc, env.voc) for o in env.objects()):
+            break
+    return seed

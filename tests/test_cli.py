@@ -110,3 +110,25 @@ def test_scene_glyphs_are_in_dejavu_sans_mono():
         out = subprocess.run(["fc-list", f":family=DejaVu Sans Mono:charset={ord(glyph):x}", "family"],
                              capture_output=True, text=True).stdout
         assert "DejaVu Sans Mono" in out, f"{glyph!r} (U+{ord(glyph):04X}) is not in DejaVu Sans Mono"
+
+
+def test_say_without_a_seed_draws_a_scene_the_words_fit_and_records_how_to_replay_it(tmp_path):
+    import json as _json
+
+    from robotask.core.spec import WorldSpec
+    from robotask.core.world import PickupEnv
+
+    for text in ("the red ball", "the blue box", "a purple key"):
+        result = CliRunner().invoke(app, ["say", text, "--user", "bob", "--json", "--rule", "thesis", "--answer", "x",
+                                          "--profiles-dir", str(tmp_path)])
+        record = _json.loads(result.stdout.strip().splitlines()[-1])
+        assert record["status"] != "nothing-matches", record
+        assert record["world"] == "two" and record["room"] == 5 and isinstance(record["seed"], int)
+        env = PickupEnv(WorldSpec())
+        env.reset(seed=record["seed"])  # the seed gives the recorded scene again
+        assert {(o["x"], o["y"]) for o in record["scene"]["objects"]} == {o.pos for o in env.objects()}
+        actions = {"left": 0, "right": 1, "forward": 2, "pickup": 3}
+        for move in record["moves"]:
+            env.step(actions[move])
+        if record["status"] == "done":
+            assert env.carrying is not None and env.carrying.type == record["picked"]["type"]
