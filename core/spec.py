@@ -8,7 +8,7 @@ from robotask.core.attributes import Vocabulary, vocabulary
 
 THESIS_ROOM = 5
 """The thesis' room: 5x5 cells inside the walls."""
-MIN_ROOM, MAX_ROOM = 3, 16
+MIN_ROOM, MAX_ROOM = 2, 18
 MAX_SEED = 2**32 - 1
 """The largest seed any command takes (numpy's and minigrid's generators are seeded from it)."""
 WORLDS = ("two", "three")

@@ -18,6 +18,7 @@ from minigrid.minigrid_env import MiniGridEnv
 from robotask.core.attributes import ObjectDesc, Vocabulary, vocabulary
 from robotask.core.dynamics import EMPTY, FIRST_OBJECT, WALL
 from robotask.core.planner import optimal_steps
+from robotask.core.errors import InvalidInput
 from robotask.core.spec import WorldSpec
 
 SETTINGS = ("random", "1", "2", "3", "4")
@@ -181,6 +182,49 @@ def make_object(desc: ObjectDesc) -> Ball | Box | Key:
     obj = _OBJECT_CLASSES[desc.type](desc.colour)
     obj.material = desc.material
     return obj
+
+
+class UnsupportedRoom(InvalidInput):
+    """A minigrid grid robotask cannot read: not one walled room of box / ball / key objects of its world."""
+
+
+def layout_of_grid(grid: Grid, voc: Vocabulary) -> np.ndarray:
+    """The compact layout (side, side) uint8, indexed [x, y], of any minigrid grid that is one square room walled
+    all round and holding box / ball / key objects of the world ``voc`` (robotask's own rooms and BabyAI's
+    single-room levels alike); the one layout builder of robotask's environment, the agent and the BabyAI runs.
+
+    Raises:
+        UnsupportedRoom: another kind of cell (a door, lava, a goal square), an inner wall, a grid that is not
+            square, or an object the world has no descriptor for, named.
+    """
+    if grid.width != grid.height:
+        raise UnsupportedRoom(f"the grid is {grid.width}x{grid.height}: robotask reads square rooms only")
+    size = grid.width
+    codes = np.full((size, size), WALL, dtype=np.uint8)
+    codes[1:-1, 1:-1] = EMPTY
+    for x in range(size):
+        for y in range(size):
+            obj = grid.get(x, y)
+            border = x in (0, size - 1) or y in (0, size - 1)
+            if border:
+                if obj is None or obj.type != "wall":
+                    raise UnsupportedRoom(f"the room is not walled all round ({_kind(obj)} at {x}, {y})")
+                continue
+            if obj is None:
+                continue
+            if obj.type not in ("box", "ball", "key"):
+                raise UnsupportedRoom(f"the room holds {_kind(obj)} at {x}, {y}: robotask plays single rooms of "
+                                      "boxes, balls and keys")
+            desc = describe(obj)
+            if desc not in voc.goal_index:
+                raise UnsupportedRoom(f"the {obj.color} {obj.type} at {x}, {y} is not an object of the "
+                                      f"{voc.world}-attribute world")
+            codes[x, y] = FIRST_OBJECT + voc.goal_index[desc]
+    return codes
+
+
+def _kind(obj: Any) -> str:
+    return "nothing" if obj is None else f"a {obj.type}"
 
 
 def describe(obj: Any) -> ObjectDesc:
@@ -356,15 +400,7 @@ class PickupEnv(MiniGridEnv):
         return self._codes
 
     def _read_codes(self) -> np.ndarray:
-        size = self.world_spec.grid
-        grid = np.full((size, size), WALL, dtype=np.uint8)
-        grid[1:-1, 1:-1] = EMPTY
-        for x in range(1, size - 1):
-            for y in range(1, size - 1):
-                obj = self.grid.get(x, y)
-                if obj is not None:
-                    grid[x, y] = FIRST_OBJECT + self.voc.goal_index[describe(obj)]
-        return grid
+        return layout_of_grid(self.grid, self.voc)
 
     def objects(self) -> list[PlacedObject]:
         """Ground truth: the objects now on the grid (for tests, the simulated user and evaluation only)."""

@@ -220,6 +220,26 @@ class ValueFunctions:
             out.append((composed[int(rows[i])], mask))
         return out
 
+    @torch.inference_mode()
+    def object_cells(self, codes: np.ndarray) -> np.ndarray:
+        """(side, side) Boolean: the cells of the layout ``codes`` that the network reads as holding an object."""
+        return self._map_of_tiles()[1][codes.astype(np.int64)] > 0.5
+
+    @torch.inference_mode()
+    def matching_cells(self, codes: np.ndarray, expr: Expr) -> np.ndarray:
+        """(side, side) Boolean: the cells whose object the learned values say matches ``expr`` (its composed
+        pickup value, facing the cell from any pose, is above the threshold for some goal), reachable or not."""
+        tasks = expression_tasks(expr, self.voc)
+        everywhere = self._everywhere(codes[None], None, np.array([tasks]))[0]
+        composed = compose(expr, everywhere, self.voc, tasks)[..., PICKUP]  # (poses, G)
+        geo = room_geometry(codes.shape[-1])
+        facing = geo.front_cell.reshape(-1)  # the cell each pose row faces
+        holds = self.object_cells(codes).reshape(-1)[facing]
+        match = (composed.max(dim=-1).values.numpy() > self.threshold) & holds
+        out = np.zeros(codes.size, dtype=bool)
+        out[facing[match]] = True
+        return out.reshape(codes.shape)
+
     def _map_of_tiles(self) -> tuple[np.ndarray, np.ndarray]:
         """What the network reads of each tile: (passable, holds an object) probabilities, once."""
         if self._tile_map is None:

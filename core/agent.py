@@ -1,0 +1,267 @@
+"""The public agent: the next action for a minigrid room and an instruction, from the learned values alone.
+
+>>> import gymnasium as gym
+>>> from robotask.core.agent import Agent
+>>> agent = Agent.for_world("two")                                    # doctest: +SKIP
+>>> env = gym.make("BabyAI-GoToLocal-v0"); obs, _ = env.reset(seed=1)  # doctest: +SKIP
+>>> plan = agent.start(env, obs["mission"])                           # doctest: +SKIP
+>>> while not plan.done:                                              # doctest: +SKIP
+...     obs, reward, terminated, truncated, _ = env.step(plan.act())
+...     plan.observe(terminated, truncated)
+
+The room is read through the one layout builder (:func:`robotask.core.world.layout_of_grid`) from any minigrid grid
+of box / ball / key objects; the instruction through :func:`robotask.core.language.task.read_task` (verb and place)
+and the translator (the object's words). There is no user here: where the words fit several objects, the agent
+takes the nearest by the values ("a key" = any key). Places relative to the agent keep BabyAI's meaning: relative
+to the pose the agent had when the instruction was given.
+
+How each verb gets its values from the value-iteration network:
+- pick up / go to: the composed pickup values of the object's expression; go to is done when the best action is to
+  pick up (the agent faces a matching object), without picking it up.
+- put X next to Y: first pick up X; then the recurrence is run over a view of the room in which every free cell next
+  to a Y (as the learned values find Y) holds a marker object and every real object is a wall, so that the pickup
+  values of the marker lead to facing such a cell; the agent drops X there instead of picking anything up.
+- a place: objects outside it are shown to the network as walls (they block the way as they do, and can never be
+  the target); which cells hold objects is read from the network's own map.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import IntEnum
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from robotask.core.dynamics import DIR_VEC, EMPTY, FIRST_OBJECT, PICKUP, WALL
+from robotask.core.errors import RobotaskError
+from robotask.core.expr import Expr, Or, Token, canonical, conjoin
+from robotask.core.language.task import Place, Task, Verb, read_task
+
+
+class Action(IntEnum):
+    """minigrid's actions (``MiniGridEnv.Actions``), by the same numbers."""
+
+    LEFT = 0
+    RIGHT = 1
+    FORWARD = 2
+    PICKUP = 3
+    DROP = 4
+    TOGGLE = 5
+    DONE = 6
+
+
+class Refusal(RobotaskError):
+    """An instruction the agent cannot carry out here, with the reason in words (``reason`` names the kind)."""
+
+    def __init__(self, message: str, reason: str) -> None:
+        super().__init__(message)
+        self.reason = reason
+
+
+def set_threads(threads: int | None = 1) -> None:
+    """Set torch's threads as the CLI does (one thread: a decision is a few small arrays)."""
+    import torch
+
+    if threads:
+        torch.set_num_threads(threads)
+
+
+class Agent:
+    """The learned value functions and translator of one world, ready to play any room of that world."""
+
+    def __init__(self, values: Any, translator: Any) -> None:
+        self.values, self.translator = values, translator
+        self.voc = values.voc
+
+    @classmethod
+    def for_world(cls, world: str = "two", models: Path | None = None, threads: int | None = 1) -> Agent:
+        """The shipped (or ``models``') value functions and translator of ``world``; sets torch's threads."""
+        from robotask.core.artifacts import shipped_artifact
+        from robotask.core.language.model import Translator
+        from robotask.core.values import ValueFunctions
+
+        set_threads(threads)
+        return cls(ValueFunctions.load(shipped_artifact("values", world, models), world),
+                   Translator.load(shipped_artifact("translator", world, models), world))
+
+    def read(self, instruction: str) -> tuple[Task, Expr | None, Expr | None]:
+        """The task of ``instruction`` and the expressions of its object (and anchor); a :class:`Refusal` names
+        what cannot be done."""
+        task = read_task(instruction)
+        if task.refused is not None:
+            raise Refusal(f"I can't {task.refused} things: I can pick them up, go to them, put them next to "
+                          "another object and drop them", "verb")
+        if task.verb is Verb.DROP:
+            return task, None, None
+        expr = self._expression(task.object_text)
+        anchor = self._expression(task.anchor_text) if task.anchor_text is not None else None
+        return task, expr, anchor
+
+    def _expression(self, text: str) -> Expr:
+        tr = self.translator.translate(text)
+        if not tr.ok:
+            raise Refusal(tr.error or f"I did not understand {text!r}", tr.error_kind or "not-understood")
+        if tr.confirm:  # the two readings differ and there is nobody to ask
+            raise Refusal(f"I am not sure what {text!r} means (my two readings differ)", "unsure")
+        if tr.no_preference or tr.expression is None:
+            return Or(tuple(Token(t) for t, c in self.voc.token_class.items() if c == "type"))
+        return canonical(tr.expression, self.voc)
+
+    def start(self, env: Any, instruction: str) -> Plan:
+        """A plan for ``instruction`` in the environment ``env`` (a minigrid env or wrapper, already reset); the
+        agent's pose now is the one that places such as "on your left" refer to."""
+        from robotask.core.spec import WorldSpec
+
+        task, expr, anchor = self.read(instruction)
+        base = env.unwrapped
+        pose = (int(base.agent_pos[0]), int(base.agent_pos[1]), int(base.agent_dir))
+        # the recurrence plans as far as this environment's own step budget
+        spec = WorldSpec(self.voc.world, base.grid.width - 2, 0, int(base.max_steps))
+        return Plan(self.values.serving(spec), self.voc, env, task, expr, anchor, pose)
+
+
+@dataclass
+class Plan:
+    """One instruction being carried out: :meth:`act` gives the next action, :meth:`observe` takes the
+    environment's own ``terminated`` / ``truncated``."""
+
+    values: Any
+    """The value functions serving this environment's room and step budget."""
+    voc: Any
+    env: Any
+    task: Task
+    expr: Expr | None
+    """The object's expression (None for drop)."""
+    anchor: Expr | None
+    start_pose: tuple[int, int, int]
+    done: bool = False
+    carrying: bool = False
+    actions: list[int] = field(default_factory=list)
+    _tried: dict[tuple, set[int]] = field(default_factory=dict)
+
+    # --- what the agent sees ----------------------------------------------------------------------------------
+
+    def _layout(self) -> tuple[np.ndarray, np.ndarray, int]:
+        from robotask.core.world import layout_of_grid
+
+        base = self.env.unwrapped
+        codes = layout_of_grid(base.grid, self.voc)
+        pose = np.array([int(base.agent_pos[0]), int(base.agent_pos[1]), int(base.agent_dir)])
+        left = int(base.max_steps - base.step_count)
+        return codes, pose, left
+
+    def _in_place(self, codes: np.ndarray) -> np.ndarray:
+        """(side, side) Boolean: the cells the task's place admits (all, without an agent-relative place)."""
+        place = self.task.place
+        ok = np.ones(codes.shape, dtype=bool)
+        if place is None or not place.relative_to_agent:
+            return ok
+        x0, y0, d = self.start_pose
+        d1 = DIR_VEC[d]
+        d2 = (-d1[1], d1[0])
+        xs, ys = np.meshgrid(np.arange(codes.shape[0]), np.arange(codes.shape[1]), indexing="ij")
+        vx, vy = xs - x0, ys - y0
+        along, across = vx * d1[0] + vy * d1[1], vx * d2[0] + vy * d2[1]
+        return {Place.LEFT: across < 0, Place.RIGHT: across > 0, Place.FRONT: along > 0, Place.BEHIND: along < 0}[place]
+
+    def _view(self, codes: np.ndarray) -> np.ndarray:
+        """The layout as the network is shown it for the current phase (see the module's notes)."""
+        values = self.values
+        objects = values.object_cells(codes)
+        if self.task.verb is Verb.PUT_NEXT_TO and self.carrying:
+            anchors = values.matching_cells(codes, self.anchor)
+            near = np.zeros_like(anchors)
+            for dx, dy in DIR_VEC:
+                near |= np.roll(np.roll(anchors, dx, axis=0), dy, axis=1)
+            base = self.env.unwrapped
+            near &= (codes == EMPTY) & ~objects
+            near[int(base.agent_pos[0]), int(base.agent_pos[1])] = False
+            view = np.where(objects, WALL, codes).astype(np.uint8)
+            view[near] = FIRST_OBJECT + _MARKER
+            return view
+        view = codes.copy()
+        view[objects & ~self._in_place(codes)] = WALL
+        return view
+
+    def _target(self) -> Expr:
+        if self.task.verb is Verb.PUT_NEXT_TO and self.carrying:
+            return conjoin(*[Token(t) for t in self.voc.full_expression_tokens(self.voc.goals[_MARKER])])
+        return self.expr
+
+    # --- acting -----------------------------------------------------------------------------------------------
+
+    def act(self) -> int:
+        """The next action (an :class:`Action`, as minigrid numbers it); raises :class:`Refusal` when nothing the
+        words fit can be reached."""
+        from robotask.core.values.algebra import untried_best
+
+        if self.task.verb is Verb.DROP:
+            self.done = True
+            return self._record(Action.DROP)
+        codes, pose, left = self._layout()
+        view = self._view(codes)
+        target = self._target()
+        q, mask = self.values.candidates(view[None], pose[None], [target], [max(left, 1)])[0]
+        if not mask.any():
+            raise self._why_not(codes, view, target)
+        action_values = q[torch_mask(mask)].max(dim=0).values  # the best satisfiable goal per action
+        key = (view.tobytes(), tuple(pose))
+        tried = self._tried.setdefault(key, set())
+        action = untried_best(action_values, tried) if tried else int(action_values.argmax())
+        tried.add(action)
+        if action == PICKUP:
+            return self._record(self._finish_with())
+        return self._record(Action(action))
+
+    def _finish_with(self) -> Action:
+        """What facing the target means for the verb."""
+        verb = self.task.verb
+        if verb is Verb.GO_TO:
+            self.done = True
+            return Action.DONE
+        if verb is Verb.PUT_NEXT_TO:
+            if self.carrying:
+                self.done = True
+                return Action.DROP
+            self.carrying = True
+            self._tried.clear()
+            return Action.PICKUP
+        self.done = True
+        return Action.PICKUP
+
+    def _record(self, action: Action) -> int:
+        self.actions.append(int(action))
+        return int(action)
+
+    def observe(self, terminated: bool, truncated: bool) -> None:
+        """The environment's verdict on the last step: the plan is over when it terminated or ran out of steps."""
+        if terminated or truncated:
+            self.done = True
+
+    def _why_not(self, codes: np.ndarray, view: np.ndarray, target: Expr) -> Refusal:
+        from robotask.core.interaction import describe_expression
+
+        values = self.values
+        what = describe_expression(self.expr, self.voc)
+        if self.task.verb is Verb.PUT_NEXT_TO and self.carrying:
+            return Refusal(f"I can't reach a free cell next to {describe_expression(self.anchor, self.voc)}",
+                           "unreachable")
+        place = f" {self.task.place.value}" if self.task.place is not None and self.task.place.relative_to_agent else ""
+        if values.matching_cells(view, target).any():
+            return Refusal(f"I can see {what}{place} but cannot reach it", "unreachable")
+        if place and values.matching_cells(codes, target).any():
+            return Refusal(f"I can't see {what}{place}", "nothing-in-place")
+        return Refusal(f"I can't see {what} here", "nothing-matches")
+
+
+_MARKER = 0
+"""The goal whose object marks the free cells next to the anchor in the view of a put-next-to (any goal will do:
+every real object is a wall in that view)."""
+
+
+def torch_mask(mask: np.ndarray):
+    import torch
+
+    return torch.from_numpy(np.asarray(mask, dtype=bool))

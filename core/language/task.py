@@ -1,0 +1,127 @@
+"""What to do and where: the verb of a request and the place that narrows its object, read before the object's
+words go to the translator.
+
+A request is a verb ("pick up", "go to", "put X next to Y", "drop it"), one or two object phrases, and at most one
+place for the first object: relative to the agent's pose when the request was given ("on your left", "behind
+you", "in front of you"; BabyAI's meaning) or by distance ("the nearest", "the closest": by the values, i.e. by
+steps). The object phrases are what the translator reads; verbs robotask cannot carry out ("open", "toggle",
+"push", ...) are refused by name, never turned into a pickup.
+
+>>> read_task("go to the red ball").verb, read_task("go to the red ball").object_text
+(<Verb.GO_TO: 'go to'>, 'the red ball')
+>>> t = read_task("pick up a key on your left")
+>>> t.verb, t.place, t.object_text
+(<Verb.PICK_UP: 'pick up'>, <Place.LEFT: 'on your left'>, 'pick up a key')
+>>> t = read_task("put the yellow key next to the purple box")
+>>> t.verb, t.object_text, t.anchor_text
+(<Verb.PUT_NEXT_TO: 'put next to'>, 'the yellow key', 'the purple box')
+>>> read_task("toggle the red box").refused
+'toggle'
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from enum import Enum
+
+
+class Verb(str, Enum):
+    """What the robot is asked to do with the object."""
+
+    PICK_UP = "pick up"
+    GO_TO = "go to"
+    """Done when the agent faces the object (BabyAI's ``GoToInstr``)."""
+    PUT_NEXT_TO = "put next to"
+    """Pick the object up and drop it in a cell next to the anchor (BabyAI's ``PutNextInstr``)."""
+    DROP = "drop"
+    """Put down what the robot carries, in the cell in front of it."""
+
+
+class Place(str, Enum):
+    """Where the object is: relative to the agent's pose when the request was given, or by distance."""
+
+    LEFT = "on your left"
+    RIGHT = "on your right"
+    FRONT = "in front of you"
+    BEHIND = "behind you"
+    NEAREST = "the nearest"
+
+    @property
+    def relative_to_agent(self) -> bool:
+        return self in (Place.LEFT, Place.RIGHT, Place.FRONT, Place.BEHIND)
+
+
+@dataclass(frozen=True)
+class Task:
+    """A request read for its verb and place; ``object_text`` (and ``anchor_text``) go to the translator."""
+
+    verb: Verb
+    object_text: str
+    place: Place | None = None
+    anchor_text: str | None = None
+    refused: str | None = None
+    """A verb robotask cannot carry out, as the request says it (None: the request can be tried)."""
+
+    def describe(self) -> str:
+        """The task in words, e.g. ``"go to (the red ball) on your left"``."""
+        place = f" {self.place.value}" if self.place is not None else ""
+        anchor = f" next to ({self.anchor_text})" if self.anchor_text is not None else ""
+        return f"{self.verb.value.replace(' next to', '')} ({self.object_text}){place}{anchor}"
+
+
+_POLITE = r"(?:(?:please|pls|now|ok(?:ay)?|hey|robot|could you|can you|would you|will you|i want you to|i'd like you to|"\
+          r"i would like you to)[, ]+)*"
+_GO_TO = re.compile(rf"^{_POLITE}(?:go|walk|move|head|run|drive|navigate|come|get)(?: over| up| right)?"
+                    rf" (?:to|towards|toward|up to)\b\s*(?P<rest>.*)$|^{_POLITE}(?:approach|reach|visit)\b\s*(?P<rest2>.*)$")
+_PUT_NEXT = re.compile(rf"^{_POLITE}(?:put|place|set|leave|move|bring|drop|carry|take)\s+(?P<x>.+?)\s+"
+                       r"(?:next to|beside|by|alongside|close to|near|near to|adjacent to)\s+(?P<y>.+)$")
+_DROP = re.compile(rf"^{_POLITE}(?:drop|put down|set down|let go of|release|put)(?: (?:it|that|this|what you have|"
+                   r"what you carry|what you are carrying|the \w+))?(?: down)?[.! ]*(?:please)?[.! ]*$")
+_REFUSED = re.compile(r"^" + _POLITE + r"(?P<verb>open|close|shut|toggle|push|pull|throw|toss|kick|unlock|lock|break|"
+                      r"look at|watch|point at|point to|touch|shake|hit|turn on|turn off|switch on|switch off|"
+                      r"paint|hide|stack|roll|spin|eat|wash|clean|swap|rotate|smash|destroy|open up|knock on|"
+                      r"move|lift up and throw)\b")
+_PLACES = (
+    (Place.LEFT, r"(?:on|to|at|by) your left(?: side| hand side)?|on the left of you|to the left of you|left of you"),
+    (Place.RIGHT, r"(?:on|to|at|by) your right(?: side| hand side)?|on the right of you|to the right of you|right of you"),
+    (Place.FRONT, r"in front of you|ahead of you|right ahead|straight ahead|in front"),
+    (Place.BEHIND, r"behind you|at your back|in back of you|back of you"),
+)
+_NEAREST = re.compile(r"\b(?:nearest|closest)(?: (?:one|to you))?\b|\bthat is (?:nearest|closest)(?: to you)?\b|"
+                      r"\b(?:nearest|closest) to (?:you|me)\b")
+
+
+def _strip_place(text: str) -> tuple[str, Place | None]:
+    for place, pattern in _PLACES:
+        found = re.search(rf"\s*,?\s*(?:that is |which is |that's |which's )?\b(?:{pattern})\b", text)
+        if found:
+            return (text[:found.start()] + text[found.end():]).strip(" ,"), place
+    found = _NEAREST.search(text)
+    if found:
+        rest = (text[:found.start()] + text[found.end():]).strip(" ,")
+        return re.sub(r"\s+", " ", rest), Place.NEAREST
+    return text, None
+
+
+def read_task(text: str) -> Task:
+    """The verb, place and object phrases of ``text`` (see the module's examples). Matching ignores case and
+    surrounding punctuation; the object phrases keep the person's words."""
+    said = re.sub(r"\s+", " ", text.strip()).rstrip(".!")
+    low = said.lower()
+    refused = _REFUSED.match(low)
+    put = _PUT_NEXT.match(low)
+    if refused and not (put and refused.group("verb") == "move") and not _GO_TO.match(low):
+        return Task(Verb.PICK_UP, said, refused=refused.group("verb"))
+    if put:
+        obj, place = _strip_place(said[put.start("x"):put.end("x")])
+        return Task(Verb.PUT_NEXT_TO, obj, place, said[put.start("y"):put.end("y")].strip(" ,"))
+    if _DROP.match(low):
+        return Task(Verb.DROP, "")
+    go = _GO_TO.match(low)
+    if go:
+        group = "rest" if go.group("rest") is not None else "rest2"
+        obj, place = _strip_place(said[go.start(group):].strip())
+        return Task(Verb.GO_TO, obj, place)
+    obj, place = _strip_place(said)
+    return Task(Verb.PICK_UP, obj, place)
