@@ -13,6 +13,7 @@ from robotask.cli.translate import translate
 from robotask.cli.say import chat, say
 from robotask.cli.profile import profile_app
 from robotask.cli.eval import eval_
+from robotask.cli.babyai import babyai
 
 app = typer.Typer(
     rich_markup_mode=None,
@@ -20,7 +21,7 @@ app = typer.Typer(
     help="Tell a simulated robot what to fetch. robotask translates your words into Boolean expressions over "
     "learned value functions, asks when the words fit more than one object, learns your preferences, and acts."
     "\n\n\b\nExamples:\n  robotask scene --seed 7\n  robotask say \"pick up the ball\" --user alice\n"
-    "  robotask chat --user alice\n  robotask profile show --user alice\n  robotask eval --suite thesis --out eval-report",
+    "  robotask chat --user alice\n  robotask profile show --user alice\n  robotask eval --suite thesis --out eval-report\n  robotask babyai GoToLocal PickupLoc --episodes 100",
     no_args_is_help=True,
     pretty_exceptions_enable=False,
     add_completion=False,
@@ -54,6 +55,7 @@ app.command(cls=Command)(translate)
 app.command(cls=Command)(say)
 app.command(cls=Command)(chat)
 app.command("eval", cls=Command)(eval_)
+app.command(cls=Command)(babyai)
 app.add_typer(train_app, name="train")
 app.add_typer(profile_app, name="profile")
 

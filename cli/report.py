@@ -251,3 +251,38 @@ def write_beyond_plots(directory: Path, by: dict[str, list]) -> list[Path]:
         a1.legend(fontsize=7)
         save(fig, "drift.png")
     return written
+
+
+def babyai_plot(results: dict, directory: Path) -> Path:
+    """One PNG: success per level (robotask beside minigrid's BabyAIBot, each bar labelled with its number, the axis
+    from 0 to 100 %), and mean steps on the episodes both solved."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from robotask.core.babyai import summary
+
+    rows = [summary(eps) for eps in results.values()]
+    names = [r["level"].removeprefix("BabyAI-").removesuffix("-v0").removesuffix("-v1") for r in rows]
+    x = np.arange(len(rows))
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(max(7.0, 0.55 * len(rows) + 2), 7.5), sharex=True)
+    for ax, key, bot_key, label in ((a1, "success", "bot_success", "success (%)"),
+                                    (a2, "mean_steps_same_episodes", "bot_mean_steps_same_episodes", "mean steps")):
+        ours = [100 * (r[key] or 0) if key == "success" else (r[key] or 0) for r in rows]
+        bot = [100 * (r[bot_key] or 0) if key == "success" else (r[bot_key] or 0) for r in rows]
+        b1 = ax.bar(x - 0.2, ours, 0.4, label="robotask")
+        b2 = ax.bar(x + 0.2, bot, 0.4, label="BabyAIBot", color="grey")
+        for bars in (b1, b2):
+            ax.bar_label(bars, fmt="%.1f" if key == "success" else "%.1f", fontsize=6, rotation=90, padding=2)
+        ax.set_ylabel(label)
+        ax.set_ylim(0, (110 if key == "success" else max([*ours, *bot, 1]) * 1.25))
+    a1.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0))
+    a2.set_xticks(x, names, rotation=60, ha="right", fontsize=8)
+    directory.mkdir(parents=True, exist_ok=True)
+    path = directory / "babyai.png"
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

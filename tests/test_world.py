@@ -140,7 +140,7 @@ def test_world_specs_and_their_limits(monkeypatch):
     assert (WorldSpec().room, WorldSpec().distractors, WorldSpec().budget) == (5, 4, 20) and WorldSpec().is_thesis_room
     assert (WorldSpec(room=8).distractors, WorldSpec(room=12).budget) == (8, 48)
     assert WorldSpec.from_dict(WorldSpec("three", 9, 2, 30).as_dict()) == WorldSpec("three", 9, 2, 30)
-    for bad in (dict(room=2), dict(room=17), dict(room=3, distractors=8), dict(budget=0), dict(world="four")):
+    for bad in (dict(room=1), dict(room=19), dict(room=2), dict(room=3, distractors=8), dict(budget=0), dict(world="four")):
         with pytest.raises(ValueError):
             WorldSpec(**bad)
     from robotask.core import world as world_module

@@ -1,0 +1,197 @@
+"""BabyAI's own single-room levels as the outside judge: their missions, their verifier (success = the level's own
+reward), their step budget, and minigrid's BabyAIBot on the same seeds as the yardstick.
+
+Ground truth (the verifier's objects, the exact planner) is used here only to judge and to report the shortest
+path; the agent decides from its learned values (:mod:`robotask.core.agent`).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import time
+from collections import Counter
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from statistics import mean
+
+from robotask.core.errors import InvalidInput
+
+LEVELS = (
+    "GoToRedBallGrey", "GoToRedBall", "GoToRedBallNoDists", "GoToRedBlueBall", "GoToObj", "GoToObjS4", "GoToObjS6",
+    "GoToLocal", "GoToLocalS5N2", "GoToLocalS6N2", "GoToLocalS6N3", "GoToLocalS6N4", "GoToLocalS7N4",
+    "GoToLocalS7N5", "GoToLocalS8N2", "GoToLocalS8N3", "GoToLocalS8N4", "GoToLocalS8N5", "GoToLocalS8N6",
+    "GoToLocalS8N7", "PickupDist", "PickupLoc", "PutNextLocal", "PutNextLocalS5N3", "PutNextLocalS6N4",
+    "OneRoomS8", "OneRoomS12", "OneRoomS16", "OneRoomS20",
+)
+"""Every single-room BabyAI level that minigrid registers with box / ball / key objects only (``--all``)."""
+
+
+class UnsupportedLevel(InvalidInput):
+    """A level that is not registered, or not one room of box / ball / key objects."""
+
+
+def level_id(name: str) -> str:
+    """The registered gymnasium id of a level given as ``GoToLocal``, ``BabyAI-GoToLocal`` or its full id."""
+    import gymnasium as gym
+    import minigrid  # noqa: F401  (registers the BabyAI levels)
+
+    short = name.removeprefix("BabyAI-")
+    for candidate in (name, f"BabyAI-{short}", *(f"BabyAI-{short.rsplit('-v', 1)[0]}-v{v}" for v in (0, 1))):
+        if candidate in gym.registry:
+            return candidate
+    raise UnsupportedLevel(f"unknown BabyAI level {name!r}: choose from {', '.join(LEVELS)} (or --all)")
+
+
+def _quiet():
+    """Silence a level's own prints while it samples ("Sampling rejected: unreachable object ...")."""
+    return contextlib.redirect_stdout(io.StringIO())
+
+
+def make(level: str):
+    """The level's environment (minigrid's own)."""
+    import gymnasium as gym
+
+    return gym.make(level_id(level), disable_env_checker=True)
+
+
+def check_level(level: str) -> str:
+    """The level's id, after checking that robotask can read its room (one room of box / ball / key objects)."""
+    from robotask.core.attributes import vocabulary
+    from robotask.core.world import UnsupportedRoom, layout_of_grid
+
+    name = level_id(level)
+    env = make(name)
+    with _quiet():
+        env.reset(seed=0)
+    try:
+        layout_of_grid(env.unwrapped.grid, vocabulary("two"))
+    except UnsupportedRoom as exc:
+        raise UnsupportedLevel(f"{name}: {exc}") from None
+    return name
+
+
+@dataclass
+class Episode:
+    """One episode of a level: enough to replay it in the level itself (its seed, then ``actions``)."""
+
+    level: str
+    seed: int
+    mission: str
+    actions: list[int] = field(default_factory=list)
+    success: bool = False
+    steps: int = 0
+    refused: str | None = None
+    """Why the agent did not act (its reason kind), None when it acted."""
+    message: str | None = None
+    shortest: int | None = None
+    """The fewest actions that complete the mission (the exact planner; pick up and go to only)."""
+    bot_success: bool = False
+    bot_steps: int = 0
+    decision_ms: list[float] = field(default_factory=list)
+
+
+def _shortest(env, verb) -> int | None:
+    from robotask.core.language.task import Verb
+    from robotask.core.planner import optimal_steps
+
+    base = env.unwrapped
+    instr = base.instrs
+    desc = getattr(instr, "desc", None)
+    if desc is None or verb not in (Verb.PICK_UP, Verb.GO_TO):
+        return None
+    blocked = {(x, y) for x in range(base.grid.width) for y in range(base.grid.height) if base.grid.get(x, y) is not None}
+    start = (int(base.agent_pos[0]), int(base.agent_pos[1]), int(base.agent_dir))
+    steps = optimal_steps(start, blocked, [tuple(p) for p in desc.obj_poss], size=base.grid.width)
+    if steps is None:
+        return None
+    return max(1, steps - 1) if verb is Verb.GO_TO else steps
+
+
+def play(agent, level: str, seed: int) -> Episode:
+    """One episode of ``level`` from ``seed``: the agent from the level's own mission, then the bot on the same
+    seed; success is the level's own reward (its verifier)."""
+    from robotask.core.agent import Refusal
+
+    env = make(level)
+    with _quiet():
+        obs, _ = env.reset(seed=seed)
+    ep = Episode(level, seed, obs["mission"])
+    plan = None
+    try:
+        plan = agent.start(env, ep.mission)
+        ep.shortest = _shortest(env, plan.task.verb)
+        reward = 0.0
+        while not plan.done:
+            t0 = time.perf_counter()
+            action = plan.act()
+            ep.decision_ms.append(1000 * (time.perf_counter() - t0))
+            obs, reward, terminated, truncated, _ = env.step(action)
+            plan.observe(terminated, truncated)
+        ep.actions, ep.success, ep.steps = plan.actions, reward > 0, len(plan.actions)
+    except Refusal as exc:
+        ep.refused, ep.message = exc.reason, str(exc)
+        if plan is not None:
+            ep.actions, ep.steps = plan.actions, len(plan.actions)
+    ep.bot_success, ep.bot_steps = _bot(level, seed)
+    return ep
+
+
+def _bot(level: str, seed: int) -> tuple[bool, int]:
+    from minigrid.utils.baby_ai_bot import BabyAIBot
+
+    env = make(level)
+    with _quiet():
+        env.reset(seed=seed)
+    bot = BabyAIBot(env.unwrapped)
+    steps, reward = 0, 0.0
+    while True:
+        _, reward, terminated, truncated, _ = env.step(bot.replan())
+        steps += 1
+        if terminated or truncated:
+            return reward > 0, steps
+
+
+def summary(episodes: list[Episode]) -> dict:
+    """Success, steps on successes against the shortest path and against the bot (on the episodes both solved),
+    refusals by reason and ms per decision."""
+    n = len(episodes)
+    won = [e for e in episodes if e.success]
+    both = [e for e in won if e.bot_success]
+    timed = [t for e in episodes for t in e.decision_ms]
+    shortest = [e for e in won if e.shortest is not None]
+    return {
+        "level": episodes[0].level if episodes else None,
+        "episodes": n,
+        "success": len(won) / n if n else 0.0,
+        "bot_success": sum(e.bot_success for e in episodes) / n if n else 0.0,
+        "mean_steps": mean(e.steps for e in won) if won else None,
+        "bot_mean_steps_same_episodes": mean(e.bot_steps for e in both) if both else None,
+        "mean_steps_same_episodes": mean(e.steps for e in both) if both else None,
+        "steps_over_shortest": (sum(e.steps for e in shortest) / sum(e.shortest for e in shortest) - 1) if shortest else None,
+        "refused": dict(Counter(e.refused for e in episodes if e.refused is not None)),
+        "failed_after_acting": sum(1 for e in episodes if e.refused is None and not e.success),
+        "ms_per_decision": mean(timed) if timed else None,
+    }
+
+
+def run(agent, levels: list[str], episodes: int, seed: int,
+        on_episode: Callable[[str, Episode], None] | None = None) -> dict[str, list[Episode]]:
+    """``episodes`` episodes of each level, from seeds ``seed``, ``seed + 1``, ...: the same seeds for every level
+    and for the bot."""
+    out: dict[str, list[Episode]] = {}
+    for name in [check_level(level) for level in levels]:
+        eps = []
+        for i in range(episodes):
+            ep = play(agent, name, seed + i)
+            eps.append(ep)
+            if on_episode is not None:
+                on_episode(name, ep)
+        out[name] = eps
+    return out
+
+
+def as_json(results: dict[str, list[Episode]]) -> dict:
+    """A summary per level and every episode (seed, mission, actions, outcome), so that anyone can replay it."""
+    return {"levels": [summary(eps) for eps in results.values()],
+            "episodes": [{k: v for k, v in asdict(e).items() if k != "decision_ms"} for eps in results.values() for e in eps]}
