@@ -140,6 +140,8 @@ class Plan:
     carrying: bool = False
     actions: list[int] = field(default_factory=list)
     _tried: dict[tuple, set[int]] = field(default_factory=dict)
+    _holding_blocker: bool = False
+    _turns: int = 0
 
     # --- what the agent sees ----------------------------------------------------------------------------------
 
@@ -175,9 +177,7 @@ class Plan:
             near = np.zeros_like(anchors)
             for dx, dy in DIR_VEC:
                 near |= np.roll(np.roll(anchors, dx, axis=0), dy, axis=1)
-            base = self.env.unwrapped
-            near &= (codes == EMPTY) & ~objects
-            near[int(base.agent_pos[0]), int(base.agent_pos[1])] = False
+            near &= (codes == EMPTY) & ~objects  # the agent's own cell too: it steps off and turns to face it
             view = np.where(objects, WALL, codes).astype(np.uint8)
             view[near] = FIRST_OBJECT + _MARKER
             return view
@@ -201,19 +201,77 @@ class Plan:
             self.done = True
             return self._record(Action.DROP)
         codes, pose, left = self._layout()
+        if self._holding_blocker:
+            return self._record(self._put_blocker_aside(codes, pose, left))
         view = self._view(codes)
         target = self._target()
         q, mask = self.values.candidates(view[None], pose[None], [target], [max(left, 1)])[0]
+        clearing = False
         if not mask.any():
-            raise self._why_not(codes, view, target)
+            blocker = self._blocker(codes, view, pose, target, left)
+            if blocker is None:
+                raise self._why_not(codes, view, target)
+            # the way is blocked: fetch the object in the way first (every other object shown as a wall)
+            view = np.where(self.values.object_cells(codes), WALL, codes).astype(np.uint8)
+            view[blocker] = codes[blocker]
+            target = self._goal_expression(int(codes[blocker]) - FIRST_OBJECT)
+            q, mask = self.values.candidates(view[None], pose[None], [target], [max(left, 1)])[0]
+            clearing = True
         action_values = q[torch_mask(mask)].max(dim=0).values  # the best satisfiable goal per action
         key = (view.tobytes(), tuple(pose))
         tried = self._tried.setdefault(key, set())
         action = untried_best(action_values, tried) if tried else int(action_values.argmax())
         tried.add(action)
         if action == PICKUP:
+            if clearing:
+                self._holding_blocker = True
+                return self._record(Action.PICKUP)
             return self._record(self._finish_with())
         return self._record(Action(action))
+
+    # --- clearing the way -------------------------------------------------------------------------------------
+
+    def _goal_expression(self, goal: int) -> Expr:
+        return conjoin(*[Token(t) for t in self.voc.full_expression_tokens(self.voc.goals[goal])])
+
+    def _reachable(self, view: np.ndarray, pose: np.ndarray, target: Expr, left: int) -> bool:
+        return bool(self.values.candidates(view[None], pose[None], [target], [max(left, 1)])[0][1].any())
+
+    def _blocker(self, codes: np.ndarray, view: np.ndarray, pose: np.ndarray, target: Expr, left: int):
+        """An object whose removal lets the agent reach what the words fit (and that it can reach itself), as the
+        learned values say; None when there is none, or nothing the words fit is in view."""
+        if self.carrying or not self.values.matching_cells(view, target).any():
+            return None
+        wanted = self.values.matching_cells(view, target)
+        walls = np.where(self.values.object_cells(codes), WALL, codes).astype(np.uint8)
+        budget = max(left // 2, 1)  # leave steps to put it aside and fetch the target
+        for cell in zip(*np.nonzero(self.values.object_cells(view) & ~wanted)):
+            without = view.copy()
+            without[cell] = EMPTY
+            alone = walls.copy()
+            alone[cell] = codes[cell]
+            if self._reachable(without, pose, target, budget) and self._reachable(
+                    alone, pose, self._goal_expression(int(codes[cell]) - FIRST_OBJECT), budget):
+                return cell
+        return None
+
+    def _put_blocker_aside(self, codes: np.ndarray, pose: np.ndarray, left: int) -> Action:
+        """Carrying an object that was in the way: drop it in front where the target stays reachable, else turn
+        (and, after a full turn, step forward) to find such a cell."""
+        x, y, d = (int(v) for v in pose)
+        fx, fy = x + DIR_VEC[d][0], y + DIR_VEC[d][1]
+        view = self._view(codes)
+        if codes[fx, fy] == EMPTY and not self.values.object_cells(codes)[fx, fy]:
+            placed = view.copy()
+            placed[fx, fy] = WALL  # where it will stand: in the way like any wall
+            if self._reachable(placed, pose, self._target(), left - 1):
+                self._holding_blocker, self._turns = False, 0
+                self._tried.clear()
+                return Action.DROP
+        self._turns += 1
+        if self._turns % 4 == 0 and codes[fx, fy] == EMPTY:
+            return Action.FORWARD
+        return Action.LEFT
 
     def _finish_with(self) -> Action:
         """What facing the target means for the verb."""
