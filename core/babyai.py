@@ -102,7 +102,9 @@ def _shortest(env, verb) -> int | None:
         return None
     blocked = {(x, y) for x in range(base.grid.width) for y in range(base.grid.height) if base.grid.get(x, y) is not None}
     start = (int(base.agent_pos[0]), int(base.agent_pos[1]), int(base.agent_dir))
-    steps = optimal_steps(start, blocked, [tuple(p) for p in desc.obj_poss], size=base.grid.width)
+    # the verifier's matches of "a grey object" include the grey walls: only the objects count
+    targets = [tuple(p) for p in desc.obj_poss if base.grid.get(*p) is not None and base.grid.get(*p).type != "wall"]
+    steps = optimal_steps(start, blocked, targets, size=base.grid.width)
     if steps is None:
         return None
     return max(1, steps - 1) if verb is Verb.GO_TO else steps

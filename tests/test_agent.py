@@ -1,0 +1,131 @@
+"""The public agent and BabyAI's own levels: verbs, places and blocked targets, judged by each level's verifier."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from typer.testing import CliRunner
+
+from robotask.cli.app import app
+from robotask.core.language.task import Place, Verb, read_task
+
+
+def test_doctests():
+    import doctest
+
+    from robotask.core.language import task
+
+    assert doctest.testmod(task).failed == 0
+
+
+@pytest.mark.parametrize("text, verb, place, obj, anchor", [
+    ("go to the red ball", Verb.GO_TO, None, "the red ball", None),
+    ("please walk over to a blue key", Verb.GO_TO, None, "a blue key", None),
+    ("pick up the ball on your left", Verb.PICK_UP, Place.LEFT, "pick up the ball", None),
+    ("Pick up a key behind you.", Verb.PICK_UP, Place.BEHIND, "Pick up a key", None),
+    ("grab the box in front of you", Verb.PICK_UP, Place.FRONT, "grab the box", None),
+    ("the nearest key", Verb.PICK_UP, Place.NEAREST, "the key", None),
+    ("go to the ball to your right", Verb.GO_TO, Place.RIGHT, "the ball", None),
+    ("put the yellow key next to the purple box", Verb.PUT_NEXT_TO, None, "the yellow key", "the purple box"),
+    ("place the ball beside the green key", Verb.PUT_NEXT_TO, None, "the ball", "the green key"),
+    ("drop it", Verb.DROP, None, "", None),
+    ("put it down", Verb.DROP, None, "", None),
+])
+def test_verbs_and_places_are_read(text, verb, place, obj, anchor):
+    task = read_task(text)
+    assert (task.verb, task.place, task.object_text, task.anchor_text, task.refused) == (verb, place, obj, anchor, None)
+
+
+@pytest.mark.parametrize("text, verb", [("toggle the box", "toggle"), ("open the red box", "open"),
+                                        ("push the ball", "push"), ("throw the key", "throw"),
+                                        ("look at the ball", "look at"), ("kick the blue box", "kick")])
+def test_other_verbs_are_refused_by_name(text, verb):
+    assert read_task(text).refused == verb
+
+
+@pytest.fixture(scope="module")
+def agent():
+    from robotask.core.agent import Agent
+
+    return Agent.for_world("two")
+
+
+def _play(agent, level: str, seed: int):
+    from robotask.core.babyai import play
+
+    return play(agent, level, seed)
+
+
+@pytest.mark.parametrize("level", ["GoToLocal", "PickupLoc", "PutNextLocalS5N3", "GoToObjS4", "OneRoomS12",
+                                   "PickupDist", "GoToRedBlueBall"])
+def test_babyai_levels_succeed_by_their_own_verifier(agent, level):
+    episodes = [_play(agent, level, seed) for seed in range(300, 310)]
+    assert all(e.success for e in episodes), [(e.seed, e.mission, e.message) for e in episodes if not e.success]
+    # never longer than the shortest path where the planner knows it
+    assert all(e.steps == e.shortest for e in episodes if e.shortest is not None)
+
+
+def test_an_episode_replays_in_the_level_itself(agent):
+    import gymnasium as gym
+
+    from robotask.core.babyai import level_id
+
+    ep = _play(agent, "PutNextLocal", 11)
+    env = gym.make(level_id("PutNextLocal"))
+    env.reset(seed=ep.seed)
+    reward = 0.0
+    for action in ep.actions:
+        _, reward, terminated, truncated, _ = env.step(action)
+    assert ep.success and reward > 0 and terminated
+
+
+def test_a_blocked_target_is_cleared_then_taken(agent):
+    # PickupDist seed 1052: the yellow object is boxed in by others; the agent moves one aside first
+    ep = _play(agent, "PickupDist", 1052)
+    assert ep.success and 4 in ep.actions  # it dropped something on the way
+
+
+def test_places_follow_babyais_meaning(agent):
+    from robotask.core.agent import Refusal
+    from robotask.core.babyai import make
+    import contextlib, io
+
+    env = make("PickupLoc")
+    with contextlib.redirect_stdout(io.StringIO()):
+        env.reset(seed=3)
+    base = env.unwrapped
+    x0, y0, d = int(base.agent_pos[0]), int(base.agent_pos[1]), int(base.agent_dir)
+    from robotask.core.dynamics import DIR_VEC
+
+    behind = [(x, y) for x in range(base.width) for y in range(base.height)
+              if (o := base.grid.get(x, y)) is not None and o.type != "wall"
+              and (x - x0) * DIR_VEC[d][0] + (y - y0) * DIR_VEC[d][1] < 0]
+    plan = agent.start(env, "pick up the object behind you")
+    if not behind:
+        with pytest.raises(Refusal):
+            plan.act()
+        return
+    while not plan.done:
+        _, _, terminated, truncated, _ = env.step(plan.act())
+        plan.observe(terminated, truncated)
+    assert base.carrying is not None and tuple(base.carrying.init_pos) in behind
+
+
+def test_babyai_command_and_its_json(tmp_path):
+    out = tmp_path / "b.json"
+    result = CliRunner().invoke(app, ["babyai", "GoToLocal", "PickupLoc", "--episodes", "3", "--seed", "9",
+                                      "--json", str(out)])
+    assert result.exit_code == 0, result.output
+    data = json.loads(out.read_text())
+    assert [r["level"] for r in data["levels"]] == ["BabyAI-GoToLocal-v0", "BabyAI-PickupLoc-v0"]
+    assert {e["seed"] for e in data["episodes"]} == {9, 10, 11} and all(e["mission"] for e in data["episodes"])
+    assert "GoToLocal" in result.output and "…" not in result.output
+
+
+@pytest.mark.parametrize("args, needle", [(["babyai", "GoToObjMaze"], "single rooms"), (["babyai", "Nope"], "unknown"),
+                                          (["babyai"], "at least one level"), (["babyai", "GoToLocal", "--all"], "not both"),
+                                          (["babyai", "KeyCorridorS3R1"], "square rooms")])
+def test_babyai_refuses_what_is_not_a_single_room(args, needle):
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 2 and needle in result.stderr, result.output
