@@ -76,6 +76,8 @@ def _interact(console, store, user_name, world, env, values, translator, user, s
 
         printer.flush = show.flush if show is not None else (lambda: None)  # type: ignore[attr-defined]
     tr = translator.translate(instruction)
+    if tr.ok and tr.task is not None:  # another verb or a place: the agent carries it out (no profile is counted)
+        return _with_agent(env, values, translator, instruction, tr, printer, console, quiet), False
     if not quiet and tr.ok and tr.expression is not None and not tr.confirm:
         console.print(f"[bold]understood[/]: {shown(tr.expression)}  [dim](confidence {tr.confidence:.2f})[/]")
     loop = Interaction(env, values, translator.translate, user, profile, strategy, random.Random(seed), printer,
@@ -91,6 +93,37 @@ def _interact(console, store, user_name, world, env, values, translator, user, s
         store.update(user_name, world, lambda p: p.record(outcome.picked, named))
         updated = True
     return outcome, updated
+
+
+def _with_agent(env, values, translator, instruction: str, tr, printer, console, quiet: bool):
+    """Go to, put next to, drop, or a pickup narrowed by a place: the public agent acts from the learned values and
+    takes the nearest of what the words fit (no question is asked)."""
+    from robotask.core.agent import Agent, Refusal, perform
+    from robotask.core.interaction import Event, Outcome
+    from robotask.core.world import describe
+
+    from robotask.core.interaction import say_expression
+
+    voc = values.voc
+    outcome = Outcome(instruction, None if tr.expression is None else str(tr.expression), [])
+    if not quiet:
+        words = say_expression(tr.expression, voc) if tr.expression is not None else None
+        anchor = say_expression(tr.anchor, voc) if tr.anchor is not None else None
+        console.print(f"[bold]understood[/]: {shown(tr.task.describe(words, anchor))}")
+    try:
+        plan = Agent(values, translator).start(env, instruction)
+    except Refusal as exc:
+        outcome.status, outcome.message = exc.reason, f"{exc}."
+    else:
+        on_step = (lambda word: printer(Event("step", word))) if printer is not None else None
+        outcome.status, outcome.message = perform(plan, on_step, honour_terminated=False)
+        outcome.steps = len(plan.actions)
+        if outcome.status == "done" and env.carrying is not None:
+            outcome.picked = describe(env.carrying)
+    if printer is not None:
+        printer.flush()
+        printer(Event("outcome", outcome.message))
+    return outcome
 
 
 @guarded

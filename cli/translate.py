@@ -36,7 +36,13 @@ def _line(tr, as_json: bool) -> str:
         return json.dumps(tr.as_json())
     if not tr.ok:
         return f"error: {visible(tr.error)}"
-    return "ANY" if tr.no_preference else visible(tr.expression)
+    expr = "ANY" if tr.no_preference else visible(tr.expression)
+    if tr.task is None:
+        return expr
+    place = f" ({tr.task.place.value})" if tr.task.place is not None else ""
+    anchor = f" next to: {visible(tr.anchor)}" if tr.anchor is not None else ""
+    verb = tr.task.verb.value.removesuffix(" next to")
+    return f"{verb}{place}" if tr.expression is None and not tr.no_preference else f"{verb}{place}: {expr}{anchor}"
 
 
 @guarded

@@ -27,6 +27,7 @@ How each verb gets its values from the value-iteration network:
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import IntEnum
 from pathlib import Path
@@ -119,7 +120,14 @@ class Agent:
         pose = (int(base.agent_pos[0]), int(base.agent_pos[1]), int(base.agent_dir))
         # the recurrence plans as far as this environment's own step budget
         spec = WorldSpec(self.voc.world, base.grid.width - 2, 0, int(base.max_steps))
-        return Plan(self.values.serving(spec), self.voc, env, task, expr, anchor, pose)
+        plan = Plan(self.values.serving(spec), self.voc, env, task, expr, anchor, pose)
+        if anchor is not None:
+            codes = plan._layout()[0]
+            if not plan.values.matching_cells(codes, anchor).any():
+                from robotask.core.interaction import describe_expression
+
+                raise Refusal(f"I can't see {describe_expression(anchor, self.voc)} here", "nothing-matches")
+        return plan
 
 
 @dataclass
@@ -323,3 +331,45 @@ def torch_mask(mask: np.ndarray):
     import torch
 
     return torch.from_numpy(np.asarray(mask, dtype=bool))
+
+
+ACTION_WORDS = {Action.LEFT: "left", Action.RIGHT: "right", Action.FORWARD: "forward", Action.PICKUP: "pickup",
+                Action.DROP: "drop"}
+
+
+def perform(plan: Plan, on_step: Callable[[str], None] | None = None, honour_terminated: bool = True) -> tuple[str, str]:
+    """Step the plan's environment until the plan is done; returns (status, message in words). ``status`` is
+    'done', a :class:`Refusal`'s reason, or 'out-of-steps'. ``honour_terminated``: end when the environment says
+    its episode terminated (BabyAI's verifier); robotask's own environment terminates on its scene's goal, which is
+    not the person's request, so ``say`` and ``chat`` leave it off."""
+    from robotask.core.world import describe
+
+    base = plan.env.unwrapped
+    truncated, dropped = False, None
+    try:
+        while not plan.done:
+            action = plan.act()
+            if action == Action.DONE:
+                break
+            if action == Action.DROP and base.carrying is None:
+                return "nothing-carried", "I am not carrying anything."
+            carried = base.carrying
+            _, _, terminated, truncated, _ = plan.env.step(action)
+            if on_step is not None:
+                on_step(ACTION_WORDS[Action(action)])
+            plan.observe(terminated and honour_terminated, truncated)
+            if action == Action.DROP:
+                dropped = carried
+    except Refusal as exc:
+        return exc.reason, f"{exc}."
+    verb = plan.task.verb
+    if truncated and not plan.done or (not plan.done and verb is not Verb.GO_TO):
+        return "out-of-steps", "I ran out of steps."
+    if verb is Verb.GO_TO:
+        front = base.grid.get(*base.front_pos)
+        return "done", f"I went to the {describe(front).words()}." if front is not None else "I went there."
+    if verb is Verb.PICK_UP:
+        return "done", f"I picked up the {describe(base.carrying).words()}." if base.carrying else "I ran out of steps."
+    if verb is Verb.PUT_NEXT_TO:
+        return "done", f"I put the {describe(dropped).words()} down next to it."
+    return "done", f"I put the {describe(dropped).words()} down."

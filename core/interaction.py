@@ -305,6 +305,11 @@ class Interaction:
             tr = self._confirmed(translation or self.translate(instruction))
             if tr.ok and tr.no_preference:  # "anything": any object will do
                 tr.expression = Or(tuple(Token(t) for t, c in self.voc.token_class.items() if c == "type"))
+            if tr.ok and getattr(tr, "task", None) is not None:
+                out.status = "not-understood"
+                out.message = f"'{tr.task.describe()}' needs the agent (robotask.core.agent): this loop picks things up"
+                self._emit("outcome", out.message)
+                return out
             if not tr.ok or tr.expression is None:
                 out.status, out.message = "not-understood", tr.error or "that is not an object to pick up"
                 out.translation_errors += 1

@@ -97,7 +97,8 @@ def judged():
 
 def test_outside_set_is_frozen_and_large_enough():
     lines = load()
-    assert len(lines) >= 451 and {l.world for l in lines} == {"two", "three"}
+    assert len(lines) >= 476 and {l.world for l in lines} == {"two", "three"}
+    assert {"place", "go_to", "put_next", "drop"} <= {l.category for l in lines}
     assert len({l.category for l in lines}) >= 10
 
 
@@ -106,7 +107,7 @@ def test_outside_set_regression_floor(judged):
     verdicts = [v for _, _, v in results]
     n = len(verdicts)
     right = verdicts.count("right") + verdicts.count("confirmed")
-    assert right >= 451, f"right {right} of {n}"
+    assert right == n and n >= 476, f"right {right} of {n}"
     assert verdicts.count("confidently wrong") == 0
     assert verdicts.count("silently dropped") == 0
     assert verdicts.count("refused") == 0

@@ -12,6 +12,7 @@ import torch
 from robotask.core.artifacts import check_fields, check_header, read_manifest, write_artifact
 from robotask.core.attributes import Vocabulary, vocabulary
 from robotask.core.errors import ArtifactError, InvalidText, check_text
+from robotask.core.language.task import Task, Verb, read_task
 from robotask.core.expr import Expr, ExprError, canonical, parse, validate
 from robotask.core.language.grammar import Prefix
 from robotask.core.language.reader import Reading
@@ -133,10 +134,19 @@ class Translation:
     confirm: bool = False
     """The reading should be read back and confirmed before acting on it: the T5 and the rule-based reader
     disagree, or one of them has no reading."""
+    task: Task | None = None
+    """The verb and place of the request where it is not a plain pickup (:func:`read_task`); the expression is
+    then its object's, and ``anchor`` the anchor's of a put-next-to."""
+    anchor: Expr | None = None
 
     @property
     def ok(self) -> bool:
         return self.error is None
+
+    @property
+    def plain_pickup(self) -> bool:
+        """A pickup with no place: what the interaction loop of the thesis carries out."""
+        return self.task is None
 
     def as_json(self) -> dict:
         out = {
@@ -152,6 +162,12 @@ class Translation:
             out["error_kind"] = self.error_kind
         if self.confirm:
             out["confirm"] = True
+        if self.task is not None:
+            out["verb"] = self.task.verb.value
+            if self.task.place is not None:
+                out["place"] = self.task.place.value
+            if self.anchor is not None:
+                out["anchor"] = str(self.anchor)
         return out
 
 
@@ -332,6 +348,15 @@ class Translator:
             if not text.strip():
                 results[i] = Translation(text, None, [], 0.0, error="the instruction is empty", error_kind="empty")
                 continue
+            task = read_task(text)
+            if task.refused is not None:
+                results[i] = Translation(text, None, [], 0.0, error=f"I can't {task.refused} things: I can pick them "
+                                         "up, go to them, put them next to another object and drop them",
+                                         unknown_words=[], error_kind="unsupported_verb")
+                continue
+            if task.verb is not Verb.PICK_UP or task.place is not None:
+                results[i] = self._task_translation(text, task)
+                continue
             reading = self.reader.read(text)  # also what is not an instruction at all (digits, punctuation)
             if reading.error_kind is not None:
                 results[i] = self._refusal(text, reading)
@@ -342,6 +367,23 @@ class Translator:
             for i, (symbols, conf) in zip(todo, self.decode([texts[i] for i in todo])):
                 results[i] = self._combine(self._finish(texts[i], symbols, conf), readings[i])
         return results  # type: ignore[return-value]
+
+    def _task_translation(self, text: str, task: Task) -> Translation:
+        """A request with a verb other than pick up, or a place: its object's words (and its anchor's) translated
+        as any request is, the task kept beside them."""
+        if task.verb is Verb.DROP:
+            return Translation(text, None, [], 1.0, task=task)
+        obj = self.translate(task.object_text)
+        if not obj.ok:
+            return obj
+        anchor = self.translate(task.anchor_text) if task.anchor_text is not None else None
+        if anchor is not None and not anchor.ok:
+            return anchor
+        obj.text, obj.task = text, task
+        obj.anchor = anchor.expression if anchor is not None else None
+        obj.confirm = obj.confirm or (anchor is not None and anchor.confirm)
+        obj.confidence = min(obj.confidence, anchor.confidence) if anchor is not None else obj.confidence
+        return obj
 
     def _refusal(self, text: str, reading: Reading) -> Translation:
         """A rejection naming what the robot cannot do, or the words it does not know."""

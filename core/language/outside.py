@@ -27,13 +27,31 @@ class Line:
 
 
 def load(path: Path = OUTSIDE_SET) -> list[Line]:
-    out = []
+    """The lines of the set; a later line with the same world and text supersedes an earlier one (lines are never
+    edited: a request whose expected meaning changed because robotask learnt to do it is written again below)."""
+    out: dict[tuple[str, str], Line] = {}
     for raw in path.read_text(encoding="utf-8").splitlines():
         if not raw.strip() or raw.startswith("#"):
             continue
         world, category, text, meaning = raw.split("\t")
-        out.append(Line(world, category, text, meaning.strip()))
-    return out
+        out.pop((world, text), None)
+        out[(world, text)] = Line(world, category, text, meaning.strip())
+    return list(out.values())
+
+
+def _task_of(meaning: str) -> tuple[str, str, str | None, str | None]:
+    """A meaning as (verb, expression, place, anchor): ``go to: E``, ``put: E next to: F``, ``drop``, ``E @ place``
+    (``@ on your left``, ``@ the nearest``, ...), or a bare expression (pick up, no place)."""
+    verb, rest, anchor = "pick up", meaning, None
+    if meaning == "drop":
+        return "drop", "", None, None
+    for prefix, name in (("go to:", "go to"), ("put:", "put next to")):
+        if meaning.startswith(prefix):
+            verb, rest = name, meaning[len(prefix):].strip()
+    if verb == "put next to":
+        rest, anchor = (part.strip() for part in rest.split("next to:"))
+    expr, _, place = rest.partition("@")
+    return verb, expr.strip(), place.strip() or None, anchor
 
 
 def truth(world: str, expr=None, anything: bool = False) -> tuple[bool, ...]:
@@ -45,16 +63,25 @@ def truth(world: str, expr=None, anything: bool = False) -> tuple[bool, ...]:
 
 def verdict(line: Line, tr) -> str:
     """How the translation ``tr`` of ``line`` fares (one of :data:`VERDICTS`)."""
-    acted = tr.ok and (tr.expression is not None or tr.no_preference)
+    acted = tr.ok and (tr.expression is not None or tr.no_preference or getattr(tr, "task", None) is not None)
     if line.meaning.startswith("!"):
         if not acted or tr.confirm:
             return "right"
         return "silently dropped" if line.meaning[1:] in ("relation", "history", "two_objects", "verb") else "confidently wrong"
+    verb, meaning, place, anchor = _task_of(line.meaning)
+    task = getattr(tr, "task", None)
+    got_task = ("pick up", None) if task is None else (task.verb.value, None if task.place is None else task.place.value)
+    if verb == "drop":
+        if got_task[0] == "drop":
+            return "confirmed" if tr.confirm else "right"
+        return "refused" if not tr.ok else ("asked back wrong" if tr.confirm else "confidently wrong")
     if not acted:
         return "refused"
-    want = truth(line.world, anything=True) if line.meaning == "ANY" else truth(line.world, parse(line.meaning))
+    want = truth(line.world, anything=True) if meaning == "ANY" else truth(line.world, parse(meaning))
     got = truth(line.world, tr.expression, tr.no_preference)
-    if got == want:
+    same_anchor = anchor is None or (getattr(tr, "anchor", None) is not None
+                                     and truth(line.world, tr.anchor) == truth(line.world, parse(anchor)))
+    if got == want and got_task == (verb, place) and same_anchor:
         return "confirmed" if tr.confirm else "right"
     return "asked back wrong" if tr.confirm else "confidently wrong"
 

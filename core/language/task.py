@@ -63,11 +63,24 @@ class Task:
     refused: str | None = None
     """A verb robotask cannot carry out, as the request says it (None: the request can be tried)."""
 
-    def describe(self) -> str:
-        """The task in words, e.g. ``"go to (the red ball) on your left"``."""
-        place = f" {self.place.value}" if self.place is not None else ""
-        anchor = f" next to ({self.anchor_text})" if self.anchor_text is not None else ""
-        return f"{self.verb.value.replace(' next to', '')} ({self.object_text}){place}{anchor}"
+    def describe(self, object_words: str | None = None, anchor_words: str | None = None) -> str:
+        """The task in words, e.g. ``"go to a red ball on your left"``, with the object (and anchor) said as given
+        (by default as the request says them).
+
+        >>> read_task("pick up the nearest key").describe("a key")
+        'pick up the nearest key'
+        """
+        if self.verb is Verb.DROP:
+            return "drop what I carry"
+        obj = object_words if object_words is not None else self.object_text
+        if self.place is Place.NEAREST:
+            obj = re.sub(r"^(?:an?|the) ", "", obj)
+            obj = f"the nearest {obj}"
+        elif self.place is not None:
+            obj = f"{obj} {self.place.value}"
+        if self.verb is Verb.PUT_NEXT_TO:
+            return f"put {obj} next to {anchor_words if anchor_words is not None else self.anchor_text}"
+        return f"{self.verb.value} {obj}"
 
 
 _POLITE = r"(?:(?:please|pls|now|ok(?:ay)?|hey|robot|could you|can you|would you|will you|i want you to|i'd like you to|"\
