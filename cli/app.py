@@ -22,7 +22,7 @@ app = typer.Typer(
     "learned value functions, asks when the words fit more than one object, learns your preferences, and acts."
     "\n\n\b\nExamples:\n  robotask scene --seed 7\n  robotask say \"pick up the ball\" --user alice\n"
     "  robotask chat --user alice\n  robotask profile show --user alice\n  robotask eval --suite thesis --out eval-report\n  robotask babyai GoToLocal PickupLoc --episodes 100",
-    no_args_is_help=True,
+    invoke_without_command=True,
     pretty_exceptions_enable=False,
     add_completion=False,
 )
@@ -36,6 +36,7 @@ def _version(value: bool) -> None:
 
 @app.callback()
 def root(
+    ctx: typer.Context,
     version: bool = typer.Option(False, "--version", callback=_version, is_eager=True, help="Print the version and exit."),
 ) -> None:
     """robotask: compositional value functions, a T5 translator, clarifying questions and preference profiles.
@@ -48,6 +49,9 @@ def root(
       robotask profile show --user alice
       robotask eval --suite thesis --out eval-report
     """
+    if ctx.invoked_subcommand is None:  # `robotask` alone: the help, and no error
+        typer.echo(ctx.get_help())
+        raise typer.Exit(0)
 
 
 app.command(cls=Command)(scene)

@@ -29,30 +29,73 @@ def _write_atomic(path: Path, text: str) -> None:
         raise CommandError(f"cannot write {path}: {exc.strerror or exc}") from None
 
 
-def _table(title: str, rows: list[tuple[object, dict]]) -> Table:
+COLUMNS = ("world", "strategy", "rule", "setting", "ambiguity", "simulated user", "accuracy", "thesis", "Δ",
+           "steps", "optimal steps", "questions", "wrong pickups", "first pick right", "confirmations",
+           "translation errors", "rejected", "read back")
+LEFT_COLUMNS = ("world", "strategy", "rule", "ambiguity", "simulated user", "thesis")
+
+
+def _fields(row, dists: dict) -> dict[str, str]:
+    """One row of results as the words and numbers shown, by column (the table and the narrow layout share them)."""
     from robotask.core.thesis import thesis_accuracy
 
+    ref = thesis_accuracy(row.world, row.strategy, row.setting, row.translator, dists) if row.rule == "thesis" and row.room == 5 else None
+    spread = f" ± {row.accuracy_std:.1%}" if row.runs > 1 else ""
+    rule = row.rule if row.rule == "thesis" else f"{row.rule} {row.risk:g}" + (f", half-life {row.half_life:g}" if row.rule == "risk" else "")
+    rule += ", pooled prior" if row.prior == "population" else ""
+    values = (
+        row.world + ("" if row.room == 5 else f" {row.room}x{row.room}"), row.strategy + (" +T5" if row.translator else ""),
+        rule if learns_profile(row.strategy) else "-", row.setting, row.ambiguity,
+        ", ".join(f"{k} {v}" for k, v in dists.items()) or "uniform",
+        f"{row.accuracy:.2%}{spread}", f"{ref[0]:.2%} (Table {ref[1]})" if ref else "-",
+        f"{row.accuracy - ref[0]:+.2%}" if ref else "-", f"{row.env_steps:.2f}", f"{row.optimal_steps:.2f}",
+        f"{row.questions:.3f}", f"{row.wrong_pickups:.3f}", f"{row.first_pick_accuracy:.1%}", f"{row.confirmations:.2f}",
+        f"{row.translation_errors:.2f}", f"{row.rejections:.1%}" if row.translator else "-",
+        f"{row.reading_confirmations:.1%}" if row.translator else "-",
+    )
+    return dict(zip(COLUMNS, values))
+
+
+def _table(title: str, rows: list[tuple[object, dict]]) -> Table:
     table = Table(title=title, title_justify="left")
-    columns = ("world", "strategy", "rule", "setting", "ambiguity", "simulated user", "accuracy", "thesis", "Δ",
-               "steps", "optimal steps", "questions", "wrong pickups", "first pick right", "confirmations",
-               "translation errors", "rejected", "read back")
-    for col in columns:
-        table.add_column(col, justify="left" if col in ("world", "strategy", "rule", "ambiguity", "simulated user", "thesis") else "right")
+    for col in COLUMNS:
+        table.add_column(col, justify="left" if col in LEFT_COLUMNS else "right", no_wrap=True)
     for row, dists in rows:
-        ref = thesis_accuracy(row.world, row.strategy, row.setting, row.translator, dists) if row.rule == "thesis" and row.room == 5 else None
-        spread = f" ± {row.accuracy_std:.1%}" if row.runs > 1 else ""
-        rule = row.rule if row.rule == "thesis" else f"{row.rule} {row.risk:g}" + (f", half-life {row.half_life:g}" if row.rule == "risk" else "")
-        rule += ", pooled prior" if row.prior == "population" else ""
-        table.add_row(
-            row.world + ("" if row.room == 5 else f" {row.room}x{row.room}"), row.strategy + (" +T5" if row.translator else ""), rule if learns_profile(row.strategy) else "-",
-            row.setting, row.ambiguity, ", ".join(f"{k} {v}" for k, v in dists.items()) or "uniform",
-            f"{row.accuracy:.2%}{spread}", f"{ref[0]:.2%} (Table {ref[1]})" if ref else "-",
-            f"{row.accuracy - ref[0]:+.2%}" if ref else "-", f"{row.env_steps:.2f}", f"{row.optimal_steps:.2f}",
-            f"{row.questions:.3f}", f"{row.wrong_pickups:.3f}", f"{row.first_pick_accuracy:.1%}", f"{row.confirmations:.2f}",
-            f"{row.translation_errors:.2f}", f"{row.rejections:.1%}" if row.translator else "-",
-            f"{row.reading_confirmations:.1%}" if row.translator else "-",
-        )
+        table.add_row(*_fields(row, dists).values())
     return table
+
+
+def _cards(title: str, rows: list[tuple[object, dict]]):
+    """The rows for a terminal too narrow for the table: one block per row, every number named beside it."""
+    from rich.console import Group
+    from rich.text import Text
+
+    parts = [Text(title, style="bold")]
+    for row, dists in rows:
+        f = _fields(row, dists)
+        thesis = f"   thesis {f['thesis']}, Δ {f['Δ']}" if f["thesis"] != "-" else ""
+        lines = [
+            f"{f['world']} · {f['strategy']} · rule {f['rule']} · setting {f['setting']} · ambiguity {f['ambiguity']} · "
+            f"user {f['simulated user']}",
+            f"  accuracy {f['accuracy']}{thesis}",
+            f"  steps {f['steps']} (optimal {f['optimal steps']})   questions {f['questions']}   wrong pickups "
+            f"{f['wrong pickups']}",
+            f"  first pick right {f['first pick right']}   confirmations {f['confirmations']}",
+        ]
+        if f["rejected"] != "-":
+            lines.append(f"  translation errors {f['translation errors']}   rejected {f['rejected']}   read back "
+                         f"{f['read back']}")
+        parts.append(Text("\n".join(lines)))
+    return Group(*parts)
+
+
+def show_rows(screen: Console, title: str, rows: list[tuple[object, dict]]) -> None:
+    """The table where the terminal is wide enough for it whole, else one block per row: never a cut cell."""
+    table = _table(title, rows)
+    if screen.measure(table, options=screen.options.update(max_width=100_000)).maximum <= screen.width:
+        screen.print(table)
+    else:
+        screen.print(_cards(title, rows))
 
 
 @guarded
@@ -232,7 +275,7 @@ def eval_(
     screen = Console(width=None if sys.stdout.isatty() else 170)
     for table, rows in by_table.items():
         title = (f"Table {table}" if suite == "thesis" else f"{table}") if table else "robotask eval"
-        screen.print(_table(title, rows))
+        show_rows(screen, title, rows)
     payload = json.dumps([{**r.as_json(), "dists": d, **({"table": t} if t else {})} for t, r, d in results], indent=2, sort_keys=True) + "\n"
     if json_file is not None:
         _write_atomic(json_file, payload)

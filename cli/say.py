@@ -14,7 +14,7 @@ from robotask.cli.text import echoed, shown
 from robotask.core.errors import check_text
 from robotask.cli.options import Distractors, Room, RuleName, StrategyName, WorldName, value, PATH, World, world_spec
 from robotask.cli.session import (
-    PLAIN_OPT, event_printer, household, load_models, make_console, make_user, scene_title, show_scene, stdin_is_terminal,
+    HELP_WORDS, PLAIN_OPT, QUIT_WORDS, Cancel, Leave, NewScene, event_printer, household, load_models, make_console, make_user, scene_title, show_scene, stdin_is_terminal,
     stdin_lines,
 )
 
@@ -207,7 +207,9 @@ CHAT_HELP = """You can say what to fetch in your own words, e.g.
   anything but the green one
 When your words fit more than one object I ask which one you mean, unless your profile knows.
 After a pick you did not fully specify, press Enter to accept it or say "no, the blue one".
-Commands: new (another scene), profile (what I have learned about you), help or ? (this), quit (or Ctrl-D)."""
+Commands, at any prompt (a question's too): new (another scene), profile (what I have learned about you),
+cancel (drop the request under way), help or ? (this), quit (or Ctrl-D, Ctrl-C).
+To stop a question without choosing, say "neither"."""
 
 
 @guarded
@@ -271,28 +273,51 @@ def chat(
                 text = next(lines)
                 console.print(f"[bold]you[/]: {echoed(text)}", highlight=False)
         except (EOFError, StopIteration, KeyboardInterrupt):
+            console.print("\nbye." if interactive else "bye.")  # on a line of its own, after the prompt
+            return
+
+        def commands(reply: str, at_question: bool = True) -> bool:
+            """Chat's commands, at every prompt: True when the reply was one (handled), else it is an answer."""
+            word = reply.strip().lower()
+            if word in QUIT_WORDS:
+                raise Leave()
+            if word in HELP_WORDS:
+                console.print(CHAT_HELP, markup=False)
+                return True
+            if word == "profile":
+                _profile_summary(console, store, user, world, settings)
+                return True
+            if word == "new":
+                raise NewScene()
+            if word == "cancel" and at_question:
+                raise Cancel()
+            return False
+
+        try:
+            if commands(text, at_question=False):
+                continue
+        except Leave:
             console.print("bye.")
             return
-        command = text.strip().lower()
-        if command in ("quit", "exit", "q", "bye"):
-            console.print("bye.")
-            return
-        if command in ("help", "?", "h"):
-            console.print(CHAT_HELP, markup=False)
-            continue
-        if command == "new":
+        except NewScene:
             fresh = True
             continue
-        if command == "profile":
-            _profile_summary(console, store, user, world, settings)
-            continue
-        if not command:
+        if not text.strip():
             console.print("Say what to pick up, e.g. \"pick up the ball\"; help lists what you can say.")
             continue
-        user_io = make_user([], console, lines)
+        user_io = make_user([], console, lines, commands)
         try:
             outcome, updated = _interact(console, store, user, world, env, values, translator, user_io, strategy,
                                          scene_seed, text, False, settings, plain)
+        except Leave:
+            console.print("\nbye." if interactive else "bye.")
+            return
+        except NewScene:
+            fresh = True
+            continue
+        except Cancel:
+            console.print("Cancelled: tell me what to fetch.")
+            continue
         except NoAnswer:
             console.print("bye.")
             return

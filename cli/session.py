@@ -15,11 +15,28 @@ from robotask.cli.render import MOVES, PLAIN_MOVES, moves_line, render_scene
 from robotask.cli.text import echoed, shown, visible
 
 
-QUIT_WORDS = ("quit", "exit", "bye")
+QUIT_WORDS = ("quit", "exit", "bye", "q")
+HELP_WORDS = ("help", "?", "h")
+
+
+class ChatCommand(Exception):
+    """A chat command typed at any prompt, a question's included: it leaves the interaction under way."""
+
+
+class Leave(ChatCommand):
+    """quit, exit, bye, Ctrl-C or Ctrl-D: leave the chat."""
+
+
+class NewScene(ChatCommand):
+    """new: drop the request under way and draw another scene."""
+
+
+class Cancel(ChatCommand):
+    """cancel: drop the request under way, keep the scene."""
 
 
 def _leave_on_quit(reply: str) -> str:
-    """A person who answers a question with 'quit' wants to leave."""
+    """A person who answers a question of ``say`` with 'quit' wants to leave."""
     from robotask.core.interaction import NoAnswer
 
     if reply.strip().lower() in QUIT_WORDS:
@@ -28,36 +45,53 @@ def _leave_on_quit(reply: str) -> str:
 
 
 class TerminalUser:
-    """Asks at the terminal with a rich prompt."""
+    """Asks at the terminal with a rich prompt; ``commands`` (chat's) sees every reply first."""
 
-    def __init__(self, console: Console) -> None:
-        self.console = console
+    def __init__(self, console: Console, commands=None) -> None:
+        self.console, self.commands = console, commands
 
     def answer(self, question) -> str:
-        reply = Prompt.ask(f"[bold cyan]robot[/]: {shown(question)}\n[bold]you[/]", console=self.console, default="", show_default=False)
-        return _leave_on_quit(reply)
+        while True:
+            try:
+                reply = Prompt.ask(f"[bold cyan]robot[/]: {shown(question)}\n[bold]you[/]", console=self.console,
+                                   default="", show_default=False)
+            except (EOFError, KeyboardInterrupt):
+                if self.commands is None:
+                    raise
+                raise Leave() from None
+            if self.commands is None:
+                return _leave_on_quit(reply)
+            if not self.commands(reply):
+                return reply
 
 
 class LineUser:
-    """Answers from ``--answer`` options first, then lines of a non-terminal stdin."""
+    """Answers from ``--answer`` options first, then lines of a non-terminal stdin; ``commands`` (chat's) sees
+    every reply first."""
 
-    def __init__(self, answers: list[str], lines: Iterator[str] | None, console: Console) -> None:
-        self.answers, self.lines, self.console = list(answers), lines, console
+    def __init__(self, answers: list[str], lines: Iterator[str] | None, console: Console, commands=None) -> None:
+        self.answers, self.lines, self.console, self.commands = list(answers), lines, console, commands
 
     def answer(self, question) -> str:
         from robotask.core.interaction import NoAnswer
 
-        self.console.print(f"[bold cyan]robot[/]: {shown(question)}")
-        if self.answers:
-            reply = self.answers.pop(0)
-        else:
-            reply = next(self.lines, None) if self.lines is not None else None
-            if reply is None:
-                if question.kind == "confirm":
-                    return ""
-                raise NoAnswer(f"an answer was needed for {str(question)!r} and none was given (use --answer)")
-        self.console.print(f"[bold]you[/]: {echoed(reply)}", highlight=False)
-        return _leave_on_quit(reply)
+        while True:
+            self.console.print(f"[bold cyan]robot[/]: {shown(question)}")
+            if self.answers:
+                reply = self.answers.pop(0)
+            else:
+                reply = next(self.lines, None) if self.lines is not None else None
+                if reply is None:
+                    if self.commands is not None:
+                        raise Leave()
+                    if question.kind == "confirm":
+                        return ""
+                    raise NoAnswer(f"an answer was needed for {str(question)!r} and none was given (use --answer)")
+            self.console.print(f"[bold]you[/]: {echoed(reply)}", highlight=False)
+            if self.commands is None:
+                return _leave_on_quit(reply)
+            if not self.commands(reply):
+                return reply
 
 
 def stdin_is_terminal() -> bool:
@@ -75,11 +109,13 @@ def stdin_lines() -> Iterator[str] | None:
     return (line.decode("utf-8", "surrogateescape").rstrip("\r\n") for line in stream)
 
 
-def make_user(answers: list[str], console: Console, lines: Iterator[str] | None = None):
-    """Answers from --answer, then stdin lines when stdin is not a terminal; else a prompt at the terminal."""
+def make_user(answers: list[str], console: Console, lines: Iterator[str] | None = None, commands=None):
+    """Answers from --answer, then stdin lines when stdin is not a terminal; else a prompt at the terminal.
+    ``commands``: chat's handler of commands typed at a question (see :class:`ChatCommand`)."""
     if answers or not stdin_is_terminal():
-        return LineUser(answers, lines if lines is not None else (None if stdin_is_terminal() else stdin_lines()), console)
-    return TerminalUser(console)
+        return LineUser(answers, lines if lines is not None else (None if stdin_is_terminal() else stdin_lines()),
+                        console, commands)
+    return TerminalUser(console, commands)
 
 
 PLAIN_OPT = typer.Option(False, "--plain", help="ASCII only and no colour, the same information (for fonts without the glyphs, screen readers and logs).")

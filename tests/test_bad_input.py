@@ -683,7 +683,9 @@ def test_ctrl_c_early_is_one_line_and_exit_130(tmp_path, delay, command):
     if proc.returncode == 0:  # it finished before the signal
         return
     assert proc.returncode == 130, (proc.returncode, err)
-    assert b"Traceback" not in err and err.decode().strip().splitlines()[-1] == "Interrupted.", err
+    assert b"Traceback" not in err, err
+    # on a loaded machine the interrupt may still land in the interpreter's own start-up: silent, the same code
+    assert not err.strip() or err.decode().strip().splitlines()[-1] == "Interrupted.", err
     after = _snapshot(profiles)
     assert after == before or command == "reset" and after == {}  # a profile is deleted whole, or not at all
     assert not (tmp_path / "out.json").exists() or json.loads((tmp_path / "out.json").read_text())

@@ -78,7 +78,7 @@ def test_a_conversation_in_a_terminal(chat):
 
     chat.say("help")
     shown = chat.expect(YOU)
-    assert "Commands: new" in shown and "quit" in shown and not SCENE.search(shown)
+    assert "Commands, at any prompt" in shown and "quit" in shown and not SCENE.search(shown)
 
     chat.say("new")
     assert len(SCENE.findall(chat.expect(YOU))) == 1
@@ -89,3 +89,76 @@ def test_a_conversation_in_a_terminal(chat):
     lines = [line.rstrip() for line in chat.transcript().splitlines() if line.strip()]
     repeats = [a for a, b in zip(lines, lines[1:]) if a == b and not set(a) <= set("█ 0123456789")]
     assert not repeats, f"printed twice in a row: {repeats}"
+
+
+@pytest.mark.parametrize("columns", [80, 200])
+def test_eval_table_is_whole_in_a_terminal(columns):
+    """At any width the eval output shows every cell whole: the table where it fits, else a block per row."""
+    env = {**os.environ, "NO_COLOR": "1", "HF_HUB_OFFLINE": "1"}
+    env.pop("COLUMNS", None)
+    child = pexpect.spawn(sys.executable, ["-m", "robotask.cli", "eval", "--strategy", "q", "--strategy", "up+q",
+                                           "--episodes", "5", "--runs", "2"], env=env, encoding="utf-8", timeout=120,
+                          dimensions=(50, columns))
+    child.expect(pexpect.EOF)
+    text = _clean(child.before)
+    tail = text[text.index("robotask eval"):]
+    assert "…" not in tail and "accuracy" in tail and "100.00%" in tail
+    assert all(len(line) <= columns for line in tail.splitlines())
+
+
+def _spawn_chat(tmp_path, strategy: str = "q"):
+    env = {**os.environ, "NO_COLOR": "1", "COLUMNS": "160", "LINES": "50", "HF_HUB_OFFLINE": "1",
+           "ROBOTASK_PROFILES": str(tmp_path / "profiles")}
+    return pexpect.spawn(sys.executable, ["-m", "robotask.cli", "chat", "--user", "pat", "--seed", "22",
+                                          "--strategy", strategy], env=env, encoding="utf-8", timeout=60,
+                         dimensions=(50, 160))
+
+
+QUESTION = r"Which colour would you like: [\w, ]+\?\s*" + YOU
+
+
+def test_chat_commands_work_during_a_question(tmp_path):
+    child = _spawn_chat(tmp_path)
+    child.expect(YOU)
+    child.sendline("pick up the ball")
+    child.expect(QUESTION)
+    child.sendline("help")  # the help, then the same question again
+    child.expect(QUESTION)
+    assert "Commands, at any prompt" in _clean(child.before)
+    child.sendline("profile")
+    child.expect(QUESTION)
+    assert "no choices counted yet" in _clean(child.before)
+    child.sendline("?")
+    child.expect(QUESTION)
+    child.sendline("cancel")  # the request is dropped, the scene stays
+    child.expect(YOU)
+    assert "Cancelled" in _clean(child.before) and not SCENE.search(_clean(child.before))
+    child.sendline("pick up the ball")
+    child.expect(QUESTION)
+    child.sendline("new")  # a new scene, from the question
+    child.expect(YOU)
+    assert len(SCENE.findall(_clean(child.before))) == 1
+    child.sendline("pick up the ball")
+    child.expect([QUESTION, YOU])
+    child.sendline("quit")  # leaves from wherever it is asked
+    child.expect(pexpect.EOF)
+    assert "bye." in _clean(child.before)
+    child.close()
+    assert child.exitstatus == 0
+
+
+@pytest.mark.parametrize("key", ["\x03", "\x04"])
+@pytest.mark.parametrize("where", ["prompt", "question"])
+def test_ctrl_c_and_ctrl_d_leave_cleanly_everywhere(tmp_path, key, where):
+    child = _spawn_chat(tmp_path)
+    child.expect(YOU)
+    if where == "question":
+        child.sendline("pick up the ball")
+        child.expect(QUESTION)
+    child.send(key)
+    child.expect(pexpect.EOF)
+    text = _clean(child.before)
+    child.close()
+    assert child.exitstatus == 0, text
+    assert "Traceback" not in text
+    assert any(line.strip() == "bye." for line in text.splitlines()), text  # said on a line of its own
