@@ -77,6 +77,11 @@ def show(
             p = probs[cls.name][v]
             table.add_row(v, str(profile.counts[cls.name][v]), f"{p:.2f}", "█" * round(p * 20))
         console.print(table)
+        prior = belief.prior.get(cls.name)
+        if not thesis and prior:
+            top = max(prior, key=prior.get)
+            console.print(f"  the household prior weighs {sum(prior.values()):.2f} choices against your {n} "
+                          f"(most of it on {top}); it yields as your own choices grow")
     if not thesis:
         for plan in class_plans(belief.probs, settings.risk):
             f = profile.counts[plan.cls][plan.favourite]

@@ -22,6 +22,7 @@ from robotask.core.spec import WorldSpec
 from robotask.core.strategies import STRATEGIES, learns_profile
 from robotask.core.world import PickupEnv, sample_scene
 from robotask.profiles.model import Profile
+from robotask.profiles.population import yielding
 
 EVAL_STRATEGIES = ("baseline", *STRATEGIES)
 """The strategies and the thesis' baseline (the full description named: nothing is ambiguous)."""
@@ -257,7 +258,7 @@ def _population(config: EvalConfig, dist: dict[str, dict[str, float]], rng: np.r
                 others[-1][cls][_draw(t, rng)] += 1
     if not config.population_prior:
         return user, None
-    return user, {cls: fit_prior([o[cls] for o in others]) for cls in dist}
+    return user, {cls: (fit_prior([o[cls] for o in others]), sum(sum(o[cls].values()) for o in others)) for cls in dist}
 
 
 def _switched(dist: dict[str, dict[str, float]]) -> dict[str, dict[str, float]]:
@@ -295,7 +296,8 @@ def _run(config: EvalConfig, seed: int, values_for, translate, dist, on_episode)
         if config.rule == "oracle":
             prefs = dist
         elif config.rule == "risk":
-            prefs = {c: profile.posterior(c, prior[c] if prior else None, config.half_life) for c in voc.class_names}
+            prefs = {c: profile.posterior(c, yielding(*prior[c], profile.total(c)) if prior else None, config.half_life)
+                     for c in voc.class_names}
         else:
             prefs = None
         # the thesis' protocol learns the profile in its initialisation episodes without asking (§4.2.2)

@@ -43,3 +43,22 @@ def fit_prior(users: Sequence[dict[str, int]], values: Sequence[str] | None = No
     scores = [sum(_log_marginal(row, alpha * p) for row in counts) for alpha in STRENGTHS]
     alpha = float(STRENGTHS[int(np.argmax(scores))])
     return {v: float(alpha * x) for v, x in zip(names, p)}
+
+
+def yielding(prior: dict[str, float] | None, pooled: int, own: int) -> dict[str, float] | None:
+    """The household prior as it weighs against one user's own ``own`` choices: never more pseudo-counts than the
+    ``pooled`` choices behind it (a fitted strength may reach 200 from a handful of data), divided by ``1 + own``,
+    so that it decides a new user's first picks and yields to the user's own history as soon as there is one.
+    With ``own`` choices the prior weighs at most ``pooled / (1 + own)`` choices: after 11 choices of one's own
+    against 6 pooled, half a choice, so the user's own ranking stands.
+
+    >>> yielding({"red": 150.0, "blue": 50.0}, pooled=6, own=0)
+    {'red': 4.5, 'blue': 1.5}
+    >>> yielding({"red": 150.0, "blue": 50.0}, pooled=6, own=11)
+    {'red': 0.375, 'blue': 0.125}
+    """
+    if prior is None:
+        return None
+    strength = sum(prior.values())
+    scale = min(1.0, pooled / strength if strength > 0 else 0.0) / (1 + own)
+    return {v: a * scale for v, a in prior.items()}

@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from robotask.profiles.model import Profile
-from robotask.profiles.population import fit_prior
+from robotask.profiles.population import fit_prior, yielding
 from robotask.profiles.rules import DEFAULT_HALF_LIFE, DEFAULT_RISK, RULES, check_half_life, check_risk
 from robotask.core.errors import InvalidInput
 
@@ -55,7 +55,8 @@ def beliefs(profile: Profile, settings: AskSettings, others: dict[str, list[dict
     prior: dict[str, dict[str, float] | None] = {}
     for cls in profile.voc.class_names:
         tables = (others or {}).get(cls, []) if settings.population_prior else []
-        prior[cls] = fit_prior(tables, profile.voc.attribute_class(cls).values) if tables else None
+        fitted = fit_prior(tables, profile.voc.attribute_class(cls).values) if tables else None
+        prior[cls] = yielding(fitted, sum(sum(t.values()) for t in tables), profile.total(cls))
     probs = {c: profile.posterior(c, prior[c], settings.half_life) for c in profile.voc.class_names}
     return Beliefs(probs, prior, "population" if any(p is not None for p in prior.values()) else "uniform")
 

@@ -272,3 +272,27 @@ def _question_rate(n: int, risk: float) -> float:
 def test_more_evidence_never_raises_the_question_rate(risk):
     rates = [_question_rate(n, risk) for n in (0, 20, 40, 80, 160, 320)]
     assert all(b <= a for a, b in zip(rates, rates[1:])), rates
+
+
+def test_the_household_prior_yields_to_the_users_own_choices(tmp_path):
+    """11 colour choices of one's own (red 3, green 3, blue 2, yellow 2, grey 1) against 6 by 4 other users who
+    chose red: the user's own ranking stands, and the prior decides only where the user has no history."""
+    from robotask.profiles.preferences import AskSettings, beliefs
+    from robotask.profiles.store import ProfileStore
+
+    store = ProfileStore(tmp_path)
+    own = ["red", "green", "blue", "yellow", "grey", "red", "green", "blue", "yellow", "red", "green"]
+    for colour in own:
+        store.update("me", "two", lambda p, c=colour: p.record(ObjectDesc("ball", c), ["colour"]))
+    for name, colours in (("a", ["red", "red"]), ("b", ["red", "red"]), ("c", ["red"]), ("d", ["purple"])):
+        for colour in colours:
+            store.update(name, "two", lambda p, c=colour: p.record(ObjectDesc("ball", c), ["colour"]))
+    settings = AskSettings()
+    profile = store.load("me", "two")
+    alone = beliefs(profile, settings, None).probs["colour"]
+    pooled = beliefs(profile, settings, store.population("two", "me")).probs["colour"]
+    rank = lambda table: sorted(table, key=lambda v: -table[v])  # noqa: E731
+    assert rank(pooled)[:5] == rank(alone)[:5]
+    assert abs(pooled["green"] - alone["green"]) < 0.05 and pooled["red"] < 0.35
+    newcomer = beliefs(store.load("new", "two"), settings, store.population("two", "new")).probs["colour"]
+    assert rank(newcomer)[0] == "red"  # a first interaction still knows what the household chooses
