@@ -23,25 +23,71 @@ ARROWS = ("▶", "▼", "◀", "▲")  # minigrid directions: right, down, left,
 PLAIN_ARROWS = (">", "v", "<", "^")
 HEADINGS = ("right", "down", "left", "up")
 MOVES = {"forward": "↑", "left": "↺", "right": "↻", "pickup": "⊕", "drop": "⊖"}
-PLAIN_MOVES = {"forward": "F", "left": "L", "right": "R", "pickup": "P", "drop": "D"}
+PLAIN_MOVES = {"forward": "^", "left": "<", "right": ">", "pickup": "+", "drop": "-"}
+"""ASCII move signs that no colour, type or material letter shares."""
 MOVE_WORDS = {"forward": "forward", "left": "turn left", "right": "turn right", "pickup": "pick up", "drop": "drop"}
 WALL_STYLE = Style(color="rgb(100,100,100)")
-AGENT_STYLE = Style(color="white", bold=True, reverse=True)  # no object is white
+AGENT_STYLE = Style(color="black", bgcolor="white", bold=True)
+"""A black arrow on a white patch (no object is white): visible on a dark and on a light terminal alike."""
+MIN_CONTRAST = 4.5
+"""WCAG's contrast ratio for normal text, which every colour letter meets against its own background."""
+
+
+def _luminance(rgb: tuple[int, int, int]) -> float:
+    def linear(c: float) -> float:
+        c /= 255
+        return c / 12.92 if c <= 0.03928 else ((c + 0.055) / 1.055) ** 2.4
+
+    r, g, b = (linear(v) for v in rgb)
+    return 0.2126 * r + 0.7152 * g + 0.0722 * b
+
+
+def contrast(a: tuple[int, int, int], b: tuple[int, int, int]) -> float:
+    """The WCAG contrast ratio of two colours (1 to 21)."""
+    la, lb = sorted((_luminance(a), _luminance(b)), reverse=True)
+    return (la + 0.05) / (lb + 0.05)
+
+
+def letter_colours(desc: ObjectDesc) -> tuple[tuple[int, int, int], tuple[int, int, int]]:
+    """(foreground, background) of an object's letters: the object's own shade as the background, and black or
+    white on it, whichever contrasts more, so that the letters read on any terminal background."""
+    from robotask.core.world import shade
+
+    back = shade(desc.colour, desc.material)
+    fore = max(((0, 0, 0), (255, 255, 255)), key=lambda f: contrast(f, back))
+    return fore, back
 
 
 def object_style(desc: ObjectDesc) -> Style:
+    """The style of an object's glyph: its own colour (the hue, as well as the letter)."""
     from robotask.core.world import shade
 
     r, g, b = shade(desc.colour, desc.material)
-    if desc.material == "metal":  # a darker shade, so make it legible on a dark background
-        return Style(color=f"rgb({r},{g},{b})", bold=True, underline=True)
-    return Style(color=f"rgb({r},{g},{b})", bold=True)
+    return Style(color=f"rgb({r},{g},{b})", bold=True, underline=desc.material == "metal")
+
+
+def letter_style(desc: ObjectDesc) -> Style:
+    """The style of an object's colour and material letters (see :func:`letter_colours`)."""
+    (fr, fg, fb), (br, bg, bb) = letter_colours(desc)
+    return Style(color=f"rgb({fr},{fg},{fb})", bgcolor=f"rgb({br},{bg},{bb})", bold=True)
 
 
 def cell_code(desc: ObjectDesc, plain: bool = False) -> str:
     """The characters of one object's cell: type glyph, colour letter, material letter (when it has one)."""
     glyph = (PLAIN_GLYPHS if plain else GLYPHS)[desc.type]
     return glyph + COLOUR_LETTERS[desc.colour] + (MATERIAL_LETTERS[desc.material] if desc.material else "")
+
+
+def _append_code(text: Text, desc: ObjectDesc, plain: bool, width: int | None = None) -> None:
+    """An object's glyph in its colour, then its letters on a patch of that colour (padded to ``width``)."""
+    code = cell_code(desc, plain)
+    if plain:
+        text.append(code if width is None else f"{code:<{width}}")
+        return
+    text.append(code[0], object_style(desc))
+    text.append(code[1:], letter_style(desc))
+    if width is not None:
+        text.append(" " * (width - len(code)))
 
 
 def moves_line(plain: bool = False) -> str:
@@ -76,8 +122,7 @@ def render_scene(
                 arrow = (PLAIN_ARROWS if plain else ARROWS)[agent_dir]
                 grid.append(f"{arrow:<{width}}", style(AGENT_STYLE))
             elif (x, y) in at:
-                desc = at[(x, y)]
-                grid.append(f"{cell_code(desc, plain):<{width}}", style(object_style(desc)))
+                _append_code(grid, at[(x, y)], plain, width)
             else:
                 grid.append(f"{'.' if plain else '·':<{width}}", style(Style(color="grey35")))
         grid.append("\n")
@@ -94,7 +139,7 @@ def render_scene(
     keys += [f"{MATERIAL_LETTERS[m]} {m}" for m in MATERIAL_LETTERS if any(d.material == m for d in descs)]
     legend.append("key: " + ", ".join(keys) + "\n", style(Style(dim=True)))
     for desc, pos in sorted(objects, key=lambda o: (o[1][1], o[1][0])):
-        legend.append(cell_code(desc, plain), style(object_style(desc)))
+        _append_code(legend, desc, plain)
         legend.append(f"  {desc.words()} at column {pos[0]}, row {pos[1]}\n")
     parts = ([Text(title, style=style(Style(bold=True)))] if title else []) + [grid, legend]
     return Group(*parts)

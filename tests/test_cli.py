@@ -132,3 +132,22 @@ def test_say_without_a_seed_draws_a_scene_the_words_fit_and_records_how_to_repla
             env.step(actions[move])
         if record["status"] == "done":
             assert env.carrying is not None and env.carrying.type == record["picked"]["type"]
+
+
+def test_every_colour_letter_contrasts_on_any_background():
+    from robotask.cli.render import MIN_CONTRAST, contrast, letter_colours
+    from robotask.core.attributes import vocabulary
+
+    for world in ("two", "three"):
+        for desc in vocabulary(world).goals:
+            fore, back = letter_colours(desc)
+            # the letters sit on their own patch, so a black or a white terminal does not change what they are read on
+            assert contrast(fore, back) >= MIN_CONTRAST, (desc, fore, back)
+    assert round(contrast((0, 0, 0), (255, 255, 255)), 1) == 21.0
+
+
+def test_plain_move_signs_share_no_letter_of_the_scene():
+    from robotask.cli.render import COLOUR_LETTERS, MATERIAL_LETTERS, PLAIN_GLYPHS, PLAIN_MOVES
+
+    letters = set(COLOUR_LETTERS.values()) | set(MATERIAL_LETTERS.values()) | set(PLAIN_GLYPHS.values())
+    assert not letters & set(PLAIN_MOVES.values())
