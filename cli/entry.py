@@ -14,14 +14,22 @@ from contextlib import contextmanager
 EXIT_INTERRUPTED = 130
 
 
+_held = 0
+
+
 @contextmanager
 def _sigint_held() -> Iterator[None]:
-    """Ctrl-C waits until the block is done, then arrives as usual (as KeyboardInterrupt)."""
-    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    """Ctrl-C waits until the outermost such block is done, then arrives as usual (as KeyboardInterrupt)."""
+    global _held
+    if _held == 0:
+        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    _held += 1
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+        _held -= 1
+        if _held == 0:
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
 
 
 def _interrupted() -> None:
@@ -34,7 +42,9 @@ def main() -> None:
     try:
         from robotask.core.import_hooks import around_import
 
-        around_import("torch", _sigint_held)  # an interrupt inside torch's C++ start-up would abort the process
+        # an interrupt inside torch's C++ start-up (its import, or a module of it imported later) would abort the
+        # process instead of raising KeyboardInterrupt
+        around_import("torch", _sigint_held, package=True)
         from robotask.cli.app import main as run
 
         run()

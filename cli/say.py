@@ -59,13 +59,13 @@ def scene_record(env) -> dict:
 
 
 def _interact(console, store, user_name, world, env, values, translator, user, strategy, seed, instruction, quiet, settings,
-              plain: bool = False, moves: list[str] | None = None):
+              plain: bool = False, moves: list[str] | None = None, outcomes: bool = True):
     from robotask.core.interaction import Interaction
     from robotask.profiles.preferences import beliefs
 
     profile = store.load(user_name, world)
     belief = beliefs(profile, settings, household(store, world, user_name, settings))
-    show = event_printer(console, plain) if not quiet else None
+    show = event_printer(console, plain, outcomes) if not quiet else None
     printer = show
     if moves is not None:
         def printer(event) -> None:  # also keeps the moves, for the JSON record
@@ -189,11 +189,18 @@ def say(
     before, moves = scene_record(env), []
     user_io = make_user(answer, console)
     try:
-        outcome, updated = _interact(console, store, user, world, env, values, translator, user_io, strategy, seed, text, as_json, settings, plain, moves)
+        outcome, updated = _interact(console, store, user, world, env, values, translator, user_io, strategy, seed, text,
+                                     as_json, settings, plain, moves, outcomes=False)
     except NoAnswer as exc:
         raise CommandError(f"{exc}; the profile is unchanged") from None
-    if outcome.status == "no-answer" and not as_json:
-        console.print("[dim](the profile is unchanged)[/]")  # the loop said what was missing, once
+    if not as_json:
+        if outcome.status == "done":
+            console.print(f"[bold]{shown(outcome.message)}[/]")
+        else:  # a failure is one line on stderr, as every error is
+            from robotask.cli.text import visible
+
+            unchanged = "; the profile is unchanged" if outcome.status == "no-answer" else ""
+            typer.echo(f"Error: {visible(outcome.message.rstrip('.'))}{unchanged}", err=True)
     if not as_json and outcome.steps:
         show_scene(console, env, title="after", plain=plain)
     if as_json:

@@ -86,7 +86,7 @@ class LineUser:
                         raise Leave()
                     if question.kind == "confirm":
                         return ""
-                    raise NoAnswer(f"an answer was needed for {str(question)!r} and none was given (use --answer)")
+                    raise NoAnswer(f"an answer was needed for the question \"{question}\" and none was given (use --answer)")
             self.console.print(f"[bold]you[/]: {echoed(reply)}", highlight=False)
             if self.commands is None:
                 return _leave_on_quit(reply)
@@ -137,7 +137,9 @@ def show_scene(console: Console, env, title: str | None = None, plain: bool = Fa
                                carrying=carrying, title=title, plain=plain))
 
 
-def event_printer(console: Console, plain: bool = False):
+def event_printer(console: Console, plain: bool = False, outcomes: bool = True):
+    """Prints the loop's events; ``outcomes`` False leaves the last word to the command (``say`` puts a failure on
+    stderr)."""
     moves: list[str] = []
     arrows = PLAIN_MOVES if plain else MOVES
 
@@ -160,7 +162,7 @@ def event_printer(console: Console, plain: bool = False):
             console.print(f"[yellow]{shown(event.text)}[/]")
         elif event.kind == "message":
             console.print(shown(event.text))
-        elif event.kind == "outcome":
+        elif event.kind == "outcome" and outcomes:
             console.print(f"[bold]{shown(event.text)}[/]")
 
     on_event.flush = flush  # type: ignore[attr-defined]

@@ -16,19 +16,33 @@ from types import ModuleType
 
 
 class _Around(importlib.abc.MetaPathFinder):
-    """Finds one top-level module the usual way and executes it inside ``around()``."""
+    """Finds one top-level module (and, with ``package``, every module below it) the usual way and executes it
+    inside ``around()``."""
 
-    def __init__(self, name: str, around: Callable[[], AbstractContextManager]) -> None:
-        self.name, self.around = name, around
+    def __init__(self, name: str, around: Callable[[], AbstractContextManager], package: bool = False) -> None:
+        self.name, self.around, self.package = name, around, package
 
     def find_spec(self, fullname, path, target=None):  # noqa: D102 (importlib's signature)
-        if fullname != self.name:
+        if fullname != self.name and not (self.package and fullname.startswith(self.name + ".")):
             return None
+        at = sys.meta_path.index(self)
         sys.meta_path.remove(self)
-        spec = importlib.util.find_spec(fullname)
+        try:
+            spec = importlib.util.find_spec(fullname) if "." not in fullname else _find_below(fullname, path, target)
+        finally:
+            if self.package:
+                sys.meta_path.insert(at, self)
         if spec is not None and spec.loader is not None:
             spec.loader = _AroundLoader(spec.loader, self.around)
         return spec
+
+
+def _find_below(fullname, path, target):
+    for finder in sys.meta_path:
+        find = getattr(finder, "find_spec", None)
+        if find is not None and (spec := find(fullname, path, target)) is not None:
+            return spec
+    return None
 
 
 class _AroundLoader(importlib.abc.Loader):
@@ -46,10 +60,11 @@ class _AroundLoader(importlib.abc.Loader):
         return getattr(self._loader, name)
 
 
-def around_import(name: str, around: Callable[[], AbstractContextManager]) -> bool:
-    """Execute the top-level module ``name``, when it is first imported, inside ``around()``; False (and nothing
-    done) when it is already imported or a hook for it is in place."""
+def around_import(name: str, around: Callable[[], AbstractContextManager], package: bool = False) -> bool:
+    """Execute the top-level module ``name`` (with ``package``: and every module below it, whenever each is first
+    imported) inside ``around()``; False (and nothing done) when it is already imported or a hook for it is in
+    place."""
     if name in sys.modules or any(isinstance(f, _Around) and f.name == name for f in sys.meta_path):
         return False
-    sys.meta_path.insert(0, _Around(name, around))
+    sys.meta_path.insert(0, _Around(name, around, package))
     return True

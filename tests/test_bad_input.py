@@ -682,10 +682,13 @@ def test_ctrl_c_early_is_one_line_and_exit_130(tmp_path, delay, command):
     out, err = proc.communicate(timeout=60)
     if proc.returncode == 0:  # it finished before the signal
         return
-    assert proc.returncode == 130, (proc.returncode, err)
     assert b"Traceback" not in err, err
-    # on a loaded machine the interrupt may still land in the interpreter's own start-up: silent, the same code
-    assert not err.strip() or err.decode().strip().splitlines()[-1] == "Interrupted.", err
+    if not err.strip():
+        # on a loaded machine the interrupt may still land in the interpreter's own start-up, before robotask's
+        # first line: Python ends silently, by the signal or with 130
+        assert proc.returncode in (130, -2), proc.returncode
+    else:
+        assert proc.returncode == 130 and err.decode().strip().splitlines()[-1] == "Interrupted.", (proc.returncode, err)
     after = _snapshot(profiles)
     assert after == before or command == "reset" and after == {}  # a profile is deleted whole, or not at all
     assert not (tmp_path / "out.json").exists() or json.loads((tmp_path / "out.json").read_text())
