@@ -276,9 +276,10 @@ class Plan:
                 self._holding_blocker, self._turns = False, 0
                 self._tried.clear()
                 return Action.DROP
-        self._turns += 1
-        if self._turns % 4 == 0 and codes[fx, fy] == EMPTY:
+        if self._turns >= 3 and codes[fx, fy] == EMPTY:  # no cell around will do: move on and look again
+            self._turns = 0
             return Action.FORWARD
+        self._turns += 1
         return Action.LEFT
 
     def _finish_with(self) -> Action:
