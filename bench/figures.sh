@@ -9,7 +9,9 @@ for w in two three; do
     echo "== translator, $w-attribute world"; python bench/translator.py --world "$w"
 done
 echo "== translator, the frozen outside set"; python bench/translator.py --outside
-echo "== say start-up"; python bench/say.py
+echo "== start-up (--help, say)"; python bench/say.py
+echo "== say without --seed: scenes that hold what the words mean"; python bench/say_scene.py --requests 200 --seed 0
+echo "== BabyAI's own levels"; robotask babyai --all --episodes 1000 --seed 20261216 --json runs/babyai.json --plots runs/babyai
 echo "== evaluation speed"; python bench/eval_speed.py --episodes 100 --runs 2
 echo "== evaluation targets"
 robotask eval --world two --strategy baseline --strategy q --setting random --setting 2 --episodes 100 --runs 10 --json runs/eval-two.json

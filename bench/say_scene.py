@@ -11,7 +11,7 @@ import random
 
 from robotask.core.expr import parse
 from robotask.core.language.model import Translator
-from robotask.core.language.outside import load
+from robotask.core.language.outside import task_of, load
 from robotask.core.resolve import matches
 from robotask.core.artifacts import shipped_artifact
 from robotask.core.spec import WorldSpec
@@ -25,7 +25,9 @@ def main() -> None:
     ap.add_argument("--draws", type=int, default=SCENE_DRAWS, help="scenes tried per request (1: any scene, as before)")
     args = ap.parse_args()
     rng = random.Random(args.seed)
-    lines = [line for line in load() if not line.meaning.startswith("!") and line.meaning != "ANY"]
+    # the answerable plain pickups (a place or another verb does not choose the scene)
+    lines = [line for line in load() if not line.meaning.startswith("!") and line.meaning != "ANY"
+             and task_of(line.meaning)[0] == "pick up" and task_of(line.meaning)[2] is None]
     translators = {w: Translator.load(shipped_artifact("translator", w)) for w in ("two", "three")}
     envs = {w: PickupEnv(WorldSpec(w)) for w in ("two", "three")}
     met = 0

@@ -39,7 +39,7 @@ def load(path: Path = OUTSIDE_SET) -> list[Line]:
     return list(out.values())
 
 
-def _task_of(meaning: str) -> tuple[str, str, str | None, str | None]:
+def task_of(meaning: str) -> tuple[str, str, str | None, str | None]:
     """A meaning as (verb, expression, place, anchor): ``go to: E``, ``put: E next to: F``, ``drop``, ``E @ place``
     (``@ on your left``, ``@ the nearest``, ...), or a bare expression (pick up, no place)."""
     verb, rest, anchor = "pick up", meaning, None
@@ -68,7 +68,7 @@ def verdict(line: Line, tr) -> str:
         if not acted or tr.confirm:
             return "right"
         return "silently dropped" if line.meaning[1:] in ("relation", "history", "two_objects", "verb") else "confidently wrong"
-    verb, meaning, place, anchor = _task_of(line.meaning)
+    verb, meaning, place, anchor = task_of(line.meaning)
     task = getattr(tr, "task", None)
     got_task = ("pick up", None) if task is None else (task.verb.value, None if task.place is None else task.place.value)
     if verb == "drop":
