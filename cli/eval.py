@@ -13,7 +13,7 @@ from rich.table import Table
 from robotask.core.strategies import learns_profile
 from robotask.cli.errors import CommandError, UsageError, guarded
 from robotask.cli.text import shown
-from robotask.cli.options import AmbiguityName, DistName, EvalRuleName, EvalStrategyName, SettingName, SuiteName, WorldName, value, PATH, World, check_output_dir, check_output_file, check_world, Room, Distractors, world_spec
+from robotask.cli.options import refuse_with, AmbiguityName, DistName, EvalRuleName, EvalStrategyName, SettingName, SuiteName, WorldName, value, PATH, World, check_output_dir, check_output_file, check_world, Room, Distractors, world_spec
 from robotask.core.artifacts import atomic_write_text
 from robotask.core.spec import MAX_SEED
 
@@ -100,6 +100,7 @@ def show_rows(screen: Console, title: str, rows: list[tuple[object, dict]]) -> N
 
 @guarded
 def eval_(
+    ctx: typer.Context,
     world: WorldName = World,
     room: int = Room,
     distractors: int = Distractors,
@@ -110,7 +111,7 @@ def eval_(
     type_dist: DistName = typer.Option(None, "--type-dist", show_default=False, help="The simulated user's type preferences (thesis Table 4.4); default uniform."),
     material_dist: DistName = typer.Option(None, "--material-dist", show_default=False, help="The simulated user's material preferences; default uniform."),
     preferences: Path = typer.Option(None, "--preferences", metavar="FILE", parser=PATH, help="TOML file with one table of probabilities per class."),
-    episodes: int = typer.Option(100, "--episodes", metavar="N", max=MAX_EPISODES, help="Counted episodes per run."),
+    episodes: int = typer.Option(100, "--episodes", metavar="N", max=MAX_EPISODES, help="Counted episodes per run and ambiguity class: with --ambiguity all (the default) each class of the world gets N, so a two-attribute run has 2N."),
     runs: int = typer.Option(10, "--runs", metavar="N", max=MAX_RUNS, help="Runs (mean and standard deviation over runs)."),
     init_episodes: int = typer.Option(60, "--init-episodes", metavar="N", max=MAX_EPISODES, help="Uncounted profile-learning episodes before each up/up+q run."),
     seed: int = typer.Option(0, "--seed", metavar="N", min=0, max=MAX_SEED, help="Seed (the same seed gives the same JSON, byte for byte)."),
@@ -177,6 +178,13 @@ def eval_(
     if (episodes + init_episodes) * runs > MAX_EPISODES * 10:
         raise UsageError(f"--runs x (--episodes + --init-episodes) is {(episodes + init_episodes) * runs:,} episodes; "
                          f"the limit is {MAX_EPISODES * 10:,}")
+    if suite is not None:
+        refuse_with(ctx, ("strategy", "setting", "ambiguity", "colour_dist", "type_dist", "material_dist",
+                          "preferences", "init_episodes", "translator", "outside", "rule", "risk", "half_life",
+                          "population", "population_prior", "switch_at", "json_file", "plots"),
+                    f"with --suite {value(suite)}, which runs its own rows (its report and plots go into --out)")
+    elif value(rule) == "thesis":
+        refuse_with(ctx, ("risk", "half_life"), "by --rule thesis (give --rule risk or oracle)")
     if suite not in (None, "thesis", "beyond"):
         raise UsageError(f"unknown suite {suite!r}: choose 'thesis' or 'beyond'")
     if rule not in ("thesis", "risk", "oracle"):

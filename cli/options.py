@@ -104,6 +104,24 @@ def check_output_dir(path: Path, what: str) -> Path:
 
 
 
+def given(ctx: typer.Context, *names: str) -> list[str]:
+    """The options among ``names`` (parameter names) that the command line set, as they are spelled there."""
+    out = []
+    for name in names:
+        source = ctx.get_parameter_source(name)
+        if source is not None and source.name not in ("DEFAULT", "DEFAULT_MAP"):
+            out.append("--" + name.replace("_", "-").replace("json-file", "json"))
+    return out
+
+
+def refuse_with(ctx: typer.Context, names: tuple[str, ...], why: str) -> None:
+    """A usage error naming the options of ``names`` that were given where they would be ignored."""
+    found = given(ctx, *names)
+    if found:
+        raise UsageError(f"{', '.join(found)} {'is' if len(found) == 1 else 'are'} ignored {why}: leave "
+                         f"{'it' if len(found) == 1 else 'them'} out")
+
+
 def PATH(value: str | Path) -> Path:
     """Parser of path options: refuses the empty string (which ``Path`` would silently read as the current folder)."""
     if isinstance(value, Path):

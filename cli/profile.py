@@ -102,6 +102,7 @@ def set_(
     risk: float = typer.Option(None, "--risk", metavar="R", min=0.0, max=1.0, help="The user's own risk (strictly between 0 and 1)."),
     half_life: float = typer.Option(None, "--half-life", metavar="N", min=0.0, help="The user's own half-life in interactions (0: never forget)."),
     clear: bool = typer.Option(False, "--clear", help="Remove the user's own settings (back to the defaults)."),
+    create: bool = typer.Option(False, "--create", help="Make a profile for a user who has none yet (else a mistyped name is refused)."),
     profiles_dir: Path = PROFILES_OPT,
 ) -> None:
     """Set a user's own risk or half-life, used by say and chat when the option is not given.
@@ -110,10 +111,15 @@ def set_(
     Examples:
       robotask profile set --user alice --risk 0.02
       robotask profile set --user alice --clear
+      robotask profile set --user newcomer --risk 0.1 --create
     """
     if clear and (risk is not None or half_life is not None):
         raise UsageError("--clear removes the user's settings: give it alone, or --risk / --half-life without it")
     store = _store(profiles_dir)
+    if not create and not store.path(user).exists():
+        known = store.users()
+        raise UsageError(f"{user} has no profile in {store.dir}: add --create to make one"
+                         + (f" (known users: {', '.join(known)})" if known else ""))
     if clear:
         settings = store.set_settings(user, risk=None, half_life=None)
     elif risk is None and half_life is None:

@@ -27,7 +27,8 @@ def write_report(out: Path, results: list) -> Path:
             f"{f'{ref[0]:.2%}' if ref else '-'} | {f'{row.accuracy - ref[0]:+.2%}' if ref else '-'} | {row.env_steps:.2f} | "
             f"{row.optimal_steps:.2f} | {row.questions:.2f} | {row.wrong_pickups:.2f} | {row.translation_errors:.2f} |"
         )
-    lines += ["", f"Episodes per row: {results[0][1].episodes} per run x {results[0][1].runs} runs." if results else ""]
+    lines += ["", f"Episodes per row: {results[0][1].episodes} per run and ambiguity class (a row over all classes has that "
+                  f"many for each class of its world) x {results[0][1].runs} runs." if results else ""]
     path = out / "report.md"
     tmp = path.with_suffix(".md.tmp")
     tmp.write_text("\n".join(lines) + "\n")

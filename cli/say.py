@@ -38,6 +38,7 @@ def _store(profiles_dir: Path | None, user: str):
 RULE_OPT = typer.Option(None, "--rule", show_default=False, help="When the profile picks without asking: 'risk' (only when it is right with probability >= 1 - risk; the default) or 'thesis' (the thesis' threshold rule).")
 RISK_OPT = typer.Option(None, "--risk", metavar="R", min=0.0, max=1.0, help="The risk rule's bound on a wrong pick, strictly between 0 and 1 (default: the profile's setting, else 0.05).")
 HALF_LIFE_OPT = typer.Option(None, "--half-life", metavar="N", min=0.0, help="Interactions after which a choice counts half (0: never forget; default: the profile's setting, else 30).")
+VERBOSE_OPT = typer.Option(False, "--verbose", "-v", help="Also show the expression robotask understood, over base tasks, and the translator's confidence.")
 POPULATION_OPT = typer.Option(True, "--population-prior/--no-population-prior", help="Start a new user from what the other users of the profile folder choose (pooled), or from a uniform prior.")
 
 
@@ -59,7 +60,7 @@ def scene_record(env) -> dict:
 
 
 def _interact(console, store, user_name, world, env, values, translator, user, strategy, seed, instruction, quiet, settings,
-              plain: bool = False, moves: list[str] | None = None, outcomes: bool = True):
+              plain: bool = False, moves: list[str] | None = None, outcomes: bool = True, verbose: bool = False):
     from robotask.core.interaction import Interaction
     from robotask.profiles.preferences import beliefs
 
@@ -79,7 +80,12 @@ def _interact(console, store, user_name, world, env, values, translator, user, s
     if tr.ok and tr.task is not None:  # another verb or a place: the agent carries it out (no profile is counted)
         return _with_agent(env, values, translator, instruction, tr, printer, console, quiet), False
     if not quiet and tr.ok and tr.expression is not None and not tr.confirm:
-        console.print(f"[bold]understood[/]: {shown(tr.expression)}  [dim](confidence {tr.confidence:.2f})[/]")
+        from robotask.core.interaction import say_expression
+
+        if verbose:
+            console.print(f"[bold]understood[/]: {shown(tr.expression)}  [dim](confidence {tr.confidence:.2f})[/]")
+        else:
+            console.print(f"[bold]understood[/]: {shown(say_expression(tr.expression, values.voc))}")
     loop = Interaction(env, values, translator.translate, user, profile, strategy, random.Random(seed), printer,
                        rule=settings.rule, risk=settings.risk, preferences=belief.probs, prior_source=belief.source)
     outcome = loop.run(instruction, translation=tr)
@@ -137,6 +143,7 @@ def say(
     strategy: StrategyName = STRATEGY_OPT,
     answer: list[str] = typer.Option([], "--answer", "-a", metavar="TEXT", help="An answer to the next question (repeat, in order)."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object with the whole interaction."),
+    verbose: bool = VERBOSE_OPT,
     rule: RuleName = RULE_OPT,
     risk: float = RISK_OPT,
     half_life: float = HALF_LIFE_OPT,
@@ -190,7 +197,7 @@ def say(
     user_io = make_user(answer, console)
     try:
         outcome, updated = _interact(console, store, user, world, env, values, translator, user_io, strategy, seed, text,
-                                     as_json, settings, plain, moves, outcomes=False)
+                                     as_json, settings, plain, moves, outcomes=False, verbose=verbose)
     except NoAnswer as exc:
         raise CommandError(f"{exc}; the profile is unchanged") from None
     if not as_json:
@@ -232,6 +239,7 @@ def chat(
     half_life: float = HALF_LIFE_OPT,
     population_prior: bool = POPULATION_OPT,
     plain: bool = PLAIN_OPT,
+    verbose: bool = VERBOSE_OPT,
     profiles_dir: Path = PROFILES_OPT,
     models: Path = MODELS_OPT,
     checkpoint: Path = CHECKPOINT_OPT,
@@ -315,7 +323,7 @@ def chat(
         user_io = make_user([], console, lines, commands)
         try:
             outcome, updated = _interact(console, store, user, world, env, values, translator, user_io, strategy,
-                                         scene_seed, text, False, settings, plain)
+                                         scene_seed, text, False, settings, plain, verbose=verbose)
         except Leave:
             console.print("\nbye." if interactive else "bye.")
             return

@@ -6,13 +6,14 @@ import typer
 
 from robotask.core.spec import MAX_SEED
 from robotask.cli.errors import UsageError, guarded
-from robotask.cli.options import ClassName, Distractors, Room, SettingName, WorldName, value, World, world_spec
+from robotask.cli.options import refuse_with, ClassName, Distractors, Room, SettingName, WorldName, value, World, world_spec
 from robotask.cli.render import render_scene
 from robotask.cli.session import PLAIN_OPT, make_console
 
 
 @guarded
 def scene(
+    ctx: typer.Context,
     world: WorldName = World,
     room: int = Room,
     distractors: int = Distractors,
@@ -42,6 +43,8 @@ def scene(
 
     spec = world_spec(world, room, distractors)
     setting, ambiguity = value(setting), value(ambiguity)
+    if setting == "random":
+        refuse_with(ctx, ("ambiguity",), "by --setting random (give --setting 1-4)")
     try:
         sc = sample_scene(spec, np.random.default_rng(seed), setting, ambiguity)
     except SceneError as exc:

@@ -157,7 +157,10 @@ def event_printer(console: Console, plain: bool = False, outcomes: bool = True):
             return
         flush()
         if event.kind == "candidates":
-            console.print(f"[bold]candidates[/]: {shown(event.text.split(': ', 1)[1])}")
+            # in the order the questions list them (the vocabulary's), not the values' order
+            voc_order = sorted(event.data.get("candidates", []), key=_vocabulary_order)
+            listed = ", ".join(c.words() for c in voc_order) if voc_order else event.text.split(": ", 1)[1]
+            console.print(f"[bold]candidates[/]: {shown(listed)}")
         elif event.kind == "drop":
             console.print(f"[yellow]{shown(event.text)}[/]")
         elif event.kind == "message":
@@ -179,6 +182,14 @@ def household(store, world: str, user: str, settings):
         typer.echo(f"Warning: {visible(why)}; it is left out of the household prior", err=True)
 
     return store.population(world, user, on_skip=warn)
+
+
+def _vocabulary_order(desc) -> tuple:
+    from robotask.core.attributes import vocabulary
+
+    voc = vocabulary("three" if desc.material else "two")
+    return tuple(voc.attribute_class(c).values.index(desc.get(c)) for c in ("colour", "type", "material")
+                 if desc.get(c) is not None)
 
 
 def scene_title(spec, what: str) -> str:

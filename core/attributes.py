@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from robotask.core.errors import InvalidInput
+
 from dataclasses import dataclass
 from functools import cached_property
 from itertools import product
@@ -127,4 +129,4 @@ def vocabulary(world: str) -> Vocabulary:
     try:
         return WORLDS[world]
     except KeyError:
-        raise ValueError(f"unknown world {world!r}: choose 'two' or 'three'") from None
+        raise InvalidInput(f"unknown world {world!r}: choose 'two' or 'three'") from None

@@ -13,12 +13,13 @@ import re
 from dataclasses import dataclass
 
 from robotask.core.attributes import Vocabulary
+from robotask.core.errors import InvalidInput
 
 OPERATORS = ("AND", "OR", "NOT")
 _LEXEME = re.compile(r"\(|\)|[^\s()]+")
 
 
-class ExprError(ValueError):
+class ExprError(InvalidInput):
     """A malformed expression; ``position`` is the character offset of the bad token."""
 
     def __init__(self, message: str, text: str, position: int) -> None:

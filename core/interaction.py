@@ -15,6 +15,7 @@ from typing import Protocol
 import numpy as np
 import torch
 
+from robotask.core.errors import RobotaskError
 from robotask.core.attributes import ObjectDesc, Vocabulary, vocabulary
 from robotask.core.expr import Expr, Or, Token, conjoin, canonical
 from robotask.core.dynamics import DROP, PICKUP
@@ -45,7 +46,7 @@ class User(Protocol):
     def answer(self, question: Question) -> str: ...
 
 
-class NoAnswer(Exception):
+class NoAnswer(RobotaskError):
     """A question needed an answer and none was available."""
 
 
@@ -188,6 +189,10 @@ class Event:
     kind: str  # 'candidates', 'question', 'answer', 'choice', 'step', 'pickup', 'drop', 'outcome', 'message'
     text: str
     data: dict = field(default_factory=dict)
+
+
+WAY_OUT = ' (or say "neither")'
+"""Said after a question that a try did not answer: how to stop without choosing."""
 
 
 @dataclass
@@ -506,7 +511,9 @@ class Interaction:
                 return None
             if not tr.ok or tr.expression is None:
                 out.translation_errors += 1
-                question = Question(f"Sorry, {tr.error or 'I did not get that'}. " + self.voc.attribute_class(cls).question(opts), "clarify", opts)
+                said = tr.error or "I did not get that"
+                question = Question(f"Sorry, {said}{'' if said[-1] in '.?!' else '.'} "
+                                    + self.voc.attribute_class(cls).question(opts) + WAY_OUT, "clarify", opts)
                 continue
             # the answer picks among the candidates the values found; it must leave some and drop some
             left = [c for c in cands if matches(tr.expression, c, self.voc)]
@@ -519,7 +526,7 @@ class Interaction:
                 lead = f"There is no {words} among them."
             else:
                 lead = f"{'Both' if len(set(cands)) == 2 else 'All of them'} fit {tr.text.strip()!r}."
-            question = Question(f"{lead} " + self.voc.attribute_class(cls).question(opts), "clarify", opts)
+            question = Question(f"{lead} " + self.voc.attribute_class(cls).question(opts) + WAY_OUT, "clarify", opts)
         out.status, out.message = "gave-up", f"I still don't know which one you mean after {MAX_ASKS} tries, so I stopped."
         return None
 

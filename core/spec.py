@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from robotask.core.attributes import Vocabulary, vocabulary
+from robotask.core.errors import InvalidInput
 
 THESIS_ROOM = 5
 """The thesis' room: 5x5 cells inside the walls."""
@@ -39,18 +40,18 @@ class WorldSpec:
 
     def __post_init__(self) -> None:
         if self.world not in WORLDS:
-            raise ValueError(f"unknown world {self.world!r}: choose 'two' or 'three'")
+            raise InvalidInput(f"unknown world {self.world!r}: choose 'two' or 'three'")
         if not (isinstance(self.room, int) and MIN_ROOM <= self.room <= MAX_ROOM):
-            raise ValueError(f"a room is {MIN_ROOM} to {MAX_ROOM} cells wide, not {self.room!r}")
+            raise InvalidInput(f"a room is {MIN_ROOM} to {MAX_ROOM} cells wide, not {self.room!r}")
         if self.distractors == -1:
             object.__setattr__(self, "distractors", default_distractors(self.room))
         if self.budget == -1:
             object.__setattr__(self, "budget", default_budget(self.room))
         if not (isinstance(self.distractors, int) and 0 <= self.distractors <= self.room * self.room - 2):
-            raise ValueError(f"a {self.room}x{self.room} room holds 0 to {self.room * self.room - 2} distractors "
+            raise InvalidInput(f"a {self.room}x{self.room} room holds 0 to {self.room * self.room - 2} distractors "
                              f"(beside the goal and the agent), not {self.distractors!r}")
         if not (isinstance(self.budget, int) and self.budget >= 1):
-            raise ValueError(f"the step budget is a positive number of steps, not {self.budget!r}")
+            raise InvalidInput(f"the step budget is a positive number of steps, not {self.budget!r}")
 
     @property
     def grid(self) -> int:

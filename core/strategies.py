@@ -6,6 +6,8 @@ candidates without asking (None: ask). The interaction loop does the asking and 
 
 from __future__ import annotations
 
+from robotask.core.errors import InvalidInput
+
 from typing import TYPE_CHECKING
 
 from robotask.core.attributes import ObjectDesc
@@ -75,7 +77,7 @@ def strategy(name: str) -> Strategy:
     try:
         return STRATEGIES[name]
     except KeyError:
-        raise ValueError(f"unknown strategy {name!r}: choose one of {', '.join(STRATEGIES)}") from None
+        raise InvalidInput(f"unknown strategy {name!r}: choose one of {', '.join(STRATEGIES)}") from None
 
 
 def learns_profile(name: str) -> bool:

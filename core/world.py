@@ -75,7 +75,7 @@ class Scene:
         return grid
 
 
-class SceneError(ValueError):
+class SceneError(InvalidInput):
     """A scene request that cannot be met."""
 
 

@@ -528,7 +528,7 @@ def test_profiles_dir_that_is_a_file_is_bad_input_everywhere(tmp_path, command):
 
 @pytest.mark.parametrize("command", [SAY, ["profile", "set", "--user", "alice", "--risk", "0.1"]])
 def test_a_full_disk_while_writing_the_profile(profiles, monkeypatch, command):
-    runner.invoke(app, ["profile", "set", "--user", "alice", "--half-life", "20"])
+    runner.invoke(app, ["profile", "set", "--user", "alice", "--half-life", "20", "--create"])
     before = (profiles / "alice.toml").read_bytes()
 
     def full(fd):
@@ -689,7 +689,7 @@ def test_ctrl_c_early_is_one_line_and_exit_130(tmp_path, delay, command):
         assert proc.returncode in (130, -2), proc.returncode
     else:
         assert proc.returncode == 130 and err.decode().strip().splitlines()[-1] == "Interrupted.", (proc.returncode, err)
-    after = _snapshot(profiles)
+    after = {k: v for k, v in _snapshot(profiles).items() if not k.endswith(".lock")}  # the lock is robotask's own
     assert after == before or command == "reset" and after == {}  # a profile is deleted whole, or not at all
     assert not (tmp_path / "out.json").exists() or json.loads((tmp_path / "out.json").read_text())
 
@@ -711,7 +711,7 @@ def test_translate_stdin_splits_on_newlines_only(separator):
 
 
 def test_clear_with_a_setting_is_refused(profiles):
-    runner.invoke(app, ["profile", "set", "--user", "alice", "--risk", "0.2"])
+    runner.invoke(app, ["profile", "set", "--user", "alice", "--risk", "0.2", "--create"])
     _check(["profile", "set", "--user", "alice", "--clear", "--risk", "0.1"], 2, "--clear", [profiles])
     _check(["profile", "set", "--user", "alice", "--clear", "--half-life", "3"], 2, "--clear", [profiles])
 
@@ -723,7 +723,7 @@ def test_replay_fractions_past_one_are_refused(tmp_path):
 
 
 def test_reset_with_stdin_closed_asks_for_yes(profiles):
-    runner.invoke(app, ["profile", "set", "--user", "alice", "--risk", "0.2"])
+    runner.invoke(app, ["profile", "set", "--user", "alice", "--risk", "0.2", "--create"])
     before = _snapshot(profiles)
     proc = _cli(["profile", "reset", "--user", "alice"], env={"ROBOTASK_PROFILES": str(profiles)},
                 stdin=subprocess.DEVNULL)

@@ -58,7 +58,7 @@ def test_a_conversation_in_a_terminal(chat):
 
     chat.say("pick up the ball")  # a random pick, read back for confirmation
     picked = chat.expect(r"Is that the one you wanted\? \(Enter accepts, or say which one\)\s*" + YOU)
-    assert "candidates: blue ball, purple ball, red ball" in picked
+    assert "candidates: red ball, blue ball, purple ball" in picked  # in the order questions list them
 
     chat.say("no, the yellow one")  # a correction naming an absent object: said so, then a question
     asked = chat.expect(r"Which colour would you like: \w+ or \w+\?\s*" + YOU)
@@ -66,8 +66,8 @@ def test_a_conversation_in_a_terminal(chat):
 
     chat.say("")  # an empty Enter asks again without using a try
     chat.expect(r"Which colour would you like: \w+ or \w+\?\s*" + YOU)
-    chat.say("green")  # an answer that fits no option: which options there are
-    again = chat.expect(r"Which colour would you like: (\w+) or (\w+)\?\s*" + YOU)
+    chat.say("green")  # an answer that fits no option: which options there are, and the way out
+    again = chat.expect(r"Which colour would you like: (\w+) or (\w+)\? \(or say \"neither\"\)\s*" + YOU)
     assert "There is no green one among them." in again
     options = re.findall(r"Which colour would you like: (\w+) or (\w+)\?", again)[-1]
 

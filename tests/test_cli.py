@@ -151,3 +151,23 @@ def test_plain_move_signs_share_no_letter_of_the_scene():
 
     letters = set(COLOUR_LETTERS.values()) | set(MATERIAL_LETTERS.values()) | set(PLAIN_GLYPHS.values())
     assert not letters & set(PLAIN_MOVES.values())
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["eval", "--suite", "thesis", "--strategy", "r"], "--strategy is ignored with --suite thesis"),
+    (["eval", "--suite", "beyond", "--setting", "3", "--rule", "risk"], "ignored with --suite beyond"),
+    (["eval", "--risk", "0.5", "--rule", "thesis"], "--risk is ignored by --rule thesis"),
+    (["eval", "--half-life", "5"], "--half-life is ignored by --rule thesis"),
+    (["scene", "--ambiguity", "colour"], "--ambiguity is ignored by --setting random"),
+])
+def test_ignored_options_are_refused(args, needle):
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 2 and needle in result.stderr, result.output
+
+
+def test_profile_set_on_an_unknown_user_asks_for_create(tmp_path):
+    runner = CliRunner()
+    assert runner.invoke(app, ["profile", "set", "--user", "alice", "--risk", "0.1", "--create", "--profiles-dir", str(tmp_path)]).exit_code == 0
+    result = runner.invoke(app, ["profile", "set", "--user", "alcie", "--risk", "0.1", "--profiles-dir", str(tmp_path)])
+    assert result.exit_code == 2 and "--create" in result.stderr and "alice" in result.stderr
+    assert not (tmp_path / "alcie.toml").exists()

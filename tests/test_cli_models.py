@@ -94,7 +94,7 @@ def test_profile_commands(profiles):
         ProfileStore(profiles).update("erin", "two", lambda p: p.record(ObjectDesc("ball", "red")))
     shown = runner.invoke(app, ["profile", "show", "--user", "erin"])
     assert "next time, colour: picks red without asking" in " ".join(shown.output.split())
-    assert runner.invoke(app, ["profile", "set", "--user", "erin", "--risk", "0.2", "--half-life", "10"]).exit_code == 0
+    assert runner.invoke(app, ["profile", "set", "--user", "erin", "--risk", "0.2", "--half-life", "10", "--create"]).exit_code == 0
     shown = runner.invoke(app, ["profile", "show", "--user", "erin"])
     assert "rule: risk 0.2" in " ".join(shown.output.split()) and "half-life 10 " in " ".join(shown.output.split())
     for bad in (["--risk", "0"], ["--risk", "nan"], ["--half-life", "-1"], []):

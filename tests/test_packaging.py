@@ -70,7 +70,7 @@ def test_help_scene_and_profile_import_no_torch(tmp_path):
         "import sys\n"
         "from typer.testing import CliRunner\n"
         "from robotask.cli.app import app\n"
-        f"for args in (['--help'], ['scene', '--seed', '3', '--plain'], ['profile', 'list', '--profiles-dir', {str(tmp_path)!r}], ['profile', 'set', '--user', 'ann', '--risk', '0.02', '--profiles-dir', {str(tmp_path)!r}],"
+        f"for args in (['--help'], ['scene', '--seed', '3', '--plain'], ['profile', 'list', '--profiles-dir', {str(tmp_path)!r}], ['profile', 'set', '--user', 'ann', '--risk', '0.02', '--create', '--profiles-dir', {str(tmp_path)!r}],"
         f" ['profile', 'show', '--user', 'ann', '--profiles-dir', {str(tmp_path)!r}], ['train', 'values', '--help']):\n"
         "    result = CliRunner().invoke(app, args)\n"
         "    assert result.exit_code == 0, (args, result.output)\n"

@@ -79,7 +79,7 @@ def train_values(
         raise InvalidInput(f"{out} already exists: choose a new --out, or pass --overwrite to replace it with "
                            "a checkpoint at least as good")
     if config.all_actions and config.n_step != 1:
-        raise ValueError("all_actions trains one-step targets: set n_step to 1")
+        raise InvalidInput("all_actions trains one-step targets: set n_step to 1")
     if config.threads:
         torch.set_num_threads(config.threads)
     torch.manual_seed(config.seed)
@@ -89,9 +89,9 @@ def train_values(
     voc = spec.voc
     net = build_network(config.network, voc)
     if not config.all_actions:
-        raise ValueError("the value-iteration network trains every action of a state: set all_actions")
+        raise InvalidInput("the value-iteration network trains every action of a state: set all_actions")
     if config.network.gamma != config.rewards.gamma:
-        raise ValueError(f"the network's discount {config.network.gamma} is not the rewards' {config.rewards.gamma}")
+        raise InvalidInput(f"the network's discount {config.network.gamma} is not the rewards' {config.rewards.gamma}")
     previous = None
     if config.init_from:
         from safetensors.torch import load_file
