@@ -17,6 +17,8 @@ echo "== evaluation targets"
 robotask eval --world two --strategy baseline --strategy q --setting random --setting 2 --episodes 100 --runs 10 --json runs/eval-two.json
 robotask eval --world three --strategy baseline --strategy q --setting random --setting 2 --episodes 100 --runs 10 --json runs/eval-three.json
 robotask eval --world two --strategy up+q --setting 2 --colour-dist skewed --type-dist skewed --episodes 100 --runs 10 --json runs/eval-upq.json
+robotask eval --world two --strategy up+q --setting 2 --colour-dist skewed --type-dist skewed --episodes 100 --runs 10 --picks say --json runs/eval-upq-say.json
+robotask eval --world two --strategy up+q --setting 2 --colour-dist skewed --type-dist skewed --rule risk --episodes 100 --runs 10 --json runs/eval-upq-risk.json
 robotask eval --world two --strategy up+q --setting 2 --colour-dist skewed --type-dist skewed --translator --episodes 100 --runs 10 --json runs/eval-upq-t5.json
 robotask eval --world two --strategy up+q --setting 2 --colour-dist skewed --type-dist skewed --translator --outside-phrasing --episodes 100 --runs 3 --json runs/eval-upq-outside.json
 robotask eval --room 8 --distractors 8 --strategy baseline --strategy q --setting 2 --episodes 100 --runs 10 --json runs/eval-room8.json

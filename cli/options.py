@@ -31,6 +31,7 @@ ClassName = _choices("ClassName", ("type", "colour", "material"))
 AmbiguityName = _choices("AmbiguityName", ("all", "type", "colour", "material"))
 DistName = _choices("DistName", ("flat", "skewed"))
 SuiteName = _choices("SuiteName", ("thesis", "beyond"))
+PicksName = _choices("PicksName", ("confirm", "say"))
 
 
 def value(choice):

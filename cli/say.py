@@ -14,7 +14,7 @@ from robotask.cli.text import echoed, shown
 from robotask.core.errors import check_text
 from robotask.cli.options import Distractors, Room, RuleName, StrategyName, WorldName, value, PATH, World, world_spec
 from robotask.cli.session import (
-    HELP_WORDS, PLAIN_OPT, QUIT_WORDS, Cancel, Leave, NewScene, event_printer, household, load_models, make_console, make_user, scene_title, show_scene, stdin_is_terminal,
+    DROP_MOVE, HELP_WORDS, PLAIN_DROP, PLAIN_OPT, QUIT_WORDS, Cancel, Leave, NewScene, event_printer, household, load_models, make_console, make_user, scene_title, show_scene, stdin_is_terminal,
     stdin_lines,
 )
 
@@ -60,7 +60,11 @@ def scene_record(env) -> dict:
 
 
 def _interact(console, store, user_name, world, env, values, translator, user, strategy, seed, instruction, quiet, settings,
-              plain: bool = False, moves: list[str] | None = None, outcomes: bool = True, verbose: bool = False):
+              plain: bool = False, moves: list[str] | None = None, outcomes: bool = True, verbose: bool = False,
+              expression=None, defer_announced: bool = False):
+    """One instruction in ``env``, the profile updated when it was carried out (``expression``: act on it instead
+    of translating; ``defer_announced``: a pick that was said rather than asked about is left for the caller to
+    count, once the person goes on without correcting it)."""
     from robotask.core.interaction import Interaction
     from robotask.profiles.preferences import beliefs
 
@@ -76,26 +80,31 @@ def _interact(console, store, user_name, world, env, values, translator, user, s
                 show(event)
 
         printer.flush = show.flush if show is not None else (lambda: None)  # type: ignore[attr-defined]
-    tr = translator.translate(instruction)
-    if tr.ok and tr.task is not None:  # another verb or a place: the agent carries it out (no profile is counted)
+    tr = translator.translate(instruction) if expression is None else None
+    if tr is not None and tr.ok and tr.task is not None:  # another verb or a place: the agent carries it out (no profile is counted)
         return _with_agent(env, values, translator, instruction, tr, printer, console, quiet), False
-    if not quiet and tr.ok and tr.expression is not None and not tr.confirm:
+    if not quiet and tr is not None and tr.ok and tr.expression is not None and not tr.confirm:
         from robotask.core.interaction import say_expression
 
         if verbose:
             console.print(f"[bold]understood[/]: {shown(tr.expression)}  [dim](confidence {tr.confidence:.2f})[/]")
         else:
             console.print(f"[bold]understood[/]: {shown(say_expression(tr.expression, values.voc))}")
+    # a person is never asked to confirm a pick: it is said, with the way to change it
     loop = Interaction(env, values, translator.translate, user, profile, strategy, random.Random(seed), printer,
-                       rule=settings.rule, risk=settings.risk, preferences=belief.probs, prior_source=belief.source)
-    outcome = loop.run(instruction, translation=tr)
+                       rule=settings.rule, risk=settings.risk, preferences=belief.probs, prior_source=belief.source,
+                       confirm_picks=False)
+    outcome = loop.run(instruction, expression=expression, translation=tr)
     if printer:
         printer.flush()
     updated = False
+    if defer_announced and outcome.announced is not None and outcome.status == "done":
+        return outcome, False
     if outcome.picked is not None and outcome.status == "done":
         # the thesis counts every attribute of what the user got; the risk rule only what the user named,
         # answered or confirmed
-        named = None if settings.rule == "thesis" else outcome.shown
+        # a pick said rather than asked about, and not corrected, counts what it left open too
+        named = None if settings.rule == "thesis" else outcome.counted()
         store.update(user_name, world, lambda p: p.record(outcome.picked, named))
         updated = True
     return outcome, updated
@@ -220,7 +229,7 @@ CHAT_HELP = """You can say what to fetch in your own words, e.g.
   pick up the ball          the red key          a box or a key
   anything but the green one
 When your words fit more than one object I ask which one you mean, unless your profile knows.
-After a pick you did not fully specify, press Enter to accept it or say "no, the blue one".
+After a pick you did not fully specify, say "no, the blue one" at the next prompt to change it.
 Commands, at any prompt (a question's too): new (another scene), profile (what I have learned about you),
 cancel (drop the request under way), help or ? (this), quit (or Ctrl-D, Ctrl-C).
 To stop a question without choosing, say "neither"."""
@@ -261,7 +270,7 @@ def chat(
     console = make_console(plain)
     import numpy as np
 
-    from robotask.core.interaction import NoAnswer
+    from robotask.core.interaction import NoAnswer, is_rejection
 
     rng = np.random.default_rng(seed)
     from robotask.core.world import PickupEnv
@@ -273,6 +282,18 @@ def chat(
     console.print(f"Hello {shown(user)}. Tell me what to fetch, for example \"pick up the ball\" or \"the red key\". "
                   "Type help for more, quit to leave.")
     fresh = True
+    pending = None  # a pick said rather than asked about, and the scene it was made in: the next message may correct it
+
+    def settle() -> None:
+        """The person went on without correcting the last pick: count it (with the classes it left open)."""
+        nonlocal pending
+        if pending is not None:
+            done, _ = pending
+            named = None if settings.rule == "thesis" else done.counted()
+            store.update(user, world, lambda p: p.record(done.picked, named))
+            console.print("[dim](profile saved)[/]")
+            pending = None
+
     while True:
         if fresh:
             scene_seed = int(rng.integers(2**31))
@@ -288,6 +309,7 @@ def chat(
                 text = next(lines)
                 console.print(f"[bold]you[/]: {echoed(text)}", highlight=False)
         except (EOFError, StopIteration, KeyboardInterrupt):
+            settle()
             console.print("\nbye." if interactive else "bye.")  # on a line of its own, after the prompt
             return
 
@@ -308,22 +330,32 @@ def chat(
                 raise Cancel()
             return False
 
+        if pending is not None and is_rejection(text):
+            _correct(console, store, user, world, pending, text, values, translator,
+                     make_user([], console, lines, commands), strategy, settings, plain, verbose)
+            pending = None
+            show_scene(console, env, title=scene_title(spec, f"scene {scene_seed}, again"), plain=plain)
+            continue
         try:
             if commands(text, at_question=False):
                 continue
         except Leave:
+            settle()
             console.print("bye.")
             return
         except NewScene:
+            settle()
             fresh = True
             continue
+        settle()
         if not text.strip():
             console.print("Say what to pick up, e.g. \"pick up the ball\"; help lists what you can say.")
             continue
         user_io = make_user([], console, lines, commands)
         try:
             outcome, updated = _interact(console, store, user, world, env, values, translator, user_io, strategy,
-                                         scene_seed, text, False, settings, plain, verbose=verbose)
+                                         scene_seed, text, False, settings, plain, verbose=verbose,
+                                         defer_announced=True)
         except Leave:
             console.print("\nbye." if interactive else "bye.")
             return
@@ -339,8 +371,43 @@ def chat(
         if outcome.status == "done":
             if updated:
                 console.print("[dim](profile saved)[/]")
+            if outcome.announced is not None:  # said, not asked: keep its scene for a correction at the next prompt
+                pending, env = (outcome, env), PickupEnv(spec)
             fresh = True  # carried out: the next instruction gets a new scene
         # otherwise the message was said once by the loop, and the same scene stays for another wording
+
+
+def _correct(console, store, user: str, world: str, pending, text: str, values, translator, user_io, strategy,
+             settings, plain: bool, verbose: bool) -> None:
+    """Back in the scene of the last pick: put it down, and fetch what the correction says ("no, the blue one": the
+    request narrowed to blue; a bare "no": anything it fits but the object picked)."""
+    from robotask.core.dynamics import DROP
+    from robotask.core.expr import Not, Token, conjoin
+    from robotask.core.interaction import correction_text
+
+    done, env = pending
+    voc = values.voc
+    console.print("Back to the last scene:")
+    if env.carrying is not None:
+        env.step(DROP)
+        console.print(f"moved: {(PLAIN_DROP if plain else DROP_MOVE)}")
+        console.print(f"Sorry. I put the {done.picked.words()} down again.")
+    asked = translator.translate(done.instruction)
+    wanted = correction_text(text)
+    said = translator.translate(wanted) if wanted else None
+    picked = conjoin(*[Token(t) for t in voc.full_expression_tokens(done.picked)])
+    if said is not None and said.ok and said.expression is not None:
+        expression = conjoin(asked.expression, said.expression)
+    else:
+        expression = conjoin(asked.expression, Not(picked))
+    outcome, updated = _interact(console, store, user, world, env, values, translator, user_io, strategy, 0,
+                                 done.instruction, False, settings, plain, verbose=verbose, expression=expression)
+    if outcome.status == "nothing-matches" and said is not None:  # it fits nothing here: ask among the rest
+        outcome, updated = _interact(console, store, user, world, env, values, translator, user_io, "q", 0,
+                                     done.instruction, False, settings, plain, verbose=verbose,
+                                     expression=conjoin(asked.expression, Not(picked)))
+    if outcome.status == "done" and updated:
+        console.print("[dim](profile saved)[/]")
 
 
 def _profile_summary(console, store, user: str, world: str, settings) -> None:

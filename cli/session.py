@@ -12,6 +12,8 @@ from rich.prompt import Prompt
 import typer
 
 from robotask.cli.render import MOVES, PLAIN_MOVES, moves_line, render_scene
+
+DROP_MOVE, PLAIN_DROP = MOVES["drop"], PLAIN_MOVES["drop"]
 from robotask.cli.text import echoed, shown, visible
 
 
@@ -51,6 +53,9 @@ class TerminalUser:
         self.console, self.commands = console, commands
 
     def answer(self, question) -> str:
+        if question.kind == "pick":  # said, not asked: the person may correct it at the next prompt
+            self.console.print(f"[bold cyan]robot[/]: {shown(question)}")
+            return ""
         while True:
             try:
                 reply = Prompt.ask(f"[bold cyan]robot[/]: {shown(question)}\n[bold]you[/]", console=self.console,
@@ -75,6 +80,9 @@ class LineUser:
     def answer(self, question) -> str:
         from robotask.core.interaction import NoAnswer
 
+        if question.kind == "pick":  # said, not asked: no answer is taken for it
+            self.console.print(f"[bold cyan]robot[/]: {shown(question)}")
+            return ""
         while True:
             self.console.print(f"[bold cyan]robot[/]: {shown(question)}")
             if self.answers:

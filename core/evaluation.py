@@ -120,6 +120,9 @@ class EvalConfig:
     can ask at that risk)."""
     risk: float = 0.05
     """The risk rule's bound on the probability of a wrong pick."""
+    confirm_picks: bool | None = None
+    """A pick the words left open: confirmed (the thesis' protocol), or said and corrected by the simulated user
+    when wrong (what ``say`` and ``chat`` do). None: confirmed under the thesis rule, said under the others."""
     half_life: float = 0.0
     """Interactions after which a counted choice weighs half in the posterior (0: never forget)."""
     population: int = 0
@@ -304,7 +307,7 @@ def _run(config: EvalConfig, seed: int, values_for, translate, dist, on_episode)
         acting = "up" if thesis and ep < warm else strategy
         loop = Interaction(env, values_for(env), translate, SimulatedUser(wanted, voc, phrase), profile, acting, prng,
                            rule="thesis" if thesis else "risk", risk=config.risk, preferences=prefs,
-                           prior_source="population" if prior else "uniform")
+                           prior_source="population" if prior else "uniform", confirm_picks=config.confirm_picks)
         if config.translator:
             np_ = _np(voc, wanted, list(named))
             phrases = OUTSIDE_INSTRUCTION_PHRASES if config.phrasing == "outside" else INSTRUCTION_PHRASES
@@ -316,7 +319,7 @@ def _run(config: EvalConfig, seed: int, values_for, translate, dist, on_episode)
             outcome = yield from loop.steps(" ".join(t.name for t in tokens), expr)
         if outcome.picked is not None:
             # the thesis counts every attribute of what the user got; the risk rule what the user showed
-            profile.record(outcome.picked, None if thesis else outcome.shown)
+            profile.record(outcome.picked, None if thesis else outcome.counted())
         out.preference_error.append(profile.error(dist))
         out.attempts.append(1 + outcome.wrong_pickups)
         if on_episode:

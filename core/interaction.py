@@ -88,7 +88,7 @@ class SimulatedUser:
         self.last_pick: ObjectDesc | None = None
 
     def answer(self, question: Question) -> str:
-        if question.kind == "confirm":
+        if question.kind in ("confirm", "pick"):  # a pick said or read back: turned down when it is not the one
             return "" if self.last_pick == self.wanted else "no"
         if question.kind == "confirm_reading":
             reading = getattr(question, "reading", None)
@@ -216,6 +216,14 @@ class Outcome:
     """The first object picked up (None: nothing was)."""
     shown: list[str] = field(default_factory=list)
     """The classes whose value of ``picked`` the user named, answered or confirmed (what a profile may count)."""
+    announced: list[str] | None = None
+    """Where the pick was said rather than asked about (the risk rule): the classes the person left open, which
+    count once the person goes on without correcting it (None: the pick was asked about or confirmed)."""
+
+    def counted(self) -> list[str]:
+        """The classes a profile counts once the person goes on: what they named, answered or confirmed, and what a
+        pick said rather than asked about left open (not corrected, so accepted)."""
+        return [*self.shown, *(c for c in (self.announced or []) if c not in self.shown)]
 
     def as_json(self, profile_updated: bool) -> dict:
         return {
@@ -258,6 +266,10 @@ class Interaction:
     """The risk rule's value probabilities per class (default: the profile's posterior with Jeffreys' prior)."""
     prior_source: str = "uniform"
     """Where the risk rule's prior came from ('uniform' or 'population'), for the words that explain a pick."""
+    confirm_picks: bool | None = None
+    """A pick the words did not fully specify: asked about ("Is that the one you wanted?", the thesis' protocol)
+    or said with the way to change it, the person correcting it if need be. None: asked under the thesis rule,
+    said under the others. ``say`` and ``chat`` always say it."""
 
     def __post_init__(self) -> None:
         self.voc: Vocabulary = self.values.voc
@@ -366,24 +378,31 @@ class Interaction:
                 out.picked = picked
                 out.status, out.message = "done", f"I picked up the {picked.words()}."
                 break
-            out.confirmations += 1
             # a pick the user did not specify: show it, take a rejection
             if isinstance(self.user, SimulatedUser):
                 self.user.last_pick = picked
-            reply = self.user.answer(Question(f"I picked up the {picked.words()}{reason}. Is that the one you wanted? (Enter accepts, or say which one)", "confirm"))
-            if not _is_rejection(reply):
+            confirm = self.rule == "thesis" if self.confirm_picks is None else self.confirm_picks
+            if confirm:  # the thesis' protocol: the pick is confirmed
+                out.confirmations += 1
+                reply = self.user.answer(Question(f"I picked up the {picked.words()}{reason}. Is that the one you wanted? (Enter accepts, or say which one)", "confirm"))
+            else:  # act, then let the person correct: the pick is said with its reason and the way to change it
+                out.announced = [c for c in open_classes if c not in self._shown]
+                reply = self.user.answer(Question(f"I picked up the {picked.words()}{reason}. "
+                                                  f"{how_to_correct(picked, cands, self.voc)}", "pick"))
+            if not is_rejection(reply):
                 out.picked = picked
                 out.status, out.message = "done", f"I picked up the {picked.words()}."
                 break
             out.answers.append(reply)
             out.wrong_pickups += 1
+            out.announced = None  # turned down: what it left open is not accepted
             rejected.append(picked)
             if not self._drop():
                 out.status, out.message = "out-of-steps", f"I ran out of steps holding the {picked.words()}."
                 break
             self._emit("drop", f"Sorry. I put the {picked.words()} down again.")
             ask_next = self._strategy.asks_after_rejection
-            correction = _correction_text(reply)
+            correction = correction_text(reply)
             if correction:
                 tr = self.translate(correction)
                 narrowed = conjoin(expr, tr.expression) if tr.ok and tr.expression is not None else None
@@ -404,6 +423,8 @@ class Interaction:
                 # the words left open
                 self._shown |= open_classes
             self._shown -= self._left_open
+            if out.announced is not None:
+                out.announced = [c for c in out.announced if c not in self._left_open]
             out.shown = [c for c in self.voc.class_names if c in self._shown and out.picked.get(c) is not None]
         self._emit("outcome", out.message)
         return out
@@ -576,12 +597,24 @@ class Interaction:
 _REJECTIONS = ("no", "nope", "wrong", "not that", "not this", "n")
 
 
-def _is_rejection(reply: str) -> bool:
+def how_to_correct(picked: ObjectDesc, cands: list[ObjectDesc], voc: Vocabulary) -> str:
+    """How to change a pick, with an example drawn from the other candidates ("say 'no, the blue one' to change
+    it")."""
+    for cls in differing_classes(cands, voc):
+        other = next((v for v in options(cands, cls, voc) if v != picked.get(cls)), None)
+        if other is not None:
+            example = f"no, the {other}" if voc.attribute_class(cls).name == "type" else f"no, the {other} one"
+            return f"Say \"{example}\" to change it."
+    return "Say \"no\" to change it."
+
+
+def is_rejection(reply: str) -> bool:
+    """Whether ``reply`` turns down a pick ("no", "no, the blue one", "wrong", "not that one")."""
     words = reply.strip().lower().replace(",", " ").split()
     return bool(words) and (words[0] in _REJECTIONS or " ".join(words[:2]) in _REJECTIONS)
 
 
-def _correction_text(reply: str) -> str:
+def correction_text(reply: str) -> str:
     """The part of a rejection that says what was wanted ("no, the blue one" -> "the blue one")."""
     words = reply.strip().replace(",", " ").split()
     while words and words[0].lower() in ("no", "nope", "wrong", "not", "that", "this", "n", "i", "wanted", "want"):

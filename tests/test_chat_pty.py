@@ -56,13 +56,15 @@ def test_a_conversation_in_a_terminal(chat):
     after = chat.expect(YOU)
     assert after.count("I don't know the word 'xyzzy'") == 1 and not SCENE.search(after)
 
-    chat.say("pick up the ball")  # a random pick, read back for confirmation
-    picked = chat.expect(r"Is that the one you wanted\? \(Enter accepts, or say which one\)\s*" + YOU)
+    chat.say("pick up the ball")  # a random pick: said with the way to change it, no question; a new scene
+    picked = chat.expect(r"Say \"no, the \w+ one\" to change it\.[\s\S]*?" + YOU)
     assert "candidates: red ball, blue ball, purple ball" in picked  # in the order questions list them
+    assert "(chosen at random)" in picked and len(SCENE.findall(picked)) == 1
 
-    chat.say("no, the yellow one")  # a correction naming an absent object: said so, then a question
+    chat.say("no, the yellow one")  # a correction at the next prompt, naming an absent object: said so, then a question
     asked = chat.expect(r"Which colour would you like: \w+ or \w+\?\s*" + YOU)
-    assert "I can't see a yellow ball here." in asked and "put the" in asked and "⊖" in asked
+    assert "Back to the last scene" in asked and "I can't see a yellow ball here." in asked
+    assert "down again" in asked and "⊖" in asked
 
     chat.say("")  # an empty Enter asks again without using a try
     chat.expect(r"Which colour would you like: \w+ or \w+\?\s*" + YOU)

@@ -161,11 +161,27 @@ def test_a_clear_habit_picks_and_says_so_with_counts():
     events = []
     _, loop = make_risk(BALLS, profile=profile)
     loop.on_event = events.append
-    user = ScriptedUser([""])  # Enter accepts the pick
+    user = ScriptedUser([""])  # the person goes on: the pick stands
     loop.user = user
     out = loop.run("pick up the ball")
-    assert out.questions == [] and out.picked == O("ball", "red") and out.confirmations == 1
-    assert out.shown == ["type", "colour"]
+    # under the risk rule the pick is said, not asked about: no confirmation, and the colour it left open is
+    # counted only once the person goes on without correcting it (the caller's part)
+    assert out.questions == [] and out.picked == O("ball", "red") and out.confirmations == 0
+    assert out.shown == ["type"] and out.announced == ["colour"]
+
+
+def test_a_said_pick_can_be_corrected_and_the_thesis_rule_still_confirms():
+    profile = Profile(TWO)
+    for _ in range(12):
+        profile.record(O("ball", "red"))
+    _, loop = make_risk(BALLS, profile=profile)
+    loop.user = ScriptedUser(["no, the blue one"])
+    out = loop.run("pick up the ball")
+    assert out.picked == O("ball", "blue") and out.wrong_pickups == 1 and out.confirmations == 0
+    _, thesis = make("two", BALLS, strategy="up", profile=profile)
+    thesis.user = ScriptedUser([""])
+    out = thesis.run("pick up the ball")
+    assert out.confirmations == 1 and out.announced is None
 
 
 def test_either_counts_nothing_for_the_classes_it_left_open():
