@@ -17,8 +17,7 @@ DROP_MOVE, PLAIN_DROP = MOVES["drop"], PLAIN_MOVES["drop"]
 from robotask.cli.text import echoed, shown, visible
 
 
-QUIT_WORDS = ("quit", "exit", "bye", "q")
-HELP_WORDS = ("help", "?", "h")
+from robotask.core.language.vocabulary import HELP_WORDS, QUIT_WORDS  # noqa: E402  (chat's commands)
 
 
 class ChatCommand(Exception):

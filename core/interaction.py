@@ -64,7 +64,7 @@ class ScriptedUser:
         raise NoAnswer(f"an answer is needed for: {question}")
 
 
-YES = ("yes", "y", "yeah", "yep", "yup", "right", "correct", "sure", "ok", "okay", "exactly", "indeed", "please")
+from robotask.core.language.vocabulary import NO, REJECTIONS, YES  # noqa: E402
 
 
 @dataclass
@@ -451,7 +451,7 @@ class Interaction:
                 tr.confirm = False
                 out.confirmed_reading = None if reading is None else str(canonical(reading, self.voc))
                 return tr
-            if words[0] in ("no", "nope", "n", "wrong") and len(words) <= 2:
+            if words[0] in NO and len(words) <= 2:
                 return _Refused(tr.text, "Then please say it another way")
             out.answers.append(reply)
             tr = self.translate(reply)
@@ -594,7 +594,7 @@ class Interaction:
         return True
 
 
-_REJECTIONS = ("no", "nope", "wrong", "not that", "not this", "n")
+
 
 
 def how_to_correct(picked: ObjectDesc, cands: list[ObjectDesc], voc: Vocabulary) -> str:
@@ -611,7 +611,7 @@ def how_to_correct(picked: ObjectDesc, cands: list[ObjectDesc], voc: Vocabulary)
 def is_rejection(reply: str) -> bool:
     """Whether ``reply`` turns down a pick ("no", "no, the blue one", "wrong", "not that one")."""
     words = reply.strip().lower().replace(",", " ").split()
-    return bool(words) and (words[0] in _REJECTIONS or " ".join(words[:2]) in _REJECTIONS)
+    return bool(words) and (words[0] in REJECTIONS or " ".join(words[:2]) in REJECTIONS)
 
 
 def correction_text(reply: str) -> str:

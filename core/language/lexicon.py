@@ -55,8 +55,10 @@ class WordChecker:
     attribute word of the wider world ("pink" is not a typo of "pick")."""
 
     def __init__(self, voc: Vocabulary) -> None:
+        from robotask.core.language.vocabulary import word_forms
+
         self.voc = voc
-        self.known = lexicon(voc)
+        self.known = lexicon(voc) | set(word_forms(voc))  # the corpus' words and every form the reader knows
 
     @cached_property
     def foreign(self) -> set[str]:
@@ -74,17 +76,11 @@ class WordChecker:
 
     @cached_property
     def _forms(self) -> dict[str, str]:
-        """Each word form that names an attribute value (plurals of types, 'gray') -> its base-task token."""
-        forms = {}
-        for cls in self.voc.classes:
-            for value in cls.values:
-                token = self.voc.token_of(value)
-                forms[value] = token
-                if cls.name == "type":
-                    forms[value + "s"] = forms[value + "es"] = token
-        if "grey" in forms:
-            forms["gray"] = forms["grey"]
-        return forms
+        """Each word form that names an attribute value (the reader's: plurals of types, 'gray', 'metallic', ...) ->
+        its base-task token."""
+        from robotask.core.language.vocabulary import word_forms
+
+        return {form: self.voc.token_of(value) for form, (_, value) in word_forms(self.voc).items()}
 
     def named_tokens(self, text: str) -> set[str]:
         """The base-task tokens whose attribute words ``text`` names, one-character typos included: what an

@@ -106,18 +106,9 @@ class Reader:
     @cached_property
     def forms(self) -> dict[str, tuple[str, str]]:
         """Each word form that names an attribute value -> (class, value): values, plurals, synonyms."""
-        out: dict[str, tuple[str, str]] = {}
-        for cls in self.voc.classes:
-            for value in cls.values:
-                out[value] = (cls.name, value)
-                if cls.name == "type":
-                    out[value + "s"] = out[value + "es"] = (cls.name, value)
-        synonyms = {"gray": "grey", "metallic": "metal", "plastics": "plastic", "metals": "metal", "balls": "ball"}
-        for word, value in synonyms.items():
-            for cls in self.voc.classes:
-                if value in cls.values:
-                    out[word] = (cls.name, value)
-        return out
+        from robotask.core.language.vocabulary import word_forms
+
+        return word_forms(self.voc)
 
     # --- words ------------------------------------------------------------------------------------------------
 
