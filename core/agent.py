@@ -163,11 +163,35 @@ class Plan:
         return codes, pose, left
 
     def _in_place(self, codes: np.ndarray) -> np.ndarray:
-        """(side, side) Boolean: the cells the task's place admits (all, without an agent-relative place)."""
+        """(side, side) Boolean: the cells the task's place admits (all, without a place or for "the nearest", which
+        the values' own choice of the nearest goal already is). Where objects are and what they are is read from
+        the learned values (:meth:`ValueFunctions.matching_cells`)."""
         place = self.task.place
         ok = np.ones(codes.shape, dtype=bool)
-        if place is None or not place.relative_to_agent:
+        if place is None or place is Place.NEAREST:
             return ok
+        if place is Place.NEXT_TO:
+            anchors = self.values.matching_cells(codes, self.anchor)
+            near = np.zeros_like(anchors)
+            for dx, dy in DIR_VEC:
+                near |= np.roll(np.roll(anchors, dx, axis=0), dy, axis=1)
+            return near
+        if place is Place.CORNER:
+            inner = codes.shape[0] - 2
+            ok[:] = False
+            for x in (1, inner):
+                for y in (1, inner):
+                    ok[x, y] = True
+            return ok
+        if place.extreme is not None:
+            axis, sign = place.extreme
+            wanted = self.values.matching_cells(codes, self.expr)
+            if not wanted.any():
+                return wanted
+            coords = np.nonzero(wanted)[axis]
+            line = coords.max() if sign > 0 else coords.min()
+            index = np.arange(codes.shape[axis])
+            return np.broadcast_to((index == line)[:, None] if axis == 0 else (index == line)[None, :], codes.shape).copy()
         x0, y0, d = self.start_pose
         d1 = DIR_VEC[d]
         d2 = (-d1[1], d1[0])
@@ -315,7 +339,9 @@ class Plan:
         if self.task.verb is Verb.PUT_NEXT_TO and self.carrying:
             return Refusal(f"I can't reach a free cell next to {describe_expression(self.anchor, self.voc)}",
                            "unreachable")
-        place = f" {self.task.place.value}" if self.task.place is not None and self.task.place.relative_to_agent else ""
+        place = self.task.place
+        place = "" if place is None or place is Place.NEAREST else (
+            f" next to {describe_expression(self.anchor, self.voc)}" if place is Place.NEXT_TO else f" {place.value}")
         if values.matching_cells(view, target).any():
             return Refusal(f"I can see {what}{place} but cannot reach it", "unreachable")
         if place and values.matching_cells(codes, target).any():

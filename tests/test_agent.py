@@ -129,3 +129,44 @@ def test_babyai_command_and_its_json(tmp_path):
 def test_babyai_refuses_what_is_not_a_single_room(args, needle):
     result = CliRunner().invoke(app, args)
     assert result.exit_code == 2 and needle in result.stderr, result.output
+
+
+def _scene_env(objects, agent=(3, 3), direction=3):
+    from robotask.core.attributes import ObjectDesc as O
+    from robotask.core.spec import WorldSpec
+    from robotask.core.world import PickupEnv, PlacedObject, Scene
+
+    env = PickupEnv(WorldSpec("two"))
+    env.reset(options={"scene": Scene(WorldSpec("two"), tuple(PlacedObject(O(*d), p) for d, p in objects), agent,
+                                      direction)})
+    return env
+
+
+@pytest.mark.parametrize("text, wanted", [
+    ("the ball next to the green box", (1, 1)),   # the red ball at (1, 1) has the green box below it
+    ("the rightmost ball", (5, 4)),
+    ("the leftmost ball", (1, 1)),
+    ("the ball at the bottom", (3, 5)),
+    ("the ball at the top", (1, 1)),
+    ("the key in the corner", (5, 5)),
+])
+def test_places_relative_to_objects_and_to_the_picture(agent, text, wanted):
+    from robotask.core.agent import perform
+
+    objects = [(("ball", "red"), (1, 1)), (("box", "green"), (1, 2)), (("ball", "blue"), (5, 4)),
+               (("ball", "red"), (3, 5)), (("key", "grey"), (5, 5)), (("key", "grey"), (2, 3))]
+    env = _scene_env(objects)
+    plan = agent.start(env, text)
+    before = {tuple(o.pos) for o in env.objects()}
+    status, _ = perform(plan, honour_terminated=False)
+    assert status == "done"
+    gone = before - {tuple(o.pos) for o in env.objects()}
+    assert gone == {wanted}, (text, gone)
+
+
+def test_a_place_that_fits_nothing_is_said(agent):
+    from robotask.core.agent import perform
+
+    env = _scene_env([(("ball", "red"), (1, 1)), (("box", "green"), (5, 5))])
+    status, message = perform(agent.start(env, "the ball next to the green box"), honour_terminated=False)
+    assert status == "nothing-in-place" and "next to a green box" in message

@@ -41,7 +41,8 @@ def load(path: Path = OUTSIDE_SET) -> list[Line]:
 
 def task_of(meaning: str) -> tuple[str, str, str | None, str | None]:
     """A meaning as (verb, expression, place, anchor): ``go to: E``, ``put: E next to: F``, ``drop``, ``E @ place``
-    (``@ on your left``, ``@ the nearest``, ...), or a bare expression (pick up, no place)."""
+    (``@ on your left``, ``@ the nearest``, ``@ at the top``, ``@ next to: F``, ...), or a bare expression (pick up,
+    no place)."""
     verb, rest, anchor = "pick up", meaning, None
     if meaning == "drop":
         return "drop", "", None, None
@@ -51,7 +52,10 @@ def task_of(meaning: str) -> tuple[str, str, str | None, str | None]:
     if verb == "put next to":
         rest, anchor = (part.strip() for part in rest.split("next to:"))
     expr, _, place = rest.partition("@")
-    return verb, expr.strip(), place.strip() or None, anchor
+    place = place.strip() or None
+    if place is not None and place.startswith("next to:"):  # a place next to another object: "E @ next to: F"
+        place, anchor = "next to", place.removeprefix("next to:").strip()
+    return verb, expr.strip(), place, anchor
 
 
 def truth(world: str, expr=None, anything: bool = False) -> tuple[bool, ...]:

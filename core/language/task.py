@@ -46,10 +46,23 @@ class Place(str, Enum):
     FRONT = "in front of you"
     BEHIND = "behind you"
     NEAREST = "the nearest"
+    NEXT_TO = "next to"
+    """In a cell next to (above, below, left or right of) an object the anchor's words fit."""
+    LEFTMOST = "the leftmost"
+    RIGHTMOST = "the rightmost"
+    TOP = "at the top"
+    BOTTOM = "at the bottom"
+    CORNER = "in a corner"
+    """The last five as the picture shows the room (columns numbered left to right, rows top to bottom)."""
 
     @property
     def relative_to_agent(self) -> bool:
         return self in (Place.LEFT, Place.RIGHT, Place.FRONT, Place.BEHIND)
+
+    @property
+    def extreme(self) -> tuple[int, int] | None:
+        """(axis, sign) of a place that picks the objects furthest along one axis of the picture."""
+        return {Place.LEFTMOST: (0, -1), Place.RIGHTMOST: (0, 1), Place.TOP: (1, -1), Place.BOTTOM: (1, 1)}.get(self)
 
 
 @dataclass(frozen=True)
@@ -73,13 +86,16 @@ class Task:
         if self.verb is Verb.DROP:
             return "drop what I carry"
         obj = object_words if object_words is not None else self.object_text
-        if self.place is Place.NEAREST:
+        anchor = anchor_words if anchor_words is not None else self.anchor_text
+        if self.place in (Place.NEAREST, Place.LEFTMOST, Place.RIGHTMOST):
             obj = re.sub(r"^(?:an?|the) ", "", obj)
-            obj = f"the nearest {obj}"
+            obj = f"{self.place.value} {obj}"
+        elif self.place is Place.NEXT_TO:
+            obj = f"{obj} next to {anchor}"
         elif self.place is not None:
             obj = f"{obj} {self.place.value}"
         if self.verb is Verb.PUT_NEXT_TO:
-            return f"put {obj} next to {anchor_words if anchor_words is not None else self.anchor_text}"
+            return f"put {obj} next to {anchor}"
         return f"{self.verb.value} {obj}"
 
 
@@ -101,12 +117,30 @@ _PLACES = (
     (Place.FRONT, r"in front of you|ahead of you|right ahead|straight ahead|in front"),
     (Place.BEHIND, r"behind you|at your back|in back of you|back of you"),
 )
+_PICTURE = (
+    (Place.LEFTMOST, r"\b(?:leftmost|left-most|furthest left|farthest left)\b"),
+    (Place.RIGHTMOST, r"\b(?:rightmost|right-most|furthest right|farthest right)\b"),
+    (Place.TOP, r"\s*(?:that is |which is )?\b(?:at the top|on top|topmost|at the top of the picture)\b"),
+    (Place.BOTTOM, r"\s*(?:that is |which is )?\b(?:at the bottom|bottommost|at the bottom of the picture)\b"),
+    (Place.CORNER, r"\s*(?:that is |which is )?\b(?:in the corner|in a corner)\b"),
+)
+_NEXT_TO = re.compile(r"\s*,?\s*(?:that is |which is |that's )?\b(?:next to|beside|near|by|close to|adjacent to)\s+"
+                      r"(?P<anchor>(?:the|a|an)\s.+)$")
 _NEAREST = re.compile(r"\b(?:nearest|closest)(?: (?:one|to you))?\b|\bthat is (?:nearest|closest)(?: to you)?\b|"
                       r"\b(?:nearest|closest) to (?:you|me)\b")
 
 
-def _strip_place(text: str) -> tuple[str, Place | None]:
-    for place, pattern in _PLACES:
+def _strip_place(text: str) -> tuple[str, Place | None, str | None]:
+    """The object phrase without its place, the place, and the anchor phrase of "next to"."""
+    found = _NEXT_TO.search(text)
+    if found:
+        return text[:found.start()].strip(" ,"), Place.NEXT_TO, found.group("anchor").strip(" ,")
+    obj, place = _strip_simple_place(text)
+    return obj, place, None
+
+
+def _strip_simple_place(text: str) -> tuple[str, Place | None]:
+    for place, pattern in (*_PLACES, *_PICTURE):
         found = re.search(rf"\s*,?\s*(?:that is |which is |that's |which's )?\b(?:{pattern})\b", text)
         if found:
             return (text[:found.start()] + text[found.end():]).strip(" ,"), place
@@ -127,14 +161,14 @@ def read_task(text: str) -> Task:
     if refused and not (put and refused.group("verb") == "move") and not _GO_TO.match(low):
         return Task(Verb.PICK_UP, said, refused=refused.group("verb"))
     if put:
-        obj, place = _strip_place(said[put.start("x"):put.end("x")])
+        obj, place = _strip_simple_place(said[put.start("x"):put.end("x")])
         return Task(Verb.PUT_NEXT_TO, obj, place, said[put.start("y"):put.end("y")].strip(" ,"))
     if _DROP.match(low):
         return Task(Verb.DROP, "")
     go = _GO_TO.match(low)
     if go:
         group = "rest" if go.group("rest") is not None else "rest2"
-        obj, place = _strip_place(said[go.start(group):].strip())
-        return Task(Verb.GO_TO, obj, place)
-    obj, place = _strip_place(said)
-    return Task(Verb.PICK_UP, obj, place)
+        obj, place, anchor = _strip_place(said[go.start(group):].strip())
+        return Task(Verb.GO_TO, obj, place, anchor)
+    obj, place, anchor = _strip_place(said)
+    return Task(Verb.PICK_UP, obj, place, anchor)
