@@ -150,6 +150,29 @@ class Plan:
     _tried: dict[tuple, set[int]] = field(default_factory=dict)
     _holding_blocker: bool = False
     _turns: int = 0
+    _farthest: np.ndarray | None = None
+
+    def _farthest_cells(self, codes: np.ndarray) -> np.ndarray:
+        """The cells of the objects the words fit that take the most steps to face from the agent's pose, by the
+        network's map of which cells can be entered."""
+        from robotask.core.dynamics import pose_distances, room_geometry
+
+        wanted = self.values.matching_cells(codes, self.expr).reshape(-1)
+        geo = room_geometry(codes.shape[0])
+        passable = self.values.passable_cells(codes).reshape(-1)[geo.front_cell]
+        base = self.env.unwrapped
+        start = int(geo.pose_rows(np.array([int(base.agent_pos[0]), int(base.agent_pos[1]), int(base.agent_dir)])))
+        dist = pose_distances(geo, passable, start)
+        steps = np.full(codes.size, -1)
+        facing = geo.front_cell.reshape(-1)
+        for row in np.nonzero(dist >= 0)[0]:
+            cell = facing[row]
+            if wanted[cell] and (steps[cell] < 0 or dist[row] < steps[cell]):
+                steps[cell] = dist[row]
+        out = np.zeros(codes.size, dtype=bool)
+        if (steps >= 0).any():
+            out[steps == steps.max()] = True
+        return out.reshape(codes.shape)
 
     # --- what the agent sees ----------------------------------------------------------------------------------
 
@@ -183,6 +206,10 @@ class Plan:
                 for y in (1, inner):
                     ok[x, y] = True
             return ok
+        if place is Place.FARTHEST:
+            if self._farthest is None:  # fixed when the request was given: walking there must not change it
+                self._farthest = self._farthest_cells(codes)
+            return self._farthest
         if place.extreme is not None:
             axis, sign = place.extreme
             wanted = self.values.matching_cells(codes, self.expr)

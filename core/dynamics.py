@@ -105,23 +105,33 @@ def integer_moves(size: int) -> tuple[list[int], list[int], list[int]]:
     return left, right, ahead
 
 
-def reachable_rows(geometry: RoomGeometry, passable_front: np.ndarray, start_row: int, moves: int) -> np.ndarray:
-    """(4n,) Boolean: the poses reachable from pose row ``start_row`` in at most ``moves`` actions, where
-    ``passable_front`` (4, n) Boolean says whether the cell in front of each pose can be entered."""
+def pose_distances(geometry: RoomGeometry, passable_front: np.ndarray, start_row: int,
+                   limit: int | None = None) -> np.ndarray:
+    """(4n,) the fewest actions from pose row ``start_row`` to each pose (-1: not within ``limit`` actions, or not
+    at all), where ``passable_front`` (4, n) Boolean says whether the cell in front of each pose can be entered."""
     n4 = geometry.poses
     left, right, ahead = geometry.neighbours[:n4], geometry.neighbours[n4:2 * n4], geometry.neighbours[2 * n4:]
     can_go = (passable_front & geometry.ahead_open).reshape(-1)
-    reach = np.zeros(n4, dtype=bool)
-    reach[start_row] = True
-    frontier = reach.copy()
-    for _ in range(moves):
+    dist = np.full(n4, -1, dtype=np.int64)
+    dist[start_row] = 0
+    frontier = np.zeros(n4, dtype=bool)
+    frontier[start_row] = True
+    depth = 0
+    while limit is None or depth < limit:
         nxt = np.zeros(n4, dtype=bool)
         nxt[left[frontier]] = True
         nxt[right[frontier]] = True
         nxt[ahead[frontier & can_go]] = True
-        nxt &= ~reach
+        nxt &= dist < 0
         if not nxt.any():
             break
-        reach |= nxt
+        depth += 1
+        dist[nxt] = depth
         frontier = nxt
-    return reach
+    return dist
+
+
+def reachable_rows(geometry: RoomGeometry, passable_front: np.ndarray, start_row: int, moves: int) -> np.ndarray:
+    """(4n,) Boolean: the poses reachable from pose row ``start_row`` in at most ``moves`` actions (see
+    :func:`pose_distances`)."""
+    return pose_distances(geometry, passable_front, start_row, moves) >= 0

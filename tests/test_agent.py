@@ -149,6 +149,8 @@ def _scene_env(objects, agent=(3, 3), direction=3):
     ("the ball at the bottom", (3, 5)),
     ("the ball at the top", (1, 1)),
     ("the key in the corner", (5, 5)),
+    ("the farthest ball", {(1, 1), (5, 4)}),  # from (3, 3) facing up: (3, 5) takes 4 actions, the others 5 each
+    ("the nearest ball", (3, 5)),
 ])
 def test_places_relative_to_objects_and_to_the_picture(agent, text, wanted):
     from robotask.core.agent import perform
@@ -161,7 +163,7 @@ def test_places_relative_to_objects_and_to_the_picture(agent, text, wanted):
     status, _ = perform(plan, honour_terminated=False)
     assert status == "done"
     gone = before - {tuple(o.pos) for o in env.objects()}
-    assert gone == {wanted}, (text, gone)
+    assert len(gone) == 1 and gone <= (wanted if isinstance(wanted, set) else {wanted}), (text, gone)
 
 
 def test_a_place_that_fits_nothing_is_said(agent):

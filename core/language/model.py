@@ -12,7 +12,7 @@ import torch
 from robotask.core.artifacts import check_fields, check_header, read_manifest, write_artifact
 from robotask.core.attributes import Vocabulary, vocabulary
 from robotask.core.errors import ArtifactError, InvalidText, check_text
-from robotask.core.language.task import Task, Verb, read_task
+from robotask.core.language.task import Task, Verb, anchorless, read_task
 from robotask.core.expr import Expr, ExprError, canonical, parse, validate
 from robotask.core.language.grammar import Prefix
 from robotask.core.language.reader import Reading
@@ -347,6 +347,10 @@ class Translator:
                 continue
             if not text.strip():
                 results[i] = Translation(text, None, [], 0.0, error="the instruction is empty", error_kind="empty")
+                continue
+            if anchorless(text):
+                results[i] = Translation(text, None, [], 0.0, error="Next to which object? Name it, e.g. \"the key "
+                                         "next to the red box\"", error_kind="unsupported_relation")
                 continue
             task = read_task(text)
             if task.refused is not None:

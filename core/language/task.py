@@ -46,6 +46,8 @@ class Place(str, Enum):
     FRONT = "in front of you"
     BEHIND = "behind you"
     NEAREST = "the nearest"
+    FARTHEST = "the farthest"
+    """By steps from the agent's pose when the request was given, as the learned map of the room says."""
     NEXT_TO = "next to"
     """In a cell next to (above, below, left or right of) an object the anchor's words fit."""
     LEFTMOST = "the leftmost"
@@ -87,7 +89,7 @@ class Task:
             return "drop what I carry"
         obj = object_words if object_words is not None else self.object_text
         anchor = anchor_words if anchor_words is not None else self.anchor_text
-        if self.place in (Place.NEAREST, Place.LEFTMOST, Place.RIGHTMOST):
+        if self.place in (Place.NEAREST, Place.FARTHEST, Place.LEFTMOST, Place.RIGHTMOST):
             obj = re.sub(r"^(?:an?|the) ", "", obj)
             obj = f"{self.place.value} {obj}"
         elif self.place is Place.NEXT_TO:
@@ -126,6 +128,8 @@ _PICTURE = (
 )
 _NEXT_TO = re.compile(r"\s*,?\s*(?:that is |which is |that's )?\b(?:next to|beside|near|by|close to|adjacent to)\s+"
                       r"(?P<anchor>(?:the|a|an)\s.+)$")
+_FARTHEST = re.compile(r"\b(?:farthest|furthest)(?: (?:one|away|from you|from me|away from you))?\b|"
+                       r"\bthat is (?:farthest|furthest)(?: away)?(?: from you)?\b")
 _NEAREST = re.compile(r"\b(?:nearest|closest)(?: (?:one|to you))?\b|\bthat is (?:nearest|closest)(?: to you)?\b|"
                       r"\b(?:nearest|closest) to (?:you|me)\b")
 
@@ -144,11 +148,25 @@ def _strip_simple_place(text: str) -> tuple[str, Place | None]:
         found = re.search(rf"\s*,?\s*(?:that is |which is |that's |which's )?\b(?:{pattern})\b", text)
         if found:
             return (text[:found.start()] + text[found.end():]).strip(" ,"), place
-    found = _NEAREST.search(text)
-    if found:
-        rest = (text[:found.start()] + text[found.end():]).strip(" ,")
-        return re.sub(r"\s+", " ", rest), Place.NEAREST
+    for place, pattern in ((Place.NEAREST, _NEAREST), (Place.FARTHEST, _FARTHEST)):
+        found = pattern.search(text)
+        if found:
+            rest = (text[:found.start()] + text[found.end():]).strip(" ,")
+            return re.sub(r"\s+", " ", rest), place
     return text, None
+
+
+_ANCHORLESS = re.compile(r"\b(?:next to|beside|near|close to|by)\s+(?:it|that|this|them|that one|this one|there)\b")
+
+
+def anchorless(text: str) -> bool:
+    """Whether ``text`` places its object next to something it does not name ("next to it"): that is asked about,
+    not guessed.
+
+    >>> anchorless("put the ball next to it"), anchorless("the key next to the box")
+    (True, False)
+    """
+    return bool(_ANCHORLESS.search(text.lower()))
 
 
 def read_task(text: str) -> Task:

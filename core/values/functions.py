@@ -221,6 +221,11 @@ class ValueFunctions:
         return out
 
     @torch.inference_mode()
+    def passable_cells(self, codes: np.ndarray) -> np.ndarray:
+        """(side, side) Boolean: the cells of the layout ``codes`` that the network reads as passable."""
+        return self._map_of_tiles()[0][codes.astype(np.int64)] > 0.5
+
+    @torch.inference_mode()
     def object_cells(self, codes: np.ndarray) -> np.ndarray:
         """(side, side) Boolean: the cells of the layout ``codes`` that the network reads as holding an object."""
         return self._map_of_tiles()[1][codes.astype(np.int64)] > 0.5
