@@ -152,28 +152,6 @@ class Plan:
     _turns: int = 0
     _farthest: np.ndarray | None = None
 
-    def _farthest_cells(self, codes: np.ndarray) -> np.ndarray:
-        """The cells of the objects the words fit that take the most steps to face from the agent's pose, by the
-        network's map of which cells can be entered."""
-        from robotask.core.dynamics import pose_distances, room_geometry
-
-        wanted = self.values.matching_cells(codes, self.expr).reshape(-1)
-        geo = room_geometry(codes.shape[0])
-        passable = self.values.passable_cells(codes).reshape(-1)[geo.front_cell]
-        base = self.env.unwrapped
-        start = int(geo.pose_rows(np.array([int(base.agent_pos[0]), int(base.agent_pos[1]), int(base.agent_dir)])))
-        dist = pose_distances(geo, passable, start)
-        steps = np.full(codes.size, -1)
-        facing = geo.front_cell.reshape(-1)
-        for row in np.nonzero(dist >= 0)[0]:
-            cell = facing[row]
-            if wanted[cell] and (steps[cell] < 0 or dist[row] < steps[cell]):
-                steps[cell] = dist[row]
-        out = np.zeros(codes.size, dtype=bool)
-        if (steps >= 0).any():
-            out[steps == steps.max()] = True
-        return out.reshape(codes.shape)
-
     # --- what the agent sees ----------------------------------------------------------------------------------
 
     def _layout(self) -> tuple[np.ndarray, np.ndarray, int]:
@@ -186,56 +164,24 @@ class Plan:
         return codes, pose, left
 
     def _in_place(self, codes: np.ndarray) -> np.ndarray:
-        """(side, side) Boolean: the cells the task's place admits (all, without a place or for "the nearest", which
-        the values' own choice of the nearest goal already is). Where objects are and what they are is read from
-        the learned values (:meth:`ValueFunctions.matching_cells`)."""
-        place = self.task.place
-        ok = np.ones(codes.shape, dtype=bool)
-        if place is None or place is Place.NEAREST:
-            return ok
-        if place is Place.NEXT_TO:
-            anchors = self.values.matching_cells(codes, self.anchor)
-            near = np.zeros_like(anchors)
-            for dx, dy in DIR_VEC:
-                near |= np.roll(np.roll(anchors, dx, axis=0), dy, axis=1)
-            return near
-        if place is Place.CORNER:
-            inner = codes.shape[0] - 2
-            ok[:] = False
-            for x in (1, inner):
-                for y in (1, inner):
-                    ok[x, y] = True
-            return ok
-        if place is Place.FARTHEST:
-            if self._farthest is None:  # fixed when the request was given: walking there must not change it
-                self._farthest = self._farthest_cells(codes)
+        """(side, side) Boolean: the cells the task's place admits (see :func:`place_cells`); the farthest is fixed
+        when the request was given, so that walking there does not change it."""
+        if self.task.place is Place.FARTHEST:
+            if self._farthest is None:
+                self._farthest = place_cells(self.values, codes, Place.FARTHEST, self._pose(), self.expr)
             return self._farthest
-        if place.extreme is not None:
-            axis, sign = place.extreme
-            wanted = self.values.matching_cells(codes, self.expr)
-            if not wanted.any():
-                return wanted
-            coords = np.nonzero(wanted)[axis]
-            line = coords.max() if sign > 0 else coords.min()
-            index = np.arange(codes.shape[axis])
-            return np.broadcast_to((index == line)[:, None] if axis == 0 else (index == line)[None, :], codes.shape).copy()
-        x0, y0, d = self.start_pose
-        d1 = DIR_VEC[d]
-        d2 = (-d1[1], d1[0])
-        xs, ys = np.meshgrid(np.arange(codes.shape[0]), np.arange(codes.shape[1]), indexing="ij")
-        vx, vy = xs - x0, ys - y0
-        along, across = vx * d1[0] + vy * d1[1], vx * d2[0] + vy * d2[1]
-        return {Place.LEFT: across < 0, Place.RIGHT: across > 0, Place.FRONT: along > 0, Place.BEHIND: along < 0}[place]
+        return place_cells(self.values, codes, self.task.place, self.start_pose, self.expr, self.anchor)
+
+    def _pose(self) -> tuple[int, int, int]:
+        base = self.env.unwrapped
+        return int(base.agent_pos[0]), int(base.agent_pos[1]), int(base.agent_dir)
 
     def _view(self, codes: np.ndarray) -> np.ndarray:
         """The layout as the network is shown it for the current phase (see the module's notes)."""
         values = self.values
         objects = values.object_cells(codes)
         if self.task.verb is Verb.PUT_NEXT_TO and self.carrying:
-            anchors = values.matching_cells(codes, self.anchor)
-            near = np.zeros_like(anchors)
-            for dx, dy in DIR_VEC:
-                near |= np.roll(np.roll(anchors, dx, axis=0), dy, axis=1)
+            near = _next_to(values.matching_cells(codes, self.anchor))
             near &= (codes == EMPTY) & ~objects  # the agent's own cell too: it steps off and turns to face it
             view = np.where(objects, WALL, codes).astype(np.uint8)
             view[near] = FIRST_OBJECT + _MARKER
@@ -374,6 +320,81 @@ class Plan:
         if place and values.matching_cells(codes, target).any():
             return Refusal(f"I can't see {what}{place}", "nothing-in-place")
         return Refusal(f"I can't see {what} here", "nothing-matches")
+
+
+def _next_to(cells: np.ndarray) -> np.ndarray:
+    """The cells above, below, left or right of any of ``cells`` (the border is wall, so nothing wraps)."""
+    near = np.zeros_like(cells)
+    for dx, dy in DIR_VEC:
+        near |= np.roll(np.roll(cells, dx, axis=0), dy, axis=1)
+    return near
+
+
+def place_cells(values: Any, codes: np.ndarray, place: Place | None, pose: tuple[int, int, int], expr: Expr | None,
+                anchor: Expr | None = None) -> np.ndarray:
+    """(side, side) Boolean: the cells a place admits in the layout ``codes``, where objects are and what they are
+    read from the learned values (:meth:`ValueFunctions.matching_cells`, the network's map).
+
+    Args:
+        values: the value functions serving the room.
+        codes: the layout.
+        place: the place (None or the nearest: every cell; the values' own choice of the nearest goal is the nearest).
+        pose: the agent's pose the place refers to (when the request was given, for places relative to the agent;
+            now, for the farthest).
+        expr: what the words fit (the leftmost, the farthest, ... of these).
+        anchor: the anchor of "next to".
+    """
+    ok = np.ones(codes.shape, dtype=bool)
+    if place is None or place is Place.NEAREST:
+        return ok
+    if place is Place.NEXT_TO:
+        return _next_to(values.matching_cells(codes, anchor))
+    if place is Place.CORNER:
+        inner = codes.shape[0] - 2
+        ok[:] = False
+        for x in (1, inner):
+            for y in (1, inner):
+                ok[x, y] = True
+        return ok
+    if place is Place.FARTHEST:
+        return _farthest_cells(values, codes, pose, expr)
+    if place.extreme is not None:
+        axis, sign = place.extreme
+        wanted = values.matching_cells(codes, expr)
+        if not wanted.any():
+            return wanted
+        coords = np.nonzero(wanted)[axis]
+        line = coords.max() if sign > 0 else coords.min()
+        index = np.arange(codes.shape[axis])
+        return np.broadcast_to((index == line)[:, None] if axis == 0 else (index == line)[None, :], codes.shape).copy()
+    x0, y0, d = pose
+    d1 = DIR_VEC[d]
+    d2 = (-d1[1], d1[0])
+    xs, ys = np.meshgrid(np.arange(codes.shape[0]), np.arange(codes.shape[1]), indexing="ij")
+    vx, vy = xs - x0, ys - y0
+    along, across = vx * d1[0] + vy * d1[1], vx * d2[0] + vy * d2[1]
+    return {Place.LEFT: across < 0, Place.RIGHT: across > 0, Place.FRONT: along > 0, Place.BEHIND: along < 0}[place]
+
+
+def _farthest_cells(values: Any, codes: np.ndarray, pose: tuple[int, int, int], expr: Expr | None) -> np.ndarray:
+    """The cells of the objects the words fit that take the most steps to face from ``pose``, by the network's map
+    of which cells can be entered."""
+    from robotask.core.dynamics import pose_distances, room_geometry
+
+    wanted = values.matching_cells(codes, expr).reshape(-1)
+    geo = room_geometry(codes.shape[0])
+    passable = values.passable_cells(codes).reshape(-1)[geo.front_cell]
+    dist = pose_distances(geo, passable, int(geo.pose_rows(np.array(pose))))
+    steps = np.full(codes.size, -1)
+    facing = geo.front_cell.reshape(-1)
+    for row in np.nonzero(dist >= 0)[0]:
+        cell = facing[row]
+        if wanted[cell] and (steps[cell] < 0 or dist[row] < steps[cell]):
+            steps[cell] = dist[row]
+    out = np.zeros(codes.size, dtype=bool)
+    if (steps >= 0).any():
+        out[steps == steps.max()] = True
+    return out.reshape(codes.shape)
 
 
 _MARKER = 0

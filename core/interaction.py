@@ -523,6 +523,18 @@ class Interaction:
             tries += 1
             out.answers.append(reply)
             tr = self.translate(reply)
+            by_place = self._by_place(expr, cands, tr)
+            if by_place is not None:  # "the left one", "the one nearest you": the candidates in that place
+                left = by_place
+                if left and len(set(left)) < len(set(cands)):
+                    if len(set(left)) == 1:
+                        return conjoin(expr, *[Token(t) for t in self.voc.full_expression_tokens(left[0])]), left
+                    return expr, left
+                where = tr.task.describe("one").removeprefix("pick up ")
+                lead = (f"None of them is {where} that I can tell." if not left else
+                        f"{'Both' if len(set(cands)) == 2 else 'All of them'} fit {tr.text.strip()!r}.")
+                question = Question(f"{lead} " + self.voc.attribute_class(cls).question(opts) + WAY_OUT, "clarify", opts)
+                continue
             if tr.ok and tr.no_preference:
                 nearest = cands[0]  # candidates are ordered by value: the nearest first
                 self._left_open |= set(differing_classes(cands, self.voc))
@@ -550,6 +562,24 @@ class Interaction:
             question = Question(f"{lead} " + self.voc.attribute_class(cls).question(opts) + WAY_OUT, "clarify", opts)
         out.status, out.message = "gave-up", f"I still don't know which one you mean after {MAX_ASKS} tries, so I stopped."
         return None
+
+    def _by_place(self, expr: Expr, cands: list[ObjectDesc], tr) -> list[ObjectDesc] | None:
+        """The candidates an answer by place picks ("the left one", "the red one at the top", "the one nearest
+        you"), where the learned values find their objects; None when the answer names no place."""
+        task = getattr(tr, "task", None)
+        if not tr.ok or task is None or task.place is None or task.verb.value != "pick up":
+            return None
+        from robotask.core.agent import place_cells
+        from robotask.core.language.task import Place
+
+        fits = [c for c in cands if tr.expression is None or matches(tr.expression, c, self.voc)]
+        if task.place is Place.NEAREST:
+            return fits[:1]  # the candidates come nearest first
+        codes, pose, _ = self._state()
+        narrowed = conjoin(expr, tr.expression) if tr.expression is not None else expr
+        cells = place_cells(self.values, codes, task.place, tuple(int(v) for v in pose[0]), narrowed, tr.anchor)
+        return [c for c in fits if (self.values.matching_cells(
+            codes, conjoin(*[Token(t) for t in self.voc.full_expression_tokens(c)])) & cells).any()]
 
     def _ask(self, expr: Expr, cands: list[ObjectDesc]) -> tuple[ObjectDesc | None, str, Expr]:
         """Ask until one candidate is left, each question about the class with the fewest expected follow-ups."""

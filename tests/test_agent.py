@@ -172,3 +172,14 @@ def test_a_place_that_fits_nothing_is_said(agent):
     env = _scene_env([(("ball", "red"), (1, 1)), (("box", "green"), (5, 5))])
     status, message = perform(agent.start(env, "the ball next to the green box"), honour_terminated=False)
     assert status == "nothing-in-place" and "next to a green box" in message
+
+
+@pytest.mark.parametrize("answer, picked", [("the left one", "red"), ("the right one", "blue"),
+                                            ("the one nearest you", "blue"), ("the one on your right", "red")])
+def test_answers_by_place_in_a_clarifying_exchange(tmp_path, answer, picked):
+    # seed 25: a red ball at column 2 and a blue ball at column 4 of row 1; the agent at column 4, row 3, facing down
+    result = CliRunner().invoke(app, ["say", "pick up the ball", "--user", "pat", "--seed", "25", "--answer", answer,
+                                      "--profiles-dir", str(tmp_path), "--json"])
+    assert result.exit_code == 0, result.output
+    record = json.loads(result.stdout.strip().splitlines()[-1])
+    assert record["picked"]["colour"] == picked and record["questions"] == ["Which colour would you like: red or blue?"]

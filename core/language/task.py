@@ -120,10 +120,11 @@ _PLACES = (
     (Place.BEHIND, r"behind you|at your back|in back of you|back of you"),
 )
 _PICTURE = (
-    (Place.LEFTMOST, r"\b(?:leftmost|left-most|furthest left|farthest left)\b"),
-    (Place.RIGHTMOST, r"\b(?:rightmost|right-most|furthest right|farthest right)\b"),
-    (Place.TOP, r"\s*(?:that is |which is )?\b(?:at the top|on top|topmost|at the top of the picture)\b"),
-    (Place.BOTTOM, r"\s*(?:that is |which is )?\b(?:at the bottom|bottommost|at the bottom of the picture)\b"),
+    (Place.LEFTMOST, r"\b(?:leftmost|left-most|furthest left|farthest left|left(?= one\b))\b"),
+    (Place.RIGHTMOST, r"\b(?:rightmost|right-most|furthest right|farthest right|right(?= one\b))\b"),
+    (Place.TOP, r"\s*(?:that is |which is )?\b(?:at the top|on top|topmost|at the top of the picture|top(?= one\b))\b"),
+    (Place.BOTTOM, r"\s*(?:that is |which is )?\b(?:at the bottom|bottommost|at the bottom of the picture|"
+                   r"bottom(?= one\b))\b"),
     (Place.CORNER, r"\s*(?:that is |which is )?\b(?:in the corner|in a corner)\b"),
 )
 _NEXT_TO = re.compile(r"\s*,?\s*(?:that is |which is |that's )?\b(?:next to|beside|near|by|close to|adjacent to)\s+"
