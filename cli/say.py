@@ -113,7 +113,7 @@ def _interact(console, store, user_name, world, env, values, translator, user, s
 def _with_agent(env, values, translator, instruction: str, tr, printer, console, quiet: bool):
     """Go to, put next to, drop, or a pickup narrowed by a place: the public agent acts from the learned values and
     takes the nearest of what the words fit (no question is asked)."""
-    from robotask.core.agent import Agent, Refusal, perform
+    from robotask.core.agent import Agent, Refusal, perform, sentence
     from robotask.core.interaction import Event, Outcome
     from robotask.core.world import describe
 
@@ -128,7 +128,7 @@ def _with_agent(env, values, translator, instruction: str, tr, printer, console,
     try:
         plan = Agent(values, translator).start(env, instruction)
     except Refusal as exc:
-        outcome.status, outcome.message = exc.reason, f"{exc}."
+        outcome.status, outcome.message = exc.reason, sentence(str(exc))
     else:
         on_step = (lambda word: printer(Event("step", word))) if printer is not None else None
         outcome.status, outcome.message = perform(plan, on_step, honour_terminated=False)

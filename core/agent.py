@@ -318,7 +318,8 @@ class Plan:
         if values.matching_cells(view, target).any():
             return Refusal(f"I can see {what}{place} but cannot reach it", "unreachable")
         if place and values.matching_cells(codes, target).any():
-            return Refusal(f"I can't see {what}{place}", "nothing-in-place")
+            return Refusal(f"I can't see {what}{place}, but there is one elsewhere: which one do you mean (\"the "
+                           f"nearest {what.split(' ', 1)[1]}\", say)?", "nothing-in-place")
         return Refusal(f"I can't see {what} here", "nothing-matches")
 
 
@@ -408,6 +409,11 @@ def torch_mask(mask: np.ndarray):
     return torch.from_numpy(np.asarray(mask, dtype=bool))
 
 
+def sentence(text: str) -> str:
+    """``text`` ending as a sentence does (a full stop added unless it has its own)."""
+    return text if text[-1:] in ".?!" else f"{text}."
+
+
 ACTION_WORDS = {Action.LEFT: "left", Action.RIGHT: "right", Action.FORWARD: "forward", Action.PICKUP: "pickup",
                 Action.DROP: "drop"}
 
@@ -436,7 +442,7 @@ def perform(plan: Plan, on_step: Callable[[str], None] | None = None, honour_ter
             if action == Action.DROP:
                 dropped = carried
     except Refusal as exc:
-        return exc.reason, f"{exc}."
+        return exc.reason, sentence(str(exc))
     verb = plan.task.verb
     if truncated and not plan.done or (not plan.done and verb is not Verb.GO_TO):
         return "out-of-steps", "I ran out of steps."

@@ -194,7 +194,11 @@ def test_an_unsure_reading_is_confirmed_before_acting(profiles):
 
 def test_answers_go_through_the_same_understanding(profiles):
     base = ["say", "pick up the ball", "--user", "dee", "--seed", "25", "--json", "--strategy", "q"]
-    relation = runner.invoke(app, [*base, "--answer", "the left one", "--answer", "blue"])
+    # an answer by place picks the candidate in that place (seed 25: the red ball is the left one of the two)
+    place = runner.invoke(app, [*base, "--answer", "the left one", "--answer", "blue"])
+    data = json.loads(place.output.strip().splitlines()[-1])
+    assert data["picked"]["colour"] == "red" and len(data["questions"]) == 1
+    relation = runner.invoke(app, [*base, "--answer", "the one below the key", "--answer", "blue"])
     data = json.loads(relation.output.strip().splitlines()[-1])
     assert data["picked"]["colour"] == "blue" and len(data["questions"]) == 2
     assert "tell where things are" in data["questions"][1]
