@@ -12,7 +12,7 @@ from enum import Enum
 import typer
 
 from robotask.cli.errors import UsageError
-from robotask.core.spec import MAX_ROOM, MAX_SEED, MIN_ROOM, THESIS_ROOM
+from robotask.core.spec import MAX_ROOM, MIN_ROOM, THESIS_ROOM
 from robotask.core.strategies import STRATEGIES
 from robotask.profiles.rules import RULES
 

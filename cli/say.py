@@ -11,10 +11,11 @@ import typer
 from robotask.core.spec import MAX_SEED
 from robotask.cli.errors import CommandError, UsageError, guarded
 from robotask.cli.text import echoed, shown
+from robotask.core.language.vocabulary import HELP_WORDS, QUIT_WORDS
 from robotask.core.errors import check_text
 from robotask.cli.options import Distractors, Room, RuleName, StrategyName, WorldName, value, PATH, World, world_spec
 from robotask.cli.session import (
-    DROP_MOVE, HELP_WORDS, PLAIN_DROP, PLAIN_OPT, QUIT_WORDS, Cancel, Leave, NewScene, event_printer, household, load_models, make_console, make_user, scene_title, show_scene, stdin_is_terminal,
+    DROP_MOVE, PLAIN_DROP, PLAIN_OPT, Cancel, Leave, NewScene, event_printer, household, load_models, make_console, make_user, scene_title, show_scene, stdin_is_terminal,
     stdin_lines,
 )
 

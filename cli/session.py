@@ -17,7 +17,7 @@ DROP_MOVE, PLAIN_DROP = MOVES["drop"], PLAIN_MOVES["drop"]
 from robotask.cli.text import echoed, shown, visible
 
 
-from robotask.core.language.vocabulary import HELP_WORDS, QUIT_WORDS  # noqa: E402  (chat's commands)
+from robotask.core.language.vocabulary import QUIT_WORDS  # noqa: E402
 
 
 class ChatCommand(Exception):
