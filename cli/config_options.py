@@ -5,6 +5,7 @@ from __future__ import annotations
 import ast
 import dataclasses
 import inspect
+import re
 import textwrap
 import typing
 from functools import lru_cache
@@ -37,12 +38,13 @@ def config_parameters(cls: type, *, skip: set[str] = frozenset(), rename: dict[s
     default is None takes a path. Parameter names are ``prefix + field``."""
     hints = typing.get_type_hints(cls)
     docs, rename, limits, choices = field_docs(cls), rename or {}, limits or {}, choices or {}
+    flags = {f.name: "--" + rename.get(f.name, f.name.replace("_", "-")) for f in dataclasses.fields(cls)}
     out = []
     for f in dataclasses.fields(cls):
         if f.name in skip or f.default is dataclasses.MISSING:
             continue
-        flag = "--" + rename.get(f.name, f.name.replace("_", "-"))
-        help_ = docs.get(f.name, "")
+        flag = flags[f.name]
+        help_ = _for_people(docs.get(f.name, ""), {k: v for k, v in flags.items() if k not in skip}, skip)
         hint, default = hints[f.name], f.default
         lo, hi = limits.get(f.name, (None, None))
         if f.name in choices:
@@ -66,6 +68,20 @@ def config_parameters(cls: type, *, skip: set[str] = frozenset(), rename: dict[s
         out.append(inspect.Parameter(prefix + f.name, inspect.Parameter.KEYWORD_ONLY, default=option,
                                      annotation=annotation))
     return out
+
+
+_ROLE = re.compile(r":(?:data|class|func|meth|attr|mod):`~?([^`]+)`")
+
+
+def _for_people(text: str, flags: dict[str, str], skip: set[str]) -> str:
+    """A field's docstring as help: documentation roles as plain words, other fields named by their options (a
+    field without an option by its words)."""
+    text = _ROLE.sub(lambda m: m.group(1).rsplit(".", 1)[-1], text)
+    for name, flag in flags.items():
+        text = re.sub(rf"\b{name}\b", flag, text)
+    for name in skip:
+        text = re.sub(rf"\b{name}\b", name.replace("_", " "), text)
+    return text
 
 
 def with_parameters(func, parameters: list[inspect.Parameter]):

@@ -87,11 +87,11 @@ def show(
             f = profile.counts[plan.cls][plan.favourite]
             if plan.picks:
                 console.print(f"next time, {plan.cls}: picks {plan.favourite} without asking, even against "
-                              f"{plan.runner_up} (P {plan.confidence:.2f} >= {1 - settings.risk:g}; {f} of "
+                              f"{plan.runner_up} (P({plan.favourite} rather than {plan.runner_up}) = {plan.confidence:.2f} >= {1 - settings.risk:g}; {f} of "
                               f"{profile.total(plan.cls)} choices)")
             else:
                 console.print(f"next time, {plan.cls}: asks when the choice is {plan.favourite} or {plan.runner_up} "
-                              f"(P {plan.confidence:.2f} < {1 - settings.risk:g}; {f} of {profile.total(plan.cls)} "
+                              f"(P({plan.favourite} rather than {plan.runner_up}) = {plan.confidence:.2f} < {1 - settings.risk:g}; {f} of {profile.total(plan.cls)} "
                               f"choices were {plan.favourite})")
 
 

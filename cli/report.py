@@ -67,50 +67,31 @@ def write_plots(directory: Path, results: list, values: dict | None = None) -> l
     for table, r, dists in results:
         by_world.setdefault(r.world, []).append((table, r, dists))
     for world, entries in by_world.items():
+        refs = [thesis_accuracy(r.world, r.strategy, r.setting, r.translator, d) if r.rule == "thesis" else None
+                for _, r, d in entries]
+        plots = (
+            ("accuracy", "accuracy (%)", f"accuracy per row, {world}-attribute world", "%.1f", [
+                ("robotask (± sd over runs)", [r.accuracy * 100 for _, r, _ in entries], None,
+                 [r.accuracy_std * 100 if r.runs > 1 else 0 for _, r, _ in entries]),
+                ("thesis", [ref[0] * 100 if ref else None for ref in refs], "tab:grey", None)]),
+            ("env_steps", "environment steps per episode", f"environment steps against the optimum, {world}-attribute world", "%.2f", [
+                ("robotask: steps per episode", [r.env_steps for _, r, _ in entries], None, None),
+                ("optimum: the planner's shortest path", [r.optimal_steps for _, r, _ in entries], "tab:green", None)]),
+            ("questions", "per episode", f"questions and wrong pickups, {world}-attribute world", "%.3f", [
+                ("questions per episode", [r.questions for _, r, _ in entries], None, None),
+                ("wrong pickups per episode", [r.wrong_pickups for _, r, _ in entries], "tab:red", None)]),
+        )
         labels = [name(t, r, d) for t, r, d in entries]
-        x = np.arange(len(entries))
-        width = max(6.0, 0.75 * len(entries) + 2)
-        rotate = 60 if len(entries) > 6 else 0
-
-        fig, ax = plt.subplots(figsize=(width, 4.2))
-        ours = [r.accuracy * 100 for _, r, _ in entries]
-        err = [r.accuracy_std * 100 if r.runs > 1 else 0 for _, r, _ in entries]
-        refs = [thesis_accuracy(r.world, r.strategy, r.setting, r.translator, d) if r.rule == "thesis" else None for _, r, d in entries]
-        ax.bar(x - 0.2, ours, 0.4, yerr=err, capsize=3, label="robotask (± sd over runs)")
-        ax.bar(x + 0.2, [ref[0] * 100 if ref else 0 for ref in refs], 0.4, label="thesis", color="tab:grey")
-        ax.set_ylim(min([80.0] + [v - 2 for v in ours]), 100.5)
-        ax.set_ylabel("accuracy (%)")
-        ax.set_title(f"accuracy per row, {world}-attribute world")
-        ax.set_xticks(x, labels, fontsize=7, rotation=rotate, ha="right" if rotate else "center")
-        ax.legend(fontsize=8, loc="lower right")
-        save(fig, f"accuracy_{world}.png")
-
-        fig, ax = plt.subplots(figsize=(width, 4.2))
-        ax.bar(x - 0.2, [r.env_steps for _, r, _ in entries], 0.4, label="robotask: steps per episode")
-        ax.bar(x + 0.2, [r.optimal_steps for _, r, _ in entries], 0.4, label="optimum: the planner's shortest path", color="tab:green")
-        ax.set_ylim(0, 1.3 * max([r.env_steps for _, r, _ in entries] + [1]))  # room for the legend
-        ax.set_ylabel("environment steps per episode")
-        ax.set_title(f"environment steps against the optimum, {world}-attribute world")
-        ax.set_xticks(x, labels, fontsize=7, rotation=rotate, ha="right" if rotate else "center")
-        ax.legend(fontsize=8)
-        save(fig, f"env_steps_{world}.png")
-
-        fig, ax = plt.subplots(figsize=(width, 4.2))
-        ax.bar(x - 0.2, [r.questions for _, r, _ in entries], 0.4, label="questions per episode")
-        ax.bar(x + 0.2, [r.wrong_pickups for _, r, _ in entries], 0.4, label="wrong pickups per episode", color="tab:red")
-        ax.set_ylim(0, 1.3 * max([max(r.questions, r.wrong_pickups) for _, r, _ in entries] + [0.1]))
-        ax.set_ylabel("per episode")
-        ax.set_title(f"user interactions: questions and wrong pickups, {world}-attribute world")
-        ax.set_xticks(x, labels, fontsize=7, rotation=rotate, ha="right" if rotate else "center")
-        ax.legend(fontsize=8)
-        save(fig, f"questions_{world}.png")
+        for stem, ylabel, title, fmt, series in plots:
+            save(_bar_panels(plt, np, labels, series, ylabel, title, fmt), f"{stem}_{world}.png")
 
     pref = [(t, r, d) for t, r, d in results if learns_profile(r.strategy) and r.preference_error]
     if pref:
         fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
         for t, r, d in pref:
             user = ", ".join(f"{k} {v}" for k, v in d.items()) or "uniform user"
-            label = f"{r.world} {r.strategy}{' +T5' if r.translator else ''}, {user}" + (f" (Table {t})" if t else "")
+            label = (f"{r.world} {r.strategy}{' +T5' if r.translator else ''}, setting {r.setting}, {user}"
+                     + (f" (Table {t})" if t else ""))
             a1.plot(np.arange(1, len(r.preference_error) + 1), r.preference_error, label=label, linewidth=1)
             a2.plot(np.arange(1, len(r.attempts) + 1), r.attempts, label=label, linewidth=1)
         init = pref[0][1].init_episodes
@@ -122,7 +103,7 @@ def write_plots(directory: Path, results: list, values: dict | None = None) -> l
         a1.set_title("how fast the profile learns the user")
         a2.set_ylabel("pickups until the wanted object (1 = first try)")
         a2.set_title("attempts per episode")
-        a1.legend(fontsize=8)
+        a2.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))  # outside the data
         save(fig, "preference_learning.png")
     for i, (t, r) in enumerate((t, r) for t, r, _ in pref if r.learned_profile):
         classes = list(r.learned_profile)
@@ -136,11 +117,41 @@ def write_plots(directory: Path, results: list, values: dict | None = None) -> l
             ax.set_xticks(xs, values, fontsize=8)
             ax.set_ylabel("probability")
             ax.set_title(cls)
-        axes_list[0].legend(fontsize=8)
+        axes_list[-1].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.0, 1.0))
         fig.suptitle(f"learned against true preferences: {r.world} {r.strategy}{' +T5' if r.translator else ''}"
                      + (f" (Table {t})" if t else ""), fontsize=10)
         save(fig, f"profile_{i}_{r.world}_{r.strategy.replace('+', '')}.png")
     return written
+
+BARS_PER_PANEL = 12
+"""At most this many rows in one panel of a bar plot; more rows get more panels, one under the other."""
+
+
+def _bar_panels(plt, np, labels: list[str], series: list[tuple], ylabel: str, title: str, fmt: str):
+    """Grouped bars, one group per row, at most :data:`BARS_PER_PANEL` groups a panel; each bar carries its number,
+    the axis starts at zero, and the legend stands outside the data. ``series``: (label, values, colour, error
+    bars); a value of None draws no bar (a row without a thesis figure), and a series with none is left out."""
+    series = [s for s in series if any(v is not None for v in s[1])]
+    chunks = [range(i, min(i + BARS_PER_PANEL, len(labels))) for i in range(0, len(labels), BARS_PER_PANEL)] or [range(0)]
+    width = 0.8 / max(1, len(series))
+    fig, axes = plt.subplots(len(chunks), 1, figsize=(max(7.0, 1.3 * min(len(labels), BARS_PER_PANEL) + 3.5),
+                                                      3.8 * len(chunks)), squeeze=False)
+    top = max([v + (e[i] if e else 0) for _, vals, _, e in series for i, v in enumerate(vals) if v is not None] + [1e-9])
+    for ax, chunk in zip(axes[:, 0], chunks):
+        x = np.arange(len(chunk))
+        for k, (label, vals, colour, err) in enumerate(series):
+            idx = [i for i in chunk if vals[i] is not None]
+            pos = np.array([list(chunk).index(i) for i in idx]) + (k - (len(series) - 1) / 2) * width
+            bars = ax.bar(pos, [vals[i] for i in idx], width, label=label, color=colour,
+                          yerr=[err[i] for i in idx] if err else None, capsize=3 if err else 0)
+            ax.bar_label(bars, fmt=fmt, fontsize=6, padding=2, rotation=90 if len(series) > 1 else 0)
+        ax.set_ylim(0, top * 1.15)
+        ax.set_ylabel(ylabel)
+        ax.set_xticks(x, [labels[i] for i in chunk], fontsize=7)
+    axes[0, 0].set_title(title)
+    axes[0, 0].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.0, 1.0))
+    return fig
+
 
 def _label(row) -> str:
     if row.rule == "thesis":

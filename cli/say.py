@@ -422,5 +422,5 @@ def _profile_summary(console, store, user: str, world: str, settings) -> None:
         if n == 0:
             console.print(f"{plan.cls}: no choices counted yet, so I ask")
         else:
-            what = f"I pick {plan.favourite} without asking" if plan.picks else f"I still ask (P {plan.confidence:.2f})"
+            what = f"I pick {plan.favourite} without asking" if plan.picks else f"I still ask (P({plan.favourite} rather than {plan.runner_up}) = {plan.confidence:.2f})"
             console.print(f"{plan.cls}: {plan.favourite} {f} of {n} times; {what}")

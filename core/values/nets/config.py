@@ -10,7 +10,7 @@ class NetworkConfig:
     """Architecture of the value network."""
 
     arch: str = "value-iteration"
-    """The registered network (:data:`robotask.core.values.nets.NETWORKS`)."""
+    """The network architecture, by the name it is registered under."""
     tile_size: int = 8
     """Pixels per grid cell of the RGB frame the network sees (12 gives the thesis' 84x84x3)."""
     cell_channels: int = 32
