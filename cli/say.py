@@ -210,6 +210,12 @@ def say(
                                      as_json, settings, plain, moves, outcomes=False, verbose=verbose)
     except NoAnswer as exc:
         raise CommandError(f"{exc}; the profile is unchanged") from None
+    unused = getattr(user_io, "answers", [])
+    if unused:  # known only once the interaction is over: said, not refused
+        from robotask.cli.text import visible
+
+        typer.echo(f"Warning: {len(unused)} --answer {'value was' if len(unused) == 1 else 'values were'} not needed: "
+                   + ", ".join(repr(visible(a)) for a in unused), err=True)
     if not as_json:
         if outcome.status == "done":
             console.print(f"[bold]{shown(outcome.message)}[/]")

@@ -341,7 +341,10 @@ class Interaction:
         out.expression = str(expr)
         if not cands:
             out.status = "nothing-matches"
-            out.message = f"I can't see {describe_expression(expr, self.voc)} here."
+            what = describe_expression(expr, self.voc)
+            codes, _, _ = self._state()
+            seen = hasattr(self.values, "matching_cells") and self.values.matching_cells(codes, expr).any()
+            out.message = f"I can see {what} but cannot reach it." if seen else f"I can't see {what} here."
             self._emit("outcome", out.message)
             return out
         self._emit("candidates", f"{len(cands)} candidate(s): " + ", ".join(c.words() for c in cands), candidates=cands)

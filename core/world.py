@@ -448,8 +448,9 @@ SCENE_DRAWS = 1000
 
 
 def reset_to_a_scene_for(env: PickupEnv, expr, rng, draws: int = SCENE_DRAWS) -> int:
-    """Reset ``env`` to a new scene that holds at least one object ``expr`` fits (any scene when ``expr`` is None),
-    as the thesis' episodes always hold their target; returns the scene's seed (``env.reset(seed=...)`` gives it
+    """Reset ``env`` to a new scene that holds at least one object ``expr`` fits (any object when ``expr`` is None)
+    that can be fetched within the step budget, as the thesis' episodes always hold their target; returns the
+    scene's seed (``env.reset(seed=...)`` gives it
     again). The object list only chooses the scene: what the robot then does comes from its learned values alone.
 
     Args:
@@ -463,6 +464,11 @@ def reset_to_a_scene_for(env: PickupEnv, expr, rng, draws: int = SCENE_DRAWS) ->
     for _ in range(draws):
         seed = rng.randrange(2**31)
         env.reset(seed=seed)
-        if expr is None or any(matches(expr, o.desc, env.voc) for o in env.objects()):
+        objects = env.objects()
+        blocked = {o.pos for o in objects}
+        start = (int(env.agent_pos[0]), int(env.agent_pos[1]), int(env.agent_dir))
+        fits = [o.pos for o in objects if expr is None or matches(expr, o.desc, env.voc)]
+        steps = optimal_steps(start, blocked, fits, size=env.world_spec.grid) if fits else None
+        if steps is not None and steps <= env.world_spec.budget:  # one of them can be fetched in time
             break
     return seed
