@@ -110,6 +110,12 @@ class Agent:
             return Or(tuple(Token(t) for t, c in self.voc.token_class.items() if c == "type"))
         return canonical(tr.expression, self.voc)
 
+    def next_action(self, grid: Any, pose: tuple[int, int, int], instruction: str, steps_left: int) -> int:
+        """The next action for a minigrid ``grid`` with the agent at ``pose`` (x, y, heading) and ``instruction``,
+        without an environment: a plan of one step (places relative to the agent refer to ``pose``)."""
+        state = _State(grid, pose, steps_left)
+        return self.start(state, instruction).act()
+
     def start(self, env: Any, instruction: str) -> Plan:
         """A plan for ``instruction`` in the environment ``env`` (a minigrid env or wrapper, already reset); the
         agent's pose now is the one that places such as "on your left" refer to."""
@@ -128,6 +134,18 @@ class Agent:
 
                 raise Refusal(f"I can't see {describe_expression(anchor, self.voc)} here", "nothing-matches")
         return plan
+
+
+class _State:
+    """What a plan reads of an environment, for a grid and a pose given without one."""
+
+    def __init__(self, grid: Any, pose: tuple[int, int, int], steps_left: int) -> None:
+        self.grid, self.agent_pos, self.agent_dir = grid, (int(pose[0]), int(pose[1])), int(pose[2])
+        self.max_steps, self.step_count, self.carrying = int(steps_left), 0, None
+
+    @property
+    def unwrapped(self) -> _State:
+        return self
 
 
 @dataclass

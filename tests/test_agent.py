@@ -183,3 +183,17 @@ def test_answers_by_place_in_a_clarifying_exchange(tmp_path, answer, picked):
     assert result.exit_code == 0, result.output
     record = json.loads(result.stdout.strip().splitlines()[-1])
     assert record["picked"]["colour"] == picked and record["questions"] == ["Which colour would you like: red or blue?"]
+
+
+def test_next_action_from_a_grid_and_a_pose(agent):
+    """The same first action as a plan in the environment, from the grid and the pose alone."""
+    from robotask.core.babyai import make
+    import contextlib, io
+
+    env = make("GoToLocal")
+    with contextlib.redirect_stdout(io.StringIO()):
+        obs, _ = env.reset(seed=5)
+    base = env.unwrapped
+    pose = (int(base.agent_pos[0]), int(base.agent_pos[1]), int(base.agent_dir))
+    first = agent.start(env, obs["mission"]).act()
+    assert agent.next_action(base.grid, pose, obs["mission"], base.max_steps) == first
