@@ -19,7 +19,7 @@ def _tree_files() -> set[str]:
         rel = path.relative_to(ROOT)
         if not path.is_file() or rel.parts[0] in NOT_INSTALLED or "__pycache__" in rel.parts:
             continue
-        if rel.parts[0].endswith(".egg-info") or rel == Path("setup.py"):
+        if rel.parts[0].endswith(".egg-info"):
             continue
         if path.suffix == ".py" or rel.parts[0] == "models":
             wanted.add("robotask/" + rel.as_posix())
@@ -39,7 +39,6 @@ def test_wheel_holds_every_module_and_artifact(tmp_path):
     wanted = _tree_files()
     assert any(n.startswith("robotask/core/values/nets/") for n in wanted)
     assert wanted - names == set()
-    assert "robotask/setup.py" not in names
     # no module outside the package and nothing from the tests or benchmarks
     assert {n.split("/")[0] for n in names} == {"robotask", wheel.name.split("-")[0] + "-" + wheel.name.split("-")[1] + ".dist-info"}
 
@@ -58,6 +57,11 @@ def test_import_robotask_registers_ids_without_torch_in_either_order():
             "assert 'torch' not in sys.modules\n"
         )
         assert done.returncode == 0, done.stderr
+
+
+def test_the_build_script_in_the_package_does_nothing_when_imported():
+    done = _fresh("import sys, robotask.setup; assert 'setuptools' not in sys.modules")
+    assert done.returncode == 0, done.stderr
 
 
 def test_import_robotask_alone_imports_no_gymnasium():
