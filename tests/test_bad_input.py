@@ -733,3 +733,10 @@ def test_reset_with_stdin_closed_asks_for_yes(profiles):
     assert proc.returncode == 2 and b"--yes" in proc.stderr
     _one_line_error(proc.stderr.decode())
     assert _snapshot(profiles) == before
+
+
+def test_paths_with_markup_are_echoed_as_typed(tmp_path):
+    out = tmp_path / "[bold]x[/].json"
+    result = runner.invoke(app, [*EVAL_SMALL, "--json", str(out)])
+    assert result.exit_code == 0, result.output
+    assert "[bold]x[/].json" in result.output and out.exists()
