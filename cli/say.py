@@ -11,6 +11,7 @@ import typer
 from robotask.core.spec import MAX_SEED
 from robotask.cli.errors import CommandError, UsageError, guarded
 from robotask.cli.text import echoed, shown
+from robotask.core.kinds import Status
 from robotask.core.language.vocabulary import HELP_WORDS, QUIT_WORDS
 from robotask.core.errors import check_text
 from robotask.cli.options import Distractors, Room, RuleName, StrategyName, WorldName, value, PATH, World, world_spec
@@ -99,9 +100,9 @@ def _interact(console, store, user_name, world, env, values, translator, user, s
     if printer:
         printer.flush()
     updated = False
-    if defer_announced and outcome.announced is not None and outcome.status == "done":
+    if defer_announced and outcome.announced is not None and outcome.status == Status.DONE:
         return outcome, False
-    if outcome.picked is not None and outcome.status == "done":
+    if outcome.picked is not None and outcome.status == Status.DONE:
         # the thesis counts every attribute of what the user got; the risk rule only what the user named,
         # answered or confirmed
         # a pick said rather than asked about, and not corrected, counts what it left open too
@@ -134,7 +135,7 @@ def _with_agent(env, values, translator, instruction: str, tr, printer, console,
         on_step = (lambda word: printer(Event("step", word))) if printer is not None else None
         outcome.status, outcome.message = perform(plan, on_step, honour_terminated=False)
         outcome.steps = len(plan.actions)
-        if outcome.status == "done" and env.carrying is not None:
+        if outcome.status == Status.DONE and env.carrying is not None:
             outcome.picked = describe(env.carrying)
     if printer is not None:
         printer.flush()
@@ -217,18 +218,18 @@ def say(
         typer.echo(f"Warning: {len(unused)} --answer {'value was' if len(unused) == 1 else 'values were'} not needed: "
                    + ", ".join(repr(visible(a)) for a in unused), err=True)
     if not as_json:
-        if outcome.status == "done":
+        if outcome.status == Status.DONE:
             console.print(f"[bold]{shown(outcome.message)}[/]")
         else:  # a failure is one line on stderr, as every error is
             from robotask.cli.text import visible
 
-            unchanged = "; the profile is unchanged" if outcome.status == "no-answer" else ""
+            unchanged = "; the profile is unchanged" if outcome.status == Status.NO_ANSWER else ""
             typer.echo(f"Error: {visible(outcome.message.rstrip('.'))}{unchanged}", err=True)
     if not as_json and outcome.steps:
         show_scene(console, env, title="after", plain=plain)
     if as_json:
         typer.echo(json.dumps({**outcome.as_json(updated), **replay_record(spec, seed, before, moves)}))
-    if outcome.status != "done":
+    if outcome.status != Status.DONE:
         raise typer.Exit(1)  # the outcome was shown above (or is in the JSON)
 
 
@@ -375,7 +376,7 @@ def chat(
         except NoAnswer:
             console.print("bye.")
             return
-        if outcome.status == "done":
+        if outcome.status == Status.DONE:
             if updated:
                 console.print("[dim](profile saved)[/]")
             if outcome.announced is not None:  # said, not asked: keep its scene for a correction at the next prompt
@@ -409,11 +410,11 @@ def _correct(console, store, user: str, world: str, pending, text: str, values, 
         expression = conjoin(asked.expression, Not(picked))
     outcome, updated = _interact(console, store, user, world, env, values, translator, user_io, strategy, 0,
                                  done.instruction, False, settings, plain, verbose=verbose, expression=expression)
-    if outcome.status == "nothing-matches" and said is not None:  # it fits nothing here: ask among the rest
+    if outcome.status == Status.NOTHING_MATCHES and said is not None:  # it fits nothing here: ask among the rest
         outcome, updated = _interact(console, store, user, world, env, values, translator, user_io, "q", 0,
                                      done.instruction, False, settings, plain, verbose=verbose,
                                      expression=conjoin(asked.expression, Not(picked)))
-    if outcome.status == "done" and updated:
+    if outcome.status == Status.DONE and updated:
         console.print("[dim](profile saved)[/]")
 
 

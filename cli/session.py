@@ -15,6 +15,7 @@ from robotask.cli.render import MOVES, PLAIN_MOVES, moves_line, render_scene
 
 DROP_MOVE, PLAIN_DROP = MOVES["drop"], PLAIN_MOVES["drop"]
 from robotask.cli.text import echoed, shown, visible
+from robotask.core.kinds import QuestionKind
 
 
 from robotask.core.language.vocabulary import QUIT_WORDS  # noqa: E402
@@ -52,7 +53,7 @@ class TerminalUser:
         self.console, self.commands = console, commands
 
     def answer(self, question) -> str:
-        if question.kind == "pick":  # said, not asked: the person may correct it at the next prompt
+        if question.kind == QuestionKind.PICK:  # said, not asked: the person may correct it at the next prompt
             self.console.print(f"[bold cyan]robot[/]: {shown(question)}")
             return ""
         while True:
@@ -79,7 +80,7 @@ class LineUser:
     def answer(self, question) -> str:
         from robotask.core.interaction import NoAnswer
 
-        if question.kind == "pick":  # said, not asked: no answer is taken for it
+        if question.kind == QuestionKind.PICK:  # said, not asked: no answer is taken for it
             self.console.print(f"[bold cyan]robot[/]: {shown(question)}")
             return ""
         while True:
@@ -91,7 +92,7 @@ class LineUser:
                 if reply is None:
                     if self.commands is not None:
                         raise Leave()
-                    if question.kind == "confirm":
+                    if question.kind == QuestionKind.CONFIRM:
                         return ""
                     raise NoAnswer(f"an answer was needed for the question \"{question}\" and none was given (use --answer)")
             self.console.print(f"[bold]you[/]: {echoed(reply)}", highlight=False)

@@ -17,6 +17,7 @@ from robotask.core.attributes import ObjectDesc, Vocabulary, vocabulary
 from robotask.core.errors import InvalidInput
 from robotask.core.expr import And, Token, canonical
 from robotask.core.interaction import Interaction, SimulatedUser, ValueRequest, drive
+from robotask.core.kinds import Status
 from robotask.core.language.model import Translation
 from robotask.core.spec import WorldSpec
 from robotask.core.strategies import STRATEGIES, learns_profile
@@ -333,10 +334,10 @@ def _run(config: EvalConfig, seed: int, values_for, translate, dist, on_episode)
         out.questions.append(len(outcome.questions))
         out.wrong.append(outcome.wrong_pickups)
         out.translation_errors.append(outcome.translation_errors)
-        out.rejections.append(outcome.status == "not-understood")
+        out.rejections.append(outcome.status == Status.NOT_UNDERSTOOD)
         # read back: confirmed, or read back and turned down
         out.reading_confirmations.append(outcome.confirmed_reading is not None
-                                         or (outcome.status == "not-understood" and outcome.confirmations > 0))
+                                         or (outcome.status == Status.NOT_UNDERSTOOD and outcome.confirmations > 0))
         out.optimal.append(scene.steps_to_nearest(wanted))
     return out
 

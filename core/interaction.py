@@ -16,6 +16,7 @@ import numpy as np
 import torch
 
 from robotask.core.errors import RobotaskError
+from robotask.core.kinds import QuestionKind, Status
 from robotask.core.attributes import ObjectDesc, Vocabulary, vocabulary
 from robotask.core.expr import Expr, Or, Token, conjoin, canonical
 from robotask.core.dynamics import DROP, PICKUP
@@ -31,11 +32,11 @@ MAX_EMPTY = 5
 
 
 class Question(str):
-    """Text put to the user; ``kind`` is 'clarify' (an answer is needed) or 'confirm' (Enter accepts)."""
+    """Text put to the user; ``kind`` (a :class:`QuestionKind`) says what it asks of the user."""
 
-    kind: str = "clarify"
+    kind: str = QuestionKind.CLARIFY
 
-    def __new__(cls, text: str, kind: str = "clarify", options: list[str] | None = None) -> Question:
+    def __new__(cls, text: str, kind: str = QuestionKind.CLARIFY, options: list[str] | None = None) -> Question:
         obj = super().__new__(cls, text)
         obj.kind = kind
         obj.options = options or []
@@ -59,7 +60,7 @@ class ScriptedUser:
     def answer(self, question: Question) -> str:
         if self.answers:
             return self.answers.pop(0)
-        if question.kind == "confirm":
+        if question.kind == QuestionKind.CONFIRM:
             return ""
         raise NoAnswer(f"an answer is needed for: {question}")
 
@@ -88,9 +89,9 @@ class SimulatedUser:
         self.last_pick: ObjectDesc | None = None
 
     def answer(self, question: Question) -> str:
-        if question.kind in ("confirm", "pick"):  # a pick said or read back: turned down when it is not the one
+        if question.kind in (QuestionKind.CONFIRM, QuestionKind.PICK):  # a pick said or read back: turned down when it is not the one
             return "" if self.last_pick == self.wanted else "no"
-        if question.kind == "confirm_reading":
+        if question.kind == QuestionKind.CONFIRM_READING:
             reading = getattr(question, "reading", None)
             return "yes" if reading is None or matches(reading, self.wanted, self.voc) else "no"
         for cls in self.voc.classes:
@@ -206,7 +207,7 @@ class Outcome:
     steps: int = 0
     wrong_pickups: int = 0
     translation_errors: int = 0
-    status: str = "done"  # done, nothing-matches, no-answer, gave-up, out-of-steps, not-understood
+    status: str = Status.DONE  # done, nothing-matches, no-answer, gave-up, out-of-steps, not-understood
     message: str = ""
     confirmations: int = 0
     """Readings and picks read back for the user to accept (counted apart from questions)."""
@@ -323,12 +324,12 @@ class Interaction:
             if tr.ok and tr.no_preference:  # "anything": any object will do
                 tr.expression = Or(tuple(Token(t) for t, c in self.voc.token_class.items() if c == "type"))
             if tr.ok and getattr(tr, "task", None) is not None:
-                out.status = "not-understood"
+                out.status = Status.NOT_UNDERSTOOD
                 out.message = f"'{tr.task.describe()}' needs the agent (robotask.core.agent): this loop picks things up"
                 self._emit("outcome", out.message)
                 return out
             if not tr.ok or tr.expression is None:
-                out.status, out.message = "not-understood", tr.error or "that is not an object to pick up"
+                out.status, out.message = Status.NOT_UNDERSTOOD, tr.error or "that is not an object to pick up"
                 out.translation_errors += 1
                 self._emit("outcome", out.message)
                 return out
@@ -340,7 +341,7 @@ class Interaction:
         out.candidates = cands
         out.expression = str(expr)
         if not cands:
-            out.status = "nothing-matches"
+            out.status = Status.NOTHING_MATCHES
             what = describe_expression(expr, self.voc)
             codes, _, _ = self._state()
             seen = hasattr(self.values, "matching_cells") and self.values.matching_cells(codes, expr).any()
@@ -354,7 +355,7 @@ class Interaction:
         while out.steps < self.max_steps:
             cands = [c for c in (yield from self._candidates(expr)) if c not in rejected]
             if not cands:
-                out.status, out.message = "gave-up", "nothing else here fits what you asked for."
+                out.status, out.message = Status.GAVE_UP, "nothing else here fits what you asked for."
                 break
             target, reason, expr_after = self._resolve(expr, cands, ask_next)
             if target is None:
@@ -366,20 +367,20 @@ class Interaction:
             if out.first_pick is None and picked is not None:
                 out.first_pick = picked
             if picked is None:
-                out.status, out.message = "out-of-steps", f"I ran out of steps before reaching the {target.words()}."
+                out.status, out.message = Status.OUT_OF_STEPS, f"I ran out of steps before reaching the {target.words()}."
                 break
             if picked != target:
                 # the agent holds something it did not aim for (what it holds is part of its observation, the goal
                 # buffer): put it back and try again
                 out.wrong_pickups += 1
                 if not self._drop():
-                    out.status, out.message = "out-of-steps", f"I picked up the {picked.words()} by mistake and ran out of steps."
+                    out.status, out.message = Status.OUT_OF_STEPS, f"I picked up the {picked.words()} by mistake and ran out of steps."
                     break
                 self._emit("drop", f"That is the {picked.words()}, not the {target.words()}: I put it down again.")
                 continue
             if reason in ("asked", "unambiguous"):
                 out.picked = picked
-                out.status, out.message = "done", f"I picked up the {picked.words()}."
+                out.status, out.message = Status.DONE, f"I picked up the {picked.words()}."
                 break
             # a pick the user did not specify: show it, take a rejection
             if isinstance(self.user, SimulatedUser):
@@ -387,21 +388,21 @@ class Interaction:
             confirm = self.rule == "thesis" if self.confirm_picks is None else self.confirm_picks
             if confirm:  # the thesis' protocol: the pick is confirmed
                 out.confirmations += 1
-                reply = self.user.answer(Question(f"I picked up the {picked.words()}{reason}. Is that the one you wanted? (Enter accepts, or say which one)", "confirm"))
+                reply = self.user.answer(Question(f"I picked up the {picked.words()}{reason}. Is that the one you wanted? (Enter accepts, or say which one)", QuestionKind.CONFIRM))
             else:  # act, then let the person correct: the pick is said with its reason and the way to change it
                 out.announced = [c for c in open_classes if c not in self._shown]
                 reply = self.user.answer(Question(f"I picked up the {picked.words()}{reason}. "
-                                                  f"{how_to_correct(picked, cands, self.voc)}", "pick"))
+                                                  f"{how_to_correct(picked, cands, self.voc)}", QuestionKind.PICK))
             if not is_rejection(reply):
                 out.picked = picked
-                out.status, out.message = "done", f"I picked up the {picked.words()}."
+                out.status, out.message = Status.DONE, f"I picked up the {picked.words()}."
                 break
             out.answers.append(reply)
             out.wrong_pickups += 1
             out.announced = None  # turned down: what it left open is not accepted
             rejected.append(picked)
             if not self._drop():
-                out.status, out.message = "out-of-steps", f"I ran out of steps holding the {picked.words()}."
+                out.status, out.message = Status.OUT_OF_STEPS, f"I ran out of steps holding the {picked.words()}."
                 break
             self._emit("drop", f"Sorry. I put the {picked.words()} down again.")
             ask_next = self._strategy.asks_after_rejection
@@ -419,9 +420,9 @@ class Interaction:
                     self._emit("message", f"I can't see {said} here." if said else (tr.error or "I did not get that."))
                     ask_next = True
         else:
-            out.status, out.message = "out-of-steps", "I ran out of steps."
+            out.status, out.message = Status.OUT_OF_STEPS, "I ran out of steps."
         if out.picked is not None:
-            if rejected or (out.confirmations and out.status == "done"):
+            if rejected or (out.confirmations and out.status == Status.DONE):
                 # the user accepted this pick, or rejected the others until it was left: a choice in every class
                 # the words left open
                 self._shown |= open_classes
@@ -442,7 +443,7 @@ class Interaction:
             reading = tr.expression
             said = "anything at all" if reading is None else say_expression(reading, self.voc)
             question = Question(f"You'd like {said}, right? (Enter or yes acts on it; no, or say it another way)",
-                                "confirm_reading")
+                                QuestionKind.CONFIRM_READING)
             question.reading = reading
             out.confirmations += 1
             try:
@@ -508,7 +509,7 @@ class Interaction:
         out = self.outcome
         assert out is not None
         opts = options(cands, cls, self.voc)
-        question = Question(self.voc.attribute_class(cls).question(opts), "clarify", opts)
+        question = Question(self.voc.attribute_class(cls).question(opts), QuestionKind.CLARIFY, opts)
         tries = empties = 0
         while tries < MAX_ASKS:
             out.questions.append(str(question))
@@ -516,12 +517,12 @@ class Interaction:
             try:
                 reply = self.user.answer(question)
             except NoAnswer as exc:
-                out.status, out.message = "no-answer", str(exc)
+                out.status, out.message = Status.NO_ANSWER, str(exc)
                 return None
             if not reply.strip() and empties < MAX_EMPTY:  # an empty Enter asks again without using a try
                 empties += 1
                 out.questions.pop()
-                question = Question(self.voc.attribute_class(cls).question(opts), "clarify", opts)
+                question = Question(self.voc.attribute_class(cls).question(opts), QuestionKind.CLARIFY, opts)
                 continue
             tries += 1
             out.answers.append(reply)
@@ -536,20 +537,20 @@ class Interaction:
                 where = tr.task.describe("one").removeprefix("pick up ")
                 lead = (f"None of them is {where} that I can tell." if not left else
                         f"{'Both' if len(set(cands)) == 2 else 'All of them'} fit {tr.text.strip()!r}.")
-                question = Question(f"{lead} " + self.voc.attribute_class(cls).question(opts) + WAY_OUT, "clarify", opts)
+                question = Question(f"{lead} " + self.voc.attribute_class(cls).question(opts) + WAY_OUT, QuestionKind.CLARIFY, opts)
                 continue
             if tr.ok and tr.no_preference:
                 nearest = cands[0]  # candidates are ordered by value: the nearest first
                 self._left_open |= set(differing_classes(cands, self.voc))
                 return conjoin(expr, *[Token(t) for t in self.voc.full_expression_tokens(nearest)]), [nearest]
             if getattr(tr, "error_kind", None) == "none_wanted":
-                out.status, out.message = "none-wanted", "Then none of these: tell me what you would like instead."
+                out.status, out.message = Status.NONE_WANTED, "Then none of these: tell me what you would like instead."
                 return None
             if not tr.ok or tr.expression is None:
                 out.translation_errors += 1
                 said = tr.error or "I did not get that"
                 question = Question(f"Sorry, {said}{'' if said[-1] in '.?!' else '.'} "
-                                    + self.voc.attribute_class(cls).question(opts) + WAY_OUT, "clarify", opts)
+                                    + self.voc.attribute_class(cls).question(opts) + WAY_OUT, QuestionKind.CLARIFY, opts)
                 continue
             # the answer picks among the candidates the values found; it must leave some and drop some
             left = [c for c in cands if matches(tr.expression, c, self.voc)]
@@ -562,8 +563,8 @@ class Interaction:
                 lead = f"There is no {words} among them."
             else:
                 lead = f"{'Both' if len(set(cands)) == 2 else 'All of them'} fit {tr.text.strip()!r}."
-            question = Question(f"{lead} " + self.voc.attribute_class(cls).question(opts) + WAY_OUT, "clarify", opts)
-        out.status, out.message = "gave-up", f"I still don't know which one you mean after {MAX_ASKS} tries, so I stopped."
+            question = Question(f"{lead} " + self.voc.attribute_class(cls).question(opts) + WAY_OUT, QuestionKind.CLARIFY, opts)
+        out.status, out.message = Status.GAVE_UP, f"I still don't know which one you mean after {MAX_ASKS} tries, so I stopped."
         return None
 
     def _by_place(self, expr: Expr, cands: list[ObjectDesc], tr) -> list[ObjectDesc] | None:
