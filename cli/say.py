@@ -219,7 +219,8 @@ def say(
                    + ", ".join(repr(visible(a)) for a in unused), err=True)
     if not as_json:
         if outcome.status == Status.DONE:
-            console.print(f"[bold]{shown(outcome.message)}[/]")
+            if outcome.announced is None:  # a pick said rather than asked about was said already
+                console.print(f"[bold]{shown(outcome.message)}[/]")
         else:  # a failure is one line on stderr, as every error is
             from robotask.cli.text import visible
 

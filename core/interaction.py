@@ -430,7 +430,8 @@ class Interaction:
             if out.announced is not None:
                 out.announced = [c for c in out.announced if c not in self._left_open]
             out.shown = [c for c in self.voc.class_names if c in self._shown and out.picked.get(c) is not None]
-        self._emit("outcome", out.message)
+        if out.announced is None or out.status != Status.DONE:  # a pick said already is not said again
+            self._emit("outcome", out.message)
         return out
 
     def _confirmed(self, tr, tries: int = 2):
