@@ -29,28 +29,15 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from enum import IntEnum
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from robotask.core.dynamics import DIR_VEC, EMPTY, FIRST_OBJECT, PICKUP, WALL
+from robotask.core.dynamics import ACTION_WORDS, DIR_VEC, EMPTY, FIRST_OBJECT, PICKUP, WALL, Action
 from robotask.core.errors import RobotaskError
 from robotask.core.expr import Expr, Or, Token, canonical, conjoin
 from robotask.core.language.task import Place, Task, Verb, read_task
-
-
-class Action(IntEnum):
-    """minigrid's actions (``MiniGridEnv.Actions``), by the same numbers."""
-
-    LEFT = 0
-    RIGHT = 1
-    FORWARD = 2
-    PICKUP = 3
-    DROP = 4
-    TOGGLE = 5
-    DONE = 6
 
 
 class Refusal(RobotaskError):
@@ -431,9 +418,6 @@ def sentence(text: str) -> str:
     """``text`` ending as a sentence does (a full stop added unless it has its own)."""
     return text if text[-1:] in ".?!" else f"{text}."
 
-
-ACTION_WORDS = {Action.LEFT: "left", Action.RIGHT: "right", Action.FORWARD: "forward", Action.PICKUP: "pickup",
-                Action.DROP: "drop"}
 
 
 def perform(plan: Plan, on_step: Callable[[str], None] | None = None, honour_terminated: bool = True) -> tuple[str, str]:

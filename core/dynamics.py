@@ -8,11 +8,30 @@ included) has its agent poses on the interior cells; they are numbered heading-m
 from __future__ import annotations
 
 from dataclasses import dataclass
+from enum import IntEnum
 from functools import lru_cache
 
 import numpy as np
 
 DIR_VEC = ((1, 0), (0, 1), (-1, 0), (0, -1))
+
+
+class Action(IntEnum):
+    """minigrid's actions (``MiniGridEnv.Actions``), by the same numbers."""
+
+    LEFT = 0
+    RIGHT = 1
+    FORWARD = 2
+    PICKUP = 3
+    DROP = 4
+    TOGGLE = 5
+    DONE = 6
+
+
+ACTION_WORDS = {Action.LEFT: "left", Action.RIGHT: "right", Action.FORWARD: "forward", Action.PICKUP: "pickup",
+                Action.DROP: "drop"}
+"""The word of each action a move line shows (the keys of ``cli.render.MOVES``)."""
+
 LEFT, RIGHT, FORWARD, PICKUP, DROP = range(5)
 N_ACTIONS = 4
 """left, right, forward, pickup: drop is used only by the scripted correction step."""

@@ -19,7 +19,7 @@ from robotask.core.errors import RobotaskError
 from robotask.core.kinds import QuestionKind, Status
 from robotask.core.attributes import ObjectDesc, Vocabulary, vocabulary
 from robotask.core.expr import Expr, Or, Token, conjoin, canonical
-from robotask.core.dynamics import DROP, PICKUP
+from robotask.core.dynamics import ACTION_WORDS, DROP, PICKUP, Action
 from robotask.core.strategies import strategy as strategy_named
 from robotask.core.resolve import best_class, differing_classes, matches, options, profile_choice
 from robotask.core.values import ValueFunctions, expression_tasks, untried_best
@@ -611,7 +611,7 @@ class Interaction:
             tried[here].add(action)
             _, _, _, _, info = env.step(action)  # type: ignore[attr-defined]
             out.steps += 1
-            self._emit("step", ("left", "right", "forward", "pickup")[action], action=action)
+            self._emit("step", ACTION_WORDS[Action(action)], action=action)
             if action == PICKUP and "picked" in info:
                 self._emit("pickup", f"picked up the {info['picked'].words()}")
                 return info["picked"]
