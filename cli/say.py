@@ -16,7 +16,7 @@ from robotask.core.language.vocabulary import HELP_WORDS, QUIT_WORDS
 from robotask.core.errors import check_text
 from robotask.cli.options import Distractors, Room, RuleName, StrategyName, WorldName, value, PATH, World, world_spec
 from robotask.cli.session import (
-    DROP_MOVE, PLAIN_DROP, PLAIN_OPT, Cancel, Leave, NewScene, event_printer, household, load_models, make_console, make_user, scene_title, show_scene, stdin_is_terminal,
+    PLAIN_OPT, Cancel, Leave, NewScene, event_printer, household, load_models, make_console, make_user, scene_title, show_scene, stdin_is_terminal,
     stdin_lines,
 )
 
@@ -392,14 +392,16 @@ def _correct(console, store, user: str, world: str, pending, text: str, values, 
     request narrowed to blue; a bare "no": anything it fits but the object picked)."""
     from robotask.core.dynamics import DROP
     from robotask.core.expr import Not, Token, conjoin
-    from robotask.core.interaction import correction_text
+    from robotask.core.interaction import Event, correction_text
 
     done, env = pending
     voc = values.voc
     console.print("Back to the last scene:")
     if env.carrying is not None:
         env.step(DROP)
-        console.print(f"moved: {(PLAIN_DROP if plain else DROP_MOVE)}")
+        printer = event_printer(console, plain)  # the move line as every move is shown
+        printer(Event("step", "drop"))
+        printer.flush()
         console.print(f"Sorry. I put the {done.picked.words()} down again.")
     asked = translator.translate(done.instruction)
     wanted = correction_text(text)

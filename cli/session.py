@@ -12,8 +12,6 @@ from rich.prompt import Prompt
 import typer
 
 from robotask.cli.render import MOVES, PLAIN_MOVES, moves_line, render_scene
-
-DROP_MOVE, PLAIN_DROP = MOVES["drop"], PLAIN_MOVES["drop"]
 from robotask.cli.text import echoed, shown, visible
 from robotask.core.kinds import QuestionKind
 
