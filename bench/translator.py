@@ -1,7 +1,7 @@
 """Figures of the shipped translators: held-out exact match, rejection of unknown words, latency, cold start.
 
     python bench/translator.py [--world two|three] [--show-errors] [--models DIR]
-    python bench/translator.py --outside [--show-errors]   (the frozen outside set, both worlds)
+    python bench/translator.py --outside [--batch N] [--show-errors]   (the frozen outside set, both worlds)
 """
 
 from __future__ import annotations
@@ -31,6 +31,7 @@ def main() -> None:
     ap.add_argument("--show-errors", action="store_true", help="print every held-out example translated wrongly")
     ap.add_argument("--models", type=Path, help="a folder holding translator-<world> to measure instead of the shipped one")
     ap.add_argument("--outside", action="store_true", help="judge the frozen outside set of both worlds, by category")
+    ap.add_argument("--batch", type=int, action="append", help="with --outside: only the lines of this blind batch (repeatable)")
     args = ap.parse_args()
     if args.outside:
         return outside(args)
@@ -110,7 +111,7 @@ def outside(args) -> None:
 
     from robotask.core.language.outside import VERDICTS, judge, load
 
-    lines = load()
+    lines = [l for l in load() if not args.batch or l.batch in args.batch]
     translators = {w: load_translator(w, args.models) for w in sorted({l.world for l in lines})}
     results, counts = judge(translators, lines)
     width = max(len(c) for c in counts)

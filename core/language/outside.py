@@ -3,6 +3,7 @@ meaning (the objects of the world an expression selects), never by its string.""
 
 from __future__ import annotations
 
+import re
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,18 +25,31 @@ class Line:
     category: str
     text: str
     meaning: str  # an expression, ANY, or !kind
+    batch: int | None = 1  # the blind batch it was written in (a "# Batch N" heading); None: added after the code
+
+
+BATCH_HEADING = re.compile(r"#\s*Batch\s+(\d+)\b", re.IGNORECASE)
 
 
 def load(path: Path = OUTSIDE_SET) -> list[Line]:
     """The lines of the set; a later line with the same world and text supersedes an earlier one (lines are never
-    edited: a request whose expected meaning changed because robotask learnt to do it is written again below)."""
+    edited: a request whose expected meaning changed because robotask learnt to do it is written again below).
+    A "# Batch N" heading starts a blind batch; a "# ---" heading starts lines written after the code they check."""
     out: dict[tuple[str, str], Line] = {}
+    batch: int | None = 1
     for raw in path.read_text(encoding="utf-8").splitlines():
-        if not raw.strip() or raw.startswith("#"):
+        if raw.startswith("#"):
+            heading = BATCH_HEADING.match(raw)
+            if heading:
+                batch = int(heading.group(1))
+            elif raw.startswith("# ---"):
+                batch = None
+            continue
+        if not raw.strip():
             continue
         world, category, text, meaning = raw.split("\t")
         out.pop((world, text), None)
-        out[(world, text)] = Line(world, category, text, meaning.strip())
+        out[(world, text)] = Line(world, category, text, meaning.strip(), batch)
     return list(out.values())
 
 
