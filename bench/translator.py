@@ -31,8 +31,12 @@ def main() -> None:
     ap.add_argument("--show-errors", action="store_true", help="print every held-out example translated wrongly")
     ap.add_argument("--models", type=Path, help="a folder holding translator-<world> to measure instead of the shipped one")
     ap.add_argument("--outside", action="store_true", help="judge the frozen outside set of both worlds, by category")
+    ap.add_argument("--agreement", action="store_true", help="with --outside: per agreement threshold, how the "
+                    "differing readings of the chosen lines would fare (read back, acted on rightly, wrongly)")
     ap.add_argument("--batch", type=int, action="append", help="with --outside: only the lines of this blind batch (repeatable)")
     args = ap.parse_args()
+    if args.outside and args.agreement:
+        return agreement(args)
     if args.outside:
         return outside(args)
     tr = load_translator(args.world, args.models)
@@ -135,6 +139,36 @@ def outside(args) -> None:
             if v not in ("right", "confirmed"):
                 got = tr.expression if tr.ok else f"rejected ({tr.error_kind}): {tr.error}"
                 print(f"  [{v}] {line.world} {line.text!r} -> {got} (want {line.meaning})")
+
+
+def agreement(args) -> None:
+    """Every threshold of the agreement rule on the chosen outside lines: a differing reading is acted on at once
+    when the T5's likelihood of the reader's reading reaches the threshold, else read back."""
+    from dataclasses import replace
+
+    from robotask.core.language.agreement import THRESHOLDS
+    from robotask.core.language.outside import judge, load, verdict
+
+    lines = [l for l in load() if not args.batch or l.batch in args.batch]
+    translators = {w: load_translator(w, args.models) for w in sorted({l.world for l in lines})}
+    chosen = {w: t.agreement_threshold for w, t in translators.items()}
+    for t in translators.values():
+        t.agreement_threshold = 0.0  # every differing reading gets its likelihood
+    results, _ = judge(translators, lines)
+    answerable = sum(1 for l in lines if not l.meaning.startswith("!"))
+    print(f"{len(lines)} lines ({answerable} answerable); chosen thresholds: "
+          + ", ".join(f"{w} {v:.3f}" for w, v in chosen.items()))
+    print(f"{'threshold':>9s} {'at once':>8s} {'read back':>9s} {'confidently wrong':>17s} {'asked back wrong':>16s}")
+    for threshold in THRESHOLDS:
+        verdicts = []
+        for line, tr, _ in results:
+            if tr.support is not None:
+                tr = replace(tr, confirm=tr.support < threshold)
+            verdicts.append(verdict(line, tr))
+        at_once = sum(v == "right" for l, v in zip(lines, verdicts) if not l.meaning.startswith("!"))
+        back = sum(v in ("confirmed", "asked back wrong") for v in verdicts)
+        print(f"{threshold:9.3f} {at_once / answerable:8.1%} {back / len(lines):9.1%} "
+              f"{verdicts.count('confidently wrong') / len(lines):17.1%} {verdicts.count('asked back wrong') / len(lines):16.1%}")
 
 
 if __name__ == "__main__":

@@ -65,20 +65,27 @@ EXTRA_WORDS = FILLERS + ["gray", "and", "or", "not", "but", "isn't", "that's", "
                "non", "coloured", "made", "of", "which", "is", "me", "you", "for", "it", "fine", "will", "do"]
 
 
+PLACEHOLDERS = {"v", "c", "m", "t", "n", "d", "d2", "np", "np1", "np2", "verb", "c1", "c2", "x", "x1", "x2", "t1", "t2",
+                "ts", "ps1", "ps2", "s"}
+
+
 def _words(*chunks: list[str] | dict) -> set[str]:
     out: set[str] = set()
     for chunk in chunks:
         items = [x for v in chunk.values() for x in v] if isinstance(chunk, dict) else chunk
         for item in items:
-            out.update(w for w in re.findall(r"[a-z']+", item.lower()) if w not in {"v", "c", "m", "t", "n", "d", "np", "verb", "c1", "c2"})
+            out.update(w for w in re.findall(r"[a-z']+", item.lower()) if w not in PLACEHOLDERS)
     return out
 
 
 def lexicon(voc: Vocabulary) -> set[str]:
     """Every word the corpus of ``voc`` can contain (before typos)."""
+    from robotask.core.language import compositional
+
     words = _words(VERBS, HELD_OUT_VERBS, GENERIC_NOUNS, DETERMINERS, WRAPPERS_TRAIN, WRAPPERS_HELD_OUT, NP_TRAIN,
                    NP_HELD_OUT, ANSWERS_TRAIN, ANSWERS_HELD_OUT, NO_PREFERENCE_TRAIN, NO_PREFERENCE_HELD_OUT,
-                   DISJUNCTION_TRAIN, DISJUNCTION_HELD_OUT, NEGATION_TRAIN, NEGATION_HELD_OUT, EXTRA_WORDS)
+                   DISJUNCTION_TRAIN, DISJUNCTION_HELD_OUT, NEGATION_TRAIN, NEGATION_HELD_OUT, EXTRA_WORDS,
+                   compositional.WORDS, compositional.HEADS, compositional.PLURAL_HEADS)
     for cls in voc.classes:
         words.update(cls.values)
     if "grey" in words:

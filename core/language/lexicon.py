@@ -10,7 +10,7 @@ from robotask.core.language.corpus import FOREIGN_ATTRIBUTE_WORDS, lexicon
 
 WORD = re.compile(r"[a-z]+(?:'[a-z]+)?")
 OPERATOR_WORDS = {
-    "NOT": {"not", "no", "non", "nor", "neither", "never", "nothing", "but", "except", "other", "than", "without",
+    "NOT": {"not", "no", "non", "nor", "neither", "never", "nothing", "but", "except", "other", "than", "without", "apart",
             "besides", "excluding"},
     "OR": {"or", "either", "else"},
 }

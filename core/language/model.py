@@ -24,7 +24,8 @@ N_BYTE_IDS = 256 + BYTE_OFFSET
 OPERATOR_SYMBOLS = ("AND", "OR", "NOT", "(", ")")
 ANY_SYMBOL = "ANY"
 MAX_INPUT_BYTES = 160
-MAX_OUTPUT = 12
+MAX_OUTPUT = 16
+NEVER = 1.01  # an agreement threshold no likelihood reaches
 
 
 @dataclass
@@ -49,6 +50,10 @@ class TranslatorConfig:
     """Training examples generated."""
     n_held_out: int = 4_000
     """Held-out examples (from held-out templates)."""
+    n_grammar: int = 0
+    """Training examples of the grammar's families (negation, disjunction, conditions, hedges), on top."""
+    n_grammar_held_out: int = 1_400
+    """Held-out examples of the grammar's families (from their held-out templates)."""
     batch_size: int = 64
     """Examples per supervised step."""
     steps: int = 4_000
@@ -138,6 +143,8 @@ class Translation:
     """The verb and place of the request where it is not a plain pickup (:func:`read_task`); the expression is
     then its object's, and ``anchor`` the anchor's of a put-next-to."""
     anchor: Expr | None = None
+    support: float | None = None
+    """Where the two readings differ: the T5's likelihood of the reader's reading (the evidence for acting on it)."""
 
     @property
     def ok(self) -> bool:
@@ -162,6 +169,8 @@ class Translation:
             out["error_kind"] = self.error_kind
         if self.confirm:
             out["confirm"] = True
+        if self.support is not None:
+            out["support"] = round(self.support, 4)
         if self.task is not None:
             out["verb"] = self.task.verb.value
             if self.task.place is not None:
@@ -196,6 +205,9 @@ def check_translator_manifest(manifest: dict, path: Path, world: str | None) -> 
     threshold = metrics.get("confidence_threshold") if isinstance(metrics, dict) else None
     if type(threshold) not in (int, float) or not 0 <= threshold <= 1:
         raise ArtifactError(f"{path}: field 'metrics.confidence_threshold' must be a number in [0, 1], not {threshold!r}")
+    agreement = metrics.get("agreement_threshold")
+    if agreement is not None and (type(agreement) not in (int, float) or not 0 <= agreement <= NEVER):
+        raise ArtifactError(f"{path}: field 'metrics.agreement_threshold' must be a number in [0, {NEVER}], not {agreement!r}")
     if manifest.get("symbols") is not None and list(manifest["symbols"]) != list(output_symbols(vocabulary(found))):
         raise ArtifactError(f"{path}: field 'symbols' does not match the {found}-attribute world")
     return found
@@ -214,6 +226,10 @@ class Translator:
         self.kind_ids = {"EOS": EOS, **{s: self.symbol_ids[s] for s in (*OPERATOR_SYMBOLS, ANY_SYMBOL) if s in self.symbol_ids}}
         self.id_kinds = {i: k for k, i in self.kind_ids.items()}
         self.threshold = float(manifest.get("metrics", {}).get("confidence_threshold", 0.0))
+        agreement = manifest.get("metrics", {}).get("agreement_threshold")
+        self.agreement_threshold = NEVER if agreement is None else float(agreement)
+        """From this T5 likelihood of the reader's reading on, a differing reading is acted on without a
+        read-back (:mod:`robotask.core.language.agreement`); translators trained before it always read back."""
         from robotask.core.language.lexicon import WordChecker
 
         self.words = WordChecker(voc)
@@ -368,9 +384,26 @@ class Translator:
             readings[i] = reading
             todo.append(i)
         if todo:
-            for i, (symbols, conf) in zip(todo, self.decode([texts[i] for i in todo])):
-                results[i] = self._combine(self._finish(texts[i], symbols, conf), readings[i])
+            models = {i: self._finish(texts[i], symbols, conf)
+                      for i, (symbols, conf) in zip(todo, self.decode([texts[i] for i in todo]))}
+            differing = [i for i in todo if not (models[i].ok and self.same_meaning(models[i], readings[i]))]
+            support = self._support(texts, differing, readings)
+            for i in todo:
+                results[i] = self._combine(models[i], readings[i], support.get(i))
+                if readings[i].guessed:  # a clipped word read as an attribute word: asked about, never acted on
+                    results[i].confirm = True
         return results  # type: ignore[return-value]
+
+    def _support(self, texts: list[str], rows: list[int], readings: dict[int, Reading]) -> dict[int, float]:
+        """The T5's likelihood of the reader's reading of each of ``rows`` that has one (:mod:`agreement`); none
+        where the translator has no calibrated agreement threshold."""
+        from robotask.core.language.agreement import reading_likelihood, reading_symbols
+
+        rows = [i for i in rows if readings[i].expression is not None or readings[i].no_preference]
+        if not rows or self.agreement_threshold > 1:
+            return {}
+        symbols = [reading_symbols(readings[i].expression, readings[i].no_preference, self.voc) for i in rows]
+        return dict(zip(rows, reading_likelihood(self, [texts[i] for i in rows], symbols)))
 
     def _task_translation(self, text: str, task: Task) -> Translation:
         """A request with a verb other than pick up, or a place: its object's words (and its anchor's) translated
@@ -407,14 +440,17 @@ class Translator:
         }.get(kind, f"I did not understand {text.strip()!r}")
         return Translation(text, None, [], 0.0, error=message, error_kind=kind)
 
-    def _combine(self, model: Translation, reading: Reading) -> Translation:
-        """Act when the T5 and the reader mean the same (the same objects of the world); otherwise offer the
-        reader's reading for confirmation."""
+    def _combine(self, model: Translation, reading: Reading, support: float | None = None) -> Translation:
+        """Act when the T5 and the reader mean the same (the same objects of the world), or when the T5 finds the
+        reader's reading likely enough (``support`` at least the calibrated agreement threshold); otherwise offer
+        the reader's reading for confirmation."""
         if model.ok and self.same_meaning(model, reading):
             return model
         expr = reading.expression
+        confirm = support is None or support < self.agreement_threshold
         return Translation(model.text, None if expr is None else canonical(expr, self.voc), model.symbols,
-                           model.confidence, no_preference=reading.no_preference, confirm=True)
+                           model.confidence, no_preference=reading.no_preference, confirm=confirm,
+                           support=support)
 
     def same_meaning(self, model: Translation, reading: Reading) -> bool:
         from robotask.core.resolve import truth_table

@@ -31,12 +31,28 @@ CONTRACTIONS = [
     (r"\b(it|that|what|there|here|he|she)'s\b", r"\1 is"), (r"'s\b", ""), (r"\bdont\b", "do not"),
     (r"\bdoesnt\b", "does not"), (r"\bisnt\b", "is not"), (r"\barent\b", "are not"), (r"\bwont\b", "will not"),
 ]
+FETCH_VERB = r"(?:pick|grab|get|fetch|bring|take|hand|give|collect|lift|pass|retrieve)"
+SEEING = r"(?:there\s+is|there\s+are|you\s+(?:can\s+)?(?:see|find|spot|notice)|you\s+have)"
+CONDITIONS = [
+    # "if there is a red ball, pick it up" / "if you see a key grab it": the condition names what is wanted and
+    # the request refers back to it
+    (rf"\b(?:if|when|whenever|in\s+case)\s+{SEEING}\s+(?P<np>[^,;]*?)\s*(?:,|\bthen\b|(?=\b{FETCH_VERB}\b))"
+     rf"(?P<rest>[^,;]*?)\b(?:it|them)\b", r" \g<np> ; \g<rest> "),
+    # "if a yellow ball is there, get it"
+    (rf"\b(?:if|when)\s+(?P<np>[^,;]*?)\s+(?:is|are)\s+(?:there|here|around)\b\s*,?(?P<rest>[^,;]*?)\b(?:it|them)\b",
+     r" \g<np> ; \g<rest> "),
+    # "pick it up if there is a red ball"
+    (rf"\b(?P<verb>{FETCH_VERB})\s+(?:it|one)(?P<up>\s+up)?\s+(?:if|when)\s+{SEEING}\b", r" \g<verb>\g<up> "),
+]
+"""Conditions that name the object the request then refers to: the object is what is wanted."""
 PHRASES = [(r"\b(failing that|or if not|if not|otherwise)\b", " or "),
            (r"\b(if|unless|in case|provided)\b[^,;]*", " "),  # a condition says when, not what
            (r"\b(one|any|either|some)\s+of\s+(?=the\b|those\b|these\b|my\b)", " "),
            (r"\b(as well as|along with|together with)\b", " and "),
            (r"\b(other|rather)\s+(\w+\s+)?than\b", " except "), (r"\binstead\s+of\b", " except "),
-           (r"\bapart\s+from\b", " except "), (r"\b(that|which|who)\s+(is|are)\b", " ; ")]
+           (r"\bapart\s+from\b", " except "), (r"\b(that|which|who)\s+(is|are)\b", " ; "),
+           # "any box but the red one": after "any X", "but" is "except" (not "and", as in "a box but red")
+           (r"\b((?:any|every)\s+(?:[a-z]+\s+){0,3}?[a-z]+)\s+but\s+(?!not\b)", r"\1 except ")]
 """Several words that do the work of one."""
 HEADS = {"one", "ones", "thing", "things", "object", "objects", "item", "items", "stuff", "something", "anything",
          "everything", "colour", "color", "colours", "colors", "kind", "sort", "type", "material"}
@@ -67,6 +83,10 @@ TRAILERS = {"please", "pls", "thanks", "thank", "now", "then", "too", "instead",
 CUES = {"other", "except", "without", "either", "neither", "rather", "never", "nothing", "excluding", "whichever",
         "whatever", "matter", "instead", "apart"}
 """Words whose typos are corrected before reading, because they change the meaning."""
+EXCEPTIONS = {"except", "excluding", "besides", "without"}
+"""Negators that open a list of exceptions: "and" goes on with the list."""
+NEGATED = "not "
+"""A phrase's key prefix for the values its "non-" words exclude ("non-red": "not colour" -> {red})."""
 REAL_WORD_ZIPF = 3.5
 """From this frequency on, a word one wrong letter away from an attribute word is a word of its own ("bell")."""
 MIN_ZIPF = 2.5
@@ -87,11 +107,13 @@ class Reading:
     """The words that caused the error (the relation, the verb, the unknown words)."""
     operators: bool = False
     """Whether the reading used NOT or OR (where the T5 is weakest)."""
+    guessed: dict[str, str] = field(default_factory=dict)
+    """Words read as clipped attribute words ("bx": box): a reading to be read back, never acted on at once."""
 
 
 @dataclass
 class _Word:
-    kind: str  # attr, head, or, not, sep, ignore, any, unknown
+    kind: str  # attr, head, or, not, non, sep, ignore, any, unknown
     text: str
     cls: str | None = None
     value: str | None = None
@@ -119,7 +141,7 @@ class Reader:
             text = re.sub(pattern, repl, text)
         text = re.sub(r"[a-z]+", lambda m: self._cue(m.group(0)), text)
         text = self._glue(text)
-        for phrase, repl in PHRASES:
+        for phrase, repl in (*CONDITIONS, *PHRASES):
             text = re.sub(phrase, repl, text)
         return [part for w in WORD.findall(text) for part in self._split(w)]
 
@@ -187,6 +209,8 @@ class Reader:
             return _Word("head", word)
         if word in ("or", "either", "else", "otherwise"):
             return _Word("or", word)
+        if word == "non":
+            return _Word("non", word)
         if word in NEGATORS:
             return _Word("not", word)
         if word in ("and", "but", "while", "with"):
@@ -220,13 +244,29 @@ class Reader:
             return None
         return next(f for f, c in costs.items() if c == best)
 
+    def _clipped(self, word: str) -> str | None:
+        """The attribute word that ``word`` is a clipping of ("bx": box, "purp": purple): same first letter, its
+        letters in order, one value only; None otherwise."""
+        if len(word) < 2 or word in self.foreign or not word.isalpha():
+            return None
+
+        def inside(short: str, long: str) -> bool:
+            letters = iter(long)
+            return all(c in letters for c in short)
+
+        fits = {form: self.forms[form] for form in self.forms
+                if len(form) > len(word) and form[0] == word[0] and inside(word, form)}
+        if len(set(fits.values())) != 1:
+            return None
+        return min(fits, key=len)
+
     def _typo_of_known(self, word: str) -> bool:
         """A typo of a known word that names nothing ("teh", "plese"); a common English word is itself ("hat")."""
         return len(word) >= 3 and _zipf(word) < 4.0 and any(edit_cost(word, k) is not None for k in self.known if len(k) >= 3)
 
     # --- reading ----------------------------------------------------------------------------------------------
 
-    def read(self, text: str) -> Reading:
+    def read(self, text: str, _guess: bool = False) -> Reading:
         words = self.words(text)
         if not any(c.isalpha() for c in text):
             return Reading(error_kind="not_an_instruction")
@@ -236,11 +276,16 @@ class Reader:
         classified = [self.classify(w) for w in words]
         unknown = [c.text for c in classified if c.kind == "unknown"]
         content = self._content_words(classified)
-        if content:
-            return Reading(error_kind="unknown_word", words=content)
         strange = [w for w in unknown if _zipf(w) < MIN_ZIPF]
-        if strange:
-            return Reading(error_kind="unknown_word", words=list(dict.fromkeys(strange)))
+        if content or strange:
+            unread = content or list(dict.fromkeys(strange))
+            guessed = {w: self._clipped(w) for w in unread}
+            if all(guessed.values()) and not _guess:
+                reading = self.read(" ".join(guessed.get(w, w) for w in words), _guess=True)
+                if reading.error_kind is None:
+                    reading.guessed = guessed  # type: ignore[assignment]
+                    return reading
+            return Reading(error_kind="unknown_word", words=unread)
         items = [c for c in classified if c.kind not in ("ignore", "unknown")]
         if not any(c.kind in ("attr", "head") for c in items):
             bare = {w for w in words if w.isalpha()}
@@ -339,9 +384,14 @@ class Reader:
                 groups.append((negated, [p for p, h in zip(phrases, heads) if p or h], [h for p, h in zip(phrases, heads) if p or h]))
             negated, phrases, heads = False, [{}], [False]
 
-        previous_everything = False
+        previous_everything, exception = False, ""
         for k, item in enumerate(items):
-            if item.kind == "attr":
+            if item.kind == "non":  # "the non-red ball": the next attribute word is negated inside the phrase
+                continue
+            if item.kind == "attr" and k and items[k - 1].kind == "non":
+                phrases[-1].setdefault(NEGATED + item.cls, set()).add(item.value)
+                operators = True
+            elif item.kind == "attr":
                 phrases[-1].setdefault(item.cls, set()).add(item.value)
                 if item.cls == "type":
                     heads[-1] = heads[-1] or "type"
@@ -360,7 +410,7 @@ class Reader:
                     continue  # "no, not the box": an interjection
                 if phrases[-1] or heads[-1]:
                     close()
-                negated, operators = True, True
+                negated, operators, exception = True, True, item.text
             elif item.kind == "sep":
                 nxt = items[k + 1] if k + 1 < len(items) else None
                 if k and items[k - 1].kind == "or":
@@ -370,9 +420,14 @@ class Reader:
                     close()
                     negated, operators = True, True
                     continue
-                if nxt is not None and nxt.kind == "or":
-                    continue  # ", or maybe the key": the disjunction goes on
-                if item.text == "," and self._list_continues(items, k) and not negated:
+                if nxt is not None and nxt.kind == "or" and nxt.text != "either":
+                    continue  # ", or maybe the key": the disjunction goes on ("; either ..." starts one)
+                if item.text == "and" and negated and exception in EXCEPTIONS:
+                    close()  # "anything except keys and boxes": the exception goes on
+                    negated = True
+                    continue
+                if item.text == "," and self._list_continues(items, k) and not negated and not (
+                        (heads[-1] or "type" in phrases[-1]) and self._attributes_follow(items, k)):
                     phrases.append({})
                     heads.append(False)
                     operators = True
@@ -382,6 +437,13 @@ class Reader:
         if not groups:
             return None, operators
         return self._meaning(groups), operators
+
+    @staticmethod
+    def _attributes_follow(items: list[_Word], k: int) -> bool:
+        """After the comma at ``k``, only attribute words of no type and "or" ("any ball, red or green"): they
+        describe the noun before the comma rather than name alternatives to it."""
+        rest = [i for i in items[k + 1:] if i.kind != "ignore"]
+        return bool(rest) and all(i.kind == "or" or (i.kind == "attr" and i.cls != "type") for i in rest)
 
     @staticmethod
     def _list_continues(items: list[_Word], k: int) -> bool:
@@ -412,6 +474,10 @@ class Reader:
                 phrase["type"] = set(later[0])
             elif earlier and groups[gi][2][pi] in ("one", "ones"):  # "one" refers back; "thing" does not
                 phrase["type"] = set(earlier[-1])
+            elif not has_head and pi and groups[gi][2][pi - 1]:
+                # "a ball made of metal or plastic": a bare attribute after "or" takes the rest of the phrase before
+                for cls, values in groups[gi][1][pi - 1].items():
+                    phrase.setdefault(cls, set(values))
         parts: list[Expr] = []
         for negated, phrases, _ in groups:
             alts = [self._phrase(p) for p in phrases]
@@ -430,10 +496,10 @@ class Reader:
         parts: list[Expr] = []
         for cls in self.voc.class_names:
             values = sorted(phrase.get(cls, ()))
-            if not values:
-                continue
-            tokens = [Token(self.voc.token_of(v)) for v in values]
-            parts.append(tokens[0] if len(tokens) == 1 else Or(tuple(tokens)))
+            if values:
+                tokens = [Token(self.voc.token_of(v)) for v in values]
+                parts.append(tokens[0] if len(tokens) == 1 else Or(tuple(tokens)))
+            parts.extend(Not(Token(self.voc.token_of(v))) for v in sorted(phrase.get(NEGATED + cls, ())))
         if not parts:
             return None
         return parts[0] if len(parts) == 1 else And(tuple(parts))

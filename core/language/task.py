@@ -103,12 +103,15 @@ class Task:
 
 _POLITE = r"(?:(?:please|pls|now|ok(?:ay)?|hey|robot|could you|can you|would you|will you|i want you to|i'd like you to|"\
           r"i would like you to)[, ]+)*"
-_GO_TO = re.compile(rf"^{_POLITE}(?:go|walk|move|head|run|drive|navigate|come|get)(?: over| up| right)?"
-                    rf" (?:to|towards|toward|up to)\b\s*(?P<rest>.*)$|^{_POLITE}(?:approach|reach|visit)\b\s*(?P<rest2>.*)$")
+_GO_TO = re.compile(rf"^{_POLITE}(?:(?:go|walk|move|head|run|drive|navigate|come|get)(?: over| up| right)?"
+                    r" (?:to|towards|toward|up to|next to|close to|over to)|(?:go (?:and )?)?(?:stand|wait|stop)"
+                    rf" (?:by|next to|beside|near|close to|at))\b\s*(?P<rest>.*)$|^{_POLITE}(?:approach|reach|visit)\b\s*"
+                    r"(?P<rest2>.*)$")
 _PUT_NEXT = re.compile(rf"^{_POLITE}(?:put|place|set|leave|move|bring|drop|carry|take)\s+(?P<x>.+?)\s+"
                        r"(?:next to|beside|by|alongside|close to|near|near to|adjacent to)\s+(?P<y>.+)$")
 _DROP = re.compile(rf"^{_POLITE}(?:drop|put down|set down|let go of|release|put)(?: (?:it|that|this|what you have|"
-                   r"what you carry|what you are carrying|the \w+))?(?: down)?[.! ]*(?:please)?[.! ]*$")
+                   r"what you carry|what(?:ever)? you(?:'re| are) (?:carrying|holding)|what(?:ever)? you hold|whatever you have|"
+                   r"the \w+))?(?: down)?[.! ]*(?:please)?[.! ]*$")
 _REFUSED = re.compile(r"^" + _POLITE + r"(?P<verb>open|close|shut|toggle|push|pull|throw|toss|kick|unlock|lock|break|"
                       r"look at|watch|point at|point to|touch|shake|hit|turn on|turn off|switch on|switch off|"
                       r"paint|hide|stack|roll|spin|eat|wash|clean|swap|rotate|smash|destroy|open up|knock on|"
@@ -146,7 +149,8 @@ def _strip_place(text: str) -> tuple[str, Place | None, str | None]:
 
 def _strip_simple_place(text: str) -> tuple[str, Place | None]:
     for place, pattern in (*_PLACES, *_PICTURE):
-        found = re.search(rf"\s*,?\s*(?:that is |which is |that's |which's )?\b(?:{pattern})\b", text)
+        found = re.search(rf"\s*,?\s*(?:that is |which is |that's |which's )?(?:right |just |directly |straight )?"
+                          rf"\b(?:{pattern})\b", text)
         if found:
             return (text[:found.start()] + text[found.end():]).strip(" ,"), place
     for place, pattern in ((Place.NEAREST, _NEAREST), (Place.FARTHEST, _FARTHEST)):

@@ -13,6 +13,7 @@ import torch
 import torch.nn.functional as F
 
 from robotask.core.attributes import vocabulary
+from robotask.core.language.compositional import grammar_examples
 from robotask.core.language.corpus import Example, build_corpus
 from robotask.core.language.t5_lite import lite_config
 from robotask.core.language.model import (
@@ -75,6 +76,10 @@ def train_translator(
     rng = random.Random(config.seed)
     voc = vocabulary(config.world)
     train, held_out = build_corpus(voc, config.seed, config.n_train, config.n_held_out)
+    grammar_held_out: list[Example] = []
+    if config.n_grammar:  # the grammar's families, from seeds of their own so the template corpus stays as it was
+        train = train + grammar_examples(voc, config.seed + 1_000_003, config.n_grammar)
+        grammar_held_out = grammar_examples(voc, config.seed + 2_000_003, config.n_grammar_held_out, held_out=True)
     model = build_t5(config, voc)
     translator = Translator(model, voc, {"metrics": {}})
     model.train()
@@ -112,14 +117,20 @@ def train_translator(
     model.eval()
     train_acc, _, _ = exact_match(translator, train[:2000])
     held_acc, confs, right = exact_match(translator, held_out)
+    grammar_acc, _, grammar_right = exact_match(translator, grammar_held_out)
     correct_confs = sorted(c for c, r in zip(confs, right) if r)
     threshold = correct_confs[int(config.reject_quantile * len(correct_confs))] if correct_confs else 0.0
     by_family: dict[str, list[bool]] = {}
-    for e, r in zip(held_out, right):
+    for e, r in zip(held_out + grammar_held_out, right + grammar_right):
         by_family.setdefault(e.family, []).append(r)
     from robotask import __version__
     import transformers
 
+    from robotask.core.language.agreement import agreement_table, choose_threshold, differing_readings
+
+    translator.threshold = threshold
+    table = agreement_table(*differing_readings(translator, held_out + grammar_held_out))
+    agreement = choose_threshold(table)
     translator.manifest = {
         "kind": "translator",
         "schema_version": SCHEMA_VERSION,
@@ -134,14 +145,18 @@ def train_translator(
             "held_out_exact_match": held_acc,
             "held_out_by_family": {k: sum(v) / len(v) for k, v in sorted(by_family.items())},
             "held_out_examples": len(held_out),
+            "grammar_held_out_exact_match": grammar_acc if grammar_held_out else None,
+            "grammar_held_out_examples": len(grammar_held_out),
             "confidence_threshold": threshold,
+            "agreement_threshold": agreement,
+            "agreement_table": [asdict(row) for row in table],
         },
         "versions": {
             "robotask": __version__, "torch": torch.__version__, "transformers": transformers.__version__,
             "python": platform.python_version(),
         },
     }
-    translator.threshold = threshold
+    translator.agreement_threshold = agreement
     if on_progress:
         on_progress(TranslatorProgress("done", config.steps, config.steps, 0.0, held_acc))
     return translator

@@ -1,0 +1,125 @@
+"""When the T5 and the reader read a request differently: how likely the T5 finds the reader's reading.
+
+The reader knows the operators' grammar; the T5 knows the phrasings it was trained on. Where their readings
+differ, the T5's own probability of the reader's reading is evidence: a reading the T5 also finds likely is one it
+nearly chose. :func:`reading_likelihood` measures it (the least probability the T5 gives any symbol of the reading,
+the same measure as the T5's confidence in its own output), and :func:`agreement_table` says, on examples with a
+known meaning, how often acting on the reader's reading at each threshold would be right or wrong. Training picks
+the threshold from that table on its held-out examples and stores it in the manifest.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+
+from robotask.core.expr import Expr, canonical
+
+THRESHOLDS = (0.0, 0.001, 0.01, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 0.9, 1.01)
+"""The thresholds a table reports (1.01: never act without a read-back)."""
+MAX_WRONG_RATE = 0.002
+"""The most often, among the differing readings of the held-out examples, that acting on the reader's reading may
+be wrong at the chosen threshold."""
+
+
+def reading_symbols(expression: Expr | None, no_preference: bool, voc) -> list[str]:
+    """The output symbols of a reading, as the T5 would write it (canonical form; ANY for no preference)."""
+    from robotask.core.language.model import target_symbols
+
+    if no_preference or expression is None:
+        return ["ANY"]
+    return target_symbols(str(canonical(expression, voc)))
+
+
+@torch.no_grad()
+def reading_likelihood(translator, texts: list[str], readings: list[list[str]]) -> list[float]:
+    """Per text, the least probability the T5 gives a symbol of ``readings`` (the end included), teacher-forced
+    under the world's symbols (as in training; the decoder's per-text rules are left out, so a reading the rules
+    would rule out is still scored). 0.0 where a reading holds a symbol the T5 cannot write."""
+    from robotask.core.language.model import EOS, PAD
+
+    if not texts:
+        return []
+    ids = [[translator.symbol_ids.get(s) for s in r] + [EOS] for r in readings]
+    width = max(len(r) for r in ids)
+    targets = torch.full((len(ids), width), PAD, dtype=torch.long)
+    valid = torch.zeros((len(ids), width), dtype=torch.bool)
+    unknown = [any(i is None for i in r) for r in ids]
+    for row, r in enumerate(ids):
+        r = [EOS if i is None else i for i in r]
+        targets[row, : len(r)] = torch.tensor(r)
+        valid[row, : len(r)] = True
+    decoder_ids = torch.cat([torch.full((len(ids), 1), PAD, dtype=torch.long), targets[:, :-1]], dim=1)
+    input_ids, mask = translator._input_ids(texts)
+    model = translator.model
+    if hasattr(model, "encode"):  # T5Lite
+        logits = model.logits(model.encode(input_ids, mask), mask, decoder_ids)
+    else:
+        logits = model(input_ids=input_ids, attention_mask=mask, decoder_input_ids=decoder_ids).logits
+    logp = torch.log_softmax(translator.constrained_logits(logits), dim=-1)
+    picked = logp.gather(-1, targets[..., None])[..., 0].masked_fill(~valid, 0.0)
+    least = picked.min(dim=1).values.exp()
+    return [0.0 if bad else float(p) for p, bad in zip(least, unknown)]
+
+
+@dataclass(frozen=True)
+class ThresholdRow:
+    threshold: float
+    differing: int
+    """Examples whose two readings differ (and the reader has one)."""
+    acted: int
+    """Of those, acted on at once (the T5's likelihood of the reader's reading reached the threshold)."""
+    wrong: int
+    """Of those acted on, the reader's reading was not the meaning."""
+
+
+def agreement_table(likelihoods: list[float], reader_right: list[bool],
+                    thresholds: tuple[float, ...] = THRESHOLDS) -> list[ThresholdRow]:
+    """For differing readings (their T5 likelihood and whether the reader's reading is right): per threshold, how
+    many would be acted on at once and how many of those wrongly."""
+    rows = []
+    for t in thresholds:
+        acted = [right for p, right in zip(likelihoods, reader_right) if p >= t]
+        rows.append(ThresholdRow(t, len(likelihoods), len(acted), sum(not r for r in acted)))
+    return rows
+
+
+def choose_threshold(table: list[ThresholdRow], max_wrong_rate: float = MAX_WRONG_RATE) -> float:
+    """The lowest threshold at which acting on the reader's reading is wrong on at most ``max_wrong_rate`` of the
+    differing examples (never below the next threshold up from one that was wrong at that rate)."""
+    chosen = table[-1].threshold
+    for row in reversed(table):
+        if row.wrong > max_wrong_rate * max(1, row.differing):
+            break
+        chosen = row.threshold
+    return chosen
+
+
+def differing_readings(translator, examples) -> tuple[list[float], list[bool]]:
+    """On examples with a known meaning: for each whose T5 and reader readings differ (the reader having one), the
+    T5's likelihood of the reader's reading and whether that reading is the meaning."""
+    from robotask.core.language.corpus import NO_PREFERENCE
+    from robotask.core.expr import parse
+    from robotask.core.resolve import truth_table
+
+    voc = translator.voc
+    rows = []
+    for start in range(0, len(examples), 256):
+        chunk = examples[start:start + 256]
+        texts = [e.text for e in chunk]
+        for e, (symbols, conf) in zip(chunk, translator.decode(texts)):
+            reading = translator.reader.read(e.text)
+            if reading.expression is None and not reading.no_preference:
+                continue
+            model = translator._finish(e.text, symbols, conf)
+            if model.ok and translator.same_meaning(model, reading):
+                continue
+            want = truth_table(None if e.target == NO_PREFERENCE else parse(e.target), voc, e.target == NO_PREFERENCE)
+            rows.append((e.text, reading, truth_table(reading.expression, voc, reading.no_preference) == want))
+    likelihoods = []
+    for start in range(0, len(rows), 256):
+        chunk = rows[start:start + 256]
+        likelihoods += reading_likelihood(translator, [t for t, _, _ in chunk],
+                                          [reading_symbols(r.expression, r.no_preference, voc) for _, r, _ in chunk])
+    return likelihoods, [right for _, _, right in rows]

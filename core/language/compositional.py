@@ -1,0 +1,256 @@
+"""Requests built from a small grammar of everyday speech: negation (of an attribute and of a whole noun phrase),
+disjunction (of attributes and of whole noun phrases), conditions ("if you see a red ball, grab it") and hedges
+("erm, maybe ..."), each paired with its canonical expression.
+
+The template corpus (:mod:`robotask.core.language.corpus`) covers plain requests and answers; these families cover
+the operators the reader knows, so that the T5 and the reader read them alike. Each family has training templates
+and held-out templates that training never sees. Every target names each base task at most once (the decoder's
+rule), so noun phrases that share an attribute are factored ("the yellow box or the yellow key": yellow AND (box OR
+key)).
+"""
+
+from __future__ import annotations
+
+import random
+from dataclasses import dataclass
+
+from robotask.core.attributes import Vocabulary
+from robotask.core.expr import And, Expr, Not, Or, Token, canonical
+from robotask.core.language.corpus import (
+    DETERMINERS, HELD_OUT_VERBS, VERBS, WRAPPERS_HELD_OUT, WRAPPERS_TRAIN, Example, _colour_word, noise,
+)
+
+HEADS = ["one", "thing", "object", "item"]
+PLURAL_HEADS = ["ones", "things", "objects"]
+
+
+@dataclass(frozen=True)
+class Templates:
+    train: tuple[str, ...]
+    held_out: tuple[str, ...]
+
+
+# {np}/{np1}/{np2}: noun phrases; {a}/{x}/{x1}/{x2}: attribute words; {t}/{t1}/{t2}: type nouns; {ts}: plural type;
+# {ps1}/{ps2}: plural noun phrases; {d}/{d2}: determiners; {verb}: a fetch verb.
+ATTRIBUTE_NEGATION = Templates(
+    train=("{d} {t} that is not {x}", "{d} non-{x} {t}", "{d} non {x} {t}", "any {t} but the {x} one",
+           "{d} {t}, just not {d2} {x} one", "{d} {t} but not {d2} {x} one", "a {t} that isn't {x}",
+           "a {t}, not a {x} one", "{ts} are fine but not {x} ones", "{d} {t} that is not made of {x}",
+           "any {t} apart from the {x} one", "{d} {t}, not {x}", "{d} {t} that's not {x} please",
+           "a {t} that is anything but {x}"),
+    held_out=("{d} {t} which isn't {x}", "{d} {t} except {d2} {x} one", "{d} {t} other than {x} ones",
+              "{d} {t}, anything but {x}"),
+)
+PHRASE_NEGATION = Templates(
+    train=("anything but {np}", "not {np}", "i don't want {np}", "anything except {np}", "anything apart from {np}",
+           "everything except {ts} is fine", "i'd rather not have {np}, something else", "no {ts}, anything else",
+           "something other than {np}", "don't bring {np}", "anything that isn't {np}", "i said no {ts}",
+           "not {np} please", "anything else but {np}", "i don't need {np}", "no {ts} please"),
+    held_out=("i do not want {np}", "anything besides {np}", "just not {np}", "anything, just not {np}",
+              "i'd prefer not {np}"),
+)
+DOUBLE_NEGATION = Templates(
+    train=("neither {np1} nor {np2}", "not {np1} and not {np2}", "anything except {np1} and {np2}",
+           "no {ps1} and no {ps2}", "anything but {np1} or {np2}", "nothing {x1} or {x2}",
+           "{d} {t} that is neither {x1} nor {x2}", "a {t} that isn't {x1} or {x2}", "{d} {t}, not {x1} or {x2}"),
+    held_out=("anything other than {np1} or {np2}", "{d} {t}, not {x1} and not {x2}",
+              "{d} {t} that is not {x1} nor {x2}"),
+)
+ATTRIBUTE_DISJUNCTION = Templates(
+    train=("{d} {x1} or {x2} {t}", "{d} {t} that is either {x1} or {x2}", "any {t}, {x1} or {x2}",
+           "{x1} or {x2}, any {t}", "either {d} {x1} or {d} {x2} {t}", "{d} {t} made of {x1} or {x2}",
+           "{x1} or {x2}, whichever {t}", "{d} {x1} {t} or a {x2} one"),
+    held_out=("{d} {t}, either {x1} or {x2}", "{d} {t} that's {x1} or {x2}", "{x1} or {x2} {ts} are fine"),
+)
+TYPE_DISJUNCTION = Templates(  # {x}: the attribute both types share, or none
+    train=("{d} {x} {t1} or {t2}", "{d} {x} {t1} or else {d} {x} {t2}", "{d} {x} {t1} or {d} {x} {t2}",
+           "either {d} {x} {t1} or {d} {t2}", "{d} {t1} or {d} {t2}, {x}", "any {x} {t1} or {t2}"),
+    held_out=("{d} {x} {t1} or maybe {d} {t2}", "{d} {x} {t1}, or {d} {t2}"),
+)
+PHRASE_DISJUNCTION = Templates(
+    train=("{np1} or {np2}", "either {np1} or {np2}", "{np1} or else {np2}", "{np1} or {np2}, i don't mind which",
+           "{np1}, or failing that {np2}", "{np1} or {np2}, whichever", "{np1} or otherwise {np2}",
+           "{np1} or {np2} is fine"),
+    held_out=("{np1} or perhaps {np2}", "{np1}, or if not {np2}", "either {np1} or else {np2}"),
+)
+CONDITION = Templates(
+    train=("if there is {np}, {verb} it", "if you see {np}, {verb} it", "if you can find {np} {verb} it",
+           "when you find {np}, {verb} it", "if {np} is there, {verb} it", "{verb} {np} if there is one",
+           "if there's {np} please {verb} it", "in case you see {np}, {verb} it", "if you spot {np}, {verb} it"),
+    held_out=("if there's {np} then {verb} it", "when you see {np} {verb} it", "{verb} {np} if you can see it",
+              "if you can see {np}, {verb} it"),
+)
+HEDGES = Templates(
+    train=("erm, {s}", "hmm {s}", "maybe {s}", "perhaps {s}", "i guess {s}", "i think {s}", "honestly {s}",
+           "sorry, i meant {s}", "actually {s}", "um, i suppose {s}", "{s} if you would", "{s} if you can",
+           "{s} would be nice", "{s} would be great", "{s}, thanks", "{s} cheers", "{s}?", "so yeah {s}"),
+    held_out=("well, i reckon {s}", "possibly {s}", "{s} if that's ok", "{s} would be lovely", "uh, {s} maybe"),
+)
+FAMILIES = {
+    "attribute_negation": ATTRIBUTE_NEGATION, "phrase_negation": PHRASE_NEGATION, "double_negation": DOUBLE_NEGATION,
+    "attribute_disjunction": ATTRIBUTE_DISJUNCTION, "type_disjunction": TYPE_DISJUNCTION,
+    "phrase_disjunction": PHRASE_DISJUNCTION, "condition": CONDITION,
+}
+WORDS = [t for family in (*FAMILIES.values(), HEDGES) for t in (*family.train, *family.held_out)]
+"""Every template, for the lexicon."""
+
+
+def _plural(t: str) -> str:
+    return t + ("es" if t.endswith("x") else "s")
+
+
+class _Phrases:
+    """Noun phrases of one world, with the attribute values they name."""
+
+    def __init__(self, voc: Vocabulary, rng: random.Random) -> None:
+        self.voc, self.rng = voc, rng
+        self.classes = {c.name: list(c.values) for c in voc.classes}
+
+    def word(self, cls: str, value: str) -> str:
+        return _colour_word(value, self.rng) if cls == "colour" else value
+
+    def attributes(self, required: set[str] = frozenset(), avoid: set[str] = frozenset()) -> dict[str, str]:
+        """A random partial object description: class -> value, holding ``required`` classes, none of ``avoid``."""
+        out = {}
+        for cls, values in self.classes.items():
+            if cls in avoid:
+                continue
+            if cls in required or self.rng.random() < 0.5:
+                out[cls] = self.rng.choice(values)
+        if not out:
+            cls = self.rng.choice([c for c in self.classes if c not in avoid])
+            out[cls] = self.rng.choice(self.classes[cls])
+        return out
+
+    def text(self, attrs: dict[str, str]) -> str:
+        """A noun phrase naming exactly ``attrs``."""
+        rng, d = self.rng, self.rng.choice(DETERMINERS)
+        adjectives = [self.word(c, v) for c, v in attrs.items() if c != "type"]
+        rng.shuffle(adjectives)
+        head = attrs.get("type") or rng.choice(HEADS)
+        if not adjectives:
+            return f"{d} {head}"
+        shape = rng.random()
+        if shape < 0.6:
+            return f"{d} {' '.join(adjectives)} {head}"
+        if shape < 0.8 and "material" in attrs and len(adjectives) == 1:
+            return f"{d} {head} made of {adjectives[0]}"
+        if shape < 0.9 and attrs.get("type") is None and len(adjectives) == 1:
+            return f"something {adjectives[0]}"
+        return f"{d} {head} that is {' and '.join(adjectives)}"
+
+    def plural(self, attrs: dict[str, str]) -> str:
+        adjectives = [self.word(c, v) for c, v in attrs.items() if c != "type"]
+        head = _plural(attrs["type"]) if "type" in attrs else self.rng.choice(PLURAL_HEADS)
+        return " ".join([*adjectives, head])
+
+
+def _conj(voc: Vocabulary, attrs: dict[str, str]) -> Expr:
+    parts = [Token(voc.token_of(v)) for v in attrs.values()]
+    return parts[0] if len(parts) == 1 else And(tuple(parts))
+
+
+def _distinct(a: dict[str, str], b: dict[str, str]) -> bool:
+    return not set(a.values()) & set(b.values())
+
+
+def _family_example(family: str, template: str, p: _Phrases, voc: Vocabulary) -> tuple[str, Expr] | None:
+    """One request of ``family`` from ``template``, or None where the draw does not fit the template."""
+    rng = p.rng
+    d, d2 = rng.choice(DETERMINERS), rng.choice(["the", "a", "that"])
+    if family == "attribute_negation":
+        cls = rng.choice([c for c in p.classes if c != "type"])
+        if "made of" in template and cls != "material":
+            return None
+        base = p.attributes(required={"type"}, avoid={cls})
+        x = rng.choice(p.classes[cls])
+        t = base.pop("type")
+        adjectives = " ".join(p.word(c, v) for c, v in base.items())
+        noun = f"{adjectives} {t}".strip()
+        text = template.format(d=d, d2=d2, t=noun, ts=f"{adjectives} {_plural(t)}".strip(), x=p.word(cls, x))
+        expr: Expr = And((_conj(voc, {**base, "type": t}), Not(Token(voc.token_of(x)))))
+        return text, expr
+    if family == "phrase_negation":
+        attrs = p.attributes()
+        if "{ts}" in template:
+            return template.format(ts=p.plural(attrs)), Not(_conj(voc, attrs))
+        return template.format(np=p.text(attrs)), Not(_conj(voc, attrs))
+    if family == "double_negation":
+        if "{np1}" in template or "{ps1}" in template:
+            a, b = p.attributes(), p.attributes()
+            if not _distinct(a, b):
+                return None
+            text = template.format(np1=p.text(a), np2=p.text(b), ps1=p.plural(a), ps2=p.plural(b))
+            return text, And((Not(_conj(voc, a)), Not(_conj(voc, b))))
+        cls = rng.choice([c for c in p.classes if c != "type"])
+        if len(p.classes[cls]) < 3:
+            return None  # not both values of a two-valued class: nothing would be left
+        x1, x2 = rng.sample(p.classes[cls], 2)
+        words = {"x1": p.word(cls, x1), "x2": p.word(cls, x2), "d": d}
+        nots = And((Not(Token(voc.token_of(x1))), Not(Token(voc.token_of(x2)))))
+        if "{t}" in template:
+            t = rng.choice(p.classes["type"])
+            return template.format(t=t, **words), And((Token(voc.token_of(t)), nots))
+        return template.format(**words), nots
+    if family == "attribute_disjunction":
+        cls = rng.choice([c for c in p.classes if c != "type"])
+        if "made of" in template and cls != "material":
+            return None
+        x1, x2 = rng.sample(p.classes[cls], 2)
+        t = rng.choice(p.classes["type"])
+        text = template.format(d=d, t=t, ts=_plural(t), x1=p.word(cls, x1), x2=p.word(cls, x2))
+        return text, And((Token(voc.token_of(t)), Or((Token(voc.token_of(x1)), Token(voc.token_of(x2))))))
+    if family == "type_disjunction":
+        t1, t2 = rng.sample(p.classes["type"], 2)
+        shared = p.attributes(avoid={"type"}) if rng.random() < 0.8 else {}
+        x = " ".join(p.word(c, v) for c, v in shared.items())
+        if not x and "{t1} or {d} {t2}, {x}" in template:
+            return None
+        text = " ".join(template.format(d=d, x=x, t1=t1, t2=t2).split()).replace(" ,", ",").rstrip(", ")
+        either: Expr = Or((Token(voc.token_of(t1)), Token(voc.token_of(t2))))
+        return text, And((_conj(voc, shared), either)) if shared else either
+    if family == "phrase_disjunction":
+        a, b = p.attributes(), p.attributes()
+        if not _distinct(a, b):
+            return None
+        return template.format(np1=p.text(a), np2=p.text(b)), Or((_conj(voc, a), _conj(voc, b)))
+    if family == "condition":
+        attrs = p.attributes()
+        verb = rng.choice(["pick up", "grab", "get", "fetch", "bring", "take"])
+        np = p.text(attrs).replace("the ", "a ", 1) if rng.random() < 0.5 else p.text(attrs)
+        return template.format(np=np, verb=verb), _conj(voc, attrs)
+    raise ValueError(f"no family {family!r}")
+
+
+def _wrapped(text: str, family: str, rng: random.Random, held_out: bool) -> str:
+    """Sometimes a fetch wrapper around the request ("could you get ..."), sometimes a hedge."""
+    if family not in ("condition",) and rng.random() < 0.4 and not text.startswith(("i ", "no ", "don't")):
+        wrappers = WRAPPERS_HELD_OUT + WRAPPERS_TRAIN if held_out else WRAPPERS_TRAIN
+        verbs = HELD_OUT_VERBS + VERBS if held_out else VERBS
+        text = rng.choice(wrappers).format(verb=rng.choice(verbs), np=text)
+    if rng.random() < 0.15:
+        text = rng.choice(HEDGES.held_out if held_out else HEDGES.train).format(s=text)
+    return text
+
+
+def grammar_examples(voc: Vocabulary, seed: int, n: int, held_out: bool = False) -> list[Example]:
+    """``n`` requests of the grammar's families, spread evenly over them, from their held-out or training
+    templates; typos, casing and punctuation as in the template corpus."""
+    from robotask.core.language.model import MAX_OUTPUT, target_symbols  # torch: only where a corpus is built
+
+    rng = random.Random(seed)
+    phrases = _Phrases(voc, rng)
+    families = list(FAMILIES)
+    out: list[Example] = []
+    while len(out) < n:
+        family = families[len(out) % len(families)]
+        templates = FAMILIES[family].held_out if held_out else FAMILIES[family].train
+        made = _family_example(family, rng.choice(templates), phrases, voc)
+        if made is None:
+            continue
+        text, expr = made
+        target = str(canonical(expr, voc))
+        if len(target_symbols(target)) >= MAX_OUTPUT:
+            continue
+        out.append(Example(noise(_wrapped(text, family, rng, held_out), rng), target, family))
+    return out
