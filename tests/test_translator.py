@@ -188,3 +188,37 @@ def test_t5_lite_equals_transformers():
         enc = model.get_encoder()(input_ids=ids, attention_mask=mask)
         ref = model(encoder_outputs=enc, attention_mask=mask, decoder_input_ids=dec).logits
     assert torch.allclose(lite.logits(lite.encode(ids, mask), mask, dec), ref, atol=1e-4)
+
+
+def test_grammar_families_are_canonical_decodable_and_held_out(world):
+    """The grammar's requests: canonical targets the decoder's rules admit, every family present, each target
+    naming a base task at most once, and held-out templates that training never uses."""
+    from robotask.core.language.compositional import FAMILIES, HEDGES, decodable, grammar_examples
+
+    voc = {"two": TWO, "three": THREE}[world]
+    checker = WordChecker(voc)
+    train, held = grammar_examples(voc, 0, 1400), grammar_examples(voc, 1, 700, held_out=True)
+    assert {e.family for e in train} == {e.family for e in held} == set(FAMILIES)
+    for e in train + held:
+        assert str(parse_valid(e.target, voc)) == e.target, e
+        tokens = [s for s in e.target.replace("(", " ").replace(")", " ").split() if s.startswith("pickup_")]
+        assert len(tokens) == len(set(tokens)), e
+        assert decodable(checker, e.text, e.target), e
+    for family in (*FAMILIES.values(), HEDGES):
+        assert not set(family.train) & set(family.held_out)
+
+
+def test_grammar_families_mean_what_the_reader_reads(world):
+    """Most of the grammar's training requests mean to the reader what their targets say (the two readings are
+    taught one grammar); typos and hedges leave a few apart."""
+    from robotask.core.language.compositional import grammar_examples
+    from robotask.core.language.reader import Reader
+    from robotask.core.resolve import truth_table
+
+    voc = {"two": TWO, "three": THREE}[world]
+    checker = WordChecker(voc)
+    reader = Reader(voc, checker.known, checker.foreign)
+    examples = grammar_examples(voc, 5, 700)
+    same = sum(truth_table(reader.read(e.text).expression, voc) == truth_table(parse_valid(e.target, voc), voc)
+               for e in examples)
+    assert same >= 0.8 * len(examples), same

@@ -20,8 +20,9 @@ from robotask.core.language.corpus import (
     DETERMINERS, HELD_OUT_VERBS, VERBS, WRAPPERS_HELD_OUT, WRAPPERS_TRAIN, Example, _colour_word, noise,
 )
 
-HEADS = ["one", "thing", "object", "item"]
-PLURAL_HEADS = ["ones", "things", "objects"]
+HEADS = ["thing", "object", "item"]
+PLURAL_HEADS = ["things", "objects", "items"]
+"""Heads of a phrase without a type ("one" is left out: after a phrase with a type it takes that type)."""
 
 
 @dataclass(frozen=True)
@@ -64,8 +65,8 @@ ATTRIBUTE_DISJUNCTION = Templates(
 )
 TYPE_DISJUNCTION = Templates(  # {x}: the attribute both types share, or none
     train=("{d} {x} {t1} or {t2}", "{d} {x} {t1} or else {d} {x} {t2}", "{d} {x} {t1} or {d} {x} {t2}",
-           "either {d} {x} {t1} or {d} {t2}", "{d} {t1} or {d} {t2}, {x}", "any {x} {t1} or {t2}"),
-    held_out=("{d} {x} {t1} or maybe {d} {t2}", "{d} {x} {t1}, or {d} {t2}"),
+           "{d} {t1} or {d} {t2}, {x}", "any {x} {t1} or {t2}", "{d} {t1} or {d} {t2}, as long as it is {x}"),
+    held_out=("{d} {x} {t1} or maybe {t2}", "either {d} {x} {t1} or {t2}"),
 )
 PHRASE_DISJUNCTION = Templates(
     train=("{np1} or {np2}", "either {np1} or {np2}", "{np1} or else {np2}", "{np1} or {np2}, i don't mind which",
@@ -204,7 +205,7 @@ def _family_example(family: str, template: str, p: _Phrases, voc: Vocabulary) ->
         t1, t2 = rng.sample(p.classes["type"], 2)
         shared = p.attributes(avoid={"type"}) if rng.random() < 0.8 else {}
         x = " ".join(p.word(c, v) for c, v in shared.items())
-        if not x and "{t1} or {d} {t2}, {x}" in template:
+        if not x and "{t2}, " in template:
             return None
         text = " ".join(template.format(d=d, x=x, t1=t1, t2=t2).split()).replace(" ,", ",").rstrip(", ")
         either: Expr = Or((Token(voc.token_of(t1)), Token(voc.token_of(t2))))
@@ -236,10 +237,12 @@ def _wrapped(text: str, family: str, rng: random.Random, held_out: bool) -> str:
 def grammar_examples(voc: Vocabulary, seed: int, n: int, held_out: bool = False) -> list[Example]:
     """``n`` requests of the grammar's families, spread evenly over them, from their held-out or training
     templates; typos, casing and punctuation as in the template corpus."""
+    from robotask.core.language.lexicon import WordChecker
     from robotask.core.language.model import MAX_OUTPUT, target_symbols  # torch: only where a corpus is built
 
     rng = random.Random(seed)
     phrases = _Phrases(voc, rng)
+    checker = WordChecker(voc)
     families = list(FAMILIES)
     out: list[Example] = []
     while len(out) < n:
@@ -250,7 +253,18 @@ def grammar_examples(voc: Vocabulary, seed: int, n: int, held_out: bool = False)
             continue
         text, expr = made
         target = str(canonical(expr, voc))
-        if len(target_symbols(target)) >= MAX_OUTPUT:
-            continue
-        out.append(Example(noise(_wrapped(text, family, rng, held_out), rng), target, family))
+        text = noise(_wrapped(text, family, rng, held_out), rng)
+        if len(target_symbols(target)) >= MAX_OUTPUT or not decodable(checker, text, target):
+            continue  # a typo that hides a cue word ("nthing"): no decoder could write the target
+        out.append(Example(text, target, family))
     return out
+
+
+def decodable(checker, text: str, target: str) -> bool:
+    """Whether the decoder's rules for ``text`` admit ``target``: only tokens the text names, every attribute word
+    accounted for, NOT and OR only where a word asks for them."""
+    symbols = target.replace("(", " ").replace(")", " ").split()
+    tokens = {s for s in symbols if s.startswith("pickup_")}
+    named, groups = checker.named(text)
+    return (tokens <= named and all(group & tokens for group in groups)
+            and {s for s in symbols if s in ("NOT", "OR")} <= checker.operators(text))

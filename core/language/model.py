@@ -50,13 +50,13 @@ class TranslatorConfig:
     """Training examples generated."""
     n_held_out: int = 4_000
     """Held-out examples (from held-out templates)."""
-    n_grammar: int = 0
+    n_grammar: int = 20_000
     """Training examples of the grammar's families (negation, disjunction, conditions, hedges), on top."""
     n_grammar_held_out: int = 1_400
     """Held-out examples of the grammar's families (from their held-out templates)."""
     batch_size: int = 64
     """Examples per supervised step."""
-    steps: int = 4_000
+    steps: int = 6_000
     """Supervised steps."""
     lr: float = 2e-3
     """Adam learning rate (linear warm-up, then cosine decay)."""

@@ -36,10 +36,10 @@ SEEING = r"(?:there\s+is|there\s+are|you\s+(?:can\s+)?(?:see|find|spot|notice)|y
 CONDITIONS = [
     # "if there is a red ball, pick it up" / "if you see a key grab it": the condition names what is wanted and
     # the request refers back to it
-    (rf"\b(?:if|when|whenever|in\s+case)\s+{SEEING}\s+(?P<np>[^,;]*?)\s*(?:,|\bthen\b|(?=\b{FETCH_VERB}\b))"
+    (rf"\b(?:if|when|whenever|in\s+case)\s+{SEEING}\s+(?P<np>[^,]*?)\s*(?:,|\bthen\b|(?=\b{FETCH_VERB}\b))"
      rf"(?P<rest>[^,;]*?)\b(?:it|them)\b", r" \g<np> ; \g<rest> "),
     # "if a yellow ball is there, get it"
-    (rf"\b(?:if|when)\s+(?P<np>[^,;]*?)\s+(?:is|are)\s+(?:there|here|around)\b\s*,?(?P<rest>[^,;]*?)\b(?:it|them)\b",
+    (rf"\b(?:if|when)\s+(?P<np>[^,]*?)\s+(?:is|are)\s+(?:there|here|around)\b\s*,?(?P<rest>[^,;]*?)\b(?:it|them)\b",
      r" \g<np> ; \g<rest> "),
     # "pick it up if there is a red ball"
     (rf"\b(?P<verb>{FETCH_VERB})\s+(?:it|one)(?P<up>\s+up)?\s+(?:if|when)\s+{SEEING}\b", r" \g<verb>\g<up> "),
@@ -50,7 +50,7 @@ PHRASES = [(r"\b(failing that|or if not|if not|otherwise)\b", " or "),
            (r"\b(one|any|either|some)\s+of\s+(?=the\b|those\b|these\b|my\b)", " "),
            (r"\b(as well as|along with|together with)\b", " and "),
            (r"\b(other|rather)\s+(\w+\s+)?than\b", " except "), (r"\binstead\s+of\b", " except "),
-           (r"\bapart\s+from\b", " except "), (r"\b(that|which|who)\s+(is|are)\b", " ; "),
+           (r"\bapart\s+from\b", " except "), (r"\b(?:anything|something|everything)(?:\s+else)?\s+(?:but|except)\b", " except "), (r"\b(that|which|who)\s+(is|are)\b", " "),
            # "any box but the red one": after "any X", "but" is "except" (not "and", as in "a box but red")
            (r"\b((?:any|every)\s+(?:[a-z]+\s+){0,3}?[a-z]+)\s+but\s+(?!not\b)", r"\1 except ")]
 """Several words that do the work of one."""
@@ -113,7 +113,7 @@ class Reading:
 
 @dataclass
 class _Word:
-    kind: str  # attr, head, or, not, non, sep, ignore, any, unknown
+    kind: str  # attr, head, or, not, non, likewise, sep, ignore, any, unknown
     text: str
     cls: str | None = None
     value: str | None = None
@@ -140,10 +140,21 @@ class Reader:
         for pattern, repl in CONTRACTIONS:
             text = re.sub(pattern, repl, text)
         text = re.sub(r"[a-z]+", lambda m: self._cue(m.group(0)), text)
+        text = re.sub(r"\b(?:that|which)\s+(?:is|are)\s+([a-z]+)\s+and\s+([a-z]+)\b",
+                      lambda m: m.group(1) + " " + m.group(2) if {m.group(1), m.group(2)} <= set(self.forms) else m.group(0),
+                      text)  # "a key that is red and metal": one phrase, not two
         text = self._glue(text)
         for phrase, repl in (*CONDITIONS, *PHRASES):
             text = re.sub(phrase, repl, text)
+        text = re.sub(self._shared_type, r"\1 or likewise ", text)
         return [part for w in WORD.findall(text) for part in self._split(w)]
+
+    @cached_property
+    def _shared_type(self) -> re.Pattern:
+        """A type noun straight after "or" and another type noun ("a red ball or key"): the second noun shares the
+        first one's attributes (marked "likewise"); with a determiner ("a red ball or a key") it does not."""
+        types = "|".join(sorted((f for f, (cls, _) in self.forms.items() if cls == "type"), key=len, reverse=True))
+        return re.compile(rf"\b({types})\s+or\s+(?=(?:{types})\b)")
 
     def _cue(self, word: str) -> str:
         """A typo of a word that changes the meaning ("oter" than, "exept", "ither") corrected to it: the cheapest
@@ -173,7 +184,7 @@ class Reader:
             core = re.sub(r"[^a-z]", "", w)
             if nxt in ("is", "are") and core and core not in ("it", "what", "there", "here", "this") and (
                     edit_cost(core, "that") is not None or edit_cost(core, "which") is not None or core == "who"):
-                out.append(" ; ")
+                out.append(" ")
                 i += 2
                 continue
             if core in ("other", "rather"):
@@ -211,6 +222,8 @@ class Reader:
             return _Word("or", word)
         if word == "non":
             return _Word("non", word)
+        if word == "likewise":
+            return _Word("likewise", word)
         if word in NEGATORS:
             return _Word("not", word)
         if word in ("and", "but", "while", "with"):
@@ -343,9 +356,20 @@ class Reader:
 
             def named(ws):  # the second phrase must name something of its own
                 return any(w in self.forms for w in ws)
-            negated = any(w in NEGATORS or w in ("or", "either") for w in left[-2:]) or any(w in NEGATORS for w in right[:2])
+            negated = (any(w in NEGATORS or w in ("or", "either") for w in left[-2:]) or any(w in NEGATORS for w in right[:2])
+                       or self._excepted(left))
             if head(left) and head(right) and named(right) and not negated:
                 return True
+        return False
+
+    def _excepted(self, left: list[str]) -> bool:
+        """Whether the words before an "and" are a list of exceptions still open ("anything except the ball and
+        ..."): an exception word, and after it no separator that closes it."""
+        for w in reversed(left):
+            if w in EXCEPTIONS:
+                return True
+            if w in ("but", "so", "then"):
+                return False
         return False
 
     def _content_words(self, classified: list[_Word]) -> list[str]:
@@ -387,6 +411,12 @@ class Reader:
         previous_everything, exception = False, ""
         for k, item in enumerate(items):
             if item.kind == "non":  # "the non-red ball": the next attribute word is negated inside the phrase
+                continue
+            if item.kind == "likewise":  # "a red ball or key": the key is red too
+                if len(phrases) > 1:
+                    for cls, values in phrases[-2].items():
+                        if cls != "type":
+                            phrases[-1].setdefault(cls, set(values))
                 continue
             if item.kind == "attr" and k and items[k - 1].kind == "non":
                 phrases[-1].setdefault(NEGATED + item.cls, set()).add(item.value)
@@ -442,7 +472,7 @@ class Reader:
     def _attributes_follow(items: list[_Word], k: int) -> bool:
         """After the comma at ``k``, only attribute words of no type and "or" ("any ball, red or green"): they
         describe the noun before the comma rather than name alternatives to it."""
-        rest = [i for i in items[k + 1:] if i.kind != "ignore"]
+        rest = [i for i in items[k + 1:] if i.kind != "ignore" and not (i.kind == "sep" and i.text in ".!?")]
         return bool(rest) and all(i.kind == "or" or (i.kind == "attr" and i.cls != "type") for i in rest)
 
     @staticmethod
