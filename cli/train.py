@@ -167,6 +167,7 @@ def train_translator_cmd(
     steps: int = typer.Option(None, "--steps", metavar="N", min=1, max=10_000_000, help="Supervised steps (default: the shipped configuration's)."),
     rl_steps: int = typer.Option(None, "--rl-steps", metavar="N", min=0, max=10_000_000, help="RL fine-tuning steps."),
     n_train: int = typer.Option(None, "--train-examples", metavar="N", min=1, max=100_000_000, help="Generated training examples."),
+    n_grammar: int = typer.Option(None, "--grammar-examples", metavar="N", min=0, max=100_000_000, help="Generated examples of the grammar's families (negation, disjunction, conditions, hedges) on top; 0 leaves them out."),
     threads: int = typer.Option(0, "--threads", metavar="N", min=0, max=256, help="torch threads (0: torch's default)."),
 ) -> None:
     """Train the T5 translator of a world on a generated corpus (supervised, then RL fine-tuning), calibrate its
@@ -176,6 +177,7 @@ def train_translator_cmd(
     Examples:
       robotask train translator --world two --threads 2
       robotask train translator --world three --out models/translator-three --overwrite
+      robotask train translator --world two --grammar-examples 0   (the template corpus alone)
     """
     import torch
 
@@ -184,9 +186,9 @@ def train_translator_cmd(
 
     world = check_world(world)
     config = TranslatorConfig(world=world, seed=seed)
-    for name, given in (("steps", steps), ("rl_steps", rl_steps), ("n_train", n_train)):
+    for name, given in (("steps", steps), ("rl_steps", rl_steps), ("n_train", n_train), ("n_grammar", n_grammar)):
         if given is not None:
-            if given < 0 or (name != "rl_steps" and given == 0):
+            if given < 0 or (name not in ("rl_steps", "n_grammar") and given == 0):
                 raise UsageError(f"--{name.replace('_', '-')} must be positive")
             setattr(config, name, given)
     if threads:
@@ -221,5 +223,7 @@ def train_translator_cmd(
     console.print(f"saved {shown(target)}: held-out exact match {m['held_out_exact_match']:.2%}, "
                   f"threshold {m['confidence_threshold']:.3f}, {translator.manifest['wall_time_s']} s")
     for family, acc in m["held_out_by_family"].items():
-        console.print(f"  {family:12s} {acc:.2%}")
+        console.print(f"  {family:21s} {acc:.2%}")
+    console.print(f"agreement threshold {m['agreement_threshold']:.3f} (the T5's likelihood of the reader's reading from "
+                  "which a differing reading is acted on without a read-back)")
 

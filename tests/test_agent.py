@@ -197,3 +197,18 @@ def test_next_action_from_a_grid_and_a_pose(agent):
     pose = (int(base.agent_pos[0]), int(base.agent_pos[1]), int(base.agent_dir))
     first = agent.start(env, obs["mission"]).act()
     assert agent.next_action(base.grid, pose, obs["mission"], base.max_steps) == first
+
+
+@pytest.mark.parametrize("text, verb, place, obj", [
+    ("the green box right in front of you", "pick up", "in front of you", "the green box"),
+    ("the key just behind you", "pick up", "behind you", "the key"),
+    ("move next to the red ball", "go to", None, "the red ball"),
+    ("go stand by the grey box", "go to", None, "the grey box"),
+    ("drop what you're holding", "drop", None, ""),
+    ("move the grey key next to the ball", "put next to", None, "the grey key"),
+])
+def test_more_ways_to_say_verbs_and_places(text, verb, place, obj):
+    from robotask.core.language.task import read_task
+
+    task = read_task(text)
+    assert (task.verb.value, None if task.place is None else task.place.value, task.object_text) == (verb, place, obj)

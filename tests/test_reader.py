@@ -118,3 +118,46 @@ def test_plain_requests_are_rarely_confirmed(judged):
     _, counts = judged
     plain = counts["paraphrase"]
     assert plain["confirmed"] <= 0.03 * sum(plain.values())
+
+
+@pytest.mark.parametrize("world, text, meaning", [
+    ("two", "the non-red ball", "pickup_ball AND NOT pickup_red"),
+    ("two", "a nongreen box please", "pickup_box AND NOT pickup_green"),
+    ("three", "something non-metal", "NOT pickup_metal"),
+    ("two", "if there is a red ball pick it up", "pickup_red AND pickup_ball"),
+    ("two", "pick it up if there is a purple key", "pickup_purple AND pickup_key"),
+    ("three", "if a metal box is there, fetch it", "pickup_metal AND pickup_box"),
+    ("two", "if there is a red ball, pick up the blue key", "pickup_blue AND pickup_key"),
+    ("two", "anything except keys and balls", "pickup_box"),
+    ("two", "any key but the yellow one", "pickup_key AND NOT pickup_yellow"),
+    ("two", "a key that is anything but grey", "pickup_key AND NOT pickup_grey"),
+    ("two", "a ball, blue or green", "pickup_ball AND (pickup_blue OR pickup_green)"),
+    ("two", "a box that is either red or grey", "pickup_box AND (pickup_red OR pickup_grey)"),
+    ("three", "a key made of metal or plastic", "pickup_key"),
+    ("two", "a yellow ball or key", "pickup_yellow AND (pickup_ball OR pickup_key)"),
+    ("two", "a yellow ball or a key", "(pickup_yellow AND pickup_ball) OR pickup_key"),
+    ("two", "not the ball that is blue", "NOT (pickup_blue AND pickup_ball)"),
+    ("three", "the thing that is red and metal or a key", "(pickup_red AND pickup_metal) OR pickup_key"),
+])
+def test_the_whole_grammar(world, text, meaning):
+    """Negation inside a phrase ("non-"), conditions that name the object, exception lists, attribute lists after
+    a comma or a relative clause, and a type after "or" that shares the attributes before it."""
+    r = reader(world).read(text)
+    assert r.error_kind is None, r
+    assert truth(world, r.expression) == truth(world, parse(meaning)), r.expression
+
+
+@pytest.mark.parametrize("text, word, form", [("pick up the red bx", "bx", "box"), ("the purp ball", "purp", "purple"),
+                                              ("a yel key", "yel", "yellow")])
+def test_a_clipped_word_is_read_as_the_one_word_it_may_be_and_asked_about(text, word, form):
+    r = reader("two").read(text)
+    assert r.error_kind is None and r.guessed == {word: form}
+    assert reader("two").read("the bl ball").error_kind == "unknown_word"  # ball or blue: not guessed
+    assert reader("two").read("pick up the hammer").error_kind == "unknown_word"
+
+
+def test_a_clipped_word_is_read_back_never_acted_on():
+    from robotask.cli.models import load_translator
+
+    tr = load_translator("two").translate("pick up the red bx")
+    assert tr.ok and tr.confirm and truth("two", tr.expression) == truth("two", parse("pickup_red AND pickup_box"))

@@ -209,8 +209,8 @@ def test_grammar_families_are_canonical_decodable_and_held_out(world):
 
 
 def test_grammar_families_mean_what_the_reader_reads(world):
-    """Most of the grammar's training requests mean to the reader what their targets say (the two readings are
-    taught one grammar); typos and hedges leave a few apart."""
+    """The grammar's training requests mean to the reader what their targets say (the two readings are taught one
+    grammar); typos leave a few apart."""
     from robotask.core.language.compositional import grammar_examples
     from robotask.core.language.reader import Reader
     from robotask.core.resolve import truth_table
@@ -219,6 +219,7 @@ def test_grammar_families_mean_what_the_reader_reads(world):
     checker = WordChecker(voc)
     reader = Reader(voc, checker.known, checker.foreign)
     examples = grammar_examples(voc, 5, 700)
-    same = sum(truth_table(reader.read(e.text).expression, voc) == truth_table(parse_valid(e.target, voc), voc)
-               for e in examples)
-    assert same >= 0.8 * len(examples), same
+    readings = [reader.read(e.text) for e in examples]
+    same = sum(r.expression is not None and truth_table(r.expression, voc) == truth_table(parse_valid(e.target, voc), voc)
+               for r, e in zip(readings, examples))
+    assert same >= 0.95 * len(examples), same

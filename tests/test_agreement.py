@@ -1,0 +1,60 @@
+"""The evidence for acting on the reader's reading where the T5 reads a request otherwise."""
+
+from __future__ import annotations
+
+import torch
+
+from robotask.core.attributes import TWO
+from robotask.core.expr import parse
+from robotask.core.language.agreement import (
+    THRESHOLDS, agreement_table, choose_threshold, reading_likelihood, reading_symbols,
+)
+from robotask.core.language.model import Translator, TranslatorConfig, build_t5
+
+
+def _tiny() -> Translator:
+    torch.manual_seed(0)
+    config = TranslatorConfig(world="two", d_model=32, d_ff=32, num_layers=1, num_decoder_layers=1)
+    return Translator(build_t5(config, TWO), TWO, {"metrics": {}})
+
+
+def test_the_table_counts_what_each_threshold_acts_on():
+    table = agreement_table([0.9, 0.5, 0.05, 0.0], [True, False, True, False], thresholds=(0.0, 0.1, 0.6, 1.01))
+    assert [(r.acted, r.wrong) for r in table] == [(4, 2), (2, 1), (1, 0), (0, 0)]
+    assert all(r.differing == 4 for r in table)
+    assert choose_threshold(table, max_wrong_rate=0.0) == 0.6
+    assert choose_threshold(table, max_wrong_rate=0.3) == 0.1
+    assert choose_threshold(agreement_table([], [])) == THRESHOLDS[0]  # nothing differs: nothing wrong at any
+
+
+def test_a_threshold_is_never_chosen_below_one_that_was_wrong():
+    table = agreement_table([0.95, 0.4, 0.3], [True, False, True], thresholds=(0.0, 0.35, 0.5, 1.01))
+    assert choose_threshold(table, max_wrong_rate=0.0) == 0.5
+
+
+def test_likelihoods_are_probabilities_and_a_symbol_the_t5_cannot_write_scores_zero():
+    tr = _tiny()
+    texts = ["the red ball", "anything but a key", "either"]
+    readings = [reading_symbols(parse("pickup_red AND pickup_ball"), False, TWO),
+                reading_symbols(parse("NOT pickup_key"), False, TWO), reading_symbols(None, True, TWO)]
+    assert readings[2] == ["ANY"]
+    scores = reading_likelihood(tr, texts, readings)
+    assert all(0.0 < s <= 1.0 for s in scores)
+    assert reading_likelihood(tr, ["the red ball"], [["pickup_red", "pickup_hat"]]) == [0.0]
+    # one at a time or in a batch: the same scores (padding changes nothing)
+    assert [round(s, 5) for s in scores] == [round(reading_likelihood(tr, [t], [r])[0], 5) for t, r in zip(texts, readings)]
+
+
+def test_the_likelihood_of_the_t5s_own_greedy_reading_is_at_most_its_confidence_under_the_rules():
+    """The decoder's rules leave fewer choices, so each chosen symbol is at least as likely under them."""
+    tr = _tiny()
+    texts = ["the red ball", "a blue key or a box", "not the grey one"]
+    for text, (symbols, confidence) in zip(texts, tr.decode(texts)):
+        assert reading_likelihood(tr, [text], [symbols])[0] <= confidence + 1e-6
+
+
+def test_without_a_calibrated_threshold_differing_readings_are_read_back():
+    tr = _tiny()
+    assert tr.agreement_threshold > 1
+    out = tr.translate("a box that is not red")
+    assert out.confirm or out.expression is None or not out.ok
