@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 
 from robotask.core.artifacts import shipped_artifact
+from robotask.core.language.compositional import grammar_examples
 from robotask.core.language.corpus import FOREIGN_ATTRIBUTE_WORDS, NO_PREFERENCE, build_corpus
 from robotask.core.language.model import Translator
 
@@ -43,6 +44,7 @@ def main() -> None:
     seed = tr.manifest["corpus_seed"]
     # a fresh held-out sample (another seed than training's), from the held-out templates only
     _, held = build_corpus(tr.voc, seed + 1, n_train=0, n_held_out=4000)
+    grammar(tr, args.world, grammar_examples(tr.voc, seed + 7, 1400, held_out=True))
     results = tr.translate_many([e.text for e in held])
     right = [(r.no_preference and e.target == NO_PREFERENCE) or (r.expression is not None and str(r.expression) == e.target) for r, e in zip(results, held)]
     from robotask.core.expr import parse
@@ -67,7 +69,7 @@ def main() -> None:
     for e, ok, same in zip(held, right, by_meaning):
         families.setdefault(e.family, []).append((ok, same))
     for f, v in sorted(families.items()):
-        print(f"  {f:12s} exact {sum(a for a, _ in v) / len(v):.2%}, meaning {sum(b for _, b in v) / len(v):.2%} ({len(v)})")
+        print(f"  {f:21s} exact {sum(a for a, _ in v) / len(v):.2%}, meaning {sum(b for _, b in v) / len(v):.2%} ({len(v)})")
 
     rng = random.Random(0)
     known = set(tr.words.known)
@@ -107,6 +109,28 @@ def main() -> None:
     print(f"cold `robotask translate`: {cold:.2f} s ({cold / torch_only:.2f}x `import torch`: {torch_only:.2f} s); "
           f"`import transformers`: {base:.2f} s; `from transformers import T5ForConditionalGeneration`: {t5:.2f} s "
           "(best of 3)")
+
+
+def grammar(tr, world: str, held: list) -> None:
+    """The grammar's families on a fresh sample of their held-out templates: the T5 alone and both readings."""
+    from robotask.core.expr import parse
+    from robotask.core.language.outside import truth
+
+    decoded = [s == e.target.replace("(", " ( ").replace(")", " ) ").split() for (s, _), e in
+               zip(tr.decode([e.text for e in held]), held)]
+    results = tr.translate_many([e.text for e in held])
+    meaning = [r.ok and r.expression is not None and truth(world, r.expression) == truth(world, parse(e.target))
+               for r, e in zip(results, held)]
+    at_once = [m and not r.confirm for m, r in zip(meaning, results)]
+    print(f"grammar families, held-out templates ({len(held)}): T5 exact match {sum(decoded) / len(held):.2%}; with the "
+          f"reader: the same meaning {sum(meaning) / len(held):.2%}, at once {sum(at_once) / len(held):.2%}, read back "
+          f"{sum(r.confirm for r in results) / len(held):.2%}, acted on wrongly "
+          f"{sum(r.ok and not r.confirm and not m for r, m in zip(results, meaning)) / len(held):.2%}")
+    families: dict = {}
+    for e, ok, once in zip(held, decoded, at_once):
+        families.setdefault(e.family, []).append((ok, once))
+    for f, v in sorted(families.items()):
+        print(f"  {f:21s} T5 exact {sum(a for a, _ in v) / len(v):.2%}, at once {sum(b for _, b in v) / len(v):.2%} ({len(v)})")
 
 
 def outside(args) -> None:

@@ -7,7 +7,7 @@ import torch
 from robotask.core.attributes import TWO
 from robotask.core.expr import parse
 from robotask.core.language.agreement import (
-    THRESHOLDS, agreement_table, choose_threshold, reading_likelihood, reading_symbols,
+    THRESHOLDS, agreement_table, choose_threshold, reading_likelihood, reading_symbols, support,
 )
 from robotask.core.language.model import Translator, TranslatorConfig, build_t5
 
@@ -19,17 +19,23 @@ def _tiny() -> Translator:
 
 
 def test_the_table_counts_what_each_threshold_acts_on():
-    table = agreement_table([0.9, 0.5, 0.05, 0.0], [True, False, True, False], thresholds=(0.0, 0.1, 0.6, 1.01))
+    table = agreement_table([0.9, 0.5, 0.05, 0.0], [True, False, True, False], examples=10,
+                            thresholds=(0.0, 0.1, 0.6, 1.01))
     assert [(r.acted, r.wrong) for r in table] == [(4, 2), (2, 1), (1, 0), (0, 0)]
-    assert all(r.differing == 4 for r in table)
+    assert all(r.differing == 4 and r.examples == 10 for r in table)
     assert choose_threshold(table, max_wrong_rate=0.0) == 0.6
-    assert choose_threshold(table, max_wrong_rate=0.3) == 0.1
-    assert choose_threshold(agreement_table([], [])) == THRESHOLDS[0]  # nothing differs: nothing wrong at any
+    assert choose_threshold(table, max_wrong_rate=0.1) == 0.1  # one wrong in ten examples is allowed
+    assert choose_threshold(agreement_table([], [], examples=5)) == THRESHOLDS[0]  # nothing differs: nothing wrong
 
 
 def test_a_threshold_is_never_chosen_below_one_that_was_wrong():
-    table = agreement_table([0.95, 0.4, 0.3], [True, False, True], thresholds=(0.0, 0.35, 0.5, 1.01))
+    table = agreement_table([0.95, 0.4, 0.3], [True, False, True], examples=3, thresholds=(0.0, 0.35, 0.5, 1.01))
     assert choose_threshold(table, max_wrong_rate=0.0) == 0.5
+
+
+def test_support_is_the_likelihood_of_the_readers_reading_or_the_t5s_doubt():
+    assert support(0.2, 0.99) == 0.2
+    assert abs(support(0.01, 0.6) - 0.4) < 1e-9
 
 
 def test_likelihoods_are_probabilities_and_a_symbol_the_t5_cannot_write_scores_zero():

@@ -1,11 +1,14 @@
-"""When the T5 and the reader read a request differently: how likely the T5 finds the reader's reading.
+"""When the T5 and the reader read a request differently: how much the T5 stands against the reader's reading.
 
 The reader knows the operators' grammar; the T5 knows the phrasings it was trained on. Where their readings
-differ, the T5's own probability of the reader's reading is evidence: a reading the T5 also finds likely is one it
-nearly chose. :func:`reading_likelihood` measures it (the least probability the T5 gives any symbol of the reading,
-the same measure as the T5's confidence in its own output), and :func:`agreement_table` says, on examples with a
-known meaning, how often acting on the reader's reading at each threshold would be right or wrong. Training picks
-the threshold from that table on its held-out examples and stores it in the manifest.
+differ, two measurements of the T5 are evidence for the reader: its probability of the reader's reading (a reading
+it finds likely is one it nearly chose; :func:`reading_likelihood`, the least probability it gives any symbol of
+the reading) and its doubt about its own reading (one minus its confidence, the least probability of a symbol it
+chose). On held-out templates, where the T5 is unsure of a differing reading the reader is nearly always right, and
+where it is sure the reader is right only about half the time. The support of the reader's reading is the larger of
+the two (:func:`support`); :func:`agreement_table` says, on examples with a known meaning, how often acting on the
+reader's reading from each threshold of support on would be right or wrong. Training picks the threshold from that
+table on its held-out examples and stores it in the manifest.
 """
 
 from __future__ import annotations
@@ -18,9 +21,14 @@ from robotask.core.expr import Expr, canonical
 
 THRESHOLDS = (0.0, 0.001, 0.01, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 0.9, 1.01)
 """The thresholds a table reports (1.01: never act without a read-back)."""
-MAX_WRONG_RATE = 0.002
-"""The most often, among the differing readings of the held-out examples, that acting on the reader's reading may
-be wrong at the chosen threshold."""
+MAX_WRONG_RATE = 0.001
+"""The most often, among all held-out examples, that acting at once on a differing reader's reading may be wrong at
+the chosen threshold."""
+
+
+def support(likelihood: float, confidence: float) -> float:
+    """The evidence for the reader's reading: the T5's likelihood of it, or the T5's doubt about its own."""
+    return max(likelihood, 1.0 - confidence)
 
 
 def reading_symbols(expression: Expr | None, no_preference: bool, voc) -> list[str]:
@@ -66,31 +74,33 @@ def reading_likelihood(translator, texts: list[str], readings: list[list[str]]) 
 @dataclass(frozen=True)
 class ThresholdRow:
     threshold: float
+    examples: int
+    """Examples measured."""
     differing: int
-    """Examples whose two readings differ (and the reader has one)."""
+    """Of those, whose two readings differ (and the reader has one)."""
     acted: int
     """Of those, acted on at once (the T5's likelihood of the reader's reading reached the threshold)."""
     wrong: int
     """Of those acted on, the reader's reading was not the meaning."""
 
 
-def agreement_table(likelihoods: list[float], reader_right: list[bool],
+def agreement_table(supports: list[float], reader_right: list[bool], examples: int,
                     thresholds: tuple[float, ...] = THRESHOLDS) -> list[ThresholdRow]:
-    """For differing readings (their T5 likelihood and whether the reader's reading is right): per threshold, how
-    many would be acted on at once and how many of those wrongly."""
+    """For the differing readings among ``examples`` (their :func:`support` and whether the reader's reading is
+    right): per threshold, how many would be acted on at once and how many of those wrongly."""
     rows = []
     for t in thresholds:
-        acted = [right for p, right in zip(likelihoods, reader_right) if p >= t]
-        rows.append(ThresholdRow(t, len(likelihoods), len(acted), sum(not r for r in acted)))
+        acted = [right for p, right in zip(supports, reader_right) if p >= t]
+        rows.append(ThresholdRow(t, examples, len(supports), len(acted), sum(not r for r in acted)))
     return rows
 
 
 def choose_threshold(table: list[ThresholdRow], max_wrong_rate: float = MAX_WRONG_RATE) -> float:
-    """The lowest threshold at which acting on the reader's reading is wrong on at most ``max_wrong_rate`` of the
-    differing examples (never below the next threshold up from one that was wrong at that rate)."""
+    """The lowest threshold at which acting on the reader's reading is wrong on at most ``max_wrong_rate`` of all
+    the examples (never below the next threshold up from one that was wrong more often)."""
     chosen = table[-1].threshold
     for row in reversed(table):
-        if row.wrong > max_wrong_rate * max(1, row.differing):
+        if row.wrong > max_wrong_rate * max(1, row.examples):
             break
         chosen = row.threshold
     return chosen
@@ -98,7 +108,7 @@ def choose_threshold(table: list[ThresholdRow], max_wrong_rate: float = MAX_WRON
 
 def differing_readings(translator, examples) -> tuple[list[float], list[bool]]:
     """On examples with a known meaning: for each whose T5 and reader readings differ (the reader having one), the
-    T5's likelihood of the reader's reading and whether that reading is the meaning."""
+    :func:`support` of the reader's reading and whether that reading is the meaning."""
     from robotask.core.language.corpus import NO_PREFERENCE
     from robotask.core.expr import parse
     from robotask.core.resolve import truth_table
@@ -116,10 +126,11 @@ def differing_readings(translator, examples) -> tuple[list[float], list[bool]]:
             if model.ok and translator.same_meaning(model, reading):
                 continue
             want = truth_table(None if e.target == NO_PREFERENCE else parse(e.target), voc, e.target == NO_PREFERENCE)
-            rows.append((e.text, reading, truth_table(reading.expression, voc, reading.no_preference) == want))
-    likelihoods = []
+            rows.append((e.text, reading, conf, truth_table(reading.expression, voc, reading.no_preference) == want))
+    supports = []
     for start in range(0, len(rows), 256):
         chunk = rows[start:start + 256]
-        likelihoods += reading_likelihood(translator, [t for t, _, _ in chunk],
-                                          [reading_symbols(r.expression, r.no_preference, voc) for _, r, _ in chunk])
-    return likelihoods, [right for _, _, right in rows]
+        found = reading_likelihood(translator, [t for t, *_ in chunk],
+                                   [reading_symbols(r.expression, r.no_preference, voc) for _, r, _, _ in chunk])
+        supports += [support(p, conf) for p, (_, _, conf, _) in zip(found, chunk)]
+    return supports, [right for *_, right in rows]

@@ -144,7 +144,7 @@ class Translation:
     then its object's, and ``anchor`` the anchor's of a put-next-to."""
     anchor: Expr | None = None
     support: float | None = None
-    """Where the two readings differ: the T5's likelihood of the reader's reading (the evidence for acting on it)."""
+    """Where the two readings differ: the evidence for acting on the reader's reading (:mod:`agreement`)."""
 
     @property
     def ok(self) -> bool:
@@ -387,23 +387,25 @@ class Translator:
             models = {i: self._finish(texts[i], symbols, conf)
                       for i, (symbols, conf) in zip(todo, self.decode([texts[i] for i in todo]))}
             differing = [i for i in todo if not (models[i].ok and self.same_meaning(models[i], readings[i]))]
-            support = self._support(texts, differing, readings)
+            support = self._support(texts, differing, readings, models)
             for i in todo:
                 results[i] = self._combine(models[i], readings[i], support.get(i))
                 if readings[i].guessed:  # a clipped word read as an attribute word: asked about, never acted on
                     results[i].confirm = True
         return results  # type: ignore[return-value]
 
-    def _support(self, texts: list[str], rows: list[int], readings: dict[int, Reading]) -> dict[int, float]:
-        """The T5's likelihood of the reader's reading of each of ``rows`` that has one (:mod:`agreement`); none
-        where the translator has no calibrated agreement threshold."""
-        from robotask.core.language.agreement import reading_likelihood, reading_symbols
+    def _support(self, texts: list[str], rows: list[int], readings: dict[int, Reading],
+                 models: dict[int, Translation]) -> dict[int, float]:
+        """The support of the reader's reading of each of ``rows`` that has one (:func:`agreement.support`: the
+        T5's likelihood of it or the T5's doubt about its own); none where no agreement threshold was calibrated."""
+        from robotask.core.language.agreement import reading_likelihood, reading_symbols, support
 
         rows = [i for i in rows if readings[i].expression is not None or readings[i].no_preference]
         if not rows or self.agreement_threshold > 1:
             return {}
         symbols = [reading_symbols(readings[i].expression, readings[i].no_preference, self.voc) for i in rows]
-        return dict(zip(rows, reading_likelihood(self, [texts[i] for i in rows], symbols)))
+        found = reading_likelihood(self, [texts[i] for i in rows], symbols)
+        return {i: support(p, models[i].confidence) for i, p in zip(rows, found)}
 
     def _task_translation(self, text: str, task: Task) -> Translation:
         """A request with a verb other than pick up, or a place: its object's words (and its anchor's) translated

@@ -129,7 +129,8 @@ def train_translator(
     from robotask.core.language.agreement import agreement_table, choose_threshold, differing_readings
 
     translator.threshold = threshold
-    table = agreement_table(*differing_readings(translator, held_out + grammar_held_out))
+    table = agreement_table(*differing_readings(translator, held_out + grammar_held_out),
+                            examples=len(held_out) + len(grammar_held_out))
     agreement = choose_threshold(table)
     translator.manifest = {
         "kind": "translator",
