@@ -39,7 +39,9 @@ def test_unknown_words_are_named():
     assert checker.unknown("the purple key") == ["purple"]  # purple is a colour of the two-attribute world only
     assert checker.unknown("pikc up the bleu ball") == []
     assert WordChecker(TWO).unknown("the pink ball") == ["pink"]
-    assert "orange" in checker.message(["orange"])
+    assert "orange" in checker.message(["orange"]) and "--world" not in checker.message(["orange"])
+    assert "add --world three" in WordChecker(TWO).message(WordChecker(TWO).unknown("the metal ball"))
+    assert "add --world two" in checker.message(checker.unknown("the purple key"))
 
 
 def test_byt5_ids():

@@ -145,4 +145,19 @@ class WordChecker:
             values = list(cls.values)
             hints.append(f"{cls.name}s: {', '.join(values)}")
         noun = "word" if len(unknown) == 1 else "words"
-        return f"I don't know the {noun} {listed}. This world has {'; '.join(hints)}."
+        return f"I don't know the {noun} {listed}. This world has {'; '.join(hints)}.{self._elsewhere(unknown)}"
+
+    def _elsewhere(self, unknown: list[str]) -> str:
+        """A hint where an unknown word names an attribute value of another world ("metal" in the two-attribute
+        world)."""
+        from robotask.core.attributes import WORLDS
+        from robotask.core.language.vocabulary import word_forms
+
+        for world, voc in WORLDS.items():
+            if voc is self.voc or voc.world == self.voc.world:
+                continue
+            forms = word_forms(voc)
+            named = [w for w in unknown if w in forms]
+            if named:
+                return f" ('{named[0]}' is a word of the {world}-attribute world: add --world {world}.)"
+        return ""
