@@ -65,7 +65,7 @@ class ScriptedUser:
         raise NoAnswer(f"an answer is needed for: {question}")
 
 
-from robotask.core.language.vocabulary import NO, REJECTIONS, YES  # noqa: E402
+from robotask.core.language.vocabulary import NO, REJECTIONS, YES, example_for  # noqa: E402
 
 
 @dataclass
@@ -549,7 +549,7 @@ class Interaction:
                 return None
             if not tr.ok or tr.expression is None:
                 out.translation_errors += 1
-                said = tr.error or "I did not get that"
+                said = example_for(tr.error or "I did not get that", opts[0], cls == "type")
                 question = Question(f"Sorry, {said}{'' if said[-1] in '.?!' else '.'} "
                                     + self.voc.attribute_class(cls).question(opts) + WAY_OUT, QuestionKind.CLARIFY, opts)
                 continue

@@ -225,3 +225,13 @@ def test_grammar_families_mean_what_the_reader_reads(world):
     same = sum(r.expression is not None and truth_table(r.expression, voc) == truth_table(parse_valid(e.target, voc), voc)
                for r, e in zip(readings, examples))
     assert same >= 0.95 * len(examples), same
+
+
+def test_a_refusal_inside_a_question_offers_an_example_from_the_options_at_hand():
+    from robotask.core.language.vocabulary import example_for
+    from robotask.cli.models import load_translator
+
+    error = load_translator("two").translate("the bigger one").error
+    assert '"the red one"' in error
+    assert example_for(error, "blue", by_type=False).endswith('e.g. "the blue one"')
+    assert example_for(error, "key", by_type=True).endswith('e.g. "the key"')

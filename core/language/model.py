@@ -16,6 +16,7 @@ from robotask.core.language.task import Task, Verb, anchorless, read_task
 from robotask.core.expr import Expr, ExprError, canonical, parse, validate
 from robotask.core.language.grammar import Prefix
 from robotask.core.language.reader import Reading
+from robotask.core.language.vocabulary import EXAMPLE_ANSWER
 
 SCHEMA_VERSION = 1
 PAD, EOS, UNK = 0, 1, 2
@@ -432,7 +433,7 @@ class Translator:
         said = ", ".join(f"'{w}'" for w in words)
         message = {
             "unsupported_relation": f"I can't tell where things are yet ({said}): say which one by its colour or "
-                                    "type, e.g. \"the red one\"",
+                                    f"type, e.g. {EXAMPLE_ANSWER}",
             "unsupported_history": f"I don't remember earlier requests yet ({said}): say what you want, e.g. "
                                    "\"the red ball\"",
             "two_objects": "I can only fetch one object at a time: which one first?",

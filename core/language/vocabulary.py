@@ -11,6 +11,15 @@ from robotask.core.attributes import Vocabulary
 SYNONYMS = {"gray": "grey", "metallic": "metal", "plastics": "plastic", "metals": "metal"}
 """Words that name a value under another spelling (plurals of types are formed, not listed)."""
 
+EXAMPLE_ANSWER = '"the red one"'
+"""The example answer of a refusal; a question about options replaces it with one of its own (:func:`example_for`)."""
+
+
+def example_for(message: str, option: str, by_type: bool) -> str:
+    """``message`` with its example answer drawn from the options at hand ("the blue one", "the ball")."""
+    return message.replace(EXAMPLE_ANSWER, f'"the {option}"' if by_type else f'"the {option} one"')
+
+
 YES = ("yes", "y", "yeah", "yep", "yup", "right", "correct", "sure", "ok", "okay", "exactly", "indeed", "please")
 """Words that accept a reading read back."""
 NO = ("no", "nope", "n", "wrong")
