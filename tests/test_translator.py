@@ -140,12 +140,19 @@ def _tiny_translator() -> Translator:
 
 def test_tiny_training_run_saves_and_loads(tmp_path):
     config = TranslatorConfig(world="two", d_model=32, d_ff=64, num_layers=1, num_decoder_layers=1, n_train=300,
-                              n_held_out=50, steps=20, rl_steps=2, batch_size=16, rl_batch_size=8)
+                              n_held_out=50, steps=20, rl_steps=2, batch_size=16, rl_batch_size=8, n_grammar=140,
+                              n_grammar_held_out=70)
     translator = train_translator(config)
     m = translator.manifest
     assert m["corpus_seed"] == 0 and 0 <= m["metrics"]["held_out_exact_match"] <= 1
+    assert 0 <= m["metrics"]["grammar_held_out_exact_match"] <= 1 and m["metrics"]["grammar_held_out_examples"] == 70
+    table = m["metrics"]["agreement_table"]
+    assert [row["threshold"] for row in table] == sorted(row["threshold"] for row in table)
+    assert all(row["examples"] >= 110 and row["wrong"] <= row["acted"] <= row["differing"] for row in table)
+    assert m["metrics"]["agreement_threshold"] in [row["threshold"] for row in table]
     translator.save(tmp_path / "t")
     loaded = Translator.load(tmp_path / "t", "two")
+    assert loaded.agreement_threshold == m["metrics"]["agreement_threshold"]
     texts = ["pick up the ball", "the red one", "grab a grey key"]
     for (a, ca), (b, cb) in zip(loaded.decode(texts), translator.decode(texts)):
         assert a == b and ca == pytest.approx(cb, abs=1e-4)
