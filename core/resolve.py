@@ -7,9 +7,9 @@ the environment's object list.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from functools import lru_cache
 
 from robotask.core.attributes import ObjectDesc, Vocabulary
+from robotask.core.questions import VALUES, plan
 from robotask.profiles.model import Profile
 
 
@@ -46,36 +46,16 @@ def options(candidates: Sequence[ObjectDesc], cls: str, voc: Vocabulary) -> list
 def expected_questions(candidates: Sequence[ObjectDesc], voc: Vocabulary, profile: Profile) -> float:
     """The expected number of questions to single out one candidate when each question is about the best class,
     the answers following the profile's probabilities."""
-    return _expected(tuple(sorted(set(candidates))), voc, _probs_key(profile))[0]
+    return plan(candidates, voc, _probs_key(profile), VALUES)[0]
 
 
 def best_class(candidates: Sequence[ObjectDesc], voc: Vocabulary, profile: Profile) -> str:
     """The class to ask about first: the one with the fewest expected follow-up questions (ties: class order)."""
-    return _expected(tuple(sorted(set(candidates))), voc, _probs_key(profile))[1]
+    return plan(candidates, voc, _probs_key(profile), VALUES)[1]
 
 
 def _probs_key(profile: Profile) -> tuple:
     return tuple((c, tuple(sorted(profile.probabilities(c).items()))) for c in profile.voc.class_names)
-
-
-@lru_cache(maxsize=4096)
-def _expected(cands: tuple[ObjectDesc, ...], voc: Vocabulary, probs_key: tuple) -> tuple[float, str]:
-    if len(cands) <= 1:
-        return 0.0, ""
-    probs = {c: dict(p) for c, p in probs_key}
-    best: tuple[float, str] | None = None
-    for cls in differing_classes(cands, voc):
-        values = options(cands, cls, voc)
-        weights = [probs[cls][v] for v in values]
-        total = sum(weights)
-        weights = [w / total for w in weights] if total > 0 else [1 / len(values)] * len(values)
-        cost = 1.0 + sum(
-            w * _expected(tuple(d for d in cands if d.get(cls) == v), voc, probs_key)[0] for v, w in zip(values, weights)
-        )
-        if best is None or cost < best[0] - 1e-12:
-            best = (cost, cls)
-    assert best is not None
-    return best
 
 
 def profile_choice(candidates: Sequence[ObjectDesc], voc: Vocabulary, profile: Profile, confident_only: bool) -> tuple[dict[str, str], list[str]]:

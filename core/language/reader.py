@@ -39,7 +39,7 @@ CONDITIONS = [
     (rf"\b(?:if|when|whenever|in\s+case)\s+{SEEING}\s+(?P<np>[^,]*?)\s*(?:,|\bthen\b|(?=\b{FETCH_VERB}\b))"
      rf"(?P<rest>[^,;]*?)\b(?:it|them)\b", r" \g<np> ; \g<rest> "),
     # "if a yellow ball is there, get it"
-    (rf"\b(?:if|when)\s+(?P<np>[^,]*?)\s+(?:is|are)\s+(?:there|here|around)\b\s*,?(?P<rest>[^,;]*?)\b(?:it|them)\b",
+    (r"\b(?:if|when)\s+(?P<np>[^,]*?)\s+(?:is|are)\s+(?:there|here|around)\b\s*,?(?P<rest>[^,;]*?)\b(?:it|them)\b",
      r" \g<np> ; \g<rest> "),
     # "pick it up if there is a red ball"
     (rf"\b(?P<verb>{FETCH_VERB})\s+(?:it|one)(?P<up>\s+up)?\s+(?:if|when)\s+{SEEING}\b", r" \g<verb>\g<up> "),
