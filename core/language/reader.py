@@ -154,7 +154,8 @@ class Reader:
         """A type noun straight after "or" and another type noun ("a red ball or key"): the second noun shares the
         first one's attributes (marked "likewise"); with a determiner ("a red ball or a key") it does not."""
         types = "|".join(sorted((f for f, (cls, _) in self.forms.items() if cls == "type"), key=len, reverse=True))
-        return re.compile(rf"\b({types})\s+or\s+(?=(?:{types})\b)")
+        return re.compile(rf"\b({types})\s+or\s+(?:(?:maybe|perhaps|possibly|else|just|even|failing that)\s+)?"
+                          rf"(?=(?:{types})\b)")
 
     def _cue(self, word: str) -> str:
         """A typo of a word that changes the meaning ("oter" than, "exept", "ither") corrected to it: the cheapest
