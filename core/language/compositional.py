@@ -32,7 +32,7 @@ class Templates:
 
 
 # {np}/{np1}/{np2}: noun phrases; {a}/{x}/{x1}/{x2}: attribute words; {t}/{t1}/{t2}: type nouns; {ts}: plural type;
-# {ps1}/{ps2}: plural noun phrases; {d}/{d2}: determiners; {verb}: a fetch verb.
+# {ps1}/{ps2}: plural noun phrases; {y}: a wanted value; {d}/{d2}: determiners; {verb}: a fetch verb.
 ATTRIBUTE_NEGATION = Templates(
     train=("{d} {t} that is not {x}", "{d} non-{x} {t}", "{d} non {x} {t}", "any {t} but the {x} one",
            "{d} {t}, just not {d2} {x} one", "{d} {t} but not {d2} {x} one", "a {t} that isn't {x}",
@@ -46,7 +46,8 @@ PHRASE_NEGATION = Templates(
     train=("anything but {np}", "not {np}", "i don't want {np}", "anything except {np}", "anything apart from {np}",
            "everything except {ts} is fine", "i'd rather not have {np}, something else", "no {ts}, anything else",
            "something other than {np}", "don't bring {np}", "anything that isn't {np}", "i said no {ts}",
-           "not {np} please", "anything else but {np}", "i don't need {np}", "no {ts} please"),
+           "not {np} please", "anything else but {np}", "i don't need {np}", "no {ts} please", "never {np}",
+           "never the {ts}"),
     held_out=("i do not want {np}", "anything besides {np}", "just not {np}", "anything, just not {np}",
               "i'd prefer not {np}"),
 )
@@ -87,10 +88,27 @@ HEDGES = Templates(
            "{s} would be nice", "{s} would be great", "{s}, thanks", "{s} cheers", "{s}?", "so yeah {s}"),
     held_out=("well, i reckon {s}", "possibly {s}", "{s} if that's ok", "{s} would be lovely", "uh, {s} maybe"),
 )
+CORRECTION = Templates(  # {y}: the value wanted, {x}: another value of its class that is not
+    train=("{d} {y} {t}, not {d2} {x} one", "{d} {y} {t} not {d2} {x} one", "not {d2} {x} {t}, {d} {y} one",
+           "{d} {y} one, not {d2} {x} one", "{d} {y} {t}, not {d2} {x} {t}", "{d} {y} {t} and not {d2} {x} one",
+           "not {d2} {x} one, {d} {y} one"),
+    held_out=("{d} {y} {t}, rather than {d2} {x} one", "not {d2} {x} one but {d} {y} one"),
+)
+TYPE_NEGATION = Templates(
+    train=("something {x} that isn't a {t}", "{d} {x} thing, not a {t}", "anything {x} except a {t}",
+           "{d} {x} one but not a {t}", "{d} {x} thing that is not a {t}", "something {x}, no {ts}"),
+    held_out=("{d} {x} object which is not a {t}", "something {x}, just not a {t}"),
+)
+VALUE_DISJUNCTION = Templates(
+    train=("either {x1} or {x2}", "something {x1} or {x2}", "anything {x1} or {x2}", "{x1} or {x2} please",
+           "{d} {x1} or {x2} thing", "{x1} or {x2}, i don't mind", "something {x1} or something {x2}"),
+    held_out=("{x1} or else {x2}", "whatever is {x1} or {x2}"),
+)
 FAMILIES = {
     "attribute_negation": ATTRIBUTE_NEGATION, "phrase_negation": PHRASE_NEGATION, "double_negation": DOUBLE_NEGATION,
     "attribute_disjunction": ATTRIBUTE_DISJUNCTION, "type_disjunction": TYPE_DISJUNCTION,
-    "phrase_disjunction": PHRASE_DISJUNCTION, "condition": CONDITION,
+    "phrase_disjunction": PHRASE_DISJUNCTION, "condition": CONDITION, "correction": CORRECTION,
+    "type_negation": TYPE_NEGATION, "value_disjunction": VALUE_DISJUNCTION,
 }
 WORDS = [t for family in (*FAMILIES.values(), HEDGES) for t in (*family.train, *family.held_out)]
 """Every template, for the lexicon."""
@@ -215,6 +233,25 @@ def _family_example(family: str, template: str, p: _Phrases, voc: Vocabulary) ->
         if not _distinct(a, b):
             return None
         return template.format(np1=p.text(a), np2=p.text(b)), Or((_conj(voc, a), _conj(voc, b)))
+    if family == "correction":
+        cls = rng.choice([c for c in p.classes if c != "type"])
+        y, x = rng.sample(p.classes[cls], 2)
+        t = rng.choice(p.classes["type"])
+        text = template.format(d=d, d2=d2, t=t, y=p.word(cls, y), x=p.word(cls, x))
+        wanted = [Token(voc.token_of(y))] + ([Token(voc.token_of(t))] if "{t}" in template else [])
+        return text, And((*wanted, Not(Token(voc.token_of(x)))))
+    if family == "type_negation":
+        cls = rng.choice([c for c in p.classes if c != "type"])
+        x, t = rng.choice(p.classes[cls]), rng.choice(p.classes["type"])
+        text = template.format(d=d, x=p.word(cls, x), t=t, ts=_plural(t))
+        return text, And((Token(voc.token_of(x)), Not(Token(voc.token_of(t)))))
+    if family == "value_disjunction":
+        classes = [c for c in p.classes if c != "type"]
+        c1, c2 = rng.choice(classes), rng.choice(classes)
+        x1 = rng.choice(p.classes[c1])
+        x2 = rng.choice([v for v in p.classes[c2] if v != x1])
+        text = template.format(d=d, x1=p.word(c1, x1), x2=p.word(c2, x2))
+        return text, Or((Token(voc.token_of(x1)), Token(voc.token_of(x2))))
     if family == "condition":
         attrs = p.attributes()
         verb = rng.choice(["pick up", "grab", "get", "fetch", "bring", "take"])

@@ -66,7 +66,7 @@ EXTRA_WORDS = FILLERS + ["gray", "and", "or", "not", "but", "isn't", "that's", "
 
 
 PLACEHOLDERS = {"v", "c", "m", "t", "n", "d", "d2", "np", "np1", "np2", "verb", "c1", "c2", "x", "x1", "x2", "t1", "t2",
-                "ts", "ps1", "ps2", "s"}
+                "ts", "ps1", "ps2", "s", "y"}
 
 
 def _words(*chunks: list[str] | dict) -> set[str]:

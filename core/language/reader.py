@@ -505,7 +505,7 @@ class Reader:
                 phrase["type"] = set(later[0])
             elif earlier and groups[gi][2][pi] in ("one", "ones"):  # "one" refers back; "thing" does not
                 phrase["type"] = set(earlier[-1])
-            elif not has_head and pi and groups[gi][2][pi - 1]:
+            elif not has_head and pi and groups[gi][2][pi - 1] == "type":
                 # "a ball made of metal or plastic": a bare attribute after "or" takes the rest of the phrase before
                 for cls, values in groups[gi][1][pi - 1].items():
                     phrase.setdefault(cls, set(values))
