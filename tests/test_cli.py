@@ -1,3 +1,5 @@
+import re
+
 import pytest
 from typer.testing import CliRunner
 
@@ -56,7 +58,7 @@ def test_train_values_tiny_run_and_continuation_keep_the_network(tmp_path):
     assert bad.exit_code == 2 and "'mlp' is not one of" in bad.output and "Traceback" not in bad.output
 
 
-COMMANDS = [[], ["scene"], ["translate"], ["say"], ["chat"], ["eval"], ["profile"], ["profile", "show"],
+COMMANDS = [[], ["scene"], ["translate"], ["say"], ["chat"], ["eval"], ["babyai"], ["profile"], ["profile", "show"],
             ["profile", "list"], ["profile", "reset"], ["profile", "set"], ["train"], ["train", "values"],
             ["train", "translator"]]
 
@@ -68,6 +70,7 @@ def test_every_help_teaches_with_an_example_and_no_type_metavars(command):
     assert "Example" in result.output and "robotask " in result.output.split("Example", 1)[1]
     for metavar in ("<bool>", "<str>", "<int", "<float", "<list", "<Path>", "{TEXT}", "{text}"):
         assert metavar not in result.output, (command, metavar)
+    assert not re.search(r"\[[\w+-]+\|[\w+|-]+\]", result.output), command  # choices are written <a|b>, once
 
 
 @pytest.mark.parametrize("world", ["two", "three"])
