@@ -205,6 +205,7 @@ def test_next_action_from_a_grid_and_a_pose(agent):
     ("move next to the red ball", "go to", None, "the red ball"),
     ("go stand by the grey box", "go to", None, "the grey box"),
     ("drop what you're holding", "drop", None, ""),
+    ("drop it now", "drop", None, ""),
     ("move the grey key next to the ball", "put next to", None, "the grey key"),
 ])
 def test_more_ways_to_say_verbs_and_places(text, verb, place, obj):

@@ -220,3 +220,22 @@ def test_eval_plots_answer_the_question(tmp_path):
     names = {p.name for p in tmp_path.glob("*.png")}
     assert {"accuracy_two.png", "env_steps_two.png", "questions_two.png", "preference_learning.png"} <= names
     assert "base_tasks_two.png" not in names  # the manifest's figures are not this run's
+
+
+def test_shipped_translator_on_a_fixed_sample_of_the_grammars_held_out_templates(world):
+    """The grammar's families on templates training never saw (a fixed sample): the T5 and the reader together
+    get the meaning nearly always, and act at once on a wrong one almost never."""
+    from robotask.cli.models import load_translator
+    from robotask.core.attributes import vocabulary
+    from robotask.core.expr import parse
+    from robotask.core.language.compositional import grammar_examples
+    from robotask.core.language.outside import truth
+
+    translator = load_translator(world)
+    held = grammar_examples(vocabulary(world), 13, 700, held_out=True)
+    results = translator.translate_many([e.text for e in held])
+    meaning = [tr.ok and tr.expression is not None and truth(world, tr.expression) == truth(world, parse(e.target))
+               for e, tr in zip(held, results)]
+    wrong = sum(tr.ok and not tr.confirm and not right for tr, right in zip(results, meaning))
+    assert sum(meaning) >= 0.93 * len(held) and wrong <= 0.01 * len(held), (sum(meaning), wrong)
+    assert translator.agreement_threshold <= 1  # the shipped translators carry a calibrated threshold

@@ -111,7 +111,7 @@ _PUT_NEXT = re.compile(rf"^{_POLITE}(?:put|place|set|leave|move|bring|drop|carry
                        r"(?:next to|beside|by|alongside|close to|near|near to|adjacent to)\s+(?P<y>.+)$")
 _DROP = re.compile(rf"^{_POLITE}(?:drop|put down|set down|let go of|release|put)(?: (?:it|that|this|what you have|"
                    r"what you carry|what(?:ever)? you(?:'re| are) (?:carrying|holding)|what(?:ever)? you hold|whatever you have|"
-                   r"the \w+))?(?: down)?[.! ]*(?:please)?[.! ]*$")
+                   r"the \w+))?(?: down)?[.!, ]*(?:(?:please|now|thanks|thank you|then)[.!, ]*)*$")
 _REFUSED = re.compile(r"^" + _POLITE + r"(?P<verb>open|close|shut|toggle|push|pull|throw|toss|kick|unlock|lock|break|"
                       r"look at|watch|point at|point to|touch|shake|hit|turn on|turn off|switch on|switch off|"
                       r"paint|hide|stack|roll|spin|eat|wash|clean|swap|rotate|smash|destroy|open up|knock on|"

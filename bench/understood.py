@@ -1,0 +1,57 @@
+"""How the translator's outcome on the frozen outside set measures against the issue's terms, per blind batch:
+
+    python bench/understood.py [--models DIR]
+
+understood at once: acted on with the right meaning without a read-back, of the answerable lines; read-backs: of all
+lines; right after at most one read-back: at once or confirmed, of the answerable lines; confidently wrong: acted on
+another meaning (or on a request that must not be acted on), of all lines; refused: answerable lines rejected.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from robotask.core.artifacts import shipped_artifact
+from robotask.core.language.model import Translator
+from robotask.core.language.outside import judge, load
+
+
+def figures(results) -> dict[str, float]:
+    answerable = [v for line, _, v in results if not line.meaning.startswith("!")]
+    every = [v for _, _, v in results]
+    n, a = max(1, len(every)), max(1, len(answerable))
+    return {
+        "lines": len(every), "answerable": len(answerable),
+        "at once": answerable.count("right") / a,
+        "read-backs": sum(v in ("confirmed", "asked back wrong") for v in every) / n,
+        "right after at most one read-back": sum(v in ("right", "confirmed") for v in answerable) / a,
+        "confidently wrong": sum(v in ("confidently wrong", "silently dropped") for v in every) / n,
+        "refused": answerable.count("refused") / a,
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--models", type=Path, help="a folder holding translator-<world> to measure instead of the shipped ones")
+    args = ap.parse_args()
+    lines = load()
+    translators = {w: Translator.load(shipped_artifact("translator", w, args.models), w) for w in ("two", "three")}
+    results, _ = judge(translators, lines)
+    groups = {"batch 1 (written before the reader; built with it in view)": {1},
+              "lines added with the places and verbs (written after that code)": {None},
+              "blind batches 2-4 (each measured once, then rules generalised from them)": {2, 3, 4},
+              "batch 5 (measured before this translator; reader rules generalised from it)": {5},
+              "batch 6 (measured once with the first translator of the grammar; the families grew after)": {6},
+              "batch 7 (blind: written before the shipped translator was measured; measured once)": {7}, "all": None}
+    keys = ("at once", "read-backs", "right after at most one read-back", "confidently wrong", "refused")
+    print("| lines | n (answerable) | " + " | ".join(keys) + " |")
+    print("|---|---|" + "---|" * len(keys))
+    for name, batches in groups.items():
+        chosen = [r for r in results if batches is None or r[0].batch in batches]
+        f = figures(chosen)
+        print(f"| {name} | {f['lines']} ({f['answerable']}) | " + " | ".join(f"{f[k]:.1%}" for k in keys) + " |")
+
+
+if __name__ == "__main__":
+    main()
