@@ -37,6 +37,8 @@ def _line(tr, as_json: bool) -> str:
     if not tr.ok:
         return f"error: {visible(tr.error)}"
     expr = "ANY" if tr.no_preference else visible(tr.expression)
+    if tr.confirm:  # the two readings differ and the T5 stands against the reader's: say and chat ask first
+        expr += "  (read back before acting)"
     if tr.task is None:
         return expr
     place = f" ({tr.task.place.value})" if tr.task.place is not None else ""
