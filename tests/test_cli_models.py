@@ -122,17 +122,21 @@ def test_eval_is_deterministic(tmp_path):
 
 
 def test_shipped_translator_on_a_fixed_sample_of_each_corpus_family(world):
-    """Held-out templates (fixed corpus seed): every family translated right, rejections aside, almost always."""
+    """Held-out templates (fixed corpus seed): every family translated right, rejections aside, almost always; right
+    is the target's meaning (the reader's reading, acted on where the T5 supports it, may write it otherwise)."""
     from robotask.cli.models import load_translator
     from robotask.core.attributes import vocabulary
+    from robotask.core.expr import parse
     from robotask.core.language.corpus import NO_PREFERENCE, build_corpus
+    from robotask.core.language.outside import truth
 
     translator = load_translator(world)
     _, held = build_corpus(vocabulary(world), 11, n_train=0, n_held_out=800)
     results = translator.translate_many([e.text for e in held])
     by_family: dict[str, list[bool]] = {}
     for e, tr in zip(held, results):
-        right = tr.no_preference if e.target == NO_PREFERENCE else (tr.ok and str(tr.expression) == e.target)
+        right = tr.no_preference if e.target == NO_PREFERENCE else (
+            tr.ok and tr.expression is not None and truth(world, tr.expression) == truth(world, parse(e.target)))
         by_family.setdefault(e.family, []).append(right)
     assert set(by_family) == {"full", "partial", "answer", "disjunction", "negation"}
     for family, rights in by_family.items():
@@ -178,11 +182,12 @@ def test_translate_json_names_the_error_kind(text, kind):
 
 
 def test_an_unsure_reading_is_confirmed_before_acting(profiles):
-    base = ["say", "a box or a key", "--user", "cy", "--seed", "25", "--json", "--strategy", "q"]
-    yes = runner.invoke(app, [*base, "--answer", "yes", "--answer", "box", "--answer", "red"])
+    # the T5 reads "any key or the red ball" as a red ball or key, and gives the reader's reading no support
+    base = ["say", "any key or the red ball", "--user", "cy", "--seed", "25", "--json", "--strategy", "q"]
+    yes = runner.invoke(app, [*base, "--answer", "yes", "--answer", "key", "--answer", "red"])
     data = json.loads(yes.output.strip().splitlines()[-1])
-    assert data["confirmed_reading"] in ("pickup_box OR pickup_key", "pickup_key OR pickup_box")
-    assert data["confirmations"] >= 1 and data["picked"]["type"] in ("box", "key")
+    assert data["confirmed_reading"] == "pickup_key OR pickup_red AND pickup_ball"
+    assert data["confirmations"] >= 1 and data["picked"]["type"] in ("ball", "key")
     no = runner.invoke(app, [*base, "--answer", "no"])
     data = json.loads(no.output.strip().splitlines()[-1])
     assert no.exit_code == 1 and data["status"] == "not-understood" and data["picked"] is None
