@@ -209,8 +209,8 @@ def write_beyond_plots(directory: Path, by: dict[str, list]) -> list[Path]:
 
     written: list[Path] = []
 
-    def save(fig, name: str) -> None:
-        fig.tight_layout()
+    def save(fig, name: str, legend_below: bool = False) -> None:
+        fig.tight_layout(rect=(0, 0.08, 1, 1) if legend_below else None)
         fig.savefig(directory / name, dpi=110)
         plt.close(fig)
         written.append(directory / name)
@@ -223,8 +223,10 @@ def write_beyond_plots(directory: Path, by: dict[str, list]) -> list[Path]:
             if rs:
                 a1.plot([r.risk for r in rs], [r.wrong_pickups for r in rs], marker, label=f"{rule} rule")
                 a2.plot([r.wrong_pickups for r in rs], [r.questions for r in rs], marker, label=f"{rule} rule")
-                for r in rs:
-                    a2.annotate(f"{r.risk:g}", (r.wrong_pickups, r.questions), fontsize=7, xytext=(3, 3), textcoords="offset points")
+                if rule == "risk":  # the oracle's points share the risks: one label per risk
+                    for r in rs:
+                        a2.annotate(f"risk {r.risk:g}", (r.wrong_pickups, r.questions), fontsize=7, xytext=(4, 4),
+                                    textcoords="offset points")
         risks = sorted({r.risk for r in rows if r.risk})
         if risks:
             a1.plot(risks, [x + 0.01 for x in risks], ":", color="grey", label="target: risk + 0.01")
@@ -233,6 +235,9 @@ def write_beyond_plots(directory: Path, by: dict[str, list]) -> list[Path]:
                 a2.plot([r.wrong_pickups], [r.questions], "k*", markersize=12, label="thesis rule")
         a1.set(xlabel="risk set", ylabel="wrong pickups per episode", title="calibration: measured wrong pickups")
         a2.set(xlabel="wrong pickups per episode", ylabel="questions per episode", title="questions against wrong pickups")
+        for ax in (a1, a2):
+            ax.set_xlim(left=0)
+            ax.set_ylim(bottom=0)
         a1.legend(fontsize=8)
         a2.legend(fontsize=8)
         save(fig, "calibration.png")
@@ -245,8 +250,13 @@ def write_beyond_plots(directory: Path, by: dict[str, list]) -> list[Path]:
             a2.plot(range(1, len(r.wrong_curve) + 1), r.wrong_curve, marker="o", label=name)
         a1.set(xlabel="episode of a new user", ylabel="questions (mean over runs)", title="cold start: questions")
         a2.set(xlabel="episode of a new user", ylabel="wrong pickups (mean over runs)", title="cold start: wrong pickups")
-        a1.legend(fontsize=8)
-        save(fig, "cold_start.png")
+        from matplotlib.ticker import MaxNLocator
+
+        for ax in (a1, a2):
+            ax.set_ylim(bottom=0, top=max(0.05, ax.get_ylim()[1]))  # from zero; a flat zero curve still shows
+            ax.xaxis.set_major_locator(MaxNLocator(integer=True))  # episodes are counted
+        fig.legend(*a1.get_legend_handles_labels(), loc="lower center", ncol=2, fontsize=8)  # below, off the data
+        save(fig, "cold_start.png", legend_below=True)
     rows = by.get("drift", [])
     if rows:
         fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
