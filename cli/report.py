@@ -60,8 +60,7 @@ def write_plots(directory: Path, results: list, values: dict | None = None) -> l
     def name(table: str, r, dists: dict) -> str:
         rule = "" if r.rule == "thesis" else f" {r.rule} {r.risk:g}"
         user = " ".join(f"{k[0]}:{v}" for k, v in dists.items())
-        return (f"{r.strategy}{' +T5' if r.translator else ''}{rule}\nsetting {r.setting}" + (f"\n{user}" if user else "")
-                + (f"\nTable {table}" if table else ""))
+        return f"{r.strategy}{' +T5' if r.translator else ''}{rule}\nsetting {r.setting}" + (f"\n{user}" if user else "")
 
     by_world: dict[str, list] = {}
     for table, r, dists in results:
@@ -82,8 +81,9 @@ def write_plots(directory: Path, results: list, values: dict | None = None) -> l
                 ("wrong pickups per episode", [r.wrong_pickups for _, r, _ in entries], "tab:red", None)]),
         )
         labels = [name(t, r, d) for t, r, d in entries]
+        tables = [f"Table {t}" if t else "" for t, _, _ in entries]
         for stem, ylabel, title, fmt, series in plots:
-            save(_bar_panels(plt, np, labels, series, ylabel, title, fmt), f"{stem}_{world}.png")
+            save(_bar_panels(plt, np, labels, series, ylabel, title, fmt, tables), f"{stem}_{world}.png")
 
     pref = [(t, r, d) for t, r, d in results if learns_profile(r.strategy) and r.preference_error]
     if pref:
@@ -127,18 +127,30 @@ BARS_PER_PANEL = 12
 """At most this many rows in one panel of a bar plot; more rows get more panels, one under the other."""
 
 
-def _bar_panels(plt, np, labels: list[str], series: list[tuple], ylabel: str, title: str, fmt: str):
-    """Grouped bars, one group per row, at most :data:`BARS_PER_PANEL` groups a panel; each bar carries its number,
-    the axis starts at zero, and the legend stands outside the data. ``series``: (label, values, colour, error
-    bars); a value of None draws no bar (a row without a thesis figure), and a series with none is left out."""
+def _bar_panels(plt, np, labels: list[str], series: list[tuple], ylabel: str, title: str, fmt: str,
+                groups: list[str] | None = None):
+    """Grouped bars, one group per row, at most :data:`BARS_PER_PANEL` groups a panel, a panel per group of rows
+    (``groups``, e.g. the thesis table of each row, consecutive rows of one group together); each bar carries its
+    number, the axis starts at zero, and the legend stands outside the data. ``series``: (label, values, colour,
+    error bars); a value of None draws no bar (a row without a thesis figure), and a series with none is left out."""
     series = [s for s in series if any(v is not None for v in s[1])]
-    chunks = [range(i, min(i + BARS_PER_PANEL, len(labels))) for i in range(0, len(labels), BARS_PER_PANEL)] or [range(0)]
+    groups = groups or [""] * len(labels)
+    runs: list[tuple[str, list[int]]] = []
+    for i, g in enumerate(groups):
+        if not runs or runs[-1][0] != g:
+            runs.append((g, []))
+        runs[-1][1].append(i)
+    chunks = [range(idx[k], idx[min(k + BARS_PER_PANEL, len(idx)) - 1] + 1)
+              for _, idx in runs for k in range(0, len(idx), BARS_PER_PANEL)] or [range(0)]
+    names = [groups[c[0]] if len(c) else "" for c in chunks]
     width = 0.8 / max(1, len(series))
     fig, axes = plt.subplots(len(chunks), 1, figsize=(max(7.0, 1.3 * min(len(labels), BARS_PER_PANEL) + 3.5),
                                                       3.8 * len(chunks)), squeeze=False)
     top = max([v + (e[i] if e else 0) for _, vals, _, e in series for i, v in enumerate(vals) if v is not None] + [1e-9])
-    for ax, chunk in zip(axes[:, 0], chunks):
+    for ax, chunk, group in zip(axes[:, 0], chunks, names):
         x = np.arange(len(chunk))
+        if group:
+            ax.set_title(group, fontsize=9, loc="left")
         for k, (label, vals, colour, err) in enumerate(series):
             idx = [i for i in chunk if vals[i] is not None]
             pos = np.array([list(chunk).index(i) for i in idx]) + (k - (len(series) - 1) / 2) * width
@@ -146,9 +158,10 @@ def _bar_panels(plt, np, labels: list[str], series: list[tuple], ylabel: str, ti
                           yerr=[err[i] for i in idx] if err else None, capsize=3 if err else 0)
             ax.bar_label(bars, fmt=fmt, fontsize=6, padding=2, rotation=90 if len(series) > 1 else 0)
         ax.set_ylim(0, top * 1.15)
+        ax.set_xlim(-0.5, max(len(chunk), 6) - 0.5)  # a short panel keeps the bars' width, on the left
         ax.set_ylabel(ylabel)
         ax.set_xticks(x, [labels[i] for i in chunk], fontsize=7)
-    axes[0, 0].set_title(title)
+    fig.suptitle(title)
     axes[0, 0].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.0, 1.0))
     return fig
 
