@@ -54,12 +54,13 @@ def root(
         raise typer.Exit(0)
 
 
-app.command(cls=Command)(scene)
-app.command(cls=Command)(translate)
-app.command(cls=Command)(say)
-app.command(cls=Command)(chat)
-app.command("eval", cls=Command)(eval_)
-app.command(cls=Command)(babyai)
+# short help: one whole sentence each for the command list (the docstrings' first sentences are longer)
+app.command(cls=Command, short_help="Draw a scene of a pickup world as text.")(scene)
+app.command(cls=Command, short_help="Show how an instruction is read.")(translate)
+app.command(cls=Command, short_help="Tell the robot what to fetch, once.")(say)
+app.command(cls=Command, short_help="Talk with the robot: several instructions in a row.")(chat)
+app.command("eval", cls=Command, short_help="Run the thesis' experiments and more.")(eval_)
+app.command(cls=Command, short_help="Play BabyAI's own single-room levels.")(babyai)
 app.add_typer(train_app, name="train")
 app.add_typer(profile_app, name="profile")
 

@@ -24,7 +24,7 @@ def _store(profiles_dir: Path | None):
     return ProfileStore(profiles_dir)
 
 
-@profile_app.command("show", cls=Command)
+@profile_app.command("show", cls=Command, short_help="Show what robotask has learned about a user.")
 @guarded
 def show(
     user: str = typer.Option(..., "--user", "-u", metavar="NAME", help="Whose profile."),
@@ -95,7 +95,7 @@ def show(
                               f"choices were {plan.favourite})")
 
 
-@profile_app.command("set", cls=Command)
+@profile_app.command("set", cls=Command, short_help="Set a user's own risk or half-life.")
 @guarded
 def set_(
     user: str = typer.Option(..., "--user", "-u", metavar="NAME", help="Whose profile."),
@@ -129,7 +129,7 @@ def set_(
     typer.echo(f"{user}: " + (", ".join(f"{k} = {v:g}" for k, v in settings.items()) or "default settings"))
 
 
-@profile_app.command("list", cls=Command)
+@profile_app.command("list", cls=Command, short_help="List the users that have a profile.")
 @guarded
 def list_(profiles_dir: Path = PROFILES_OPT) -> None:
     """The users that have a profile.
@@ -148,7 +148,7 @@ def list_(profiles_dir: Path = PROFILES_OPT) -> None:
         typer.echo(name if why is None else f"{name}  (unreadable: {visible(why)})")
 
 
-@profile_app.command("reset", cls=Command)
+@profile_app.command("reset", cls=Command, short_help="Delete a user's profile.")
 @guarded
 def reset(
     user: str = typer.Option(..., "--user", "-u", metavar="NAME", help="Whose profile."),

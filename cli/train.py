@@ -154,10 +154,10 @@ def train_values_cmd(
         raise typer.Exit(EXIT_INTERRUPTED)
 
 
-train_app.command("values", cls=Command)(guarded(with_parameters(train_values_cmd, _train_parameters())))
+train_app.command("values", cls=Command, short_help="Learn the value functions of every base task.")(guarded(with_parameters(train_values_cmd, _train_parameters())))
 
 
-@train_app.command("translator", cls=Command)
+@train_app.command("translator", cls=Command, short_help="Train the T5 translator of a world.")
 @guarded
 def train_translator_cmd(
     world: WorldName = World,

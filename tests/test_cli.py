@@ -174,3 +174,10 @@ def test_profile_set_on_an_unknown_user_asks_for_create(tmp_path):
     result = runner.invoke(app, ["profile", "set", "--user", "alcie", "--risk", "0.1", "--profiles-dir", str(tmp_path)])
     assert result.exit_code == 2 and "--create" in result.stderr and "alice" in result.stderr
     assert not (tmp_path / "alcie.toml").exists()
+
+
+@pytest.mark.parametrize("group", [[], ["train"], ["profile"]], ids=lambda g: " ".join(g) or "robotask")
+def test_the_command_list_says_whole_sentences(group):
+    result = runner.invoke(app, [*group, "--help"], terminal_width=80)
+    listed = result.output.split("Commands:", 1)[1]
+    assert "..." not in listed and "…" not in listed
