@@ -120,7 +120,7 @@ def eval_(
     json_file: Path = typer.Option(None, "--json", metavar="FILE", parser=PATH, help="Write the rows as a JSON list to this file."),
     plots: Path = typer.Option(None, "--plots", metavar="DIR", parser=PATH, help="Write PNG figures into this folder (needs the 'plots' extra)."),
     rule: EvalRuleName = typer.Option(EvalRuleName("thesis"), "--rule", help="up/up+q: 'thesis' (the threshold rule: the thesis' tables), 'risk' (pick only when the posterior says the pick is right with probability >= 1 - risk) or 'oracle' (the risk rule on the simulated user's true distribution: the fewest questions any rule can ask at that risk)."),
-    risk: float = typer.Option(0.05, "--risk", metavar="R", min=0.0, max=1.0, help="The risk of --rule risk|oracle, strictly between 0 and 1."),
+    risk: float = typer.Option(0.05, "--risk", metavar="R", help="The risk of --rule risk|oracle, strictly between 0 and 1."),
     half_life: float = typer.Option(None, "--half-life", metavar="N", min=0.0, help="--rule risk: interactions after which a choice counts half (0: never forget; default 30)."),
     population: int = typer.Option(0, "--population", metavar="N", min=0, max=MAX_POPULATION, help="Draw each run's user and N others from a population sharing the row's tendency; the others' pooled counts are the new user's prior."),
     population_prior: bool = typer.Option(True, "--population-prior/--no-population-prior", help="With --population: start from the pooled prior, or from the uniform one (same users)."),

@@ -30,7 +30,7 @@ def show(
     user: str = typer.Option(..., "--user", "-u", metavar="NAME", help="Whose profile."),
     world: WorldName = World,
     rule: RuleName = typer.Option(None, "--rule", show_default=False, help="Explain the risk rule (the default) or the thesis rule."),
-    risk: float = typer.Option(None, "--risk", metavar="R", min=0.0, max=1.0, help="Explain with this risk (default: the profile's, else 0.05)."),
+    risk: float = typer.Option(None, "--risk", metavar="R", help="Explain with this risk (default: the profile's, else 0.05)."),
     half_life: float = typer.Option(None, "--half-life", metavar="N", min=0.0, help="Explain with this half-life (default: the profile's, else 30)."),
     population_prior: bool = typer.Option(True, "--population-prior/--no-population-prior", help="Include the prior pooled from the other users."),
     profiles_dir: Path = PROFILES_OPT,
@@ -99,7 +99,7 @@ def show(
 @guarded
 def set_(
     user: str = typer.Option(..., "--user", "-u", metavar="NAME", help="Whose profile."),
-    risk: float = typer.Option(None, "--risk", metavar="R", min=0.0, max=1.0, help="The user's own risk (strictly between 0 and 1)."),
+    risk: float = typer.Option(None, "--risk", metavar="R", help="The user's own risk (strictly between 0 and 1)."),
     half_life: float = typer.Option(None, "--half-life", metavar="N", min=0.0, help="The user's own half-life in interactions (0: never forget)."),
     clear: bool = typer.Option(False, "--clear", help="Remove the user's own settings (back to the defaults)."),
     create: bool = typer.Option(False, "--create", help="Make a profile for a user who has none yet (else a mistyped name is refused)."),

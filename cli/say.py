@@ -38,7 +38,7 @@ def _store(profiles_dir: Path | None, user: str):
 
 
 RULE_OPT = typer.Option(None, "--rule", show_default=False, help="When the profile picks without asking: 'risk' (only when it is right with probability >= 1 - risk; the default) or 'thesis' (the thesis' threshold rule).")
-RISK_OPT = typer.Option(None, "--risk", metavar="R", min=0.0, max=1.0, help="The risk rule's bound on a wrong pick, strictly between 0 and 1 (default: the profile's setting, else 0.05).")
+RISK_OPT = typer.Option(None, "--risk", metavar="R", help="The risk rule's bound on a wrong pick, strictly between 0 and 1 (default: the profile's setting, else 0.05).")
 HALF_LIFE_OPT = typer.Option(None, "--half-life", metavar="N", min=0.0, help="Interactions after which a choice counts half (0: never forget; default: the profile's setting, else 30).")
 VERBOSE_OPT = typer.Option(False, "--verbose", "-v", help="Also show the expression robotask understood, over base tasks, and the translator's confidence.")
 POPULATION_OPT = typer.Option(True, "--population-prior/--no-population-prior", help="Start a new user from what the other users of the profile folder choose (pooled), or from a uniform prior.")
