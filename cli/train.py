@@ -224,6 +224,6 @@ def train_translator_cmd(
                   f"threshold {m['confidence_threshold']:.3f}, {translator.manifest['wall_time_s']} s")
     for family, acc in m["held_out_by_family"].items():
         console.print(f"  {family:21s} {acc:.2%}")
-    console.print(f"agreement threshold {m['agreement_threshold']:.3f} (the T5's likelihood of the reader's reading from "
-                  "which a differing reading is acted on without a read-back)")
+    console.print(f"agreement threshold {m['agreement_threshold']:.3f} (the support of the reader's reading from which "
+                  "a differing reading is acted on without a read-back)")
 

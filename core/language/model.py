@@ -139,7 +139,8 @@ class Translation:
     'unsupported_relation', 'unsupported_history', 'two_objects', 'unsupported_verb', 'none_wanted'."""
     confirm: bool = False
     """The reading should be read back and confirmed before acting on it: the T5 and the rule-based reader
-    disagree, or one of them has no reading."""
+    disagree (or the T5 has no reading) and the T5 stands against the reader's reading (``support`` below the
+    agreement threshold), or the reader guessed a clipped word."""
     task: Task | None = None
     """The verb and place of the request where it is not a plain pickup (:func:`read_task`); the expression is
     then its object's, and ``anchor`` the anchor's of a put-next-to."""
@@ -229,8 +230,8 @@ class Translator:
         self.threshold = float(manifest.get("metrics", {}).get("confidence_threshold", 0.0))
         agreement = manifest.get("metrics", {}).get("agreement_threshold")
         self.agreement_threshold = NEVER if agreement is None else float(agreement)
-        """From this T5 likelihood of the reader's reading on, a differing reading is acted on without a
-        read-back (:mod:`robotask.core.language.agreement`); translators trained before it always read back."""
+        """From this support of the reader's reading on, a differing reading is acted on without a read-back
+        (:mod:`robotask.core.language.agreement`); translators trained before it always read back."""
         from robotask.core.language.lexicon import WordChecker
 
         self.words = WordChecker(voc)
@@ -444,9 +445,9 @@ class Translator:
         return Translation(text, None, [], 0.0, error=message, error_kind=kind)
 
     def _combine(self, model: Translation, reading: Reading, support: float | None = None) -> Translation:
-        """Act when the T5 and the reader mean the same (the same objects of the world), or when the T5 finds the
-        reader's reading likely enough (``support`` at least the calibrated agreement threshold); otherwise offer
-        the reader's reading for confirmation."""
+        """Act when the T5 and the reader mean the same (the same objects of the world), or when the T5 does not
+        stand against the reader's reading (its ``support`` at least the calibrated agreement threshold); otherwise
+        offer the reader's reading for confirmation."""
         if model.ok and self.same_meaning(model, reading):
             return model
         expr = reading.expression

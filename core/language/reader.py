@@ -9,7 +9,8 @@ The translator acts when both readings agree; when they differ, or only one of t
 request back for confirmation (see :meth:`robotask.core.language.model.Translator.translate_many`).
 
 Grammar, informally: a request is groups joined by AND (commas, "and", "but"); a group is an optional negation
-and a disjunction of noun phrases ("or"); a noun phrase is attribute words and a head ("ball", "one", "thing").
+and a disjunction of noun phrases ("or"); a noun phrase is attribute words (a "non-" one negated) and a head
+("ball", "one", "thing"), a relative clause ("that is red") included.
 "one" takes the type of the noun phrase before it ("the red ball or the blue one"), and attribute words without a
 head take the type of the noun phrase that follows ("a red or blue key").
 """
@@ -50,7 +51,9 @@ PHRASES = [(r"\b(failing that|or if not|if not|otherwise)\b", " or "),
            (r"\b(one|any|either|some)\s+of\s+(?=the\b|those\b|these\b|my\b)", " "),
            (r"\b(as well as|along with|together with)\b", " and "),
            (r"\b(other|rather)\s+(\w+\s+)?than\b", " except "), (r"\binstead\s+of\b", " except "),
-           (r"\bapart\s+from\b", " except "), (r"\b(?:anything|something|everything)(?:\s+else)?\s+(?:but|except)\b", " except "), (r"\b(that|which|who)\s+(is|are)\b", " "),
+           (r"\bapart\s+from\b", " except "),
+           (r"\b(?:anything|something|everything)(?:\s+else)?\s+(?:but|except)\b", " except "),
+           (r"\b(that|which|who)\s+(is|are)\b", " "),  # a relative clause stays inside its noun phrase
            # "any box but the red one": after "any X", "but" is "except" (not "and", as in "a box but red")
            (r"\b((?:any|every)\s+(?:[a-z]+\s+){0,3}?[a-z]+)\s+but\s+(?!not\b)", r"\1 except ")]
 """Several words that do the work of one."""
@@ -295,9 +298,9 @@ class Reader:
             unread = content or list(dict.fromkeys(strange))
             guessed = {w: self._clipped(w) for w in unread}
             if all(guessed.values()) and not _guess:
-                reading = self.read(" ".join(guessed.get(w, w) for w in words), _guess=True)
+                reading = self.read(" ".join(guessed.get(w) or w for w in words), _guess=True)
                 if reading.error_kind is None:
-                    reading.guessed = guessed  # type: ignore[assignment]
+                    reading.guessed = {w: g for w, g in guessed.items() if g}
                     return reading
             return Reading(error_kind="unknown_word", words=unread)
         items = [c for c in classified if c.kind not in ("ignore", "unknown")]
