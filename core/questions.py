@@ -19,6 +19,17 @@ VALUES, OBJECTS = "values", "objects"
 Probs = dict[str, dict[str, float]]
 
 
+def differing_classes(candidates: Sequence[ObjectDesc], voc: Vocabulary) -> list[str]:
+    """The attribute classes in which the candidates differ, in the world's class order."""
+    return [c for c in voc.class_names if len({d.get(c) for d in candidates}) > 1]
+
+
+def options(candidates: Sequence[ObjectDesc], cls: str, voc: Vocabulary) -> list[str]:
+    """The values of class ``cls`` among the candidates, in the vocabulary's order."""
+    present = {d.get(cls) for d in candidates}
+    return [v for v in voc.attribute_class(cls).values if v in present]
+
+
 def object_probabilities(cands: Sequence[ObjectDesc], probs: Probs) -> dict[ObjectDesc, float]:
     """P(o | the candidates) for each distinct candidate: the product of its values' probabilities, normalised."""
     unique = list(dict.fromkeys(cands))
@@ -53,10 +64,9 @@ def _plan(cands: tuple[ObjectDesc, ...], voc: Vocabulary, key: tuple, weighting:
     if risk is not None and max(p.values()) >= 1 - risk - 1e-12:
         return 0.0, ""
     best: tuple[float, str] | None = None
-    for cls in [c for c in voc.class_names if len({d.get(c) for d in cands}) > 1]:
+    for cls in differing_classes(cands, voc):
         if weighting == VALUES:
-            present = {d.get(cls) for d in cands}
-            values = [v for v in voc.attribute_class(cls).values if v in present]
+            values = options(cands, cls, voc)
             weights = [probs[cls][v] for v in values]
             total = sum(weights)
             weights = [w / total for w in weights] if total > 0 else [1 / len(values)] * len(values)

@@ -9,9 +9,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from robotask.core.attributes import ObjectDesc, Vocabulary
-from robotask.core.questions import VALUES, plan
+from robotask.core.questions import VALUES, differing_classes, options, plan  # noqa: F401 (re-exported)
 from robotask.profiles.model import Profile
-
 
 
 def matches(expr, desc: ObjectDesc, voc: Vocabulary) -> bool:
@@ -30,17 +29,6 @@ def truth_table(expr, voc: Vocabulary, anything: bool = False) -> tuple[bool, ..
     """Which goals of the world ``expr`` selects (``anything``: every goal, a request with no preference): two
     expressions mean the same when their tables are equal."""
     return tuple(anything or matches(expr, g, voc) for g in voc.goals)
-
-
-def differing_classes(candidates: Sequence[ObjectDesc], voc: Vocabulary) -> list[str]:
-    """The attribute classes in which the candidates differ, in the world's class order."""
-    return [c for c in voc.class_names if len({d.get(c) for d in candidates}) > 1]
-
-
-def options(candidates: Sequence[ObjectDesc], cls: str, voc: Vocabulary) -> list[str]:
-    """The values of class ``cls`` among the candidates, in the vocabulary's order."""
-    present = {d.get(cls) for d in candidates}
-    return [v for v in voc.attribute_class(cls).values if v in present]
 
 
 def expected_questions(candidates: Sequence[ObjectDesc], voc: Vocabulary, profile: Profile) -> float:
