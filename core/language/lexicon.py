@@ -154,7 +154,7 @@ class WordChecker:
         from robotask.core.language.vocabulary import word_forms
 
         for world, voc in WORLDS.items():
-            if voc is self.voc or voc.world == self.voc.world:
+            if voc.world == self.voc.world:
                 continue
             forms = word_forms(voc)
             named = [w for w in unknown if w in forms]

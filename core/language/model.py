@@ -390,19 +390,20 @@ class Translator:
                       for i, (symbols, conf) in zip(todo, self.decode([texts[i] for i in todo]))}
             differing = [i for i in todo if not (models[i].ok and self.same_meaning(models[i], readings[i]))]
             support = self._support(texts, differing, readings, models)
-            for i in todo:
-                results[i] = self._combine(models[i], readings[i], support.get(i))
+            apart = set(differing)
+            for i in todo:  # where both mean the same objects, the T5's own translation is acted on
+                results[i] = self._readers(models[i], readings[i], support.get(i)) if i in apart else models[i]
                 if readings[i].guessed:  # a clipped word read as an attribute word: asked about, never acted on
                     results[i].confirm = True
         return results  # type: ignore[return-value]
 
     def _support(self, texts: list[str], rows: list[int], readings: dict[int, Reading],
                  models: dict[int, Translation]) -> dict[int, float]:
-        """The support of the reader's reading of each of ``rows`` that has one (:func:`agreement.support`: the
-        T5's likelihood of it or the T5's doubt about its own); none where no agreement threshold was calibrated."""
+        """The support of the reader's reading of each of ``rows`` (:func:`agreement.support`: the T5's likelihood
+        of it or the T5's doubt about its own); none where no agreement threshold was calibrated. Every reading
+        that gets here has an expression or says no preference (the others were refused before the T5 ran)."""
         from robotask.core.language.agreement import reading_likelihood, reading_symbols, support
 
-        rows = [i for i in rows if readings[i].expression is not None or readings[i].no_preference]
         if not rows or self.agreement_threshold > 1:
             return {}
         symbols = [reading_symbols(readings[i].expression, readings[i].no_preference, self.voc) for i in rows]
@@ -444,12 +445,9 @@ class Translator:
         }.get(kind, f"I did not understand {text.strip()!r}")
         return Translation(text, None, [], 0.0, error=message, error_kind=kind)
 
-    def _combine(self, model: Translation, reading: Reading, support: float | None = None) -> Translation:
-        """Act when the T5 and the reader mean the same (the same objects of the world), or when the T5 does not
-        stand against the reader's reading (its ``support`` at least the calibrated agreement threshold); otherwise
-        offer the reader's reading for confirmation."""
-        if model.ok and self.same_meaning(model, reading):
-            return model
+    def _readers(self, model: Translation, reading: Reading, support: float | None) -> Translation:
+        """Where the T5 and the reader differ: the reader's reading, acted on when the T5 does not stand against it
+        (its ``support`` at least the calibrated agreement threshold), else offered for confirmation."""
         expr = reading.expression
         confirm = support is None or support < self.agreement_threshold
         return Translation(model.text, None if expr is None else canonical(expr, self.voc), model.symbols,
