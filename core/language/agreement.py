@@ -108,29 +108,25 @@ def choose_threshold(table: list[ThresholdRow], max_wrong_rate: float = MAX_WRON
 
 def differing_readings(translator, examples) -> tuple[list[float], list[bool]]:
     """On examples with a known meaning: for each whose T5 and reader readings differ (the reader having one), the
-    :func:`support` of the reader's reading and whether that reading is the meaning."""
+    :func:`support` of the reader's reading and whether that reading is the meaning. The examples go through
+    :meth:`Translator.translate_many` as any request does, every differing reading given its support."""
     from robotask.core.language.corpus import NO_PREFERENCE
     from robotask.core.expr import parse
     from robotask.core.resolve import truth_table
 
-    voc = translator.voc
-    rows = []
-    for start in range(0, len(examples), 256):
-        chunk = examples[start:start + 256]
-        texts = [e.text for e in chunk]
-        for e, (symbols, conf) in zip(chunk, translator.decode(texts)):
-            reading = translator.reader.read(e.text)
-            if reading.expression is None and not reading.no_preference:
-                continue
-            model = translator._finish(e.text, symbols, conf)
-            if model.ok and translator.same_meaning(model, reading):
-                continue
-            want = truth_table(None if e.target == NO_PREFERENCE else parse(e.target), voc, e.target == NO_PREFERENCE)
-            rows.append((e.text, reading, conf, truth_table(reading.expression, voc, reading.no_preference) == want))
-    supports = []
-    for start in range(0, len(rows), 256):
-        chunk = rows[start:start + 256]
-        found = reading_likelihood(translator, [t for t, *_ in chunk],
-                                   [reading_symbols(r.expression, r.no_preference, voc) for _, r, _, _ in chunk])
-        supports += [support(p, conf) for p, (_, _, conf, _) in zip(found, chunk)]
-    return supports, [right for *_, right in rows]
+    voc, kept = translator.voc, translator.agreement_threshold
+    translator.agreement_threshold = 0.0  # a threshold to calibrate: every differing reading gets its support
+    supports, right = [], []
+    try:
+        for start in range(0, len(examples), 256):
+            chunk = examples[start:start + 256]
+            for e, tr in zip(chunk, translator.translate_many([e.text for e in chunk])):
+                if tr.support is None:
+                    continue
+                no_preference = e.target == NO_PREFERENCE
+                want = truth_table(None if no_preference else parse(e.target), voc, no_preference)
+                supports.append(tr.support)
+                right.append(truth_table(tr.expression, voc, tr.no_preference) == want)
+    finally:
+        translator.agreement_threshold = kept
+    return supports, right
