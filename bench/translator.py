@@ -116,8 +116,9 @@ def grammar(tr, world: str, held: list) -> None:
     from robotask.core.expr import parse
     from robotask.core.language.outside import truth
 
-    decoded = [s == e.target.replace("(", " ( ").replace(")", " ) ").split() for (s, _), e in
-               zip(tr.decode([e.text for e in held]), held)]
+    from robotask.core.language.training import exact_match
+
+    _, _, decoded = exact_match(tr, held)
     results = tr.translate_many([e.text for e in held])
     meaning = [r.ok and r.expression is not None and truth(world, r.expression) == truth(world, parse(e.target))
                for r, e in zip(results, held)]
@@ -133,14 +134,21 @@ def grammar(tr, world: str, held: list) -> None:
         print(f"  {f:21s} T5 exact {sum(a for a, _ in v) / len(v):.2%}, at once {sum(b for _, b in v) / len(v):.2%} ({len(v)})")
 
 
+def _chosen(args) -> tuple[list, dict]:
+    """The outside lines of the chosen batches (all without --batch) and a translator for each of their worlds."""
+    from robotask.core.language.outside import load
+
+    lines = [l for l in load() if not args.batch or l.batch in args.batch]
+    return lines, {w: load_translator(w, args.models) for w in sorted({l.world for l in lines})}
+
+
 def outside(args) -> None:
     """The frozen outside set: per category, how many lines were right, confirmed, refused, wrong or dropped."""
     from collections import Counter
 
-    from robotask.core.language.outside import VERDICTS, judge, load
+    from robotask.core.language.outside import VERDICTS, judge
 
-    lines = [l for l in load() if not args.batch or l.batch in args.batch]
-    translators = {w: load_translator(w, args.models) for w in sorted({l.world for l in lines})}
+    lines, translators = _chosen(args)
     results, counts = judge(translators, lines)
     width = max(len(c) for c in counts)
     print(f"{'category':{width}s} {'lines':>5s} " + " ".join(f"{v:>17s}" for v in VERDICTS))
@@ -167,17 +175,16 @@ def outside(args) -> None:
 
 def agreement(args) -> None:
     """Every threshold of the agreement rule on the chosen outside lines: a differing reading is acted on at once
-    when the T5's likelihood of the reader's reading reaches the threshold, else read back."""
+    when the support of the reader's reading reaches the threshold, else read back."""
     from dataclasses import replace
 
     from robotask.core.language.agreement import THRESHOLDS
-    from robotask.core.language.outside import judge, load, verdict
+    from robotask.core.language.outside import judge, verdict
 
-    lines = [l for l in load() if not args.batch or l.batch in args.batch]
-    translators = {w: load_translator(w, args.models) for w in sorted({l.world for l in lines})}
+    lines, translators = _chosen(args)
     chosen = {w: t.agreement_threshold for w, t in translators.items()}
     for t in translators.values():
-        t.agreement_threshold = 0.0  # every differing reading gets its likelihood
+        t.agreement_threshold = 0.0  # every differing reading gets its support
     results, _ = judge(translators, lines)
     answerable = sum(1 for l in lines if not l.meaning.startswith("!"))
     print(f"{len(lines)} lines ({answerable} answerable); chosen thresholds: "

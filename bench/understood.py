@@ -12,8 +12,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from robotask.core.artifacts import shipped_artifact
-from robotask.core.language.model import Translator
+from robotask.cli.models import load_translator
 from robotask.core.language.outside import judge, load
 
 
@@ -36,7 +35,7 @@ def main() -> None:
     ap.add_argument("--models", type=Path, help="a folder holding translator-<world> to measure instead of the shipped ones")
     args = ap.parse_args()
     lines = load()
-    translators = {w: Translator.load(shipped_artifact("translator", w, args.models), w) for w in ("two", "three")}
+    translators = {w: load_translator(w, args.models) for w in ("two", "three")}
     results, _ = judge(translators, lines)
     groups = {"batch 1 (written before the reader; built with it in view)": {1},
               "lines added with the places and verbs (written after that code)": {None},
