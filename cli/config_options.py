@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import ast
 import dataclasses
+from collections.abc import Mapping
 import inspect
 import re
 import textwrap
@@ -12,6 +13,8 @@ from functools import lru_cache
 from pathlib import Path
 
 import typer
+
+from robotask.core.ranges import Range
 
 from robotask.cli.options import FRACTION, PATH
 
@@ -30,10 +33,10 @@ def field_docs(cls: type) -> dict[str, str]:
 
 
 def config_parameters(cls: type, *, skip: set[str] = frozenset(), rename: dict[str, str] | None = None,
-                      limits: dict[str, tuple[float | None, float | None]] | None = None,
+                      limits: Mapping[str, Range] | None = None,
                       choices: dict[str, type] | None = None, prefix: str = "") -> list[inspect.Parameter]:
     """Keyword parameters, one Typer option per field of ``cls`` not in ``skip``: ``--field-name`` (or
-    ``rename``), the field's default, its docstring as help, ``limits`` (min, max) as Typer checks, ``choices``
+    ``rename``), the field's default, its docstring as help, ``limits`` (the config's ranges) as Typer checks, ``choices``
     (an Enum per field) for fields with a fixed set of values. Booleans get ``--x/--no-x``; a field whose
     default is None takes a path. Parameter names are ``prefix + field``."""
     hints = typing.get_type_hints(cls)
@@ -46,7 +49,8 @@ def config_parameters(cls: type, *, skip: set[str] = frozenset(), rename: dict[s
         flag = flags[f.name]
         help_ = _for_people(docs.get(f.name, ""), {k: v for k, v in flags.items() if k not in skip}, skip)
         hint, default = hints[f.name], f.default
-        lo, hi = limits.get(f.name, (None, None))
+        allowed = limits.get(f.name, Range())
+        lo, hi = allowed.lo, allowed.hi
         if f.name in choices:
             annotation, option = choices[f.name], typer.Option(choices[f.name](default), flag, help=help_)
         elif hint is bool:

@@ -37,11 +37,13 @@ LEFT_COLUMNS = ("world", "strategy", "rule", "ambiguity", "simulated user", "the
 
 def _fields(row, dists: dict) -> dict[str, str]:
     """One row of results as the words and numbers shown, by column (the table and the narrow layout share them)."""
+    from robotask.core.rules import rule_class
     from robotask.core.thesis import thesis_accuracy
 
-    ref = thesis_accuracy(row.world, row.strategy, row.setting, row.translator, dists) if row.rule == "thesis" and row.room == 5 else None
+    the_rule = rule_class(row.rule)
+    ref = thesis_accuracy(row.world, row.strategy, row.setting, row.translator, dists) if the_rule.thesis_protocol and row.room == 5 else None
     spread = f" ± {row.accuracy_std:.1%}" if row.runs > 1 else ""
-    rule = row.rule if row.rule == "thesis" else f"{row.rule} {row.risk:g}" + (f", half-life {row.half_life:g}" if row.rule == "risk" else "")
+    rule = the_rule.label(row.risk, row.half_life)
     rule += ", pooled prior" if row.prior == "population" else ""
     values = (
         row.world + ("" if row.room == 5 else f" {row.room}x{row.room}"), row.strategy + (" +T5" if row.translator else ""),
@@ -161,13 +163,60 @@ def eval_(
       robotask eval --suite beyond --out eval-beyond
       robotask eval --room 8 --distractors 8 --strategy baseline --strategy q --setting 2
     """
-    from robotask.core.evaluation import EVAL_STRATEGIES, EvalConfig, episode_count, run_experiments
-    from robotask.core.world import SETTINGS, SceneError, check_setting
+    from robotask.core.rules import DEFAULT_HALF_LIFE, check_half_life, check_risk, rule_class
 
     world = check_world(world)
     strategy, setting = [value(x) for x in strategy], [value(x) for x in setting]
     ambiguity, rule, suite = value(ambiguity), value(rule), value(suite)
-    colour_dist, type_dist, material_dist = value(colour_dist), value(type_dist), value(material_dist)
+    _check_rows(strategy, setting, episodes, runs, init_episodes)
+    if suite is not None:
+        refuse_with(ctx, ("strategy", "setting", "ambiguity", "colour_dist", "type_dist", "material_dist",
+                          "preferences", "init_episodes", "translator", "outside", "rule", "risk", "half_life",
+                          "population", "population_prior", "switch_at", "json_file", "plots", "picks"),
+                    f"with --suite {suite}, which runs its own rows (its report and plots go into --out)")
+    elif not rule_class(rule).has_risk:
+        refuse_with(ctx, ("risk", "half_life"), f"by --rule {rule} (give --rule risk or oracle)")
+    if suite not in (None, "thesis", "beyond"):
+        raise UsageError(f"unknown suite {suite!r}: choose 'thesis' or 'beyond'")
+    the_rule = rule_class(rule)
+    check_risk(risk)
+    half_life = check_half_life(half_life if half_life is not None else (DEFAULT_HALF_LIFE if the_rule.forgets else 0.0))
+    if not the_rule.thesis_protocol and any(not learns_profile(s) for s in strategy) and not suite:
+        raise UsageError(f"--rule {rule} applies to the strategies up and up+q")
+    dists = _dists(world, suite, {"colour": value(colour_dist), "type": value(type_dist), "material": value(material_dist)})
+    _check_outputs(world, ambiguity, suite, preferences, dists, json_file, plots, out)
+    spec = world_spec(world, room, distractors)
+    _check_spec(spec, setting, suite)
+    if suite == "thesis":
+        from robotask.core.evaluation import thesis_configs
+
+        experiments = thesis_configs(episodes, runs, init_episodes, seed)
+    elif suite == "beyond":
+        from robotask.core.evaluation import beyond_configs
+
+        experiments = beyond_configs(episodes, runs, seed, half_life if the_rule.forgets else DEFAULT_HALF_LIFE)
+    else:
+        from robotask.core.evaluation import EvalConfig
+
+        experiments = [
+            ("", EvalConfig(world=world, room=spec.room, distractors=spec.distractors, strategy=s, setting=x,
+                            ambiguity=ambiguity, episodes=episodes, runs=runs, init_episodes=init_episodes, seed=seed,
+                            translator=translator or outside, dists=dict(dists), phrasing="outside" if outside else "corpus",
+                            rule=the_rule.name, risk=risk, half_life=half_life if the_rule.forgets else 0.0,
+                            population=population, population_prior=population_prior, switch_at=switch_at,
+                            confirm_picks=None if picks is None else value(picks) == "confirm"))
+            for s in strategy for x in setting
+        ]
+    models_of = _Models(models)
+    results = _run(experiments, models_of, preferences)
+    _report(results, suite, out, json_file, plots, models_of)
+
+
+def _check_rows(strategy: list[str], setting: list[str], episodes: int, runs: int, init_episodes: int) -> None:
+    """The rows asked for exist and their size is within bounds."""
+    from robotask.core.evaluation import EVAL_STRATEGIES
+    from robotask.core.spec import SETTINGS
+
     for s in strategy:
         if s not in EVAL_STRATEGIES:
             raise UsageError(f"unknown strategy {s!r}: choose from {', '.join(EVAL_STRATEGIES)}")
@@ -179,29 +228,25 @@ def eval_(
     if (episodes + init_episodes) * runs > MAX_EPISODES * 10:
         raise UsageError(f"--runs x (--episodes + --init-episodes) is {(episodes + init_episodes) * runs:,} episodes; "
                          f"the limit is {MAX_EPISODES * 10:,}")
-    if suite is not None:
-        refuse_with(ctx, ("strategy", "setting", "ambiguity", "colour_dist", "type_dist", "material_dist",
-                          "preferences", "init_episodes", "translator", "outside", "rule", "risk", "half_life",
-                          "population", "population_prior", "switch_at", "json_file", "plots", "picks"),
-                    f"with --suite {value(suite)}, which runs its own rows (its report and plots go into --out)")
-    elif value(rule) == "thesis":
-        refuse_with(ctx, ("risk", "half_life"), "by --rule thesis (give --rule risk or oracle)")
-    if suite not in (None, "thesis", "beyond"):
-        raise UsageError(f"unknown suite {suite!r}: choose 'thesis' or 'beyond'")
-    if rule not in ("thesis", "risk", "oracle"):
-        raise UsageError(f"unknown rule {rule!r}: choose thesis, risk or oracle")
-    from robotask.profiles.rules import DEFAULT_HALF_LIFE, check_half_life, check_risk
 
-    check_risk(risk)
-    half_life = check_half_life(half_life if half_life is not None else (DEFAULT_HALF_LIFE if rule == "risk" else 0.0))
-    if rule != "thesis" and any(not learns_profile(s) for s in strategy) and not suite:
-        raise UsageError("--rule risk|oracle applies to the strategies up and up+q")
-    dists = {k: v for k, v in (("colour", colour_dist), ("type", type_dist), ("material", material_dist)) if v}
+
+def _dists(world: str, suite: str | None, given: dict[str, str | None]) -> dict[str, str]:
+    """The simulated user's distribution per class that was given (the others are uniform)."""
+    from robotask.core.spec import DISTRIBUTIONS
+
+    dists = {k: v for k, v in given.items() if v}
     for k, v in dists.items():
-        if v not in ("flat", "skewed"):
-            raise UsageError(f"--{k}-dist must be 'flat' or 'skewed', not {v!r}")
+        if v not in DISTRIBUTIONS:
+            raise UsageError(f"--{k}-dist must be {' or '.join(repr(d) for d in DISTRIBUTIONS)}, not {v!r}")
     if "material" in dists and world == "two" and not suite:
         raise UsageError("the two-attribute world has no material")
+    return dists
+
+
+def _check_outputs(world: str, ambiguity: str, suite: str | None, preferences: Path | None, dists: dict[str, str],
+                   json_file: Path | None, plots: Path | None, out: Path) -> None:
+    """The preferences file reads, the outputs can be written, the ambiguity class exists, plots can be drawn."""
+    from robotask.core.attributes import vocabulary
     from robotask.core.evaluation import preferences as load_preferences
 
     if preferences is not None:
@@ -212,8 +257,6 @@ def eval_(
         check_output_dir(plots, "--plots")
     if suite:
         check_output_dir(out, "--out")
-    from robotask.core.attributes import vocabulary
-
     if ambiguity != "all" and ambiguity not in vocabulary(world).class_names:
         raise UsageError(f"the {world}-attribute world has no attribute class {ambiguity!r}")
     if plots is not None or suite:
@@ -222,66 +265,67 @@ def eval_(
         except ImportError:
             raise UsageError("plots need matplotlib: pip install 'robotask[plots]'") from None
 
-    spec = world_spec(world, room, distractors)
+
+def _check_spec(spec, setting: list[str], suite: str | None) -> None:
+    """The room can hold each setting's distractors; a suite runs the thesis' room."""
+    from robotask.core.world import check_setting
+
     if suite and not spec.is_thesis_room:
         raise UsageError("--suite runs the thesis' 5x5 room: leave out --room and --distractors")
-    try:
-        for x in setting:
-            check_setting(spec, x, "type")
-    except SceneError as exc:
-        raise UsageError(str(exc)) from None
-    if suite == "thesis":
-        from robotask.core.evaluation import thesis_configs
+    for x in setting:
+        check_setting(spec, x, "type")  # SceneError: bad input (exit 2)
 
-        experiments = thesis_configs(episodes, runs, init_episodes, seed)
-    elif suite == "beyond":
-        from robotask.core.evaluation import beyond_configs
 
-        experiments = beyond_configs(episodes, runs, seed, half_life if rule == "risk" else DEFAULT_HALF_LIFE)
-    else:
-        experiments = [
-            ("", EvalConfig(world=world, room=spec.room, distractors=spec.distractors, strategy=s, setting=x, ambiguity=ambiguity, episodes=episodes, runs=runs,
-                            init_episodes=init_episodes, seed=seed, translator=translator or outside, dists=dict(dists),
-                            phrasing="outside" if outside else "corpus",
-                            rule=rule, risk=risk, half_life=half_life if rule == "risk" else 0.0,
-                            population=population, population_prior=population_prior, switch_at=switch_at,
-                            confirm_picks=None if picks is None else value(picks) == "confirm"))
-            for s in strategy for x in setting
-        ]
-    from robotask.cli.models import load_translator, load_values
+class _Models:
+    """The shipped (or --models) artifacts, each loaded once."""
+
+    def __init__(self, models: Path | None) -> None:
+        self.models, self.loaded = models, {}
+
+    def values(self, world: str):
+        if ("v", world) not in self.loaded:
+            from robotask.cli.models import load_values
+
+            self.loaded[("v", world)] = load_values(world, self.models)
+        return self.loaded[("v", world)]
+
+    def served(self, spec):
+        """One value-functions object per world served (its cache of recurrences is shared by the episodes)."""
+        if ("s", spec) not in self.loaded:
+            self.loaded[("s", spec)] = self.values(spec.world).serving(spec)
+        return self.loaded[("s", spec)]
+
+    def translator(self, world: str):
+        if ("t", world) not in self.loaded:
+            from robotask.cli.models import load_translator
+
+            self.loaded[("t", world)] = load_translator(world, self.models)
+        return self.loaded[("t", world)]
+
+
+def _run(experiments: list, models: _Models, preferences: Path | None) -> list[tuple[str, object, dict]]:
+    """Every row's episodes under one progress bar: (table, row, the simulated user's distributions) per row."""
+    from robotask.core.evaluation import episode_count, run_experiments
 
     console = Console(stderr=True)
-    loaded: dict = {}
-
-    def values_for(world_name):
-        if ("v", world_name) not in loaded:
-            loaded[("v", world_name)] = load_values(world_name, models)
-        return loaded[("v", world_name)]
-
-    def served(spec):
-        """One value-functions object per world served (its cache of recurrences is shared by the episodes)."""
-        if ("s", spec) not in loaded:
-            loaded[("s", spec)] = values_for(spec.world).serving(spec)
-        return loaded[("s", spec)]
-
-    def translator_for(world_name):
-        if ("t", world_name) not in loaded:
-            loaded[("t", world_name)] = load_translator(world_name, models)
-        return loaded[("t", world_name)]
-
     with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                   TimeRemainingColumn(), console=console) as bar:
         task = bar.add_task("episodes", total=sum(episode_count(c) for _, c in experiments))
         rows = run_experiments(
-            [cfg for _, cfg in experiments], lambda env: served(env.world_spec),
-            translator_for, preferences, lambda: bar.advance(task),
+            [cfg for _, cfg in experiments], lambda env: models.served(env.world_spec),
+            models.translator, preferences, lambda: bar.advance(task),
         )
-        results = [(table, row, cfg.dists) for (table, cfg), row in zip(experiments, rows)]
+    return [(table, row, cfg.dists) for (table, cfg), row in zip(experiments, rows)]
+
+
+def _report(results: list, suite: str | None, out: Path, json_file: Path | None, plots: Path | None,
+            models: _Models) -> None:
+    """The tables on stdout, then the JSON, the suite's report and the plots asked for."""
+    import sys
+
     by_table: dict[str, list] = {}
     for table, row, d in results:
         by_table.setdefault(table, []).append((row, d))
-    import sys
-
     screen = Console(width=None if sys.stdout.isatty() else 170)
     for table, rows in by_table.items():
         title = (f"Table {table}" if suite == "thesis" else f"{table}") if table else "robotask eval"
@@ -299,5 +343,5 @@ def eval_(
     if plots is not None:
         from robotask.cli.report import write_plots
 
-        for name in write_plots(plots, results, {w: values_for(w) for w in {r.world for _, r, _ in results}}):
+        for name in write_plots(plots, results, {w: models.values(w) for w in {r.world for _, r, _ in results}}):
             screen.print(f"wrote {shown(name)}")

@@ -12,24 +12,25 @@ from enum import Enum
 import typer
 
 from robotask.cli.errors import UsageError
-from robotask.core.spec import MAX_ROOM, MIN_ROOM, THESIS_ROOM
+from robotask.core.attributes import CLASS_NAMES
+from robotask.core.spec import DISTRIBUTIONS, MAX_ROOM, MIN_ROOM, SETTINGS, THESIS_ROOM, WORLDS
 from robotask.core.strategies import STRATEGIES
-from robotask.profiles.rules import RULES
+from robotask.core.rules import PEOPLE_RULES, RULES
 
 def _choices(name: str, values) -> type[Enum]:
     """A str Enum whose members are ``values`` (so that --help lists them and Typer checks them)."""
     return Enum(name, {v: v for v in values}, type=str)
 
 
-WorldName = _choices("WorldName", ("two", "three"))
+WorldName = _choices("WorldName", WORLDS)
 StrategyName = _choices("StrategyName", STRATEGIES)
 EvalStrategyName = _choices("EvalStrategyName", ("baseline", *STRATEGIES))
-RuleName = _choices("RuleName", RULES)
-EvalRuleName = _choices("EvalRuleName", ("thesis", "risk", "oracle"))
-SettingName = _choices("SettingName", ("random", "1", "2", "3", "4"))  # core.world.SETTINGS, without importing minigrid
-ClassName = _choices("ClassName", ("type", "colour", "material"))
-AmbiguityName = _choices("AmbiguityName", ("all", "type", "colour", "material"))
-DistName = _choices("DistName", ("flat", "skewed"))
+RuleName = _choices("RuleName", PEOPLE_RULES)
+EvalRuleName = _choices("EvalRuleName", RULES)
+SettingName = _choices("SettingName", SETTINGS)
+ClassName = _choices("ClassName", CLASS_NAMES)
+AmbiguityName = _choices("AmbiguityName", ("all", *CLASS_NAMES))
+DistName = _choices("DistName", DISTRIBUTIONS)
 SuiteName = _choices("SuiteName", ("thesis", "beyond"))
 PicksName = _choices("PicksName", ("confirm", "say"))
 
@@ -50,19 +51,16 @@ Distractors = typer.Option(None, "--distractors", metavar="K", min=0, help=DISTR
 
 
 def world_spec(world, room: int = 5, distractors: int | None = None):
-    """The WorldSpec of the options, or a usage error saying what does not fit."""
+    """The WorldSpec of the options (InvalidInput saying what does not fit)."""
     from robotask.core.spec import WorldSpec
 
-    try:
-        return WorldSpec(check_world(world), room, -1 if distractors is None else distractors)
-    except ValueError as exc:
-        raise UsageError(str(exc)) from None
+    return WorldSpec(check_world(world), room, -1 if distractors is None else distractors)
 
 
 def check_world(world) -> str:
     world = value(world)
-    if world not in ("two", "three"):
-        raise UsageError(f"unknown world {world!r}: choose 'two' or 'three'")
+    if world not in WORLDS:
+        raise UsageError(f"unknown world {world!r}: choose {' or '.join(repr(w) for w in WORLDS)}")
     return world
 
 

@@ -55,7 +55,7 @@ def show(
                            + (f"known users: {', '.join(known)}" if known else "no user has one yet"))
     settings = resolve_settings(store.settings(user), rule, risk, half_life, population_prior)
     belief = beliefs(profile, settings, household(store, world, user, settings))
-    thesis = settings.rule == "thesis"
+    thesis = settings.ask_rule.thesis_protocol
     probs = {c: profile.probabilities(c) for c in profile.voc.class_names} if thesis else belief.probs
     console = Console()
     console.print(f"[bold]{shown(user)}[/], {world}-attribute world  [dim]{shown(path)}[/]")

@@ -6,6 +6,7 @@ from robotask.core.strategies import learns_profile
 
 from pathlib import Path
 
+from robotask.core.rules import RuleName, rule_class
 from robotask.core.thesis import thesis_accuracy
 
 
@@ -58,7 +59,7 @@ def write_plots(directory: Path, results: list, values: dict | None = None) -> l
         written.append(path)
 
     def name(table: str, r, dists: dict) -> str:
-        rule = "" if r.rule == "thesis" else f" {r.rule} {r.risk:g}"
+        rule = "" if rule_class(r.rule).thesis_protocol else f" {r.rule} {r.risk:g}"
         user = " ".join(f"{k[0]}:{v}" for k, v in dists.items())
         return f"{r.strategy}{' +T5' if r.translator else ''}{rule}\nsetting {r.setting}" + (f"\n{user}" if user else "")
 
@@ -66,7 +67,7 @@ def write_plots(directory: Path, results: list, values: dict | None = None) -> l
     for table, r, dists in results:
         by_world.setdefault(r.world, []).append((table, r, dists))
     for world, entries in by_world.items():
-        refs = [thesis_accuracy(r.world, r.strategy, r.setting, r.translator, d) if r.rule == "thesis" else None
+        refs = [thesis_accuracy(r.world, r.strategy, r.setting, r.translator, d) if rule_class(r.rule).thesis_protocol else None
                 for _, r, d in entries]
         plots = (
             ("accuracy", "accuracy (%)", f"accuracy per row, {world}-attribute world", "%.1f", [
@@ -167,11 +168,10 @@ def _bar_panels(plt, np, labels: list[str], series: list[tuple], ylabel: str, ti
 
 
 def _label(row) -> str:
-    if row.rule == "thesis":
+    rule = rule_class(row.rule)
+    if rule.thesis_protocol:
         return f"{row.strategy} thesis rule"
-    extra = f", half-life {row.half_life:g}" if row.rule == "risk" else ""
-    extra += ", population prior" if row.prior == "population" else ""
-    return f"{row.strategy} {row.rule} {row.risk:g}{extra}"
+    return f"{row.strategy} {rule.label(row.risk, row.half_life)}" + (", population prior" if row.prior == "population" else "")
 
 
 def _windows(curve: list[float], size: int = 10) -> list[float]:
@@ -231,12 +231,12 @@ def write_beyond_plots(directory: Path, by: dict[str, list]) -> list[Path]:
     rows = by.get("calibration", [])
     if rows:
         fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
-        for rule, marker in (("risk", "o-"), ("oracle", "s--")):
+        for rule, marker in ((RuleName.RISK, "o-"), (RuleName.ORACLE, "s--")):
             rs = sorted((r for r in rows if r.rule == rule), key=lambda r: r.risk)
             if rs:
                 a1.plot([r.risk for r in rs], [r.wrong_pickups for r in rs], marker, label=f"{rule} rule")
                 a2.plot([r.wrong_pickups for r in rs], [r.questions for r in rs], marker, label=f"{rule} rule")
-                if rule == "risk":  # the oracle's points share the risks: one label per risk
+                if rule == RuleName.RISK:  # the oracle's points share the risks: one label per risk
                     for r in rs:
                         a2.annotate(f"risk {r.risk:g}", (r.wrong_pickups, r.questions), fontsize=7, xytext=(4, 4),
                                     textcoords="offset points")
@@ -244,7 +244,7 @@ def write_beyond_plots(directory: Path, by: dict[str, list]) -> list[Path]:
         if risks:
             a1.plot(risks, [x + 0.01 for x in risks], ":", color="grey", label="target: risk + 0.01")
         for r in rows:
-            if r.rule == "thesis":
+            if rule_class(r.rule).thesis_protocol:
                 a2.plot([r.wrong_pickups], [r.questions], "k*", markersize=12, label="thesis rule")
         a1.set(xlabel="risk set", ylabel="wrong pickups per episode", title="calibration: measured wrong pickups")
         a2.set(xlabel="wrong pickups per episode", ylabel="questions per episode", title="questions against wrong pickups")

@@ -11,7 +11,7 @@ import typer
 from robotask.core.spec import MAX_SEED
 from robotask.cli.errors import CommandError, UsageError, guarded
 from robotask.cli.text import echoed, shown
-from robotask.core.kinds import Status
+from robotask.core.kinds import EventKind, Status
 from robotask.core.language.vocabulary import HELP_WORDS, QUIT_WORDS
 from robotask.core.errors import check_text
 from robotask.cli.options import Distractors, Room, RuleName, StrategyName, WorldName, value, PATH, World, world_spec
@@ -76,7 +76,7 @@ def _interact(console, store, user_name, world, env, values, translator, user, s
     printer = show
     if moves is not None:
         def printer(event) -> None:  # also keeps the moves, for the JSON record
-            if event.kind == "step":
+            if event.kind == EventKind.STEP:
                 moves.append(event.text)
             if show is not None:
                 show(event)
@@ -94,7 +94,7 @@ def _interact(console, store, user_name, world, env, values, translator, user, s
             console.print(f"[bold]understood[/]: {shown(say_expression(tr.expression, values.voc))}")
     # a person is never asked to confirm a pick: it is said, with the way to change it
     loop = Interaction(env, values, translator.translate, user, profile, strategy, random.Random(seed), printer,
-                       rule=settings.rule, risk=settings.risk, preferences=belief.probs, prior_source=belief.source,
+                       rule=settings.ask_rule, preferences=belief.probs, prior_source=belief.source,
                        confirm_picks=False)
     outcome = loop.run(instruction, expression=expression, translation=tr)
     if printer:
@@ -106,7 +106,7 @@ def _interact(console, store, user_name, world, env, values, translator, user, s
         # the thesis counts every attribute of what the user got; the risk rule only what the user named,
         # answered or confirmed
         # a pick said rather than asked about, and not corrected, counts what it left open too
-        named = None if settings.rule == "thesis" else outcome.counted()
+        named = None if settings.ask_rule.thesis_protocol else outcome.counted()
         store.update(user_name, world, lambda p: p.record(outcome.picked, named))
         updated = True
     return outcome, updated
@@ -132,14 +132,14 @@ def _with_agent(env, values, translator, instruction: str, tr, printer, console,
     except Refusal as exc:
         outcome.status, outcome.message = exc.reason, sentence(str(exc))
     else:
-        on_step = (lambda word: printer(Event("step", word))) if printer is not None else None
+        on_step = (lambda word: printer(Event(EventKind.STEP, word))) if printer is not None else None
         outcome.status, outcome.message = perform(plan, on_step, honour_terminated=False)
         outcome.steps = len(plan.actions)
         if outcome.status == Status.DONE and env.carrying is not None:
             outcome.picked = describe(env.carrying)
     if printer is not None:
         printer.flush()
-        printer(Event("outcome", outcome.message))
+        printer(Event(EventKind.OUTCOME, outcome.message))
     return outcome
 
 
@@ -298,7 +298,7 @@ def chat(
         nonlocal pending
         if pending is not None:
             done, _ = pending
-            named = None if settings.rule == "thesis" else done.counted()
+            named = None if settings.ask_rule.thesis_protocol else done.counted()
             store.update(user, world, lambda p: p.record(done.picked, named))
             console.print("[dim](profile saved)[/]")
             pending = None
@@ -400,7 +400,7 @@ def _correct(console, store, user: str, world: str, pending, text: str, values, 
     if env.carrying is not None:
         env.step(DROP)
         printer = event_printer(console, plain)  # the move line as every move is shown
-        printer(Event("step", "drop"))
+        printer(Event(EventKind.STEP, "drop"))
         printer.flush()
         console.print(f"Sorry. I put the {done.picked.words()} down again.")
     asked = translator.translate(done.instruction)

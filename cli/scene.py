@@ -5,7 +5,7 @@ from __future__ import annotations
 import typer
 
 from robotask.core.spec import MAX_SEED
-from robotask.cli.errors import UsageError, guarded
+from robotask.cli.errors import guarded
 from robotask.cli.options import refuse_with, ClassName, Distractors, Room, SettingName, WorldName, value, World, world_spec
 from robotask.cli.render import render_scene
 from robotask.cli.session import PLAIN_OPT, make_console
@@ -39,16 +39,13 @@ def scene(
     """
     import numpy as np
 
-    from robotask.core.world import SceneError, sample_scene
+    from robotask.core.world import sample_scene
 
     spec = world_spec(world, room, distractors)
     setting, ambiguity = value(setting), value(ambiguity)
     if setting == "random":
         refuse_with(ctx, ("ambiguity",), "by --setting random (give --setting 1-4)")
-    try:
-        sc = sample_scene(spec, np.random.default_rng(seed), setting, ambiguity)
-    except SceneError as exc:
-        raise UsageError(str(exc)) from None
+    sc = sample_scene(spec, np.random.default_rng(seed), setting, ambiguity)  # SceneError: bad input (exit 2)
     title = f"{spec.world}-attribute world, seed {seed}, setting {setting}" + (f", sharing {ambiguity}" if setting != "random" else "")
     if not spec.is_thesis_room:
         title += f", {spec.label()}"

@@ -13,7 +13,7 @@ import typer
 
 from robotask.cli.render import MOVES, PLAIN_MOVES, moves_line, render_scene
 from robotask.cli.text import echoed, shown, visible
-from robotask.core.kinds import QuestionKind
+from robotask.core.kinds import EventKind, QuestionKind
 
 
 from robotask.core.language.vocabulary import QUIT_WORDS  # noqa: E402
@@ -158,20 +158,20 @@ def event_printer(console: Console, plain: bool = False, outcomes: bool = True):
             moves.clear()
 
     def on_event(event) -> None:
-        if event.kind == "step":
+        if event.kind == EventKind.STEP:
             moves.append(arrows[event.text])
             return
         flush()
-        if event.kind == "candidates":
+        if event.kind == EventKind.CANDIDATES:
             # in the order the questions list them (the vocabulary's), not the values' order
             voc_order = sorted(event.data.get("candidates", []), key=_vocabulary_order)
             listed = ", ".join(c.words() for c in voc_order) if voc_order else event.text.split(": ", 1)[1]
             console.print(f"[bold]candidates[/]: {shown(listed)}")
-        elif event.kind == "drop":
+        elif event.kind == EventKind.DROP:
             console.print(f"[yellow]{shown(event.text)}[/]")
-        elif event.kind == "message":
+        elif event.kind == EventKind.MESSAGE:
             console.print(shown(event.text))
-        elif event.kind == "outcome" and outcomes:
+        elif event.kind == EventKind.OUTCOME and outcomes:
             console.print(f"[bold]{shown(event.text)}[/]")
 
     on_event.flush = flush  # type: ignore[attr-defined]

@@ -14,7 +14,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from robotask.cli.errors import EXIT_INTERRUPTED, UsageError, guarded
 from robotask.cli.text import shown
-from robotask.core.artifacts import is_occupied, recorded_metric
+from robotask.core.artifacts import is_occupied, may_replace
 from robotask.cli.config_options import config_parameters, with_parameters
 from robotask.core.spec import MAX_SEED
 from robotask.cli.options import Command, WorldName, _choices, value, PATH, World, check_output_dir, check_world
@@ -40,21 +40,18 @@ def _bar(console: Console) -> Progress:
     )
 
 
-SKIPPED = {"world", "all_actions", "n_step", "rewards", "network"}
-"""TrainConfig fields without an option: the world has its own; the value-iteration network trains every action
-of a state with one-step targets; the extended rewards are the thesis'."""
+SKIPPED = {"world", "rewards", "network"}
+"""TrainConfig fields without an option: the world has its own; the extended rewards are the thesis'."""
 RENAMED = {"env_steps": "steps", "warmup_steps": "warmup", "final_eval_episodes": "final-episodes"}
 
 
 def _train_parameters():
     from robotask.core.training.config import LIMITS, TrainConfig
-    from robotask.core.values.nets import ARCHS, NetworkConfig
+    from robotask.core.values.nets import ARCHS, NETWORK_RANGES, NetworkConfig
 
     arch = _choices("ArchName", ARCHS)
     return (config_parameters(TrainConfig, skip=SKIPPED, rename=RENAMED, limits=LIMITS)
-            + config_parameters(NetworkConfig, skip={"gamma"}, choices={"arch": arch},
-                                limits={"tile_size": (1, 64), "cell_channels": (1, None), "cell_features": (1, None),
-                                        "iterations": (2, 1024)}))
+            + config_parameters(NetworkConfig, skip={"gamma"}, choices={"arch": arch}, limits=NETWORK_RANGES))
 
 
 def train_values_cmd(
@@ -97,10 +94,7 @@ def train_values_cmd(
         raise UsageError(f"{names} are shares of one batch: together they must be at most 1")
     if config.greedy_envs > config.n_envs:
         raise UsageError(f"--greedy-envs must be between 0 and --n-envs ({config.n_envs})")
-    try:
-        WorldSpec(world, config.room, config.distractors, config.budget)
-    except ValueError as exc:
-        raise UsageError(str(exc)) from None
+    WorldSpec(world, config.room, config.distractors, config.budget)  # InvalidInput where they do not fit
     run = _run_folder("values", world)
     if out is not None:
         check_output_dir(out.parent, "--out")  # train_values refuses an existing artifact without --overwrite
@@ -215,8 +209,8 @@ def train_translator_cmd(
 
         translator = train_translator(config, on_progress)
     m = translator.manifest["metrics"]
-    old = recorded_metric(target, "held_out_exact_match") if is_occupied(target) else None
-    if old is not None and m["held_out_exact_match"] < old:
+    better, old = may_replace(target, "held_out_exact_match", m["held_out_exact_match"])
+    if not better:
         target = _run_folder("translator", world)
         console.print(f"kept {shown(out)}: the new held-out exact match {m['held_out_exact_match']:.2%} is below its {old:.2%}")
     translator.save(target)

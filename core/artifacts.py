@@ -150,6 +150,37 @@ def recorded_metric(folder: str | Path, key: str) -> float | None:
     return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else None
 
 
+def may_replace(folder: str | Path, key: str, new: float | None) -> tuple[bool, float | None]:
+    """Keep-if-better, for every training: whether an artifact whose ``metrics[key]`` is ``new`` may take the
+    place of what ``folder`` holds (nothing, or an artifact recording no better), and the value recorded there
+    (None: no artifact, or none readable)."""
+    old = recorded_metric(folder, key) if is_occupied(folder) else None
+    return old is None or (new is not None and new >= old), old
+
+
+# --- manifests -----------------------------------------------------------------------------------------------
+
+
+def manifest_header(kind: str, schema_version: int, world: str, config: Any) -> dict:
+    """The fields every artifact's manifest opens with: its kind and schema, its world and the whole config (a
+    dataclass) it was trained with."""
+    return {"kind": kind, "schema_version": schema_version, "world": world, "config": dataclasses.asdict(config)}
+
+
+def versions(*packages: str) -> dict[str, str]:
+    """The versions a trained artifact records: robotask, torch, Python and ``packages`` (imported by name)."""
+    import importlib
+    import platform
+
+    import torch
+
+    from robotask import __version__
+
+    found = {"robotask": __version__, "torch": torch.__version__}
+    found.update({name: importlib.import_module(name).__version__ for name in packages})
+    return {**found, "python": platform.python_version()}
+
+
 # --- checksums ------------------------------------------------------------------------------------------------
 
 

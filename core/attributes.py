@@ -121,6 +121,8 @@ class Vocabulary:
 
 TWO = Vocabulary("two", (TYPE, COLOUR_TWO))
 THREE = Vocabulary("three", (TYPE, COLOUR_THREE, MATERIAL))
+CLASS_NAMES = THREE.class_names
+"""Every attribute class of any world, in class order."""
 WORLDS: dict[str, Vocabulary] = {"two": TWO, "three": THREE}
 
 

@@ -58,6 +58,21 @@ class RoomGeometry:
     def poses(self) -> int:
         return 4 * len(self.interior)
 
+    @property
+    def left(self) -> np.ndarray:
+        """(4n,) the pose row after LEFT."""
+        return self.neighbours[: self.poses]
+
+    @property
+    def right(self) -> np.ndarray:
+        """(4n,) the pose row after RIGHT."""
+        return self.neighbours[self.poses : 2 * self.poses]
+
+    @property
+    def ahead(self) -> np.ndarray:
+        """(4n,) the pose row one cell ahead (the pose itself where that cell is outside the room)."""
+        return self.neighbours[2 * self.poses :]
+
     def pose_rows(self, pose):
         """The rows of poses (..., 3) (numpy or torch) among the flattened (heading, interior cell) poses."""
         inner = self.size - 2
@@ -129,7 +144,7 @@ def pose_distances(geometry: RoomGeometry, passable_front: np.ndarray, start_row
     """(4n,) the fewest actions from pose row ``start_row`` to each pose (-1: not within ``limit`` actions, or not
     at all), where ``passable_front`` (4, n) Boolean says whether the cell in front of each pose can be entered."""
     n4 = geometry.poses
-    left, right, ahead = geometry.neighbours[:n4], geometry.neighbours[n4:2 * n4], geometry.neighbours[2 * n4:]
+    left, right, ahead = geometry.left, geometry.right, geometry.ahead
     can_go = (passable_front & geometry.ahead_open).reshape(-1)
     dist = np.full(n4, -1, dtype=np.int64)
     dist[start_row] = 0

@@ -18,7 +18,7 @@ class InvalidInput(RobotaskError, ValueError):
 class InvalidText(InvalidInput):
     """Text that cannot be read as text: invalid UTF-8 (a lone surrogate after decoding) or control bytes."""
 
-    error_kind = "invalid_text"
+    error_kind = "invalid_text"  # ErrorKind.INVALID_TEXT (errors.py sits below kinds.py)
 
 
 class DataError(RobotaskError, ValueError):
@@ -36,6 +36,10 @@ class ProfileError(DataError, InvalidInput):
 
 class ProfileBusy(ProfileError):
     """Another robotask process holds the lock of a profile for longer than the timeout (exit code 1)."""
+
+
+class NoAnswer(RobotaskError):
+    """A question needed an answer and none was available (no --answer left, stdin closed)."""
 
 
 class Interrupted(RobotaskError):

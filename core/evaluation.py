@@ -19,11 +19,11 @@ from robotask.core.expr import And, Token, canonical
 from robotask.core.interaction import Interaction, SimulatedUser, ValueRequest, drive
 from robotask.core.kinds import Status
 from robotask.core.language.model import Translation
-from robotask.core.spec import WorldSpec
+from robotask.core.spec import DISTRIBUTIONS, SETTINGS, WORLDS, WorldSpec
 from robotask.core.strategies import STRATEGIES, learns_profile
 from robotask.core.world import PickupEnv, sample_scene
-from robotask.profiles.model import Profile
-from robotask.profiles.population import yielding
+from robotask.core.profile import Profile
+from robotask.core.rules import RuleName, make_rule, rule_class
 
 EVAL_STRATEGIES = ("baseline", *STRATEGIES)
 """The strategies and the thesis' baseline (the full description named: nothing is ambiguous)."""
@@ -40,8 +40,8 @@ _MATERIAL = {"flat": {"metal": 0.52, "plastic": 0.48}, "skewed": {"metal": 0.9, 
 
 def distribution(world: str, cls: str, kind: str) -> dict[str, float]:
     """The simulated user's distribution of class ``cls``: 'flat' or 'skewed' (thesis Table 4.4)."""
-    if kind not in ("flat", "skewed"):
-        raise ValueError(f"unknown distribution {kind!r}: choose 'flat' or 'skewed'")
+    if kind not in DISTRIBUTIONS:
+        raise InvalidInput(f"unknown distribution {kind!r}: choose {' or '.join(repr(d) for d in DISTRIBUTIONS)}")
     voc = vocabulary(world)
     table = {"type": _TYPE, "colour": _COLOUR, "material": _MATERIAL}[cls][kind]
     values = voc.attribute_class(cls).values
@@ -115,10 +115,8 @@ class EvalConfig:
     'outside' (a second generator kept out of training)."""
     dists: dict[str, str] = field(default_factory=dict)
     """'flat' or 'skewed' per class."""
-    rule: str = "thesis"
-    """up / up+q: 'thesis' (the threshold rule on f/N: the thesis' tables), 'risk' (the risk rule on the profile's
-    posterior) or 'oracle' (the risk rule on the simulated user's true distribution: the fewest questions any rule
-    can ask at that risk)."""
+    rule: RuleName = RuleName.THESIS
+    """up / up+q: when the profile picks without asking (:mod:`robotask.core.rules`: thesis, risk or oracle)."""
     risk: float = 0.05
     """The risk rule's bound on the probability of a wrong pick."""
     confirm_picks: bool | None = None
@@ -166,7 +164,7 @@ class Row:
     """Share of counted episodes whose first pickup was the wanted object."""
     confirmations: float = 0.0
     """Picks read back for the user to accept, per episode (not counted among questions)."""
-    rule: str = "thesis"
+    rule: str = RuleName.THESIS
     risk: float | None = None
     half_life: float = 0.0
     questions_curve: list[float] = field(default_factory=list)
@@ -242,7 +240,7 @@ POPULATION_CHOICES = 20
 def _population(config: EvalConfig, dist: dict[str, dict[str, float]], rng: np.random.Generator):
     """A run's user drawn from the population around ``dist``, and the prior pooled from ``config.population``
     other users of it (None with ``population_prior`` off)."""
-    from robotask.profiles.population import fit_prior
+    from robotask.core.population import fit_prior
 
     def draw() -> dict[str, dict[str, float]]:
         out = {}
@@ -288,7 +286,8 @@ def _run(config: EvalConfig, seed: int, values_for, translate, dist, on_episode)
     out = RunResult(profile=profile, dist=dist)
     named = voc.class_names if config.strategy == "baseline" else [config.ambiguity]
     strategy = "q" if config.strategy == "baseline" else config.strategy
-    thesis = config.rule == "thesis"
+    rule = make_rule(config.rule, config.risk)
+    thesis = rule.thesis_protocol
     for ep in range(warm + config.episodes):
         if config.switch_at is not None and ep == warm + config.switch_at:
             dist = _switched(dist)
@@ -297,17 +296,11 @@ def _run(config: EvalConfig, seed: int, values_for, translate, dist, on_episode)
         env.reset(options={"scene": scene})
         answers = OUTSIDE_ANSWER_PHRASES if config.phrasing == "outside" else ANSWER_PHRASES
         phrase = (lambda v: prng.choice(answers).format(v=v)) if config.translator else None
-        if config.rule == "oracle":
-            prefs = dist
-        elif config.rule == "risk":
-            prefs = {c: profile.posterior(c, yielding(*prior[c], profile.total(c)) if prior else None, config.half_life)
-                     for c in voc.class_names}
-        else:
-            prefs = None
+        prefs = rule.preferences(profile, prior, config.half_life, dist)
         # the thesis' protocol learns the profile in its initialisation episodes without asking (§4.2.2)
         acting = "up" if thesis and ep < warm else strategy
         loop = Interaction(env, values_for(env), translate, SimulatedUser(wanted, voc, phrase), profile, acting, prng,
-                           rule="thesis" if thesis else "risk", risk=config.risk, preferences=prefs,
+                           rule=rule, preferences=prefs,
                            prior_source="population" if prior else "uniform", confirm_picks=config.confirm_picks)
         if config.translator:
             np_ = _np(voc, wanted, list(named))
@@ -357,16 +350,21 @@ def _row(config: EvalConfig, dist: dict[str, dict[str, float]], runs: list[RunRe
     assert profile is not None
     dist = runs[-1].dist or dist
     return Row(
-        config.world, config.strategy, config.setting, config.ambiguity, config.translator, config.episodes,
-        config.runs, float(np.mean(accs)), float(np.std(accs)), mean("steps"), mean("optimal"), mean("questions"),
-        mean("wrong"), mean("translation_errors"), curve("preference_error", 5), curve("attempts", 4), accs,
-        {c: {v: round(p, 5) for v, p in profile.probabilities(c).items()} for c in voc.class_names} if learns else {},
-        {c: {v: round(p, 5) for v, p in d.items()} for c, d in dist.items()} if learns else {},
-        mean("first_hits"), mean("confirmations"), config.rule, config.risk if config.rule != "thesis" else None,
-        config.half_life, curve("questions", 4), curve("wrong", 4),
-        config.init_episodes if learns else 0, config.phrasing, mean("rejections"), mean("reading_confirmations"),
-        "population" if config.population and config.population_prior else "uniform", config.switch_at,
-        config.spec.room, config.spec.distractors,
+        world=config.world, strategy=config.strategy, setting=config.setting, ambiguity=config.ambiguity,
+        translator=config.translator, episodes=config.episodes, runs=config.runs,
+        accuracy=float(np.mean(accs)), accuracy_std=float(np.std(accs)), env_steps=mean("steps"),
+        optimal_steps=mean("optimal"), questions=mean("questions"), wrong_pickups=mean("wrong"),
+        translation_errors=mean("translation_errors"), preference_error=curve("preference_error", 5),
+        attempts=curve("attempts", 4), run_accuracies=accs,
+        learned_profile={c: {v: round(p, 5) for v, p in profile.probabilities(c).items()} for c in voc.class_names} if learns else {},
+        true_profile={c: {v: round(p, 5) for v, p in d.items()} for c, d in dist.items()} if learns else {},
+        first_pick_accuracy=mean("first_hits"), confirmations=mean("confirmations"), rule=config.rule,
+        risk=config.risk if rule_class(config.rule).has_risk else None, half_life=config.half_life,
+        questions_curve=curve("questions", 4), wrong_curve=curve("wrong", 4),
+        init_episodes=config.init_episodes if learns else 0, phrasing=config.phrasing,
+        rejections=mean("rejections"), reading_confirmations=mean("reading_confirmations"),
+        prior="population" if config.population and config.population_prior else "uniform",
+        switch_at=config.switch_at, room=config.spec.room, distractors=config.spec.distractors,
     )
 
 
@@ -377,18 +375,18 @@ def _combine(config: EvalConfig, rows: list[Row]) -> Row:
     def mean(name: str) -> float:
         return float(np.mean([getattr(r, name) for r in rows]))
 
-    return Row(
-        config.world, config.strategy, config.setting, "all", config.translator, config.episodes * len(rows),
-        config.runs, float(np.mean(per_run)), float(np.std(per_run)), mean("env_steps"), mean("optimal_steps"),
-        mean("questions"), mean("wrong_pickups"), mean("translation_errors"),
-        [round(float(x), 5) for x in np.mean([r.preference_error for r in rows], axis=0)],
-        [round(float(x), 4) for x in np.mean([r.attempts for r in rows], axis=0)], [float(x) for x in per_run],
-        rows[-1].learned_profile, rows[-1].true_profile, mean("first_pick_accuracy"), mean("confirmations"),
-        config.rule, rows[-1].risk, config.half_life,
-        [round(float(x), 4) for x in np.mean([r.questions_curve for r in rows], axis=0)],
-        [round(float(x), 4) for x in np.mean([r.wrong_curve for r in rows], axis=0)],
-        rows[-1].init_episodes, config.phrasing, mean("rejections"), mean("reading_confirmations"),
-        rows[-1].prior, config.switch_at, config.spec.room, config.spec.distractors,
+    def average(name: str, digits: int) -> list[float]:
+        return [round(float(x), digits) for x in np.mean([getattr(r, name) for r in rows], axis=0)]
+
+    return replace(
+        rows[-1], ambiguity="all", episodes=config.episodes * len(rows), accuracy=float(np.mean(per_run)),
+        accuracy_std=float(np.std(per_run)), env_steps=mean("env_steps"), optimal_steps=mean("optimal_steps"),
+        questions=mean("questions"), wrong_pickups=mean("wrong_pickups"), translation_errors=mean("translation_errors"),
+        preference_error=average("preference_error", 5), attempts=average("attempts", 4),
+        run_accuracies=[float(x) for x in per_run], first_pick_accuracy=mean("first_pick_accuracy"),
+        confirmations=mean("confirmations"), questions_curve=average("questions_curve", 4),
+        wrong_curve=average("wrong_curve", 4), rejections=mean("rejections"),
+        reading_confirmations=mean("reading_confirmations"),
     )
 
 
@@ -466,15 +464,15 @@ def thesis_configs(episodes: int, runs: int, init: int, seed: int) -> list[tuple
     """Every experiment of the thesis' Tables 4.1, 4.2, 4.3, 4.5, 4.6 and 4.7."""
     out = []
     base = dict(episodes=episodes, runs=runs, init_episodes=init, seed=seed, ambiguity="all")
-    for world in ("two", "three"):
-        for setting in ("random", "1", "2", "3", "4"):
+    for world in WORLDS:
+        for setting in SETTINGS:
             out.append(("4.1", EvalConfig(world=world, strategy="baseline", setting=setting, **base)))
     for strategy in ("r", "r+q", "q"):
-        for setting in ("random", "1", "2", "3", "4"):
+        for setting in SETTINGS:
             out.append(("4.2", EvalConfig(world="two", strategy=strategy, setting=setting, **base)))
     out.append(("4.3", EvalConfig(world="three", strategy="q", setting="2", **base)))
-    for colour in ("flat", "skewed"):
-        for typ in ("flat", "skewed"):
+    for colour in DISTRIBUTIONS:
+        for typ in DISTRIBUTIONS:
             for strategy in ("up", "up+q"):
                 out.append(("4.5", EvalConfig(world="two", strategy=strategy, setting="2", dists={"colour": colour, "type": typ}, **base)))
     out.append(("4.6", EvalConfig(world="three", strategy="up+q", setting="2", dists={"colour": "skewed", "type": "skewed", "material": "skewed"}, **base)))
@@ -490,14 +488,14 @@ def beyond_configs(episodes: int, runs: int, seed: int, half_life: float) -> lis
                 dists={"colour": "skewed", "type": "skewed"})
     out: list[tuple[str, EvalConfig]] = [("calibration", EvalConfig(strategy="up+q", episodes=episodes, **base))]
     for risk in (0.01, 0.05, 0.10, 0.20, 0.50):
-        out.append(("calibration", EvalConfig(strategy="up+q", rule="risk", risk=risk, half_life=half_life, episodes=episodes, **base)))
-        out.append(("calibration", EvalConfig(strategy="up+q", rule="oracle", risk=risk, episodes=episodes, **base)))
+        out.append(("calibration", EvalConfig(strategy="up+q", rule=RuleName.RISK, risk=risk, half_life=half_life, episodes=episodes, **base)))
+        out.append(("calibration", EvalConfig(strategy="up+q", rule=RuleName.ORACLE, risk=risk, episodes=episodes, **base)))
     for prior in (True, False):
-        out.append(("cold start", EvalConfig(strategy="up+q", rule="risk", risk=0.05, half_life=half_life, episodes=20,
+        out.append(("cold start", EvalConfig(strategy="up+q", rule=RuleName.RISK, risk=0.05, half_life=half_life, episodes=20,
                                             init_episodes=0, population=20, population_prior=prior, **base)))
     switch = max(1, episodes // 2)
     for strategy in ("up+q", "up"):
         for h in (half_life, 0.0):
-            out.append(("drift", EvalConfig(strategy=strategy, rule="risk", risk=0.05, half_life=h, episodes=2 * episodes,
+            out.append(("drift", EvalConfig(strategy=strategy, rule=RuleName.RISK, risk=0.05, half_life=h, episodes=2 * episodes,
                                            switch_at=switch, **base)))
     return out

@@ -1,12 +1,17 @@
-"""What the interaction loop hands out and reads back, as types: how an interaction ended and what a question asks.
+"""What the interaction loop hands out and reads back, as types: how an interaction ended, what a question asks,
+what the loop reports on the way and why a translation was refused; the question, event and outcome themselves.
 
-Importable without torch, so that the command line can branch on them before any model is loaded. Both are
+Importable without torch, so that the command line can branch on them before any model is loaded. The kinds are
 ``StrEnum``: they compare equal to, and serialise as, the words they have always been in JSON.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from enum import StrEnum
+from typing import Any
+
+from robotask.core.attributes import ObjectDesc
 
 
 class Status(StrEnum):
@@ -32,3 +37,117 @@ class QuestionKind(StrEnum):
     """A pick said, not asked about: the user may correct it (a terminal user does not wait)."""
     CONFIRM_READING = "confirm_reading"
     """Is the reading read back the one meant."""
+
+
+class EventKind(StrEnum):
+    """What an :class:`Event` of the interaction loop reports (a screen shows each kind its own way)."""
+
+    CANDIDATES = "candidates"
+    """The objects the learned values say the words fit."""
+    QUESTION = "question"
+    STEP = "step"
+    """One action taken (its words in the text)."""
+    PICKUP = "pickup"
+    DROP = "drop"
+    """Something put down again, with why."""
+    MESSAGE = "message"
+    """A remark on the way (a correction that fits nothing here)."""
+    OUTCOME = "outcome"
+    """How the interaction ended, in words."""
+
+
+class ErrorKind(StrEnum):
+    """Why a translation was refused or held back (``Translation.error_kind``, ``translate --json``)."""
+
+    INVALID_TEXT = "invalid_text"
+    EMPTY = "empty"
+    NOT_AN_INSTRUCTION = "not_an_instruction"
+    UNKNOWN_WORD = "unknown_word"
+    NONE_WANTED = "none_wanted"
+    """"none of them": the person wants none of the candidates."""
+    TWO_OBJECTS = "two_objects"
+    UNSUPPORTED_RELATION = "unsupported_relation"
+    UNSUPPORTED_HISTORY = "unsupported_history"
+    UNSUPPORTED_VERB = "unsupported_verb"
+    UNSURE = "unsure"
+    """The translator is not confident and the reader does not settle it."""
+
+
+@dataclass
+class Question:
+    """What the loop puts to the user: its text, what it asks (``kind``), and what the user needs to answer it."""
+
+    text: str
+    kind: QuestionKind = QuestionKind.CLARIFY
+    options: list[str] = field(default_factory=list)
+    """CLARIFY: the candidates' values of the class asked about."""
+    reading: Any = None
+    """CONFIRM_READING: the expression read back (None: anything at all)."""
+    pick: ObjectDesc | None = None
+    """CONFIRM / PICK: the object picked up."""
+
+    def __str__(self) -> str:
+        return self.text
+
+
+@dataclass
+class Event:
+    """What the loop reports on the way (``text`` in words; ``data`` what a screen may use, e.g. the action)."""
+
+    kind: EventKind
+    text: str
+    data: dict = field(default_factory=dict)
+
+
+@dataclass
+class Outcome:
+    """How one interaction went: what was understood, asked, answered, picked and said."""
+
+    instruction: str
+    expression: str | None
+    candidates: list[ObjectDesc]
+    questions: list[str] = field(default_factory=list)
+    answers: list[str] = field(default_factory=list)
+    picked: ObjectDesc | None = None
+    steps: int = 0
+    wrong_pickups: int = 0
+    translation_errors: int = 0
+    status: Status = Status.DONE
+    message: str = ""
+    confirmations: int = 0
+    """Readings and picks read back for the user to accept (counted apart from questions)."""
+    confirmed_reading: str | None = None
+    """The reading of the instruction the user confirmed, when it was read back."""
+    first_pick: ObjectDesc | None = None
+    """The first object picked up (None: nothing was)."""
+    shown: list[str] = field(default_factory=list)
+    """The classes whose value of ``picked`` the user named, answered or confirmed (what a profile may count)."""
+    announced: list[str] | None = None
+    """Where the pick was said rather than asked about (the risk rule): the classes the person left open, which
+    count once the person goes on without correcting it (None: the pick was asked about or confirmed)."""
+
+    def end(self, status: Status, message: str) -> None:
+        self.status, self.message = status, message
+
+    def counted(self) -> list[str]:
+        """The classes a profile counts once the person goes on: what they named, answered or confirmed, and what a
+        pick said rather than asked about left open (not corrected, so accepted)."""
+        return [*self.shown, *(c for c in (self.announced or []) if c not in self.shown)]
+
+    def as_json(self, profile_updated: bool) -> dict:
+        return {
+            "instruction": self.instruction,
+            "expression": self.expression,
+            "candidates": [c.as_dict() for c in self.candidates],
+            "questions": self.questions,
+            "answers": self.answers,
+            "picked": None if self.picked is None else self.picked.as_dict(),
+            "steps": self.steps,
+            "wrong_pickups": self.wrong_pickups,
+            "status": self.status,
+            "message": self.message,
+            "confirmations": self.confirmations,
+            "confirmed_reading": self.confirmed_reading,
+            "shown": self.shown,
+            "profile_updated": profile_updated,
+        }

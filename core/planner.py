@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
-from robotask.core.dynamics import DIR_VEC, FORWARD, LEFT, PICKUP, RIGHT, integer_moves
+from robotask.core.dynamics import DIR_VEC, EMPTY, FIRST_OBJECT, FORWARD, LEFT, PICKUP, RIGHT, integer_moves, room_geometry
 
 Pose = tuple[int, int, int]
 
@@ -74,12 +74,12 @@ def optimal_steps(
 
 def extended_values(
     codes, n_goals: int, membership, r_max: float, r_min: float, r_min_bar: float, step: float, gamma: float,
-    first_object: int = 2, iterations: int = 40,
+    first_object: int = FIRST_OBJECT, iterations: int = 40,
 ):
     """Exact extended values of one layout by value iteration (an oracle for diagnostics and tests).
 
     Args:
-        codes: (size, size) layout codes (0 empty, 1 wall, first_object + goal index for objects).
+        codes: (size, size) layout codes (:mod:`robotask.core.dynamics`: EMPTY, WALL, first_object + goal index).
         membership: (tasks, goals) Boolean array: which goals belong to which base task.
 
     Returns:
@@ -91,27 +91,19 @@ def extended_values(
     member = np.asarray(membership, dtype=bool)
     size = codes.shape[0]
     n_tasks = member.shape[0]
-    free = codes == 0
-    poses = [(x, y, d) for x in range(size) for y in range(size) for d in range(4) if free[x, y]]
-    index = {p: i for i, p in enumerate(poses)}
-    succ = np.zeros((len(poses), 3), dtype=np.int64)  # left, right, forward
-    facing = np.full(len(poses), -1)
-    for i, (x, y, d) in enumerate(poses):
-        dx, dy = DIR_VEC[d]
-        succ[i, 0] = index[(x, y, (d - 1) % 4)]
-        succ[i, 1] = index[(x, y, (d + 1) % 4)]
-        fx, fy = x + dx, y + dy
-        succ[i, 2] = index[(fx, fy, d)] if free[fx, fy] else i
-        if codes[fx, fy] >= first_object:
-            facing[i] = codes[fx, fy] - first_object
+    geo = room_geometry(size)
+    flat = codes.reshape(-1)
+    front = flat[geo.front_cell.reshape(-1)]  # per pose row: the code of the cell in front
+    rows = np.arange(geo.poses)
+    forward = np.where(geo.ahead_open.reshape(-1) & (front == EMPTY), geo.ahead, rows)
+    succ = np.stack([geo.left, geo.right, forward], axis=1)  # (P, 3): left, right, forward
+    facing = np.where(front >= first_object, front.astype(np.int64) - first_object, -1)
     # terminal value of picking up object o for (task, goal): r_max / r_min if o is the goal, else r_min_bar
-    goal_ids = np.arange(n_goals)
-    q_pick = np.full((len(poses), n_tasks, n_goals), np.nan)
-    for i in range(len(poses)):
-        if facing[i] >= 0:
-            is_goal = goal_ids == facing[i]
-            q_pick[i] = np.where(is_goal[None, :], np.where(member, r_max, r_min), r_min_bar)
-    v = np.zeros((len(poses), n_tasks, n_goals))
+    q_pick = np.full((geo.poses, n_tasks, n_goals), np.nan)
+    sel = facing >= 0
+    is_goal = np.arange(n_goals)[None, :] == facing[sel][:, None]  # (k, G)
+    q_pick[sel] = np.where(is_goal[:, None, :], np.where(member, r_max, r_min)[None], r_min_bar)
+    v = np.zeros((geo.poses, n_tasks, n_goals))
     for _ in range(iterations):
         q_move = step + gamma * v[succ]  # (P, 3, T, G)
         pick = np.where(np.isnan(q_pick), step + gamma * v, q_pick)
@@ -119,7 +111,8 @@ def extended_values(
     q_move = step + gamma * v[succ]
     pick = np.where(np.isnan(q_pick), step + gamma * v, q_pick)
     q = np.concatenate([q_move.transpose(0, 2, 3, 1), pick[..., None]], axis=-1)
-    out = np.full((size, size, 4, n_tasks, n_goals, 4), np.nan)
-    for i, (x, y, d) in enumerate(poses):
-        out[x, y, d] = q[i]
-    return out
+    out = np.full((size * size, 4, n_tasks, n_goals, 4), np.nan)
+    free = flat[geo.interior] == EMPTY  # poses on objects' cells are left NaN
+    for d in range(4):
+        out[geo.interior[free], d] = q[d * len(geo.interior) + np.flatnonzero(free)]
+    return out.reshape(size, size, 4, n_tasks, n_goals, 4)

@@ -2,7 +2,7 @@
 attribute class to ask about first.
 
 Each question is about a class in which the candidates differ; each answer keeps the candidates of one value. Two
-things vary with the rule that uses it (:mod:`robotask.core.resolve` for the thesis, :mod:`robotask.profiles.rules`
+things vary with the rule that uses it (:mod:`robotask.core.resolve` for the thesis, :mod:`robotask.core.rules`
 for the risk rule): how likely each answer is (``VALUES``: the profile's value probabilities among the values in
 view, as the thesis plans; ``OBJECTS``: the probability mass of the candidates each answer keeps), and when asking
 stops (one candidate left, or, with a ``risk``, once a pick is wanted with probability at least ``1 - risk``).

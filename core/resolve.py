@@ -10,7 +10,7 @@ from collections.abc import Sequence
 
 from robotask.core.attributes import ObjectDesc, Vocabulary
 from robotask.core.questions import VALUES, differing_classes, options, plan  # noqa: F401 (re-exported)
-from robotask.profiles.model import Profile
+from robotask.core.profile import Profile
 
 
 def matches(expr, desc: ObjectDesc, voc: Vocabulary) -> bool:

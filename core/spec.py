@@ -13,6 +13,12 @@ MIN_ROOM, MAX_ROOM = 2, 18
 MAX_SEED = 2**32 - 1
 """The largest seed any command takes (numpy's and minigrid's generators are seeded from it)."""
 WORLDS = ("two", "three")
+"""The worlds: two attribute classes (type x colour) or three (type x colour x material)."""
+SETTINGS = ("random", "1", "2", "3", "4")
+"""Distractor settings: random, or 1-4 = at least that many distractors share the wanted object's value of the
+ambiguity class (the thesis' settings)."""
+DISTRIBUTIONS = ("flat", "skewed")
+"""The simulated user's preference distributions of a class (the thesis' Table 4.4)."""
 
 
 def default_distractors(room: int) -> int:

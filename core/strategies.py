@@ -16,8 +16,10 @@ from robotask.core.expr import Expr
 if TYPE_CHECKING:
     from robotask.core.interaction import Interaction
 
-Choice = tuple[ObjectDesc | None, str, Expr]
-"""(target, the reason said with the pick, the expression acted on); target None: no usable answer (status set)."""
+Choice = tuple[ObjectDesc | None, str | None, Expr]
+"""(target, the reason said with a pick the words left open, the expression acted on). The reason is None where
+the words or the user's answers single the target out (nothing to say or confirm); target None: no usable answer
+(status set)."""
 
 
 class Strategy:

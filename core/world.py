@@ -18,9 +18,8 @@ from robotask.core.attributes import ObjectDesc, Vocabulary, vocabulary
 from robotask.core.dynamics import EMPTY, FIRST_OBJECT, WALL
 from robotask.core.planner import optimal_steps
 from robotask.core.errors import InvalidInput
-from robotask.core.spec import WorldSpec
+from robotask.core.spec import SETTINGS, WorldSpec  # noqa: F401 (SETTINGS re-exported)
 
-SETTINGS = ("random", "1", "2", "3", "4")
 METAL_SHADE = 0.55
 SAMPLE_TRIES = 10_000
 """Layouts drawn for one scene before the request is called impossible (a goal walled in by distractors)."""
@@ -141,6 +140,9 @@ def sample_scene(
 
 # --- objects with a material -------------------------------------------------------------------------------
 
+MATERIAL_INDEX = {None: 0, "metal": 1, "plastic": 2}
+"""A material's index in the symbolic encoding (0: none); minigrid's state field holds ten times it."""
+
 
 class _MaterialMixin:
     """A minigrid object with a material: metal is drawn darker, and the material is part of its encoding."""
@@ -149,7 +151,7 @@ class _MaterialMixin:
 
     def encode(self) -> tuple[int, int, int]:
         kind, colour, state = super().encode()  # type: ignore[misc]
-        return kind, colour, state + {None: 0, "metal": 10, "plastic": 20}[self.material]
+        return kind, colour, state + 10 * MATERIAL_INDEX[self.material]
 
     def render(self, img: np.ndarray) -> None:
         if self.material != "metal":
@@ -252,6 +254,14 @@ def agent_tile_code(world: str, direction: int) -> int:
     return FIRST_OBJECT + len(vocabulary(world).goals) + direction
 
 
+def with_agent(world: str, codes: np.ndarray, pos: np.ndarray, direction: np.ndarray) -> np.ndarray:
+    """Tile codes of a batch of layouts (B, grid, grid) with the agent's tile (per direction) written at its cell
+    (B, 2): what a frame shows, one code per cell (int64, a copy)."""
+    out = codes.astype(np.int64).copy()
+    out[np.arange(len(out)), pos[:, 0], pos[:, 1]] = agent_tile_code(world, 0) + direction
+    return out
+
+
 def render_frames(world: str, codes: np.ndarray, pos: np.ndarray, direction: np.ndarray, tile_size: int) -> np.ndarray:
     """RGB frames of a batch of layouts, bit-identical to minigrid's ``get_frame`` of the same grids.
 
@@ -263,9 +273,7 @@ def render_frames(world: str, codes: np.ndarray, pos: np.ndarray, direction: np.
         (B, H, W, 3) uint8 frames.
     """
     table = tile_table(world, tile_size)
-    codes = codes.astype(np.int64).copy()
-    b = np.arange(len(codes))
-    codes[b, pos[:, 0], pos[:, 1]] = agent_tile_code(world, 0) + direction
+    codes = with_agent(world, codes, pos, direction)
     tiles = table[codes.transpose(0, 2, 1)]  # (B, y, x, t, t, 3)
     n, h, w, t = tiles.shape[:4]
     return tiles.transpose(0, 1, 3, 2, 4, 5).reshape(n, h * t, w * t, 3)
@@ -291,7 +299,7 @@ def _symbol_table(world: str) -> np.ndarray:
     table[EMPTY, 0] = OBJECT_TO_IDX["empty"]
     table[WALL, :2] = OBJECT_TO_IDX["wall"], COLOR_TO_IDX["grey"]
     for i, g in enumerate(voc.goals):
-        table[FIRST_OBJECT + i] = OBJECT_TO_IDX[g.type], COLOR_TO_IDX[g.colour], {None: 0, "metal": 1, "plastic": 2}[g.material]
+        table[FIRST_OBJECT + i] = OBJECT_TO_IDX[g.type], COLOR_TO_IDX[g.colour], MATERIAL_INDEX[g.material]
     return table
 
 

@@ -2,7 +2,7 @@
 
 Precedence of a setting: the command-line option, else the user's own ``[settings]`` in the profile, else the
 default. The risk rule's probabilities are the posterior of each class, its prior pooled from the other users of
-the store (empirical Bayes, :func:`robotask.profiles.population.fit_prior`) unless that is turned off or there is
+the store (empirical Bayes, :func:`robotask.core.population.fit_prior`) unless that is turned off or there is
 nobody else, in which case it is Jeffreys' uniform prior.
 """
 
@@ -10,33 +10,41 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from robotask.profiles.model import Profile
-from robotask.profiles.population import fit_prior, yielding
-from robotask.profiles.rules import DEFAULT_HALF_LIFE, DEFAULT_RISK, RULES, check_half_life, check_risk
 from robotask.core.errors import InvalidInput
+from robotask.core.population import fit_prior, yielding
+from robotask.core.profile import Profile
+from robotask.core.rules import (
+    DEFAULT_HALF_LIFE, DEFAULT_RISK, PEOPLE_RULES, Rule, RuleName, check_half_life, check_risk, make_rule, rule_class,
+)
 
 
 @dataclass(frozen=True)
 class AskSettings:
-    rule: str = "risk"
-    """'risk' (pick only when P(pick is wanted) >= 1 - risk) or 'thesis' (the thesis' threshold rule on f/N)."""
+    rule: RuleName = RuleName.RISK
+    """One of :data:`robotask.core.rules.PEOPLE_RULES`: 'risk' (pick only when P(pick is wanted) >= 1 - risk) or
+    'thesis' (the thesis' threshold rule on f/N)."""
     risk: float = DEFAULT_RISK
     half_life: float = DEFAULT_HALF_LIFE
     """In interactions; 0 never forgets."""
     population_prior: bool = True
 
+    @property
+    def ask_rule(self) -> Rule:
+        """The rule itself, with its risk."""
+        return make_rule(self.rule, self.risk)
+
 
 def resolve_settings(own: dict, rule: str | None, risk: float | None, half_life: float | None,
                      population_prior: bool = True) -> AskSettings:
     """The settings of one interaction: options first, then the user's own, then the defaults."""
-    rule = rule or "risk"
-    if rule not in RULES:
-        raise InvalidInput(f"unknown rule {rule!r}: choose {' or '.join(RULES)}")
+    rule = rule or RuleName.RISK
+    if rule not in PEOPLE_RULES:
+        raise InvalidInput(f"unknown rule {rule!r}: choose {' or '.join(PEOPLE_RULES)}")
     risk = check_risk(risk if risk is not None else own.get("risk", DEFAULT_RISK))
     half_life = check_half_life(half_life if half_life is not None else own.get("half_life", DEFAULT_HALF_LIFE))
-    if rule == "thesis":
+    if not rule_class(rule).forgets:
         half_life = 0.0  # the thesis never forgets
-    return AskSettings(rule, risk, half_life, population_prior)
+    return AskSettings(RuleName(rule), risk, half_life, population_prior)
 
 
 @dataclass

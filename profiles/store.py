@@ -18,8 +18,8 @@ import tomli_w
 from robotask.core.artifacts import atomic_write_bytes, clean_stale_temps
 from robotask.core.attributes import vocabulary
 from robotask.core.errors import InvalidInput, ProfileBusy, ProfileError
-from robotask.profiles.model import Event, Profile
-from robotask.profiles.rules import check_half_life, check_risk
+from robotask.core.profile import Event, Profile
+from robotask.core.rules import check_half_life, check_risk
 
 SCHEMA_VERSION = 2
 """2: counts plus the events behind them (sequence numbers for forgetting) and per-user settings; a version-1 file

@@ -41,6 +41,14 @@ class OracleValues:
                 out[self.voc.goal_index[o.desc]] |= n is not None and n <= steps
         return out
 
+    def matching_cells(self, codes, expr) -> np.ndarray:
+        """(side, side) Boolean: the cells of the objects that match ``expr``, reachable or not."""
+        out = np.zeros(codes.shape, dtype=bool)
+        for o in self.env.objects():
+            if matches(expr, o.desc, self.voc):
+                out[o.pos] = True
+        return out
+
     def candidates(self, codes, pose, exprs, steps) -> list:
         """As :meth:`ValueFunctions.candidates`: composed values at each pose and the satisfiable goals."""
         return [(compose(e, self.evaluate(None, p[None])[0], self.voc), self.satisfiable_goals(e, c, p, n))

@@ -8,7 +8,8 @@ from robotask.core.interaction import Interaction, ScriptedUser, SimulatedUser, 
 from robotask.core.expr import parse
 from robotask.core.spec import WorldSpec
 from robotask.core.world import PickupEnv, PlacedObject, Scene
-from robotask.profiles.model import Profile
+from robotask.core.profile import Profile
+from robotask.core.rules import RiskRule, ThesisRule
 
 
 def make(world, objects, agent=(3, 3), direction=3, strategy="q", answers=(), profile=None, user=None):
@@ -134,7 +135,7 @@ def test_a_state_met_again_gets_the_best_action_not_yet_taken_there():
 
 def make_risk(objects, answers=(), profile=None, risk=0.05, strategy="up+q"):
     env, loop = make("two", objects, strategy=strategy, answers=answers, profile=profile)
-    loop.rule, loop.risk = "risk", risk
+    loop.rule = RiskRule(risk)
     loop.preferences = {c: loop.profile.posterior(c) for c in TWO.class_names}
     return env, loop
 
@@ -193,7 +194,7 @@ def test_either_counts_nothing_for_the_classes_it_left_open():
 
 def test_thesis_rule_is_the_default_and_records_nothing_new():
     _, loop = make("two", BALLS, strategy="up+q", answers=["blue"])
-    assert loop.rule == "thesis"
+    assert loop.rule == ThesisRule() and loop.rule.name == "thesis"
     out = loop.run("pick up the ball")
     assert out.picked == O("ball", "blue")
 

@@ -6,8 +6,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from robotask.core.attributes import THREE, TWO, ObjectDesc
-from robotask.profiles import model as model_module
-from robotask.profiles.model import Profile
+from robotask.core import profile as model_module
+from robotask.core.profile import Profile
 from robotask.profiles.store import ProfileError, ProfileStore, check_user
 
 
@@ -219,7 +219,7 @@ def test_bad_settings_are_refused(tmp_path, settings):
 
 
 def test_population_prior_favours_what_the_household_chooses():
-    from robotask.profiles.population import fit_prior
+    from robotask.core.population import fit_prior
 
     prior = fit_prior([{"box": 1, "ball": 9, "key": 0}, {"box": 0, "ball": 8, "key": 2}, {"box": 1, "ball": 10, "key": 1}])
     assert max(prior, key=prior.get) == "ball" and prior["ball"] > 3 * prior["key"]
@@ -229,7 +229,7 @@ def test_population_prior_favours_what_the_household_chooses():
 from hypothesis import given, settings as hyp_settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
-from robotask.profiles.rules import RiskRule, object_probabilities  # noqa: E402
+from robotask.core.rules import RiskRule, object_probabilities  # noqa: E402
 
 _colour = st.sampled_from(TWO.attribute_class("colour").values)
 _type = st.sampled_from(TWO.attribute_class("type").values)

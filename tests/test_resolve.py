@@ -1,6 +1,6 @@
 from robotask.core.attributes import THREE, TWO, ObjectDesc as O
 from robotask.core.resolve import best_class, differing_classes, expected_questions, options, profile_choice
-from robotask.profiles.model import Profile
+from robotask.core.profile import Profile
 
 
 def test_differing_classes_and_options():

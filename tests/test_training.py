@@ -55,10 +55,11 @@ def test_tiny_training_run_of_the_value_iteration_network(tmp_path, other_tasks)
     assert q.shape == (1, 8, 18, 4) and torch.isfinite(q).all()
 
 
-def test_value_iteration_training_needs_every_action_and_the_rewards_discount(tmp_path):
-    vin = NetworkConfig(arch="value-iteration")
-    with pytest.raises(ValueError, match="every action"):
-        train_values(TrainConfig(all_actions=False, network=vin, env_steps=10), tmp_path / "vf")
+def test_value_iteration_training_needs_the_rewards_discount_and_settings_in_range(tmp_path):
+    with pytest.raises(ValueError, match="n_envs"):
+        train_values(TrainConfig(n_envs=0, env_steps=10), tmp_path / "vf")
+    with pytest.raises(ValueError, match="iterations"):
+        train_values(TrainConfig(network=NetworkConfig(iterations=1), env_steps=10), tmp_path / "vf")
     with pytest.raises(ValueError, match="discount"):
         train_values(TrainConfig(network=NetworkConfig(arch="value-iteration", gamma=0.9), env_steps=10), tmp_path / "vf")
 
@@ -78,11 +79,6 @@ def test_a_training_run_in_another_room_records_it_and_serves_any_room(tmp_path)
     env.reset(seed=2)
     q = vf.evaluate(env.frame(vf.tile_size)[None], np.array([[*env.agent_pos, env.agent_dir]]))
     assert q.shape == (1, len(vocabulary("two").tokens), 18, 4) and torch.isfinite(q).all()
-
-
-def test_all_actions_needs_one_step_targets(tmp_path):
-    with pytest.raises(ValueError, match="n_step"):
-        train_values(TrainConfig(n_step=3, all_actions=True, env_steps=10), tmp_path / "vf")
 
 
 def test_step_layouts_expands_every_action_of_a_state():
@@ -121,13 +117,13 @@ def test_targets_follow_the_extended_reward():
     r = RewardConfig()
     goals = torch.tensor([[0, 1]])  # box red, box green
     bootstrap = torch.zeros(1, len(voc.tokens), 2)
-    y = targets(r, member, goals, torch.tensor([0]), torch.tensor([1]), bootstrap)
+    y = targets(r, member, goals, torch.tensor([0]), bootstrap)
     box, red = voc.tokens.index("pickup_box"), voc.tokens.index("pickup_red")
     ball = voc.tokens.index("pickup_ball")
     assert y[0, box, 0] == r.r_max and y[0, red, 0] == r.r_max and y[0, ball, 0] == r.r_min
     assert torch.all(y[0, :, 1] == r.r_min_bar)  # ended at an object other than goal 1
-    y = targets(r, member, goals, torch.tensor([-1]), torch.tensor([2]), torch.ones(1, len(voc.tokens), 2))
-    assert torch.allclose(y, torch.full_like(y, r.step + r.gamma * (r.step + r.gamma * 1.0)))
+    y = targets(r, member, goals, torch.tensor([-1]), torch.ones(1, len(voc.tokens), 2))
+    assert torch.allclose(y, torch.full_like(y, r.step + r.gamma * 1.0))  # nothing picked up: one step, then bootstrap
 
 
 def test_exact_values_are_consistent_with_the_planner():
@@ -164,9 +160,9 @@ def test_replay_draws_the_asked_share_of_no_op_transitions():
     codes = np.zeros(49, dtype=np.uint8)
     here, there = np.array([1, 1, 0]), np.array([2, 1, 0])
     for _ in range(20):
-        replay.add(codes, here, 2, there, -1, 1)  # a step forward
-        replay.add(codes, here, 0, np.array([1, 1, 3]), -1, 1)  # a turn
-    replay.add(codes, here, 3, here, -1, 1)  # pickup facing nothing: a no-op
+        replay.add(codes, here, 2, there, -1)  # a step forward
+        replay.add(codes, here, 0, np.array([1, 1, 3]), -1)  # a turn
+    replay.add(codes, here, 3, here, -1)  # pickup facing nothing: a no-op
     assert replay.noops == [40]
     idx = replay.sample(10, 0.0, np.random.default_rng(0), noop_fraction=0.5)
     assert idx[0] == 40 and len(idx) == 10  # (never more draws from a pool than it holds)
@@ -179,13 +175,13 @@ def test_replay_draws_the_asked_share_of_revisits_and_forgets_overwritten_ones()
     codes = np.zeros(49, dtype=np.uint8)
     pose = np.array([1, 1, 0])
     for k in range(8):
-        replay.add(codes, pose, 0, pose, -1, 1, revisit=k == 3)
+        replay.add(codes, pose, 0, pose, -1, revisit=k == 3)
     assert replay.revisits == [3]
     idx = replay.sample(4, 0.0, np.random.default_rng(0), revisit_fraction=0.5)
     assert idx[0] == 3 and len(idx) == 4
     assert len(replay.sample(4, 0.9, np.random.default_rng(0), 0.9, 0.9)) == 4  # shares over 1 never overdraw
     for _ in range(8):
-        replay.add(codes, pose, 0, pose, -1, 1)
+        replay.add(codes, pose, 0, pose, -1)
     assert not replay.revisit.any()
 
 

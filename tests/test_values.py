@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from robotask.core.artifacts import seal
+from robotask.core.values.nets.value_iteration import PlanMap
 import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -223,8 +224,9 @@ def test_value_iteration_recurrence_on_the_true_map_gives_the_exact_values(world
         reward[0, o, :, c] = torch.where(torch.as_tensor(member[:, o]), rw.r_max, rw.r_min)
     geo = room_geometry(7)
     front = torch.from_numpy(geo.front_cell)
-    m = {"size": 7, "passable_f": (flat == 0).float()[None][:, front][:, None, None],
-         "stay_unless_object": 1 - holds[:, front][:, None, None], "pick_terminal": holds[:, front][:, None, None] * reward[..., front]}
+    m = PlanMap(size=7, passable_f=(flat == 0).float()[None][:, front][:, None, None],
+                stay_unless_object=1 - holds[:, front][:, None, None], pick_terminal=holds[:, front][:, None, None] * reward[..., front],
+                passable_logit=torch.zeros(1, 49), holds_logit=torch.zeros(1, 49), reward=reward)
     with torch.no_grad():
         net.step_reward.fill_(rw.step)
         v = torch.zeros(1, len(voc.goals), len(voc.tokens), 4, len(geo.interior))
@@ -332,7 +334,7 @@ def test_pick_up_the_far_red_ball():
     from robotask.cli.models import load_translator, load_values
     from robotask.core.interaction import Interaction, ScriptedUser
     from robotask.core.world import PickupEnv
-    from robotask.profiles.model import Profile
+    from robotask.core.profile import Profile
 
     vf, tr = load_values("two"), load_translator("two")
     env = PickupEnv(WorldSpec("two"))

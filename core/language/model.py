@@ -12,6 +12,7 @@ import torch
 from robotask.core.artifacts import check_fields, check_header, read_manifest, write_artifact
 from robotask.core.attributes import Vocabulary, vocabulary
 from robotask.core.errors import ArtifactError, InvalidText, check_text
+from robotask.core.kinds import ErrorKind
 from robotask.core.language.task import Task, Verb, anchorless, read_task
 from robotask.core.expr import Expr, ExprError, canonical, parse, validate
 from robotask.core.language.grammar import Prefix
@@ -134,9 +135,8 @@ class Translation:
     no_preference: bool = False
     error: str | None = None
     unknown_words: list[str] = field(default_factory=list)
-    error_kind: str | None = None
-    """Why it was rejected: 'invalid_text', 'empty', 'not_an_instruction', 'unknown_word', 'unsure',
-    'unsupported_relation', 'unsupported_history', 'two_objects', 'unsupported_verb', 'none_wanted'."""
+    error_kind: ErrorKind | None = None
+    """Why it was rejected (or, ``unsure`` with ``confirm``, held back for a read-back)."""
     confirm: bool = False
     """The reading should be read back and confirmed before acting on it: the T5 and the rule-based reader
     disagree (or the T5 has no reading) and the T5 stands against the reader's reading (``support`` below the
@@ -361,20 +361,20 @@ class Translator:
                 check_text(text, "the instruction")
             except InvalidText as exc:
                 shown = text.encode("utf-8", "backslashreplace").decode("ascii", "backslashreplace")
-                results[i] = Translation(shown, None, [], 0.0, error=str(exc), error_kind="invalid_text")
+                results[i] = Translation(shown, None, [], 0.0, error=str(exc), error_kind=ErrorKind.INVALID_TEXT)
                 continue
             if not text.strip():
-                results[i] = Translation(text, None, [], 0.0, error="the instruction is empty", error_kind="empty")
+                results[i] = Translation(text, None, [], 0.0, error="the instruction is empty", error_kind=ErrorKind.EMPTY)
                 continue
             if anchorless(text):
                 results[i] = Translation(text, None, [], 0.0, error="Next to which object? Name it, e.g. \"the key "
-                                         "next to the red box\"", error_kind="unsupported_relation")
+                                         "next to the red box\"", error_kind=ErrorKind.UNSUPPORTED_RELATION)
                 continue
             task = read_task(text)
             if task.refused is not None:
                 results[i] = Translation(text, None, [], 0.0, error=f"I can't {task.refused} things: I can pick them "
                                          "up, go to them, put them next to another object and drop them",
-                                         unknown_words=[], error_kind="unsupported_verb")
+                                         unknown_words=[], error_kind=ErrorKind.UNSUPPORTED_VERB)
                 continue
             if task.verb is not Verb.PICK_UP or task.place is not None:
                 results[i] = self._task_translation(text, task)
@@ -430,18 +430,18 @@ class Translator:
     def _refusal(self, text: str, reading: Reading) -> Translation:
         """A rejection naming what the robot cannot do, or the words it does not know."""
         kind, words = reading.error_kind, reading.words
-        if kind == "unknown_word":
+        if kind == ErrorKind.UNKNOWN_WORD:
             return Translation(text, None, [], 0.0, error=self.words.message(words), unknown_words=words, error_kind=kind)
         said = ", ".join(f"'{w}'" for w in words)
         message = {
-            "unsupported_relation": f"I can't tell where things are yet ({said}): say which one by its colour or "
+            ErrorKind.UNSUPPORTED_RELATION: f"I can't tell where things are yet ({said}): say which one by its colour or "
                                     f"type, e.g. {EXAMPLE_ANSWER}",
-            "unsupported_history": f"I don't remember earlier requests yet ({said}): say what you want, e.g. "
+            ErrorKind.UNSUPPORTED_HISTORY: f"I don't remember earlier requests yet ({said}): say what you want, e.g. "
                                    "\"the red ball\"",
-            "two_objects": "I can only fetch one object at a time: which one first?",
-            "unsupported_verb": f"I can only pick things up and bring them, not {said}",
-            "none_wanted": "Then none of these is what you want",
-            "not_an_instruction": f"{text.strip()!r} is not an instruction: say what to pick up, e.g. \"pick up the ball\"",
+            ErrorKind.TWO_OBJECTS: "I can only fetch one object at a time: which one first?",
+            ErrorKind.UNSUPPORTED_VERB: f"I can only pick things up and bring them, not {said}",
+            ErrorKind.NONE_WANTED: "Then none of these is what you want",
+            ErrorKind.NOT_AN_INSTRUCTION: f"{text.strip()!r} is not an instruction: say what to pick up, e.g. \"pick up the ball\"",
         }.get(kind, f"I did not understand {text.strip()!r}")
         return Translation(text, None, [], 0.0, error=message, error_kind=kind)
 
@@ -462,7 +462,7 @@ class Translator:
 
     def _finish(self, text: str, symbols: list[str], conf: float) -> Translation:
         if conf < self.threshold:
-            return Translation(text, None, symbols, conf, error_kind="unsure",
+            return Translation(text, None, symbols, conf, error_kind=ErrorKind.UNSURE,
                                error=f"I did not understand {text.strip()!r} well enough to act on it")
         if symbols == [ANY_SYMBOL]:
             return Translation(text, None, symbols, conf, no_preference=True)
@@ -470,7 +470,7 @@ class Translator:
             expr = parse(" ".join(symbols))
             validate(expr, self.voc)
         except (ExprError, ValueError):
-            return Translation(text, None, symbols, conf, error=f"I did not understand {text.strip()!r}", error_kind="unsure")
+            return Translation(text, None, symbols, conf, error=f"I did not understand {text.strip()!r}", error_kind=ErrorKind.UNSURE)
         return Translation(text, canonical(expr, self.voc), symbols, conf)
 
     # --- artifacts -------------------------------------------------------------------------------------------

@@ -23,6 +23,7 @@ from functools import cached_property, lru_cache
 
 from robotask.core.attributes import Vocabulary
 from robotask.core.expr import And, Expr, Not, Or, Token, canonical
+from robotask.core.kinds import ErrorKind
 from robotask.core.language.lexicon import edit_cost
 
 WORD = re.compile(r"[a-z]+|[,;.!?]")
@@ -103,9 +104,8 @@ class Reading:
     expression: Expr | None = None
     """The meaning (None: no reading)."""
     no_preference: bool = False
-    error_kind: str | None = None
-    """Why there is no reading: 'unsupported_relation', 'unsupported_history', 'two_objects', 'unsupported_verb',
-    'unknown_word', 'not_an_instruction', 'none_wanted' (neither / none of them), 'unsure' (words it could not place)."""
+    error_kind: ErrorKind | None = None
+    """Why there is no reading."""
     words: list[str] = field(default_factory=list)
     """The words that caused the error (the relation, the verb, the unknown words)."""
     operators: bool = False
@@ -286,7 +286,7 @@ class Reader:
     def read(self, text: str, _guess: bool = False) -> Reading:
         words = self.words(text)
         if not any(c.isalpha() for c in text):
-            return Reading(error_kind="not_an_instruction")
+            return Reading(error_kind=ErrorKind.NOT_AN_INSTRUCTION)
         found = self._several(words) or self._unsupported(words)
         if found is not None:
             return found
@@ -302,17 +302,17 @@ class Reader:
                 if reading.error_kind is None:
                     reading.guessed = {w: g for w, g in guessed.items() if g}
                     return reading
-            return Reading(error_kind="unknown_word", words=unread)
+            return Reading(error_kind=ErrorKind.UNKNOWN_WORD, words=unread)
         items = [c for c in classified if c.kind not in ("ignore", "unknown")]
         if not any(c.kind in ("attr", "head") for c in items):
             bare = {w for w in words if w.isalpha()}
             if bare & {"neither", "none", "nor"}:
-                return Reading(error_kind="none_wanted")
+                return Reading(error_kind=ErrorKind.NONE_WANTED)
             if bare & NO_PREFERENCE:
                 return Reading(no_preference=True)
             if unknown:  # words, but none that names anything here: say which
-                return Reading(error_kind="unknown_word", words=list(dict.fromkeys(unknown)))
-            return Reading(error_kind="not_an_instruction")
+                return Reading(error_kind=ErrorKind.UNKNOWN_WORD, words=list(dict.fromkeys(unknown)))
+            return Reading(error_kind=ErrorKind.NOT_AN_INSTRUCTION)
         expr, operators = self._parse(items)
         if expr is None:
             return Reading(no_preference=True)
@@ -321,17 +321,17 @@ class Reader:
     def _unsupported(self, words: list[str]) -> Reading | None:
         bare = [w for w in words if w.isalpha()]
         joined = " ".join(bare)
-        for kind, vocabulary in (("unsupported_relation", RELATIONS), ("unsupported_history", HISTORY)):
+        for kind, vocabulary in ((ErrorKind.UNSUPPORTED_RELATION, RELATIONS), (ErrorKind.UNSUPPORTED_HISTORY, HISTORY)):
             hits = [w for w in bare if w in vocabulary]
-            if kind == "unsupported_relation":
+            if kind == ErrorKind.UNSUPPORTED_RELATION:
                 hits = [w for i, w in enumerate(bare) if w in vocabulary and not _harmless_use(bare, i)]
             if hits:
                 return Reading(error_kind=kind, words=hits)
         if re.search(r"\b(last time|as before|same as)\b", joined):
-            return Reading(error_kind="unsupported_history", words=["last time"])
+            return Reading(error_kind=ErrorKind.UNSUPPORTED_HISTORY, words=["last time"])
         verbs = [w for w in bare if w in VERBS and w not in self.forms]
         if verbs:
-            return Reading(error_kind="unsupported_verb", words=verbs)
+            return Reading(error_kind=ErrorKind.UNSUPPORTED_VERB, words=verbs)
         return None
 
     def _several(self, words: list[str]) -> Reading | None:
@@ -344,9 +344,9 @@ class Reader:
         if self._two_heads(bare):
             seq.append("then")
         if seq:
-            return Reading(error_kind="two_objects", words=seq)
+            return Reading(error_kind=ErrorKind.TWO_OBJECTS, words=seq)
         if self._two_heads(bare, conjunction=True):
-            return Reading(error_kind="two_objects", words=["and"])
+            return Reading(error_kind=ErrorKind.TWO_OBJECTS, words=["and"])
         return None
 
     def _two_heads(self, bare: list[str], conjunction: bool = False) -> bool:

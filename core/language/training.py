@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import platform
 import random
 import time
 from collections.abc import Callable
@@ -12,6 +11,7 @@ from dataclasses import asdict, dataclass
 import torch
 import torch.nn.functional as F
 
+from robotask.core.artifacts import manifest_header, versions
 from robotask.core.attributes import vocabulary
 from robotask.core.language.compositional import grammar_examples
 from robotask.core.language.corpus import Example, build_corpus
@@ -123,9 +123,6 @@ def train_translator(
     by_family: dict[str, list[bool]] = {}
     for e, r in zip(held_out + grammar_held_out, right + grammar_right):
         by_family.setdefault(e.family, []).append(r)
-    from robotask import __version__
-    import transformers
-
     from robotask.core.language.agreement import agreement_table, choose_threshold, differing_readings
 
     translator.threshold = threshold
@@ -133,10 +130,7 @@ def train_translator(
                             examples=len(held_out) + len(grammar_held_out))
     agreement = choose_threshold(table)
     translator.manifest = {
-        "kind": "translator",
-        "schema_version": SCHEMA_VERSION,
-        "world": config.world,
-        "config": asdict(config),
+        **manifest_header("translator", SCHEMA_VERSION, config.world, config),
         "corpus_seed": config.seed,
         "symbols": list(translator.symbols),
         "t5": lite_config(model.config),
@@ -152,10 +146,7 @@ def train_translator(
             "agreement_threshold": agreement,
             "agreement_table": [asdict(row) for row in table],
         },
-        "versions": {
-            "robotask": __version__, "torch": torch.__version__, "transformers": transformers.__version__,
-            "python": platform.python_version(),
-        },
+        "versions": versions("transformers"),
     }
     translator.agreement_threshold = agreement
     if on_progress:

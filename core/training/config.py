@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from robotask.core.ranges import Range
 from robotask.core.spec import MAX_ROOM, MAX_SEED, MIN_ROOM, WorldSpec
 from robotask.core.values.nets import NetworkConfig
 
@@ -44,21 +45,14 @@ class TrainConfig:
     """Parallel environments; one network update per step of all of them."""
     warmup_steps: int = 1000
     """Random-action steps that fill the replay buffer and goal buffer before learning starts."""
-    n_step: int = 1
-    """Steps of each return before bootstrapping (shorter where the episode ends first). One transition trains
-    every goal, but its actions pursue only the behaviour goal: for any other goal a multi-step return follows a
-    policy that is not greedy for it and drags its values down (they fell below -1 where the truth is +1.4), so
-    the default is one step."""
-    all_actions: bool = True
-    """Train every action of each replayed state, not only the one taken: the world is stepped once per action
-    from the stored layout and pose (one-step targets). The behaviour policy takes the greedy action most of the
-    time, so without this the values of the other actions are learned only through generalisation, their gaps
-    shrink, and a greedy agent far from its goal turns in circles."""
     buffer_size: int = 300_000
     """Replay buffer capacity (transitions)."""
     batch_size: int = 64
-    """Replayed states per update; each trains all base tasks for goals_per_state goals, every action of it with
-    all_actions."""
+    """Replayed states per update; each trains all base tasks for goals_per_state goals and every action of the
+    state, not only the one taken (the world is stepped once per action from the stored layout and pose, one-step
+    targets): the behaviour policy takes the greedy action most of the time, so otherwise the values of the other
+    actions are learned only through generalisation, their gaps shrink, and a greedy agent far from its goal
+    turns in circles."""
     goals_per_state: int = 8
     """Goals trained per transition: the objects in its layout, then (with twin_goals) absent goals much like
     them, filled up with other goals of the goal buffer."""
@@ -117,15 +111,15 @@ class TrainConfig:
         return WorldSpec(self.world, self.room, self.distractors, self.budget)
 
 
-LIMITS: dict[str, tuple[float | None, float | None]] = {
-    "room": (MIN_ROOM, MAX_ROOM), "distractors": (-1, 10_000), "budget": (-1, 100_000), "seed": (0, MAX_SEED),
-    "env_steps": (1, 100_000_000), "n_envs": (1, 4096), "warmup_steps": (0, 100_000_000),
-    "buffer_size": (1, 10_000_000), "batch_size": (1, 65_536), "goals_per_state": (1, 4096),
-    "pickup_fraction": (0, 1), "noop_fraction": (0, 1), "revisit_fraction": (0, 1),
-    "greedy_envs": (0, 4096), "lr": (0, None), "lr_final": (0, None), "tau": (0, 1), "eps_start": (0, 1),
-    "eps_end": (0, 1), "eps_fraction": (0, 1), "eval_every": (1, 100_000_000), "eval_episodes": (1, 1_000_000),
-    "final_eval_episodes": (1, 1_000_000), "stop_success": (0, None), "threads": (0, 256), "model_loss": (0, None),
-    "other_tasks": (-1, 4096),
+LIMITS: dict[str, Range] = {
+    "room": Range(MIN_ROOM, MAX_ROOM), "distractors": Range(-1, 10_000), "budget": Range(-1, 100_000),
+    "seed": Range(0, MAX_SEED), "env_steps": Range(1, 100_000_000), "n_envs": Range(1, 4096),
+    "warmup_steps": Range(0, 100_000_000), "buffer_size": Range(1, 10_000_000), "batch_size": Range(1, 65_536),
+    "goals_per_state": Range(1, 4096), "pickup_fraction": Range(0, 1), "noop_fraction": Range(0, 1),
+    "revisit_fraction": Range(0, 1), "greedy_envs": Range(0, 4096), "lr": Range(0), "lr_final": Range(0),
+    "tau": Range(0, 1), "eps_start": Range(0, 1), "eps_end": Range(0, 1), "eps_fraction": Range(0, 1),
+    "eval_every": Range(1, 100_000_000), "eval_episodes": Range(1, 1_000_000), "final_eval_episodes": Range(1, 1_000_000),
+    "stop_success": Range(0), "threads": Range(0, 256), "model_loss": Range(0), "other_tasks": Range(-1, 4096),
 }
 """The range of each numeric setting (inclusive; None: unbounded), checked before a run starts. Every integer has
 an upper bound that a run can meet: a larger number is refused with a message instead of hanging or overflowing."""

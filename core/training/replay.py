@@ -18,21 +18,19 @@ class Replay:
         self.next_pose = np.zeros((capacity, 3), dtype=np.int64)
         self.action = np.zeros(capacity, dtype=np.int64)
         self.picked = np.zeros(capacity, dtype=np.int64)
-        self.nsteps = np.ones(capacity, dtype=np.int64)
         self.size = self.head = 0
         self.revisit = np.zeros(capacity, dtype=bool)
         self.pickups: list[int] = []
         self.noops: list[int] = []
         self.revisits: list[int] = []
 
-    def add(self, codes: np.ndarray, pose: np.ndarray, action: int, next_pose: np.ndarray, picked: int, nsteps: int,
+    def add(self, codes: np.ndarray, pose: np.ndarray, action: int, next_pose: np.ndarray, picked: int,
             revisit: bool = False) -> None:
-        """One n-step transition: ``nsteps`` actions from (codes, pose) starting with ``action``, ending with the
-        pickup of goal ``picked`` (terminal) or, when ``picked`` is -1, at ``next_pose`` (bootstrap). ``revisit``:
-        its episode had been at this pose before."""
+        """One transition: ``action`` from (codes, pose), ending with the pickup of goal ``picked`` (terminal) or,
+        when ``picked`` is -1, at ``next_pose`` (bootstrap). ``revisit``: its episode had been at this pose before."""
         h = self.head
         self.codes[h], self.pose[h], self.next_pose[h] = codes.reshape(-1), pose, next_pose
-        self.action[h], self.picked[h], self.nsteps[h], self.revisit[h] = action, picked, nsteps, revisit
+        self.action[h], self.picked[h], self.revisit[h] = action, picked, revisit
         if revisit:
             self.revisits.append(h)
         if picked >= 0:
@@ -51,7 +49,7 @@ class Replay:
 
     def _is_noop(self, i: int) -> bool:
         """Transition ``i`` left the agent where it was (a pickup facing nothing, a step into a wall or object)."""
-        return bool(self.picked[i] < 0 and self.nsteps[i] == 1 and (self.pose[i] == self.next_pose[i]).all()
+        return bool(self.picked[i] < 0 and (self.pose[i] == self.next_pose[i]).all()
                     and self.action[i] in (PICKUP, FORWARD))
 
     def sample(self, n: int, pickup_fraction: float, rng: np.random.Generator, noop_fraction: float = 0.0,

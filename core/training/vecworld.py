@@ -6,7 +6,7 @@ import numpy as np
 
 from robotask.core.dynamics import step_layouts
 from robotask.core.spec import WorldSpec
-from robotask.core.world import agent_tile_code, sample_scene
+from robotask.core.world import sample_scene, with_agent
 
 
 class VecWorld:
@@ -47,6 +47,4 @@ def agent_codes(world: str, codes: np.ndarray, pose: np.ndarray) -> np.ndarray:
     """Layouts (B, side, side) with the agent's tile code written at its cell, flattened to (B, side * side) as
     x * side + y."""
     side = codes.shape[-1]
-    out = codes.reshape(len(codes), side, side).astype(np.int64).copy()
-    out[np.arange(len(out)), pose[:, 0], pose[:, 1]] = agent_tile_code(world, 0) + pose[:, 2]
-    return out.reshape(len(out), -1)
+    return with_agent(world, codes.reshape(len(codes), side, side), pose[:, :2], pose[:, 2]).reshape(len(codes), -1)

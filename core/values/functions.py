@@ -15,6 +15,7 @@ from robotask.core.errors import ArtifactError
 from robotask.core.expr import Expr
 from robotask.core.spec import WorldSpec
 from robotask.core.values.algebra import compose, expression_tasks, satisfiable
+from robotask.core.ranges import range_checks
 from robotask.core.values.nets import ARCHS, NETWORK_RANGES, NetworkConfig, ValueNet, build_network
 from robotask.core.world import tile_table
 
@@ -48,7 +49,7 @@ def check_values_manifest(manifest: dict, path: Path, world: str | None) -> str:
     network = manifest.get("network")
     if isinstance(network, dict) and network.get("arch") not in ARCHS:
         raise ArtifactError(f"{path}: field 'network': field 'arch' is {network.get('arch')!r}, not one of {', '.join(ARCHS)}")
-    check_fields(network, NetworkConfig, f"{path}: field 'network'", NETWORK_RANGES)
+    check_fields(network, NetworkConfig, f"{path}: field 'network'", range_checks(NETWORK_RANGES))
     voc = vocabulary(found)
     if manifest.get("tokens") != list(voc.tokens):
         raise ArtifactError(f"{path}: field 'tokens' does not match the {found}-attribute world's base tasks")

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from robotask.core.ranges import Range
+
 
 @dataclass
 class NetworkConfig:
@@ -25,9 +27,8 @@ class NetworkConfig:
 
 
 NETWORK_RANGES = {
-    "tile_size": lambda v: 1 <= v <= 64,
-    "cell_channels": lambda v: v >= 1, "cell_features": lambda v: v >= 1,
-    "iterations": lambda v: 2 <= v <= 1024, "gamma": lambda v: 0 < v <= 1,
+    "tile_size": Range(1, 64), "cell_channels": Range(1), "cell_features": Range(1), "iterations": Range(2, 1024),
+    "gamma": Range(0, 1, open_lo=True),
 }
-"""What a manifest's ``network`` may hold (its types come from :class:`NetworkConfig`; ``arch`` is checked
-against the registry)."""
+"""What a network setting may be: in a run, as a ``train values`` option, in a manifest's ``network`` (its types
+come from :class:`NetworkConfig`; ``arch`` is checked against the registry)."""

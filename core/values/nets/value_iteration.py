@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass, fields, replace
 from functools import lru_cache
 
 import numpy as np
@@ -15,13 +16,39 @@ from robotask.core.values.nets.config import NetworkConfig
 from robotask.core.world import tile_table
 
 
+@dataclass(frozen=True)
+class PlanMap:
+    """The map a value-iteration network reads from layouts' cell features: what its recurrence backs up, and the
+    map itself, which training's loss compares with what transitions show."""
+
+    size: int
+    """The side of the room, walls included."""
+    passable_f: torch.Tensor
+    """(B, 1, 1, 4, interior) the probability that the cell in front of each pose can be entered."""
+    stay_unless_object: torch.Tensor
+    """(B, 1, 1, 4, interior) the probability that no object is in front (a pickup then changes nothing)."""
+    pick_terminal: torch.Tensor
+    """(B, G, T, 4, interior) the expected terminal reward of a pickup at each pose."""
+    passable_logit: torch.Tensor
+    """(B, cells) per cell: the logit that it can be entered."""
+    holds_logit: torch.Tensor
+    """(B, cells) per cell: the logit that it holds an object."""
+    reward: torch.Tensor
+    """(B, G, T, cells) per cell: the terminal reward of picking up its object, per goal and task."""
+
+    def detached(self) -> PlanMap:
+        """The same map cut from the autograd graph."""
+        return replace(self, **{f.name: getattr(self, f.name).detach() for f in fields(self) if f.name != "size"})
+
+
 @lru_cache(maxsize=None)
 def _room(size: int) -> dict[str, torch.Tensor]:
-    """The room geometry of side ``size`` as tensors: the cell in front of each pose (4, n), the neighbouring pose
-    rows (3 * 4n,) and where forward can lead anywhere (4, n) as floats."""
+    """The room geometry of side ``size`` as tensors: the cell in front of each pose (4, n), the pose rows (4n,)
+    after left, right and forward, and where forward can lead anywhere (4, n) as floats."""
     geo = room_geometry(size)
     with torch.inference_mode(False):  # cached: usable in training too, whoever asked first
-        return {"front_cell": torch.from_numpy(geo.front_cell), "neighbours": torch.from_numpy(geo.neighbours),
+        return {"front_cell": torch.from_numpy(geo.front_cell), "left": torch.from_numpy(geo.left),
+                "right": torch.from_numpy(geo.right), "ahead": torch.from_numpy(geo.ahead),
                 "ahead_open": torch.from_numpy(geo.ahead_open.astype(np.float32))}
 
 
@@ -99,9 +126,9 @@ class ValueIterationNet(nn.Module):
         backup needs). ``tasks`` (B, G, T'): only these tasks per goal (the task axis then has T' entries); every
         (task, goal) pair has a recurrence of its own, so training may sample a few."""
         m = self._map(cells, goals, tasks)
-        shape, backups = m["pick_terminal"].shape, (iterations or self.config.iterations) - 1
+        shape, backups = m.pick_terminal.shape, (iterations or self.config.iterations) - 1
         if not torch.is_grad_enabled():
-            return torch.from_numpy(self._iterate_fast(self._fast_arrays(m), backups, m["size"])).T.reshape(shape), m
+            return torch.from_numpy(self._iterate_fast(self._fast_arrays(m), backups, m.size)).T.reshape(shape), m
         # start from the value of never picking anything up, so that the recurrence need not run that long
         v = (self.step_reward / (1 - self.gamma)).expand(shape)
         for _ in range(backups):
@@ -116,11 +143,11 @@ class ValueIterationNet(nn.Module):
         m = self._map(cells, goals, tasks)
         fast = self._fast_arrays(m)
         backups = (iterations or self.config.iterations) - 1
-        q = self._actions_fast(fast, self._iterate_fast(fast, backups, m["size"]), m["size"])  # (poses, B*G*T, A)
-        b, g, t = m["pick_terminal"].shape[:3]
+        q = self._actions_fast(fast, self._iterate_fast(fast, backups, m.size), m.size)  # (poses, B*G*T, A)
+        b, g, t = m.pick_terminal.shape[:3]
         return torch.from_numpy(q).view(len(q), b, g, t, N_ACTIONS).permute(1, 0, 3, 2, 4)
 
-    def _map(self, cells: torch.Tensor, goals: torch.Tensor | None, tasks: torch.Tensor | None) -> dict:
+    def _map(self, cells: torch.Tensor, goals: torch.Tensor | None, tasks: torch.Tensor | None) -> PlanMap:
         """The map of layouts read from their cell features; see :meth:`value_map`."""
         b = len(cells)
         size = side_of(cells.shape[1])
@@ -136,23 +163,22 @@ class ValueIterationNet(nn.Module):
             maps = torch.gather(maps, 2, tasks[..., None].expand(-1, -1, -1, maps.shape[-1]))
             bias = torch.gather(bias, 2, tasks)
         reward = torch.einsum("bcf,bgtf->bgtc", cells, maps) + bias[..., None]
-        return {
-            "size": size,
-            "passable_f": passable[:, front][:, None, None],  # (B, 1, 1, 4, interior)
-            "stay_unless_object": 1 - holds[:, front][:, None, None],
-            "pick_terminal": holds[:, front][:, None, None] * reward[..., front],
-            # the map itself, for training on what transitions show of it
-            "passable_logit": passable_logit, "holds_logit": holds_logit, "reward": reward,
-        }
+        return PlanMap(
+            size=size,
+            passable_f=passable[:, front][:, None, None],  # (B, 1, 1, 4, interior)
+            stay_unless_object=1 - holds[:, front][:, None, None],
+            pick_terminal=holds[:, front][:, None, None] * reward[..., front],
+            passable_logit=passable_logit, holds_logit=holds_logit, reward=reward,
+        )
 
-    def _moves(self, v: torch.Tensor, m: dict) -> tuple[torch.Tensor, ...]:
+    def _moves(self, v: torch.Tensor, m: PlanMap) -> tuple[torch.Tensor, ...]:
         """Action values of one backup of values (..., 4, interior): left, right, forward, pickup."""
         g, s = self.gamma, self.step_reward
-        room = _room(m["size"])
-        ahead = v.flatten(-2)[..., room["neighbours"][2 * v.shape[-2] * v.shape[-1]:]].view(v.shape) * room["ahead_open"]
+        room = _room(m.size)
+        ahead = v.flatten(-2)[..., room["ahead"]].view(v.shape) * room["ahead_open"]
         stay = s + g * v
-        forward = stay + g * m["passable_f"] * (ahead - v)
-        pick = m["pick_terminal"] + m["stay_unless_object"] * stay
+        forward = stay + g * m.passable_f * (ahead - v)
+        pick = m.pick_terminal + m.stay_unless_object * stay
         return s + g * v.roll(1, dims=-2), s + g * v.roll(-1, dims=-2), forward, pick
 
     # The no-gradient recurrence: the arrays are small (poses x goals x tasks), so its cost is per operation, and
@@ -160,22 +186,22 @@ class ValueIterationNet(nn.Module):
     # so that the gather of neighbouring poses copies rows; every array has the full shape, as broadcasting costs
     # more than the copy.
 
-    def _fast_arrays(self, m: dict) -> dict[str, np.ndarray]:
+    def _fast_arrays(self, m: PlanMap) -> dict[str, np.ndarray]:
         """What :meth:`_iterate_fast` and :meth:`_actions_fast` need of a map, as (poses, B * G * T) arrays."""
-        shape = m["pick_terminal"].shape  # (B, G, T, 4, interior)
+        shape = m.pick_terminal.shape  # (B, G, T, 4, interior)
         states = shape[-2] * shape[-1]
 
         def rows(x: torch.Tensor) -> np.ndarray:
             return np.ascontiguousarray(x.expand(shape).reshape(-1, states).T.numpy())
 
         s = np.float32(self.step_reward)
-        p, stay_unless_object = rows(m["passable_f"]), rows(m["stay_unless_object"])
+        p, stay_unless_object = rows(m.passable_f), rows(m.stay_unless_object)
         return {
             "keep": 1 - p,
             # walking into a wall reaches the padding value 0
-            "p_open": p * _room(m["size"])["ahead_open"].reshape(-1, 1).numpy(),
+            "p_open": p * _room(m.size)["ahead_open"].reshape(-1, 1).numpy(),
             # pickup = terminal + stay_unless_object * (s + g v), as one multiply and one add
-            "pick_base": rows(m["pick_terminal"]) + s * stay_unless_object,
+            "pick_base": rows(m.pick_terminal) + s * stay_unless_object,
             "pick_scale": np.float32(self.gamma) * stay_unless_object,
         }
 
@@ -221,18 +247,17 @@ class ValueIterationNet(nn.Module):
         q[..., 3] = fast["pick_base"] + fast["pick_scale"] * v
         return q
 
-    def _backup(self, v: torch.Tensor, m: dict) -> torch.Tensor:
+    def _backup(self, v: torch.Tensor, m: PlanMap) -> torch.Tensor:
         left, right, forward, pick = self._moves(v, m)
         return torch.maximum(torch.maximum(left, right), torch.maximum(forward, pick))
 
-    def values_at(self, v: torch.Tensor, m: dict, poses: torch.Tensor) -> torch.Tensor:
+    def values_at(self, v: torch.Tensor, m: PlanMap, poses: torch.Tensor) -> torch.Tensor:
         """The last backup at poses (B, P, 3) of each layout -> (B, P, task, goal, action) (the same values as
         :meth:`_moves`, computed at those poses only)."""
-        size = m["size"]
+        size = m.size
         room = _room(size)
-        n = (size - 2) ** 2
         here = self.pose_rows(poses, size)  # (B, P)
-        left, right, ahead = (room["neighbours"][k * 4 * n + here] for k in range(3))
+        left, right, ahead = (room[k][here] for k in ("left", "right", "ahead"))
         flat = v.flatten(-2)  # (B, G, T, 4 * interior)
 
         def at(x: torch.Tensor, idx: torch.Tensor) -> torch.Tensor:  # x (B, g, t, N) -> (B, g, t, P)
@@ -241,10 +266,10 @@ class ValueIterationNet(nn.Module):
         g, s = self.gamma, self.step_reward
         v_here = at(flat, here)
         stay = s + g * v_here
-        move = g * at(m["passable_f"].flatten(-2), here)
+        move = g * at(m.passable_f.flatten(-2), here)
         # walking into a wall reaches the padding value 0
         forward = stay + move * (at(flat, ahead) * room["ahead_open"].flatten()[here][:, None, None, :] - v_here)
-        pick = at(m["pick_terminal"].flatten(-2), here) + at(m["stay_unless_object"].flatten(-2), here) * stay
+        pick = at(m.pick_terminal.flatten(-2), here) + at(m.stay_unless_object.flatten(-2), here) * stay
         q = torch.stack([s + g * at(flat, left), s + g * at(flat, right), forward, pick], dim=-1)  # (B, G, T, P, A)
         return q.permute(0, 3, 2, 1, 4)
 

@@ -13,7 +13,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from robotask.profiles.model import JEFFREYS
+from robotask.core.profile import JEFFREYS
 
 STRENGTHS = np.geomspace(0.5, 200.0, 64)
 """The strengths tried by the fit."""

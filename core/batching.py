@@ -1,0 +1,126 @@
+"""Many interactions' value requests answered together: each round of decisions is one batched forward pass per
+value-function object and kind of request (evaluation runs thousands of episodes this way)."""
+
+from __future__ import annotations
+
+from collections.abc import Generator
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Protocol
+
+import numpy as np
+import torch
+
+from robotask.core.attributes import Vocabulary, vocabulary
+from robotask.core.expr import Expr
+from robotask.core.spec import WorldSpec
+
+
+class Values(Protocol):
+    """What the loop asks of the value functions (robotask's ValueFunctions; tests' exact oracle)."""
+
+    voc: Vocabulary
+    spec: WorldSpec
+
+    def candidates(self, codes: np.ndarray, pose: np.ndarray, exprs: list[Expr], steps: list[int]) -> list: ...
+
+    def evaluate_layouts(self, codes: np.ndarray, pos: np.ndarray, direction: np.ndarray, goals: np.ndarray | None = None,
+                         tasks: np.ndarray | None = None) -> torch.Tensor: ...
+
+    def matching_cells(self, codes: np.ndarray, expr: Expr) -> np.ndarray: ...
+
+
+@dataclass
+class ValueRequest:
+    """What an interaction needs next: the base-task values of one observation, the RGB frame of the layout
+    ``codes`` (side, side) with the agent at ``pose`` (1, 3), which :func:`drive` renders."""
+
+    values: Values
+    codes: np.ndarray
+    pose: np.ndarray
+    goal: int | None = None
+    """When set, the answer is the action values (action,) towards this goal index: the conjunction of the goal's
+    full description, computed from the values of that goal alone."""
+    tasks: tuple[int, ...] | None = None
+    """Otherwise the answer is the values (task, goal, action) of these base tasks (token indices; None: all)."""
+    expr: Expr | None = None
+    """With ``tasks`` (those ``expr`` reads): the answer is (the composed values (goal, action), the satisfiable
+    goals (goal,) with ``steps`` left)."""
+    steps: int = 0
+
+
+def drive(loops: list[Generator[ValueRequest, torch.Tensor, object]]) -> list:
+    """Run generators that yield :class:`ValueRequest` until they return; returns their results in order.
+
+    Each round answers the requests of all unfinished generators with one batched forward pass per value-function
+    object and kind of request, so many episodes cost about as many forward passes as the longest of them. The
+    order of requests in a batch is the order of ``loops``, so a run is deterministic."""
+    results: list = [None] * len(loops)
+    pending: dict[int, ValueRequest] = {}
+
+    def advance(i: int, answer: torch.Tensor | None) -> None:
+        try:
+            pending[i] = loops[i].send(answer)  # type: ignore[arg-type]
+        except StopIteration as stop:
+            results[i] = stop.value
+
+    for i in range(len(loops)):
+        advance(i, None)
+    while pending:
+        groups: dict[tuple, list[int]] = {}
+        for i, request in pending.items():
+            # requests batch together when their answers have the same shape
+            shape = "act" if request.goal is not None else (None if request.tasks is None else len(request.tasks))
+            if request.expr is not None:
+                shape = ("candidates", shape)
+            groups.setdefault((id(request.values), shape), []).append(i)
+        answers: dict[int, torch.Tensor] = {}
+        for (_, shape), group in groups.items():
+            requests = [pending[i] for i in group]
+            if shape == "act":  # the decisions of acting interactions, each for its own goal only
+                goals = np.array([[r.goal] for r in requests])
+                tasks = np.array([_goal_tasks(r.values.voc)[r.goal] for r in requests])
+                q = _evaluate(requests, goals, tasks)[:, :, 0, :]  # (B, T', A): the goal's own tasks
+                answer = q.min(dim=1).values
+            elif isinstance(shape, tuple):  # candidates: composed values and satisfiable goals
+                answer = requests[0].values.candidates(
+                    np.stack([r.codes for r in requests]), np.concatenate([r.pose for r in requests]),
+                    [r.expr for r in requests], [r.steps for r in requests])
+            else:
+                answer = _evaluate(requests, None, None if shape is None else np.array([r.tasks for r in requests]))
+            answers.update({i: answer[k] for k, i in enumerate(group)})
+        pending = {}
+        for i in sorted(answers):
+            advance(i, answers[i])
+    return results
+
+
+def _evaluate(requests: list[ValueRequest], goals: np.ndarray | None, tasks: np.ndarray | None) -> torch.Tensor:
+    """One forward pass over the layouts and poses of requests that share a values object."""
+    pose = np.concatenate([r.pose for r in requests])
+    codes = np.stack([r.codes for r in requests])
+    values = requests[0].values
+    options = {k: x for k, x in (("goals", goals), ("tasks", tasks)) if x is not None}
+    return values.evaluate_layouts(codes, pose[:, :2], pose[:, 2], **options)
+
+
+@lru_cache(maxsize=None)
+def _goal_tasks_of(world: str) -> tuple[tuple[int, ...], ...]:
+    membership = np.asarray(vocabulary(world).membership(), dtype=bool)  # (task, goal)
+    return tuple(tuple(np.flatnonzero(column).tolist()) for column in membership.T)
+
+
+def _goal_tasks(voc: Vocabulary) -> tuple[tuple[int, ...], ...]:
+    """Per goal index, the base tasks that contain it (one per attribute class: its full description)."""
+    return _goal_tasks_of(voc.world)
+
+
+@lru_cache(maxsize=None)
+def _goal_tasks_of(world: str) -> tuple[tuple[int, ...], ...]:
+    membership = np.asarray(vocabulary(world).membership(), dtype=bool)  # (task, goal)
+    return tuple(tuple(np.flatnonzero(column).tolist()) for column in membership.T)
+
+
+def _goal_tasks(voc: Vocabulary) -> tuple[tuple[int, ...], ...]:
+    """Per goal index, the base tasks that contain it (one per attribute class: its full description)."""
+    return _goal_tasks_of(voc.world)

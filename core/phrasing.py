@@ -1,0 +1,123 @@
+"""The loop's words: a reading said back, an expression described, why a pick was made, how to change it, and
+whether a reply turns a pick down."""
+
+from __future__ import annotations
+
+from robotask.core.attributes import ObjectDesc, Vocabulary
+from robotask.core.expr import Expr, Token, canonical
+from robotask.core.language.vocabulary import REJECTIONS
+from robotask.core.profile import Profile
+from robotask.core.questions import differing_classes, options
+
+
+def how_to_correct(picked: ObjectDesc, cands: list[ObjectDesc], voc: Vocabulary) -> str:
+    """How to change a pick, with an example drawn from the other candidates ("say 'no, the blue one' to change
+    it")."""
+    for cls in differing_classes(cands, voc):
+        other = next((v for v in options(cands, cls, voc) if v != picked.get(cls)), None)
+        if other is not None:
+            example = f"no, the {other}" if voc.attribute_class(cls).name == "type" else f"no, the {other} one"
+            return f"Say \"{example}\" to change it."
+    return "Say \"no\" to change it."
+
+
+def is_rejection(reply: str) -> bool:
+    """Whether ``reply`` turns down a pick ("no", "no, the blue one", "wrong", "not that one")."""
+    words = reply.strip().lower().replace(",", " ").split()
+    return bool(words) and (words[0] in REJECTIONS or " ".join(words[:2]) in REJECTIONS)
+
+
+def correction_text(reply: str) -> str:
+    """The part of a rejection that says what was wanted ("no, the blue one" -> "the blue one")."""
+    words = reply.strip().replace(",", " ").split()
+    while words and words[0].lower() in ("no", "nope", "wrong", "not", "that", "this", "n", "i", "wanted", "want"):
+        words.pop(0)
+    return " ".join(words)
+
+
+def describe_expression(expr: Expr, voc: Vocabulary) -> str:
+    """Words for an expression: ``pickup_purple AND pickup_key`` -> "a purple key"."""
+    from robotask.core.expr import Not, Or
+
+    def words(e: Expr) -> str:
+        if isinstance(e, Token):
+            return voc.value_of(e.name)
+        if isinstance(e, Not):
+            return "non-" + words(e.operand)
+        if isinstance(e, Or):
+            return " or ".join(words(o) for o in e.operands)
+        parts = sorted(e.operands, key=lambda o: 1 if isinstance(o, Token) and voc.token_class.get(o.name) == "type" else 0)
+        return " ".join(words(o) for o in parts)
+
+    text = words(expr)
+    if not any(isinstance(t, Token) and voc.token_class.get(t.name) == "type" for t in ([expr] if isinstance(expr, Token) else getattr(expr, "operands", ()))):
+        text += " object"
+    return ("an " if text[0] in "aeiou" else "a ") + text
+
+
+def say_expression(expr: Expr, voc: Vocabulary) -> str:
+    """A reading in words, for confirmation: "a box or a key", "anything but the purple ball", "a ball that is
+    not red"."""
+    from robotask.core.expr import Not, Or
+
+    def noun_phrase(tokens: list[Token], article: bool = True) -> str:
+        values = [voc.value_of(t.name) for t in tokens]
+        types = [v for t, v in zip(tokens, values) if voc.token_class.get(t.name) == "type"]
+        adjectives = [v for t, v in zip(tokens, values) if voc.token_class.get(t.name) != "type"]
+        text = " ".join(adjectives + (types or ["one" if adjectives else "thing"]))
+        return (("an " if text[0] in "aeiou" else "a ") + text) if article else text
+
+    def words(e: Expr) -> str:
+        if isinstance(e, Token):
+            return noun_phrase([e])
+        if isinstance(e, Not):
+            return "anything but " + words(e.operand)
+        if isinstance(e, Or):
+            if all(isinstance(o, Token) for o in e.operands):
+                values = [voc.value_of(o.name) for o in e.operands]
+                return "something " + " or ".join(values) if not any(voc.token_class[o.name] == "type" for o in e.operands) else " or ".join(words(o) for o in e.operands)
+            return " or ".join(words(o) for o in e.operands)
+        tokens = [o for o in e.operands if isinstance(o, Token)]
+        rest = [o for o in e.operands if not isinstance(o, Token)]
+        text = noun_phrase(tokens) if tokens else "something"
+        clauses = []
+        for r in rest:
+            if isinstance(r, Not):
+                clauses.append("not " + (voc.value_of(r.operand.name) if isinstance(r.operand, Token) else words(r.operand)))
+            elif isinstance(r, Or) and all(isinstance(o, Token) for o in r.operands):
+                clauses.append(" or ".join(voc.value_of(o.name) for o in r.operands))
+            else:
+                clauses.append(words(r))
+        return text + ("" if not clauses else " that is " + " and ".join(clauses))
+
+    return words(canonical(expr, voc))
+
+
+def named_classes(expr: Expr, voc: Vocabulary) -> list[str]:
+    """The classes whose value ``expr`` states outright: its tokens, or those of a top-level AND (a value under
+    NOT or inside OR names no single value)."""
+    from robotask.core.expr import And
+
+    parts = expr.operands if isinstance(expr, And) else (expr,)
+    return [voc.token_class[p.name] for p in parts if isinstance(p, Token)]
+
+
+def pick_reason(picked: ObjectDesc, cands: list[ObjectDesc], profile: Profile, probs: dict[str, dict[str, float]],
+                p: float, prior_source: str, voc: Vocabulary) -> str:
+    """Why the risk rule picked ``picked``, in words that claim no more than the profile shows: "you usually
+    choose red: 7 of 9 times" only with at least 3 counted choices and a posterior of 0.5 or more; else "you chose
+    red last time", "most people here choose red", or "a guess"."""
+    parts = []
+    for cls in differing_classes(cands, voc):
+        value = picked.get(cls)
+        n, f = profile.total(cls), profile.counts[cls][value]
+        last = next((e.values[cls] for e in reversed(profile.events) if cls in e.values), None)
+        if n >= 3 and probs[cls][value] >= 0.5 and f > n / 2:
+            parts.append(f"you usually choose {value}: {f} of {n} times")
+        elif last == value:
+            parts.append(f"you chose {value} last time")
+        elif prior_source == "population" and probs[cls][value] == max(probs[cls][v] for v in options(cands, cls, voc)):
+            parts.append(f"most people here choose {value}")
+        else:
+            parts.append(f"a guess at {value}")
+    return f" ({'; '.join(parts)}; {p:.0%} sure)" if parts else f" ({p:.0%} sure)"
