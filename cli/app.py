@@ -4,18 +4,68 @@ from __future__ import annotations
 
 import typer
 
-from robotask.cli.options import Command
+import importlib
+from difflib import get_close_matches
+from typing import Any
 
-from robotask import __version__
-from robotask.cli.scene import scene
-from robotask.cli.train import train_app
-from robotask.cli.translate import translate
-from robotask.cli.say import chat, say
-from robotask.cli.profile import profile_app
-from robotask.cli.eval import eval_
-from robotask.cli.babyai import babyai
+from typer.core import TyperGroup
+
+from robotask.core.version import VERSION as __version__
+
+COMMANDS: dict[str, tuple[str, str, str]] = {
+    "scene": ("robotask.cli.scene", "scene", "Draw a scene of a pickup world as text."),
+    "translate": ("robotask.cli.translate", "translate", "Show how an instruction is read."),
+    "say": ("robotask.cli.say", "say", "Tell the robot what to fetch, once."),
+    "chat": ("robotask.cli.chat", "chat", "Talk with the robot: several instructions in a row."),
+    "eval": ("robotask.cli.eval", "eval_", "Run the thesis' experiments and more."),
+    "babyai": ("robotask.cli.babyai", "babyai", "Play BabyAI's own single-room levels."),
+    "train": ("robotask.cli.train", "train_app", "Train the value functions or the translator of a world."),
+    "profile": ("robotask.cli.profile", "profile_app", "Show, list, set or reset users' preference profiles."),
+}
+"""Every sub-command: its module, the function (or Typer group) in it, and its line in the command list (one
+whole sentence). A command's module is imported only when that command runs or shows its help."""
+
+
+class LazyCommands(TyperGroup):
+    """The root command, whose sub-commands load on first use: `robotask --help` lists them from
+    :data:`COMMANDS`, and `robotask translate ...` imports the translate command alone."""
+
+    def list_commands(self, ctx: typer.Context) -> list[str]:
+        return list(COMMANDS)
+
+    def get_command(self, ctx: typer.Context, cmd_name: str) -> Any:
+        if cmd_name not in COMMANDS:
+            return None
+        if cmd_name not in self.commands:
+            module, attribute, short_help = COMMANDS[cmd_name]
+            target = getattr(importlib.import_module(module), attribute)
+            if isinstance(target, typer.Typer):
+                command = typer.main.get_command(target)
+            else:
+                from robotask.cli.options import Command
+
+                single = typer.Typer(rich_markup_mode=None, add_completion=False)
+                single.command(cmd_name, cls=Command, short_help=short_help)(target)
+                command = typer.main.get_command(single)
+            command.name = cmd_name
+            self.commands[cmd_name] = command
+        return self.commands[cmd_name]
+
+    def format_commands(self, ctx: typer.Context, formatter: Any) -> None:
+        rows = [(name, short_help) for name, (_, _, short_help) in COMMANDS.items()]
+        with formatter.section("Commands"):
+            formatter.write_dl(rows)
+
+    def resolve_command(self, ctx: typer.Context, args: list[str]) -> Any:
+        if args and args[0] not in COMMANDS and not args[0].startswith("-"):
+            matches = get_close_matches(args[0], list(COMMANDS))
+            hint = f" Did you mean {', '.join(repr(m) for m in matches)}?" if matches else ""
+            ctx.fail(f"No such command {args[0]!r}.{hint}")
+        return super().resolve_command(ctx, args)
+
 
 app = typer.Typer(
+    cls=LazyCommands,
     rich_markup_mode=None,
     name="robotask",
     help="Tell a simulated robot what to fetch. robotask translates your words into Boolean expressions over "
@@ -52,17 +102,6 @@ def root(
     if ctx.invoked_subcommand is None:  # `robotask` alone: the help, and no error
         typer.echo(ctx.get_help())
         raise typer.Exit(0)
-
-
-# short help: one whole sentence each for the command list (the docstrings' first sentences are longer)
-app.command(cls=Command, short_help="Draw a scene of a pickup world as text.")(scene)
-app.command(cls=Command, short_help="Show how an instruction is read.")(translate)
-app.command(cls=Command, short_help="Tell the robot what to fetch, once.")(say)
-app.command(cls=Command, short_help="Talk with the robot: several instructions in a row.")(chat)
-app.command("eval", cls=Command, short_help="Run the thesis' experiments and more.")(eval_)
-app.command(cls=Command, short_help="Play BabyAI's own single-room levels.")(babyai)
-app.add_typer(train_app, name="train")
-app.add_typer(profile_app, name="profile")
 
 
 def main() -> None:

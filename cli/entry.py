@@ -11,7 +11,7 @@ import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-EXIT_INTERRUPTED = 130
+from robotask.cli.exits import EXIT_INTERRUPTED
 
 
 _held = 0

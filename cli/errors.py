@@ -19,9 +19,7 @@ from robotask.core.errors import DataError, InvalidInput, Interrupted, ProfileBu
 
 F = TypeVar("F", bound=Callable[..., Any])
 
-from robotask.cli.entry import EXIT_INTERRUPTED
-
-EXIT_FAILED, EXIT_USAGE = 1, 2
+from robotask.cli.exits import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_USAGE  # noqa: F401 (re-exported)
 
 
 class UsageError(InvalidInput):

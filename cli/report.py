@@ -30,33 +30,51 @@ def write_report(out: Path, results: list) -> Path:
         )
     lines += ["", f"Episodes per row: {results[0][1].episodes} per run and ambiguity class (a row over all classes has that "
                   f"many for each class of its world) x {results[0][1].runs} runs." if results else ""]
+    from robotask.core.artifacts import atomic_write_text
+
     path = out / "report.md"
-    tmp = path.with_suffix(".md.tmp")
-    tmp.write_text("\n".join(lines) + "\n")
-    tmp.replace(path)
+    atomic_write_text(path, "\n".join(lines) + "\n")
     write_plots(out, results, None)
     return path
+
+
+class _Figures:
+    """Where the figures of a report go: each saved as a PNG, the paths kept in order."""
+
+    def __init__(self, directory: Path) -> None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        import numpy as np
+
+        directory.mkdir(parents=True, exist_ok=True)
+        self.directory, self.plt, self.np, self.written = directory, plt, np, []
+
+    def save(self, fig, name: str, legend_below: bool = False) -> None:
+        path = self.directory / name
+        fig.tight_layout(rect=(0, 0.08, 1, 1) if legend_below else None)
+        fig.savefig(path, dpi=110)
+        self.plt.close(fig)
+        self.written.append(path)
 
 
 def write_plots(directory: Path, results: list, values: dict | None = None) -> list[Path]:
     """PNG figures of an evaluation: accuracy beside the thesis' figure (error bars over runs), steps beside the
     planner's optimum, questions and wrong pickups per row, and the preference learning curves with the uncounted
     initialisation episodes shaded (like the thesis' Figures 4.2-4.13)."""
-    import matplotlib
+    figs = _Figures(directory)
+    _row_plots(figs, results)
+    pref = [(t, r, d) for t, r, d in results if learns_profile(r.strategy) and r.preference_error]
+    if pref:
+        _preference_plot(figs, pref)
+    _profile_plots(figs, pref)
+    return figs.written
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import numpy as np
 
-    directory.mkdir(parents=True, exist_ok=True)
-    written: list[Path] = []
-
-    def save(fig, name: str) -> None:
-        path = directory / name
-        fig.tight_layout()
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        written.append(path)
+def _row_plots(figs: _Figures, results: list) -> None:
+    """Per world: accuracy beside the thesis, steps beside the optimum, questions and wrong pickups, per row."""
+    plt, np, save = figs.plt, figs.np, figs.save
 
     def name(table: str, r, dists: dict) -> str:
         rule = "" if rule_class(r.rule).thesis_protocol else f" {r.rule} {r.risk:g}"
@@ -86,26 +104,34 @@ def write_plots(directory: Path, results: list, values: dict | None = None) -> l
         for stem, ylabel, title, fmt, series in plots:
             save(_bar_panels(plt, np, labels, series, ylabel, title, fmt, tables), f"{stem}_{world}.png")
 
-    pref = [(t, r, d) for t, r, d in results if learns_profile(r.strategy) and r.preference_error]
-    if pref:
-        fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
-        for t, r, d in pref:
-            user = ", ".join(f"{k} {v}" for k, v in d.items()) or "uniform user"
-            label = (f"{r.world} {r.strategy}{' +T5' if r.translator else ''}, setting {r.setting}, {user}"
-                     + (f" (Table {t})" if t else ""))
-            a1.plot(np.arange(1, len(r.preference_error) + 1), r.preference_error, label=label, linewidth=1)
-            a2.plot(np.arange(1, len(r.attempts) + 1), r.attempts, label=label, linewidth=1)
-        init = pref[0][1].init_episodes
-        for ax in (a1, a2):
-            if init:
-                ax.axvspan(0.5, init + 0.5, color="grey", alpha=0.15, label="initialisation (not counted)")
-            ax.set_xlabel("episode")
-        a1.set_ylabel("mean absolute error of the learned preferences")
-        a1.set_title("how fast the profile learns the user")
-        a2.set_ylabel("pickups until the wanted object (1 = first try)")
-        a2.set_title("attempts per episode")
-        a2.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))  # outside the data
-        save(fig, "preference_learning.png")
+
+
+def _preference_plot(figs: _Figures, pref: list) -> None:
+    """The preference learning curves and the attempts per episode of the rows that learn a profile."""
+    plt, np, save = figs.plt, figs.np, figs.save
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
+    for t, r, d in pref:
+        user = ", ".join(f"{k} {v}" for k, v in d.items()) or "uniform user"
+        label = (f"{r.world} {r.strategy}{' +T5' if r.translator else ''}, setting {r.setting}, {user}"
+                 + (f" (Table {t})" if t else ""))
+        a1.plot(np.arange(1, len(r.preference_error) + 1), r.preference_error, label=label, linewidth=1)
+        a2.plot(np.arange(1, len(r.attempts) + 1), r.attempts, label=label, linewidth=1)
+    init = pref[0][1].init_episodes
+    for ax in (a1, a2):
+        if init:
+            ax.axvspan(0.5, init + 0.5, color="grey", alpha=0.15, label="initialisation (not counted)")
+        ax.set_xlabel("episode")
+    a1.set_ylabel("mean absolute error of the learned preferences")
+    a1.set_title("how fast the profile learns the user")
+    a2.set_ylabel("pickups until the wanted object (1 = first try)")
+    a2.set_title("attempts per episode")
+    a2.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))  # outside the data
+    save(fig, "preference_learning.png")
+
+
+def _profile_plots(figs: _Figures, pref: list) -> None:
+    """Learned against true preferences, one figure per row that learnt a profile."""
+    plt, np, save = figs.plt, figs.np, figs.save
     for i, (t, r) in enumerate((t, r) for t, r, _ in pref if r.learned_profile):
         classes = list(r.learned_profile)
         fig, axes = plt.subplots(1, len(classes), figsize=(4.5 * len(classes), 3.5))
@@ -122,7 +148,6 @@ def write_plots(directory: Path, results: list, values: dict | None = None) -> l
         fig.suptitle(f"learned against true preferences: {r.world} {r.strategy}{' +T5' if r.translator else ''}"
                      + (f" (Table {t})" if t else ""), fontsize=10)
         save(fig, f"profile_{i}_{r.world}_{r.strategy.replace('+', '')}.png")
-    return written
 
 BARS_PER_PANEL = 12
 """At most this many rows in one panel of a bar plot; more rows get more panels, one under the other."""
@@ -215,77 +240,78 @@ def write_beyond_report(out: Path, results: list) -> Path:
 
 
 def write_beyond_plots(directory: Path, by: dict[str, list]) -> list[Path]:
-    import matplotlib
+    """The beyond suite's figures: calibration, cold start and drift, each where its rows were run."""
+    figs = _Figures(directory)
+    for experiment, plot in (("calibration", _calibration_plot), ("cold start", _cold_start_plot), ("drift", _drift_plot)):
+        if by.get(experiment):
+            plot(figs, by[experiment])
+    return figs.written
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
-    written: list[Path] = []
+def _calibration_plot(figs: _Figures, rows: list) -> None:
+    """Measured wrong pickups against the risk set, and questions against wrong pickups, per rule."""
+    plt = figs.plt
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    for rule, marker in ((RuleName.RISK, "o-"), (RuleName.ORACLE, "s--")):
+        rs = sorted((r for r in rows if r.rule == rule), key=lambda r: r.risk)
+        if rs:
+            a1.plot([r.risk for r in rs], [r.wrong_pickups for r in rs], marker, label=f"{rule} rule")
+            a2.plot([r.wrong_pickups for r in rs], [r.questions for r in rs], marker, label=f"{rule} rule")
+            if rule == RuleName.RISK:  # the oracle's points share the risks: one label per risk
+                for r in rs:
+                    a2.annotate(f"risk {r.risk:g}", (r.wrong_pickups, r.questions), fontsize=7, xytext=(4, 4),
+                                textcoords="offset points")
+    risks = sorted({r.risk for r in rows if r.risk})
+    if risks:
+        a1.plot(risks, [x + 0.01 for x in risks], ":", color="grey", label="target: risk + 0.01")
+    for r in rows:
+        if rule_class(r.rule).thesis_protocol:
+            a2.plot([r.wrong_pickups], [r.questions], "k*", markersize=12, label="thesis rule")
+    a1.set(xlabel="risk set", ylabel="wrong pickups per episode", title="calibration: measured wrong pickups")
+    a2.set(xlabel="wrong pickups per episode", ylabel="questions per episode", title="questions against wrong pickups")
+    for ax in (a1, a2):
+        ax.set_xlim(left=0)
+        ax.set_ylim(bottom=0)
+    a1.legend(fontsize=8)
+    a2.legend(fontsize=8)
+    figs.save(fig, "calibration.png")
 
-    def save(fig, name: str, legend_below: bool = False) -> None:
-        fig.tight_layout(rect=(0, 0.08, 1, 1) if legend_below else None)
-        fig.savefig(directory / name, dpi=110)
-        plt.close(fig)
-        written.append(directory / name)
 
-    rows = by.get("calibration", [])
-    if rows:
-        fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
-        for rule, marker in ((RuleName.RISK, "o-"), (RuleName.ORACLE, "s--")):
-            rs = sorted((r for r in rows if r.rule == rule), key=lambda r: r.risk)
-            if rs:
-                a1.plot([r.risk for r in rs], [r.wrong_pickups for r in rs], marker, label=f"{rule} rule")
-                a2.plot([r.wrong_pickups for r in rs], [r.questions for r in rs], marker, label=f"{rule} rule")
-                if rule == RuleName.RISK:  # the oracle's points share the risks: one label per risk
-                    for r in rs:
-                        a2.annotate(f"risk {r.risk:g}", (r.wrong_pickups, r.questions), fontsize=7, xytext=(4, 4),
-                                    textcoords="offset points")
-        risks = sorted({r.risk for r in rows if r.risk})
-        if risks:
-            a1.plot(risks, [x + 0.01 for x in risks], ":", color="grey", label="target: risk + 0.01")
-        for r in rows:
-            if rule_class(r.rule).thesis_protocol:
-                a2.plot([r.wrong_pickups], [r.questions], "k*", markersize=12, label="thesis rule")
-        a1.set(xlabel="risk set", ylabel="wrong pickups per episode", title="calibration: measured wrong pickups")
-        a2.set(xlabel="wrong pickups per episode", ylabel="questions per episode", title="questions against wrong pickups")
-        for ax in (a1, a2):
-            ax.set_xlim(left=0)
-            ax.set_ylim(bottom=0)
-        a1.legend(fontsize=8)
-        a2.legend(fontsize=8)
-        save(fig, "calibration.png")
-    rows = by.get("cold start", [])
-    if rows:
-        fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
-        for r in rows:
-            name = "population prior" if r.prior == "population" else "uniform prior"
-            a1.plot(range(1, len(r.questions_curve) + 1), r.questions_curve, marker="o", label=name)
-            a2.plot(range(1, len(r.wrong_curve) + 1), r.wrong_curve, marker="o", label=name)
-        a1.set(xlabel="episode of a new user", ylabel="questions (mean over runs)", title="cold start: questions")
-        a2.set(xlabel="episode of a new user", ylabel="wrong pickups (mean over runs)", title="cold start: wrong pickups")
-        from matplotlib.ticker import MaxNLocator
+def _cold_start_plot(figs: _Figures, rows: list) -> None:
+    """A new user's questions and wrong pickups, episode by episode, with and without the pooled prior."""
+    plt = figs.plt
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    for r in rows:
+        name = "population prior" if r.prior == "population" else "uniform prior"
+        a1.plot(range(1, len(r.questions_curve) + 1), r.questions_curve, marker="o", label=name)
+        a2.plot(range(1, len(r.wrong_curve) + 1), r.wrong_curve, marker="o", label=name)
+    a1.set(xlabel="episode of a new user", ylabel="questions (mean over runs)", title="cold start: questions")
+    a2.set(xlabel="episode of a new user", ylabel="wrong pickups (mean over runs)", title="cold start: wrong pickups")
+    from matplotlib.ticker import MaxNLocator
 
-        for ax in (a1, a2):
-            ax.set_ylim(bottom=0, top=max(0.05, ax.get_ylim()[1]))  # from zero; a flat zero curve still shows
-            ax.xaxis.set_major_locator(MaxNLocator(integer=True))  # episodes are counted
-        fig.legend(*a1.get_legend_handles_labels(), loc="lower center", ncol=2, fontsize=8)  # below, off the data
-        save(fig, "cold_start.png", legend_below=True)
-    rows = by.get("drift", [])
-    if rows:
-        fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
-        for r in rows:
-            w, q = _windows(r.wrong_curve), _windows(r.questions_curve)
-            x = [10 * i + 5 for i in range(len(w))]
-            a1.plot(x, w, marker="o", label=_label(r))
-            a2.plot(x, q, marker="o", label=_label(r))
-        for ax in (a1, a2):
-            if rows[0].switch_at is not None:
-                ax.axvline(rows[0].switch_at, color="grey", linestyle=":", label="taste changes")
-        a1.set(xlabel="counted episode", ylabel="wrong pickups per episode (windows of 10)", title="drift: wrong pickups")
-        a2.set(xlabel="counted episode", ylabel="questions per episode (windows of 10)", title="drift: questions")
-        a1.legend(fontsize=7)
-        save(fig, "drift.png")
-    return written
+    for ax in (a1, a2):
+        ax.set_ylim(bottom=0, top=max(0.05, ax.get_ylim()[1]))  # from zero; a flat zero curve still shows
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))  # episodes are counted
+    fig.legend(*a1.get_legend_handles_labels(), loc="lower center", ncol=2, fontsize=8)  # below, off the data
+    figs.save(fig, "cold_start.png", legend_below=True)
+
+
+def _drift_plot(figs: _Figures, rows: list) -> None:
+    """Wrong pickups and questions in windows of 10 episodes, around the change of taste."""
+    plt = figs.plt
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
+    for r in rows:
+        w, q = _windows(r.wrong_curve), _windows(r.questions_curve)
+        x = [10 * i + 5 for i in range(len(w))]
+        a1.plot(x, w, marker="o", label=_label(r))
+        a2.plot(x, q, marker="o", label=_label(r))
+    for ax in (a1, a2):
+        if rows[0].switch_at is not None:
+            ax.axvline(rows[0].switch_at, color="grey", linestyle=":", label="taste changes")
+    a1.set(xlabel="counted episode", ylabel="wrong pickups per episode (windows of 10)", title="drift: wrong pickups")
+    a2.set(xlabel="counted episode", ylabel="questions per episode (windows of 10)", title="drift: questions")
+    a1.legend(fontsize=7)
+    figs.save(fig, "drift.png")
 
 
 def babyai_plot(results: dict, directory: Path) -> Path:

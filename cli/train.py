@@ -16,7 +16,7 @@ from robotask.cli.errors import EXIT_INTERRUPTED, UsageError, guarded
 from robotask.cli.text import shown
 from robotask.core.artifacts import is_occupied, may_replace
 from robotask.cli.config_options import config_parameters, with_parameters
-from robotask.core.spec import MAX_SEED
+from robotask.core.language.config import TRANSLATOR_RANGES
 from robotask.cli.options import Command, WorldName, _choices, value, PATH, World, check_output_dir, check_world
 
 train_app = typer.Typer(rich_markup_mode=None, help="Train the value functions or the translator of a world.\n\n\b\nExamples:\n  robotask train values --world two\n  robotask train translator --world two", no_args_is_help=True)
@@ -75,11 +75,29 @@ def train_values_cmd(
       robotask train values --world two --init-from runs/vin2-two --out models/values-two --overwrite
       robotask train values --world two --room 8 --steps 20000 --out runs/room8
     """
+    config = _values_config(check_world(world), settings)
+    run = _run_folder("values", config.world)
+    if out is not None:
+        check_output_dir(out.parent, "--out")  # train_values refuses an existing artifact without --overwrite
+    result = _train_with_bar(config, out or run, overwrite, run if out is not None else None)
+    console = Console(stderr=True)
+    console.print(shown(result.note) + ".")
+    if result.manifest is not None:
+        m = result.manifest
+        console.print(f"  {m['env_steps']} env steps, {m['updates']} updates, {m['wall_time_s']} s")
+        for token, rate in (m["metrics"]["base_task_success"] or {}).items():
+            console.print(f"  {token:16s} {rate:.1%}")
+    if result.interrupted:
+        raise typer.Exit(EXIT_INTERRUPTED)
+
+
+def _values_config(world: str, settings: dict):
+    """The training configuration of the options, checked where the options' own ranges cannot tell."""
     from robotask.core.spec import WorldSpec
-    from robotask.core.training import TrainConfig, train_values
+    from robotask.core.training import TrainConfig
+    from robotask.core.training.config import REPLAY_FRACTIONS
     from robotask.core.values import NetworkConfig
 
-    world = check_world(world)
     network_names = {f.name for f in dataclasses.fields(NetworkConfig)}
     network = NetworkConfig(**{k: value(v) for k, v in settings.items() if k in network_names})
     config = TrainConfig(world=world, network=network,
@@ -87,17 +105,12 @@ def train_values_cmd(
     config.init_from = str(config.init_from) if config.init_from else None
     if config.other_tasks == -1:
         config.other_tasks = None
-    from robotask.core.training.config import REPLAY_FRACTIONS
-
     if sum(getattr(config, name) for name in REPLAY_FRACTIONS) > 1:
         names = ", ".join("--" + name.replace("_", "-") for name in REPLAY_FRACTIONS)
         raise UsageError(f"{names} are shares of one batch: together they must be at most 1")
     if config.greedy_envs > config.n_envs:
         raise UsageError(f"--greedy-envs must be between 0 and --n-envs ({config.n_envs})")
     WorldSpec(world, config.room, config.distractors, config.budget)  # InvalidInput where they do not fit
-    run = _run_folder("values", world)
-    if out is not None:
-        check_output_dir(out.parent, "--out")  # train_values refuses an existing artifact without --overwrite
     if config.init_from is not None:
         init_from = Path(config.init_from)
         if not (init_from / "manifest.json").is_file():
@@ -108,7 +121,13 @@ def train_values_cmd(
             raise UsageError(f"--init-from {init_from}: not a value-function manifest ({exc})") from None
         if config.network.gamma != config.rewards.gamma:
             raise UsageError(f"--init-from {init_from}: its network's discount is not {config.rewards.gamma}")
-    steps = config.env_steps
+    return config
+
+
+def _train_with_bar(config, out: Path, overwrite: bool, fallback: Path | None):
+    """Train under a progress bar; the first Ctrl-C stops training and keeps what it has, a second stops at once."""
+    from robotask.core.training import train_values
+
     console = Console(stderr=True)
     stop = {"flag": False}
 
@@ -120,7 +139,7 @@ def train_values_cmd(
     previous = signal.signal(signal.SIGINT, on_sigint)
     try:
         with _bar(console) as bar:
-            task = bar.add_task(f"values {world}", total=steps, status="")
+            task = bar.add_task(f"values {config.world}", total=config.env_steps, status="")
             state = {"success": ""}
 
             def on_progress(p):
@@ -134,21 +153,19 @@ def train_values_cmd(
             def on_status(text: str) -> None:
                 bar.update(task, status=text)
 
-            result = train_values(config, out or run, on_progress, should_stop=lambda: stop["flag"],
-                                  overwrite=overwrite, fallback=run if out is not None else None, on_status=on_status)
+            return train_values(config, out, on_progress, should_stop=lambda: stop["flag"], overwrite=overwrite,
+                                fallback=fallback, on_status=on_status)
     finally:
         signal.signal(signal.SIGINT, previous)
-    console.print(shown(result.note) + ".")
-    if result.manifest is not None:
-        m = result.manifest
-        console.print(f"  {m['env_steps']} env steps, {m['updates']} updates, {m['wall_time_s']} s")
-        for token, rate in (m["metrics"]["base_task_success"] or {}).items():
-            console.print(f"  {token:16s} {rate:.1%}")
-    if result.interrupted:
-        raise typer.Exit(EXIT_INTERRUPTED)
 
 
 train_app.command("values", cls=Command, short_help="Learn the value functions of every base task.")(guarded(with_parameters(train_values_cmd, _train_parameters())))
+
+
+def _limits(name: str) -> dict:
+    """A translator setting's range as Typer's min and max (:data:`TRANSLATOR_RANGES`)."""
+    allowed = TRANSLATOR_RANGES[name]
+    return {"min": allowed.lo, "max": allowed.hi}
 
 
 @train_app.command("translator", cls=Command, short_help="Train the T5 translator of a world.")
@@ -157,11 +174,11 @@ def train_translator_cmd(
     world: WorldName = World,
     out: Path = typer.Option(None, "--out", metavar="DIR", parser=PATH, help="Output folder (default: a new runs/translator-<world>-<time>; an existing artifact needs --overwrite)."),
     overwrite: bool = typer.Option(False, "--overwrite", help="Let --out name an existing translator: it is replaced only by one whose held-out exact match is at least as high."),
-    seed: int = typer.Option(0, "--seed", metavar="N", min=0, max=MAX_SEED, help="Seed of the corpus, initialisation and batching."),
-    steps: int = typer.Option(None, "--steps", metavar="N", min=1, max=10_000_000, help="Supervised steps (default: the shipped configuration's)."),
-    rl_steps: int = typer.Option(None, "--rl-steps", metavar="N", min=0, max=10_000_000, help="RL fine-tuning steps."),
-    n_train: int = typer.Option(None, "--train-examples", metavar="N", min=1, max=100_000_000, help="Generated training examples."),
-    n_grammar: int = typer.Option(None, "--grammar-examples", metavar="N", min=0, max=100_000_000, help="Generated examples of the grammar's families (negation, disjunction, conditions, hedges) on top; 0 leaves them out."),
+    seed: int = typer.Option(0, "--seed", metavar="N", **_limits("seed"), help="Seed of the corpus, initialisation and batching."),
+    steps: int = typer.Option(None, "--steps", metavar="N", **_limits("steps"), help="Supervised steps (default: the shipped configuration's)."),
+    rl_steps: int = typer.Option(None, "--rl-steps", metavar="N", **_limits("rl_steps"), help="RL fine-tuning steps."),
+    n_train: int = typer.Option(None, "--train-examples", metavar="N", **_limits("n_train"), help="Generated training examples."),
+    n_grammar: int = typer.Option(None, "--grammar-examples", metavar="N", **_limits("n_grammar"), help="Generated examples of the grammar's families (negation, disjunction, conditions, hedges) on top; 0 leaves them out."),
     threads: int = typer.Option(0, "--threads", metavar="N", min=0, max=256, help="torch threads (0: torch's default)."),
 ) -> None:
     """Train the T5 translator of a world on a generated corpus (supervised, then RL fine-tuning), calibrate its
@@ -175,15 +192,13 @@ def train_translator_cmd(
     """
     import torch
 
-    from robotask.core.language.model import TranslatorConfig
+    from robotask.core.language.config import TranslatorConfig
     from robotask.core.language.training import train_translator
 
     world = check_world(world)
     config = TranslatorConfig(world=world, seed=seed)
     for name, given in (("steps", steps), ("rl_steps", rl_steps), ("n_train", n_train), ("n_grammar", n_grammar)):
         if given is not None:
-            if given < 0 or (name not in ("rl_steps", "n_grammar") and given == 0):
-                raise UsageError(f"--{name.replace('_', '-')} must be positive")
             setattr(config, name, given)
     if threads:
         torch.set_num_threads(threads)

@@ -117,7 +117,7 @@ class Agent:
         if anchor is not None:
             codes = plan._layout()[0]
             if not plan.values.matching_cells(codes, anchor).any():
-                from robotask.core.interaction import describe_expression
+                from robotask.core.phrasing import describe_expression
 
                 raise Refusal(f"I can't see {describe_expression(anchor, self.voc)} here", "nothing-matches")
         return plan
@@ -310,7 +310,7 @@ class Plan:
             self.done = True
 
     def _why_not(self, codes: np.ndarray, view: np.ndarray, target: Expr) -> Refusal:
-        from robotask.core.interaction import describe_expression
+        from robotask.core.phrasing import describe_expression
 
         values = self.values
         what = describe_expression(self.expr, self.voc)

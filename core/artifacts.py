@@ -174,9 +174,9 @@ def versions(*packages: str) -> dict[str, str]:
 
     import torch
 
-    from robotask import __version__
+    from robotask.core.version import VERSION
 
-    found = {"robotask": __version__, "torch": torch.__version__}
+    found = {"robotask": VERSION, "torch": torch.__version__}
     found.update({name: importlib.import_module(name).__version__ for name in packages})
     return {**found, "python": platform.python_version()}
 

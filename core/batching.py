@@ -113,14 +113,3 @@ def _goal_tasks_of(world: str) -> tuple[tuple[int, ...], ...]:
 def _goal_tasks(voc: Vocabulary) -> tuple[tuple[int, ...], ...]:
     """Per goal index, the base tasks that contain it (one per attribute class: its full description)."""
     return _goal_tasks_of(voc.world)
-
-
-@lru_cache(maxsize=None)
-def _goal_tasks_of(world: str) -> tuple[tuple[int, ...], ...]:
-    membership = np.asarray(vocabulary(world).membership(), dtype=bool)  # (task, goal)
-    return tuple(tuple(np.flatnonzero(column).tolist()) for column in membership.T)
-
-
-def _goal_tasks(voc: Vocabulary) -> tuple[tuple[int, ...], ...]:
-    """Per goal index, the base tasks that contain it (one per attribute class: its full description)."""
-    return _goal_tasks_of(voc.world)

@@ -294,12 +294,10 @@ def _run(config: EvalConfig, seed: int, values_for, translate, dist, on_episode)
         wanted = ObjectDesc(*[_draw(dist[c], rng) for c in voc.class_names])
         scene = sample_scene(config.spec, rng, config.setting, config.ambiguity, goal=wanted)
         env.reset(options={"scene": scene})
-        answers = OUTSIDE_ANSWER_PHRASES if config.phrasing == "outside" else ANSWER_PHRASES
-        phrase = (lambda v: prng.choice(answers).format(v=v)) if config.translator else None
         prefs = rule.preferences(profile, prior, config.half_life, dist)
         # the thesis' protocol learns the profile in its initialisation episodes without asking (§4.2.2)
         acting = "up" if thesis and ep < warm else strategy
-        loop = Interaction(env, values_for(env), translate, SimulatedUser(wanted, voc, phrase), profile, acting, prng,
+        loop = Interaction(env, values_for(env), translate, SimulatedUser(wanted, voc, _answer_phrase(config, prng)), profile, acting, prng,
                            rule=rule, preferences=prefs,
                            prior_source="population" if prior else "uniform", confirm_picks=config.confirm_picks)
         if config.translator:
@@ -333,6 +331,12 @@ def _run(config: EvalConfig, seed: int, values_for, translate, dist, on_episode)
                                          or (outcome.status == Status.NOT_UNDERSTOOD and outcome.confirmations > 0))
         out.optimal.append(scene.steps_to_nearest(wanted))
     return out
+
+
+def _answer_phrase(config: EvalConfig, prng: random.Random) -> Callable[[str], str] | None:
+    """How the simulated user words an answer (None: the bare value, without the translator)."""
+    answers = OUTSIDE_ANSWER_PHRASES if config.phrasing == "outside" else ANSWER_PHRASES
+    return (lambda v: prng.choice(answers).format(v=v)) if config.translator else None
 
 
 def _row(config: EvalConfig, dist: dict[str, dict[str, float]], runs: list[RunResult]) -> Row:

@@ -31,7 +31,8 @@ class Range:
     def describe(self) -> str:
         """The range in words: "between 2 and 1024", "at least 1", "in (0, 1]"."""
         if self.open_lo or self.open_hi:
-            return f"in {'(' if self.open_lo else '['}{self.lo:g}, {self.hi:g}{')' if self.open_hi else ']'}"
+            lo, hi = ("-inf" if self.lo is None else f"{self.lo:g}"), ("inf" if self.hi is None else f"{self.hi:g}")
+            return f"in {'(' if self.open_lo else '['}{lo}, {hi}{')' if self.open_hi or self.hi is None else ']'}"
         if self.lo is not None and self.hi is not None:
             return f"between {self.lo:g} and {self.hi:g}"
         return f"at least {self.lo:g}" if self.lo is not None else f"at most {self.hi:g}"

@@ -145,7 +145,7 @@ class RiskRule(Rule):
     def choose(self, loop: Interaction, expr: Expr, cands: list[ObjectDesc], confident_only: bool) -> Choice:
         """Pick when confident (not ``confident_only``: always pick), else ask one question (the fewest expected
         follow-ups) and look again."""
-        from robotask.core.interaction import pick_reason
+        from robotask.core.phrasing import pick_reason
 
         probs = loop.preferences or {c: loop.profile.posterior(c) for c in loop.voc.class_names}
         while True:

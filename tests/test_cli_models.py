@@ -233,7 +233,7 @@ def test_shipped_translator_on_a_fixed_sample_of_the_grammars_held_out_templates
     from robotask.cli.models import load_translator
     from robotask.core.attributes import vocabulary
     from robotask.core.expr import parse
-    from robotask.core.language.compositional import grammar_examples
+    from robotask.core.language.grammar_corpus import grammar_examples
     from robotask.core.language.outside import truth
 
     translator = load_translator(world)

@@ -202,7 +202,8 @@ def test_t5_lite_equals_transformers():
 def test_grammar_families_are_canonical_decodable_and_held_out(world):
     """The grammar's requests: canonical targets the decoder's rules admit, every family present, each target
     naming a base task at most once, and held-out templates that training never uses."""
-    from robotask.core.language.compositional import FAMILIES, HEDGES, decodable, grammar_examples
+    from robotask.core.language.compositional import FAMILIES, HEDGES
+    from robotask.core.language.grammar_corpus import decodable, grammar_examples
 
     voc = {"two": TWO, "three": THREE}[world]
     checker = WordChecker(voc)
@@ -220,7 +221,7 @@ def test_grammar_families_are_canonical_decodable_and_held_out(world):
 def test_grammar_families_mean_what_the_reader_reads(world):
     """The grammar's training requests mean to the reader what their targets say (the two readings are taught one
     grammar); typos leave a few apart."""
-    from robotask.core.language.compositional import grammar_examples
+    from robotask.core.language.grammar_corpus import grammar_examples
     from robotask.core.language.reader import Reader
     from robotask.core.resolve import truth_table
 

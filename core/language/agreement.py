@@ -33,7 +33,7 @@ def support(likelihood: float, confidence: float) -> float:
 
 def reading_symbols(expression: Expr | None, no_preference: bool, voc) -> list[str]:
     """The output symbols of a reading, as the T5 would write it (canonical form; ANY for no preference)."""
-    from robotask.core.language.model import target_symbols
+    from robotask.core.language.symbols import target_symbols
 
     if no_preference or expression is None:
         return ["ANY"]
@@ -45,7 +45,7 @@ def reading_likelihood(translator, texts: list[str], readings: list[list[str]]) 
     """Per text, the least probability the T5 gives a symbol of ``readings`` (the end included), teacher-forced
     under the world's symbols (as in training; the decoder's per-text rules are left out, so a reading the rules
     would rule out is still scored). 0.0 where a reading holds a symbol the T5 cannot write."""
-    from robotask.core.language.model import EOS, PAD
+    from robotask.core.language.symbols import EOS, PAD
 
     if not texts:
         return []

@@ -15,9 +15,9 @@ import random
 from dataclasses import dataclass
 
 from robotask.core.attributes import Vocabulary
-from robotask.core.expr import And, Expr, Not, Or, Token, canonical
+from robotask.core.expr import And, Expr, Not, Or, Token
 from robotask.core.language.corpus import (
-    DETERMINERS, HELD_OUT_VERBS, VERBS, WRAPPERS_HELD_OUT, WRAPPERS_TRAIN, Example, _colour_word, noise,
+    DETERMINERS, HELD_OUT_VERBS, VERBS, WRAPPERS_HELD_OUT, WRAPPERS_TRAIN, _colour_word,
 )
 
 HEADS = ["thing", "object", "item"]
@@ -118,7 +118,7 @@ def _plural(t: str) -> str:
     return t + ("es" if t.endswith("x") else "s")
 
 
-class _Phrases:
+class Phrases:
     """Noun phrases of one world, with the attribute values they name."""
 
     def __init__(self, voc: Vocabulary, rng: random.Random) -> None:
@@ -173,94 +173,139 @@ def _distinct(a: dict[str, str], b: dict[str, str]) -> bool:
     return not set(a.values()) & set(b.values())
 
 
-def _family_example(family: str, template: str, p: _Phrases, voc: Vocabulary) -> tuple[str, Expr] | None:
-    """One request of ``family`` from ``template``, or None where the draw does not fit the template."""
+def _attribute_negation(template: str, p: Phrases, voc: Vocabulary, d: str, d2: str) -> tuple[str, Expr] | None:
     rng = p.rng
-    d, d2 = rng.choice(DETERMINERS), rng.choice(["the", "a", "that"])
-    if family == "attribute_negation":
-        cls = rng.choice([c for c in p.classes if c != "type"])
-        if "made of" in template and cls != "material":
-            return None
-        base = p.attributes(required={"type"}, avoid={cls})
-        x = rng.choice(p.classes[cls])
-        t = base.pop("type")
-        adjectives = " ".join(p.word(c, v) for c, v in base.items())
-        noun = f"{adjectives} {t}".strip()
-        text = template.format(d=d, d2=d2, t=noun, ts=f"{adjectives} {_plural(t)}".strip(), x=p.word(cls, x))
-        expr: Expr = And((_conj(voc, {**base, "type": t}), Not(Token(voc.token_of(x)))))
-        return text, expr
-    if family == "phrase_negation":
-        attrs = p.attributes()
-        if "{ts}" in template:
-            return template.format(ts=p.plural(attrs)), Not(_conj(voc, attrs))
-        return template.format(np=p.text(attrs)), Not(_conj(voc, attrs))
-    if family == "double_negation":
-        if "{np1}" in template or "{ps1}" in template:
-            a, b = p.attributes(), p.attributes()
-            if not _distinct(a, b):
-                return None
-            text = template.format(np1=p.text(a), np2=p.text(b), ps1=p.plural(a), ps2=p.plural(b))
-            return text, And((Not(_conj(voc, a)), Not(_conj(voc, b))))
-        cls = rng.choice([c for c in p.classes if c != "type"])
-        if len(p.classes[cls]) < 3:
-            return None  # not both values of a two-valued class: nothing would be left
-        x1, x2 = rng.sample(p.classes[cls], 2)
-        words = {"x1": p.word(cls, x1), "x2": p.word(cls, x2), "d": d}
-        nots = And((Not(Token(voc.token_of(x1))), Not(Token(voc.token_of(x2)))))
-        if "{t}" in template:
-            t = rng.choice(p.classes["type"])
-            return template.format(t=t, **words), And((Token(voc.token_of(t)), nots))
-        return template.format(**words), nots
-    if family == "attribute_disjunction":
-        cls = rng.choice([c for c in p.classes if c != "type"])
-        if "made of" in template and cls != "material":
-            return None
-        x1, x2 = rng.sample(p.classes[cls], 2)
-        t = rng.choice(p.classes["type"])
-        text = template.format(d=d, t=t, ts=_plural(t), x1=p.word(cls, x1), x2=p.word(cls, x2))
-        return text, And((Token(voc.token_of(t)), Or((Token(voc.token_of(x1)), Token(voc.token_of(x2))))))
-    if family == "type_disjunction":
-        t1, t2 = rng.sample(p.classes["type"], 2)
-        shared = p.attributes(avoid={"type"}) if rng.random() < 0.8 else {}
-        x = " ".join(p.word(c, v) for c, v in shared.items())
-        if not x and "{t2}, " in template:
-            return None
-        text = " ".join(template.format(d=d, x=x, t1=t1, t2=t2).split()).replace(" ,", ",").rstrip(", ")
-        either: Expr = Or((Token(voc.token_of(t1)), Token(voc.token_of(t2))))
-        return text, And((_conj(voc, shared), either)) if shared else either
-    if family == "phrase_disjunction":
+    cls = rng.choice([c for c in p.classes if c != "type"])
+    if "made of" in template and cls != "material":
+        return None
+    base = p.attributes(required={"type"}, avoid={cls})
+    x = rng.choice(p.classes[cls])
+    t = base.pop("type")
+    adjectives = " ".join(p.word(c, v) for c, v in base.items())
+    noun = f"{adjectives} {t}".strip()
+    text = template.format(d=d, d2=d2, t=noun, ts=f"{adjectives} {_plural(t)}".strip(), x=p.word(cls, x))
+    expr: Expr = And((_conj(voc, {**base, "type": t}), Not(Token(voc.token_of(x)))))
+    return text, expr
+
+
+def _phrase_negation(template: str, p: Phrases, voc: Vocabulary, d: str, d2: str) -> tuple[str, Expr] | None:
+    attrs = p.attributes()
+    if "{ts}" in template:
+        return template.format(ts=p.plural(attrs)), Not(_conj(voc, attrs))
+    return template.format(np=p.text(attrs)), Not(_conj(voc, attrs))
+
+
+def _double_negation(template: str, p: Phrases, voc: Vocabulary, d: str, d2: str) -> tuple[str, Expr] | None:
+    rng = p.rng
+    if "{np1}" in template or "{ps1}" in template:
         a, b = p.attributes(), p.attributes()
         if not _distinct(a, b):
             return None
-        return template.format(np1=p.text(a), np2=p.text(b)), Or((_conj(voc, a), _conj(voc, b)))
-    if family == "correction":
-        cls = rng.choice([c for c in p.classes if c != "type"])
-        y, x = rng.sample(p.classes[cls], 2)
+        text = template.format(np1=p.text(a), np2=p.text(b), ps1=p.plural(a), ps2=p.plural(b))
+        return text, And((Not(_conj(voc, a)), Not(_conj(voc, b))))
+    cls = rng.choice([c for c in p.classes if c != "type"])
+    if len(p.classes[cls]) < 3:
+        return None  # not both values of a two-valued class: nothing would be left
+    x1, x2 = rng.sample(p.classes[cls], 2)
+    words = {"x1": p.word(cls, x1), "x2": p.word(cls, x2), "d": d}
+    nots = And((Not(Token(voc.token_of(x1))), Not(Token(voc.token_of(x2)))))
+    if "{t}" in template:
         t = rng.choice(p.classes["type"])
-        text = template.format(d=d, d2=d2, t=t, y=p.word(cls, y), x=p.word(cls, x))
-        wanted = [Token(voc.token_of(y))] + ([Token(voc.token_of(t))] if "{t}" in template else [])
-        return text, And((*wanted, Not(Token(voc.token_of(x)))))
-    if family == "type_negation":
-        cls = rng.choice([c for c in p.classes if c != "type"])
-        x, t = rng.choice(p.classes[cls]), rng.choice(p.classes["type"])
-        text = template.format(d=d, x=p.word(cls, x), t=t, ts=_plural(t))
-        return text, And((Token(voc.token_of(x)), Not(Token(voc.token_of(t)))))
-    if family == "value_disjunction":
-        classes = [c for c in p.classes if c != "type"]
-        c1, c2 = rng.choice(classes), rng.choice(classes)
-        x1 = rng.choice(p.classes[c1])
-        x2 = rng.choice([v for v in p.classes[c2] if v != x1])
-        text = template.format(d=d, x1=p.word(c1, x1), x2=p.word(c2, x2))
-        return text, Or((Token(voc.token_of(x1)), Token(voc.token_of(x2))))
-    if family == "condition":
-        attrs = p.attributes()
-        verb = rng.choice(["pick up", "grab", "get", "fetch", "bring", "take"])
-        np = p.text(attrs).replace("the ", "a ", 1) if rng.random() < 0.5 else p.text(attrs)
-        return template.format(np=np, verb=verb), _conj(voc, attrs)
-    raise ValueError(f"no family {family!r}")
+        return template.format(t=t, **words), And((Token(voc.token_of(t)), nots))
+    return template.format(**words), nots
 
 
-def _wrapped(text: str, family: str, rng: random.Random, held_out: bool) -> str:
+def _attribute_disjunction(template: str, p: Phrases, voc: Vocabulary, d: str, d2: str) -> tuple[str, Expr] | None:
+    rng = p.rng
+    cls = rng.choice([c for c in p.classes if c != "type"])
+    if "made of" in template and cls != "material":
+        return None
+    x1, x2 = rng.sample(p.classes[cls], 2)
+    t = rng.choice(p.classes["type"])
+    text = template.format(d=d, t=t, ts=_plural(t), x1=p.word(cls, x1), x2=p.word(cls, x2))
+    return text, And((Token(voc.token_of(t)), Or((Token(voc.token_of(x1)), Token(voc.token_of(x2))))))
+
+
+def _type_disjunction(template: str, p: Phrases, voc: Vocabulary, d: str, d2: str) -> tuple[str, Expr] | None:
+    rng = p.rng
+    t1, t2 = rng.sample(p.classes["type"], 2)
+    shared = p.attributes(avoid={"type"}) if rng.random() < 0.8 else {}
+    x = " ".join(p.word(c, v) for c, v in shared.items())
+    if not x and "{t2}, " in template:
+        return None
+    text = " ".join(template.format(d=d, x=x, t1=t1, t2=t2).split()).replace(" ,", ",").rstrip(", ")
+    either: Expr = Or((Token(voc.token_of(t1)), Token(voc.token_of(t2))))
+    return text, And((_conj(voc, shared), either)) if shared else either
+
+
+def _phrase_disjunction(template: str, p: Phrases, voc: Vocabulary, d: str, d2: str) -> tuple[str, Expr] | None:
+    a, b = p.attributes(), p.attributes()
+    if not _distinct(a, b):
+        return None
+    return template.format(np1=p.text(a), np2=p.text(b)), Or((_conj(voc, a), _conj(voc, b)))
+
+
+def _correction(template: str, p: Phrases, voc: Vocabulary, d: str, d2: str) -> tuple[str, Expr] | None:
+    rng = p.rng
+    cls = rng.choice([c for c in p.classes if c != "type"])
+    y, x = rng.sample(p.classes[cls], 2)
+    t = rng.choice(p.classes["type"])
+    text = template.format(d=d, d2=d2, t=t, y=p.word(cls, y), x=p.word(cls, x))
+    wanted = [Token(voc.token_of(y))] + ([Token(voc.token_of(t))] if "{t}" in template else [])
+    return text, And((*wanted, Not(Token(voc.token_of(x)))))
+
+
+def _type_negation(template: str, p: Phrases, voc: Vocabulary, d: str, d2: str) -> tuple[str, Expr] | None:
+    rng = p.rng
+    cls = rng.choice([c for c in p.classes if c != "type"])
+    x, t = rng.choice(p.classes[cls]), rng.choice(p.classes["type"])
+    text = template.format(d=d, x=p.word(cls, x), t=t, ts=_plural(t))
+    return text, And((Token(voc.token_of(x)), Not(Token(voc.token_of(t)))))
+
+
+def _value_disjunction(template: str, p: Phrases, voc: Vocabulary, d: str, d2: str) -> tuple[str, Expr] | None:
+    rng = p.rng
+    classes = [c for c in p.classes if c != "type"]
+    c1, c2 = rng.choice(classes), rng.choice(classes)
+    x1 = rng.choice(p.classes[c1])
+    x2 = rng.choice([v for v in p.classes[c2] if v != x1])
+    text = template.format(d=d, x1=p.word(c1, x1), x2=p.word(c2, x2))
+    return text, Or((Token(voc.token_of(x1)), Token(voc.token_of(x2))))
+
+
+def _condition(template: str, p: Phrases, voc: Vocabulary, d: str, d2: str) -> tuple[str, Expr] | None:
+    rng = p.rng
+    attrs = p.attributes()
+    verb = rng.choice(["pick up", "grab", "get", "fetch", "bring", "take"])
+    np = p.text(attrs).replace("the ", "a ", 1) if rng.random() < 0.5 else p.text(attrs)
+    return template.format(np=np, verb=verb), _conj(voc, attrs)
+
+
+FAMILY_EXAMPLES = {
+    "attribute_negation": _attribute_negation,
+    "phrase_negation": _phrase_negation,
+    "double_negation": _double_negation,
+    "attribute_disjunction": _attribute_disjunction,
+    "type_disjunction": _type_disjunction,
+    "phrase_disjunction": _phrase_disjunction,
+    "correction": _correction,
+    "type_negation": _type_negation,
+    "value_disjunction": _value_disjunction,
+    "condition": _condition,
+}
+"""How one request of each family is drawn from one of its templates."""
+
+
+def family_example(family: str, template: str, p: Phrases, voc: Vocabulary) -> tuple[str, Expr] | None:
+    """One request of ``family`` from ``template``, or None where the draw does not fit the template."""
+    rng = p.rng
+    d, d2 = rng.choice(DETERMINERS), rng.choice(["the", "a", "that"])
+    if family not in FAMILY_EXAMPLES:
+        raise ValueError(f"no family {family!r}")
+    return FAMILY_EXAMPLES[family](template, p, voc, d, d2)
+
+
+def wrapped(text: str, family: str, rng: random.Random, held_out: bool) -> str:
     """Sometimes a fetch wrapper around the request ("could you get ..."), sometimes a hedge."""
     if family not in ("condition",) and rng.random() < 0.4 and not text.startswith(("i ", "no ", "don't")):
         wrappers = WRAPPERS_HELD_OUT + WRAPPERS_TRAIN if held_out else WRAPPERS_TRAIN
@@ -269,39 +314,3 @@ def _wrapped(text: str, family: str, rng: random.Random, held_out: bool) -> str:
     if rng.random() < 0.15:
         text = rng.choice(HEDGES.held_out if held_out else HEDGES.train).format(s=text)
     return text
-
-
-def grammar_examples(voc: Vocabulary, seed: int, n: int, held_out: bool = False) -> list[Example]:
-    """``n`` requests of the grammar's families, spread evenly over them, from their held-out or training
-    templates; typos, casing and punctuation as in the template corpus."""
-    from robotask.core.language.lexicon import WordChecker
-    from robotask.core.language.model import MAX_OUTPUT, target_symbols  # torch: only where a corpus is built
-
-    rng = random.Random(seed)
-    phrases = _Phrases(voc, rng)
-    checker = WordChecker(voc)
-    families = list(FAMILIES)
-    out: list[Example] = []
-    while len(out) < n:
-        family = families[len(out) % len(families)]
-        templates = FAMILIES[family].held_out if held_out else FAMILIES[family].train
-        made = _family_example(family, rng.choice(templates), phrases, voc)
-        if made is None:
-            continue
-        text, expr = made
-        target = str(canonical(expr, voc))
-        text = noise(_wrapped(text, family, rng, held_out), rng)
-        if len(target_symbols(target)) >= MAX_OUTPUT or not decodable(checker, text, target):
-            continue  # a typo that hides a cue word ("nthing"): no decoder could write the target
-        out.append(Example(text, target, family))
-    return out
-
-
-def decodable(checker, text: str, target: str) -> bool:
-    """Whether the decoder's rules for ``text`` admit ``target``: only tokens the text names, every attribute word
-    accounted for, NOT and OR only where a word asks for them."""
-    symbols = target.replace("(", " ").replace(")", " ").split()
-    tokens = {s for s in symbols if s.startswith("pickup_")}
-    named, groups = checker.named(text)
-    return (tokens <= named and all(group & tokens for group in groups)
-            and {s for s in symbols if s in ("NOT", "OR")} <= checker.operators(text))

@@ -78,23 +78,6 @@ def _words(*chunks: list[str] | dict) -> set[str]:
     return out
 
 
-def lexicon(voc: Vocabulary) -> set[str]:
-    """Every word the corpus of ``voc`` can contain (before typos)."""
-    from robotask.core.language import compositional
-
-    words = _words(VERBS, HELD_OUT_VERBS, GENERIC_NOUNS, DETERMINERS, WRAPPERS_TRAIN, WRAPPERS_HELD_OUT, NP_TRAIN,
-                   NP_HELD_OUT, ANSWERS_TRAIN, ANSWERS_HELD_OUT, NO_PREFERENCE_TRAIN, NO_PREFERENCE_HELD_OUT,
-                   DISJUNCTION_TRAIN, DISJUNCTION_HELD_OUT, NEGATION_TRAIN, NEGATION_HELD_OUT, EXTRA_WORDS,
-                   compositional.WORDS, compositional.HEADS, compositional.PLURAL_HEADS)
-    for cls in voc.classes:
-        words.update(cls.values)
-    if "grey" in words:
-        words.add("gray")
-    else:
-        words.discard("gray")
-    return words
-
-
 @dataclass(frozen=True)
 class Example:
     text: str

@@ -6,7 +6,28 @@ import re
 from functools import cached_property
 
 from robotask.core.attributes import Vocabulary
-from robotask.core.language.corpus import FOREIGN_ATTRIBUTE_WORDS, lexicon
+from robotask.core.language import compositional
+from robotask.core.language.corpus import (
+    ANSWERS_HELD_OUT, ANSWERS_TRAIN, DETERMINERS, DISJUNCTION_HELD_OUT, DISJUNCTION_TRAIN, EXTRA_WORDS,
+    FOREIGN_ATTRIBUTE_WORDS, GENERIC_NOUNS, HELD_OUT_VERBS, NEGATION_HELD_OUT, NEGATION_TRAIN, NO_PREFERENCE_HELD_OUT,
+    NO_PREFERENCE_TRAIN, NP_HELD_OUT, NP_TRAIN, VERBS, WRAPPERS_HELD_OUT, WRAPPERS_TRAIN, _words,
+)
+
+def lexicon(voc: Vocabulary) -> set[str]:
+    """Every word the corpus of ``voc`` can contain (before typos)."""
+    words = _words(VERBS, HELD_OUT_VERBS, GENERIC_NOUNS, DETERMINERS, WRAPPERS_TRAIN, WRAPPERS_HELD_OUT, NP_TRAIN,
+                   NP_HELD_OUT, ANSWERS_TRAIN, ANSWERS_HELD_OUT, NO_PREFERENCE_TRAIN, NO_PREFERENCE_HELD_OUT,
+                   DISJUNCTION_TRAIN, DISJUNCTION_HELD_OUT, NEGATION_TRAIN, NEGATION_HELD_OUT, EXTRA_WORDS,
+                   compositional.WORDS, compositional.HEADS, compositional.PLURAL_HEADS)
+    for cls in voc.classes:
+        words.update(cls.values)
+    if "grey" in words:
+        words.add("gray")
+    else:
+        words.discard("gray")
+    return words
+
+
 
 WORD = re.compile(r"[a-z]+(?:'[a-z]+)?")
 OPERATOR_WORDS = {

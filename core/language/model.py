@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -13,65 +12,19 @@ from robotask.core.artifacts import check_fields, check_header, read_manifest, w
 from robotask.core.attributes import Vocabulary, vocabulary
 from robotask.core.errors import ArtifactError, InvalidText, check_text
 from robotask.core.kinds import ErrorKind
+from robotask.core.language.config import TRANSLATOR_RANGES, TranslatorConfig  # noqa: F401 (re-exported)
+from robotask.core.ranges import Range, range_checks
 from robotask.core.language.task import Task, Verb, anchorless, read_task
 from robotask.core.expr import Expr, ExprError, canonical, parse, validate
 from robotask.core.language.grammar import Prefix
 from robotask.core.language.reader import Reading
+from robotask.core.language.symbols import (  # noqa: F401 (re-exported)
+    ANY_SYMBOL, BYTE_OFFSET, EOS, MAX_INPUT_BYTES, MAX_OUTPUT, N_BYTE_IDS, OPERATOR_SYMBOLS, PAD, UNK, target_symbols,
+)
 from robotask.core.language.vocabulary import EXAMPLE_ANSWER
 
 SCHEMA_VERSION = 1
-PAD, EOS, UNK = 0, 1, 2
-BYTE_OFFSET = 3  # ByT5's ids: byte b is id b + 3
-N_BYTE_IDS = 256 + BYTE_OFFSET
-OPERATOR_SYMBOLS = ("AND", "OR", "NOT", "(", ")")
-ANY_SYMBOL = "ANY"
-MAX_INPUT_BYTES = 160
-MAX_OUTPUT = 16
 NEVER = 1.01  # an agreement threshold no likelihood reaches
-
-
-@dataclass
-class TranslatorConfig:
-    """Every knob of the translator: model size, corpus and training."""
-
-    world: str = "two"
-    """'two' or 'three'."""
-    seed: int = 0
-    """Seed of the corpus, initialisation and batching."""
-    d_model: int = 64
-    """T5 hidden size."""
-    d_ff: int = 128
-    """T5 feed-forward size."""
-    num_layers: int = 2
-    """Encoder layers."""
-    num_decoder_layers: int = 2
-    """Decoder layers."""
-    num_heads: int = 4
-    """Attention heads."""
-    n_train: int = 40_000
-    """Training examples generated."""
-    n_held_out: int = 4_000
-    """Held-out examples (from held-out templates)."""
-    n_grammar: int = 20_000
-    """Training examples of the grammar's families (negation, disjunction, conditions, hedges), on top."""
-    n_grammar_held_out: int = 1_400
-    """Held-out examples of the grammar's families (from their held-out templates)."""
-    batch_size: int = 64
-    """Examples per supervised step."""
-    steps: int = 6_000
-    """Supervised steps."""
-    lr: float = 2e-3
-    """Adam learning rate (linear warm-up, then cosine decay)."""
-    rl_steps: int = 150
-    """RL fine-tuning steps (+1 correct, -1 incorrect, temperature sampling)."""
-    rl_batch_size: int = 64
-    """Examples per RL step."""
-    rl_lr: float = 1e-4
-    """RL learning rate."""
-    temperature: float = 1.0
-    """Sampling temperature of RL fine-tuning."""
-    reject_quantile: float = 0.002
-    """Confidence threshold: this quantile of held-out confidences of correct translations."""
 
 
 def output_symbols(voc: Vocabulary) -> tuple[str, ...]:
@@ -82,10 +35,6 @@ def encode_text(text: str) -> list[int]:
     """ByT5 ids of ``text`` (lower-cased, trimmed), ending with EOS."""
     data = text.strip().lower().encode("utf-8")[:MAX_INPUT_BYTES]
     return [b + BYTE_OFFSET for b in data] + [EOS]
-
-
-def target_symbols(target: str) -> list[str]:
-    return re.findall(r"\(|\)|[^\s()]+", target)
 
 
 def build_t5(config: TranslatorConfig, voc: Vocabulary):
@@ -187,21 +136,22 @@ class ModelError(ArtifactError):
 
 
 WEIGHTS = "model.safetensors"
-T5_RANGES = {"d_kv": lambda v: v >= 1, "d_model": lambda v: v >= 1, "num_heads": lambda v: v >= 1,
-             "num_layers": lambda v: v >= 1, "num_decoder_layers": lambda v: v >= 1,
-             "layer_norm_epsilon": lambda v: 0 < v < 1, "relative_attention_num_buckets": lambda v: v >= 1,
-             "relative_attention_max_distance": lambda v: v >= 1}
+T5_RANGES = {"d_kv": Range(1), "d_model": Range(1), "num_heads": Range(1), "num_layers": Range(1),
+             "num_decoder_layers": Range(1), "layer_norm_epsilon": Range(0, 1, open_lo=True, open_hi=True),
+             "relative_attention_num_buckets": Range(1), "relative_attention_max_distance": Range(1)}
+"""What a manifest's T5 shape may hold."""
 
 
 def check_translator_manifest(manifest: dict, path: Path, world: str | None) -> str:
     """Validate a translator manifest (kind, schema, world, config, the T5 shape, the threshold); returns its world."""
     found = check_header(manifest, path, "translator", SCHEMA_VERSION, world)
-    check_fields(manifest.get("config"), TranslatorConfig, f"{path}: field 'config'", allow_missing=True)
+    check_fields(manifest.get("config"), TranslatorConfig, f"{path}: field 'config'", range_checks(TRANSLATOR_RANGES),
+                 allow_missing=True)
     t5 = manifest.get("t5")
     if t5 is not None and (not isinstance(t5, dict) or any(k not in T5_RANGES and k != "scale_decoder_outputs" for k in t5)):
         raise ArtifactError(f"{path}: field 't5' is not a T5 shape")
     for key, ok in T5_RANGES.items():
-        if t5 is not None and key in t5 and not (type(t5[key]) in (int, float) and ok(t5[key])):
+        if t5 is not None and key in t5 and not (type(t5[key]) in (int, float) and t5[key] in ok):
             raise ArtifactError(f"{path}: field 't5.{key}' is out of range ({t5[key]!r})")
     metrics = manifest.get("metrics")
     threshold = metrics.get("confidence_threshold") if isinstance(metrics, dict) else None

@@ -114,6 +114,35 @@ class Reading:
     """Words read as clipped attribute words ("bx": box): a reading to be read back, never acted on at once."""
 
 
+
+@dataclass
+class _Groups:
+    """The reader's parse so far: groups joined by AND, each (negated, phrases, heads), and the phrase being read.
+    A head is the word that ended a phrase ("ball" as "type", "one", "thing") or False."""
+
+    groups: list[tuple[bool, list[dict[str, set[str]]], list[str | bool]]] = field(default_factory=list)
+    negated: bool = False
+    phrases: list[dict[str, set[str]]] = field(default_factory=lambda: [{}])
+    heads: list[str | bool] = field(default_factory=lambda: [False])
+    operators: bool = False
+    """An operator word was read (NOT, OR, non-)."""
+    previous_everything: bool = False
+    exception: str = ""
+    """The negation word of the group ("except", "not", ...)."""
+
+    def close(self) -> None:
+        """End the group being read."""
+        kept = [(p, h) for p, h in zip(self.phrases, self.heads) if p or h]
+        if kept:
+            self.groups.append((self.negated, [p for p, _ in kept], [h for _, h in kept]))
+        self.negated, self.phrases, self.heads = False, [{}], [False]
+
+    def alternative(self) -> None:
+        """Start another phrase of the group's disjunction."""
+        self.phrases.append({})
+        self.heads.append(False)
+        self.operators = True
+
 @dataclass
 class _Word:
     kind: str  # attr, head, or, not, non, likewise, sep, ignore, any, unknown
@@ -401,76 +430,62 @@ class Reader:
 
     def _parse(self, items: list[_Word]) -> tuple[Expr | None, bool]:
         """Groups joined by AND; each an optional NOT over a disjunction of noun phrases."""
-        # (negated, phrases, heads): a head is the word that ended a phrase ("ball" as "type", "one", "thing") or False
-        groups: list[tuple[bool, list[dict[str, set[str]]], list[str | bool]]] = []
-        negated, phrases, heads = False, [{}], [False]
-        operators = False
-
-        def close() -> None:
-            nonlocal negated, phrases, heads
-            if any(phrases) or any(heads):
-                groups.append((negated, [p for p, h in zip(phrases, heads) if p or h], [h for p, h in zip(phrases, heads) if p or h]))
-            negated, phrases, heads = False, [{}], [False]
-
-        previous_everything, exception = False, ""
+        st = _Groups()
         for k, item in enumerate(items):
             if item.kind == "non":  # "the non-red ball": the next attribute word is negated inside the phrase
                 continue
             if item.kind == "likewise":  # "a red ball or key": the key is red too
-                if len(phrases) > 1:
-                    for cls, values in phrases[-2].items():
+                if len(st.phrases) > 1:
+                    for cls, values in st.phrases[-2].items():
                         if cls != "type":
-                            phrases[-1].setdefault(cls, set(values))
-                continue
-            if item.kind == "attr" and k and items[k - 1].kind == "non":
-                phrases[-1].setdefault(NEGATED + item.cls, set()).add(item.value)
-                operators = True
+                            st.phrases[-1].setdefault(cls, set(values))
+            elif item.kind == "attr" and k and items[k - 1].kind == "non":
+                st.phrases[-1].setdefault(NEGATED + item.cls, set()).add(item.value)
+                st.operators = True
             elif item.kind == "attr":
-                phrases[-1].setdefault(item.cls, set()).add(item.value)
+                st.phrases[-1].setdefault(item.cls, set()).add(item.value)
                 if item.cls == "type":
-                    heads[-1] = heads[-1] or "type"
+                    st.heads[-1] = st.heads[-1] or "type"
             elif item.kind == "head":
-                heads[-1] = heads[-1] or item.text
-                previous_everything = item.text in EVERYTHING
+                st.heads[-1] = st.heads[-1] or item.text
+                st.previous_everything = item.text in EVERYTHING
             elif item.kind == "or":
-                if item.text == "either":
-                    continue
-                if phrases[-1] or heads[-1]:
-                    phrases.append({})
-                    heads.append(False)
-                    operators = True
+                if item.text != "either" and (st.phrases[-1] or st.heads[-1]):
+                    st.alternative()
             elif item.kind == "not":
                 if item.text == "no" and k + 1 < len(items) and items[k + 1].kind == "sep":
                     continue  # "no, not the box": an interjection
-                if phrases[-1] or heads[-1]:
-                    close()
-                negated, operators, exception = True, True, item.text
+                if st.phrases[-1] or st.heads[-1]:
+                    st.close()
+                st.negated, st.operators, st.exception = True, True, item.text
             elif item.kind == "sep":
-                nxt = items[k + 1] if k + 1 < len(items) else None
-                if k and items[k - 1].kind == "or":
-                    continue  # "or, failing that, a box": the disjunction goes on
-                if item.text == "but" and previous_everything and not (phrases[-1] and any(phrases[-1].values())):
-                    # "anything but a box": but = except
-                    close()
-                    negated, operators = True, True
-                    continue
-                if nxt is not None and nxt.kind == "or" and nxt.text != "either":
-                    continue  # ", or maybe the key": the disjunction goes on ("; either ..." starts one)
-                if item.text == "and" and negated and exception in EXCEPTIONS:
-                    close()  # "anything except keys and boxes": the exception goes on
-                    negated = True
-                    continue
-                if item.text == "," and self._list_continues(items, k) and not negated and not (
-                        (heads[-1] or "type" in phrases[-1]) and self._attributes_follow(items, k)):
-                    phrases.append({})
-                    heads.append(False)
-                    operators = True
-                    continue
-                close()
-        close()
-        if not groups:
-            return None, operators
-        return self._meaning(groups), operators
+                self._separator(st, items, k)
+        st.close()
+        if not st.groups:
+            return None, st.operators
+        return self._meaning(st.groups), st.operators
+
+    def _separator(self, st: _Groups, items: list[_Word], k: int) -> None:
+        """A separator (a comma, "but", "and", a full stop) usually ends a group; where the words go on it does not."""
+        item = items[k]
+        nxt = items[k + 1] if k + 1 < len(items) else None
+        if k and items[k - 1].kind == "or":
+            return  # "or, failing that, a box": the disjunction goes on
+        if item.text == "but" and st.previous_everything and not (st.phrases[-1] and any(st.phrases[-1].values())):
+            st.close()  # "anything but a box": but = except
+            st.negated, st.operators = True, True
+            return
+        if nxt is not None and nxt.kind == "or" and nxt.text != "either":
+            return  # ", or maybe the key": the disjunction goes on ("; either ..." starts one)
+        if item.text == "and" and st.negated and st.exception in EXCEPTIONS:
+            st.close()  # "anything except keys and boxes": the exception goes on
+            st.negated = True
+            return
+        if item.text == "," and self._list_continues(items, k) and not st.negated and not (
+                (st.heads[-1] or "type" in st.phrases[-1]) and self._attributes_follow(items, k)):
+            st.alternative()
+            return
+        st.close()
 
     @staticmethod
     def _attributes_follow(items: list[_Word], k: int) -> bool:

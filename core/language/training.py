@@ -13,7 +13,9 @@ import torch.nn.functional as F
 
 from robotask.core.artifacts import manifest_header, versions
 from robotask.core.attributes import vocabulary
-from robotask.core.language.compositional import grammar_examples
+from robotask.core.language.config import TRANSLATOR_RANGES
+from robotask.core.ranges import check_ranges
+from robotask.core.language.grammar_corpus import grammar_examples
 from robotask.core.language.corpus import Example, build_corpus
 from robotask.core.language.t5_lite import lite_config
 from robotask.core.language.model import (
@@ -71,6 +73,7 @@ def train_translator(
 ) -> Translator:
     """Build the corpus, train supervised then with RL, calibrate the confidence threshold; returns the translator
     with its manifest (corpus seed, held-out accuracy, versions)."""
+    check_ranges(config, TRANSLATOR_RANGES, "translator")
     start = time.perf_counter()
     torch.manual_seed(config.seed)
     rng = random.Random(config.seed)
@@ -83,6 +86,28 @@ def train_translator(
     model = build_t5(config, voc)
     translator = Translator(model, voc, {"metrics": {}})
     model.train()
+    _supervised(translator, train, config, rng, on_progress)
+    _fine_tune(translator, train, config, rng, on_progress)
+    model.eval()
+    metrics = _measure(translator, train, held_out, grammar_held_out, config)
+    translator.manifest = {
+        **manifest_header("translator", SCHEMA_VERSION, config.world, config),
+        "corpus_seed": config.seed,
+        "symbols": list(translator.symbols),
+        "t5": lite_config(model.config),
+        "wall_time_s": round(time.perf_counter() - start, 1),
+        "metrics": metrics,
+        "versions": versions("transformers"),
+    }
+    if on_progress:
+        on_progress(TranslatorProgress("done", config.steps, config.steps, 0.0, metrics["held_out_exact_match"]))
+    return translator
+
+
+def _supervised(translator: Translator, train: list[Example], config: TranslatorConfig, rng: random.Random,
+                on_progress: Callable[[TranslatorProgress], None] | None) -> None:
+    """Teacher-forced cross-entropy under the decoder's constraints, with warm-up and a cosine learning rate."""
+    model = translator.model
     opt = torch.optim.Adam(model.parameters(), lr=config.lr)
     warmup = max(1, config.steps // 20)
     for step in range(config.steps):
@@ -98,23 +123,32 @@ def train_translator(
         if on_progress and step % 50 == 0:
             on_progress(TranslatorProgress("supervised", step, config.steps, float(loss.detach()), None))
 
-    # RL fine-tuning: sample with temperature, +1 for an exactly correct expression, -1 otherwise (REINFORCE with a
-    # mean baseline).
+
+def _fine_tune(translator: Translator, train: list[Example], config: TranslatorConfig, rng: random.Random,
+               on_progress: Callable[[TranslatorProgress], None] | None) -> None:
+    """RL fine-tuning: sample with temperature, +1 for an exactly correct expression, -1 otherwise (REINFORCE with
+    a mean baseline)."""
+    model = translator.model
     opt = torch.optim.Adam(model.parameters(), lr=config.rl_lr)
     for step in range(config.rl_steps):
         batch = rng.sample(train, config.rl_batch_size)
         input_ids, mask, _ = _batch(translator, batch)
         seq, logp = _sample(translator, input_ids, mask, config.temperature, [e.text for e in batch])
-        rewards = torch.tensor(
-            [1.0 if s == target_symbols(e.target) else -1.0 for s, e in zip(seq, batch)]
-        )
+        rewards = torch.tensor([1.0 if s == target_symbols(e.target) else -1.0 for s, e in zip(seq, batch)])
         advantage = rewards - rewards.mean()
         loss = -(advantage * logp).mean()
         _apply(opt, model, loss)
         if on_progress and step % 25 == 0:
             on_progress(TranslatorProgress("rl", step, config.rl_steps, float(rewards.mean()), None))
 
-    model.eval()
+
+def _measure(translator: Translator, train: list[Example], held_out: list[Example], grammar_held_out: list[Example],
+             config: TranslatorConfig) -> dict:
+    """Exact match on the training, held-out and grammar held-out examples (by family), the confidence threshold
+    (a quantile of the held-out confidences of correct translations) and the calibrated agreement threshold; the
+    translator takes both thresholds."""
+    from robotask.core.language.agreement import agreement_table, choose_threshold, differing_readings
+
     train_acc, _, _ = exact_match(translator, train[:2000])
     held_acc, confs, right = exact_match(translator, held_out)
     grammar_acc, _, grammar_right = exact_match(translator, grammar_held_out)
@@ -123,35 +157,22 @@ def train_translator(
     by_family: dict[str, list[bool]] = {}
     for e, r in zip(held_out + grammar_held_out, right + grammar_right):
         by_family.setdefault(e.family, []).append(r)
-    from robotask.core.language.agreement import agreement_table, choose_threshold, differing_readings
-
     translator.threshold = threshold
     table = agreement_table(*differing_readings(translator, held_out + grammar_held_out),
                             examples=len(held_out) + len(grammar_held_out))
     agreement = choose_threshold(table)
-    translator.manifest = {
-        **manifest_header("translator", SCHEMA_VERSION, config.world, config),
-        "corpus_seed": config.seed,
-        "symbols": list(translator.symbols),
-        "t5": lite_config(model.config),
-        "wall_time_s": round(time.perf_counter() - start, 1),
-        "metrics": {
-            "train_exact_match": train_acc,
-            "held_out_exact_match": held_acc,
-            "held_out_by_family": {k: sum(v) / len(v) for k, v in sorted(by_family.items())},
-            "held_out_examples": len(held_out),
-            "grammar_held_out_exact_match": grammar_acc if grammar_held_out else None,
-            "grammar_held_out_examples": len(grammar_held_out),
-            "confidence_threshold": threshold,
-            "agreement_threshold": agreement,
-            "agreement_table": [asdict(row) for row in table],
-        },
-        "versions": versions("transformers"),
-    }
     translator.agreement_threshold = agreement
-    if on_progress:
-        on_progress(TranslatorProgress("done", config.steps, config.steps, 0.0, held_acc))
-    return translator
+    return {
+        "train_exact_match": train_acc,
+        "held_out_exact_match": held_acc,
+        "held_out_by_family": {k: sum(v) / len(v) for k, v in sorted(by_family.items())},
+        "held_out_examples": len(held_out),
+        "grammar_held_out_exact_match": grammar_acc if grammar_held_out else None,
+        "grammar_held_out_examples": len(grammar_held_out),
+        "confidence_threshold": threshold,
+        "agreement_threshold": agreement,
+        "agreement_table": [asdict(row) for row in table],
+    }
 
 
 def _sample(translator: Translator, input_ids: torch.Tensor, mask: torch.Tensor, temperature: float, texts: list[str]):
