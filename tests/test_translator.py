@@ -243,3 +243,30 @@ def test_a_refusal_inside_a_question_offers_an_example_from_the_options_at_hand(
     assert '"the red one"' in error
     assert example_for(error, "blue", by_type=False).endswith('e.g. "the blue one"')
     assert example_for(error, "key", by_type=True).endswith('e.g. "the key"')
+
+
+SAVE_ONE = """
+import sys, torch
+from robotask.core.attributes import vocabulary
+from robotask.core.language.model import Translator, TranslatorConfig, build_t5
+torch.manual_seed(0)
+config = TranslatorConfig(d_model=16, d_ff=16, num_heads=2, num_layers=1, num_decoder_layers=1)
+Translator(build_t5(config, vocabulary("two")), vocabulary("two"), {"config": {}}).save(sys.argv[1])
+"""
+
+
+def test_the_same_weights_are_the_same_bytes_in_every_process(tmp_path):
+    """The tied weights' names in the file header come in an order of their own in each process (hash
+    randomisation): a saved translator sorts them, so a training run's checksum is reproducible."""
+    import hashlib
+    import os
+    import subprocess
+    import sys
+
+    digests = set()
+    for seed in ("1", "2", "3"):
+        out = tmp_path / seed
+        subprocess.run([sys.executable, "-c", SAVE_ONE, str(out)], check=True, capture_output=True,
+                       env={**os.environ, "PYTHONHASHSEED": seed})
+        digests.add(hashlib.sha256((out / "model.safetensors").read_bytes()).hexdigest())
+    assert len(digests) == 1

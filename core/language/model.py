@@ -165,6 +165,24 @@ def check_translator_manifest(manifest: dict, path: Path, world: str | None) -> 
     return found
 
 
+def _sort_header_metadata(path: Path) -> None:
+    """Put the ``__metadata__`` of a safetensors file (the names of tied weights, which ``save_model`` lists in
+    an order that varies from process to process) in sorted order, so that the same weights give the same bytes
+    and the same checksum. The header keeps its length: its entries are only reordered."""
+    import json
+
+    data = bytearray(path.read_bytes())
+    n = int.from_bytes(data[:8], "little")
+    header = json.loads(data[8 : 8 + n])
+    if not header.get("__metadata__"):
+        return
+    header["__metadata__"] = dict(sorted(header["__metadata__"].items()))
+    text = json.dumps(header, separators=(",", ":")).encode()
+    if len(text) <= n:  # the same entries in another order: the same length, padded as the original is
+        data[8 : 8 + n] = text.ljust(n, b" ")
+        path.write_bytes(bytes(data))
+
+
 class Translator:
     """A trained translator of one world: greedy constrained decoding plus rejection of unknown words."""
 
@@ -434,6 +452,7 @@ class Translator:
                 save_file({k: v.contiguous() for k, v in self.model.w.items()}, str(p))
             else:
                 save_model(self.model, str(p))
+                _sort_header_metadata(p)
 
         self.manifest = write_artifact(Path(path), self.manifest, {WEIGHTS: weights})
 
