@@ -15,7 +15,7 @@ import time
 import torch
 
 from robotask.core.artifacts import shipped_artifact
-from robotask.core.evaluation import episode_count, run_experiments, thesis_configs
+from robotask.core.loop.evaluation import episode_count, run_experiments, thesis_configs
 from robotask.core.language.model import Translator
 from robotask.core.values import ValueFunctions
 

@@ -42,7 +42,9 @@ def main() -> None:
               "blind batches 2-4 (each measured once, then rules generalised from them)": {2, 3, 4},
               "batch 5 (measured before this translator; reader rules generalised from it)": {5},
               "batch 6 (measured once with the first translator of the grammar; the families grew after)": {6},
-              "batch 7 (blind: written before the shipped translator was measured; measured once)": {7}, "all": None}
+              "batch 7 (blind: written before the shipped translator was measured; measured once)": {7},
+              "batch 8 (blind: written after the structural rework, before any measurement with it; measured once)": {8},
+              "all": None}
     keys = ("at once", "read-backs", "right after at most one read-back", "confidently wrong", "refused")
     print("| lines | n (answerable) | " + " | ".join(keys) + " |")
     print("|---|---|" + "---|" * len(keys))

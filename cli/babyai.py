@@ -36,7 +36,7 @@ def babyai(
       robotask babyai GoToLocal PickupLoc --episodes 100
       robotask babyai --all --episodes 1000 --seed 7 --json babyai.json
     """
-    from robotask.core.babyai import LEVELS, check_level
+    from robotask.core.loop.babyai import LEVELS, check_level
 
     if all_levels and levels:
         raise UsageError("give levels or --all, not both")
@@ -50,8 +50,8 @@ def babyai(
         check_output_dir(plots, "--plots")
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
-    from robotask.core.agent import Agent
-    from robotask.core.babyai import as_json, run, summary
+    from robotask.core.loop.agent import Agent
+    from robotask.core.loop.babyai import as_json, run, summary
 
     screen = Console()
     agent = Agent.for_world("two", models)

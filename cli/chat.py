@@ -148,7 +148,7 @@ class _Chat:
 
     def _line(self, text: str) -> bool:
         """One line: a correction of the last pick, a command, or an instruction; False when the chat ends."""
-        from robotask.core.interaction import is_rejection
+        from robotask.core.loop.interaction import is_rejection
 
         if self.pending is not None and is_rejection(text):
             _correct(self, text)
@@ -174,7 +174,7 @@ class _Chat:
 
     def _instruction(self, text: str) -> bool:
         """Carry out an instruction in the scene; False when the chat ends during it."""
-        from robotask.core.interaction import NoAnswer
+        from robotask.core.loop.interaction import NoAnswer
         from robotask.core.world import PickupEnv
 
         try:
@@ -212,7 +212,7 @@ def _correct(chat: _Chat, text: str) -> None:
     request narrowed to blue; a bare "no": anything it fits but the object picked)."""
     from robotask.core.dynamics import DROP
     from robotask.core.expr import Not, Token, conjoin
-    from robotask.core.interaction import Event, correction_text
+    from robotask.core.loop.interaction import Event, correction_text
 
     console, store, user, world, values, translator = chat.console, chat.store, chat.user, chat.world, chat.values, chat.translator
     user_io, strategy, settings, plain, verbose = chat.person(), chat.strategy, chat.settings, chat.plain, chat.verbose

@@ -188,15 +188,15 @@ def eval_(
     spec = world_spec(world, room, distractors)
     _check_spec(spec, setting, suite)
     if suite == "thesis":
-        from robotask.core.evaluation import thesis_configs
+        from robotask.core.loop.evaluation import thesis_configs
 
         experiments = thesis_configs(episodes, runs, init_episodes, seed)
     elif suite == "beyond":
-        from robotask.core.evaluation import beyond_configs
+        from robotask.core.loop.evaluation import beyond_configs
 
         experiments = beyond_configs(episodes, runs, seed, half_life if the_rule.forgets else DEFAULT_HALF_LIFE)
     else:
-        from robotask.core.evaluation import EvalConfig
+        from robotask.core.loop.evaluation import EvalConfig
 
         experiments = [
             ("", EvalConfig(world=world, room=spec.room, distractors=spec.distractors, strategy=s, setting=x,
@@ -214,7 +214,7 @@ def eval_(
 
 def _check_rows(strategy: list[str], setting: list[str], episodes: int, runs: int, init_episodes: int) -> None:
     """The rows asked for exist and their size is within bounds."""
-    from robotask.core.evaluation import EVAL_STRATEGIES
+    from robotask.core.loop.evaluation import EVAL_STRATEGIES
     from robotask.core.spec import SETTINGS
 
     for s in strategy:
@@ -247,7 +247,7 @@ def _check_outputs(world: str, ambiguity: str, suite: str | None, preferences: P
                    json_file: Path | None, plots: Path | None, out: Path) -> None:
     """The preferences file reads, the outputs can be written, the ambiguity class exists, plots can be drawn."""
     from robotask.core.attributes import vocabulary
-    from robotask.core.evaluation import preferences as load_preferences
+    from robotask.core.loop.evaluation import preferences as load_preferences
 
     if preferences is not None:
         load_preferences(world, dists, preferences)
@@ -305,7 +305,7 @@ class _Models:
 
 def _run(experiments: list, models: _Models, preferences: Path | None) -> list[tuple[str, object, dict]]:
     """Every row's episodes under one progress bar: (table, row, the simulated user's distributions) per row."""
-    from robotask.core.evaluation import episode_count, run_experiments
+    from robotask.core.loop.evaluation import episode_count, run_experiments
 
     console = Console(stderr=True)
     with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),

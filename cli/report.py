@@ -323,7 +323,7 @@ def babyai_plot(results: dict, directory: Path) -> Path:
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from robotask.core.babyai import summary
+    from robotask.core.loop.babyai import summary
 
     rows = [summary(eps) for eps in results.values()]
     names = [r["level"].removeprefix("BabyAI-").removesuffix("-v0").removesuffix("-v1") for r in rows]

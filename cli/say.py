@@ -65,7 +65,7 @@ def _interact(console, store, user_name, world, env, values, translator, user, s
     """One instruction in ``env``, the profile updated when it was carried out (``expression``: act on it instead
     of translating; ``defer_announced``: a pick that was said rather than asked about is left for the caller to
     count, once the person goes on without correcting it)."""
-    from robotask.core.interaction import Interaction
+    from robotask.core.loop.interaction import Interaction
     from robotask.profiles.preferences import beliefs
 
     profile = store.load(user_name, world)
@@ -84,7 +84,7 @@ def _interact(console, store, user_name, world, env, values, translator, user, s
     if tr is not None and tr.ok and tr.task is not None:  # another verb or a place: the agent carries it out (no profile is counted)
         return _with_agent(env, values, translator, instruction, tr, printer, console, quiet), False
     if not quiet and tr is not None and tr.ok and tr.expression is not None and not tr.confirm:
-        from robotask.core.interaction import say_expression
+        from robotask.core.loop.interaction import say_expression
 
         if verbose:
             console.print(f"[bold]understood[/]: {shown(tr.expression)}  [dim](confidence {tr.confidence:.2f})[/]")
@@ -113,11 +113,11 @@ def _interact(console, store, user_name, world, env, values, translator, user, s
 def _with_agent(env, values, translator, instruction: str, tr, printer, console, quiet: bool):
     """Go to, put next to, drop, or a pickup narrowed by a place: the public agent acts from the learned values and
     takes the nearest of what the words fit (no question is asked)."""
-    from robotask.core.agent import Agent, Refusal, perform, sentence
-    from robotask.core.interaction import Event, Outcome
+    from robotask.core.loop.agent import Agent, Refusal, perform, sentence
+    from robotask.core.loop.interaction import Event, Outcome
     from robotask.core.world import describe
 
-    from robotask.core.interaction import say_expression
+    from robotask.core.loop.interaction import say_expression
 
     voc = values.voc
     outcome = Outcome(instruction, None if tr.expression is None else str(tr.expression), [])
@@ -200,7 +200,7 @@ def say(
         seed = reset_to_a_scene_for(env, tr.expression if tr.ok and not tr.no_preference else None,
                                     random.Random(random.SystemRandom().randrange(2**63)))
         show_scene(console, env, title=scene_title(spec, f"seed {seed}"), plain=plain)
-    from robotask.core.interaction import NoAnswer
+    from robotask.core.loop.interaction import NoAnswer
 
     before, moves = scene_record(env), []
     user_io = make_user(answer, console)

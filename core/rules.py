@@ -20,15 +20,15 @@ from typing import TYPE_CHECKING, ClassVar
 
 from robotask.core.attributes import ObjectDesc, Vocabulary
 from robotask.core.errors import InvalidInput
-from robotask.core.questions import OBJECTS, Probs, object_probabilities, plan
+from robotask.core.questions import OBJECTS, Probs, differing_classes, object_probabilities, options, plan
 
 if TYPE_CHECKING:
     from robotask.core.expr import Expr
     from robotask.core.strategies import Choice
-    from robotask.core.interaction import Interaction
+    from robotask.core.loop.interaction import Interaction
     from robotask.core.profile import Profile
 
-__all__ = ["RuleName", "Rule", "ThesisRule", "RiskRule", "OracleRule", "RULES", "PEOPLE_RULES", "make_rule",
+__all__ = ["RuleName", "Rule", "ThesisRule", "RiskRule", "OracleRule", "RULES", "PEOPLE_RULES", "make_rule", "pick_reason",
            "DEFAULT_RISK", "DEFAULT_HALF_LIFE", "check_risk", "check_half_life", "object_probabilities"]
 
 DEFAULT_RISK = 0.05
@@ -145,8 +145,6 @@ class RiskRule(Rule):
     def choose(self, loop: Interaction, expr: Expr, cands: list[ObjectDesc], confident_only: bool) -> Choice:
         """Pick when confident (not ``confident_only``: always pick), else ask one question (the fewest expected
         follow-ups) and look again."""
-        from robotask.core.phrasing import pick_reason
-
         probs = loop.preferences or {c: loop.profile.posterior(c) for c in loop.voc.class_names}
         while True:
             if len(set(cands)) == 1:
@@ -174,6 +172,27 @@ class OracleRule(RiskRule):
     def preferences(self, profile: Profile, prior: dict[str, dict[str, float] | None] | None, half_life: float,
                     truth: Probs) -> Probs | None:
         return truth
+
+
+def pick_reason(picked: ObjectDesc, cands: list[ObjectDesc], profile: Profile, probs: dict[str, dict[str, float]],
+                p: float, prior_source: str, voc: Vocabulary) -> str:
+    """Why the risk rule picked ``picked``, in words that claim no more than the profile shows: "you usually
+    choose red: 7 of 9 times" only with at least 3 counted choices and a posterior of 0.5 or more; else "you chose
+    red last time", "most people here choose red", or "a guess"."""
+    parts = []
+    for cls in differing_classes(cands, voc):
+        value = picked.get(cls)
+        n, f = profile.total(cls), profile.counts[cls][value]
+        last = next((e.values[cls] for e in reversed(profile.events) if cls in e.values), None)
+        if n >= 3 and probs[cls][value] >= 0.5 and f > n / 2:
+            parts.append(f"you usually choose {value}: {f} of {n} times")
+        elif last == value:
+            parts.append(f"you chose {value} last time")
+        elif prior_source == "population" and probs[cls][value] == max(probs[cls][v] for v in options(cands, cls, voc)):
+            parts.append(f"most people here choose {value}")
+        else:
+            parts.append(f"a guess at {value}")
+    return f" ({'; '.join(parts)}; {p:.0%} sure)" if parts else f" ({p:.0%} sure)"
 
 
 RULES: dict[RuleName, type[Rule]] = {r.name: r for r in (ThesisRule, RiskRule, OracleRule)}

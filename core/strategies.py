@@ -14,7 +14,7 @@ from robotask.core.attributes import ObjectDesc
 from robotask.core.expr import Expr
 
 if TYPE_CHECKING:
-    from robotask.core.interaction import Interaction
+    from robotask.core.loop.interaction import Interaction
 
 Choice = tuple[ObjectDesc | None, str | None, Expr]
 """(target, the reason said with a pick the words left open, the expression acted on). The reason is None where

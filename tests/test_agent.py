@@ -46,13 +46,13 @@ def test_other_verbs_are_refused_by_name(text, verb):
 
 @pytest.fixture(scope="module")
 def agent():
-    from robotask.core.agent import Agent
+    from robotask.core.loop.agent import Agent
 
     return Agent.for_world("two")
 
 
 def _play(agent, level: str, seed: int):
-    from robotask.core.babyai import play
+    from robotask.core.loop.babyai import play
 
     return play(agent, level, seed)
 
@@ -69,7 +69,7 @@ def test_babyai_levels_succeed_by_their_own_verifier(agent, level):
 def test_an_episode_replays_in_the_level_itself(agent):
     import gymnasium as gym
 
-    from robotask.core.babyai import level_id
+    from robotask.core.loop.babyai import level_id
 
     ep = _play(agent, "PutNextLocal", 11)
     env = gym.make(level_id("PutNextLocal"))
@@ -87,8 +87,8 @@ def test_a_blocked_target_is_cleared_then_taken(agent):
 
 
 def test_places_follow_babyais_meaning(agent):
-    from robotask.core.agent import Refusal
-    from robotask.core.babyai import make
+    from robotask.core.loop.agent import Refusal
+    from robotask.core.loop.babyai import make
     import contextlib, io
 
     env = make("PickupLoc")
@@ -153,7 +153,7 @@ def _scene_env(objects, agent=(3, 3), direction=3):
     ("the nearest ball", (3, 5)),
 ])
 def test_places_relative_to_objects_and_to_the_picture(agent, text, wanted):
-    from robotask.core.agent import perform
+    from robotask.core.loop.agent import perform
 
     objects = [(("ball", "red"), (1, 1)), (("box", "green"), (1, 2)), (("ball", "blue"), (5, 4)),
                (("ball", "red"), (3, 5)), (("key", "grey"), (5, 5)), (("key", "grey"), (2, 3))]
@@ -167,7 +167,7 @@ def test_places_relative_to_objects_and_to_the_picture(agent, text, wanted):
 
 
 def test_a_place_that_fits_nothing_is_said(agent):
-    from robotask.core.agent import perform
+    from robotask.core.loop.agent import perform
 
     env = _scene_env([(("ball", "red"), (1, 1)), (("box", "green"), (5, 5))])
     status, message = perform(agent.start(env, "the ball next to the green box"), honour_terminated=False)
@@ -187,7 +187,7 @@ def test_answers_by_place_in_a_clarifying_exchange(tmp_path, answer, picked):
 
 def test_next_action_from_a_grid_and_a_pose(agent):
     """The same first action as a plan in the environment, from the grid and the pose alone."""
-    from robotask.core.babyai import make
+    from robotask.core.loop.babyai import make
     import contextlib, io
 
     env = make("GoToLocal")

@@ -2,8 +2,8 @@ import numpy as np
 import torch
 
 from oracle import OracleValues
-from robotask.core.evaluation import EvalConfig, run_experiments
-from robotask.core.interaction import ValueRequest, drive
+from robotask.core.loop.evaluation import EvalConfig, run_experiments
+from robotask.core.loop.interaction import ValueRequest, drive
 
 
 class CountingValues:

@@ -4,7 +4,7 @@ import torch
 
 from oracle import OracleValues, keyword_translate
 from robotask.core.attributes import THREE, TWO, ObjectDesc as O
-from robotask.core.interaction import Interaction, ScriptedUser, SimulatedUser, describe_expression
+from robotask.core.loop.interaction import Interaction, ScriptedUser, SimulatedUser, describe_expression
 from robotask.core.expr import parse
 from robotask.core.spec import WorldSpec
 from robotask.core.world import PickupEnv, PlacedObject, Scene
@@ -200,7 +200,7 @@ def test_thesis_rule_is_the_default_and_records_nothing_new():
 
 
 def test_pick_reason_claims_no_more_than_the_profile_shows():
-    from robotask.core.interaction import pick_reason
+    from robotask.core.loop.interaction import pick_reason
 
     cands = [O("ball", "red"), O("ball", "blue")]
     p = Profile(TWO)

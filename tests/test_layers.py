@@ -103,3 +103,21 @@ def test_the_version_is_the_one_of_pyproject():
 
     stated = re.search(r'^version = "([^"]+)"', (ROOT / "pyproject.toml").read_text(), re.M).group(1)
     assert __version__ == stated
+
+
+def _folder(module: str, mods: dict[str, Path]) -> str:
+    """The folder a module's file lies in (a package's __init__ lies in its own folder)."""
+    return mods[module].parent.relative_to(ROOT).as_posix() or "."
+
+
+def test_no_folder_imports_one_that_imports_it_back():
+    mods = _modules()
+    folders: dict[str, set[str]] = {}
+    for a, targets in _graph().items():
+        for b in targets:
+            fa, fb = _folder(a, mods), _folder(b, mods)
+            folders.setdefault(fa, set())
+            folders.setdefault(fb, set())
+            if fa != fb:
+                folders[fa].add(fb)
+    assert _cycles(folders) == []

@@ -97,23 +97,34 @@ def judged():
 
 def test_outside_set_is_frozen_and_large_enough():
     lines = load()
-    assert len(lines) >= 715 and {l.world for l in lines} == {"two", "three"}
-    assert {1, 2, 3, 4, 5, 6, 7} <= {l.batch for l in lines}
+    assert len(lines) >= 817 and {l.world for l in lines} == {"two", "three"}
+    assert {1, 2, 3, 4, 5, 6, 7, 8} <= {l.batch for l in lines}
     assert {"place", "go_to", "put_next", "drop"} <= {l.category for l in lines}
     assert len({l.category for l in lines}) >= 10
 
 
+KNOWN_REFUSALS = {
+    "any old key",  # batch 6: "old" stands where an attribute would, and is refused by name
+    "I could use a green box right now",  # batch 8: "use" read as a verb robotask does not have
+    "okay robot, the green ball this time",  # batch 8: "time" unknown
+    "surprise me",  # batch 8: "surprise" unknown (meant: anything)
+}
+"""The answerable lines the shipped translators refuse, each measured once when its batch was new (a floor, not a
+target: a refusal of any other line, or any line acted on wrongly, fails)."""
+
+
 def test_outside_set_regression_floor(judged):
-    """Every line right at once or after a read-back but one (batch 6's "any old key": "old" stands where an
-    attribute would, and is refused by name), none acted on wrongly, read-backs rare."""
+    """Every line right at once or after a read-back but the known refusals, none acted on wrongly, read-backs
+    rare."""
     results, _ = judged
     verdicts = [v for _, _, v in results]
     n = len(verdicts)
     right = verdicts.count("right") + verdicts.count("confirmed")
-    assert right >= n - 1 and n >= 715, f"right {right} of {n}"
+    refused = {line.text for line, _, v in results if v == "refused"}
+    assert refused <= KNOWN_REFUSALS, f"refused: {sorted(refused - KNOWN_REFUSALS)}"
+    assert right >= n - len(KNOWN_REFUSALS) and n >= 817, f"right {right} of {n}"
     assert verdicts.count("confidently wrong") == 0
     assert verdicts.count("silently dropped") == 0
-    assert verdicts.count("refused") <= 1
     assert verdicts.count("confirmed") <= 20, "read-backs must stay rare"
 
 

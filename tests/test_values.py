@@ -160,7 +160,7 @@ class _RandomValues:
 
 @pytest.mark.parametrize("world", ["two", "three"])
 def test_acting_requests_give_the_policy_of_the_full_description_restricted_to_the_goal(world):
-    from robotask.core.interaction import ValueRequest, drive
+    from robotask.core.loop.interaction import ValueRequest, drive
 
     voc = vocabulary(world)
     gen = torch.Generator().manual_seed(7)
@@ -332,7 +332,7 @@ def test_far_objects_within_the_budget_are_satisfiable(seed, setting):
 
 def test_pick_up_the_far_red_ball():
     from robotask.cli.models import load_translator, load_values
-    from robotask.core.interaction import Interaction, ScriptedUser
+    from robotask.core.loop.interaction import Interaction, ScriptedUser
     from robotask.core.world import PickupEnv
     from robotask.core.profile import Profile
 

@@ -10,7 +10,7 @@ import numpy as np
 import torch
 
 from robotask.core.attributes import ObjectDesc
-from robotask.core.batching import ValueRequest, Values
+from robotask.core.loop.batching import ValueRequest, Values
 from robotask.core.dynamics import ACTION_WORDS, DROP, PICKUP, Action
 from robotask.core.expr import Expr, Token, conjoin
 from robotask.core.kinds import EventKind, Outcome
@@ -46,7 +46,7 @@ class Actor:
 
     def candidates(self, expr: Expr, left: int) -> Generator[ValueRequest, object, list[ObjectDesc]]:
         """The goals the learned values say match ``expr`` and can be reached in ``left`` steps, best value first
-        (one request per distinct state, expression and steps left; see :func:`robotask.core.batching.drive`)."""
+        (one request per distinct state, expression and steps left; see :func:`robotask.core.loop.batching.drive`)."""
         codes, pose, key = self.state()
         if key != self._cache_key:
             self._cache_key, self._cache = key, {}
@@ -68,7 +68,7 @@ class Actor:
         task = tr.task
         if not tr.ok or task is None or task.place is None or task.verb.value != "pick up":
             return None
-        from robotask.core.agent import place_cells
+        from robotask.core.loop.agent import place_cells
         from robotask.core.language.task import Place
 
         fits = [c for c in cands if tr.expression is None or matches(tr.expression, c, self.voc)]

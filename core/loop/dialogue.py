@@ -12,11 +12,11 @@ from robotask.core.expr import Expr, Token, canonical, conjoin
 from robotask.core.kinds import ErrorKind, EventKind, Outcome, Question, QuestionKind, Status
 from robotask.core.language.model import Translation
 from robotask.core.language.vocabulary import NO, YES, example_for
-from robotask.core.phrasing import describe_expression, how_to_correct, named_classes, say_expression
+from robotask.core.loop.phrasing import describe_expression, how_to_correct, named_classes, say_expression
 from robotask.core.profile import Profile
 from robotask.core.questions import differing_classes, options
 from robotask.core.resolve import best_class, matches
-from robotask.core.users import User
+from robotask.core.loop.users import User
 
 MAX_ASKS = 3
 MAX_EMPTY = 5

@@ -1,7 +1,7 @@
 """The interaction loop that serves people (`say`, `chat`) and evaluation alike; only the User differs.
 
 translate -> compose the learned values -> satisfiable goals -> resolve (profile / question / random) -> act ->
-feedback and correction -> profile update. The conversation itself is :mod:`robotask.core.dialogue`'s.
+feedback and correction -> profile update. The conversation itself is :mod:`robotask.core.loop.dialogue`'s.
 """
 
 from __future__ import annotations
@@ -12,23 +12,23 @@ from dataclasses import dataclass, field
 
 import torch
 
-from robotask.core.acting import Actor, Environment
+from robotask.core.loop.acting import Actor, Environment
 from robotask.core.attributes import ObjectDesc, Vocabulary
-from robotask.core.batching import ValueRequest, Values, drive
-from robotask.core.dialogue import Dialogue
+from robotask.core.loop.batching import ValueRequest, Values, drive
+from robotask.core.loop.dialogue import Dialogue
 from robotask.core.errors import NoAnswer
 from robotask.core.expr import Expr, Or, Token, canonical, conjoin
 from robotask.core.kinds import ErrorKind, Event, EventKind, Outcome, Question, QuestionKind, Status
 from robotask.core.language.model import Translation
-from robotask.core.phrasing import (
-    correction_text, describe_expression, is_rejection, named_classes, pick_reason, say_expression,
+from robotask.core.loop.phrasing import (
+    correction_text, describe_expression, is_rejection, named_classes, say_expression,
 )
 from robotask.core.profile import Profile
 from robotask.core.questions import differing_classes
-from robotask.core.rules import Rule, ThesisRule
+from robotask.core.rules import Rule, ThesisRule, pick_reason
 from robotask.core.strategies import Choice
 from robotask.core.strategies import strategy as strategy_named
-from robotask.core.users import ScriptedUser, SimulatedUser, User
+from robotask.core.loop.users import ScriptedUser, SimulatedUser, User
 
 __all__ = ["Interaction", "ValueRequest", "drive", "Event", "EventKind", "Outcome", "Question", "QuestionKind",
            "NoAnswer", "User", "ScriptedUser", "SimulatedUser", "correction_text", "describe_expression",
@@ -116,7 +116,7 @@ class Interaction:
         if tr.ok and tr.no_preference:  # "anything": any object will do
             tr.expression = Or(tuple(Token(t) for t, c in self.voc.token_class.items() if c == "type"))
         if tr.ok and tr.task is not None:
-            out.end(Status.NOT_UNDERSTOOD, f"'{tr.task.describe()}' needs the agent (robotask.core.agent): this loop picks things up")
+            out.end(Status.NOT_UNDERSTOOD, f"'{tr.task.describe()}' needs the agent (robotask.core.loop.agent): this loop picks things up")
         elif not tr.ok or tr.expression is None:
             out.end(Status.NOT_UNDERSTOOD, tr.error or "that is not an object to pick up")
             out.translation_errors += 1

@@ -1,7 +1,7 @@
 """The public agent: the next action for a minigrid room and an instruction, from the learned values alone.
 
 >>> import gymnasium as gym
->>> from robotask.core.agent import Agent
+>>> from robotask.core.loop.agent import Agent
 >>> agent = Agent.for_world("two")                                    # doctest: +SKIP
 >>> env = gym.make("BabyAI-GoToLocal-v0"); obs, _ = env.reset(seed=1)  # doctest: +SKIP
 >>> plan = agent.start(env, obs["mission"])                           # doctest: +SKIP
@@ -117,7 +117,7 @@ class Agent:
         if anchor is not None:
             codes = plan._layout()[0]
             if not plan.values.matching_cells(codes, anchor).any():
-                from robotask.core.phrasing import describe_expression
+                from robotask.core.loop.phrasing import describe_expression
 
                 raise Refusal(f"I can't see {describe_expression(anchor, self.voc)} here", "nothing-matches")
         return plan
@@ -310,7 +310,7 @@ class Plan:
             self.done = True
 
     def _why_not(self, codes: np.ndarray, view: np.ndarray, target: Expr) -> Refusal:
-        from robotask.core.phrasing import describe_expression
+        from robotask.core.loop.phrasing import describe_expression
 
         values = self.values
         what = describe_expression(self.expr, self.voc)

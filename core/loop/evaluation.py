@@ -16,7 +16,7 @@ import numpy as np
 from robotask.core.attributes import ObjectDesc, Vocabulary, vocabulary
 from robotask.core.errors import InvalidInput
 from robotask.core.expr import And, Token, canonical
-from robotask.core.interaction import Interaction, SimulatedUser, ValueRequest, drive
+from robotask.core.loop.interaction import Interaction, SimulatedUser, ValueRequest, drive
 from robotask.core.kinds import Status
 from robotask.core.language.model import Translation
 from robotask.core.spec import DISTRIBUTIONS, SETTINGS, WORLDS, WorldSpec
@@ -273,7 +273,7 @@ def _switched(dist: dict[str, dict[str, float]]) -> dict[str, dict[str, float]]:
 
 
 def _run(config: EvalConfig, seed: int, values_for, translate, dist, on_episode) -> Generator[ValueRequest, object, RunResult]:
-    """The episodes of one run as a generator of value requests (see :func:`robotask.core.interaction.drive`)."""
+    """The episodes of one run as a generator of value requests (see :func:`robotask.core.loop.interaction.drive`)."""
     voc = vocabulary(config.world)
     rng = np.random.default_rng(seed)
     prng = random.Random(int(rng.integers(2**63)))

@@ -2,7 +2,7 @@
 reward), their step budget, and minigrid's BabyAIBot on the same seeds as the yardstick.
 
 Ground truth (the verifier's objects, the exact planner) is used here only to judge and to report the shortest
-path; the agent decides from its learned values (:mod:`robotask.core.agent`).
+path; the agent decides from its learned values (:mod:`robotask.core.loop.agent`).
 """
 
 from __future__ import annotations
@@ -113,7 +113,7 @@ def _shortest(env, verb) -> int | None:
 def play(agent, level: str, seed: int) -> Episode:
     """One episode of ``level`` from ``seed``: the agent from the level's own mission, then the bot on the same
     seed; success is the level's own reward (its verifier)."""
-    from robotask.core.agent import Refusal
+    from robotask.core.loop.agent import Refusal
 
     env = make(level)
     with _quiet():

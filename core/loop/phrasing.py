@@ -6,7 +6,6 @@ from __future__ import annotations
 from robotask.core.attributes import ObjectDesc, Vocabulary
 from robotask.core.expr import Expr, Token, canonical
 from robotask.core.language.vocabulary import REJECTIONS
-from robotask.core.profile import Profile
 from robotask.core.questions import differing_classes, options
 
 
@@ -100,24 +99,3 @@ def named_classes(expr: Expr, voc: Vocabulary) -> list[str]:
 
     parts = expr.operands if isinstance(expr, And) else (expr,)
     return [voc.token_class[p.name] for p in parts if isinstance(p, Token)]
-
-
-def pick_reason(picked: ObjectDesc, cands: list[ObjectDesc], profile: Profile, probs: dict[str, dict[str, float]],
-                p: float, prior_source: str, voc: Vocabulary) -> str:
-    """Why the risk rule picked ``picked``, in words that claim no more than the profile shows: "you usually
-    choose red: 7 of 9 times" only with at least 3 counted choices and a posterior of 0.5 or more; else "you chose
-    red last time", "most people here choose red", or "a guess"."""
-    parts = []
-    for cls in differing_classes(cands, voc):
-        value = picked.get(cls)
-        n, f = profile.total(cls), profile.counts[cls][value]
-        last = next((e.values[cls] for e in reversed(profile.events) if cls in e.values), None)
-        if n >= 3 and probs[cls][value] >= 0.5 and f > n / 2:
-            parts.append(f"you usually choose {value}: {f} of {n} times")
-        elif last == value:
-            parts.append(f"you chose {value} last time")
-        elif prior_source == "population" and probs[cls][value] == max(probs[cls][v] for v in options(cands, cls, voc)):
-            parts.append(f"most people here choose {value}")
-        else:
-            parts.append(f"a guess at {value}")
-    return f" ({'; '.join(parts)}; {p:.0%} sure)" if parts else f" ({p:.0%} sure)"
