@@ -32,6 +32,9 @@ class TimedValues:
     def candidates(self, *args, **kwargs):
         return self._timed(self.values.candidates, *args, **kwargs)
 
+    def matching_cells(self, *args, **kwargs):
+        return self._timed(self.values.matching_cells, *args, **kwargs)
+
     def _timed(self, call, *args, **kwargs):
         t0 = time.perf_counter()
         out = call(*args, **kwargs)

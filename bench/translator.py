@@ -101,14 +101,24 @@ def main() -> None:
             best = min(best, time.perf_counter() - t0)
         return best
 
+    def paired(a: list[str], b: list[str], n: int = 10) -> tuple[float, float]:
+        """Best of ``n`` of each, run in turns, so that a change in the machine's load meets both alike."""
+        times: tuple[list[float], list[float]] = ([], [])
+        for _ in range(n):
+            for cmd, out in ((a, times[0]), (b, times[1])):
+                t0 = time.perf_counter()
+                subprocess.run(cmd, check=False, capture_output=True)
+                out.append(time.perf_counter() - t0)
+        return min(times[0]), min(times[1])
+
     models = ["--models", str(args.models)] if args.models else []
-    cold = timed(["robotask", "translate", "pick up the red ball", "--world", args.world, *models])
-    torch_only = timed([sys.executable, "-c", "import torch"])
+    cold, torch_only = paired(["robotask", "translate", "pick up the red ball", "--world", args.world, *models],
+                              [sys.executable, "-c", "import torch"])
     base = timed([sys.executable, "-c", "import transformers"])
     t5 = timed([sys.executable, "-c", "from transformers import T5ForConditionalGeneration"])
-    print(f"cold `robotask translate`: {cold:.2f} s ({cold / torch_only:.2f}x `import torch`: {torch_only:.2f} s); "
-          f"`import transformers`: {base:.2f} s; `from transformers import T5ForConditionalGeneration`: {t5:.2f} s "
-          "(best of 3)")
+    print(f"cold `robotask translate`: {cold:.2f} s ({cold / torch_only:.2f}x `import torch`: {torch_only:.2f} s; "
+          f"in turns, best of 10); `import transformers`: {base:.2f} s; `from transformers import "
+          f"T5ForConditionalGeneration`: {t5:.2f} s (best of 3)")
 
 
 def grammar(tr, world: str, held: list) -> None:

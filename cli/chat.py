@@ -11,7 +11,7 @@ from robotask.cli.errors import guarded
 from robotask.cli.options import Distractors, Room, RuleName, StrategyName, WorldName, value, World, world_spec
 from robotask.cli.say import (
     CHECKPOINT_OPT, HALF_LIFE_OPT, MODELS_OPT, POPULATION_OPT, PROFILES_OPT, RISK_OPT, RULE_OPT, STRATEGY_OPT,
-    VERBOSE_OPT, _interact, _settings, _store,
+    USER_OPT, VERBOSE_OPT, _interact, _settings, _store,
 )
 from robotask.cli.session import (
     PLAIN_OPT, Cancel, Leave, NewScene, event_printer, household, load_models, make_console, make_user, scene_title,
@@ -34,7 +34,7 @@ To stop a question without choosing, say "neither"."""
 
 @guarded
 def chat(
-    user: str = typer.Option(..., "--user", "-u", metavar="NAME", help="Whose preferences to use and update."),
+    user: str = USER_OPT,
     world: WorldName = World,
     room: int = Room,
     distractors: int = Distractors,

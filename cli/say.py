@@ -18,6 +18,7 @@ from robotask.cli.session import (
     PLAIN_OPT, event_printer, household, load_models, make_console, make_user, scene_title, show_scene,
 )
 
+USER_OPT = typer.Option(..., "--user", "-u", metavar="NAME", help="Whose preferences to use and update.")
 STRATEGY_OPT = typer.Option(StrategyName("up+q"), "--strategy", help="How to resolve ambiguity: r random pick, r+q random then ask, q ask upfront, up the profile only, up+q the profile when its rule allows, else ask.")
 PROFILES_OPT = typer.Option(None, "--profiles-dir", metavar="DIR", parser=PATH, help="Profile folder (default: $ROBOTASK_PROFILES, else your data directory).")
 MODELS_OPT = typer.Option(None, "--models", metavar="DIR", parser=PATH, help="Folder with values-<world> and translator-<world> (default: shipped).")
@@ -144,7 +145,7 @@ def _with_agent(env, values, translator, instruction: str, tr, printer, console,
 @guarded
 def say(
     text: str = typer.Argument(..., metavar="TEXT", help="The instruction, e.g. \"pick up the ball\"."),
-    user: str = typer.Option(..., "--user", "-u", metavar="NAME", help="Whose preferences to use and update."),
+    user: str = USER_OPT,
     world: WorldName = World,
     room: int = Room,
     distractors: int = Distractors,
