@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import typer
-
 import importlib
 from difflib import get_close_matches
 from typing import Any
 
+import typer
 from typer.core import TyperGroup
 
 from robotask.core.version import VERSION as __version__
