@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import signal
 import sys
+import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 
@@ -15,21 +16,39 @@ from robotask.cli.exits import EXIT_INTERRUPTED
 
 
 _held = 0
+_pending: list[bool] = []
+_previous_handler = None
+
+
+def _record(signum, frame) -> None:
+    _pending.append(True)
 
 
 @contextmanager
 def _sigint_held() -> Iterator[None]:
-    """Ctrl-C waits until the outermost such block is done, then arrives as usual (as KeyboardInterrupt)."""
-    global _held
-    if _held == 0:
+    """Ctrl-C waits until the outermost such block is done, then arrives as usual (as KeyboardInterrupt).
+
+    Blocking the signal in this thread is not enough: another thread (a library's) may take it, and Python then
+    runs its handler here all the same. So the handler only records the interrupt while the block runs."""
+    global _held, _previous_handler
+    outermost = _held == 0 and threading.current_thread() is threading.main_thread()
+    if outermost:
+        _previous_handler = signal.signal(signal.SIGINT, _record)
         signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
     _held += 1
     try:
         yield
     finally:
         _held -= 1
-        if _held == 0:
-            signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+        if outermost:
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # a signal held back arrives: recorded
+            signal.signal(signal.SIGINT, _previous_handler)
+            if _pending:
+                _pending.clear()
+                if _previous_handler is signal.default_int_handler:
+                    raise KeyboardInterrupt
+                if callable(_previous_handler):
+                    _previous_handler(signal.SIGINT, None)
 
 
 def _interrupted() -> None:

@@ -740,3 +740,27 @@ def test_paths_with_markup_are_echoed_as_typed(tmp_path):
     result = runner.invoke(app, [*EVAL_SMALL, "--json", str(out)])
     assert result.exit_code == 0, result.output
     assert "[bold]x[/].json" in result.output and out.exists()
+
+
+HELD_WITH_A_THREAD = """
+import os, signal, threading, time
+from robotask.cli.entry import _sigint_held
+threading.Thread(target=time.sleep, args=(3,), daemon=True).start()  # a library's thread: SIGINT not blocked there
+try:
+    with _sigint_held():
+        os.kill(os.getpid(), signal.SIGINT)
+        t = time.time()
+        while time.time() - t < 0.3:
+            pass
+        print("inside done", flush=True)
+except KeyboardInterrupt:
+    print("interrupted after the block", flush=True)
+"""
+
+
+def test_ctrl_c_held_back_even_when_another_thread_takes_the_signal():
+    """Blocking SIGINT in the main thread alone lets another thread take it, and Python then raises
+    KeyboardInterrupt in the main thread all the same, inside the held block (inside torch's C++ start-up that
+    aborts the process): the interrupt must wait for the block's end."""
+    out = subprocess.run([sys.executable, "-c", HELD_WITH_A_THREAD], capture_output=True, text=True, timeout=30)
+    assert out.stdout.split("\n")[:2] == ["inside done", "interrupted after the block"], (out.stdout, out.stderr)
