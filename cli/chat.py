@@ -174,7 +174,7 @@ class _Chat:
 
     def _instruction(self, text: str) -> bool:
         """Carry out an instruction in the scene; False when the chat ends during it."""
-        from robotask.core.loop.interaction import NoAnswer
+        from robotask.core.errors import NoAnswer
         from robotask.core.world import PickupEnv
 
         try:

@@ -12,7 +12,7 @@ from enum import Enum
 import typer
 
 from robotask.cli.errors import UsageError
-from robotask.core.attributes import CLASS_NAMES
+from robotask.core.attributes import CLASS_NAMES, unknown_world
 from robotask.core.spec import DISTRIBUTIONS, MAX_ROOM, MIN_ROOM, SETTINGS, THESIS_ROOM, WORLDS
 from robotask.core.strategies import STRATEGIES
 from robotask.core.rules import PEOPLE_RULES, RULES
@@ -60,7 +60,7 @@ def world_spec(world, room: int = 5, distractors: int | None = None):
 def check_world(world) -> str:
     world = value(world)
     if world not in WORLDS:
-        raise UsageError(f"unknown world {world!r}: choose {' or '.join(repr(w) for w in WORLDS)}")
+        raise unknown_world(world)
     return world
 
 

@@ -201,7 +201,7 @@ def say(
         seed = reset_to_a_scene_for(env, tr.expression if tr.ok and not tr.no_preference else None,
                                     random.Random(random.SystemRandom().randrange(2**63)))
         show_scene(console, env, title=scene_title(spec, f"seed {seed}"), plain=plain)
-    from robotask.core.loop.interaction import NoAnswer
+    from robotask.core.errors import NoAnswer
 
     before, moves = scene_record(env), []
     user_io = make_user(answer, console)

@@ -37,7 +37,7 @@ class Cancel(ChatCommand):
 
 def _leave_on_quit(reply: str) -> str:
     """A person who answers a question of ``say`` with 'quit' wants to leave."""
-    from robotask.core.loop.interaction import NoAnswer
+    from robotask.core.errors import NoAnswer
 
     if reply.strip().lower() in QUIT_WORDS:
         raise NoAnswer("you asked to leave")
@@ -76,7 +76,7 @@ class LineUser:
         self.answers, self.lines, self.console, self.commands = list(answers), lines, console, commands
 
     def answer(self, question) -> str:
-        from robotask.core.loop.interaction import NoAnswer
+        from robotask.core.errors import NoAnswer
 
         if question.kind == QuestionKind.PICK:  # said, not asked: no answer is taken for it
             self.console.print(f"[bold cyan]robot[/]: {shown(question)}")

@@ -126,9 +126,14 @@ CLASS_NAMES = THREE.class_names
 WORLDS: dict[str, Vocabulary] = {"two": TWO, "three": THREE}
 
 
+def unknown_world(world: object) -> InvalidInput:
+    """The error of a world name that is none of :data:`WORLDS`."""
+    return InvalidInput(f"unknown world {world!r}: choose {' or '.join(repr(w) for w in WORLDS)}")
+
+
 def vocabulary(world: str) -> Vocabulary:
     """The vocabulary of ``world`` (``"two"`` or ``"three"``)."""
     try:
         return WORLDS[world]
     except KeyError:
-        raise InvalidInput(f"unknown world {world!r}: choose 'two' or 'three'") from None
+        raise unknown_world(world) from None

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from robotask.core.attributes import Vocabulary, vocabulary
+from robotask.core.attributes import WORLDS as VOCABULARIES
+from robotask.core.attributes import Vocabulary, unknown_world, vocabulary
 from robotask.core.errors import InvalidInput
 
 THESIS_ROOM = 5
@@ -12,7 +13,7 @@ THESIS_ROOM = 5
 MIN_ROOM, MAX_ROOM = 2, 18
 MAX_SEED = 2**32 - 1
 """The largest seed any command takes (numpy's and minigrid's generators are seeded from it)."""
-WORLDS = ("two", "three")
+WORLDS = tuple(VOCABULARIES)
 """The worlds: two attribute classes (type x colour) or three (type x colour x material)."""
 SETTINGS = ("random", "1", "2", "3", "4")
 """Distractor settings: random, or 1-4 = at least that many distractors share the wanted object's value of the
@@ -46,7 +47,7 @@ class WorldSpec:
 
     def __post_init__(self) -> None:
         if self.world not in WORLDS:
-            raise InvalidInput(f"unknown world {self.world!r}: choose 'two' or 'three'")
+            raise unknown_world(self.world)
         if not (isinstance(self.room, int) and MIN_ROOM <= self.room <= MAX_ROOM):
             raise InvalidInput(f"a room is {MIN_ROOM} to {MAX_ROOM} cells wide, not {self.room!r}")
         if self.distractors == -1:
