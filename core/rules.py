@@ -36,7 +36,6 @@ DEFAULT_HALF_LIFE = 30.0
 """Interactions after which a choice counts half (chosen by the drift experiment, see the README)."""
 
 
-
 class RuleName(StrEnum):
     THESIS = "thesis"
     RISK = "risk"
@@ -60,7 +59,6 @@ class Rule:
     """What a rule decides, and what its protocol does around the decision."""
 
     name: ClassVar[RuleName]
-    help: ClassVar[str] = ""
     thesis_protocol: ClassVar[bool] = False
     """The thesis' protocol: picks read back, every attribute of the pick counted, the profile learnt in
     uncounted initialisation episodes without asking, nothing forgotten; rows compare with the thesis' tables."""
@@ -89,8 +87,9 @@ class Rule:
 
 @dataclass(frozen=True)
 class ThesisRule(Rule):
+    """The thesis' threshold rule on f/N."""
+
     name = RuleName.THESIS
-    help = "the thesis' threshold rule on f/N"
     thesis_protocol = True
 
     def choose(self, loop: Interaction, expr: Expr, cands: list[ObjectDesc], confident_only: bool) -> Choice:
@@ -115,7 +114,6 @@ class RiskRule(Rule):
 
     risk: float = DEFAULT_RISK
     name = RuleName.RISK
-    help = "pick only when the posterior says the pick is right with probability >= 1 - risk"
     has_risk = True
     forgets = True
 
@@ -164,8 +162,9 @@ class RiskRule(Rule):
 
 @dataclass(frozen=True)
 class OracleRule(RiskRule):
+    """The risk rule on the simulated user's true distribution: the fewest questions any rule can ask at that risk."""
+
     name = RuleName.ORACLE
-    help = "the risk rule on the simulated user's true distribution: the fewest questions any rule can ask at that risk"
     forgets = False
     for_people = False
 

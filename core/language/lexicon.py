@@ -13,6 +13,7 @@ from robotask.core.language.corpus import (
     NO_PREFERENCE_TRAIN, NP_HELD_OUT, NP_TRAIN, VERBS, WRAPPERS_HELD_OUT, WRAPPERS_TRAIN, _words,
 )
 
+
 def lexicon(voc: Vocabulary) -> set[str]:
     """Every word the corpus of ``voc`` can contain (before typos)."""
     words = _words(VERBS, HELD_OUT_VERBS, GENERIC_NOUNS, DETERMINERS, WRAPPERS_TRAIN, WRAPPERS_HELD_OUT, NP_TRAIN,
@@ -26,7 +27,6 @@ def lexicon(voc: Vocabulary) -> set[str]:
     else:
         words.discard("gray")
     return words
-
 
 
 WORD = re.compile(r"[a-z]+(?:'[a-z]+)?")
