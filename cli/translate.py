@@ -37,8 +37,9 @@ def _line(tr, as_json: bool) -> str:
     if not tr.ok:
         return f"error: {visible(tr.error)}"
     expr = "ANY" if tr.no_preference else visible(tr.expression)
-    if tr.confirm:  # the two readings differ and the T5 stands against the reader's: say and chat ask first
-        expr += "  (read back before acting)"
+    if tr.confirm:  # the readings differ and the T5 stands against the reader's, or words were left out: asked first
+        left_out = ", ".join(f"'{visible(w)}'" for w in tr.unknown_words)
+        expr += f"  (read back before acting; left out: {left_out})" if left_out else "  (read back before acting)"
     if tr.task is None:
         return expr
     place = f" ({tr.task.place.value})" if tr.task.place is not None else ""

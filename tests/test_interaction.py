@@ -219,3 +219,18 @@ def test_pick_reason_claims_no_more_than_the_profile_shows():
     probs = {c: q.posterior(c) for c in TWO.class_names}
     reason = pick_reason(cands[1], cands, q, probs, 0.2, "uniform", TWO)
     assert "usually" not in reason and "a guess at blue" in reason  # 1 of 7 is no habit
+
+
+def test_a_reading_that_left_words_out_is_read_back_naming_them():
+    from robotask.core.language.model import Translation
+
+    def translate(text):
+        return Translation(text, parse("pickup_green AND pickup_key"), [], 1.0, confirm=True, unknown_words=["brother"])
+
+    asked = []
+    user = type("U", (), {"answer": lambda self, q: asked.append(str(q)) or "yes"})()
+    env, loop = make("two", BALLS, user=user)
+    loop.translate = translate
+    out = loop.run("the green key for my brother")
+    assert asked[0].startswith("I don't know the word 'brother', so I left it out. You'd like a green key, right?")
+    assert out.picked == O("key", "green") and out.confirmations == 1

@@ -78,6 +78,73 @@ def test_no_preference_answers(text):
     assert reader("two").read(text).no_preference
 
 
+@pytest.mark.parametrize("text, skipped, meaning", [
+    ("the yellow key for my brother", "brother", "pickup_yellow AND pickup_key"),  # a phrase of its own after the object
+    ("a blue ball on the table", "table", "pickup_blue AND pickup_ball"),
+    ("the green box, the one from the garden", "garden", "pickup_green AND pickup_box"),
+    ("a grey key in a hurry", "hurry", "pickup_grey AND pickup_key"),
+    ("an ugly purple box", "ugly", "pickup_purple AND pickup_box"),  # an adjective before a noun of this world
+    ("the dusty key", "dusty", "pickup_key"),
+])
+def test_unknown_ordinary_words_that_leave_the_object_named_are_left_out_and_named(text, skipped, meaning):
+    r = reader("two").read(text)
+    assert r.error_kind is None and r.skipped == [skipped], r
+    assert truth("two", r.expression) == truth("two", parse(meaning)), r.expression
+
+
+@pytest.mark.parametrize("text, word", [
+    ("a red lamp", "lamp"),  # the object itself is unknown: never read as "something red"
+    ("a purple lamp, please", "lamp"),
+    ("the yellow sock, thanks", "sock"),
+    ("get the box with the blue lid", "lid"),  # the attribute belongs to the unknown noun
+    ("fetch the umbrella", "umbrella"),
+    ("a velvet box", None),  # an adjective: left out (below), but a colour or material of another world is refused
+    ("a silver key", "silver"),
+    ("the gr ball", "gr"),  # a clipping of green or grey: never left out
+])
+def test_unknown_words_that_name_the_object_or_an_attribute_are_refused(text, word):
+    r = reader("two").read(text)
+    if word is None:
+        assert r.error_kind is None and r.skipped == ["velvet"], r
+        return
+    assert r.error_kind == "unknown_word" and word in r.words, r
+
+
+@pytest.mark.parametrize("text, meaning", [
+    ("we could use a blue key", "pickup_blue AND pickup_key"),  # "could use": wanting, not a verb
+    ("I can really use the grey box", "pickup_grey AND pickup_box"),
+    ("the red ball right away", "pickup_red AND pickup_ball"),  # "right away" is no place
+    ("I'm after the green key", "pickup_green AND pickup_key"),  # an auxiliary is no unknown word
+])
+def test_set_phrases_of_wanting_and_time(text, meaning):
+    r = reader("two").read(text)
+    assert r.error_kind is None and not r.skipped, r
+    assert truth("two", r.expression) == truth("two", parse(meaning)), r.expression
+
+
+@pytest.mark.parametrize("text", ["you decide", "up to you", "your choice", "it's your call", "I'm easy",
+                                  "I'm not particular", "you pick for me"])
+def test_handing_the_choice_over_is_no_preference(text):
+    r = reader("two").read(text)
+    assert r.no_preference and r.error_kind is None, r
+
+
+def test_handing_the_choice_over_does_not_swallow_a_request():
+    r = reader("two").read("you pick the yellow ball")
+    assert truth("two", r.expression) == truth("two", parse("pickup_yellow AND pickup_ball")), r
+
+
+def test_left_out_words_are_read_back_never_acted_on():
+    from robotask.cli.models import load_translator
+
+    tr = load_translator("two").translate("the yellow key for my brother")
+    assert tr.ok and tr.confirm and tr.unknown_words == ["brother"]
+    assert tr.as_json()["left_out"] == ["brother"]
+    assert truth("two", tr.expression) == truth("two", parse("pickup_yellow AND pickup_key"))
+    plain = load_translator("two").translate("the yellow key")
+    assert plain.ok and not plain.confirm and not plain.unknown_words
+
+
 def test_a_real_word_is_not_a_typo_of_an_attribute():
     assert reader("two").read("the red bell").error_kind == "unknown_word"
     assert reader("two").read("the red bal").expression is not None
@@ -98,19 +165,15 @@ def judged():
 def test_outside_set_is_frozen_and_large_enough():
     lines = load()
     assert len(lines) >= 817 and {l.world for l in lines} == {"two", "three"}
-    assert {1, 2, 3, 4, 5, 6, 7, 8} <= {l.batch for l in lines}
+    assert set(range(1, 10)) <= {l.batch for l in lines}
     assert {"place", "go_to", "put_next", "drop"} <= {l.category for l in lines}
     assert len({l.category for l in lines}) >= 10
 
 
-KNOWN_REFUSALS = {
-    "any old key",  # batch 6: "old" stands where an attribute would, and is refused by name
-    "I could use a green box right now",  # batch 8: "use" read as a verb robotask does not have
-    "okay robot, the green ball this time",  # batch 8: "time" unknown
-    "surprise me",  # batch 8: "surprise" unknown (meant: anything)
-}
-"""The answerable lines the shipped translators refuse, each measured once when its batch was new (a floor, not a
-target: a refusal of any other line, or any line acted on wrongly, fails)."""
+KNOWN_REFUSALS: set[str] = set()
+"""The answerable lines the shipped translators refuse (a floor, not a target: a refusal of any other line, or any
+line acted on wrongly, fails). The last ones ("any old key", "okay robot, the green ball this time", "I could use a
+green box right now", "surprise me", and batch 9's three ways to say drop) are now read back or understood."""
 
 
 def test_outside_set_regression_floor(judged):
@@ -125,7 +188,7 @@ def test_outside_set_regression_floor(judged):
     assert right >= n - len(KNOWN_REFUSALS) and n >= 817, f"right {right} of {n}"
     assert verdicts.count("confidently wrong") == 0
     assert verdicts.count("silently dropped") == 0
-    assert verdicts.count("confirmed") <= 20, "read-backs must stay rare"
+    assert verdicts.count("confirmed") <= 0.03 * n, "read-backs must stay rare"
 
 
 def test_most_requests_are_understood_at_once(judged):

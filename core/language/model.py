@@ -84,12 +84,13 @@ class Translation:
     no_preference: bool = False
     error: str | None = None
     unknown_words: list[str] = field(default_factory=list)
+    """The words it does not know: those a rejection names, or those a reading left out (read back, naming them)."""
     error_kind: ErrorKind | None = None
     """Why it was rejected (or, ``unsure`` with ``confirm``, held back for a read-back)."""
     confirm: bool = False
     """The reading should be read back and confirmed before acting on it: the T5 and the rule-based reader
     disagree (or the T5 has no reading) and the T5 stands against the reader's reading (``support`` below the
-    agreement threshold), or the reader guessed a clipped word."""
+    agreement threshold), or the reader guessed a clipped word or left unknown words out."""
     task: Task | None = None
     """The verb and place of the request where it is not a plain pickup (:func:`read_task`); the expression is
     then its object's, and ``anchor`` the anchor's of a put-next-to."""
@@ -120,6 +121,8 @@ class Translation:
             out["error_kind"] = self.error_kind
         if self.confirm:
             out["confirm"] = True
+        if self.ok and self.unknown_words:
+            out["left_out"] = list(self.unknown_words)
         if self.support is not None:
             out["support"] = round(self.support, 4)
         if self.task is not None:
@@ -363,6 +366,9 @@ class Translator:
                 results[i] = self._readers(models[i], readings[i], support.get(i)) if i in apart else models[i]
                 if readings[i].guessed:  # a clipped word read as an attribute word: asked about, never acted on
                     results[i].confirm = True
+                if readings[i].skipped:  # unknown words left out of the reading: read back, naming them
+                    results[i].confirm = True
+                    results[i].unknown_words = list(readings[i].skipped)
         return results  # type: ignore[return-value]
 
     def _support(self, texts: list[str], rows: list[int], readings: dict[int, Reading],

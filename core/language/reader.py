@@ -47,6 +47,17 @@ CONDITIONS = [
     (rf"\b(?P<verb>{FETCH_VERB})\s+(?:it|one)(?P<up>\s+up)?\s+(?:if|when)\s+{SEEING}\b", r" \g<verb>\g<up> "),
 ]
 """Conditions that name the object the request then refers to: the object is what is wanted."""
+AT_THE_END = r"(?=\s*(?:[,;.!?]|$))"
+IDIOMS = [
+    # wanting: "I could use a red key", "we can really use one"
+    (r"\b(?:i|we)\s+(?:could|can)\s+(?:really\s+|sure\s+|definitely\s+)?use\b", " want "),
+    # no preference, said as handing the choice over: "surprise me", "up to you", "your call", "you decide"
+    (r"\b(?:surprise\s+me|(?:it\s+is\s+)?up\s+to\s+you|dealer\s+choice|(?:your|the\s+robot)\s+(?:call|choice|pick)"
+     rf"|you\s+(?:choose|decide|pick|select)(?:\s+for\s+me)?{AT_THE_END}"
+     r"|i\s+am\s+(?:easy|not\s+(?:fussy|picky|bothered|particular)))\b", " whatever "),
+]
+"""Set phrases whose words, read one by one, mean something else ("use" is no verb in "I could use", "surprise"
+names nothing in "surprise me")."""
 PHRASES = [(r"\b(failing that|or if not|if not|otherwise)\b", " or "),
            (r"\b(if|unless|in case|provided)\b[^,;]*", " "),  # a condition says when, not what
            (r"\b(one|any|either|some)\s+of\s+(?=the\b|those\b|these\b|my\b)", " "),
@@ -83,6 +94,10 @@ FETCH = {"pick", "up", "grab", "get", "fetch", "bring", "hand", "pass", "give", 
          "please", "me", "i", "you", "the", "a", "an", "for", "it", "is", "that", "this", "my", "of", "made", "in",
          "over", "there", "here", "so", "ok", "okay", "now", "just", "then"}
 DETERMINERS = {"the", "a", "an", "that", "this", "those", "these", "my", "your", "some", "any", "its", "of"}
+FUNCTION_WORDS = {"am", "was", "were", "been", "being", "does", "did", "shall", "should", "might", "may", "must",
+                  "has", "had", "having", "got", "we", "us", "our", "they", "he", "she", "his", "her", "their",
+                  "yours", "ours", "at", "on", "by", "about", "into", "onto", "to", "as", "from", "if", "when", "really"}
+"""Pronouns, auxiliaries and prepositions: words that never name an object or describe one."""
 TRAILERS = {"please", "pls", "thanks", "thank", "now", "then", "too", "instead", "thx"}
 CUES = {"other", "except", "without", "either", "neither", "rather", "never", "nothing", "excluding", "whichever",
         "whatever", "matter", "instead", "apart"}
@@ -112,6 +127,9 @@ class Reading:
     """Whether the reading used NOT or OR (where the T5 is weakest)."""
     guessed: dict[str, str] = field(default_factory=dict)
     """Words read as clipped attribute words ("bx": box): a reading to be read back, never acted on at once."""
+    skipped: list[str] = field(default_factory=list)
+    """Unknown ordinary words left out of the reading ("the green ball this time", "any old key"): a reading to be
+    read back with the words named, never acted on at once."""
 
 
 
@@ -176,7 +194,7 @@ class Reader:
                       lambda m: m.group(1) + " " + m.group(2) if {m.group(1), m.group(2)} <= set(self.forms) else m.group(0),
                       text)  # "a key that is red and metal": one phrase, not two
         text = self._glue(text)
-        for phrase, repl in (*CONDITIONS, *PHRASES):
+        for phrase, repl in (*IDIOMS, *CONDITIONS, *PHRASES):
             text = re.sub(phrase, repl, text)
         text = re.sub(self._shared_type, r"\1 or likewise ", text)
         return [part for w in WORD.findall(text) for part in self._split(w)]
@@ -261,7 +279,8 @@ class Reader:
             return _Word("not", word)
         if word in ("and", "but", "while", "with"):
             return _Word("sep", word)
-        if word in self.known or word in FETCH or word in TRAILERS or word in EVERYTHING or word in NO_PREFERENCE:
+        if (word in self.known or word in FETCH or word in TRAILERS or word in EVERYTHING or word in NO_PREFERENCE
+                or word in FUNCTION_WORDS):
             return _Word("ignore", word)
         typo = self._typo(word)
         if typo is not None:
@@ -295,16 +314,26 @@ class Reader:
         letters in order, one value only; None otherwise."""
         if len(word) < 2 or word in self.foreign or not word.isalpha():
             return None
+        fits = self._clipping_forms(word)
+        if len(set(fits.values())) != 1:
+            return None
+        return min(fits, key=len)
+
+    def _clippings(self, word: str) -> int:
+        """How many attribute values ``word`` may be a clipping of (see :meth:`_clipped`)."""
+        if len(word) < 2 or word in self.foreign or not word.isalpha():
+            return 0
+        return len(set(self._clipping_forms(word).values()))
+
+    def _clipping_forms(self, word: str) -> dict[str, tuple[str, str]]:
+        """The attribute forms longer than ``word`` that start with its first letter and hold its letters in order."""
 
         def inside(short: str, long: str) -> bool:
             letters = iter(long)
             return all(c in letters for c in short)
 
-        fits = {form: self.forms[form] for form in self.forms
+        return {form: self.forms[form] for form in self.forms
                 if len(form) > len(word) and form[0] == word[0] and inside(word, form)}
-        if len(set(fits.values())) != 1:
-            return None
-        return min(fits, key=len)
 
     def _typo_of_known(self, word: str) -> bool:
         """A typo of a known word that names nothing ("teh", "plese"); a common English word is itself ("hat")."""
@@ -321,7 +350,7 @@ class Reader:
             return found
         classified = [self.classify(w) for w in words]
         unknown = [c.text for c in classified if c.kind == "unknown"]
-        content = self._content_words(classified)
+        content, skipped = self._content_words(classified)
         strange = [w for w in unknown if _zipf(w) < MIN_ZIPF]
         if content or strange:
             unread = content or list(dict.fromkeys(strange))
@@ -338,14 +367,14 @@ class Reader:
             if bare & {"neither", "none", "nor"}:
                 return Reading(error_kind=ErrorKind.NONE_WANTED)
             if bare & NO_PREFERENCE:
-                return Reading(no_preference=True)
+                return Reading(no_preference=True, skipped=skipped)
             if unknown:  # words, but none that names anything here: say which
                 return Reading(error_kind=ErrorKind.UNKNOWN_WORD, words=list(dict.fromkeys(unknown)))
             return Reading(error_kind=ErrorKind.NOT_AN_INSTRUCTION)
         expr, operators = self._parse(items)
         if expr is None:
-            return Reading(no_preference=True)
-        return Reading(expression=canonical(expr, self.voc), operators=operators)
+            return Reading(no_preference=True, skipped=skipped)
+        return Reading(expression=canonical(expr, self.voc), operators=operators, skipped=skipped)
 
     def _unsupported(self, words: list[str]) -> Reading | None:
         bare = [w for w in words if w.isalpha()]
@@ -405,28 +434,53 @@ class Reader:
                 return False
         return False
 
-    def _content_words(self, classified: list[_Word]) -> list[str]:
-        """Unknown words that name something the world lacks: an attribute word of the wider world, or a word in
-        the place of a noun (after a determiner or an attribute, before the end of a phrase)."""
-        out = []
+    def _content_words(self, classified: list[_Word]) -> tuple[list[str], list[str]]:
+        """Unknown words in the place of a noun (after a determiner or an attribute, at the end of a phrase) or of
+        an adjective (before the noun), as (refused, skipped).
+
+        Refused: words that name something the world lacks: an attribute word of the wider world, or the noun of a
+        phrase that has no noun of this world ("the red chair", "fetch the pen"). Skipped: ordinary words that
+        leave the object named: the noun of a phrase of its own after a whole noun phrase, with no attribute word
+        ("the green ball this time", "the box for my sister"), or an adjective before a noun of this world ("any
+        old key"); the reading without them is read back, never acted on at once."""
+        refused, skipped = [], []
         for i, c in enumerate(classified):
             if c.kind != "unknown":
                 continue
             if c.text in self.foreign:
-                out.append(c.text)
+                refused.append(c.text)
                 continue
             before = classified[i - 1] if i else None
             after = classified[i + 1] if i + 1 < len(classified) else None
             # after a determiner or an adjective ("the red chair"), not after the noun ("the red box asap")
             noun_place = before is not None and ((before.kind == "attr" and before.cls != "type") or before.text in DETERMINERS)
-            ends = after is None or after.text in TRAILERS or after.text in (".", "!", "?")
-            # a word between a determiner and the noun describes the object: an attribute the world lacks
+            # the end of the request, or a separator straight after an adjective and the word ("a blue cup, please";
+            # "my favourite, the red ball" names no object in "favourite")
+            ends = after is None or after.text in TRAILERS or after.text in (".", "!", "?") or (
+                after.kind == "sep" and before is not None and before.kind == "attr")
+            # a word between a determiner and the noun describes the object ("any old key", "an ugly red box")
             described = after is not None and ((after.kind == "head" and after.text not in EVERYTHING)
-                                               or (after.kind == "attr" and after.cls == "type"))
+                                               or after.kind == "attr")
             adjective_place = before is None or before.kind == "attr" or before.text in DETERMINERS
-            if (noun_place and ends) or (described and adjective_place):
-                out.append(c.text)
-        return list(dict.fromkeys(out))
+            clipped = self._clippings(c.text) > 0  # "bl": maybe an attribute word, clipped; never left out
+            if noun_place and ends:
+                (skipped if self._after_whole_phrase(classified, i) and not clipped else refused).append(c.text)
+            elif described and adjective_place:
+                (refused if clipped else skipped).append(c.text)
+        refused = list(dict.fromkeys(refused))
+        return refused, [w for w in dict.fromkeys(skipped) if w not in refused]
+
+    @staticmethod
+    def _after_whole_phrase(classified: list[_Word], i: int) -> bool:
+        """Whether the unknown noun at ``i`` heads a phrase of its own (no attribute word in it) that follows a
+        noun phrase with a noun of this world: "the blue key for the door", not "the red chair", "the box with
+        the red lid" or "fetch the pen"."""
+        for c in reversed(classified[:i]):
+            if c.kind == "head" or (c.kind == "attr" and c.cls == "type"):
+                return True
+            if c.kind in ("attr", "sep", "or", "not", "non", "unknown"):
+                return False
+        return False
 
     def _parse(self, items: list[_Word]) -> tuple[Expr | None, bool]:
         """Groups joined by AND; each an optional NOT over a disjunction of noun phrases."""
@@ -561,6 +615,8 @@ def _harmless_use(words: list[str], i: int) -> bool:
     nxt = words[i + 1] if i + 1 < len(words) else ""
     prev = words[i - 1] if i else ""
     if w == "right" and (nxt in ("now", "away") or prev in ("all", "is", "alright")):
+        return True
+    if w == "away" and prev == "right":
         return True
     if w == "other" and nxt == "than":
         return True

@@ -102,16 +102,19 @@ class Task:
 
 
 _POLITE = r"(?:(?:please|pls|now|ok(?:ay)?|hey|robot|could you|can you|would you|will you|i want you to|i'd like you to|"\
-          r"i would like you to)[, ]+)*"
+          r"i would like you to|you can|you may|go ahead and|feel free to)[, ]+)*"
 _GO_TO = re.compile(rf"^{_POLITE}(?:(?:go|walk|move|head|run|drive|navigate|come|get)(?: over| up| right)?"
                     r" (?:to|towards|toward|up to|next to|close to|over to)|(?:go (?:and )?)?(?:stand|wait|stop)"
                     rf" (?:by|next to|beside|near|close to|at))\b\s*(?P<rest>.*)$|^{_POLITE}(?:approach|reach|visit)\b\s*"
                     r"(?P<rest2>.*)$")
 _PUT_NEXT = re.compile(rf"^{_POLITE}(?:put|place|set|leave|move|bring|drop|carry|take)\s+(?P<x>.+?)\s+"
                        r"(?:next to|beside|by|alongside|close to|near|near to|adjacent to)\s+(?P<y>.+)$")
-_DROP = re.compile(rf"^{_POLITE}(?:drop|put down|set down|let go of|release|put)(?: (?:it|that|this|what you have|"
-                   r"what you carry|what(?:ever)? you(?:'re| are) (?:carrying|holding)|what(?:ever)? you hold|whatever you have|"
-                   r"the \w+))?(?: down)?[.!, ]*(?:(?:please|now|thanks|thank you|then)[.!, ]*)*$")
+_HELD = (r"(?:it|that|this|them|that one|this one|the \w+|(?:the (?:thing|object|one|item)|what(?:ever)?)(?: that)?"
+         r" you(?:'re| are|'ve| have)? (?:got|carrying|holding|have|hold|carry|picked up|are carrying|are holding))")
+"""What the robot carries, as a request to drop it names it ("it", "the ball", "what you're holding")."""
+_DROP = re.compile(rf"^{_POLITE}(?:(?:drop|release|let go of|put down|set down|lay down|put)(?: {_HELD})?(?: down)?|"
+                   rf"(?:set|lay|place) {_HELD} down)(?: (?:now|here|there|on the floor|on the ground))?"
+                   r"[.!, ]*(?:(?:please|now|thanks|thank you|then)[.!, ]*)*$")
 _REFUSED = re.compile(r"^" + _POLITE + r"(?P<verb>open|close|shut|toggle|push|pull|throw|toss|kick|unlock|lock|break|"
                       r"look at|watch|point at|point to|touch|shake|hit|turn on|turn off|switch on|switch off|"
                       r"paint|hide|stack|roll|spin|eat|wash|clean|swap|rotate|smash|destroy|open up|knock on|"

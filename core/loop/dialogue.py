@@ -51,7 +51,8 @@ class Dialogue:
             tries -= 1
             reading = tr.expression
             said = "anything at all" if reading is None else say_expression(reading, self.voc)
-            question = Question(f"You'd like {said}, right? (Enter or yes acts on it; no, or say it another way)",
+            question = Question(f"{_left_out(tr.unknown_words)}You'd like {said}, right? (Enter or yes acts on it; no, "
+                                "or say it another way)",
                                 QuestionKind.CONFIRM_READING, reading=reading)
             out.confirmations += 1
             try:
@@ -167,3 +168,11 @@ class Dialogue:
 def _refused(text: str, error: str) -> Translation:
     """A translation the user turned down or that stayed unsure."""
     return Translation(text, None, [], 0.0, error=error)
+
+
+def _left_out(words: list[str]) -> str:
+    """The unknown words a reading left out, said before it is read back ("" when none)."""
+    if not words:
+        return ""
+    listed = ", ".join(f"'{w}'" for w in words)
+    return f"I don't know the word{'s' if len(words) > 1 else ''} {listed}, so I left {'them' if len(words) > 1 else 'it'} out. "
