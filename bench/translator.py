@@ -82,8 +82,11 @@ def main() -> None:
         words.append(w)
     out = tr.translate_many(texts)
     named = sum((not r.ok) and w in r.unknown_words for r, w in zip(out, words))
+    left_out = sum(r.ok and r.confirm and w in r.unknown_words for r, w in zip(out, words))
+    acted = sum(r.ok and not r.confirm for r in out)
     print(f"unknown attribute words rejected and named: {named / len(texts):.2%} of {len(texts)} "
-          f"({len(foreign)} foreign attribute words, {len(INVENTED)} invented words)")
+          f"({len(foreign)} foreign attribute words, {len(INVENTED)} invented words); left out, named and read back "
+          f"{left_out / len(texts):.2%}; acted on at once {acted / len(texts):.2%}")
 
     sample = [e.text for e in held[:200]]
     for t in sample[:10]:

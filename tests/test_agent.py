@@ -207,6 +207,13 @@ def test_next_action_from_a_grid_and_a_pose(agent):
     ("drop what you're holding", "drop", None, ""),
     ("drop it now", "drop", None, ""),
     ("move the grey key next to the ball", "put next to", None, "the grey key"),
+    ("go near to the blue key", "go to", None, "the blue key"),
+    ("walk near the box", "go to", None, "the box"),
+    ("set it down", "drop", None, ""),
+    ("you can drop it now", "drop", None, ""),
+    ("lay the key down", "drop", None, ""),
+    ("drop the thing you're carrying", "drop", None, ""),
+    ("go ahead and release what you have", "drop", None, ""),
 ])
 def test_more_ways_to_say_verbs_and_places(text, verb, place, obj):
     from robotask.core.language.task import read_task

@@ -7,7 +7,7 @@ import torch
 from robotask.core.attributes import TWO
 from robotask.core.expr import parse
 from robotask.core.language.agreement import (
-    THRESHOLDS, agreement_table, choose_threshold, reading_likelihood, reading_symbols, support,
+    THRESHOLDS, agreement_table, choose_threshold, impossible_against, reading_likelihood, reading_symbols, support,
 )
 from robotask.core.language.model import Translator, TranslatorConfig, build_t5
 
@@ -36,6 +36,16 @@ def test_a_threshold_is_never_chosen_below_one_that_was_wrong():
 def test_support_is_the_likelihood_of_the_readers_reading_or_the_t5s_doubt():
     assert support(0.2, 0.99) == 0.2
     assert abs(support(0.01, 0.6) - 0.4) < 1e-9
+
+
+def test_an_impossible_t5_reading_is_no_evidence_against_the_readers_disjunction_of_phrases():
+    reader = parse("(pickup_red AND pickup_ball) OR (pickup_green AND pickup_box)")
+    t5 = parse("pickup_box AND (pickup_red OR pickup_green) AND pickup_ball")  # a ball that is a box: fits nothing
+    assert impossible_against(t5, reader, True, TWO) and support(0.02, 0.99, True) == 1.0
+    assert not impossible_against(t5, reader, False, TWO)  # the request says no "or"
+    assert not impossible_against(t5, parse("pickup_red AND (pickup_ball OR pickup_box)"), True, TWO)  # no OR of phrases
+    assert not impossible_against(parse("pickup_green AND pickup_box"), reader, True, TWO)  # the T5's reading is possible
+    assert not impossible_against(t5, parse("(pickup_red AND pickup_green) OR (pickup_ball AND pickup_box)"), True, TWO)
 
 
 def test_likelihoods_are_probabilities_and_a_symbol_the_t5_cannot_write_scores_zero():

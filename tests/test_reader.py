@@ -85,6 +85,7 @@ def test_no_preference_answers(text):
     ("a grey key in a hurry", "hurry", "pickup_grey AND pickup_key"),
     ("an ugly purple box", "ugly", "pickup_purple AND pickup_box"),  # an adjective before a noun of this world
     ("the dusty key", "dusty", "pickup_key"),
+    ("the purple ball, my friend", "friend", "pickup_purple AND pickup_ball"),
 ])
 def test_unknown_ordinary_words_that_leave_the_object_named_are_left_out_and_named(text, skipped, meaning):
     r = reader("two").read(text)
@@ -101,6 +102,7 @@ def test_unknown_ordinary_words_that_leave_the_object_named_are_left_out_and_nam
     ("a velvet box", None),  # an adjective: left out (below), but a colour or material of another world is refused
     ("a silver key", "silver"),
     ("the gr ball", "gr"),  # a clipping of green or grey: never left out
+    ("grab the flimsy one", "flimsy"),  # left out, nothing of the object would be left
 ])
 def test_unknown_words_that_name_the_object_or_an_attribute_are_refused(text, word):
     r = reader("two").read(text)
@@ -115,10 +117,27 @@ def test_unknown_words_that_name_the_object_or_an_attribute_are_refused(text, wo
     ("I can really use the grey box", "pickup_grey AND pickup_box"),
     ("the red ball right away", "pickup_red AND pickup_ball"),  # "right away" is no place
     ("I'm after the green key", "pickup_green AND pickup_key"),  # an auxiliary is no unknown word
+    ("right, a purple box", "pickup_purple AND pickup_box"),  # an opening "right," is no place
 ])
 def test_set_phrases_of_wanting_and_time(text, meaning):
     r = reader("two").read(text)
     assert r.error_kind is None and not r.skipped, r
+    assert truth("two", r.expression) == truth("two", parse(meaning)), r.expression
+
+
+@pytest.mark.parametrize("text, meaning", [
+    ("the green key, sorry, the green box", "pickup_green AND pickup_box"),  # what follows the repair replaces it
+    ("a yellow ball, no wait, a grey ball", "pickup_grey AND pickup_ball"),
+    ("the red box, no, the red key", "pickup_red AND pickup_key"),
+    ("the blue key, I mean the purple one", "pickup_purple AND pickup_key"),  # "one": the type said before
+    ("the ball - actually make that the box", "pickup_box"),
+    ("sorry, I meant the grey key", "pickup_grey AND pickup_key"),  # nothing before it: nothing repaired
+    ("the yellow box, sorry", "pickup_yellow AND pickup_box"),  # nothing after it: nothing repaired
+    ("I actually want the green ball", "pickup_green AND pickup_ball"),  # not after a pause: no repair
+])
+def test_a_self_correction_replaces_what_it_corrects(text, meaning):
+    r = reader("two").read(text)
+    assert r.error_kind is None, r
     assert truth("two", r.expression) == truth("two", parse(meaning)), r.expression
 
 
@@ -170,7 +189,9 @@ def test_outside_set_is_frozen_and_large_enough():
     assert len({l.category for l in lines}) >= 10
 
 
-KNOWN_REFUSALS: set[str] = set()
+KNOWN_REFUSALS = {
+    "just any old thing",  # batch 10: "old" is all it says of the object, so it is refused by name, not left out
+}
 """The answerable lines the shipped translators refuse (a floor, not a target: a refusal of any other line, or any
 line acted on wrongly, fails). The last ones ("any old key", "okay robot, the green ball this time", "I could use a
 green box right now", "surprise me", and batch 9's three ways to say drop) are now read back or understood."""

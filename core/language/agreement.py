@@ -26,9 +26,24 @@ MAX_WRONG_RATE = 0.001
 the chosen threshold."""
 
 
-def support(likelihood: float, confidence: float) -> float:
-    """The evidence for the reader's reading: the T5's likelihood of it, or the T5's doubt about its own."""
-    return max(likelihood, 1.0 - confidence)
+def support(likelihood: float, confidence: float, impossible: bool = False) -> float:
+    """The evidence for the reader's reading: the T5's likelihood of it, or the T5's doubt about its own; 1.0 where
+    the T5's own reading is ``impossible`` against the reader's disjunction of phrases (:func:`impossible_against`)."""
+    return 1.0 if impossible else max(likelihood, 1.0 - confidence)
+
+
+def impossible_against(t5: Expr | None, reader: Expr | None, asks_or: bool, voc) -> bool:
+    """Whether the T5's reading fits no object of the world at all ("box AND (red OR green) AND ball") where the
+    request says "or" and the reader reads a disjunction of whole phrases ("the red ball or the green box"): the
+    T5's known weakness (the scope of OR over noun phrases) against a construction the reader handles, so the T5's
+    reading is no evidence against the reader's. Measured on held-out examples and on the outside set before it
+    was used: every such reader's reading was right (see the README)."""
+    from robotask.core.expr import Or
+    from robotask.core.resolve import truth_table
+
+    if t5 is None or not isinstance(reader, Or) or not asks_or:
+        return False
+    return not any(truth_table(t5, voc, False)) and any(truth_table(reader, voc, False))
 
 
 def reading_symbols(expression: Expr | None, no_preference: bool, voc) -> list[str]:

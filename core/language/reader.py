@@ -58,6 +58,16 @@ IDIOMS = [
 ]
 """Set phrases whose words, read one by one, mean something else ("use" is no verb in "I could use", "surprise"
 names nothing in "surprise me")."""
+REPAIR = "repairmark"
+"""The word that stands for a self-correction in the reader's words."""
+REPAIRS = [
+    # "the red ball, sorry, the red box", "a key, no wait, a ball", "the blue one, I mean the green one": what
+    # follows the repair replaces what came before it (at the start, "sorry, I meant ..." repairs nothing)
+    (r"(?:^|[,;.!?]|\s-+|\s—)\s*(?:oh\s+)?(?:no\s*,?\s*)?(?:(?:sorry|wait|oops|i\s+mean|i\s+meant|or\s+rather|"
+     r"make\s+(?:that|it)|scratch\s+that|actually)\b\s*,?\s*)+", f" , {REPAIR} "),
+    (r",\s*no\s*[,;.!]\s*(?=(?:the|a|an|that|this|my|any)\b)", f" , {REPAIR} "),  # "the red ball, no, the red box"
+]
+"""Self-corrections: a phrase said again in another way."""
 PHRASES = [(r"\b(failing that|or if not|if not|otherwise)\b", " or "),
            (r"\b(if|unless|in case|provided)\b[^,;]*", " "),  # a condition says when, not what
            (r"\b(one|any|either|some)\s+of\s+(?=the\b|those\b|these\b|my\b)", " "),
@@ -145,6 +155,8 @@ class _Groups:
     operators: bool = False
     """An operator word was read (NOT, OR, non-)."""
     previous_everything: bool = False
+    repaired_type: set[str] | None = None
+    """The type of the phrases a self-correction replaced ("the red ball, sorry, the blue one": a ball)."""
     exception: str = ""
     """The negation word of the group ("except", "not", ...)."""
 
@@ -163,7 +175,7 @@ class _Groups:
 
 @dataclass
 class _Word:
-    kind: str  # attr, head, or, not, non, likewise, sep, ignore, any, unknown
+    kind: str  # attr, head, or, not, non, likewise, sep, repair, ignore, any, unknown
     text: str
     cls: str | None = None
     value: str | None = None
@@ -194,7 +206,7 @@ class Reader:
                       lambda m: m.group(1) + " " + m.group(2) if {m.group(1), m.group(2)} <= set(self.forms) else m.group(0),
                       text)  # "a key that is red and metal": one phrase, not two
         text = self._glue(text)
-        for phrase, repl in (*IDIOMS, *CONDITIONS, *PHRASES):
+        for phrase, repl in (*IDIOMS, *REPAIRS, *CONDITIONS, *PHRASES):
             text = re.sub(phrase, repl, text)
         text = re.sub(self._shared_type, r"\1 or likewise ", text)
         return [part for w in WORD.findall(text) for part in self._split(w)]
@@ -210,7 +222,7 @@ class Reader:
     def _cue(self, word: str) -> str:
         """A typo of a word that changes the meaning ("oter" than, "exept", "ither") corrected to it: the cheapest
         edit, unique."""
-        if word in self.known or word in self.forms or len(word) < 4 or word in CUES:
+        if word in self.known or word in self.forms or len(word) < 4 or word in CUES or word == REPAIR:
             return word
         if any(edit_cost(word, k) is not None for k in self.known if len(k) >= 3 and k not in CUES):
             return word  # "ther" may as well be "the" as "other"
@@ -252,7 +264,7 @@ class Reader:
     def _split(self, word: str) -> list[str]:
         """A word written together with its neighbour ("redball", "pickup", "upthe"), split at the one place where
         both halves are words this world knows; else the word itself."""
-        if word in self.known or word in self.forms or len(word) < 5:
+        if word in self.known or word in self.forms or len(word) < 5 or word == REPAIR:
             return [word]
         vocab = self.known | set(self.forms)
         cuts = [(word[:i], word[i:]) for i in range(2, len(word) - 1) if word[:i] in vocab and word[i:] in vocab]
@@ -262,6 +274,8 @@ class Reader:
         """What one word is (a typo taken for the word it is one of)."""
         if word in ",;.!?":
             return _Word("sep", word)
+        if word == REPAIR:
+            return _Word("repair", word)
         if word in self.foreign:  # an attribute word of the wider world: never a typo of a known word
             return _Word("unknown", word)
         if word in self.forms:
@@ -366,14 +380,16 @@ class Reader:
             bare = {w for w in words if w.isalpha()}
             if bare & {"neither", "none", "nor"}:
                 return Reading(error_kind=ErrorKind.NONE_WANTED)
-            if bare & NO_PREFERENCE:
-                return Reading(no_preference=True, skipped=skipped)
+            if bare & NO_PREFERENCE and not skipped:
+                return Reading(no_preference=True)
             if unknown:  # words, but none that names anything here: say which
                 return Reading(error_kind=ErrorKind.UNKNOWN_WORD, words=list(dict.fromkeys(unknown)))
             return Reading(error_kind=ErrorKind.NOT_AN_INSTRUCTION)
         expr, operators = self._parse(items)
+        if expr is None and skipped:  # the unknown words were all it said of the object ("the snorkel one")
+            return Reading(error_kind=ErrorKind.UNKNOWN_WORD, words=skipped)
         if expr is None:
-            return Reading(no_preference=True, skipped=skipped)
+            return Reading(no_preference=True)
         return Reading(expression=canonical(expr, self.voc), operators=operators, skipped=skipped)
 
     def _unsupported(self, words: list[str]) -> Reading | None:
@@ -383,6 +399,8 @@ class Reader:
             hits = [w for w in bare if w in vocabulary]
             if kind == ErrorKind.UNSUPPORTED_RELATION:
                 hits = [w for i, w in enumerate(bare) if w in vocabulary and not _harmless_use(bare, i)]
+                if words[:1] == ["right"] and words[1:2] and words[1] in ",;.!":  # "right, the grey key": an interjection
+                    hits = hits[1:]
             if hits:
                 return Reading(error_kind=kind, words=hits)
         if re.search(r"\b(last time|as before|same as)\b", joined):
@@ -442,7 +460,7 @@ class Reader:
         phrase that has no noun of this world ("the red chair", "fetch the pen"). Skipped: ordinary words that
         leave the object named: the noun of a phrase of its own after a whole noun phrase, with no attribute word
         ("the green ball this time", "the box for my sister"), or an adjective before a noun of this world ("any
-        old key"); the reading without them is read back, never acted on at once."""
+        old key"); the reading without them (where it still names an attribute) is read back, never acted on at once."""
         refused, skipped = [], []
         for i, c in enumerate(classified):
             if c.kind != "unknown":
@@ -478,7 +496,9 @@ class Reader:
         for c in reversed(classified[:i]):
             if c.kind == "head" or (c.kind == "attr" and c.cls == "type"):
                 return True
-            if c.kind in ("attr", "sep", "or", "not", "non", "unknown"):
+            if c.kind == "sep" and c.text in ",;":  # "the red ball, my friend"
+                continue
+            if c.kind in ("attr", "sep", "or", "not", "non", "unknown", "repair"):
                 return False
         return False
 
@@ -514,10 +534,15 @@ class Reader:
                 st.negated, st.operators, st.exception = True, True, item.text
             elif item.kind == "sep":
                 self._separator(st, items, k)
+            elif item.kind == "repair" and any(i.kind in ("attr", "head") for i in items[k + 1:]):
+                st.close()
+                said = [p.get("type") for _, phrases, _ in st.groups for p in phrases if p.get("type")]
+                st.repaired_type = set(said[-1]) if said else st.repaired_type
+                st.groups, st.negated = [], False
         st.close()
         if not st.groups:
             return None, st.operators
-        return self._meaning(st.groups), st.operators
+        return self._meaning(st.groups, st.repaired_type), st.operators
 
     def _separator(self, st: _Groups, items: list[_Word], k: int) -> None:
         """A separator (a comma, "but", "and", a full stop) usually ends a group; where the words go on it does not."""
@@ -559,7 +584,7 @@ class Reader:
                 return False
         return False
 
-    def _meaning(self, groups) -> Expr | None:
+    def _meaning(self, groups, repaired_type: set[str] | None = None) -> Expr | None:
         """The expression of the groups, with "one" and headless phrases taking a type from their neighbours."""
         flat = [(gi, pi) for gi, (_, phrases, _) in enumerate(groups) for pi in range(len(phrases))]
         types: dict[tuple[int, int], set[str] | None] = {}
@@ -577,6 +602,8 @@ class Reader:
                 phrase["type"] = set(later[0])
             elif earlier and groups[gi][2][pi] in ("one", "ones"):  # "one" refers back; "thing" does not
                 phrase["type"] = set(earlier[-1])
+            elif repaired_type and groups[gi][2][pi] in ("one", "ones"):  # "the red ball, sorry, the blue one"
+                phrase["type"] = set(repaired_type)
             elif not has_head and pi and groups[gi][2][pi - 1] == "type":
                 # "a ball made of metal or plastic": a bare attribute after "or" takes the rest of the phrase before
                 for cls, values in groups[gi][1][pi - 1].items():

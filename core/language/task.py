@@ -104,7 +104,7 @@ class Task:
 _POLITE = r"(?:(?:please|pls|now|ok(?:ay)?|hey|robot|could you|can you|would you|will you|i want you to|i'd like you to|"\
           r"i would like you to|you can|you may|go ahead and|feel free to)[, ]+)*"
 _GO_TO = re.compile(rf"^{_POLITE}(?:(?:go|walk|move|head|run|drive|navigate|come|get)(?: over| up| right)?"
-                    r" (?:to|towards|toward|up to|next to|close to|over to)|(?:go (?:and )?)?(?:stand|wait|stop)"
+                    r" (?:to|towards|toward|up to|next to|close to|over to|near to|near|up close to)|(?:go (?:and )?)?(?:stand|wait|stop)"
                     rf" (?:by|next to|beside|near|close to|at))\b\s*(?P<rest>.*)$|^{_POLITE}(?:approach|reach|visit)\b\s*"
                     r"(?P<rest2>.*)$")
 _PUT_NEXT = re.compile(rf"^{_POLITE}(?:put|place|set|leave|move|bring|drop|carry|take)\s+(?P<x>.+?)\s+"
