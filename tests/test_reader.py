@@ -141,6 +141,21 @@ def test_a_self_correction_replaces_what_it_corrects(text, meaning):
     assert truth("two", r.expression) == truth("two", parse(meaning)), r.expression
 
 
+@pytest.mark.parametrize("text, meaning", [
+    ("avoid the yellow key", "NOT (pickup_yellow AND pickup_key)"),  # a verb of avoiding is a negation
+    ("skip the balls", "NOT pickup_ball"),
+    ("steer clear of anything purple", "NOT pickup_purple"),
+    ("ignore the red box, fetch the red key", "pickup_red AND pickup_key"),
+    ("the grey ball is not what I want", "NOT (pickup_grey AND pickup_ball)"),  # a negated predicate
+    ("the blue keys are not the ones", "NOT (pickup_blue AND pickup_key)"),
+    ("I don't want the green box today", "NOT (pickup_green AND pickup_box)"),  # "today" is no history
+])
+def test_verbs_of_avoiding_and_negated_predicates_negate_the_phrase(text, meaning):
+    r = reader("two").read(text)
+    assert r.error_kind is None, r
+    assert truth("two", r.expression) == truth("two", parse(meaning)), r.expression
+
+
 @pytest.mark.parametrize("text", ["you decide", "up to you", "your choice", "it's your call", "I'm easy",
                                   "I'm not particular", "you pick for me"])
 def test_handing_the_choice_over_is_no_preference(text):

@@ -68,7 +68,11 @@ REPAIRS = [
     (r",\s*no\s*[,;.!]\s*(?=(?:the|a|an|that|this|my|any)\b)", f" , {REPAIR} "),  # "the red ball, no, the red box"
 ]
 """Self-corrections: a phrase said again in another way."""
-PHRASES = [(r"\b(failing that|or if not|if not|otherwise)\b", " or "),
+PHRASES = [(r"\b(?:avoid|skip|ignore|forget(?:\s+about)?|pass\s+on|leave\s+out|stay\s+away\s+from|keep\s+away\s+from"
+            r"|steer\s+clear\s+of|not\s+interested\s+in)\b", " not "),  # "avoid the red ball": anything but it
+           # "the red ball is not what I want": the phrase before it, negated
+           (r"^(?P<np>[^,;]+?)\s+(?:is|are)\s+not\s+(?:what|the\s+one|the\s+ones|it|the\s+thing)\b[^,;]*$", r"not \g<np>"),
+           (r"\b(failing that|or if not|if not|otherwise)\b", " or "),
            (r"\b(if|unless|in case|provided)\b[^,;]*", " "),  # a condition says when, not what
            (r"\b(one|any|either|some)\s+of\s+(?=the\b|those\b|these\b|my\b)", " "),
            (r"\b(as well as|along with|together with)\b", " and "),
@@ -90,8 +94,8 @@ RELATIONS = {"left", "right", "next", "beside", "besides", "behind", "front", "n
              "smallest", "largest", "bigger", "smaller", "larger", "big", "small", "large", "little", "huge", "tall",
              "top", "bottom", "above", "below", "under", "underneath", "between", "middle", "corner", "side",
              "row", "wall", "away", "opposite", "around", "across", "facing", "upper", "lower", "other", "first"}
-HISTORY = {"before", "earlier", "again", "usual", "yesterday", "previous", "previously", "same", "last", "today",
-           "ago", "already", "once"}
+HISTORY = {"before", "earlier", "again", "usual", "yesterday", "previous", "previously", "same", "last", "ago",
+           "already", "once"}
 SEQUENCE = {"then", "afterwards", "both", "all", "every", "each", "plus", "two", "three", "four", "five",
             "several", "many", "pair", "couple"}
 VERBS = {"drop", "open", "close", "shut", "put", "place", "push", "pull", "throw", "toss", "kick", "move", "unlock",
