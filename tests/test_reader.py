@@ -118,6 +118,8 @@ def test_unknown_words_that_name_the_object_or_an_attribute_are_refused(text, wo
     ("the red ball right away", "pickup_red AND pickup_ball"),  # "right away" is no place
     ("I'm after the green key", "pickup_green AND pickup_key"),  # an auxiliary is no unknown word
     ("right, a purple box", "pickup_purple AND pickup_box"),  # an opening "right," is no place
+    ("the ball thats yellow", "pickup_yellow AND pickup_ball"),  # a contraction without its apostrophe
+    ("only grey keys", "pickup_grey AND pickup_key"),  # an adverb is no unknown word
 ])
 def test_set_phrases_of_wanting_and_time(text, meaning):
     r = reader("two").read(text)

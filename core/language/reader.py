@@ -32,6 +32,7 @@ CONTRACTIONS = [
     (r"'re\b", " are"), (r"'ll\b", " will"), (r"'ve\b", " have"), (r"'d\b", " would"), (r"'m\b", " am"),
     (r"\b(it|that|what|there|here|he|she)'s\b", r"\1 is"), (r"'s\b", ""), (r"\bdont\b", "do not"),
     (r"\bdoesnt\b", "does not"), (r"\bisnt\b", "is not"), (r"\barent\b", "are not"), (r"\bwont\b", "will not"),
+    (r"\b(that|what|there|here)s\b", r"\1 is"), (r"\bim\b", "i am"), (r"\bive\b", "i have"),
 ]
 FETCH_VERB = r"(?:pick|grab|get|fetch|bring|take|hand|give|collect|lift|pass|retrieve)"
 SEEING = r"(?:there\s+is|there\s+are|you\s+(?:can\s+)?(?:see|find|spot|notice)|you\s+have)"
@@ -110,8 +111,12 @@ FETCH = {"pick", "up", "grab", "get", "fetch", "bring", "hand", "pass", "give", 
 DETERMINERS = {"the", "a", "an", "that", "this", "those", "these", "my", "your", "some", "any", "its", "of"}
 FUNCTION_WORDS = {"am", "was", "were", "been", "being", "does", "did", "shall", "should", "might", "may", "must",
                   "has", "had", "having", "got", "we", "us", "our", "they", "he", "she", "his", "her", "their",
-                  "yours", "ours", "at", "on", "by", "about", "into", "onto", "to", "as", "from", "if", "when", "really"}
-"""Pronouns, auxiliaries and prepositions: words that never name an object or describe one."""
+                  "yours", "ours", "at", "on", "by", "about", "into", "onto", "to", "as", "from", "if", "when", "really",
+                  "only", "even", "still", "also", "probably", "certainly", "definitely", "preferably", "ideally",
+                  "exactly", "simply", "very", "quite", "mostly", "basically", "literally", "obviously", "surely",
+                  "absolutely", "totally", "seriously", "soon", "single", "particular", "specific", "certain"}
+"""Pronouns, auxiliaries, prepositions, adverbs of degree and certainty, and adjectives that pick without
+describing ("a particular key"): words that never name an object or an attribute of one."""
 TRAILERS = {"please", "pls", "thanks", "thank", "now", "then", "too", "instead", "thx"}
 CUES = {"other", "except", "without", "either", "neither", "rather", "never", "nothing", "excluding", "whichever",
         "whatever", "matter", "instead", "apart"}
