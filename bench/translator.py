@@ -203,13 +203,16 @@ def agreement(args) -> None:
     print(f"{len(lines)} lines ({answerable} answerable); chosen thresholds: "
           + ", ".join(f"{w} {v:.3f}" for w, v in chosen.items()))
     print(f"{'threshold':>9s} {'at once':>8s} {'read back':>9s} {'confidently wrong':>17s} {'asked back wrong':>16s}")
+    # under threshold 0 a differing reading is read back only for another reason (a clipped word, words left out):
+    # it stays read back at every threshold
+    forced = {id(tr) for _, tr, _ in results if tr.confirm}
     for threshold in THRESHOLDS:
         verdicts = []
         for line, tr, _ in results:
-            if tr.support is not None:
+            if tr.support is not None and id(tr) not in forced:
                 tr = replace(tr, confirm=tr.support < threshold)
             verdicts.append(verdict(line, tr))
-        at_once = sum(v == "right" for l, v in zip(lines, verdicts) if not l.meaning.startswith("!"))
+        at_once = sum(v == "right" for (l, _, _), v in zip(results, verdicts) if not l.meaning.startswith("!"))
         back = sum(v in ("confirmed", "asked back wrong") for v in verdicts)
         print(f"{threshold:9.3f} {at_once / answerable:8.1%} {back / len(lines):9.1%} "
               f"{verdicts.count('confidently wrong') / len(lines):17.1%} {verdicts.count('asked back wrong') / len(lines):16.1%}")
