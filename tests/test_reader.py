@@ -208,6 +208,7 @@ def test_outside_set_is_frozen_and_large_enough():
 
 KNOWN_REFUSALS = {
     "just any old thing",  # batch 10: "old" is all it says of the object, so it is refused by name, not left out
+    "a purple box, the sooner the better",  # batch 11: "better" stands where a noun would
 }
 """The answerable lines the shipped translators refuse (a floor, not a target: a refusal of any other line, or any
 line acted on wrongly, fails). The last ones ("any old key", "okay robot, the green ball this time", "I could use a

@@ -3,7 +3,10 @@
 The T5 translator learns the corpus's phrasings; this reader knows what "or", "not", "no", "don't want", "except",
 "other than", "neither ... nor" and "one" do to the noun phrases around them, whatever the words between. It also
 says what the robot cannot do (relations, history, two objects, other verbs) instead of dropping it, and which
-words are harmless English (a maintained word list, ``wordfreq``) rather than unknown.
+words are harmless English (a maintained word list, ``wordfreq``) rather than unknown. An unknown ordinary word
+that leaves the object named ("the green ball this time", "any old key") is left out and the reading read back
+naming it; one that names the object ("the red chair") is refused. A self-correction ("the ball, sorry, the box")
+replaces what it corrects.
 
 The translator acts when both readings agree; when they differ, or only one of them has a reading, it reads the
 request back for confirmation (see :meth:`robotask.core.language.model.Translator.translate_many`).
