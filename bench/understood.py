@@ -1,4 +1,4 @@
-"""How the translator's outcome on the frozen outside set measures against the issue's terms, per blind batch:
+"""How the translator's outcome on the frozen outside set measures against its targets, per blind batch:
 
     python bench/understood.py [--models DIR]
 
