@@ -46,7 +46,7 @@ def main() -> None:
               "batch 8 (blind: written after the structural rework, before any measurement with it; measured once)": {8},
               "batch 9 (blind: written before the reader read back unknown ordinary words; measured before and after)": {9},
               "batch 10 (blind: written after batch 9's change, before any measurement of it; measured once)": {10},
-              "batch 11 (blind: written after the last language change, before any measurement with it; measured once)": {11},
+              "batch 11 (blind: written after the reader's last change, before any measurement with it; measured once)": {11},
               "all": None}
     keys = ("at once", "read-backs", "right after at most one read-back", "confidently wrong", "refused")
     print("| lines | n (answerable) | " + " | ".join(keys) + " |")

@@ -214,9 +214,25 @@ def test_next_action_from_a_grid_and_a_pose(agent):
     ("lay the key down", "drop", None, ""),
     ("drop the thing you're carrying", "drop", None, ""),
     ("go ahead and release what you have", "drop", None, ""),
+    ("drop it pls", "drop", None, ""),
+    ("goto the red ball", "go to", None, "the red ball"),  # a verb typed fast is never lost to a pickup
+    ("go too the key", "go to", None, "the key"),
+    ("the green box behind u", "pick up", "behind you", "the green box"),
+    ("the ball on ur left", "pick up", "on your left", "the ball"),
+    ("head for the purple key", "go to", None, "the purple key"),
+    ("make your way to the box", "go to", None, "the box"),
+    ("grab the grey key and put it next to the ball", "put next to", None, "the grey key"),
+    ("put the red ball nxt to the key", "put next to", None, "the red ball"),
 ])
 def test_more_ways_to_say_verbs_and_places(text, verb, place, obj):
     from robotask.core.language.task import read_task
 
     task = read_task(text)
     assert (task.verb.value, None if task.place is None else task.place.value, task.object_text) == (verb, place, obj)
+
+
+def test_two_places_in_one_request_are_refused_never_one_dropped():
+    from robotask.cli.models import load_translator
+
+    tr = load_translator("two").translate("the ball on your left or the box on your right")
+    assert not tr.ok and tr.error_kind == "unsupported_relation" and "on your right" in tr.error

@@ -395,6 +395,11 @@ class Translator:
         obj = self.translate(task.object_text)
         if not obj.ok:
             return obj
+        if obj.task is not None:  # a second verb or place inside the object's words: never one of them dropped
+            said = obj.task.place.value if obj.task.place is not None else obj.task.verb.value
+            return Translation(text, None, [], 0.0, error_kind=ErrorKind.UNSUPPORTED_RELATION,
+                               error=f"I can carry out one verb and one place at a time ({said!r} as well): say one, "
+                                     "e.g. \"the ball on your left\"")
         anchor = self.translate(task.anchor_text) if task.anchor_text is not None else None
         if anchor is not None and not anchor.ok:
             return anchor

@@ -105,8 +105,16 @@ _POLITE = r"(?:(?:please|pls|now|ok(?:ay)?|hey|robot|could you|can you|would you
           r"i would like you to|you can|you may|go ahead and|feel free to)[, ]+)*"
 _GO_TO = re.compile(rf"^{_POLITE}(?:(?:go|walk|move|head|run|drive|navigate|come|get)(?: over| up| right)?"
                     r" (?:to|towards|toward|up to|next to|close to|over to|near to|near|up close to)|(?:go (?:and )?)?(?:stand|wait|stop)"
-                    rf" (?:by|next to|beside|near|close to|at))\b\s*(?P<rest>.*)$|^{_POLITE}(?:approach|reach|visit)\b\s*"
+                    rf" (?:by|next to|beside|near|close to|at))\b\s*(?P<rest>.*)$|^{_POLITE}(?:approach|reach|visit|head for|make for|make your way(?: over)? to)\b\s*"
                     r"(?P<rest2>.*)$")
+_TAKE_AND_PUT = re.compile(rf"^{_POLITE}(?:take|grab|get|fetch|pick up|pick)\s+(?P<x>.+?)(?:\s+up)?\s+and\s+(?:then\s+)?"
+                           r"(?:put|place|drop|set|leave|move)\s+(?:it|that|this|them)(?:\s+down)?\s+"
+                           r"(?:next to|beside|by|alongside|close to|near|near to|adjacent to)\s+(?P<y>.+)$")
+"""'take the red key and put it next to the box': a put next to, said in two steps."""
+_TYPED = [(r"\bgoto\b", "go to"), (r"\b(go|walk|move|head|run|get)\s+(?:too|ot|tp)\b", r"\1 to"),
+          (r"\b(?:nxt|nex|netx|enxt)\s+to\b", "next to"), (r"\bur\b", "your"), (r"\bu\b", "you")]
+"""Words of the verbs and places as people type them fast ("goto", "go too", "nxt to", "on ur left", "behind u"):
+read as the words they stand for, so that a verb is never lost to a typo (a lost "go to" would be a pickup)."""
 _PUT_NEXT = re.compile(rf"^{_POLITE}(?:put|place|set|leave|move|bring|drop|carry|take)\s+(?P<x>.+?)\s+"
                        r"(?:next to|beside|by|alongside|close to|near|near to|adjacent to)\s+(?P<y>.+)$")
 _HELD = (r"(?:it|that|this|them|that one|this one|the \w+|(?:the (?:thing|object|one|item)|what(?:ever)?)(?: that)?"
@@ -114,7 +122,7 @@ _HELD = (r"(?:it|that|this|them|that one|this one|the \w+|(?:the (?:thing|object
 """What the robot carries, as a request to drop it names it ("it", "the ball", "what you're holding")."""
 _DROP = re.compile(rf"^{_POLITE}(?:(?:drop|release|let go of|put down|set down|lay down|put)(?: {_HELD})?(?: down)?|"
                    rf"(?:set|lay|place) {_HELD} down)(?: (?:now|here|there|on the floor|on the ground))?"
-                   r"[.!, ]*(?:(?:please|now|thanks|thank you|then)[.!, ]*)*$")
+                   r"[.!, ]*(?:(?:please|pls|plz|now|thanks|thank you|thx|ta|then)[.!, ]*)*$")
 _REFUSED = re.compile(r"^" + _POLITE + r"(?P<verb>open|close|shut|toggle|push|pull|throw|toss|kick|unlock|lock|break|"
                       r"look at|watch|point at|point to|touch|shake|hit|turn on|turn off|switch on|switch off|"
                       r"paint|hide|stack|roll|spin|eat|wash|clean|swap|rotate|smash|destroy|open up|knock on|"
@@ -181,9 +189,11 @@ def read_task(text: str) -> Task:
     """The verb, place and object phrases of ``text`` (see the module's examples). Matching ignores case and
     surrounding punctuation; the object phrases keep the person's words."""
     said = re.sub(r"\s+", " ", text.strip()).rstrip(".!")
+    for typed, meant in _TYPED:
+        said = re.sub(typed, meant, said, flags=re.IGNORECASE)
     low = said.lower()
     refused = _REFUSED.match(low)
-    put = _PUT_NEXT.match(low)
+    put = _TAKE_AND_PUT.match(low) or _PUT_NEXT.match(low)
     if refused and not (put and refused.group("verb") == "move") and not _GO_TO.match(low):
         return Task(Verb.PICK_UP, said, refused=refused.group("verb"))
     if put:
