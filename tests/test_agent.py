@@ -223,6 +223,13 @@ def test_next_action_from_a_grid_and_a_pose(agent):
     ("make your way to the box", "go to", None, "the box"),
     ("grab the grey key and put it next to the ball", "put next to", None, "the grey key"),
     ("put the red ball nxt to the key", "put next to", None, "the red ball"),
+    ("pur the key next to the ball", "put next to", None, "the key"),  # a verb one letter off
+    ("please dorp it", "drop", None, ""),
+    ("wlak to the red box", "go to", None, "the red box"),
+    ("got to the blue ball", "go to", None, "the blue ball"),
+    ("go tot he key", "go to", None, "the key"),
+    ("the ball infront of you", "pick up", "in front of you", "the ball"),
+    ("come and get the ball", "pick up", None, "come and get the ball"),  # a word of its own: no typo of "move"
 ])
 def test_more_ways_to_say_verbs_and_places(text, verb, place, obj):
     from robotask.core.language.task import read_task

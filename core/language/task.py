@@ -112,7 +112,9 @@ _TAKE_AND_PUT = re.compile(rf"^{_POLITE}(?:take|grab|get|fetch|pick up|pick)\s+(
                            r"(?:next to|beside|by|alongside|close to|near|near to|adjacent to)\s+(?P<y>.+)$")
 """'take the red key and put it next to the box': a put next to, said in two steps."""
 _TYPED = [(r"\bgoto\b", "go to"), (r"\b(go|walk|move|head|run|get)\s+(?:too|ot|tp)\b", r"\1 to"),
-          (r"\b(?:nxt|nex|netx|enxt)\s+to\b", "next to"), (r"\bur\b", "your"), (r"\bu\b", "you")]
+          (r"\bto(t)\s+he\b", "to the"), (r"^got to\b", "go to"), (r"\binfront\b", "in front"),
+          (r"\bnext?to\b", "next to"), (r"\b(?:nxt|nex|netx|enxt)\s+to\b", "next to"), (r"\bur\b", "your"),
+          (r"\bu\b", "you")]
 """Words of the verbs and places as people type them fast ("goto", "go too", "nxt to", "on ur left", "behind u"):
 read as the words they stand for, so that a verb is never lost to a typo (a lost "go to" would be a pickup)."""
 _PUT_NEXT = re.compile(rf"^{_POLITE}(?:put|place|set|leave|move|bring|drop|carry|take)\s+(?P<x>.+?)\s+"
@@ -185,12 +187,42 @@ def anchorless(text: str) -> bool:
     return bool(_ANCHORLESS.search(text.lower()))
 
 
+_TASK_VERBS = ("go", "walk", "move", "head", "put", "place", "drop", "approach", "release")
+_FETCH_VERBS = ("pick", "grab", "get", "fetch", "bring", "take", "hand", "give", "pass", "find")
+
+
+def _mend_verb(said: str) -> str:
+    """The request with its verb mended where the verb (after any polite words) is one wrong, missing or swapped
+    letter away from exactly one verb of going, putting or dropping and from no verb of fetching ("pur the key next
+    to the ball", "dorp it", "wlak to the box"): a verb lost to a typo would turn the request into a pickup."""
+    from robotask.core.language.lexicon import edit_cost
+
+    start = re.match(_POLITE, said.lower()).end()
+    found = re.match(r"[a-z]+", said[start:].lower())
+    if found is None or len(found.group(0)) < 3:
+        return said
+    word = found.group(0)
+    if word in _TASK_VERBS or word in _FETCH_VERBS or any(edit_cost(word, v) is not None for v in _FETCH_VERBS):
+        return said
+    verbs = [v for v in _TASK_VERBS if edit_cost(word, v) is not None]
+    if len(verbs) != 1 or _common_word(word):  # "come", "love": words of their own, not typos
+        return said
+    return said[:start] + verbs[0] + said[start + len(word):]
+
+
+def _common_word(word: str) -> bool:
+    from wordfreq import zipf_frequency
+
+    return zipf_frequency(word, "en") >= 3.0
+
+
 def read_task(text: str) -> Task:
     """The verb, place and object phrases of ``text`` (see the module's examples). Matching ignores case and
     surrounding punctuation; the object phrases keep the person's words."""
     said = re.sub(r"\s+", " ", text.strip()).rstrip(".!")
     for typed, meant in _TYPED:
         said = re.sub(typed, meant, said, flags=re.IGNORECASE)
+    said = _mend_verb(said)
     low = said.lower()
     refused = _REFUSED.match(low)
     put = _TAKE_AND_PUT.match(low) or _PUT_NEXT.match(low)
