@@ -7,7 +7,8 @@ import torch
 from robotask.core.attributes import TWO
 from robotask.core.expr import parse
 from robotask.core.language.agreement import (
-    THRESHOLDS, agreement_table, choose_threshold, impossible_against, reading_likelihood, reading_symbols, support,
+    THRESHOLDS, agreement_table, attribute_exception, choose_threshold, impossible_against, reading_likelihood,
+    reading_symbols, support,
 )
 from robotask.core.language.model import Translator, TranslatorConfig, build_t5
 
@@ -46,6 +47,15 @@ def test_an_impossible_t5_reading_is_no_evidence_against_the_readers_disjunction
     assert not impossible_against(t5, parse("pickup_red AND (pickup_ball OR pickup_box)"), True, TWO)  # no OR of phrases
     assert not impossible_against(parse("pickup_green AND pickup_box"), reader, True, TWO)  # the T5's reading is possible
     assert not impossible_against(t5, parse("(pickup_red AND pickup_green) OR (pickup_ball AND pickup_box)"), True, TWO)
+
+
+def test_an_attribute_exception_of_one_object_is_a_construction_the_reader_is_known_to_read():
+    assert attribute_exception(parse("pickup_key AND NOT pickup_yellow"))
+    assert attribute_exception(parse("pickup_ball AND NOT pickup_red AND NOT pickup_blue"))
+    assert not attribute_exception(parse("NOT pickup_yellow"))  # nothing wanted, only excepted
+    assert not attribute_exception(parse("pickup_red AND pickup_key"))  # nothing excepted
+    assert not attribute_exception(parse("pickup_key AND NOT (pickup_red AND pickup_box)"))  # a phrase excepted
+    assert not attribute_exception(parse("pickup_key OR NOT pickup_red"))
 
 
 def test_likelihoods_are_probabilities_and_a_symbol_the_t5_cannot_write_scores_zero():

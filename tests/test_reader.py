@@ -261,6 +261,7 @@ def test_plain_requests_are_rarely_confirmed(judged):
     ("two", "a yellow ball or a key", "(pickup_yellow AND pickup_ball) OR pickup_key"),
     ("two", "not the ball that is blue", "NOT (pickup_blue AND pickup_ball)"),
     ("three", "the thing that is red and metal or a key", "(pickup_red AND pickup_metal) OR pickup_key"),
+    ("three", "anything, just not the thing that is just red and metal", "NOT (pickup_red AND pickup_metal)"),
 ])
 def test_the_whole_grammar(world, text, meaning):
     """Negation inside a phrase ("non-"), conditions that name the object, exception lists, attribute lists after

@@ -26,10 +26,26 @@ MAX_WRONG_RATE = 0.001
 the chosen threshold."""
 
 
-def support(likelihood: float, confidence: float, impossible: bool = False) -> float:
+def support(likelihood: float, confidence: float, known: bool = False) -> float:
     """The evidence for the reader's reading: the T5's likelihood of it, or the T5's doubt about its own; 1.0 where
-    the T5's own reading is ``impossible`` against the reader's disjunction of phrases (:func:`impossible_against`)."""
-    return 1.0 if impossible else max(likelihood, 1.0 - confidence)
+    the reader's reading is of a construction it is ``known`` to read right where the T5 differs
+    (:func:`impossible_against`, :func:`attribute_exception`)."""
+    return 1.0 if known else max(likelihood, 1.0 - confidence)
+
+
+def attribute_exception(reader: Expr | None) -> bool:
+    """Whether the reader's reading is attribute values and excepted attribute values, all of one object ("a key
+    that isn't yellow", "a plastic one, not a green one": ``pickup_key AND NOT pickup_yellow``): where the T5
+    differs, the reader's reading of this shape was right in all 171 differing cases of training's held-out
+    examples (5400 per world; 45 of them below the agreement threshold), the T5's known weakness being negation
+    inside a phrase."""
+    from robotask.core.expr import And, Not, Token
+
+    if not isinstance(reader, And):
+        return False
+    positive = [o for o in reader.operands if isinstance(o, Token)]
+    excepted = [o for o in reader.operands if isinstance(o, Not) and isinstance(o.operand, Token)]
+    return bool(positive) and bool(excepted) and len(positive) + len(excepted) == len(reader.operands)
 
 
 def impossible_against(t5: Expr | None, reader: Expr | None, asks_or: bool, voc) -> bool:

@@ -376,7 +376,9 @@ class Translator:
         """The support of the reader's reading of each of ``rows`` (:func:`agreement.support`: the T5's likelihood
         of it or the T5's doubt about its own); none where no agreement threshold was calibrated. Every reading
         that gets here has an expression or says no preference (the others were refused before the T5 ran)."""
-        from robotask.core.language.agreement import impossible_against, reading_likelihood, reading_symbols, support
+        from robotask.core.language.agreement import (
+            attribute_exception, impossible_against, reading_likelihood, reading_symbols, support,
+        )
 
         if not rows or self.agreement_threshold > 1:
             return {}
@@ -384,7 +386,8 @@ class Translator:
         found = reading_likelihood(self, [texts[i] for i in rows], symbols)
         return {i: support(p, models[i].confidence,
                            impossible_against(models[i].expression, readings[i].expression,
-                                              "OR" in self.words.operators(texts[i]), self.voc))
+                                              "OR" in self.words.operators(texts[i]), self.voc)
+                           or attribute_exception(readings[i].expression))
                 for i, p in zip(rows, found)}
 
     def _task_translation(self, text: str, task: Task) -> Translation:

@@ -214,7 +214,8 @@ class Reader:
         for pattern, repl in CONTRACTIONS:
             text = re.sub(pattern, repl, text)
         text = re.sub(r"[a-z]+", lambda m: self._cue(m.group(0)), text)
-        text = re.sub(r"\b(?:that|which)\s+(?:is|are)\s+([a-z]+)\s+and\s+([a-z]+)\b",
+        text = re.sub(r"\b(?:that|which)\s+(?:is|are)\s+(?:(?:just|really|both|only|all)\s+)?([a-z]+)\s+and\s+"
+                      r"(?:(?:just|really|also)\s+)?([a-z]+)\b",
                       lambda m: m.group(1) + " " + m.group(2) if {m.group(1), m.group(2)} <= set(self.forms) else m.group(0),
                       text)  # "a key that is red and metal": one phrase, not two
         text = self._glue(text)
