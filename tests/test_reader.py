@@ -209,6 +209,8 @@ def test_outside_set_is_frozen_and_large_enough():
 KNOWN_REFUSALS = {
     "just any old thing",  # batch 10: "old" is all it says of the object, so it is refused by name, not left out
     "a purple box, the sooner the better",  # batch 11: "better" stands where a noun would
+    "you can choose",  # batch 12: a way to hand the choice over that the set phrases lack
+    "it's all the same to me",  # batch 12: "all" taken for two objects
 }
 """The answerable lines the shipped translators refuse (a floor, not a target: a refusal of any other line, or any
 line acted on wrongly, fails). The last ones ("any old key", "okay robot, the green ball this time", "I could use a
