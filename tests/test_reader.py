@@ -120,6 +120,7 @@ def test_unknown_words_that_name_the_object_or_an_attribute_are_refused(text, wo
     ("right, a purple box", "pickup_purple AND pickup_box"),  # an opening "right," is no place
     ("the ball thats yellow", "pickup_yellow AND pickup_ball"),  # a contraction without its apostrophe
     ("only grey keys", "pickup_grey AND pickup_key"),  # an adverb is no unknown word
+    ("the blue box, thanks a bunch", "pickup_blue AND pickup_box"),  # thanks with a measure
 ])
 def test_set_phrases_of_wanting_and_time(text, meaning):
     r = reader("two").read(text)
@@ -159,7 +160,8 @@ def test_verbs_of_avoiding_and_negated_predicates_negate_the_phrase(text, meanin
 
 
 @pytest.mark.parametrize("text", ["you decide", "up to you", "your choice", "it's your call", "I'm easy",
-                                  "I'm not particular", "you pick for me"])
+                                  "I'm not particular", "you pick for me", "you may select", "it makes no difference",
+                                  "all the same to me"])
 def test_handing_the_choice_over_is_no_preference(text):
     r = reader("two").read(text)
     assert r.no_preference and r.error_kind is None, r
@@ -209,8 +211,6 @@ def test_outside_set_is_frozen_and_large_enough():
 KNOWN_REFUSALS = {
     "just any old thing",  # batch 10: "old" is all it says of the object, so it is refused by name, not left out
     "a purple box, the sooner the better",  # batch 11: "better" stands where a noun would
-    "you can choose",  # batch 12: a way to hand the choice over that the set phrases lack
-    "it's all the same to me",  # batch 12: "all" taken for two objects
 }
 """The answerable lines the shipped translators refuse (a floor, not a target: a refusal of any other line, or any
 line acted on wrongly, fails). The last ones ("any old key", "okay robot, the green ball this time", "I could use a

@@ -57,8 +57,11 @@ IDIOMS = [
     (r"\b(?:i|we)\s+(?:could|can)\s+(?:really\s+|sure\s+|definitely\s+)?use\b", " want "),
     # no preference, said as handing the choice over: "surprise me", "up to you", "your call", "you decide"
     (r"\b(?:surprise\s+me|(?:it\s+is\s+)?up\s+to\s+you|dealer\s+choice|(?:your|the\s+robot)\s+(?:call|choice|pick)"
-     rf"|you\s+(?:choose|decide|pick|select)(?:\s+for\s+me)?{AT_THE_END}"
+     rf"|you\s+(?:can\s+|may\s+|could\s+|should\s+)?(?:choose|decide|pick|select)(?:\s+for\s+me)?{AT_THE_END}"
+     r"|(?:it\s+is\s+)?all\s+the\s+same(?:\s+to\s+me)?|(?:it\s+)?makes\s+no\s+difference(?:\s+to\s+me)?"
      r"|i\s+am\s+(?:easy|not\s+(?:fussy|picky|bothered|particular)))\b", " whatever "),
+    # thanks, said with a measure: "thanks a million", "thanks a bunch"
+    (r"\bthanks?\s+(?:you\s+)?(?:a\s+)?(?:million|bunch|ton|lot|heaps|loads)\b", " thanks "),
 ]
 """Set phrases whose words, read one by one, mean something else ("use" is no verb in "I could use", "surprise"
 names nothing in "surprise me")."""
