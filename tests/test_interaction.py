@@ -225,12 +225,12 @@ def test_a_reading_that_left_words_out_is_read_back_naming_them():
     from robotask.core.language.model import Translation
 
     def translate(text):
-        return Translation(text, parse("pickup_green AND pickup_key"), [], 1.0, confirm=True, unknown_words=["brother"])
+        return Translation(text, parse("pickup_green AND pickup_key"), [], 1.0, confirm=True, unknown_words=["shelf"])
 
     asked = []
     user = type("U", (), {"answer": lambda self, q: asked.append(str(q)) or "yes"})()
     env, loop = make("two", BALLS, user=user)
     loop.translate = translate
-    out = loop.run("the green key for my brother")
-    assert asked[0].startswith("I don't know the word 'brother', so I left it out. You'd like a green key, right?")
+    out = loop.run("the green key on the shelf")
+    assert asked[0].startswith("I don't know the word 'shelf', so I left it out. You'd like a green key, right?")
     assert out.picked == O("key", "green") and out.confirmations == 1

@@ -79,7 +79,7 @@ def test_no_preference_answers(text):
 
 
 @pytest.mark.parametrize("text, skipped, meaning", [
-    ("the yellow key for my brother", "brother", "pickup_yellow AND pickup_key"),  # a phrase of its own after the object
+    ("the yellow key on the shelf", "shelf", "pickup_yellow AND pickup_key"),  # a phrase of its own after the object
     ("a blue ball on the table", "table", "pickup_blue AND pickup_ball"),
     ("the green box, the one from the garden", "garden", "pickup_green AND pickup_box"),
     ("a grey key in a hurry", "hurry", "pickup_grey AND pickup_key"),
@@ -175,12 +175,27 @@ def test_handing_the_choice_over_does_not_swallow_a_request():
 def test_left_out_words_are_read_back_never_acted_on():
     from robotask.cli.models import load_translator
 
-    tr = load_translator("two").translate("the yellow key for my brother")
-    assert tr.ok and tr.confirm and tr.unknown_words == ["brother"]
-    assert tr.as_json()["left_out"] == ["brother"]
+    tr = load_translator("two").translate("the yellow key on the shelf")
+    assert tr.ok and tr.confirm and tr.unknown_words == ["shelf"]
+    assert tr.as_json()["left_out"] == ["shelf"]
     assert truth("two", tr.expression) == truth("two", parse("pickup_yellow AND pickup_key"))
     plain = load_translator("two").translate("the yellow key")
     assert plain.ok and not plain.confirm and not plain.unknown_words
+
+
+@pytest.mark.parametrize("text, meaning", [
+    ("the yellow key for my brother", "pickup_yellow AND pickup_key"),  # whom it is for: not which object
+    ("a red ball for your sister, please", "pickup_red AND pickup_ball"),
+    ("any old box", "pickup_box"),  # "any old": any
+    ("just any old thing", None),
+])
+def test_whom_it_is_for_and_any_old_do_not_change_the_object(text, meaning):
+    r = reader("two").read(text)
+    assert r.error_kind is None and not r.skipped, r
+    if meaning is None:
+        assert r.no_preference
+    else:
+        assert truth("two", r.expression) == truth("two", parse(meaning)), r.expression
 
 
 def test_a_real_word_is_not_a_typo_of_an_attribute():
@@ -209,7 +224,6 @@ def test_outside_set_is_frozen_and_large_enough():
 
 
 KNOWN_REFUSALS = {
-    "just any old thing",  # batch 10: "old" is all it says of the object, so it is refused by name, not left out
     "a purple box, the sooner the better",  # batch 11: "better" stands where a noun would
 }
 """The answerable lines the shipped translators refuse (a floor, not a target: a refusal of any other line, or any

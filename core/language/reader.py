@@ -60,6 +60,8 @@ IDIOMS = [
      rf"|you\s+(?:can\s+|may\s+|could\s+|should\s+)?(?:choose|decide|pick|select)(?:\s+for\s+me)?{AT_THE_END}"
      r"|(?:it\s+is\s+)?all\s+the\s+same(?:\s+to\s+me)?|(?:it\s+)?makes\s+no\s+difference(?:\s+to\s+me)?"
      r"|i\s+am\s+(?:easy|not\s+(?:fussy|picky|bothered|particular)))\b", " whatever "),
+    # "any old key": any key
+    (r"\bany\s+old\b", " any "),
     # thanks, said with a measure: "thanks a million", "thanks a bunch"
     (r"\bthanks?\s+(?:you\s+)?(?:a\s+)?(?:million|bunch|ton|lot|heaps|loads)\b", " thanks "),
 ]
@@ -475,7 +477,7 @@ class Reader:
         Refused: words that name something the world lacks: an attribute word of the wider world, or the noun of a
         phrase that has no noun of this world ("the red chair", "fetch the pen"). Skipped: ordinary words that
         leave the object named: the noun of a phrase of its own after a whole noun phrase, with no attribute word
-        ("the green ball this time", "the box for my sister"), or an adjective before a noun of this world ("any
+        ("the green ball this time", "the box on the shelf"), or an adjective before a noun of this world ("any
         old key"); the reading without them (where it still names an attribute) is read back, never acted on at once."""
         refused, skipped = [], []
         for i, c in enumerate(classified):
@@ -497,12 +499,20 @@ class Reader:
                                                or after.kind == "attr")
             adjective_place = before is None or before.kind == "attr" or before.text in DETERMINERS
             clipped = self._clippings(c.text) > 0  # "bl": maybe an attribute word, clipped; never left out
+            if noun_place and ends and self._for_someone(classified, i) and not clipped:
+                continue  # "the green box for my dad": who it is for does not change which object
             if noun_place and ends:
                 (skipped if self._after_whole_phrase(classified, i) and not clipped else refused).append(c.text)
             elif described and adjective_place:
                 (refused if clipped else skipped).append(c.text)
         refused = list(dict.fromkeys(refused))
         return refused, [w for w in dict.fromkeys(skipped) if w not in refused]
+
+    def _for_someone(self, classified: list[_Word], i: int) -> bool:
+        """Whether the unknown noun at ``i`` ends "for" + a possessive after a whole noun phrase ("the red key for my
+        mum", "the box for your sister"): whom the object is for, not which object."""
+        return (i >= 2 and classified[i - 1].text in ("my", "your", "his", "her", "our", "their")
+                and classified[i - 2].text == "for" and self._after_whole_phrase(classified, i))
 
     @staticmethod
     def _after_whole_phrase(classified: list[_Word], i: int) -> bool:
