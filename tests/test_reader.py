@@ -218,7 +218,7 @@ def judged():
 def test_outside_set_is_frozen_and_large_enough():
     lines = load()
     assert len(lines) >= 817 and {l.world for l in lines} == {"two", "three"}
-    assert set(range(1, 13)) <= {l.batch for l in lines}
+    assert set(range(1, 14)) <= {l.batch for l in lines}
     assert {"place", "go_to", "put_next", "drop"} <= {l.category for l in lines}
     assert len({l.category for l in lines}) >= 10
 
