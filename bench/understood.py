@@ -47,7 +47,7 @@ def main() -> None:
               "batch 9 (blind: written before the reader read back unknown ordinary words; measured before and after)": {9},
               "batch 10 (blind: written after batch 9's change, before any measurement of it; measured once)": {10},
               "batch 11 (blind: written after the reader's last change, before any measurement with it; measured once)": {11},
-              "batch 12 (blind: written after every change of this work but the last, before any measurement with it; measured once)": {12},
+              "batch 12 (blind: written after every change of this work but the last two, before any measurement with it; measured once)": {12},
               "batch 13 (blind: written after every change of this work, before any measurement with it; measured once)": {13},
               "all": None}
     keys = ("at once", "read-backs", "right after at most one read-back", "confidently wrong", "refused")

@@ -225,6 +225,7 @@ def test_outside_set_is_frozen_and_large_enough():
 
 KNOWN_REFUSALS = {
     "a purple box, the sooner the better",  # batch 11: "better" stands where a noun would
+    "a green ball would make me happy",  # batch 13: "make" read as a verb robotask does not have
 }
 """The answerable lines the shipped translators refuse (a floor, not a target: a refusal of any other line, or any
 line acted on wrongly, fails). The last ones ("any old key", "okay robot, the green ball this time", "I could use a
