@@ -4,7 +4,7 @@ The T5 translator learns the corpus's phrasings; this reader knows what "or", "n
 "other than", "neither ... nor" and "one" do to the noun phrases around them, whatever the words between. It also
 says what the robot cannot do (relations, history, two objects, other verbs) instead of dropping it, and which
 words are harmless English (a maintained word list, ``wordfreq``) rather than unknown. An unknown ordinary word
-that leaves the object named ("the green ball this time", "any old key") is left out and the reading read back
+that leaves the object named ("the green ball this time", "the shiny key") is left out and the reading read back
 naming it; one that names the object ("the red chair") is refused. A self-correction ("the ball, sorry, the box")
 replaces what it corrects.
 
@@ -155,7 +155,7 @@ class Reading:
     guessed: dict[str, str] = field(default_factory=dict)
     """Words read as clipped attribute words ("bx": box): a reading to be read back, never acted on at once."""
     skipped: list[str] = field(default_factory=list)
-    """Unknown ordinary words left out of the reading ("the green ball this time", "any old key"): a reading to be
+    """Unknown ordinary words left out of the reading ("the green ball this time", "the shiny key"): a reading to be
     read back with the words named, never acted on at once."""
 
 
@@ -477,8 +477,8 @@ class Reader:
         Refused: words that name something the world lacks: an attribute word of the wider world, or the noun of a
         phrase that has no noun of this world ("the red chair", "fetch the pen"). Skipped: ordinary words that
         leave the object named: the noun of a phrase of its own after a whole noun phrase, with no attribute word
-        ("the green ball this time", "the box on the shelf"), or an adjective before a noun of this world ("any
-        old key"); the reading without them (where it still names an attribute) is read back, never acted on at once."""
+        ("the green ball this time", "the box on the shelf"), or an adjective before a noun of this world ("the
+        shiny key"); the reading without them (where it still names an attribute) is read back, never acted on at once."""
         refused, skipped = [], []
         for i, c in enumerate(classified):
             if c.kind != "unknown":
@@ -494,7 +494,7 @@ class Reader:
             # "my favourite, the red ball" names no object in "favourite")
             ends = after is None or after.text in TRAILERS or after.text in (".", "!", "?") or (
                 after.kind == "sep" and before is not None and before.kind == "attr")
-            # a word between a determiner and the noun describes the object ("any old key", "an ugly red box")
+            # a word between a determiner and the noun describes the object ("the shiny key", "an ugly red box")
             described = after is not None and ((after.kind == "head" and after.text not in EVERYTHING)
                                                or after.kind == "attr")
             adjective_place = before is None or before.kind == "attr" or before.text in DETERMINERS
