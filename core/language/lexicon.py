@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import re
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 from robotask.core.attributes import Vocabulary
 from robotask.core.language import compositional
@@ -35,6 +35,14 @@ OPERATOR_WORDS = {
             "besides", "excluding"},
     "OR": {"or", "either", "else"},
 }
+
+
+@lru_cache(maxsize=4096)
+def zipf(word: str) -> float:
+    """How common ``word`` is in English (``wordfreq``'s Zipf scale: 0 unknown, about 7 for "the")."""
+    from wordfreq import zipf_frequency
+
+    return zipf_frequency(word, "en")
 
 
 def edit_cost(a: str, b: str) -> float | None:

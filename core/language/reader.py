@@ -22,12 +22,12 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass, field
-from functools import cached_property, lru_cache
+from functools import cached_property
 
 from robotask.core.attributes import Vocabulary
 from robotask.core.expr import And, Expr, Not, Or, Token, canonical
 from robotask.core.kinds import ErrorKind
-from robotask.core.language.lexicon import edit_cost
+from robotask.core.language.lexicon import edit_cost, zipf
 
 WORD = re.compile(r"[a-z]+|[,;.!?]")
 CONTRACTIONS = [
@@ -328,7 +328,7 @@ class Reader:
         if len(word) < 3 or word in self.foreign:
             return None
         costs = {}
-        english = _zipf(word) >= REAL_WORD_ZIPF  # "bell" is a word, not a wrong letter in "ball"
+        english = zipf(word) >= REAL_WORD_ZIPF  # "bell" is a word, not a wrong letter in "ball"
         for form in self.forms:
             c = edit_cost(word, form)
             if c is not None and (c < 1.0 or not english):
@@ -344,8 +344,6 @@ class Reader:
     def _clipped(self, word: str) -> str | None:
         """The attribute word that ``word`` is a clipping of ("bx": box, "purp": purple): same first letter, its
         letters in order, one value only; None otherwise."""
-        if len(word) < 2 or word in self.foreign or not word.isalpha():
-            return None
         fits = self._clipping_forms(word)
         if len(set(fits.values())) != 1:
             return None
@@ -353,12 +351,13 @@ class Reader:
 
     def _clippings(self, word: str) -> int:
         """How many attribute values ``word`` may be a clipping of (see :meth:`_clipped`)."""
-        if len(word) < 2 or word in self.foreign or not word.isalpha():
-            return 0
         return len(set(self._clipping_forms(word).values()))
 
     def _clipping_forms(self, word: str) -> dict[str, tuple[str, str]]:
-        """The attribute forms longer than ``word`` that start with its first letter and hold its letters in order."""
+        """The attribute forms longer than ``word`` that start with its first letter and hold its letters in order
+        (none for a word of one letter, of the wider world's attributes, or not of letters alone)."""
+        if len(word) < 2 or word in self.foreign or not word.isalpha():
+            return {}
 
         def inside(short: str, long: str) -> bool:
             letters = iter(long)
@@ -369,7 +368,7 @@ class Reader:
 
     def _typo_of_known(self, word: str) -> bool:
         """A typo of a known word that names nothing ("teh", "plese"); a common English word is itself ("hat")."""
-        return len(word) >= 3 and _zipf(word) < 4.0 and any(edit_cost(word, k) is not None for k in self.known if len(k) >= 3)
+        return len(word) >= 3 and zipf(word) < 4.0 and any(edit_cost(word, k) is not None for k in self.known if len(k) >= 3)
 
     # --- reading ----------------------------------------------------------------------------------------------
 
@@ -383,7 +382,7 @@ class Reader:
         classified = [self.classify(w) for w in words]
         unknown = [c.text for c in classified if c.kind == "unknown"]
         content, skipped = self._content_words(classified)
-        strange = [w for w in unknown if _zipf(w) < MIN_ZIPF]
+        strange = [w for w in unknown if zipf(w) < MIN_ZIPF]
         if content or strange:
             unread = content or list(dict.fromkeys(strange))
             guessed = {w: self._clipped(w) for w in unread}
@@ -499,20 +498,15 @@ class Reader:
                                                or after.kind == "attr")
             adjective_place = before is None or before.kind == "attr" or before.text in DETERMINERS
             clipped = self._clippings(c.text) > 0  # "bl": maybe an attribute word, clipped; never left out
-            if noun_place and ends and self._for_someone(classified, i) and not clipped:
-                continue  # "the green box for my dad": who it is for does not change which object
             if noun_place and ends:
-                (skipped if self._after_whole_phrase(classified, i) and not clipped else refused).append(c.text)
+                if not self._after_whole_phrase(classified, i) or clipped:
+                    refused.append(c.text)
+                elif not _for_someone(classified, i):  # "the green box for my dad": not which object, not asked
+                    skipped.append(c.text)
             elif described and adjective_place:
                 (refused if clipped else skipped).append(c.text)
         refused = list(dict.fromkeys(refused))
         return refused, [w for w in dict.fromkeys(skipped) if w not in refused]
-
-    def _for_someone(self, classified: list[_Word], i: int) -> bool:
-        """Whether the unknown noun at ``i`` ends "for" + a possessive after a whole noun phrase ("the red key for my
-        mum", "the box for your sister"): whom the object is for, not which object."""
-        return (i >= 2 and classified[i - 1].text in ("my", "your", "his", "her", "our", "their")
-                and classified[i - 2].text == "for" and self._after_whole_phrase(classified, i))
 
     @staticmethod
     def _after_whole_phrase(classified: list[_Word], i: int) -> bool:
@@ -661,6 +655,12 @@ class Reader:
         return parts[0] if len(parts) == 1 else And(tuple(parts))
 
 
+def _for_someone(classified: list[_Word], i: int) -> bool:
+    """Whether the noun at ``i`` follows "for" and a possessive ("the red key for my mum", "the box for your
+    sister"): whom the object is for, not which object."""
+    return i >= 2 and classified[i - 1].text in ("my", "your", "his", "her", "our", "their") and classified[i - 2].text == "for"
+
+
 def _harmless_use(words: list[str], i: int) -> bool:
     """Relation words in uses that are not relations: "right now", "that's right", "all right", "the other one"
     handled elsewhere."""
@@ -675,9 +675,3 @@ def _harmless_use(words: list[str], i: int) -> bool:
         return True
     return False
 
-
-@lru_cache(maxsize=4096)
-def _zipf(word: str) -> float:
-    from wordfreq import zipf_frequency
-
-    return zipf_frequency(word, "en")

@@ -187,6 +187,8 @@ def anchorless(text: str) -> bool:
     return bool(_ANCHORLESS.search(text.lower()))
 
 
+COMMON_ZIPF = 3.0
+"""From this English word frequency on, a word is a word of its own rather than a typo of a verb."""
 _TASK_VERBS = ("go", "walk", "move", "head", "put", "place", "drop", "approach", "release")
 _FETCH_VERBS = ("pick", "grab", "get", "fetch", "bring", "take", "hand", "give", "pass", "find")
 
@@ -195,7 +197,7 @@ def _mend_verb(said: str) -> str:
     """The request with its verb mended where the verb (after any polite words) is one wrong, missing or swapped
     letter away from exactly one verb of going, putting or dropping and from no verb of fetching ("pur the key next
     to the ball", "dorp it", "wlak to the box"): a verb lost to a typo would turn the request into a pickup."""
-    from robotask.core.language.lexicon import edit_cost
+    from robotask.core.language.lexicon import edit_cost, zipf
 
     start = re.match(_POLITE, said.lower()).end()
     found = re.match(r"[a-z]+", said[start:].lower())
@@ -205,15 +207,9 @@ def _mend_verb(said: str) -> str:
     if word in _TASK_VERBS or word in _FETCH_VERBS or any(edit_cost(word, v) is not None for v in _FETCH_VERBS):
         return said
     verbs = [v for v in _TASK_VERBS if edit_cost(word, v) is not None]
-    if len(verbs) != 1 or _common_word(word):  # "come", "love": words of their own, not typos
+    if len(verbs) != 1 or zipf(word) >= COMMON_ZIPF:  # "come", "love": words of their own, not typos
         return said
     return said[:start] + verbs[0] + said[start + len(word):]
-
-
-def _common_word(word: str) -> bool:
-    from wordfreq import zipf_frequency
-
-    return zipf_frequency(word, "en") >= 3.0
 
 
 def read_task(text: str) -> Task:
