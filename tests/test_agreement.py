@@ -7,8 +7,8 @@ import torch
 from robotask.core.attributes import TWO
 from robotask.core.expr import parse
 from robotask.core.language.agreement import (
-    THRESHOLDS, agreement_table, attribute_exception, choose_threshold, impossible_against, reading_likelihood,
-    reading_symbols, support,
+    THRESHOLDS, agreement_table, attribute_exception, choose_threshold, impossible_against, plain_construction,
+    reading_likelihood, reading_symbols, support,
 )
 from robotask.core.language.model import Translator, TranslatorConfig, build_t5
 
@@ -56,6 +56,25 @@ def test_an_attribute_exception_of_one_object_is_a_construction_the_reader_is_kn
     assert not attribute_exception(parse("pickup_red AND pickup_key"))  # nothing excepted
     assert not attribute_exception(parse("pickup_key AND NOT (pickup_red AND pickup_box)"))  # a phrase excepted
     assert not attribute_exception(parse("pickup_key OR NOT pickup_red"))
+
+
+def test_plain_negations_and_disjunctions_of_whole_phrases_are_constructions_the_reader_is_known_to_read():
+    assert plain_construction(parse("NOT pickup_yellow AND NOT pickup_ball"), "not yellow, not a ball", True, TWO)
+    assert plain_construction(parse("NOT pickup_green"), "any colour but green", True, TWO)
+    either = parse("pickup_ball OR (pickup_purple AND pickup_key)")
+    assert plain_construction(either, "the purple key or any ball", True, TWO)
+    assert not plain_construction(either, "the purple key or any ball", False, TWO)  # a word not read as written
+    assert not plain_construction(either, "the purple key or ball", True, TWO)  # no determiner of its own after "or"
+    assert not plain_construction(parse("pickup_red OR (pickup_purple AND pickup_key)"), "a red or a purple key", True, TWO)
+    assert not plain_construction(parse("NOT (pickup_red AND pickup_box)"), "not the red box", True, TWO)  # a phrase
+
+
+def test_a_word_written_as_the_reader_knows_it():
+    from robotask.cli.models import load_translator
+
+    r = load_translator("two").reader
+    assert r.written_exactly("not yellow, not a ball") and r.written_exactly("I'd like the red key please")
+    assert not r.written_exactly("the blur ball or the green one") and not r.written_exactly("a yelow key")
 
 
 def test_likelihoods_are_probabilities_and_a_symbol_the_t5_cannot_write_scores_zero():

@@ -66,6 +66,47 @@ def test_what_the_robot_cannot_do_is_named(text, kind, word):
         assert word in r.words
 
 
+@pytest.mark.parametrize("text, kind, word", [
+    ("squeeze the yellow ball", "unsupported_verb", "squeeze"),  # an unknown word where the verb stands
+    ("could you polish the red key", "unsupported_verb", "polish"),
+    ("please wipe it", "unsupported_verb", "wipe"),
+    ("the lightest of the boxes", "unsupported_relation", "lightest"),  # a superlative
+    ("the oldest key", "unsupported_relation", "oldest"),
+    ("a ball heavier than the box", "unsupported_relation", "heavier"),  # a comparison
+    ("the handle of the box", "unknown_word", "handle"),  # what is picked out of the phrase after "of"
+    ("the ball with stripes", "unknown_word", "stripes"),
+    ("the ball you dropped", "unsupported_history", "dropped"),  # which object, by what happened to it
+    ("the box that was moved", "unsupported_history", "moved"),
+    ("not that one", "unsupported_history", "that one"),  # an exception pointing at an earlier object
+    ("where is the key", "not_an_instruction", None),  # a question
+])
+def test_an_unknown_word_is_never_read_past_where_its_place_says_what_it_does(text, kind, word):
+    r = reader("two").read(text)
+    assert r.error_kind == kind, r
+    if word:
+        assert word in r.words, r
+
+
+@pytest.mark.parametrize("text, meaning", [
+    ("hmm the red ball", "pickup_red AND pickup_ball"),  # an interjection is no verb
+    ("whatever ball you like", "pickup_ball"),  # a choice, not a history
+    ("the yellow key I guess", "pickup_yellow AND pickup_key"),
+    ("red or grey, I'm not fussed", "pickup_red OR pickup_grey"),  # said of the speaker, not of the object
+    ("let me have the green box", "pickup_green AND pickup_box"),
+    ("snag me a blue key", "pickup_blue AND pickup_key"),
+    ("a green ball would make me happy", "pickup_green AND pickup_ball"),  # wanting, said as what it would do
+    ("a purple box would hit the spot", "pickup_purple AND pickup_box"),
+    ("if it's no trouble, the grey key", "pickup_grey AND pickup_key"),  # a courtesy: its "no" negates nothing
+    ("the red ball, no rush", "pickup_red AND pickup_ball"),
+    ("if there's a purple key, get me that", "pickup_purple AND pickup_key"),  # the condition names the object
+    ("i hate the red box", "NOT (pickup_red AND pickup_box)"),  # a verb of disliking negates its phrase
+])
+def test_words_around_the_object_that_do_not_change_it(text, meaning):
+    r = reader("two").read(text)
+    assert r.error_kind is None and not r.skipped, r
+    assert truth("two", r.expression) == truth("two", parse(meaning)), r.expression
+
+
 @pytest.mark.parametrize("text", ["I would prefer the red key", "maybe the red key", "my favourite is the red key",
                                   "honestly, the red key", "the red key, cheers"])
 def test_harmless_english_words_are_not_a_reason_to_reject(text):

@@ -48,6 +48,43 @@ def attribute_exception(reader: Expr | None) -> bool:
     return bool(positive) and bool(excepted) and len(positive) + len(excepted) == len(reader.operands)
 
 
+def plain_construction(reader: Expr | None, text: str, exactly: bool, voc) -> bool:
+    """Whether the reader's reading is of a construction it reads right wherever every word is written as it
+    knows it (``exactly``) and the T5 differs:
+
+    - negated attribute values, each alone ("not yellow, not a ball", "neither red nor green", "any colour but
+      green"): ``NOT pickup_yellow AND NOT pickup_ball``;
+    - a disjunction of whole phrases, each naming its type and the one after "or" with a determiner of its own
+      ("the purple key or any ball"): ``pickup_ball OR pickup_purple AND pickup_key``.
+
+    Measured before it was used (see the README): on training's held-out examples the reader was right in every
+    such differing case without a typo (the wrong ones each misread a typo), and on the outside set's batches 1-14
+    in all 61."""
+    import re
+
+    from robotask.core.expr import And, Not, Or, Token
+
+    if not exactly or reader is None:
+        return False
+
+    def single_negation(e) -> bool:
+        return isinstance(e, Not) and isinstance(e.operand, Token)
+
+    if single_negation(reader) or (isinstance(reader, And) and all(single_negation(o) for o in reader.operands)):
+        return True
+    if not isinstance(reader, Or):
+        return False
+
+    def typed(e) -> bool:
+        if isinstance(e, Token):
+            return voc.token_class.get(str(e)) == "type"
+        return isinstance(e, And) and any(typed(o) for o in e.operands if not isinstance(o, Not))
+
+    own_determiner = re.search(r"\bor\s+(?:(?:maybe|perhaps|else|possibly)\s+)?(?:the|a|an|any|that|this|some)\b",
+                               text.lower())
+    return own_determiner is not None and all(typed(o) for o in reader.operands)
+
+
 def impossible_against(t5: Expr | None, reader: Expr | None, asks_or: bool, voc) -> bool:
     """Whether the T5's reading fits no object of the world at all ("box AND (red OR green) AND ball") where the
     request says "or" and the reader reads a disjunction of whole phrases ("the red ball or the green box"): the

@@ -17,7 +17,7 @@ from robotask.core.ranges import Range, range_checks
 from robotask.core.language.task import Task, Verb, anchorless, read_task
 from robotask.core.expr import Expr, ExprError, canonical, parse, validate
 from robotask.core.language.grammar import Prefix
-from robotask.core.language.reader import Reading
+from robotask.core.language.reader import Reading, without_courtesies
 from robotask.core.language.symbols import (  # noqa: F401 (re-exported)
     ANY_SYMBOL, BYTE_OFFSET, EOS, MAX_INPUT_BYTES, MAX_OUTPUT, N_BYTE_IDS, OPERATOR_SYMBOLS, PAD, UNK, target_symbols,
 )
@@ -357,10 +357,11 @@ class Translator:
             readings[i] = reading
             todo.append(i)
         if todo:
+            seen = [without_courtesies(t) for t in texts]  # what the T5 reads: "no" in "no rush" negates nothing
             models = {i: self._finish(texts[i], symbols, conf)
-                      for i, (symbols, conf) in zip(todo, self.decode([texts[i] for i in todo]))}
+                      for i, (symbols, conf) in zip(todo, self.decode([seen[i] for i in todo]))}
             differing = [i for i in todo if not (models[i].ok and self.same_meaning(models[i], readings[i]))]
-            support = self._support(texts, differing, readings, models)
+            support = self._support(seen, differing, readings, models)
             apart = set(differing)
             for i in todo:  # where both mean the same objects, the T5's own translation is acted on
                 results[i] = self._readers(models[i], readings[i], support.get(i)) if i in apart else models[i]
@@ -377,7 +378,7 @@ class Translator:
         of it or the T5's doubt about its own); none where no agreement threshold was calibrated. Every reading
         that gets here has an expression or says no preference (the others were refused before the T5 ran)."""
         from robotask.core.language.agreement import (
-            attribute_exception, impossible_against, reading_likelihood, reading_symbols, support,
+            attribute_exception, impossible_against, plain_construction, reading_likelihood, reading_symbols, support,
         )
 
         if not rows or self.agreement_threshold > 1:
@@ -387,7 +388,9 @@ class Translator:
         return {i: support(p, models[i].confidence,
                            impossible_against(models[i].expression, readings[i].expression,
                                               "OR" in self.words.operators(texts[i]), self.voc)
-                           or attribute_exception(readings[i].expression))
+                           or attribute_exception(readings[i].expression)
+                           or plain_construction(readings[i].expression, texts[i],
+                                                 self.reader.written_exactly(texts[i]), self.voc))
                 for i, p in zip(rows, found)}
 
     def _task_translation(self, text: str, task: Task) -> Translation:

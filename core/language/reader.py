@@ -38,28 +38,49 @@ CONTRACTIONS = [
     (r"\b(that|what|there|here)s\b", r"\1 is"), (r"\bim\b", "i am"), (r"\bive\b", "i have"),
 ]
 FETCH_VERB = r"(?:pick|grab|get|fetch|bring|take|hand|give|collect|lift|pass|retrieve)"
+BACK = r"(?:it|them|that(?:\s+one)?|this(?:\s+one)?|those|these)"
+"""The words by which a request refers back to the object its condition named."""
 SEEING = r"(?:there\s+is|there\s+are|you\s+(?:can\s+)?(?:see|find|spot|notice)|you\s+have)"
 CONDITIONS = [
     # "if there is a red ball, pick it up" / "if you see a key grab it": the condition names what is wanted and
     # the request refers back to it
     (rf"\b(?:if|when|whenever|in\s+case)\s+{SEEING}\s+(?P<np>[^,]*?)\s*(?:,|\bthen\b|(?=\b{FETCH_VERB}\b))"
-     rf"(?P<rest>[^,;]*?)\b(?:it|them)\b", r" \g<np> ; \g<rest> "),
+     rf"(?P<rest>[^,;]*?)\b{BACK}\b", r" \g<np> ; \g<rest> "),
     # "if a yellow ball is there, get it"
-    (r"\b(?:if|when)\s+(?P<np>[^,]*?)\s+(?:is|are)\s+(?:there|here|around)\b\s*,?(?P<rest>[^,;]*?)\b(?:it|them)\b",
+    (rf"\b(?:if|when)\s+(?P<np>[^,]*?)\s+(?:is|are)\s+(?:there|here|around)\b\s*,?(?P<rest>[^,;]*?)\b{BACK}\b",
      r" \g<np> ; \g<rest> "),
     # "pick it up if there is a red ball"
     (rf"\b(?P<verb>{FETCH_VERB})\s+(?:it|one)(?P<up>\s+up)?\s+(?:if|when)\s+{SEEING}\b", r" \g<verb>\g<up> "),
 ]
 """Conditions that name the object the request then refers to: the object is what is wanted."""
 AT_THE_END = r"(?=\s*(?:[,;.!?]|$))"
+COURTESIES = re.compile(
+    r"\b(?:if\s+(?:it\s+is|it's|its|that\s+is|that's)\s+(?:no\s+|not\s+(?:too\s+much\s+|much\s+)?(?:of\s+)?(?:a\s+|any\s+)?)"
+    r"(?:trouble|bother|problem|hassle|issue)(?:\s+for\s+you)?|if\s+you\s+(?:do\s+not|don't|dont)\s+mind"
+    r"|no\s+(?:rush|hurry|pressure|worries|problem)|(?:there\s+is\s+|there's\s+)?no\s+need\s+to\s+(?:hurry|rush)"
+    r"|(?:i|we)(?:\s+would|\s+could|'d)(?:\s+not|n't)\s+(?:say\s+no\s+to|mind|object\s+to|turn\s+down|refuse))\b",
+    re.IGNORECASE)
+"""Courtesies that say nothing of the object but hold a negation word ("if it's no trouble", "no rush", "I wouldn't
+say no to"): left out of both readings (a "no" in them negates nothing)."""
 IDIOMS = [
     # wanting: "I could use a red key", "we can really use one"
     (r"\b(?:i|we)\s+(?:could|can)\s+(?:really\s+|sure\s+|definitely\s+)?use\b", " want "),
+    # wanting, said as letting or helping: "let me have the green box", "help me find a key"
+    (r"\b(?:let\s+(?:me|us)|lemme|help\s+(?:me|us)(?:\s+to)?)\s+(?=(?:have|get|take|grab|find|fetch|pick)\b)", " "),
+    # wanting, said as what the object would do: "a green ball would make me happy", "... would hit the spot"
+    (r"\b(?:would|will)\s+(?:really\s+|just\s+|so\s+|certainly\s+)?(?:make\s+(?:me|us)\s+(?:very\s+|so\s+|really\s+)?"
+     r"(?:happy|glad)|make\s+(?:my|our)\s+(?:day|week)|hit\s+the\s+spot|do\s+the\s+trick|do\s+nicely"
+     r"|go\s+down\s+(?:well|a\s+treat)|suit\s+(?:me|us)(?:\s+(?:fine|well|nicely))?)\b", " "),
     # no preference, said as handing the choice over: "surprise me", "up to you", "your call", "you decide"
     (r"\b(?:surprise\s+me|(?:it\s+is\s+)?up\s+to\s+you|dealer\s+choice|(?:your|the\s+robot)\s+(?:call|choice|pick)"
      rf"|you\s+(?:can\s+|may\s+|could\s+|should\s+)?(?:choose|decide|pick|select)(?:\s+for\s+me)?{AT_THE_END}"
      r"|(?:it\s+is\s+)?all\s+the\s+same(?:\s+to\s+me)?|(?:it\s+)?makes\s+no\s+difference(?:\s+to\s+me)?"
      r"|i\s+am\s+(?:easy|not\s+(?:fussy|picky|bothered|particular)))\b", " whatever "),
+    # asking at leisure: "when you get a chance", "any chance of a red ball?"
+    (r"\b(?:when(?:ever)?\s+you\s+(?:get|have)\s+a\s+(?:chance|moment|minute|second|sec)|(?:is\s+there\s+)?any\s+chance"
+     r"(?:\s+of|\s+you\s+(?:could|can|would))?)\b", " "),
+    # choosing, said of the object: "the red box is my choice"
+    (r"\b(?:is|are|would\s+be)\s+my\s+(?:choice|pick|preference|selection|favourite|favorite)\b", " "),
     # "any old key": any key
     (r"\bany\s+old\b", " any "),
     # thanks, said with a measure: "thanks a million", "thanks a bunch"
@@ -78,7 +99,8 @@ REPAIRS = [
 ]
 """Self-corrections: a phrase said again in another way."""
 PHRASES = [(r"\b(?:avoid|skip|ignore|forget(?:\s+about)?|pass\s+on|leave\s+out|stay\s+away\s+from|keep\s+away\s+from"
-            r"|steer\s+clear\s+of|not\s+interested\s+in)\b", " not "),  # "avoid the red ball": anything but it
+            r"|steer\s+clear\s+of|not\s+interested\s+in|hate|dislike|detest|loathe|despise|can\s+not\s+stand"
+            r"|(?:am|are)\s+(?:scared|afraid|sick|tired|wary)\s+of)\b", " not "),  # "avoid the red ball": anything but it
            # "the red ball is not what I want": the phrase before it, negated
            (r"^(?P<np>[^,;]+?)\s+(?:is|are)\s+not\s+(?:what|the\s+one|the\s+ones|it|the\s+thing)\b[^,;]*$", r"not \g<np>"),
            (r"\b(failing that|or if not|if not|otherwise)\b", " or "),
@@ -102,7 +124,8 @@ RELATIONS = {"left", "right", "next", "beside", "besides", "behind", "front", "n
              "closer", "far", "farthest", "furthest", "farther", "further", "second", "third", "fourth", "biggest",
              "smallest", "largest", "bigger", "smaller", "larger", "big", "small", "large", "little", "huge", "tall",
              "top", "bottom", "above", "below", "under", "underneath", "between", "middle", "corner", "side",
-             "row", "wall", "away", "opposite", "around", "across", "facing", "upper", "lower", "other", "first"}
+             "row", "wall", "away", "opposite", "around", "across", "facing", "upper", "lower", "other", "first",
+             "best", "worst"}
 HISTORY = {"before", "earlier", "again", "usual", "yesterday", "previous", "previously", "same", "last", "ago",
            "already", "once"}
 SEQUENCE = {"then", "afterwards", "both", "all", "every", "each", "plus", "two", "three", "four", "five",
@@ -115,16 +138,29 @@ VERBS = {"drop", "open", "close", "shut", "put", "place", "push", "pull", "throw
 FETCH = {"pick", "up", "grab", "get", "fetch", "bring", "hand", "pass", "give", "take", "retrieve", "collect", "lift",
          "find", "choose", "select", "want", "need", "like", "prefer", "have", "gimme", "go", "would", "could", "can",
          "please", "me", "i", "you", "the", "a", "an", "for", "it", "is", "that", "this", "my", "of", "made", "in",
-         "over", "there", "here", "so", "ok", "okay", "now", "just", "then"}
+         "over", "there", "here", "so", "ok", "okay", "now", "just", "then", "obtain", "acquire", "procure", "snag", "nab",
+         "carry", "deliver", "gather", "hold", "grasp", "seize", "pluck", "scoop"}
 DETERMINERS = {"the", "a", "an", "that", "this", "those", "these", "my", "your", "some", "any", "its", "of"}
 FUNCTION_WORDS = {"am", "was", "were", "been", "being", "does", "did", "shall", "should", "might", "may", "must",
                   "has", "had", "having", "got", "we", "us", "our", "they", "he", "she", "his", "her", "their",
                   "yours", "ours", "at", "on", "by", "about", "into", "onto", "to", "as", "from", "if", "when", "really",
                   "only", "even", "still", "also", "probably", "certainly", "definitely", "preferably", "ideally",
                   "exactly", "simply", "very", "quite", "mostly", "basically", "literally", "obviously", "surely",
-                  "absolutely", "totally", "seriously", "soon", "single", "particular", "specific", "certain"}
-"""Pronouns, auxiliaries, prepositions, adverbs of degree and certainty, and adjectives that pick without
-describing ("a particular key"): words that never name an object or an attribute of one."""
+                  "absolutely", "totally", "seriously", "soon", "single", "particular", "specific", "certain",
+                  "hmm", "hm", "um", "umm", "uh", "uhh", "er", "erm", "oh", "ah", "ooh", "well", "yeah", "yes", "yep", "yup",
+                  "alright", "hey", "hi", "hello", "oi", "yo", "maybe", "perhaps", "actually", "honestly", "anyway",
+                  "sure", "wow"}
+"""Pronouns, auxiliaries, prepositions, adverbs of degree and certainty, adjectives that pick without describing
+("a particular key") and interjections ("hmm", "oh"): words that never name an object or an attribute of one."""
+CHOOSING = (r"(?:like|likes|want|wants|prefer|choose|fancy|pick|see|find|spot|can|could|will|would|may|might|think|"
+            r"reckon|mean|have|need|get|grab|bring|fetch|mind|care|please|are|am|is|do|feel|wish|say|said|see|"
+            r"asked|requested|wanted|meant|ordered|guess|suppose|believe|hope|expect|imagine|bet|know|must|should)")
+"""Verbs after "the ball you ..." that choose the object rather than tell its history."""
+DEGREES = {"not", "too", "very", "so", "quite", "really", "rather", "fairly", "pretty", "extra", "super", "nice"}
+"""Words before an adjective said of the object after its noun ("a key, not too heavy")."""
+VERB_OPENERS = {"please", "pls", "plz", "kindly", "you", "u", "to", "and", "then", "go", "now", "robot"}
+"""Words after which an unknown word followed by the object is a verb ("please squeeze the ball", "could you wipe
+the key", "go polish it")."""
 TRAILERS = {"please", "pls", "thanks", "thank", "now", "then", "too", "instead", "thx"}
 CUES = {"other", "except", "without", "either", "neither", "rather", "never", "nothing", "excluding", "whichever",
         "whatever", "matter", "instead", "apart"}
@@ -215,7 +251,7 @@ class Reader:
 
     def words(self, text: str) -> list[str]:
         """The words of ``text`` (contractions expanded, typos of meaning words corrected, joined words split)."""
-        text = text.lower().replace("’", "'")
+        text = without_courtesies(text.lower().replace("’", "'"))
         for pattern, repl in CONTRACTIONS:
             text = re.sub(pattern, repl, text)
         text = re.sub(r"[a-z]+", lambda m: self._cue(m.group(0)), text)
@@ -236,6 +272,25 @@ class Reader:
         types = "|".join(sorted((f for f, (cls, _) in self.forms.items() if cls == "type"), key=len, reverse=True))
         return re.compile(rf"\b({types})\s+or\s+(?:(?:maybe|perhaps|possibly|else|just|even|failing that)\s+)?"
                           rf"(?=(?:{types})\b)")
+
+    @cached_property
+    def _event(self) -> re.Pattern:
+        """A noun followed by a clause of what happened to it: "the ball you dropped", "the key we talked about",
+        "the box that was moved" (not "the ball you like", "any key you can find": a choice, not a history)."""
+        nouns = "|".join(sorted({f for f, (cls, _) in self.forms.items() if cls == "type"} | HEADS - EVERYTHING,
+                                key=len, reverse=True))
+        return re.compile(rf"\b(?:{nouns})\s+(?:(?:that|which)\s+)?(?:(?:i|you|we|he|she|they)\s+(?!{CHOOSING}\b)"
+                          rf"|(?:that|which)\s+(?:was|were|got|had\s+been|has\s+been)\s+)(?P<verb>[a-z]+)")
+
+    def written_exactly(self, text: str) -> bool:
+        """Whether every word of ``text`` is one the reader knows as written: no typo, clipping, joined or unknown
+        word (on held-out examples, nearly every wrong reading of the reader's comes from a misread typo)."""
+        text = without_courtesies(text.lower().replace("’", "'"))
+        for pattern, repl in CONTRACTIONS:
+            text = re.sub(pattern, repl, text)
+        plain = (self.known | set(self.forms) | FETCH | TRAILERS | FUNCTION_WORDS | HEADS | NEGATORS | EVERYTHING
+                 | NO_PREFERENCE | {"or", "either", "else", "otherwise", "and", "but", "while", "with", "non"})
+        return all(w in plain for w in re.findall(r"[a-z]+", text))
 
     def _cue(self, word: str) -> str:
         """A typo of a word that changes the meaning ("oter" than, "exept", "ither") corrected to it: the cheapest
@@ -380,6 +435,9 @@ class Reader:
         if found is not None:
             return found
         classified = [self.classify(w) for w in words]
+        found = self._unknown_use(classified)
+        if found is not None:
+            return found
         unknown = [c.text for c in classified if c.kind == "unknown"]
         content, skipped = self._content_words(classified)
         strange = [w for w in unknown if zipf(w) < MIN_ZIPF]
@@ -405,6 +463,12 @@ class Reader:
         expr, operators = self._parse(items)
         if expr is None and skipped:  # the unknown words were all it said of the object ("the snorkel one")
             return Reading(error_kind=ErrorKind.UNKNOWN_WORD, words=skipped)
+        if expr is None and operators and any(c.kind == "not" for c in items):
+            # "not that one", "anything but this one": an exception that names nothing here points at an earlier one
+            pointed = [f"{w} {words[i + 1]}" for i, w in enumerate(words[:-1])
+                       if w in ("that", "this", "those", "these", "the") and words[i + 1] in HEADS]
+            if pointed:
+                return Reading(error_kind=ErrorKind.UNSUPPORTED_HISTORY, words=pointed[:1])
         if expr is None:
             return Reading(no_preference=True)
         return Reading(expression=canonical(expr, self.voc), operators=operators, skipped=skipped)
@@ -422,9 +486,37 @@ class Reader:
                 return Reading(error_kind=kind, words=hits)
         if re.search(r"\b(last time|as before|same as)\b", joined):
             return Reading(error_kind=ErrorKind.UNSUPPORTED_HISTORY, words=["last time"])
+        event = self._event.search(" ".join(words))
+        if event is not None:  # "the ball you dropped", "the box that was moved": which object, by what happened
+            return Reading(error_kind=ErrorKind.UNSUPPORTED_HISTORY, words=[event.group("verb")])
+        if re.match(r"(?:what|where|why|how|who)\s+(?:is|are|was|were|do|does|did|many|much|colou?r)\b", joined):
+            return Reading(error_kind=ErrorKind.NOT_AN_INSTRUCTION)  # "where is the key?": a question, not a request
         verbs = [w for w in bare if w in VERBS and w not in self.forms]
         if verbs:
             return Reading(error_kind=ErrorKind.UNSUPPORTED_VERB, words=verbs)
+        return None
+
+    def _unknown_use(self, classified: list[_Word]) -> Reading | None:
+        """An unknown word whose place says what it does, never read past: a verb ("squeeze the ball", "could you
+        wipe the red key"), a comparison ("the key lighter than the box") or a superlative ("the shiniest ball",
+        "the lightest of the boxes")."""
+        for i, c in enumerate(classified):
+            if c.kind != "unknown" or zipf(c.text) < MIN_ZIPF:
+                continue  # a rare or invented word is named as unknown wherever it stands
+            before = classified[i - 1] if i else None
+            after = classified[i + 1] if i + 1 < len(classified) else None
+            if after is not None and after.text == "than":
+                return Reading(error_kind=ErrorKind.UNSUPPORTED_RELATION, words=[c.text])
+            if before is not None and before.text in ("the", "your", "my") and _superlative(c.text):
+                return Reading(error_kind=ErrorKind.UNSUPPORTED_RELATION, words=[c.text])
+            opens = before is None or (before.kind == "sep" and before.text in ",;.!?") or before.text in VERB_OPENERS
+            names = after is not None and (after.kind == "attr" or (after.text in DETERMINERS and after.text != "of")
+                                           or after.text in ("it", "them", "me", "us"))
+            if opens and names and not c.text.endswith("ly"):
+                return Reading(error_kind=ErrorKind.UNSUPPORTED_VERB, words=[c.text])
+            if (before is not None and before.text in DETERMINERS and after is not None and after.text == "of"
+                    and i + 2 < len(classified) and (classified[i + 2].text in DETERMINERS or classified[i + 2].kind == "attr")):
+                return Reading(error_kind=ErrorKind.UNKNOWN_WORD, words=[c.text])  # "the handle of the box"
         return None
 
     def _several(self, words: list[str]) -> Reading | None:
@@ -488,7 +580,14 @@ class Reader:
             before = classified[i - 1] if i else None
             after = classified[i + 1] if i + 1 < len(classified) else None
             # after a determiner or an adjective ("the red chair"), not after the noun ("the red box asap")
-            noun_place = before is not None and ((before.kind == "attr" and before.cls != "type") or before.text in DETERMINERS)
+            noun_place = before is not None and ((before.kind == "attr" and before.cls != "type") or before.text in DETERMINERS
+                                                 or before.text == "with")  # "the ball with stripes"
+            if before is not None and before.text in DEGREES and (after is None or after.kind == "sep"):
+                # "a key, not too heavy": said of the object, as an adjective after the noun (not "I'm not fussed")
+                k = i - 1
+                while k >= 0 and classified[k].text in DEGREES:
+                    k -= 1
+                noun_place = k >= 0 and (classified[k].kind in ("sep", "head") or classified[k].cls == "type")
             # the end of the request, or a separator straight after an adjective and the word ("a blue cup, please";
             # "my favourite, the red ball" names no object in "favourite")
             ends = after is None or after.text in TRAILERS or after.text in (".", "!", "?") or (
@@ -655,6 +754,19 @@ class Reader:
         return parts[0] if len(parts) == 1 else And(tuple(parts))
 
 
+def _superlative(word: str) -> bool:
+    """Whether ``word`` is the superlative of an English word ("lightest", "shiniest", "biggest", "nicest")."""
+    if len(word) < 6 or not word.endswith("est"):
+        return False
+    stem = word[:-3]
+    bases = [stem, stem + "e"]
+    if stem.endswith("i"):
+        bases.append(stem[:-1] + "y")
+    if len(stem) > 2 and stem[-1] == stem[-2]:
+        bases.append(stem[:-1])
+    return any(zipf(b) >= 3.0 for b in bases)
+
+
 def _for_someone(classified: list[_Word], i: int) -> bool:
     """Whether the noun at ``i`` follows "for" and a possessive ("the red key for my mum", "the box for your
     sister"): whom the object is for, not which object."""
@@ -675,3 +787,9 @@ def _harmless_use(words: list[str], i: int) -> bool:
         return True
     return False
 
+
+
+def without_courtesies(text: str) -> str:
+    """``text`` without the courtesies that say nothing of the object (:data:`COURTESIES`); what both readings
+    read."""
+    return COURTESIES.sub(" ", text)
