@@ -175,6 +175,30 @@ def canonical(expr: Expr, voc: Vocabulary) -> Expr:
     return norm(expr)
 
 
+def factored(expr: Expr) -> Expr:
+    """``expr`` with the conjuncts every operand of a disjunction shares taken out of it, as a request says it:
+    ``(red AND key) OR (green AND key)`` -> ``key AND (red OR green)``. The same objects; the form the translator
+    writes.
+
+    >>> str(factored(parse("(pickup_red AND pickup_key) OR (pickup_green AND pickup_key)")))
+    'pickup_key AND (pickup_red OR pickup_green)'
+    """
+    if isinstance(expr, Token):
+        return expr
+    if isinstance(expr, Not):
+        return Not(factored(expr.operand))
+    operands = tuple(factored(o) for o in expr.operands)
+    if isinstance(expr, And):
+        return And(operands)
+    parts = [list(o.operands) if isinstance(o, And) else [o] for o in operands]
+    common = [c for c in parts[0] if all(c in p for p in parts[1:])]
+    rests = [[c for c in p if c not in common] for p in parts]
+    if not common or not all(rests):
+        return Or(operands)
+    alternatives = tuple(r[0] if len(r) == 1 else And(tuple(r)) for r in rests)
+    return And((*common, Or(alternatives)))
+
+
 def validate(expr: Expr, voc: Vocabulary) -> None:
     """Raise ValueError naming every token that is not a base task of the world."""
     unknown = [t for t in tokens_of(expr) if t not in voc.token_class]

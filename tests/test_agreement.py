@@ -67,6 +67,8 @@ def test_plain_negations_and_disjunctions_of_whole_phrases_are_constructions_the
     assert not plain_construction(either, "the purple key or ball", True, TWO)  # no determiner of its own after "or"
     assert not plain_construction(parse("pickup_red OR (pickup_purple AND pickup_key)"), "a red or a purple key", True, TWO)
     assert not plain_construction(parse("NOT (pickup_red AND pickup_box)"), "not the red box", True, TWO)  # a phrase
+    borrowed = parse("(pickup_blue AND pickup_key) OR (pickup_red AND pickup_key)")
+    assert not plain_construction(borrowed, "a red or a blue key", True, TWO)  # the first phrase borrows its noun
 
 
 def test_a_word_written_as_the_reader_knows_it():

@@ -182,8 +182,9 @@ def test_translate_json_names_the_error_kind(text, kind):
 
 
 def test_an_unsure_reading_is_confirmed_before_acting(profiles):
-    # the T5 reads "any key or the red ball" as a red ball or key, and gives the reader's reading no support
-    base = ["say", "any key or the red ball", "--user", "cy", "--seed", "25", "--json", "--strategy", "q"]
+    # the T5 reads "any key or red ball" as a red ball or key, and gives the reader's reading no support (with a
+    # determiner of its own, "any key or the red ball" is a construction the reader is known to read: acted on)
+    base = ["say", "any key or red ball", "--user", "cy", "--seed", "25", "--json", "--strategy", "q"]
     yes = runner.invoke(app, [*base, "--answer", "yes", "--answer", "key", "--answer", "red"])
     data = json.loads(yes.output.strip().splitlines()[-1])
     assert data["confirmed_reading"] == "pickup_key OR pickup_red AND pickup_ball"

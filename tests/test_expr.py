@@ -40,6 +40,15 @@ def test_canonical_is_stable(e):
     assert str(canonical(parse(str(c)), THREE)) == str(c)
 
 
+@settings(max_examples=300, deadline=None)
+@given(exprs(THREE))
+def test_factoring_out_shared_conjuncts_keeps_the_objects(e):
+    from robotask.core.expr import factored
+    from robotask.core.resolve import truth_table
+
+    assert truth_table(factored(e), THREE, False) == truth_table(e, THREE, False)
+
+
 def test_canonical_orders_colour_material_type():
     assert str(parse_valid("pickup_ball AND pickup_metal AND pickup_red", THREE)) == "pickup_red AND pickup_metal AND pickup_ball"
     assert str(parse_valid("NOT NOT pickup_red", TWO)) == "pickup_red"

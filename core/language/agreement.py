@@ -54,8 +54,9 @@ def plain_construction(reader: Expr | None, text: str, exactly: bool, voc) -> bo
 
     - negated attribute values, each alone ("not yellow, not a ball", "neither red nor green", "any colour but
       green"): ``NOT pickup_yellow AND NOT pickup_ball``;
-    - a disjunction of whole phrases, each naming its type and the one after "or" with a determiner of its own
-      ("the purple key or any ball"): ``pickup_ball OR pickup_purple AND pickup_key``.
+    - a disjunction of whole phrases, each with a type noun of its own and the one after "or" with a determiner of
+      its own ("the purple key or any ball"): ``pickup_ball OR pickup_purple AND pickup_key`` (not "a red or a blue
+      plastic key", whose first phrase borrows its noun).
 
     Measured before it was used (see the README): on training's held-out examples the reader was right in every
     such differing case without a typo (the wrong ones each misread a typo), and on the outside set's batches 1-14
@@ -80,9 +81,13 @@ def plain_construction(reader: Expr | None, text: str, exactly: bool, voc) -> bo
             return voc.token_class.get(str(e)) == "type"
         return isinstance(e, And) and any(typed(o) for o in e.operands if not isinstance(o, Not))
 
-    own_determiner = re.search(r"\bor\s+(?:(?:maybe|perhaps|else|possibly)\s+)?(?:the|a|an|any|that|this|some)\b",
-                               text.lower())
-    return own_determiner is not None and all(typed(o) for o in reader.operands)
+    from robotask.core.language.vocabulary import word_forms
+
+    said = text.lower()
+    own_determiner = re.search(r"\bor\s+(?:(?:maybe|perhaps|else|possibly)\s+)?(?:the|a|an|any|that|this|some)\b", said)
+    nouns = {f for f, (cls, _) in word_forms(voc).items() if cls == "type"}
+    each_named = all(set(re.findall(r"[a-z]+", part)) & nouns for part in re.split(r"\bor\b", said))
+    return own_determiner is not None and each_named and all(typed(o) for o in reader.operands)
 
 
 def impossible_against(t5: Expr | None, reader: Expr | None, asks_or: bool, voc) -> bool:

@@ -15,7 +15,7 @@ from robotask.core.kinds import ErrorKind
 from robotask.core.language.config import TRANSLATOR_RANGES, TranslatorConfig  # noqa: F401 (re-exported)
 from robotask.core.ranges import Range, range_checks
 from robotask.core.language.task import Task, Verb, anchorless, read_task
-from robotask.core.expr import Expr, ExprError, canonical, parse, validate
+from robotask.core.expr import Expr, ExprError, canonical, factored, parse, validate
 from robotask.core.language.grammar import Prefix
 from robotask.core.language.reader import Reading, without_courtesies
 from robotask.core.language.symbols import (  # noqa: F401 (re-exported)
@@ -438,7 +438,7 @@ class Translator:
         (its ``support`` at least the calibrated agreement threshold), else offered for confirmation."""
         expr = reading.expression
         confirm = support is None or support < self.agreement_threshold
-        return Translation(model.text, None if expr is None else canonical(expr, self.voc), model.symbols,
+        return Translation(model.text, None if expr is None else canonical(factored(expr), self.voc), model.symbols,
                            model.confidence, no_preference=reading.no_preference, confirm=confirm,
                            support=support)
 

@@ -37,7 +37,8 @@ CONTRACTIONS = [
     (r"\bdoesnt\b", "does not"), (r"\bisnt\b", "is not"), (r"\barent\b", "are not"), (r"\bwont\b", "will not"),
     (r"\b(that|what|there|here)s\b", r"\1 is"), (r"\bim\b", "i am"), (r"\bive\b", "i have"),
 ]
-FETCH_VERB = r"(?:pick|grab|get|fetch|bring|take|hand|give|collect|lift|pass|retrieve)"
+FETCH_VERBS = ("pick", "grab", "get", "fetch", "bring", "take", "hand", "give", "collect", "lift", "pass", "retrieve")
+FETCH_VERB = rf"(?:{'|'.join(FETCH_VERBS)})"
 BACK = r"(?:it|them|that(?:\s+one)?|this(?:\s+one)?|those|these)"
 """The words by which a request refers back to the object its condition named."""
 SEEING = r"(?:there\s+is|there\s+are|you\s+(?:can\s+)?(?:see|find|spot|notice)|you\s+have)"
@@ -104,6 +105,8 @@ PHRASES = [(r"\b(?:avoid|skip|ignore|forget(?:\s+about)?|pass\s+on|leave\s+out|s
            # "the red ball is not what I want": the phrase before it, negated
            (r"^(?P<np>[^,;]+?)\s+(?:is|are)\s+not\s+(?:what|the\s+one|the\s+ones|it|the\s+thing)\b[^,;]*$", r"not \g<np>"),
            (r"\b(failing that|or if not|if not|otherwise)\b", " or "),
+           # "the key, unless it's purple": unless it is = but not
+           (r"\bunless\s+(?:it|they|that|this|those)\s+(?:is|are|was|were|happens\s+to\s+be)\s+", " but not "),
            (r"\b(if|unless|in case|provided)\b[^,;]*", " "),  # a condition says when, not what
            (r"\b(one|any|either|some)\s+of\s+(?=the\b|those\b|these\b|my\b)", " "),
            (r"\b(as well as|along with|together with)\b", " and "),
@@ -288,9 +291,13 @@ class Reader:
         text = without_courtesies(text.lower().replace("’", "'"))
         for pattern, repl in CONTRACTIONS:
             text = re.sub(pattern, repl, text)
-        plain = (self.known | set(self.forms) | FETCH | TRAILERS | FUNCTION_WORDS | HEADS | NEGATORS | EVERYTHING
-                 | NO_PREFERENCE | {"or", "either", "else", "otherwise", "and", "but", "while", "with", "non"})
-        return all(w in plain for w in re.findall(r"[a-z]+", text))
+        return all(w in self._plain_words for w in re.findall(r"[a-z]+", text))
+
+    @cached_property
+    def _plain_words(self) -> set[str]:
+        """Every word the reader knows as written."""
+        return (self.known | set(self.forms) | FETCH | TRAILERS | FUNCTION_WORDS | HEADS | NEGATORS | EVERYTHING
+                | NO_PREFERENCE | {"or", "either", "else", "otherwise", "and", "but", "while", "with", "non"})
 
     def _cue(self, word: str) -> str:
         """A typo of a word that changes the meaning ("oter" than, "exept", "ither") corrected to it: the cheapest
@@ -512,7 +519,8 @@ class Reader:
             opens = before is None or (before.kind == "sep" and before.text in ",;.!?") or before.text in VERB_OPENERS
             names = after is not None and (after.kind == "attr" or (after.text in DETERMINERS and after.text != "of")
                                            or after.text in ("it", "them", "me", "us"))
-            if opens and names and not c.text.endswith("ly"):
+            fetch_typo = any(edit_cost(c.text, v) is not None for v in FETCH_VERBS)  # "lit the key": lift, typed
+            if opens and names and not c.text.endswith("ly") and not fetch_typo:
                 return Reading(error_kind=ErrorKind.UNSUPPORTED_VERB, words=[c.text])
             if (before is not None and before.text in DETERMINERS and after is not None and after.text == "of"
                     and i + 2 < len(classified) and (classified[i + 2].text in DETERMINERS or classified[i + 2].kind == "attr")):
@@ -715,10 +723,13 @@ class Reader:
             phrase, has_head = groups[gi][1][pi], bool(groups[gi][2][pi])
             if "type" in phrase or not phrase:
                 continue
-            later = [types[f] for f in flat[n + 1:] if f[0] == gi and types[f]]
+            later = [f for f in flat[n + 1:] if f[0] == gi and types[f]]
             earlier = [types[f] for f in flat[:n] if types[f]]
             if not has_head and later:
-                phrase["type"] = set(later[0])
+                # "a red or a blue plastic key": the headless phrase shares the noun and what else it lacks
+                for cls, values in groups[later[0][0]][1][later[0][1]].items():
+                    if not cls.startswith(NEGATED) and not phrase.get(cls):
+                        phrase[cls] = set(values)
             elif earlier and groups[gi][2][pi] in ("one", "ones"):  # "one" refers back; "thing" does not
                 phrase["type"] = set(earlier[-1])
             elif repaired_type and groups[gi][2][pi] in ("one", "ones"):  # "the red ball, sorry, the blue one"

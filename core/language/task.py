@@ -109,7 +109,8 @@ _GO_TO = re.compile(rf"^{_POLITE}(?:(?:go|walk|move|head|run|drive|navigate|come
                     r"(?P<rest2>.*)$")
 _TAKE_AND_PUT = re.compile(rf"^{_POLITE}(?:take|grab|get|fetch|pick up|pick)\s+(?P<x>.+?)(?:\s+up)?\s+and\s+(?:then\s+)?"
                            r"(?:put|place|drop|set|leave|move)\s+(?:it|that|this|them)(?:\s+down)?\s+"
-                           r"(?:next to|beside|by|alongside|close to|near|near to|adjacent to)\s+(?P<y>.+)$")
+                           r"(?:(?:right|just|directly)\s+)?(?:next to|beside|by|alongside|close to|near|near to|"
+                           r"adjacent to)\s+(?P<y>.+)$")
 """'take the red key and put it next to the box': a put next to, said in two steps."""
 _TYPED = [(r"\bgoto\b", "go to"), (r"\b(go|walk|move|head|run|get)\s+(?:too|ot|tp)\b", r"\1 to"),
           (r"\bto(t)\s+he\b", "to the"), (r"^got to\b", "go to"), (r"\binfront\b", "in front"),
@@ -118,7 +119,8 @@ _TYPED = [(r"\bgoto\b", "go to"), (r"\b(go|walk|move|head|run|get)\s+(?:too|ot|t
 """Words of the verbs and places as people type them fast ("goto", "go too", "nxt to", "on ur left", "behind u"):
 read as the words they stand for, so that a verb is never lost to a typo (a lost "go to" would be a pickup)."""
 _PUT_NEXT = re.compile(rf"^{_POLITE}(?:put|place|set|leave|move|bring|drop|carry|take)\s+(?P<x>.+?)\s+"
-                       r"(?:next to|beside|by|alongside|close to|near|near to|adjacent to)\s+(?P<y>.+)$")
+                       r"(?:(?:right|just|directly)\s+)?(?:next to|beside|by|alongside|close to|near|near to|adjacent to)"
+                       r"\s+(?P<y>.+)$")
 _HELD = (r"(?:it|that|this|them|that one|this one|the \w+|(?:the (?:thing|object|one|item)|what(?:ever)?)(?: that)?"
          r" you(?:'re| are|'ve| have)? (?:got|carrying|holding|have|hold|carry|picked up|are carrying|are holding))")
 """What the robot carries, as a request to drop it names it ("it", "the ball", "what you're holding")."""
@@ -143,7 +145,8 @@ _PICTURE = (
                    r"bottom(?= one\b))\b"),
     (Place.CORNER, r"\s*(?:that is |which is )?\b(?:in the corner|in a corner)\b"),
 )
-_NEXT_TO = re.compile(r"\s*,?\s*(?:that is |which is |that's )?\b(?:next to|beside|near|by|close to|adjacent to)\s+"
+_NEXT_TO = re.compile(r"\s*,?\s*(?:that is |which is |that's )?(?:\b(?:right|just|directly) )?\b(?:next to|beside|near|by|"
+                      r"close to|adjacent to)\s+"
                       r"(?P<anchor>(?:the|a|an)\s.+)$")
 _FARTHEST = re.compile(r"\b(?:farthest|furthest)(?: (?:one|away|from you|from me|away from you))?\b|"
                        r"\bthat is (?:farthest|furthest)(?: away)?(?: from you)?\b")
