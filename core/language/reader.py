@@ -493,6 +493,10 @@ class Reader:
                 return Reading(error_kind=kind, words=hits)
         if re.search(r"\b(last time|as before|same as)\b", joined):
             return Reading(error_kind=ErrorKind.UNSUPPORTED_HISTORY, words=["last time"])
+        if re.search(r"\bone\s+more\b", joined):  # "one more key": another, after one already fetched
+            return Reading(error_kind=ErrorKind.UNSUPPORTED_HISTORY, words=["one more"])
+        if re.fullmatch(r"(?:oh\s+|ah\s+)?(?:never\s*mind|forget\s+(?:it|that)|cancel(?:\s+that)?)(?:\s+then)?", joined):
+            return Reading(error_kind=ErrorKind.NOT_AN_INSTRUCTION)  # "never mind": nothing to fetch, not "any"
         event = self._event.search(" ".join(words))
         if event is not None:  # "the ball you dropped", "the box that was moved": which object, by what happened
             return Reading(error_kind=ErrorKind.UNSUPPORTED_HISTORY, words=[event.group("verb")])
