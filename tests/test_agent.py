@@ -232,6 +232,9 @@ def test_next_action_from_a_grid_and_a_pose(agent):
     ("come and get the ball", "pick up", None, "come and get the ball"),  # a word of its own: no typo of "move"
     ("the grey key right next to the blue box", "pick up", "next to", "the grey key"),  # "right" stresses the place
     ("put the red ball just beside the box", "put next to", None, "the red ball"),
+    ("go on over to the grey key", "go to", None, "the grey key"),  # particles between the verb and "to"
+    ("hurry straight over to the ball", "go to", None, "the ball"),
+    ("just let it go", "drop", None, ""),
 ])
 def test_more_ways_to_say_verbs_and_places(text, verb, place, obj):
     from robotask.core.language.task import read_task

@@ -80,6 +80,7 @@ def test_what_the_robot_cannot_do_is_named(text, kind, word):
     ("not that one", "unsupported_history", "that one"),  # an exception pointing at an earlier object
     ("where is the key", "not_an_instruction", None),  # a question
     ("never mind", "not_an_instruction", None),  # nothing wanted: not "I don't mind"
+    ("cheers, that's everything", "not_an_instruction", None),  # the end of the conversation, not "anything"
     ("one more key", "unsupported_history", "one more"),
 ])
 def test_an_unknown_word_is_never_read_past_where_its_place_says_what_it_does(text, kind, word):

@@ -161,6 +161,9 @@ CHOOSING = (r"(?:like|likes|want|wants|prefer|choose|fancy|pick|see|find|spot|ca
 """Verbs after "the ball you ..." that choose the object rather than tell its history."""
 DEGREES = {"not", "too", "very", "so", "quite", "really", "rather", "fairly", "pretty", "extra", "super", "nice"}
 """Words before an adjective said of the object after its noun ("a key, not too heavy")."""
+CLOSING = re.compile(r"\b(?:(?:that|this)\s+(?:is|will\s+be|would\s+be)\s+(?:everything|all|it)|(?:we|i)\s+(?:are|am)\s+"
+                     r"(?:done|finished|all\s+set)|all\s+done|nothing\s+(?:else|more))\b")
+"""Words that end a conversation ("that's everything", "nothing else"): with no attribute word, no request."""
 VERB_OPENERS = {"please", "pls", "plz", "kindly", "you", "u", "to", "and", "then", "go", "now", "robot"}
 """Words after which an unknown word followed by the object is a verb ("please squeeze the ball", "could you wipe
 the key", "go polish it")."""
@@ -254,9 +257,7 @@ class Reader:
 
     def words(self, text: str) -> list[str]:
         """The words of ``text`` (contractions expanded, typos of meaning words corrected, joined words split)."""
-        text = without_courtesies(text.lower().replace("’", "'"))
-        for pattern, repl in CONTRACTIONS:
-            text = re.sub(pattern, repl, text)
+        text = _contracted(text)
         text = re.sub(r"[a-z]+", lambda m: self._cue(m.group(0)), text)
         text = re.sub(r"\b(?:that|which)\s+(?:is|are)\s+(?:(?:just|really|both|only|all)\s+)?([a-z]+)\s+and\s+"
                       r"(?:(?:just|really|also)\s+)?([a-z]+)\b",
@@ -288,10 +289,7 @@ class Reader:
     def written_exactly(self, text: str) -> bool:
         """Whether every word of ``text`` is one the reader knows as written: no typo, clipping, joined or unknown
         word (on held-out examples, nearly every wrong reading of the reader's comes from a misread typo)."""
-        text = without_courtesies(text.lower().replace("’", "'"))
-        for pattern, repl in CONTRACTIONS:
-            text = re.sub(pattern, repl, text)
-        return all(w in self._plain_words for w in re.findall(r"[a-z]+", text))
+        return all(w in self._plain_words for w in re.findall(r"[a-z]+", _contracted(text)))
 
     @cached_property
     def _plain_words(self) -> set[str]:
@@ -441,6 +439,8 @@ class Reader:
         found = self._several(words) or self._unsupported(words)
         if found is not None:
             return found
+        if CLOSING.search(_contracted(text)) and not any(w in self.forms for w in words):
+            return Reading(error_kind=ErrorKind.NOT_AN_INSTRUCTION)  # "cheers, that's everything": the end, not "any"
         classified = [self.classify(w) for w in words]
         found = self._unknown_use(classified)
         if found is not None:
@@ -802,6 +802,14 @@ def _harmless_use(words: list[str], i: int) -> bool:
         return True
     return False
 
+
+
+def _contracted(text: str) -> str:
+    """``text`` in lower case, without its courtesies, contractions written out ("that's" -> "that is")."""
+    text = without_courtesies(text.lower().replace("’", "'"))
+    for pattern, repl in CONTRACTIONS:
+        text = re.sub(pattern, repl, text)
+    return text
 
 
 def without_courtesies(text: str) -> str:

@@ -103,7 +103,8 @@ class Task:
 
 _POLITE = r"(?:(?:please|pls|now|ok(?:ay)?|hey|robot|could you|can you|would you|will you|i want you to|i'd like you to|"\
           r"i would like you to|you can|you may|go ahead and|feel free to)[, ]+)*"
-_GO_TO = re.compile(rf"^{_POLITE}(?:(?:go|walk|move|head|run|drive|navigate|come|get)(?: over| up| right)?"
+_GO_TO = re.compile(rf"^{_POLITE}(?:(?:go|walk|move|head|run|drive|navigate|come|get|travel|hurry|rush|dash|jog|stroll|"
+                    r"wander|proceed|step|pop|nip|scoot|zoom)(?: (?:on|over|up|right|along|straight|back|down|across|off|quickly|directly))*"
                     r" (?:to|towards|toward|up to|next to|close to|over to|near to|near|up close to)|(?:go (?:and )?)?(?:stand|wait|stop)"
                     rf" (?:by|next to|beside|near|close to|at))\b\s*(?P<rest>.*)$|^{_POLITE}(?:approach|reach|visit|head for|make for|make your way(?: over)? to)\b\s*"
                     r"(?P<rest2>.*)$")
@@ -124,7 +125,7 @@ _PUT_NEXT = re.compile(rf"^{_POLITE}(?:put|place|set|leave|move|bring|drop|carry
 _HELD = (r"(?:it|that|this|them|that one|this one|the \w+|(?:the (?:thing|object|one|item)|what(?:ever)?)(?: that)?"
          r" you(?:'re| are|'ve| have)? (?:got|carrying|holding|have|hold|carry|picked up|are carrying|are holding))")
 """What the robot carries, as a request to drop it names it ("it", "the ball", "what you're holding")."""
-_DROP = re.compile(rf"^{_POLITE}(?:(?:drop|release|let go of|put down|set down|lay down|put)(?: {_HELD})?(?: down)?|"
+_DROP = re.compile(rf"^{_POLITE}(?:(?:just )?let {_HELD} go|(?:drop|release|let go of|put down|set down|lay down|put)(?: {_HELD})?(?: down)?|"
                    rf"(?:set|lay|place) {_HELD} down)(?: (?:now|here|there|on the floor|on the ground))?"
                    r"[.!, ]*(?:(?:please|pls|plz|now|thanks|thank you|thx|ta|then)[.!, ]*)*$")
 _REFUSED = re.compile(r"^" + _POLITE + r"(?P<verb>open|close|shut|toggle|push|pull|throw|toss|kick|unlock|lock|break|"
