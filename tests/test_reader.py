@@ -341,6 +341,14 @@ def test_a_clipped_word_is_read_as_the_one_word_it_may_be_and_asked_about(text, 
     assert reader("two").read("pick up the hammer").error_kind == "unknown_word"
 
 
+def test_a_word_two_letters_off_one_attribute_word_is_guessed_and_asked_about():
+    r = reader("three").read("the metle ball")
+    assert r.error_kind is None and r.guessed == {"metle": "metal"}, r
+    assert reader("two").read("the metle ball").error_kind == "unknown_word"  # no metal in this world
+    assert reader("two").read("the brwon key").error_kind == "unknown_word"  # the wider world's colour: no guess
+    assert not reader("two").read("I need the red key quite urgently").skipped  # an adverb, said of the asking
+
+
 def test_a_clipped_word_is_read_back_never_acted_on():
     from robotask.cli.models import load_translator
 

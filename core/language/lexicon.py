@@ -71,6 +71,23 @@ def edit_cost(a: str, b: str) -> float | None:
     return 0.9 if short[i:] == long_[i + 1:] else None
 
 
+def edit_distance(a: str, b: str) -> int:
+    """The least number of inserted, dropped, wrong or swapped neighbouring letters that turn ``a`` into ``b``.
+
+    >>> edit_distance("metle", "metal"), edit_distance("rde", "red"), edit_distance("box", "box")
+    (2, 1, 0)
+    """
+    prev2, prev = [], list(range(len(b) + 1))
+    for i in range(1, len(a) + 1):
+        row = [i] + [0] * len(b)
+        for j in range(1, len(b) + 1):
+            row[j] = min(prev[j] + 1, row[j - 1] + 1, prev[j - 1] + (a[i - 1] != b[j - 1]))
+            if i > 1 and j > 1 and a[i - 1] == b[j - 2] and a[i - 2] == b[j - 1]:
+                row[j] = min(row[j], prev2[j - 2] + 1)
+        prev2, prev = prev, row
+    return prev[-1]
+
+
 def within_one_edit(a: str, b: str) -> bool:
     """Whether ``a`` becomes ``b`` by at most one insertion, deletion, substitution or swap of neighbours.
 

@@ -27,7 +27,7 @@ from functools import cached_property
 from robotask.core.attributes import Vocabulary
 from robotask.core.expr import And, Expr, Not, Or, Token, canonical
 from robotask.core.kinds import ErrorKind
-from robotask.core.language.lexicon import edit_cost, zipf
+from robotask.core.language.lexicon import edit_cost, edit_distance, zipf
 
 WORD = re.compile(r"[a-z]+|[,;.!?]")
 CONTRACTIONS = [
@@ -195,7 +195,8 @@ class Reading:
     operators: bool = False
     """Whether the reading used NOT or OR (where the T5 is weakest)."""
     guessed: dict[str, str] = field(default_factory=dict)
-    """Words read as clipped attribute words ("bx": box): a reading to be read back, never acted on at once."""
+    """Words read as clipped or misspelt attribute words ("bx": box, "metle": metal): a reading to be read back, never
+    acted on at once."""
     skipped: list[str] = field(default_factory=list)
     """Unknown ordinary words left out of the reading ("the green ball this time", "the shiny key"): a reading to be
     read back with the words named, never acted on at once."""
@@ -409,6 +410,18 @@ class Reader:
             return None
         return min(fits, key=len)
 
+    def _misspelt(self, word: str) -> str | None:
+        """The attribute form ``word`` is two letters off ("metle": metal), where it is the one value that close (and
+        none is one letter off): a word of five letters or more, of the same first letter, no English word of its
+        own; read back, never acted on at once. None otherwise."""
+        if len(word) < 5 or word in self.foreign or zipf(word) >= REAL_WORD_ZIPF or not word.isalpha():
+            return None
+        near = {form: value for form, value in self.forms.items()
+                if len(form) >= 4 and form[0] == word[0] and edit_distance(word, form) <= 2}
+        if len(set(near.values())) != 1:
+            return None
+        return min(near, key=lambda f: edit_distance(word, f))
+
     def _clippings(self, word: str) -> int:
         """How many attribute values ``word`` may be a clipping of (see :meth:`_clipped`)."""
         return len(set(self._clipping_forms(word).values()))
@@ -450,7 +463,7 @@ class Reader:
         strange = [w for w in unknown if zipf(w) < MIN_ZIPF]
         if content or strange:
             unread = content or list(dict.fromkeys(strange))
-            guessed = {w: self._clipped(w) for w in unread}
+            guessed = {w: self._clipped(w) or self._misspelt(w) for w in unread}
             if all(guessed.values()) and not _guess:
                 reading = self.read(" ".join(guessed.get(w) or w for w in words), _guess=True)
                 if reading.error_kind is None:
@@ -594,7 +607,8 @@ class Reader:
             # after a determiner or an adjective ("the red chair"), not after the noun ("the red box asap")
             noun_place = before is not None and ((before.kind == "attr" and before.cls != "type") or before.text in DETERMINERS
                                                  or before.text == "with")  # "the ball with stripes"
-            if before is not None and before.text in DEGREES and (after is None or after.kind == "sep"):
+            if (before is not None and before.text in DEGREES and (after is None or after.kind == "sep")
+                    and not c.text.endswith("ly")):  # "quite urgently": an adverb, said of the asking
                 # "a key, not too heavy": said of the object, as an adjective after the noun (not "I'm not fussed")
                 k = i - 1
                 while k >= 0 and classified[k].text in DEGREES:
