@@ -235,6 +235,8 @@ def test_next_action_from_a_grid_and_a_pose(agent):
     ("go on over to the grey key", "go to", None, "the grey key"),  # particles between the verb and "to"
     ("hurry straight over to the ball", "go to", None, "the ball"),
     ("just let it go", "drop", None, ""),
+    ("the key furthest to the left", "pick up", "the leftmost", "the key"),
+    ("the box on the far right", "pick up", "the rightmost", "the box"),
 ])
 def test_more_ways_to_say_verbs_and_places(text, verb, place, obj):
     from robotask.core.language.task import read_task

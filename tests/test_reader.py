@@ -92,6 +92,7 @@ def test_an_unknown_word_is_never_read_past_where_its_place_says_what_it_does(te
 
 @pytest.mark.parametrize("text, meaning", [
     ("hmm the red ball", "pickup_red AND pickup_ball"),  # an interjection is no verb
+    ("right then, the blue ball", "pickup_blue AND pickup_ball"),  # nor a place
     ("whatever ball you like", "pickup_ball"),  # a choice, not a history
     ("the yellow key I guess", "pickup_yellow AND pickup_key"),
     ("red or grey, I'm not fussed", "pickup_red OR pickup_grey"),  # said of the speaker, not of the object

@@ -500,7 +500,9 @@ class Reader:
             hits = [w for w in bare if w in vocabulary]
             if kind == ErrorKind.UNSUPPORTED_RELATION:
                 hits = [w for i, w in enumerate(bare) if w in vocabulary and not _harmless_use(bare, i)]
-                if words[:1] == ["right"] and words[1:2] and words[1] in ",;.!":  # "right, the grey key": an interjection
+                if words[:1] == ["right"] and words[1:2] and (words[1] in ",;.!" or words[1:3] in (["then", ","], ["so", ","])
+                                                               or words[1] in ("ok", "okay", "well")):
+                    # "right, the grey key", "right then, the blue ball": an interjection
                     hits = hits[1:]
             if hits:
                 return Reading(error_kind=kind, words=hits)

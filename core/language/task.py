@@ -139,8 +139,10 @@ _PLACES = (
     (Place.BEHIND, r"behind you|at your back|in back of you|back of you"),
 )
 _PICTURE = (
-    (Place.LEFTMOST, r"\b(?:leftmost|left-most|furthest left|farthest left|left(?= one\b))\b"),
-    (Place.RIGHTMOST, r"\b(?:rightmost|right-most|furthest right|farthest right|right(?= one\b))\b"),
+    (Place.LEFTMOST, r"\b(?:leftmost|left-most|(?:furthest|farthest|most) (?:to the )?left|on the far left|"
+                     r"left(?= one\b))\b"),
+    (Place.RIGHTMOST, r"\b(?:rightmost|right-most|(?:furthest|farthest|most) (?:to the )?right|on the far right|"
+                      r"right(?= one\b))\b"),
     (Place.TOP, r"\s*(?:that is |which is )?\b(?:at the top|on top|topmost|at the top of the picture|top(?= one\b))\b"),
     (Place.BOTTOM, r"\s*(?:that is |which is )?\b(?:at the bottom|bottommost|at the bottom of the picture|"
                    r"bottom(?= one\b))\b"),
