@@ -52,7 +52,8 @@ def main() -> None:
               "batch 14 (blind: written before this session's changes; measured once before them and once after)": {14},
               "batch 15 (blind: written after every change of this session's work but the last, before any measurement with it; measured once)": {15},
               "batch 16 (blind: written after every change of this session's work but the last, before any measurement with it; measured once)": {16},
-              "batch 17 (blind, 205 lines: written after every change of this session's work, before any measurement with it; measured once)": {17},
+              "batch 17 (blind, 205 lines: written after every change of this session's work but the last, before any measurement with it; measured once)": {17},
+              "batch 18 (blind, 205 lines: written after every change of this session's work, before any measurement with it; measured once)": {18},
               "all": None}
     keys = ("at once", "read-backs", "right after at most one read-back", "confidently wrong", "refused")
     print("| lines | n (answerable) | " + " | ".join(keys) + " |")
