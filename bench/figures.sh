@@ -10,7 +10,8 @@ for w in two three; do
 done
 echo "== translator, the frozen outside set"; python bench/translator.py --outside
 echo "== translator, understood at once, per blind batch"; python bench/understood.py
-echo "== translator, every agreement threshold on the blind batches 7-13, and on 13"; python bench/translator.py --outside --agreement --batch 7 --batch 8 --batch 9 --batch 10 --batch 11 --batch 12 --batch 13; python bench/translator.py --outside --agreement --batch 13
+echo "== translator, every agreement threshold on the blind batches 7-18, and on 18"
+python bench/translator.py --outside --agreement $(for b in $(seq 7 18); do echo --batch "$b"; done); python bench/translator.py --outside --agreement --batch 18
 echo "== start-up (--help, say)"; python bench/say.py
 echo "== say without --seed: scenes that hold what the words mean"; python bench/say_scene.py --requests 200 --seed 0
 echo "== BabyAI's own levels"; robotask babyai --all --episodes 1000 --seed 20261216 --json runs/babyai.json --plots runs/babyai

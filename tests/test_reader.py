@@ -263,18 +263,18 @@ def judged():
 def test_outside_set_is_frozen_and_large_enough():
     lines = load()
     assert len(lines) >= 817 and {l.world for l in lines} == {"two", "three"}
-    assert set(range(1, 14)) <= {l.batch for l in lines}
+    assert set(range(1, 19)) <= {l.batch for l in lines}
     assert {"place", "go_to", "put_next", "drop"} <= {l.category for l in lines}
     assert len({l.category for l in lines}) >= 10
 
 
 KNOWN_REFUSALS = {
     "a purple box, the sooner the better",  # batch 11: "better" stands where a noun would
-    "a green ball would make me happy",  # batch 13: "make" read as a verb robotask does not have
 }
 """The answerable lines the shipped translators refuse (a floor, not a target: a refusal of any other line, or any
-line acted on wrongly, fails). The last ones ("any old key", "okay robot, the green ball this time", "I could use a
-green box right now", "surprise me", and batch 9's three ways to say drop) are now read back or understood."""
+line acted on wrongly, fails). The last ones ("a green ball would make me happy", "any old key", "okay robot, the
+green ball this time", "I could use a green box right now", "surprise me", and batch 9's three ways to say drop) are
+now read back or understood."""
 
 
 def test_outside_set_regression_floor(judged):
