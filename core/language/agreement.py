@@ -13,6 +13,7 @@ table on its held-out examples and stores it in the manifest.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 import torch
@@ -61,9 +62,8 @@ def plain_construction(reader: Expr | None, text: str, exactly: bool, voc) -> bo
     Measured before it was used (see the README): on training's held-out examples the reader was right in every
     such differing case without a typo (the wrong ones each misread a typo), and on the outside set's batches 1-14
     in all 61."""
-    import re
-
     from robotask.core.expr import And, Not, Or, Token
+    from robotask.core.language.vocabulary import word_forms
 
     if not exactly or reader is None:
         return False
@@ -80,8 +80,6 @@ def plain_construction(reader: Expr | None, text: str, exactly: bool, voc) -> bo
         if isinstance(e, Token):
             return voc.token_class.get(str(e)) == "type"
         return isinstance(e, And) and any(typed(o) for o in e.operands if not isinstance(o, Not))
-
-    from robotask.core.language.vocabulary import word_forms
 
     said = text.lower()
     own_determiner = re.search(r"\bor\s+(?:(?:maybe|perhaps|else|possibly)\s+)?(?:the|a|an|any|that|this|some)\b", said)

@@ -5,8 +5,9 @@ The T5 translator learns the corpus's phrasings; this reader knows what "or", "n
 says what the robot cannot do (relations, history, two objects, other verbs) instead of dropping it, and which
 words are harmless English (a maintained word list, ``wordfreq``) rather than unknown. An unknown ordinary word
 that leaves the object named ("the green ball this time", "the shiny key") is left out and the reading read back
-naming it; one that names the object ("the red chair") is refused. A self-correction ("the ball, sorry, the box")
-replaces what it corrects.
+naming it; one that names the object ("the red chair") is refused, as is one whose place says what it does (a verb
+before the object, "squeeze the ball"; a comparison or superlative, "the lightest of the boxes"). A self-correction
+("the ball, sorry, the box") replaces what it corrects.
 
 The translator acts when both readings agree; when they differ, or only one of them has a reading, it reads the
 request back for confirmation (see :meth:`robotask.core.language.model.Translator.translate_many`).
@@ -156,10 +157,10 @@ FUNCTION_WORDS = {"am", "was", "were", "been", "being", "does", "did", "shall", 
 """Pronouns, auxiliaries, prepositions, adverbs of degree and certainty, adjectives that pick without describing
 ("a particular key") and interjections ("hmm", "oh"): words that never name an object or an attribute of one."""
 CHOOSING = (r"(?:like|likes|want|wants|prefer|choose|fancy|pick|see|find|spot|can|could|will|would|may|might|think|"
-            r"reckon|mean|have|need|get|grab|bring|fetch|mind|care|please|are|am|is|do|feel|wish|say|said|see|"
+            r"reckon|mean|have|need|get|grab|bring|fetch|mind|care|please|are|am|is|do|feel|wish|say|said|"
             r"asked|requested|wanted|meant|ordered|guess|suppose|believe|hope|expect|imagine|bet|know|must|should)")
 """Verbs after "the ball you ..." that choose the object rather than tell its history."""
-DEGREES = {"not", "too", "very", "so", "quite", "really", "rather", "fairly", "pretty", "extra", "super", "nice"}
+DEGREES = {"not", "too", "very", "so", "quite", "really", "rather", "fairly", "pretty", "extra", "super"}
 """Words before an adjective said of the object after its noun ("a key, not too heavy")."""
 CLOSING = re.compile(r"\b(?:(?:that|this)\s+(?:is|will\s+be|would\s+be)\s+(?:everything|all|it)|(?:we|i)\s+(?:are|am)\s+"
                      r"(?:done|finished|all\s+set)|all\s+done|nothing\s+(?:else|more))\b")
@@ -524,8 +525,8 @@ class Reader:
 
     def _unknown_use(self, classified: list[_Word]) -> Reading | None:
         """An unknown word whose place says what it does, never read past: a verb ("squeeze the ball", "could you
-        wipe the red key"), a comparison ("the key lighter than the box") or a superlative ("the shiniest ball",
-        "the lightest of the boxes")."""
+        wipe the red key"), a comparison ("the key lighter than the box"), a superlative ("the oldest box", "the
+        lightest of the boxes") or what is picked out of the phrase after "of" ("the handle of the box")."""
         for i, c in enumerate(classified):
             if c.kind != "unknown" or zipf(c.text) < MIN_ZIPF:
                 continue  # a rare or invented word is named as unknown wherever it stands
@@ -817,7 +818,6 @@ def _harmless_use(words: list[str], i: int) -> bool:
     if w == "other" and nxt == "than":
         return True
     return False
-
 
 
 def _contracted(text: str) -> str:
