@@ -48,12 +48,12 @@ def main() -> None:
               "batch 10 (blind: written after batch 9's change, before any measurement of it; measured once)": {10},
               "batch 11 (blind: written after the reader's last change, before any measurement with it; measured once)": {11},
               "batch 12 (blind: written after every change of this work but the last two, before any measurement with it; measured once)": {12},
-              "batch 13 (blind: written after every change of this work, before any measurement with it; measured once)": {13},
-              "batch 14 (blind: written before this session's changes; measured once before them and once after)": {14},
-              "batch 15 (blind: written after every change of this session's work but the last, before any measurement with it; measured once)": {15},
-              "batch 16 (blind: written after every change of this session's work but the last, before any measurement with it; measured once)": {16},
-              "batch 17 (blind, 205 lines: written after every change of this session's work but the last, before any measurement with it; measured once)": {17},
-              "batch 18 (blind, 205 lines: written after every change of this session's work, before any measurement with it; measured once)": {18},
+              "batch 13 (blind: written after every change of the work before batch 14, before any measurement with it; measured once)": {13},
+              "batch 14 (blind: written before the changes that followed it; measured once before them and once after)": {14},
+              "batch 15 (blind: written after batch 14's changes, before any measurement with them; measured once)": {15},
+              "batch 16 (blind: written after batch 15's misses were mended; measured once)": {16},
+              "batch 17 (blind, 205 lines: written after batch 16's misses were mended; measured once)": {17},
+              "batch 18 (blind, 205 lines: written after batch 17's misses were mended, the last change; measured once)": {18},
               "all": None}
     keys = ("at once", "read-backs", "right after at most one read-back", "confidently wrong", "refused")
     print("| lines | n (answerable) | " + " | ".join(keys) + " |")

@@ -59,9 +59,9 @@ def plain_construction(reader: Expr | None, text: str, exactly: bool, voc) -> bo
       its own ("the purple key or any ball"): ``pickup_ball OR pickup_purple AND pickup_key`` (not "a red or a blue
       plastic key", whose first phrase borrows its noun).
 
-    Measured before it was used (see the README): on training's held-out examples the reader was right in every
-    such differing case without a typo (the wrong ones each misread a typo), and on the outside set's batches 1-14
-    in all 61."""
+    Measured before it was used (see the README): on training's and the bench's held-out examples the reader was
+    right in all 73 such differing cases without a typo (the wrong ones each misread a typo), and on the outside
+    set's batches 1-14 in all 58."""
     from robotask.core.expr import And, Not, Or, Token
     from robotask.core.language.vocabulary import word_forms
 

@@ -129,7 +129,7 @@ RELATIONS = {"left", "right", "next", "beside", "besides", "behind", "front", "n
              "smallest", "largest", "bigger", "smaller", "larger", "big", "small", "large", "little", "huge", "tall",
              "top", "bottom", "above", "below", "under", "underneath", "between", "middle", "corner", "side",
              "row", "wall", "away", "opposite", "around", "across", "facing", "upper", "lower", "other", "first",
-             "best", "worst"}
+             "best", "worst", "beneath", "atop", "inside", "outside", "within", "beyond", "against", "among", "amongst"}
 HISTORY = {"before", "earlier", "again", "usual", "yesterday", "previous", "previously", "same", "last", "ago",
            "already", "once"}
 SEQUENCE = {"then", "afterwards", "both", "all", "every", "each", "plus", "two", "three", "four", "five",
