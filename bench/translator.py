@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import random
+import re
 import subprocess
 import sys
 import time
@@ -115,6 +116,12 @@ def main() -> None:
         return min(times[0]), min(times[1])
 
     models = ["--models", str(args.models)] if args.models else []
+    # robotask's modules compiled to bytecode first, as an install leaves them (with PYTHONDONTWRITEBYTECODE set, a
+    # changed module would otherwise be compiled from source on every start)
+    import compileall
+
+    compileall.compile_dir(str(Path(__file__).resolve().parent.parent), quiet=2,
+                           rx=re.compile(r"[/\\](?:\.venv|build|tests|bench|\.git)[/\\]"))
     cold, torch_only = paired(["robotask", "translate", "pick up the red ball", "--world", args.world, *models],
                               [sys.executable, "-c", "import torch"])
     base = timed([sys.executable, "-c", "import transformers"])
