@@ -82,6 +82,7 @@ def test_what_the_robot_cannot_do_is_named(text, kind, word):
     ("never mind", "not_an_instruction", None),  # nothing wanted: not "I don't mind"
     ("cheers, that's everything", "not_an_instruction", None),  # the end of the conversation, not "anything"
     ("one more key", "unsupported_history", "one more"),
+    ("the key beneath the box", "unsupported_relation", "beneath"),
 ])
 def test_an_unknown_word_is_never_read_past_where_its_place_says_what_it_does(text, kind, word):
     r = reader("two").read(text)
@@ -348,6 +349,13 @@ def test_a_word_two_letters_off_one_attribute_word_is_guessed_and_asked_about():
     assert reader("two").read("the metle ball").error_kind == "unknown_word"  # no metal in this world
     assert reader("two").read("the brwon key").error_kind == "unknown_word"  # the wider world's colour: no guess
     assert not reader("two").read("I need the red key quite urgently").skipped  # an adverb, said of the asking
+
+
+def test_a_courtesy_is_left_out_of_the_t5s_reading_too():
+    from robotask.cli.models import load_translator
+
+    tr = load_translator("two").translate("if it's no trouble, the grey key")
+    assert tr.ok and not tr.confirm and str(tr.expression) == "pickup_grey AND pickup_key", tr
 
 
 def test_a_clipped_word_is_read_back_never_acted_on():
