@@ -259,7 +259,10 @@ class Reader:
 
     def words(self, text: str) -> list[str]:
         """The words of ``text`` (contractions expanded, typos of meaning words corrected, joined words split)."""
-        text = _contracted(text)
+        return self._words(_contracted(text))
+
+    def _words(self, text: str) -> list[str]:
+        """:meth:`words` of a text already contracted (:func:`_contracted`)."""
         text = re.sub(r"[a-z]+", lambda m: self._cue(m.group(0)), text)
         text = re.sub(r"\b(?:that|which)\s+(?:is|are)\s+(?:(?:just|really|both|only|all)\s+)?([a-z]+)\s+and\s+"
                       r"(?:(?:just|really|also)\s+)?([a-z]+)\b",
@@ -447,13 +450,14 @@ class Reader:
     # --- reading ----------------------------------------------------------------------------------------------
 
     def read(self, text: str, _guess: bool = False) -> Reading:
-        words = self.words(text)
+        contracted = _contracted(text)
+        words = self._words(contracted)
         if not any(c.isalpha() for c in text):
             return Reading(error_kind=ErrorKind.NOT_AN_INSTRUCTION)
         found = self._several(words) or self._unsupported(words)
         if found is not None:
             return found
-        if CLOSING.search(_contracted(text)) and not any(w in self.forms for w in words):
+        if CLOSING.search(contracted) and not any(w in self.forms for w in words):
             return Reading(error_kind=ErrorKind.NOT_AN_INSTRUCTION)  # "cheers, that's everything": the end, not "any"
         classified = [self.classify(w) for w in words]
         found = self._unknown_use(classified)
