@@ -1,5 +1,5 @@
-"""`robotask chat`: several instructions in a row with a person (or a script), the scene kept until one is
-carried out; a pick said rather than asked about can be corrected at the next prompt."""
+"""`robotask chat`: several requests in a row with a person (or a script) in one scene that goes on (the robot
+keeps what it holds) until 'new'; a pick said rather than asked about can be corrected at the next prompt."""
 
 from __future__ import annotations
 
@@ -11,25 +11,31 @@ from robotask.cli.errors import guarded
 from robotask.cli.options import Distractors, Room, RuleName, StrategyName, WorldName, value, World, world_spec
 from robotask.cli.say import (
     CHECKPOINT_OPT, HALF_LIFE_OPT, MODELS_OPT, POPULATION_OPT, PROFILES_OPT, RISK_OPT, RULE_OPT, STRATEGY_OPT,
-    USER_OPT, VERBOSE_OPT, _interact, _settings, _store,
+    USER_OPT, VERBOSE_OPT, _settings, _store,
 )
 from robotask.cli.session import (
-    PLAIN_OPT, Cancel, Leave, NewScene, event_printer, household, load_models, make_console, make_user, scene_title,
+    PLAIN_OPT, Cancel, Leave, NewScene, Session, household, load_models, make_console, make_user, scene_title,
     show_scene, stdin_is_terminal, stdin_lines,
 )
 from robotask.cli.text import echoed, shown
-from robotask.core.kinds import EventKind, Status
+from robotask.core.kinds import Status
 from robotask.core.language.vocabulary import HELP_WORDS, QUIT_WORDS
 from robotask.core.spec import MAX_SEED
 
-CHAT_HELP = """You can say what to fetch in your own words, e.g.
-  pick up the ball          the red key          a box or a key
-  anything but the green one
-When your words fit more than one object I ask which one you mean, unless your profile knows.
-After a pick you did not fully specify, say "no, the blue one" at the next prompt to change it.
-Commands, at any prompt (a question's too): new (another scene), profile (what I have learned about you),
-cancel (drop the request under way), help or ? (this), quit (or Ctrl-D, Ctrl-C).
-To stop a question without choosing, say "neither"."""
+CHAT_HELP = """What you can say, in your own words:
+  pick up the ball, the red key, a box or a key, anything but the green one
+  go to the blue box                 go to a ball on your left
+  put the red ball next to the box   put it next to the grey key
+  drop it (put down what I carry)
+Places: on your left / right, in front of you, behind you, the nearest, the farthest, the leftmost, at the
+top, in a corner, next to the green box. They refer to where I stand when you ask.
+When your words fit more than one object I ask which one you mean, unless your profile knows. Answer with
+a colour or type ("red", "the box"), a place ("the one on the left"), "either", or "neither" to stop.
+After I pick something you left open, say "no, the blue one" at the next prompt to change it: it works
+after every verb.
+The scene goes on: what I hold stays in my hand until you say drop, put or pick up something else.
+Commands, at any prompt (a question's too): new (another scene), profile (what I have learned about
+you), cancel (drop the request under way), help or ? (this), quit (or Ctrl-D, Ctrl-C)."""
 
 
 @guarded
@@ -50,8 +56,9 @@ def chat(
     models: Path = MODELS_OPT,
     checkpoint: Path = CHECKPOINT_OPT,
 ) -> None:
-    """Several instructions in a row. The scene stays until an instruction is carried out or you type 'new';
-    'help' lists what you can say; 'quit' or Ctrl-D leaves. The profile is saved after every interaction.
+    """Several requests in a row, in one scene that goes on (the robot keeps what it holds) until you type 'new':
+    pick up, go to, put next to, drop; 'help' lists what you can say; 'quit' or Ctrl-D leaves. The profile is
+    saved after every request.
 
     \b
     Examples:
@@ -66,8 +73,8 @@ def chat(
 
 
 class _Chat:
-    """One chat: the scene, the models (loaded after the first scene is shown), the lines read, and the pick that
-    the next line may correct."""
+    """One chat: the scene (kept from one request to the next until 'new'), the models (loaded after the first
+    scene is shown), the lines read, and the request whose pick the next line may correct."""
 
     def __init__(self, spec, store, user: str, settings, strategy: str, seed: int | None, plain: bool, verbose: bool,
                  models: Path | None, checkpoint: Path | None) -> None:
@@ -80,17 +87,17 @@ class _Chat:
         self.console = make_console(plain)
         self.rng = np.random.default_rng(seed)
         self.env = PickupEnv(spec)
-        self.values = self.translator = None
+        self.session: Session | None = None
         self.interactive = stdin_is_terminal()
         self.lines = None if self.interactive else (stdin_lines() or iter(()))
         self.fresh = True
         self.scene_seed = 0
-        self.pending = None  # a pick said rather than asked about, and its scene: the next message may correct it
+        self.pending = None  # (outcome, request) of a pick said rather than asked about: the next line may correct it
 
     def run(self) -> None:
         """Greet, then one line at a time until the person leaves."""
         self.console.print(f"Hello {shown(self.user)}. Tell me what to fetch, for example \"pick up the ball\" or "
-                           "\"the red key\". Type help for more, quit to leave.")
+                           "\"go to the red key\". Type help for more, quit to leave.")
         while True:
             self._scene()
             text = self._read()
@@ -98,14 +105,20 @@ class _Chat:
                 return
 
     def _scene(self) -> None:
-        """A new scene where the last instruction was carried out (or at the start); the models once."""
+        """A new scene at the start or after 'new'; the models once."""
         if self.fresh:
             self.scene_seed = int(self.rng.integers(2**31))
             self.env.reset(seed=self.scene_seed)
-            show_scene(self.console, self.env, title=scene_title(self.spec, f"scene {self.scene_seed}"), plain=self.plain)
+            self._show()
             self.fresh = False
-        if self.values is None:
-            self.values, self.translator = load_models(self.console, self.spec, self.models, self.checkpoint, self.plain)
+        if self.session is None:
+            values, translator = load_models(self.console, self.spec, self.models, self.checkpoint, self.plain)
+            self.session = Session(self.console, self.store, self.user, self.spec, self.settings, self.strategy,
+                                   values, translator, self.env, self.plain, self.verbose)
+
+    def _show(self, after: str = "") -> None:
+        show_scene(self.console, self.env, title=scene_title(self.spec, f"scene {self.scene_seed}{after}"),
+                   plain=self.plain)
 
     def _read(self) -> str | None:
         """The next line (None: the person left: end of input or Ctrl-C)."""
@@ -139,22 +152,19 @@ class _Chat:
 
     def _settle(self) -> None:
         """The person went on without correcting the last pick: count it (with the classes it left open)."""
-        if self.pending is not None:
+        if self.pending is not None and self.session is not None:
             done, _ = self.pending
-            named = None if self.settings.ask_rule.thesis_protocol else done.counted()
-            self.store.update(self.user, self.world, lambda p: p.record(done.picked, named))
-            self.console.print("[dim](profile saved)[/]")
             self.pending = None
+            if self.session.record(done):
+                self.console.print("[dim](profile saved)[/]")
 
     def _line(self, text: str) -> bool:
-        """One line: a correction of the last pick, a command, or an instruction; False when the chat ends."""
+        """One line: a correction of the last pick, a command, or a request; False when the chat ends."""
         from robotask.core.loop.interaction import is_rejection
 
         if self.pending is not None and is_rejection(text):
-            _correct(self, text)
-            self.pending = None
-            show_scene(self.console, self.env, title=scene_title(self.spec, f"scene {self.scene_seed}, again"), plain=self.plain)
-            return True
+            pending, self.pending = self.pending, None
+            return self._guarded(lambda: self._correct(text, *pending))
         try:
             if self._commands(text, at_question=False):
                 return True
@@ -168,79 +178,78 @@ class _Chat:
             return True
         self._settle()
         if not text.strip():
-            self.console.print("Say what to pick up, e.g. \"pick up the ball\"; help lists what you can say.")
+            self.console.print("Say what to do, e.g. \"pick up the ball\" or \"go to the red key\"; help lists "
+                               "what you can say.")
             return True
-        return self._instruction(text)
+        return self._guarded(lambda: self._request(text))
 
-    def _instruction(self, text: str) -> bool:
-        """Carry out an instruction in the scene; False when the chat ends during it."""
+    def _guarded(self, act) -> bool:
+        """Run one request (``act``); chat's commands typed at its questions end it. False when the chat ends."""
         from robotask.core.errors import NoAnswer
-        from robotask.core.world import PickupEnv
 
         try:
-            outcome, updated = _interact(self.console, self.store, self.user, self.world, self.env, self.values,
-                                         self.translator, self.person(), self.strategy, self.scene_seed, text, False,
-                                         self.settings, self.plain, verbose=self.verbose, defer_announced=True)
+            act()
         except Leave:
             self.console.print("\nbye." if self.interactive else "bye.")
             return False
         except NewScene:
             self.fresh = True
-            return True
         except Cancel:
-            self.console.print("Cancelled: tell me what to fetch.")
-            return True
+            self.console.print("Cancelled: tell me what to do.")
         except NoAnswer:
             self.console.print("bye.")
             return False
+        return True
+
+    def _request(self, text: str, request=None) -> None:
+        """Carry out a request in the scene, which goes on afterwards (drawn again where the robot acted)."""
+        assert self.session is not None
+        outcome, updated = self.session.turn(self.person(), text, request, defer_said=True)
+        self._after(outcome, updated, self.session.request)
+
+    def _after(self, outcome, updated: bool, request) -> None:
         if outcome.status == Status.DONE:
             if updated:
                 self.console.print("[dim](profile saved)[/]")
-            if outcome.announced is not None:  # said, not asked: keep its scene for a correction at the next prompt
-                self.pending, self.env = (outcome, self.env), PickupEnv(self.spec)
-            self.fresh = True  # carried out: the next instruction gets a new scene
-        # otherwise the message was said once by the loop, and the same scene stays for another wording
-        return True
+            if outcome.said_not_asked and request is not None:  # the next line may correct it
+                self.pending = (outcome, request)
+        if outcome.steps:
+            self._show(", now")
+
+    def _correct(self, text: str, done, request) -> None:
+        """Change the last pick the words left open ("no, the blue one": that part of the request narrowed to blue;
+        a bare "no": anything it fits but the object picked), from where the robot is now: what it picked up it
+        puts down first, what it went to it leaves."""
+        from robotask.core.expr import Not, conjoin
+        from robotask.core.language.task import Verb
+        from robotask.core.loop.acting import full_expression
+        from robotask.core.loop.interaction import correction_text
+
+        assert self.session is not None
+        voc = self.session.values.voc
+        which, picked = ("anchor", done.anchor) if done.anchor_announced is not None else ("obj", done.picked)
+        part = getattr(request, which)
+        wanted = correction_text(text)
+        said = self.session.translator.translate(wanted) if wanted else None
+        others = conjoin(part.expr, Not(full_expression(picked, voc)))
+        narrowed = conjoin(part.expr, said.expression) if said is not None and said.ok and said.expression is not None \
+            else others
+        fixed = request.narrowed(which, narrowed)
+        if request.verb is Verb.PUT_NEXT_TO:  # the other part stays what it was
+            if which == "anchor":
+                fixed = fixed.narrowed("obj", full_expression(done.picked, voc)) if request.obj else fixed
+            elif done.anchor is not None and fixed.anchor is not None:
+                fixed = fixed.narrowed("anchor", full_expression(done.anchor, voc))
+        self.console.print("Sorry: let me change that.")
+        outcome, updated = self.session.turn(self.person(), done.instruction, fixed, defer_said=True)
+        if outcome.status == Status.NOTHING_MATCHES and said is not None:  # it fits nothing here: ask among the rest
+            outcome, updated = self.session.turn(self.person(), done.instruction, request.narrowed(which, others),
+                                                 defer_said=True, strategy="q")
+        self._after(outcome, updated, fixed)
 
     def person(self):
         """The person as the loop's User, answering at the prompt (chat's commands work there too)."""
         return make_user([], self.console, self.lines, self._commands)
-
-
-def _correct(chat: _Chat, text: str) -> None:
-    """Back in the scene of the last pick: put it down, and fetch what the correction says ("no, the blue one": the
-    request narrowed to blue; a bare "no": anything it fits but the object picked)."""
-    from robotask.core.dynamics import DROP
-    from robotask.core.expr import Not, Token, conjoin
-    from robotask.core.loop.interaction import Event, correction_text
-
-    console, store, user, world, values, translator = chat.console, chat.store, chat.user, chat.world, chat.values, chat.translator
-    user_io, strategy, settings, plain, verbose = chat.person(), chat.strategy, chat.settings, chat.plain, chat.verbose
-    done, env = chat.pending
-    voc = values.voc
-    console.print("Back to the last scene:")
-    if env.carrying is not None:
-        env.step(DROP)
-        printer = event_printer(console, plain)  # the move line as every move is shown
-        printer(Event(EventKind.STEP, "drop"))
-        printer.flush()
-        console.print(f"Sorry. I put the {done.picked.words()} down again.")
-    asked = translator.translate(done.instruction)
-    wanted = correction_text(text)
-    said = translator.translate(wanted) if wanted else None
-    picked = conjoin(*[Token(t) for t in voc.full_expression_tokens(done.picked)])
-    if said is not None and said.ok and said.expression is not None:
-        expression = conjoin(asked.expression, said.expression)
-    else:
-        expression = conjoin(asked.expression, Not(picked))
-    outcome, updated = _interact(console, store, user, world, env, values, translator, user_io, strategy, 0,
-                                 done.instruction, False, settings, plain, verbose=verbose, expression=expression)
-    if outcome.status == Status.NOTHING_MATCHES and said is not None:  # it fits nothing here: ask among the rest
-        outcome, updated = _interact(console, store, user, world, env, values, translator, user_io, "q", 0,
-                                     done.instruction, False, settings, plain, verbose=verbose,
-                                     expression=conjoin(asked.expression, Not(picked)))
-    if outcome.status == Status.DONE and updated:
-        console.print("[dim](profile saved)[/]")
 
 
 def _profile_summary(console, store, user: str, world: str, settings) -> None:

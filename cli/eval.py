@@ -13,7 +13,7 @@ from rich.table import Table
 from robotask.core.strategies import learns_profile
 from robotask.cli.errors import CommandError, UsageError, guarded
 from robotask.cli.text import shown
-from robotask.cli.options import refuse_with, PicksName, AmbiguityName, DistName, EvalRuleName, EvalStrategyName, SettingName, SuiteName, WorldName, value, PATH, World, check_output_dir, check_output_file, check_world, Room, Distractors, world_spec
+from robotask.cli.options import refuse_with, EvalVerbName, PicksName, AmbiguityName, DistName, EvalRuleName, EvalStrategyName, SettingName, SuiteName, WorldName, value, PATH, World, check_output_dir, check_output_file, check_world, Room, Distractors, world_spec
 from robotask.core.artifacts import atomic_write_text
 from robotask.core.spec import MAX_SEED
 
@@ -128,6 +128,7 @@ def eval_(
     population_prior: bool = typer.Option(True, "--population-prior/--no-population-prior", help="With --population: start from the pooled prior, or from the uniform one (same users)."),
     switch_at: int = typer.Option(None, "--switch-at", metavar="K", min=0, max=MAX_EPISODES, help="Counted episode at which the simulated user's taste changes (each class's probabilities move one value along)."),
     picks: PicksName = typer.Option(None, "--picks", show_default=False, help="A pick the words left open: 'confirm' asks the simulated user (the thesis' protocol), 'say' says it and lets the user correct a wrong one, as say and chat do (default: confirm under --rule thesis, say under risk and oracle)."),
+    verb: EvalVerbName = typer.Option(EvalVerbName("pick-up"), "--verb", help="What the simulated user asks for: 'pick-up' (the thesis' experiments) or 'go-to' (the same experiments with go to: done when the robot faces the wanted object)."),
     suite: SuiteName = typer.Option(None, "--suite", show_default=False, help="'thesis': every table of the thesis (thesis rule); 'beyond': calibration, cold start and drift of the risk rule; each with a markdown report (into --out)."),
     out: Path = typer.Option(Path("eval-report"), "--out", metavar="DIR", parser=PATH, help="Folder of the --suite report."),
     models: Path = typer.Option(None, "--models", metavar="DIR", parser=PATH, help="Folder with values-<world> and translator-<world>."),
@@ -172,7 +173,7 @@ def eval_(
     if suite is not None:
         refuse_with(ctx, ("strategy", "setting", "ambiguity", "colour_dist", "type_dist", "material_dist",
                           "preferences", "init_episodes", "translator", "outside", "rule", "risk", "half_life",
-                          "population", "population_prior", "switch_at", "json_file", "plots", "picks"),
+                          "population", "population_prior", "switch_at", "json_file", "plots", "picks", "verb"),
                     f"with --suite {suite}, which runs its own rows (its report and plots go into --out)")
     elif not rule_class(rule).has_risk:
         refuse_with(ctx, ("risk", "half_life"), f"by --rule {rule} (give --rule risk or oracle)")
@@ -204,7 +205,8 @@ def eval_(
                             translator=translator or outside, dists=dict(dists), phrasing="outside" if outside else "corpus",
                             rule=the_rule.name, risk=risk, half_life=half_life if the_rule.forgets else 0.0,
                             population=population, population_prior=population_prior, switch_at=switch_at,
-                            confirm_picks=None if picks is None else value(picks) == "confirm"))
+                            confirm_picks=None if picks is None else value(picks) == "confirm",
+                            verb=value(verb).replace("-", " ")))
             for s in strategy for x in setting
         ]
     models_of = _Models(models)

@@ -33,6 +33,7 @@ AmbiguityName = _choices("AmbiguityName", ("all", *CLASS_NAMES))
 DistName = _choices("DistName", DISTRIBUTIONS)
 SuiteName = _choices("SuiteName", ("thesis", "beyond"))
 PicksName = _choices("PicksName", ("confirm", "say"))
+EvalVerbName = _choices("EvalVerbName", ("pick-up", "go-to"))
 
 
 def value(choice):

@@ -14,9 +14,7 @@ from robotask.cli.text import shown
 from robotask.core.kinds import EventKind, Status
 from robotask.core.errors import check_text
 from robotask.cli.options import Distractors, Room, RuleName, StrategyName, WorldName, value, PATH, World, world_spec
-from robotask.cli.session import (
-    PLAIN_OPT, event_printer, household, load_models, make_console, make_user, scene_title, show_scene,
-)
+from robotask.cli.session import PLAIN_OPT, Session, load_models, make_console, make_user, scene_title, show_scene
 
 USER_OPT = typer.Option(..., "--user", "-u", metavar="NAME", help="Whose preferences to use and update.")
 STRATEGY_OPT = typer.Option(StrategyName("up+q"), "--strategy", help="How to resolve ambiguity: r random pick, r+q random then ask, q ask upfront, up the profile only, up+q the profile when its rule allows, else ask.")
@@ -58,88 +56,6 @@ def scene_record(env) -> dict:
     """The objects and the agent's pose of the scene ``env`` shows now, in grid coordinates (the walls are 0)."""
     return {"agent": {"x": int(env.agent_pos[0]), "y": int(env.agent_pos[1]), "direction": int(env.agent_dir)},
             "objects": [{**o.desc.as_dict(), "x": o.pos[0], "y": o.pos[1]} for o in env.objects()]}
-
-
-def _interact(console, store, user_name, world, env, values, translator, user, strategy, seed, instruction, quiet, settings,
-              plain: bool = False, moves: list[str] | None = None, outcomes: bool = True, verbose: bool = False,
-              expression=None, defer_announced: bool = False):
-    """One instruction in ``env``, the profile updated when it was carried out (``expression``: act on it instead
-    of translating; ``defer_announced``: a pick that was said rather than asked about is left for the caller to
-    count, once the person goes on without correcting it)."""
-    from robotask.core.loop.interaction import Interaction
-    from robotask.profiles.preferences import beliefs
-
-    profile = store.load(user_name, world)
-    belief = beliefs(profile, settings, household(store, world, user_name, settings))
-    show = event_printer(console, plain, outcomes) if not quiet else None
-    printer = show
-    if moves is not None:
-        def printer(event) -> None:  # also keeps the moves, for the JSON record
-            if event.kind == EventKind.STEP:
-                moves.append(event.text)
-            if show is not None:
-                show(event)
-
-        printer.flush = show.flush if show is not None else (lambda: None)  # type: ignore[attr-defined]
-    tr = translator.translate(instruction) if expression is None else None
-    if tr is not None and tr.ok and tr.task is not None:  # another verb or a place: the agent carries it out (no profile is counted)
-        return _with_agent(env, values, translator, instruction, tr, printer, console, quiet), False
-    if not quiet and tr is not None and tr.ok and tr.expression is not None and not tr.confirm:
-        from robotask.core.loop.interaction import say_expression
-
-        if verbose:
-            console.print(f"[bold]understood[/]: {shown(tr.expression)}  [dim](confidence {tr.confidence:.2f})[/]")
-        else:
-            console.print(f"[bold]understood[/]: {shown(say_expression(tr.expression, values.voc))}")
-    # a person is never asked to confirm a pick: it is said, with the way to change it
-    loop = Interaction(env, values, translator.translate, user, profile, strategy, random.Random(seed), printer,
-                       rule=settings.ask_rule, preferences=belief.probs, prior_source=belief.source,
-                       confirm_picks=False)
-    outcome = loop.run(instruction, expression=expression, translation=tr)
-    if printer:
-        printer.flush()
-    updated = False
-    if defer_announced and outcome.announced is not None and outcome.status == Status.DONE:
-        return outcome, False
-    if outcome.picked is not None and outcome.status == Status.DONE:
-        # the thesis counts every attribute of what the user got; the risk rule only what the user named,
-        # answered or confirmed
-        # a pick said rather than asked about, and not corrected, counts what it left open too
-        named = None if settings.ask_rule.thesis_protocol else outcome.counted()
-        store.update(user_name, world, lambda p: p.record(outcome.picked, named))
-        updated = True
-    return outcome, updated
-
-
-def _with_agent(env, values, translator, instruction: str, tr, printer, console, quiet: bool):
-    """Go to, put next to, drop, or a pickup narrowed by a place: the public agent acts from the learned values and
-    takes the nearest of what the words fit (no question is asked)."""
-    from robotask.core.loop.agent import Agent, Refusal, perform, sentence
-    from robotask.core.loop.interaction import Event, Outcome
-    from robotask.core.world import describe
-
-    from robotask.core.loop.interaction import say_expression
-
-    voc = values.voc
-    outcome = Outcome(instruction, None if tr.expression is None else str(tr.expression), [])
-    if not quiet:
-        words = say_expression(tr.expression, voc) if tr.expression is not None else None
-        anchor = say_expression(tr.anchor, voc) if tr.anchor is not None else None
-        console.print(f"[bold]understood[/]: {shown(tr.task.describe(words, anchor))}")
-    try:
-        plan = Agent(values, translator).start(env, instruction)
-    except Refusal as exc:
-        outcome.status, outcome.message = exc.reason, sentence(str(exc))
-    else:
-        on_step = (lambda word: printer(Event(EventKind.STEP, word))) if printer is not None else None
-        outcome.status, outcome.message = perform(plan, on_step, honour_terminated=False)
-        outcome.steps = len(plan.actions)
-        if outcome.status == Status.DONE and env.carrying is not None:
-            outcome.picked = describe(env.carrying)
-    if printer is not None:
-        printer.flush()
-        printer(Event(EventKind.OUTCOME, outcome.message))
-    return outcome
 
 
 @guarded
@@ -203,13 +119,15 @@ def say(
         show_scene(console, env, title=scene_title(spec, f"seed {seed}"), plain=plain)
     from robotask.core.errors import NoAnswer
 
-    before, moves = scene_record(env), []
+    before = scene_record(env)
     user_io = make_user(answer, console)
+    session = Session(console, store, user, spec, settings, strategy, values, translator, env, plain, verbose,
+                      quiet=as_json, seed=seed)
     try:
-        outcome, updated = _interact(console, store, user, world, env, values, translator, user_io, strategy, seed, text,
-                                     as_json, settings, plain, moves, outcomes=False, verbose=verbose)
+        outcome, updated = session.turn(user_io, text, outcomes=False)
     except NoAnswer as exc:
         raise CommandError(f"{exc}; the profile is unchanged") from None
+    moves = session.moves
     unused = getattr(user_io, "answers", [])
     if unused:  # known only once the interaction is over: said, not refused
         from robotask.cli.text import visible
@@ -218,7 +136,7 @@ def say(
                    + ", ".join(repr(visible(a)) for a in unused), err=True)
     if not as_json:
         if outcome.status == Status.DONE:
-            if outcome.announced is None:  # a pick said rather than asked about was said already
+            if not outcome.said_not_asked:  # a pick said rather than asked about was said already
                 console.print(f"[bold]{shown(outcome.message)}[/]")
         else:  # a failure is one line on stderr, as every error is
             from robotask.cli.text import visible

@@ -13,7 +13,7 @@ import typer
 
 from robotask.cli.render import MOVES, PLAIN_MOVES, moves_line, render_scene
 from robotask.cli.text import echoed, shown, visible
-from robotask.core.kinds import EventKind, QuestionKind
+from robotask.core.kinds import EventKind, QuestionKind, Status
 
 
 from robotask.core.language.vocabulary import QUIT_WORDS  # noqa: E402
@@ -220,3 +220,91 @@ class _null:
 
     def __exit__(self, *exc):
         return False
+
+
+class Session:
+    """One person's requests in one scene, as ``say`` and ``chat`` carry them out: the profile store and its
+    settings, the models, the console and the scene (``env``), which goes on from one request to the next."""
+
+    def __init__(self, console: Console, store, user: str, spec, settings, strategy: str, values, translator,
+                 env, plain: bool = False, verbose: bool = False, quiet: bool = False, seed: int = 0) -> None:
+        self.console, self.store, self.user, self.spec, self.settings = console, store, user, spec, settings
+        self.strategy, self.values, self.translator, self.env = strategy, values, translator, env
+        self.plain, self.verbose, self.quiet, self.seed = plain, verbose, quiet, seed
+        self.moves: list[str] = []
+        """Every action taken, in words (for ``say --json``)."""
+        self.request = None
+        """The request of the last turn, as the loop read it (what a correction narrows)."""
+
+    @property
+    def world(self) -> str:
+        return self.spec.world
+
+    def turn(self, person, text: str, request=None, outcomes: bool = True, defer_said: bool = False,
+             strategy: str | None = None):
+        """Carry out ``text`` (or the ``request`` already read from it) with ``person`` answering; returns the
+        outcome and whether the profile was updated. ``defer_said``: a pick said rather than asked about is left
+        for :meth:`record`, once the person goes on without correcting it."""
+        import random
+
+        from robotask.core.loop.interaction import Interaction
+        from robotask.profiles.preferences import beliefs
+
+        profile = self.store.load(self.user, self.world)
+        belief = beliefs(profile, self.settings, household(self.store, self.world, self.user, self.settings))
+        show = event_printer(self.console, self.plain, outcomes) if not self.quiet else None
+
+        def printer(event) -> None:  # keeps the moves, for the JSON record
+            if event.kind == EventKind.STEP:
+                self.moves.append(event.text)
+            if show is not None:
+                show(event)
+
+        tr = self.translator.translate(text) if request is None else None
+        if not self.quiet and tr is not None and tr.ok and not tr.confirm:
+            self._understood(tr)
+        # a person is never asked to confirm a pick: it is said, with the way to change it
+        loop = Interaction(self.env, self.values, self.translator.translate, person, profile, strategy or self.strategy,
+                           random.Random(self.seed), printer, rule=self.settings.ask_rule, preferences=belief.probs,
+                           prior_source=belief.source, confirm_picks=False)
+        try:
+            outcome = loop.run(text, translation=tr, request=request)
+        finally:
+            if show is not None:
+                show.flush()
+            self.request = loop.request
+        if defer_said and outcome.said_not_asked and outcome.status == Status.DONE:
+            return outcome, False
+        return outcome, self.record(outcome)
+
+    def _understood(self, tr) -> None:
+        from robotask.core.loop.phrasing import describe_request
+        from robotask.core.loop.request import request_of
+
+        request = request_of(tr, self.values.voc)
+        if request is None:
+            return
+        self.console.print(f"[bold]understood[/]: {shown(describe_request(request, self.values.voc))}")
+        if self.verbose:
+            parts = [("object", request.obj.expr if request.obj else None),
+                     ("anchor", request.anchor.expr if request.anchor else None)]
+            said = "; ".join(f"{name} {e}" for name, e in parts if e is not None) or "none"
+            self.console.print(f"[dim]expression: {shown(said)} (confidence {tr.confidence:.2f})[/]")
+
+    def record(self, outcome) -> bool:
+        """Count what the person chose in a request carried out: the object, and the anchor of a put next to (the
+        thesis' rule counts every attribute of each; the others what the person named, answered or confirmed, and
+        what a pick said without being corrected left open). Returns whether the profile changed."""
+        if outcome.status != Status.DONE or (outcome.picked is None and outcome.anchor is None):
+            return False
+        thesis = self.settings.ask_rule.thesis_protocol
+
+        def count(p):
+            if outcome.picked is not None:
+                p.record(outcome.picked, None if thesis else outcome.counted())
+            if outcome.anchor is not None and outcome.anchor_candidates:
+                p.record(outcome.anchor, None if thesis else outcome.anchor_counted())
+            return p
+
+        self.store.update(self.user, self.world, count)
+        return True

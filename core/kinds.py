@@ -15,15 +15,28 @@ from robotask.core.attributes import ObjectDesc
 
 
 class Status(StrEnum):
-    """How an interaction ended (``Outcome.status``; the agent's refusals add their own reasons)."""
+    """How an interaction ended (``Outcome.status``, and the reason of the public agent's refusals)."""
 
     DONE = "done"
     NOTHING_MATCHES = "nothing-matches"
+    """Nothing the words fit can be seen here."""
+    NOTHING_IN_PLACE = "nothing-in-place"
+    """Something the words fit is here, but none in the place the words say."""
+    UNREACHABLE = "unreachable"
+    """What the words fit is seen but cannot be reached within the steps left."""
+    NOTHING_CARRIED = "nothing-carried"
+    """A verb that needs what the robot holds ("drop it", "put it next to the box") while it holds nothing."""
+    SAME_OBJECT = "same-object"
+    """Put next to itself: the anchor's words name the object's own."""
     NO_ANSWER = "no-answer"
     NONE_WANTED = "none-wanted"
     GAVE_UP = "gave-up"
     OUT_OF_STEPS = "out-of-steps"
     NOT_UNDERSTOOD = "not-understood"
+    UNSUPPORTED_VERB = "verb"
+    """A verb robotask cannot carry out ("open the box")."""
+    UNSURE = "unsure"
+    """The two readings differ and there is nobody to ask (the public agent)."""
 
 
 class QuestionKind(StrEnum):
@@ -37,6 +50,8 @@ class QuestionKind(StrEnum):
     """A pick said, not asked about: the user may correct it (a terminal user does not wait)."""
     CONFIRM_READING = "confirm_reading"
     """Is the reading read back the one meant."""
+    ANCHOR = "anchor"
+    """Next to which object ("put it next to it"): the answer names the anchor."""
 
 
 class EventKind(StrEnum):
@@ -125,6 +140,18 @@ class Outcome:
     announced: list[str] | None = None
     """Where the pick was said rather than asked about (the risk rule): the classes the person left open, which
     count once the person goes on without correcting it (None: the pick was asked about or confirmed)."""
+    held: ObjectDesc | None = None
+    """What the robot held when asked to put it somewhere ("put it next to the box"; chosen at an earlier turn)."""
+    verb: str = "pick up"
+    """What was asked for (a :class:`robotask.core.language.task.Verb`'s words)."""
+    anchor: ObjectDesc | None = None
+    """Put next to: the object the pick was put next to."""
+    anchor_candidates: list[ObjectDesc] = field(default_factory=list)
+    """Put next to: the objects the anchor's words fit."""
+    anchor_shown: list[str] = field(default_factory=list)
+    """The classes of ``anchor`` the user named, answered or confirmed."""
+    anchor_announced: list[str] | None = None
+    """As ``announced``, for an anchor chosen without asking."""
 
     def end(self, status: Status, message: str) -> None:
         self.status, self.message = status, message
@@ -133,6 +160,15 @@ class Outcome:
         """The classes a profile counts once the person goes on: what they named, answered or confirmed, and what a
         pick said rather than asked about left open (not corrected, so accepted)."""
         return [*self.shown, *(c for c in (self.announced or []) if c not in self.shown)]
+
+    def anchor_counted(self) -> list[str]:
+        """As :meth:`counted`, for the anchor of a put next to."""
+        return [*self.anchor_shown, *(c for c in (self.anchor_announced or []) if c not in self.anchor_shown)]
+
+    @property
+    def said_not_asked(self) -> bool:
+        """Whether a pick the words left open was said rather than asked about (the next turn may correct it)."""
+        return self.announced is not None or self.anchor_announced is not None
 
     def as_json(self, profile_updated: bool) -> dict:
         return {
@@ -150,4 +186,9 @@ class Outcome:
             "confirmed_reading": self.confirmed_reading,
             "shown": self.shown,
             "profile_updated": profile_updated,
+            "verb": self.verb,
+            "held": None if self.held is None else self.held.as_dict(),
+            "anchor": None if self.anchor is None else self.anchor.as_dict(),
+            "anchor_candidates": [c.as_dict() for c in self.anchor_candidates],
+            "anchor_shown": self.anchor_shown,
         }

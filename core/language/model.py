@@ -14,8 +14,8 @@ from robotask.core.errors import ArtifactError, InvalidText, check_text
 from robotask.core.kinds import ErrorKind
 from robotask.core.language.config import TRANSLATOR_RANGES, TranslatorConfig  # noqa: F401 (re-exported)
 from robotask.core.ranges import Range, range_checks
-from robotask.core.language.task import Task, Verb, anchorless, read_task
-from robotask.core.expr import Expr, ExprError, canonical, factored, parse, validate
+from robotask.core.language.task import Place, Task, Verb, anchorless, read_task
+from robotask.core.expr import Expr, ExprError, Or, Token, canonical, factored, parse, validate
 from robotask.core.language.grammar import Prefix
 from robotask.core.language.reader import Reading, without_courtesies
 from robotask.core.language.symbols import (  # noqa: F401 (re-exported)
@@ -95,6 +95,8 @@ class Translation:
     """The verb and place of the request where it is not a plain pickup (:func:`read_task`); the expression is
     then its object's, and ``anchor`` the anchor's of a put-next-to."""
     anchor: Expr | None = None
+    anchor_place: Place | None = None
+    """The place of the anchor ("next to the key on your left")."""
     support: float | None = None
     """Where the two readings differ: the evidence for acting on the reader's reading (:mod:`agreement`)."""
 
@@ -131,6 +133,10 @@ class Translation:
                 out["place"] = self.task.place.value
             if self.anchor is not None:
                 out["anchor"] = str(self.anchor)
+            if self.anchor_place is not None:
+                out["anchor_place"] = self.anchor_place.value
+            if self.task.held:
+                out["object"] = "what I carry"
         return out
 
 
@@ -337,11 +343,14 @@ class Translator:
             if not text.strip():
                 results[i] = Translation(text, None, [], 0.0, error="the instruction is empty", error_kind=ErrorKind.EMPTY)
                 continue
+            task = read_task(text)
+            if task.verb is Verb.PUT_NEXT_TO and task.anchor_missing and task.refused is None:
+                results[i] = self._task_translation(text, task)  # the loop asks next to which object
+                continue
             if anchorless(text):
                 results[i] = Translation(text, None, [], 0.0, error="Next to which object? Name it, e.g. \"the key "
                                          "next to the red box\"", error_kind=ErrorKind.UNSUPPORTED_RELATION)
                 continue
-            task = read_task(text)
             if task.refused is not None:
                 results[i] = Translation(text, None, [], 0.0, error=f"I can't {task.refused} things: I can pick them "
                                          "up, go to them, put them next to another object and drop them",
@@ -398,7 +407,7 @@ class Translator:
         as any request is, the task kept beside them."""
         if task.verb is Verb.DROP:
             return Translation(text, None, [], 1.0, task=task)
-        obj = self.translate(task.object_text)
+        obj = Translation(text, None, [], 1.0) if task.held else self.translate(task.object_text)
         if not obj.ok:
             return obj
         if obj.task is not None:  # a second verb or place inside the object's words: never one of them dropped
@@ -406,13 +415,24 @@ class Translator:
             return Translation(text, None, [], 0.0, error_kind=ErrorKind.UNSUPPORTED_RELATION,
                                error=f"I can carry out one verb and one place at a time ({said!r} as well): say one, "
                                      "e.g. \"the ball on your left\"")
-        anchor = self.translate(task.anchor_text) if task.anchor_text is not None else None
-        if anchor is not None and not anchor.ok:
-            return anchor
+        anchor = None
+        if task.anchor_text is not None and not task.anchor_missing:
+            anchor = self.translate(task.anchor_text)
+            if not anchor.ok:
+                return anchor
         obj.text, obj.task = text, task
-        obj.anchor = anchor.expression if anchor is not None else None
-        obj.confirm = obj.confirm or (anchor is not None and anchor.confirm)
-        obj.confidence = min(obj.confidence, anchor.confidence) if anchor is not None else obj.confidence
+        if anchor is not None:
+            if anchor.task is not None and (anchor.task.verb is not Verb.PICK_UP or anchor.task.place is Place.NEXT_TO):
+                said = anchor.task.place.value if anchor.task.place is not None else anchor.task.verb.value
+                return Translation(text, None, [], 0.0, error_kind=ErrorKind.UNSUPPORTED_RELATION,
+                                   error=f"I can place the anchor one way at a time ({said!r} as well): say one, e.g. "
+                                         "\"next to the key on your left\"")
+            obj.anchor = anchor.expression
+            if anchor.no_preference:
+                obj.anchor = Or(tuple(Token(t) for t, c in self.voc.token_class.items() if c == "type"))
+            obj.anchor_place = anchor.task.place if anchor.task is not None else None
+            obj.confirm = obj.confirm or anchor.confirm
+            obj.confidence = min(obj.confidence, anchor.confidence)
         return obj
 
     def _refusal(self, text: str, reading: Reading) -> Translation:

@@ -78,6 +78,21 @@ class Task:
     refused: str | None = None
     """A verb robotask cannot carry out, as the request says it (None: the request can be tried)."""
 
+    @property
+    def held(self) -> bool:
+        """Whether the object is what the robot carries ("put it next to the box", "put what you're holding by
+        the key"): a put next to that needs no pickup.
+
+        >>> read_task("put it next to the box").held, read_task("put the ball next to the box").held
+        (True, False)
+        """
+        return self.verb is Verb.PUT_NEXT_TO and _HELD_OBJECT.fullmatch(self.object_text.lower().strip()) is not None
+
+    @property
+    def anchor_missing(self) -> bool:
+        """Whether the anchor is a word that names nothing ("put the ball next to it"): asked about, not guessed."""
+        return self.anchor_text is not None and _NO_ANCHOR.fullmatch(self.anchor_text.lower().strip()) is not None
+
     def describe(self, object_words: str | None = None, anchor_words: str | None = None) -> str:
         """The task in words, e.g. ``"go to a red ball on your left"``, with the object (and anchor) said as given
         (by default as the request says them).
@@ -125,6 +140,9 @@ _PUT_NEXT = re.compile(rf"^{_POLITE}(?:put|place|set|leave|move|bring|drop|carry
 _HELD = (r"(?:it|that|this|them|that one|this one|the \w+|(?:the (?:thing|object|one|item)|what(?:ever)?)(?: that)?"
          r" you(?:'re| are|'ve| have)? (?:got|carrying|holding|have|hold|carry|picked up|are carrying|are holding))")
 """What the robot carries, as a request to drop it names it ("it", "the ball", "what you're holding")."""
+_HELD_OBJECT = re.compile(r"(?:it|that|this|them|that one|this one|(?:the (?:thing|object|one|item)|what(?:ever)?)"
+                          r"(?: that)? you(?:'re| are|'ve| have)? (?:got|carrying|holding|have|hold|carry|picked up))")
+_NO_ANCHOR = re.compile(r"(?:it|that|this|them|that one|this one|there|something|anything)")
 _DROP = re.compile(rf"^{_POLITE}(?:(?:just )?let {_HELD} go|(?:drop|release|let go of|put down|set down|lay down|put)(?: {_HELD})?(?: down)?|"
                    rf"(?:set|lay|place) {_HELD} down)(?: (?:now|here|there|on the floor|on the ground))?"
                    r"[.!, ]*(?:(?:please|pls|plz|now|thanks|thank you|thx|ta|then)[.!, ]*)*$")
@@ -139,9 +157,9 @@ _PLACES = (
     (Place.BEHIND, r"behind you|at your back|in back of you|back of you"),
 )
 _PICTURE = (
-    (Place.LEFTMOST, r"\b(?:leftmost|left-most|(?:furthest|farthest|most) (?:to the )?left|on the far left|"
+    (Place.LEFTMOST, r"\b(?:leftmost|left-most|(?:furthest|farthest|most) (?:to the )?left|on the far left|on the left(?! of\b)|"
                      r"left(?= one\b))\b"),
-    (Place.RIGHTMOST, r"\b(?:rightmost|right-most|(?:furthest|farthest|most) (?:to the )?right|on the far right|"
+    (Place.RIGHTMOST, r"\b(?:rightmost|right-most|(?:furthest|farthest|most) (?:to the )?right|on the far right|on the right(?! of\b)|"
                       r"right(?= one\b))\b"),
     (Place.TOP, r"\s*(?:that is |which is )?\b(?:at the top|on top|topmost|at the top of the picture|top(?= one\b))\b"),
     (Place.BOTTOM, r"\s*(?:that is |which is )?\b(?:at the bottom|bottommost|at the bottom of the picture|"

@@ -1,111 +1,367 @@
-"""The agent's side of an interaction: what it sees of the scene through its learned values (candidates, places)
-and what it does there (follow the policy to a pickup, put something down)."""
+"""The agent's side of a request: what it sees of the room through its learned values (candidates, places) and
+the one way it carries out a verb there. Every verb, for people, evaluation and the public agent alike, is acted
+out by :class:`Actor`.
+
+The actor is a generator: it yields a :class:`~robotask.core.loop.batching.ValueRequest` whenever it needs values
+and an :class:`Act` whenever it takes an action; whoever drives it answers the first with values and takes the
+second in the environment (``say`` and ``eval`` step robotask's room themselves, the public policy hands the action
+to its caller).
+
+How each verb gets its values from the value-iteration network:
+- pick up / go to: the composed pickup values of the target; go to is done when the best action is to pick up
+  (the agent faces the target), without picking it up.
+- put X next to Y: first pick up X; then the recurrence is run over a view of the room in which every free cell
+  next to a Y (as the learned values find Y) holds a marker object and every real object is a wall, so that the
+  pickup values of the marker lead to facing such a cell; the agent drops X there instead of picking anything up.
+- a place: objects outside it are shown to the network as walls (they block the way as they do, and can never be
+  the target); which cells hold objects is read from the network's own map.
+- a way blocked by another object: that object is fetched first (every other object shown as a wall) and put down
+  where the target stays reachable.
+"""
 
 from __future__ import annotations
 
 from collections.abc import Callable, Generator
-from typing import Protocol
+from dataclasses import dataclass
+from typing import Any, Protocol
 
 import numpy as np
 import torch
 
-from robotask.core.attributes import ObjectDesc
-from robotask.core.loop.batching import ValueRequest, Values
-from robotask.core.dynamics import ACTION_WORDS, DROP, PICKUP, Action
+from robotask.core.attributes import ObjectDesc, Vocabulary
+from robotask.core.dynamics import ACTION_WORDS, DIR_VEC, DROP, EMPTY, FIRST_OBJECT, PICKUP, WALL, Action
 from robotask.core.expr import Expr, Token, conjoin
 from robotask.core.kinds import EventKind, Outcome
-from robotask.core.language.model import Translation
-from robotask.core.resolve import matches
+from robotask.core.language.task import Place, Verb
+from robotask.core.loop.batching import ValueRequest, Values
 from robotask.core.values import expression_tasks, untried_best
+from robotask.core.world import describe, layout_of_grid
+
+
+@dataclass(frozen=True)
+class Act:
+    """An action the loop takes (as minigrid numbers it); the driver takes it in the environment and resumes the
+    loop with nothing: the loop reads what happened from the room."""
+
+    action: int
+
+
+Step = ValueRequest | Act
+"""What the loop yields: a request for values, or an action to take."""
 
 
 class Environment(Protocol):
-    """What the loop reads and drives of an environment (robotask's PickupEnv, reset to the scene)."""
+    """What the loop reads of an environment: a minigrid environment or wrapper (``unwrapped`` has the grid, the
+    agent's pose and what it carries)."""
 
-    agent_pos: tuple[int, int]
-    agent_dir: int
+    @property
+    def unwrapped(self) -> Any: ...
 
-    def codes(self) -> np.ndarray: ...
 
-    def step(self, action: int) -> tuple: ...
+class Room:
+    """The loop's observation of an environment: the layout (cell codes), the agent's pose and what it holds."""
+
+    def __init__(self, env: Environment, voc: Vocabulary) -> None:
+        self.env, self.base, self.voc = env, env.unwrapped, voc
+
+    def codes(self) -> np.ndarray:
+        """The layout (side, side) uint8, from robotask's room directly or from any minigrid grid."""
+        read = getattr(self.base, "codes", None)
+        return read() if callable(read) else layout_of_grid(self.base.grid, self.voc)
+
+    def pose(self) -> tuple[int, int, int]:
+        return int(self.base.agent_pos[0]), int(self.base.agent_pos[1]), int(self.base.agent_dir)
+
+    def carrying(self) -> ObjectDesc | None:
+        """What the agent holds (part of its observation, as the goal buffer is)."""
+        held = self.base.carrying
+        return None if held is None else describe(held)
 
 
 class Actor:
-    """Sees through ``values`` and acts in ``env`` within a step budget, counting steps in the outcome."""
+    """Sees through ``values`` and acts in ``room`` within a step budget, counting steps in the outcome."""
 
-    def __init__(self, env: Environment, values: Values, budget: int, emit: Callable[..., None]) -> None:
-        self.env, self.values, self.voc, self.budget, self.emit = env, values, values.voc, budget, emit
+    def __init__(self, room: Room, values: Values, budget: int, emit: Callable[..., None]) -> None:
+        self.room, self.values, self.voc, self.budget, self.emit = room, values, values.voc, budget, emit
         self._cache_key: tuple[bytes, bytes] | None = None
-        self._cache: dict[tuple[str, int], tuple] = {}  # candidates of the state _cache_key, by expression and steps
+        self._cache: dict[tuple, tuple] = {}  # candidates of the state _cache_key, by expression, steps and region
+
+    # --- what the agent sees ----------------------------------------------------------------------------------
 
     def state(self) -> tuple[np.ndarray, np.ndarray, tuple[bytes, bytes]]:
         """The current layout, the agent's pose (1, 3) and a key naming the state."""
-        codes = self.env.codes()
-        pose = np.array([[*self.env.agent_pos, self.env.agent_dir]])
+        codes = self.room.codes()
+        pose = np.array([self.room.pose()])
         return codes, pose, (codes.tobytes(), pose.tobytes())
 
-    def candidates(self, expr: Expr, left: int) -> Generator[ValueRequest, object, list[ObjectDesc]]:
-        """The goals the learned values say match ``expr`` and can be reached in ``left`` steps, best value first
-        (one request per distinct state, expression and steps left; see :func:`robotask.core.loop.batching.drive`)."""
+    def view(self, codes: np.ndarray, region: np.ndarray | None) -> np.ndarray:
+        """The layout as the network is shown it: objects outside ``region`` are walls (None: every cell)."""
+        if region is None:
+            return codes
+        view = codes.copy()
+        view[self.values.object_cells(codes) & ~region] = WALL
+        return view
+
+    def candidates(self, expr: Expr, left: int,
+                   region: np.ndarray | None = None) -> Generator[ValueRequest, Any, list[ObjectDesc]]:
+        """The goals the learned values say match ``expr``, lie in ``region`` and can be reached in ``left`` steps,
+        best value first (one request per distinct state, expression, steps left and region)."""
         codes, pose, key = self.state()
         if key != self._cache_key:
             self._cache_key, self._cache = key, {}
-        ask = (str(expr), left)
+        ask = (str(expr), left, None if region is None else region.tobytes())
         if ask not in self._cache:
-            self._cache[ask] = yield ValueRequest(self.values, codes, pose, tasks=expression_tasks(expr, self.voc),
-                                                  expr=expr, steps=left)
+            self._cache[ask] = yield ValueRequest(self.values, self.view(codes, region), pose,
+                                                  tasks=expression_tasks(expr, self.voc), expr=expr, steps=left)
         q, mask = self._cache[ask]
         order = q.max(dim=-1).values.argsort(descending=True).tolist()
         return [self.voc.goals[g] for g in order if mask[g]]
 
-    def sees(self, expr: Expr) -> bool:
-        """Whether the learned values find an object that matches ``expr`` anywhere, reachable or not."""
-        return bool(self.values.matching_cells(self.state()[0], expr).any())
+    def sees(self, expr: Expr, region: np.ndarray | None = None) -> bool:
+        """Whether the learned values find an object that matches ``expr`` (in ``region``), reachable or not."""
+        cells = self.values.matching_cells(self.state()[0], expr)
+        return bool((cells if region is None else cells & region).any())
 
-    def in_place(self, expr: Expr, cands: list[ObjectDesc], tr: Translation) -> list[ObjectDesc] | None:
-        """The candidates an answer by place picks ("the left one", "the red one at the top", "the one nearest
-        you"), where the learned values find their objects; None when the answer names no place."""
-        task = tr.task
-        if not tr.ok or task is None or task.place is None or task.verb.value != "pick up":
+    def region(self, place: Place | None, pose: tuple[int, int, int], expr: Expr | None,
+               anchor: Expr | None = None) -> np.ndarray | None:
+        """The cells a place admits now (None: every cell), see :func:`place_cells`."""
+        if place is None or place is Place.NEAREST:
             return None
-        from robotask.core.loop.agent import place_cells
-        from robotask.core.language.task import Place
+        return place_cells(self.values, self.room.codes(), place, pose, expr, anchor)
 
-        fits = [c for c in cands if tr.expression is None or matches(tr.expression, c, self.voc)]
-        if task.place is Place.NEAREST:
-            return fits[:1]  # the candidates come nearest first
-        codes, pose, _ = self.state()
-        narrowed = conjoin(expr, tr.expression) if tr.expression is not None else expr
-        cells = place_cells(self.values, codes, task.place, tuple(int(v) for v in pose[0]), narrowed, tr.anchor)
-        return [c for c in fits if (self.values.matching_cells(
-            codes, conjoin(*[Token(t) for t in self.voc.full_expression_tokens(c)])) & cells).any()]
+    def cells_of(self, desc: ObjectDesc) -> np.ndarray:
+        """The cells the learned values say hold an object like ``desc``."""
+        return self.values.matching_cells(self.room.codes(), full_expression(desc, self.voc))
 
-    def fetch(self, target: ObjectDesc, out: Outcome) -> Generator[ValueRequest, torch.Tensor, ObjectDesc | None]:
-        """Follow the learned policy for ``target`` until a pickup; returns what was picked up (None: out of steps).
+    def faced(self) -> ObjectDesc | None:
+        """The object in the cell the agent faces, as its observation of the layout shows it."""
+        x, y, d = self.room.pose()
+        code = int(self.room.codes()[x + DIR_VEC[d][0], y + DIR_VEC[d][1]])
+        return self.voc.goals[code - FIRST_OBJECT] if code >= FIRST_OBJECT else None
 
-        Where the agent comes back to a state, it takes the best action it has not yet taken there."""
-        goal = self.voc.goal_index[target]
-        tried: dict[tuple[bytes, bytes], set[int]] = {}  # actions taken from each state of this approach
+    # --- acting -----------------------------------------------------------------------------------------------
+
+    def take(self, out: Outcome, action: int) -> Generator[Step, Any, None]:
+        """Take one action, counting it."""
+        yield Act(int(action))
+        out.steps += 1
+        self.emit(EventKind.STEP, ACTION_WORDS[Action(action)], action=int(action))
+
+    def reach(self, out: Outcome, finish: Verb, target: Expr, goal: int | None,
+              region: np.ndarray | None, anchor: tuple[Expr, np.ndarray | None] | None = None
+              ) -> Generator[Step, Any, bool]:
+        """Follow the learned values towards ``target`` (in ``region``) until ``finish`` is done: facing it (go to),
+        holding an object (pick up), or, with ``anchor`` (its expression and cells), dropping what is held in a
+        free cell next to it (put next to). Returns whether it was done; False: the steps ran out, or nothing the
+        words fit can be reached (see :meth:`why_not`).
+
+        ``goal``: the target is that one goal in the true layout, and its action values are asked for alone (the
+        thesis' loop). Where the agent comes back to a state, it takes the best action it has not yet taken there."""
+        tried: dict[tuple[bytes, bytes], set[int]] = {}
+        holding_blocker, turns = False, 0
         while out.steps < self.budget:
-            codes, pose, here = self.state()
-            values = yield ValueRequest(self.values, codes, pose, goal)
-            action = untried_best(values, tried.setdefault(here, set()))
-            tried[here].add(action)
-            _, _, _, _, info = self.env.step(action)
-            out.steps += 1
-            self.emit(EventKind.STEP, ACTION_WORDS[Action(action)], action=action)
-            if action == PICKUP and "picked" in info:
-                self.emit(EventKind.PICKUP, f"picked up the {info['picked'].words()}")
-                return info["picked"]
+            codes, pose, _ = self.state()
+            left = self.budget - out.steps
+            view_of = self._marker_view(anchor) if anchor is not None else (lambda c: self.view(c, region))
+            aim = self._marker() if anchor is not None else target
+            if holding_blocker:
+                action, turns = self._put_aside(codes, pose, left, view_of(codes), aim, turns)
+                if action == Action.DROP:
+                    holding_blocker = False
+                    tried.clear()
+                yield from self.take(out, action)
+                continue
+            clearing = False
+            if goal is not None and anchor is None:
+                view = codes
+                values = yield ValueRequest(self.values, codes, pose, goal)
+            else:
+                view = view_of(codes)
+                q, mask = yield from self._values(view, pose, aim, left)
+                if not mask.any():
+                    blocker = self._blocker(codes, view, pose, aim, left) if anchor is None else None
+                    if blocker is None:
+                        return False
+                    # the way is blocked: fetch the object in the way first (every other object shown as a wall)
+                    view = np.where(self.values.object_cells(codes), WALL, codes).astype(np.uint8)
+                    view[blocker] = codes[blocker]
+                    q, mask = yield from self._values(view, pose, self._goal_expr(int(codes[blocker])), left)
+                    clearing = True
+                values = q[torch.from_numpy(np.asarray(mask, dtype=bool))].max(dim=0).values
+            here = tried.setdefault((view.tobytes(), pose.tobytes()), set())
+            action = untried_best(values, here)
+            here.add(action)
+            if action != PICKUP:
+                yield from self.take(out, action)
+            elif clearing:
+                yield from self.take(out, PICKUP)
+                holding_blocker = self.room.carrying() is not None
+            elif anchor is not None:
+                yield from self.take(out, DROP)
+                return True
+            elif finish is Verb.GO_TO:
+                return True
+            else:
+                yield from self.take(out, PICKUP)
+                picked = self.room.carrying()
+                if picked is not None:
+                    self.emit(EventKind.PICKUP, f"picked up the {picked.words()}")
+                    return True
+        return False
+
+    def _values(self, view: np.ndarray, pose: np.ndarray, target: Expr,
+                left: int) -> Generator[ValueRequest, Any, tuple[torch.Tensor, np.ndarray]]:
+        """The composed values (goal, action) of ``target`` in ``view`` and its satisfiable goals."""
+        answer = yield ValueRequest(self.values, view, pose, tasks=expression_tasks(target, self.voc), expr=target,
+                                    steps=max(left, 1))
+        return answer
+
+    def _marker_view(self, anchor: tuple[Expr, np.ndarray | None]) -> Callable[[np.ndarray], np.ndarray]:
+        """The view of a put next to while carrying: a marker in every free cell next to the anchor, objects walls."""
+        expr, region = anchor
+
+        def view_of(codes: np.ndarray) -> np.ndarray:
+            objects = self.values.object_cells(codes)
+            cells = self.values.matching_cells(codes, expr)
+            near = _next_to(cells if region is None else cells & region)
+            near &= (codes == EMPTY) & ~objects  # the agent's own cell too: it steps off and turns to face it
+            view = np.where(objects, WALL, codes).astype(np.uint8)
+            view[near] = FIRST_OBJECT + _MARKER
+            return view
+
+        return view_of
+
+    def _marker(self) -> Expr:
+        return full_expression(self.voc.goals[_MARKER], self.voc)
+
+    def _goal_expr(self, code: int) -> Expr:
+        return full_expression(self.voc.goals[code - FIRST_OBJECT], self.voc)
+
+    def _reachable(self, view: np.ndarray, pose: np.ndarray, target: Expr, left: int) -> bool:
+        return bool(self.values.candidates(view[None], pose, [target], [max(left, 1)])[0][1].any())
+
+    def _blocker(self, codes: np.ndarray, view: np.ndarray, pose: np.ndarray, target: Expr,
+                 left: int) -> tuple[int, int] | None:
+        """An object whose removal lets the agent reach what the words fit (and that it can reach itself), as the
+        learned values say; None when there is none, or nothing the words fit is in view."""
+        if self.room.carrying() is not None or not self.values.matching_cells(view, target).any():
+            return None
+        wanted = self.values.matching_cells(view, target)
+        walls = np.where(self.values.object_cells(codes), WALL, codes).astype(np.uint8)
+        budget = max(left // 2, 1)  # leave steps to put it aside and fetch the target
+        for cell in zip(*np.nonzero(self.values.object_cells(view) & ~wanted)):
+            without = view.copy()
+            without[cell] = EMPTY
+            alone = walls.copy()
+            alone[cell] = codes[cell]
+            if self._reachable(without, pose, target, budget) and self._reachable(
+                    alone, pose, self._goal_expr(int(codes[cell])), budget):
+                return int(cell[0]), int(cell[1])
         return None
 
-    def drop(self, out: Outcome, why: str) -> bool:
+    def _put_aside(self, codes: np.ndarray, pose: np.ndarray, left: int, view: np.ndarray, target: Expr,
+                   turns: int) -> tuple[Action, int]:
+        """Carrying an object that was in the way: drop it in front where the target stays reachable, else turn
+        (and, after a full turn, step forward) to find such a cell. Returns the action and the turns made."""
+        x, y, d = (int(v) for v in pose[0])
+        fx, fy = x + DIR_VEC[d][0], y + DIR_VEC[d][1]
+        if codes[fx, fy] == EMPTY and not self.values.object_cells(codes)[fx, fy]:
+            placed = view.copy()
+            placed[fx, fy] = WALL  # where it will stand: in the way like any wall
+            if self._reachable(placed, pose, target, left - 1):
+                return Action.DROP, 0
+        if turns >= 3 and codes[fx, fy] == EMPTY:  # no cell around will do: move on and look again
+            return Action.FORWARD, 0
+        return Action.LEFT, turns + 1
+
+    def drop(self, out: Outcome, why: str) -> Generator[Step, Any, bool]:
         """Put down what the agent holds and say ``why``, if the step budget allows (returns whether it did)."""
         if out.steps >= self.budget:
             return False
-        self.env.step(DROP)
-        out.steps += 1
-        self.emit(EventKind.STEP, "drop", action=DROP)
+        yield from self.take(out, DROP)
         self.emit(EventKind.DROP, why)
         return True
 
+
+def full_expression(desc: ObjectDesc, voc: Vocabulary) -> Expr:
+    """The conjunction of every attribute of ``desc`` (one goal)."""
+    return conjoin(*[Token(t) for t in voc.full_expression_tokens(desc)])
+
+
+def _next_to(cells: np.ndarray) -> np.ndarray:
+    """The cells above, below, left or right of any of ``cells`` (the border is wall, so nothing wraps)."""
+    near = np.zeros_like(cells)
+    for dx, dy in DIR_VEC:
+        near |= np.roll(np.roll(cells, dx, axis=0), dy, axis=1)
+    return near
+
+
+def place_cells(values: Values, codes: np.ndarray, place: Place | None, pose: tuple[int, int, int],
+                expr: Expr | None, anchor: Expr | None = None) -> np.ndarray:
+    """(side, side) Boolean: the cells a place admits in the layout ``codes``, where objects are and what they are
+    read from the learned values (:meth:`ValueFunctions.matching_cells`, the network's map).
+
+    Args:
+        values: the value functions serving the room.
+        codes: the layout.
+        place: the place (None or the nearest: every cell; the values' own choice of the nearest goal is the nearest).
+        pose: the agent's pose the place refers to (when the request was given).
+        expr: what the words fit (the leftmost, the farthest, ... of these).
+        anchor: the anchor of "next to".
+    """
+    ok = np.ones(codes.shape, dtype=bool)
+    if place is None or place is Place.NEAREST:
+        return ok
+    if place is Place.NEXT_TO:
+        return _next_to(values.matching_cells(codes, anchor))
+    if place is Place.CORNER:
+        inner = codes.shape[0] - 2
+        ok[:] = False
+        for x in (1, inner):
+            for y in (1, inner):
+                ok[x, y] = True
+        return ok
+    if place is Place.FARTHEST:
+        return _farthest_cells(values, codes, pose, expr)
+    if place.extreme is not None:
+        axis, sign = place.extreme
+        wanted = values.matching_cells(codes, expr)
+        if not wanted.any():
+            return wanted
+        coords = np.nonzero(wanted)[axis]
+        line = coords.max() if sign > 0 else coords.min()
+        index = np.arange(codes.shape[axis])
+        return np.broadcast_to((index == line)[:, None] if axis == 0 else (index == line)[None, :], codes.shape).copy()
+    x0, y0, d = pose
+    d1 = DIR_VEC[d]
+    d2 = (-d1[1], d1[0])
+    xs, ys = np.meshgrid(np.arange(codes.shape[0]), np.arange(codes.shape[1]), indexing="ij")
+    vx, vy = xs - x0, ys - y0
+    along, across = vx * d1[0] + vy * d1[1], vx * d2[0] + vy * d2[1]
+    return {Place.LEFT: across < 0, Place.RIGHT: across > 0, Place.FRONT: along > 0, Place.BEHIND: along < 0}[place]
+
+
+def _farthest_cells(values: Values, codes: np.ndarray, pose: tuple[int, int, int], expr: Expr | None) -> np.ndarray:
+    """The cells of the objects the words fit that take the most steps to face from ``pose``, by the network's map
+    of which cells can be entered."""
+    from robotask.core.dynamics import pose_distances, room_geometry
+
+    wanted = values.matching_cells(codes, expr).reshape(-1)
+    geo = room_geometry(codes.shape[0])
+    passable = values.passable_cells(codes).reshape(-1)[geo.front_cell]
+    dist = pose_distances(geo, passable, int(geo.pose_rows(np.array(pose))))
+    steps = np.full(codes.size, -1)
+    facing = geo.front_cell.reshape(-1)
+    for row in np.nonzero(dist >= 0)[0]:
+        cell = facing[row]
+        if wanted[cell] and (steps[cell] < 0 or dist[row] < steps[cell]):
+            steps[cell] = dist[row]
+    out = np.zeros(codes.size, dtype=bool)
+    if (steps >= 0).any():
+        out[steps == steps.max()] = True
+    return out.reshape(codes.shape)
+
+
+_MARKER = 0
+"""The goal whose object marks the free cells next to the anchor in the view of a put-next-to (any goal will do:
+every real object is a wall in that view)."""

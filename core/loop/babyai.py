@@ -127,9 +127,11 @@ def play(agent, level: str, seed: int) -> Episode:
         while not plan.done:
             t0 = time.perf_counter()
             action = plan.act()
-            ep.decision_ms.append(1000 * (time.perf_counter() - t0))
+            spent = time.perf_counter() - t0
             obs, reward, terminated, truncated, _ = env.step(action)
-            plan.observe(terminated, truncated)
+            t0 = time.perf_counter()
+            plan.observe(terminated, truncated)  # the loop decides its next action here
+            ep.decision_ms.append(1000 * (spent + time.perf_counter() - t0))
         ep.actions, ep.success, ep.steps = plan.actions, reward > 0, len(plan.actions)
     except Refusal as exc:
         ep.refused, ep.message = exc.reason, str(exc)

@@ -3,10 +3,10 @@ value-function object and kind of request (evaluation runs thousands of episodes
 
 from __future__ import annotations
 
-from collections.abc import Generator
+from collections.abc import Generator, Hashable
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 import torch
@@ -29,6 +29,10 @@ class Values(Protocol):
 
     def matching_cells(self, codes: np.ndarray, expr: Expr) -> np.ndarray: ...
 
+    def object_cells(self, codes: np.ndarray) -> np.ndarray: ...
+
+    def passable_cells(self, codes: np.ndarray) -> np.ndarray: ...
+
 
 @dataclass
 class ValueRequest:
@@ -49,7 +53,7 @@ class ValueRequest:
     steps: int = 0
 
 
-def drive(loops: list[Generator[ValueRequest, torch.Tensor, object]]) -> list:
+def drive(loops: list[Generator[ValueRequest, Any, Any]]) -> list:
     """Run generators that yield :class:`ValueRequest` until they return; returns their results in order.
 
     Each round answers the requests of all unfinished generators with one batched forward pass per value-function
@@ -69,30 +73,40 @@ def drive(loops: list[Generator[ValueRequest, torch.Tensor, object]]) -> list:
     while pending:
         groups: dict[tuple, list[int]] = {}
         for i, request in pending.items():
-            # requests batch together when their answers have the same shape
-            shape = "act" if request.goal is not None else (None if request.tasks is None else len(request.tasks))
-            if request.expr is not None:
-                shape = ("candidates", shape)
-            groups.setdefault((id(request.values), shape), []).append(i)
+            groups.setdefault((id(request.values), _shape(request)), []).append(i)
         answers: dict[int, torch.Tensor] = {}
         for (_, shape), group in groups.items():
-            requests = [pending[i] for i in group]
-            if shape == "act":  # the decisions of acting interactions, each for its own goal only
-                goals = np.array([[r.goal] for r in requests])
-                tasks = np.array([_goal_tasks(r.values.voc)[r.goal] for r in requests])
-                q = _evaluate(requests, goals, tasks)[:, :, 0, :]  # (B, T', A): the goal's own tasks
-                answer = q.min(dim=1).values
-            elif isinstance(shape, tuple):  # candidates: composed values and satisfiable goals
-                answer = requests[0].values.candidates(
-                    np.stack([r.codes for r in requests]), np.concatenate([r.pose for r in requests]),
-                    [r.expr for r in requests], [r.steps for r in requests])
-            else:
-                answer = _evaluate(requests, None, None if shape is None else np.array([r.tasks for r in requests]))
+            answer = _answers([pending[i] for i in group], shape)
             answers.update({i: answer[k] for k, i in enumerate(group)})
         pending = {}
         for i in sorted(answers):
             advance(i, answers[i])
     return results
+
+
+def answer(request: ValueRequest) -> Any:
+    """The answer to one request on its own (the public policy, one decision at a time)."""
+    return _answers([request], _shape(request))[0]
+
+
+def _shape(request: ValueRequest) -> Hashable:
+    """Requests batch together when their answers have the same shape."""
+    shape: Hashable = "act" if request.goal is not None else (None if request.tasks is None else len(request.tasks))
+    return ("candidates", shape) if request.expr is not None else shape
+
+
+def _answers(requests: list[ValueRequest], shape: Hashable) -> Any:
+    """The answers to requests of one shape that share a values object, from one forward pass."""
+    if shape == "act":  # the decisions of acting interactions, each for its own goal only
+        goals = np.array([[r.goal] for r in requests])
+        tasks = np.array([_goal_tasks(r.values.voc)[r.goal] for r in requests])
+        q = _evaluate(requests, goals, tasks)[:, :, 0, :]  # (B, T', A): the goal's own tasks
+        return q.min(dim=1).values
+    if isinstance(shape, tuple):  # candidates: composed values and satisfiable goals
+        return requests[0].values.candidates(
+            np.stack([r.codes for r in requests]), np.concatenate([r.pose for r in requests]),
+            [r.expr for r in requests], [r.steps for r in requests])
+    return _evaluate(requests, None, None if shape is None else np.array([r.tasks for r in requests]))
 
 
 def _evaluate(requests: list[ValueRequest], goals: np.ndarray | None, tasks: np.ndarray | None) -> torch.Tensor:

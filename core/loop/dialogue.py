@@ -42,6 +42,10 @@ class Dialogue:
     """The classes the user named, answered or confirmed (what a profile may count)."""
     left_open: set[str] = field(default_factory=set)
     """The classes the user answered "either" about."""
+    anchor_of: str | None = None
+    """Set while the anchor of a put next to is chosen: the object put (its questions ask "next to which ...")."""
+    lead: str = ""
+    """Said before the next question (once), e.g. why it is asked: "I can't see a key on your left."."""
 
     def confirmed(self, tr: Translation, tries: int = 2) -> Translation:
         """A reading marked for confirmation read back to the user: yes (or Enter) acts on it, no asks for another
@@ -86,8 +90,10 @@ class Dialogue:
         alone), or None when there was no usable answer (status set)."""
         out = self.outcome
         opts = options(cands, cls, self.voc)
-        asking = self.voc.attribute_class(cls).question(opts)
-        question = Question(asking, QuestionKind.CLARIFY, opts)
+        asking = self.voc.attribute_class(cls).question(opts) if self.anchor_of is None else _next_to_which(
+            cands, cls, opts, self.voc)
+        question = Question(f"{self.lead} {asking}".strip(), QuestionKind.CLARIFY, opts)
+        self.lead = ""
         tries = empties = 0
         while tries < MAX_ASKS:
             out.questions.append(str(question))
@@ -149,20 +155,37 @@ class Dialogue:
         return None, f"There is no {words} among them."
 
     def pick_reply(self, picked: ObjectDesc, reason: str, cands: list[ObjectDesc], confirm: bool,
-                   open_classes: set[str]) -> str:
+                   open_classes: set[str], done: str | None = None) -> str:
         """A pick the words did not fully specify, put to the user: asked about (``confirm``, the thesis' protocol)
-        or said with its reason and the way to change it; the user's reply."""
+        or said with its reason and the way to change it; the user's reply. ``done``: what was done, in words
+        (default "I picked up the ...")."""
         out = self.outcome
+        done = done or f"I picked up the {picked.words()}"
         if confirm:
             out.confirmations += 1
-            return self.user.answer(Question(f"I picked up the {picked.words()}{reason}. Is that the one you wanted? "
+            return self.user.answer(Question(f"{done}{reason}. Is that the one you wanted? "
                                              "(Enter accepts, or say which one)", QuestionKind.CONFIRM, pick=picked))
-        out.announced = [c for c in open_classes if c not in self.shown]
-        return self.user.answer(Question(f"I picked up the {picked.words()}{reason}. "
-                                         f"{how_to_correct(picked, cands, self.voc)}", QuestionKind.PICK, pick=picked))
+        announced = [c for c in open_classes if c not in self.shown]
+        if self.anchor_of is None:
+            out.announced = announced
+        else:
+            out.anchor_announced = announced
+        return self.user.answer(Question(f"{done}{reason}. {how_to_correct(picked, cands, self.voc)}",
+                                         QuestionKind.PICK, pick=picked))
 
     def _tokens(self, desc: ObjectDesc) -> list[Token]:
         return [Token(t) for t in self.voc.full_expression_tokens(desc)]
+
+
+def _next_to_which(cands: list[ObjectDesc], cls: str, opts: list[str], voc: Vocabulary) -> str:
+    """The question about the anchor of a put next to: "Next to which box: the red or the blue one?"."""
+    listed = [f"the {o}" for o in opts]
+    said = listed[0] if len(listed) == 1 else ", ".join(listed[:-1]) + " or " + listed[-1]
+    if cls == "type":
+        return f"Next to which one: {said}?"
+    types = {c.type for c in cands}
+    noun = types.pop() if len(types) == 1 else "object"
+    return f"Next to which {noun}: {said} one?"
 
 
 def _refused(text: str, error: str) -> Translation:

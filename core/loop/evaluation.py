@@ -16,7 +16,9 @@ import numpy as np
 from robotask.core.attributes import ObjectDesc, Vocabulary, vocabulary
 from robotask.core.errors import InvalidInput
 from robotask.core.expr import And, Token, canonical
+from robotask.core.language.task import Verb
 from robotask.core.loop.interaction import Interaction, SimulatedUser, ValueRequest, drive
+from robotask.core.loop.request import Part, Request
 from robotask.core.kinds import Status
 from robotask.core.language.model import Translation
 from robotask.core.spec import DISTRIBUTIONS, SETTINGS, WORLDS, WorldSpec
@@ -133,6 +135,8 @@ class EvalConfig:
     switch_at: int | None = None
     """Counted episode at which the simulated user's distribution changes (each class's probabilities move one
     value along the vocabulary's order); None: never."""
+    verb: str = "pick up"
+    """What the simulated user asks for: 'pick up' (the thesis) or 'go to' (done facing the wanted object)."""
 
     @property
     def spec(self) -> WorldSpec:
@@ -183,15 +187,22 @@ class Row:
     switch_at: int | None = None
     room: int = 5
     distractors: int = 4
+    verb: str = "pick up"
+    """What the simulated user asked for (left out of the JSON for pick up, the thesis' rows)."""
 
     def as_json(self) -> dict:
-        return {k: (round(v, 6) if isinstance(v, float) else v) for k, v in asdict(self).items()}
+        out = {k: (round(v, 6) if isinstance(v, float) else v) for k, v in asdict(self).items()}
+        if out["verb"] == "pick up":
+            del out["verb"]
+        return out
 
 
 INSTRUCTION_PHRASES = [
     "pick up the {np}", "could you get me the {np}", "i'd like the {np} please", "please fetch the {np}",
     "bring me the {np}", "grab the {np}", "can i have the {np}", "hand me the {np} please",
 ]
+GO_TO_PHRASES = ["go to the {np}", "walk to the {np}", "could you go to the {np}", "head over to the {np} please"]
+"""Requests of the go-to rows with the translator."""
 ANSWER_PHRASES = ["{v}", "the {v} one", "{v} please", "i want the {v} one", "{v}, thanks"]
 # A second generator, kept out of the translator's training: wordings the corpus has no template for.
 OUTSIDE_INSTRUCTION_PHRASES = [  # {np_a}: the noun phrase with "a" or "an"
@@ -199,7 +210,9 @@ OUTSIDE_INSTRUCTION_PHRASES = [  # {np_a}: the noun phrase with "a" or "an"
     "my pick would be the {np}", "go on, fetch the {np}", "I was hoping for the {np}", "robot, the {np} please",
     "I'll go for the {np}", "the {np}, that's what I need", "hey, grab the {np} for me", "would be great to have the {np}",
 ]
-OUTSIDE_ANSWER_PHRASES = ["I'll go with {v}", "{v} I think", "hmm, {v}", "the {v} one please", "{v}, definitely",
+OUTSIDE_GO_TO_PHRASES = ["go to the {np}", "walk to the {np}", "could you go to the {np}", "head over to the {np} please"]
+"""Requests of the go-to rows with the translator."""
+ANSWER_PHRASES = ["I'll go with {v}", "{v} I think", "hmm, {v}", "the {v} one please", "{v}, definitely",
                           "let's say {v}", "probably {v}"]
 
 
@@ -288,6 +301,7 @@ def _run(config: EvalConfig, seed: int, values_for, translate, dist, on_episode)
     strategy = "q" if config.strategy == "baseline" else config.strategy
     rule = make_rule(config.rule, config.risk)
     thesis = rule.thesis_protocol
+    verb = Verb(config.verb)
     for ep in range(warm + config.episodes):
         if config.switch_at is not None and ep == warm + config.switch_at:
             dist = _switched(dist)
@@ -303,12 +317,13 @@ def _run(config: EvalConfig, seed: int, values_for, translate, dist, on_episode)
         if config.translator:
             np_ = _np(voc, wanted, list(named))
             phrases = OUTSIDE_INSTRUCTION_PHRASES if config.phrasing == "outside" else INSTRUCTION_PHRASES
-            text = prng.choice(phrases).format(np=np_, np_a=("an " if np_[0] in "aeiou" else "a ") + np_)
+            text = prng.choice(GO_TO_PHRASES if verb is Verb.GO_TO else phrases).format(
+                np=np_, np_a=("an " if np_[0] in "aeiou" else "a ") + np_)
             outcome = yield from loop.steps(text)
         else:
             tokens = [Token(voc.token_of(wanted.get(c))) for c in named]
             expr = canonical(tokens[0] if len(tokens) == 1 else And(tuple(tokens)), voc)
-            outcome = yield from loop.steps(" ".join(t.name for t in tokens), expr)
+            outcome = yield from loop.steps(" ".join(t.name for t in tokens), request=Request(verb, Part(expr)))
         if outcome.picked is not None:
             # the thesis counts every attribute of what the user got; the risk rule what the user showed
             profile.record(outcome.picked, None if thesis else outcome.counted())
@@ -329,7 +344,9 @@ def _run(config: EvalConfig, seed: int, values_for, translate, dist, on_episode)
         # read back: confirmed, or read back and turned down
         out.reading_confirmations.append(outcome.confirmed_reading is not None
                                          or (outcome.status == Status.NOT_UNDERSTOOD and outcome.confirmations > 0))
-        out.optimal.append(scene.steps_to_nearest(wanted))
+        optimal = scene.steps_to_nearest(wanted)
+        # go to is done facing the object: one action fewer than picking it up
+        out.optimal.append(optimal - 1 if verb is Verb.GO_TO and optimal else optimal)
     return out
 
 
@@ -368,7 +385,7 @@ def _row(config: EvalConfig, dist: dict[str, dict[str, float]], runs: list[RunRe
         init_episodes=config.init_episodes if learns else 0, phrasing=config.phrasing,
         rejections=mean("rejections"), reading_confirmations=mean("reading_confirmations"),
         prior="population" if config.population and config.population_prior else "uniform",
-        switch_at=config.switch_at, room=config.spec.room, distractors=config.spec.distractors,
+        switch_at=config.switch_at, room=config.spec.room, distractors=config.spec.distractors, verb=config.verb,
     )
 
 

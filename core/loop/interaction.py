@@ -1,7 +1,9 @@
-"""The interaction loop that serves people (`say`, `chat`) and evaluation alike; only the User differs.
+"""The one interaction loop: people (`say`, `chat`), evaluation and the public agent alike; only the User differs.
 
-translate -> compose the learned values -> satisfiable goals -> resolve (profile / question / random) -> act ->
-feedback and correction -> profile update. The conversation itself is :mod:`robotask.core.loop.dialogue`'s.
+translate -> a request (verb, object, place, anchor) -> the objects the learned values say fit it -> resolve
+(profile / question / the nearest) -> act (:class:`robotask.core.loop.acting.Actor`, one executor for every verb)
+-> feedback and correction -> what the profile may count. The conversation itself is
+:mod:`robotask.core.loop.dialogue`'s.
 """
 
 from __future__ import annotations
@@ -9,35 +11,59 @@ from __future__ import annotations
 import random
 from collections.abc import Callable, Generator
 from dataclasses import dataclass, field
+from typing import Any
 
-import torch
+import numpy as np
 
-from robotask.core.loop.acting import Actor, Environment
 from robotask.core.attributes import ObjectDesc, Vocabulary
-from robotask.core.loop.batching import ValueRequest, Values, drive
-from robotask.core.loop.dialogue import Dialogue
+from robotask.core.dynamics import DIR_VEC, FIRST_OBJECT, Action
 from robotask.core.errors import NoAnswer
-from robotask.core.expr import Expr, Or, Token, canonical, conjoin
+from robotask.core.expr import Expr, canonical, conjoin
 from robotask.core.kinds import ErrorKind, Event, EventKind, Outcome, Question, QuestionKind, Status
 from robotask.core.language.model import Translation
+from robotask.core.language.task import Place, Verb
+from robotask.core.language.vocabulary import YES
+from robotask.core.loop.acting import Act, Actor, Environment, Room, Step, full_expression
+from robotask.core.loop.batching import ValueRequest, Values, drive
+from robotask.core.loop.dialogue import MAX_ASKS, Dialogue
 from robotask.core.loop.phrasing import (
-    correction_text, describe_expression, is_rejection, named_classes, say_expression,
+    correction_text, describe_expression, how_to_correct, is_rejection, named_classes, say_expression,
 )
+from robotask.core.loop.request import Part, Request, request_of
+from robotask.core.loop.users import NoUser, ScriptedUser, SimulatedUser, User
 from robotask.core.profile import Profile
 from robotask.core.questions import differing_classes
+from robotask.core.resolve import matches
 from robotask.core.rules import Rule, ThesisRule, pick_reason
 from robotask.core.strategies import Choice
 from robotask.core.strategies import strategy as strategy_named
-from robotask.core.loop.users import ScriptedUser, SimulatedUser, User
 
-__all__ = ["Interaction", "ValueRequest", "drive", "Event", "EventKind", "Outcome", "Question", "QuestionKind",
-           "NoAnswer", "User", "ScriptedUser", "SimulatedUser", "correction_text", "describe_expression",
-           "is_rejection", "pick_reason", "say_expression", "ErrorKind", "Status"]
+__all__ = ["Interaction", "ValueRequest", "drive", "stepping", "Event", "EventKind", "Outcome", "Question",
+           "QuestionKind", "NoAnswer", "User", "NoUser", "ScriptedUser", "SimulatedUser", "correction_text",
+           "describe_expression", "is_rejection", "pick_reason", "say_expression", "ErrorKind", "Status", "Request",
+           "Part", "request_of"]
+
+
+def stepping(steps: Generator[Step, Any, Outcome], env: Any) -> Generator[ValueRequest, Any, Outcome]:
+    """The loop's decisions with its actions taken in ``env``: a generator of value requests only (for
+    :func:`drive`)."""
+    answer: Any = None
+    while True:
+        try:
+            request = steps.send(answer)
+        except StopIteration as stop:
+            return stop.value
+        if isinstance(request, Act):
+            env.step(request.action)
+            answer = None
+        else:
+            answer = yield request
 
 
 @dataclass
 class Interaction:
-    """One instruction in one scene. ``env`` is a PickupEnv already reset to the scene."""
+    """One request in one scene. ``env`` is a minigrid environment (robotask's room, or any of box / ball / key
+    objects) already reset to the scene."""
 
     env: Environment
     values: Values
@@ -64,115 +90,248 @@ class Interaction:
         self.voc: Vocabulary = self.values.voc
         self._strategy = strategy_named(self.strategy)
         self.budget: int = self.values.spec.budget if self.max_steps is None else self.max_steps
-        self.actor = Actor(self.env, self.values, self.budget, self._emit)
+        self.room = Room(self.env, self.voc)
+        self.actor = Actor(self.room, self.values, self.budget, self._emit)
         self.outcome = Outcome("", None, [])
+        self.start_pose = self.room.pose()
         self.talk = self._dialogue()
+        self._answered_cells: np.ndarray | None = None
+        self._put_reason: str | None = None
+        self._must_ask = False
+        self.request: Request | None = None
+        """The request being carried out (as read from the words, once)."""
 
     def _dialogue(self) -> Dialogue:
-        return Dialogue(self.user, self.translate, self.voc, self.outcome, self._emit, self.actor.in_place)
+        return Dialogue(self.user, self.translate, self.voc, self.outcome, self._emit, self._in_place)
 
-    def _candidates(self, expr: Expr) -> Generator[ValueRequest, object, list[ObjectDesc]]:
-        return (yield from self.actor.candidates(expr, self.budget - self.outcome.steps))
-
-    def _emit(self, kind: EventKind, text: str, **data) -> None:
+    def _emit(self, kind: EventKind, text: str, **data: Any) -> None:
         if self.on_event:
             self.on_event(Event(kind, text, data))
 
-    def run(self, instruction: str, expression: Expr | None = None, translation: Translation | None = None) -> Outcome:
-        """Carry out ``instruction`` (translated unless ``expression`` or its ``translation`` is given)."""
-        return drive([self.steps(instruction, expression, translation)])[0]
+    # --- running ------------------------------------------------------------------------------------------------
 
-    def steps(self, instruction: str, expression: Expr | None = None,
-              translation: Translation | None = None) -> Generator[ValueRequest, torch.Tensor, Outcome]:
+    def run(self, instruction: str, expression: Expr | None = None, translation: Translation | None = None,
+            request: Request | None = None) -> Outcome:
+        """Carry out ``instruction`` (translated unless ``expression``, its ``translation`` or the ``request`` is
+        given)."""
+        return drive([self.steps(instruction, expression, translation, request)])[0]
+
+    def steps(self, instruction: str, expression: Expr | None = None, translation: Translation | None = None,
+              request: Request | None = None) -> Generator[ValueRequest, Any, Outcome]:
         """:meth:`run` as a generator that yields a :class:`ValueRequest` whenever it needs values, so that many
-        interactions can share one forward pass (:func:`drive`)."""
+        interactions can share one forward pass (:func:`drive`); its actions are taken in ``env``."""
+        return (yield from stepping(self.decisions(instruction, expression, translation, request), self.env))
+
+    def decisions(self, instruction: str, expression: Expr | None = None, translation: Translation | None = None,
+                  request: Request | None = None) -> Generator[Step, Any, Outcome]:
+        """The loop itself: yields value requests and the actions to take (:class:`Act`), returns the outcome."""
         out = self.outcome = Outcome(instruction, None, [])
         self.talk = self._dialogue()
-        if expression is None:
-            expression = self._understood(translation or self.translate(instruction))
-            if expression is None:
+        self.start_pose = self.room.pose()
+        self._answered_cells, self._put_reason, self._must_ask = None, None, False
+        if request is None and expression is not None:
+            request = Request(Verb.PICK_UP, Part(expression))
+        if request is None:
+            request = self._understood(translation or self.translate(instruction))
+            if request is None:
                 return out
-        expr = canonical(expression, self.voc)
-        self.talk.shown = set(named_classes(expr, self.voc))
-        cands = yield from self._candidates(expr)
-        out.candidates, out.expression = cands, str(expr)
-        if not cands:
-            what = describe_expression(expr, self.voc)
-            out.end(Status.NOTHING_MATCHES, f"I can see {what} but cannot reach it." if self.actor.sees(expr)
-                    else f"I can't see {what} here.")
+        self.request = request
+        out.verb = request.verb.value
+        if request.verb is Verb.DROP:
+            yield from self._drop()
+        elif self._refused(request):
+            pass
+        elif request.held or (yield from self._object(request)):
+            if request.verb is Verb.PUT_NEXT_TO:
+                yield from self._put(request)
+        if not out.said_not_asked or out.status != Status.DONE:
             self._emit(EventKind.OUTCOME, out.message)
-            return out
-        self._emit(EventKind.CANDIDATES, f"{len(cands)} candidate(s): " + ", ".join(c.words() for c in cands), candidates=cands)
-        open_classes = set(differing_classes(cands, self.voc))  # what the words left open
-        rejected = yield from self._pursue(expr, open_classes)
-        self._settle(open_classes, rejected)
         return out
 
-    def _understood(self, tr: Translation) -> Expr | None:
-        """The expression of a translation (read back first where it asks to be); None: not one to act on here
-        (status set)."""
+    def _understood(self, tr: Translation) -> Request | None:
+        """The request of a translation (read back first where it asks to be); None: not one to act on (status
+        set)."""
         out = self.outcome
         tr = self.talk.confirmed(tr)
-        if tr.ok and tr.no_preference:  # "anything": any object will do
-            tr.expression = Or(tuple(Token(t) for t, c in self.voc.token_class.items() if c == "type"))
-        if tr.ok and tr.task is not None:
-            out.end(Status.NOT_UNDERSTOOD, f"'{tr.task.describe()}' needs the agent (robotask.core.loop.agent): this loop picks things up")
-        elif not tr.ok or tr.expression is None:
+        request = request_of(tr, self.voc) if tr.ok else None
+        if request is None:
             out.end(Status.NOT_UNDERSTOOD, tr.error or "that is not an object to pick up")
             out.translation_errors += 1
-        else:
-            return tr.expression
-        self._emit(EventKind.OUTCOME, out.message)
+            self._emit(EventKind.OUTCOME, out.message)
+        return request
+
+    def _refused(self, request: Request) -> bool:
+        """A request that names what cannot be done, said by name (status set)."""
+        out = self.outcome
+        if request.held and self.room.carrying() is None:
+            out.end(Status.NOTHING_CARRIED, "I am not carrying anything: say what to put there, e.g. \"put the "
+                                            "ball next to the box\".")
+            return True
+        if request.obj is not None and request.anchor is not None and request.obj.place is None \
+                and request.anchor.place is None and request.obj.expr == request.anchor.expr:
+            out.end(Status.SAME_OBJECT, f"I can't put {describe_expression(request.obj.expr, self.voc)} next to "
+                                        "itself: name another object to put it next to.")
+            return True
+        return False
+
+    # --- the object -----------------------------------------------------------------------------------------------
+
+    def _object(self, request: Request) -> Generator[Step, Any, bool]:
+        """Resolve and reach the object of ``request`` (picked up, or faced for go to); whether that was done."""
+        out, part = self.outcome, request.obj
+        assert part is not None
+        finish = Verb.GO_TO if request.verb is Verb.GO_TO else Verb.PICK_UP
+        if finish is Verb.PICK_UP:
+            yield from self._free_hands()
+        expr = canonical(part.expr, self.voc)
+        self.talk.shown = set(named_classes(expr, self.voc))
+        region = self.actor.region(part.place, self.start_pose, expr, part.anchor)
+        if part.place is Place.NEAREST:
+            self.talk.left_open = set(self.voc.class_names)  # "the nearest": a pick by place, not by taste
+        cands = yield from self.actor.candidates(expr, self.budget - out.steps, region)
+        out.candidates, out.expression = cands, str(expr)
+        if not cands:
+            found = yield from self._elsewhere(expr, part, region)
+            if found is None:
+                return False
+            expr, cands, region = found
+        if part.place is Place.NEAREST:
+            cands = cands[:1]  # nearest first
+        self._emit(EventKind.CANDIDATES, f"{len(cands)} candidate(s): " + ", ".join(c.words() for c in cands),
+                   candidates=cands)
+        open_classes = set(differing_classes(cands, self.voc)) if cands else set()  # what the words left open
+        rejected = yield from self._pursue(expr, open_classes, region, finish, request.verb)
+        self._settle(open_classes, rejected)
+        return out.status == Status.DONE and out.picked is not None
+
+    def _elsewhere(self, expr: Expr, part: Part, region: np.ndarray | None
+                   ) -> Generator[Step, Any, tuple[Expr, list[ObjectDesc], np.ndarray | None] | None]:
+        """Nothing the words fit can be reached in the place they say: what to act on instead (the person asked
+        about what there is elsewhere, or, where a way is blocked, the words as they are), or None (status set)."""
+        out = self.outcome
+        what = describe_expression(expr, self.voc)
+        where = _place_words(part, self.voc)
+        if region is not None:
+            elsewhere = yield from self.actor.candidates(expr, self.budget - out.steps)
+            if elsewhere and self.user_answers:
+                lead = f"I can't see {what}{where}."
+                if len(set(elsewhere)) > 1:
+                    self.talk.lead, self._must_ask = lead, True
+                    return expr, elsewhere, None
+                if self._confirmed(f"{lead} Do you mean the {elsewhere[0].words()}? (yes, or no)", elsewhere[0]):
+                    return expr, elsewhere, None
+                out.end(Status.NONE_WANTED, "Then tell me what you would like instead.")
+                return None
+            if elsewhere or self.actor.sees(expr):
+                out.end(Status.NOTHING_IN_PLACE, f"I can't see {what}{where}, but there is one elsewhere: which one "
+                                                 f"do you mean (\"the nearest {what.split(' ', 1)[1]}\", say)?")
+                return None
+        if self.actor.sees(expr, region):
+            return expr, [], region  # seen, but the way is blocked: the actor may clear it
+        out.end(Status.NOTHING_MATCHES, f"I can't see {what}{where} here." if not where else f"I can't see {what}{where}.")
         return None
 
-    def _pursue(self, expr: Expr, open_classes: set[str]) -> Generator[ValueRequest, torch.Tensor, list[ObjectDesc]]:
-        """Choose, act, and take the user's correction, until a pick stands or the steps run out (status set);
+    def _confirmed(self, text: str, pick: ObjectDesc) -> bool:
+        """Ask a yes-or-no question about ``pick`` (an empty answer is yes)."""
+        out = self.outcome
+        question = Question(text, QuestionKind.CONFIRM, pick=pick)
+        out.questions.append(text)
+        self._emit(EventKind.QUESTION, text)
+        try:
+            reply = self.user.answer(question)
+        except NoAnswer as exc:
+            out.end(Status.NO_ANSWER, str(exc))
+            return False
+        out.answers.append(reply)
+        words = reply.strip().lower().strip("!.").replace(",", " ").split()
+        return not words or words[0] in YES
+
+    @property
+    def user_answers(self) -> bool:
+        """Whether there is someone to ask (the public agent has nobody)."""
+        return not isinstance(self.user, NoUser)
+
+    def _pursue(self, expr: Expr, open_classes: set[str], region: np.ndarray | None, finish: Verb,
+                verb: Verb) -> Generator[Step, Any, list[ObjectDesc]]:
+        """Choose, reach, and take the user's correction, until a pick stands or the steps run out (status set);
         returns the picks the user turned down."""
         out = self.outcome
         rejected: list[ObjectDesc] = []
-        ask_next = self._strategy.asks_first
+        ask_next = self._strategy.asks_first or self._must_ask
+        blocked = not out.candidates
         while out.steps < self.budget:
-            cands = [c for c in (yield from self._candidates(expr)) if c not in rejected]
-            if not cands:
-                out.end(Status.GAVE_UP, "nothing else here fits what you asked for.")
+            if blocked or not self.user_answers:
+                cands = list(out.candidates)
+                target, reason, aim, goal = None, None, expr, None  # any of them: the values take the nearest
+            else:
+                cands = [c for c in (yield from self.actor.candidates(expr, self.budget - out.steps, region))
+                         if c not in rejected]
+                if not cands:
+                    out.end(Status.GAVE_UP, "nothing else here fits what you asked for.")
+                    return rejected
+                target, reason, expr = self._resolve(expr, cands, ask_next)
+                if target is None:
+                    return rejected  # no answer / gave up, status already set
+                acted = expr if reason is None else conjoin(expr, full_expression(target, self.voc))
+                out.expression = str(canonical(acted, self.voc))
+                aim = full_expression(target, self.voc)
+                goal = self.voc.goal_index[target] if region is None and self._answered_cells is None else None
+            where = region if self._answered_cells is None else (
+                self._answered_cells if region is None else region & self._answered_cells)
+            reached = yield from self.actor.reach(out, finish, aim, goal, where)
+            got = self.room.carrying() if finish is Verb.PICK_UP else (self.actor.faced() if reached else None)
+            if finish is Verb.PICK_UP and out.first_pick is None:
+                out.first_pick = got
+            if not reached:
+                self._not_reached(expr, target, region, blocked)
                 return rejected
-            target, reason, expr = self._resolve(expr, cands, ask_next)
-            if target is None:
-                return rejected  # no answer / gave up, status already set
-            acted = expr if reason is None else conjoin(expr, *[Token(t) for t in self.voc.full_expression_tokens(target)])
-            out.expression = str(canonical(acted, self.voc))
-            picked = yield from self.actor.fetch(target, out)
-            if out.first_pick is None:
-                out.first_pick = picked
-            if picked is None:
-                out.end(Status.OUT_OF_STEPS, f"I ran out of steps before reaching the {target.words()}.")
-                return rejected
-            if picked != target:
+            if got is None or (got != target if target is not None else not matches(expr, got, self.voc)):
+                if finish is Verb.GO_TO:  # facing something the words do not fit: never said to be done
+                    out.end(Status.OUT_OF_STEPS, "I lost my way and stopped.")
+                    return rejected
                 # the agent holds something it did not aim for (what it holds is part of its observation, the goal
                 # buffer): put it back and try again
                 out.wrong_pickups += 1
-                if not self.actor.drop(out, f"That is the {picked.words()}, not the {target.words()}: I put it down again."):
-                    out.end(Status.OUT_OF_STEPS, f"I picked up the {picked.words()} by mistake and ran out of steps.")
+                said = target.words() if target is not None else describe_expression(expr, self.voc).split(" ", 1)[1]
+                if not (yield from self.actor.drop(out, f"That is the {got.words()}, not the {said}: I put it down "
+                                                        "again.")):
+                    out.end(Status.OUT_OF_STEPS, f"I picked up the {got.words()} by mistake and ran out of steps.")
                     return rejected
                 continue
             confirm = self.rule.thesis_protocol if self.confirm_picks is None else self.confirm_picks
-            reply = "" if reason is None else self.talk.pick_reply(picked, reason, cands, confirm, open_classes)
+            done = _done_words(finish, got)
+            reply = ""
+            if reason is not None and verb is not Verb.PUT_NEXT_TO:  # a put next to is said once it is done
+                reply = self.talk.pick_reply(got, reason, cands, confirm, open_classes, done)
+            else:
+                self._put_reason = reason
             if reason is None or not is_rejection(reply):
-                out.picked = picked
-                out.end(Status.DONE, f"I picked up the {picked.words()}.")
+                out.picked = got
+                out.end(Status.DONE, f"{done}.")
                 return rejected
             out.answers.append(reply)
             out.wrong_pickups += 1
             out.announced = None  # turned down: what it left open is not accepted
-            rejected.append(picked)
-            if not self.actor.drop(out, f"Sorry. I put the {picked.words()} down again."):
-                out.end(Status.OUT_OF_STEPS, f"I ran out of steps holding the {picked.words()}.")
+            rejected.append(got)
+            if finish is Verb.PICK_UP and not (yield from self.actor.drop(out, f"Sorry. I put the {got.words()} "
+                                                                               "down again.")):
+                out.end(Status.OUT_OF_STEPS, f"I ran out of steps holding the {got.words()}.")
                 return rejected
-            expr, ask_next = yield from self._corrected(expr, reply, rejected)
+            expr, ask_next = yield from self._corrected(expr, reply, rejected, region)
         out.end(Status.OUT_OF_STEPS, "I ran out of steps.")
         return rejected
 
-    def _corrected(self, expr: Expr, reply: str, rejected: list[ObjectDesc]) -> Generator[ValueRequest, torch.Tensor, tuple[Expr, bool]]:
+    def _not_reached(self, expr: Expr, target: ObjectDesc | None, region: np.ndarray | None, blocked: bool) -> None:
+        """Why the object was not reached (status set)."""
+        out = self.outcome
+        if out.steps >= self.budget:
+            said = target.words() if target is not None else describe_expression(expr, self.voc).split(" ", 1)[1]
+            out.end(Status.OUT_OF_STEPS, f"I ran out of steps before reaching the {said}.")
+        else:
+            out.end(Status.UNREACHABLE, f"I can see {describe_expression(expr, self.voc)} but cannot reach it.")
+
+    def _corrected(self, expr: Expr, reply: str, rejected: list[ObjectDesc], region: np.ndarray | None
+                   ) -> Generator[Step, Any, tuple[Expr, bool]]:
         """After a rejected pick: the expression narrowed by what the rejection says was wanted ("no, the blue
         one"), and whether to ask before the next pick."""
         ask_next = self._strategy.asks_after_rejection
@@ -181,7 +340,8 @@ class Interaction:
             return expr, ask_next
         tr = self.translate(correction)
         narrowed = conjoin(expr, tr.expression) if tr.ok and tr.expression is not None else None
-        left = [c for c in (yield from self._candidates(narrowed)) if c not in rejected] if narrowed is not None else []
+        left = [c for c in (yield from self.actor.candidates(narrowed, self.budget - self.outcome.steps, region))
+                if c not in rejected] if narrowed is not None else []
         if left:
             self.talk.shown |= set(named_classes(tr.expression, self.voc))
             return narrowed, ask_next
@@ -191,19 +351,18 @@ class Interaction:
         return expr, True
 
     def _settle(self, open_classes: set[str], rejected: list[ObjectDesc]) -> None:
-        """What the profile may count of the pick, and the outcome said (a pick said already is not said again)."""
+        """What the profile may count of the pick."""
         out, talk = self.outcome, self.talk
-        if out.picked is not None:
-            if rejected or (out.confirmations and out.status == Status.DONE):
-                # the user accepted this pick, or rejected the others until it was left: a choice in every class
-                # the words left open
-                talk.shown |= open_classes
-            talk.shown -= talk.left_open
-            if out.announced is not None:
-                out.announced = [c for c in out.announced if c not in talk.left_open]
-            out.shown = [c for c in self.voc.class_names if c in talk.shown and out.picked.get(c) is not None]
-        if out.announced is None or out.status != Status.DONE:
-            self._emit(EventKind.OUTCOME, out.message)
+        if out.picked is None:
+            return
+        if rejected or (out.confirmations and out.status == Status.DONE):
+            # the user accepted this pick, or rejected the others until it was left: a choice in every class
+            # the words left open
+            talk.shown |= open_classes
+        talk.shown -= talk.left_open
+        if out.announced is not None:
+            out.announced = [c for c in out.announced if c not in talk.left_open]
+        out.shown = [c for c in self.voc.class_names if c in talk.shown and out.picked.get(c) is not None]
 
     def _resolve(self, expr: Expr, cands: list[ObjectDesc], ask: bool) -> Choice:
         """Choose the target among the candidates (see :data:`robotask.core.strategies.Choice`)."""
@@ -223,3 +382,176 @@ class Interaction:
     def ask_one(self, expr: Expr, cands: list[ObjectDesc], cls: str) -> tuple[Expr, list[ObjectDesc]] | None:
         """Ask about ``cls`` (:meth:`Dialogue.ask_one`)."""
         return self.talk.ask_one(expr, cands, cls)
+
+    def _in_place(self, expr: Expr, cands: list[ObjectDesc], tr: Translation) -> list[ObjectDesc] | None:
+        """The candidates an answer by place picks ("the left one", "the red one at the top", "the one nearest
+        you"), where the learned values find their objects; None when the answer names no place. The cells it
+        picks are kept, so that of two identical objects the one the answer points at is the one acted on."""
+        task = tr.task
+        if not tr.ok or task is None or task.place is None or task.verb is not Verb.PICK_UP:
+            return None
+        fits = [c for c in cands if tr.expression is None or matches(tr.expression, c, self.voc)]
+        if task.place is Place.NEAREST:
+            return fits[:1]  # the candidates come nearest first
+        narrowed = conjoin(expr, tr.expression) if tr.expression is not None else expr
+        cells = self.actor.region(task.place, self.start_pose, narrowed, tr.anchor)
+        assert cells is not None
+        picked = [c for c in fits if (self.actor.cells_of(c) & cells).any()]
+        if picked:
+            self._answered_cells = cells
+        return picked
+
+    # --- holding, dropping, putting -------------------------------------------------------------------------------
+
+    def _free_hands(self) -> Generator[Step, Any, None]:
+        """Before a pickup: put down what the robot holds, in a free cell in front (turning to find one)."""
+        held = self.room.carrying()
+        turns = 0
+        while held is not None and turns < 4 and self.outcome.steps < self.budget:
+            if self.actor.faced() is None and (yield from self.actor.drop(self.outcome, f"I put the {held.words()} "
+                                                                                       "down first.")):
+                if self.room.carrying() is None:
+                    return
+            yield from self.actor.take(self.outcome, int(Action.LEFT))
+            turns += 1
+
+    def _drop(self) -> Generator[Step, Any, None]:
+        """Put down what the robot holds."""
+        out = self.outcome
+        held = self.room.carrying()
+        if held is None:
+            out.end(Status.NOTHING_CARRIED, "I am not carrying anything.")
+            return
+        yield from self.actor.take(out, int(Action.DROP))
+        if self.room.carrying() is not None:
+            out.end(Status.UNREACHABLE, "I can't put it down here: the cell in front of me is not free.")
+        else:
+            out.end(Status.DONE, f"I put the {held.words()} down.")
+
+    def _put(self, request: Request) -> Generator[Step, Any, None]:
+        """Holding the object: choose the anchor (asking where the words leave it open, as for the object) and put
+        the object down next to it."""
+        out = self.outcome
+        held = self.room.carrying()
+        assert held is not None
+        if request.held:
+            out.held = held  # chosen at an earlier turn: not a pick of this one
+        part = request.anchor if request.anchor is not None else self._anchor_named()
+        if part is None:
+            return
+        object_talk = self.talk
+        self.talk = anchor_talk = self._dialogue()
+        anchor_talk.anchor_of, self._answered_cells = held.words(), None
+        try:
+            chosen = yield from self._anchor(part)
+        finally:
+            self.talk = object_talk
+        if chosen is None:
+            return
+        target, reason, expr, cands, region = chosen
+        aim = expr if target is None else full_expression(target, self.voc)
+        where = region if self._answered_cells is None else (
+            self._answered_cells if region is None else region & self._answered_cells)
+        if not (yield from self.actor.reach(out, Verb.PUT_NEXT_TO, aim, None, None, anchor=(aim, where))):
+            said = describe_expression(expr, self.voc)
+            out.end(Status.OUT_OF_STEPS if out.steps >= self.budget else Status.UNREACHABLE,
+                    "I ran out of steps." if out.steps >= self.budget else f"I can't reach a free cell next to {said}.")
+            return
+        anchor = target or self._anchor_beside(expr)
+        out.anchor = anchor
+        done = f"I put the {held.words()} next to the {anchor.words()}" if anchor else f"I put the {held.words()} down"
+        if target is not None:
+            anchor_talk.shown -= anchor_talk.left_open
+            out.anchor_shown = [c for c in self.voc.class_names if c in anchor_talk.shown and target.get(c) is not None]
+        if self.user_answers and (reason is not None or self._put_reason is not None):
+            self._say_put(done, held, anchor, reason, cands, object_talk, anchor_talk)
+        out.end(Status.DONE, f"{done}.")
+
+    def _say_put(self, done: str, held: ObjectDesc, anchor: ObjectDesc | None, anchor_reason: str | None,
+                 cands: list[ObjectDesc], object_talk: Dialogue, anchor_talk: Dialogue) -> None:
+        """A put next to whose object or anchor the words left open: said once it is done, with the way to change
+        it (the next turn may correct it); what it left open counts once the person goes on."""
+        out = self.outcome
+        reasons, fix = [], ""
+        if self._put_reason is not None:
+            out.announced = [c for c in differing_classes(out.candidates, self.voc)
+                             if c not in object_talk.shown and c not in object_talk.left_open]
+            reasons.append(self._put_reason)
+            fix = how_to_correct(held, out.candidates, self.voc)
+        if anchor_reason is not None and anchor is not None:
+            out.anchor_announced = [c for c in differing_classes(cands, self.voc)
+                                    if c not in anchor_talk.shown and c not in anchor_talk.left_open]
+            reasons.append(anchor_reason)
+            fix = how_to_correct(anchor, cands, self.voc)
+        self.user.answer(Question(f"{done}{''.join(dict.fromkeys(reasons))}. {fix}", QuestionKind.PICK,
+                                  pick=anchor or held))
+
+    def _anchor_named(self) -> Part | None:
+        """"Put it next to it": ask next to which object (None: no usable answer, status set)."""
+        out = self.outcome
+        for _ in range(MAX_ASKS):
+            question = Question("Next to which object? Name it, e.g. \"the red box\".", QuestionKind.ANCHOR)
+            out.questions.append(str(question))
+            self._emit(EventKind.QUESTION, str(question))
+            try:
+                reply = self.user.answer(question)
+            except NoAnswer as exc:
+                out.end(Status.NO_ANSWER, str(exc))
+                return None
+            out.answers.append(reply)
+            tr = self.translate(reply)
+            request = request_of(tr, self.voc) if tr.ok else None
+            if request is not None and request.obj is not None and request.verb is Verb.PICK_UP:
+                return Part(request.obj.expr, request.obj.place)
+        out.end(Status.GAVE_UP, f"I still don't know next to which object after {MAX_ASKS} tries, so I stopped.")
+        return None
+
+    def _anchor(self, part: Part) -> Generator[Step, Any, tuple | None]:
+        """The anchor chosen among what its words fit: (target or None for any, reason, expression, candidates,
+        region), or None (status set)."""
+        out = self.outcome
+        expr = canonical(part.expr, self.voc)
+        self.talk.shown = set(named_classes(expr, self.voc))
+        region = self.actor.region(part.place, self.start_pose, expr)
+        cands = yield from self.actor.candidates(expr, self.budget - out.steps, region)
+        if not cands:
+            found = yield from self._elsewhere(expr, part, region)
+            if found is None:
+                return None
+            expr, cands, region = found
+        if part.place is Place.NEAREST:
+            cands = cands[:1]
+        out.anchor_candidates = cands
+        if not cands or not self.user_answers:
+            return None, None, expr, cands, region
+        target, reason, expr = self._resolve(expr, cands, self._strategy.asks_first or self._must_ask)
+        if target is None:
+            return None
+        return target, reason, expr, cands, region
+
+    def _anchor_beside(self, expr: Expr) -> ObjectDesc | None:
+        """The object the words of the anchor fit in a cell next to the one just put down (facing it)."""
+        x, y, d = self.room.pose()
+        fx, fy = x + DIR_VEC[d][0], y + DIR_VEC[d][1]
+        codes = self.room.codes()
+        cells = self.values.matching_cells(codes, expr)
+        for dx, dy in DIR_VEC:
+            cx, cy = fx + dx, fy + dy
+            if 0 <= cx < codes.shape[0] and 0 <= cy < codes.shape[1] and cells[cx, cy] and codes[cx, cy] >= FIRST_OBJECT:
+                return self.voc.goals[int(codes[cx, cy]) - FIRST_OBJECT]
+        return None
+
+
+def _done_words(finish: Verb, got: ObjectDesc) -> str:
+    return f"I went to the {got.words()}" if finish is Verb.GO_TO else f"I picked up the {got.words()}"
+
+
+def _place_words(part: Part, voc: Vocabulary) -> str:
+    """The place of a part as said after its object (" on your left", " next to a box"), "" for none."""
+    place = part.place
+    if place is None or place is Place.NEAREST:
+        return ""
+    if place is Place.NEXT_TO:
+        return f" next to {describe_expression(part.anchor, voc)}" if part.anchor is not None else " next to it"
+    return f" {place.value}"
+

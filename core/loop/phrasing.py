@@ -3,10 +3,15 @@ whether a reply turns a pick down."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from robotask.core.attributes import ObjectDesc, Vocabulary
 from robotask.core.expr import Expr, Token, canonical
 from robotask.core.language.vocabulary import REJECTIONS
 from robotask.core.questions import differing_classes, options
+
+if TYPE_CHECKING:
+    from robotask.core.loop.request import Part, Request
 
 
 def how_to_correct(picked: ObjectDesc, cands: list[ObjectDesc], voc: Vocabulary) -> str:
@@ -99,3 +104,28 @@ def named_classes(expr: Expr, voc: Vocabulary) -> list[str]:
 
     parts = expr.operands if isinstance(expr, And) else (expr,)
     return [voc.token_class[p.name] for p in parts if isinstance(p, Token)]
+
+
+def describe_request(request: Request, voc: Vocabulary) -> str:
+    """A request in words, as understood: "go to a ball", "put a blue ball next to a key on your left", "put what
+    I carry next to a box", "drop what I carry"."""
+    from robotask.core.language.task import Place, Verb
+
+    def part(p: Part | None) -> str:
+        if p is None:
+            return "what I carry"
+        words = say_expression(p.expr, voc)
+        if p.place in (Place.NEAREST, Place.FARTHEST, Place.LEFTMOST, Place.RIGHTMOST):
+            return f"{p.place.value} {words.split(' ', 1)[1] if words.startswith(('a ', 'an ')) else words}"
+        if p.place is Place.NEXT_TO:
+            return f"{words} next to {say_expression(p.anchor, voc) if p.anchor is not None else 'it'}"
+        return words if p.place is None else f"{words} {p.place.value}"
+
+    if request.verb is Verb.DROP:
+        return "drop what I carry"
+    if request.verb is Verb.PUT_NEXT_TO:
+        anchor = part(request.anchor) if request.anchor is not None else "an object you will name"
+        return f"put {part(request.obj)} next to {anchor}"
+    if request.verb is Verb.PICK_UP and request.obj is not None and request.obj.place is None:
+        return part(request.obj)  # a plain pickup reads as the thesis' loop always said it
+    return f"{request.verb.value} {part(request.obj)}"

@@ -17,6 +17,14 @@ class User(Protocol):
         ...
 
 
+class NoUser:
+    """Nobody to ask (the public agent, BabyAI): where the words fit several objects, any of them will do, and the
+    learned values take the nearest."""
+
+    def answer(self, question: Question) -> str:
+        raise NoAnswer(f"there is nobody to answer: {question}")
+
+
 class ScriptedUser:
     """Answers given in advance, in order; a confirmation with no answer left is accepted."""
 
