@@ -6,6 +6,7 @@ import numpy as np
 import torch
 
 from robotask.core.attributes import vocabulary
+from robotask.core.dynamics import EMPTY, FIRST_OBJECT, WALL
 from robotask.core.expr import And, Token, canonical
 from robotask.core.language.model import Translation
 from robotask.core.planner import extended_values, optimal_steps
@@ -23,43 +24,56 @@ def select(q: torch.Tensor, goals=None, tasks=None) -> torch.Tensor:
 
 
 class OracleValues:
-    """Exact extended values of the environment's current layout (value iteration), shaped like the network's."""
+    """Exact extended values of a layout (value iteration), shaped like the network's: of the environment's
+    current layout, or of the layout (a view) a request gives."""
 
     def __init__(self, env) -> None:
         self.env, self.voc, self.tile_size = env, env.voc, 4
         self.spec = env.world_spec
         self.rewards = RewardConfig()
 
+    def _objects(self, codes) -> list[tuple[tuple[int, int], object]]:
+        return [((int(x), int(y)), self.voc.goals[int(codes[x, y]) - FIRST_OBJECT])
+                for x, y in zip(*np.nonzero(codes >= FIRST_OBJECT))]
+
     def satisfiable_goals(self, expr, codes, pose, steps) -> np.ndarray:
         """The goals of the objects that match ``expr`` and that the planner reaches within ``steps``."""
-        objects = self.env.objects()
-        blocked = {o.pos for o in objects}
+        objects = self._objects(codes)
+        blocked = {p for p, _ in objects} | {(int(x), int(y)) for x, y in zip(*np.nonzero(codes == WALL))}
         out = np.zeros(len(self.voc.goals), dtype=bool)
-        for o in objects:
-            if matches(expr, o.desc, self.voc):
-                n = optimal_steps(tuple(int(v) for v in pose), blocked, [o.pos], size=codes.shape[-1])
-                out[self.voc.goal_index[o.desc]] |= n is not None and n <= steps
+        for pos, desc in objects:
+            if matches(expr, desc, self.voc):
+                n = optimal_steps(tuple(int(v) for v in pose), blocked, [pos], size=codes.shape[-1])
+                out[self.voc.goal_index[desc]] |= n is not None and n <= steps
         return out
 
     def matching_cells(self, codes, expr) -> np.ndarray:
         """(side, side) Boolean: the cells of the objects that match ``expr``, reachable or not."""
         out = np.zeros(codes.shape, dtype=bool)
-        for o in self.env.objects():
-            if matches(expr, o.desc, self.voc):
-                out[o.pos] = True
+        for pos, desc in self._objects(codes):
+            if matches(expr, desc, self.voc):
+                out[pos] = True
         return out
+
+    def object_cells(self, codes) -> np.ndarray:
+        return np.asarray(codes) >= FIRST_OBJECT
+
+    def passable_cells(self, codes) -> np.ndarray:
+        return np.asarray(codes) == EMPTY
 
     def candidates(self, codes, pose, exprs, steps) -> list:
         """As :meth:`ValueFunctions.candidates`: composed values at each pose and the satisfiable goals."""
-        return [(compose(e, self.evaluate(None, p[None])[0], self.voc), self.satisfiable_goals(e, c, p, n))
+        return [(compose(e, self.evaluate(None, p[None], c)[0], self.voc), self.satisfiable_goals(e, c, p, n))
                 for c, p, e, n in zip(codes, pose, exprs, steps)]
 
     def evaluate_layouts(self, codes, pos, direction, goals=None, tasks=None) -> torch.Tensor:
-        return select(self.evaluate(None, np.concatenate([pos, direction[:, None]], axis=1)), goals, tasks)
+        return select(torch.cat([self.evaluate(None, np.array([[*p, d]]), c) for c, p, d in zip(codes, pos, direction)]),
+                      goals, tasks)
 
-    def evaluate(self, frame, pose) -> torch.Tensor:
+    def evaluate(self, frame, pose, codes=None) -> torch.Tensor:
         r = self.rewards
-        q = extended_values(self.env.codes(), len(self.voc.goals), self.voc.membership(), r.r_max, r.r_min, r.r_min_bar, r.step, r.gamma)
+        codes = self.env.codes() if codes is None else codes
+        q = extended_values(codes, len(self.voc.goals), self.voc.membership(), r.r_max, r.r_min, r.r_min_bar, r.step, r.gamma)
         return torch.stack([torch.as_tensor(q[int(x), int(y), int(d)], dtype=torch.float32) for x, y, d in pose])
 
 

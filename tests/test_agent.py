@@ -160,8 +160,7 @@ def test_places_relative_to_objects_and_to_the_picture(agent, text, wanted):
     env = _scene_env(objects)
     plan = agent.start(env, text)
     before = {tuple(o.pos) for o in env.objects()}
-    status, _ = perform(plan, honour_terminated=False)
-    assert status == "done"
+    assert perform(plan, env).status == "done"
     gone = before - {tuple(o.pos) for o in env.objects()}
     assert len(gone) == 1 and gone <= (wanted if isinstance(wanted, set) else {wanted}), (text, gone)
 
@@ -170,11 +169,12 @@ def test_a_place_that_fits_nothing_is_said(agent):
     from robotask.core.loop.agent import perform
 
     env = _scene_env([(("ball", "red"), (1, 1)), (("box", "green"), (5, 5))])
-    status, message = perform(agent.start(env, "the ball next to the green box"), honour_terminated=False)
-    assert status == "nothing-in-place" and "next to a green box" in message
+    outcome = perform(agent.start(env, "the ball next to the green box"), env)
+    assert outcome.status == "nothing-in-place" and "next to a green box" in outcome.message
 
 
 @pytest.mark.parametrize("answer, picked", [("the left one", "red"), ("the right one", "blue"),
+                                            ("the one on the left", "red"), ("the one on the right", "blue"),
                                             ("the one nearest you", "blue"), ("the one on your right", "red")])
 def test_answers_by_place_in_a_clarifying_exchange(tmp_path, answer, picked):
     # seed 25: a red ball at column 2 and a blue ball at column 4 of row 1; the agent at column 4, row 3, facing down

@@ -56,15 +56,15 @@ def test_a_conversation_in_a_terminal(chat):
     after = chat.expect(YOU)
     assert after.count("I don't know the word 'xyzzy'") == 1 and not SCENE.search(after)
 
-    chat.say("pick up the ball")  # a random pick: said with the way to change it, no question; a new scene
+    chat.say("pick up the ball")  # a random pick: said with the way to change it, no question; the scene goes on
     picked = chat.expect(r"Say \"no, the \w+ one\" to change it\.[\s\S]*?" + YOU)
     assert "candidates: red ball, blue ball, purple ball" in picked  # in the order questions list them
-    assert "(chosen at random)" in picked and len(SCENE.findall(picked)) == 1
+    assert "(chosen at random)" in picked and len(re.findall(r"scene \d+, now", picked)) == 1
 
     chat.say("no, the yellow one")  # a correction at the next prompt, naming an absent object: said so, then a question
     asked = chat.expect(r"Which colour would you like: \w+ or \w+\?\s*" + YOU)
-    assert "Back to the last scene" in asked and "I can't see a yellow ball here." in asked
-    assert "down again" in asked and "⊖" in asked
+    assert "let me change that" in asked and "I can't see a yellow ball here." in asked
+    assert "down first" in asked and "⊖" in asked
 
     chat.say("")  # an empty Enter asks again without using a try
     chat.expect(r"Which colour would you like: \w+ or \w+\?\s*" + YOU)
@@ -73,10 +73,10 @@ def test_a_conversation_in_a_terminal(chat):
     assert "There is no green one among them." in again
     options = re.findall(r"Which colour would you like: (\w+) or (\w+)\?", again)[-1]
 
-    chat.say(options[0])  # the right answer: picked, profile saved, a new scene
+    chat.say(options[0])  # the right answer: picked, profile saved, the same scene drawn again
     done = chat.expect(YOU)
     assert f"I picked up the {options[0]} ball." in done and "(profile saved)" in done
-    assert len(SCENE.findall(done)) == 1
+    assert len(re.findall(r"scene \d+, now", done)) == 1
 
     chat.say("help")
     shown = chat.expect(YOU)
@@ -164,3 +164,71 @@ def test_ctrl_c_and_ctrl_d_leave_cleanly_everywhere(tmp_path, key, where):
     assert child.exitstatus == 0, text
     assert "Traceback" not in text
     assert any(line.strip() == "bye." for line in text.splitlines()), text  # said on a line of its own
+
+
+# --- one loop: every verb in a conversation that goes on ------------------------------------------------------------
+
+def _chat(tmp_path, seed: int, strategy: str = "q"):
+    env = {**os.environ, "NO_COLOR": "1", "COLUMNS": "160", "LINES": "50", "HF_HUB_OFFLINE": "1",
+           "ROBOTASK_PROFILES": str(tmp_path / "profiles")}
+    child = pexpect.spawn(sys.executable, ["-m", "robotask.cli", "chat", "--user", "pat", "--seed", str(seed),
+                                           "--strategy", strategy], env=env, encoding="utf-8", timeout=60,
+                          dimensions=(50, 160))
+    child.expect(YOU)
+
+    def say(line: str, until: str = YOU) -> str:
+        child.sendline(line)
+        child.expect(until)
+        return _clean(child.before + child.after)
+
+    return child, say
+
+
+def test_put_it_next_to_it_asks_next_to_which_and_never_picks_up_the_answer(tmp_path):
+    # chat seed 8: a red key, a red box, a grey box, a purple key and a yellow key
+    child, say = _chat(tmp_path, 8)
+    assert "I picked up the purple key." in say("pick up the purple key")
+    asked = say("put it next to it", r"Next to which object\?[^\n]*\s*" + YOU)
+    assert "I am not carrying" not in asked
+    done = say("the red box")
+    assert "I put the purple key next to the red box." in done and "I picked up the red box" not in done
+    child.close(force=True)
+
+
+def test_a_correction_after_go_to_goes_to_the_other_object_in_the_same_scene(tmp_path):
+    # chat seed 5: a blue, a yellow and a grey ball; a random pick is said with the way to change it
+    child, say = _chat(tmp_path, 5, strategy="r")
+    went = say("go to the ball", r"to change it\.[\s\S]*?" + YOU)
+    first = re.search(r"I went to the (\w+) ball", went).group(1)
+    other = next(c for c in ("blue", "yellow", "grey") if c != first)
+    again = say(f"no, the {other} one")
+    assert f"I went to the {other} ball." in again and "I picked up" not in again
+    assert not re.search(r"scene \d+\n", again)  # the same scene, drawn again where the robot went ("scene N, now")
+    child.close(force=True)
+
+
+def test_what_was_picked_up_can_be_dropped_at_the_next_prompt(tmp_path):
+    child, say = _chat(tmp_path, 22)
+    assert "I picked up the purple ball." in say("pick up the purple ball")
+    dropped = say("drop it")
+    assert "I put the purple ball down." in dropped and "not carrying" not in dropped
+    assert "I am not carrying anything." in say("drop it")  # nothing held now: said, nothing counted
+    child.close(force=True)
+
+
+def test_an_answer_by_place_to_a_colour_question(tmp_path):
+    # chat seed 5: the blue ball is the leftmost (column 1)
+    child, say = _chat(tmp_path, 5)
+    say("pick up the ball", QUESTION)
+    picked = say("the one on the left")
+    assert "I picked up the blue ball." in picked and "can't tell where" not in picked
+    child.close(force=True)
+
+
+def test_help_lists_every_verb_places_and_corrections(tmp_path):
+    child, say = _chat(tmp_path, 5)
+    shown = say("help")
+    for example in ("pick up the ball", "go to the blue box", "put the red ball next to the box", "drop it",
+                    "on your left", "no, the blue one", "neither"):
+        assert example in shown, example
+    child.close(force=True)

@@ -245,3 +245,58 @@ def test_shipped_translator_on_a_fixed_sample_of_the_grammars_held_out_templates
     wrong = sum(tr.ok and not tr.confirm and not right for tr, right in zip(results, meaning))
     assert sum(meaning) >= 0.93 * len(held) and wrong <= 0.01 * len(held), (sum(meaning), wrong)
     assert translator.agreement_threshold <= 1  # the shipped translators carry a calibrated threshold
+
+
+# --- one loop: every verb asks, follows the profile and says what it did ------------------------------------------
+
+def _say_json(*args: str) -> dict:
+    result = runner.invoke(app, ["say", *args, "--json"])
+    assert result.exit_code == 0, result.output
+    return json.loads(result.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.parametrize("text, seed, answer, asked, fits", [
+    # seed 25: a red and a blue ball, a green and a red box; seed 50: a yellow, a grey and a green key on the left
+    ("go to the ball", 25, "red", "Which colour would you like: red or blue?", "candidates"),
+    ("the key on your left", 50, "grey", "Which colour would you like: green, yellow or grey?", "candidates"),
+    ("put the red ball next to the box", 25, "green", "Next to which box: the red or the green one?",
+     "anchor_candidates"),
+])
+def test_every_verb_asks_one_question_and_carries_out_the_answer(text, seed, answer, asked, fits):
+    record = _say_json(text, "--user", "kim", "--seed", str(seed), "--answer", answer)
+    assert record["status"] == "done" and record["questions"] == [asked] and record["profile_updated"] is True
+    assert len(record[fits]) >= 2
+    chosen = record["anchor"] if fits == "anchor_candidates" else record["picked"]
+    assert chosen["colour"] == answer
+
+
+@pytest.mark.parametrize("verb", ["pick up", "go to"])
+def test_the_profile_takes_over_every_verb_as_it_does_pickups(verb):
+    asked = []
+    for _ in range(4):
+        record = _say_json(f"{verb} the ball", "--user", "lee", "--seed", "25", "--answer", "red", "--risk", "0.25")
+        asked.append(len(record["questions"]))
+        assert record["picked"]["colour"] == "red"
+    assert asked[0] == 1 and asked[-1] == 0  # asked at first, then the profile picks red without asking
+
+
+def test_the_place_of_an_anchor_is_honoured():
+    # seed 15: the agent at (2, 3) facing right; a yellow key on its left at (3, 1), another on its right at (2, 5)
+    from robotask.core.dynamics import Action
+    from robotask.core.spec import WorldSpec
+    from robotask.core.world import PickupEnv
+
+    record = _say_json("put the ball next to the key on your left", "--user", "kim", "--seed", "15")
+    assert record["status"] == "done" and record["message"] == "I put the purple ball next to the yellow key."
+    env = PickupEnv(WorldSpec("two"))
+    env.reset(seed=15)
+    for move in record["moves"]:
+        env.step(int(Action[move.upper()]))
+    ball = next(o for o in env.objects() if o.desc.type == "ball")
+    assert abs(ball.pos[0] - 3) + abs(ball.pos[1] - 1) == 1
+
+
+def test_drop_holding_nothing_is_said_and_counts_nothing():
+    result = runner.invoke(app, ["say", "drop it", "--user", "kim", "--seed", "25", "--json"])
+    record = json.loads(result.stdout.strip().splitlines()[-1])
+    assert result.exit_code == 1 and record["status"] == "nothing-carried" and record["profile_updated"] is False

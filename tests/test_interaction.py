@@ -234,3 +234,101 @@ def test_a_reading_that_left_words_out_is_read_back_naming_them():
     out = loop.run("the green key on the shelf")
     assert asked[0].startswith("I don't know the word 'shelf', so I left it out. You'd like a green key, right?")
     assert out.picked == O("key", "green") and out.confirmations == 1
+
+
+# --- every verb through the one loop -------------------------------------------------------------------------------
+
+from robotask.core.kinds import Status  # noqa: E402
+from robotask.core.language.task import Place, Verb  # noqa: E402
+from robotask.core.loop.interaction import NoUser  # noqa: E402
+from robotask.core.loop.request import Part, Request  # noqa: E402
+
+BALL, RED, BLUE = parse("pickup_ball"), parse("pickup_red"), parse("pickup_blue")
+TWO_BOXES = [(O("ball", "red"), (1, 1)), (O("box", "green"), (5, 1)), (O("box", "blue"), (5, 5)),
+             (O("ball", "blue"), (1, 5))]
+
+
+def _facing(env):
+    from robotask.core.dynamics import DIR_VEC
+
+    x, y = env.agent_pos
+    dx, dy = DIR_VEC[env.agent_dir]
+    return env.grid.get(x + dx, y + dy)
+
+
+def test_go_to_asks_like_a_pickup_and_carries_out_the_answer():
+    env, loop = make("two", BALLS, answers=["blue"])
+    out = loop.run("go to the ball", request=Request(Verb.GO_TO, Part(BALL)))
+    assert out.questions == ["Which colour would you like: red or blue?"] and out.status == Status.DONE
+    assert out.picked == O("ball", "blue") and out.message == "I went to the blue ball." and out.verb == "go to"
+    assert env.carrying is None and (_facing(env).type, _facing(env).color) == ("ball", "blue")
+
+
+def test_nobody_to_ask_takes_the_nearest_without_a_question():
+    env, loop = make("two", [(O("ball", "red"), (3, 2)), (O("ball", "blue"), (5, 5))], user=NoUser())
+    out = loop.run("go to the ball", request=Request(Verb.GO_TO, Part(BALL)))
+    assert out.questions == [] and out.picked == O("ball", "red") and out.status == Status.DONE
+
+
+def test_put_next_to_asks_about_the_anchor_and_names_it():
+    env, loop = make("two", TWO_BOXES, answers=["green"])
+    out = loop.run("put the red ball next to the box",
+                   request=Request(Verb.PUT_NEXT_TO, Part(parse("pickup_red AND pickup_ball")), Part(parse("pickup_box"))))
+    assert out.questions == ["Next to which box: the green or the blue one?"]
+    assert out.status == Status.DONE and out.message == "I put the red ball next to the green box."
+    assert out.anchor == O("box", "green") and out.anchor_shown == ["type", "colour"]
+    ball = next(o for o in env.objects() if o.desc == O("ball", "red"))
+    assert abs(ball.pos[0] - 5) + abs(ball.pos[1] - 1) == 1  # beside the green box
+
+
+def test_an_anchor_that_is_the_object_itself_is_refused_by_name():
+    _, loop = make("two", TWO_BOXES)
+    red_ball = parse("pickup_red AND pickup_ball")
+    out = loop.run("put the red ball next to the red ball",
+                   request=Request(Verb.PUT_NEXT_TO, Part(red_ball), Part(red_ball)))
+    assert out.status == Status.SAME_OBJECT and "next to itself" in out.message and out.steps == 0
+
+
+def test_drop_holding_nothing_is_said_and_counts_nothing():
+    _, loop = make("two", BALLS)
+    out = loop.run("drop it", request=Request(Verb.DROP, None))
+    assert out.status == Status.NOTHING_CARRIED and out.picked is None and out.steps == 0
+
+
+def test_what_is_held_is_kept_and_put_next_to_a_named_anchor():
+    env, loop = make("two", TWO_BOXES, answers=["the blue box"])
+    assert loop.run("the red ball", request=Request(Verb.PICK_UP, Part(parse("pickup_red AND pickup_ball")))).status == "done"
+    out = loop.run("put it next to it", request=Request(Verb.PUT_NEXT_TO, None))
+    assert out.questions[0].startswith("Next to which object?") and out.status == Status.DONE
+    assert out.held == O("ball", "red") and out.picked is None and out.anchor == O("box", "blue")
+
+
+def test_a_place_that_fits_nothing_asks_about_what_is_elsewhere():
+    # the agent at (3, 3) facing left (direction 2): its left is the lower half (y > 3)
+    objects = [(O("key", "red"), (1, 1)), (O("key", "blue"), (5, 1)), (O("box", "green"), (3, 5))]
+    _, loop = make("two", objects, direction=2, answers=["blue"])
+    out = loop.run("the key on your left", request=Request(Verb.PICK_UP, Part(parse("pickup_key"), Place.LEFT)))
+    assert out.questions[0].startswith("I can't see a key on your left. Which colour")
+    assert out.picked == O("key", "blue")
+
+
+def test_a_place_with_nobody_to_ask_is_a_refusal_naming_it():
+    objects = [(O("key", "red"), (1, 1)), (O("box", "green"), (3, 5))]
+    _, loop = make("two", objects, direction=2, user=NoUser())
+    out = loop.run("the key on your left", request=Request(Verb.PICK_UP, Part(parse("pickup_key"), Place.LEFT)))
+    assert out.status == Status.NOTHING_IN_PLACE and "on your left" in out.message
+
+
+def test_a_place_narrows_the_candidates_before_the_question():
+    # facing left from (3, 3): the red ball (1, 1) is on the right, the blue (1, 5) and purple (5, 5) on the left
+    objects = [(O("ball", "red"), (1, 1)), (O("ball", "blue"), (1, 5)), (O("ball", "purple"), (5, 5))]
+    _, loop = make("two", objects, direction=2, answers=["purple"])
+    out = loop.run("the ball on your left", request=Request(Verb.PICK_UP, Part(BALL, Place.LEFT)))
+    assert out.questions == ["Which colour would you like: blue or purple?"] and out.picked == O("ball", "purple")
+
+
+def test_identical_objects_in_a_place_need_no_question():
+    objects = [(O("ball", "red"), (1, 4)), (O("ball", "red"), (5, 5)), (O("ball", "red"), (2, 1))]
+    _, loop = make("two", objects, direction=2)
+    out = loop.run("the ball on your left", request=Request(Verb.GO_TO, Part(BALL, Place.LEFT)))
+    assert out.questions == [] and out.status == Status.DONE

@@ -97,6 +97,9 @@ class Translation:
     anchor: Expr | None = None
     anchor_place: Place | None = None
     """The place of the anchor ("next to the key on your left")."""
+    without_anchor: Translation | None = None
+    """A put next to whose anchor names nothing ("put it next to it"), refused as such: the rest of it, read, so
+    that a conversation can ask next to which object."""
     support: float | None = None
     """Where the two readings differ: the evidence for acting on the reader's reading (:mod:`agreement`)."""
 
@@ -344,12 +347,12 @@ class Translator:
                 results[i] = Translation(text, None, [], 0.0, error="the instruction is empty", error_kind=ErrorKind.EMPTY)
                 continue
             task = read_task(text)
-            if task.verb is Verb.PUT_NEXT_TO and task.anchor_missing and task.refused is None:
-                results[i] = self._task_translation(text, task)  # the loop asks next to which object
-                continue
             if anchorless(text):
                 results[i] = Translation(text, None, [], 0.0, error="Next to which object? Name it, e.g. \"the key "
                                          "next to the red box\"", error_kind=ErrorKind.UNSUPPORTED_RELATION)
+                if task.verb is Verb.PUT_NEXT_TO and task.anchor_missing and task.refused is None:
+                    rest = self._task_translation(text, task)  # the loop asks next to which object
+                    results[i].without_anchor = rest if rest.ok else None
                 continue
             if task.refused is not None:
                 results[i] = Translation(text, None, [], 0.0, error=f"I can't {task.refused} things: I can pick them "

@@ -157,9 +157,9 @@ _PLACES = (
     (Place.BEHIND, r"behind you|at your back|in back of you|back of you"),
 )
 _PICTURE = (
-    (Place.LEFTMOST, r"\b(?:leftmost|left-most|(?:furthest|farthest|most) (?:to the )?left|on the far left|on the left(?! of\b)|"
+    (Place.LEFTMOST, r"\b(?:leftmost|left-most|(?:furthest|farthest|most) (?:to the )?left|on the far left|(?<=\bone )on the left\b(?! of\b)|"
                      r"left(?= one\b))\b"),
-    (Place.RIGHTMOST, r"\b(?:rightmost|right-most|(?:furthest|farthest|most) (?:to the )?right|on the far right|on the right(?! of\b)|"
+    (Place.RIGHTMOST, r"\b(?:rightmost|right-most|(?:furthest|farthest|most) (?:to the )?right|on the far right|(?<=\bone )on the right\b(?! of\b)|"
                       r"right(?= one\b))\b"),
     (Place.TOP, r"\s*(?:that is |which is )?\b(?:at the top|on top|topmost|at the top of the picture|top(?= one\b))\b"),
     (Place.BOTTOM, r"\s*(?:that is |which is )?\b(?:at the bottom|bottommost|at the bottom of the picture|"
@@ -209,6 +209,20 @@ def anchorless(text: str) -> bool:
     (True, False)
     """
     return bool(_ANCHORLESS.search(text.lower()))
+
+
+_INDIFFERENT = re.compile(r"\b(?:any|whichever|whatever)\b(?! (?:of them|one of))|\b(?:will do|is fine|is ok(?:ay)?|"
+                          r"(?:doesn't|does not|don't|do not) (?:matter|care)|no matter which|i don't mind which)\b")
+
+
+def indifferent(text: str) -> bool:
+    """Whether the words say that any object they fit will do ("any key", "whichever ball", "a box will do"):
+    nothing to ask, the nearest is taken.
+
+    >>> indifferent("go to any ball"), indifferent("a key will do"), indifferent("anything but the red key")
+    (True, True, False)
+    """
+    return bool(_INDIFFERENT.search(text.lower()))
 
 
 COMMON_ZIPF = 3.0

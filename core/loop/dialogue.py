@@ -11,6 +11,7 @@ from robotask.core.errors import NoAnswer
 from robotask.core.expr import Expr, Token, canonical, conjoin
 from robotask.core.kinds import ErrorKind, EventKind, Outcome, Question, QuestionKind, Status
 from robotask.core.language.model import Translation
+from robotask.core.language.task import Verb
 from robotask.core.language.vocabulary import NO, YES, example_for
 from robotask.core.loop.phrasing import describe_expression, how_to_correct, named_classes, say_expression
 from robotask.core.profile import Profile
@@ -76,6 +77,40 @@ class Dialogue:
             return _refused(tr.text, "I am still not sure what you mean: please say it another way")
         return tr
 
+    def put(self, question: Question) -> str | None:
+        """Ask ``question`` (recorded in the outcome); the reply, or None when none can be had (status set)."""
+        out = self.outcome
+        out.questions.append(str(question))
+        self.emit(EventKind.QUESTION, str(question))
+        try:
+            return self.user.answer(question)
+        except NoAnswer as exc:
+            out.end(Status.NO_ANSWER, str(exc))
+            return None
+
+    def yes(self, text: str, pick: ObjectDesc) -> bool:
+        """Ask a yes-or-no question about ``pick`` (an empty answer is yes)."""
+        reply = self.put(Question(text, QuestionKind.CONFIRM, pick=pick))
+        if reply is None:
+            return False
+        self.outcome.answers.append(reply)
+        words = reply.strip().lower().strip("!.").replace(",", " ").split()
+        return not words or words[0] in YES
+
+    def anchor_named(self) -> Translation | None:
+        """"Put it next to it": ask next to which object, until an answer names one (None: no usable answer,
+        status set)."""
+        for _ in range(MAX_ASKS):
+            reply = self.put(Question("Next to which object? Name it, e.g. \"the red box\".", QuestionKind.ANCHOR))
+            if reply is None:
+                return None
+            self.outcome.answers.append(reply)
+            tr = self.translate(reply)
+            if tr.ok and (tr.expression is not None or tr.no_preference) and (tr.task is None or tr.task.verb is Verb.PICK_UP):
+                return tr
+        self.outcome.end(Status.GAVE_UP, f"I still don't know next to which object after {MAX_ASKS} tries, so I stopped.")
+        return None
+
     def ask(self, expr: Expr, cands: list[ObjectDesc], profile: Profile) -> tuple[ObjectDesc | None, None, Expr]:
         """Ask until one candidate is left, each question about the class with the fewest expected follow-ups."""
         while len(set(cands)) > 1:
@@ -96,12 +131,8 @@ class Dialogue:
         self.lead = ""
         tries = empties = 0
         while tries < MAX_ASKS:
-            out.questions.append(str(question))
-            self.emit(EventKind.QUESTION, str(question))
-            try:
-                reply = self.user.answer(question)
-            except NoAnswer as exc:
-                out.end(Status.NO_ANSWER, str(exc))
+            reply = self.put(question)
+            if reply is None:
                 return None
             if not reply.strip() and empties < MAX_EMPTY:  # an empty Enter asks again without using a try
                 empties += 1

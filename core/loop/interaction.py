@@ -22,10 +22,9 @@ from robotask.core.expr import Expr, canonical, conjoin
 from robotask.core.kinds import ErrorKind, Event, EventKind, Outcome, Question, QuestionKind, Status
 from robotask.core.language.model import Translation
 from robotask.core.language.task import Place, Verb
-from robotask.core.language.vocabulary import YES
 from robotask.core.loop.acting import Act, Actor, Environment, Room, Step, full_expression
 from robotask.core.loop.batching import ValueRequest, Values, drive
-from robotask.core.loop.dialogue import MAX_ASKS, Dialogue
+from robotask.core.loop.dialogue import Dialogue
 from robotask.core.loop.phrasing import (
     correction_text, describe_expression, how_to_correct, is_rejection, named_classes, say_expression,
 )
@@ -152,6 +151,8 @@ class Interaction:
         """The request of a translation (read back first where it asks to be); None: not one to act on (status
         set)."""
         out = self.outcome
+        if not tr.ok and tr.without_anchor is not None and self.user_answers:
+            tr = tr.without_anchor  # "put the ball next to it": asked next to which object
         tr = self.talk.confirmed(tr)
         request = request_of(tr, self.voc) if tr.ok else None
         if request is None:
@@ -186,8 +187,9 @@ class Interaction:
         expr = canonical(part.expr, self.voc)
         self.talk.shown = set(named_classes(expr, self.voc))
         region = self.actor.region(part.place, self.start_pose, expr, part.anchor)
-        if part.place is Place.NEAREST:
-            self.talk.left_open = set(self.voc.class_names)  # "the nearest": a pick by place, not by taste
+        nearest = part.place is Place.NEAREST or part.any_will_do
+        if nearest:
+            self.talk.left_open = set(self.voc.class_names)  # "the nearest", "any": a pick by place, not by taste
         cands = yield from self.actor.candidates(expr, self.budget - out.steps, region)
         out.candidates, out.expression = cands, str(expr)
         if not cands:
@@ -195,7 +197,8 @@ class Interaction:
             if found is None:
                 return False
             expr, cands, region = found
-        if part.place is Place.NEAREST:
+            out.candidates = cands
+        if nearest:
             cands = cands[:1]  # nearest first
         self._emit(EventKind.CANDIDATES, f"{len(cands)} candidate(s): " + ", ".join(c.words() for c in cands),
                    candidates=cands)
@@ -218,7 +221,7 @@ class Interaction:
                 if len(set(elsewhere)) > 1:
                     self.talk.lead, self._must_ask = lead, True
                     return expr, elsewhere, None
-                if self._confirmed(f"{lead} Do you mean the {elsewhere[0].words()}? (yes, or no)", elsewhere[0]):
+                if self.talk.yes(f"{lead} Do you mean the {elsewhere[0].words()}? (yes, or no)", elsewhere[0]):
                     return expr, elsewhere, None
                 out.end(Status.NONE_WANTED, "Then tell me what you would like instead.")
                 return None
@@ -230,21 +233,6 @@ class Interaction:
             return expr, [], region  # seen, but the way is blocked: the actor may clear it
         out.end(Status.NOTHING_MATCHES, f"I can't see {what}{where} here." if not where else f"I can't see {what}{where}.")
         return None
-
-    def _confirmed(self, text: str, pick: ObjectDesc) -> bool:
-        """Ask a yes-or-no question about ``pick`` (an empty answer is yes)."""
-        out = self.outcome
-        question = Question(text, QuestionKind.CONFIRM, pick=pick)
-        out.questions.append(text)
-        self._emit(EventKind.QUESTION, text)
-        try:
-            reply = self.user.answer(question)
-        except NoAnswer as exc:
-            out.end(Status.NO_ANSWER, str(exc))
-            return False
-        out.answers.append(reply)
-        words = reply.strip().lower().strip("!.").replace(",", " ").split()
-        return not words or words[0] in YES
 
     @property
     def user_answers(self) -> bool:
@@ -280,7 +268,7 @@ class Interaction:
                 self._answered_cells if region is None else region & self._answered_cells)
             reached = yield from self.actor.reach(out, finish, aim, goal, where)
             got = self.room.carrying() if finish is Verb.PICK_UP else (self.actor.faced() if reached else None)
-            if finish is Verb.PICK_UP and out.first_pick is None:
+            if out.first_pick is None:
                 out.first_pick = got
             if not reached:
                 self._not_reached(expr, target, region, blocked)
@@ -487,24 +475,10 @@ class Interaction:
                                   pick=anchor or held))
 
     def _anchor_named(self) -> Part | None:
-        """"Put it next to it": ask next to which object (None: no usable answer, status set)."""
-        out = self.outcome
-        for _ in range(MAX_ASKS):
-            question = Question("Next to which object? Name it, e.g. \"the red box\".", QuestionKind.ANCHOR)
-            out.questions.append(str(question))
-            self._emit(EventKind.QUESTION, str(question))
-            try:
-                reply = self.user.answer(question)
-            except NoAnswer as exc:
-                out.end(Status.NO_ANSWER, str(exc))
-                return None
-            out.answers.append(reply)
-            tr = self.translate(reply)
-            request = request_of(tr, self.voc) if tr.ok else None
-            if request is not None and request.obj is not None and request.verb is Verb.PICK_UP:
-                return Part(request.obj.expr, request.obj.place)
-        out.end(Status.GAVE_UP, f"I still don't know next to which object after {MAX_ASKS} tries, so I stopped.")
-        return None
+        """"Put it next to it": the anchor the person names when asked (None: no usable answer, status set)."""
+        tr = self.talk.anchor_named()
+        request = request_of(tr, self.voc) if tr is not None else None
+        return None if request is None or request.obj is None else request.obj
 
     def _anchor(self, part: Part) -> Generator[Step, Any, tuple | None]:
         """The anchor chosen among what its words fit: (target or None for any, reason, expression, candidates,
@@ -519,7 +493,8 @@ class Interaction:
             if found is None:
                 return None
             expr, cands, region = found
-        if part.place is Place.NEAREST:
+        if part.place is Place.NEAREST or part.any_will_do:
+            self.talk.left_open = set(self.voc.class_names)
             cands = cands[:1]
         out.anchor_candidates = cands
         if not cands or not self.user_answers:

@@ -8,7 +8,7 @@ from dataclasses import dataclass, replace
 from robotask.core.attributes import Vocabulary
 from robotask.core.expr import Expr, Or, Token, canonical
 from robotask.core.language.model import Translation
-from robotask.core.language.task import Place, Verb
+from robotask.core.language.task import Place, Verb, indifferent
 
 
 @dataclass(frozen=True)
@@ -19,6 +19,8 @@ class Part:
     place: Place | None = None
     anchor: Expr | None = None
     """The anchor of a ``next to`` place ("the key next to the box")."""
+    any_will_do: bool = False
+    """The words say any object they fit will do ("any key", "a box will do"): the nearest, nothing asked."""
 
 
 @dataclass(frozen=True)
@@ -51,7 +53,7 @@ def request_of(tr: Translation, voc: Vocabulary) -> Request | None:
     task = tr.task
     expr = anything(voc) if tr.no_preference else tr.expression
     if task is None:
-        return None if expr is None else Request(Verb.PICK_UP, Part(canonical(expr, voc)))
+        return None if expr is None else Request(Verb.PICK_UP, Part(canonical(expr, voc), any_will_do=indifferent(tr.text)))
     if task.verb is Verb.DROP:
         return Request(Verb.DROP, None)
     obj = None
@@ -59,8 +61,9 @@ def request_of(tr: Translation, voc: Vocabulary) -> Request | None:
         if expr is None:
             return None
         anchor = canonical(tr.anchor, voc) if task.place is Place.NEXT_TO and tr.anchor is not None else None
-        obj = Part(canonical(expr, voc), task.place, anchor)
+        obj = Part(canonical(expr, voc), task.place, anchor, indifferent(task.object_text))
     anchor_part = None
     if task.verb is Verb.PUT_NEXT_TO and tr.anchor is not None:
-        anchor_part = Part(canonical(tr.anchor, voc), tr.anchor_place)
+        anchor_part = Part(canonical(tr.anchor, voc), tr.anchor_place,
+                           any_will_do=indifferent(task.anchor_text or ""))
     return Request(task.verb, obj, anchor_part)
