@@ -41,12 +41,14 @@ def _fields(row, dists: dict) -> dict[str, str]:
     from robotask.core.thesis import thesis_accuracy
 
     the_rule = rule_class(row.rule)
-    ref = thesis_accuracy(row.world, row.strategy, row.setting, row.translator, dists) if the_rule.thesis_protocol and row.room == 5 else None
+    thesis_row = the_rule.thesis_protocol and row.room == 5 and row.verb == "pick up"
+    ref = thesis_accuracy(row.world, row.strategy, row.setting, row.translator, dists) if thesis_row else None
     spread = f" ± {row.accuracy_std:.1%}" if row.runs > 1 else ""
     rule = the_rule.label(row.risk, row.half_life)
     rule += ", pooled prior" if row.prior == "population" else ""
     values = (
-        row.world + ("" if row.room == 5 else f" {row.room}x{row.room}"), row.strategy + (" +T5" if row.translator else ""),
+        row.world + ("" if row.room == 5 else f" {row.room}x{row.room}"),
+        row.strategy + (" +T5" if row.translator else "") + ("" if row.verb == "pick up" else f", {row.verb}"),
         rule if learns_profile(row.strategy) else "-", row.setting, row.ambiguity,
         ", ".join(f"{k} {v}" for k, v in dists.items()) or "uniform",
         f"{row.accuracy:.2%}{spread}", f"{ref[0]:.2%} (Table {ref[1]})" if ref else "-",

@@ -106,6 +106,19 @@ def _row_plots(figs: _Figures, results: list) -> None:
 
 
 
+ATTEMPTS_WINDOW = 10
+"""Episodes the attempts panel averages over: the raw series of 0/1 retries is noise a reader cannot follow."""
+
+
+def _rolling_mean(np, values: list[float], window: int):
+    """The mean of each episode and up to ``window - 1`` before it (the first ones over what there is)."""
+    x = np.asarray(values, dtype=float)
+    sums = np.cumsum(np.concatenate([[0.0], x]))
+    ends = np.arange(1, len(x) + 1)
+    starts = np.maximum(0, ends - window)
+    return (sums[ends] - sums[starts]) / (ends - starts)
+
+
 def _preference_plot(figs: _Figures, pref: list) -> None:
     """The preference learning curves and the attempts per episode of the rows that learn a profile."""
     plt, np, save = figs.plt, figs.np, figs.save
@@ -115,7 +128,8 @@ def _preference_plot(figs: _Figures, pref: list) -> None:
         label = (f"{r.world} {r.strategy}{' +T5' if r.translator else ''}, setting {r.setting}, {user}"
                  + (f" (Table {t})" if t else ""))
         a1.plot(np.arange(1, len(r.preference_error) + 1), r.preference_error, label=label, linewidth=1)
-        a2.plot(np.arange(1, len(r.attempts) + 1), r.attempts, label=label, linewidth=1)
+        a2.plot(np.arange(1, len(r.attempts) + 1), _rolling_mean(np, r.attempts, ATTEMPTS_WINDOW), label=label,
+                linewidth=1.2)
     init = pref[0][1].init_episodes
     for ax in (a1, a2):
         if init:
@@ -123,8 +137,8 @@ def _preference_plot(figs: _Figures, pref: list) -> None:
         ax.set_xlabel("episode")
     a1.set_ylabel("mean absolute error of the learned preferences")
     a1.set_title("how fast the profile learns the user")
-    a2.set_ylabel("pickups until the wanted object (1 = first try)")
-    a2.set_title("attempts per episode")
+    a2.set_ylabel(f"pickups until the wanted object (1 = first try), mean of {ATTEMPTS_WINDOW} episodes")
+    a2.set_title("attempts per episode (rolling mean)")
     a2.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))  # outside the data
     save(fig, "preference_learning.png")
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 from typing import Any
 
@@ -346,11 +346,16 @@ class PickupEnv(MiniGridEnv):
         ambiguity: str = "type",
         render_mode: str | None = None,
         observe: bool = True,
+        max_steps: int | None = None,
     ) -> None:
         """``world_spec``: the world (default: the thesis' two-attribute 5x5 room). ``observe``: build the
         observation on every step and reset. False returns an empty observation, for callers that read the state
-        through :meth:`codes` and :meth:`frame` when they need it (evaluation)."""
-        self.world_spec = spec = world_spec or WorldSpec()
+        through :meth:`codes` and :meth:`frame` when they need it (evaluation). ``max_steps``: the step budget,
+        as every ``MiniGridEnv`` takes it (default: the world's)."""
+        spec = world_spec or WorldSpec()
+        if max_steps is not None:
+            spec = replace(spec, budget=int(max_steps))
+        self.world_spec = spec
         check_setting(spec, setting, ambiguity)
         self.observe = observe
         self.world = spec.world

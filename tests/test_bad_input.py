@@ -744,13 +744,15 @@ def test_paths_with_markup_are_echoed_as_typed(tmp_path):
 
 HELD_WITH_A_THREAD = """
 import os, signal, threading, time
-from robotask.cli.entry import _sigint_held
-threading.Thread(target=time.sleep, args=(3,), daemon=True).start()  # a library's thread: SIGINT not blocked there
+from robotask.cli import entry
+threading.Thread(target=time.sleep, args=(30,), daemon=True).start()  # a library's thread: SIGINT not blocked there
 try:
-    with _sigint_held():
+    with entry._sigint_held():
         os.kill(os.getpid(), signal.SIGINT)
         t = time.time()
-        while time.time() - t < 0.3:
+        # the other thread takes the signal when the scheduler lets it (late on a busy machine): wait until it has
+        # been recorded, so that it is known to have arrived inside the block
+        while not entry._pending and time.time() - t < 20:
             pass
         print("inside done", flush=True)
 except KeyboardInterrupt:

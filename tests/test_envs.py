@@ -79,3 +79,13 @@ def test_random_episodes_stay_in_bounds(env_id):
             episodes += 1
             env.reset()
     env.close()
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_max_steps_is_taken_as_every_minigrid_env_takes_it(env_id):
+    env = gym.make(env_id, max_steps=50)
+    env.reset(seed=0)
+    assert env.unwrapped.max_steps == 50
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    assert env.unwrapped.max_steps == env_ids()[env_id].budget

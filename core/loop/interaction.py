@@ -203,7 +203,7 @@ class Interaction:
         self._emit(EventKind.CANDIDATES, f"{len(cands)} candidate(s): " + ", ".join(c.words() for c in cands),
                    candidates=cands)
         open_classes = set(differing_classes(cands, self.voc)) if cands else set()  # what the words left open
-        rejected = yield from self._pursue(expr, open_classes, region, finish, request.verb)
+        rejected = yield from self._pursue(expr, open_classes, region, finish, request.verb, nearest)
         self._settle(open_classes, rejected)
         return out.status == Status.DONE and out.picked is not None
 
@@ -240,9 +240,9 @@ class Interaction:
         return not isinstance(self.user, NoUser)
 
     def _pursue(self, expr: Expr, open_classes: set[str], region: np.ndarray | None, finish: Verb,
-                verb: Verb) -> Generator[Step, Any, list[ObjectDesc]]:
+                verb: Verb, nearest: bool = False) -> Generator[Step, Any, list[ObjectDesc]]:
         """Choose, reach, and take the user's correction, until a pick stands or the steps run out (status set);
-        returns the picks the user turned down."""
+        returns the picks the user turned down. ``nearest``: the words say which ("the nearest", "any")."""
         out = self.outcome
         rejected: list[ObjectDesc] = []
         ask_next = self._strategy.asks_first or self._must_ask
@@ -257,6 +257,8 @@ class Interaction:
                 if not cands:
                     out.end(Status.GAVE_UP, "nothing else here fits what you asked for.")
                     return rejected
+                if nearest:
+                    cands = cands[:1]  # best value first
                 target, reason, expr = self._resolve(expr, cands, ask_next)
                 if target is None:
                     return rejected  # no answer / gave up, status already set

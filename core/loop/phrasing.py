@@ -114,7 +114,9 @@ def describe_request(request: Request, voc: Vocabulary) -> str:
     def part(p: Part | None) -> str:
         if p is None:
             return "what I carry"
-        words = say_expression(p.expr, voc)
+        words = "an object" if _is_anything(p.expr, voc) else say_expression(p.expr, voc)
+        if p.any_will_do and words.startswith(("a ", "an ")):
+            words = "any " + words.split(" ", 1)[1]
         if p.place in (Place.NEAREST, Place.FARTHEST, Place.LEFTMOST, Place.RIGHTMOST):
             return f"{p.place.value} {words.split(' ', 1)[1] if words.startswith(('a ', 'an ')) else words}"
         if p.place is Place.NEXT_TO:
@@ -129,3 +131,11 @@ def describe_request(request: Request, voc: Vocabulary) -> str:
     if request.verb is Verb.PICK_UP and request.obj is not None and request.obj.place is None:
         return part(request.obj)  # a plain pickup reads as the thesis' loop always said it
     return f"{request.verb.value} {part(request.obj)}"
+
+
+def _is_anything(expr: Expr, voc: Vocabulary) -> bool:
+    """Whether ``expr`` is any object at all (one of the types)."""
+    from robotask.core.expr import Or
+
+    types = {t for t, c in voc.token_class.items() if c == "type"}
+    return isinstance(expr, Or) and {o.name for o in expr.operands if isinstance(o, Token)} == types
