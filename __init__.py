@@ -3,4 +3,6 @@
 from robotask.core.registration import register_when_gymnasium_loads
 from robotask.core.version import VERSION as __version__
 
+__all__ = ["__version__"]
+
 register_when_gymnasium_loads()

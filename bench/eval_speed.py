@@ -15,8 +15,8 @@ import time
 import torch
 
 from robotask.core.artifacts import shipped_artifact
-from robotask.core.loop.evaluation import episode_count, run_experiments, thesis_configs
 from robotask.core.language.model import Translator
+from robotask.core.loop.evaluation import episode_count, run_experiments, thesis_configs
 from robotask.core.values import ValueFunctions
 
 
@@ -50,21 +50,36 @@ def main() -> None:
     ap.add_argument("--translator", action="store_true")
     args = ap.parse_args()
     torch.set_num_threads(1)
-    configs = [c for _, c in thesis_configs(args.episodes, args.runs, args.init_episodes, 0) if args.translator or not c.translator]
-    translators = {w: Translator.load(shipped_artifact("translator", w), w) for w in ("two",)} if args.translator else {}
+    configs = [
+        c
+        for _, c in thesis_configs(args.episodes, args.runs, args.init_episodes, 0)
+        if args.translator or not c.translator
+    ]
+    translators = (
+        {w: Translator.load(shipped_artifact("translator", w), w) for w in ("two",)} if args.translator else {}
+    )
     n = sum(episode_count(c) for c in configs)
     times = {}
     for batched in (False, True):
-        values = {w: TimedValues(ValueFunctions.load(shipped_artifact("values", w), w)) for w in ("two", "three")}  # fresh: no layouts kept from before
+        values = {
+            w: TimedValues(ValueFunctions.load(shipped_artifact("values", w), w)) for w in ("two", "three")
+        }  # fresh: no layouts kept from before
         t0 = time.perf_counter()
-        rows = run_experiments(configs, lambda env: values[env.voc.world], translators.get, batched=batched)
+        rows = run_experiments(
+            configs, lambda env, values=values: values[env.voc.world], translators.get, batched=batched
+        )
         times[batched] = time.perf_counter() - t0
         rest = times[batched] - sum(v.seconds for v in values.values())
         mean = sum(r.accuracy for r in rows) / len(rows)
         label = "batched" if batched else "one at a time"
-        print(f"{label:14s}: {n} episodes in {times[batched]:.1f} s ({n / times[batched]:.0f} episodes/s), "
-              f"{rest:.1f} s of it outside value requests; mean row accuracy {mean:.2%}")
-    print(f"speed-up {times[False] / times[True]:.1f}x (at most {times[False] / rest:.1f}x if batched values cost nothing)")
+        print(
+            f"{label:14s}: {n} episodes in {times[batched]:.1f} s ({n / times[batched]:.0f} episodes/s), "
+            f"{rest:.1f} s of it outside value requests; mean row accuracy {mean:.2%}"
+        )
+    print(
+        f"speed-up {times[False] / times[True]:.1f}x (at most {times[False] / rest:.1f}x if batched values cost "
+        f"nothing)"
+    )
 
 
 if __name__ == "__main__":

@@ -33,18 +33,35 @@ def timed(cmd: list[str], n: int = 3) -> float:
 
 def main() -> None:
     profiles = tempfile.mkdtemp()
-    say = ["robotask", "say", "pick up the ball", "--user", "bench", "--seed", "3", "--answer", "red", "--answer", "key",
-           "--profiles-dir", profiles]
+    say = [
+        "robotask",
+        "say",
+        "pick up the ball",
+        "--user",
+        "bench",
+        "--seed",
+        "3",
+        "--answer",
+        "red",
+        "--answer",
+        "key",
+        "--profiles-dir",
+        profiles,
+    ]
     help_s = timed(["robotask", "--help"], 5)
     bare = timed([sys.executable, "-c", "import typer, rich"], 5)
     print(f"robotask --help: {help_s:.3f} s; import typer, rich: {bare:.3f} s; ratio {help_s / bare:.2f}x (best of 5)")
     scene = min(first_line_seconds(say) for _ in range(3))
     cold = timed([*say, "--json"])
     floor = timed([sys.executable, "-c", "import torch, minigrid"])
-    floor_t5 = timed([sys.executable, "-c", "import torch, minigrid; from transformers import T5ForConditionalGeneration"])
+    floor_t5 = timed(
+        [sys.executable, "-c", "import torch, minigrid; from transformers import T5ForConditionalGeneration"]
+    )
     print(f"say: first scene line after {scene:.2f} s (best of 3)")
-    print(f"cold scripted say --json: {cold:.2f} s; import torch, minigrid {floor:.2f} s ({cold / floor:.2f}x); "
-          f"with transformers' T5 {floor_t5:.2f} s ({cold / floor_t5:.2f}x)")
+    print(
+        f"cold scripted say --json: {cold:.2f} s; import torch, minigrid {floor:.2f} s ({cold / floor:.2f}x); "
+        f"with transformers' T5 {floor_t5:.2f} s ({cold / floor_t5:.2f}x)"
+    )
 
 
 if __name__ == "__main__":

@@ -9,11 +9,11 @@ from __future__ import annotations
 import argparse
 import random
 
+from robotask.core.artifacts import shipped_artifact
 from robotask.core.expr import parse
 from robotask.core.language.model import Translator
-from robotask.core.language.outside import task_of, load
+from robotask.core.language.outside import load, task_of
 from robotask.core.resolve import matches
-from robotask.core.artifacts import shipped_artifact
 from robotask.core.spec import WorldSpec
 from robotask.core.world import SCENE_DRAWS, PickupEnv, reset_to_a_scene_for
 
@@ -26,8 +26,14 @@ def main() -> None:
     args = ap.parse_args()
     rng = random.Random(args.seed)
     # the answerable plain pickups (a place or another verb does not choose the scene)
-    lines = [line for line in load() if not line.meaning.startswith("!") and line.meaning != "ANY"
-             and task_of(line.meaning)[0] == "pick up" and task_of(line.meaning)[2] is None]
+    lines = [
+        line
+        for line in load()
+        if not line.meaning.startswith("!")
+        and line.meaning != "ANY"
+        and task_of(line.meaning)[0] == "pick up"
+        and task_of(line.meaning)[2] is None
+    ]
     translators = {w: Translator.load(shipped_artifact("translator", w)) for w in ("two", "three")}
     envs = {w: PickupEnv(WorldSpec(w)) for w in ("two", "three")}
     met = 0
@@ -38,8 +44,10 @@ def main() -> None:
         reset_to_a_scene_for(env, tr.expression if tr.ok and not tr.no_preference else None, rng, args.draws)
         meaning = parse(line.meaning)
         met += any(matches(meaning, o.desc, env.voc) for o in env.objects())
-    print(f"scenes holding an object the request means: {met} of {args.requests} ({met / args.requests:.1%}); "
-          f"{len(lines)} answerable outside lines")
+    print(
+        f"scenes holding an object the request means: {met} of {args.requests} ({met / args.requests:.1%}); "
+        f"{len(lines)} answerable outside lines"
+    )
 
 
 if __name__ == "__main__":

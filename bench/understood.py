@@ -21,7 +21,8 @@ def figures(results) -> dict[str, float]:
     every = [v for _, _, v in results]
     n, a = max(1, len(every)), max(1, len(answerable))
     return {
-        "lines": len(every), "answerable": len(answerable),
+        "lines": len(every),
+        "answerable": len(answerable),
         "at once": answerable.count("right") / a,
         "read-backs": sum(v in ("confirmed", "asked back wrong") for v in every) / n,
         "right after at most one read-back": sum(v in ("right", "confirmed") for v in answerable) / a,
@@ -32,29 +33,37 @@ def figures(results) -> dict[str, float]:
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--models", type=Path, help="a folder holding translator-<world> to measure instead of the shipped ones")
+    ap.add_argument(
+        "--models", type=Path, help="a folder holding translator-<world> to measure instead of the shipped ones"
+    )
     args = ap.parse_args()
     lines = load()
     translators = {w: load_translator(w, args.models) for w in ("two", "three")}
     results, _ = judge(translators, lines)
-    groups = {"batch 1 (written before the reader; built with it in view)": {1},
-              "lines added with the places and verbs (written after that code)": {None},
-              "blind batches 2-4 (each measured once, then rules generalised from them)": {2, 3, 4},
-              "batch 5 (measured before this translator; reader rules generalised from it)": {5},
-              "batch 6 (measured once with the first translator of the grammar; the families grew after)": {6},
-              "batch 7 (blind: written before the shipped translator was measured; measured once)": {7},
-              "batch 8 (blind: written after the structural rework, before any measurement with it; measured once)": {8},
-              "batch 9 (blind: written before the reader read back unknown ordinary words; measured before and after)": {9},
-              "batch 10 (blind: written after batch 9's change, before any measurement of it; measured once)": {10},
-              "batch 11 (blind: written after the reader's last change, before any measurement with it; measured once)": {11},
-              "batch 12 (blind: written after every change of this work but the last two, before any measurement with it; measured once)": {12},
-              "batch 13 (blind: written after every change of the work before batch 14, before any measurement with it; measured once)": {13},
-              "batch 14 (blind: written before the changes that followed it; measured once before them and once after)": {14},
-              "batch 15 (blind: written after batch 14's changes, before any measurement with them; measured once)": {15},
-              "batch 16 (blind: written after batch 15's misses were mended; measured once)": {16},
-              "batch 17 (blind, 205 lines: written after batch 16's misses were mended; measured once)": {17},
-              "batch 18 (blind, 205 lines: written after batch 17's misses were mended, the last change; measured once)": {18},
-              "all": None}
+    groups = {
+        "batch 1 (written before the reader; built with it in view)": {1},
+        "lines added with the places and verbs (written after that code)": {None},
+        "blind batches 2-4 (each measured once, then rules generalised from them)": {2, 3, 4},
+        "batch 5 (measured before this translator; reader rules generalised from it)": {5},
+        "batch 6 (measured once with the first translator of the grammar; the families grew after)": {6},
+        "batch 7 (blind: written before the shipped translator was measured; measured once)": {7},
+        "batch 8 (blind: written after the structural rework, before any measurement with it; measured once)": {8},
+        "batch 9 (blind: written before the reader read back unknown ordinary words; measured before and after)": {9},
+        "batch 10 (blind: written after batch 9's change, before any measurement of it; measured once)": {10},
+        "batch 11 (blind: written after the reader's last change, before any measurement with it; measured once)": {11},
+        "batch 12 (blind: written after every change of this work but the last two, before any measurement with it; "
+        "measured once)": {12},
+        "batch 13 (blind: written after every change of the work before batch 14, before any measurement with it; "
+        "measured once)": {13},
+        "batch 14 (blind: written before the changes that followed it; measured once before them and once after)": {14},
+        "batch 15 (blind: written after batch 14's changes, before any measurement with them; measured once)": {15},
+        "batch 16 (blind: written after batch 15's misses were mended; measured once)": {16},
+        "batch 17 (blind, 205 lines: written after batch 16's misses were mended; measured once)": {17},
+        "batch 18 (blind, 205 lines: written after batch 17's misses were mended, the last change; measured once)": {
+            18
+        },
+        "all": None,
+    }
     keys = ("at once", "read-backs", "right after at most one read-back", "confidently wrong", "refused")
     print("| lines | n (answerable) | " + " | ".join(keys) + " |")
     print("|---|---|" + "---|" * len(keys))

@@ -38,14 +38,19 @@ def main() -> None:
     voc, net = vf.voc, vf.net
     tiles = default_tiles(args.world, vf.tile_size)
     rng = np.random.default_rng(args.seed)
-    print(f"{args.world}-attribute world, {spec.label()}; the network was trained in a {vf.trained.room}x{vf.trained.room} "
-          f"room; the recurrence runs {vf.iterations} steps")
+    print(
+        f"{args.world}-attribute world, {spec.label()}; the network was trained in a "
+        f"{vf.trained.room}x{vf.trained.room} "
+        f"room; the recurrence runs {vf.iterations} steps"
+    )
 
     if not args.skip_base:
         outcomes = base_task_outcomes(net, spec, args.episodes, rng, tiles, iterations=vf.iterations)
         success = success_rates(voc, outcomes)
-        print(f"base tasks ({args.episodes} fresh episodes each): min {min(success.values()):.2%}, "
-              f"mean {np.mean(list(success.values())):.2%}")
+        print(
+            f"base tasks ({args.episodes} fresh episodes each): min {min(success.values()):.2%}, "
+            f"mean {np.mean(list(success.values())):.2%}"
+        )
         for token, value in success.items():
             print(f"  {token:16s} {value:.2%}")
         timeouts = sum(int((picked < 0).sum()) for picked in outcomes.values())
@@ -63,10 +68,12 @@ def main() -> None:
     again = rollout(net, spec, scenes, select, tiles, untried=True, iterations=vf.iterations)
     hits_again = [p >= 0 and voc.goals[p] == s.goal_object.desc for p, s in zip(again, scenes)]
     steps, optimal = _steps(vf, spec, scenes)
-    print(f"composed full commands ({len(scenes)} episodes, setting random): {np.mean(hits):.2%} success; "
-          f"no repeated action from a pose: {np.mean(hits_again):.2%}; mean steps {np.mean(steps):.2f} vs the "
-          f"planner's optimum {np.mean(optimal):.2f} ({np.mean(steps) / np.mean(optimal) - 1:+.2%}, {len(steps)} "
-          "successful episodes)")
+    print(
+        f"composed full commands ({len(scenes)} episodes, setting random): {np.mean(hits):.2%} success; "
+        f"no repeated action from a pose: {np.mean(hits_again):.2%}; mean steps {np.mean(steps):.2f} vs the "
+        f"planner's optimum {np.mean(optimal):.2f} ({np.mean(steps) / np.mean(optimal) - 1:+.2%}, {len(steps)} "
+        "successful episodes)"
+    )
 
     # satisfiable goals against ground truth: the objects that match the expression and that the planner reaches
     # within the step budget (single tokens and conjunctions; 20 % name a goal that may be absent)
@@ -74,19 +81,30 @@ def main() -> None:
     for _ in range(args.episodes):
         s = sample_scene(spec, rng)
         n = int(rng.integers(1, len(voc.classes) + 1))
-        goal = s.objects[int(rng.integers(len(s.objects)))].desc if rng.random() < 0.8 else voc.goals[int(rng.integers(len(voc.goals)))]
+        goal = (
+            s.objects[int(rng.integers(len(s.objects)))].desc
+            if rng.random() < 0.8
+            else voc.goals[int(rng.integers(len(voc.goals)))]
+        )
         classes = list(rng.choice(voc.class_names, size=n, replace=False))
         tokens = [Token(voc.token_of(goal.get(c))) for c in classes]
         expr = tokens[0] if len(tokens) == 1 else And(tuple(tokens))
         mask = vf.satisfiable_goals(expr, s.codes(), np.array([*s.agent_pos, s.agent_dir]), spec.budget)
         got = {voc.goals[g] for g in np.flatnonzero(mask)}
-        truth = {o.desc for o in s.objects if all(o.desc.get(c) == goal.get(c) for c in classes)
-                 and (n_steps := s.steps_to_nearest(o.desc)) is not None and n_steps <= spec.budget}
+        truth = {
+            o.desc
+            for o in s.objects
+            if all(o.desc.get(c) == goal.get(c) for c in classes)
+            and (n_steps := s.steps_to_nearest(o.desc)) is not None
+            and n_steps <= spec.budget
+        }
         exact += got == truth
         extra += len(got - truth)
         left_out += len(truth - got)
-    print(f"satisfiable goals = the reachable matching objects in {exact / args.episodes:.2%} of {args.episodes} "
-          f"scenes and expressions ({left_out} reachable matching objects left out, {extra} goals in that are not)")
+    print(
+        f"satisfiable goals = the reachable matching objects in {exact / args.episodes:.2%} of {args.episodes} "
+        f"scenes and expressions ({left_out} reachable matching objects left out, {extra} goals in that are not)"
+    )
 
     # a decision as the interaction loop asks for it, by layout and pose: the values of the base tasks the
     # expression reads, composed, the satisfiable goals and the action. A value-iteration network keeps each
@@ -98,15 +116,24 @@ def main() -> None:
     rooms = [sample_scene(spec, rng) for _ in range(n)]
 
     def decide(codes, pose):
-        q = compose(expr, vf.evaluate_layouts(codes[None], pose[None, :2], pose[None, 2], tasks=np.array([tasks]))[0], voc, tasks)
+        q = compose(
+            expr,
+            vf.evaluate_layouts(codes[None], pose[None, :2], pose[None, 2], tasks=np.array([tasks]))[0],
+            voc,
+            tasks,
+        )
         vf.satisfiable_goals(expr, codes, pose, spec.budget)
         return policy(q)
 
-    first = _per_call(n, lambda i: decide(rooms[i].codes(), np.array([*rooms[i].agent_pos, rooms[i].agent_dir])), warm=0)
+    first = _per_call(
+        n, lambda i: decide(rooms[i].codes(), np.array([*rooms[i].agent_pos, rooms[i].agent_dir])), warm=0
+    )
     codes = rooms[0].codes()
     same = _per_call(n, lambda i: decide(codes, np.array([*rooms[0].agent_pos, i % 4])))
-    print(f"a decision (values, composition, satisfiable goals, action): in a new room {first * 1000:.2f} ms, "
-          f"in the same room again {same * 1000:.2f} ms")
+    print(
+        f"a decision (values, composition, satisfiable goals, action): in a new room {first * 1000:.2f} ms, "
+        f"in the same room again {same * 1000:.2f} ms"
+    )
 
 
 def _per_call(n: int, call, warm: int = 20) -> float:
@@ -131,10 +158,16 @@ def _steps(vf: ValueFunctions, spec: WorldSpec, scenes) -> tuple[list[int], list
         tasks = expression_tasks(expr, voc)
         tried: dict[tuple, set[int]] = {}
         done = False
-        for t in range(1, spec.budget + 1):
+        for t in range(1, spec.budget + 1):  # noqa: B007 (the steps taken: read after the loop)
             pose = (*env.agent_pos, env.agent_dir)
-            q = compose(expr, vf.evaluate_layouts(env.codes()[None], np.array([pose[:2]]), np.array([pose[2]]),
-                                                  tasks=np.array([tasks]))[0], voc, tasks)
+            q = compose(
+                expr,
+                vf.evaluate_layouts(
+                    env.codes()[None], np.array([pose[:2]]), np.array([pose[2]]), tasks=np.array([tasks])
+                )[0],
+                voc,
+                tasks,
+            )
             action = untried_best(q[voc.goal_index[s.goal_object.desc]], tried.setdefault(pose, set()))
             tried[pose].add(action)
             _, _, done, _, info = env.step(action)

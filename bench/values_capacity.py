@@ -47,7 +47,9 @@ def main() -> None:
     print(f"{len(data.pose)} states of {args.scenes} scenes with exact values in {time.perf_counter() - t0:.1f} s")
     exact = torch.as_tensor(np.clip(data.exact, rewards.r_min_bar, rewards.r_max), dtype=torch.float32)
     codes = data.codes
-    layouts = np.where(codes >= agent_tile_code(args.world, 0), 0, codes)  # agent codes back to layout codes for goal selection
+    layouts = np.where(
+        codes >= agent_tile_code(args.world, 0), 0, codes
+    )  # agent codes back to layout codes for goal selection
     goal_buffer = np.ones(len(voc.goals), dtype=bool)
 
     config = NetworkConfig(arch=args.arch, iterations=args.iterations)
@@ -68,12 +70,17 @@ def main() -> None:
         opt.step()
         sched.step()
         if u % 1000 == 0 or u == args.updates:
-            print(f"update {u}: loss {float(loss):.5f}, |Q - exact| held out {value_error(net, held_out, tiles):.4f}, "
-                  f"{u / (time.perf_counter() - t0):.1f} updates/s", flush=True)
+            print(
+                f"update {u}: loss {float(loss):.5f}, |Q - exact| held out {value_error(net, held_out, tiles):.4f}, "
+                f"{u / (time.perf_counter() - t0):.1f} updates/s",
+                flush=True,
+            )
     net.eval()
     success = base_task_success(net, spec, args.episodes, np.random.default_rng(args.seed + 2), tiles)
-    print(f"greedy base-task success ({args.episodes} episodes each): min {min(success.values()):.2%}, "
-          f"mean {np.mean(list(success.values())):.2%}")
+    print(
+        f"greedy base-task success ({args.episodes} episodes each): min {min(success.values()):.2%}, "
+        f"mean {np.mean(list(success.values())):.2%}"
+    )
     for token, value in success.items():
         print(f"  {token:16s} {value:.2%}")
 

@@ -69,8 +69,9 @@ app = typer.Typer(
     name="robotask",
     help="Tell a simulated robot what to fetch. robotask translates your words into Boolean expressions over "
     "learned value functions, asks when the words fit more than one object, learns your preferences, and acts."
-    "\n\n\b\nExamples:\n  robotask scene --seed 7\n  robotask say \"pick up the ball\" --user alice\n"
-    "  robotask chat --user alice\n  robotask profile show --user alice\n  robotask eval --suite thesis --out eval-report\n  robotask babyai GoToLocal PickupLoc --episodes 100",
+    '\n\n\b\nExamples:\n  robotask scene --seed 7\n  robotask say "pick up the ball" --user alice\n'
+    "  robotask chat --user alice\n  robotask profile show --user alice\n  robotask eval --suite thesis --out "
+    "eval-report\n  robotask babyai GoToLocal PickupLoc --episodes 100",
     invoke_without_command=True,
     pretty_exceptions_enable=False,
     add_completion=False,
@@ -86,7 +87,9 @@ def _version(value: bool) -> None:
 @app.callback()
 def root(
     ctx: typer.Context,
-    version: bool = typer.Option(False, "--version", callback=_version, is_eager=True, help="Print the version and exit."),
+    version: bool = typer.Option(
+        False, "--version", callback=_version, is_eager=True, help="Print the version and exit."
+    ),
 ) -> None:
     """robotask: compositional value functions, a T5 translator, clarifying questions and preference profiles.
 

@@ -19,13 +19,42 @@ MAX_BABYAI_EPISODES = 100_000
 
 @guarded
 def babyai(
-    levels: list[str] = typer.Argument(None, metavar="[LEVEL]...", help="Levels, e.g. GoToLocal PickupLoc (the 'BabyAI-' prefix and version may be left out)."),
+    levels: list[str] = typer.Argument(
+        None,
+        metavar="[LEVEL]...",
+        help="Levels, e.g. GoToLocal PickupLoc (the 'BabyAI-' prefix and version may be left out).",
+    ),
     all_levels: bool = typer.Option(False, "--all", help="Every single-room level of box / ball / key objects."),
-    episodes: int = typer.Option(100, "--episodes", metavar="N", min=1, max=MAX_BABYAI_EPISODES, help="Episodes per level (seeds S, S+1, ...; the bot plays the same)."),
+    episodes: int = typer.Option(
+        100,
+        "--episodes",
+        metavar="N",
+        min=1,
+        max=MAX_BABYAI_EPISODES,
+        help="Episodes per level (seeds S, S+1, ...; the bot plays the same).",
+    ),
     seed: int = typer.Option(0, "--seed", metavar="S", min=0, max=MAX_SEED, help="The first episode's seed."),
-    json_file: Path = typer.Option(None, "--json", metavar="FILE", parser=PATH, help="Write a summary per level and every episode (seed, mission, actions, outcome)."),
-    plots: Path = typer.Option(None, "--plots", metavar="DIR", parser=PATH, help="Write success and steps per level as PNG (needs the 'plots' extra)."),
-    models: Path = typer.Option(None, "--models", metavar="DIR", parser=PATH, help="Folder with values-two and translator-two (default: shipped)."),
+    json_file: Path = typer.Option(
+        None,
+        "--json",
+        metavar="FILE",
+        parser=PATH,
+        help="Write a summary per level and every episode (seed, mission, actions, outcome).",
+    ),
+    plots: Path = typer.Option(
+        None,
+        "--plots",
+        metavar="DIR",
+        parser=PATH,
+        help="Write success and steps per level as PNG (needs the 'plots' extra).",
+    ),
+    models: Path = typer.Option(
+        None,
+        "--models",
+        metavar="DIR",
+        parser=PATH,
+        help="Folder with values-two and translator-two (default: shipped).",
+    ),
 ) -> None:
     """Play BabyAI's single-room levels zero-shot with the shipped two-attribute models, from each level's own
     mission; success is the level's own reward. Reports success, steps against the shortest path and against
@@ -48,15 +77,29 @@ def babyai(
         check_output_file(json_file, "--json")
     if plots is not None:
         check_output_dir(plots, "--plots")
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
 
     from robotask.core.loop.agent import Agent
     from robotask.core.loop.babyai import as_json, run, summary
 
     screen = Console()
     agent = Agent.for_world("two", models)
-    with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                  TimeRemainingColumn(), console=Console(stderr=True), transient=True) as bar:
+    with Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+        console=Console(stderr=True),
+        transient=True,
+    ) as bar:
         task = bar.add_task("episodes", total=episodes * len(names))
         results = run(agent, names, episodes, seed, lambda level, ep: bar.update(task, advance=1, description=level))
     screen.print(_table([summary(eps) for eps in results.values()], seed))
@@ -74,19 +117,32 @@ def babyai(
 def _table(rows: list[dict], seed: int) -> Table:
     from rich import box
 
-    table = Table(title=f"BabyAI, seeds {seed}+: success by the level's own reward, steps where both succeeded",
-                  title_justify="left", box=box.SIMPLE_HEAD, pad_edge=False, collapse_padding=True)
+    table = Table(
+        title=f"BabyAI, seeds {seed}+: success by the level's own reward, steps where both succeeded",
+        title_justify="left",
+        box=box.SIMPLE_HEAD,
+        pad_edge=False,
+        collapse_padding=True,
+    )
     for col in ("level", "success", "bot", "steps", "bot steps", "vs best", "refused", "ms"):
-        table.add_column(col, justify="left" if col in ("level", "refused") else "right",
-                         no_wrap=col != "refused", min_width=len(col))
+        table.add_column(
+            col,
+            justify="left" if col in ("level", "refused") else "right",
+            no_wrap=col != "refused",
+            min_width=len(col),
+        )
     for r in rows:
         refused = ", ".join(f"{k} {v}" for k, v in r["refused"].items()) or "-"
         if r["failed_after_acting"]:
             refused += f"; failed {r['failed_after_acting']}"
         table.add_row(
-            r["level"].removeprefix("BabyAI-").rsplit("-v", 1)[0], f"{r['success']:.1%}", f"{r['bot_success']:.1%}",
-            _num(r["mean_steps_same_episodes"]), _num(r["bot_mean_steps_same_episodes"]),
-            "-" if r["steps_over_shortest"] is None else f"{r['steps_over_shortest']:+.1%}", refused,
+            r["level"].removeprefix("BabyAI-").rsplit("-v", 1)[0],
+            f"{r['success']:.1%}",
+            f"{r['bot_success']:.1%}",
+            _num(r["mean_steps_same_episodes"]),
+            _num(r["bot_mean_steps_same_episodes"]),
+            "-" if r["steps_over_shortest"] is None else f"{r['steps_over_shortest']:+.1%}",
+            refused,
             _num(r["ms_per_decision"]),
         )
     return table

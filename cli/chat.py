@@ -8,14 +8,35 @@ from pathlib import Path
 import typer
 
 from robotask.cli.errors import guarded
-from robotask.cli.options import Distractors, Room, RuleName, StrategyName, WorldName, value, World, world_spec
+from robotask.cli.options import Distractors, Room, RuleName, StrategyName, World, WorldName, value, world_spec
 from robotask.cli.say import (
-    CHECKPOINT_OPT, HALF_LIFE_OPT, MODELS_OPT, POPULATION_OPT, PROFILES_OPT, RISK_OPT, RULE_OPT, STRATEGY_OPT,
-    USER_OPT, VERBOSE_OPT, _settings, _store,
+    CHECKPOINT_OPT,
+    HALF_LIFE_OPT,
+    MODELS_OPT,
+    POPULATION_OPT,
+    PROFILES_OPT,
+    RISK_OPT,
+    RULE_OPT,
+    STRATEGY_OPT,
+    USER_OPT,
+    VERBOSE_OPT,
+    _settings,
+    _store,
 )
 from robotask.cli.session import (
-    PLAIN_OPT, Cancel, Leave, NewScene, Session, household, load_models, make_console, make_user, scene_title,
-    show_scene, stdin_is_terminal, stdin_lines,
+    PLAIN_OPT,
+    Cancel,
+    Leave,
+    NewScene,
+    Session,
+    household,
+    load_models,
+    make_console,
+    make_user,
+    scene_title,
+    show_scene,
+    stdin_is_terminal,
+    stdin_lines,
 )
 from robotask.cli.text import echoed, shown
 from robotask.core.kinds import Status
@@ -44,7 +65,9 @@ def chat(
     world: WorldName = World,
     room: int = Room,
     distractors: int = Distractors,
-    seed: int = typer.Option(None, "--seed", "-s", metavar="N", min=0, max=MAX_SEED, help="Seed of the first scene (later scenes follow it)."),
+    seed: int = typer.Option(
+        None, "--seed", "-s", metavar="N", min=0, max=MAX_SEED, help="Seed of the first scene (later scenes follow it)."
+    ),
     strategy: StrategyName = STRATEGY_OPT,
     rule: RuleName = RULE_OPT,
     risk: float = RISK_OPT,
@@ -76,14 +99,31 @@ class _Chat:
     """One chat: the scene (kept from one request to the next until 'new'), the models (loaded after the first
     scene is shown), the lines read, and the request whose pick the next line may correct."""
 
-    def __init__(self, spec, store, user: str, settings, strategy: str, seed: int | None, plain: bool, verbose: bool,
-                 models: Path | None, checkpoint: Path | None) -> None:
+    def __init__(
+        self,
+        spec,
+        store,
+        user: str,
+        settings,
+        strategy: str,
+        seed: int | None,
+        plain: bool,
+        verbose: bool,
+        models: Path | None,
+        checkpoint: Path | None,
+    ) -> None:
         import numpy as np
 
         from robotask.core.world import PickupEnv
 
         self.spec, self.world, self.store, self.user, self.settings = spec, spec.world, store, user, settings
-        self.strategy, self.plain, self.verbose, self.models, self.checkpoint = strategy, plain, verbose, models, checkpoint
+        self.strategy, self.plain, self.verbose, self.models, self.checkpoint = (
+            strategy,
+            plain,
+            verbose,
+            models,
+            checkpoint,
+        )
         self.console = make_console(plain)
         self.rng = np.random.default_rng(seed)
         self.env = PickupEnv(spec)
@@ -96,8 +136,10 @@ class _Chat:
 
     def run(self) -> None:
         """Greet, then one line at a time until the person leaves."""
-        self.console.print(f"Hello {shown(self.user)}. Tell me what to fetch, for example \"pick up the ball\" or "
-                           "\"go to the red key\". Type help for more, quit to leave.")
+        self.console.print(
+            f'Hello {shown(self.user)}. Tell me what to fetch, for example "pick up the ball" or '
+            '"go to the red key". Type help for more, quit to leave.'
+        )
         while True:
             self._scene()
             text = self._read()
@@ -113,12 +155,24 @@ class _Chat:
             self.fresh = False
         if self.session is None:
             values, translator = load_models(self.console, self.spec, self.models, self.checkpoint, self.plain)
-            self.session = Session(self.console, self.store, self.user, self.spec, self.settings, self.strategy,
-                                   values, translator, self.env, self.plain, self.verbose)
+            self.session = Session(
+                self.console,
+                self.store,
+                self.user,
+                self.spec,
+                self.settings,
+                self.strategy,
+                values,
+                translator,
+                self.env,
+                self.plain,
+                self.verbose,
+            )
 
     def _show(self, after: str = "") -> None:
-        show_scene(self.console, self.env, title=scene_title(self.spec, f"scene {self.scene_seed}{after}"),
-                   plain=self.plain)
+        show_scene(
+            self.console, self.env, title=scene_title(self.spec, f"scene {self.scene_seed}{after}"), plain=self.plain
+        )
 
     def _read(self) -> str | None:
         """The next line (None: the person left: end of input or Ctrl-C)."""
@@ -178,8 +232,9 @@ class _Chat:
             return True
         self._settle()
         if not text.strip():
-            self.console.print("Say what to do, e.g. \"pick up the ball\" or \"go to the red key\"; help lists "
-                               "what you can say.")
+            self.console.print(
+                'Say what to do, e.g. "pick up the ball" or "go to the red key"; help lists what you can say.'
+            )
             return True
         return self._guarded(lambda: self._request(text))
 
@@ -232,8 +287,11 @@ class _Chat:
         wanted = correction_text(text)
         said = self.session.translator.translate(wanted) if wanted else None
         others = conjoin(part.expr, Not(full_expression(picked, voc)))
-        narrowed = conjoin(part.expr, said.expression) if said is not None and said.ok and said.expression is not None \
+        narrowed = (
+            conjoin(part.expr, said.expression)
+            if said is not None and said.ok and said.expression is not None
             else others
+        )
         fixed = request.narrowed(which, narrowed)
         if request.verb is Verb.PUT_NEXT_TO:  # the other part stays what it was
             if which == "anchor":
@@ -243,8 +301,9 @@ class _Chat:
         self.console.print("Sorry: let me change that.")
         outcome, updated = self.session.turn(self.person(), done.instruction, fixed, defer_said=True)
         if outcome.status == Status.NOTHING_MATCHES and said is not None:  # it fits nothing here: ask among the rest
-            outcome, updated = self.session.turn(self.person(), done.instruction, request.narrowed(which, others),
-                                                 defer_said=True, strategy="q")
+            outcome, updated = self.session.turn(
+                self.person(), done.instruction, request.narrowed(which, others), defer_said=True, strategy="q"
+            )
         self._after(outcome, updated, fixed)
 
     def person(self):
@@ -263,5 +322,9 @@ def _profile_summary(console, store, user: str, world: str, settings) -> None:
         if n == 0:
             console.print(f"{plan.cls}: no choices counted yet, so I ask")
         else:
-            what = f"I pick {plan.favourite} without asking" if plan.picks else f"I still ask (P({plan.favourite} rather than {plan.runner_up}) = {plan.confidence:.2f})"
+            what = (
+                f"I pick {plan.favourite} without asking"
+                if plan.picks
+                else f"I still ask (P({plan.favourite} rather than {plan.runner_up}) = {plan.confidence:.2f})"
+            )
             console.print(f"{plan.cls}: {plan.favourite} {f} of {n} times; {what}")

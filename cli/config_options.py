@@ -4,39 +4,50 @@ from __future__ import annotations
 
 import ast
 import dataclasses
-from collections.abc import Mapping
 import inspect
 import re
 import textwrap
 import typing
-from functools import lru_cache
+from collections.abc import Mapping
+from functools import cache
 from pathlib import Path
 
 import typer
 
+from robotask.cli.options import FRACTION, PATH
 from robotask.core.ranges import Range
 
-from robotask.cli.options import FRACTION, PATH
 
-
-@lru_cache(maxsize=None)
+@cache
 def field_docs(cls: type) -> dict[str, str]:
     """The docstring written under each field of dataclass ``cls`` (as its source has them), on one line."""
     tree = ast.parse(textwrap.dedent(inspect.getsource(cls)))
     body = tree.body[0].body  # type: ignore[attr-defined]
     docs = {}
     for node, after in zip(body, body[1:]):
-        if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name) and isinstance(after, ast.Expr) \
-                and isinstance(after.value, ast.Constant) and isinstance(after.value.value, str):
+        if (
+            isinstance(node, ast.AnnAssign)
+            and isinstance(node.target, ast.Name)
+            and isinstance(after, ast.Expr)
+            and isinstance(after.value, ast.Constant)
+            and isinstance(after.value.value, str)
+        ):
             docs[node.target.id] = " ".join(after.value.value.split())
     return docs
 
 
-def config_parameters(cls: type, *, skip: set[str] = frozenset(), rename: dict[str, str] | None = None,
-                      limits: Mapping[str, Range] | None = None,
-                      choices: dict[str, type] | None = None, prefix: str = "") -> list[inspect.Parameter]:
+def config_parameters(
+    cls: type,
+    *,
+    skip: set[str] = frozenset(),
+    rename: dict[str, str] | None = None,
+    limits: Mapping[str, Range] | None = None,
+    choices: dict[str, type] | None = None,
+    prefix: str = "",
+) -> list[inspect.Parameter]:
     """Keyword parameters, one Typer option per field of ``cls`` not in ``skip``: ``--field-name`` (or
-    ``rename``), the field's default, its docstring as help, ``limits`` (the config's ranges) as Typer checks, ``choices``
+    ``rename``), the field's default, its docstring as help, ``limits`` (the config's ranges) as Typer checks,
+    ``choices``
     (an Enum per field) for fields with a fixed set of values. Booleans get ``--x/--no-x``; a field whose
     default is None takes a path. Parameter names are ``prefix + field``."""
     hints = typing.get_type_hints(cls)
@@ -69,8 +80,9 @@ def config_parameters(cls: type, *, skip: set[str] = frozenset(), rename: dict[s
             annotation, option = Path, typer.Option(None, flag, metavar="DIR", parser=PATH, help=help_)
         else:
             raise TypeError(f"no option for field {f.name} of type {hint}")
-        out.append(inspect.Parameter(prefix + f.name, inspect.Parameter.KEYWORD_ONLY, default=option,
-                                     annotation=annotation))
+        out.append(
+            inspect.Parameter(prefix + f.name, inspect.Parameter.KEYWORD_ONLY, default=option, annotation=annotation)
+        )
     return out
 
 

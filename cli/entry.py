@@ -14,7 +14,6 @@ from contextlib import contextmanager
 
 from robotask.cli.exits import EXIT_INTERRUPTED
 
-
 _held = 0
 _pending: list[bool] = []
 _previous_handler = None

@@ -15,11 +15,10 @@ from typing import Any, TypeVar
 
 import typer
 
-from robotask.core.errors import DataError, InvalidInput, Interrupted, ProfileBusy, RobotaskError
+from robotask.cli.exits import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_USAGE  # noqa: F401 (re-exported)
+from robotask.core.errors import DataError, Interrupted, InvalidInput, ProfileBusy, RobotaskError
 
 F = TypeVar("F", bound=Callable[..., Any])
-
-from robotask.cli.exits import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_USAGE  # noqa: F401 (re-exported)
 
 
 class UsageError(InvalidInput):

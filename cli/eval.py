@@ -10,12 +10,32 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
 
-from robotask.core.strategies import learns_profile
 from robotask.cli.errors import CommandError, UsageError, guarded
+from robotask.cli.options import (
+    PATH,
+    AmbiguityName,
+    DistName,
+    Distractors,
+    EvalRuleName,
+    EvalStrategyName,
+    EvalVerbName,
+    PicksName,
+    Room,
+    SettingName,
+    SuiteName,
+    World,
+    WorldName,
+    check_output_dir,
+    check_output_file,
+    check_world,
+    refuse_with,
+    value,
+    world_spec,
+)
 from robotask.cli.text import shown
-from robotask.cli.options import refuse_with, EvalVerbName, PicksName, AmbiguityName, DistName, EvalRuleName, EvalStrategyName, SettingName, SuiteName, WorldName, value, PATH, World, check_output_dir, check_output_file, check_world, Room, Distractors, world_spec
 from robotask.core.artifacts import atomic_write_text
 from robotask.core.spec import MAX_SEED
+from robotask.core.strategies import learns_profile
 
 MAX_EPISODES, MAX_RUNS, MAX_POPULATION = 1_000_000, 10_000, 10_000
 """What an evaluation can be asked for: beyond these a run would take days (or overflow an array), so it is refused."""
@@ -29,9 +49,26 @@ def _write_atomic(path: Path, text: str) -> None:
         raise CommandError(f"cannot write {path}: {exc.strerror or exc}") from None
 
 
-COLUMNS = ("world", "strategy", "rule", "setting", "ambiguity", "simulated user", "accuracy", "thesis", "Δ",
-           "steps", "optimal steps", "questions", "wrong pickups", "first pick right", "confirmations",
-           "translation errors", "rejected", "read back")
+COLUMNS = (
+    "world",
+    "strategy",
+    "rule",
+    "setting",
+    "ambiguity",
+    "simulated user",
+    "accuracy",
+    "thesis",
+    "Δ",
+    "steps",
+    "optimal steps",
+    "questions",
+    "wrong pickups",
+    "first pick right",
+    "confirmations",
+    "translation errors",
+    "rejected",
+    "read back",
+)
 LEFT_COLUMNS = ("world", "strategy", "rule", "ambiguity", "simulated user", "thesis")
 
 
@@ -49,12 +86,21 @@ def _fields(row, dists: dict) -> dict[str, str]:
     values = (
         row.world + ("" if row.room == 5 else f" {row.room}x{row.room}"),
         row.strategy + (" +T5" if row.translator else "") + ("" if row.verb == "pick up" else f", {row.verb}"),
-        rule if learns_profile(row.strategy) else "-", row.setting, row.ambiguity,
+        rule if learns_profile(row.strategy) else "-",
+        row.setting,
+        row.ambiguity,
         ", ".join(f"{k} {v}" for k, v in dists.items()) or "uniform",
-        f"{row.accuracy:.2%}{spread}", f"{ref[0]:.2%} (Table {ref[1]})" if ref else "-",
-        f"{row.accuracy - ref[0]:+.2%}" if ref else "-", f"{row.env_steps:.2f}", f"{row.optimal_steps:.2f}",
-        f"{row.questions:.3f}", f"{row.wrong_pickups:.3f}", f"{row.first_pick_accuracy:.1%}", f"{row.confirmations:.2f}",
-        f"{row.translation_errors:.2f}", f"{row.rejections:.1%}" if row.translator else "-",
+        f"{row.accuracy:.2%}{spread}",
+        f"{ref[0]:.2%} (Table {ref[1]})" if ref else "-",
+        f"{row.accuracy - ref[0]:+.2%}" if ref else "-",
+        f"{row.env_steps:.2f}",
+        f"{row.optimal_steps:.2f}",
+        f"{row.questions:.3f}",
+        f"{row.wrong_pickups:.3f}",
+        f"{row.first_pick_accuracy:.1%}",
+        f"{row.confirmations:.2f}",
+        f"{row.translation_errors:.2f}",
+        f"{row.rejections:.1%}" if row.translator else "-",
         f"{row.reading_confirmations:.1%}" if row.translator else "-",
     )
     return dict(zip(COLUMNS, values))
@@ -79,7 +125,9 @@ def _cards(title: str, rows: list[tuple[object, dict]]):
         f = _fields(row, dists)
         thesis = f"   thesis {f['thesis']}, Δ {f['Δ']}" if f["thesis"] != "-" else ""
         lines = [
-            f"{f['world']} · {f['strategy']} · rule {f['rule']} · setting {f['setting']} · ambiguity {f['ambiguity']} · "
+            f"{f['world']} · {f['strategy']} · rule {f['rule']} · setting {f['setting']} · "
+            f"ambiguity {f['ambiguity']} · "
+            f""
             f"user {f['simulated user']}",
             f"  accuracy {f['accuracy']}{thesis}",
             f"  steps {f['steps']} (optimal {f['optimal steps']})   questions {f['questions']}   wrong pickups "
@@ -87,8 +135,10 @@ def _cards(title: str, rows: list[tuple[object, dict]]):
             f"  first pick right {f['first pick right']}   confirmations {f['confirmations']}",
         ]
         if f["rejected"] != "-":
-            lines.append(f"  translation errors {f['translation errors']}   rejected {f['rejected']}   read back "
-                         f"{f['read back']}")
+            lines.append(
+                f"  translation errors {f['translation errors']}   rejected {f['rejected']}   read back "
+                f"{f['read back']}"
+            )
         parts.append(Text("\n".join(lines)))
     return Group(*parts)
 
@@ -108,32 +158,154 @@ def eval_(
     world: WorldName = World,
     room: int = Room,
     distractors: int = Distractors,
-    strategy: list[EvalStrategyName] = typer.Option([EvalStrategyName("q")], "--strategy", metavar="<baseline|r|r+q|q|up|up+q>", help="Repeat for several rows. baseline: the full description, never ambiguous (Table 4.1); r: a random candidate, after a wrong pickup another; r+q: random, then ask after a wrong pickup; q: ask upfront; up: the profile only; up+q: the profile when its rule allows, else ask."),
-    setting: list[SettingName] = typer.Option([SettingName("2")], "--setting", metavar="<random|1|2|3|4>", help="Distractors (repeat for several): random, or 1-4 = at least that many distractors share the wanted object's value of the ambiguity class."),
-    ambiguity: AmbiguityName = typer.Option(AmbiguityName("all"), "--ambiguity", help="The class the instruction names and the distractors share (the others are left open); all: each class of the world in turn, combined with equal weight."),
-    colour_dist: DistName = typer.Option(None, "--colour-dist", show_default=False, help="The simulated user's colour preferences (thesis Table 4.4); default uniform."),
-    type_dist: DistName = typer.Option(None, "--type-dist", show_default=False, help="The simulated user's type preferences (thesis Table 4.4); default uniform."),
-    material_dist: DistName = typer.Option(None, "--material-dist", show_default=False, help="The simulated user's material preferences; default uniform."),
-    preferences: Path = typer.Option(None, "--preferences", metavar="FILE", parser=PATH, help="TOML file with one table of probabilities per class."),
-    episodes: int = typer.Option(100, "--episodes", metavar="N", max=MAX_EPISODES, help="Counted episodes per run and ambiguity class: with --ambiguity all (the default) each class of the world gets N, so a two-attribute run has 2N."),
-    runs: int = typer.Option(10, "--runs", metavar="N", max=MAX_RUNS, help="Runs (mean and standard deviation over runs)."),
-    init_episodes: int = typer.Option(60, "--init-episodes", metavar="N", max=MAX_EPISODES, help="Uncounted profile-learning episodes before each up/up+q run."),
-    seed: int = typer.Option(0, "--seed", metavar="N", min=0, max=MAX_SEED, help="Seed (the same seed gives the same JSON, byte for byte)."),
-    translator: bool = typer.Option(False, "--translator", help="Natural-language instructions and answers through the shipped translator."),
-    outside: bool = typer.Option(False, "--outside-phrasing", help="With --translator: phrase requests and answers with a second generator kept out of the translator's training (default: corpus-like wordings, the thesis' Table 4.7)."),
-    json_file: Path = typer.Option(None, "--json", metavar="FILE", parser=PATH, help="Write the rows as a JSON list to this file."),
-    plots: Path = typer.Option(None, "--plots", metavar="DIR", parser=PATH, help="Write PNG figures into this folder (needs the 'plots' extra)."),
-    rule: EvalRuleName = typer.Option(EvalRuleName("thesis"), "--rule", help="up/up+q: 'thesis' (the threshold rule: the thesis' tables), 'risk' (pick only when the posterior says the pick is right with probability >= 1 - risk) or 'oracle' (the risk rule on the simulated user's true distribution: the fewest questions any rule can ask at that risk)."),
-    risk: float = typer.Option(0.05, "--risk", metavar="R", help="The risk of --rule risk|oracle, strictly between 0 and 1."),
-    half_life: float = typer.Option(None, "--half-life", metavar="N", min=0.0, help="--rule risk: interactions after which a choice counts half (0: never forget; default 30)."),
-    population: int = typer.Option(0, "--population", metavar="N", min=0, max=MAX_POPULATION, help="Draw each run's user and N others from a population sharing the row's tendency; the others' pooled counts are the new user's prior."),
-    population_prior: bool = typer.Option(True, "--population-prior/--no-population-prior", help="With --population: start from the pooled prior, or from the uniform one (same users)."),
-    switch_at: int = typer.Option(None, "--switch-at", metavar="K", min=0, max=MAX_EPISODES, help="Counted episode at which the simulated user's taste changes (each class's probabilities move one value along)."),
-    picks: PicksName = typer.Option(None, "--picks", show_default=False, help="A pick the words left open: 'confirm' asks the simulated user (the thesis' protocol), 'say' says it and lets the user correct a wrong one, as say and chat do (default: confirm under --rule thesis, say under risk and oracle)."),
-    verb: EvalVerbName = typer.Option(EvalVerbName("pick-up"), "--verb", help="What the simulated user asks for: 'pick-up' (the thesis' experiments) or 'go-to' (the same experiments with go to: done when the robot faces the wanted object)."),
-    suite: SuiteName = typer.Option(None, "--suite", show_default=False, help="'thesis': every table of the thesis (thesis rule); 'beyond': calibration, cold start and drift of the risk rule; each with a markdown report (into --out)."),
-    out: Path = typer.Option(Path("eval-report"), "--out", metavar="DIR", parser=PATH, help="Folder of the --suite report."),
-    models: Path = typer.Option(None, "--models", metavar="DIR", parser=PATH, help="Folder with values-<world> and translator-<world>."),
+    strategy: list[EvalStrategyName] = typer.Option(
+        [EvalStrategyName("q")],
+        "--strategy",
+        metavar="<baseline|r|r+q|q|up|up+q>",
+        help="Repeat for several rows. baseline: the full description, never ambiguous (Table 4.1); r: a random "
+        "candidate, after a wrong pickup another; r+q: random, then ask after a wrong pickup; q: ask upfront; up: "
+        "the profile only; up+q: the profile when its rule allows, else ask.",
+    ),
+    setting: list[SettingName] = typer.Option(
+        [SettingName("2")],
+        "--setting",
+        metavar="<random|1|2|3|4>",
+        help="Distractors (repeat for several): random, or 1-4 = at least that many distractors share the wanted "
+        "object's value of the ambiguity class.",
+    ),
+    ambiguity: AmbiguityName = typer.Option(
+        AmbiguityName("all"),
+        "--ambiguity",
+        help="The class the instruction names and the distractors share (the others are left open); all: each class of "
+        "the world in turn, combined with equal weight.",
+    ),
+    colour_dist: DistName = typer.Option(
+        None,
+        "--colour-dist",
+        show_default=False,
+        help="The simulated user's colour preferences (thesis Table 4.4); default uniform.",
+    ),
+    type_dist: DistName = typer.Option(
+        None,
+        "--type-dist",
+        show_default=False,
+        help="The simulated user's type preferences (thesis Table 4.4); default uniform.",
+    ),
+    material_dist: DistName = typer.Option(
+        None, "--material-dist", show_default=False, help="The simulated user's material preferences; default uniform."
+    ),
+    preferences: Path = typer.Option(
+        None, "--preferences", metavar="FILE", parser=PATH, help="TOML file with one table of probabilities per class."
+    ),
+    episodes: int = typer.Option(
+        100,
+        "--episodes",
+        metavar="N",
+        max=MAX_EPISODES,
+        help="Counted episodes per run and ambiguity class: with --ambiguity all (the default) each class of the world "
+        "gets N, so a two-attribute run has 2N.",
+    ),
+    runs: int = typer.Option(
+        10, "--runs", metavar="N", max=MAX_RUNS, help="Runs (mean and standard deviation over runs)."
+    ),
+    init_episodes: int = typer.Option(
+        60,
+        "--init-episodes",
+        metavar="N",
+        max=MAX_EPISODES,
+        help="Uncounted profile-learning episodes before each up/up+q run.",
+    ),
+    seed: int = typer.Option(
+        0, "--seed", metavar="N", min=0, max=MAX_SEED, help="Seed (the same seed gives the same JSON, byte for byte)."
+    ),
+    translator: bool = typer.Option(
+        False, "--translator", help="Natural-language instructions and answers through the shipped translator."
+    ),
+    outside: bool = typer.Option(
+        False,
+        "--outside-phrasing",
+        help="With --translator: phrase requests and answers with a second generator kept out of the translator's "
+        "training (default: corpus-like wordings, the thesis' Table 4.7).",
+    ),
+    json_file: Path = typer.Option(
+        None, "--json", metavar="FILE", parser=PATH, help="Write the rows as a JSON list to this file."
+    ),
+    plots: Path = typer.Option(
+        None,
+        "--plots",
+        metavar="DIR",
+        parser=PATH,
+        help="Write PNG figures into this folder (needs the 'plots' extra).",
+    ),
+    rule: EvalRuleName = typer.Option(
+        EvalRuleName("thesis"),
+        "--rule",
+        help="up/up+q: 'thesis' (the threshold rule: the thesis' tables), 'risk' (pick only when the posterior says "
+        "the "
+        "pick is right with probability >= 1 - risk) or 'oracle' (the risk rule on the simulated user's true "
+        "distribution: the fewest questions any rule can ask at that risk).",
+    ),
+    risk: float = typer.Option(
+        0.05, "--risk", metavar="R", help="The risk of --rule risk|oracle, strictly between 0 and 1."
+    ),
+    half_life: float = typer.Option(
+        None,
+        "--half-life",
+        metavar="N",
+        min=0.0,
+        help="--rule risk: interactions after which a choice counts half (0: never forget; default 30).",
+    ),
+    population: int = typer.Option(
+        0,
+        "--population",
+        metavar="N",
+        min=0,
+        max=MAX_POPULATION,
+        help="Draw each run's user and N others from a population sharing the row's tendency; the others' pooled "
+        "counts "
+        "are the new user's prior.",
+    ),
+    population_prior: bool = typer.Option(
+        True,
+        "--population-prior/--no-population-prior",
+        help="With --population: start from the pooled prior, or from the uniform one (same users).",
+    ),
+    switch_at: int = typer.Option(
+        None,
+        "--switch-at",
+        metavar="K",
+        min=0,
+        max=MAX_EPISODES,
+        help="Counted episode at which the simulated user's taste changes (each class's probabilities move one value "
+        "along).",
+    ),
+    picks: PicksName = typer.Option(
+        None,
+        "--picks",
+        show_default=False,
+        help="A pick the words left open: 'confirm' asks the simulated user (the thesis' protocol), 'say' says it and "
+        "lets the user correct a wrong one, as say and chat do (default: confirm under --rule thesis, say under "
+        "risk and oracle).",
+    ),
+    verb: EvalVerbName = typer.Option(
+        EvalVerbName("pick-up"),
+        "--verb",
+        help="What the simulated user asks for: 'pick-up' (the thesis' experiments) or 'go-to' (the same experiments "
+        "with go to: done when the robot faces the wanted object).",
+    ),
+    suite: SuiteName = typer.Option(
+        None,
+        "--suite",
+        show_default=False,
+        help="'thesis': every table of the thesis (thesis rule); 'beyond': calibration, cold start and drift of the "
+        "risk rule; each with a markdown report (into --out).",
+    ),
+    out: Path = typer.Option(
+        Path("eval-report"), "--out", metavar="DIR", parser=PATH, help="Folder of the --suite report."
+    ),
+    models: Path = typer.Option(
+        None, "--models", metavar="DIR", parser=PATH, help="Folder with values-<world> and translator-<world>."
+    ),
 ) -> None:
     """Run the thesis' experiments through the same interaction loop people use, with a simulated user who knows
     the wanted object (drawn from its preferences) and answers truthfully.
@@ -173,20 +345,46 @@ def eval_(
     ambiguity, rule, suite = value(ambiguity), value(rule), value(suite)
     _check_rows(strategy, setting, episodes, runs, init_episodes)
     if suite is not None:
-        refuse_with(ctx, ("strategy", "setting", "ambiguity", "colour_dist", "type_dist", "material_dist",
-                          "preferences", "init_episodes", "translator", "outside", "rule", "risk", "half_life",
-                          "population", "population_prior", "switch_at", "json_file", "plots", "picks", "verb"),
-                    f"with --suite {suite}, which runs its own rows (its report and plots go into --out)")
+        refuse_with(
+            ctx,
+            (
+                "strategy",
+                "setting",
+                "ambiguity",
+                "colour_dist",
+                "type_dist",
+                "material_dist",
+                "preferences",
+                "init_episodes",
+                "translator",
+                "outside",
+                "rule",
+                "risk",
+                "half_life",
+                "population",
+                "population_prior",
+                "switch_at",
+                "json_file",
+                "plots",
+                "picks",
+                "verb",
+            ),
+            f"with --suite {suite}, which runs its own rows (its report and plots go into --out)",
+        )
     elif not rule_class(rule).has_risk:
         refuse_with(ctx, ("risk", "half_life"), f"by --rule {rule} (give --rule risk or oracle)")
     if suite not in (None, "thesis", "beyond"):
         raise UsageError(f"unknown suite {suite!r}: choose 'thesis' or 'beyond'")
     the_rule = rule_class(rule)
     check_risk(risk)
-    half_life = check_half_life(half_life if half_life is not None else (DEFAULT_HALF_LIFE if the_rule.forgets else 0.0))
+    half_life = check_half_life(
+        half_life if half_life is not None else (DEFAULT_HALF_LIFE if the_rule.forgets else 0.0)
+    )
     if not the_rule.thesis_protocol and any(not learns_profile(s) for s in strategy) and not suite:
         raise UsageError(f"--rule {rule} applies to the strategies up and up+q")
-    dists = _dists(world, suite, {"colour": value(colour_dist), "type": value(type_dist), "material": value(material_dist)})
+    dists = _dists(
+        world, suite, {"colour": value(colour_dist), "type": value(type_dist), "material": value(material_dist)}
+    )
     _check_outputs(world, ambiguity, suite, preferences, dists, json_file, plots, out)
     spec = world_spec(world, room, distractors)
     _check_spec(spec, setting, suite)
@@ -202,14 +400,34 @@ def eval_(
         from robotask.core.loop.evaluation import EvalConfig
 
         experiments = [
-            ("", EvalConfig(world=world, room=spec.room, distractors=spec.distractors, strategy=s, setting=x,
-                            ambiguity=ambiguity, episodes=episodes, runs=runs, init_episodes=init_episodes, seed=seed,
-                            translator=translator or outside, dists=dict(dists), phrasing="outside" if outside else "corpus",
-                            rule=the_rule.name, risk=risk, half_life=half_life if the_rule.forgets else 0.0,
-                            population=population, population_prior=population_prior, switch_at=switch_at,
-                            confirm_picks=None if picks is None else value(picks) == "confirm",
-                            verb=value(verb).replace("-", " ")))
-            for s in strategy for x in setting
+            (
+                "",
+                EvalConfig(
+                    world=world,
+                    room=spec.room,
+                    distractors=spec.distractors,
+                    strategy=s,
+                    setting=x,
+                    ambiguity=ambiguity,
+                    episodes=episodes,
+                    runs=runs,
+                    init_episodes=init_episodes,
+                    seed=seed,
+                    translator=translator or outside,
+                    dists=dict(dists),
+                    phrasing="outside" if outside else "corpus",
+                    rule=the_rule.name,
+                    risk=risk,
+                    half_life=half_life if the_rule.forgets else 0.0,
+                    population=population,
+                    population_prior=population_prior,
+                    switch_at=switch_at,
+                    confirm_picks=None if picks is None else value(picks) == "confirm",
+                    verb=value(verb).replace("-", " "),
+                ),
+            )
+            for s in strategy
+            for x in setting
         ]
     models_of = _Models(models)
     results = _run(experiments, models_of, preferences)
@@ -230,8 +448,10 @@ def _check_rows(strategy: list[str], setting: list[str], episodes: int, runs: in
     if episodes <= 0 or runs <= 0 or init_episodes < 0:
         raise UsageError("--episodes and --runs must be positive and --init-episodes not negative")
     if (episodes + init_episodes) * runs > MAX_EPISODES * 10:
-        raise UsageError(f"--runs x (--episodes + --init-episodes) is {(episodes + init_episodes) * runs:,} episodes; "
-                         f"the limit is {MAX_EPISODES * 10:,}")
+        raise UsageError(
+            f"--runs x (--episodes + --init-episodes) is {(episodes + init_episodes) * runs:,} episodes; "
+            f"the limit is {MAX_EPISODES * 10:,}"
+        )
 
 
 def _dists(world: str, suite: str | None, given: dict[str, str | None]) -> dict[str, str]:
@@ -247,8 +467,16 @@ def _dists(world: str, suite: str | None, given: dict[str, str | None]) -> dict[
     return dists
 
 
-def _check_outputs(world: str, ambiguity: str, suite: str | None, preferences: Path | None, dists: dict[str, str],
-                   json_file: Path | None, plots: Path | None, out: Path) -> None:
+def _check_outputs(
+    world: str,
+    ambiguity: str,
+    suite: str | None,
+    preferences: Path | None,
+    dists: dict[str, str],
+    json_file: Path | None,
+    plots: Path | None,
+    out: Path,
+) -> None:
     """The preferences file reads, the outputs can be written, the ambiguity class exists, plots can be drawn."""
     from robotask.core.attributes import vocabulary
     from robotask.core.loop.evaluation import preferences as load_preferences
@@ -312,18 +540,28 @@ def _run(experiments: list, models: _Models, preferences: Path | None) -> list[t
     from robotask.core.loop.evaluation import episode_count, run_experiments
 
     console = Console(stderr=True)
-    with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                  TimeRemainingColumn(), console=console) as bar:
+    with Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+        console=console,
+    ) as bar:
         task = bar.add_task("episodes", total=sum(episode_count(c) for _, c in experiments))
         rows = run_experiments(
-            [cfg for _, cfg in experiments], lambda env: models.served(env.world_spec),
-            models.translator, preferences, lambda: bar.advance(task),
+            [cfg for _, cfg in experiments],
+            lambda env: models.served(env.world_spec),
+            models.translator,
+            preferences,
+            lambda: bar.advance(task),
         )
     return [(table, row, cfg.dists) for (table, cfg), row in zip(experiments, rows)]
 
 
-def _report(results: list, suite: str | None, out: Path, json_file: Path | None, plots: Path | None,
-            models: _Models) -> None:
+def _report(
+    results: list, suite: str | None, out: Path, json_file: Path | None, plots: Path | None, models: _Models
+) -> None:
     """The tables on stdout, then the JSON, the suite's report and the plots asked for."""
     import sys
 
@@ -334,7 +572,14 @@ def _report(results: list, suite: str | None, out: Path, json_file: Path | None,
     for table, rows in by_table.items():
         title = (f"Table {table}" if suite == "thesis" else f"{table}") if table else "robotask eval"
         show_rows(screen, title, rows)
-    payload = json.dumps([{**r.as_json(), "dists": d, **({"table": t} if t else {})} for t, r, d in results], indent=2, sort_keys=True) + "\n"
+    payload = (
+        json.dumps(
+            [{**r.as_json(), "dists": d, **({"table": t} if t else {})} for t, r, d in results],
+            indent=2,
+            sort_keys=True,
+        )
+        + "\n"
+    )
     if json_file is not None:
         _write_atomic(json_file, payload)
         screen.print(f"wrote {shown(json_file)}")

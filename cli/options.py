@@ -5,17 +5,17 @@ from __future__ import annotations
 import math
 import os
 import tempfile
-from pathlib import Path
-
 from enum import Enum
+from pathlib import Path
 
 import typer
 
 from robotask.cli.errors import UsageError
 from robotask.core.attributes import CLASS_NAMES, unknown_world
+from robotask.core.rules import PEOPLE_RULES, RULES
 from robotask.core.spec import DISTRIBUTIONS, MAX_ROOM, MIN_ROOM, SETTINGS, THESIS_ROOM, WORLDS
 from robotask.core.strategies import STRATEGIES
-from robotask.core.rules import PEOPLE_RULES, RULES
+
 
 def _choices(name: str, values) -> type[Enum]:
     """A str Enum whose members are ``values`` (so that --help lists them and Typer checks them)."""
@@ -103,7 +103,6 @@ def check_output_dir(path: Path, what: str) -> Path:
     return path
 
 
-
 def given(ctx: typer.Context, *names: str) -> list[str]:
     """The options among ``names`` (parameter names) that the command line set, as they are spelled there."""
     out = []
@@ -118,8 +117,10 @@ def refuse_with(ctx: typer.Context, names: tuple[str, ...], why: str) -> None:
     """A usage error naming the options of ``names`` that were given where they would be ignored."""
     found = given(ctx, *names)
     if found:
-        raise UsageError(f"{', '.join(found)} {'is' if len(found) == 1 else 'are'} ignored {why}: leave "
-                         f"{'it' if len(found) == 1 else 'them'} out")
+        raise UsageError(
+            f"{', '.join(found)} {'is' if len(found) == 1 else 'are'} ignored {why}: leave "
+            f"{'it' if len(found) == 1 else 'them'} out"
+        )
 
 
 def PATH(value: str | Path) -> Path:

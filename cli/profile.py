@@ -10,12 +10,23 @@ from rich.console import Console
 from rich.table import Table
 
 from robotask.cli.errors import CommandError, UsageError, guarded
+from robotask.cli.options import PATH, Command, RuleName, World, WorldName, check_world, value
 from robotask.cli.session import household
 from robotask.cli.text import shown, visible
-from robotask.cli.options import Command, RuleName, WorldName, value, PATH, World, check_world
 
-profile_app = typer.Typer(rich_markup_mode=None, help="Show, list, set or reset users' preference profiles.\n\n\b\nExamples:\n  robotask profile list\n  robotask profile show --user alice", no_args_is_help=True)
-PROFILES_OPT = typer.Option(None, "--profiles-dir", metavar="DIR", parser=PATH, help="Profile folder (default: $ROBOTASK_PROFILES, else your data directory).")
+profile_app = typer.Typer(
+    rich_markup_mode=None,
+    help="Show, list, set or reset users' preference profiles.\n\n\b\nExamples:\n  robotask profile list\n  robotask "
+    "profile show --user alice",
+    no_args_is_help=True,
+)
+PROFILES_OPT = typer.Option(
+    None,
+    "--profiles-dir",
+    metavar="DIR",
+    parser=PATH,
+    help="Profile folder (default: $ROBOTASK_PROFILES, else your data directory).",
+)
 
 
 def _store(profiles_dir: Path | None):
@@ -29,10 +40,18 @@ def _store(profiles_dir: Path | None):
 def show(
     user: str = typer.Option(..., "--user", "-u", metavar="NAME", help="Whose profile."),
     world: WorldName = World,
-    rule: RuleName = typer.Option(None, "--rule", show_default=False, help="Explain the risk rule (the default) or the thesis rule."),
-    risk: float = typer.Option(None, "--risk", metavar="R", help="Explain with this risk (default: the profile's, else 0.05)."),
-    half_life: float = typer.Option(None, "--half-life", metavar="N", min=0.0, help="Explain with this half-life (default: the profile's, else 30)."),
-    population_prior: bool = typer.Option(True, "--population-prior/--no-population-prior", help="Include the prior pooled from the other users."),
+    rule: RuleName = typer.Option(
+        None, "--rule", show_default=False, help="Explain the risk rule (the default) or the thesis rule."
+    ),
+    risk: float = typer.Option(
+        None, "--risk", metavar="R", help="Explain with this risk (default: the profile's, else 0.05)."
+    ),
+    half_life: float = typer.Option(
+        None, "--half-life", metavar="N", min=0.0, help="Explain with this half-life (default: the profile's, else 30)."
+    ),
+    population_prior: bool = typer.Option(
+        True, "--population-prior/--no-population-prior", help="Include the prior pooled from the other users."
+    ),
     profiles_dir: Path = PROFILES_OPT,
 ) -> None:
     """A table per attribute class (value, count, probability with a bar) and one line per class saying what the
@@ -51,8 +70,10 @@ def show(
     profile = store.load(user, world)
     if not path.exists():
         known = store.users()
-        raise CommandError(f"{user} has no profile in {store.dir}; "
-                           + (f"known users: {', '.join(known)}" if known else "no user has one yet"))
+        raise CommandError(
+            f"{user} has no profile in {store.dir}; "
+            + (f"known users: {', '.join(known)}" if known else "no user has one yet")
+        )
     settings = resolve_settings(store.settings(user), rule, risk, half_life, population_prior)
     belief = beliefs(profile, settings, household(store, world, user, settings))
     thesis = settings.ask_rule.thesis_protocol
@@ -60,11 +81,15 @@ def show(
     console = Console()
     console.print(f"[bold]{shown(user)}[/], {world}-attribute world  [dim]{shown(path)}[/]")
     if thesis:
-        console.print("rule: thesis (P = f/N; picks when the lead over the next candidate is at least the class's threshold)")
+        console.print(
+            "rule: thesis (P = f/N; picks when the lead over the next candidate is at least the class's threshold)"
+        )
     else:
         forget = "never forgets" if settings.half_life == 0 else f"half-life {settings.half_life:g} interactions"
-        console.print(f"rule: risk {settings.risk:g} (picks only when it is right with probability >= {1 - settings.risk:g}), "
-                      f"{forget}, prior: {'pooled from the other users' if belief.source == 'population' else 'uniform'}")
+        console.print(
+            f"rule: risk {settings.risk:g} (picks only when it is right with probability >= {1 - settings.risk:g}), "
+            f"{forget}, prior: {'pooled from the other users' if belief.source == 'population' else 'uniform'}"
+        )
     for cls in profile.voc.classes:
         n = profile.total(cls.name)
         title = f"{cls.name} (N = {n}" + (f", threshold {profile.threshold(cls.name):.2f})" if thesis else ")")
@@ -80,19 +105,27 @@ def show(
         prior = belief.prior.get(cls.name)
         if not thesis and prior:
             top = max(prior, key=prior.get)
-            console.print(f"  the household prior weighs {sum(prior.values()):.2f} choices against your {n} "
-                          f"(most of it on {top}); it yields as your own choices grow")
+            console.print(
+                f"  the household prior weighs {sum(prior.values()):.2f} choices against your {n} "
+                f"(most of it on {top}); it yields as your own choices grow"
+            )
     if not thesis:
         for plan in class_plans(belief.probs, settings.risk):
             f = profile.counts[plan.cls][plan.favourite]
             if plan.picks:
-                console.print(f"next time, {plan.cls}: picks {plan.favourite} without asking, even against "
-                              f"{plan.runner_up} (P({plan.favourite} rather than {plan.runner_up}) = {plan.confidence:.2f} >= {1 - settings.risk:g}; {f} of "
-                              f"{profile.total(plan.cls)} choices)")
+                console.print(
+                    f"next time, {plan.cls}: picks {plan.favourite} without asking, even against "
+                    f"{plan.runner_up} (P({plan.favourite} rather than {plan.runner_up}) = {plan.confidence:.2f} >= "
+                    f"{1 - settings.risk:g}; {f} of "
+                    f"{profile.total(plan.cls)} choices)"
+                )
             else:
-                console.print(f"next time, {plan.cls}: asks when the choice is {plan.favourite} or {plan.runner_up} "
-                              f"(P({plan.favourite} rather than {plan.runner_up}) = {plan.confidence:.2f} < {1 - settings.risk:g}; {f} of {profile.total(plan.cls)} "
-                              f"choices were {plan.favourite})")
+                console.print(
+                    f"next time, {plan.cls}: asks when the choice is {plan.favourite} or {plan.runner_up} "
+                    f"(P({plan.favourite} rather than {plan.runner_up}) = {plan.confidence:.2f} < "
+                    f"{1 - settings.risk:g}; {f} of {profile.total(plan.cls)} "
+                    f"choices were {plan.favourite})"
+                )
 
 
 @profile_app.command("set", cls=Command, short_help="Set a user's own risk or half-life.")
@@ -100,9 +133,13 @@ def show(
 def set_(
     user: str = typer.Option(..., "--user", "-u", metavar="NAME", help="Whose profile."),
     risk: float = typer.Option(None, "--risk", metavar="R", help="The user's own risk (strictly between 0 and 1)."),
-    half_life: float = typer.Option(None, "--half-life", metavar="N", min=0.0, help="The user's own half-life in interactions (0: never forget)."),
+    half_life: float = typer.Option(
+        None, "--half-life", metavar="N", min=0.0, help="The user's own half-life in interactions (0: never forget)."
+    ),
     clear: bool = typer.Option(False, "--clear", help="Remove the user's own settings (back to the defaults)."),
-    create: bool = typer.Option(False, "--create", help="Make a profile for a user who has none yet (else a mistyped name is refused)."),
+    create: bool = typer.Option(
+        False, "--create", help="Make a profile for a user who has none yet (else a mistyped name is refused)."
+    ),
     profiles_dir: Path = PROFILES_OPT,
 ) -> None:
     """Set a user's own risk or half-life, used by say and chat when the option is not given.
@@ -118,14 +155,18 @@ def set_(
     store = _store(profiles_dir)
     if not create and not store.path(user).exists():
         known = store.users()
-        raise UsageError(f"{user} has no profile in {store.dir}: add --create to make one"
-                         + (f" (known users: {', '.join(known)})" if known else ""))
+        raise UsageError(
+            f"{user} has no profile in {store.dir}: add --create to make one"
+            + (f" (known users: {', '.join(known)})" if known else "")
+        )
     if clear:
         settings = store.set_settings(user, risk=None, half_life=None)
     elif risk is None and half_life is None:
         raise UsageError("give --risk, --half-life or --clear")
     else:
-        settings = store.set_settings(user, **{k: v for k, v in (("risk", risk), ("half_life", half_life)) if v is not None})
+        settings = store.set_settings(
+            user, **{k: v for k, v in (("risk", risk), ("half_life", half_life)) if v is not None}
+        )
     typer.echo(f"{user}: " + (", ".join(f"{k} = {v:g}" for k, v in settings.items()) or "default settings"))
 
 

@@ -111,8 +111,10 @@ def render_scene(
     width = 4 if any(d.material for d in at.values()) else 3  # characters per cell: the code and a space
     style = (lambda s: Style()) if plain else (lambda s: s)
     grid = Text()
-    grid.append("   " + "".join(f"{x:<{width}}" if 0 < x < size - 1 else " " * width for x in range(size)) + "\n",
-                style(Style(dim=True)))
+    grid.append(
+        "   " + "".join(f"{x:<{width}}" if 0 < x < size - 1 else " " * width for x in range(size)) + "\n",
+        style(Style(dim=True)),
+    )
     for y in range(size):
         grid.append(f"{y:>2} " if 0 < y < size - 1 else "   ", style(Style(dim=True)))
         for x in range(size):

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-from robotask.core.strategies import learns_profile
-
 from pathlib import Path
 
 from robotask.core.rules import RuleName, rule_class
+from robotask.core.strategies import learns_profile
 from robotask.core.thesis import thesis_accuracy
 
 
@@ -18,18 +17,30 @@ def write_report(out: Path, results: list) -> Path:
     for table, row, dists in results:
         if table != current:
             current = table
-            lines += ["", f"## Table {table}", "",
-                      "| world | strategy | setting | dists | accuracy | thesis | Δ | env steps | optimal | questions | wrong pickups | translation errors |",
-                      "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+            lines += [
+                "",
+                f"## Table {table}",
+                "",
+                "| world | strategy | setting | dists | accuracy | thesis | Δ | env steps | optimal | questions | "
+                "wrong "
+                "pickups | translation errors |",
+                "|---|---|---|---|---|---|---|---|---|---|---|---|",
+            ]
         ref = thesis_accuracy(row.world, row.strategy, row.setting, row.translator, dists)
         lines.append(
             f"| {row.world} | {row.strategy}{' +T5' if row.translator else ''} | {row.setting} | "
             f"{', '.join(f'{k} {v}' for k, v in dists.items()) or '-'} | {row.accuracy:.2%} ± {row.accuracy_std:.2%} | "
-            f"{f'{ref[0]:.2%}' if ref else '-'} | {f'{row.accuracy - ref[0]:+.2%}' if ref else '-'} | {row.env_steps:.2f} | "
+            f"{f'{ref[0]:.2%}' if ref else '-'} | {f'{row.accuracy - ref[0]:+.2%}' if ref else '-'} | "
+            f"{row.env_steps:.2f} | "
             f"{row.optimal_steps:.2f} | {row.questions:.2f} | {row.wrong_pickups:.2f} | {row.translation_errors:.2f} |"
         )
-    lines += ["", f"Episodes per row: {results[0][1].episodes} per run and ambiguity class (a row over all classes has that "
-                  f"many for each class of its world) x {results[0][1].runs} runs." if results else ""]
+    lines += [
+        "",
+        f"Episodes per row: {results[0][1].episodes} per run and ambiguity class (a row over all classes has that "
+        f"many for each class of its world) x {results[0][1].runs} runs."
+        if results
+        else "",
+    ]
     from robotask.core.artifacts import atomic_write_text
 
     path = out / "report.md"
@@ -79,31 +90,66 @@ def _row_plots(figs: _Figures, results: list) -> None:
     def name(table: str, r, dists: dict) -> str:
         rule = "" if rule_class(r.rule).thesis_protocol else f" {r.rule} {r.risk:g}"
         user = " ".join(f"{k[0]}:{v}" for k, v in dists.items())
-        return f"{r.strategy}{' +T5' if r.translator else ''}{rule}\nsetting {r.setting}" + (f"\n{user}" if user else "")
+        return f"{r.strategy}{' +T5' if r.translator else ''}{rule}\nsetting {r.setting}" + (
+            f"\n{user}" if user else ""
+        )
 
     by_world: dict[str, list] = {}
     for table, r, dists in results:
         by_world.setdefault(r.world, []).append((table, r, dists))
     for world, entries in by_world.items():
-        refs = [thesis_accuracy(r.world, r.strategy, r.setting, r.translator, d) if rule_class(r.rule).thesis_protocol else None
-                for _, r, d in entries]
+        refs = [
+            thesis_accuracy(r.world, r.strategy, r.setting, r.translator, d)
+            if rule_class(r.rule).thesis_protocol
+            else None
+            for _, r, d in entries
+        ]
         plots = (
-            ("accuracy", "accuracy (%)", f"accuracy per row, {world}-attribute world", "%.1f", [
-                ("robotask (± sd over runs)", [r.accuracy * 100 for _, r, _ in entries], None,
-                 [r.accuracy_std * 100 if r.runs > 1 else 0 for _, r, _ in entries]),
-                ("thesis", [ref[0] * 100 if ref else None for ref in refs], "tab:grey", None)]),
-            ("env_steps", "environment steps per episode", f"environment steps against the optimum, {world}-attribute world", "%.2f", [
-                ("robotask: steps per episode", [r.env_steps for _, r, _ in entries], None, None),
-                ("optimum: the planner's shortest path", [r.optimal_steps for _, r, _ in entries], "tab:green", None)]),
-            ("questions", "per episode", f"questions and wrong pickups, {world}-attribute world", "%.3f", [
-                ("questions per episode", [r.questions for _, r, _ in entries], None, None),
-                ("wrong pickups per episode", [r.wrong_pickups for _, r, _ in entries], "tab:red", None)]),
+            (
+                "accuracy",
+                "accuracy (%)",
+                f"accuracy per row, {world}-attribute world",
+                "%.1f",
+                [
+                    (
+                        "robotask (± sd over runs)",
+                        [r.accuracy * 100 for _, r, _ in entries],
+                        None,
+                        [r.accuracy_std * 100 if r.runs > 1 else 0 for _, r, _ in entries],
+                    ),
+                    ("thesis", [ref[0] * 100 if ref else None for ref in refs], "tab:grey", None),
+                ],
+            ),
+            (
+                "env_steps",
+                "environment steps per episode",
+                f"environment steps against the optimum, {world}-attribute world",
+                "%.2f",
+                [
+                    ("robotask: steps per episode", [r.env_steps for _, r, _ in entries], None, None),
+                    (
+                        "optimum: the planner's shortest path",
+                        [r.optimal_steps for _, r, _ in entries],
+                        "tab:green",
+                        None,
+                    ),
+                ],
+            ),
+            (
+                "questions",
+                "per episode",
+                f"questions and wrong pickups, {world}-attribute world",
+                "%.3f",
+                [
+                    ("questions per episode", [r.questions for _, r, _ in entries], None, None),
+                    ("wrong pickups per episode", [r.wrong_pickups for _, r, _ in entries], "tab:red", None),
+                ],
+            ),
         )
         labels = [name(t, r, d) for t, r, d in entries]
         tables = [f"Table {t}" if t else "" for t, _, _ in entries]
         for stem, ylabel, title, fmt, series in plots:
             save(_bar_panels(plt, np, labels, series, ylabel, title, fmt, tables), f"{stem}_{world}.png")
-
 
 
 ATTEMPTS_WINDOW = 10
@@ -125,11 +171,16 @@ def _preference_plot(figs: _Figures, pref: list) -> None:
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
     for t, r, d in pref:
         user = ", ".join(f"{k} {v}" for k, v in d.items()) or "uniform user"
-        label = (f"{r.world} {r.strategy}{' +T5' if r.translator else ''}, setting {r.setting}, {user}"
-                 + (f" (Table {t})" if t else ""))
+        label = f"{r.world} {r.strategy}{' +T5' if r.translator else ''}, setting {r.setting}, {user}" + (
+            f" (Table {t})" if t else ""
+        )
         a1.plot(np.arange(1, len(r.preference_error) + 1), r.preference_error, label=label, linewidth=1)
-        a2.plot(np.arange(1, len(r.attempts) + 1), _rolling_mean(np, r.attempts, ATTEMPTS_WINDOW), label=label,
-                linewidth=1.2)
+        a2.plot(
+            np.arange(1, len(r.attempts) + 1),
+            _rolling_mean(np, r.attempts, ATTEMPTS_WINDOW),
+            label=label,
+            linewidth=1.2,
+        )
     init = pref[0][1].init_episodes
     for ax in (a1, a2):
         if init:
@@ -159,16 +210,21 @@ def _profile_plots(figs: _Figures, pref: list) -> None:
             ax.set_ylabel("probability")
             ax.set_title(cls)
         axes_list[-1].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.0, 1.0))
-        fig.suptitle(f"learned against true preferences: {r.world} {r.strategy}{' +T5' if r.translator else ''}"
-                     + (f" (Table {t})" if t else ""), fontsize=10)
+        fig.suptitle(
+            f"learned against true preferences: {r.world} {r.strategy}{' +T5' if r.translator else ''}"
+            + (f" (Table {t})" if t else ""),
+            fontsize=10,
+        )
         save(fig, f"profile_{i}_{r.world}_{r.strategy.replace('+', '')}.png")
+
 
 BARS_PER_PANEL = 12
 """At most this many rows in one panel of a bar plot; more rows get more panels, one under the other."""
 
 
-def _bar_panels(plt, np, labels: list[str], series: list[tuple], ylabel: str, title: str, fmt: str,
-                groups: list[str] | None = None):
+def _bar_panels(
+    plt, np, labels: list[str], series: list[tuple], ylabel: str, title: str, fmt: str, groups: list[str] | None = None
+):
     """Grouped bars, one group per row, at most :data:`BARS_PER_PANEL` groups a panel, a panel per group of rows
     (``groups``, e.g. the thesis table of each row, consecutive rows of one group together); each bar carries its
     number, the axis starts at zero, and the legend stands outside the data. ``series``: (label, values, colour,
@@ -180,13 +236,22 @@ def _bar_panels(plt, np, labels: list[str], series: list[tuple], ylabel: str, ti
         if not runs or runs[-1][0] != g:
             runs.append((g, []))
         runs[-1][1].append(i)
-    chunks = [range(idx[k], idx[min(k + BARS_PER_PANEL, len(idx)) - 1] + 1)
-              for _, idx in runs for k in range(0, len(idx), BARS_PER_PANEL)] or [range(0)]
+    chunks = [
+        range(idx[k], idx[min(k + BARS_PER_PANEL, len(idx)) - 1] + 1)
+        for _, idx in runs
+        for k in range(0, len(idx), BARS_PER_PANEL)
+    ] or [range(0)]
     names = [groups[c[0]] if len(c) else "" for c in chunks]
     width = 0.8 / max(1, len(series))
-    fig, axes = plt.subplots(len(chunks), 1, figsize=(max(7.0, 1.3 * min(len(labels), BARS_PER_PANEL) + 3.5),
-                                                      3.8 * len(chunks)), squeeze=False)
-    top = max([v + (e[i] if e else 0) for _, vals, _, e in series for i, v in enumerate(vals) if v is not None] + [1e-9])
+    fig, axes = plt.subplots(
+        len(chunks),
+        1,
+        figsize=(max(7.0, 1.3 * min(len(labels), BARS_PER_PANEL) + 3.5), 3.8 * len(chunks)),
+        squeeze=False,
+    )
+    top = max(
+        [v + (e[i] if e else 0) for _, vals, _, e in series for i, v in enumerate(vals) if v is not None] + [1e-9]
+    )
     for ax, chunk, group in zip(axes[:, 0], chunks, names):
         x = np.arange(len(chunk))
         if group:
@@ -194,8 +259,15 @@ def _bar_panels(plt, np, labels: list[str], series: list[tuple], ylabel: str, ti
         for k, (label, vals, colour, err) in enumerate(series):
             idx = [i for i in chunk if vals[i] is not None]
             pos = np.array([list(chunk).index(i) for i in idx]) + (k - (len(series) - 1) / 2) * width
-            bars = ax.bar(pos, [vals[i] for i in idx], width, label=label, color=colour,
-                          yerr=[err[i] for i in idx] if err else None, capsize=3 if err else 0)
+            bars = ax.bar(
+                pos,
+                [vals[i] for i in idx],
+                width,
+                label=label,
+                color=colour,
+                yerr=[err[i] for i in idx] if err else None,
+                capsize=3 if err else 0,
+            )
             ax.bar_label(bars, fmt=fmt, fontsize=6, padding=2, rotation=90 if len(series) > 1 else 0)
         ax.set_ylim(0, top * 1.15)
         ax.set_xlim(-0.5, max(len(chunk), 6) - 0.5)  # a short panel keeps the bars' width, on the left
@@ -210,11 +282,13 @@ def _label(row) -> str:
     rule = rule_class(row.rule)
     if rule.thesis_protocol:
         return f"{row.strategy} thesis rule"
-    return f"{row.strategy} {rule.label(row.risk, row.half_life)}" + (", population prior" if row.prior == "population" else "")
+    return f"{row.strategy} {rule.label(row.risk, row.half_life)}" + (
+        ", population prior" if row.prior == "population" else ""
+    )
 
 
 def _windows(curve: list[float], size: int = 10) -> list[float]:
-    return [sum(curve[i:i + size]) / len(curve[i:i + size]) for i in range(0, len(curve), size)]
+    return [sum(curve[i : i + size]) / len(curve[i : i + size]) for i in range(0, len(curve), size)]
 
 
 def write_beyond_report(out: Path, results: list) -> Path:
@@ -222,9 +296,13 @@ def write_beyond_report(out: Path, results: list) -> Path:
     from robotask.core.artifacts import atomic_write_text
 
     out.mkdir(parents=True, exist_ok=True)
-    lines = ["# robotask evaluation beyond the thesis", "",
-             "Two-attribute world, setting 2, skewed colour and type. Wrong pickups and questions are per episode; "
-             "confirmations (picks read back) are counted apart from questions.", ""]
+    lines = [
+        "# robotask evaluation beyond the thesis",
+        "",
+        "Two-attribute world, setting 2, skewed colour and type. Wrong pickups and questions are per episode; "
+        "confirmations (picks read back) are counted apart from questions.",
+        "",
+    ]
     by: dict[str, list] = {}
     for experiment, row, _ in results:
         by.setdefault(experiment, []).append(row)
@@ -233,17 +311,29 @@ def write_beyond_report(out: Path, results: list) -> Path:
         lines += [f"## {experiment}", "", head, "|---|---|---|---|---|---|"]
         if experiment == "cold start":
             for r in rows:
-                lines.append(f"| {_label(r)}, first 10 episodes | {sum(r.questions_curve[:10]) / 10:.3f} | "
-                             f"{sum(r.wrong_curve[:10]) / 10:.3f} | | | |")
+                lines.append(
+                    f"| {_label(r)}, first 10 episodes | {sum(r.questions_curve[:10]) / 10:.3f} | "
+                    f"{sum(r.wrong_curve[:10]) / 10:.3f} | | | |"
+                )
         for r in rows:
-            lines.append(f"| {_label(r)} | {r.questions:.3f} | {r.wrong_pickups:.3f} | {r.first_pick_accuracy:.1%} | "
-                         f"{r.confirmations:.2f} | {r.accuracy:.2%} |")
+            lines.append(
+                f"| {_label(r)} | {r.questions:.3f} | {r.wrong_pickups:.3f} | {r.first_pick_accuracy:.1%} | "
+                f"{r.confirmations:.2f} | {r.accuracy:.2%} |"
+            )
         if experiment == "drift":
-            lines += ["", f"Wrong pickups and questions in windows of 10 counted episodes (the taste changes at episode "
-                      f"{rows[0].switch_at}):", ""]
+            lines += [
+                "",
+                f"Wrong pickups and questions in windows of 10 counted episodes (the taste changes at episode "
+                f"{rows[0].switch_at}):",
+                "",
+            ]
             for r in rows:
-                lines.append(f"- {_label(r)}: wrong " + " ".join(f"{x:.2f}" for x in _windows(r.wrong_curve))
-                             + "; questions " + " ".join(f"{x:.2f}" for x in _windows(r.questions_curve)))
+                lines.append(
+                    f"- {_label(r)}: wrong "
+                    + " ".join(f"{x:.2f}" for x in _windows(r.wrong_curve))
+                    + "; questions "
+                    + " ".join(f"{x:.2f}" for x in _windows(r.questions_curve))
+                )
         lines.append("")
     if results:
         lines.append(f"Runs per row: {results[0][1].runs}.")
@@ -256,7 +346,11 @@ def write_beyond_report(out: Path, results: list) -> Path:
 def write_beyond_plots(directory: Path, by: dict[str, list]) -> list[Path]:
     """The beyond suite's figures: calibration, cold start and drift, each where its rows were run."""
     figs = _Figures(directory)
-    for experiment, plot in (("calibration", _calibration_plot), ("cold start", _cold_start_plot), ("drift", _drift_plot)):
+    for experiment, plot in (
+        ("calibration", _calibration_plot),
+        ("cold start", _cold_start_plot),
+        ("drift", _drift_plot),
+    ):
         if by.get(experiment):
             plot(figs, by[experiment])
     return figs.written
@@ -273,8 +367,13 @@ def _calibration_plot(figs: _Figures, rows: list) -> None:
             a2.plot([r.wrong_pickups for r in rs], [r.questions for r in rs], marker, label=f"{rule} rule")
             if rule == RuleName.RISK:  # the oracle's points share the risks: one label per risk
                 for r in rs:
-                    a2.annotate(f"risk {r.risk:g}", (r.wrong_pickups, r.questions), fontsize=7, xytext=(4, 4),
-                                textcoords="offset points")
+                    a2.annotate(
+                        f"risk {r.risk:g}",
+                        (r.wrong_pickups, r.questions),
+                        fontsize=7,
+                        xytext=(4, 4),
+                        textcoords="offset points",
+                    )
     risks = sorted({r.risk for r in rows if r.risk})
     if risks:
         a1.plot(risks, [x + 0.01 for x in risks], ":", color="grey", label="target: risk + 0.01")
@@ -343,8 +442,10 @@ def babyai_plot(results: dict, directory: Path) -> Path:
     names = [r["level"].removeprefix("BabyAI-").removesuffix("-v0").removesuffix("-v1") for r in rows]
     x = np.arange(len(rows))
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(max(7.0, 0.55 * len(rows) + 2), 7.5), sharex=True)
-    for ax, key, bot_key, label in ((a1, "success", "bot_success", "success (%)"),
-                                    (a2, "mean_steps_same_episodes", "bot_mean_steps_same_episodes", "mean steps")):
+    for ax, key, bot_key, label in (
+        (a1, "success", "bot_success", "success (%)"),
+        (a2, "mean_steps_same_episodes", "bot_mean_steps_same_episodes", "mean steps"),
+    ):
         ours = [100 * (r[key] or 0) if key == "success" else (r[key] or 0) for r in rows]
         bot = [100 * (r[bot_key] or 0) if key == "success" else (r[bot_key] or 0) for r in rows]
         b1 = ax.bar(x - 0.2, ours, 0.4, label="robotask")

@@ -8,19 +8,38 @@ from pathlib import Path
 
 import typer
 
-from robotask.core.spec import MAX_SEED
 from robotask.cli.errors import CommandError, UsageError, guarded
-from robotask.cli.text import shown
-from robotask.core.kinds import EventKind, Status
-from robotask.core.errors import check_text
-from robotask.cli.options import Distractors, Room, RuleName, StrategyName, WorldName, value, PATH, World, world_spec
+from robotask.cli.options import PATH, Distractors, Room, RuleName, StrategyName, World, WorldName, value, world_spec
 from robotask.cli.session import PLAIN_OPT, Session, load_models, make_console, make_user, scene_title, show_scene
+from robotask.cli.text import shown
+from robotask.core.errors import check_text
+from robotask.core.kinds import Status
+from robotask.core.spec import MAX_SEED
 
 USER_OPT = typer.Option(..., "--user", "-u", metavar="NAME", help="Whose preferences to use and update.")
-STRATEGY_OPT = typer.Option(StrategyName("up+q"), "--strategy", help="How to resolve ambiguity: r random pick, r+q random then ask, q ask upfront, up the profile only, up+q the profile when its rule allows, else ask.")
-PROFILES_OPT = typer.Option(None, "--profiles-dir", metavar="DIR", parser=PATH, help="Profile folder (default: $ROBOTASK_PROFILES, else your data directory).")
-MODELS_OPT = typer.Option(None, "--models", metavar="DIR", parser=PATH, help="Folder with values-<world> and translator-<world> (default: shipped).")
-CHECKPOINT_OPT = typer.Option(None, "--checkpoint", metavar="DIR", parser=PATH, help="A local pretrained T5 checkpoint to translate with.")
+STRATEGY_OPT = typer.Option(
+    StrategyName("up+q"),
+    "--strategy",
+    help="How to resolve ambiguity: r random pick, r+q random then ask, q ask upfront, up the profile only, up+q the "
+    "profile when its rule allows, else ask.",
+)
+PROFILES_OPT = typer.Option(
+    None,
+    "--profiles-dir",
+    metavar="DIR",
+    parser=PATH,
+    help="Profile folder (default: $ROBOTASK_PROFILES, else your data directory).",
+)
+MODELS_OPT = typer.Option(
+    None,
+    "--models",
+    metavar="DIR",
+    parser=PATH,
+    help="Folder with values-<world> and translator-<world> (default: shipped).",
+)
+CHECKPOINT_OPT = typer.Option(
+    None, "--checkpoint", metavar="DIR", parser=PATH, help="A local pretrained T5 checkpoint to translate with."
+)
 
 
 def _store(profiles_dir: Path | None, user: str):
@@ -34,11 +53,37 @@ def _store(profiles_dir: Path | None, user: str):
     return store
 
 
-RULE_OPT = typer.Option(None, "--rule", show_default=False, help="When the profile picks without asking: 'risk' (only when it is right with probability >= 1 - risk; the default) or 'thesis' (the thesis' threshold rule).")
-RISK_OPT = typer.Option(None, "--risk", metavar="R", help="The risk rule's bound on a wrong pick, strictly between 0 and 1 (default: the profile's setting, else 0.05).")
-HALF_LIFE_OPT = typer.Option(None, "--half-life", metavar="N", min=0.0, help="Interactions after which a choice counts half (0: never forget; default: the profile's setting, else 30).")
-VERBOSE_OPT = typer.Option(False, "--verbose", "-v", help="Also show the expression robotask understood, over base tasks, and the translator's confidence.")
-POPULATION_OPT = typer.Option(True, "--population-prior/--no-population-prior", help="Start a new user from what the other users of the profile folder choose (pooled), or from a uniform prior.")
+RULE_OPT = typer.Option(
+    None,
+    "--rule",
+    show_default=False,
+    help="When the profile picks without asking: 'risk' (only when it is right with probability >= 1 - risk; the "
+    "default) or 'thesis' (the thesis' threshold rule).",
+)
+RISK_OPT = typer.Option(
+    None,
+    "--risk",
+    metavar="R",
+    help="The risk rule's bound on a wrong pick, strictly between 0 and 1 (default: the profile's setting, else 0.05).",
+)
+HALF_LIFE_OPT = typer.Option(
+    None,
+    "--half-life",
+    metavar="N",
+    min=0.0,
+    help="Interactions after which a choice counts half (0: never forget; default: the profile's setting, else 30).",
+)
+VERBOSE_OPT = typer.Option(
+    False,
+    "--verbose",
+    "-v",
+    help="Also show the expression robotask understood, over base tasks, and the translator's confidence.",
+)
+POPULATION_OPT = typer.Option(
+    True,
+    "--population-prior/--no-population-prior",
+    help="Start a new user from what the other users of the profile folder choose (pooled), or from a uniform prior.",
+)
 
 
 def _settings(store, user, rule, risk, half_life, population_prior):
@@ -54,20 +99,26 @@ def replay_record(spec, seed: int, env_before: dict, moves: list[str]) -> dict:
 
 def scene_record(env) -> dict:
     """The objects and the agent's pose of the scene ``env`` shows now, in grid coordinates (the walls are 0)."""
-    return {"agent": {"x": int(env.agent_pos[0]), "y": int(env.agent_pos[1]), "direction": int(env.agent_dir)},
-            "objects": [{**o.desc.as_dict(), "x": o.pos[0], "y": o.pos[1]} for o in env.objects()]}
+    return {
+        "agent": {"x": int(env.agent_pos[0]), "y": int(env.agent_pos[1]), "direction": int(env.agent_dir)},
+        "objects": [{**o.desc.as_dict(), "x": o.pos[0], "y": o.pos[1]} for o in env.objects()],
+    }
 
 
 @guarded
 def say(
-    text: str = typer.Argument(..., metavar="TEXT", help="The instruction, e.g. \"pick up the ball\"."),
+    text: str = typer.Argument(..., metavar="TEXT", help='The instruction, e.g. "pick up the ball".'),
     user: str = USER_OPT,
     world: WorldName = World,
     room: int = Room,
     distractors: int = Distractors,
-    seed: int = typer.Option(None, "--seed", "-s", metavar="N", min=0, max=MAX_SEED, help="Scene seed (default: random)."),
+    seed: int = typer.Option(
+        None, "--seed", "-s", metavar="N", min=0, max=MAX_SEED, help="Scene seed (default: random)."
+    ),
     strategy: StrategyName = STRATEGY_OPT,
-    answer: list[str] = typer.Option([], "--answer", "-a", metavar="TEXT", help="An answer to the next question (repeat, in order)."),
+    answer: list[str] = typer.Option(
+        [], "--answer", "-a", metavar="TEXT", help="An answer to the next question (repeat, in order)."
+    ),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object with the whole interaction."),
     verbose: bool = VERBOSE_OPT,
     rule: RuleName = RULE_OPT,
@@ -98,7 +149,7 @@ def say(
     for a in answer:
         check_text(a, "an --answer")
     if not text.strip():
-        raise UsageError("the instruction is empty: say what to pick up, e.g. \"pick up the ball\"")
+        raise UsageError('the instruction is empty: say what to pick up, e.g. "pick up the ball"')
     store = _store(profiles_dir, user)
     settings = _settings(store, user, rule, risk, half_life, population_prior)
     console = make_console(plain, stderr=as_json, quiet=as_json)
@@ -114,15 +165,31 @@ def say(
         from robotask.core.world import reset_to_a_scene_for
 
         tr = translator.translate(text)
-        seed = reset_to_a_scene_for(env, tr.expression if tr.ok and not tr.no_preference else None,
-                                    random.Random(random.SystemRandom().randrange(2**63)))
+        seed = reset_to_a_scene_for(
+            env,
+            tr.expression if tr.ok and not tr.no_preference else None,
+            random.Random(random.SystemRandom().randrange(2**63)),
+        )
         show_scene(console, env, title=scene_title(spec, f"seed {seed}"), plain=plain)
     from robotask.core.errors import NoAnswer
 
     before = scene_record(env)
     user_io = make_user(answer, console)
-    session = Session(console, store, user, spec, settings, strategy, values, translator, env, plain, verbose,
-                      quiet=as_json, seed=seed)
+    session = Session(
+        console,
+        store,
+        user,
+        spec,
+        settings,
+        strategy,
+        values,
+        translator,
+        env,
+        plain,
+        verbose,
+        quiet=as_json,
+        seed=seed,
+    )
     try:
         outcome, updated = session.turn(user_io, text, outcomes=False)
     except NoAnswer as exc:
@@ -132,8 +199,11 @@ def say(
     if unused:  # known only once the interaction is over: said, not refused
         from robotask.cli.text import visible
 
-        typer.echo(f"Warning: {len(unused)} --answer {'value was' if len(unused) == 1 else 'values were'} not needed: "
-                   + ", ".join(repr(visible(a)) for a in unused), err=True)
+        typer.echo(
+            f"Warning: {len(unused)} --answer {'value was' if len(unused) == 1 else 'values were'} not needed: "
+            + ", ".join(repr(visible(a)) for a in unused),
+            err=True,
+        )
     if not as_json:
         if outcome.status == Status.DONE:
             if not outcome.said_not_asked:  # a pick said rather than asked about was said already

@@ -4,11 +4,21 @@ from __future__ import annotations
 
 import typer
 
-from robotask.core.spec import MAX_SEED
 from robotask.cli.errors import guarded
-from robotask.cli.options import refuse_with, ClassName, Distractors, Room, SettingName, WorldName, value, World, world_spec
+from robotask.cli.options import (
+    ClassName,
+    Distractors,
+    Room,
+    SettingName,
+    World,
+    WorldName,
+    refuse_with,
+    value,
+    world_spec,
+)
 from robotask.cli.render import render_scene
 from robotask.cli.session import PLAIN_OPT, make_console
+from robotask.core.spec import MAX_SEED
 
 
 @guarded
@@ -17,11 +27,17 @@ def scene(
     world: WorldName = World,
     room: int = Room,
     distractors: int = Distractors,
-    seed: int = typer.Option(0, "--seed", "-s", metavar="N", min=0, max=MAX_SEED, help="Seed of the scene sampler (same seed, same scene)."),
-    setting: SettingName = typer.Option(
-        SettingName("random"), "--setting", help="Distractors: random, or at least 1-4 of them sharing the goal's value of the ambiguity class."
+    seed: int = typer.Option(
+        0, "--seed", "-s", metavar="N", min=0, max=MAX_SEED, help="Seed of the scene sampler (same seed, same scene)."
     ),
-    ambiguity: ClassName = typer.Option(ClassName("type"), "--ambiguity", help="The class whose value the distractors share (setting 1-4)."),
+    setting: SettingName = typer.Option(
+        SettingName("random"),
+        "--setting",
+        help="Distractors: random, or at least 1-4 of them sharing the goal's value of the ambiguity class.",
+    ),
+    ambiguity: ClassName = typer.Option(
+        ClassName("type"), "--ambiguity", help="The class whose value the distractors share (setting 1-4)."
+    ),
     plain: bool = PLAIN_OPT,
 ) -> None:
     """Sample a scene of a pickup world and render it as text, with a legend in words.
@@ -46,9 +62,14 @@ def scene(
     if setting == "random":
         refuse_with(ctx, ("ambiguity",), "by --setting random (give --setting 1-4)")
     sc = sample_scene(spec, np.random.default_rng(seed), setting, ambiguity)  # SceneError: bad input (exit 2)
-    title = f"{spec.world}-attribute world, seed {seed}, setting {setting}" + (f", sharing {ambiguity}" if setting != "random" else "")
+    title = f"{spec.world}-attribute world, seed {seed}, setting {setting}" + (
+        f", sharing {ambiguity}" if setting != "random" else ""
+    )
     if not spec.is_thesis_room:
         title += f", {spec.label()}"
-    make_console(plain).print(render_scene([(o.desc, o.pos) for o in sc.objects], sc.agent_pos, sc.agent_dir,
-                                           title=title, plain=plain, size=spec.grid))
+    make_console(plain).print(
+        render_scene(
+            [(o.desc, o.pos) for o in sc.objects], sc.agent_pos, sc.agent_dir, title=title, plain=plain, size=spec.grid
+        )
+    )
     typer.echo(f"goal: the {sc.goal_object.desc.words()}")

@@ -6,16 +6,13 @@ import sys
 from collections.abc import Iterator
 from pathlib import Path
 
+import typer
 from rich.console import Console
 from rich.prompt import Prompt
-
-import typer
 
 from robotask.cli.render import MOVES, PLAIN_MOVES, moves_line, render_scene
 from robotask.cli.text import echoed, shown, visible
 from robotask.core.kinds import EventKind, QuestionKind, Status
-
-
 from robotask.core.language.vocabulary import QUIT_WORDS  # noqa: E402
 
 
@@ -56,8 +53,12 @@ class TerminalUser:
             return ""
         while True:
             try:
-                reply = Prompt.ask(f"[bold cyan]robot[/]: {shown(question)}\n[bold]you[/]", console=self.console,
-                                   default="", show_default=False)
+                reply = Prompt.ask(
+                    f"[bold cyan]robot[/]: {shown(question)}\n[bold]you[/]",
+                    console=self.console,
+                    default="",
+                    show_default=False,
+                )
             except (EOFError, KeyboardInterrupt):
                 if self.commands is None:
                     raise
@@ -92,7 +93,9 @@ class LineUser:
                         raise Leave()
                     if question.kind == QuestionKind.CONFIRM:
                         return ""
-                    raise NoAnswer(f"an answer was needed for the question \"{question}\" and none was given (use --answer)")
+                    raise NoAnswer(
+                        f'an answer was needed for the question "{question}" and none was given (use --answer)'
+                    )
             self.console.print(f"[bold]you[/]: {echoed(reply)}", highlight=False)
             if self.commands is None:
                 return _leave_on_quit(reply)
@@ -119,12 +122,17 @@ def make_user(answers: list[str], console: Console, lines: Iterator[str] | None 
     """Answers from --answer, then stdin lines when stdin is not a terminal; else a prompt at the terminal.
     ``commands``: chat's handler of commands typed at a question (see :class:`ChatCommand`)."""
     if answers or not stdin_is_terminal():
-        return LineUser(answers, lines if lines is not None else (None if stdin_is_terminal() else stdin_lines()),
-                        console, commands)
+        return LineUser(
+            answers, lines if lines is not None else (None if stdin_is_terminal() else stdin_lines()), console, commands
+        )
     return TerminalUser(console, commands)
 
 
-PLAIN_OPT = typer.Option(False, "--plain", help="ASCII only and no colour, the same information (for fonts without the glyphs, screen readers and logs).")
+PLAIN_OPT = typer.Option(
+    False,
+    "--plain",
+    help="ASCII only and no colour, the same information (for fonts without the glyphs, screen readers and logs).",
+)
 
 
 def make_console(plain: bool = False, **kwargs) -> Console:
@@ -139,8 +147,17 @@ def show_scene(console: Console, env, title: str | None = None, plain: bool = Fa
     from robotask.core.world import describe
 
     carrying = describe(env.carrying) if env.carrying is not None else None
-    console.print(render_scene(objects, tuple(env.agent_pos), int(env.agent_dir), size=env.world_spec.grid,
-                               carrying=carrying, title=title, plain=plain))
+    console.print(
+        render_scene(
+            objects,
+            tuple(env.agent_pos),
+            int(env.agent_dir),
+            size=env.world_spec.grid,
+            carrying=carrying,
+            title=title,
+            plain=plain,
+        )
+    )
 
 
 def event_printer(console: Console, plain: bool = False, outcomes: bool = True):
@@ -194,8 +211,11 @@ def _vocabulary_order(desc) -> tuple:
     from robotask.core.attributes import vocabulary
 
     voc = vocabulary("three" if desc.material else "two")
-    return tuple(voc.attribute_class(c).values.index(desc.get(c)) for c in ("colour", "type", "material")
-                 if desc.get(c) is not None)
+    return tuple(
+        voc.attribute_class(c).values.index(desc.get(c))
+        for c in ("colour", "type", "material")
+        if desc.get(c) is not None
+    )
 
 
 def scene_title(spec, what: str) -> str:
@@ -226,8 +246,22 @@ class Session:
     """One person's requests in one scene, as ``say`` and ``chat`` carry them out: the profile store and its
     settings, the models, the console and the scene (``env``), which goes on from one request to the next."""
 
-    def __init__(self, console: Console, store, user: str, spec, settings, strategy: str, values, translator,
-                 env, plain: bool = False, verbose: bool = False, quiet: bool = False, seed: int = 0) -> None:
+    def __init__(
+        self,
+        console: Console,
+        store,
+        user: str,
+        spec,
+        settings,
+        strategy: str,
+        values,
+        translator,
+        env,
+        plain: bool = False,
+        verbose: bool = False,
+        quiet: bool = False,
+        seed: int = 0,
+    ) -> None:
         self.console, self.store, self.user, self.spec, self.settings = console, store, user, spec, settings
         self.strategy, self.values, self.translator, self.env = strategy, values, translator, env
         self.plain, self.verbose, self.quiet, self.seed = plain, verbose, quiet, seed
@@ -240,8 +274,15 @@ class Session:
     def world(self) -> str:
         return self.spec.world
 
-    def turn(self, person, text: str, request=None, outcomes: bool = True, defer_said: bool = False,
-             strategy: str | None = None):
+    def turn(
+        self,
+        person,
+        text: str,
+        request=None,
+        outcomes: bool = True,
+        defer_said: bool = False,
+        strategy: str | None = None,
+    ):
         """Carry out ``text`` (or the ``request`` already read from it) with ``person`` answering; returns the
         outcome and whether the profile was updated. ``defer_said``: a pick said rather than asked about is left
         for :meth:`record`, once the person goes on without correcting it."""
@@ -264,9 +305,20 @@ class Session:
         if not self.quiet and tr is not None and tr.ok and not tr.confirm:
             self._understood(tr)
         # a person is never asked to confirm a pick: it is said, with the way to change it
-        loop = Interaction(self.env, self.values, self.translator.translate, person, profile, strategy or self.strategy,
-                           random.Random(self.seed), printer, rule=self.settings.ask_rule, preferences=belief.probs,
-                           prior_source=belief.source, confirm_picks=False)
+        loop = Interaction(
+            self.env,
+            self.values,
+            self.translator.translate,
+            person,
+            profile,
+            strategy or self.strategy,
+            random.Random(self.seed),
+            printer,
+            rule=self.settings.ask_rule,
+            preferences=belief.probs,
+            prior_source=belief.source,
+            confirm_picks=False,
+        )
         try:
             outcome = loop.run(text, translation=tr, request=request)
         finally:
@@ -286,8 +338,10 @@ class Session:
             return
         self.console.print(f"[bold]understood[/]: {shown(describe_request(request, self.values.voc))}")
         if self.verbose:
-            parts = [("object", request.obj.expr if request.obj else None),
-                     ("anchor", request.anchor.expr if request.anchor else None)]
+            parts = [
+                ("object", request.obj.expr if request.obj else None),
+                ("anchor", request.anchor.expr if request.anchor else None),
+            ]
             said = "; ".join(f"{name} {e}" for name, e in parts if e is not None) or "none"
             self.console.print(f"[dim]expression: {shown(said)} (confidence {tr.confidence:.2f})[/]")
 

@@ -12,14 +12,19 @@ import typer
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
+from robotask.cli.config_options import config_parameters, with_parameters
 from robotask.cli.errors import EXIT_INTERRUPTED, UsageError, guarded
+from robotask.cli.options import PATH, Command, World, WorldName, _choices, check_output_dir, check_world, value
 from robotask.cli.text import shown
 from robotask.core.artifacts import is_occupied, may_replace
-from robotask.cli.config_options import config_parameters, with_parameters
 from robotask.core.language.config import TRANSLATOR_RANGES
-from robotask.cli.options import Command, WorldName, _choices, value, PATH, World, check_output_dir, check_world
 
-train_app = typer.Typer(rich_markup_mode=None, help="Train the value functions or the translator of a world.\n\n\b\nExamples:\n  robotask train values --world two\n  robotask train translator --world two", no_args_is_help=True)
+train_app = typer.Typer(
+    rich_markup_mode=None,
+    help="Train the value functions or the translator of a world.\n\n\b\nExamples:\n  robotask train values --world "
+    "two\n  robotask train translator --world two",
+    no_args_is_help=True,
+)
 
 
 def _run_folder(kind: str, world: str) -> Path:
@@ -35,8 +40,13 @@ def _run_folder(kind: str, world: str) -> Path:
 
 def _bar(console: Console) -> Progress:
     return Progress(
-        TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-        TimeRemainingColumn(), TextColumn("{task.fields[status]}"), console=console,
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+        TextColumn("{task.fields[status]}"),
+        console=console,
     )
 
 
@@ -50,14 +60,26 @@ def _train_parameters():
     from robotask.core.values.nets import ARCHS, NETWORK_RANGES, NetworkConfig
 
     arch = _choices("ArchName", ARCHS)
-    return (config_parameters(TrainConfig, skip=SKIPPED, rename=RENAMED, limits=LIMITS)
-            + config_parameters(NetworkConfig, skip={"gamma"}, choices={"arch": arch}, limits=NETWORK_RANGES))
+    return config_parameters(TrainConfig, skip=SKIPPED, rename=RENAMED, limits=LIMITS) + config_parameters(
+        NetworkConfig, skip={"gamma"}, choices={"arch": arch}, limits=NETWORK_RANGES
+    )
 
 
 def train_values_cmd(
     world: WorldName = World,
-    out: Path = typer.Option(None, "--out", metavar="DIR", parser=PATH, help="Output folder (default: a new runs/values-<world>-<time>; an existing artifact needs --overwrite)."),
-    overwrite: bool = typer.Option(False, "--overwrite", help="Let --out name an existing artifact: it is replaced only by a network whose evaluated lowest task is at least as good (else the new one goes to runs/)."),
+    out: Path = typer.Option(
+        None,
+        "--out",
+        metavar="DIR",
+        parser=PATH,
+        help="Output folder (default: a new runs/values-<world>-<time>; an existing artifact needs --overwrite).",
+    ),
+    overwrite: bool = typer.Option(
+        False,
+        "--overwrite",
+        help="Let --out name an existing artifact: it is replaced only by a network whose evaluated lowest task is at "
+        "least as good (else the new one goes to runs/).",
+    ),
     **settings,
 ) -> None:
     """Learn the extended value functions of every base task of a world with deep Q-learning from the RGB frame.
@@ -100,8 +122,9 @@ def _values_config(world: str, settings: dict):
 
     network_names = {f.name for f in dataclasses.fields(NetworkConfig)}
     network = NetworkConfig(**{k: value(v) for k, v in settings.items() if k in network_names})
-    config = TrainConfig(world=world, network=network,
-                         **{k: value(v) for k, v in settings.items() if k not in network_names})
+    config = TrainConfig(
+        world=world, network=network, **{k: value(v) for k, v in settings.items() if k not in network_names}
+    )
     config.init_from = str(config.init_from) if config.init_from else None
     if config.other_tasks == -1:
         config.other_tasks = None
@@ -134,7 +157,9 @@ def _train_with_bar(config, out: Path, overwrite: bool, fallback: Path | None):
     def on_sigint(signum, frame):  # first Ctrl-C: finish cleanly; second: default behaviour
         stop["flag"] = True
         signal.signal(signal.SIGINT, signal.default_int_handler)
-        console.print("[yellow]stopping: evaluating what training has so far (Ctrl-C again: stop at once, save nothing)...")
+        console.print(
+            "[yellow]stopping: evaluating what training has so far (Ctrl-C again: stop at once, save nothing)..."
+        )
 
     previous = signal.signal(signal.SIGINT, on_sigint)
     try:
@@ -145,21 +170,37 @@ def _train_with_bar(config, out: Path, overwrite: bool, fallback: Path | None):
             def on_progress(p):
                 if p.success:
                     worst = min(p.success, key=p.success.get)
-                    state["success"] = f"mean {sum(p.success.values()) / len(p.success):.1%}, min {p.success[worst]:.1%} ({worst})"
-                    console.log(f"{p.env_steps} steps, {p.updates} updates: " + ", ".join(f"{k[7:]} {v:.1%}" for k, v in p.success.items())
-                                + f"; |Q - exact| {p.value_error:.3f}")
-                bar.update(task, completed=p.env_steps, status=f"eps {p.epsilon:.2f} loss {p.loss:.4f} {state['success']}")
+                    state["success"] = (
+                        f"mean {sum(p.success.values()) / len(p.success):.1%}, min {p.success[worst]:.1%} ({worst})"
+                    )
+                    console.log(
+                        f"{p.env_steps} steps, {p.updates} updates: "
+                        + ", ".join(f"{k[7:]} {v:.1%}" for k, v in p.success.items())
+                        + f"; |Q - exact| {p.value_error:.3f}"
+                    )
+                bar.update(
+                    task, completed=p.env_steps, status=f"eps {p.epsilon:.2f} loss {p.loss:.4f} {state['success']}"
+                )
 
             def on_status(text: str) -> None:
                 bar.update(task, status=text)
 
-            return train_values(config, out, on_progress, should_stop=lambda: stop["flag"], overwrite=overwrite,
-                                fallback=fallback, on_status=on_status)
+            return train_values(
+                config,
+                out,
+                on_progress,
+                should_stop=lambda: stop["flag"],
+                overwrite=overwrite,
+                fallback=fallback,
+                on_status=on_status,
+            )
     finally:
         signal.signal(signal.SIGINT, previous)
 
 
-train_app.command("values", cls=Command, short_help="Learn the value functions of every base task.")(guarded(with_parameters(train_values_cmd, _train_parameters())))
+train_app.command("values", cls=Command, short_help="Learn the value functions of every base task.")(
+    guarded(with_parameters(train_values_cmd, _train_parameters()))
+)
 
 
 def _limits(name: str) -> dict:
@@ -172,14 +213,45 @@ def _limits(name: str) -> dict:
 @guarded
 def train_translator_cmd(
     world: WorldName = World,
-    out: Path = typer.Option(None, "--out", metavar="DIR", parser=PATH, help="Output folder (default: a new runs/translator-<world>-<time>; an existing artifact needs --overwrite)."),
-    overwrite: bool = typer.Option(False, "--overwrite", help="Let --out name an existing translator: it is replaced only by one whose held-out exact match is at least as high."),
-    seed: int = typer.Option(0, "--seed", metavar="N", **_limits("seed"), help="Seed of the corpus, initialisation and batching."),
-    steps: int = typer.Option(None, "--steps", metavar="N", **_limits("steps"), help="Supervised steps (default: the shipped configuration's)."),
+    out: Path = typer.Option(
+        None,
+        "--out",
+        metavar="DIR",
+        parser=PATH,
+        help="Output folder (default: a new runs/translator-<world>-<time>; an existing artifact needs --overwrite).",
+    ),
+    overwrite: bool = typer.Option(
+        False,
+        "--overwrite",
+        help="Let --out name an existing translator: it is replaced only by one whose held-out exact match is at least "
+        "as high.",
+    ),
+    seed: int = typer.Option(
+        0, "--seed", metavar="N", **_limits("seed"), help="Seed of the corpus, initialisation and batching."
+    ),
+    steps: int = typer.Option(
+        None,
+        "--steps",
+        metavar="N",
+        **_limits("steps"),
+        help="Supervised steps (default: the shipped configuration's).",
+    ),
     rl_steps: int = typer.Option(None, "--rl-steps", metavar="N", **_limits("rl_steps"), help="RL fine-tuning steps."),
-    n_train: int = typer.Option(None, "--train-examples", metavar="N", **_limits("n_train"), help="Generated training examples."),
-    n_grammar: int = typer.Option(None, "--grammar-examples", metavar="N", **_limits("n_grammar"), help="Generated examples of the grammar's families (negation, disjunction, conditions, hedges) on top; 0 leaves them out."),
-    threads: int = typer.Option(0, "--threads", metavar="N", min=0, max=256, help="torch threads (0: torch's default)."),
+    n_train: int = typer.Option(
+        None, "--train-examples", metavar="N", **_limits("n_train"), help="Generated training examples."
+    ),
+    n_grammar: int = typer.Option(
+        None,
+        "--grammar-examples",
+        metavar="N",
+        **_limits("n_grammar"),
+        help="Generated examples of the grammar's families (negation, disjunction, conditions, hedges) on top; 0 "
+        "leaves "
+        "them out.",
+    ),
+    threads: int = typer.Option(
+        0, "--threads", metavar="N", min=0, max=256, help="torch threads (0: torch's default)."
+    ),
 ) -> None:
     """Train the T5 translator of a world on a generated corpus (supervised, then RL fine-tuning), calibrate its
     confidence threshold on held-out templates, and write model.safetensors plus manifest.json.
@@ -227,12 +299,17 @@ def train_translator_cmd(
     better, old = may_replace(target, "held_out_exact_match", m["held_out_exact_match"])
     if not better:
         target = _run_folder("translator", world)
-        console.print(f"kept {shown(out)}: the new held-out exact match {m['held_out_exact_match']:.2%} is below its {old:.2%}")
+        console.print(
+            f"kept {shown(out)}: the new held-out exact match {m['held_out_exact_match']:.2%} is below its {old:.2%}"
+        )
     translator.save(target)
-    console.print(f"saved {shown(target)}: held-out exact match {m['held_out_exact_match']:.2%}, "
-                  f"threshold {m['confidence_threshold']:.3f}, {translator.manifest['wall_time_s']} s")
+    console.print(
+        f"saved {shown(target)}: held-out exact match {m['held_out_exact_match']:.2%}, "
+        f"threshold {m['confidence_threshold']:.3f}, {translator.manifest['wall_time_s']} s"
+    )
     for family, acc in m["held_out_by_family"].items():
         console.print(f"  {family:21s} {acc:.2%}")
-    console.print(f"agreement threshold {m['agreement_threshold']:.3f} (the support of the reader's reading from which "
-                  "a differing reading is acted on without a read-back)")
-
+    console.print(
+        f"agreement threshold {m['agreement_threshold']:.3f} (the support of the reader's reading from which "
+        "a differing reading is acted on without a read-back)"
+    )

@@ -9,7 +9,7 @@ from pathlib import Path
 import typer
 
 from robotask.cli.errors import CommandError, guarded
-from robotask.cli.options import WorldName, PATH, World, check_world
+from robotask.cli.options import PATH, World, WorldName, check_world
 from robotask.cli.text import visible
 
 
@@ -50,11 +50,26 @@ def _line(tr, as_json: bool) -> str:
 
 @guarded
 def translate(
-    text: str = typer.Argument(..., metavar="TEXT", help="What you would say to the robot, or '-' to translate every line of stdin."),
+    text: str = typer.Argument(
+        ..., metavar="TEXT", help="What you would say to the robot, or '-' to translate every line of stdin."
+    ),
     world: WorldName = World,
-    as_json: bool = typer.Option(False, "--json", help="Print one JSON object per line: text, expression, tokens, confidence, and error and error_kind when rejected."),
-    models: Path = typer.Option(None, "--models", metavar="DIR", parser=PATH, help="Folder holding translator-<world> (default: shipped models)."),
-    checkpoint: Path = typer.Option(None, "--checkpoint", metavar="DIR", parser=PATH, help="A local pretrained T5 checkpoint folder to use instead."),
+    as_json: bool = typer.Option(
+        False,
+        "--json",
+        help="Print one JSON object per line: text, expression, tokens, confidence, and error and error_kind when "
+        "rejected.",
+    ),
+    models: Path = typer.Option(
+        None,
+        "--models",
+        metavar="DIR",
+        parser=PATH,
+        help="Folder holding translator-<world> (default: shipped models).",
+    ),
+    checkpoint: Path = typer.Option(
+        None, "--checkpoint", metavar="DIR", parser=PATH, help="A local pretrained T5 checkpoint folder to use instead."
+    ),
 ) -> None:
     """Translate an instruction into the canonical Boolean expression over base tasks.
 

@@ -34,6 +34,8 @@ SHIPPED = Path(__file__).resolve().parent.parent / "models"
 def shipped_artifact(kind: str, world: str, models: Path | None = None) -> Path:
     """The folder ``<kind>-<world>`` of the shipped artifacts (or of ``models``), e.g. ``models/values-two``."""
     return (models or SHIPPED) / f"{kind}-{world}"
+
+
 MANIFEST_DIGEST = "manifest"  # the checksums entry of the manifest's own content
 
 
@@ -237,11 +239,15 @@ def read_manifest(folder: Path, weight_files: Iterable[str], kind: str) -> dict:
         raise ArtifactError(f"corrupt manifest {path}: not a JSON object")
     checksums = manifest.get("checksums")
     if not isinstance(checksums, dict) or any(not isinstance(checksums.get(n), str) for n in [*names, MANIFEST_DIGEST]):
-        raise ArtifactError(f"{path}: field 'checksums' is missing or incomplete (an artifact written by "
-                            f"`robotask train` records the SHA-256 of {', '.join(names)} and of the manifest)")
+        raise ArtifactError(
+            f"{path}: field 'checksums' is missing or incomplete (an artifact written by "
+            f"`robotask train` records the SHA-256 of {', '.join(names)} and of the manifest)"
+        )
     if checksums[MANIFEST_DIGEST] != manifest_digest(manifest):
-        raise ArtifactError(f"{path} was changed after training (its checksum does not match): "
-                            "retrain with `robotask train ...` instead of editing a manifest")
+        raise ArtifactError(
+            f"{path} was changed after training (its checksum does not match): "
+            "retrain with `robotask train ...` instead of editing a manifest"
+        )
     for name in names:
         try:
             digest = sha256_file(folder / name)
@@ -278,8 +284,13 @@ def _type_ok(value: Any, hint: Any) -> bool:
     return True
 
 
-def check_fields(data: Any, cls: type, where: str, ranges: dict[str, Callable[[Any], bool]] | None = None,
-                 allow_missing: bool = False) -> dict:
+def check_fields(
+    data: Any,
+    cls: type,
+    where: str,
+    ranges: dict[str, Callable[[Any], bool]] | None = None,
+    allow_missing: bool = False,
+) -> dict:
     """Check that ``data`` is a dict holding exactly the fields of dataclass ``cls`` with values of their types
     (and within ``ranges``); raise :class:`ArtifactError` naming ``where`` and the field otherwise."""
     if not isinstance(data, dict):
@@ -310,7 +321,9 @@ def check_header(manifest: dict, path: Path, kind: str, schema_version: int, wor
         raise ArtifactError(f"{path}: field 'kind' is {manifest.get('kind')!r}, not {kind!r}")
     version = manifest.get("schema_version")
     if type(version) is not int or version != schema_version:
-        raise ArtifactError(f"{path}: field 'schema_version' is {version!r}; this robotask reads schema {schema_version}")
+        raise ArtifactError(
+            f"{path}: field 'schema_version' is {version!r}; this robotask reads schema {schema_version}"
+        )
     found = manifest.get("world")
     if found not in WORLDS:
         raise ArtifactError(f"{path}: field 'world' is {found!r}, not one of {', '.join(WORLDS)}")

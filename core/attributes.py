@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-from robotask.core.errors import InvalidInput
-
 from dataclasses import dataclass
 from functools import cached_property
 from itertools import product
+
+from robotask.core.errors import InvalidInput
 
 TOKEN_PREFIX = "pickup_"
 
@@ -104,7 +104,7 @@ class Vocabulary:
     def value_of(self, token: str) -> str:
         if token not in self.token_class:
             raise KeyError(f"{token!r} is not a base task of the {self.world}-attribute world")
-        return token[len(TOKEN_PREFIX):]
+        return token[len(TOKEN_PREFIX) :]
 
     def satisfies(self, goal: ObjectDesc, token: str) -> bool:
         """Whether ``goal`` belongs to the base task ``token``."""

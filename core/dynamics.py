@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import IntEnum
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 
@@ -28,8 +28,13 @@ class Action(IntEnum):
     DONE = 6
 
 
-ACTION_WORDS = {Action.LEFT: "left", Action.RIGHT: "right", Action.FORWARD: "forward", Action.PICKUP: "pickup",
-                Action.DROP: "drop"}
+ACTION_WORDS = {
+    Action.LEFT: "left",
+    Action.RIGHT: "right",
+    Action.FORWARD: "forward",
+    Action.PICKUP: "pickup",
+    Action.DROP: "drop",
+}
 """The word of each action a move line shows (the keys of ``cli.render.MOVES``)."""
 
 LEFT, RIGHT, FORWARD, PICKUP, DROP = range(5)
@@ -79,7 +84,7 @@ class RoomGeometry:
         return pose[..., 2] * (inner * inner) + (pose[..., 0] - 1) * inner + pose[..., 1] - 1
 
 
-@lru_cache(maxsize=None)
+@cache
 def room_geometry(size: int) -> RoomGeometry:
     """The geometry of a room of side ``size`` (walls included), built once per size."""
     inner = size - 2
@@ -117,13 +122,13 @@ def step_layouts(codes: np.ndarray, pose: np.ndarray, actions: np.ndarray) -> tu
 
 def side_of(cells: int) -> int:
     """The side of a square room of ``cells`` cells (walls included)."""
-    side = int(round(cells ** 0.5))
+    side = int(round(cells**0.5))
     if side * side != cells:
         raise ValueError(f"{cells} cells are not a square room")
     return side
 
 
-@lru_cache(maxsize=None)
+@cache
 def integer_moves(size: int) -> tuple[list[int], list[int], list[int]]:
     """Per integer pose (x * size + y) * 4 + d of every cell: the pose after LEFT, after RIGHT, and the cell ahead
     (-1: a wall), for searches that run in plain Python."""
@@ -139,8 +144,9 @@ def integer_moves(size: int) -> tuple[list[int], list[int], list[int]]:
     return left, right, ahead
 
 
-def pose_distances(geometry: RoomGeometry, passable_front: np.ndarray, start_row: int,
-                   limit: int | None = None) -> np.ndarray:
+def pose_distances(
+    geometry: RoomGeometry, passable_front: np.ndarray, start_row: int, limit: int | None = None
+) -> np.ndarray:
     """(4n,) the fewest actions from pose row ``start_row`` to each pose (-1: not within ``limit`` actions, or not
     at all), where ``passable_front`` (4, n) Boolean says whether the cell in front of each pose can be entered."""
     n4 = geometry.poses

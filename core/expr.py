@@ -203,9 +203,7 @@ def validate(expr: Expr, voc: Vocabulary) -> None:
     """Raise ValueError naming every token that is not a base task of the world."""
     unknown = [t for t in tokens_of(expr) if t not in voc.token_class]
     if unknown:
-        raise ValueError(
-            f"not a base task of the {voc.world}-attribute world: {', '.join(dict.fromkeys(unknown))}"
-        )
+        raise ValueError(f"not a base task of the {voc.world}-attribute world: {', '.join(dict.fromkeys(unknown))}")
 
 
 def parse_valid(text: str, voc: Vocabulary) -> Expr:

@@ -4,7 +4,17 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
-from robotask.core.dynamics import DIR_VEC, EMPTY, FIRST_OBJECT, FORWARD, LEFT, PICKUP, RIGHT, integer_moves, room_geometry
+from robotask.core.dynamics import (
+    DIR_VEC,
+    EMPTY,
+    FIRST_OBJECT,
+    FORWARD,
+    LEFT,
+    PICKUP,
+    RIGHT,
+    integer_moves,
+    room_geometry,
+)
 
 Pose = tuple[int, int, int]
 
@@ -73,8 +83,16 @@ def optimal_steps(
 
 
 def extended_values(
-    codes, n_goals: int, membership, r_max: float, r_min: float, r_min_bar: float, step: float, gamma: float,
-    first_object: int = FIRST_OBJECT, iterations: int = 40,
+    codes,
+    n_goals: int,
+    membership,
+    r_max: float,
+    r_min: float,
+    r_min_bar: float,
+    step: float,
+    gamma: float,
+    first_object: int = FIRST_OBJECT,
+    iterations: int = 40,
 ):
     """Exact extended values of one layout by value iteration (an oracle for diagnostics and tests).
 

@@ -104,7 +104,7 @@ class Profile:
         self.events.append(Event(self.seq, shown))
         if len(self.events) > MAX_EVENTS:
             folded = self.events[: len(self.events) - MAX_EVENTS]
-            self.events = self.events[len(folded):]
+            self.events = self.events[len(folded) :]
             self.legacy_seq = folded[-1].seq  # the folded events count as of the newest of them
 
     def legacy(self, cls: str) -> dict[str, int]:

@@ -47,16 +47,18 @@ def object_probabilities(cands: Sequence[ObjectDesc], probs: Probs) -> dict[Obje
     return {o: w / total for o, w in zip(unique, weights)}
 
 
-def plan(cands: Sequence[ObjectDesc], voc: Vocabulary, key: tuple, weighting: str,
-         risk: float | None = None) -> tuple[float, str]:
+def plan(
+    cands: Sequence[ObjectDesc], voc: Vocabulary, key: tuple, weighting: str, risk: float | None = None
+) -> tuple[float, str]:
     """(expected questions, the class to ask first; "" when none is needed) for the distinct ``cands``. ``key``:
     the probabilities as a hashable tuple of (class, ((value, p), ...)), in the order they multiply."""
     return _plan(tuple(sorted(set(cands))), voc, key, weighting, risk)
 
 
 @lru_cache(maxsize=8192)
-def _plan(cands: tuple[ObjectDesc, ...], voc: Vocabulary, key: tuple, weighting: str,
-          risk: float | None) -> tuple[float, str]:
+def _plan(
+    cands: tuple[ObjectDesc, ...], voc: Vocabulary, key: tuple, weighting: str, risk: float | None
+) -> tuple[float, str]:
     if len(cands) <= 1:
         return 0.0, ""
     probs = {c: dict(t) for c, t in key}
@@ -70,14 +72,17 @@ def _plan(cands: tuple[ObjectDesc, ...], voc: Vocabulary, key: tuple, weighting:
             weights = [probs[cls][v] for v in values]
             total = sum(weights)
             weights = [w / total for w in weights] if total > 0 else [1 / len(values)] * len(values)
-            cost = 1.0 + sum(w * _plan(tuple(d for d in cands if d.get(cls) == v), voc, key, weighting, risk)[0]
-                             for v, w in zip(values, weights))
+            cost = 1.0 + sum(
+                w * _plan(tuple(d for d in cands if d.get(cls) == v), voc, key, weighting, risk)[0]
+                for v, w in zip(values, weights)
+            )
         else:
             groups: dict[str, list[ObjectDesc]] = {}
             for d in cands:
                 groups.setdefault(d.get(cls), []).append(d)
-            cost = 1.0 + sum(sum(p[d] for d in g) * _plan(tuple(g), voc, key, weighting, risk)[0]
-                             for g in groups.values())
+            cost = 1.0 + sum(
+                sum(p[d] for d in g) * _plan(tuple(g), voc, key, weighting, risk)[0] for g in groups.values()
+            )
         if best is None or cost < best[0] - 1e-12:
             best = (cost, cls)
     assert best is not None

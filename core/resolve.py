@@ -9,8 +9,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from robotask.core.attributes import ObjectDesc, Vocabulary
-from robotask.core.questions import VALUES, differing_classes, options, plan  # noqa: F401 (re-exported)
 from robotask.core.profile import Profile
+from robotask.core.questions import VALUES, differing_classes, options, plan  # noqa: F401 (re-exported)
 
 
 def matches(expr, desc: ObjectDesc, voc: Vocabulary) -> bool:
@@ -46,7 +46,9 @@ def _probs_key(profile: Profile) -> tuple:
     return tuple((c, tuple(sorted(profile.probabilities(c).items()))) for c in profile.voc.class_names)
 
 
-def profile_choice(candidates: Sequence[ObjectDesc], voc: Vocabulary, profile: Profile, confident_only: bool) -> tuple[dict[str, str], list[str]]:
+def profile_choice(
+    candidates: Sequence[ObjectDesc], voc: Vocabulary, profile: Profile, confident_only: bool
+) -> tuple[dict[str, str], list[str]]:
     """Narrow the candidates with the profile, class by class (best class first).
 
     Returns (chosen value per class, classes the profile could not decide). With ``confident_only`` the threshold
@@ -59,7 +61,11 @@ def profile_choice(candidates: Sequence[ObjectDesc], voc: Vocabulary, profile: P
         classes = [c for c in differing_classes(remaining, voc) if c not in undecided]
         if not classes:
             break
-        cls = best_class(remaining, voc, profile) if set(classes) == set(differing_classes(remaining, voc)) else classes[0]
+        cls = (
+            best_class(remaining, voc, profile)
+            if set(classes) == set(differing_classes(remaining, voc))
+            else classes[0]
+        )
         if cls in undecided:
             cls = classes[0]
         values = options(remaining, cls, voc)

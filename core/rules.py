@@ -24,12 +24,26 @@ from robotask.core.questions import OBJECTS, Probs, differing_classes, object_pr
 
 if TYPE_CHECKING:
     from robotask.core.expr import Expr
-    from robotask.core.strategies import Choice
     from robotask.core.loop.interaction import Interaction
     from robotask.core.profile import Profile
+    from robotask.core.strategies import Choice
 
-__all__ = ["RuleName", "Rule", "ThesisRule", "RiskRule", "OracleRule", "RULES", "PEOPLE_RULES", "make_rule", "pick_reason",
-           "DEFAULT_RISK", "DEFAULT_HALF_LIFE", "check_risk", "check_half_life", "object_probabilities"]
+__all__ = [
+    "RuleName",
+    "Rule",
+    "ThesisRule",
+    "RiskRule",
+    "OracleRule",
+    "RULES",
+    "PEOPLE_RULES",
+    "make_rule",
+    "pick_reason",
+    "DEFAULT_RISK",
+    "DEFAULT_HALF_LIFE",
+    "check_risk",
+    "check_half_life",
+    "object_probabilities",
+]
 
 DEFAULT_RISK = 0.05
 DEFAULT_HALF_LIFE = 30.0
@@ -49,7 +63,12 @@ def check_risk(risk: float) -> float:
 
 
 def check_half_life(half_life: float) -> float:
-    if not isinstance(half_life, (int, float)) or isinstance(half_life, bool) or not math.isfinite(half_life) or half_life < 0:
+    if (
+        not isinstance(half_life, (int, float))
+        or isinstance(half_life, bool)
+        or not math.isfinite(half_life)
+        or half_life < 0
+    ):
         raise InvalidInput(f"the half-life must be a number of interactions >= 0 (0: never forget), not {half_life!r}")
     return float(half_life)
 
@@ -69,8 +88,9 @@ class Rule:
     for_people: ClassVar[bool] = True
     """Offered to people (``say``, ``chat``, profile settings); otherwise evaluation only."""
 
-    def preferences(self, profile: Profile, prior: dict[str, dict[str, float] | None] | None, half_life: float,
-                    truth: Probs) -> Probs | None:
+    def preferences(
+        self, profile: Profile, prior: dict[str, dict[str, float] | None] | None, half_life: float, truth: Probs
+    ) -> Probs | None:
         """The value probabilities per class the rule acts on (None: the rule reads the profile's counts)."""
         return None
 
@@ -117,12 +137,15 @@ class RiskRule(Rule):
     has_risk = True
     forgets = True
 
-    def preferences(self, profile: Profile, prior: dict[str, dict[str, float] | None] | None, half_life: float,
-                    truth: Probs) -> Probs | None:
+    def preferences(
+        self, profile: Profile, prior: dict[str, dict[str, float] | None] | None, half_life: float, truth: Probs
+    ) -> Probs | None:
         from robotask.core.population import yielding
 
-        return {c: profile.posterior(c, yielding(*prior[c], profile.total(c)) if prior else None, half_life)
-                for c in profile.voc.class_names}
+        return {
+            c: profile.posterior(c, yielding(*prior[c], profile.total(c)) if prior else None, half_life)
+            for c in profile.voc.class_names
+        }
 
     def pick(self, cands: Sequence[ObjectDesc], probs: Probs) -> tuple[ObjectDesc, float]:
         """The most probable candidate and its probability (ties: the first, i.e. the nearest by value)."""
@@ -168,13 +191,21 @@ class OracleRule(RiskRule):
     forgets = False
     for_people = False
 
-    def preferences(self, profile: Profile, prior: dict[str, dict[str, float] | None] | None, half_life: float,
-                    truth: Probs) -> Probs | None:
+    def preferences(
+        self, profile: Profile, prior: dict[str, dict[str, float] | None] | None, half_life: float, truth: Probs
+    ) -> Probs | None:
         return truth
 
 
-def pick_reason(picked: ObjectDesc, cands: list[ObjectDesc], profile: Profile, probs: dict[str, dict[str, float]],
-                p: float, prior_source: str, voc: Vocabulary) -> str:
+def pick_reason(
+    picked: ObjectDesc,
+    cands: list[ObjectDesc],
+    profile: Profile,
+    probs: dict[str, dict[str, float]],
+    p: float,
+    prior_source: str,
+    voc: Vocabulary,
+) -> str:
     """Why the risk rule picked ``picked``, in words that claim no more than the profile shows: "you usually
     choose red: 7 of 9 times" only with at least 3 counted choices and a posterior of 0.5 or more; else "you chose
     red last time", "most people here choose red", or "a guess"."""

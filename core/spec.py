@@ -55,8 +55,10 @@ class WorldSpec:
         if self.budget == -1:
             object.__setattr__(self, "budget", default_budget(self.room))
         if not (isinstance(self.distractors, int) and 0 <= self.distractors <= self.room * self.room - 2):
-            raise InvalidInput(f"a {self.room}x{self.room} room holds 0 to {self.room * self.room - 2} distractors "
-                             f"(beside the goal and the agent), not {self.distractors!r}")
+            raise InvalidInput(
+                f"a {self.room}x{self.room} room holds 0 to {self.room * self.room - 2} distractors "
+                f"(beside the goal and the agent), not {self.distractors!r}"
+            )
         if not (isinstance(self.budget, int) and self.budget >= 1):
             raise InvalidInput(f"the step budget is a positive number of steps, not {self.budget!r}")
 

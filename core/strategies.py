@@ -6,11 +6,10 @@ candidates without asking (None: ask). The interaction loop does the asking and 
 
 from __future__ import annotations
 
-from robotask.core.errors import InvalidInput
-
 from typing import TYPE_CHECKING
 
 from robotask.core.attributes import ObjectDesc
+from robotask.core.errors import InvalidInput
 from robotask.core.expr import Expr
 
 if TYPE_CHECKING:
@@ -71,7 +70,9 @@ class ProfileThenAsk(ProfilePick):
     asks_after_rejection = confident_only = True
 
 
-STRATEGIES: dict[str, Strategy] = {s.name: s for s in (RandomPick(), RandomThenAsk(), Ask(), ProfilePick(), ProfileThenAsk())}
+STRATEGIES: dict[str, Strategy] = {
+    s.name: s for s in (RandomPick(), RandomThenAsk(), Ask(), ProfilePick(), ProfileThenAsk())
+}
 """Every strategy by the name the options and the thesis' tables use."""
 
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from functools import lru_cache
+from functools import cache
 from typing import Any
 
 import numpy as np
@@ -16,8 +16,8 @@ from minigrid.minigrid_env import MiniGridEnv
 
 from robotask.core.attributes import ObjectDesc, Vocabulary, vocabulary
 from robotask.core.dynamics import EMPTY, FIRST_OBJECT, WALL
-from robotask.core.planner import optimal_steps
 from robotask.core.errors import InvalidInput
+from robotask.core.planner import optimal_steps
 from robotask.core.spec import SETTINGS, WorldSpec  # noqa: F401 (SETTINGS re-exported)
 
 METAL_SHADE = 0.55
@@ -60,8 +60,12 @@ class Scene:
     def steps_to_nearest(self, desc: ObjectDesc) -> int | None:
         """The planner's fewest steps from the agent's pose to pick up an object identical to ``desc`` (the
         reference of evaluation; None when none can be reached)."""
-        return optimal_steps((*self.agent_pos, self.agent_dir), {o.pos for o in self.objects},
-                             [o.pos for o in self.objects if o.desc == desc], size=self.spec.grid)
+        return optimal_steps(
+            (*self.agent_pos, self.agent_dir),
+            {o.pos for o in self.objects},
+            [o.pos for o in self.objects if o.desc == desc],
+            size=self.spec.grid,
+        )
 
     def codes(self) -> np.ndarray:
         """The compact layout: a (grid, grid) uint8 array indexed [x, y]."""
@@ -134,8 +138,10 @@ def sample_scene(
         steps = optimal_steps((*agent, direction), blocked, [objects[0].pos], size=size)
         if steps is not None and steps <= spec.budget:
             return scene
-    raise SceneError(f"no scene of {SAMPLE_TRIES} drawn lets the agent reach its goal within {spec.budget} steps "
-                     f"({spec.label()}): use fewer distractors or more steps")
+    raise SceneError(
+        f"no scene of {SAMPLE_TRIES} drawn lets the agent reach its goal within {spec.budget} steps "
+        f"({spec.label()}): use fewer distractors or more steps"
+    )
 
 
 # --- objects with a material -------------------------------------------------------------------------------
@@ -214,12 +220,14 @@ def layout_of_grid(grid: Grid, voc: Vocabulary) -> np.ndarray:
             if obj is None:
                 continue
             if obj.type not in ("box", "ball", "key"):
-                raise UnsupportedRoom(f"the room holds {_kind(obj)} at {x}, {y}: robotask plays single rooms of "
-                                      "boxes, balls and keys")
+                raise UnsupportedRoom(
+                    f"the room holds {_kind(obj)} at {x}, {y}: robotask plays single rooms of boxes, balls and keys"
+                )
             desc = describe(obj)
             if desc not in voc.goal_index:
-                raise UnsupportedRoom(f"the {obj.color} {obj.type} at {x}, {y} is not an object of the "
-                                      f"{voc.world}-attribute world")
+                raise UnsupportedRoom(
+                    f"the {obj.color} {obj.type} at {x}, {y} is not an object of the {voc.world}-attribute world"
+                )
             codes[x, y] = FIRST_OBJECT + voc.goal_index[desc]
     return codes
 
@@ -236,7 +244,7 @@ def describe(obj: Any) -> ObjectDesc:
 # --- fast frames ---------------------------------------------------------------------------------------------
 
 
-@lru_cache(maxsize=None)
+@cache
 def tile_table(world: str, tile_size: int) -> np.ndarray:
     """Every tile a frame can contain, drawn by minigrid once.
 
@@ -289,7 +297,7 @@ def symbolic_grid(world: str, codes: np.ndarray, pos: tuple[int, int], direction
     return out
 
 
-@lru_cache(maxsize=None)
+@cache
 def _symbol_table(world: str) -> np.ndarray:
     """(code, 3): the symbolic (object, colour, material) of every layout code."""
     from minigrid.core.constants import COLOR_TO_IDX
@@ -389,8 +397,10 @@ class PickupEnv(MiniGridEnv):
     def _gen_grid(self, width: int, height: int) -> None:
         scene = self._requested or sample_scene(self.world_spec, self.np_random, self.setting, self.ambiguity)
         if scene.spec.grid != width:
-            raise SceneError(f"a scene of a {scene.spec.room}x{scene.spec.room} room does not fit this "
-                             f"{self.world_spec.room}x{self.world_spec.room} environment")
+            raise SceneError(
+                f"a scene of a {scene.spec.room}x{scene.spec.room} room does not fit this "
+                f"{self.world_spec.room}x{self.world_spec.room} environment"
+            )
         self.scene = scene
         self._codes = None
         self.grid = Grid(width, height)

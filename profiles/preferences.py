@@ -14,7 +14,15 @@ from robotask.core.errors import InvalidInput
 from robotask.core.population import fit_prior, yielding
 from robotask.core.profile import Profile
 from robotask.core.rules import (
-    DEFAULT_HALF_LIFE, DEFAULT_RISK, PEOPLE_RULES, Rule, RuleName, check_half_life, check_risk, make_rule, rule_class,
+    DEFAULT_HALF_LIFE,
+    DEFAULT_RISK,
+    PEOPLE_RULES,
+    Rule,
+    RuleName,
+    check_half_life,
+    check_risk,
+    make_rule,
+    rule_class,
 )
 
 
@@ -34,8 +42,9 @@ class AskSettings:
         return make_rule(self.rule, self.risk)
 
 
-def resolve_settings(own: dict, rule: str | None, risk: float | None, half_life: float | None,
-                     population_prior: bool = True) -> AskSettings:
+def resolve_settings(
+    own: dict, rule: str | None, risk: float | None, half_life: float | None, population_prior: bool = True
+) -> AskSettings:
     """The settings of one interaction: options first, then the user's own, then the defaults."""
     rule = rule or RuleName.RISK
     if rule not in PEOPLE_RULES:

@@ -106,8 +106,10 @@ class ProfileStore:
         try:
             self.dir.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
-            raise ProfileError(f"cannot write profiles in {self.dir}: {exc.strerror or exc} "
-                               f"(choose another folder with --profiles-dir or ${ENV_VAR})") from None
+            raise ProfileError(
+                f"cannot write profiles in {self.dir}: {exc.strerror or exc} "
+                f"(choose another folder with --profiles-dir or ${ENV_VAR})"
+            ) from None
 
     def check_writable(self) -> None:
         """Create the folder if needed and prove that a file can be written in it, before any work is done."""
@@ -118,8 +120,10 @@ class ProfileStore:
                 f.write(b"")
             probe.unlink()
         except OSError as exc:
-            raise ProfileError(f"cannot write profiles in {self.dir}: {exc.strerror or exc} "
-                               f"(choose another folder with --profiles-dir or ${ENV_VAR})") from None
+            raise ProfileError(
+                f"cannot write profiles in {self.dir}: {exc.strerror or exc} "
+                f"(choose another folder with --profiles-dir or ${ENV_VAR})"
+            ) from None
 
     # --- reading --------------------------------------------------------------------------------------------
 
@@ -141,8 +145,10 @@ class ProfileStore:
             if not stat.S_ISREG(st.st_mode):
                 raise ProfileError(f"the profile {path} is not a regular file (left untouched)")
             if st.st_size > MAX_PROFILE_BYTES:
-                raise ProfileError(f"the profile {path} is {st.st_size:,} bytes, more than any profile robotask "
-                                   f"writes ({MAX_PROFILE_BYTES:,}; left untouched)")
+                raise ProfileError(
+                    f"the profile {path} is {st.st_size:,} bytes, more than any profile robotask "
+                    f"writes ({MAX_PROFILE_BYTES:,}; left untouched)"
+                )
             chunks, size = [], 0
             while size <= MAX_PROFILE_BYTES and (chunk := os.read(fd, 1 << 16)):
                 chunks.append(chunk)
@@ -161,12 +167,16 @@ class ProfileStore:
             data = tomllib.loads(raw.decode("utf-8"))
         except (UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError) as exc:
             why = "its tables are nested too deeply" if isinstance(exc, RecursionError) else str(exc).splitlines()[0]
-            raise ProfileError(f"cannot read the profile {path}: {why} (left untouched; "
-                               f"`robotask profile reset --user {path.stem}` deletes it)") from None
+            raise ProfileError(
+                f"cannot read the profile {path}: {why} (left untouched; "
+                f"`robotask profile reset --user {path.stem}` deletes it)"
+            ) from None
         version = data.get("schema_version")
         if type(version) is not int or version not in READABLE_VERSIONS:
-            raise ProfileError(f"the profile {path} has schema_version {version!r}; this robotask reads "
-                               f"{', '.join(map(str, READABLE_VERSIONS))} (left untouched)")
+            raise ProfileError(
+                f"the profile {path} has schema_version {version!r}; this robotask reads "
+                f"{', '.join(map(str, READABLE_VERSIONS))} (left untouched)"
+            )
         worlds = data.get("worlds", {})
         if not isinstance(worlds, dict) or any(not isinstance(t, dict) for t in worlds.values()):
             raise ProfileError(f"the profile {path} has a malformed [worlds] table (left untouched)")
@@ -205,8 +215,13 @@ class ProfileStore:
         events = []
         last = legacy_seq
         for e in raw.get("events", []):
-            if not isinstance(e, dict) or not _is_count(e.get("seq")) or not last < e["seq"] <= seq or any(
-                k != "seq" and (k not in voc.class_names or e[k] not in voc.attribute_class(k).values) for k in e
+            if (
+                not isinstance(e, dict)
+                or not _is_count(e.get("seq"))
+                or not last < e["seq"] <= seq
+                or any(
+                    k != "seq" and (k not in voc.class_names or e[k] not in voc.attribute_class(k).values) for k in e
+                )
             ):
                 raise ProfileError(f"the profile {path} has an invalid event in {world}: {e!r} (left untouched)")
             last = e["seq"]
@@ -214,16 +229,19 @@ class ProfileStore:
         profile = Profile(voc, counts, events, seq, legacy_seq)
         for cls in voc.class_names:
             if any(n < 0 for n in profile.legacy(cls).values()):
-                raise ProfileError(f"the profile {path} lists more {world}/{cls} events than it counts: its counts "
-                                   "would decay below zero (left untouched)")
+                raise ProfileError(
+                    f"the profile {path} lists more {world}/{cls} events than it counts: its counts "
+                    "would decay below zero (left untouched)"
+                )
         return profile
 
     def settings(self, user: str) -> dict:
         """The user's own settings (``risk``, ``half_life``), as far as the profile sets them."""
         return dict(self._read(self.path(user)).get("settings", {}))
 
-    def population(self, world: str, exclude: str,
-                   on_skip: Callable[[str], None] | None = None) -> dict[str, list[dict[str, int]]]:
+    def population(
+        self, world: str, exclude: str, on_skip: Callable[[str], None] | None = None
+    ) -> dict[str, list[dict[str, int]]]:
         """Per class, the count tables of every other readable profile in the store (for a pooled prior; no
         counts leave this method by name). An unreadable profile is skipped, and ``on_skip`` gets the reason: one
         user's broken file never breaks another user's command."""
@@ -290,11 +308,13 @@ class ProfileStore:
                         holder = _read_pid(fd)
                         raise ProfileBusy(
                             f"the profile of {user} is in use by another robotask process"
-                            + (f" (pid {holder})" if holder else "") + f"; waited {self.lock_timeout_s:g} s. "
+                            + (f" (pid {holder})" if holder else "")
+                            + f"; waited {self.lock_timeout_s:g} s. "
                             "Finish or stop that process, then try again"
                         ) from None
                     time.sleep(0.05)
-            try:  # who holds the lock, for the message of a process that gives up waiting; a full disk is no reason to fail
+            # who holds the lock, for the message of a process that gives up waiting; a full disk is no reason to fail
+            try:
                 os.ftruncate(fd, 0)
                 os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
             except OSError:
@@ -317,11 +337,15 @@ class ProfileStore:
             table = data.setdefault("worlds", {}).setdefault(world, {})
             for cls, values in profile.counts.items():
                 if any(v > MAX_COUNT for v in values.values()):
-                    raise ProfileError(f"the profile {path}: a count of {world}/{cls} would exceed TOML's integer range")
+                    raise ProfileError(
+                        f"the profile {path}: a count of {world}/{cls} would exceed TOML's integer range"
+                    )
                 table[cls] = dict(values)
             if profile.seq > MAX_COUNT:
-                raise ProfileError(f"the profile {path}: its sequence number in {world} would exceed TOML's integer "
-                                   "range (left as it was; `robotask profile reset` starts it again)")
+                raise ProfileError(
+                    f"the profile {path}: its sequence number in {world} would exceed TOML's integer "
+                    "range (left as it was; `robotask profile reset` starts it again)"
+                )
             table["seq"], table["legacy_seq"] = profile.seq, profile.legacy_seq
             table["events"] = [{"seq": e.seq, **e.values} for e in profile.events]
             data["schema_version"] = SCHEMA_VERSION
@@ -359,4 +383,3 @@ def _read_pid(fd: int) -> int | None:
         return int(text) if text.isdigit() else None
     except (OSError, ValueError):
         return None
-

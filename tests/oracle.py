@@ -11,12 +11,13 @@ from robotask.core.expr import And, Token, canonical
 from robotask.core.language.model import Translation
 from robotask.core.planner import extended_values, optimal_steps
 from robotask.core.resolve import matches
-from robotask.core.values import compose
 from robotask.core.training import RewardConfig
+from robotask.core.values import compose
 
 
 def select(q: torch.Tensor, goals=None, tasks=None) -> torch.Tensor:
-    """Values (B, task, goal, action) of the goals (B, K) and tasks (B, T') asked for, as ``evaluate_layouts`` answers."""
+    """Values (B, task, goal, action) of the goals (B, K) and tasks (B, T') asked for, as ``evaluate_layouts``
+    answers."""
     rows = torch.arange(len(q))[:, None]
     if goals is not None:
         q = q[rows, :, torch.as_tensor(goals)].permute(0, 2, 1, 3)
@@ -33,8 +34,10 @@ class OracleValues:
         self.rewards = RewardConfig()
 
     def _objects(self, codes) -> list[tuple[tuple[int, int], object]]:
-        return [((int(x), int(y)), self.voc.goals[int(codes[x, y]) - FIRST_OBJECT])
-                for x, y in zip(*np.nonzero(codes >= FIRST_OBJECT))]
+        return [
+            ((int(x), int(y)), self.voc.goals[int(codes[x, y]) - FIRST_OBJECT])
+            for x, y in zip(*np.nonzero(codes >= FIRST_OBJECT))
+        ]
 
     def satisfiable_goals(self, expr, codes, pose, steps) -> np.ndarray:
         """The goals of the objects that match ``expr`` and that the planner reaches within ``steps``."""
@@ -63,17 +66,24 @@ class OracleValues:
 
     def candidates(self, codes, pose, exprs, steps) -> list:
         """As :meth:`ValueFunctions.candidates`: composed values at each pose and the satisfiable goals."""
-        return [(compose(e, self.evaluate(None, p[None], c)[0], self.voc), self.satisfiable_goals(e, c, p, n))
-                for c, p, e, n in zip(codes, pose, exprs, steps)]
+        return [
+            (compose(e, self.evaluate(None, p[None], c)[0], self.voc), self.satisfiable_goals(e, c, p, n))
+            for c, p, e, n in zip(codes, pose, exprs, steps)
+        ]
 
     def evaluate_layouts(self, codes, pos, direction, goals=None, tasks=None) -> torch.Tensor:
-        return select(torch.cat([self.evaluate(None, np.array([[*p, d]]), c) for c, p, d in zip(codes, pos, direction)]),
-                      goals, tasks)
+        return select(
+            torch.cat([self.evaluate(None, np.array([[*p, d]]), c) for c, p, d in zip(codes, pos, direction)]),
+            goals,
+            tasks,
+        )
 
     def evaluate(self, frame, pose, codes=None) -> torch.Tensor:
         r = self.rewards
         codes = self.env.codes() if codes is None else codes
-        q = extended_values(codes, len(self.voc.goals), self.voc.membership(), r.r_max, r.r_min, r.r_min_bar, r.step, r.gamma)
+        q = extended_values(
+            codes, len(self.voc.goals), self.voc.membership(), r.r_max, r.r_min, r.r_min_bar, r.step, r.gamma
+        )
         return torch.stack([torch.as_tensor(q[int(x), int(y), int(d)], dtype=torch.float32) for x, y, d in pose])
 
 

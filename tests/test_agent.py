@@ -19,27 +19,38 @@ def test_doctests():
     assert doctest.testmod(task).failed == 0
 
 
-@pytest.mark.parametrize("text, verb, place, obj, anchor", [
-    ("go to the red ball", Verb.GO_TO, None, "the red ball", None),
-    ("please walk over to a blue key", Verb.GO_TO, None, "a blue key", None),
-    ("pick up the ball on your left", Verb.PICK_UP, Place.LEFT, "pick up the ball", None),
-    ("Pick up a key behind you.", Verb.PICK_UP, Place.BEHIND, "Pick up a key", None),
-    ("grab the box in front of you", Verb.PICK_UP, Place.FRONT, "grab the box", None),
-    ("the nearest key", Verb.PICK_UP, Place.NEAREST, "the key", None),
-    ("go to the ball to your right", Verb.GO_TO, Place.RIGHT, "the ball", None),
-    ("put the yellow key next to the purple box", Verb.PUT_NEXT_TO, None, "the yellow key", "the purple box"),
-    ("place the ball beside the green key", Verb.PUT_NEXT_TO, None, "the ball", "the green key"),
-    ("drop it", Verb.DROP, None, "", None),
-    ("put it down", Verb.DROP, None, "", None),
-])
+@pytest.mark.parametrize(
+    "text, verb, place, obj, anchor",
+    [
+        ("go to the red ball", Verb.GO_TO, None, "the red ball", None),
+        ("please walk over to a blue key", Verb.GO_TO, None, "a blue key", None),
+        ("pick up the ball on your left", Verb.PICK_UP, Place.LEFT, "pick up the ball", None),
+        ("Pick up a key behind you.", Verb.PICK_UP, Place.BEHIND, "Pick up a key", None),
+        ("grab the box in front of you", Verb.PICK_UP, Place.FRONT, "grab the box", None),
+        ("the nearest key", Verb.PICK_UP, Place.NEAREST, "the key", None),
+        ("go to the ball to your right", Verb.GO_TO, Place.RIGHT, "the ball", None),
+        ("put the yellow key next to the purple box", Verb.PUT_NEXT_TO, None, "the yellow key", "the purple box"),
+        ("place the ball beside the green key", Verb.PUT_NEXT_TO, None, "the ball", "the green key"),
+        ("drop it", Verb.DROP, None, "", None),
+        ("put it down", Verb.DROP, None, "", None),
+    ],
+)
 def test_verbs_and_places_are_read(text, verb, place, obj, anchor):
     task = read_task(text)
     assert (task.verb, task.place, task.object_text, task.anchor_text, task.refused) == (verb, place, obj, anchor, None)
 
 
-@pytest.mark.parametrize("text, verb", [("toggle the box", "toggle"), ("open the red box", "open"),
-                                        ("push the ball", "push"), ("throw the key", "throw"),
-                                        ("look at the ball", "look at"), ("kick the blue box", "kick")])
+@pytest.mark.parametrize(
+    "text, verb",
+    [
+        ("toggle the box", "toggle"),
+        ("open the red box", "open"),
+        ("push the ball", "push"),
+        ("throw the key", "throw"),
+        ("look at the ball", "look at"),
+        ("kick the blue box", "kick"),
+    ],
+)
 def test_other_verbs_are_refused_by_name(text, verb):
     assert read_task(text).refused == verb
 
@@ -57,8 +68,9 @@ def _play(agent, level: str, seed: int):
     return play(agent, level, seed)
 
 
-@pytest.mark.parametrize("level", ["GoToLocal", "PickupLoc", "PutNextLocalS5N3", "GoToObjS4", "OneRoomS12",
-                                   "PickupDist", "GoToRedBlueBall"])
+@pytest.mark.parametrize(
+    "level", ["GoToLocal", "PickupLoc", "PutNextLocalS5N3", "GoToObjS4", "OneRoomS12", "PickupDist", "GoToRedBlueBall"]
+)
 def test_babyai_levels_succeed_by_their_own_verifier(agent, level):
     episodes = [_play(agent, level, seed) for seed in range(300, 310)]
     assert all(e.success for e in episodes), [(e.seed, e.mission, e.message) for e in episodes if not e.success]
@@ -87,9 +99,11 @@ def test_a_blocked_target_is_cleared_then_taken(agent):
 
 
 def test_places_follow_babyais_meaning(agent):
+    import contextlib
+    import io
+
     from robotask.core.loop.agent import Refusal
     from robotask.core.loop.babyai import make
-    import contextlib, io
 
     env = make("PickupLoc")
     with contextlib.redirect_stdout(io.StringIO()):
@@ -98,9 +112,14 @@ def test_places_follow_babyais_meaning(agent):
     x0, y0, d = int(base.agent_pos[0]), int(base.agent_pos[1]), int(base.agent_dir)
     from robotask.core.dynamics import DIR_VEC
 
-    behind = [(x, y) for x in range(base.width) for y in range(base.height)
-              if (o := base.grid.get(x, y)) is not None and o.type != "wall"
-              and (x - x0) * DIR_VEC[d][0] + (y - y0) * DIR_VEC[d][1] < 0]
+    behind = [
+        (x, y)
+        for x in range(base.width)
+        for y in range(base.height)
+        if (o := base.grid.get(x, y)) is not None
+        and o.type != "wall"
+        and (x - x0) * DIR_VEC[d][0] + (y - y0) * DIR_VEC[d][1] < 0
+    ]
     plan = agent.start(env, "pick up the object behind you")
     if not behind:
         with pytest.raises(Refusal):
@@ -114,8 +133,9 @@ def test_places_follow_babyais_meaning(agent):
 
 def test_babyai_command_and_its_json(tmp_path):
     out = tmp_path / "b.json"
-    result = CliRunner().invoke(app, ["babyai", "GoToLocal", "PickupLoc", "--episodes", "3", "--seed", "9",
-                                      "--json", str(out)])
+    result = CliRunner().invoke(
+        app, ["babyai", "GoToLocal", "PickupLoc", "--episodes", "3", "--seed", "9", "--json", str(out)]
+    )
     assert result.exit_code == 0, result.output
     data = json.loads(out.read_text())
     assert [r["level"] for r in data["levels"]] == ["BabyAI-GoToLocal-v0", "BabyAI-PickupLoc-v0"]
@@ -123,9 +143,16 @@ def test_babyai_command_and_its_json(tmp_path):
     assert "GoToLocal" in result.output and "…" not in result.output
 
 
-@pytest.mark.parametrize("args, needle", [(["babyai", "GoToObjMaze"], "single rooms"), (["babyai", "Nope"], "unknown"),
-                                          (["babyai"], "at least one level"), (["babyai", "GoToLocal", "--all"], "not both"),
-                                          (["babyai", "KeyCorridorS3R1"], "square rooms")])
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["babyai", "GoToObjMaze"], "single rooms"),
+        (["babyai", "Nope"], "unknown"),
+        (["babyai"], "at least one level"),
+        (["babyai", "GoToLocal", "--all"], "not both"),
+        (["babyai", "KeyCorridorS3R1"], "square rooms"),
+    ],
+)
 def test_babyai_refuses_what_is_not_a_single_room(args, needle):
     result = CliRunner().invoke(app, args)
     assert result.exit_code == 2 and needle in result.stderr, result.output
@@ -137,26 +164,36 @@ def _scene_env(objects, agent=(3, 3), direction=3):
     from robotask.core.world import PickupEnv, PlacedObject, Scene
 
     env = PickupEnv(WorldSpec("two"))
-    env.reset(options={"scene": Scene(WorldSpec("two"), tuple(PlacedObject(O(*d), p) for d, p in objects), agent,
-                                      direction)})
+    env.reset(
+        options={"scene": Scene(WorldSpec("two"), tuple(PlacedObject(O(*d), p) for d, p in objects), agent, direction)}
+    )
     return env
 
 
-@pytest.mark.parametrize("text, wanted", [
-    ("the ball next to the green box", (1, 1)),   # the red ball at (1, 1) has the green box below it
-    ("the rightmost ball", (5, 4)),
-    ("the leftmost ball", (1, 1)),
-    ("the ball at the bottom", (3, 5)),
-    ("the ball at the top", (1, 1)),
-    ("the key in the corner", (5, 5)),
-    ("the farthest ball", {(1, 1), (5, 4)}),  # from (3, 3) facing up: (3, 5) takes 4 actions, the others 5 each
-    ("the nearest ball", (3, 5)),
-])
+@pytest.mark.parametrize(
+    "text, wanted",
+    [
+        ("the ball next to the green box", (1, 1)),  # the red ball at (1, 1) has the green box below it
+        ("the rightmost ball", (5, 4)),
+        ("the leftmost ball", (1, 1)),
+        ("the ball at the bottom", (3, 5)),
+        ("the ball at the top", (1, 1)),
+        ("the key in the corner", (5, 5)),
+        ("the farthest ball", {(1, 1), (5, 4)}),  # from (3, 3) facing up: (3, 5) takes 4 actions, the others 5 each
+        ("the nearest ball", (3, 5)),
+    ],
+)
 def test_places_relative_to_objects_and_to_the_picture(agent, text, wanted):
     from robotask.core.loop.agent import perform
 
-    objects = [(("ball", "red"), (1, 1)), (("box", "green"), (1, 2)), (("ball", "blue"), (5, 4)),
-               (("ball", "red"), (3, 5)), (("key", "grey"), (5, 5)), (("key", "grey"), (2, 3))]
+    objects = [
+        (("ball", "red"), (1, 1)),
+        (("box", "green"), (1, 2)),
+        (("ball", "blue"), (5, 4)),
+        (("ball", "red"), (3, 5)),
+        (("key", "grey"), (5, 5)),
+        (("key", "grey"), (2, 3)),
+    ]
     env = _scene_env(objects)
     plan = agent.start(env, text)
     before = {tuple(o.pos) for o in env.objects()}
@@ -173,13 +210,35 @@ def test_a_place_that_fits_nothing_is_said(agent):
     assert outcome.status == "nothing-in-place" and "next to a green box" in outcome.message
 
 
-@pytest.mark.parametrize("answer, picked", [("the left one", "red"), ("the right one", "blue"),
-                                            ("the one on the left", "red"), ("the one on the right", "blue"),
-                                            ("the one nearest you", "blue"), ("the one on your right", "red")])
+@pytest.mark.parametrize(
+    "answer, picked",
+    [
+        ("the left one", "red"),
+        ("the right one", "blue"),
+        ("the one on the left", "red"),
+        ("the one on the right", "blue"),
+        ("the one nearest you", "blue"),
+        ("the one on your right", "red"),
+    ],
+)
 def test_answers_by_place_in_a_clarifying_exchange(tmp_path, answer, picked):
     # seed 25: a red ball at column 2 and a blue ball at column 4 of row 1; the agent at column 4, row 3, facing down
-    result = CliRunner().invoke(app, ["say", "pick up the ball", "--user", "pat", "--seed", "25", "--answer", answer,
-                                      "--profiles-dir", str(tmp_path), "--json"])
+    result = CliRunner().invoke(
+        app,
+        [
+            "say",
+            "pick up the ball",
+            "--user",
+            "pat",
+            "--seed",
+            "25",
+            "--answer",
+            answer,
+            "--profiles-dir",
+            str(tmp_path),
+            "--json",
+        ],
+    )
     assert result.exit_code == 0, result.output
     record = json.loads(result.stdout.strip().splitlines()[-1])
     assert record["picked"]["colour"] == picked and record["questions"] == ["Which colour would you like: red or blue?"]
@@ -187,8 +246,10 @@ def test_answers_by_place_in_a_clarifying_exchange(tmp_path, answer, picked):
 
 def test_next_action_from_a_grid_and_a_pose(agent):
     """The same first action as a plan in the environment, from the grid and the pose alone."""
+    import contextlib
+    import io
+
     from robotask.core.loop.babyai import make
-    import contextlib, io
 
     env = make("GoToLocal")
     with contextlib.redirect_stdout(io.StringIO()):
@@ -199,45 +260,48 @@ def test_next_action_from_a_grid_and_a_pose(agent):
     assert agent.next_action(base.grid, pose, obs["mission"], base.max_steps) == first
 
 
-@pytest.mark.parametrize("text, verb, place, obj", [
-    ("the green box right in front of you", "pick up", "in front of you", "the green box"),
-    ("the key just behind you", "pick up", "behind you", "the key"),
-    ("move next to the red ball", "go to", None, "the red ball"),
-    ("go stand by the grey box", "go to", None, "the grey box"),
-    ("drop what you're holding", "drop", None, ""),
-    ("drop it now", "drop", None, ""),
-    ("move the grey key next to the ball", "put next to", None, "the grey key"),
-    ("go near to the blue key", "go to", None, "the blue key"),
-    ("walk near the box", "go to", None, "the box"),
-    ("set it down", "drop", None, ""),
-    ("you can drop it now", "drop", None, ""),
-    ("lay the key down", "drop", None, ""),
-    ("drop the thing you're carrying", "drop", None, ""),
-    ("go ahead and release what you have", "drop", None, ""),
-    ("drop it pls", "drop", None, ""),
-    ("goto the red ball", "go to", None, "the red ball"),  # a verb typed fast is never lost to a pickup
-    ("go too the key", "go to", None, "the key"),
-    ("the green box behind u", "pick up", "behind you", "the green box"),
-    ("the ball on ur left", "pick up", "on your left", "the ball"),
-    ("head for the purple key", "go to", None, "the purple key"),
-    ("make your way to the box", "go to", None, "the box"),
-    ("grab the grey key and put it next to the ball", "put next to", None, "the grey key"),
-    ("put the red ball nxt to the key", "put next to", None, "the red ball"),
-    ("pur the key next to the ball", "put next to", None, "the key"),  # a verb one letter off
-    ("please dorp it", "drop", None, ""),
-    ("wlak to the red box", "go to", None, "the red box"),
-    ("got to the blue ball", "go to", None, "the blue ball"),
-    ("go tot he key", "go to", None, "the key"),
-    ("the ball infront of you", "pick up", "in front of you", "the ball"),
-    ("come and get the ball", "pick up", None, "come and get the ball"),  # a word of its own: no typo of "move"
-    ("the grey key right next to the blue box", "pick up", "next to", "the grey key"),  # "right" stresses the place
-    ("put the red ball just beside the box", "put next to", None, "the red ball"),
-    ("go on over to the grey key", "go to", None, "the grey key"),  # particles between the verb and "to"
-    ("hurry straight over to the ball", "go to", None, "the ball"),
-    ("just let it go", "drop", None, ""),
-    ("the key furthest to the left", "pick up", "the leftmost", "the key"),
-    ("the box on the far right", "pick up", "the rightmost", "the box"),
-])
+@pytest.mark.parametrize(
+    "text, verb, place, obj",
+    [
+        ("the green box right in front of you", "pick up", "in front of you", "the green box"),
+        ("the key just behind you", "pick up", "behind you", "the key"),
+        ("move next to the red ball", "go to", None, "the red ball"),
+        ("go stand by the grey box", "go to", None, "the grey box"),
+        ("drop what you're holding", "drop", None, ""),
+        ("drop it now", "drop", None, ""),
+        ("move the grey key next to the ball", "put next to", None, "the grey key"),
+        ("go near to the blue key", "go to", None, "the blue key"),
+        ("walk near the box", "go to", None, "the box"),
+        ("set it down", "drop", None, ""),
+        ("you can drop it now", "drop", None, ""),
+        ("lay the key down", "drop", None, ""),
+        ("drop the thing you're carrying", "drop", None, ""),
+        ("go ahead and release what you have", "drop", None, ""),
+        ("drop it pls", "drop", None, ""),
+        ("goto the red ball", "go to", None, "the red ball"),  # a verb typed fast is never lost to a pickup
+        ("go too the key", "go to", None, "the key"),
+        ("the green box behind u", "pick up", "behind you", "the green box"),
+        ("the ball on ur left", "pick up", "on your left", "the ball"),
+        ("head for the purple key", "go to", None, "the purple key"),
+        ("make your way to the box", "go to", None, "the box"),
+        ("grab the grey key and put it next to the ball", "put next to", None, "the grey key"),
+        ("put the red ball nxt to the key", "put next to", None, "the red ball"),
+        ("pur the key next to the ball", "put next to", None, "the key"),  # a verb one letter off
+        ("please dorp it", "drop", None, ""),
+        ("wlak to the red box", "go to", None, "the red box"),
+        ("got to the blue ball", "go to", None, "the blue ball"),
+        ("go tot he key", "go to", None, "the key"),
+        ("the ball infront of you", "pick up", "in front of you", "the ball"),
+        ("come and get the ball", "pick up", None, "come and get the ball"),  # a word of its own: no typo of "move"
+        ("the grey key right next to the blue box", "pick up", "next to", "the grey key"),  # "right" stresses the place
+        ("put the red ball just beside the box", "put next to", None, "the red ball"),
+        ("go on over to the grey key", "go to", None, "the grey key"),  # particles between the verb and "to"
+        ("hurry straight over to the ball", "go to", None, "the ball"),
+        ("just let it go", "drop", None, ""),
+        ("the key furthest to the left", "pick up", "the leftmost", "the key"),
+        ("the box on the far right", "pick up", "the rightmost", "the box"),
+    ],
+)
 def test_more_ways_to_say_verbs_and_places(text, verb, place, obj):
     from robotask.core.language.task import read_task
 

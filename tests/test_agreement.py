@@ -7,8 +7,15 @@ import torch
 from robotask.core.attributes import TWO
 from robotask.core.expr import parse
 from robotask.core.language.agreement import (
-    THRESHOLDS, agreement_table, attribute_exception, choose_threshold, impossible_against, plain_construction,
-    reading_likelihood, reading_symbols, support,
+    THRESHOLDS,
+    agreement_table,
+    attribute_exception,
+    choose_threshold,
+    impossible_against,
+    plain_construction,
+    reading_likelihood,
+    reading_symbols,
+    support,
 )
 from robotask.core.language.model import Translator, TranslatorConfig, build_t5
 
@@ -20,8 +27,9 @@ def _tiny() -> Translator:
 
 
 def test_the_table_counts_what_each_threshold_acts_on():
-    table = agreement_table([0.9, 0.5, 0.05, 0.0], [True, False, True, False], examples=10,
-                            thresholds=(0.0, 0.1, 0.6, 1.01))
+    table = agreement_table(
+        [0.9, 0.5, 0.05, 0.0], [True, False, True, False], examples=10, thresholds=(0.0, 0.1, 0.6, 1.01)
+    )
     assert [(r.acted, r.wrong) for r in table] == [(4, 2), (2, 1), (1, 0), (0, 0)]
     assert all(r.differing == 4 and r.examples == 10 for r in table)
     assert choose_threshold(table, max_wrong_rate=0.0) == 0.6
@@ -44,8 +52,12 @@ def test_an_impossible_t5_reading_is_no_evidence_against_the_readers_disjunction
     t5 = parse("pickup_box AND (pickup_red OR pickup_green) AND pickup_ball")  # a ball that is a box: fits nothing
     assert impossible_against(t5, reader, True, TWO) and support(0.02, 0.99, True) == 1.0
     assert not impossible_against(t5, reader, False, TWO)  # the request says no "or"
-    assert not impossible_against(t5, parse("pickup_red AND (pickup_ball OR pickup_box)"), True, TWO)  # no OR of phrases
-    assert not impossible_against(parse("pickup_green AND pickup_box"), reader, True, TWO)  # the T5's reading is possible
+    assert not impossible_against(
+        t5, parse("pickup_red AND (pickup_ball OR pickup_box)"), True, TWO
+    )  # no OR of phrases
+    assert not impossible_against(
+        parse("pickup_green AND pickup_box"), reader, True, TWO
+    )  # the T5's reading is possible
     assert not impossible_against(t5, parse("(pickup_red AND pickup_green) OR (pickup_ball AND pickup_box)"), True, TWO)
 
 
@@ -65,7 +77,9 @@ def test_plain_negations_and_disjunctions_of_whole_phrases_are_constructions_the
     assert plain_construction(either, "the purple key or any ball", True, TWO)
     assert not plain_construction(either, "the purple key or any ball", False, TWO)  # a word not read as written
     assert not plain_construction(either, "the purple key or ball", True, TWO)  # no determiner of its own after "or"
-    assert not plain_construction(parse("pickup_red OR (pickup_purple AND pickup_key)"), "a red or a purple key", True, TWO)
+    assert not plain_construction(
+        parse("pickup_red OR (pickup_purple AND pickup_key)"), "a red or a purple key", True, TWO
+    )
     assert not plain_construction(parse("NOT (pickup_red AND pickup_box)"), "not the red box", True, TWO)  # a phrase
     borrowed = parse("(pickup_blue AND pickup_key) OR (pickup_red AND pickup_key)")
     assert not plain_construction(borrowed, "a red or a blue key", True, TWO)  # the first phrase borrows its noun
@@ -82,14 +96,19 @@ def test_a_word_written_as_the_reader_knows_it():
 def test_likelihoods_are_probabilities_and_a_symbol_the_t5_cannot_write_scores_zero():
     tr = _tiny()
     texts = ["the red ball", "anything but a key", "either"]
-    readings = [reading_symbols(parse("pickup_red AND pickup_ball"), False, TWO),
-                reading_symbols(parse("NOT pickup_key"), False, TWO), reading_symbols(None, True, TWO)]
+    readings = [
+        reading_symbols(parse("pickup_red AND pickup_ball"), False, TWO),
+        reading_symbols(parse("NOT pickup_key"), False, TWO),
+        reading_symbols(None, True, TWO),
+    ]
     assert readings[2] == ["ANY"]
     scores = reading_likelihood(tr, texts, readings)
     assert all(0.0 < s <= 1.0 for s in scores)
     assert reading_likelihood(tr, ["the red ball"], [["pickup_red", "pickup_hat"]]) == [0.0]
     # one at a time or in a batch: the same scores (padding changes nothing)
-    assert [round(s, 5) for s in scores] == [round(reading_likelihood(tr, [t], [r])[0], 5) for t, r in zip(texts, readings)]
+    assert [round(s, 5) for s in scores] == [
+        round(reading_likelihood(tr, [t], [r])[0], 5) for t, r in zip(texts, readings)
+    ]
 
 
 def test_the_likelihood_of_the_t5s_own_greedy_reading_is_at_most_its_confidence_under_the_rules():

@@ -134,8 +134,12 @@ def test_held_lock_gives_up_with_a_message(profiles):
     fcntl.flock(fd, fcntl.LOCK_EX)
     try:
         start = time.monotonic()
-        result = _check([*SAY, "--strategy", "q", "--answer", "red", "--answer", "red"], 1,
-                        "in use by another robotask process (pid 4242)", [profiles / "alice.toml"])
+        result = _check(
+            [*SAY, "--strategy", "q", "--answer", "red", "--answer", "red"],
+            1,
+            "in use by another robotask process (pid 4242)",
+            [profiles / "alice.toml"],
+        )
         assert time.monotonic() - start < 10 + 5  # the 5 s lock timeout plus loading the models
         start = time.monotonic()
         _check(["profile", "reset", "--user", "alice", "--yes"], 1, "in use by another robotask process", [])
@@ -166,7 +170,9 @@ def test_invalid_utf8_instruction_and_answer(profiles):
 def test_translate_stdin_reports_a_bad_line_and_translates_the_others():
     proc = subprocess.run(
         [sys.executable, "-m", "robotask.cli", "translate", "-", "--json"],
-        input=b"pick up the red ball\n\xff ball\n12345\n", capture_output=True, timeout=120,
+        input=b"pick up the red ball\n\xff ball\n12345\n",
+        capture_output=True,
+        timeout=120,
     )
     assert proc.returncode == 0, proc.stderr
     rows = [json.loads(line) for line in proc.stdout.decode().splitlines()]
@@ -177,8 +183,10 @@ def test_translate_stdin_reports_a_bad_line_and_translates_the_others():
 
 def test_translate_closed_stdin():
     proc = subprocess.run(
-        [sys.executable, "-m", "robotask.cli", "translate", "-"], capture_output=False, stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE, timeout=120, preexec_fn=lambda: os.close(0),
+        [sys.executable, "-m", "robotask.cli", "translate", "-"],
+        capture_output=True,
+        timeout=120,
+        preexec_fn=lambda: os.close(0),
     )
     assert proc.returncode == 1 and b"stdin is closed" in proc.stderr and b"Traceback" not in proc.stderr
 
@@ -201,7 +209,9 @@ def _models_copy(tmp_path: Path) -> Path:
 
 
 @pytest.mark.parametrize("fraction", [0.0, 0.003, 0.31, 0.5, 0.77, 0.999])
-@pytest.mark.parametrize("artifact, weights", [("values-two", "values.safetensors"), ("translator-two", "model.safetensors")])
+@pytest.mark.parametrize(
+    "artifact, weights", [("values-two", "values.safetensors"), ("translator-two", "model.safetensors")]
+)
 def test_one_flipped_byte_anywhere_is_detected_at_load(tmp_path, artifact, weights, fraction):
     models = _models_copy(tmp_path)
     path = models / artifact / weights
@@ -279,35 +289,60 @@ def test_malformed_manifests_are_refused_naming_the_file(tmp_path, case, reseal)
     path = _edit_manifest(models, artifact, edit, reseal and case != "no checksums")
     if not reseal and case not in ("a list", "no checksums"):
         needle = "changed after training"
-    result = _check(["translate", "pick up the ball", "--models", str(models)] if artifact.startswith("translator")
-                    else ["say", "pick up the ball", "--user", "zed", "--seed", "1", "--models", str(models),
-                          "--profiles-dir", str(tmp_path / "p")], 1, needle, [models])
-    assert str(path) in "".join(result.stderr.split()).replace("\n", "") or str(path.parent) in "".join(result.stderr.split())
+    result = _check(
+        ["translate", "pick up the ball", "--models", str(models)]
+        if artifact.startswith("translator")
+        else [
+            "say",
+            "pick up the ball",
+            "--user",
+            "zed",
+            "--seed",
+            "1",
+            "--models",
+            str(models),
+            "--profiles-dir",
+            str(tmp_path / "p"),
+        ],
+        1,
+        needle,
+        [models],
+    )
+    assert str(path) in "".join(result.stderr.split()).replace("\n", "") or str(path.parent) in "".join(
+        result.stderr.split()
+    )
 
 
 def test_manifest_invalid_utf8(tmp_path):
     models = _models_copy(tmp_path)
     (models / "values-two" / "manifest.json").write_bytes(b'{"kind": "\xff"}')
-    _check(["say", "pick up the ball", "--user", "zed", "--models", str(models), "--profiles-dir", str(tmp_path / "p")],
-           1, "corrupt manifest", [models])
+    _check(
+        ["say", "pick up the ball", "--user", "zed", "--models", str(models), "--profiles-dir", str(tmp_path / "p")],
+        1,
+        "corrupt manifest",
+        [models],
+    )
 
 
 # --- scene / say / eval / train: options ---------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("args", [
-    ["scene", "--seed", "-5"],
-    ["say", "pick up the ball", "--user", "alice", "--seed", "-5"],
-    ["chat", "--user", "alice", "--seed", "-5"],
-    ["eval", "--seed", "-5", "--episodes", "1", "--runs", "1"],
-    ["train", "values", "--tile-size", "0"],
-    ["train", "values", "--tile-size", "-3"],
-    ["train", "values", "--lr", "-1"],
-    ["train", "values", "--lr", "nan"],
-    ["train", "values", "--eps-start", "2"],
-    ["train", "values", "--steps", "0"],
-    ["train", "translator", "--seed", "-1"],
-])
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["scene", "--seed", "-5"],
+        ["say", "pick up the ball", "--user", "alice", "--seed", "-5"],
+        ["chat", "--user", "alice", "--seed", "-5"],
+        ["eval", "--seed", "-5", "--episodes", "1", "--runs", "1"],
+        ["train", "values", "--tile-size", "0"],
+        ["train", "values", "--tile-size", "-3"],
+        ["train", "values", "--lr", "-1"],
+        ["train", "values", "--lr", "nan"],
+        ["train", "values", "--eps-start", "2"],
+        ["train", "values", "--steps", "0"],
+        ["train", "translator", "--seed", "-1"],
+    ],
+)
 def test_out_of_range_options(args, profiles):
     _check(args, 2, "invalid value", [profiles])
 
@@ -332,12 +367,15 @@ def test_bad_preferences_file(tmp_path, case):
     _check(["eval", "--preferences", str(f), "--episodes", "1", "--runs", "1"], 2, str(f), [f])
 
 
-@pytest.mark.parametrize("args, needle", [
-    (["--json", "/etc/passwd/x.json"], "not a folder"),
-    (["--json", str(Path(__file__).parent)], "is a folder"),
-    (["--plots", "/etc/passwd"], "is a file"),
-    (["--suite", "thesis", "--out", "/etc/passwd"], "is a file"),
-])
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["--json", "/etc/passwd/x.json"], "not a folder"),
+        (["--json", str(Path(__file__).parent)], "is a folder"),
+        (["--plots", "/etc/passwd"], "is a file"),
+        (["--suite", "thesis", "--out", "/etc/passwd"], "is a file"),
+    ],
+)
 def test_eval_output_paths_checked_before_the_work(args, needle):
     start = time.monotonic()
     _check(["eval", "--episodes", "50", "--runs", "10", *args], 2, needle, [])
@@ -363,10 +401,34 @@ def test_sigint_at_a_random_moment_of_training_never_changes_a_model(tmp_path):
     codes = []
     for trial in range(5):
         proc = subprocess.Popen(
-            [sys.executable, "-m", "robotask.cli", "train", "values", "--world", "two", "--out", str(models / "values-two"),
-             "--overwrite", "--steps", "3000", "--warmup", "500", "--eval-every", "40", "--eval-episodes", "3",
-             "--final-episodes", "3", "--threads", "1"],
-            cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+            [
+                sys.executable,
+                "-m",
+                "robotask.cli",
+                "train",
+                "values",
+                "--world",
+                "two",
+                "--out",
+                str(models / "values-two"),
+                "--overwrite",
+                "--steps",
+                "3000",
+                "--warmup",
+                "500",
+                "--eval-every",
+                "40",
+                "--eval-episodes",
+                "3",
+                "--final-episodes",
+                "3",
+                "--threads",
+                "1",
+            ],
+            cwd=tmp_path,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
         )
         time.sleep(rng.uniform(0.5, 9.0))
         proc.send_signal(signal.SIGINT)
@@ -382,8 +444,18 @@ def test_sigint_at_a_random_moment_of_training_never_changes_a_model(tmp_path):
         assert (run / "manifest.json").is_file() and (run / "values.safetensors").is_file()
 
 
-@pytest.mark.parametrize("args", [["--risk", "0"], ["--risk", "1"], ["--risk", "nan"], ["--risk", "-0.1"],
-                                  ["--half-life", "-1"], ["--half-life", "nan"], ["--rule", "bayes"]])
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["--risk", "0"],
+        ["--risk", "1"],
+        ["--risk", "nan"],
+        ["--risk", "-0.1"],
+        ["--half-life", "-1"],
+        ["--half-life", "nan"],
+        ["--rule", "bayes"],
+    ],
+)
 def test_bad_preference_options(profiles, args):
     (profiles / "alice.toml").write_text("schema_version = 2\n")
     _check([*SAY, *args], 2, "", [profiles])
@@ -401,24 +473,34 @@ def _one_line_error(stderr: str) -> None:
     assert "Traceback" not in stderr
 
 
-def _cli(args: list[str], input: bytes | None = None, timeout: float = 60, env: dict | None = None,
-         stdin=None) -> subprocess.CompletedProcess:
+def _cli(
+    args: list[str], input: bytes | None = None, timeout: float = 60, env: dict | None = None, stdin=None
+) -> subprocess.CompletedProcess:
     """The real command in a child process (for what CliRunner cannot show: a hang, a signal, stdin)."""
-    return subprocess.run([sys.executable, "-m", "robotask.cli", *args], input=input, capture_output=True,
-                          timeout=timeout, env={**os.environ, **(env or {})}, stdin=stdin)
+    return subprocess.run(
+        [sys.executable, "-m", "robotask.cli", *args],
+        input=input,
+        capture_output=True,
+        timeout=timeout,
+        env={**os.environ, **(env or {})},
+        stdin=stdin,
+    )
 
 
 # --- terminal injection and rich markup in what people type ---
 
 
-@pytest.mark.parametrize("args", [
-    ["say", "pick up the \x1b[31mred ball", "--user", "alice", "--seed", "25", "--answer", "red"],
-    [*SAY[:-1], "re\x1b[2Jd"],
-    [*SAY[:-1], "re\x07d"],
-    ["say", "pick up the [/] ball", "--user", "alice", "--seed", "25", "--answer", "red"],
-    [*SAY[:-1], "[/red]"],
-    [*SAY[:-1], "[bold]red"],
-])
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["say", "pick up the \x1b[31mred ball", "--user", "alice", "--seed", "25", "--answer", "red"],
+        [*SAY[:-1], "re\x1b[2Jd"],
+        [*SAY[:-1], "re\x07d"],
+        ["say", "pick up the [/] ball", "--user", "alice", "--seed", "25", "--answer", "red"],
+        [*SAY[:-1], "[/red]"],
+        [*SAY[:-1], "[bold]red"],
+    ],
+)
 def test_typed_escapes_and_markup_are_shown_as_text(profiles, args):
     result = runner.invoke(app, args)
     assert result.exception is None or isinstance(result.exception, SystemExit), repr(result.exception)
@@ -427,8 +509,11 @@ def test_typed_escapes_and_markup_are_shown_as_text(profiles, args):
 
 
 def test_chat_lines_with_markup_and_escapes(profiles):
-    result = runner.invoke(app, ["chat", "--user", "alice", "--seed", "3"],
-                           input="pick up the [/] ball\n\x1b[2Jpick up the \x1b]0;x\x07key\n[/red]\nquit\n")
+    result = runner.invoke(
+        app,
+        ["chat", "--user", "alice", "--seed", "3"],
+        input="pick up the [/] ball\n\x1b[2Jpick up the \x1b]0;x\x07key\n[/red]\nquit\n",
+    )
     assert result.exit_code == 0, result.output
     assert "\x1b" not in result.output and "\x07" not in result.output
     assert "[/]" in result.output  # the person's text is shown as typed, not swallowed as markup
@@ -464,17 +549,20 @@ def test_a_megabyte_answer_is_refused_at_once(profiles):
     assert time.monotonic() - start < 30
 
 
-@pytest.mark.parametrize("args, needle", [
-    (["eval", "--episodes", str(2**63)], "--episodes"),
-    (["eval", "--runs", str(2**70)], "--runs"),
-    (["eval", "--episodes", "1000000", "--runs", "10000"], "the limit is"),
-    (["eval", "--init-episodes", str(2**40)], "--init-episodes"),
-    (["eval", "--seed", str(2**64)], "--seed"),
-    (["say", "the ball", "--user", "alice", "--seed", str(2**64)], "--seed"),
-    (["scene", "--seed", str(2**80)], "--seed"),
-    (["train", "translator", "--steps", str(2**63)], "--steps"),
-    (["train", "values", "--steps", str(2**63)], "--steps"),
-])
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["eval", "--episodes", str(2**63)], "--episodes"),
+        (["eval", "--runs", str(2**70)], "--runs"),
+        (["eval", "--episodes", "1000000", "--runs", "10000"], "the limit is"),
+        (["eval", "--init-episodes", str(2**40)], "--init-episodes"),
+        (["eval", "--seed", str(2**64)], "--seed"),
+        (["say", "the ball", "--user", "alice", "--seed", str(2**64)], "--seed"),
+        (["scene", "--seed", str(2**80)], "--seed"),
+        (["train", "translator", "--steps", str(2**63)], "--steps"),
+        (["train", "values", "--steps", str(2**63)], "--steps"),
+    ],
+)
 def test_counts_and_seeds_have_upper_bounds(profiles, args, needle):
     _check(args, 2, needle, [profiles])
 
@@ -506,20 +594,34 @@ def test_a_profile_linked_to_a_device_is_refused(profiles):
     _check(SAY, 2, "not a regular file", [profiles])
 
 
-@pytest.mark.parametrize("make", [
-    lambda tmp: tmp / ("x" * 300) / "profiles",  # one component longer than NAME_MAX
-    lambda tmp: tmp.joinpath(*(["y" * 200] * 30)),  # a path longer than PATH_MAX
-])
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda tmp: tmp / ("x" * 300) / "profiles",  # one component longer than NAME_MAX
+        lambda tmp: tmp.joinpath(*(["y" * 200] * 30)),  # a path longer than PATH_MAX
+    ],
+)
 def test_profiles_paths_too_long(tmp_path, make):
     folder = make(tmp_path)
-    for args in (SAY, ["profile", "list"], ["profile", "show", "--user", "alice"], ["profile", "reset", "--user", "alice", "--yes"]):
+    for args in (
+        SAY,
+        ["profile", "list"],
+        ["profile", "show", "--user", "alice"],
+        ["profile", "reset", "--user", "alice", "--yes"],
+    ):
         result = _check([*args, "--profiles-dir", str(folder)], 2, "profiles folder", [tmp_path])
         _one_line_error(result.stderr)
 
 
-@pytest.mark.parametrize("command", [["profile", "show", "--user", "alice"], ["profile", "list"],
-                                     ["profile", "reset", "--user", "alice", "--yes"],
-                                     ["profile", "set", "--user", "alice", "--risk", "0.1"]])
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["profile", "show", "--user", "alice"],
+        ["profile", "list"],
+        ["profile", "reset", "--user", "alice", "--yes"],
+        ["profile", "set", "--user", "alice", "--risk", "0.1"],
+    ],
+)
 def test_profiles_dir_that_is_a_file_is_bad_input_everywhere(tmp_path, command):
     f = tmp_path / "file"
     f.write_text("x")
@@ -591,16 +693,19 @@ def test_a_symlinked_profile_stays_a_link(profiles, tmp_path):
 # --- corrupt profiles ---
 
 
-@pytest.mark.parametrize("text", [
-    'schema_version = 2\n[worlds.two]\nseq = 1\nevents = 3\n',
-    'schema_version = 2\n[worlds.two]\nseq = 1\nevents = "x"\n',
-    'schema_version = 2\n[worlds.two]\nseq = 1\nevents = [3]\n',
-    'schema_version = 2\n[worlds.two]\nseq = 1\nevents = [{seq = 1, colour = [1]}]\n',
-    'schema_version = 2\nworlds = 3\n',
-    "schema_version = 2\n" + "x = " + "[" * 3000 + "]" * 3000 + "\n",
-    "schema_version = 2\n" + "".join(f"[{'a.' * i}a]\n" for i in range(1, 40)) + "\n",
-    "schema_version = 2\nx = " + "{a = " * 3000 + "1" + "}" * 3000 + "\n",
-])
+@pytest.mark.parametrize(
+    "text",
+    [
+        "schema_version = 2\n[worlds.two]\nseq = 1\nevents = 3\n",
+        'schema_version = 2\n[worlds.two]\nseq = 1\nevents = "x"\n',
+        "schema_version = 2\n[worlds.two]\nseq = 1\nevents = [3]\n",
+        "schema_version = 2\n[worlds.two]\nseq = 1\nevents = [{seq = 1, colour = [1]}]\n",
+        "schema_version = 2\nworlds = 3\n",
+        "schema_version = 2\n" + "x = " + "[" * 3000 + "]" * 3000 + "\n",
+        "schema_version = 2\n" + "".join(f"[{'a.' * i}a]\n" for i in range(1, 40)) + "\n",
+        "schema_version = 2\nx = " + "{a = " * 3000 + "1" + "}" * 3000 + "\n",
+    ],
+)
 def test_malformed_profiles_are_reported_not_crashed_on(profiles, text):
     (profiles / "alice.toml").write_text(text)
     for command in (SAY, ["profile", "show", "--user", "alice"]):
@@ -613,7 +718,8 @@ def test_sequence_at_the_end_of_tomls_range_is_refused_not_written(profiles):
     top = 2**63 - 1
     (profiles / "alice.toml").write_text(
         f'schema_version = 2\nuser = "alice"\n[worlds.two]\nseq = {top}\nlegacy_seq = {top}\nevents = []\n'
-        "[worlds.two.colour]\nred = 3\n[worlds.two.type]\nball = 3\n")
+        "[worlds.two.colour]\nred = 3\n[worlds.two.type]\nball = 3\n"
+    )
     result = _check(SAY, 2, "TOML's integer range", [profiles / "alice.toml"])
     _one_line_error(result.stderr)
     assert runner.invoke(app, ["profile", "show", "--user", "alice"]).exit_code == 0
@@ -622,8 +728,14 @@ def test_sequence_at_the_end_of_tomls_range_is_refused_not_written(profiles):
 # --- another user's profile ---
 
 
-@pytest.mark.parametrize("bad", ['schema_version = 2\n[worlds.two]\nseq = 1\nevents = 3\n', "not toml [",
-                                 "schema_version = 2\nx = " + "[" * 3000 + "]" * 3000 + "\n"])
+@pytest.mark.parametrize(
+    "bad",
+    [
+        "schema_version = 2\n[worlds.two]\nseq = 1\nevents = 3\n",
+        "not toml [",
+        "schema_version = 2\nx = " + "[" * 3000 + "]" * 3000 + "\n",
+    ],
+)
 def test_bobs_corrupt_profile_never_breaks_alices(profiles, bad):
     (profiles / "bob.toml").write_text(bad)
     (profiles / "carol.toml").write_text('schema_version = 2\nuser = "carol"\n')
@@ -650,8 +762,9 @@ def test_a_translator_folder_with_the_other_worlds_weights(tmp_path):
     assert str(models / "translator-two") in result.stderr
 
 
-@pytest.mark.parametrize("field, value", [("t5.d_model", 999), ("t5.num_heads", 8), ("t5.num_layers", 3),
-                                          ("config.d_ff", 256)])
+@pytest.mark.parametrize(
+    "field, value", [("t5.d_model", 999), ("t5.num_heads", 8), ("t5.num_layers", 3), ("config.d_ff", 256)]
+)
 def test_a_translator_manifest_edited_and_resealed(tmp_path, field, value):
     models = _models_copy(tmp_path)
     _edit_manifest(models, "translator-two", _set(field, value), reseal=True)
@@ -672,11 +785,18 @@ def test_ctrl_c_early_is_one_line_and_exit_130(tmp_path, delay, command):
     profiles.mkdir()
     (profiles / "alice.toml").write_text('schema_version = 2\nuser = "alice"\n')
     before = _snapshot(profiles)
-    args = {"say": SAY, "reset": ["profile", "reset", "--user", "alice", "--yes"],
-            "eval": [*EVAL_SMALL, "--json", str(tmp_path / "out.json")]}[command]
+    args = {
+        "say": SAY,
+        "reset": ["profile", "reset", "--user", "alice", "--yes"],
+        "eval": [*EVAL_SMALL, "--json", str(tmp_path / "out.json")],
+    }[command]
     script = Path(sys.executable).parent / "robotask"  # the console script people run
-    proc = subprocess.Popen([str(script), *args], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, env={**os.environ, "ROBOTASK_PROFILES": str(profiles)})
+    proc = subprocess.Popen(
+        [str(script), *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        env={**os.environ, "ROBOTASK_PROFILES": str(profiles)},
+    )
     time.sleep(delay)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=60)
@@ -688,7 +808,10 @@ def test_ctrl_c_early_is_one_line_and_exit_130(tmp_path, delay, command):
         # first line: Python ends silently, by the signal or with 130
         assert proc.returncode in (130, -2), proc.returncode
     else:
-        assert proc.returncode == 130 and err.decode().strip().splitlines()[-1] == "Interrupted.", (proc.returncode, err)
+        assert proc.returncode == 130 and err.decode().strip().splitlines()[-1] == "Interrupted.", (
+            proc.returncode,
+            err,
+        )
     after = {k: v for k, v in _snapshot(profiles).items() if not k.endswith(".lock")}  # the lock is robotask's own
     assert after == before or command == "reset" and after == {}  # a profile is deleted whole, or not at all
     assert not (tmp_path / "out.json").exists() or json.loads((tmp_path / "out.json").read_text())
@@ -717,19 +840,29 @@ def test_clear_with_a_setting_is_refused(profiles):
 
 
 def test_replay_fractions_past_one_are_refused(tmp_path):
-    _check(["train", "values", "--pickup-fraction", "0.7", "--noop-fraction", "0.4", "--out", str(tmp_path / "v")],
-           2, "at most 1", [tmp_path])
+    _check(
+        ["train", "values", "--pickup-fraction", "0.7", "--noop-fraction", "0.4", "--out", str(tmp_path / "v")],
+        2,
+        "at most 1",
+        [tmp_path],
+    )
     assert not (tmp_path / "v").exists()
 
 
 def test_reset_with_stdin_closed_asks_for_yes(profiles):
     runner.invoke(app, ["profile", "set", "--user", "alice", "--risk", "0.2", "--create"])
     before = _snapshot(profiles)
-    proc = _cli(["profile", "reset", "--user", "alice"], env={"ROBOTASK_PROFILES": str(profiles)},
-                stdin=subprocess.DEVNULL)
+    proc = _cli(
+        ["profile", "reset", "--user", "alice"], env={"ROBOTASK_PROFILES": str(profiles)}, stdin=subprocess.DEVNULL
+    )
     assert proc.returncode == 0 and b"kept" in proc.stdout  # stdin at its end: not confirmed
-    proc = subprocess.run(f"{sys.executable} -m robotask.cli profile reset --user alice <&-", shell=True,
-                          capture_output=True, env={**os.environ, "ROBOTASK_PROFILES": str(profiles)}, timeout=60)
+    proc = subprocess.run(
+        f"{sys.executable} -m robotask.cli profile reset --user alice <&-",
+        shell=True,
+        capture_output=True,
+        env={**os.environ, "ROBOTASK_PROFILES": str(profiles)},
+        timeout=60,
+    )
     assert proc.returncode == 2 and b"--yes" in proc.stderr
     _one_line_error(proc.stderr.decode())
     assert _snapshot(profiles) == before

@@ -22,12 +22,23 @@ def _clean(text: str) -> str:
 
 @pytest.fixture
 def chat(tmp_path):
-    env = {**os.environ, "NO_COLOR": "1", "COLUMNS": "160", "LINES": "50", "HF_HUB_OFFLINE": "1",
-           "ROBOTASK_PROFILES": str(tmp_path / "profiles")}
+    env = {
+        **os.environ,
+        "NO_COLOR": "1",
+        "COLUMNS": "160",
+        "LINES": "50",
+        "HF_HUB_OFFLINE": "1",
+        "ROBOTASK_PROFILES": str(tmp_path / "profiles"),
+    }
     # seed 22: the first scene holds a red, a blue and a purple ball, and no yellow one
-    child = pexpect.spawn(sys.executable, ["-m", "robotask.cli", "chat", "--user", "pat", "--seed", "22",
-                                           "--strategy", "r"], env=env, encoding="utf-8", timeout=60,
-                          dimensions=(50, 160))
+    child = pexpect.spawn(
+        sys.executable,
+        ["-m", "robotask.cli", "chat", "--user", "pat", "--seed", "22", "--strategy", "r"],
+        env=env,
+        encoding="utf-8",
+        timeout=60,
+        dimensions=(50, 160),
+    )
     seen: list[str] = []
 
     class Session:
@@ -98,22 +109,38 @@ def test_eval_table_is_whole_in_a_terminal(columns):
     """At any width the eval output shows every cell whole: the table where it fits, else a block per row."""
     env = {**os.environ, "NO_COLOR": "1", "HF_HUB_OFFLINE": "1"}
     env.pop("COLUMNS", None)
-    child = pexpect.spawn(sys.executable, ["-m", "robotask.cli", "eval", "--strategy", "q", "--strategy", "up+q",
-                                           "--episodes", "5", "--runs", "2"], env=env, encoding="utf-8", timeout=120,
-                          dimensions=(50, columns))
+    child = pexpect.spawn(
+        sys.executable,
+        ["-m", "robotask.cli", "eval", "--strategy", "q", "--strategy", "up+q", "--episodes", "5", "--runs", "2"],
+        env=env,
+        encoding="utf-8",
+        timeout=120,
+        dimensions=(50, columns),
+    )
     child.expect(pexpect.EOF)
     text = _clean(child.before)
-    tail = text[text.index("robotask eval"):]
+    tail = text[text.index("robotask eval") :]
     assert "…" not in tail and "accuracy" in tail and "100.00%" in tail
     assert all(len(line) <= columns for line in tail.splitlines())
 
 
 def _spawn_chat(tmp_path, strategy: str = "q"):
-    env = {**os.environ, "NO_COLOR": "1", "COLUMNS": "160", "LINES": "50", "HF_HUB_OFFLINE": "1",
-           "ROBOTASK_PROFILES": str(tmp_path / "profiles")}
-    return pexpect.spawn(sys.executable, ["-m", "robotask.cli", "chat", "--user", "pat", "--seed", "22",
-                                          "--strategy", strategy], env=env, encoding="utf-8", timeout=60,
-                         dimensions=(50, 160))
+    env = {
+        **os.environ,
+        "NO_COLOR": "1",
+        "COLUMNS": "160",
+        "LINES": "50",
+        "HF_HUB_OFFLINE": "1",
+        "ROBOTASK_PROFILES": str(tmp_path / "profiles"),
+    }
+    return pexpect.spawn(
+        sys.executable,
+        ["-m", "robotask.cli", "chat", "--user", "pat", "--seed", "22", "--strategy", strategy],
+        env=env,
+        encoding="utf-8",
+        timeout=60,
+        dimensions=(50, 160),
+    )
 
 
 QUESTION = r"Which colour would you like: [\w, ]+\?\s*" + YOU
@@ -168,12 +195,24 @@ def test_ctrl_c_and_ctrl_d_leave_cleanly_everywhere(tmp_path, key, where):
 
 # --- one loop: every verb in a conversation that goes on ------------------------------------------------------------
 
+
 def _chat(tmp_path, seed: int, strategy: str = "q"):
-    env = {**os.environ, "NO_COLOR": "1", "COLUMNS": "160", "LINES": "50", "HF_HUB_OFFLINE": "1",
-           "ROBOTASK_PROFILES": str(tmp_path / "profiles")}
-    child = pexpect.spawn(sys.executable, ["-m", "robotask.cli", "chat", "--user", "pat", "--seed", str(seed),
-                                           "--strategy", strategy], env=env, encoding="utf-8", timeout=60,
-                          dimensions=(50, 160))
+    env = {
+        **os.environ,
+        "NO_COLOR": "1",
+        "COLUMNS": "160",
+        "LINES": "50",
+        "HF_HUB_OFFLINE": "1",
+        "ROBOTASK_PROFILES": str(tmp_path / "profiles"),
+    }
+    child = pexpect.spawn(
+        sys.executable,
+        ["-m", "robotask.cli", "chat", "--user", "pat", "--seed", str(seed), "--strategy", strategy],
+        env=env,
+        encoding="utf-8",
+        timeout=60,
+        dimensions=(50, 160),
+    )
     child.expect(YOU)
 
     def say(line: str, until: str = YOU) -> str:
@@ -228,7 +267,14 @@ def test_an_answer_by_place_to_a_colour_question(tmp_path):
 def test_help_lists_every_verb_places_and_corrections(tmp_path):
     child, say = _chat(tmp_path, 5)
     shown = say("help")
-    for example in ("pick up the ball", "go to the blue box", "put the red ball next to the box", "drop it",
-                    "on your left", "no, the blue one", "neither"):
+    for example in (
+        "pick up the ball",
+        "go to the blue box",
+        "put the red ball next to the box",
+        "drop it",
+        "on your left",
+        "no, the blue one",
+        "neither",
+    ):
         assert example in shown, example
     child.close(force=True)

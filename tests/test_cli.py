@@ -41,26 +41,86 @@ def test_scene_bad_options():
 def test_train_values_tiny_run_and_continuation_keep_the_network(tmp_path):
     import json
 
-    tiny = ["--steps", "300", "--warmup", "200", "--eval-every", "10000", "--eval-episodes", "2", "--final-episodes", "2",
-            "--batch-size", "4", "--goals-per-state", "3", "--threads", "1"]
-    first = runner.invoke(app, ["train", "values", "--world", "two", "--iterations", "5", "--cell-features", "8",
-                                "--room", "4", "--out", str(tmp_path / "a"), *tiny])
+    tiny = [
+        "--steps",
+        "300",
+        "--warmup",
+        "200",
+        "--eval-every",
+        "10000",
+        "--eval-episodes",
+        "2",
+        "--final-episodes",
+        "2",
+        "--batch-size",
+        "4",
+        "--goals-per-state",
+        "3",
+        "--threads",
+        "1",
+    ]
+    first = runner.invoke(
+        app,
+        [
+            "train",
+            "values",
+            "--world",
+            "two",
+            "--iterations",
+            "5",
+            "--cell-features",
+            "8",
+            "--room",
+            "4",
+            "--out",
+            str(tmp_path / "a"),
+            *tiny,
+        ],
+    )
     assert first.exit_code == 0, first.output
     made = json.loads((tmp_path / "a" / "manifest.json").read_text())
     assert made["spec"] == {"world": "two", "room": 4, "distractors": 4, "budget": 16}
     assert made["config"]["batch_size"] == 4 and made["network"]["cell_features"] == 8
     # the continuation takes the artifact's network, whatever --iterations says
-    again = runner.invoke(app, ["train", "values", "--world", "two", "--init-from", str(tmp_path / "a"), "--iterations", "9",
-                                "--out", str(tmp_path / "b"), *tiny])
+    again = runner.invoke(
+        app,
+        [
+            "train",
+            "values",
+            "--world",
+            "two",
+            "--init-from",
+            str(tmp_path / "a"),
+            "--iterations",
+            "9",
+            "--out",
+            str(tmp_path / "b"),
+            *tiny,
+        ],
+    )
     assert again.exit_code == 0, again.output
     assert json.loads((tmp_path / "b" / "manifest.json").read_text())["network"]["iterations"] == 5
     bad = runner.invoke(app, ["train", "values", "--arch", "mlp", "--out", str(tmp_path / "c")])
     assert bad.exit_code == 2 and "'mlp' is not one of" in bad.output and "Traceback" not in bad.output
 
 
-COMMANDS = [[], ["scene"], ["translate"], ["say"], ["chat"], ["eval"], ["babyai"], ["profile"], ["profile", "show"],
-            ["profile", "list"], ["profile", "reset"], ["profile", "set"], ["train"], ["train", "values"],
-            ["train", "translator"]]
+COMMANDS = [
+    [],
+    ["scene"],
+    ["translate"],
+    ["say"],
+    ["chat"],
+    ["eval"],
+    ["babyai"],
+    ["profile"],
+    ["profile", "show"],
+    ["profile", "list"],
+    ["profile", "reset"],
+    ["profile", "set"],
+    ["train"],
+    ["train", "values"],
+    ["train", "translator"],
+]
 
 
 @pytest.mark.parametrize("command", COMMANDS, ids=lambda c: " ".join(c) or "robotask")
@@ -89,10 +149,14 @@ def test_plain_scene_is_ascii_and_names_every_object_by_letters(world, seed):
     sc = sample_scene(WorldSpec(world), np.random.default_rng(seed), "random", "type")
     grid = result.output.split("agent ")[0]
     for obj in sc.objects:
-        code = PLAIN_GLYPHS[obj.desc.type] + COLOUR_LETTERS[obj.desc.colour] + (MATERIAL_LETTERS[obj.desc.material] if obj.desc.material else "")
+        code = (
+            PLAIN_GLYPHS[obj.desc.type]
+            + COLOUR_LETTERS[obj.desc.colour]
+            + (MATERIAL_LETTERS[obj.desc.material] if obj.desc.material else "")
+        )
         row = next(line for line in grid.splitlines() if line[:3].strip() == str(obj.pos[1]))
         width = 4 if world == "three" else 3
-        assert row[3 + width * obj.pos[0]:][: len(code)] == code, (obj, row)
+        assert row[3 + width * obj.pos[0] :][: len(code)] == code, (obj, row)
         assert f"{code}  {obj.desc.words()} at column {obj.pos[0]}, row {obj.pos[1]}" in result.output
 
 
@@ -110,8 +174,9 @@ def test_scene_glyphs_are_in_dejavu_sans_mono():
     if "DejaVu Sans Mono" not in fonts:
         pytest.skip("DejaVu Sans Mono is not installed")
     for glyph in [*GLYPHS.values(), *ARROWS, *MOVES.values(), "█", "·"]:
-        out = subprocess.run(["fc-list", f":family=DejaVu Sans Mono:charset={ord(glyph):x}", "family"],
-                             capture_output=True, text=True).stdout
+        out = subprocess.run(
+            ["fc-list", f":family=DejaVu Sans Mono:charset={ord(glyph):x}", "family"], capture_output=True, text=True
+        ).stdout
         assert "DejaVu Sans Mono" in out, f"{glyph!r} (U+{ord(glyph):04X}) is not in DejaVu Sans Mono"
 
 
@@ -122,8 +187,22 @@ def test_say_without_a_seed_draws_a_scene_the_words_fit_and_records_how_to_repla
     from robotask.core.world import PickupEnv
 
     for text in ("the red ball", "the blue box", "a purple key"):
-        result = CliRunner().invoke(app, ["say", text, "--user", "bob", "--json", "--rule", "thesis", "--answer", "x",
-                                          "--profiles-dir", str(tmp_path)])
+        result = CliRunner().invoke(
+            app,
+            [
+                "say",
+                text,
+                "--user",
+                "bob",
+                "--json",
+                "--rule",
+                "thesis",
+                "--answer",
+                "x",
+                "--profiles-dir",
+                str(tmp_path),
+            ],
+        )
         record = _json.loads(result.stdout.strip().splitlines()[-1])
         assert record["status"] != "nothing-matches", record
         assert record["world"] == "two" and record["room"] == 5 and isinstance(record["seed"], int)
@@ -156,13 +235,16 @@ def test_plain_move_signs_share_no_letter_of_the_scene():
     assert not letters & set(PLAIN_MOVES.values())
 
 
-@pytest.mark.parametrize("args, needle", [
-    (["eval", "--suite", "thesis", "--strategy", "r"], "--strategy is ignored with --suite thesis"),
-    (["eval", "--suite", "beyond", "--setting", "3", "--rule", "risk"], "ignored with --suite beyond"),
-    (["eval", "--risk", "0.5", "--rule", "thesis"], "--risk is ignored by --rule thesis"),
-    (["eval", "--half-life", "5"], "--half-life is ignored by --rule thesis"),
-    (["scene", "--ambiguity", "colour"], "--ambiguity is ignored by --setting random"),
-])
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["eval", "--suite", "thesis", "--strategy", "r"], "--strategy is ignored with --suite thesis"),
+        (["eval", "--suite", "beyond", "--setting", "3", "--rule", "risk"], "ignored with --suite beyond"),
+        (["eval", "--risk", "0.5", "--rule", "thesis"], "--risk is ignored by --rule thesis"),
+        (["eval", "--half-life", "5"], "--half-life is ignored by --rule thesis"),
+        (["scene", "--ambiguity", "colour"], "--ambiguity is ignored by --setting random"),
+    ],
+)
 def test_ignored_options_are_refused(args, needle):
     result = CliRunner().invoke(app, args)
     assert result.exit_code == 2 and needle in result.stderr, result.output
@@ -170,7 +252,12 @@ def test_ignored_options_are_refused(args, needle):
 
 def test_profile_set_on_an_unknown_user_asks_for_create(tmp_path):
     runner = CliRunner()
-    assert runner.invoke(app, ["profile", "set", "--user", "alice", "--risk", "0.1", "--create", "--profiles-dir", str(tmp_path)]).exit_code == 0
+    assert (
+        runner.invoke(
+            app, ["profile", "set", "--user", "alice", "--risk", "0.1", "--create", "--profiles-dir", str(tmp_path)]
+        ).exit_code
+        == 0
+    )
     result = runner.invoke(app, ["profile", "set", "--user", "alcie", "--risk", "0.1", "--profiles-dir", str(tmp_path)])
     assert result.exit_code == 2 and "--create" in result.stderr and "alice" in result.stderr
     assert not (tmp_path / "alcie.toml").exists()

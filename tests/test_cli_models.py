@@ -24,8 +24,12 @@ def test_models_are_shipped(world):
 
 @pytest.mark.parametrize(
     "text,expected",
-    [("pick up the red ball", "pickup_red AND pickup_ball"), ("Could you grab the blue key, please?", "pickup_blue AND pickup_key"),
-     ("the red one", "pickup_red"), ("box", "pickup_box")],
+    [
+        ("pick up the red ball", "pickup_red AND pickup_ball"),
+        ("Could you grab the blue key, please?", "pickup_blue AND pickup_key"),
+        ("the red one", "pickup_red"),
+        ("box", "pickup_box"),
+    ],
 )
 def test_translate(text, expected):
     result = runner.invoke(app, ["translate", text])
@@ -49,9 +53,23 @@ def test_translate_stdin_lines_in_order():
 
 
 def test_say_json_fields(profiles):
-    result = runner.invoke(app, ["say", "pick up the green key", "--user", "alice", "--seed", "3", "--json", "--strategy", "q"] + ["--answer", "green"] * 3)
+    result = runner.invoke(
+        app,
+        ["say", "pick up the green key", "--user", "alice", "--seed", "3", "--json", "--strategy", "q"]
+        + ["--answer", "green"] * 3,
+    )
     data = json.loads(result.output.strip().splitlines()[-1])
-    for key in ("instruction", "expression", "candidates", "questions", "answers", "picked", "steps", "wrong_pickups", "profile_updated"):
+    for key in (
+        "instruction",
+        "expression",
+        "candidates",
+        "questions",
+        "answers",
+        "picked",
+        "steps",
+        "wrong_pickups",
+        "profile_updated",
+    ):
         assert key in data
     assert data["instruction"] == "pick up the green key"
     assert data["profile_updated"] == (data["picked"] is not None) == (profiles / "alice.toml").exists()
@@ -76,7 +94,11 @@ def test_say_bad_input():
 
 
 def test_chat_until_quit(profiles):
-    result = runner.invoke(app, ["chat", "--user", "dana", "--seed", "2", "--strategy", "q"], input="pick up the ball\nred\nkey\nbox\nquit\n")
+    result = runner.invoke(
+        app,
+        ["chat", "--user", "dana", "--seed", "2", "--strategy", "q"],
+        input="pick up the ball\nred\nkey\nbox\nquit\n",
+    )
     assert result.exit_code == 0 and "bye." in result.output
 
 
@@ -87,14 +109,21 @@ def test_profile_commands(profiles):
     ProfileStore(profiles).update("erin", "two", lambda p: p.record(ObjectDesc("ball", "red")))
     assert "erin" in runner.invoke(app, ["profile", "list"]).output
     shown = runner.invoke(app, ["profile", "show", "--user", "erin"])
-    assert shown.exit_code == 0 and "next time, colour: asks when the choice is red or" in " ".join(shown.output.split())
+    assert shown.exit_code == 0 and "next time, colour: asks when the choice is red or" in " ".join(
+        shown.output.split()
+    )
     thesis = runner.invoke(app, ["profile", "show", "--user", "erin", "--rule", "thesis"])
     assert thesis.exit_code == 0 and "threshold" in thesis.output and "next time" not in thesis.output
     for _ in range(30):
         ProfileStore(profiles).update("erin", "two", lambda p: p.record(ObjectDesc("ball", "red")))
     shown = runner.invoke(app, ["profile", "show", "--user", "erin"])
     assert "next time, colour: picks red without asking" in " ".join(shown.output.split())
-    assert runner.invoke(app, ["profile", "set", "--user", "erin", "--risk", "0.2", "--half-life", "10", "--create"]).exit_code == 0
+    assert (
+        runner.invoke(
+            app, ["profile", "set", "--user", "erin", "--risk", "0.2", "--half-life", "10", "--create"]
+        ).exit_code
+        == 0
+    )
     shown = runner.invoke(app, ["profile", "show", "--user", "erin"])
     assert "rule: risk 0.2" in " ".join(shown.output.split()) and "half-life 10 " in " ".join(shown.output.split())
     for bad in (["--risk", "0"], ["--risk", "nan"], ["--half-life", "-1"], []):
@@ -115,8 +144,22 @@ def test_eval_is_deterministic(tmp_path):
     assert a.exit_code == 0 and b.exit_code == 0
     assert (tmp_path / "a.json").read_bytes() == (tmp_path / "b.json").read_bytes()
     rows = json.loads((tmp_path / "a.json").read_text())
-    for key in ("world", "strategy", "setting", "ambiguity", "translator", "episodes", "runs", "accuracy", "accuracy_std",
-                "env_steps", "optimal_steps", "questions", "wrong_pickups", "translation_errors"):
+    for key in (
+        "world",
+        "strategy",
+        "setting",
+        "ambiguity",
+        "translator",
+        "episodes",
+        "runs",
+        "accuracy",
+        "accuracy_std",
+        "env_steps",
+        "optimal_steps",
+        "questions",
+        "wrong_pickups",
+        "translation_errors",
+    ):
         assert key in rows[0]
     assert 0 <= rows[0]["accuracy"] <= 1
 
@@ -135,8 +178,11 @@ def test_shipped_translator_on_a_fixed_sample_of_each_corpus_family(world):
     results = translator.translate_many([e.text for e in held])
     by_family: dict[str, list[bool]] = {}
     for e, tr in zip(held, results):
-        right = tr.no_preference if e.target == NO_PREFERENCE else (
-            tr.ok and tr.expression is not None and truth(world, tr.expression) == truth(world, parse(e.target)))
+        right = (
+            tr.no_preference
+            if e.target == NO_PREFERENCE
+            else (tr.ok and tr.expression is not None and truth(world, tr.expression) == truth(world, parse(e.target)))
+        )
         by_family.setdefault(e.family, []).append(right)
     assert set(by_family) == {"full", "partial", "answer", "disjunction", "negation"}
     for family, rights in by_family.items():
@@ -145,8 +191,25 @@ def test_shipped_translator_on_a_fixed_sample_of_each_corpus_family(world):
 
 
 def test_eval_risk_rule_rows_and_the_beyond_suite(tmp_path):
-    args = ["eval", "--strategy", "up+q", "--setting", "2", "--colour-dist", "skewed", "--type-dist", "skewed",
-            "--episodes", "10", "--runs", "2", "--init-episodes", "10", "--seed", "3"]
+    args = [
+        "eval",
+        "--strategy",
+        "up+q",
+        "--setting",
+        "2",
+        "--colour-dist",
+        "skewed",
+        "--type-dist",
+        "skewed",
+        "--episodes",
+        "10",
+        "--runs",
+        "2",
+        "--init-episodes",
+        "10",
+        "--seed",
+        "3",
+    ]
     rows = {}
     for rule in ("thesis", "risk", "oracle"):
         result = runner.invoke(app, [*args, "--rule", rule, "--json", str(tmp_path / f"{rule}.json")])
@@ -155,26 +218,33 @@ def test_eval_risk_rule_rows_and_the_beyond_suite(tmp_path):
     for rule, row in rows.items():
         assert row["rule"] == rule and 0 <= row["first_pick_accuracy"] <= 1 and row["confirmations"] >= 0
     assert rows["thesis"]["risk"] is None and rows["risk"]["risk"] == 0.05 and rows["risk"]["half_life"] == 30
-    cold = runner.invoke(app, [*args, "--rule", "risk", "--init-episodes", "0", "--population", "5", "--json", str(tmp_path / "c.json")])
+    cold = runner.invoke(
+        app, [*args, "--rule", "risk", "--init-episodes", "0", "--population", "5", "--json", str(tmp_path / "c.json")]
+    )
     assert cold.exit_code == 0 and json.loads((tmp_path / "c.json").read_text())[0]["prior"] == "population"
     drift = runner.invoke(app, [*args, "--rule", "risk", "--switch-at", "5", "--json", str(tmp_path / "d.json")])
     assert drift.exit_code == 0 and len(json.loads((tmp_path / "d.json").read_text())[0]["wrong_curve"]) == 10
-    suite = runner.invoke(app, ["eval", "--suite", "beyond", "--episodes", "4", "--runs", "1", "--out", str(tmp_path / "b")])
+    suite = runner.invoke(
+        app, ["eval", "--suite", "beyond", "--episodes", "4", "--runs", "1", "--out", str(tmp_path / "b")]
+    )
     assert suite.exit_code == 0, suite.output
     report = (tmp_path / "b" / "report.md").read_text()
     assert "## calibration" in report and "## cold start" in report and "## drift" in report
     assert {p.name for p in (tmp_path / "b").glob("*.png")} == {"calibration.png", "cold_start.png", "drift.png"}
 
 
-@pytest.mark.parametrize("text, kind", [
-    ("the ball on the left", "unsupported_relation"),
-    ("the same as last time", "unsupported_history"),
-    ("the ball and the key", "two_objects"),
-    ("open the box", "unsupported_verb"),
-    ("the orange ball", "unknown_word"),
-    ("12345", "not_an_instruction"),
-    ("?!.,", "not_an_instruction"),
-])
+@pytest.mark.parametrize(
+    "text, kind",
+    [
+        ("the ball on the left", "unsupported_relation"),
+        ("the same as last time", "unsupported_history"),
+        ("the ball and the key", "two_objects"),
+        ("open the box", "unsupported_verb"),
+        ("the orange ball", "unknown_word"),
+        ("12345", "not_an_instruction"),
+        ("?!.,", "not_an_instruction"),
+    ],
+)
 def test_translate_json_names_the_error_kind(text, kind):
     result = runner.invoke(app, ["translate", text, "--json"])
     assert result.exit_code == 1
@@ -219,8 +289,27 @@ def test_answers_go_through_the_same_understanding(profiles):
 
 
 def test_eval_plots_answer_the_question(tmp_path):
-    args = ["eval", "--strategy", "q", "--strategy", "up+q", "--setting", "2", "--colour-dist", "skewed",
-            "--type-dist", "skewed", "--episodes", "5", "--runs", "2", "--init-episodes", "5", "--plots", str(tmp_path)]
+    args = [
+        "eval",
+        "--strategy",
+        "q",
+        "--strategy",
+        "up+q",
+        "--setting",
+        "2",
+        "--colour-dist",
+        "skewed",
+        "--type-dist",
+        "skewed",
+        "--episodes",
+        "5",
+        "--runs",
+        "2",
+        "--init-episodes",
+        "5",
+        "--plots",
+        str(tmp_path),
+    ]
     result = runner.invoke(app, args)
     assert result.exit_code == 0, result.output
     names = {p.name for p in tmp_path.glob("*.png")}
@@ -240,8 +329,10 @@ def test_shipped_translator_on_a_fixed_sample_of_the_grammars_held_out_templates
     translator = load_translator(world)
     held = grammar_examples(vocabulary(world), 13, 700, held_out=True)
     results = translator.translate_many([e.text for e in held])
-    meaning = [tr.ok and tr.expression is not None and truth(world, tr.expression) == truth(world, parse(e.target))
-               for e, tr in zip(held, results)]
+    meaning = [
+        tr.ok and tr.expression is not None and truth(world, tr.expression) == truth(world, parse(e.target))
+        for e, tr in zip(held, results)
+    ]
     wrong = sum(tr.ok and not tr.confirm and not right for tr, right in zip(results, meaning))
     assert sum(meaning) >= 0.93 * len(held) and wrong <= 0.01 * len(held), (sum(meaning), wrong)
     assert translator.agreement_threshold <= 1  # the shipped translators carry a calibrated threshold
@@ -249,19 +340,28 @@ def test_shipped_translator_on_a_fixed_sample_of_the_grammars_held_out_templates
 
 # --- one loop: every verb asks, follows the profile and says what it did ------------------------------------------
 
+
 def _say_json(*args: str) -> dict:
     result = runner.invoke(app, ["say", *args, "--json"])
     assert result.exit_code == 0, result.output
     return json.loads(result.stdout.strip().splitlines()[-1])
 
 
-@pytest.mark.parametrize("text, seed, answer, asked, fits", [
-    # seed 25: a red and a blue ball, a green and a red box; seed 50: a yellow, a grey and a green key on the left
-    ("go to the ball", 25, "red", "Which colour would you like: red or blue?", "candidates"),
-    ("the key on your left", 50, "grey", "Which colour would you like: green, yellow or grey?", "candidates"),
-    ("put the red ball next to the box", 25, "green", "Next to which box: the red or the green one?",
-     "anchor_candidates"),
-])
+@pytest.mark.parametrize(
+    "text, seed, answer, asked, fits",
+    [
+        # seed 25: a red and a blue ball, a green and a red box; seed 50: a yellow, a grey and a green key on the left
+        ("go to the ball", 25, "red", "Which colour would you like: red or blue?", "candidates"),
+        ("the key on your left", 50, "grey", "Which colour would you like: green, yellow or grey?", "candidates"),
+        (
+            "put the red ball next to the box",
+            25,
+            "green",
+            "Next to which box: the red or the green one?",
+            "anchor_candidates",
+        ),
+    ],
+)
 def test_every_verb_asks_one_question_and_carries_out_the_answer(text, seed, answer, asked, fits):
     record = _say_json(text, "--user", "kim", "--seed", str(seed), "--answer", answer)
     assert record["status"] == "done" and record["questions"] == [asked] and record["profile_updated"] is True

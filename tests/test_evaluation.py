@@ -1,7 +1,7 @@
 import numpy as np
 import torch
-
 from oracle import OracleValues
+
 from robotask.core.loop.evaluation import EvalConfig, run_experiments
 from robotask.core.loop.interaction import ValueRequest, drive
 
@@ -38,8 +38,17 @@ def test_drive_answers_each_round_in_one_batch_and_keeps_order():
 def _configs():
     return [
         EvalConfig(world="two", strategy="q", setting="2", ambiguity="colour", episodes=6, runs=2, seed=3),
-        EvalConfig(world="two", strategy="up+q", setting="2", ambiguity="all", episodes=4, runs=2, init_episodes=3,
-                   seed=5, dists={"colour": "skewed"}),
+        EvalConfig(
+            world="two",
+            strategy="up+q",
+            setting="2",
+            ambiguity="all",
+            episodes=4,
+            runs=2,
+            init_episodes=3,
+            seed=5,
+            dists={"colour": "skewed"},
+        ),
     ]
 
 

@@ -6,7 +6,19 @@ from hypothesis import strategies as st
 
 from robotask.core import expr as expr_module
 from robotask.core.attributes import THREE, TWO
-from robotask.core.expr import And, ExprError, Not, Or, Token, canonical, conjoin, parse, parse_valid, tokens_of, validate
+from robotask.core.expr import (
+    And,
+    ExprError,
+    Not,
+    Or,
+    Token,
+    canonical,
+    conjoin,
+    parse,
+    parse_valid,
+    tokens_of,
+    validate,
+)
 
 
 def exprs(voc):
@@ -50,14 +62,27 @@ def test_factoring_out_shared_conjuncts_keeps_the_objects(e):
 
 
 def test_canonical_orders_colour_material_type():
-    assert str(parse_valid("pickup_ball AND pickup_metal AND pickup_red", THREE)) == "pickup_red AND pickup_metal AND pickup_ball"
+    assert (
+        str(parse_valid("pickup_ball AND pickup_metal AND pickup_red", THREE))
+        == "pickup_red AND pickup_metal AND pickup_ball"
+    )
     assert str(parse_valid("NOT NOT pickup_red", TWO)) == "pickup_red"
-    assert str(parse_valid("pickup_key AND (pickup_blue OR pickup_red)", TWO)) == "pickup_key AND (pickup_red OR pickup_blue)"
+    assert (
+        str(parse_valid("pickup_key AND (pickup_blue OR pickup_red)", TWO))
+        == "pickup_key AND (pickup_red OR pickup_blue)"
+    )
 
 
 @pytest.mark.parametrize(
     "text,position",
-    [("pickup_ball AND", 15), ("AND pickup_ball", 0), ("pickup_ball pickup_red", 12), ("(pickup_ball", 12), ("", 0), ("pickup_ball AND )", 16)],
+    [
+        ("pickup_ball AND", 15),
+        ("AND pickup_ball", 0),
+        ("pickup_ball pickup_red", 12),
+        ("(pickup_ball", 12),
+        ("", 0),
+        ("pickup_ball AND )", 16),
+    ],
 )
 def test_parse_errors_point_at_the_token(text, position):
     with pytest.raises(ExprError) as info:

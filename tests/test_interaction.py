@@ -1,15 +1,16 @@
 import random
 
 import torch
-
 from oracle import OracleValues, keyword_translate
-from robotask.core.attributes import THREE, TWO, ObjectDesc as O
-from robotask.core.loop.interaction import Interaction, ScriptedUser, SimulatedUser, describe_expression
+
+from robotask.core.attributes import THREE, TWO
+from robotask.core.attributes import ObjectDesc as O
 from robotask.core.expr import parse
-from robotask.core.spec import WorldSpec
-from robotask.core.world import PickupEnv, PlacedObject, Scene
+from robotask.core.loop.interaction import Interaction, ScriptedUser, SimulatedUser, describe_expression
 from robotask.core.profile import Profile
 from robotask.core.rules import RiskRule, ThesisRule
+from robotask.core.spec import WorldSpec
+from robotask.core.world import PickupEnv, PlacedObject, Scene
 
 
 def make(world, objects, agent=(3, 3), direction=3, strategy="q", answers=(), profile=None, user=None):
@@ -18,8 +19,13 @@ def make(world, objects, agent=(3, 3), direction=3, strategy="q", answers=(), pr
     env.reset(options={"scene": scene})
     voc = env.voc
     loop = Interaction(
-        env, OracleValues(env), keyword_translate(world), user or ScriptedUser(list(answers)),
-        profile or Profile(voc), strategy, random.Random(0),
+        env,
+        OracleValues(env),
+        keyword_translate(world),
+        user or ScriptedUser(list(answers)),
+        profile or Profile(voc),
+        strategy,
+        random.Random(0),
     )
     return env, loop
 
@@ -103,7 +109,11 @@ def test_simulated_user_with_random_strategy():
 
 
 def test_three_attribute_world_asks_until_one_is_left():
-    objects = [(O("ball", "red", "metal"), (1, 1)), (O("ball", "red", "plastic"), (5, 5)), (O("ball", "blue", "metal"), (1, 5))]
+    objects = [
+        (O("ball", "red", "metal"), (1, 1)),
+        (O("ball", "red", "plastic"), (5, 5)),
+        (O("ball", "blue", "metal"), (1, 5)),
+    ]
     _, loop = make("three", objects, answers=["red", "plastic"])
     out = loop.run("the ball")
     assert len(out.questions) == 2 and out.picked == O("ball", "red", "plastic")
@@ -244,8 +254,12 @@ from robotask.core.loop.interaction import NoUser  # noqa: E402
 from robotask.core.loop.request import Part, Request  # noqa: E402
 
 BALL, RED, BLUE = parse("pickup_ball"), parse("pickup_red"), parse("pickup_blue")
-TWO_BOXES = [(O("ball", "red"), (1, 1)), (O("box", "green"), (5, 1)), (O("box", "blue"), (5, 5)),
-             (O("ball", "blue"), (1, 5))]
+TWO_BOXES = [
+    (O("ball", "red"), (1, 1)),
+    (O("box", "green"), (5, 1)),
+    (O("box", "blue"), (5, 5)),
+    (O("ball", "blue"), (1, 5)),
+]
 
 
 def _facing(env):
@@ -272,8 +286,10 @@ def test_nobody_to_ask_takes_the_nearest_without_a_question():
 
 def test_put_next_to_asks_about_the_anchor_and_names_it():
     env, loop = make("two", TWO_BOXES, answers=["green"])
-    out = loop.run("put the red ball next to the box",
-                   request=Request(Verb.PUT_NEXT_TO, Part(parse("pickup_red AND pickup_ball")), Part(parse("pickup_box"))))
+    out = loop.run(
+        "put the red ball next to the box",
+        request=Request(Verb.PUT_NEXT_TO, Part(parse("pickup_red AND pickup_ball")), Part(parse("pickup_box"))),
+    )
     assert out.questions == ["Next to which box: the green or the blue one?"]
     assert out.status == Status.DONE and out.message == "I put the red ball next to the green box."
     assert out.anchor == O("box", "green") and out.anchor_shown == ["type", "colour"]
@@ -284,8 +300,9 @@ def test_put_next_to_asks_about_the_anchor_and_names_it():
 def test_an_anchor_that_is_the_object_itself_is_refused_by_name():
     _, loop = make("two", TWO_BOXES)
     red_ball = parse("pickup_red AND pickup_ball")
-    out = loop.run("put the red ball next to the red ball",
-                   request=Request(Verb.PUT_NEXT_TO, Part(red_ball), Part(red_ball)))
+    out = loop.run(
+        "put the red ball next to the red ball", request=Request(Verb.PUT_NEXT_TO, Part(red_ball), Part(red_ball))
+    )
     assert out.status == Status.SAME_OBJECT and "next to itself" in out.message and out.steps == 0
 
 
@@ -297,7 +314,10 @@ def test_drop_holding_nothing_is_said_and_counts_nothing():
 
 def test_what_is_held_is_kept_and_put_next_to_a_named_anchor():
     env, loop = make("two", TWO_BOXES, answers=["the blue box"])
-    assert loop.run("the red ball", request=Request(Verb.PICK_UP, Part(parse("pickup_red AND pickup_ball")))).status == "done"
+    assert (
+        loop.run("the red ball", request=Request(Verb.PICK_UP, Part(parse("pickup_red AND pickup_ball")))).status
+        == "done"
+    )
     out = loop.run("put it next to it", request=Request(Verb.PUT_NEXT_TO, None))
     assert out.questions[0].startswith("Next to which object?") and out.status == Status.DONE
     assert out.held == O("ball", "red") and out.picked is None and out.anchor == O("box", "blue")

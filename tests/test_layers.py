@@ -93,8 +93,12 @@ def _layer(module: str) -> str:
 
 def test_layers_import_downwards_only():
     order = {"core": 0, "profiles": 1, "cli": 2, "robotask": 3}  # robotask: the package's own __init__
-    upward = sorted(f"{a} -> {b}" for a, targets in _graph().items() for b in targets
-                    if order[_layer(b)] > order[_layer(a)] and _layer(a) != "robotask")
+    upward = sorted(
+        f"{a} -> {b}"
+        for a, targets in _graph().items()
+        for b in targets
+        if order[_layer(b)] > order[_layer(a)] and _layer(a) != "robotask"
+    )
     assert upward == []
 
 

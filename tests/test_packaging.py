@@ -29,10 +29,27 @@ def _tree_files() -> set[str]:
 def test_wheel_holds_every_module_and_artifact(tmp_path):
     # built from a copy, so that no earlier build folder of the checkout can lend the wheel a file
     source = tmp_path / "src"
-    shutil.copytree(ROOT, source, ignore=shutil.ignore_patterns(".venv", ".git", "runs", "build", "dist", "*.egg-info", "__pycache__"))
+    shutil.copytree(
+        ROOT,
+        source,
+        ignore=shutil.ignore_patterns(".venv", ".git", "runs", "build", "dist", "*.egg-info", "__pycache__"),
+    )
     subprocess.run(
-        [sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "--no-build-isolation", str(source), "-w", str(tmp_path)],
-        check=True, capture_output=True, cwd=tmp_path,
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "wheel",
+            "-q",
+            "--no-deps",
+            "--no-build-isolation",
+            str(source),
+            "-w",
+            str(tmp_path),
+        ],
+        check=True,
+        capture_output=True,
+        cwd=tmp_path,
     )
     (wheel,) = tmp_path.glob("robotask-*.whl")
     names = set(zipfile.ZipFile(wheel).namelist())
@@ -40,7 +57,10 @@ def test_wheel_holds_every_module_and_artifact(tmp_path):
     assert any(n.startswith("robotask/core/values/nets/") for n in wanted)
     assert wanted - names == set()
     # no module outside the package and nothing from the tests or benchmarks
-    assert {n.split("/")[0] for n in names} == {"robotask", wheel.name.split("-")[0] + "-" + wheel.name.split("-")[1] + ".dist-info"}
+    assert {n.split("/")[0] for n in names} == {
+        "robotask",
+        wheel.name.split("-")[0] + "-" + wheel.name.split("-")[1] + ".dist-info",
+    }
 
 
 def _fresh(code: str) -> subprocess.CompletedProcess:
@@ -74,7 +94,9 @@ def test_help_scene_and_profile_import_no_torch(tmp_path):
         "import sys\n"
         "from typer.testing import CliRunner\n"
         "from robotask.cli.app import app\n"
-        f"for args in (['--help'], ['scene', '--seed', '3', '--plain'], ['profile', 'list', '--profiles-dir', {str(tmp_path)!r}], ['profile', 'set', '--user', 'ann', '--risk', '0.02', '--create', '--profiles-dir', {str(tmp_path)!r}],"
+        f"for args in (['--help'], ['scene', '--seed', '3', '--plain'], ['profile', 'list', '--profiles-dir', "
+        f"{str(tmp_path)!r}], ['profile', 'set', '--user', 'ann', '--risk', '0.02', '--create', '--profiles-dir', "
+        f"{str(tmp_path)!r}],"
         f" ['profile', 'show', '--user', 'ann', '--profiles-dir', {str(tmp_path)!r}], ['train', 'values', '--help']):\n"
         "    result = CliRunner().invoke(app, args)\n"
         "    assert result.exit_code == 0, (args, result.output)\n"

@@ -3,10 +3,11 @@ import multiprocessing as mp
 
 import pytest
 from hypothesis import given
+from hypothesis import settings as hyp_settings
 from hypothesis import strategies as st
 
-from robotask.core.attributes import THREE, TWO, ObjectDesc
 from robotask.core import profile as model_module
+from robotask.core.attributes import THREE, TWO, ObjectDesc
 from robotask.core.profile import Profile
 from robotask.profiles.store import ProfileError, ProfileStore, check_user
 
@@ -82,7 +83,7 @@ def test_corrupt_profile_is_reported_and_left_untouched(tmp_path):
     with pytest.raises(ProfileError):
         store.update("bob", "two", lambda p: p.record(ObjectDesc("ball", "red")))
     assert path.read_text() == "this is = = not toml"
-    path.write_text('schema_version = 1\n[worlds.two.colour]\nred = -3\n')
+    path.write_text("schema_version = 1\n[worlds.two.colour]\nred = -3\n")
     with pytest.raises(ProfileError, match="invalid counts"):
         store.load("bob", "two")
 
@@ -108,7 +109,7 @@ def test_two_processes_never_lose_a_count(tmp_path):
 
 def test_unknown_tables_are_kept_on_save(tmp_path):
     path = tmp_path / "fay.toml"
-    path.write_text('schema_version = 1\n[worlds.two.flavour]\nsweet = 3\n[worlds.five.type]\nbox = 1\n')
+    path.write_text("schema_version = 1\n[worlds.two.flavour]\nsweet = 3\n[worlds.five.type]\nbox = 1\n")
     ProfileStore(tmp_path).update("fay", "two", lambda p: p.record(ObjectDesc("ball", "red")))
     import tomllib
 
@@ -166,7 +167,7 @@ def test_decay_by_hand():
     for colour in ("red", "blue", "blue"):  # sequence numbers 1, 2, 3
         p.record(ObjectDesc("ball", colour))
     f = p.effective_counts("colour", half_life=2.0)
-    assert f["red"] == pytest.approx(0.5 ** (2 / 2)) and f["blue"] == pytest.approx(0.5 ** 0.5 + 1.0)
+    assert f["red"] == pytest.approx(0.5 ** (2 / 2)) and f["blue"] == pytest.approx(0.5**0.5 + 1.0)
     assert p.effective_counts("colour", half_life=0) == {v: float(n) for v, n in p.counts["colour"].items()}
     assert p.counts["colour"]["blue"] == 2  # the stored counts never decay
 
@@ -184,7 +185,10 @@ def test_decay_depends_on_sequence_numbers_only(tmp_path):
 
 def test_version_1_profile_is_migrated_with_its_counts_exact(tmp_path):
     path = tmp_path / "jo.toml"
-    v1 = 'schema_version = 1\nuser = "jo"\n\n[worlds.two.type]\nbox = 67\nball = 28\nkey = 5\n\n[worlds.two.colour]\nred = 3\n\n[worlds.three.material]\nmetal = 9\nplastic = 1\n'
+    v1 = (
+        'schema_version = 1\nuser = "jo"\n\n[worlds.two.type]\nbox = 67\nball = 28\nkey = 5\n\n'
+        "[worlds.two.colour]\nred = 3\n\n[worlds.three.material]\nmetal = 9\nplastic = 1\n"
+    )
     path.write_text(v1)
     store = ProfileStore(tmp_path)
     before = store.load("jo", "two")
@@ -205,8 +209,10 @@ def test_version_1_profile_is_migrated_with_its_counts_exact(tmp_path):
 
 def test_events_that_outnumber_the_counts_are_refused(tmp_path):
     path = tmp_path / "kim.toml"
-    path.write_text('schema_version = 2\n[worlds.two]\nseq = 2\nlegacy_seq = 0\n'
-                    'events = [{seq = 1, colour = "red"}, {seq = 2, colour = "red"}]\n[worlds.two.colour]\nred = 1\n')
+    path.write_text(
+        "schema_version = 2\n[worlds.two]\nseq = 2\nlegacy_seq = 0\n"
+        'events = [{seq = 1, colour = "red"}, {seq = 2, colour = "red"}]\n[worlds.two.colour]\nred = 1\n'
+    )
     with pytest.raises(ProfileError, match="decay below zero"):
         ProfileStore(tmp_path).load("kim", "two")
 
@@ -221,13 +227,12 @@ def test_bad_settings_are_refused(tmp_path, settings):
 def test_population_prior_favours_what_the_household_chooses():
     from robotask.core.population import fit_prior
 
-    prior = fit_prior([{"box": 1, "ball": 9, "key": 0}, {"box": 0, "ball": 8, "key": 2}, {"box": 1, "ball": 10, "key": 1}])
+    prior = fit_prior(
+        [{"box": 1, "ball": 9, "key": 0}, {"box": 0, "ball": 8, "key": 2}, {"box": 1, "ball": 10, "key": 1}]
+    )
     assert max(prior, key=prior.get) == "ball" and prior["ball"] > 3 * prior["key"]
     assert fit_prior([{"box": 3, "ball": 0, "key": 0}]) is None  # one other user: no pooled prior
 
-
-from hypothesis import given, settings as hyp_settings  # noqa: E402
-from hypothesis import strategies as st  # noqa: E402
 
 from robotask.core.rules import RiskRule, object_probabilities  # noqa: E402
 

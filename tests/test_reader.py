@@ -17,15 +17,18 @@ def reader(world: str) -> Reader:
     return Reader(vocabulary(world), words.known, words.foreign)
 
 
-@pytest.mark.parametrize("text, meaning", [
-    ("I really do not want any purple key", "NOT (pickup_purple AND pickup_key)"),
-    ("no boxes at all", "NOT pickup_box"),
-    ("whatever you like except green", "NOT pickup_green"),
-    ("a key that is neither red nor grey", "pickup_key AND NOT pickup_red AND NOT pickup_grey"),
-    ("the yellow box, not the yellow ball", "pickup_yellow AND pickup_box"),
-    ("any box but not a blue one", "pickup_box AND NOT pickup_blue"),
-    ("all except the balls", None),  # "all" here is not two objects, the reading must be NOT ball
-])
+@pytest.mark.parametrize(
+    "text, meaning",
+    [
+        ("I really do not want any purple key", "NOT (pickup_purple AND pickup_key)"),
+        ("no boxes at all", "NOT pickup_box"),
+        ("whatever you like except green", "NOT pickup_green"),
+        ("a key that is neither red nor grey", "pickup_key AND NOT pickup_red AND NOT pickup_grey"),
+        ("the yellow box, not the yellow ball", "pickup_yellow AND pickup_box"),
+        ("any box but not a blue one", "pickup_box AND NOT pickup_blue"),
+        ("all except the balls", None),  # "all" here is not two objects, the reading must be NOT ball
+    ],
+)
 def test_negation_scopes_over_the_whole_noun_phrase(text, meaning):
     r = reader("two").read(text)
     if meaning is None:
@@ -35,30 +38,36 @@ def test_negation_scopes_over_the_whole_noun_phrase(text, meaning):
     assert truth("two", r.expression) == truth("two", parse(meaning)), r.expression
 
 
-@pytest.mark.parametrize("text, meaning", [
-    ("a grey key or else a purple box", "(pickup_grey AND pickup_key) OR (pickup_purple AND pickup_box)"),
-    ("the purple ball or the grey one", "pickup_ball AND (pickup_purple OR pickup_grey)"),
-    ("a blue or a green one", "pickup_blue OR pickup_green"),
-    ("keys or balls", "pickup_key OR pickup_ball"),
-    ("a red, green or yellow ball", "pickup_ball AND (pickup_red OR pickup_green OR pickup_yellow)"),
-])
+@pytest.mark.parametrize(
+    "text, meaning",
+    [
+        ("a grey key or else a purple box", "(pickup_grey AND pickup_key) OR (pickup_purple AND pickup_box)"),
+        ("the purple ball or the grey one", "pickup_ball AND (pickup_purple OR pickup_grey)"),
+        ("a blue or a green one", "pickup_blue OR pickup_green"),
+        ("keys or balls", "pickup_key OR pickup_ball"),
+        ("a red, green or yellow ball", "pickup_ball AND (pickup_red OR pickup_green OR pickup_yellow)"),
+    ],
+)
 def test_a_disjunction_of_noun_phrases_is_the_or_of_the_whole_phrases(text, meaning):
     r = reader("two").read(text)
     assert truth("two", r.expression) == truth("two", parse(meaning)), r.expression
     assert r.operators
 
 
-@pytest.mark.parametrize("text, kind, word", [
-    ("the box to the left of the key", "unsupported_relation", "left"),
-    ("bring the one you brought before", "unsupported_history", "before"),
-    ("the red box and the green ball", "two_objects", "and"),
-    ("toss me the ball", "unsupported_verb", "toss"),
-    ("the orange key", "unknown_word", "orange"),
-    ("fetch the red spoon", "unknown_word", "spoon"),
-    ("good morning", "unknown_word", None),
-    ("12 34", "not_an_instruction", None),
-    ("none of them", "none_wanted", None),
-])
+@pytest.mark.parametrize(
+    "text, kind, word",
+    [
+        ("the box to the left of the key", "unsupported_relation", "left"),
+        ("bring the one you brought before", "unsupported_history", "before"),
+        ("the red box and the green ball", "two_objects", "and"),
+        ("toss me the ball", "unsupported_verb", "toss"),
+        ("the orange key", "unknown_word", "orange"),
+        ("fetch the red spoon", "unknown_word", "spoon"),
+        ("good morning", "unknown_word", None),
+        ("12 34", "not_an_instruction", None),
+        ("none of them", "none_wanted", None),
+    ],
+)
 def test_what_the_robot_cannot_do_is_named(text, kind, word):
     r = reader("two").read(text)
     assert r.error_kind == kind, r
@@ -66,24 +75,27 @@ def test_what_the_robot_cannot_do_is_named(text, kind, word):
         assert word in r.words
 
 
-@pytest.mark.parametrize("text, kind, word", [
-    ("squeeze the yellow ball", "unsupported_verb", "squeeze"),  # an unknown word where the verb stands
-    ("could you polish the red key", "unsupported_verb", "polish"),
-    ("please wipe it", "unsupported_verb", "wipe"),
-    ("the lightest of the boxes", "unsupported_relation", "lightest"),  # a superlative
-    ("the oldest key", "unsupported_relation", "oldest"),
-    ("a ball heavier than the box", "unsupported_relation", "heavier"),  # a comparison
-    ("the handle of the box", "unknown_word", "handle"),  # what is picked out of the phrase after "of"
-    ("the ball with stripes", "unknown_word", "stripes"),
-    ("the ball you dropped", "unsupported_history", "dropped"),  # which object, by what happened to it
-    ("the box that was moved", "unsupported_history", "moved"),
-    ("not that one", "unsupported_history", "that one"),  # an exception pointing at an earlier object
-    ("where is the key", "not_an_instruction", None),  # a question
-    ("never mind", "not_an_instruction", None),  # nothing wanted: not "I don't mind"
-    ("cheers, that's everything", "not_an_instruction", None),  # the end of the conversation, not "anything"
-    ("one more key", "unsupported_history", "one more"),
-    ("the key beneath the box", "unsupported_relation", "beneath"),
-])
+@pytest.mark.parametrize(
+    "text, kind, word",
+    [
+        ("squeeze the yellow ball", "unsupported_verb", "squeeze"),  # an unknown word where the verb stands
+        ("could you polish the red key", "unsupported_verb", "polish"),
+        ("please wipe it", "unsupported_verb", "wipe"),
+        ("the lightest of the boxes", "unsupported_relation", "lightest"),  # a superlative
+        ("the oldest key", "unsupported_relation", "oldest"),
+        ("a ball heavier than the box", "unsupported_relation", "heavier"),  # a comparison
+        ("the handle of the box", "unknown_word", "handle"),  # what is picked out of the phrase after "of"
+        ("the ball with stripes", "unknown_word", "stripes"),
+        ("the ball you dropped", "unsupported_history", "dropped"),  # which object, by what happened to it
+        ("the box that was moved", "unsupported_history", "moved"),
+        ("not that one", "unsupported_history", "that one"),  # an exception pointing at an earlier object
+        ("where is the key", "not_an_instruction", None),  # a question
+        ("never mind", "not_an_instruction", None),  # nothing wanted: not "I don't mind"
+        ("cheers, that's everything", "not_an_instruction", None),  # the end of the conversation, not "anything"
+        ("one more key", "unsupported_history", "one more"),
+        ("the key beneath the box", "unsupported_relation", "beneath"),
+    ],
+)
 def test_an_unknown_word_is_never_read_past_where_its_place_says_what_it_does(text, kind, word):
     r = reader("two").read(text)
     assert r.error_kind == kind, r
@@ -91,29 +103,40 @@ def test_an_unknown_word_is_never_read_past_where_its_place_says_what_it_does(te
         assert word in r.words, r
 
 
-@pytest.mark.parametrize("text, meaning", [
-    ("hmm the red ball", "pickup_red AND pickup_ball"),  # an interjection is no verb
-    ("right then, the blue ball", "pickup_blue AND pickup_ball"),  # nor a place
-    ("whatever ball you like", "pickup_ball"),  # a choice, not a history
-    ("the yellow key I guess", "pickup_yellow AND pickup_key"),
-    ("red or grey, I'm not fussed", "pickup_red OR pickup_grey"),  # said of the speaker, not of the object
-    ("let me have the green box", "pickup_green AND pickup_box"),
-    ("snag me a blue key", "pickup_blue AND pickup_key"),
-    ("a green ball would make me happy", "pickup_green AND pickup_ball"),  # wanting, said as what it would do
-    ("a purple box would hit the spot", "pickup_purple AND pickup_box"),
-    ("if it's no trouble, the grey key", "pickup_grey AND pickup_key"),  # a courtesy: its "no" negates nothing
-    ("the red ball, no rush", "pickup_red AND pickup_ball"),
-    ("if there's a purple key, get me that", "pickup_purple AND pickup_key"),  # the condition names the object
-    ("i hate the red box", "NOT (pickup_red AND pickup_box)"),  # a verb of disliking negates its phrase
-])
+@pytest.mark.parametrize(
+    "text, meaning",
+    [
+        ("hmm the red ball", "pickup_red AND pickup_ball"),  # an interjection is no verb
+        ("right then, the blue ball", "pickup_blue AND pickup_ball"),  # nor a place
+        ("whatever ball you like", "pickup_ball"),  # a choice, not a history
+        ("the yellow key I guess", "pickup_yellow AND pickup_key"),
+        ("red or grey, I'm not fussed", "pickup_red OR pickup_grey"),  # said of the speaker, not of the object
+        ("let me have the green box", "pickup_green AND pickup_box"),
+        ("snag me a blue key", "pickup_blue AND pickup_key"),
+        ("a green ball would make me happy", "pickup_green AND pickup_ball"),  # wanting, said as what it would do
+        ("a purple box would hit the spot", "pickup_purple AND pickup_box"),
+        ("if it's no trouble, the grey key", "pickup_grey AND pickup_key"),  # a courtesy: its "no" negates nothing
+        ("the red ball, no rush", "pickup_red AND pickup_ball"),
+        ("if there's a purple key, get me that", "pickup_purple AND pickup_key"),  # the condition names the object
+        ("i hate the red box", "NOT (pickup_red AND pickup_box)"),  # a verb of disliking negates its phrase
+    ],
+)
 def test_words_around_the_object_that_do_not_change_it(text, meaning):
     r = reader("two").read(text)
     assert r.error_kind is None and not r.skipped, r
     assert truth("two", r.expression) == truth("two", parse(meaning)), r.expression
 
 
-@pytest.mark.parametrize("text", ["I would prefer the red key", "maybe the red key", "my favourite is the red key",
-                                  "honestly, the red key", "the red key, cheers"])
+@pytest.mark.parametrize(
+    "text",
+    [
+        "I would prefer the red key",
+        "maybe the red key",
+        "my favourite is the red key",
+        "honestly, the red key",
+        "the red key, cheers",
+    ],
+)
 def test_harmless_english_words_are_not_a_reason_to_reject(text):
     r = reader("two").read(text)
     assert r.error_kind is None and truth("two", r.expression) == truth("two", parse("pickup_red AND pickup_key"))
@@ -124,32 +147,42 @@ def test_no_preference_answers(text):
     assert reader("two").read(text).no_preference
 
 
-@pytest.mark.parametrize("text, skipped, meaning", [
-    ("the yellow key on the shelf", "shelf", "pickup_yellow AND pickup_key"),  # a phrase of its own after the object
-    ("a blue ball on the table", "table", "pickup_blue AND pickup_ball"),
-    ("the green box, the one from the garden", "garden", "pickup_green AND pickup_box"),
-    ("a grey key in a hurry", "hurry", "pickup_grey AND pickup_key"),
-    ("an ugly purple box", "ugly", "pickup_purple AND pickup_box"),  # an adjective before a noun of this world
-    ("the dusty key", "dusty", "pickup_key"),
-    ("the purple ball, my friend", "friend", "pickup_purple AND pickup_ball"),
-])
+@pytest.mark.parametrize(
+    "text, skipped, meaning",
+    [
+        (
+            "the yellow key on the shelf",
+            "shelf",
+            "pickup_yellow AND pickup_key",
+        ),  # a phrase of its own after the object
+        ("a blue ball on the table", "table", "pickup_blue AND pickup_ball"),
+        ("the green box, the one from the garden", "garden", "pickup_green AND pickup_box"),
+        ("a grey key in a hurry", "hurry", "pickup_grey AND pickup_key"),
+        ("an ugly purple box", "ugly", "pickup_purple AND pickup_box"),  # an adjective before a noun of this world
+        ("the dusty key", "dusty", "pickup_key"),
+        ("the purple ball, my friend", "friend", "pickup_purple AND pickup_ball"),
+    ],
+)
 def test_unknown_ordinary_words_that_leave_the_object_named_are_left_out_and_named(text, skipped, meaning):
     r = reader("two").read(text)
     assert r.error_kind is None and r.skipped == [skipped], r
     assert truth("two", r.expression) == truth("two", parse(meaning)), r.expression
 
 
-@pytest.mark.parametrize("text, word", [
-    ("a red lamp", "lamp"),  # the object itself is unknown: never read as "something red"
-    ("a purple lamp, please", "lamp"),
-    ("the yellow sock, thanks", "sock"),
-    ("get the box with the blue lid", "lid"),  # the attribute belongs to the unknown noun
-    ("fetch the umbrella", "umbrella"),
-    ("a velvet box", None),  # an adjective: left out (below), but a colour or material of another world is refused
-    ("a silver key", "silver"),
-    ("the gr ball", "gr"),  # a clipping of green or grey: never left out
-    ("grab the flimsy one", "flimsy"),  # left out, nothing of the object would be left
-])
+@pytest.mark.parametrize(
+    "text, word",
+    [
+        ("a red lamp", "lamp"),  # the object itself is unknown: never read as "something red"
+        ("a purple lamp, please", "lamp"),
+        ("the yellow sock, thanks", "sock"),
+        ("get the box with the blue lid", "lid"),  # the attribute belongs to the unknown noun
+        ("fetch the umbrella", "umbrella"),
+        ("a velvet box", None),  # an adjective: left out (below), but a colour or material of another world is refused
+        ("a silver key", "silver"),
+        ("the gr ball", "gr"),  # a clipping of green or grey: never left out
+        ("grab the flimsy one", "flimsy"),  # left out, nothing of the object would be left
+    ],
+)
 def test_unknown_words_that_name_the_object_or_an_attribute_are_refused(text, word):
     r = reader("two").read(text)
     if word is None:
@@ -158,56 +191,77 @@ def test_unknown_words_that_name_the_object_or_an_attribute_are_refused(text, wo
     assert r.error_kind == "unknown_word" and word in r.words, r
 
 
-@pytest.mark.parametrize("text, meaning", [
-    ("we could use a blue key", "pickup_blue AND pickup_key"),  # "could use": wanting, not a verb
-    ("I can really use the grey box", "pickup_grey AND pickup_box"),
-    ("the red ball right away", "pickup_red AND pickup_ball"),  # "right away" is no place
-    ("I'm after the green key", "pickup_green AND pickup_key"),  # an auxiliary is no unknown word
-    ("right, a purple box", "pickup_purple AND pickup_box"),  # an opening "right," is no place
-    ("the ball thats yellow", "pickup_yellow AND pickup_ball"),  # a contraction without its apostrophe
-    ("only grey keys", "pickup_grey AND pickup_key"),  # an adverb is no unknown word
-    ("the blue box, thanks a bunch", "pickup_blue AND pickup_box"),  # thanks with a measure
-])
+@pytest.mark.parametrize(
+    "text, meaning",
+    [
+        ("we could use a blue key", "pickup_blue AND pickup_key"),  # "could use": wanting, not a verb
+        ("I can really use the grey box", "pickup_grey AND pickup_box"),
+        ("the red ball right away", "pickup_red AND pickup_ball"),  # "right away" is no place
+        ("I'm after the green key", "pickup_green AND pickup_key"),  # an auxiliary is no unknown word
+        ("right, a purple box", "pickup_purple AND pickup_box"),  # an opening "right," is no place
+        ("the ball thats yellow", "pickup_yellow AND pickup_ball"),  # a contraction without its apostrophe
+        ("only grey keys", "pickup_grey AND pickup_key"),  # an adverb is no unknown word
+        ("the blue box, thanks a bunch", "pickup_blue AND pickup_box"),  # thanks with a measure
+    ],
+)
 def test_set_phrases_of_wanting_and_time(text, meaning):
     r = reader("two").read(text)
     assert r.error_kind is None and not r.skipped, r
     assert truth("two", r.expression) == truth("two", parse(meaning)), r.expression
 
 
-@pytest.mark.parametrize("text, meaning", [
-    ("the green key, sorry, the green box", "pickup_green AND pickup_box"),  # what follows the repair replaces it
-    ("a yellow ball, no wait, a grey ball", "pickup_grey AND pickup_ball"),
-    ("the red box, no, the red key", "pickup_red AND pickup_key"),
-    ("the blue key, I mean the purple one", "pickup_purple AND pickup_key"),  # "one": the type said before
-    ("the ball - actually make that the box", "pickup_box"),
-    ("sorry, I meant the grey key", "pickup_grey AND pickup_key"),  # nothing before it: nothing repaired
-    ("the yellow box, sorry", "pickup_yellow AND pickup_box"),  # nothing after it: nothing repaired
-    ("I actually want the green ball", "pickup_green AND pickup_ball"),  # not after a pause: no repair
-])
+@pytest.mark.parametrize(
+    "text, meaning",
+    [
+        ("the green key, sorry, the green box", "pickup_green AND pickup_box"),  # what follows the repair replaces it
+        ("a yellow ball, no wait, a grey ball", "pickup_grey AND pickup_ball"),
+        ("the red box, no, the red key", "pickup_red AND pickup_key"),
+        ("the blue key, I mean the purple one", "pickup_purple AND pickup_key"),  # "one": the type said before
+        ("the ball - actually make that the box", "pickup_box"),
+        ("sorry, I meant the grey key", "pickup_grey AND pickup_key"),  # nothing before it: nothing repaired
+        ("the yellow box, sorry", "pickup_yellow AND pickup_box"),  # nothing after it: nothing repaired
+        ("I actually want the green ball", "pickup_green AND pickup_ball"),  # not after a pause: no repair
+    ],
+)
 def test_a_self_correction_replaces_what_it_corrects(text, meaning):
     r = reader("two").read(text)
     assert r.error_kind is None, r
     assert truth("two", r.expression) == truth("two", parse(meaning)), r.expression
 
 
-@pytest.mark.parametrize("text, meaning", [
-    ("avoid the yellow key", "NOT (pickup_yellow AND pickup_key)"),  # a verb of avoiding is a negation
-    ("skip the balls", "NOT pickup_ball"),
-    ("steer clear of anything purple", "NOT pickup_purple"),
-    ("ignore the red box, fetch the red key", "pickup_red AND pickup_key"),
-    ("the grey ball is not what I want", "NOT (pickup_grey AND pickup_ball)"),  # a negated predicate
-    ("the blue keys are not the ones", "NOT (pickup_blue AND pickup_key)"),
-    ("I don't want the green box today", "NOT (pickup_green AND pickup_box)"),  # "today" is no history
-])
+@pytest.mark.parametrize(
+    "text, meaning",
+    [
+        ("avoid the yellow key", "NOT (pickup_yellow AND pickup_key)"),  # a verb of avoiding is a negation
+        ("skip the balls", "NOT pickup_ball"),
+        ("steer clear of anything purple", "NOT pickup_purple"),
+        ("ignore the red box, fetch the red key", "pickup_red AND pickup_key"),
+        ("the grey ball is not what I want", "NOT (pickup_grey AND pickup_ball)"),  # a negated predicate
+        ("the blue keys are not the ones", "NOT (pickup_blue AND pickup_key)"),
+        ("I don't want the green box today", "NOT (pickup_green AND pickup_box)"),  # "today" is no history
+    ],
+)
 def test_verbs_of_avoiding_and_negated_predicates_negate_the_phrase(text, meaning):
     r = reader("two").read(text)
     assert r.error_kind is None, r
     assert truth("two", r.expression) == truth("two", parse(meaning)), r.expression
 
 
-@pytest.mark.parametrize("text", ["you decide", "up to you", "your choice", "it's your call", "I'm easy",
-                                  "I'm not particular", "you pick for me", "you may select", "it makes no difference",
-                                  "all the same to me"])
+@pytest.mark.parametrize(
+    "text",
+    [
+        "you decide",
+        "up to you",
+        "your choice",
+        "it's your call",
+        "I'm easy",
+        "I'm not particular",
+        "you pick for me",
+        "you may select",
+        "it makes no difference",
+        "all the same to me",
+    ],
+)
 def test_handing_the_choice_over_is_no_preference(text):
     r = reader("two").read(text)
     assert r.no_preference and r.error_kind is None, r
@@ -229,12 +283,15 @@ def test_left_out_words_are_read_back_never_acted_on():
     assert plain.ok and not plain.confirm and not plain.unknown_words
 
 
-@pytest.mark.parametrize("text, meaning", [
-    ("the yellow key for my brother", "pickup_yellow AND pickup_key"),  # whom it is for: not which object
-    ("a red ball for your sister, please", "pickup_red AND pickup_ball"),
-    ("any old box", "pickup_box"),  # "any old": any
-    ("just any old thing", None),
-])
+@pytest.mark.parametrize(
+    "text, meaning",
+    [
+        ("the yellow key for my brother", "pickup_yellow AND pickup_key"),  # whom it is for: not which object
+        ("a red ball for your sister, please", "pickup_red AND pickup_ball"),
+        ("any old box", "pickup_box"),  # "any old": any
+        ("just any old thing", None),
+    ],
+)
 def test_whom_it_is_for_and_any_old_do_not_change_the_object(text, meaning):
     r = reader("two").read(text)
     assert r.error_kind is None and not r.skipped, r
@@ -263,10 +320,10 @@ def judged():
 
 def test_outside_set_is_frozen_and_large_enough():
     lines = load()
-    assert len(lines) >= 817 and {l.world for l in lines} == {"two", "three"}
-    assert set(range(1, 19)) <= {l.batch for l in lines}
-    assert {"place", "go_to", "put_next", "drop"} <= {l.category for l in lines}
-    assert len({l.category for l in lines}) >= 10
+    assert len(lines) >= 817 and {line.world for line in lines} == {"two", "three"}
+    assert set(range(1, 19)) <= {line.batch for line in lines}
+    assert {"place", "go_to", "put_next", "drop"} <= {line.category for line in lines}
+    assert len({line.category for line in lines}) >= 10
 
 
 KNOWN_REFUSALS = {
@@ -306,26 +363,29 @@ def test_plain_requests_are_rarely_confirmed(judged):
     assert plain["confirmed"] <= 0.03 * sum(plain.values())
 
 
-@pytest.mark.parametrize("world, text, meaning", [
-    ("two", "the non-red ball", "pickup_ball AND NOT pickup_red"),
-    ("two", "a nongreen box please", "pickup_box AND NOT pickup_green"),
-    ("three", "something non-metal", "NOT pickup_metal"),
-    ("two", "if there is a red ball pick it up", "pickup_red AND pickup_ball"),
-    ("two", "pick it up if there is a purple key", "pickup_purple AND pickup_key"),
-    ("three", "if a metal box is there, fetch it", "pickup_metal AND pickup_box"),
-    ("two", "if there is a red ball, pick up the blue key", "pickup_blue AND pickup_key"),
-    ("two", "anything except keys and balls", "pickup_box"),
-    ("two", "any key but the yellow one", "pickup_key AND NOT pickup_yellow"),
-    ("two", "a key that is anything but grey", "pickup_key AND NOT pickup_grey"),
-    ("two", "a ball, blue or green", "pickup_ball AND (pickup_blue OR pickup_green)"),
-    ("two", "a box that is either red or grey", "pickup_box AND (pickup_red OR pickup_grey)"),
-    ("three", "a key made of metal or plastic", "pickup_key"),
-    ("two", "a yellow ball or key", "pickup_yellow AND (pickup_ball OR pickup_key)"),
-    ("two", "a yellow ball or a key", "(pickup_yellow AND pickup_ball) OR pickup_key"),
-    ("two", "not the ball that is blue", "NOT (pickup_blue AND pickup_ball)"),
-    ("three", "the thing that is red and metal or a key", "(pickup_red AND pickup_metal) OR pickup_key"),
-    ("three", "anything, just not the thing that is just red and metal", "NOT (pickup_red AND pickup_metal)"),
-])
+@pytest.mark.parametrize(
+    "world, text, meaning",
+    [
+        ("two", "the non-red ball", "pickup_ball AND NOT pickup_red"),
+        ("two", "a nongreen box please", "pickup_box AND NOT pickup_green"),
+        ("three", "something non-metal", "NOT pickup_metal"),
+        ("two", "if there is a red ball pick it up", "pickup_red AND pickup_ball"),
+        ("two", "pick it up if there is a purple key", "pickup_purple AND pickup_key"),
+        ("three", "if a metal box is there, fetch it", "pickup_metal AND pickup_box"),
+        ("two", "if there is a red ball, pick up the blue key", "pickup_blue AND pickup_key"),
+        ("two", "anything except keys and balls", "pickup_box"),
+        ("two", "any key but the yellow one", "pickup_key AND NOT pickup_yellow"),
+        ("two", "a key that is anything but grey", "pickup_key AND NOT pickup_grey"),
+        ("two", "a ball, blue or green", "pickup_ball AND (pickup_blue OR pickup_green)"),
+        ("two", "a box that is either red or grey", "pickup_box AND (pickup_red OR pickup_grey)"),
+        ("three", "a key made of metal or plastic", "pickup_key"),
+        ("two", "a yellow ball or key", "pickup_yellow AND (pickup_ball OR pickup_key)"),
+        ("two", "a yellow ball or a key", "(pickup_yellow AND pickup_ball) OR pickup_key"),
+        ("two", "not the ball that is blue", "NOT (pickup_blue AND pickup_ball)"),
+        ("three", "the thing that is red and metal or a key", "(pickup_red AND pickup_metal) OR pickup_key"),
+        ("three", "anything, just not the thing that is just red and metal", "NOT (pickup_red AND pickup_metal)"),
+    ],
+)
 def test_the_whole_grammar(world, text, meaning):
     """Negation inside a phrase ("non-"), conditions that name the object, exception lists, attribute lists after
     a comma or a relative clause, and a type after "or" that shares the attributes before it."""
@@ -334,8 +394,10 @@ def test_the_whole_grammar(world, text, meaning):
     assert truth(world, r.expression) == truth(world, parse(meaning)), r.expression
 
 
-@pytest.mark.parametrize("text, word, form", [("pick up the red bx", "bx", "box"), ("the purp ball", "purp", "purple"),
-                                              ("a yel key", "yel", "yellow")])
+@pytest.mark.parametrize(
+    "text, word, form",
+    [("pick up the red bx", "bx", "box"), ("the purp ball", "purp", "purple"), ("a yel key", "yel", "yellow")],
+)
 def test_a_clipped_word_is_read_as_the_one_word_it_may_be_and_asked_about(text, word, form):
     r = reader("two").read(text)
     assert r.error_kind is None and r.guessed == {word: form}

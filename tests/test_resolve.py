@@ -1,6 +1,7 @@
-from robotask.core.attributes import THREE, TWO, ObjectDesc as O
-from robotask.core.resolve import best_class, differing_classes, expected_questions, options, profile_choice
+from robotask.core.attributes import THREE, TWO
+from robotask.core.attributes import ObjectDesc as O
 from robotask.core.profile import Profile
+from robotask.core.resolve import best_class, differing_classes, expected_questions, options, profile_choice
 
 
 def test_differing_classes_and_options():
@@ -12,12 +13,20 @@ def test_differing_classes_and_options():
 
 def test_question_wording():
     assert TWO.attribute_class("colour").question(["red", "blue"]) == "Which colour would you like: red or blue?"
-    assert THREE.attribute_class("material").question(["metal", "plastic"]) == "Which material would you like: metal or plastic?"
+    assert (
+        THREE.attribute_class("material").question(["metal", "plastic"])
+        == "Which material would you like: metal or plastic?"
+    )
 
 
 def test_best_class_splits_best():
     # colour splits the four candidates into singletons; type leaves pairs
-    cands = [O("ball", "red", "metal"), O("ball", "blue", "metal"), O("key", "green", "metal"), O("key", "red", "plastic")]
+    cands = [
+        O("ball", "red", "metal"),
+        O("ball", "blue", "metal"),
+        O("key", "green", "metal"),
+        O("key", "red", "plastic"),
+    ]
     p = Profile(THREE)
     assert best_class(cands, THREE, p) == "colour"
     assert expected_questions(cands, THREE, p) > 1.0

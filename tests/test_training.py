@@ -1,11 +1,10 @@
 import numpy as np
+import pytest
 import torch
 
 from robotask.core.attributes import vocabulary
-from robotask.core.planner import extended_values
-import pytest
-
 from robotask.core.dynamics import step_layouts
+from robotask.core.planner import extended_values
 from robotask.core.spec import WorldSpec
 from robotask.core.training import RewardConfig, TrainConfig, VecWorld, targets, train_values
 from robotask.core.values import NetworkConfig, ValueFunctions
@@ -16,8 +15,16 @@ TINY = NetworkConfig(cell_channels=8, cell_features=8, iterations=6)
 
 def test_tiny_training_run_writes_a_loadable_artifact(tmp_path, world):
     config = TrainConfig(
-        world=world, env_steps=600, warmup_steps=200, n_envs=8, batch_size=16, eval_every=10_000,
-        eval_episodes=2, final_eval_episodes=2, buffer_size=2000, network=TINY,
+        world=world,
+        env_steps=600,
+        warmup_steps=200,
+        n_envs=8,
+        batch_size=16,
+        eval_every=10_000,
+        eval_episodes=2,
+        final_eval_episodes=2,
+        buffer_size=2000,
+        network=TINY,
     )
     manifest = train_values(config, tmp_path / "vf").manifest
     assert manifest["env_steps"] >= 600 and manifest["updates"] > 0
@@ -42,8 +49,17 @@ def test_tiny_training_run_writes_a_loadable_artifact(tmp_path, world):
 @pytest.mark.parametrize("other_tasks", [1, None])
 def test_tiny_training_run_of_the_value_iteration_network(tmp_path, other_tasks):
     config = TrainConfig(
-        world="three", env_steps=400, warmup_steps=200, n_envs=8, batch_size=8, goals_per_state=4, eval_every=10_000,
-        eval_episodes=2, final_eval_episodes=2, buffer_size=2000, other_tasks=other_tasks,
+        world="three",
+        env_steps=400,
+        warmup_steps=200,
+        n_envs=8,
+        batch_size=8,
+        goals_per_state=4,
+        eval_every=10_000,
+        eval_episodes=2,
+        final_eval_episodes=2,
+        buffer_size=2000,
+        other_tasks=other_tasks,
         network=NetworkConfig(arch="value-iteration", iterations=6),
     )
     manifest = train_values(config, tmp_path / "vf").manifest
@@ -61,13 +77,26 @@ def test_value_iteration_training_needs_the_rewards_discount_and_settings_in_ran
     with pytest.raises(ValueError, match="iterations"):
         train_values(TrainConfig(network=NetworkConfig(iterations=1), env_steps=10), tmp_path / "vf")
     with pytest.raises(ValueError, match="discount"):
-        train_values(TrainConfig(network=NetworkConfig(arch="value-iteration", gamma=0.9), env_steps=10), tmp_path / "vf")
+        train_values(
+            TrainConfig(network=NetworkConfig(arch="value-iteration", gamma=0.9), env_steps=10), tmp_path / "vf"
+        )
 
 
 def test_a_training_run_in_another_room_records_it_and_serves_any_room(tmp_path):
     config = TrainConfig(
-        world="two", room=6, distractors=3, env_steps=300, warmup_steps=150, n_envs=8, batch_size=8, goals_per_state=4,
-        eval_every=10_000, eval_episodes=2, final_eval_episodes=2, buffer_size=2000, network=TINY,
+        world="two",
+        room=6,
+        distractors=3,
+        env_steps=300,
+        warmup_steps=150,
+        n_envs=8,
+        batch_size=8,
+        goals_per_state=4,
+        eval_every=10_000,
+        eval_episodes=2,
+        final_eval_episodes=2,
+        buffer_size=2000,
+        network=TINY,
     )
     manifest = train_values(config, tmp_path / "vf").manifest
     assert manifest["spec"] == {"world": "two", "room": 6, "distractors": 3, "budget": 24}
@@ -187,8 +216,18 @@ def test_replay_draws_the_asked_share_of_revisits_and_forgets_overwritten_ones()
 
 def test_tiny_training_run_with_greedy_envs_and_revisit_replay(tmp_path):
     config = TrainConfig(
-        world="two", env_steps=600, warmup_steps=100, n_envs=8, batch_size=16, eval_every=10_000, eval_episodes=2,
-        final_eval_episodes=2, buffer_size=2000, greedy_envs=4, revisit_fraction=0.2, eps_fraction=0.1,
+        world="two",
+        env_steps=600,
+        warmup_steps=100,
+        n_envs=8,
+        batch_size=16,
+        eval_every=10_000,
+        eval_episodes=2,
+        final_eval_episodes=2,
+        buffer_size=2000,
+        greedy_envs=4,
+        revisit_fraction=0.2,
+        eps_fraction=0.1,
         network=TINY,
     )
     manifest = train_values(config, tmp_path / "vf").manifest
@@ -207,5 +246,5 @@ def test_select_goals_puts_present_goals_first_then_their_twins():
         goals = select_goals(scene.codes().reshape(1, -1), np.ones(18, dtype=bool), 8, rng, twins)[0]
         present = {voc.goal_index[o.desc] for o in scene.objects}
         assert set(goals[: len(present)]) == present
-        rest = goals[len(present):]
+        rest = goals[len(present) :]
         assert all(twins[list(present)][:, g].any() for g in rest)  # 15 twins at least: no random fill needed

@@ -6,11 +6,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from robotask.core.attributes import THREE, TWO
+from robotask.core.expr import parse_valid
 from robotask.core.language.corpus import NO_PREFERENCE, build_corpus, noise, typo
 from robotask.core.language.lexicon import WordChecker, within_one_edit
 from robotask.core.language.model import EOS, N_BYTE_IDS, Translator, TranslatorConfig, build_t5, encode_text
 from robotask.core.language.training import train_translator
-from robotask.core.expr import parse_valid
 
 
 def test_corpus_targets_are_canonical_and_templates_held_out(world):
@@ -85,7 +85,10 @@ def test_every_corpus_target_meets_the_decoding_constraints(world):
 
 def test_attribute_words_and_operator_words():
     checker = WordChecker(TWO)
-    assert checker.named_groups("the gren ball") == [frozenset({"pickup_green", "pickup_grey"}), frozenset({"pickup_ball"})]
+    assert checker.named_groups("the gren ball") == [
+        frozenset({"pickup_green", "pickup_grey"}),
+        frozenset({"pickup_ball"}),
+    ]
     assert checker.named_groups("i ned the key") == [frozenset({"pickup_key"})]  # 'ned' may be 'need'
     assert checker.operators("the red ball") == set()
     assert checker.operators("anything othr than a key") == {"NOT"}
@@ -96,9 +99,20 @@ def test_attribute_words_and_operator_words():
 
 
 @settings(max_examples=30, deadline=None)
-@given(st.integers(0, 2**31), st.sampled_from(["pick up the red ball", "either", "the bleu or green key",
-                                               "anything but a box", "the grey one", "xyz",
-                                               "the red or blue ball that is not a key"]))
+@given(
+    st.integers(0, 2**31),
+    st.sampled_from(
+        [
+            "pick up the red ball",
+            "either",
+            "the bleu or green key",
+            "anything but a box",
+            "the grey one",
+            "xyz",
+            "the red or blue ball that is not a key",
+        ]
+    ),
+)
 def test_constrained_decoding_ends_in_an_expression_of_the_named_tokens(seed, text):
     """Whatever the scores, decoding ends in a parsable expression (or ANY) of the tokens the text names, each once."""
     torch.manual_seed(seed)
@@ -139,9 +153,21 @@ def _tiny_translator() -> Translator:
 
 
 def test_tiny_training_run_saves_and_loads(tmp_path):
-    config = TranslatorConfig(world="two", d_model=32, d_ff=64, num_layers=1, num_decoder_layers=1, n_train=300,
-                              n_held_out=50, steps=20, rl_steps=2, batch_size=16, rl_batch_size=8, n_grammar=140,
-                              n_grammar_held_out=70)
+    config = TranslatorConfig(
+        world="two",
+        d_model=32,
+        d_ff=64,
+        num_layers=1,
+        num_decoder_layers=1,
+        n_train=300,
+        n_held_out=50,
+        steps=20,
+        rl_steps=2,
+        batch_size=16,
+        rl_batch_size=8,
+        n_grammar=140,
+        n_grammar_held_out=70,
+    )
     translator = train_translator(config)
     m = translator.manifest
     assert m["corpus_seed"] == 0 and 0 <= m["metrics"]["held_out_exact_match"] <= 1
@@ -169,8 +195,18 @@ def test_a_local_pretrained_checkpoint_loads(tmp_path):
 
     tokenizer = ByT5Tokenizer(extra_ids=0)
     tokenizer.add_tokens(list(output_symbols(TWO)))
-    model = T5ForConditionalGeneration(T5Config(vocab_size=len(tokenizer), d_model=16, d_kv=4, d_ff=16, num_layers=1,
-                                                num_decoder_layers=1, num_heads=2, decoder_start_token_id=0))
+    model = T5ForConditionalGeneration(
+        T5Config(
+            vocab_size=len(tokenizer),
+            d_model=16,
+            d_kv=4,
+            d_ff=16,
+            num_layers=1,
+            num_decoder_layers=1,
+            num_heads=2,
+            decoder_start_token_id=0,
+        )
+    )
     model.save_pretrained(tmp_path / "ckpt")
     tokenizer.save_pretrained(tmp_path / "ckpt")
     translator = Translator.from_pretrained(tmp_path / "ckpt", "two")
@@ -230,14 +266,16 @@ def test_grammar_families_mean_what_the_reader_reads(world):
     reader = Reader(voc, checker.known, checker.foreign)
     examples = grammar_examples(voc, 5, 700)
     readings = [reader.read(e.text) for e in examples]
-    same = sum(r.expression is not None and truth_table(r.expression, voc) == truth_table(parse_valid(e.target, voc), voc)
-               for r, e in zip(readings, examples))
+    same = sum(
+        r.expression is not None and truth_table(r.expression, voc) == truth_table(parse_valid(e.target, voc), voc)
+        for r, e in zip(readings, examples)
+    )
     assert same >= 0.95 * len(examples), same
 
 
 def test_a_refusal_inside_a_question_offers_an_example_from_the_options_at_hand():
-    from robotask.core.language.vocabulary import example_for
     from robotask.cli.models import load_translator
+    from robotask.core.language.vocabulary import example_for
 
     error = load_translator("two").translate("the bigger one").error
     assert '"the red one"' in error
@@ -266,7 +304,11 @@ def test_the_same_weights_are_the_same_bytes_in_every_process(tmp_path):
     digests = set()
     for seed in ("1", "2", "3"):
         out = tmp_path / seed
-        subprocess.run([sys.executable, "-c", SAVE_ONE, str(out)], check=True, capture_output=True,
-                       env={**os.environ, "PYTHONHASHSEED": seed})
+        subprocess.run(
+            [sys.executable, "-c", SAVE_ONE, str(out)],
+            check=True,
+            capture_output=True,
+            env={**os.environ, "PYTHONHASHSEED": seed},
+        )
         digests.add(hashlib.sha256((out / "model.safetensors").read_bytes()).hexdigest())
     assert len(digests) == 1

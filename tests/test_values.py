@@ -2,25 +2,34 @@ import json
 
 import numpy as np
 import pytest
-
-from robotask.core.artifacts import seal
-from robotask.core.values.nets.value_iteration import PlanMap
 import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
-
 from oracle import select
 
+from robotask.core.artifacts import seal
 from robotask.core.attributes import TWO, vocabulary
-from robotask.core.expr import parse
-from robotask.core.world import sample_scene
 from robotask.core.errors import ArtifactError
+from robotask.core.expr import parse
 from robotask.core.spec import WorldSpec
 from robotask.core.values import (
-    NetworkConfig, ValueFunctions, bounds, build_network, compose, default_tiles, expression_tasks, policy,
-    q_and, q_not, q_or, satisfiable, save_artifact,
+    NetworkConfig,
+    ValueFunctions,
+    bounds,
+    build_network,
+    compose,
+    default_tiles,
+    expression_tasks,
+    policy,
+    q_and,
+    q_not,
+    q_or,
+    satisfiable,
+    save_artifact,
 )
+from robotask.core.values.nets.value_iteration import PlanMap
+from robotask.core.world import sample_scene
 
 floats = st.floats(-3, 3, allow_nan=False, width=32)
 tensors = arrays(np.float32, (4, 5), elements=floats).map(torch.from_numpy)
@@ -41,8 +50,12 @@ def test_not_and_de_morgan_within_bounds(a, b, x, y):
     upper, lower = torch.maximum(x, y) + 0.5, torch.minimum(x, y) - 0.5
     a, b = a.clamp(lower, upper), b.clamp(lower, upper)
     assert torch.allclose(q_not(q_not(a, upper, lower), upper, lower), a, atol=1e-5)
-    assert torch.allclose(q_not(q_and(a, b), upper, lower), q_or(q_not(a, upper, lower), q_not(b, upper, lower)), atol=1e-5)
-    assert torch.allclose(q_not(q_or(a, b), upper, lower), q_and(q_not(a, upper, lower), q_not(b, upper, lower)), atol=1e-5)
+    assert torch.allclose(
+        q_not(q_and(a, b), upper, lower), q_or(q_not(a, upper, lower), q_not(b, upper, lower)), atol=1e-5
+    )
+    assert torch.allclose(
+        q_not(q_or(a, b), upper, lower), q_and(q_not(a, upper, lower), q_not(b, upper, lower)), atol=1e-5
+    )
 
 
 def _exact_like(voc):
@@ -57,7 +70,9 @@ def test_compose_selects_matching_goals():
     sat = satisfiable(compose(parse("pickup_red AND pickup_ball"), q, voc))
     assert [voc.goals[i].words() for i in torch.nonzero(sat).flatten()] == ["red ball"]
     sat = satisfiable(compose(parse("pickup_ball AND NOT pickup_red"), q, voc))
-    assert {voc.goals[i].words() for i in torch.nonzero(sat).flatten()} == {f"{c} ball" for c in voc.classes[1].values if c != "red"}
+    assert {voc.goals[i].words() for i in torch.nonzero(sat).flatten()} == {
+        f"{c} ball" for c in voc.classes[1].values if c != "red"
+    }
     upper, lower = bounds(q, voc)
     assert bool((satisfiable(upper)).all()) and not bool(satisfiable(lower).any())
 
@@ -82,7 +97,10 @@ def test_frame_and_tile_paths_agree():
     d = np.array([s.agent_dir for s in scenes])
     pose = torch.as_tensor(np.c_[pos, d])
     frames = torch.as_tensor(render_frames("two", codes, pos, d, 8))
-    via_tiles = net.forward_cells(net.cell_features_of_tiles(default_tiles("two", 8))[torch.as_tensor(agent_codes("two", codes, pose.numpy()))], pose)
+    via_tiles = net.forward_cells(
+        net.cell_features_of_tiles(default_tiles("two", 8))[torch.as_tensor(agent_codes("two", codes, pose.numpy()))],
+        pose,
+    )
     assert torch.allclose(net(frames, pose), via_tiles, atol=1e-5)
     # a network that evaluates every task answers requests for a few of them with those tasks of all of them
     vf = ValueFunctions(net, voc, {})
@@ -95,9 +113,15 @@ def test_artifact_errors(tmp_path):
     with pytest.raises(ArtifactError, match="no value-function artifact"):
         ValueFunctions.load(tmp_path / "missing")
     net = build_network(NetworkConfig(), TWO)
-    manifest = {"kind": "values", "schema_version": 2, "world": "two", "network": NetworkConfig().__dict__,
-                "spec": WorldSpec().as_dict(),
-                "tokens": list(TWO.tokens), "goals": [g.as_dict() for g in TWO.goals]}
+    manifest = {
+        "kind": "values",
+        "schema_version": 2,
+        "world": "two",
+        "network": NetworkConfig().__dict__,
+        "spec": WorldSpec().as_dict(),
+        "tokens": list(TWO.tokens),
+        "goals": [g.as_dict() for g in TWO.goals],
+    }
     sealed = save_artifact(net, manifest, tmp_path / "a")
     assert set(sealed["checksums"]) == {"values.safetensors", "manifest"}
     assert ValueFunctions.load(tmp_path / "a").voc.world == "two"
@@ -114,7 +138,9 @@ def test_artifact_errors(tmp_path):
     (tmp_path / "a" / "manifest.json").write_text(json.dumps({**sealed, "schema_version": 99}))
     with pytest.raises(ArtifactError, match="changed after training"):
         ValueFunctions.load(tmp_path / "a")
-    (tmp_path / "a" / "manifest.json").write_text(json.dumps(seal({**sealed, "schema_version": 99}, tmp_path / "a", ["values.safetensors"])))
+    (tmp_path / "a" / "manifest.json").write_text(
+        json.dumps(seal({**sealed, "schema_version": 99}, tmp_path / "a", ["values.safetensors"]))
+    )
     with pytest.raises(ArtifactError, match="schema"):
         ValueFunctions.load(tmp_path / "a")
 
@@ -177,8 +203,13 @@ def test_acting_requests_give_the_policy_of_the_full_description_restricted_to_t
         assert torch.allclose(got[n], compose(expr, q[n], voc)[g])
 
 
-EXPRESSIONS = ["pickup_red", "pickup_red AND pickup_ball", "pickup_ball AND NOT pickup_red",
-               "(pickup_blue OR pickup_green) AND NOT pickup_key", "NOT pickup_box"]
+EXPRESSIONS = [
+    "pickup_red",
+    "pickup_red AND pickup_ball",
+    "pickup_ball AND NOT pickup_red",
+    "(pickup_blue OR pickup_green) AND NOT pickup_key",
+    "NOT pickup_box",
+]
 
 
 @pytest.mark.parametrize("text", EXPRESSIONS)
@@ -186,7 +217,9 @@ def test_composing_only_the_tasks_an_expression_reads_gives_the_same_values(text
     voc = TWO
     expr = parse(text)
     tasks = expression_tasks(expr, voc)
-    assert set(tasks) >= {voc.tokens.index(t) for t in text.replace("(", " ").replace(")", " ").split() if t.startswith("pickup_")}
+    assert set(tasks) >= {
+        voc.tokens.index(t) for t in text.replace("(", " ").replace(")", " ").split() if t.startswith("pickup_")
+    }
     q = torch.randn(3, len(voc.tokens), len(voc.goals), 4, generator=torch.Generator().manual_seed(1))
     assert torch.equal(compose(expr, q[:, list(tasks)], voc, tasks), compose(expr, q, voc))
     with pytest.raises(ValueError, match="not task"):
@@ -204,9 +237,9 @@ def test_cell_features_of_frames_equal_the_per_cell_conv():
 def test_value_iteration_recurrence_on_the_true_map_gives_the_exact_values(world):
     """The value-iteration network's recurrence, fed the true map (free cells, objects, terminal rewards) and step
     reward, reproduces the planner's exact extended values at every pose."""
+    from robotask.core.dynamics import room_geometry
     from robotask.core.planner import extended_values
     from robotask.core.training import RewardConfig
-    from robotask.core.dynamics import room_geometry
     from robotask.core.values import ValueIterationNet
     from robotask.core.world import FIRST_OBJECT, sample_scene
 
@@ -215,7 +248,9 @@ def test_value_iteration_recurrence_on_the_true_map_gives_the_exact_values(world
     assert isinstance(net, ValueIterationNet)
     member = np.asarray(voc.membership(), dtype=bool)
     codes = sample_scene(WorldSpec(world), np.random.default_rng(3)).codes()
-    exact = extended_values(codes, len(voc.goals), member, rw.r_max, rw.r_min, rw.r_min_bar, rw.step, rw.gamma, FIRST_OBJECT)
+    exact = extended_values(
+        codes, len(voc.goals), member, rw.r_max, rw.r_min, rw.r_min_bar, rw.step, rw.gamma, FIRST_OBJECT
+    )
     flat = torch.as_tensor(codes.reshape(-1).astype(np.int64))
     holds = (flat >= FIRST_OBJECT).float()[None]
     reward = torch.full((1, len(voc.goals), len(voc.tokens), 49), rw.r_min_bar)
@@ -224,15 +259,23 @@ def test_value_iteration_recurrence_on_the_true_map_gives_the_exact_values(world
         reward[0, o, :, c] = torch.where(torch.as_tensor(member[:, o]), rw.r_max, rw.r_min)
     geo = room_geometry(7)
     front = torch.from_numpy(geo.front_cell)
-    m = PlanMap(size=7, passable_f=(flat == 0).float()[None][:, front][:, None, None],
-                stay_unless_object=1 - holds[:, front][:, None, None], pick_terminal=holds[:, front][:, None, None] * reward[..., front],
-                passable_logit=torch.zeros(1, 49), holds_logit=torch.zeros(1, 49), reward=reward)
+    m = PlanMap(
+        size=7,
+        passable_f=(flat == 0).float()[None][:, front][:, None, None],
+        stay_unless_object=1 - holds[:, front][:, None, None],
+        pick_terminal=holds[:, front][:, None, None] * reward[..., front],
+        passable_logit=torch.zeros(1, 49),
+        holds_logit=torch.zeros(1, 49),
+        reward=reward,
+    )
     with torch.no_grad():
         net.step_reward.fill_(rw.step)
         v = torch.zeros(1, len(voc.goals), len(voc.tokens), 4, len(geo.interior))
         for _ in range(39):
             v = net._backup(v, m)
-        poses = torch.tensor([[c // 7, c % 7, d] for c in geo.interior.tolist() if codes.reshape(-1)[c] == 0 for d in range(4)])
+        poses = torch.tensor(
+            [[c // 7, c % 7, d] for c in geo.interior.tolist() if codes.reshape(-1)[c] == 0 for d in range(4)]
+        )
         q = net.values_at(v, m, poses[None])[0]  # (P, T, G, A)
     want = torch.as_tensor(exact[poses[:, 0], poses[:, 1], poses[:, 2]], dtype=torch.float32)
     assert torch.allclose(q, want, atol=1e-4)
@@ -252,7 +295,9 @@ def test_value_iteration_map_is_the_same_from_every_pose():
     free = [(x, y, d) for x in range(7) for y in range(7) for d in range(4) if codes[x, y] == 0]
     poses = torch.tensor(free)
     with torch.no_grad():
-        per_pose = net.forward_cells(table[torch.as_tensor(agent_codes("two", np.repeat(codes[None], len(free), 0), poses.numpy()))], poses)
+        per_pose = net.forward_cells(
+            table[torch.as_tensor(agent_codes("two", np.repeat(codes[None], len(free), 0), poses.numpy()))], poses
+        )
         v, m = net.value_map(table[torch.as_tensor(codes.reshape(1, -1).astype(np.int64))])
         from_map = net.values_at(v, m, poses[None])[0]
     assert torch.allclose(per_pose, from_map, atol=1e-6)
@@ -275,7 +320,9 @@ def test_value_iteration_layout_values_equal_those_of_the_frames_and_are_kept_pe
     assert len(vf._maps) == 1  # one recurrence served every pose of the layout
     goals = np.random.default_rng(0).integers(18, size=(len(free), 3))
     picked = vf.evaluate_layouts(batch, pos, d, goals)
-    assert torch.allclose(picked, from_frames[torch.arange(len(free))[:, None], :, torch.as_tensor(goals)].permute(0, 2, 1, 3), atol=1e-5)
+    assert torch.allclose(
+        picked, from_frames[torch.arange(len(free))[:, None], :, torch.as_tensor(goals)].permute(0, 2, 1, 3), atol=1e-5
+    )
     rng = np.random.default_rng(6)
     others = np.stack([sample_scene(WorldSpec("three"), rng).codes() for _ in range(MAPS_KEPT + 5)])
     vf.evaluate_layouts(others, np.tile([1, 1], (len(others), 1)), np.zeros(len(others), dtype=np.int64))
@@ -293,7 +340,9 @@ def test_value_iteration_fast_recurrence_equals_the_differentiable_one(world):
     vf = load_values(world)
     rng = np.random.default_rng(8)
     codes = np.stack([sample_scene(WorldSpec(world), rng).codes() for _ in range(16)]).reshape(16, -1).astype(np.int64)
-    cells = vf.net.cell_features_of_tiles(torch.as_tensor(tile_table(world, vf.tile_size)))[torch.as_tensor(codes)].detach()
+    cells = vf.net.cell_features_of_tiles(torch.as_tensor(tile_table(world, vf.tile_size)))[
+        torch.as_tensor(codes)
+    ].detach()
     with torch.no_grad():
         fast, _ = vf.net.value_map(cells)
     poses = torch.tensor([(x, y, d) for x in range(1, 6) for y in range(1, 6) for d in range(4)])
@@ -333,8 +382,8 @@ def test_far_objects_within_the_budget_are_satisfiable(seed, setting):
 def test_pick_up_the_far_red_ball():
     from robotask.cli.models import load_translator, load_values
     from robotask.core.loop.interaction import Interaction, ScriptedUser
-    from robotask.core.world import PickupEnv
     from robotask.core.profile import Profile
+    from robotask.core.world import PickupEnv
 
     vf, tr = load_values("two"), load_translator("two")
     env = PickupEnv(WorldSpec("two"))
@@ -356,9 +405,19 @@ def test_satisfiable_goals_are_the_reachable_matching_objects_in_bigger_rooms(ro
         goal = s.objects[int(rng.integers(len(s.objects)))].desc
         classes = list(rng.choice(voc.class_names, size=int(rng.integers(1, 4)), replace=False))
         expr = And(tuple(Token(voc.token_of(goal.get(c))) for c in classes))
-        got = {voc.goals[g] for g in np.flatnonzero(vf.satisfiable_goals(expr, s.codes(), np.array([*s.agent_pos, s.agent_dir]), spec.budget))}
-        truth = {o.desc for o in s.objects if all(o.desc.get(c) == goal.get(c) for c in classes)
-                 and s.steps_to_nearest(o.desc) is not None and s.steps_to_nearest(o.desc) <= spec.budget}
+        got = {
+            voc.goals[g]
+            for g in np.flatnonzero(
+                vf.satisfiable_goals(expr, s.codes(), np.array([*s.agent_pos, s.agent_dir]), spec.budget)
+            )
+        }
+        truth = {
+            o.desc
+            for o in s.objects
+            if all(o.desc.get(c) == goal.get(c) for c in classes)
+            and s.steps_to_nearest(o.desc) is not None
+            and s.steps_to_nearest(o.desc) <= spec.budget
+        }
         assert got == truth
 
 
@@ -368,8 +427,15 @@ def test_a_network_that_cannot_serve_a_room_is_refused(monkeypatch):
 
     vf = ValueFunctions.load(values_path("two"), spec=WorldSpec("two", 12))
     assert vf.trained == WorldSpec("two") and vf.iterations == 48
-    monkeypatch.setattr(ValueIterationNet, "refusal", staticmethod(
-        lambda trained, spec: None if spec.room == trained.room else f"it was trained for {trained.room}x{trained.room} only"))
+    monkeypatch.setattr(
+        ValueIterationNet,
+        "refusal",
+        staticmethod(
+            lambda trained, spec: (
+                None if spec.room == trained.room else f"it was trained for {trained.room}x{trained.room} only"
+            )
+        ),
+    )
     assert ValueFunctions.load(values_path("two")).spec.room == 5
     with pytest.raises(ArtifactError, match="cannot serve a 8x8 room.*trained for 5x5 only"):
         ValueFunctions.load(values_path("two"), spec=WorldSpec("two", 8))

@@ -14,7 +14,13 @@ from robotask.core.planner import FORWARD, LEFT, PICKUP, RIGHT, optimal_steps, s
 from robotask.core.registration import env_ids
 from robotask.core.spec import WorldSpec
 from robotask.core.world import (
-    PickupEnv, PlacedObject, Scene, SceneError, render_frames, sample_scene, shade,
+    PickupEnv,
+    PlacedObject,
+    Scene,
+    SceneError,
+    render_frames,
+    sample_scene,
+    shade,
 )
 
 
@@ -48,7 +54,9 @@ def test_scene_invariants(world, setting):
             sharing = sum(o.desc.get(ambiguity) == goal.get(ambiguity) for o in sc.objects[1:])
             if setting != "random":
                 assert sharing >= int(setting)
-            steps = optimal_steps((*sc.agent_pos, sc.agent_dir), {o.pos for o in sc.objects}, [sc.goal_object.pos], size=7)
+            steps = optimal_steps(
+                (*sc.agent_pos, sc.agent_dir), {o.pos for o in sc.objects}, [sc.goal_object.pos], size=7
+            )
             assert steps is not None and steps <= 20
 
 
@@ -81,8 +89,12 @@ def test_planner_hand_made():
 
 
 @settings(max_examples=300, deadline=None)
-@given(st.permutations([(x, y) for x in range(1, 6) for y in range(1, 6)]), st.integers(1, 18), st.integers(0, 3),
-       st.integers(0, 3))
+@given(
+    st.permutations([(x, y) for x in range(1, 6) for y in range(1, 6)]),
+    st.integers(1, 18),
+    st.integers(0, 3),
+    st.integers(0, 3),
+)
 def test_shortest_pickup_is_a_shortest_pickup(cells, n_objects, direction, n_targets):
     """Against brute force over every action sequence of up to 6 moves: the path is valid, ends facing a target,
     and none shorter exists; optimal_steps is its length."""
@@ -120,7 +132,11 @@ def test_check_env():
         assert env.unwrapped.world_spec == spec
         check_env(env.unwrapped, skip_render_check=True)
         obs, _ = env.reset(seed=1)
-        assert obs["rgb"].shape == (spec.grid * 12, spec.grid * 12, 3) and obs["grid"].shape == (spec.grid, spec.grid, 4)
+        assert obs["rgb"].shape == (spec.grid * 12, spec.grid * 12, 3) and obs["grid"].shape == (
+            spec.grid,
+            spec.grid,
+            4,
+        )
 
 
 @pytest.mark.parametrize("room", [3, 8, 12, 16])
@@ -140,7 +156,14 @@ def test_world_specs_and_their_limits(monkeypatch):
     assert (WorldSpec().room, WorldSpec().distractors, WorldSpec().budget) == (5, 4, 20) and WorldSpec().is_thesis_room
     assert (WorldSpec(room=8).distractors, WorldSpec(room=12).budget) == (8, 48)
     assert WorldSpec.from_dict(WorldSpec("three", 9, 2, 30).as_dict()) == WorldSpec("three", 9, 2, 30)
-    for bad in (dict(room=1), dict(room=19), dict(room=2), dict(room=3, distractors=8), dict(budget=0), dict(world="four")):
+    for bad in (
+        dict(room=1),
+        dict(room=19),
+        dict(room=2),
+        dict(room=3, distractors=8),
+        dict(budget=0),
+        dict(world="four"),
+    ):
         with pytest.raises(ValueError):
             WorldSpec(**bad)
     from robotask.core import world as world_module
@@ -167,8 +190,12 @@ def test_metal_darker_than_plastic():
     assert metal.sum() < plastic.sum()
     sc = Scene(
         WorldSpec("three"),
-        (PlacedObject(ObjectDesc("ball", "red", "metal"), (2, 2)), PlacedObject(ObjectDesc("ball", "red", "plastic"), (4, 2))),
-        (3, 4), 3,
+        (
+            PlacedObject(ObjectDesc("ball", "red", "metal"), (2, 2)),
+            PlacedObject(ObjectDesc("ball", "red", "plastic"), (4, 2)),
+        ),
+        (3, 4),
+        3,
     )
     codes = sc.codes()[None]
     frame = render_frames("three", codes, np.array([[3, 4]]), np.array([3]), 12)[0]
@@ -181,7 +208,9 @@ def test_metal_darker_than_plastic():
 
 def test_env_episode_semantics():
     goal = ObjectDesc("key", "blue")
-    sc = Scene(WorldSpec("two"), (PlacedObject(goal, (3, 2)), PlacedObject(ObjectDesc("ball", "red"), (3, 4))), (3, 3), 3)
+    sc = Scene(
+        WorldSpec("two"), (PlacedObject(goal, (3, 2)), PlacedObject(ObjectDesc("ball", "red"), (3, 4))), (3, 3), 3
+    )
     env = PickupEnv(WorldSpec("two"))
     env.reset(options={"scene": sc})
     # turn around and pick the wrong ball: no termination, the ball is carried

@@ -155,8 +155,9 @@ class ThresholdRow:
     """Of those acted on, the reader's reading was not the meaning."""
 
 
-def agreement_table(supports: list[float], reader_right: list[bool], examples: int,
-                    thresholds: tuple[float, ...] = THRESHOLDS) -> list[ThresholdRow]:
+def agreement_table(
+    supports: list[float], reader_right: list[bool], examples: int, thresholds: tuple[float, ...] = THRESHOLDS
+) -> list[ThresholdRow]:
     """For the differing readings among ``examples`` (their :func:`support` and whether the reader's reading is
     right): per threshold, how many would be acted on at once and how many of those wrongly."""
     rows = []
@@ -181,8 +182,8 @@ def differing_readings(translator, examples) -> tuple[list[float], list[bool]]:
     """On examples with a known meaning: for each whose T5 and reader readings differ (the reader having one), the
     :func:`support` of the reader's reading and whether that reading is the meaning. The examples go through
     :meth:`Translator.translate_many` as any request does, every differing reading given its support."""
-    from robotask.core.language.corpus import NO_PREFERENCE
     from robotask.core.expr import parse
+    from robotask.core.language.corpus import NO_PREFERENCE
     from robotask.core.resolve import truth_table
 
     voc, kept = translator.voc, translator.agreement_threshold
@@ -190,7 +191,7 @@ def differing_readings(translator, examples) -> tuple[list[float], list[bool]]:
     supports, right = [], []
     try:
         for start in range(0, len(examples), 256):
-            chunk = examples[start:start + 256]
+            chunk = examples[start : start + 256]
             for e, tr in zip(chunk, translator.translate_many([e.text for e in chunk])):
                 if tr.support is None:
                     continue

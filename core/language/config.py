@@ -54,11 +54,23 @@ class TranslatorConfig:
 
 
 TRANSLATOR_RANGES = {
-    "seed": Range(0, MAX_SEED), "steps": Range(1, 10_000_000), "rl_steps": Range(0, 10_000_000),
-    "n_train": Range(1, 100_000_000), "n_grammar": Range(0, 100_000_000), "n_held_out": Range(1, 100_000_000),
-    "n_grammar_held_out": Range(0, 100_000_000), "batch_size": Range(1, 65_536), "rl_batch_size": Range(1, 65_536),
-    "d_model": Range(1), "d_ff": Range(1), "num_layers": Range(1), "num_decoder_layers": Range(1),
-    "num_heads": Range(1), "lr": Range(0), "rl_lr": Range(0), "temperature": Range(0, open_lo=True),
+    "seed": Range(0, MAX_SEED),
+    "steps": Range(1, 10_000_000),
+    "rl_steps": Range(0, 10_000_000),
+    "n_train": Range(1, 100_000_000),
+    "n_grammar": Range(0, 100_000_000),
+    "n_held_out": Range(1, 100_000_000),
+    "n_grammar_held_out": Range(0, 100_000_000),
+    "batch_size": Range(1, 65_536),
+    "rl_batch_size": Range(1, 65_536),
+    "d_model": Range(1),
+    "d_ff": Range(1),
+    "num_layers": Range(1),
+    "num_decoder_layers": Range(1),
+    "num_heads": Range(1),
+    "lr": Range(0),
+    "rl_lr": Range(0),
+    "temperature": Range(0, open_lo=True),
     "reject_quantile": Range(0, 1),
 }
 """What a translator setting may be: as a ``train translator`` option and in a manifest's ``config``."""

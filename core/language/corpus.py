@@ -16,57 +16,200 @@ from robotask.core.expr import And, Expr, Not, Or, Token, canonical
 
 NO_PREFERENCE = "ANY"  # the target of "either", "any", "I don't mind": no constraint
 
-VERBS = ["pick up", "grab", "get", "fetch", "bring", "bring me", "hand me", "pass me", "give me", "take",
-         "retrieve", "collect", "lift", "pass", "hand"]
+VERBS = [
+    "pick up",
+    "grab",
+    "get",
+    "fetch",
+    "bring",
+    "bring me",
+    "hand me",
+    "pass me",
+    "give me",
+    "take",
+    "retrieve",
+    "collect",
+    "lift",
+    "pass",
+    "hand",
+]
 HELD_OUT_VERBS = ["get me", "fetch me", "pick out"]
 GENERIC_NOUNS = ["object", "thing", "item", "one"]
 DETERMINERS = ["the", "a", "that", "this"]
 WRAPPERS_TRAIN = [
-    "{verb} {np}", "please {verb} {np}", "{verb} {np} please", "could you {verb} {np}", "can you {verb} {np}",
-    "would you {verb} {np}", "i want {np}", "i need {np}", "i'd like {np}", "can i have {np}",
-    "could you please {verb} {np}", "{verb} {np} for me", "i want you to {verb} {np}", "go and {verb} {np}",
-    "robot, {verb} {np}", "{np} please", "{np}", "now {verb} {np}",
+    "{verb} {np}",
+    "please {verb} {np}",
+    "{verb} {np} please",
+    "could you {verb} {np}",
+    "can you {verb} {np}",
+    "would you {verb} {np}",
+    "i want {np}",
+    "i need {np}",
+    "i'd like {np}",
+    "can i have {np}",
+    "could you please {verb} {np}",
+    "{verb} {np} for me",
+    "i want you to {verb} {np}",
+    "go and {verb} {np}",
+    "robot, {verb} {np}",
+    "{np} please",
+    "{np}",
+    "now {verb} {np}",
 ]
 WRAPPERS_HELD_OUT = [
-    "would you please {verb} {np}", "i would like {np}", "can you please {verb} {np} for me",
-    "hey robot {verb} {np}", "i'd like you to {verb} {np}", "please could you {verb} {np}",
+    "would you please {verb} {np}",
+    "i would like {np}",
+    "can you please {verb} {np} for me",
+    "hey robot {verb} {np}",
+    "i'd like you to {verb} {np}",
+    "please could you {verb} {np}",
 ]
 # noun-phrase patterns over slots: {c} colour, {m} material, {t} type noun, {n} generic noun, {d} determiner
 NP_TRAIN = {
-    "full": ["{d} {c} {m} {t}", "{d} {m} {c} {t}", "{d} {t} that is {c} and {m}", "{d} {c} {t} made of {m}",
-             "{d} {c} {t}", "{d} {t} that is {c}", "{d} {t} which is {c}", "{d} {c} coloured {t}"],
-    "partial": ["{d} {t}", "{d} {c} {n}", "{d} {m} {n}", "{d} {c} {m} {n}", "{d} {n} that is {c}", "{d} {m} {t}",
-                "{d} {t} made of {m}", "{d} {n} made of {m}", "{d} {c} {t}"],
+    "full": [
+        "{d} {c} {m} {t}",
+        "{d} {m} {c} {t}",
+        "{d} {t} that is {c} and {m}",
+        "{d} {c} {t} made of {m}",
+        "{d} {c} {t}",
+        "{d} {t} that is {c}",
+        "{d} {t} which is {c}",
+        "{d} {c} coloured {t}",
+    ],
+    "partial": [
+        "{d} {t}",
+        "{d} {c} {n}",
+        "{d} {m} {n}",
+        "{d} {c} {m} {n}",
+        "{d} {n} that is {c}",
+        "{d} {m} {t}",
+        "{d} {t} made of {m}",
+        "{d} {n} made of {m}",
+        "{d} {c} {t}",
+    ],
 }
 NP_HELD_OUT = {
     "full": ["{d} {t}, the {c} {m} one", "{d} {t} in {c}", "{d} {m} {t} that is {c}"],
     "partial": ["{d} {t} thing", "{d} {n} in {c}", "{d} {n} which is {m}", "{d} {c} {m} {n} please"],
 }
-ANSWERS_TRAIN = ["{v}", "the {v} one", "{v} please", "{v} one", "the {v}", "{v}, please", "i want {v}",
-                 "i'd like {v}", "{v} i think", "make it {v}", "the {v} one please"]
+ANSWERS_TRAIN = [
+    "{v}",
+    "the {v} one",
+    "{v} please",
+    "{v} one",
+    "the {v}",
+    "{v}, please",
+    "i want {v}",
+    "i'd like {v}",
+    "{v} i think",
+    "make it {v}",
+    "the {v} one please",
+]
 ANSWERS_HELD_OUT = ["{v} thanks", "definitely {v}", "i want the {v} one", "{v} one please"]
-NO_PREFERENCE_TRAIN = ["either", "any", "either one", "any of them", "i don't mind", "whichever", "doesn't matter",
-                       "either is fine", "anything is fine", "i don't care"]
+NO_PREFERENCE_TRAIN = [
+    "either",
+    "any",
+    "either one",
+    "any of them",
+    "i don't mind",
+    "whichever",
+    "doesn't matter",
+    "either is fine",
+    "anything is fine",
+    "i don't care",
+]
 NO_PREFERENCE_HELD_OUT = ["any one", "whichever one", "either will do", "it doesn't matter"]
-DISJUNCTION_TRAIN = ["{d} {c1} or {c2} {t}", "{d} {c1} or the {c2} {t}", "{d} {c1} {t} or the {c2} {t}",
-                     "{d} {t} that is {c1} or {c2}", "either {d} {c1} or the {c2} {t}", "{d} {t}, {c1} or {c2}",
-                     "{d} {c1} {t} or {d} {c2} {t}", "{d} {t} which is {c1} or {c2}", "{d} {t} in {c1} or {c2}",
-                     # one-anaphora: "one" after a colour is not only negation's ("anything but the red one")
-                     "{d} {c1} one or {d} {c2} one", "either the {c1} one or the {c2} one", "{d} {c1} or {d} {c2} one"]
+DISJUNCTION_TRAIN = [
+    "{d} {c1} or {c2} {t}",
+    "{d} {c1} or the {c2} {t}",
+    "{d} {c1} {t} or the {c2} {t}",
+    "{d} {t} that is {c1} or {c2}",
+    "either {d} {c1} or the {c2} {t}",
+    "{d} {t}, {c1} or {c2}",
+    "{d} {c1} {t} or {d} {c2} {t}",
+    "{d} {t} which is {c1} or {c2}",
+    "{d} {t} in {c1} or {c2}",
+    # one-anaphora: "one" after a colour is not only negation's ("anything but the red one")
+    "{d} {c1} one or {d} {c2} one",
+    "either the {c1} one or the {c2} one",
+    "{d} {c1} or {d} {c2} one",
+]
 DISJUNCTION_HELD_OUT = ["a {t} that is {c1} or else {c2}", "{d} {c1} {t} or {d} {c2} one"]
-NEGATION_TRAIN = ["something other than {d} {t}", "{d} {t} other than the {c} one", "any {t} other than {d} {c} one",
-                  "{d} {t} that is not {c}", "anything but {d} {c} one", "{d} {t} not the {c} one", "no {c} {t}s, any other {t}", "{d} {t} that isn't {c}", "anything but {d} {t}", "anything but {c}",
-                  "{d} non {c} {t}", "any {t} except {d} {c} one", "{d} {t} but not {c}", "anything except {d} {t}",
-                  "{d} {t} which is not {c}", "not {d} {t}"]
+NEGATION_TRAIN = [
+    "something other than {d} {t}",
+    "{d} {t} other than the {c} one",
+    "any {t} other than {d} {c} one",
+    "{d} {t} that is not {c}",
+    "anything but {d} {c} one",
+    "{d} {t} not the {c} one",
+    "no {c} {t}s, any other {t}",
+    "{d} {t} that isn't {c}",
+    "anything but {d} {t}",
+    "anything but {c}",
+    "{d} non {c} {t}",
+    "any {t} except {d} {c} one",
+    "{d} {t} but not {c}",
+    "anything except {d} {t}",
+    "{d} {t} which is not {c}",
+    "not {d} {t}",
+]
 NEGATION_HELD_OUT = ["{d} {t} that's not {c}", "anything other than {d} {t}", "any {t} but not the {c} one"]
 
 FILLERS = ["just", "um", "uh", "now", "then", "quickly", "kindly", "also", "ok", "so", "well"]
-EXTRA_WORDS = FILLERS + ["gray", "and", "or", "not", "but", "isn't", "that's", "thanks", "else", "other", "than", "in",
-               "non", "coloured", "made", "of", "which", "is", "me", "you", "for", "it", "fine", "will", "do"]
+EXTRA_WORDS = FILLERS + [
+    "gray",
+    "and",
+    "or",
+    "not",
+    "but",
+    "isn't",
+    "that's",
+    "thanks",
+    "else",
+    "other",
+    "than",
+    "in",
+    "non",
+    "coloured",
+    "made",
+    "of",
+    "which",
+    "is",
+    "me",
+    "you",
+    "for",
+    "it",
+    "fine",
+    "will",
+    "do",
+]
 
 
-PLACEHOLDERS = {"v", "c", "m", "t", "n", "d", "d2", "np", "np1", "np2", "verb", "c1", "c2", "x", "x1", "x2", "t1", "t2",
-                "ts", "ps1", "ps2", "s", "y"}
+PLACEHOLDERS = {
+    "v",
+    "c",
+    "m",
+    "t",
+    "n",
+    "d",
+    "d2",
+    "np",
+    "np1",
+    "np2",
+    "verb",
+    "c1",
+    "c2",
+    "x",
+    "x1",
+    "x2",
+    "t1",
+    "t2",
+    "ts",
+    "ps1",
+    "ps2",
+    "s",
+    "y",
+}
 
 
 def _words(*chunks: list[str] | dict) -> set[str]:
@@ -106,11 +249,11 @@ def typo(word: str, rng: random.Random) -> str:
     if kind == 0:
         return word[:i] + rng.choice(letters) + word[i:]
     if kind == 1 and len(word) > 3:
-        return word[:i] + word[i + 1:]
+        return word[:i] + word[i + 1 :]
     if kind == 2:
-        return word[:i] + rng.choice(letters) + word[i + 1:]
+        return word[:i] + rng.choice(letters) + word[i + 1 :]
     if i < len(word) - 1:
-        return word[:i] + word[i + 1] + word[i] + word[i + 2:]
+        return word[:i] + word[i + 1] + word[i] + word[i + 2 :]
     return word + rng.choice(letters)
 
 
@@ -159,7 +302,9 @@ def _fill(pattern: str, voc: Vocabulary, goal: ObjectDesc, rng: random.Random) -
     return pattern.format(**slots), named
 
 
-def _referring(voc: Vocabulary, rng: random.Random, wrappers: list[str], nps: dict, verbs: list[str], n: int) -> list[Example]:
+def _referring(
+    voc: Vocabulary, rng: random.Random, wrappers: list[str], nps: dict, verbs: list[str], n: int
+) -> list[Example]:
     out = []
     families = list(nps)
     while len(out) < n:
@@ -179,7 +324,9 @@ def _referring(voc: Vocabulary, rng: random.Random, wrappers: list[str], nps: di
     return out
 
 
-def _answers(voc: Vocabulary, rng: random.Random, patterns: list[str], none_patterns: list[str], n: int) -> list[Example]:
+def _answers(
+    voc: Vocabulary, rng: random.Random, patterns: list[str], none_patterns: list[str], n: int
+) -> list[Example]:
     out = []
     values = [(c.name, v) for c in voc.classes for v in c.values]
     while len(out) < n:
@@ -225,7 +372,9 @@ def _negations(voc: Vocabulary, rng: random.Random, patterns: list[str], n: int)
     return out
 
 
-def build_corpus(voc: Vocabulary, seed: int, n_train: int = 40_000, n_held_out: int = 4_000) -> tuple[list[Example], list[Example]]:
+def build_corpus(
+    voc: Vocabulary, seed: int, n_train: int = 40_000, n_held_out: int = 4_000
+) -> tuple[list[Example], list[Example]]:
     """(train, held-out) examples. The held-out set uses only templates that training never sees."""
     rng = random.Random(seed)
     share = {"referring": 0.55, "answer": 0.25, "disjunction": 0.1, "negation": 0.1}
@@ -253,9 +402,53 @@ def build_corpus(voc: Vocabulary, seed: int, n_train: int = 40_000, n_held_out: 
 
 # Attribute words of the wider world that name nothing in these worlds: the translator rejects them by name.
 FOREIGN_ATTRIBUTE_WORDS = {
-    "orange", "pink", "white", "black", "brown", "cyan", "magenta", "violet", "indigo", "teal", "turquoise",
-    "maroon", "beige", "silver", "golden", "gold", "navy", "olive", "lime", "crimson", "scarlet", "lavender",
-    "wooden", "wood", "glass", "paper", "cardboard", "rubber", "leather", "stone", "ceramic", "porcelain",
-    "cotton", "wool", "steel", "iron", "copper", "aluminium", "aluminum", "fabric", "marble", "clay",
-    "purple", "yellow", "grey", "gray", "metal", "metallic", "plastic",
+    "orange",
+    "pink",
+    "white",
+    "black",
+    "brown",
+    "cyan",
+    "magenta",
+    "violet",
+    "indigo",
+    "teal",
+    "turquoise",
+    "maroon",
+    "beige",
+    "silver",
+    "golden",
+    "gold",
+    "navy",
+    "olive",
+    "lime",
+    "crimson",
+    "scarlet",
+    "lavender",
+    "wooden",
+    "wood",
+    "glass",
+    "paper",
+    "cardboard",
+    "rubber",
+    "leather",
+    "stone",
+    "ceramic",
+    "porcelain",
+    "cotton",
+    "wool",
+    "steel",
+    "iron",
+    "copper",
+    "aluminium",
+    "aluminum",
+    "fabric",
+    "marble",
+    "clay",
+    "purple",
+    "yellow",
+    "grey",
+    "gray",
+    "metal",
+    "metallic",
+    "plastic",
 }

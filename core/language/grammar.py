@@ -32,8 +32,14 @@ from collections.abc import Collection, Iterable
 class Prefix:
     """The state of one partial expression of at most ``room`` symbols, the end of sequence included."""
 
-    def __init__(self, room: int, tokens: Iterable[int] = (), groups: Iterable[Collection[int]] = (),
-                 operators: Collection[str] = ("NOT", "OR"), brackets: bool = True) -> None:
+    def __init__(
+        self,
+        room: int,
+        tokens: Iterable[int] = (),
+        groups: Iterable[Collection[int]] = (),
+        operators: Collection[str] = ("NOT", "OR"),
+        brackets: bool = True,
+    ) -> None:
         self.room, self.depth, self.expecting, self.length, self.any = room, 0, True, 0, False
         self.free = list(dict.fromkeys(tokens))
         """The ids of the tokens the expression may still use."""

@@ -43,5 +43,8 @@ def decodable(checker, text: str, target: str) -> bool:
     symbols = target.replace("(", " ").replace(")", " ").split()
     tokens = {s for s in symbols if s.startswith("pickup_")}
     named, groups = checker.named(text)
-    return (tokens <= named and all(group & tokens for group in groups)
-            and {s for s in symbols if s in ("NOT", "OR")} <= checker.operators(text))
+    return (
+        tokens <= named
+        and all(group & tokens for group in groups)
+        and {s for s in symbols if s in ("NOT", "OR")} <= checker.operators(text)
+    )

@@ -8,18 +8,52 @@ from functools import cached_property, lru_cache
 from robotask.core.attributes import Vocabulary
 from robotask.core.language import compositional
 from robotask.core.language.corpus import (
-    ANSWERS_HELD_OUT, ANSWERS_TRAIN, DETERMINERS, DISJUNCTION_HELD_OUT, DISJUNCTION_TRAIN, EXTRA_WORDS,
-    FOREIGN_ATTRIBUTE_WORDS, GENERIC_NOUNS, HELD_OUT_VERBS, NEGATION_HELD_OUT, NEGATION_TRAIN, NO_PREFERENCE_HELD_OUT,
-    NO_PREFERENCE_TRAIN, NP_HELD_OUT, NP_TRAIN, VERBS, WRAPPERS_HELD_OUT, WRAPPERS_TRAIN, _words,
+    ANSWERS_HELD_OUT,
+    ANSWERS_TRAIN,
+    DETERMINERS,
+    DISJUNCTION_HELD_OUT,
+    DISJUNCTION_TRAIN,
+    EXTRA_WORDS,
+    FOREIGN_ATTRIBUTE_WORDS,
+    GENERIC_NOUNS,
+    HELD_OUT_VERBS,
+    NEGATION_HELD_OUT,
+    NEGATION_TRAIN,
+    NO_PREFERENCE_HELD_OUT,
+    NO_PREFERENCE_TRAIN,
+    NP_HELD_OUT,
+    NP_TRAIN,
+    VERBS,
+    WRAPPERS_HELD_OUT,
+    WRAPPERS_TRAIN,
+    _words,
 )
 
 
 def lexicon(voc: Vocabulary) -> set[str]:
     """Every word the corpus of ``voc`` can contain (before typos)."""
-    words = _words(VERBS, HELD_OUT_VERBS, GENERIC_NOUNS, DETERMINERS, WRAPPERS_TRAIN, WRAPPERS_HELD_OUT, NP_TRAIN,
-                   NP_HELD_OUT, ANSWERS_TRAIN, ANSWERS_HELD_OUT, NO_PREFERENCE_TRAIN, NO_PREFERENCE_HELD_OUT,
-                   DISJUNCTION_TRAIN, DISJUNCTION_HELD_OUT, NEGATION_TRAIN, NEGATION_HELD_OUT, EXTRA_WORDS,
-                   compositional.WORDS, compositional.HEADS, compositional.PLURAL_HEADS)
+    words = _words(
+        VERBS,
+        HELD_OUT_VERBS,
+        GENERIC_NOUNS,
+        DETERMINERS,
+        WRAPPERS_TRAIN,
+        WRAPPERS_HELD_OUT,
+        NP_TRAIN,
+        NP_HELD_OUT,
+        ANSWERS_TRAIN,
+        ANSWERS_HELD_OUT,
+        NO_PREFERENCE_TRAIN,
+        NO_PREFERENCE_HELD_OUT,
+        DISJUNCTION_TRAIN,
+        DISJUNCTION_HELD_OUT,
+        NEGATION_TRAIN,
+        NEGATION_HELD_OUT,
+        EXTRA_WORDS,
+        compositional.WORDS,
+        compositional.HEADS,
+        compositional.PLURAL_HEADS,
+    )
     for cls in voc.classes:
         words.update(cls.values)
     if "grey" in words:
@@ -31,8 +65,23 @@ def lexicon(voc: Vocabulary) -> set[str]:
 
 WORD = re.compile(r"[a-z]+(?:'[a-z]+)?")
 OPERATOR_WORDS = {
-    "NOT": {"not", "no", "non", "nor", "neither", "never", "nothing", "but", "except", "other", "than", "without", "apart",
-            "besides", "excluding"},
+    "NOT": {
+        "not",
+        "no",
+        "non",
+        "nor",
+        "neither",
+        "never",
+        "nothing",
+        "but",
+        "except",
+        "other",
+        "than",
+        "without",
+        "apart",
+        "besides",
+        "excluding",
+    },
     "OR": {"or", "either", "else"},
 }
 
@@ -68,7 +117,7 @@ def edit_cost(a: str, b: str) -> float | None:
     i = 0
     while i < len(short) and short[i] == long_[i]:
         i += 1
-    return 0.9 if short[i:] == long_[i + 1:] else None
+    return 0.9 if short[i:] == long_[i + 1 :] else None
 
 
 def edit_distance(a: str, b: str) -> int:
@@ -95,6 +144,7 @@ def within_one_edit(a: str, b: str) -> bool:
     (True, True, False)
     """
     return edit_cost(a, b) is not None
+
 
 class WordChecker:
     """Known words are the corpus lexicon; a word one edit away from a known word is a typo of it, unless it is an
@@ -178,7 +228,8 @@ class WordChecker:
         """A typo of a cue word of four letters or more, unless it may as well be a typo of another known word
         ("thank": "thanks" or "than")."""
         return any(len(c) >= 4 and within_one_edit(word, c) for c in cues) and not any(
-            within_one_edit(word, k) for k in self._plain - self._cues)
+            within_one_edit(word, k) for k in self._plain - self._cues
+        )
 
     @cached_property
     def _cues(self) -> set[str]:

@@ -11,17 +11,26 @@ import torch
 from robotask.core.artifacts import check_fields, check_header, read_manifest, write_artifact
 from robotask.core.attributes import Vocabulary, vocabulary
 from robotask.core.errors import ArtifactError, InvalidText, check_text
+from robotask.core.expr import Expr, ExprError, Or, Token, canonical, factored, parse, validate
 from robotask.core.kinds import ErrorKind
 from robotask.core.language.config import TRANSLATOR_RANGES, TranslatorConfig  # noqa: F401 (re-exported)
-from robotask.core.ranges import Range, range_checks
-from robotask.core.language.task import Place, Task, Verb, anchorless, read_task
-from robotask.core.expr import Expr, ExprError, Or, Token, canonical, factored, parse, validate
 from robotask.core.language.grammar import Prefix
 from robotask.core.language.reader import Reading, without_courtesies
 from robotask.core.language.symbols import (  # noqa: F401 (re-exported)
-    ANY_SYMBOL, BYTE_OFFSET, EOS, MAX_INPUT_BYTES, MAX_OUTPUT, N_BYTE_IDS, OPERATOR_SYMBOLS, PAD, UNK, target_symbols,
+    ANY_SYMBOL,
+    BYTE_OFFSET,
+    EOS,
+    MAX_INPUT_BYTES,
+    MAX_OUTPUT,
+    N_BYTE_IDS,
+    OPERATOR_SYMBOLS,
+    PAD,
+    UNK,
+    target_symbols,
 )
+from robotask.core.language.task import Place, Task, Verb, anchorless, read_task
 from robotask.core.language.vocabulary import EXAMPLE_ANSWER
+from robotask.core.ranges import Range, range_checks
 
 SCHEMA_VERSION = 1
 NEVER = 1.01  # an agreement threshold no likelihood reaches
@@ -60,9 +69,14 @@ def build_t5(config: TranslatorConfig, voc: Vocabulary):
 def default_lite_config(config: TranslatorConfig) -> dict:
     """The T5 settings of :func:`build_t5` (transformers' T5Config defaults for what it does not set)."""
     return {
-        "d_model": config.d_model, "d_kv": config.d_model // config.num_heads, "num_heads": config.num_heads,
-        "num_layers": config.num_layers, "num_decoder_layers": config.num_decoder_layers,
-        "relative_attention_num_buckets": 32, "relative_attention_max_distance": 128, "layer_norm_epsilon": 1e-6,
+        "d_model": config.d_model,
+        "d_kv": config.d_model // config.num_heads,
+        "num_heads": config.num_heads,
+        "num_layers": config.num_layers,
+        "num_decoder_layers": config.num_decoder_layers,
+        "relative_attention_num_buckets": 32,
+        "relative_attention_max_distance": 128,
+        "layer_norm_epsilon": 1e-6,
         "scale_decoder_outputs": True,
     }
 
@@ -148,19 +162,33 @@ class ModelError(ArtifactError):
 
 
 WEIGHTS = "model.safetensors"
-T5_RANGES = {"d_kv": Range(1), "d_model": Range(1), "num_heads": Range(1), "num_layers": Range(1),
-             "num_decoder_layers": Range(1), "layer_norm_epsilon": Range(0, 1, open_lo=True, open_hi=True),
-             "relative_attention_num_buckets": Range(1), "relative_attention_max_distance": Range(1)}
+T5_RANGES = {
+    "d_kv": Range(1),
+    "d_model": Range(1),
+    "num_heads": Range(1),
+    "num_layers": Range(1),
+    "num_decoder_layers": Range(1),
+    "layer_norm_epsilon": Range(0, 1, open_lo=True, open_hi=True),
+    "relative_attention_num_buckets": Range(1),
+    "relative_attention_max_distance": Range(1),
+}
 """What a manifest's T5 shape may hold."""
 
 
 def check_translator_manifest(manifest: dict, path: Path, world: str | None) -> str:
     """Validate a translator manifest (kind, schema, world, config, the T5 shape, the threshold); returns its world."""
     found = check_header(manifest, path, "translator", SCHEMA_VERSION, world)
-    check_fields(manifest.get("config"), TranslatorConfig, f"{path}: field 'config'", range_checks(TRANSLATOR_RANGES),
-                 allow_missing=True)
+    check_fields(
+        manifest.get("config"),
+        TranslatorConfig,
+        f"{path}: field 'config'",
+        range_checks(TRANSLATOR_RANGES),
+        allow_missing=True,
+    )
     t5 = manifest.get("t5")
-    if t5 is not None and (not isinstance(t5, dict) or any(k not in T5_RANGES and k != "scale_decoder_outputs" for k in t5)):
+    if t5 is not None and (
+        not isinstance(t5, dict) or any(k not in T5_RANGES and k != "scale_decoder_outputs" for k in t5)
+    ):
         raise ArtifactError(f"{path}: field 't5' is not a T5 shape")
     for key, ok in T5_RANGES.items():
         if t5 is not None and key in t5 and not (type(t5[key]) in (int, float) and t5[key] in ok):
@@ -168,10 +196,14 @@ def check_translator_manifest(manifest: dict, path: Path, world: str | None) -> 
     metrics = manifest.get("metrics")
     threshold = metrics.get("confidence_threshold") if isinstance(metrics, dict) else None
     if type(threshold) not in (int, float) or not 0 <= threshold <= 1:
-        raise ArtifactError(f"{path}: field 'metrics.confidence_threshold' must be a number in [0, 1], not {threshold!r}")
+        raise ArtifactError(
+            f"{path}: field 'metrics.confidence_threshold' must be a number in [0, 1], not {threshold!r}"
+        )
     agreement = metrics.get("agreement_threshold")
     if agreement is not None and (type(agreement) not in (int, float) or not 0 <= agreement <= NEVER):
-        raise ArtifactError(f"{path}: field 'metrics.agreement_threshold' must be a number in [0, {NEVER}], not {agreement!r}")
+        raise ArtifactError(
+            f"{path}: field 'metrics.agreement_threshold' must be a number in [0, {NEVER}], not {agreement!r}"
+        )
     if manifest.get("symbols") is not None and list(manifest["symbols"]) != list(output_symbols(vocabulary(found))):
         raise ArtifactError(f"{path}: field 'symbols' does not match the {found}-attribute world")
     return found
@@ -205,7 +237,10 @@ class Translator:
         self.symbol_ids = symbols_to_ids or {s: N_BYTE_IDS + i for i, s in enumerate(self.symbols)}
         self.id_symbols = {i: s for s, i in self.symbol_ids.items()}
         self.allowed = torch.tensor([EOS, *self.symbol_ids.values()])
-        self.kind_ids = {"EOS": EOS, **{s: self.symbol_ids[s] for s in (*OPERATOR_SYMBOLS, ANY_SYMBOL) if s in self.symbol_ids}}
+        self.kind_ids = {
+            "EOS": EOS,
+            **{s: self.symbol_ids[s] for s in (*OPERATOR_SYMBOLS, ANY_SYMBOL) if s in self.symbol_ids},
+        }
         self.id_kinds = {i: k for k, i in self.kind_ids.items()}
         self.threshold = float(manifest.get("metrics", {}).get("confidence_threshold", 0.0))
         agreement = manifest.get("metrics", {}).get("agreement_threshold")
@@ -270,8 +305,9 @@ class Translator:
         groups = [ids(g) for g in named_groups]
         return Prefix(MAX_OUTPUT, tokens, [g for g in groups if g], self.words.operators(text))
 
-    def generate(self, input_ids: torch.Tensor, mask: torch.Tensor, choose, texts: list[str] | None = None,
-                 rules: str = "all") -> tuple[list[list[str]], list[torch.Tensor]]:
+    def generate(
+        self, input_ids: torch.Tensor, mask: torch.Tensor, choose, texts: list[str] | None = None, rules: str = "all"
+    ) -> tuple[list[list[str]], list[torch.Tensor]]:
         """Constrained autoregressive decoding. ``choose(log_probs)`` returns (next ids, a per-row score of the
         choice); with ``texts`` (the rows' inputs) each row produces only the ids its :meth:`prefix` under
         ``rules`` allows.
@@ -344,20 +380,35 @@ class Translator:
                 results[i] = Translation(shown, None, [], 0.0, error=str(exc), error_kind=ErrorKind.INVALID_TEXT)
                 continue
             if not text.strip():
-                results[i] = Translation(text, None, [], 0.0, error="the instruction is empty", error_kind=ErrorKind.EMPTY)
+                results[i] = Translation(
+                    text, None, [], 0.0, error="the instruction is empty", error_kind=ErrorKind.EMPTY
+                )
                 continue
             task = read_task(text)
             if anchorless(text):
-                results[i] = Translation(text, None, [], 0.0, error="Next to which object? Name it, e.g. \"the key "
-                                         "next to the red box\"", error_kind=ErrorKind.UNSUPPORTED_RELATION)
+                results[i] = Translation(
+                    text,
+                    None,
+                    [],
+                    0.0,
+                    error='Next to which object? Name it, e.g. "the key next to the red box"',
+                    error_kind=ErrorKind.UNSUPPORTED_RELATION,
+                )
                 if task.verb is Verb.PUT_NEXT_TO and task.anchor_missing and task.refused is None:
                     rest = self._task_translation(text, task)  # the loop asks next to which object
                     results[i].without_anchor = rest if rest.ok else None
                 continue
             if task.refused is not None:
-                results[i] = Translation(text, None, [], 0.0, error=f"I can't {task.refused} things: I can pick them "
-                                         "up, go to them, put them next to another object and drop them",
-                                         unknown_words=[], error_kind=ErrorKind.UNSUPPORTED_VERB)
+                results[i] = Translation(
+                    text,
+                    None,
+                    [],
+                    0.0,
+                    error=f"I can't {task.refused} things: I can pick them "
+                    "up, go to them, put them next to another object and drop them",
+                    unknown_words=[],
+                    error_kind=ErrorKind.UNSUPPORTED_VERB,
+                )
                 continue
             if task.verb is not Verb.PICK_UP or task.place is not None:
                 results[i] = self._task_translation(text, task)
@@ -370,8 +421,10 @@ class Translator:
             todo.append(i)
         if todo:
             seen = [without_courtesies(t) for t in texts]  # what the T5 reads: "no" in "no rush" negates nothing
-            models = {i: self._finish(texts[i], symbols, conf)
-                      for i, (symbols, conf) in zip(todo, self.decode([seen[i] for i in todo]))}
+            models = {
+                i: self._finish(texts[i], symbols, conf)
+                for i, (symbols, conf) in zip(todo, self.decode([seen[i] for i in todo]))
+            }
             differing = [i for i in todo if not (models[i].ok and self.same_meaning(models[i], readings[i]))]
             support = self._support(seen, differing, readings, models)
             apart = set(differing)
@@ -384,26 +437,39 @@ class Translator:
                     results[i].unknown_words = list(readings[i].skipped)
         return results  # type: ignore[return-value]
 
-    def _support(self, texts: list[str], rows: list[int], readings: dict[int, Reading],
-                 models: dict[int, Translation]) -> dict[int, float]:
+    def _support(
+        self, texts: list[str], rows: list[int], readings: dict[int, Reading], models: dict[int, Translation]
+    ) -> dict[int, float]:
         """The support of the reader's reading of each of ``rows`` (:func:`agreement.support`: the T5's likelihood
         of it or the T5's doubt about its own); none where no agreement threshold was calibrated. Every reading
         that gets here has an expression or says no preference (the others were refused before the T5 ran)."""
         from robotask.core.language.agreement import (
-            attribute_exception, impossible_against, plain_construction, reading_likelihood, reading_symbols, support,
+            attribute_exception,
+            impossible_against,
+            plain_construction,
+            reading_likelihood,
+            reading_symbols,
+            support,
         )
 
         if not rows or self.agreement_threshold > 1:
             return {}
         symbols = [reading_symbols(readings[i].expression, readings[i].no_preference, self.voc) for i in rows]
         found = reading_likelihood(self, [texts[i] for i in rows], symbols)
-        return {i: support(p, models[i].confidence,
-                           impossible_against(models[i].expression, readings[i].expression,
-                                              "OR" in self.words.operators(texts[i]), self.voc)
-                           or attribute_exception(readings[i].expression)
-                           or plain_construction(readings[i].expression, texts[i],
-                                                 self.reader.written_exactly(texts[i]), self.voc))
-                for i, p in zip(rows, found)}
+        return {
+            i: support(
+                p,
+                models[i].confidence,
+                impossible_against(
+                    models[i].expression, readings[i].expression, "OR" in self.words.operators(texts[i]), self.voc
+                )
+                or attribute_exception(readings[i].expression)
+                or plain_construction(
+                    readings[i].expression, texts[i], self.reader.written_exactly(texts[i]), self.voc
+                ),
+            )
+            for i, p in zip(rows, found)
+        }
 
     def _task_translation(self, text: str, task: Task) -> Translation:
         """A request with a verb other than pick up, or a place: its object's words (and its anchor's) translated
@@ -415,9 +481,15 @@ class Translator:
             return obj
         if obj.task is not None:  # a second verb or place inside the object's words: never one of them dropped
             said = obj.task.place.value if obj.task.place is not None else obj.task.verb.value
-            return Translation(text, None, [], 0.0, error_kind=ErrorKind.UNSUPPORTED_RELATION,
-                               error=f"I can carry out one verb and one place at a time ({said!r} as well): say one, "
-                                     "e.g. \"the ball on your left\"")
+            return Translation(
+                text,
+                None,
+                [],
+                0.0,
+                error_kind=ErrorKind.UNSUPPORTED_RELATION,
+                error=f"I can carry out one verb and one place at a time ({said!r} as well): say one, "
+                'e.g. "the ball on your left"',
+            )
         anchor = None
         if task.anchor_text is not None and not task.anchor_missing:
             anchor = self.translate(task.anchor_text)
@@ -427,9 +499,15 @@ class Translator:
         if anchor is not None:
             if anchor.task is not None and (anchor.task.verb is not Verb.PICK_UP or anchor.task.place is Place.NEXT_TO):
                 said = anchor.task.place.value if anchor.task.place is not None else anchor.task.verb.value
-                return Translation(text, None, [], 0.0, error_kind=ErrorKind.UNSUPPORTED_RELATION,
-                                   error=f"I can place the anchor one way at a time ({said!r} as well): say one, e.g. "
-                                         "\"next to the key on your left\"")
+                return Translation(
+                    text,
+                    None,
+                    [],
+                    0.0,
+                    error_kind=ErrorKind.UNSUPPORTED_RELATION,
+                    error=f"I can place the anchor one way at a time ({said!r} as well): say one, e.g. "
+                    '"next to the key on your left"',
+                )
             obj.anchor = anchor.expression
             if anchor.no_preference:
                 obj.anchor = Or(tuple(Token(t) for t, c in self.voc.token_class.items() if c == "type"))
@@ -442,17 +520,21 @@ class Translator:
         """A rejection naming what the robot cannot do, or the words it does not know."""
         kind, words = reading.error_kind, reading.words
         if kind == ErrorKind.UNKNOWN_WORD:
-            return Translation(text, None, [], 0.0, error=self.words.message(words), unknown_words=words, error_kind=kind)
+            return Translation(
+                text, None, [], 0.0, error=self.words.message(words), unknown_words=words, error_kind=kind
+            )
         said = ", ".join(f"'{w}'" for w in words)
         message = {
-            ErrorKind.UNSUPPORTED_RELATION: f"I can't tell where things are yet ({said}): say which one by its colour or "
-                                    f"type, e.g. {EXAMPLE_ANSWER}",
+            ErrorKind.UNSUPPORTED_RELATION: f"I can't tell where things are yet ({said}): say which one by its colour "
+            f"or "
+            f"type, e.g. {EXAMPLE_ANSWER}",
             ErrorKind.UNSUPPORTED_HISTORY: f"I don't remember earlier requests yet ({said}): say what you want, e.g. "
-                                   "\"the red ball\"",
+            '"the red ball"',
             ErrorKind.TWO_OBJECTS: "I can only fetch one object at a time: which one first?",
             ErrorKind.UNSUPPORTED_VERB: f"I can only pick things up and bring them, not {said}",
             ErrorKind.NONE_WANTED: "Then none of these is what you want",
-            ErrorKind.NOT_AN_INSTRUCTION: f"{text.strip()!r} is not an instruction: say what to pick up, e.g. \"pick up the ball\"",
+            ErrorKind.NOT_AN_INSTRUCTION: f'{text.strip()!r} is not an instruction: say what to pick up, e.g. "pick up '
+            f'the ball"',
         }.get(kind, f"I did not understand {text.strip()!r}")
         return Translation(text, None, [], 0.0, error=message, error_kind=kind)
 
@@ -461,27 +543,42 @@ class Translator:
         (its ``support`` at least the calibrated agreement threshold), else offered for confirmation."""
         expr = reading.expression
         confirm = support is None or support < self.agreement_threshold
-        return Translation(model.text, None if expr is None else canonical(factored(expr), self.voc), model.symbols,
-                           model.confidence, no_preference=reading.no_preference, confirm=confirm,
-                           support=support)
+        return Translation(
+            model.text,
+            None if expr is None else canonical(factored(expr), self.voc),
+            model.symbols,
+            model.confidence,
+            no_preference=reading.no_preference,
+            confirm=confirm,
+            support=support,
+        )
 
     def same_meaning(self, model: Translation, reading: Reading) -> bool:
         from robotask.core.resolve import truth_table
 
-        return (truth_table(model.expression, self.voc, model.no_preference)
-                == truth_table(reading.expression, self.voc, reading.no_preference))
+        return truth_table(model.expression, self.voc, model.no_preference) == truth_table(
+            reading.expression, self.voc, reading.no_preference
+        )
 
     def _finish(self, text: str, symbols: list[str], conf: float) -> Translation:
         if conf < self.threshold:
-            return Translation(text, None, symbols, conf, error_kind=ErrorKind.UNSURE,
-                               error=f"I did not understand {text.strip()!r} well enough to act on it")
+            return Translation(
+                text,
+                None,
+                symbols,
+                conf,
+                error_kind=ErrorKind.UNSURE,
+                error=f"I did not understand {text.strip()!r} well enough to act on it",
+            )
         if symbols == [ANY_SYMBOL]:
             return Translation(text, None, symbols, conf, no_preference=True)
         try:
             expr = parse(" ".join(symbols))
             validate(expr, self.voc)
         except (ExprError, ValueError):
-            return Translation(text, None, symbols, conf, error=f"I did not understand {text.strip()!r}", error_kind=ErrorKind.UNSURE)
+            return Translation(
+                text, None, symbols, conf, error=f"I did not understand {text.strip()!r}", error_kind=ErrorKind.UNSURE
+            )
         return Translation(text, canonical(expr, self.voc), symbols, conf)
 
     # --- artifacts -------------------------------------------------------------------------------------------
@@ -503,11 +600,10 @@ class Translator:
     def load(cls, path: str | Path, world: str | None = None) -> Translator:
         """Load a translator folder written by ``robotask train translator`` (inference runs on T5Lite: no
         transformers import)."""
+        from safetensors import SafetensorError
         from safetensors.torch import load_file
 
         from robotask.core.language.t5_lite import T5Lite, shape_mismatch
-
-        from safetensors import SafetensorError
 
         path = Path(path)
         manifest = read_manifest(path, [WEIGHTS], "translator")
@@ -517,8 +613,10 @@ class Translator:
             weights, t5 = load_file(str(path / WEIGHTS)), manifest.get("t5") or default_lite_config(config)
             wrong = shape_mismatch(weights, t5, N_BYTE_IDS + len(output_symbols(voc)), config.d_ff)
             if wrong is not None:
-                raise ModelError(f"translator {path}: its weights do not match its manifest (the {voc.world}-attribute "
-                                 f"world's T5): {wrong}")
+                raise ModelError(
+                    f"translator {path}: its weights do not match its manifest (the {voc.world}-attribute "
+                    f"world's T5): {wrong}"
+                )
             model = T5Lite(weights, t5)
             model.encode(torch.tensor([[EOS]]), torch.tensor([[1]]))  # every weight the model needs is there
         except ModelError:
@@ -548,7 +646,9 @@ class Translator:
             if pieces and pieces[0] is not None and pieces[0] != tokenizer.unk_token_id:
                 ids[s] = pieces[0]
         if not any(t in ids for t in voc.tokens):
-            raise ModelError(f"the checkpoint at {path} has no tokens for the base tasks of the {world}-attribute world")
+            raise ModelError(
+                f"the checkpoint at {path} has no tokens for the base tasks of the {world}-attribute world"
+            )
         manifest = {"kind": "translator", "world": world, "source": str(path), "metrics": {}}
         translator = cls(model, voc, manifest, ids)
         translator.tokenizer = tokenizer

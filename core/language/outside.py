@@ -62,7 +62,7 @@ def task_of(meaning: str) -> tuple[str, str, str | None, str | None]:
         return "drop", "", None, None
     for prefix, name in (("go to:", "go to"), ("put:", "put next to")):
         if meaning.startswith(prefix):
-            verb, rest = name, meaning[len(prefix):].strip()
+            verb, rest = name, meaning[len(prefix) :].strip()
     if verb == "put next to":
         rest, anchor = (part.strip() for part in rest.split("next to:"))
     expr, _, place = rest.partition("@")
@@ -85,10 +85,16 @@ def verdict(line: Line, tr) -> str:
     if line.meaning.startswith("!"):
         if not acted or tr.confirm:
             return "right"
-        return "silently dropped" if line.meaning[1:] in ("relation", "history", "two_objects", "verb") else "confidently wrong"
+        return (
+            "silently dropped"
+            if line.meaning[1:] in ("relation", "history", "two_objects", "verb")
+            else "confidently wrong"
+        )
     verb, meaning, place, anchor = task_of(line.meaning)
     task = getattr(tr, "task", None)
-    got_task = ("pick up", None) if task is None else (task.verb.value, None if task.place is None else task.place.value)
+    got_task = (
+        ("pick up", None) if task is None else (task.verb.value, None if task.place is None else task.place.value)
+    )
     if verb == "drop":
         if got_task[0] == "drop":
             return "confirmed" if tr.confirm else "right"
@@ -97,8 +103,9 @@ def verdict(line: Line, tr) -> str:
         return "refused"
     want = truth(line.world, anything=True) if meaning == "ANY" else truth(line.world, parse(meaning))
     got = truth(line.world, tr.expression, tr.no_preference)
-    same_anchor = anchor is None or (getattr(tr, "anchor", None) is not None
-                                     and truth(line.world, tr.anchor) == truth(line.world, parse(anchor)))
+    same_anchor = anchor is None or (
+        getattr(tr, "anchor", None) is not None and truth(line.world, tr.anchor) == truth(line.world, parse(anchor))
+    )
     if got == want and got_task == (verb, place) and same_anchor:
         return "confirmed" if tr.confirm else "right"
     return "asked back wrong" if tr.confirm else "confidently wrong"
@@ -109,9 +116,9 @@ def judge(translators: dict, lines: list[Line] | None = None) -> tuple[list[tupl
     per category and verdict."""
     lines = lines if lines is not None else load()
     results = []
-    for world in sorted({l.world for l in lines}):
-        mine = [l for l in lines if l.world == world]
-        for line, tr in zip(mine, translators[world].translate_many([l.text for l in mine])):
+    for world in sorted({line.world for line in lines}):
+        mine = [line for line in lines if line.world == world]
+        for line, tr in zip(mine, translators[world].translate_many([line.text for line in mine])):
             results.append((line, tr, verdict(line, tr)))
     counts: dict = {}
     for line, _, v in results:

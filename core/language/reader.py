@@ -32,11 +32,25 @@ from robotask.core.language.lexicon import edit_cost, edit_distance, zipf
 
 WORD = re.compile(r"[a-z]+|[,;.!?]")
 CONTRACTIONS = [
-    (r"\bcan't\b", "can not"), (r"\bwon't\b", "will not"), (r"\bshan't\b", "shall not"), (r"n't\b", " not"),
-    (r"'re\b", " are"), (r"'ll\b", " will"), (r"'ve\b", " have"), (r"'d\b", " would"), (r"'m\b", " am"),
-    (r"\b(it|that|what|there|here|he|she)'s\b", r"\1 is"), (r"'s\b", ""), (r"\bdont\b", "do not"),
-    (r"\bdoesnt\b", "does not"), (r"\bisnt\b", "is not"), (r"\barent\b", "are not"), (r"\bwont\b", "will not"),
-    (r"\b(that|what|there|here)s\b", r"\1 is"), (r"\bim\b", "i am"), (r"\bive\b", "i have"),
+    (r"\bcan't\b", "can not"),
+    (r"\bwon't\b", "will not"),
+    (r"\bshan't\b", "shall not"),
+    (r"n't\b", " not"),
+    (r"'re\b", " are"),
+    (r"'ll\b", " will"),
+    (r"'ve\b", " have"),
+    (r"'d\b", " would"),
+    (r"'m\b", " am"),
+    (r"\b(it|that|what|there|here|he|she)'s\b", r"\1 is"),
+    (r"'s\b", ""),
+    (r"\bdont\b", "do not"),
+    (r"\bdoesnt\b", "does not"),
+    (r"\bisnt\b", "is not"),
+    (r"\barent\b", "are not"),
+    (r"\bwont\b", "will not"),
+    (r"\b(that|what|there|here)s\b", r"\1 is"),
+    (r"\bim\b", "i am"),
+    (r"\bive\b", "i have"),
 ]
 FETCH_VERBS = ("pick", "grab", "get", "fetch", "bring", "take", "hand", "give", "collect", "lift", "pass", "retrieve")
 FETCH_VERB = rf"(?:{'|'.join(FETCH_VERBS)})"
@@ -46,11 +60,16 @@ SEEING = r"(?:there\s+is|there\s+are|you\s+(?:can\s+)?(?:see|find|spot|notice)|y
 CONDITIONS = [
     # "if there is a red ball, pick it up" / "if you see a key grab it": the condition names what is wanted and
     # the request refers back to it
-    (rf"\b(?:if|when|whenever|in\s+case)\s+{SEEING}\s+(?P<np>[^,]*?)\s*(?:,|\bthen\b|(?=\b{FETCH_VERB}\b))"
-     rf"(?P<rest>[^,;]*?)\b{BACK}\b", r" \g<np> ; \g<rest> "),
+    (
+        rf"\b(?:if|when|whenever|in\s+case)\s+{SEEING}\s+(?P<np>[^,]*?)\s*(?:,|\bthen\b|(?=\b{FETCH_VERB}\b))"
+        rf"(?P<rest>[^,;]*?)\b{BACK}\b",
+        r" \g<np> ; \g<rest> ",
+    ),
     # "if a yellow ball is there, get it"
-    (rf"\b(?:if|when)\s+(?P<np>[^,]*?)\s+(?:is|are)\s+(?:there|here|around)\b\s*,?(?P<rest>[^,;]*?)\b{BACK}\b",
-     r" \g<np> ; \g<rest> "),
+    (
+        rf"\b(?:if|when)\s+(?P<np>[^,]*?)\s+(?:is|are)\s+(?:there|here|around)\b\s*,?(?P<rest>[^,;]*?)\b{BACK}\b",
+        r" \g<np> ; \g<rest> ",
+    ),
     # "pick it up if there is a red ball"
     (rf"\b(?P<verb>{FETCH_VERB})\s+(?:it|one)(?P<up>\s+up)?\s+(?:if|when)\s+{SEEING}\b", r" \g<verb>\g<up> "),
 ]
@@ -61,7 +80,8 @@ COURTESIES = re.compile(
     r"(?:trouble|bother|problem|hassle|issue)(?:\s+for\s+you)?|if\s+you\s+(?:do\s+not|don't|dont)\s+mind"
     r"|no\s+(?:rush|hurry|pressure|worries|problem)|(?:there\s+is\s+|there's\s+)?no\s+need\s+to\s+(?:hurry|rush)"
     r"|(?:i|we)(?:\s+would|\s+could|'d)(?:\s+not|n't)\s+(?:say\s+no\s+to|mind|object\s+to|turn\s+down|refuse))\b",
-    re.IGNORECASE)
+    re.IGNORECASE,
+)
 """Courtesies that say nothing of the object but hold a negation word ("if it's no trouble", "no rush", "I wouldn't
 say no to"): left out of both readings (a "no" in them negates nothing)."""
 IDIOMS = [
@@ -70,17 +90,26 @@ IDIOMS = [
     # wanting, said as letting or helping: "let me have the green box", "help me find a key"
     (r"\b(?:let\s+(?:me|us)|lemme|help\s+(?:me|us)(?:\s+to)?)\s+(?=(?:have|get|take|grab|find|fetch|pick)\b)", " "),
     # wanting, said as what the object would do: "a green ball would make me happy", "... would hit the spot"
-    (r"\b(?:would|will)\s+(?:really\s+|just\s+|so\s+|certainly\s+)?(?:make\s+(?:me|us)\s+(?:very\s+|so\s+|really\s+)?"
-     r"(?:happy|glad)|make\s+(?:my|our)\s+(?:day|week)|hit\s+the\s+spot|do\s+the\s+trick|do\s+nicely"
-     r"|go\s+down\s+(?:well|a\s+treat)|suit\s+(?:me|us)(?:\s+(?:fine|well|nicely))?)\b", " "),
+    (
+        r"\b(?:would|will)\s+(?:really\s+|just\s+|so\s+|certainly\s+)?(?:make\s+(?:me|us)\s+(?:very\s+|so\s+|really\s+)?"
+        r"(?:happy|glad)|make\s+(?:my|our)\s+(?:day|week)|hit\s+the\s+spot|do\s+the\s+trick|do\s+nicely"
+        r"|go\s+down\s+(?:well|a\s+treat)|suit\s+(?:me|us)(?:\s+(?:fine|well|nicely))?)\b",
+        " ",
+    ),
     # no preference, said as handing the choice over: "surprise me", "up to you", "your call", "you decide"
-    (r"\b(?:surprise\s+me|(?:it\s+is\s+)?up\s+to\s+you|dealer\s+choice|(?:your|the\s+robot)\s+(?:call|choice|pick)"
-     rf"|you\s+(?:can\s+|may\s+|could\s+|should\s+)?(?:choose|decide|pick|select)(?:\s+for\s+me)?{AT_THE_END}"
-     r"|(?:it\s+is\s+)?all\s+the\s+same(?:\s+to\s+me)?|(?:it\s+)?makes\s+no\s+difference(?:\s+to\s+me)?"
-     r"|i\s+am\s+(?:easy|not\s+(?:fussy|picky|bothered|particular)))\b", " whatever "),
+    (
+        r"\b(?:surprise\s+me|(?:it\s+is\s+)?up\s+to\s+you|dealer\s+choice|(?:your|the\s+robot)\s+(?:call|choice|pick)"
+        rf"|you\s+(?:can\s+|may\s+|could\s+|should\s+)?(?:choose|decide|pick|select)(?:\s+for\s+me)?{AT_THE_END}"
+        r"|(?:it\s+is\s+)?all\s+the\s+same(?:\s+to\s+me)?|(?:it\s+)?makes\s+no\s+difference(?:\s+to\s+me)?"
+        r"|i\s+am\s+(?:easy|not\s+(?:fussy|picky|bothered|particular)))\b",
+        " whatever ",
+    ),
     # asking at leisure: "when you get a chance", "any chance of a red ball?"
-    (r"\b(?:when(?:ever)?\s+you\s+(?:get|have)\s+a\s+(?:chance|moment|minute|second|sec)|(?:is\s+there\s+)?any\s+chance"
-     r"(?:\s+of|\s+you\s+(?:could|can|would))?)\b", " "),
+    (
+        r"\b(?:when(?:ever)?\s+you\s+(?:get|have)\s+a\s+(?:chance|moment|minute|second|sec)|(?:is\s+there\s+)?any\s+chance"
+        r"(?:\s+of|\s+you\s+(?:could|can|would))?)\b",
+        " ",
+    ),
     # choosing, said of the object: "the red box is my choice"
     (r"\b(?:is|are|would\s+be)\s+my\s+(?:choice|pick|preference|selection|favourite|favorite)\b", " "),
     # "any old key": any key
@@ -95,82 +124,425 @@ REPAIR = "repairmark"
 REPAIRS = [
     # "the red ball, sorry, the red box", "a key, no wait, a ball", "the blue one, I mean the green one": what
     # follows the repair replaces what came before it (at the start, "sorry, I meant ..." repairs nothing)
-    (r"(?:^|[,;.!?]|\s-+|\s—)\s*(?:oh\s+)?(?:no\s*,?\s*)?(?:(?:sorry|wait|oops|i\s+mean|i\s+meant|or\s+rather|"
-     r"make\s+(?:that|it)|scratch\s+that|actually)\b\s*,?\s*)+", f" , {REPAIR} "),
+    (
+        r"(?:^|[,;.!?]|\s-+|\s—)\s*(?:oh\s+)?(?:no\s*,?\s*)?(?:(?:sorry|wait|oops|i\s+mean|i\s+meant|or\s+rather|"
+        r"make\s+(?:that|it)|scratch\s+that|actually)\b\s*,?\s*)+",
+        f" , {REPAIR} ",
+    ),
     (r",\s*no\s*[,;.!]\s*(?=(?:the|a|an|that|this|my|any)\b)", f" , {REPAIR} "),  # "the red ball, no, the red box"
 ]
 """Self-corrections: a phrase said again in another way."""
-PHRASES = [(r"\b(?:avoid|skip|ignore|forget(?:\s+about)?|pass\s+on|leave\s+out|stay\s+away\s+from|keep\s+away\s+from"
-            r"|steer\s+clear\s+of|not\s+interested\s+in|hate|dislike|detest|loathe|despise|can\s+not\s+stand"
-            r"|(?:am|are)\s+(?:scared|afraid|sick|tired|wary)\s+of)\b", " not "),  # "avoid the red ball": anything but it
-           # "the red ball is not what I want": the phrase before it, negated
-           (r"^(?P<np>[^,;]+?)\s+(?:is|are)\s+not\s+(?:what|the\s+one|the\s+ones|it|the\s+thing)\b[^,;]*$", r"not \g<np>"),
-           (r"\b(failing that|or if not|if not|otherwise)\b", " or "),
-           # "the key, unless it's purple": unless it is = but not
-           (r"\bunless\s+(?:it|they|that|this|those)\s+(?:is|are|was|were|happens\s+to\s+be)\s+", " but not "),
-           (r"\b(if|unless|in case|provided)\b[^,;]*", " "),  # a condition says when, not what
-           (r"\b(one|any|either|some)\s+of\s+(?=the\b|those\b|these\b|my\b)", " "),
-           (r"\b(as well as|along with|together with)\b", " and "),
-           (r"\b(other|rather)\s+(\w+\s+)?than\b", " except "), (r"\binstead\s+of\b", " except "),
-           (r"\bapart\s+from\b", " except "),
-           (r"\b(?:anything|something|everything)(?:\s+else)?\s+(?:but|except)\b", " except "),
-           (r"\b(that|which|who)\s+(is|are)\b", " "),  # a relative clause stays inside its noun phrase
-           # "any box but the red one": after "any X", "but" is "except" (not "and", as in "a box but red")
-           (r"\b((?:any|every)\s+(?:[a-z]+\s+){0,3}?[a-z]+)\s+but\s+(?!not\b)", r"\1 except ")]
+PHRASES = [
+    (
+        r"\b(?:avoid|skip|ignore|forget(?:\s+about)?|pass\s+on|leave\s+out|stay\s+away\s+from|keep\s+away\s+from"
+        r"|steer\s+clear\s+of|not\s+interested\s+in|hate|dislike|detest|loathe|despise|can\s+not\s+stand"
+        r"|(?:am|are)\s+(?:scared|afraid|sick|tired|wary)\s+of)\b",
+        " not ",
+    ),  # "avoid the red ball": anything but it
+    # "the red ball is not what I want": the phrase before it, negated
+    (r"^(?P<np>[^,;]+?)\s+(?:is|are)\s+not\s+(?:what|the\s+one|the\s+ones|it|the\s+thing)\b[^,;]*$", r"not \g<np>"),
+    (r"\b(failing that|or if not|if not|otherwise)\b", " or "),
+    # "the key, unless it's purple": unless it is = but not
+    (r"\bunless\s+(?:it|they|that|this|those)\s+(?:is|are|was|were|happens\s+to\s+be)\s+", " but not "),
+    (r"\b(if|unless|in case|provided)\b[^,;]*", " "),  # a condition says when, not what
+    (r"\b(one|any|either|some)\s+of\s+(?=the\b|those\b|these\b|my\b)", " "),
+    (r"\b(as well as|along with|together with)\b", " and "),
+    (r"\b(other|rather)\s+(\w+\s+)?than\b", " except "),
+    (r"\binstead\s+of\b", " except "),
+    (r"\bapart\s+from\b", " except "),
+    (r"\b(?:anything|something|everything)(?:\s+else)?\s+(?:but|except)\b", " except "),
+    (r"\b(that|which|who)\s+(is|are)\b", " "),  # a relative clause stays inside its noun phrase
+    # "any box but the red one": after "any X", "but" is "except" (not "and", as in "a box but red")
+    (r"\b((?:any|every)\s+(?:[a-z]+\s+){0,3}?[a-z]+)\s+but\s+(?!not\b)", r"\1 except "),
+]
 """Several words that do the work of one."""
-HEADS = {"one", "ones", "thing", "things", "object", "objects", "item", "items", "stuff", "something", "anything",
-         "everything", "colour", "color", "colours", "colors", "kind", "sort", "type", "material"}
+HEADS = {
+    "one",
+    "ones",
+    "thing",
+    "things",
+    "object",
+    "objects",
+    "item",
+    "items",
+    "stuff",
+    "something",
+    "anything",
+    "everything",
+    "colour",
+    "color",
+    "colours",
+    "colors",
+    "kind",
+    "sort",
+    "type",
+    "material",
+}
 NEGATORS = {"not", "no", "without", "except", "excluding", "never", "nothing", "none", "neither", "nor", "besides"}
 EVERYTHING = {"anything", "everything", "all", "any", "whatever", "whichever", "colour", "color", "kind", "sort"}
-NO_PREFERENCE = {"either", "whichever", "whatever", "any", "anything", "mind", "matter", "care", "dont", "preference",
-                 "indifferent", "both"}
-RELATIONS = {"left", "right", "next", "beside", "besides", "behind", "front", "near", "nearest", "closest", "nearer",
-             "closer", "far", "farthest", "furthest", "farther", "further", "second", "third", "fourth", "biggest",
-             "smallest", "largest", "bigger", "smaller", "larger", "big", "small", "large", "little", "huge", "tall",
-             "top", "bottom", "above", "below", "under", "underneath", "between", "middle", "corner", "side",
-             "row", "wall", "away", "opposite", "around", "across", "facing", "upper", "lower", "other", "first",
-             "best", "worst", "beneath", "atop", "inside", "outside", "within", "beyond", "against", "among", "amongst"}
-HISTORY = {"before", "earlier", "again", "usual", "yesterday", "previous", "previously", "same", "last", "ago",
-           "already", "once"}
-SEQUENCE = {"then", "afterwards", "both", "all", "every", "each", "plus", "two", "three", "four", "five",
-            "several", "many", "pair", "couple"}
-VERBS = {"drop", "open", "close", "shut", "put", "place", "push", "pull", "throw", "toss", "kick", "move", "unlock",
-         "lock", "paint", "break", "hide", "stack", "shake", "roll", "spin", "hit", "touch", "clean", "wash", "eat",
-         "fill", "empty", "cut", "fold", "point", "look", "watch", "leave", "release", "swap", "turn", "rotate",
-         "bounce", "smash", "destroy", "build", "make", "count", "arrange", "store", "show", "sell", "buy",
-         "wrap", "cook", "use"}
-FETCH = {"pick", "up", "grab", "get", "fetch", "bring", "hand", "pass", "give", "take", "retrieve", "collect", "lift",
-         "find", "choose", "select", "want", "need", "like", "prefer", "have", "gimme", "go", "would", "could", "can",
-         "please", "me", "i", "you", "the", "a", "an", "for", "it", "is", "that", "this", "my", "of", "made", "in",
-         "over", "there", "here", "so", "ok", "okay", "now", "just", "then", "obtain", "acquire", "procure", "snag", "nab",
-         "carry", "deliver", "gather", "hold", "grasp", "seize", "pluck", "scoop"}
+NO_PREFERENCE = {
+    "either",
+    "whichever",
+    "whatever",
+    "any",
+    "anything",
+    "mind",
+    "matter",
+    "care",
+    "dont",
+    "preference",
+    "indifferent",
+    "both",
+}
+RELATIONS = {
+    "left",
+    "right",
+    "next",
+    "beside",
+    "besides",
+    "behind",
+    "front",
+    "near",
+    "nearest",
+    "closest",
+    "nearer",
+    "closer",
+    "far",
+    "farthest",
+    "furthest",
+    "farther",
+    "further",
+    "second",
+    "third",
+    "fourth",
+    "biggest",
+    "smallest",
+    "largest",
+    "bigger",
+    "smaller",
+    "larger",
+    "big",
+    "small",
+    "large",
+    "little",
+    "huge",
+    "tall",
+    "top",
+    "bottom",
+    "above",
+    "below",
+    "under",
+    "underneath",
+    "between",
+    "middle",
+    "corner",
+    "side",
+    "row",
+    "wall",
+    "away",
+    "opposite",
+    "around",
+    "across",
+    "facing",
+    "upper",
+    "lower",
+    "other",
+    "first",
+    "best",
+    "worst",
+    "beneath",
+    "atop",
+    "inside",
+    "outside",
+    "within",
+    "beyond",
+    "against",
+    "among",
+    "amongst",
+}
+HISTORY = {
+    "before",
+    "earlier",
+    "again",
+    "usual",
+    "yesterday",
+    "previous",
+    "previously",
+    "same",
+    "last",
+    "ago",
+    "already",
+    "once",
+}
+SEQUENCE = {
+    "then",
+    "afterwards",
+    "both",
+    "all",
+    "every",
+    "each",
+    "plus",
+    "two",
+    "three",
+    "four",
+    "five",
+    "several",
+    "many",
+    "pair",
+    "couple",
+}
+VERBS = {
+    "drop",
+    "open",
+    "close",
+    "shut",
+    "put",
+    "place",
+    "push",
+    "pull",
+    "throw",
+    "toss",
+    "kick",
+    "move",
+    "unlock",
+    "lock",
+    "paint",
+    "break",
+    "hide",
+    "stack",
+    "shake",
+    "roll",
+    "spin",
+    "hit",
+    "touch",
+    "clean",
+    "wash",
+    "eat",
+    "fill",
+    "empty",
+    "cut",
+    "fold",
+    "point",
+    "look",
+    "watch",
+    "leave",
+    "release",
+    "swap",
+    "turn",
+    "rotate",
+    "bounce",
+    "smash",
+    "destroy",
+    "build",
+    "make",
+    "count",
+    "arrange",
+    "store",
+    "show",
+    "sell",
+    "buy",
+    "wrap",
+    "cook",
+    "use",
+}
+FETCH = {
+    "pick",
+    "up",
+    "grab",
+    "get",
+    "fetch",
+    "bring",
+    "hand",
+    "pass",
+    "give",
+    "take",
+    "retrieve",
+    "collect",
+    "lift",
+    "find",
+    "choose",
+    "select",
+    "want",
+    "need",
+    "like",
+    "prefer",
+    "have",
+    "gimme",
+    "go",
+    "would",
+    "could",
+    "can",
+    "please",
+    "me",
+    "i",
+    "you",
+    "the",
+    "a",
+    "an",
+    "for",
+    "it",
+    "is",
+    "that",
+    "this",
+    "my",
+    "of",
+    "made",
+    "in",
+    "over",
+    "there",
+    "here",
+    "so",
+    "ok",
+    "okay",
+    "now",
+    "just",
+    "then",
+    "obtain",
+    "acquire",
+    "procure",
+    "snag",
+    "nab",
+    "carry",
+    "deliver",
+    "gather",
+    "hold",
+    "grasp",
+    "seize",
+    "pluck",
+    "scoop",
+}
 DETERMINERS = {"the", "a", "an", "that", "this", "those", "these", "my", "your", "some", "any", "its", "of"}
-FUNCTION_WORDS = {"am", "was", "were", "been", "being", "does", "did", "shall", "should", "might", "may", "must",
-                  "has", "had", "having", "got", "we", "us", "our", "they", "he", "she", "his", "her", "their",
-                  "yours", "ours", "at", "on", "by", "about", "into", "onto", "to", "as", "from", "if", "when", "really",
-                  "only", "even", "still", "also", "probably", "certainly", "definitely", "preferably", "ideally",
-                  "exactly", "simply", "very", "quite", "mostly", "basically", "literally", "obviously", "surely",
-                  "absolutely", "totally", "seriously", "soon", "single", "particular", "specific", "certain",
-                  "hmm", "hm", "um", "umm", "uh", "uhh", "er", "erm", "oh", "ah", "ooh", "well", "yeah", "yes", "yep", "yup",
-                  "alright", "hey", "hi", "hello", "oi", "yo", "maybe", "perhaps", "actually", "honestly", "anyway",
-                  "sure", "wow"}
+FUNCTION_WORDS = {
+    "am",
+    "was",
+    "were",
+    "been",
+    "being",
+    "does",
+    "did",
+    "shall",
+    "should",
+    "might",
+    "may",
+    "must",
+    "has",
+    "had",
+    "having",
+    "got",
+    "we",
+    "us",
+    "our",
+    "they",
+    "he",
+    "she",
+    "his",
+    "her",
+    "their",
+    "yours",
+    "ours",
+    "at",
+    "on",
+    "by",
+    "about",
+    "into",
+    "onto",
+    "to",
+    "as",
+    "from",
+    "if",
+    "when",
+    "really",
+    "only",
+    "even",
+    "still",
+    "also",
+    "probably",
+    "certainly",
+    "definitely",
+    "preferably",
+    "ideally",
+    "exactly",
+    "simply",
+    "very",
+    "quite",
+    "mostly",
+    "basically",
+    "literally",
+    "obviously",
+    "surely",
+    "absolutely",
+    "totally",
+    "seriously",
+    "soon",
+    "single",
+    "particular",
+    "specific",
+    "certain",
+    "hmm",
+    "hm",
+    "um",
+    "umm",
+    "uh",
+    "uhh",
+    "er",
+    "erm",
+    "oh",
+    "ah",
+    "ooh",
+    "well",
+    "yeah",
+    "yes",
+    "yep",
+    "yup",
+    "alright",
+    "hey",
+    "hi",
+    "hello",
+    "oi",
+    "yo",
+    "maybe",
+    "perhaps",
+    "actually",
+    "honestly",
+    "anyway",
+    "sure",
+    "wow",
+}
 """Pronouns, auxiliaries, prepositions, adverbs of degree and certainty, adjectives that pick without describing
 ("a particular key") and interjections ("hmm", "oh"): words that never name an object or an attribute of one."""
-CHOOSING = (r"(?:like|likes|want|wants|prefer|choose|fancy|pick|see|find|spot|can|could|will|would|may|might|think|"
-            r"reckon|mean|have|need|get|grab|bring|fetch|mind|care|please|are|am|is|do|feel|wish|say|said|"
-            r"asked|requested|wanted|meant|ordered|guess|suppose|believe|hope|expect|imagine|bet|know|must|should)")
+CHOOSING = (
+    r"(?:like|likes|want|wants|prefer|choose|fancy|pick|see|find|spot|can|could|will|would|may|might|think|"
+    r"reckon|mean|have|need|get|grab|bring|fetch|mind|care|please|are|am|is|do|feel|wish|say|said|"
+    r"asked|requested|wanted|meant|ordered|guess|suppose|believe|hope|expect|imagine|bet|know|must|should)"
+)
 """Verbs after "the ball you ..." that choose the object rather than tell its history."""
 DEGREES = {"not", "too", "very", "so", "quite", "really", "rather", "fairly", "pretty", "extra", "super"}
 """Words before an adjective said of the object after its noun ("a key, not too heavy")."""
-CLOSING = re.compile(r"\b(?:(?:that|this)\s+(?:is|will\s+be|would\s+be)\s+(?:everything|all|it)|(?:we|i)\s+(?:are|am)\s+"
-                     r"(?:done|finished|all\s+set)|all\s+done|nothing\s+(?:else|more))\b")
+CLOSING = re.compile(
+    r"\b(?:(?:that|this)\s+(?:is|will\s+be|would\s+be)\s+(?:everything|all|it)|(?:we|i)\s+(?:are|am)\s+"
+    r"(?:done|finished|all\s+set)|all\s+done|nothing\s+(?:else|more))\b"
+)
 """Words that end a conversation ("that's everything", "nothing else"): with no attribute word, no request."""
 VERB_OPENERS = {"please", "pls", "plz", "kindly", "you", "u", "to", "and", "then", "go", "now", "robot"}
 """Words after which an unknown word followed by the object is a verb ("please squeeze the ball", "could you wipe
 the key", "go polish it")."""
 TRAILERS = {"please", "pls", "thanks", "thank", "now", "then", "too", "instead", "thx"}
-CUES = {"other", "except", "without", "either", "neither", "rather", "never", "nothing", "excluding", "whichever",
-        "whatever", "matter", "instead", "apart"}
+CUES = {
+    "other",
+    "except",
+    "without",
+    "either",
+    "neither",
+    "rather",
+    "never",
+    "nothing",
+    "excluding",
+    "whichever",
+    "whatever",
+    "matter",
+    "instead",
+    "apart",
+}
 """Words whose typos are corrected before reading, because they change the meaning."""
 EXCEPTIONS = {"except", "excluding", "besides", "without"}
 """Negators that open a list of exceptions: "and" goes on with the list."""
@@ -203,7 +575,6 @@ class Reading:
     read back with the words named, never acted on at once."""
 
 
-
 @dataclass
 class _Groups:
     """The reader's parse so far: groups joined by AND, each (negated, phrases, heads), and the phrase being read.
@@ -233,6 +604,7 @@ class _Groups:
         self.phrases.append({})
         self.heads.append(False)
         self.operators = True
+
 
 @dataclass
 class _Word:
@@ -264,10 +636,12 @@ class Reader:
     def _words(self, text: str) -> list[str]:
         """:meth:`words` of a text already contracted (:func:`_contracted`)."""
         text = re.sub(r"[a-z]+", lambda m: self._cue(m.group(0)), text)
-        text = re.sub(r"\b(?:that|which)\s+(?:is|are)\s+(?:(?:just|really|both|only|all)\s+)?([a-z]+)\s+and\s+"
-                      r"(?:(?:just|really|also)\s+)?([a-z]+)\b",
-                      lambda m: m.group(1) + " " + m.group(2) if {m.group(1), m.group(2)} <= set(self.forms) else m.group(0),
-                      text)  # "a key that is red and metal": one phrase, not two
+        text = re.sub(
+            r"\b(?:that|which)\s+(?:is|are)\s+(?:(?:just|really|both|only|all)\s+)?([a-z]+)\s+and\s+"
+            r"(?:(?:just|really|also)\s+)?([a-z]+)\b",
+            lambda m: m.group(1) + " " + m.group(2) if {m.group(1), m.group(2)} <= set(self.forms) else m.group(0),
+            text,
+        )  # "a key that is red and metal": one phrase, not two
         text = self._glue(text)
         for phrase, repl in (*IDIOMS, *REPAIRS, *CONDITIONS, *PHRASES):
             text = re.sub(phrase, repl, text)
@@ -279,17 +653,24 @@ class Reader:
         """A type noun straight after "or" and another type noun ("a red ball or key"): the second noun shares the
         first one's attributes (marked "likewise"); with a determiner ("a red ball or a key") it does not."""
         types = "|".join(sorted((f for f, (cls, _) in self.forms.items() if cls == "type"), key=len, reverse=True))
-        return re.compile(rf"\b({types})\s+or\s+(?:(?:maybe|perhaps|possibly|else|just|even|failing that)\s+)?"
-                          rf"(?=(?:{types})\b)")
+        return re.compile(
+            rf"\b({types})\s+or\s+(?:(?:maybe|perhaps|possibly|else|just|even|failing that)\s+)?"
+            rf"(?=(?:{types})\b)"
+        )
 
     @cached_property
     def _event(self) -> re.Pattern:
         """A noun followed by a clause of what happened to it: "the ball you dropped", "the key we talked about",
         "the box that was moved" (not "the ball you like", "any key you can find": a choice, not a history)."""
-        nouns = "|".join(sorted({f for f, (cls, _) in self.forms.items() if cls == "type"} | HEADS - EVERYTHING,
-                                key=len, reverse=True))
-        return re.compile(rf"\b(?:{nouns})\s+(?:(?:that|which)\s+)?(?:(?:i|you|we|he|she|they)\s+(?!{CHOOSING}\b)"
-                          rf"|(?:that|which)\s+(?:was|were|got|had\s+been|has\s+been)\s+)(?P<verb>[a-z]+)")
+        nouns = "|".join(
+            sorted(
+                {f for f, (cls, _) in self.forms.items() if cls == "type"} | HEADS - EVERYTHING, key=len, reverse=True
+            )
+        )
+        return re.compile(
+            rf"\b(?:{nouns})\s+(?:(?:that|which)\s+)?(?:(?:i|you|we|he|she|they)\s+(?!{CHOOSING}\b)"
+            rf"|(?:that|which)\s+(?:was|were|got|had\s+been|has\s+been)\s+)(?P<verb>[a-z]+)"
+        )
 
     def written_exactly(self, text: str) -> bool:
         """Whether every word of ``text`` is one the reader knows as written: no typo, clipping, joined or unknown
@@ -299,8 +680,18 @@ class Reader:
     @cached_property
     def _plain_words(self) -> set[str]:
         """Every word the reader knows as written."""
-        return (self.known | set(self.forms) | FETCH | TRAILERS | FUNCTION_WORDS | HEADS | NEGATORS | EVERYTHING
-                | NO_PREFERENCE | {"or", "either", "else", "otherwise", "and", "but", "while", "with", "non"})
+        return (
+            self.known
+            | set(self.forms)
+            | FETCH
+            | TRAILERS
+            | FUNCTION_WORDS
+            | HEADS
+            | NEGATORS
+            | EVERYTHING
+            | NO_PREFERENCE
+            | {"or", "either", "else", "otherwise", "and", "but", "while", "with", "non"}
+        )
 
     def _cue(self, word: str) -> str:
         """A typo of a word that changes the meaning ("oter" than, "exept", "ither") corrected to it: the cheapest
@@ -328,14 +719,20 @@ class Reader:
             w = words[i]
             nxt = words[i + 1] if i + 1 < len(words) else ""
             core = re.sub(r"[^a-z]", "", w)
-            if nxt in ("is", "are") and core and core not in ("it", "what", "there", "here", "this") and (
-                    edit_cost(core, "that") is not None or edit_cost(core, "which") is not None or core == "who"):
+            if (
+                nxt in ("is", "are")
+                and core
+                and core not in ("it", "what", "there", "here", "this")
+                and (edit_cost(core, "that") is not None or edit_cost(core, "which") is not None or core == "who")
+            ):
                 out.append(" ")
                 i += 2
                 continue
             if core in ("other", "rather"):
-                ahead = [re.sub(r"[^a-z]", "", x) for x in words[i + 1:i + 3]]
-                hit = next((k for k, x in enumerate(ahead) if x and len(x) <= 5 and edit_cost(x, "than") is not None), None)
+                ahead = [re.sub(r"[^a-z]", "", x) for x in words[i + 1 : i + 3]]
+                hit = next(
+                    (k for k, x in enumerate(ahead) if x and len(x) <= 5 and edit_cost(x, "than") is not None), None
+                )
                 if hit is not None:
                     out.append(" except ")
                     i += 2 + hit
@@ -376,8 +773,14 @@ class Reader:
             return _Word("not", word)
         if word in ("and", "but", "while", "with"):
             return _Word("sep", word)
-        if (word in self.known or word in FETCH or word in TRAILERS or word in EVERYTHING or word in NO_PREFERENCE
-                or word in FUNCTION_WORDS):
+        if (
+            word in self.known
+            or word in FETCH
+            or word in TRAILERS
+            or word in EVERYTHING
+            or word in NO_PREFERENCE
+            or word in FUNCTION_WORDS
+        ):
             return _Word("ignore", word)
         typo = self._typo(word)
         if typo is not None:
@@ -420,8 +823,11 @@ class Reader:
         own; read back, never acted on at once. None otherwise."""
         if len(word) < 5 or word in self.foreign or zipf(word) >= REAL_WORD_ZIPF or not word.isalpha():
             return None
-        near = {form: value for form, value in self.forms.items()
-                if len(form) >= 4 and form[0] == word[0] and edit_distance(word, form) <= 2}
+        near = {
+            form: value
+            for form, value in self.forms.items()
+            if len(form) >= 4 and form[0] == word[0] and edit_distance(word, form) <= 2
+        }
         if len(set(near.values())) != 1:
             return None
         return min(near, key=lambda f: edit_distance(word, f))
@@ -440,12 +846,19 @@ class Reader:
             letters = iter(long)
             return all(c in letters for c in short)
 
-        return {form: self.forms[form] for form in self.forms
-                if len(form) > len(word) and form[0] == word[0] and inside(word, form)}
+        return {
+            form: self.forms[form]
+            for form in self.forms
+            if len(form) > len(word) and form[0] == word[0] and inside(word, form)
+        }
 
     def _typo_of_known(self, word: str) -> bool:
         """A typo of a known word that names nothing ("teh", "plese"); a common English word is itself ("hat")."""
-        return len(word) >= 3 and zipf(word) < 4.0 and any(edit_cost(word, k) is not None for k in self.known if len(k) >= 3)
+        return (
+            len(word) >= 3
+            and zipf(word) < 4.0
+            and any(edit_cost(word, k) is not None for k in self.known if len(k) >= 3)
+        )
 
     # --- reading ----------------------------------------------------------------------------------------------
 
@@ -490,8 +903,11 @@ class Reader:
             return Reading(error_kind=ErrorKind.UNKNOWN_WORD, words=skipped)
         if expr is None and operators and any(c.kind == "not" for c in items):
             # "not that one", "anything but this one": an exception that names nothing here points at an earlier one
-            pointed = [f"{w} {words[i + 1]}" for i, w in enumerate(words[:-1])
-                       if w in ("that", "this", "those", "these", "the") and words[i + 1] in HEADS]
+            pointed = [
+                f"{w} {words[i + 1]}"
+                for i, w in enumerate(words[:-1])
+                if w in ("that", "this", "those", "these", "the") and words[i + 1] in HEADS
+            ]
             if pointed:
                 return Reading(error_kind=ErrorKind.UNSUPPORTED_HISTORY, words=pointed[:1])
         if expr is None:
@@ -505,8 +921,15 @@ class Reader:
             hits = [w for w in bare if w in vocabulary]
             if kind == ErrorKind.UNSUPPORTED_RELATION:
                 hits = [w for i, w in enumerate(bare) if w in vocabulary and not _harmless_use(bare, i)]
-                if words[:1] == ["right"] and words[1:2] and (words[1] in ",;.!" or words[1:3] in (["then", ","], ["so", ","])
-                                                               or words[1] in ("ok", "okay", "well")):
+                if (
+                    words[:1] == ["right"]
+                    and words[1:2]
+                    and (
+                        words[1] in ",;.!"
+                        or words[1:3] in (["then", ","], ["so", ","])
+                        or words[1] in ("ok", "okay", "well")
+                    )
+                ):
                     # "right, the grey key", "right then, the blue ball": an interjection
                     hits = hits[1:]
             if hits:
@@ -515,7 +938,9 @@ class Reader:
             return Reading(error_kind=ErrorKind.UNSUPPORTED_HISTORY, words=["last time"])
         if re.search(r"\bone\s+more\b", joined):  # "one more key": another, after one already fetched
             return Reading(error_kind=ErrorKind.UNSUPPORTED_HISTORY, words=["one more"])
-        if re.fullmatch(r"(?:oh\s+|ah\s+)?(?:never\s*mind|forget\s+(?:it|that)|cancel(?:\s+that)?)(?:\s+then)?", joined):
+        if re.fullmatch(
+            r"(?:oh\s+|ah\s+)?(?:never\s*mind|forget\s+(?:it|that)|cancel(?:\s+that)?)(?:\s+then)?", joined
+        ):
             return Reading(error_kind=ErrorKind.NOT_AN_INSTRUCTION)  # "never mind": nothing to fetch, not "any"
         event = self._event.search(" ".join(words))
         if event is not None:  # "the ball you dropped", "the box that was moved": which object, by what happened
@@ -541,13 +966,22 @@ class Reader:
             if before is not None and before.text in ("the", "your", "my") and _superlative(c.text):
                 return Reading(error_kind=ErrorKind.UNSUPPORTED_RELATION, words=[c.text])
             opens = before is None or (before.kind == "sep" and before.text in ",;.!?") or before.text in VERB_OPENERS
-            names = after is not None and (after.kind == "attr" or (after.text in DETERMINERS and after.text != "of")
-                                           or after.text in ("it", "them", "me", "us"))
+            names = after is not None and (
+                after.kind == "attr"
+                or (after.text in DETERMINERS and after.text != "of")
+                or after.text in ("it", "them", "me", "us")
+            )
             fetch_typo = any(edit_cost(c.text, v) is not None for v in FETCH_VERBS)  # "lit the key": lift, typed
             if opens and names and not c.text.endswith("ly") and not fetch_typo:
                 return Reading(error_kind=ErrorKind.UNSUPPORTED_VERB, words=[c.text])
-            if (before is not None and before.text in DETERMINERS and after is not None and after.text == "of"
-                    and i + 2 < len(classified) and (classified[i + 2].text in DETERMINERS or classified[i + 2].kind == "attr")):
+            if (
+                before is not None
+                and before.text in DETERMINERS
+                and after is not None
+                and after.text == "of"
+                and i + 2 < len(classified)
+                and (classified[i + 2].text in DETERMINERS or classified[i + 2].kind == "attr")
+            ):
                 return Reading(error_kind=ErrorKind.UNKNOWN_WORD, words=[c.text])  # "the handle of the box"
         return None
 
@@ -555,9 +989,18 @@ class Reader:
         """Two objects or a sequence: "the ball and the key", "first X then Y", "both", "all the keys"."""
         bare = [w for w in words if w.isalpha()]
         seq = [w for i, w in enumerate(bare) if w in SEQUENCE and w not in ("then", "all")]
-        seq += [w for i, w in enumerate(bare) if w == "after" and i + 1 < len(bare) and bare[i + 1] in ("that", "this", "it", "which")]
-        seq += [w for i, w in enumerate(bare) if w == "all" and i + 1 < len(bare)
-                and (bare[i + 1] in DETERMINERS or bare[i + 1] in self.forms or bare[i + 1] in HEADS)]
+        seq += [
+            w
+            for i, w in enumerate(bare)
+            if w == "after" and i + 1 < len(bare) and bare[i + 1] in ("that", "this", "it", "which")
+        ]
+        seq += [
+            w
+            for i, w in enumerate(bare)
+            if w == "all"
+            and i + 1 < len(bare)
+            and (bare[i + 1] in DETERMINERS or bare[i + 1] in self.forms or bare[i + 1] in HEADS)
+        ]
         if self._two_heads(bare):
             seq.append("then")
         if seq:
@@ -570,15 +1013,19 @@ class Reader:
         """Whether "and" (or "then") joins two noun phrases that each have a head of their own."""
         joins = [i for i, w in enumerate(bare) if w in (("and", "plus") if conjunction else ("then",))]
         for i in joins:
-            left, right = bare[:i], bare[i + 1:]
+            left, right = bare[:i], bare[i + 1 :]
 
             def head(ws):
                 return any(w in HEADS - EVERYTHING or self.forms.get(w, ("", ""))[0] == "type" for w in ws)
 
             def named(ws):  # the second phrase must name something of its own
                 return any(w in self.forms for w in ws)
-            negated = (any(w in NEGATORS or w in ("or", "either") for w in left[-2:]) or any(w in NEGATORS for w in right[:2])
-                       or self._excepted(left))
+
+            negated = (
+                any(w in NEGATORS or w in ("or", "either") for w in left[-2:])
+                or any(w in NEGATORS for w in right[:2])
+                or self._excepted(left)
+            )
             if head(left) and head(right) and named(right) and not negated:
                 return True
         return False
@@ -601,7 +1048,8 @@ class Reader:
         phrase that has no noun of this world ("the red chair", "fetch the pen"). Skipped: ordinary words that
         leave the object named: the noun of a phrase of its own after a whole noun phrase, with no attribute word
         ("the green ball this time", "the box on the shelf"), or an adjective before a noun of this world ("the
-        shiny key"); the reading without them (where it still names an attribute) is read back, never acted on at once."""
+        shiny key"); the reading without them (where it still names an attribute) is read back, never acted on at
+        once."""
         refused, skipped = [], []
         for i, c in enumerate(classified):
             if c.kind != "unknown":
@@ -612,10 +1060,15 @@ class Reader:
             before = classified[i - 1] if i else None
             after = classified[i + 1] if i + 1 < len(classified) else None
             # after a determiner or an adjective ("the red chair"), not after the noun ("the red box asap")
-            noun_place = before is not None and ((before.kind == "attr" and before.cls != "type") or before.text in DETERMINERS
-                                                 or before.text == "with")  # "the ball with stripes"
-            if (before is not None and before.text in DEGREES and (after is None or after.kind == "sep")
-                    and not c.text.endswith("ly")):  # "quite urgently": an adverb, said of the asking
+            noun_place = before is not None and (
+                (before.kind == "attr" and before.cls != "type") or before.text in DETERMINERS or before.text == "with"
+            )  # "the ball with stripes"
+            if (
+                before is not None
+                and before.text in DEGREES
+                and (after is None or after.kind == "sep")
+                and not c.text.endswith("ly")
+            ):  # "quite urgently": an adverb, said of the asking
                 # "a key, not too heavy": said of the object, as an adjective after the noun (not "I'm not fussed")
                 k = i - 1
                 while k >= 0 and classified[k].text in DEGREES:
@@ -623,11 +1076,16 @@ class Reader:
                 noun_place = k >= 0 and (classified[k].kind in ("sep", "head") or classified[k].cls == "type")
             # the end of the request, or a separator straight after an adjective and the word ("a blue cup, please";
             # "my favourite, the red ball" names no object in "favourite")
-            ends = after is None or after.text in TRAILERS or after.text in (".", "!", "?") or (
-                after.kind == "sep" and before is not None and before.kind == "attr")
+            ends = (
+                after is None
+                or after.text in TRAILERS
+                or after.text in (".", "!", "?")
+                or (after.kind == "sep" and before is not None and before.kind == "attr")
+            )
             # a word between a determiner and the noun describes the object ("the shiny key", "an ugly red box")
-            described = after is not None and ((after.kind == "head" and after.text not in EVERYTHING)
-                                               or after.kind == "attr")
+            described = after is not None and (
+                (after.kind == "head" and after.text not in EVERYTHING) or after.kind == "attr"
+            )
             adjective_place = before is None or before.kind == "attr" or before.text in DETERMINERS
             clipped = self._clippings(c.text) > 0  # "bl": maybe an attribute word, clipped; never left out
             if noun_place and ends:
@@ -686,7 +1144,7 @@ class Reader:
                 st.negated, st.operators, st.exception = True, True, item.text
             elif item.kind == "sep":
                 self._separator(st, items, k)
-            elif item.kind == "repair" and any(i.kind in ("attr", "head") for i in items[k + 1:]):
+            elif item.kind == "repair" and any(i.kind in ("attr", "head") for i in items[k + 1 :]):
                 st.close()
                 said = [p.get("type") for _, phrases, _ in st.groups for p in phrases if p.get("type")]
                 st.repaired_type = set(said[-1]) if said else st.repaired_type
@@ -712,8 +1170,12 @@ class Reader:
             st.close()  # "anything except keys and boxes": the exception goes on
             st.negated = True
             return
-        if item.text == "," and self._list_continues(items, k) and not st.negated and not (
-                (st.heads[-1] or "type" in st.phrases[-1]) and self._attributes_follow(items, k)):
+        if (
+            item.text == ","
+            and self._list_continues(items, k)
+            and not st.negated
+            and not ((st.heads[-1] or "type" in st.phrases[-1]) and self._attributes_follow(items, k))
+        ):
             st.alternative()
             return
         st.close()
@@ -722,14 +1184,14 @@ class Reader:
     def _attributes_follow(items: list[_Word], k: int) -> bool:
         """After the comma at ``k``, only attribute words of no type and "or" ("any ball, red or green"): they
         describe the noun before the comma rather than name alternatives to it."""
-        rest = [i for i in items[k + 1:] if i.kind != "ignore" and not (i.kind == "sep" and i.text in ".!?")]
+        rest = [i for i in items[k + 1 :] if i.kind != "ignore" and not (i.kind == "sep" and i.text in ".!?")]
         return bool(rest) and all(i.kind == "or" or (i.kind == "attr" and i.cls != "type") for i in rest)
 
     @staticmethod
     def _list_continues(items: list[_Word], k: int) -> bool:
         """A comma inside a list of alternatives ("red, blue or green"): an "or" follows before any other
         separator, and no negation."""
-        for item in items[k + 1:]:
+        for item in items[k + 1 :]:
             if item.kind == "or":
                 return True
             if item.kind in ("sep", "not"):
@@ -748,7 +1210,7 @@ class Reader:
             phrase, has_head = groups[gi][1][pi], bool(groups[gi][2][pi])
             if "type" in phrase or not phrase:
                 continue
-            later = [f for f in flat[n + 1:] if f[0] == gi and types[f]]
+            later = [f for f in flat[n + 1 :] if f[0] == gi and types[f]]
             earlier = [types[f] for f in flat[:n] if types[f]]
             if not has_head and later:
                 # "a red or a blue plastic key": the headless phrase shares the noun and what else it lacks
@@ -806,7 +1268,11 @@ def _superlative(word: str) -> bool:
 def _for_someone(classified: list[_Word], i: int) -> bool:
     """Whether the noun at ``i`` follows "for" and a possessive ("the red key for my mum", "the box for your
     sister"): whom the object is for, not which object."""
-    return i >= 2 and classified[i - 1].text in ("my", "your", "his", "her", "our", "their") and classified[i - 2].text == "for"
+    return (
+        i >= 2
+        and classified[i - 1].text in ("my", "your", "his", "her", "our", "their")
+        and classified[i - 2].text == "for"
+    )
 
 
 def _harmless_use(words: list[str], i: int) -> bool:

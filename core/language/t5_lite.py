@@ -12,8 +12,17 @@ import math
 import torch
 import torch.nn.functional as F
 
-LITE_KEYS = ("d_model", "d_kv", "num_heads", "num_layers", "num_decoder_layers", "relative_attention_num_buckets",
-             "relative_attention_max_distance", "layer_norm_epsilon", "scale_decoder_outputs")
+LITE_KEYS = (
+    "d_model",
+    "d_kv",
+    "num_heads",
+    "num_layers",
+    "num_decoder_layers",
+    "relative_attention_num_buckets",
+    "relative_attention_max_distance",
+    "layer_norm_epsilon",
+    "scale_decoder_outputs",
+)
 
 
 def lite_config(config) -> dict:
@@ -31,9 +40,12 @@ def _bucket(relative: torch.Tensor, bidirectional: bool, num_buckets: int, max_d
         relative = -torch.minimum(relative, torch.zeros_like(relative))
     max_exact = num_buckets // 2
     is_small = relative < max_exact
-    large = max_exact + (
-        torch.log(relative.float() / max_exact) / math.log(max_distance / max_exact) * (num_buckets - max_exact)
-    ).long()
+    large = (
+        max_exact
+        + (
+            torch.log(relative.float() / max_exact) / math.log(max_distance / max_exact) * (num_buckets - max_exact)
+        ).long()
+    )
     large = torch.minimum(large, torch.full_like(large, num_buckets - 1))
     return buckets + torch.where(is_small, relative, large)
 
@@ -43,12 +55,18 @@ EMBEDDINGS = ("shared.weight", "encoder.embed_tokens.weight", "decoder.embed_tok
 
 def expected_shapes(config: dict, vocab_size: int, d_ff: int) -> dict[str, tuple[int, ...]]:
     """The shape of every weight a T5 of ``config`` has (the embeddings under each name they may be saved as)."""
-    d, inner, buckets = config["d_model"], config["num_heads"] * config["d_kv"], config["relative_attention_num_buckets"]
+    d, inner, buckets = (
+        config["d_model"],
+        config["num_heads"] * config["d_kv"],
+        config["relative_attention_num_buckets"],
+    )
     shapes = {name: (vocab_size, d) for name in EMBEDDINGS}
     attention = {f"{w}.weight": (inner, d) for w in "qkv"} | {"o.weight": (d, inner)}
     ff = {"DenseReluDense.wi.weight": (d_ff, d), "DenseReluDense.wo.weight": (d, d_ff), "layer_norm.weight": (d,)}
-    for stack, layers, parts in (("encoder", config["num_layers"], ("SelfAttention",)),
-                                 ("decoder", config["num_decoder_layers"], ("SelfAttention", "EncDecAttention"))):
+    for stack, layers, parts in (
+        ("encoder", config["num_layers"], ("SelfAttention",)),
+        ("decoder", config["num_decoder_layers"], ("SelfAttention", "EncDecAttention")),
+    ):
         for i in range(layers):
             for j, part in enumerate(parts):
                 prefix = f"{stack}.block.{i}.layer.{j}"
@@ -82,7 +100,11 @@ class T5Lite:
 
     def __init__(self, weights: dict[str, torch.Tensor], config: dict) -> None:
         self.w, self.c = weights, config
-        embed = next(weights[k] for k in ("shared.weight", "encoder.embed_tokens.weight", "decoder.embed_tokens.weight", "lm_head.weight") if k in weights)
+        embed = next(
+            weights[k]
+            for k in ("shared.weight", "encoder.embed_tokens.weight", "decoder.embed_tokens.weight", "lm_head.weight")
+            if k in weights
+        )
         self.embed = embed
         self.lm_head = weights.get("lm_head.weight", embed)
 
@@ -104,7 +126,9 @@ class T5Lite:
 
     def _position_bias(self, prefix: str, q_len: int, k_len: int, bidirectional: bool) -> torch.Tensor:
         rel = torch.arange(k_len)[None, :] - torch.arange(q_len)[:, None]
-        buckets = _bucket(rel, bidirectional, self.c["relative_attention_num_buckets"], self.c["relative_attention_max_distance"])
+        buckets = _bucket(
+            rel, bidirectional, self.c["relative_attention_num_buckets"], self.c["relative_attention_max_distance"]
+        )
         return F.embedding(buckets, self.w[prefix + ".relative_attention_bias.weight"]).permute(2, 0, 1)[None]
 
     @torch.no_grad()

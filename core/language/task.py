@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from enum import Enum
 
 
-class Verb(str, Enum):
+class Verb(str, Enum):  # noqa: UP042 (str() stays the member name, as the code expects)
     """What the robot is asked to do with the object."""
 
     PICK_UP = "pick up"
@@ -38,7 +38,7 @@ class Verb(str, Enum):
     """Put down what the robot carries, in the cell in front of it."""
 
 
-class Place(str, Enum):
+class Place(str, Enum):  # noqa: UP042 (str() stays the member name, as the code expects)
     """Where the object is: relative to the agent's pose when the request was given, or by distance."""
 
     LEFT = "on your left"
@@ -116,84 +116,134 @@ class Task:
         return f"{self.verb.value} {obj}"
 
 
-_POLITE = r"(?:(?:please|pls|now|ok(?:ay)?|hey|robot|could you|can you|would you|will you|i want you to|i'd like you to|"\
-          r"i would like you to|you can|you may|go ahead and|feel free to)[, ]+)*"
-_GO_TO = re.compile(rf"^{_POLITE}(?:(?:go|walk|move|head|run|drive|navigate|come|get|travel|hurry|rush|dash|jog|stroll|"
-                    r"wander|proceed|step|pop|nip|scoot|zoom)(?: (?:on|over|up|right|along|straight|back|down|across|off|quickly|directly))*"
-                    r" (?:to|towards|toward|up to|next to|close to|over to|near to|near|up close to)|(?:go (?:and )?)?(?:stand|wait|stop)"
-                    rf" (?:by|next to|beside|near|close to|at))\b\s*(?P<rest>.*)$|^{_POLITE}(?:approach|reach|visit|head for|make for|make your way(?: over)? to)\b\s*"
-                    r"(?P<rest2>.*)$")
-_TAKE_AND_PUT = re.compile(rf"^{_POLITE}(?:take|grab|get|fetch|pick up|pick)\s+(?P<x>.+?)(?:\s+up)?\s+and\s+(?:then\s+)?"
-                           r"(?:put|place|drop|set|leave|move)\s+(?:it|that|this|them)(?:\s+down)?\s+"
-                           r"(?:(?:right|just|directly)\s+)?(?:next to|beside|by|alongside|close to|near|near to|"
-                           r"adjacent to)\s+(?P<y>.+)$")
+_POLITE = (
+    r"(?:(?:please|pls|now|ok(?:ay)?|hey|robot|could you|can you|would you|will you|i want you to|i'd like you to|"
+    r"i would like you to|you can|you may|go ahead and|feel free to)[, ]+)*"
+)
+_GO_TO = re.compile(
+    rf"^{_POLITE}(?:(?:go|walk|move|head|run|drive|navigate|come|get|travel|hurry|rush|dash|jog|stroll|"
+    r"wander|proceed|step|pop|nip|scoot|zoom)(?: "
+    r"(?:on|over|up|right|along|straight|back|down|across|off|quickly|directly))*"
+    r" (?:to|towards|toward|up to|next to|close to|over to|near to|near|up close to)|(?:go (?:and "
+    r")?)?(?:stand|wait|stop)"
+    rf" (?:by|next to|beside|near|close to|at))\b\s*(?P<rest>.*)$|^{_POLITE}(?:approach|reach|visit|head for|make "
+    rf"for|make your way(?: over)? to)\b\s*"
+    r"(?P<rest2>.*)$"
+)
+_TAKE_AND_PUT = re.compile(
+    rf"^{_POLITE}(?:take|grab|get|fetch|pick up|pick)\s+(?P<x>.+?)(?:\s+up)?\s+and\s+(?:then\s+)?"
+    r"(?:put|place|drop|set|leave|move)\s+(?:it|that|this|them)(?:\s+down)?\s+"
+    r"(?:(?:right|just|directly)\s+)?(?:next to|beside|by|alongside|close to|near|near to|"
+    r"adjacent to)\s+(?P<y>.+)$"
+)
 """'take the red key and put it next to the box': a put next to, said in two steps."""
-_TYPED = [(r"\bgoto\b", "go to"), (r"\b(go|walk|move|head|run|get)\s+(?:too|ot|tp)\b", r"\1 to"),
-          (r"\bto(t)\s+he\b", "to the"), (r"^got to\b", "go to"), (r"\binfront\b", "in front"),
-          (r"\bnext?to\b", "next to"), (r"\b(?:nxt|nex|netx|enxt)\s+to\b", "next to"), (r"\bur\b", "your"),
-          (r"\bu\b", "you")]
+_TYPED = [
+    (r"\bgoto\b", "go to"),
+    (r"\b(go|walk|move|head|run|get)\s+(?:too|ot|tp)\b", r"\1 to"),
+    (r"\bto(t)\s+he\b", "to the"),
+    (r"^got to\b", "go to"),
+    (r"\binfront\b", "in front"),
+    (r"\bnext?to\b", "next to"),
+    (r"\b(?:nxt|nex|netx|enxt)\s+to\b", "next to"),
+    (r"\bur\b", "your"),
+    (r"\bu\b", "you"),
+]
 """Words of the verbs and places as people type them fast ("goto", "go too", "nxt to", "on ur left", "behind u"):
 read as the words they stand for, so that a verb is never lost to a typo (a lost "go to" would be a pickup)."""
-_PUT_NEXT = re.compile(rf"^{_POLITE}(?:put|place|set|leave|move|bring|drop|carry|take)\s+(?P<x>.+?)\s+"
-                       r"(?:(?:right|just|directly)\s+)?(?:next to|beside|by|alongside|close to|near|near to|adjacent to)"
-                       r"\s+(?P<y>.+)$")
-_HELD = (r"(?:it|that|this|them|that one|this one|the \w+|(?:the (?:thing|object|one|item)|what(?:ever)?)(?: that)?"
-         r" you(?:'re| are|'ve| have)? (?:got|carrying|holding|have|hold|carry|picked up|are carrying|are holding))")
+_PUT_NEXT = re.compile(
+    rf"^{_POLITE}(?:put|place|set|leave|move|bring|drop|carry|take)\s+(?P<x>.+?)\s+"
+    r"(?:(?:right|just|directly)\s+)?(?:next to|beside|by|alongside|close to|near|near to|adjacent to)"
+    r"\s+(?P<y>.+)$"
+)
+_HELD = (
+    r"(?:it|that|this|them|that one|this one|the \w+|(?:the (?:thing|object|one|item)|what(?:ever)?)(?: that)?"
+    r" you(?:'re| are|'ve| have)? (?:got|carrying|holding|have|hold|carry|picked up|are carrying|are holding))"
+)
 """What the robot carries, as a request to drop it names it ("it", "the ball", "what you're holding")."""
-_HELD_OBJECT = re.compile(r"(?:it|that|this|them|that one|this one|(?:the (?:thing|object|one|item)|what(?:ever)?)"
-                          r"(?: that)? you(?:'re| are|'ve| have)? (?:got|carrying|holding|have|hold|carry|picked up))")
+_HELD_OBJECT = re.compile(
+    r"(?:it|that|this|them|that one|this one|(?:the (?:thing|object|one|item)|what(?:ever)?)"
+    r"(?: that)? you(?:'re| are|'ve| have)? (?:got|carrying|holding|have|hold|carry|picked up))"
+)
 _NO_ANCHOR = re.compile(r"(?:it|that|this|them|that one|this one|there|something|anything)")
-_DROP = re.compile(rf"^{_POLITE}(?:(?:just )?let {_HELD} go|(?:drop|release|let go of|put down|set down|lay down|put)(?: {_HELD})?(?: down)?|"
-                   rf"(?:set|lay|place) {_HELD} down)(?: (?:now|here|there|on the floor|on the ground))?"
-                   r"[.!, ]*(?:(?:please|pls|plz|now|thanks|thank you|thx|ta|then)[.!, ]*)*$")
-_REFUSED = re.compile(r"^" + _POLITE + r"(?P<verb>open|close|shut|toggle|push|pull|throw|toss|kick|unlock|lock|break|"
-                      r"look at|watch|point at|point to|touch|shake|hit|turn on|turn off|switch on|switch off|"
-                      r"paint|hide|stack|roll|spin|eat|wash|clean|swap|rotate|smash|destroy|open up|knock on|"
-                      r"move|lift up and throw)\b")
+_DROP = re.compile(
+    rf"^{_POLITE}(?:(?:just )?let {_HELD} go|(?:drop|release|let go of|put down|set down|lay down|put)(?: {_HELD})?(?: "
+    rf"down)?|"
+    rf"(?:set|lay|place) {_HELD} down)(?: (?:now|here|there|on the floor|on the ground))?"
+    r"[.!, ]*(?:(?:please|pls|plz|now|thanks|thank you|thx|ta|then)[.!, ]*)*$"
+)
+_REFUSED = re.compile(
+    r"^" + _POLITE + r"(?P<verb>open|close|shut|toggle|push|pull|throw|toss|kick|unlock|lock|break|"
+    r"look at|watch|point at|point to|touch|shake|hit|turn on|turn off|switch on|switch off|"
+    r"paint|hide|stack|roll|spin|eat|wash|clean|swap|rotate|smash|destroy|open up|knock on|"
+    r"move|lift up and throw)\b"
+)
 _PLACES = (
     (Place.LEFT, r"(?:on|to|at|by) your left(?: side| hand side)?|on the left of you|to the left of you|left of you"),
-    (Place.RIGHT, r"(?:on|to|at|by) your right(?: side| hand side)?|on the right of you|to the right of you|right of you"),
+    (
+        Place.RIGHT,
+        r"(?:on|to|at|by) your right(?: side| hand side)?|on the right of you|to the right of you|right of you",
+    ),
     (Place.FRONT, r"in front of you|ahead of you|right ahead|straight ahead|in front"),
     (Place.BEHIND, r"behind you|at your back|in back of you|back of you"),
 )
 _PICTURE = (
-    (Place.LEFTMOST, r"\b(?:leftmost|left-most|(?:furthest|farthest|most) (?:to the )?left|on the far left|(?<=\bone )on the left\b(?! of\b)|"
-                     r"left(?= one\b))\b"),
-    (Place.RIGHTMOST, r"\b(?:rightmost|right-most|(?:furthest|farthest|most) (?:to the )?right|on the far right|(?<=\bone )on the right\b(?! of\b)|"
-                      r"right(?= one\b))\b"),
+    (
+        Place.LEFTMOST,
+        r"\b(?:leftmost|left-most|(?:furthest|farthest|most) (?:to the )?left|on the far left|(?<=\bone )on the "
+        r"left\b(?! of\b)|"
+        r"left(?= one\b))\b",
+    ),
+    (
+        Place.RIGHTMOST,
+        r"\b(?:rightmost|right-most|(?:furthest|farthest|most) (?:to the )?right|on the far right|(?<=\bone )on the "
+        r"right\b(?! of\b)|"
+        r"right(?= one\b))\b",
+    ),
     (Place.TOP, r"\s*(?:that is |which is )?\b(?:at the top|on top|topmost|at the top of the picture|top(?= one\b))\b"),
-    (Place.BOTTOM, r"\s*(?:that is |which is )?\b(?:at the bottom|bottommost|at the bottom of the picture|"
-                   r"bottom(?= one\b))\b"),
+    (
+        Place.BOTTOM,
+        r"\s*(?:that is |which is )?\b(?:at the bottom|bottommost|at the bottom of the picture|"
+        r"bottom(?= one\b))\b",
+    ),
     (Place.CORNER, r"\s*(?:that is |which is )?\b(?:in the corner|in a corner)\b"),
 )
-_NEXT_TO = re.compile(r"\s*,?\s*(?:that is |which is |that's )?(?:\b(?:right|just|directly) )?\b(?:next to|beside|near|by|"
-                      r"close to|adjacent to)\s+"
-                      r"(?P<anchor>(?:the|a|an)\s.+)$")
-_FARTHEST = re.compile(r"\b(?:farthest|furthest)(?: (?:one|away|from you|from me|away from you))?\b|"
-                       r"\bthat is (?:farthest|furthest)(?: away)?(?: from you)?\b")
-_NEAREST = re.compile(r"\b(?:nearest|closest)(?: (?:one|to you))?\b|\bthat is (?:nearest|closest)(?: to you)?\b|"
-                      r"\b(?:nearest|closest) to (?:you|me)\b")
+_NEXT_TO = re.compile(
+    r"\s*,?\s*(?:that is |which is |that's )?(?:\b(?:right|just|directly) )?\b(?:next to|beside|near|by|"
+    r"close to|adjacent to)\s+"
+    r"(?P<anchor>(?:the|a|an)\s.+)$"
+)
+_FARTHEST = re.compile(
+    r"\b(?:farthest|furthest)(?: (?:one|away|from you|from me|away from you))?\b|"
+    r"\bthat is (?:farthest|furthest)(?: away)?(?: from you)?\b"
+)
+_NEAREST = re.compile(
+    r"\b(?:nearest|closest)(?: (?:one|to you))?\b|\bthat is (?:nearest|closest)(?: to you)?\b|"
+    r"\b(?:nearest|closest) to (?:you|me)\b"
+)
 
 
 def _strip_place(text: str) -> tuple[str, Place | None, str | None]:
     """The object phrase without its place, the place, and the anchor phrase of "next to"."""
     found = _NEXT_TO.search(text)
     if found:
-        return text[:found.start()].strip(" ,"), Place.NEXT_TO, found.group("anchor").strip(" ,")
+        return text[: found.start()].strip(" ,"), Place.NEXT_TO, found.group("anchor").strip(" ,")
     obj, place = _strip_simple_place(text)
     return obj, place, None
 
 
 def _strip_simple_place(text: str) -> tuple[str, Place | None]:
     for place, pattern in (*_PLACES, *_PICTURE):
-        found = re.search(rf"\s*,?\s*(?:that is |which is |that's |which's )?(?:right |just |directly |straight )?"
-                          rf"\b(?:{pattern})\b", text)
+        found = re.search(
+            rf"\s*,?\s*(?:that is |which is |that's |which's )?(?:right |just |directly |straight )?"
+            rf"\b(?:{pattern})\b",
+            text,
+        )
         if found:
-            return (text[:found.start()] + text[found.end():]).strip(" ,"), place
+            return (text[: found.start()] + text[found.end() :]).strip(" ,"), place
     for place, pattern in ((Place.NEAREST, _NEAREST), (Place.FARTHEST, _FARTHEST)):
         found = pattern.search(text)
         if found:
-            rest = (text[:found.start()] + text[found.end():]).strip(" ,")
+            rest = (text[: found.start()] + text[found.end() :]).strip(" ,")
             return re.sub(r"\s+", " ", rest), place
     return text, None
 
@@ -211,8 +261,10 @@ def anchorless(text: str) -> bool:
     return bool(_ANCHORLESS.search(text.lower()))
 
 
-_INDIFFERENT = re.compile(r"\b(?:any|whichever|whatever)\b(?! (?:of them|one of))|\b(?:will do|is fine|is ok(?:ay)?|"
-                          r"(?:doesn't|does not|don't|do not) (?:matter|care)|no matter which|i don't mind which)\b")
+_INDIFFERENT = re.compile(
+    r"\b(?:any|whichever|whatever)\b(?! (?:of them|one of))|\b(?:will do|is fine|is ok(?:ay)?|"
+    r"(?:doesn't|does not|don't|do not) (?:matter|care)|no matter which|i don't mind which)\b"
+)
 
 
 def indifferent(text: str) -> bool:
@@ -247,7 +299,7 @@ def _mend_verb(said: str) -> str:
     verbs = [v for v in _TASK_VERBS if edit_cost(word, v) is not None]
     if len(verbs) != 1 or zipf(word) >= COMMON_ZIPF:  # "come", "love": words of their own, not typos
         return said
-    return said[:start] + verbs[0] + said[start + len(word):]
+    return said[:start] + verbs[0] + said[start + len(word) :]
 
 
 def read_task(text: str) -> Task:
@@ -263,14 +315,14 @@ def read_task(text: str) -> Task:
     if refused and not (put and refused.group("verb") == "move") and not _GO_TO.match(low):
         return Task(Verb.PICK_UP, said, refused=refused.group("verb"))
     if put:
-        obj, place = _strip_simple_place(said[put.start("x"):put.end("x")])
-        return Task(Verb.PUT_NEXT_TO, obj, place, said[put.start("y"):put.end("y")].strip(" ,"))
+        obj, place = _strip_simple_place(said[put.start("x") : put.end("x")])
+        return Task(Verb.PUT_NEXT_TO, obj, place, said[put.start("y") : put.end("y")].strip(" ,"))
     if _DROP.match(low):
         return Task(Verb.DROP, "")
     go = _GO_TO.match(low)
     if go:
         group = "rest" if go.group("rest") is not None else "rest2"
-        obj, place, anchor = _strip_place(said[go.start(group):].strip())
+        obj, place, anchor = _strip_place(said[go.start(group) :].strip())
         return Task(Verb.GO_TO, obj, place, anchor)
     obj, place, anchor = _strip_place(said)
     return Task(Verb.PICK_UP, obj, place, anchor)

@@ -14,13 +14,19 @@ import torch.nn.functional as F
 from robotask.core.artifacts import manifest_header, versions
 from robotask.core.attributes import vocabulary
 from robotask.core.language.config import TRANSLATOR_RANGES
-from robotask.core.ranges import check_ranges
-from robotask.core.language.grammar_corpus import grammar_examples
 from robotask.core.language.corpus import Example, build_corpus
-from robotask.core.language.t5_lite import lite_config
+from robotask.core.language.grammar_corpus import grammar_examples
 from robotask.core.language.model import (
-    EOS, PAD, SCHEMA_VERSION, Translator, TranslatorConfig, build_t5, target_symbols,
+    EOS,
+    PAD,
+    SCHEMA_VERSION,
+    Translator,
+    TranslatorConfig,
+    build_t5,
+    target_symbols,
 )
+from robotask.core.language.t5_lite import lite_config
+from robotask.core.ranges import check_ranges
 
 
 @dataclass
@@ -56,7 +62,9 @@ def _shift(labels: torch.Tensor) -> torch.Tensor:
     return dec
 
 
-def exact_match(translator: Translator, examples: list[Example], batch: int = 256) -> tuple[float, list[float], list[bool]]:
+def exact_match(
+    translator: Translator, examples: list[Example], batch: int = 256
+) -> tuple[float, list[float], list[bool]]:
     """Exact-match accuracy of greedy decoding (no rejection); also each example's confidence and correctness."""
     confs, right = [], []
     for i in range(0, len(examples), batch):
@@ -104,8 +112,13 @@ def train_translator(
     return translator
 
 
-def _supervised(translator: Translator, train: list[Example], config: TranslatorConfig, rng: random.Random,
-                on_progress: Callable[[TranslatorProgress], None] | None) -> None:
+def _supervised(
+    translator: Translator,
+    train: list[Example],
+    config: TranslatorConfig,
+    rng: random.Random,
+    on_progress: Callable[[TranslatorProgress], None] | None,
+) -> None:
     """Teacher-forced cross-entropy under the decoder's constraints, with warm-up and a cosine learning rate."""
     model = translator.model
     opt = torch.optim.Adam(model.parameters(), lr=config.lr)
@@ -124,8 +137,13 @@ def _supervised(translator: Translator, train: list[Example], config: Translator
             on_progress(TranslatorProgress("supervised", step, config.steps, float(loss.detach()), None))
 
 
-def _fine_tune(translator: Translator, train: list[Example], config: TranslatorConfig, rng: random.Random,
-               on_progress: Callable[[TranslatorProgress], None] | None) -> None:
+def _fine_tune(
+    translator: Translator,
+    train: list[Example],
+    config: TranslatorConfig,
+    rng: random.Random,
+    on_progress: Callable[[TranslatorProgress], None] | None,
+) -> None:
     """RL fine-tuning: sample with temperature, +1 for an exactly correct expression, -1 otherwise (REINFORCE with
     a mean baseline)."""
     model = translator.model
@@ -142,8 +160,13 @@ def _fine_tune(translator: Translator, train: list[Example], config: TranslatorC
             on_progress(TranslatorProgress("rl", step, config.rl_steps, float(rewards.mean()), None))
 
 
-def _measure(translator: Translator, train: list[Example], held_out: list[Example], grammar_held_out: list[Example],
-             config: TranslatorConfig) -> dict:
+def _measure(
+    translator: Translator,
+    train: list[Example],
+    held_out: list[Example],
+    grammar_held_out: list[Example],
+    config: TranslatorConfig,
+) -> dict:
     """Exact match on the training, held-out and grammar held-out examples (by family), the confidence threshold
     (a quantile of the held-out confidences of correct translations) and the calibrated agreement threshold; the
     translator takes both thresholds."""
@@ -158,8 +181,9 @@ def _measure(translator: Translator, train: list[Example], held_out: list[Exampl
     for e, r in zip(held_out + grammar_held_out, right + grammar_right):
         by_family.setdefault(e.family, []).append(r)
     translator.threshold = threshold
-    table = agreement_table(*differing_readings(translator, held_out + grammar_held_out),
-                            examples=len(held_out) + len(grammar_held_out))
+    table = agreement_table(
+        *differing_readings(translator, held_out + grammar_held_out), examples=len(held_out) + len(grammar_held_out)
+    )
     agreement = choose_threshold(table)
     translator.agreement_threshold = agreement
     return {

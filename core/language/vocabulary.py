@@ -4,7 +4,7 @@ constraints, the interaction loop and ``chat`` all read them from here, so they 
 
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 
 from robotask.core.attributes import Vocabulary
 
@@ -30,7 +30,7 @@ QUIT_WORDS = ("quit", "exit", "bye", "q")
 HELP_WORDS = ("help", "?", "h")
 
 
-@lru_cache(maxsize=None)
+@cache
 def _forms(voc: Vocabulary) -> tuple[tuple[str, tuple[str, str]], ...]:
     out: dict[str, tuple[str, str]] = {}
     for cls in voc.classes:

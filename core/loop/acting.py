@@ -102,8 +102,9 @@ class Actor:
         view[self.values.object_cells(codes) & ~region] = WALL
         return view
 
-    def candidates(self, expr: Expr, left: int,
-                   region: np.ndarray | None = None) -> Generator[ValueRequest, Any, list[ObjectDesc]]:
+    def candidates(
+        self, expr: Expr, left: int, region: np.ndarray | None = None
+    ) -> Generator[ValueRequest, Any, list[ObjectDesc]]:
         """The goals the learned values say match ``expr``, lie in ``region`` and can be reached in ``left`` steps,
         best value first (one request per distinct state, expression, steps left and region)."""
         codes, pose, key = self.state()
@@ -111,8 +112,14 @@ class Actor:
             self._cache_key, self._cache = key, {}
         ask = (str(expr), left, None if region is None else region.tobytes())
         if ask not in self._cache:
-            self._cache[ask] = yield ValueRequest(self.values, self.view(codes, region), pose,
-                                                  tasks=expression_tasks(expr, self.voc), expr=expr, steps=left)
+            self._cache[ask] = yield ValueRequest(
+                self.values,
+                self.view(codes, region),
+                pose,
+                tasks=expression_tasks(expr, self.voc),
+                expr=expr,
+                steps=left,
+            )
         q, mask = self._cache[ask]
         order = q.max(dim=-1).values.argsort(descending=True).tolist()
         return [self.voc.goals[g] for g in order if mask[g]]
@@ -122,8 +129,9 @@ class Actor:
         cells = self.values.matching_cells(self.state()[0], expr)
         return bool((cells if region is None else cells & region).any())
 
-    def region(self, place: Place | None, pose: tuple[int, int, int], expr: Expr | None,
-               anchor: Expr | None = None) -> np.ndarray | None:
+    def region(
+        self, place: Place | None, pose: tuple[int, int, int], expr: Expr | None, anchor: Expr | None = None
+    ) -> np.ndarray | None:
         """The cells a place admits now (None: every cell), see :func:`place_cells`."""
         if place is None or place is Place.NEAREST:
             return None
@@ -147,9 +155,15 @@ class Actor:
         out.steps += 1
         self.emit(EventKind.STEP, ACTION_WORDS[Action(action)], action=int(action))
 
-    def reach(self, out: Outcome, finish: Verb, target: Expr, goal: int | None,
-              region: np.ndarray | None, anchor: tuple[Expr, np.ndarray | None] | None = None
-              ) -> Generator[Step, Any, bool]:
+    def reach(
+        self,
+        out: Outcome,
+        finish: Verb,
+        target: Expr,
+        goal: int | None,
+        region: np.ndarray | None,
+        anchor: tuple[Expr, np.ndarray | None] | None = None,
+    ) -> Generator[Step, Any, bool]:
         """Follow the learned values towards ``target`` (in ``region``) until ``finish`` is done: facing it (go to),
         holding an object (pick up), or, with ``anchor`` (its expression and cells), dropping what is held in a
         free cell next to it (put next to). Returns whether it was done; False: the steps ran out, or nothing the
@@ -209,11 +223,13 @@ class Actor:
                     return True
         return False
 
-    def _values(self, view: np.ndarray, pose: np.ndarray, target: Expr,
-                left: int) -> Generator[ValueRequest, Any, tuple[torch.Tensor, np.ndarray]]:
+    def _values(
+        self, view: np.ndarray, pose: np.ndarray, target: Expr, left: int
+    ) -> Generator[ValueRequest, Any, tuple[torch.Tensor, np.ndarray]]:
         """The composed values (goal, action) of ``target`` in ``view`` and its satisfiable goals."""
-        answer = yield ValueRequest(self.values, view, pose, tasks=expression_tasks(target, self.voc), expr=target,
-                                    steps=max(left, 1))
+        answer = yield ValueRequest(
+            self.values, view, pose, tasks=expression_tasks(target, self.voc), expr=target, steps=max(left, 1)
+        )
         return answer
 
     def _marker_view(self, anchor: tuple[Expr, np.ndarray | None]) -> Callable[[np.ndarray], np.ndarray]:
@@ -240,8 +256,9 @@ class Actor:
     def _reachable(self, view: np.ndarray, pose: np.ndarray, target: Expr, left: int) -> bool:
         return bool(self.values.candidates(view[None], pose, [target], [max(left, 1)])[0][1].any())
 
-    def _blocker(self, codes: np.ndarray, view: np.ndarray, pose: np.ndarray, target: Expr,
-                 left: int) -> tuple[int, int] | None:
+    def _blocker(
+        self, codes: np.ndarray, view: np.ndarray, pose: np.ndarray, target: Expr, left: int
+    ) -> tuple[int, int] | None:
         """An object whose removal lets the agent reach what the words fit (and that it can reach itself), as the
         learned values say; None when there is none, or nothing the words fit is in view."""
         if self.room.carrying() is not None or not self.values.matching_cells(view, target).any():
@@ -255,12 +272,14 @@ class Actor:
             alone = walls.copy()
             alone[cell] = codes[cell]
             if self._reachable(without, pose, target, budget) and self._reachable(
-                    alone, pose, self._goal_expr(int(codes[cell])), budget):
+                alone, pose, self._goal_expr(int(codes[cell])), budget
+            ):
                 return int(cell[0]), int(cell[1])
         return None
 
-    def _put_aside(self, codes: np.ndarray, pose: np.ndarray, left: int, view: np.ndarray, target: Expr,
-                   turns: int) -> tuple[Action, int]:
+    def _put_aside(
+        self, codes: np.ndarray, pose: np.ndarray, left: int, view: np.ndarray, target: Expr, turns: int
+    ) -> tuple[Action, int]:
         """Carrying an object that was in the way: drop it in front where the target stays reachable, else turn
         (and, after a full turn, step forward) to find such a cell. Returns the action and the turns made."""
         x, y, d = (int(v) for v in pose[0])
@@ -296,8 +315,14 @@ def _next_to(cells: np.ndarray) -> np.ndarray:
     return near
 
 
-def place_cells(values: Values, codes: np.ndarray, place: Place | None, pose: tuple[int, int, int],
-                expr: Expr | None, anchor: Expr | None = None) -> np.ndarray:
+def place_cells(
+    values: Values,
+    codes: np.ndarray,
+    place: Place | None,
+    pose: tuple[int, int, int],
+    expr: Expr | None,
+    anchor: Expr | None = None,
+) -> np.ndarray:
     """(side, side) Boolean: the cells a place admits in the layout ``codes``, where objects are and what they are
     read from the learned values (:meth:`ValueFunctions.matching_cells`, the network's map).
 

@@ -65,8 +65,10 @@ class Agent:
     def for_world(cls, world: str = "two", models: Path | None = None, threads: int | None = 1) -> Agent:
         """The shipped (or ``models``') value functions and translator of ``world``; sets torch's threads."""
         set_threads(threads)
-        return cls(ValueFunctions.load(shipped_artifact("values", world, models), world),
-                   Translator.load(shipped_artifact("translator", world, models), world))
+        return cls(
+            ValueFunctions.load(shipped_artifact("values", world, models), world),
+            Translator.load(shipped_artifact("translator", world, models), world),
+        )
 
     def read(self, instruction: str) -> Translation:
         """The translation of ``instruction``; a :class:`Refusal` names what cannot be done, or that the two
@@ -74,8 +76,11 @@ class Agent:
         tr = self.translator.translate(instruction)
         task = read_task(instruction)
         if task.refused is not None:
-            raise Refusal(f"I can't {task.refused} things: I can pick them up, go to them, put them next to "
-                          "another object and drop them", Status.UNSUPPORTED_VERB)
+            raise Refusal(
+                f"I can't {task.refused} things: I can pick them up, go to them, put them next to "
+                "another object and drop them",
+                Status.UNSUPPORTED_VERB,
+            )
         if not tr.ok:
             raise Refusal(tr.error or f"I did not understand {instruction!r}", Status.NOT_UNDERSTOOD)
         if tr.confirm:
@@ -160,8 +165,12 @@ class Plan:
             self.done = True
             return
         self._next = self._advance(None)
-        if self._next is None and self.outcome is not None and self.outcome.status == Status.DONE \
-                and self.task.verb is not Verb.GO_TO:
+        if (
+            self._next is None
+            and self.outcome is not None
+            and self.outcome.status == Status.DONE
+            and self.task.verb is not Verb.GO_TO
+        ):
             self.done = True
 
 

@@ -18,11 +18,35 @@ from statistics import mean
 from robotask.core.errors import InvalidInput
 
 LEVELS = (
-    "GoToRedBallGrey", "GoToRedBall", "GoToRedBallNoDists", "GoToRedBlueBall", "GoToObj", "GoToObjS4", "GoToObjS6",
-    "GoToLocal", "GoToLocalS5N2", "GoToLocalS6N2", "GoToLocalS6N3", "GoToLocalS6N4", "GoToLocalS7N4",
-    "GoToLocalS7N5", "GoToLocalS8N2", "GoToLocalS8N3", "GoToLocalS8N4", "GoToLocalS8N5", "GoToLocalS8N6",
-    "GoToLocalS8N7", "PickupDist", "PickupLoc", "PutNextLocal", "PutNextLocalS5N3", "PutNextLocalS6N4",
-    "OneRoomS8", "OneRoomS12", "OneRoomS16", "OneRoomS20",
+    "GoToRedBallGrey",
+    "GoToRedBall",
+    "GoToRedBallNoDists",
+    "GoToRedBlueBall",
+    "GoToObj",
+    "GoToObjS4",
+    "GoToObjS6",
+    "GoToLocal",
+    "GoToLocalS5N2",
+    "GoToLocalS6N2",
+    "GoToLocalS6N3",
+    "GoToLocalS6N4",
+    "GoToLocalS7N4",
+    "GoToLocalS7N5",
+    "GoToLocalS8N2",
+    "GoToLocalS8N3",
+    "GoToLocalS8N4",
+    "GoToLocalS8N5",
+    "GoToLocalS8N6",
+    "GoToLocalS8N7",
+    "PickupDist",
+    "PickupLoc",
+    "PutNextLocal",
+    "PutNextLocalS5N3",
+    "PutNextLocalS6N4",
+    "OneRoomS8",
+    "OneRoomS12",
+    "OneRoomS16",
+    "OneRoomS20",
 )
 """Every single-room BabyAI level that minigrid registers with box / ball / key objects only (``--all``)."""
 
@@ -100,7 +124,9 @@ def _shortest(env, verb) -> int | None:
     desc = getattr(instr, "desc", None)
     if desc is None or verb not in (Verb.PICK_UP, Verb.GO_TO):
         return None
-    blocked = {(x, y) for x in range(base.grid.width) for y in range(base.grid.height) if base.grid.get(x, y) is not None}
+    blocked = {
+        (x, y) for x in range(base.grid.width) for y in range(base.grid.height) if base.grid.get(x, y) is not None
+    }
     start = (int(base.agent_pos[0]), int(base.agent_pos[1]), int(base.agent_dir))
     # the verifier's matches of "a grey object" include the grey walls: only the objects count
     targets = [tuple(p) for p in desc.obj_poss if base.grid.get(*p) is not None and base.grid.get(*p).type != "wall"]
@@ -172,15 +198,18 @@ def summary(episodes: list[Episode]) -> dict:
         "mean_steps": mean(e.steps for e in won) if won else None,
         "bot_mean_steps_same_episodes": mean(e.bot_steps for e in both) if both else None,
         "mean_steps_same_episodes": mean(e.steps for e in both) if both else None,
-        "steps_over_shortest": (sum(e.steps for e in shortest) / sum(e.shortest for e in shortest) - 1) if shortest else None,
+        "steps_over_shortest": (sum(e.steps for e in shortest) / sum(e.shortest for e in shortest) - 1)
+        if shortest
+        else None,
         "refused": dict(Counter(e.refused for e in episodes if e.refused is not None)),
         "failed_after_acting": sum(1 for e in episodes if e.refused is None and not e.success),
         "ms_per_decision": mean(timed) if timed else None,
     }
 
 
-def run(agent, levels: list[str], episodes: int, seed: int,
-        on_episode: Callable[[str, Episode], None] | None = None) -> dict[str, list[Episode]]:
+def run(
+    agent, levels: list[str], episodes: int, seed: int, on_episode: Callable[[str, Episode], None] | None = None
+) -> dict[str, list[Episode]]:
     """``episodes`` episodes of each level, from seeds ``seed``, ``seed + 1``, ...: the same seeds for every level
     and for the bot."""
     out: dict[str, list[Episode]] = {}
@@ -197,5 +226,9 @@ def run(agent, levels: list[str], episodes: int, seed: int,
 
 def as_json(results: dict[str, list[Episode]]) -> dict:
     """A summary per level and every episode (seed, mission, actions, outcome), so that anyone can replay it."""
-    return {"levels": [summary(eps) for eps in results.values()],
-            "episodes": [{k: v for k, v in asdict(e).items() if k != "decision_ms"} for eps in results.values() for e in eps]}
+    return {
+        "levels": [summary(eps) for eps in results.values()],
+        "episodes": [
+            {k: v for k, v in asdict(e).items() if k != "decision_ms"} for eps in results.values() for e in eps
+        ],
+    }

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Generator, Hashable
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 from typing import Any, Protocol
 
 import numpy as np
@@ -24,8 +24,14 @@ class Values(Protocol):
 
     def candidates(self, codes: np.ndarray, pose: np.ndarray, exprs: list[Expr], steps: list[int]) -> list: ...
 
-    def evaluate_layouts(self, codes: np.ndarray, pos: np.ndarray, direction: np.ndarray, goals: np.ndarray | None = None,
-                         tasks: np.ndarray | None = None) -> torch.Tensor: ...
+    def evaluate_layouts(
+        self,
+        codes: np.ndarray,
+        pos: np.ndarray,
+        direction: np.ndarray,
+        goals: np.ndarray | None = None,
+        tasks: np.ndarray | None = None,
+    ) -> torch.Tensor: ...
 
     def matching_cells(self, codes: np.ndarray, expr: Expr) -> np.ndarray: ...
 
@@ -104,8 +110,11 @@ def _answers(requests: list[ValueRequest], shape: Hashable) -> Any:
         return q.min(dim=1).values
     if isinstance(shape, tuple):  # candidates: composed values and satisfiable goals
         return requests[0].values.candidates(
-            np.stack([r.codes for r in requests]), np.concatenate([r.pose for r in requests]),
-            [r.expr for r in requests], [r.steps for r in requests])
+            np.stack([r.codes for r in requests]),
+            np.concatenate([r.pose for r in requests]),
+            [r.expr for r in requests],
+            [r.steps for r in requests],
+        )
     return _evaluate(requests, None, None if shape is None else np.array([r.tasks for r in requests]))
 
 
@@ -118,7 +127,7 @@ def _evaluate(requests: list[ValueRequest], goals: np.ndarray | None, tasks: np.
     return values.evaluate_layouts(codes, pose[:, :2], pose[:, 2], **options)
 
 
-@lru_cache(maxsize=None)
+@cache
 def _goal_tasks_of(world: str) -> tuple[tuple[int, ...], ...]:
     membership = np.asarray(vocabulary(world).membership(), dtype=bool)  # (task, goal)
     return tuple(tuple(np.flatnonzero(column).tolist()) for column in membership.T)

@@ -14,10 +14,10 @@ from robotask.core.language.model import Translation
 from robotask.core.language.task import Verb
 from robotask.core.language.vocabulary import NO, YES, example_for
 from robotask.core.loop.phrasing import describe_expression, how_to_correct, named_classes, say_expression
+from robotask.core.loop.users import User
 from robotask.core.profile import Profile
 from robotask.core.questions import differing_classes, options
 from robotask.core.resolve import best_class, matches
-from robotask.core.loop.users import User
 
 MAX_ASKS = 3
 MAX_EMPTY = 5
@@ -56,9 +56,12 @@ class Dialogue:
             tries -= 1
             reading = tr.expression
             said = "anything at all" if reading is None else say_expression(reading, self.voc)
-            question = Question(f"{_left_out(tr.unknown_words)}You'd like {said}, right? (Enter or yes acts on it; no, "
-                                "or say it another way)",
-                                QuestionKind.CONFIRM_READING, reading=reading)
+            question = Question(
+                f"{_left_out(tr.unknown_words)}You'd like {said}, right? (Enter or yes acts on it; no, "
+                "or say it another way)",
+                QuestionKind.CONFIRM_READING,
+                reading=reading,
+            )
             out.confirmations += 1
             try:
                 reply = self.user.answer(question)
@@ -98,17 +101,23 @@ class Dialogue:
         return not words or words[0] in YES
 
     def anchor_named(self) -> Translation | None:
-        """"Put it next to it": ask next to which object, until an answer names one (None: no usable answer,
+        """ "Put it next to it": ask next to which object, until an answer names one (None: no usable answer,
         status set)."""
         for _ in range(MAX_ASKS):
-            reply = self.put(Question("Next to which object? Name it, e.g. \"the red box\".", QuestionKind.ANCHOR))
+            reply = self.put(Question('Next to which object? Name it, e.g. "the red box".', QuestionKind.ANCHOR))
             if reply is None:
                 return None
             self.outcome.answers.append(reply)
             tr = self.translate(reply)
-            if tr.ok and (tr.expression is not None or tr.no_preference) and (tr.task is None or tr.task.verb is Verb.PICK_UP):
+            if (
+                tr.ok
+                and (tr.expression is not None or tr.no_preference)
+                and (tr.task is None or tr.task.verb is Verb.PICK_UP)
+            ):
                 return tr
-        self.outcome.end(Status.GAVE_UP, f"I still don't know next to which object after {MAX_ASKS} tries, so I stopped.")
+        self.outcome.end(
+            Status.GAVE_UP, f"I still don't know next to which object after {MAX_ASKS} tries, so I stopped."
+        )
         return None
 
     def ask(self, expr: Expr, cands: list[ObjectDesc], profile: Profile) -> tuple[ObjectDesc | None, None, Expr]:
@@ -125,8 +134,11 @@ class Dialogue:
         alone), or None when there was no usable answer (status set)."""
         out = self.outcome
         opts = options(cands, cls, self.voc)
-        asking = self.voc.attribute_class(cls).question(opts) if self.anchor_of is None else _next_to_which(
-            cands, cls, opts, self.voc)
+        asking = (
+            self.voc.attribute_class(cls).question(opts)
+            if self.anchor_of is None
+            else _next_to_which(cands, cls, opts, self.voc)
+        )
         question = Question(f"{self.lead} {asking}".strip(), QuestionKind.CLARIFY, opts)
         self.lead = ""
         tries = empties = 0
@@ -149,7 +161,9 @@ class Dialogue:
         out.end(Status.GAVE_UP, f"I still don't know which one you mean after {MAX_ASKS} tries, so I stopped.")
         return None
 
-    def _answered(self, expr: Expr, cands: list[ObjectDesc], cls: str, tr: Translation) -> tuple[Asked | None, str | None]:
+    def _answered(
+        self, expr: Expr, cands: list[ObjectDesc], cls: str, tr: Translation
+    ) -> tuple[Asked | None, str | None]:
         """What one answer settles (the narrowed expression and candidates), else why it did not, said before the
         question is asked again (None: the person wants none of them, status set)."""
         out = self.outcome
@@ -185,8 +199,15 @@ class Dialogue:
         words = words.removesuffix(" object") + " one" if words.endswith(" object") else words
         return None, f"There is no {words} among them."
 
-    def pick_reply(self, picked: ObjectDesc, reason: str, cands: list[ObjectDesc], confirm: bool,
-                   open_classes: set[str], done: str | None = None) -> str:
+    def pick_reply(
+        self,
+        picked: ObjectDesc,
+        reason: str,
+        cands: list[ObjectDesc],
+        confirm: bool,
+        open_classes: set[str],
+        done: str | None = None,
+    ) -> str:
         """A pick the words did not fully specify, put to the user: asked about (``confirm``, the thesis' protocol)
         or said with its reason and the way to change it; the user's reply. ``done``: what was done, in words
         (default "I picked up the ...")."""
@@ -194,15 +215,21 @@ class Dialogue:
         done = done or f"I picked up the {picked.words()}"
         if confirm:
             out.confirmations += 1
-            return self.user.answer(Question(f"{done}{reason}. Is that the one you wanted? "
-                                             "(Enter accepts, or say which one)", QuestionKind.CONFIRM, pick=picked))
+            return self.user.answer(
+                Question(
+                    f"{done}{reason}. Is that the one you wanted? (Enter accepts, or say which one)",
+                    QuestionKind.CONFIRM,
+                    pick=picked,
+                )
+            )
         announced = [c for c in open_classes if c not in self.shown]
         if self.anchor_of is None:
             out.announced = announced
         else:
             out.anchor_announced = announced
-        return self.user.answer(Question(f"{done}{reason}. {how_to_correct(picked, cands, self.voc)}",
-                                         QuestionKind.PICK, pick=picked))
+        return self.user.answer(
+            Question(f"{done}{reason}. {how_to_correct(picked, cands, self.voc)}", QuestionKind.PICK, pick=picked)
+        )
 
     def _tokens(self, desc: ObjectDesc) -> list[Token]:
         return [Token(t) for t in self.voc.full_expression_tokens(desc)]
@@ -229,4 +256,5 @@ def _left_out(words: list[str]) -> str:
     if not words:
         return ""
     listed = ", ".join(f"'{w}'" for w in words)
-    return f"I don't know the word{'s' if len(words) > 1 else ''} {listed}, so I left {'them' if len(words) > 1 else 'it'} out. "
+    many = len(words) > 1
+    return f"I don't know the word{'s' if many else ''} {listed}, so I left {'them' if many else 'it'} out. "

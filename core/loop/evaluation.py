@@ -16,16 +16,16 @@ import numpy as np
 from robotask.core.attributes import ObjectDesc, Vocabulary, vocabulary
 from robotask.core.errors import InvalidInput
 from robotask.core.expr import And, Token, canonical
+from robotask.core.kinds import Status
+from robotask.core.language.model import Translation
 from robotask.core.language.task import Verb
 from robotask.core.loop.interaction import Interaction, SimulatedUser, ValueRequest, drive
 from robotask.core.loop.request import Part, Request
-from robotask.core.kinds import Status
-from robotask.core.language.model import Translation
+from robotask.core.profile import Profile
+from robotask.core.rules import RuleName, make_rule, rule_class
 from robotask.core.spec import DISTRIBUTIONS, SETTINGS, WORLDS, WorldSpec
 from robotask.core.strategies import STRATEGIES, learns_profile
 from robotask.core.world import PickupEnv, sample_scene
-from robotask.core.profile import Profile
-from robotask.core.rules import RuleName, make_rule, rule_class
 
 EVAL_STRATEGIES = ("baseline", *STRATEGIES)
 """The strategies and the thesis' baseline (the full description named: nothing is ambiguous)."""
@@ -77,8 +77,10 @@ def preferences(world: str, dists: dict[str, str], file: Path | None = None) -> 
                 raise InvalidInput(f"{file}: [{cls}] must be a table of probabilities, e.g. [{cls}] {values[0]} = 0.5")
             unknown = [v for v in table if v not in values]
             if unknown or not all(finite_probability(p) and p <= 1e6 for p in table.values()):
-                raise InvalidInput(f"{file}: bad [{cls}] table (values must be among {', '.join(values)}, "
-                                   "probabilities finite numbers >= 0)")
+                raise InvalidInput(
+                    f"{file}: bad [{cls}] table (values must be among {', '.join(values)}, "
+                    "probabilities finite numbers >= 0)"
+                )
             total = float(sum(table.values()))
             if total <= 0:
                 raise InvalidInput(f"{file}: the [{cls}] probabilities sum to zero")
@@ -198,22 +200,42 @@ class Row:
 
 
 INSTRUCTION_PHRASES = [
-    "pick up the {np}", "could you get me the {np}", "i'd like the {np} please", "please fetch the {np}",
-    "bring me the {np}", "grab the {np}", "can i have the {np}", "hand me the {np} please",
+    "pick up the {np}",
+    "could you get me the {np}",
+    "i'd like the {np} please",
+    "please fetch the {np}",
+    "bring me the {np}",
+    "grab the {np}",
+    "can i have the {np}",
+    "hand me the {np} please",
 ]
 GO_TO_PHRASES = ["go to the {np}", "walk to the {np}", "could you go to the {np}", "head over to the {np} please"]
 """Requests of the go-to rows with the translator."""
 ANSWER_PHRASES = ["{v}", "the {v} one", "{v} please", "i want the {v} one", "{v}, thanks"]
 # A second generator, kept out of the translator's training: wordings the corpus has no template for.
 OUTSIDE_INSTRUCTION_PHRASES = [  # {np_a}: the noun phrase with "a" or "an"
-    "I'd love {np_a}", "{np_a}, if you can", "could I maybe get the {np}", "honestly I want the {np}",
-    "my pick would be the {np}", "go on, fetch the {np}", "I was hoping for the {np}", "robot, the {np} please",
-    "I'll go for the {np}", "the {np}, that's what I need", "hey, grab the {np} for me", "would be great to have the {np}",
+    "I'd love {np_a}",
+    "{np_a}, if you can",
+    "could I maybe get the {np}",
+    "honestly I want the {np}",
+    "my pick would be the {np}",
+    "go on, fetch the {np}",
+    "I was hoping for the {np}",
+    "robot, the {np} please",
+    "I'll go for the {np}",
+    "the {np}, that's what I need",
+    "hey, grab the {np} for me",
+    "would be great to have the {np}",
 ]
-OUTSIDE_GO_TO_PHRASES = ["go to the {np}", "walk to the {np}", "could you go to the {np}", "head over to the {np} please"]
-"""Requests of the go-to rows with the translator."""
-ANSWER_PHRASES = ["I'll go with {v}", "{v} I think", "hmm, {v}", "the {v} one please", "{v}, definitely",
-                          "let's say {v}", "probably {v}"]
+OUTSIDE_ANSWER_PHRASES = [
+    "I'll go with {v}",
+    "{v} I think",
+    "hmm, {v}",
+    "the {v} one please",
+    "{v}, definitely",
+    "let's say {v}",
+    "probably {v}",
+]
 
 
 def _np(voc: Vocabulary, desc: ObjectDesc, classes: list[str]) -> str:
@@ -285,7 +307,9 @@ def _switched(dist: dict[str, dict[str, float]]) -> dict[str, dict[str, float]]:
     return out
 
 
-def _run(config: EvalConfig, seed: int, values_for, translate, dist, on_episode) -> Generator[ValueRequest, object, RunResult]:
+def _run(
+    config: EvalConfig, seed: int, values_for, translate, dist, on_episode
+) -> Generator[ValueRequest, object, RunResult]:
     """The episodes of one run as a generator of value requests (see :func:`robotask.core.loop.interaction.drive`)."""
     voc = vocabulary(config.world)
     rng = np.random.default_rng(seed)
@@ -311,14 +335,25 @@ def _run(config: EvalConfig, seed: int, values_for, translate, dist, on_episode)
         prefs = rule.preferences(profile, prior, config.half_life, dist)
         # the thesis' protocol learns the profile in its initialisation episodes without asking (§4.2.2)
         acting = "up" if thesis and ep < warm else strategy
-        loop = Interaction(env, values_for(env), translate, SimulatedUser(wanted, voc, _answer_phrase(config, prng)), profile, acting, prng,
-                           rule=rule, preferences=prefs,
-                           prior_source="population" if prior else "uniform", confirm_picks=config.confirm_picks)
+        loop = Interaction(
+            env,
+            values_for(env),
+            translate,
+            SimulatedUser(wanted, voc, _answer_phrase(config, prng)),
+            profile,
+            acting,
+            prng,
+            rule=rule,
+            preferences=prefs,
+            prior_source="population" if prior else "uniform",
+            confirm_picks=config.confirm_picks,
+        )
         if config.translator:
             np_ = _np(voc, wanted, list(named))
             phrases = OUTSIDE_INSTRUCTION_PHRASES if config.phrasing == "outside" else INSTRUCTION_PHRASES
             text = prng.choice(GO_TO_PHRASES if verb is Verb.GO_TO else phrases).format(
-                np=np_, np_a=("an " if np_[0] in "aeiou" else "a ") + np_)
+                np=np_, np_a=("an " if np_[0] in "aeiou" else "a ") + np_
+            )
             outcome = yield from loop.steps(text)
         else:
             tokens = [Token(voc.token_of(wanted.get(c))) for c in named]
@@ -342,8 +377,10 @@ def _run(config: EvalConfig, seed: int, values_for, translate, dist, on_episode)
         out.translation_errors.append(outcome.translation_errors)
         out.rejections.append(outcome.status == Status.NOT_UNDERSTOOD)
         # read back: confirmed, or read back and turned down
-        out.reading_confirmations.append(outcome.confirmed_reading is not None
-                                         or (outcome.status == Status.NOT_UNDERSTOOD and outcome.confirmations > 0))
+        out.reading_confirmations.append(
+            outcome.confirmed_reading is not None
+            or (outcome.status == Status.NOT_UNDERSTOOD and outcome.confirmations > 0)
+        )
         optimal = scene.steps_to_nearest(wanted)
         # go to is done facing the object: one action fewer than picking it up
         out.optimal.append(optimal - 1 if verb is Verb.GO_TO and optimal else optimal)
@@ -371,21 +408,43 @@ def _row(config: EvalConfig, dist: dict[str, dict[str, float]], runs: list[RunRe
     assert profile is not None
     dist = runs[-1].dist or dist
     return Row(
-        world=config.world, strategy=config.strategy, setting=config.setting, ambiguity=config.ambiguity,
-        translator=config.translator, episodes=config.episodes, runs=config.runs,
-        accuracy=float(np.mean(accs)), accuracy_std=float(np.std(accs)), env_steps=mean("steps"),
-        optimal_steps=mean("optimal"), questions=mean("questions"), wrong_pickups=mean("wrong"),
-        translation_errors=mean("translation_errors"), preference_error=curve("preference_error", 5),
-        attempts=curve("attempts", 4), run_accuracies=accs,
-        learned_profile={c: {v: round(p, 5) for v, p in profile.probabilities(c).items()} for c in voc.class_names} if learns else {},
+        world=config.world,
+        strategy=config.strategy,
+        setting=config.setting,
+        ambiguity=config.ambiguity,
+        translator=config.translator,
+        episodes=config.episodes,
+        runs=config.runs,
+        accuracy=float(np.mean(accs)),
+        accuracy_std=float(np.std(accs)),
+        env_steps=mean("steps"),
+        optimal_steps=mean("optimal"),
+        questions=mean("questions"),
+        wrong_pickups=mean("wrong"),
+        translation_errors=mean("translation_errors"),
+        preference_error=curve("preference_error", 5),
+        attempts=curve("attempts", 4),
+        run_accuracies=accs,
+        learned_profile={c: {v: round(p, 5) for v, p in profile.probabilities(c).items()} for c in voc.class_names}
+        if learns
+        else {},
         true_profile={c: {v: round(p, 5) for v, p in d.items()} for c, d in dist.items()} if learns else {},
-        first_pick_accuracy=mean("first_hits"), confirmations=mean("confirmations"), rule=config.rule,
-        risk=config.risk if rule_class(config.rule).has_risk else None, half_life=config.half_life,
-        questions_curve=curve("questions", 4), wrong_curve=curve("wrong", 4),
-        init_episodes=config.init_episodes if learns else 0, phrasing=config.phrasing,
-        rejections=mean("rejections"), reading_confirmations=mean("reading_confirmations"),
+        first_pick_accuracy=mean("first_hits"),
+        confirmations=mean("confirmations"),
+        rule=config.rule,
+        risk=config.risk if rule_class(config.rule).has_risk else None,
+        half_life=config.half_life,
+        questions_curve=curve("questions", 4),
+        wrong_curve=curve("wrong", 4),
+        init_episodes=config.init_episodes if learns else 0,
+        phrasing=config.phrasing,
+        rejections=mean("rejections"),
+        reading_confirmations=mean("reading_confirmations"),
         prior="population" if config.population and config.population_prior else "uniform",
-        switch_at=config.switch_at, room=config.spec.room, distractors=config.spec.distractors, verb=config.verb,
+        switch_at=config.switch_at,
+        room=config.spec.room,
+        distractors=config.spec.distractors,
+        verb=config.verb,
     )
 
 
@@ -400,13 +459,24 @@ def _combine(config: EvalConfig, rows: list[Row]) -> Row:
         return [round(float(x), digits) for x in np.mean([getattr(r, name) for r in rows], axis=0)]
 
     return replace(
-        rows[-1], ambiguity="all", episodes=config.episodes * len(rows), accuracy=float(np.mean(per_run)),
-        accuracy_std=float(np.std(per_run)), env_steps=mean("env_steps"), optimal_steps=mean("optimal_steps"),
-        questions=mean("questions"), wrong_pickups=mean("wrong_pickups"), translation_errors=mean("translation_errors"),
-        preference_error=average("preference_error", 5), attempts=average("attempts", 4),
-        run_accuracies=[float(x) for x in per_run], first_pick_accuracy=mean("first_pick_accuracy"),
-        confirmations=mean("confirmations"), questions_curve=average("questions_curve", 4),
-        wrong_curve=average("wrong_curve", 4), rejections=mean("rejections"),
+        rows[-1],
+        ambiguity="all",
+        episodes=config.episodes * len(rows),
+        accuracy=float(np.mean(per_run)),
+        accuracy_std=float(np.std(per_run)),
+        env_steps=mean("env_steps"),
+        optimal_steps=mean("optimal_steps"),
+        questions=mean("questions"),
+        wrong_pickups=mean("wrong_pickups"),
+        translation_errors=mean("translation_errors"),
+        preference_error=average("preference_error", 5),
+        attempts=average("attempts", 4),
+        run_accuracies=[float(x) for x in per_run],
+        first_pick_accuracy=mean("first_pick_accuracy"),
+        confirmations=mean("confirmations"),
+        questions_curve=average("questions_curve", 4),
+        wrong_curve=average("wrong_curve", 4),
+        rejections=mean("rejections"),
         reading_confirmations=mean("reading_confirmations"),
     )
 
@@ -429,7 +499,12 @@ def run_experiments(
     for config in configs:
         voc = vocabulary(config.world)
         if config.ambiguity == "all":
-            plans.append((config, [replace(config, ambiguity=c, seed=config.seed + 7919 * i) for i, c in enumerate(voc.class_names)]))
+            plans.append(
+                (
+                    config,
+                    [replace(config, ambiguity=c, seed=config.seed + 7919 * i) for i, c in enumerate(voc.class_names)],
+                )
+            )
         else:
             plans.append((config, [config]))
     loops, index, dists = [], [], {}
@@ -446,8 +521,7 @@ def run_experiments(
     rows = []
     for p, (config, parts) in enumerate(plans):
         part_rows = [
-            _row(part, dists[p, q], [r for r, i in zip(results, index) if i == (p, q)])
-            for q, part in enumerate(parts)
+            _row(part, dists[p, q], [r for r, i in zip(results, index) if i == (p, q)]) for q, part in enumerate(parts)
         ]
         rows.append(part_rows[0] if config.ambiguity != "all" else _combine(config, part_rows))
     return rows
@@ -495,9 +569,39 @@ def thesis_configs(episodes: int, runs: int, init: int, seed: int) -> list[tuple
     for colour in DISTRIBUTIONS:
         for typ in DISTRIBUTIONS:
             for strategy in ("up", "up+q"):
-                out.append(("4.5", EvalConfig(world="two", strategy=strategy, setting="2", dists={"colour": colour, "type": typ}, **base)))
-    out.append(("4.6", EvalConfig(world="three", strategy="up+q", setting="2", dists={"colour": "skewed", "type": "skewed", "material": "skewed"}, **base)))
-    out.append(("4.7", EvalConfig(world="two", strategy="up+q", setting="2", translator=True, dists={"colour": "skewed", "type": "skewed"}, **base)))
+                out.append(
+                    (
+                        "4.5",
+                        EvalConfig(
+                            world="two", strategy=strategy, setting="2", dists={"colour": colour, "type": typ}, **base
+                        ),
+                    )
+                )
+    out.append(
+        (
+            "4.6",
+            EvalConfig(
+                world="three",
+                strategy="up+q",
+                setting="2",
+                dists={"colour": "skewed", "type": "skewed", "material": "skewed"},
+                **base,
+            ),
+        )
+    )
+    out.append(
+        (
+            "4.7",
+            EvalConfig(
+                world="two",
+                strategy="up+q",
+                setting="2",
+                translator=True,
+                dists={"colour": "skewed", "type": "skewed"},
+                **base,
+            ),
+        )
+    )
     return out
 
 
@@ -505,18 +609,54 @@ def beyond_configs(episodes: int, runs: int, seed: int, half_life: float) -> lis
     """The experiments beyond the thesis (two-attribute world, setting 2, skewed colour and type), as (experiment,
     row): calibration of the risk rule against the thesis rule and the oracle, cold start with and without the
     population prior, and a change of taste with and without forgetting."""
-    base = dict(world="two", setting="2", ambiguity="all", runs=runs, seed=seed,
-                dists={"colour": "skewed", "type": "skewed"})
+    base = dict(
+        world="two", setting="2", ambiguity="all", runs=runs, seed=seed, dists={"colour": "skewed", "type": "skewed"}
+    )
     out: list[tuple[str, EvalConfig]] = [("calibration", EvalConfig(strategy="up+q", episodes=episodes, **base))]
     for risk in (0.01, 0.05, 0.10, 0.20, 0.50):
-        out.append(("calibration", EvalConfig(strategy="up+q", rule=RuleName.RISK, risk=risk, half_life=half_life, episodes=episodes, **base)))
-        out.append(("calibration", EvalConfig(strategy="up+q", rule=RuleName.ORACLE, risk=risk, episodes=episodes, **base)))
+        out.append(
+            (
+                "calibration",
+                EvalConfig(
+                    strategy="up+q", rule=RuleName.RISK, risk=risk, half_life=half_life, episodes=episodes, **base
+                ),
+            )
+        )
+        out.append(
+            ("calibration", EvalConfig(strategy="up+q", rule=RuleName.ORACLE, risk=risk, episodes=episodes, **base))
+        )
     for prior in (True, False):
-        out.append(("cold start", EvalConfig(strategy="up+q", rule=RuleName.RISK, risk=0.05, half_life=half_life, episodes=20,
-                                            init_episodes=0, population=20, population_prior=prior, **base)))
+        out.append(
+            (
+                "cold start",
+                EvalConfig(
+                    strategy="up+q",
+                    rule=RuleName.RISK,
+                    risk=0.05,
+                    half_life=half_life,
+                    episodes=20,
+                    init_episodes=0,
+                    population=20,
+                    population_prior=prior,
+                    **base,
+                ),
+            )
+        )
     switch = max(1, episodes // 2)
     for strategy in ("up+q", "up"):
         for h in (half_life, 0.0):
-            out.append(("drift", EvalConfig(strategy=strategy, rule=RuleName.RISK, risk=0.05, half_life=h, episodes=2 * episodes,
-                                           switch_at=switch, **base)))
+            out.append(
+                (
+                    "drift",
+                    EvalConfig(
+                        strategy=strategy,
+                        rule=RuleName.RISK,
+                        risk=0.05,
+                        half_life=h,
+                        episodes=2 * episodes,
+                        switch_at=switch,
+                        **base,
+                    ),
+                )
+            )
     return out

@@ -26,7 +26,12 @@ from robotask.core.loop.acting import Act, Actor, Environment, Room, Step, full_
 from robotask.core.loop.batching import ValueRequest, Values, drive
 from robotask.core.loop.dialogue import Dialogue
 from robotask.core.loop.phrasing import (
-    correction_text, describe_expression, how_to_correct, is_rejection, named_classes, say_expression,
+    correction_text,
+    describe_expression,
+    how_to_correct,
+    is_rejection,
+    named_classes,
+    say_expression,
 )
 from robotask.core.loop.request import Part, Request, request_of
 from robotask.core.loop.users import NoUser, ScriptedUser, SimulatedUser, User
@@ -37,10 +42,32 @@ from robotask.core.rules import Rule, ThesisRule, pick_reason
 from robotask.core.strategies import Choice
 from robotask.core.strategies import strategy as strategy_named
 
-__all__ = ["Interaction", "ValueRequest", "drive", "stepping", "Event", "EventKind", "Outcome", "Question",
-           "QuestionKind", "NoAnswer", "User", "NoUser", "ScriptedUser", "SimulatedUser", "correction_text",
-           "describe_expression", "is_rejection", "pick_reason", "say_expression", "ErrorKind", "Status", "Request",
-           "Part", "request_of"]
+__all__ = [
+    "Interaction",
+    "ValueRequest",
+    "drive",
+    "stepping",
+    "Event",
+    "EventKind",
+    "Outcome",
+    "Question",
+    "QuestionKind",
+    "NoAnswer",
+    "User",
+    "NoUser",
+    "ScriptedUser",
+    "SimulatedUser",
+    "correction_text",
+    "describe_expression",
+    "is_rejection",
+    "pick_reason",
+    "say_expression",
+    "ErrorKind",
+    "Status",
+    "Request",
+    "Part",
+    "request_of",
+]
 
 
 def stepping(steps: Generator[Step, Any, Outcome], env: Any) -> Generator[ValueRequest, Any, Outcome]:
@@ -109,20 +136,35 @@ class Interaction:
 
     # --- running ------------------------------------------------------------------------------------------------
 
-    def run(self, instruction: str, expression: Expr | None = None, translation: Translation | None = None,
-            request: Request | None = None) -> Outcome:
+    def run(
+        self,
+        instruction: str,
+        expression: Expr | None = None,
+        translation: Translation | None = None,
+        request: Request | None = None,
+    ) -> Outcome:
         """Carry out ``instruction`` (translated unless ``expression``, its ``translation`` or the ``request`` is
         given)."""
         return drive([self.steps(instruction, expression, translation, request)])[0]
 
-    def steps(self, instruction: str, expression: Expr | None = None, translation: Translation | None = None,
-              request: Request | None = None) -> Generator[ValueRequest, Any, Outcome]:
+    def steps(
+        self,
+        instruction: str,
+        expression: Expr | None = None,
+        translation: Translation | None = None,
+        request: Request | None = None,
+    ) -> Generator[ValueRequest, Any, Outcome]:
         """:meth:`run` as a generator that yields a :class:`ValueRequest` whenever it needs values, so that many
         interactions can share one forward pass (:func:`drive`); its actions are taken in ``env``."""
         return (yield from stepping(self.decisions(instruction, expression, translation, request), self.env))
 
-    def decisions(self, instruction: str, expression: Expr | None = None, translation: Translation | None = None,
-                  request: Request | None = None) -> Generator[Step, Any, Outcome]:
+    def decisions(
+        self,
+        instruction: str,
+        expression: Expr | None = None,
+        translation: Translation | None = None,
+        request: Request | None = None,
+    ) -> Generator[Step, Any, Outcome]:
         """The loop itself: yields value requests and the actions to take (:class:`Act`), returns the outcome."""
         out = self.outcome = Outcome(instruction, None, [])
         self.talk = self._dialogue()
@@ -165,13 +207,23 @@ class Interaction:
         """A request that names what cannot be done, said by name (status set)."""
         out = self.outcome
         if request.held and self.room.carrying() is None:
-            out.end(Status.NOTHING_CARRIED, "I am not carrying anything: say what to put there, e.g. \"put the "
-                                            "ball next to the box\".")
+            out.end(
+                Status.NOTHING_CARRIED,
+                'I am not carrying anything: say what to put there, e.g. "put the ball next to the box".',
+            )
             return True
-        if request.obj is not None and request.anchor is not None and request.obj.place is None \
-                and request.anchor.place is None and request.obj.expr == request.anchor.expr:
-            out.end(Status.SAME_OBJECT, f"I can't put {describe_expression(request.obj.expr, self.voc)} next to "
-                                        "itself: name another object to put it next to.")
+        if (
+            request.obj is not None
+            and request.anchor is not None
+            and request.obj.place is None
+            and request.anchor.place is None
+            and request.obj.expr == request.anchor.expr
+        ):
+            out.end(
+                Status.SAME_OBJECT,
+                f"I can't put {describe_expression(request.obj.expr, self.voc)} next to "
+                "itself: name another object to put it next to.",
+            )
             return True
         return False
 
@@ -200,15 +252,17 @@ class Interaction:
             out.candidates = cands
         if nearest:
             cands = cands[:1]  # nearest first
-        self._emit(EventKind.CANDIDATES, f"{len(cands)} candidate(s): " + ", ".join(c.words() for c in cands),
-                   candidates=cands)
+        self._emit(
+            EventKind.CANDIDATES, f"{len(cands)} candidate(s): " + ", ".join(c.words() for c in cands), candidates=cands
+        )
         open_classes = set(differing_classes(cands, self.voc)) if cands else set()  # what the words left open
         rejected = yield from self._pursue(expr, open_classes, region, finish, request.verb, nearest)
         self._settle(open_classes, rejected)
         return out.status == Status.DONE and out.picked is not None
 
-    def _elsewhere(self, expr: Expr, part: Part, region: np.ndarray | None
-                   ) -> Generator[Step, Any, tuple[Expr, list[ObjectDesc], np.ndarray | None] | None]:
+    def _elsewhere(
+        self, expr: Expr, part: Part, region: np.ndarray | None
+    ) -> Generator[Step, Any, tuple[Expr, list[ObjectDesc], np.ndarray | None] | None]:
         """Nothing the words fit can be reached in the place they say: what to act on instead (the person asked
         about what there is elsewhere, or, where a way is blocked, the words as they are), or None (status set)."""
         out = self.outcome
@@ -226,12 +280,17 @@ class Interaction:
                 out.end(Status.NONE_WANTED, "Then tell me what you would like instead.")
                 return None
             if elsewhere or self.actor.sees(expr):
-                out.end(Status.NOTHING_IN_PLACE, f"I can't see {what}{where}, but there is one elsewhere: which one "
-                                                 f"do you mean (\"the nearest {what.split(' ', 1)[1]}\", say)?")
+                out.end(
+                    Status.NOTHING_IN_PLACE,
+                    f"I can't see {what}{where}, but there is one elsewhere: which one "
+                    f'do you mean ("the nearest {what.split(" ", 1)[1]}", say)?',
+                )
                 return None
         if self.actor.sees(expr, region):
             return expr, [], region  # seen, but the way is blocked: the actor may clear it
-        out.end(Status.NOTHING_MATCHES, f"I can't see {what}{where} here." if not where else f"I can't see {what}{where}.")
+        out.end(
+            Status.NOTHING_MATCHES, f"I can't see {what}{where} here." if not where else f"I can't see {what}{where}."
+        )
         return None
 
     @property
@@ -239,8 +298,15 @@ class Interaction:
         """Whether there is someone to ask (the public agent has nobody)."""
         return not isinstance(self.user, NoUser)
 
-    def _pursue(self, expr: Expr, open_classes: set[str], region: np.ndarray | None, finish: Verb,
-                verb: Verb, nearest: bool = False) -> Generator[Step, Any, list[ObjectDesc]]:
+    def _pursue(
+        self,
+        expr: Expr,
+        open_classes: set[str],
+        region: np.ndarray | None,
+        finish: Verb,
+        verb: Verb,
+        nearest: bool = False,
+    ) -> Generator[Step, Any, list[ObjectDesc]]:
         """Choose, reach, and take the user's correction, until a pick stands or the steps run out (status set);
         returns the picks the user turned down. ``nearest``: the words say which ("the nearest", "any")."""
         out = self.outcome
@@ -252,8 +318,11 @@ class Interaction:
                 cands = list(out.candidates)
                 target, reason, aim, goal = None, None, expr, None  # any of them: the values take the nearest
             else:
-                cands = [c for c in (yield from self.actor.candidates(expr, self.budget - out.steps, region))
-                         if c not in rejected]
+                cands = [
+                    c
+                    for c in (yield from self.actor.candidates(expr, self.budget - out.steps, region))
+                    if c not in rejected
+                ]
                 if not cands:
                     out.end(Status.GAVE_UP, "nothing else here fits what you asked for.")
                     return rejected
@@ -266,8 +335,11 @@ class Interaction:
                 out.expression = str(canonical(acted, self.voc))
                 aim = full_expression(target, self.voc)
                 goal = self.voc.goal_index[target] if region is None and self._answered_cells is None else None
-            where = region if self._answered_cells is None else (
-                self._answered_cells if region is None else region & self._answered_cells)
+            where = (
+                region
+                if self._answered_cells is None
+                else (self._answered_cells if region is None else region & self._answered_cells)
+            )
             reached = yield from self.actor.reach(out, finish, aim, goal, where)
             got = self.room.carrying() if finish is Verb.PICK_UP else (self.actor.faced() if reached else None)
             if out.first_pick is None:
@@ -283,8 +355,9 @@ class Interaction:
                 # buffer): put it back and try again
                 out.wrong_pickups += 1
                 said = target.words() if target is not None else describe_expression(expr, self.voc).split(" ", 1)[1]
-                if not (yield from self.actor.drop(out, f"That is the {got.words()}, not the {said}: I put it down "
-                                                        "again.")):
+                if not (
+                    yield from self.actor.drop(out, f"That is the {got.words()}, not the {said}: I put it down again.")
+                ):
                     out.end(Status.OUT_OF_STEPS, f"I picked up the {got.words()} by mistake and ran out of steps.")
                     return rejected
                 continue
@@ -303,8 +376,9 @@ class Interaction:
             out.wrong_pickups += 1
             out.announced = None  # turned down: what it left open is not accepted
             rejected.append(got)
-            if finish is Verb.PICK_UP and not (yield from self.actor.drop(out, f"Sorry. I put the {got.words()} "
-                                                                               "down again.")):
+            if finish is Verb.PICK_UP and not (
+                yield from self.actor.drop(out, f"Sorry. I put the {got.words()} down again.")
+            ):
                 out.end(Status.OUT_OF_STEPS, f"I ran out of steps holding the {got.words()}.")
                 return rejected
             expr, ask_next = yield from self._corrected(expr, reply, rejected, region)
@@ -320,8 +394,9 @@ class Interaction:
         else:
             out.end(Status.UNREACHABLE, f"I can see {describe_expression(expr, self.voc)} but cannot reach it.")
 
-    def _corrected(self, expr: Expr, reply: str, rejected: list[ObjectDesc], region: np.ndarray | None
-                   ) -> Generator[Step, Any, tuple[Expr, bool]]:
+    def _corrected(
+        self, expr: Expr, reply: str, rejected: list[ObjectDesc], region: np.ndarray | None
+    ) -> Generator[Step, Any, tuple[Expr, bool]]:
         """After a rejected pick: the expression narrowed by what the rejection says was wanted ("no, the blue
         one"), and whether to ask before the next pick."""
         ask_next = self._strategy.asks_after_rejection
@@ -330,8 +405,15 @@ class Interaction:
             return expr, ask_next
         tr = self.translate(correction)
         narrowed = conjoin(expr, tr.expression) if tr.ok and tr.expression is not None else None
-        left = [c for c in (yield from self.actor.candidates(narrowed, self.budget - self.outcome.steps, region))
-                if c not in rejected] if narrowed is not None else []
+        left = (
+            [
+                c
+                for c in (yield from self.actor.candidates(narrowed, self.budget - self.outcome.steps, region))
+                if c not in rejected
+            ]
+            if narrowed is not None
+            else []
+        )
         if left:
             self.talk.shown |= set(named_classes(tr.expression, self.voc))
             return narrowed, ask_next
@@ -398,8 +480,9 @@ class Interaction:
         held = self.room.carrying()
         turns = 0
         while held is not None and turns < 4 and self.outcome.steps < self.budget:
-            if self.actor.faced() is None and (yield from self.actor.drop(self.outcome, f"I put the {held.words()} "
-                                                                                       "down first.")):
+            if self.actor.faced() is None and (
+                yield from self.actor.drop(self.outcome, f"I put the {held.words()} down first.")
+            ):
                 if self.room.carrying() is None:
                     return
             yield from self.actor.take(self.outcome, int(Action.LEFT))
@@ -440,12 +523,17 @@ class Interaction:
             return
         target, reason, expr, cands, region = chosen
         aim = expr if target is None else full_expression(target, self.voc)
-        where = region if self._answered_cells is None else (
-            self._answered_cells if region is None else region & self._answered_cells)
+        where = (
+            region
+            if self._answered_cells is None
+            else (self._answered_cells if region is None else region & self._answered_cells)
+        )
         if not (yield from self.actor.reach(out, Verb.PUT_NEXT_TO, aim, None, None, anchor=(aim, where))):
             said = describe_expression(expr, self.voc)
-            out.end(Status.OUT_OF_STEPS if out.steps >= self.budget else Status.UNREACHABLE,
-                    "I ran out of steps." if out.steps >= self.budget else f"I can't reach a free cell next to {said}.")
+            out.end(
+                Status.OUT_OF_STEPS if out.steps >= self.budget else Status.UNREACHABLE,
+                "I ran out of steps." if out.steps >= self.budget else f"I can't reach a free cell next to {said}.",
+            )
             return
         anchor = target or self._anchor_beside(expr)
         out.anchor = anchor
@@ -457,27 +545,42 @@ class Interaction:
             self._say_put(done, held, anchor, reason, cands, object_talk, anchor_talk)
         out.end(Status.DONE, f"{done}.")
 
-    def _say_put(self, done: str, held: ObjectDesc, anchor: ObjectDesc | None, anchor_reason: str | None,
-                 cands: list[ObjectDesc], object_talk: Dialogue, anchor_talk: Dialogue) -> None:
+    def _say_put(
+        self,
+        done: str,
+        held: ObjectDesc,
+        anchor: ObjectDesc | None,
+        anchor_reason: str | None,
+        cands: list[ObjectDesc],
+        object_talk: Dialogue,
+        anchor_talk: Dialogue,
+    ) -> None:
         """A put next to whose object or anchor the words left open: said once it is done, with the way to change
         it (the next turn may correct it); what it left open counts once the person goes on."""
         out = self.outcome
         reasons, fix = [], ""
         if self._put_reason is not None:
-            out.announced = [c for c in differing_classes(out.candidates, self.voc)
-                             if c not in object_talk.shown and c not in object_talk.left_open]
+            out.announced = [
+                c
+                for c in differing_classes(out.candidates, self.voc)
+                if c not in object_talk.shown and c not in object_talk.left_open
+            ]
             reasons.append(self._put_reason)
             fix = how_to_correct(held, out.candidates, self.voc)
         if anchor_reason is not None and anchor is not None:
-            out.anchor_announced = [c for c in differing_classes(cands, self.voc)
-                                    if c not in anchor_talk.shown and c not in anchor_talk.left_open]
+            out.anchor_announced = [
+                c
+                for c in differing_classes(cands, self.voc)
+                if c not in anchor_talk.shown and c not in anchor_talk.left_open
+            ]
             reasons.append(anchor_reason)
             fix = how_to_correct(anchor, cands, self.voc)
-        self.user.answer(Question(f"{done}{''.join(dict.fromkeys(reasons))}. {fix}", QuestionKind.PICK,
-                                  pick=anchor or held))
+        self.user.answer(
+            Question(f"{done}{''.join(dict.fromkeys(reasons))}. {fix}", QuestionKind.PICK, pick=anchor or held)
+        )
 
     def _anchor_named(self) -> Part | None:
-        """"Put it next to it": the anchor the person names when asked (None: no usable answer, status set)."""
+        """ "Put it next to it": the anchor the person names when asked (None: no usable answer, status set)."""
         tr = self.talk.anchor_named()
         request = request_of(tr, self.voc) if tr is not None else None
         return None if request is None or request.obj is None else request.obj
@@ -514,7 +617,12 @@ class Interaction:
         cells = self.values.matching_cells(codes, expr)
         for dx, dy in DIR_VEC:
             cx, cy = fx + dx, fy + dy
-            if 0 <= cx < codes.shape[0] and 0 <= cy < codes.shape[1] and cells[cx, cy] and codes[cx, cy] >= FIRST_OBJECT:
+            if (
+                0 <= cx < codes.shape[0]
+                and 0 <= cy < codes.shape[1]
+                and cells[cx, cy]
+                and codes[cx, cy] >= FIRST_OBJECT
+            ):
                 return self.voc.goals[int(codes[cx, cy]) - FIRST_OBJECT]
         return None
 
@@ -531,4 +639,3 @@ def _place_words(part: Part, voc: Vocabulary) -> str:
     if place is Place.NEXT_TO:
         return f" next to {describe_expression(part.anchor, voc)}" if part.anchor is not None else " next to it"
     return f" {place.value}"
-

@@ -21,8 +21,8 @@ def how_to_correct(picked: ObjectDesc, cands: list[ObjectDesc], voc: Vocabulary)
         other = next((v for v in options(cands, cls, voc) if v != picked.get(cls)), None)
         if other is not None:
             example = f"no, the {other}" if voc.attribute_class(cls).name == "type" else f"no, the {other} one"
-            return f"Say \"{example}\" to change it."
-    return "Say \"no\" to change it."
+            return f'Say "{example}" to change it.'
+    return 'Say "no" to change it.'
 
 
 def is_rejection(reply: str) -> bool:
@@ -50,11 +50,16 @@ def describe_expression(expr: Expr, voc: Vocabulary) -> str:
             return "non-" + words(e.operand)
         if isinstance(e, Or):
             return " or ".join(words(o) for o in e.operands)
-        parts = sorted(e.operands, key=lambda o: 1 if isinstance(o, Token) and voc.token_class.get(o.name) == "type" else 0)
+        parts = sorted(
+            e.operands, key=lambda o: 1 if isinstance(o, Token) and voc.token_class.get(o.name) == "type" else 0
+        )
         return " ".join(words(o) for o in parts)
 
     text = words(expr)
-    if not any(isinstance(t, Token) and voc.token_class.get(t.name) == "type" for t in ([expr] if isinstance(expr, Token) else getattr(expr, "operands", ()))):
+    if not any(
+        isinstance(t, Token) and voc.token_class.get(t.name) == "type"
+        for t in ([expr] if isinstance(expr, Token) else getattr(expr, "operands", ()))
+    ):
         text += " object"
     return ("an " if text[0] in "aeiou" else "a ") + text
 
@@ -79,7 +84,11 @@ def say_expression(expr: Expr, voc: Vocabulary) -> str:
         if isinstance(e, Or):
             if all(isinstance(o, Token) for o in e.operands):
                 values = [voc.value_of(o.name) for o in e.operands]
-                return "something " + " or ".join(values) if not any(voc.token_class[o.name] == "type" for o in e.operands) else " or ".join(words(o) for o in e.operands)
+                return (
+                    "something " + " or ".join(values)
+                    if not any(voc.token_class[o.name] == "type" for o in e.operands)
+                    else " or ".join(words(o) for o in e.operands)
+                )
             return " or ".join(words(o) for o in e.operands)
         tokens = [o for o in e.operands if isinstance(o, Token)]
         rest = [o for o in e.operands if not isinstance(o, Token)]
@@ -87,7 +96,9 @@ def say_expression(expr: Expr, voc: Vocabulary) -> str:
         clauses = []
         for r in rest:
             if isinstance(r, Not):
-                clauses.append("not " + (voc.value_of(r.operand.name) if isinstance(r.operand, Token) else words(r.operand)))
+                clauses.append(
+                    "not " + (voc.value_of(r.operand.name) if isinstance(r.operand, Token) else words(r.operand))
+                )
             elif isinstance(r, Or) and all(isinstance(o, Token) for o in r.operands):
                 clauses.append(" or ".join(voc.value_of(o.name) for o in r.operands))
             else:

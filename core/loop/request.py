@@ -53,7 +53,11 @@ def request_of(tr: Translation, voc: Vocabulary) -> Request | None:
     task = tr.task
     expr = anything(voc) if tr.no_preference else tr.expression
     if task is None:
-        return None if expr is None else Request(Verb.PICK_UP, Part(canonical(expr, voc), any_will_do=indifferent(tr.text)))
+        return (
+            None
+            if expr is None
+            else Request(Verb.PICK_UP, Part(canonical(expr, voc), any_will_do=indifferent(tr.text)))
+        )
     if task.verb is Verb.DROP:
         return Request(Verb.DROP, None)
     obj = None
@@ -64,6 +68,5 @@ def request_of(tr: Translation, voc: Vocabulary) -> Request | None:
         obj = Part(canonical(expr, voc), task.place, anchor, indifferent(task.object_text))
     anchor_part = None
     if task.verb is Verb.PUT_NEXT_TO and tr.anchor is not None:
-        anchor_part = Part(canonical(tr.anchor, voc), tr.anchor_place,
-                           any_will_do=indifferent(task.anchor_text or ""))
+        anchor_part = Part(canonical(tr.anchor, voc), tr.anchor_place, any_will_do=indifferent(task.anchor_text or ""))
     return Request(task.verb, obj, anchor_part)

@@ -9,8 +9,18 @@ from robotask.core.lazy import lazy_exports
 
 _EXPORTS = {
     **dict.fromkeys(["RewardConfig", "TrainConfig"], "config"),
-    **dict.fromkeys(["ValueProbe", "base_task_outcomes", "base_task_success", "rollout", "success_rates",
-                     "value_error", "value_probe"], "diagnostics"),
+    **dict.fromkeys(
+        [
+            "ValueProbe",
+            "base_task_outcomes",
+            "base_task_success",
+            "rollout",
+            "success_rates",
+            "value_error",
+            "value_probe",
+        ],
+        "diagnostics",
+    ),
     **dict.fromkeys(["Progress", "TrainOutcome", "train_values"], "loop"),
     **dict.fromkeys(["select_goals", "targets", "twin_goals"], "losses"),
     "Replay": "replay",

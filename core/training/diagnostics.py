@@ -22,8 +22,15 @@ ROLLOUT_CHUNK = 512
 
 
 @torch.no_grad()
-def rollout(net, spec: WorldSpec, scenes: list, select: np.ndarray, tiles: torch.Tensor, untried: bool = False,
-            iterations: int | None = None) -> np.ndarray:
+def rollout(
+    net,
+    spec: WorldSpec,
+    scenes: list,
+    select: np.ndarray,
+    tiles: torch.Tensor,
+    untried: bool = False,
+    iterations: int | None = None,
+) -> np.ndarray:
     """Greedy episodes of conjunctions of base tasks: ``select`` (B, tasks) marks the tasks ANDed per episode.
     ``untried``: where an episode comes back to a pose, it takes the best action not yet taken there (as the
     interaction loop acts). ``iterations``: of the recurrence (default: the network's, at least the budget).
@@ -31,8 +38,10 @@ def rollout(net, spec: WorldSpec, scenes: list, select: np.ndarray, tiles: torch
     Returns the goal index picked up per episode (-1 when none within the step budget)."""
     n = len(scenes)
     if n > ROLLOUT_CHUNK:  # the values of every episode at once would take gigabytes
-        parts = [rollout(net, spec, scenes[i:i + ROLLOUT_CHUNK], select[i:i + ROLLOUT_CHUNK], tiles, untried, iterations)
-                 for i in range(0, n, ROLLOUT_CHUNK)]
+        parts = [
+            rollout(net, spec, scenes[i : i + ROLLOUT_CHUNK], select[i : i + ROLLOUT_CHUNK], tiles, untried, iterations)
+            for i in range(0, n, ROLLOUT_CHUNK)
+        ]
         return np.concatenate(parts)
     vec = VecWorld(spec, n, np.random.default_rng(0), scenes)
     picked = np.full(n, -1)
@@ -73,7 +82,12 @@ def rollout(net, spec: WorldSpec, scenes: list, select: np.ndarray, tiles: torch
 
 
 def base_task_outcomes(
-    net, spec: WorldSpec, episodes: int, rng: np.random.Generator, tiles: torch.Tensor, untried: bool = False,
+    net,
+    spec: WorldSpec,
+    episodes: int,
+    rng: np.random.Generator,
+    tiles: torch.Tensor,
+    untried: bool = False,
     iterations: int | None = None,
 ) -> dict[str, np.ndarray]:
     """Greedy episodes per base task over ``episodes`` scenes whose goal belongs to the task (random distractors):
@@ -95,11 +109,15 @@ def base_task_outcomes(
 
 def success_rates(voc: Vocabulary, outcomes: dict[str, np.ndarray]) -> dict[str, float]:
     """The share of each task's episodes that picked up a member of the task."""
-    return {token: float(np.mean([p >= 0 and voc.satisfies(voc.goals[p], token) for p in picked])) for token, picked in outcomes.items()}
+    return {
+        token: float(np.mean([p >= 0 and voc.satisfies(voc.goals[p], token) for p in picked]))
+        for token, picked in outcomes.items()
+    }
 
 
-def base_task_success(net, spec: WorldSpec, episodes: int, rng: np.random.Generator, tiles: torch.Tensor,
-                      iterations: int | None = None) -> dict[str, float]:
+def base_task_success(
+    net, spec: WorldSpec, episodes: int, rng: np.random.Generator, tiles: torch.Tensor, iterations: int | None = None
+) -> dict[str, float]:
     """Greedy success per base task (see :func:`base_task_outcomes`)."""
     return success_rates(spec.voc, base_task_outcomes(net, spec, episodes, rng, tiles, iterations=iterations))
 
@@ -115,8 +133,9 @@ class ValueProbe:
     mask: np.ndarray  # (N, goal): goals present in the scene and reachable in time (exact in-task value > 0)
 
 
-def value_probe(spec: WorldSpec, rewards: RewardConfig, rng: np.random.Generator, scenes: int = 16,
-                iterations: int | None = None) -> ValueProbe:
+def value_probe(
+    spec: WorldSpec, rewards: RewardConfig, rng: np.random.Generator, scenes: int = 16, iterations: int | None = None
+) -> ValueProbe:
     """The probe of ``scenes`` scenes sampled from ``rng``, their exact values by value iteration."""
     voc, world = spec.voc, spec.world
     iterations = iterations or max(40, 2 * spec.budget)
@@ -124,10 +143,22 @@ def value_probe(spec: WorldSpec, rewards: RewardConfig, rng: np.random.Generator
     codes_l, pose_l, exact_l, mask_l = [], [], [], []
     for _ in range(scenes):
         codes = sample_scene(spec, rng).codes()
-        exact = extended_values(codes, len(voc.goals), member, rewards.r_max, rewards.r_min, rewards.r_min_bar,
-                                rewards.step, rewards.gamma, FIRST_OBJECT, iterations)
+        exact = extended_values(
+            codes,
+            len(voc.goals),
+            member,
+            rewards.r_max,
+            rewards.r_min,
+            rewards.r_min_bar,
+            rewards.step,
+            rewards.gamma,
+            FIRST_OBJECT,
+            iterations,
+        )
         side = spec.grid
-        poses = np.array([(x, y, d) for x in range(side) for y in range(side) for d in range(4) if codes[x, y] == EMPTY])
+        poses = np.array(
+            [(x, y, d) for x in range(side) for y in range(side) for d in range(4) if codes[x, y] == EMPTY]
+        )
         e = exact[poses[:, 0], poses[:, 1], poses[:, 2]]
         in_task = np.where(member[None, :, :, None], e, -np.inf).max(axis=(1, 3))  # (P, goal)
         codes_l.append(agent_codes(world, np.repeat(codes[None], len(poses), 0), poses))

@@ -77,8 +77,10 @@ def train_values(
     episodes per task (the short evaluation) and saved as above, and the manifest says training was interrupted."""
     out = Path(out)
     if is_occupied(out) and not overwrite:
-        raise InvalidInput(f"{out} already exists: choose a new --out, or pass --overwrite to replace it with "
-                           "a checkpoint at least as good")
+        raise InvalidInput(
+            f"{out} already exists: choose a new --out, or pass --overwrite to replace it with "
+            "a checkpoint at least as good"
+        )
     # a continued training may take no steps: it measures and seals the network it starts from again
     steps = Range(0 if config.init_from else LIMITS["env_steps"].lo, LIMITS["env_steps"].hi)
     check_ranges(config, {**LIMITS, "env_steps": steps}, "training")
@@ -101,8 +103,11 @@ def train_values(
                 success, error = run.evaluate(config.eval_episodes), value_error(run.net, run.probe, run.tiles)
                 run.keep(success)
             if on_progress and (success is not None or run.updates % 50 == 0):
-                on_progress(Progress(run.steps, run.updates, run.epsilon(), run.loss, success,
-                                     time.perf_counter() - run.start, error))
+                on_progress(
+                    Progress(
+                        run.steps, run.updates, run.epsilon(), run.loss, success, time.perf_counter() - run.start, error
+                    )
+                )
             if success is not None and min(success.values()) >= config.stop_success:
                 break
     except KeyboardInterrupt:
@@ -222,12 +227,20 @@ class _Run:
         b_codes, b_pose = self.replay.codes[idx], self.replay.pose[idx]
         goals_np = select_goals(b_codes, self.goal_buffer, c.goals_per_state, rng, self.twins if c.twin_goals else None)
         # every action from each replayed state: the world is stepped once per action from it
-        t_next, t_picked = step_layouts(np.repeat(b_codes, N_ACTIONS, axis=0), np.repeat(b_pose, N_ACTIONS, axis=0),
-                                        np.tile(np.arange(N_ACTIONS), len(idx)))
+        t_next, t_picked = step_layouts(
+            np.repeat(b_codes, N_ACTIONS, axis=0),
+            np.repeat(b_pose, N_ACTIONS, axis=0),
+            np.tile(np.arange(N_ACTIONS), len(idx)),
+        )
         tasks = sample_tasks(self.member.numpy(), goals_np, c.other_tasks, rng) if c.other_tasks is not None else None
         batch = PlanningBatch(
             layout=torch.as_tensor(b_codes.astype(np.int64)),  # no agent: its cell is read as floor
-            pose=b_pose, next_pose=t_next, picked=t_picked, goals=torch.as_tensor(goals_np), tasks=tasks)
+            pose=b_pose,
+            next_pose=t_next,
+            picked=t_picked,
+            goals=torch.as_tensor(goals_np),
+            tasks=tasks,
+        )
         loss = planning_loss(net, self.target, self.tiles, batch, self.member, c.rewards, c.model_loss)
         self.opt.zero_grad(set_to_none=True)
         loss.backward()
@@ -242,7 +255,9 @@ class _Run:
     def evaluate(self, episodes: int) -> dict[str, float]:
         """Greedy success per base task on ``episodes`` fresh episodes each."""
         self.net.eval()
-        result = base_task_success(self.net, self.spec, episodes, self.eval_rng, self.tiles, self.config.network.iterations)
+        result = base_task_success(
+            self.net, self.spec, episodes, self.eval_rng, self.tiles, self.config.network.iterations
+        )
         self.net.train()
         return result
 
@@ -271,7 +286,11 @@ class _Run:
             "tokens": list(voc.tokens),
             "goals": [g.as_dict() for g in voc.goals],
             "spec": spec.as_dict(),
-            "observation": {"type": "rgb", "tile_size": c.network.tile_size, "frame": [spec.grid * c.network.tile_size] * 2 + [3]},
+            "observation": {
+                "type": "rgb",
+                "tile_size": c.network.tile_size,
+                "frame": [spec.grid * c.network.tile_size] * 2 + [3],
+            },
             "network": asdict(c.network),
             "seed": c.seed,
             "env_steps": self.steps,
@@ -293,7 +312,9 @@ class _Run:
         }
 
 
-def _place(net, manifest: dict, out: Path, overwrite: bool, fallback: str | Path | None, interrupted: bool) -> TrainOutcome:
+def _place(
+    net, manifest: dict, out: Path, overwrite: bool, fallback: str | Path | None, interrupted: bool
+) -> TrainOutcome:
     """Save where the rules allow: ``out`` if it is new, or holds a no better artifact and ``overwrite`` is set."""
     new = manifest["metrics"]["min_base_task_success"]
     better, old = may_replace(out, "min_base_task_success", new)
@@ -301,12 +322,18 @@ def _place(net, manifest: dict, out: Path, overwrite: bool, fallback: str | Path
     if better:
         sealed = save_artifact(net, manifest, out)
         verb = "replaced" if old is not None else "saved"
-        return TrainOutcome(sealed, out, interrupted, f"{how}{verb} {out}" + (f" (lowest task {new:.1%})" if new is not None else ""))
-    worse = f"its lowest task {new:.1%} is below the {old:.1%} of {out}" if new is not None else "it was never evaluated"
+        return TrainOutcome(
+            sealed, out, interrupted, f"{how}{verb} {out}" + (f" (lowest task {new:.1%})" if new is not None else "")
+        )
+    worse = (
+        f"its lowest task {new:.1%} is below the {old:.1%} of {out}" if new is not None else "it was never evaluated"
+    )
     if fallback is None:
         return TrainOutcome(None, None, interrupted, f"{how}kept {out}: {worse}; nothing was saved")
     sealed = save_artifact(net, manifest, fallback)
-    return TrainOutcome(sealed, Path(fallback), interrupted, f"{how}kept {out}: {worse}; saved the new network to {fallback}")
+    return TrainOutcome(
+        sealed, Path(fallback), interrupted, f"{how}kept {out}: {worse}; saved the new network to {fallback}"
+    )
 
 
 def _chain_total(previous: dict | None, key: str) -> float:

@@ -98,16 +98,28 @@ class PlanningBatch:
 class PlanningNet(ValueNet, Protocol):
     """A network that plans over a learned map (:class:`robotask.core.values.nets.value_iteration.PlanMap`)."""
 
-    def value_map(self, cells: torch.Tensor, goals: torch.Tensor | None = None, tasks: torch.Tensor | None = None,
-                  iterations: int | None = None) -> tuple[torch.Tensor, PlanMap]: ...
+    def value_map(
+        self,
+        cells: torch.Tensor,
+        goals: torch.Tensor | None = None,
+        tasks: torch.Tensor | None = None,
+        iterations: int | None = None,
+    ) -> tuple[torch.Tensor, PlanMap]: ...
 
     def values_at(self, v: torch.Tensor, m: PlanMap, poses: torch.Tensor) -> torch.Tensor: ...
 
     def front_cells(self, pose: torch.Tensor, size: int) -> torch.Tensor: ...
 
 
-def planning_loss(net: PlanningNet, target: PlanningNet, tiles: torch.Tensor, batch: PlanningBatch,
-                  member: torch.Tensor, rewards: RewardConfig, model_loss: float) -> torch.Tensor:
+def planning_loss(
+    net: PlanningNet,
+    target: PlanningNet,
+    tiles: torch.Tensor,
+    batch: PlanningBatch,
+    member: torch.Tensor,
+    rewards: RewardConfig,
+    model_loss: float,
+) -> torch.Tensor:
     """The loss of a planning network on replayed states: double-DQN on every action, plus (weighted by
     ``model_loss``) what each state's transitions show about the map in front of the agent: whether a step forward
     moved it, whether a pickup picked something up, and the terminal rewards that brought.
@@ -127,18 +139,26 @@ def planning_loss(net: PlanningNet, target: PlanningNet, tiles: torch.Tensor, ba
         bootstrap = q_next_target.gather(-1, q_next_online.argmax(-1, keepdim=True)).squeeze(-1)  # (B, A, T', K)
         in_task = None if tasks is None else member[tasks, goals[:, :, None]].permute(0, 2, 1)  # (B, T', K)
         picked = torch.as_tensor(batch.picked)
-        y = targets(rewards, member, goals.repeat_interleave(N_ACTIONS, dim=0), picked, bootstrap.flatten(0, 1),
-                    None if in_task is None else in_task.repeat_interleave(N_ACTIONS, dim=0))
+        y = targets(
+            rewards,
+            member,
+            goals.repeat_interleave(N_ACTIONS, dim=0),
+            picked,
+            bootstrap.flatten(0, 1),
+            None if in_task is None else in_task.repeat_interleave(N_ACTIONS, dim=0),
+        )
         y = y.view(b, N_ACTIONS, *y.shape[1:])  # (B, A, T', K)
         picked = picked.view(b, N_ACTIONS)
     # what the transitions show about the map (see above)
     ar = torch.arange(b)
     front = net.front_cells(pose, side_of(layout.shape[1]))
     moved = (next_pose[:, FORWARD, :2] != pose[:, :2]).any(-1).float()
-    got = (picked[:, PICKUP] >= 0)
+    got = picked[:, PICKUP] >= 0
     aux = F.binary_cross_entropy_with_logits(m.passable_logit[ar, front], moved)
     aux = aux + F.binary_cross_entropy_with_logits(m.holds_logit[ar, front], got.float())
     if got.any():
         r = m.reward[ar, :, :, front]  # (B, K, T')
-        aux = aux + F.smooth_l1_loss(r[got], y[:, PICKUP].permute(0, 2, 1)[got])  # a pickup's target is its terminal reward
+        aux = aux + F.smooth_l1_loss(
+            r[got], y[:, PICKUP].permute(0, 2, 1)[got]
+        )  # a pickup's target is its terminal reward
     return F.smooth_l1_loss(q, y.permute(0, 2, 3, 1)) + model_loss * aux

@@ -24,8 +24,15 @@ class Replay:
         self.noops: list[int] = []
         self.revisits: list[int] = []
 
-    def add(self, codes: np.ndarray, pose: np.ndarray, action: int, next_pose: np.ndarray, picked: int,
-            revisit: bool = False) -> None:
+    def add(
+        self,
+        codes: np.ndarray,
+        pose: np.ndarray,
+        action: int,
+        next_pose: np.ndarray,
+        picked: int,
+        revisit: bool = False,
+    ) -> None:
         """One transition: ``action`` from (codes, pose), ending with the pickup of goal ``picked`` (terminal) or,
         when ``picked`` is -1, at ``next_pose`` (bootstrap). ``revisit``: its episode had been at this pose before."""
         h = self.head
@@ -41,19 +48,26 @@ class Replay:
         self.size = min(self.size + 1, self.capacity)
         if len(self.pickups) > self.capacity // 4:
             # drop pickup indices that the ring has overwritten since
-            self.pickups = [i for i in self.pickups if self.picked[i] >= 0][-self.capacity // 8:]
+            self.pickups = [i for i in self.pickups if self.picked[i] >= 0][-self.capacity // 8 :]
         if len(self.noops) > self.capacity // 4:
-            self.noops = [i for i in self.noops if self._is_noop(i)][-self.capacity // 8:]
+            self.noops = [i for i in self.noops if self._is_noop(i)][-self.capacity // 8 :]
         if len(self.revisits) > self.capacity // 4:
-            self.revisits = [i for i in self.revisits if self.revisit[i]][-self.capacity // 8:]
+            self.revisits = [i for i in self.revisits if self.revisit[i]][-self.capacity // 8 :]
 
     def _is_noop(self, i: int) -> bool:
         """Transition ``i`` left the agent where it was (a pickup facing nothing, a step into a wall or object)."""
-        return bool(self.picked[i] < 0 and (self.pose[i] == self.next_pose[i]).all()
-                    and self.action[i] in (PICKUP, FORWARD))
+        return bool(
+            self.picked[i] < 0 and (self.pose[i] == self.next_pose[i]).all() and self.action[i] in (PICKUP, FORWARD)
+        )
 
-    def sample(self, n: int, pickup_fraction: float, rng: np.random.Generator, noop_fraction: float = 0.0,
-               revisit_fraction: float = 0.0) -> np.ndarray:
+    def sample(
+        self,
+        n: int,
+        pickup_fraction: float,
+        rng: np.random.Generator,
+        noop_fraction: float = 0.0,
+        revisit_fraction: float = 0.0,
+    ) -> np.ndarray:
         """``n`` indices: shares drawn from the pickup, the no-op and the revisit transitions, the rest uniformly."""
         parts = []
         pools = ((self.pickups, pickup_fraction), (self.noops, noop_fraction), (self.revisits, revisit_fraction))

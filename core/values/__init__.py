@@ -10,10 +10,24 @@ Names load on first use, so that the network's configuration can be read without
 from robotask.core.lazy import lazy_exports
 
 _EXPORTS = {
-    **dict.fromkeys(["bounds", "compose", "expression_tasks", "policy", "q_and", "q_not", "q_or", "satisfiable",
-                     "untried_best"], "algebra"),
-    **dict.fromkeys(["MANIFEST", "MAPS_KEPT", "SCHEMA_VERSION", "WEIGHTS", "ValueFunctions", "check_values_manifest",
-                     "default_tiles", "save_artifact", "trained_spec"], "functions"),
+    **dict.fromkeys(
+        ["bounds", "compose", "expression_tasks", "policy", "q_and", "q_not", "q_or", "satisfiable", "untried_best"],
+        "algebra",
+    ),
+    **dict.fromkeys(
+        [
+            "MANIFEST",
+            "MAPS_KEPT",
+            "SCHEMA_VERSION",
+            "WEIGHTS",
+            "ValueFunctions",
+            "check_values_manifest",
+            "default_tiles",
+            "save_artifact",
+            "trained_spec",
+        ],
+        "functions",
+    ),
     **dict.fromkeys(["ARCHS", "NETWORKS", "NetworkConfig", "ValueIterationNet", "ValueNet", "build_network"], "nets"),
 }
 __getattr__ = lazy_exports(__name__, _EXPORTS)

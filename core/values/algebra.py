@@ -26,7 +26,9 @@ def q_not(q: torch.Tensor, upper: torch.Tensor, lower: torch.Tensor) -> torch.Te
     return upper + lower - q
 
 
-def bounds(q_tasks: torch.Tensor, voc: Vocabulary, tasks: tuple[int, ...] | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+def bounds(
+    q_tasks: torch.Tensor, voc: Vocabulary, tasks: tuple[int, ...] | None = None
+) -> tuple[torch.Tensor, torch.Tensor]:
     """(Q_upper, Q_lower) derived from the type tasks of ``q_tasks`` ``[..., task, goal, action]`` (``tasks``: the
     base tasks its task axis holds, as :func:`compose` takes them)."""
     types = [_task_slot(voc.tokens.index(t), tasks) for t, c in voc.token_class.items() if c == "type"]

@@ -13,9 +13,9 @@ from robotask.core.attributes import Vocabulary, vocabulary
 from robotask.core.dynamics import PICKUP, reachable_rows, room_geometry
 from robotask.core.errors import ArtifactError
 from robotask.core.expr import Expr
+from robotask.core.ranges import range_checks
 from robotask.core.spec import WorldSpec
 from robotask.core.values.algebra import compose, expression_tasks, satisfiable
-from robotask.core.ranges import range_checks
 from robotask.core.values.nets import ARCHS, NETWORK_RANGES, NetworkConfig, ValueNet, build_network
 from robotask.core.world import tile_table
 
@@ -48,7 +48,9 @@ def check_values_manifest(manifest: dict, path: Path, world: str | None) -> str:
     trained_spec(manifest, path)
     network = manifest.get("network")
     if isinstance(network, dict) and network.get("arch") not in ARCHS:
-        raise ArtifactError(f"{path}: field 'network': field 'arch' is {network.get('arch')!r}, not one of {', '.join(ARCHS)}")
+        raise ArtifactError(
+            f"{path}: field 'network': field 'arch' is {network.get('arch')!r}, not one of {', '.join(ARCHS)}"
+        )
     check_fields(network, NetworkConfig, f"{path}: field 'network'", range_checks(NETWORK_RANGES))
     voc = vocabulary(found)
     if manifest.get("tokens") != list(voc.tokens):
@@ -79,7 +81,9 @@ class ValueFunctions:
         self.trained = trained_spec(manifest, Path(MANIFEST)) if "spec" in manifest else WorldSpec(voc.world)
         self.spec = spec or self.trained
         if self.spec.world != voc.world:
-            raise ArtifactError(f"values of the {voc.world}-attribute world cannot serve the {self.spec.world}-attribute world")
+            raise ArtifactError(
+                f"values of the {voc.world}-attribute world cannot serve the {self.spec.world}-attribute world"
+            )
         reason = type(net).refusal(self.trained, self.spec)
         if reason:
             raise ArtifactError(f"the {net.config.arch} network cannot serve a {self.spec.label()}: {reason}")
@@ -138,7 +142,11 @@ class ValueFunctions:
 
     @torch.inference_mode()
     def evaluate_layouts(
-        self, codes: np.ndarray, pos: np.ndarray, direction: np.ndarray, goals: np.ndarray | None = None,
+        self,
+        codes: np.ndarray,
+        pos: np.ndarray,
+        direction: np.ndarray,
+        goals: np.ndarray | None = None,
         tasks: np.ndarray | None = None,
     ) -> torch.Tensor:
         """The values of the RGB frames of layouts (B, side, side) with the agent at ``pos`` facing ``direction``
@@ -161,8 +169,16 @@ class ValueFunctions:
         net = self.net
         b = len(codes)
         flat = codes.reshape(b, -1)
-        goals = np.broadcast_to(np.arange(net.n_goals), (b, net.n_goals)) if goals is None else np.asarray(goals, dtype=np.int64)
-        tasks = np.broadcast_to(np.arange(net.n_tasks), (b, net.n_tasks)) if tasks is None else np.asarray(tasks, dtype=np.int64)
+        goals = (
+            np.broadcast_to(np.arange(net.n_goals), (b, net.n_goals))
+            if goals is None
+            else np.asarray(goals, dtype=np.int64)
+        )
+        tasks = (
+            np.broadcast_to(np.arange(net.n_tasks), (b, net.n_tasks))
+            if tasks is None
+            else np.asarray(tasks, dtype=np.int64)
+        )
         keys = [(flat[i].tobytes(), goals[i].tobytes(), tasks[i].tobytes()) for i in range(b)]
         found = {k: self._maps[k] for k in keys if k in self._maps}
         new = list(dict.fromkeys(k for k in keys if k not in found))
@@ -190,7 +206,9 @@ class ValueFunctions:
         return self.candidates(codes[None], np.asarray(pose)[None], [expr], [steps])[0][1]
 
     @torch.inference_mode()
-    def candidates(self, codes: np.ndarray, pose: np.ndarray, exprs: list[Expr], steps: list[int]) -> list[tuple[torch.Tensor, np.ndarray]]:
+    def candidates(
+        self, codes: np.ndarray, pose: np.ndarray, exprs: list[Expr], steps: list[int]
+    ) -> list[tuple[torch.Tensor, np.ndarray]]:
         """Per layout (B, side, side), agent pose (B, 3), expression and steps left: the composed values at the
         pose (goal, action) and the satisfiable goals (goal,) Boolean, from one batched recurrence over the
         layouts not in the cache (the expressions must read as many base tasks each).
@@ -255,7 +273,9 @@ class ValueFunctions:
 
     def _tiles(self) -> torch.Tensor:
         if self._tile_features is None:
-            self._tile_features = self.net.cell_features_of_tiles(torch.as_tensor(tile_table(self.voc.world, self.tile_size)))
+            self._tile_features = self.net.cell_features_of_tiles(
+                torch.as_tensor(tile_table(self.voc.world, self.tile_size))
+            )
         return self._tile_features
 
 
@@ -272,5 +292,15 @@ def default_tiles(world: str, tile_size: int) -> torch.Tensor:
     return torch.as_tensor(tile_table(world, tile_size))
 
 
-__all__ = ["MANIFEST", "MAPS_KEPT", "SCHEMA_VERSION", "WEIGHTS", "ValueFunctions", "check_values_manifest",
-           "default_tiles", "match_threshold", "save_artifact", "trained_spec"]
+__all__ = [
+    "MANIFEST",
+    "MAPS_KEPT",
+    "SCHEMA_VERSION",
+    "WEIGHTS",
+    "ValueFunctions",
+    "check_values_manifest",
+    "default_tiles",
+    "match_threshold",
+    "save_artifact",
+    "trained_spec",
+]

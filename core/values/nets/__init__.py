@@ -36,5 +36,13 @@ def build_network(config: NetworkConfig, voc: Vocabulary) -> ValueNet:
 
 __getattr__ = lazy_exports(__name__, {"ValueNet": "protocol", "ValueIterationNet": "value_iteration"})
 
-__all__ = ["ARCHS", "NETWORKS", "NETWORK_RANGES", "NetworkConfig", "ValueIterationNet", "ValueNet", "build_network",
-           "network_class"]
+__all__ = [
+    "ARCHS",
+    "NETWORKS",
+    "NETWORK_RANGES",
+    "NetworkConfig",
+    "ValueIterationNet",
+    "ValueNet",
+    "build_network",
+    "network_class",
+]

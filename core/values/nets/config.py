@@ -27,7 +27,10 @@ class NetworkConfig:
 
 
 NETWORK_RANGES = {
-    "tile_size": Range(1, 64), "cell_channels": Range(1), "cell_features": Range(1), "iterations": Range(2, 1024),
+    "tile_size": Range(1, 64),
+    "cell_channels": Range(1),
+    "cell_features": Range(1),
+    "iterations": Range(2, 1024),
     "gamma": Range(0, 1, open_lo=True),
 }
 """What a network setting may be: in a run, as a ``train values`` option, in a manifest's ``network`` (its types

@@ -33,8 +33,13 @@ class ValueNet(Protocol):
         """(B, H, W, 3) uint8 frames -> (B, cells, F), cells ordered x * side + y."""
         ...
 
-    def plan(self, cells: torch.Tensor, goals: torch.Tensor | None = None, tasks: torch.Tensor | None = None,
-             iterations: int | None = None) -> torch.Tensor:
+    def plan(
+        self,
+        cells: torch.Tensor,
+        goals: torch.Tensor | None = None,
+        tasks: torch.Tensor | None = None,
+        iterations: int | None = None,
+    ) -> torch.Tensor:
         """Values at every pose of layouts without the agent: (B, poses, task, goal, action), rows in the order of
         :meth:`robotask.core.dynamics.RoomGeometry.pose_rows`. ``goals`` (B, K) and ``tasks`` (B, K, T') select
         the goals and the tasks of each goal; ``iterations``: how far it plans (default: the config's)."""
@@ -45,7 +50,13 @@ class ValueNet(Protocol):
         holds an object (what satisfiable goals need to know of reachability)."""
         ...
 
-    def forward_cells(self, cells: torch.Tensor, pose: torch.Tensor, goals: torch.Tensor | None = None,
-                      tasks: torch.Tensor | None = None, floor: torch.Tensor | None = None) -> torch.Tensor:
+    def forward_cells(
+        self,
+        cells: torch.Tensor,
+        pose: torch.Tensor,
+        goals: torch.Tensor | None = None,
+        tasks: torch.Tensor | None = None,
+        floor: torch.Tensor | None = None,
+    ) -> torch.Tensor:
         """Values at agent poses (B, 3) of cell features that show the agent -> (B, task, goal, action)."""
         ...

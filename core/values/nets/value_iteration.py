@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, fields, replace
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 import torch
@@ -41,15 +41,19 @@ class PlanMap:
         return replace(self, **{f.name: getattr(self, f.name).detach() for f in fields(self) if f.name != "size"})
 
 
-@lru_cache(maxsize=None)
+@cache
 def _room(size: int) -> dict[str, torch.Tensor]:
     """The room geometry of side ``size`` as tensors: the cell in front of each pose (4, n), the pose rows (4n,)
     after left, right and forward, and where forward can lead anywhere (4, n) as floats."""
     geo = room_geometry(size)
     with torch.inference_mode(False):  # cached: usable in training too, whoever asked first
-        return {"front_cell": torch.from_numpy(geo.front_cell), "left": torch.from_numpy(geo.left),
-                "right": torch.from_numpy(geo.right), "ahead": torch.from_numpy(geo.ahead),
-                "ahead_open": torch.from_numpy(geo.ahead_open.astype(np.float32))}
+        return {
+            "front_cell": torch.from_numpy(geo.front_cell),
+            "left": torch.from_numpy(geo.left),
+            "right": torch.from_numpy(geo.right),
+            "ahead": torch.from_numpy(geo.ahead),
+            "ahead_open": torch.from_numpy(geo.ahead_open.astype(np.float32)),
+        }
 
 
 class ValueIterationNet(nn.Module):
@@ -119,8 +123,13 @@ class ValueIterationNet(nn.Module):
 
     # --- the recurrence ---------------------------------------------------------------------------------------
 
-    def value_map(self, cells: torch.Tensor, goals: torch.Tensor | None = None, tasks: torch.Tensor | None = None,
-                  iterations: int | None = None):
+    def value_map(
+        self,
+        cells: torch.Tensor,
+        goals: torch.Tensor | None = None,
+        tasks: torch.Tensor | None = None,
+        iterations: int | None = None,
+    ):
         """The recurrence over every pose of layouts whose cell features (B, cells, F) show no agent (see
         :meth:`without_agent`): (values (B, G, T, 4, interior) after ``iterations - 1`` backups, the map the last
         backup needs). ``tasks`` (B, G, T'): only these tasks per goal (the task axis then has T' entries); every
@@ -136,8 +145,13 @@ class ValueIterationNet(nn.Module):
         return v, m
 
     @torch.no_grad()
-    def plan(self, cells: torch.Tensor, goals: torch.Tensor | None = None, tasks: torch.Tensor | None = None,
-             iterations: int | None = None) -> torch.Tensor:
+    def plan(
+        self,
+        cells: torch.Tensor,
+        goals: torch.Tensor | None = None,
+        tasks: torch.Tensor | None = None,
+        iterations: int | None = None,
+    ) -> torch.Tensor:
         """The values at every pose of layouts (cell features as :meth:`value_map` takes them), without
         gradients: (B, poses, task, goal, action), a pose's row given by :meth:`pose_rows`."""
         m = self._map(cells, goals, tasks)
@@ -168,7 +182,9 @@ class ValueIterationNet(nn.Module):
             passable_f=passable[:, front][:, None, None],  # (B, 1, 1, 4, interior)
             stay_unless_object=1 - holds[:, front][:, None, None],
             pick_terminal=holds[:, front][:, None, None] * reward[..., front],
-            passable_logit=passable_logit, holds_logit=holds_logit, reward=reward,
+            passable_logit=passable_logit,
+            holds_logit=holds_logit,
+            reward=reward,
         )
 
     def _moves(self, v: torch.Tensor, m: PlanMap) -> tuple[torch.Tensor, ...]:
@@ -284,8 +300,13 @@ class ValueIterationNet(nn.Module):
         return _room(size)["front_cell"].flatten()[self.pose_rows(pose, size)]
 
     def forward_cells(
-        self, cells: torch.Tensor, pose: torch.Tensor, goals: torch.Tensor | None = None,
-        tasks: torch.Tensor | None = None, floor: torch.Tensor | None = None, iterations: int | None = None,
+        self,
+        cells: torch.Tensor,
+        pose: torch.Tensor,
+        goals: torch.Tensor | None = None,
+        tasks: torch.Tensor | None = None,
+        floor: torch.Tensor | None = None,
+        iterations: int | None = None,
     ) -> torch.Tensor:
         """Values from cell features (B, cells, F) and agent poses (B, 3) -> (B, task, goal, action); ``goals``
         (K,) for every sample or (B, K) per sample; ``tasks`` (B, T') only these base tasks per sample (the task
