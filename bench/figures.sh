@@ -24,6 +24,7 @@ robotask eval --world two --strategy up+q --setting 2 --colour-dist skewed --typ
 robotask eval --world two --strategy up+q --setting 2 --colour-dist skewed --type-dist skewed --rule risk --episodes 100 --runs 10 --json runs/eval-upq-risk.json
 robotask eval --world two --strategy up+q --setting 2 --colour-dist skewed --type-dist skewed --translator --episodes 100 --runs 10 --json runs/eval-upq-t5.json
 robotask eval --world two --strategy up+q --setting 2 --colour-dist skewed --type-dist skewed --translator --outside-phrasing --episodes 100 --runs 3 --json runs/eval-upq-outside.json
+robotask eval --verb go-to --strategy up+q --setting 2 --colour-dist skewed --type-dist skewed --episodes 100 --runs 10 --json runs/eval-upq-go-to.json
 robotask eval --room 8 --distractors 8 --strategy baseline --strategy q --setting 2 --episodes 100 --runs 10 --json runs/eval-room8.json
 robotask eval --room 8 --distractors 8 --strategy up+q --setting 2 --colour-dist skewed --type-dist skewed --episodes 100 --runs 10 --json runs/eval-room8-upq.json
 echo "== the whole thesis suite, 10 runs"; time robotask eval --suite thesis --runs 10 --out runs/eval-report > /dev/null

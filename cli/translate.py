@@ -35,7 +35,7 @@ def _line(tr, as_json: bool) -> str:
     if as_json:
         return json.dumps(tr.as_json())
     if not tr.ok:
-        return f"error: {visible(tr.error)}"
+        return f"Error: {visible(tr.error)}"
     expr = "ANY" if tr.no_preference else visible(tr.expression)
     if tr.confirm:  # the readings differ and the T5 stands against the reader's, or words were left out: asked first
         left_out = ", ".join(f"'{visible(w)}'" for w in tr.unknown_words)
@@ -43,7 +43,8 @@ def _line(tr, as_json: bool) -> str:
     if tr.task is None:
         return expr
     place = f" ({tr.task.place.value})" if tr.task.place is not None else ""
-    anchor = f" next to: {visible(tr.anchor)}" if tr.anchor is not None else ""
+    anchor_place = f" ({tr.anchor_place.value})" if tr.anchor_place is not None else ""
+    anchor = f" next to: {visible(tr.anchor)}{anchor_place}" if tr.anchor is not None else ""
     verb = tr.task.verb.value.removesuffix(" next to")
     return f"{verb}{place}" if tr.expression is None and not tr.no_preference else f"{verb}{place}: {expr}{anchor}"
 

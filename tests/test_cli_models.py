@@ -49,7 +49,7 @@ def test_translate_stdin_lines_in_order():
     result = runner.invoke(app, ["translate", "-", "--world", "three"], input="the metal key\nxyzzy\nred\n")
     assert result.exit_code == 0
     lines = result.output.strip().splitlines()
-    assert lines[0] == "pickup_metal AND pickup_key" and lines[1].startswith("error:") and lines[2] == "pickup_red"
+    assert lines[0] == "pickup_metal AND pickup_key" and lines[1].startswith("Error:") and lines[2] == "pickup_red"
 
 
 def test_say_json_fields(profiles):

@@ -19,6 +19,7 @@ instruction was given. How each verb is acted out is :mod:`robotask.core.loop.ac
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Generator
 from pathlib import Path
 from typing import Any
@@ -127,19 +128,25 @@ class Plan:
         self.done = False
         self.actions: list[int] = []
         self.outcome: Outcome | None = None
+        self.decision_ms: list[float] = []
+        """The time each decision took (the loop's work up to its next action), in milliseconds."""
         self._next = self._advance(None)
 
     def _advance(self, sent: Any) -> int | None:
         """Run the loop to its next action (None: it is over), answering its value requests on the way."""
-        while True:
-            try:
-                request = self._steps.send(sent)
-            except StopIteration as stop:
-                self.outcome = stop.value
-                return None
-            if isinstance(request, Act):
-                return request.action
-            sent = answer(request)
+        t0 = time.perf_counter()
+        try:
+            while True:
+                try:
+                    request = self._steps.send(sent)
+                except StopIteration as stop:
+                    self.outcome = stop.value
+                    return None
+                if isinstance(request, Act):
+                    return request.action
+                sent = answer(request)
+        finally:
+            self.decision_ms.append(1000 * (time.perf_counter() - t0))
 
     def act(self) -> int:
         """The next action (an :class:`Action`, as minigrid numbers it); raises :class:`Refusal` when the loop

@@ -8,8 +8,8 @@ path; the agent decides from its learned values (:mod:`robotask.core.loop.agent`
 from __future__ import annotations
 
 import contextlib
+import difflib
 import io
-import time
 from collections import Counter
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
@@ -64,6 +64,9 @@ def level_id(name: str) -> str:
     for candidate in (name, f"BabyAI-{short}", *(f"BabyAI-{short.rsplit('-v', 1)[0]}-v{v}" for v in (0, 1))):
         if candidate in gym.registry:
             return candidate
+    close = difflib.get_close_matches(short, LEVELS, n=3, cutoff=0.6)
+    if close:
+        raise UnsupportedLevel(f"unknown BabyAI level {name!r}: did you mean {' or '.join(close)}?")
     raise UnsupportedLevel(f"unknown BabyAI level {name!r}: choose from {', '.join(LEVELS)} (or --all)")
 
 
@@ -151,14 +154,10 @@ def play(agent, level: str, seed: int) -> Episode:
         ep.shortest = _shortest(env, plan.task.verb)
         reward = 0.0
         while not plan.done:
-            t0 = time.perf_counter()
-            action = plan.act()
-            spent = time.perf_counter() - t0
-            obs, reward, terminated, truncated, _ = env.step(action)
-            t0 = time.perf_counter()
+            obs, reward, terminated, truncated, _ = env.step(plan.act())
             plan.observe(terminated, truncated)  # the loop decides its next action here
-            ep.decision_ms.append(1000 * (spent + time.perf_counter() - t0))
         ep.actions, ep.success, ep.steps = plan.actions, reward > 0, len(plan.actions)
+        ep.decision_ms = plan.decision_ms[: len(plan.actions)]
     except Refusal as exc:
         ep.refused, ep.message = exc.reason, str(exc)
         if plan is not None:

@@ -10,6 +10,7 @@ from collections.abc import Callable, Generator
 from dataclasses import asdict, dataclass, field, replace
 from itertools import accumulate
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -53,7 +54,7 @@ def distribution(world: str, cls: str, kind: str) -> dict[str, float]:
 
 def finite_probability(value: object) -> bool:
     """A weight from a file: a real number (not a bool), finite and >= 0."""
-    return type(value) in (int, float) and math.isfinite(value) and value >= 0
+    return type(value) in (int, float) and math.isfinite(value) and value >= 0  # type: ignore[arg-type,operator]
 
 
 def preferences(world: str, dists: dict[str, str], file: Path | None = None) -> dict[str, dict[str, float]]:
@@ -239,8 +240,8 @@ OUTSIDE_ANSWER_PHRASES = [
 
 
 def _np(voc: Vocabulary, desc: ObjectDesc, classes: list[str]) -> str:
-    words = [desc.colour if "colour" in classes else None, desc.material if "material" in classes else None]
-    words = [w for w in words if w]
+    said = [desc.colour if "colour" in classes else None, desc.material if "material" in classes else None]
+    words = [w for w in said if w]
     noun = desc.type if "type" in classes else "one"
     return " ".join(words + [noun])
 
@@ -356,7 +357,7 @@ def _run(
             )
             outcome = yield from loop.steps(text)
         else:
-            tokens = [Token(voc.token_of(wanted.get(c))) for c in named]
+            tokens = [Token(voc.token_of(str(wanted.get(c)))) for c in named]
             expr = canonical(tokens[0] if len(tokens) == 1 else And(tuple(tokens)), voc)
             outcome = yield from loop.steps(" ".join(t.name for t in tokens), request=Request(verb, Part(expr)))
         if outcome.picked is not None:
@@ -383,6 +384,7 @@ def _run(
         )
         optimal = scene.steps_to_nearest(wanted)
         # go to is done facing the object: one action fewer than picking it up
+        assert optimal is not None  # a scene always holds its wanted object within reach
         out.optimal.append(optimal - 1 if verb is Verb.GO_TO and optimal else optimal)
     return out
 
@@ -558,7 +560,7 @@ def _plain_translator(voc: Vocabulary) -> Callable[[str], Translation]:
 def thesis_configs(episodes: int, runs: int, init: int, seed: int) -> list[tuple[str, EvalConfig]]:
     """Every experiment of the thesis' Tables 4.1, 4.2, 4.3, 4.5, 4.6 and 4.7."""
     out = []
-    base = dict(episodes=episodes, runs=runs, init_episodes=init, seed=seed, ambiguity="all")
+    base: dict[str, Any] = dict(episodes=episodes, runs=runs, init_episodes=init, seed=seed, ambiguity="all")
     for world in WORLDS:
         for setting in SETTINGS:
             out.append(("4.1", EvalConfig(world=world, strategy="baseline", setting=setting, **base)))
@@ -609,7 +611,7 @@ def beyond_configs(episodes: int, runs: int, seed: int, half_life: float) -> lis
     """The experiments beyond the thesis (two-attribute world, setting 2, skewed colour and type), as (experiment,
     row): calibration of the risk rule against the thesis rule and the oracle, cold start with and without the
     population prior, and a change of taste with and without forgetting."""
-    base = dict(
+    base: dict[str, Any] = dict(
         world="two", setting="2", ambiguity="all", runs=runs, seed=seed, dists={"colour": "skewed", "type": "skewed"}
     )
     out: list[tuple[str, EvalConfig]] = [("calibration", EvalConfig(strategy="up+q", episodes=episodes, **base))]
