@@ -106,6 +106,7 @@ def babyai(
     if json_file is not None:
         from robotask.core.artifacts import atomic_write_text
 
+        json_file.parent.mkdir(parents=True, exist_ok=True)  # checked before the episodes: it can be made
         atomic_write_text(json_file, json.dumps(as_json(results), indent=1) + "\n")
         screen.print(f"wrote {shown(json_file)}")
     if plots is not None:

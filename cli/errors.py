@@ -44,9 +44,9 @@ def exit_code(exc: RobotaskError) -> int:
 
 def fail(exc: RobotaskError) -> typer.Exit:
     """Print ``exc`` as one line on stderr; the Exit to raise."""
-    from robotask.cli.text import visible
+    from robotask.cli.text import one_line, visible
 
-    typer.echo(f"Error: {visible(exc)}", err=True)
+    typer.echo(f"Error: {visible(one_line(exc))}", err=True)
     return typer.Exit(exit_code(exc))
 
 

@@ -89,10 +89,7 @@ def check_output_file(path: Path, what: str) -> Path:
         raise UsageError(f"{what} {path} is a folder: give a file name")
     if path.exists() and not os.access(path, os.W_OK):
         raise UsageError(f"{what} {path} cannot be written")
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.exists():
-        raise UsageError(f"{what} {path}: the folder {folder} does not exist")
-    _writable_folder(folder, what)
+    _writable_folder(path.parent if str(path.parent) else Path("."), what)
     return path
 
 

@@ -209,10 +209,10 @@ def say(
             if not outcome.said_not_asked:  # a pick said rather than asked about was said already
                 console.print(f"[bold]{shown(outcome.message)}[/]")
         else:  # a failure is one line on stderr, as every error is
-            from robotask.cli.text import visible
+            from robotask.cli.text import one_line, visible
 
             unchanged = "; the profile is unchanged" if outcome.status == Status.NO_ANSWER else ""
-            typer.echo(f"Error: {visible(outcome.message.rstrip('.'))}{unchanged}", err=True)
+            typer.echo(f"Error: {visible(one_line(outcome.message.rstrip('.')))}{unchanged}", err=True)
     if not as_json and outcome.steps:
         show_scene(console, env, title="after", plain=plain)
     if as_json:

@@ -36,6 +36,35 @@ def visible(text: object, *, lines: bool = False) -> str:
     return (_CONTROL if lines else _CONTROL_OR_NEWLINE).sub(_escape, str(text))
 
 
+MAX_MESSAGE = 300
+"""The longest error line, ``Error: `` included."""
+
+
+def one_line(text: object, limit: int = MAX_MESSAGE - len("Error: ")) -> str:
+    """``text`` as one line of at most ``limit`` characters: line breaks and runs of spaces become one space, and a
+    long path or value is shortened in the middle ("/tmp/aaa...aaa/x.json") before the message itself is.
+
+    >>> one_line("first line\\nsecond line")
+    'first line second line'
+    >>> len(one_line("cannot read " + "/very" * 200 + "/x.json: no such file")) <= 293
+    True
+    """
+    line = " ".join(str(text).split())
+    words = line.split(" ")
+    while len(" ".join(words)) > limit:
+        i = max(range(len(words)), key=lambda k: len(words[k]))
+        word = words[i]
+        if len(word) <= 40:
+            break
+        keep = max(32, len(word) - (len(" ".join(words)) - limit) - 3)
+        words[i] = word[: keep // 2] + "..." + word[len(word) - keep // 2 :]
+    line = " ".join(words)
+    if len(line) > limit:
+        half = (limit - 3) // 2
+        line = line[:half] + "..." + line[len(line) - half :]
+    return line
+
+
 ECHO_CHARS = 200
 """How much of a person's line is echoed back (a line past the length limit is refused, not repeated whole)."""
 

@@ -44,6 +44,13 @@ class ObjectDesc:
         """The value of attribute class ``cls``."""
         return getattr(self, cls)
 
+    def value(self, cls: str) -> str:
+        """The value of a class the object has (a material in the two-attribute world is an error)."""
+        found = getattr(self, cls)
+        if found is None:
+            raise ValueError(f"the {self.words()} has no {cls}")
+        return found
+
     def words(self) -> str:
         """The object in words, e.g. ``"red metal ball"``."""
         parts = [self.colour] + ([self.material] if self.material else []) + [self.type]
@@ -116,7 +123,7 @@ class Vocabulary:
 
     def full_expression_tokens(self, goal: ObjectDesc) -> list[str]:
         """The tokens naming ``goal`` completely, in class order."""
-        return [self.token_of(goal.get(c)) for c in self.class_names]
+        return [self.token_of(goal.value(c)) for c in self.class_names]
 
 
 TWO = Vocabulary("two", (TYPE, COLOUR_TWO))

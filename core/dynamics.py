@@ -97,10 +97,10 @@ def room_geometry(size: int) -> RoomGeometry:
         ahead = interior + dx * size + dy
         front_cell[d] = ahead
         front_slot[d] = [slot_of.get(int(a), n) for a in ahead]
-    d, i = np.repeat(np.arange(4), n), np.tile(np.arange(n), 4)
+    heading, slot = np.repeat(np.arange(4), n), np.tile(np.arange(n), 4)
     open_ = front_slot.flatten() < n
-    ahead_row = np.where(open_, d * n + np.minimum(front_slot.flatten(), n - 1), d * n + i)
-    neighbours = np.concatenate([(d - 1) % 4 * n + i, (d + 1) % 4 * n + i, ahead_row])
+    ahead_row = np.where(open_, heading * n + np.minimum(front_slot.flatten(), n - 1), heading * n + slot)
+    neighbours = np.concatenate([(heading - 1) % 4 * n + slot, (heading + 1) % 4 * n + slot, ahead_row])
     assert inner * inner == n
     return RoomGeometry(size, interior, front_cell, neighbours, open_.reshape(4, n))
 

@@ -79,7 +79,7 @@ def _plan(
         else:
             groups: dict[str, list[ObjectDesc]] = {}
             for d in cands:
-                groups.setdefault(d.get(cls), []).append(d)
+                groups.setdefault(d.value(cls), []).append(d)
             cost = 1.0 + sum(
                 sum(p[d] for d in g) * _plan(tuple(g), voc, key, weighting, risk)[0] for g in groups.values()
             )

@@ -45,6 +45,9 @@ __all__ = [
     "object_probabilities",
 ]
 
+Prior = dict[str, tuple[dict[str, float] | None, int]]
+"""Per class, the household prior and how many pooled choices stand behind it (:mod:`robotask.core.population`)."""
+
 DEFAULT_RISK = 0.05
 DEFAULT_HALF_LIFE = 30.0
 """Interactions after which a choice counts half (chosen by the drift experiment, see the README)."""
@@ -88,9 +91,7 @@ class Rule:
     for_people: ClassVar[bool] = True
     """Offered to people (``say``, ``chat``, profile settings); otherwise evaluation only."""
 
-    def preferences(
-        self, profile: Profile, prior: dict[str, dict[str, float] | None] | None, half_life: float, truth: Probs
-    ) -> Probs | None:
+    def preferences(self, profile: Profile, prior: Prior | None, half_life: float, truth: Probs) -> Probs | None:
         """The value probabilities per class the rule acts on (None: the rule reads the profile's counts)."""
         return None
 
@@ -137,9 +138,7 @@ class RiskRule(Rule):
     has_risk = True
     forgets = True
 
-    def preferences(
-        self, profile: Profile, prior: dict[str, dict[str, float] | None] | None, half_life: float, truth: Probs
-    ) -> Probs | None:
+    def preferences(self, profile: Profile, prior: Prior | None, half_life: float, truth: Probs) -> Probs | None:
         from robotask.core.population import yielding
 
         return {
@@ -191,9 +190,7 @@ class OracleRule(RiskRule):
     forgets = False
     for_people = False
 
-    def preferences(
-        self, profile: Profile, prior: dict[str, dict[str, float] | None] | None, half_life: float, truth: Probs
-    ) -> Probs | None:
+    def preferences(self, profile: Profile, prior: Prior | None, half_life: float, truth: Probs) -> Probs | None:
         return truth
 
 
@@ -211,7 +208,7 @@ def pick_reason(
     red last time", "most people here choose red", or "a guess"."""
     parts = []
     for cls in differing_classes(cands, voc):
-        value = picked.get(cls)
+        value = picked.value(cls)
         n, f = profile.total(cls), profile.counts[cls][value]
         last = next((e.values[cls] for e in reversed(profile.events) if cls in e.values), None)
         if n >= 3 and probs[cls][value] >= 0.5 and f > n / 2:

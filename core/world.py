@@ -30,7 +30,7 @@ def shade(colour: str, material: str | None) -> tuple[int, int, int]:
     rgb = COLORS[colour].astype(float)
     if material == "metal":
         rgb = rgb * METAL_SHADE
-    return tuple(int(v) for v in rgb)
+    return int(rgb[0]), int(rgb[1]), int(rgb[2])
 
 
 @dataclass(frozen=True)
@@ -125,7 +125,7 @@ def sample_scene(
     size = spec.grid
     cells = [(x, y) for x in range(1, size - 1) for y in range(1, size - 1)]
     for _ in range(SAMPLE_TRIES):
-        distractors = [_random_desc(voc, rng, {ambiguity: goal.get(ambiguity)}) for _ in range(sharing)]
+        distractors = [_random_desc(voc, rng, {ambiguity: goal.value(ambiguity)}) for _ in range(sharing)]
         distractors += [_random_desc(voc, rng) for _ in range(spec.distractors - sharing)]
         rng.shuffle(distractors)  # type: ignore[arg-type]
         picks = rng.choice(len(cells), size=2 + spec.distractors, replace=False)
@@ -159,14 +159,15 @@ class _MaterialMixin:
         kind, colour, state = super().encode()  # type: ignore[misc]
         return kind, colour, state + 10 * MATERIAL_INDEX[self.material]
 
-    def render(self, img: np.ndarray) -> None:
+    def render(self, r: np.ndarray) -> np.ndarray:
         if self.material != "metal":
-            super().render(img)  # type: ignore[misc]
-            return
-        scratch = np.zeros_like(img)
+            super().render(r)  # type: ignore[misc]
+            return r
+        scratch = np.zeros_like(r)
         super().render(scratch)  # type: ignore[misc]
         mask = np.all(scratch == COLORS[self.color], axis=-1)  # type: ignore[attr-defined]
-        img[mask] = shade(self.color, "metal")  # type: ignore[attr-defined]
+        r[mask] = shade(self.color, "metal")  # type: ignore[attr-defined]
+        return r
 
 
 class MaterialBall(_MaterialMixin, Ball):

@@ -25,3 +25,21 @@ def test_ruff_passes(args):
     ruff = shutil.which("ruff") or str(Path(sys.executable).parent / "ruff")
     out = _run(ruff, *args)
     assert out.returncode == 0, out.stdout + out.stderr
+
+
+@pytest.mark.skipif(
+    shutil.which("mypy") is None and not (Path(sys.executable).parent / "mypy").exists(),
+    reason="mypy is installed by the test extra",
+)
+def test_mypy_passes_on_core(tmp_path):
+    """The framework type-checks (mypy's default mode; the package is read as ``robotask`` through a link)."""
+    mypy = shutil.which("mypy") or str(Path(sys.executable).parent / "mypy")
+    (tmp_path / "robotask").symlink_to(ROOT, target_is_directory=True)
+    out = subprocess.run(
+        [mypy, "-p", "robotask.core", "--ignore-missing-imports", "--cache-dir", str(tmp_path / ".mypy_cache")],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    assert out.returncode == 0, out.stdout + out.stderr

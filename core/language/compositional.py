@@ -12,6 +12,7 @@ key)).
 from __future__ import annotations
 
 import random
+from collections.abc import Set as AbstractSet
 from dataclasses import dataclass
 
 from robotask.core.attributes import Vocabulary
@@ -253,7 +254,9 @@ class Phrases:
     def word(self, cls: str, value: str) -> str:
         return _colour_word(value, self.rng) if cls == "colour" else value
 
-    def attributes(self, required: set[str] = frozenset(), avoid: set[str] = frozenset()) -> dict[str, str]:
+    def attributes(
+        self, required: AbstractSet[str] = frozenset(), avoid: AbstractSet[str] = frozenset()
+    ) -> dict[str, str]:
         """A random partial object description: class -> value, holding ``required`` classes, none of ``avoid``."""
         out = {}
         for cls, values in self.classes.items():

@@ -294,8 +294,8 @@ def _fill(pattern: str, voc: Vocabulary, goal: ObjectDesc, rng: random.Random) -
         slots["c"] = _colour_word(goal.colour, rng)
         named.append(goal.colour)
     if "{m}" in pattern:
-        slots["m"] = goal.material
-        named.append(goal.material)
+        slots["m"] = goal.value("material")
+        named.append(goal.value("material"))
     if "{t}" in pattern:
         slots["t"] = goal.type
         named.append(goal.type)
@@ -305,7 +305,7 @@ def _fill(pattern: str, voc: Vocabulary, goal: ObjectDesc, rng: random.Random) -
 def _referring(
     voc: Vocabulary, rng: random.Random, wrappers: list[str], nps: dict, verbs: list[str], n: int
 ) -> list[Example]:
-    out = []
+    out: list[Example] = []
     families = list(nps)
     while len(out) < n:
         family = rng.choice(families)
@@ -327,7 +327,7 @@ def _referring(
 def _answers(
     voc: Vocabulary, rng: random.Random, patterns: list[str], none_patterns: list[str], n: int
 ) -> list[Example]:
-    out = []
+    out: list[Example] = []
     values = [(c.name, v) for c in voc.classes for v in c.values]
     while len(out) < n:
         if rng.random() < 0.12:
@@ -340,7 +340,7 @@ def _answers(
 
 
 def _disjunctions(voc: Vocabulary, rng: random.Random, patterns: list[str], n: int) -> list[Example]:
-    out = []
+    out: list[Example] = []
     colours = voc.attribute_class("colour").values
     types = voc.attribute_class("type").values
     while len(out) < n:
@@ -355,7 +355,7 @@ def _disjunctions(voc: Vocabulary, rng: random.Random, patterns: list[str], n: i
 
 
 def _negations(voc: Vocabulary, rng: random.Random, patterns: list[str], n: int) -> list[Example]:
-    out = []
+    out: list[Example] = []
     colours = voc.attribute_class("colour").values
     types = voc.attribute_class("type").values
     while len(out) < n:

@@ -111,6 +111,7 @@ class Prefix:
             self.depth -= 1
             self.open.pop()
         elif kind == "token":
+            assert symbol is not None, "a token is pushed with its id"
             self.free.remove(symbol)
             self.unmet = [g for g in self.unmet if symbol not in g]
             self.expecting = False

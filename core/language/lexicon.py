@@ -126,7 +126,8 @@ def edit_distance(a: str, b: str) -> int:
     >>> edit_distance("metle", "metal"), edit_distance("rde", "red"), edit_distance("box", "box")
     (2, 1, 0)
     """
-    prev2, prev = [], list(range(len(b) + 1))
+    prev2: list[int] = []
+    prev = list(range(len(b) + 1))
     for i in range(1, len(a) + 1):
         row = [i] + [0] * len(b)
         for j in range(1, len(b) + 1):

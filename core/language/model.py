@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any, cast
 
 import torch
 
@@ -49,7 +50,8 @@ def encode_text(text: str) -> list[int]:
 def build_t5(config: TranslatorConfig, voc: Vocabulary):
     from transformers import T5Config, T5ForConditionalGeneration
 
-    t5 = T5Config(
+    # T5Config takes the generation settings as keywords its signature does not list
+    t5 = T5Config(  # type: ignore[call-arg]
         vocab_size=N_BYTE_IDS + len(output_symbols(voc)),
         d_model=config.d_model,
         d_kv=config.d_model // config.num_heads,
@@ -195,10 +197,11 @@ def check_translator_manifest(manifest: dict, path: Path, world: str | None) -> 
             raise ArtifactError(f"{path}: field 't5.{key}' is out of range ({t5[key]!r})")
     metrics = manifest.get("metrics")
     threshold = metrics.get("confidence_threshold") if isinstance(metrics, dict) else None
-    if type(threshold) not in (int, float) or not 0 <= threshold <= 1:
+    if not isinstance(threshold, int | float) or isinstance(threshold, bool) or not 0 <= threshold <= 1:
         raise ArtifactError(
             f"{path}: field 'metrics.confidence_threshold' must be a number in [0, 1], not {threshold!r}"
         )
+    assert isinstance(metrics, dict)  # a threshold was read from it
     agreement = metrics.get("agreement_threshold")
     if agreement is not None and (type(agreement) not in (int, float) or not 0 <= agreement <= NEVER):
         raise ArtifactError(
@@ -253,7 +256,7 @@ class Translator:
         from robotask.core.language.reader import Reader
 
         self.reader = Reader(voc, self.words.known, self.words.foreign)
-        self.tokenizer = None  # set for a user's own pretrained checkpoint
+        self.tokenizer: Any = None  # set for a user's own pretrained checkpoint
 
     # --- decoding --------------------------------------------------------------------------------------------
 
@@ -386,7 +389,7 @@ class Translator:
                 continue
             task = read_task(text)
             if anchorless(text):
-                results[i] = Translation(
+                refusal = Translation(
                     text,
                     None,
                     [],
@@ -396,7 +399,8 @@ class Translator:
                 )
                 if task.verb is Verb.PUT_NEXT_TO and task.anchor_missing and task.refused is None:
                     rest = self._task_translation(text, task)  # the loop asks next to which object
-                    results[i].without_anchor = rest if rest.ok else None
+                    refusal.without_anchor = rest if rest.ok else None
+                results[i] = refusal
                 continue
             if task.refused is not None:
                 results[i] = Translation(
@@ -429,12 +433,13 @@ class Translator:
             support = self._support(seen, differing, readings, models)
             apart = set(differing)
             for i in todo:  # where both mean the same objects, the T5's own translation is acted on
-                results[i] = self._readers(models[i], readings[i], support.get(i)) if i in apart else models[i]
+                tr = self._readers(models[i], readings[i], support.get(i)) if i in apart else models[i]
                 if readings[i].guessed:  # a clipped word read as an attribute word: asked about, never acted on
-                    results[i].confirm = True
+                    tr.confirm = True
                 if readings[i].skipped:  # unknown words left out of the reading: read back, naming them
-                    results[i].confirm = True
-                    results[i].unknown_words = list(readings[i].skipped)
+                    tr.confirm = True
+                    tr.unknown_words = list(readings[i].skipped)
+                results[i] = tr
         return results  # type: ignore[return-value]
 
     def _support(
@@ -535,7 +540,7 @@ class Translator:
             ErrorKind.NONE_WANTED: "Then none of these is what you want",
             ErrorKind.NOT_AN_INSTRUCTION: f'{text.strip()!r} is not an instruction: say what to pick up, e.g. "pick up '
             f'the ball"',
-        }.get(kind, f"I did not understand {text.strip()!r}")
+        }.get(cast(ErrorKind, kind), f"I did not understand {text.strip()!r}")
         return Translation(text, None, [], 0.0, error=message, error_kind=kind)
 
     def _readers(self, model: Translation, reading: Reading, support: float | None) -> Translation:
@@ -642,7 +647,7 @@ class Translator:
         voc = vocabulary(world)
         ids = {}
         for s in output_symbols(voc):
-            pieces = tokenizer.convert_tokens_to_ids([s])
+            pieces = cast(list, tokenizer.convert_tokens_to_ids([s]))
             if pieces and pieces[0] is not None and pieces[0] != tokenizer.unk_token_id:
                 ids[s] = pieces[0]
         if not any(t in ids for t in voc.tokens):

@@ -65,8 +65,8 @@ def task_of(meaning: str) -> tuple[str, str, str | None, str | None]:
             verb, rest = name, meaning[len(prefix) :].strip()
     if verb == "put next to":
         rest, anchor = (part.strip() for part in rest.split("next to:"))
-    expr, _, place = rest.partition("@")
-    place = place.strip() or None
+    expr, _, where = rest.partition("@")
+    place = where.strip() or None
     if place is not None and place.startswith("next to:"):  # a place next to another object: "E @ next to: F"
         place, anchor = "next to", place.removeprefix("next to:").strip()
     return verb, expr.strip(), place, anchor

@@ -704,8 +704,9 @@ class Reader:
         costs = {c: k for c, k in costs.items() if k is not None}
         if not costs:
             return word
-        best = min(costs.values())
-        fixes = [c for c, k in costs.items() if k == best]
+        found = {c: k for c, k in costs.items() if k is not None}
+        best = min(found.values())
+        fixes = [c for c, k in found.items() if k == best]
         return fixes[0] if len(fixes) == 1 else word
 
     @staticmethod
@@ -1124,9 +1125,11 @@ class Reader:
                         if cls != "type":
                             st.phrases[-1].setdefault(cls, set(values))
             elif item.kind == "attr" and k and items[k - 1].kind == "non":
+                assert item.cls is not None and item.value is not None  # an attribute word names both
                 st.phrases[-1].setdefault(NEGATED + item.cls, set()).add(item.value)
                 st.operators = True
             elif item.kind == "attr":
+                assert item.cls is not None and item.value is not None
                 st.phrases[-1].setdefault(item.cls, set()).add(item.value)
                 if item.cls == "type":
                     st.heads[-1] = st.heads[-1] or "type"
@@ -1146,7 +1149,7 @@ class Reader:
                 self._separator(st, items, k)
             elif item.kind == "repair" and any(i.kind in ("attr", "head") for i in items[k + 1 :]):
                 st.close()
-                said = [p.get("type") for _, phrases, _ in st.groups for p in phrases if p.get("type")]
+                said = [p["type"] for _, phrases, _ in st.groups for p in phrases if p.get("type")]
                 st.repaired_type = set(said[-1]) if said else st.repaired_type
                 st.groups, st.negated = [], False
         st.close()
@@ -1211,7 +1214,7 @@ class Reader:
             if "type" in phrase or not phrase:
                 continue
             later = [f for f in flat[n + 1 :] if f[0] == gi and types[f]]
-            earlier = [types[f] for f in flat[:n] if types[f]]
+            earlier = [t for t in (types[f] for f in flat[:n]) if t]
             if not has_head and later:
                 # "a red or a blue plastic key": the headless phrase shares the noun and what else it lacks
                 for cls, values in groups[later[0][0]][1][later[0][1]].items():
@@ -1227,8 +1230,8 @@ class Reader:
                     phrase.setdefault(cls, set(values))
         parts: list[Expr] = []
         for negated, phrases, _ in groups:
-            alts = [self._phrase(p) for p in phrases]
-            alts = [a for a in alts if a is not None]
+            read = [self._phrase(p) for p in phrases]
+            alts = [a for a in read if a is not None]
             if not alts:
                 if negated:
                     return None  # "not anything": nothing to fetch

@@ -60,7 +60,7 @@ def expected_shapes(config: dict, vocab_size: int, d_ff: int) -> dict[str, tuple
         config["num_heads"] * config["d_kv"],
         config["relative_attention_num_buckets"],
     )
-    shapes = {name: (vocab_size, d) for name in EMBEDDINGS}
+    shapes: dict[str, tuple[int, ...]] = {name: (vocab_size, d) for name in EMBEDDINGS}
     attention = {f"{w}.weight": (inner, d) for w in "qkv"} | {"o.weight": (d, inner)}
     ff = {"DenseReluDense.wi.weight": (d_ff, d), "DenseReluDense.wo.weight": (d, d_ff), "layer_norm.weight": (d,)}
     for stack, layers, parts in (

@@ -240,8 +240,8 @@ def _strip_simple_place(text: str) -> tuple[str, Place | None]:
         )
         if found:
             return (text[: found.start()] + text[found.end() :]).strip(" ,"), place
-    for place, pattern in ((Place.NEAREST, _NEAREST), (Place.FARTHEST, _FARTHEST)):
-        found = pattern.search(text)
+    for place, regex in ((Place.NEAREST, _NEAREST), (Place.FARTHEST, _FARTHEST)):
+        found = regex.search(text)
         if found:
             rest = (text[: found.start()] + text[found.end() :]).strip(" ,")
             return re.sub(r"\s+", " ", rest), place
@@ -289,7 +289,8 @@ def _mend_verb(said: str) -> str:
     to the ball", "dorp it", "wlak to the box"): a verb lost to a typo would turn the request into a pickup."""
     from robotask.core.language.lexicon import edit_cost, zipf
 
-    start = re.match(_POLITE, said.lower()).end()
+    polite = re.match(_POLITE, said.lower())  # it matches the empty string too
+    start = polite.end() if polite else 0
     found = re.match(r"[a-z]+", said[start:].lower())
     if found is None or len(found.group(0)) < 3:
         return said

@@ -338,6 +338,8 @@ def place_cells(
     if place is None or place is Place.NEAREST:
         return ok
     if place is Place.NEXT_TO:
+        if anchor is None:
+            raise ValueError("a place next to an object needs the object's expression")
         return _next_to(values.matching_cells(codes, anchor))
     if place is Place.CORNER:
         inner = codes.shape[0] - 2
@@ -346,6 +348,8 @@ def place_cells(
             for y in (1, inner):
                 ok[x, y] = True
         return ok
+    if expr is None:
+        raise ValueError(f"the place {place.value!r} needs the expression of what the words fit")
     if place is Place.FARTHEST:
         return _farthest_cells(values, codes, pose, expr)
     if place.extreme is not None:
@@ -366,7 +370,7 @@ def place_cells(
     return {Place.LEFT: across < 0, Place.RIGHT: across > 0, Place.FRONT: along > 0, Place.BEHIND: along < 0}[place]
 
 
-def _farthest_cells(values: Values, codes: np.ndarray, pose: tuple[int, int, int], expr: Expr | None) -> np.ndarray:
+def _farthest_cells(values: Values, codes: np.ndarray, pose: tuple[int, int, int], expr: Expr) -> np.ndarray:
     """The cells of the objects the words fit that take the most steps to face from ``pose``, by the network's map
     of which cells can be entered."""
     from robotask.core.dynamics import pose_distances, room_geometry

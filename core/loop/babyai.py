@@ -197,7 +197,7 @@ def summary(episodes: list[Episode]) -> dict:
         "mean_steps": mean(e.steps for e in won) if won else None,
         "bot_mean_steps_same_episodes": mean(e.bot_steps for e in both) if both else None,
         "mean_steps_same_episodes": mean(e.steps for e in both) if both else None,
-        "steps_over_shortest": (sum(e.steps for e in shortest) / sum(e.shortest for e in shortest) - 1)
+        "steps_over_shortest": (sum(e.steps for e in shortest) / sum(e.shortest or 0 for e in shortest) - 1)
         if shortest
         else None,
         "refused": dict(Counter(e.refused for e in episodes if e.refused is not None)),

@@ -6,7 +6,7 @@ from __future__ import annotations
 from collections.abc import Generator, Hashable
 from dataclasses import dataclass
 from functools import cache
-from typing import Any, Protocol
+from typing import Any, Protocol, cast
 
 import numpy as np
 import torch
@@ -105,14 +105,14 @@ def _answers(requests: list[ValueRequest], shape: Hashable) -> Any:
     """The answers to requests of one shape that share a values object, from one forward pass."""
     if shape == "act":  # the decisions of acting interactions, each for its own goal only
         goals = np.array([[r.goal] for r in requests])
-        tasks = np.array([_goal_tasks(r.values.voc)[r.goal] for r in requests])
+        tasks = np.array([_goal_tasks(r.values.voc)[cast(int, r.goal)] for r in requests])
         q = _evaluate(requests, goals, tasks)[:, :, 0, :]  # (B, T', A): the goal's own tasks
         return q.min(dim=1).values
     if isinstance(shape, tuple):  # candidates: composed values and satisfiable goals
         return requests[0].values.candidates(
             np.stack([r.codes for r in requests]),
             np.concatenate([r.pose for r in requests]),
-            [r.expr for r in requests],
+            [cast(Expr, r.expr) for r in requests],
             [r.steps for r in requests],
         )
     return _evaluate(requests, None, None if shape is None else np.array([r.tasks for r in requests]))

@@ -174,6 +174,7 @@ class Dialogue:
                 if len(set(by_place)) == 1:
                     return (conjoin(expr, *self._tokens(by_place[0])), by_place), ""
                 return (expr, by_place), ""
+            assert tr.task is not None  # an answer by place has its task
             where = tr.task.describe("one").removeprefix("pick up ")
             return None, (f"None of them is {where} that I can tell." if not by_place else fit)
         if tr.ok and tr.no_preference:

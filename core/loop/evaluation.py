@@ -357,7 +357,7 @@ def _run(
             )
             outcome = yield from loop.steps(text)
         else:
-            tokens = [Token(voc.token_of(str(wanted.get(c)))) for c in named]
+            tokens = [Token(voc.token_of(wanted.value(c))) for c in named]
             expr = canonical(tokens[0] if len(tokens) == 1 else And(tuple(tokens)), voc)
             outcome = yield from loop.steps(" ".join(t.name for t in tokens), request=Request(verb, Part(expr)))
         if outcome.picked is not None:
@@ -486,7 +486,7 @@ def _combine(config: EvalConfig, rows: list[Row]) -> Row:
 def run_experiments(
     configs: list[EvalConfig],
     values_for: Callable[[PickupEnv], object],
-    translator_for: Callable[[str], object] | None = None,
+    translator_for: Callable[[str], Any] | None = None,
     pref_file: Path | None = None,
     on_episode: Callable[[], None] | None = None,
     batched: bool = True,

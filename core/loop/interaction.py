@@ -353,6 +353,7 @@ class Interaction:
                     return rejected
                 # the agent holds something it did not aim for (what it holds is part of its observation, the goal
                 # buffer): put it back and try again
+                assert got is not None  # a pickup reached holds something
                 out.wrong_pickups += 1
                 said = target.words() if target is not None else describe_expression(expr, self.voc).split(" ", 1)[1]
                 if not (
@@ -414,7 +415,7 @@ class Interaction:
             if narrowed is not None
             else []
         )
-        if left:
+        if left and narrowed is not None and tr.expression is not None:
             self.talk.shown |= set(named_classes(tr.expression, self.voc))
             return narrowed, ask_next
         # never act on a correction that fits nothing here: say so, and ask among what is left

@@ -82,11 +82,12 @@ def say_expression(expr: Expr, voc: Vocabulary) -> str:
         if isinstance(e, Not):
             return "anything but " + words(e.operand)
         if isinstance(e, Or):
-            if all(isinstance(o, Token) for o in e.operands):
-                values = [voc.value_of(o.name) for o in e.operands]
+            tokens = [o for o in e.operands if isinstance(o, Token)]
+            if len(tokens) == len(e.operands):
+                values = [voc.value_of(o.name) for o in tokens]
                 return (
                     "something " + " or ".join(values)
-                    if not any(voc.token_class[o.name] == "type" for o in e.operands)
+                    if not any(voc.token_class[o.name] == "type" for o in tokens)
                     else " or ".join(words(o) for o in e.operands)
                 )
             return " or ".join(words(o) for o in e.operands)
@@ -100,7 +101,7 @@ def say_expression(expr: Expr, voc: Vocabulary) -> str:
                     "not " + (voc.value_of(r.operand.name) if isinstance(r.operand, Token) else words(r.operand))
                 )
             elif isinstance(r, Or) and all(isinstance(o, Token) for o in r.operands):
-                clauses.append(" or ".join(voc.value_of(o.name) for o in r.operands))
+                clauses.append(" or ".join(voc.value_of(o.name) for o in r.operands if isinstance(o, Token)))
             else:
                 clauses.append(words(r))
         return text + ("" if not clauses else " that is " + " and ".join(clauses))

@@ -55,5 +55,5 @@ class SimulatedUser:
             return "yes" if question.reading is None or matches(question.reading, self.wanted, self.voc) else "no"
         for cls in self.voc.classes:
             if question.options and all(o in cls.values for o in question.options):
-                return self.phrase(self.wanted.get(cls.name))
+                return self.phrase(self.wanted.value(cls.name))
         return "either"

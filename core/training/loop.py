@@ -211,11 +211,11 @@ class _Run:
             self.replay.add(codes[i], pose[i], int(actions[i]), next_pose[i], int(picked[i]), key in self.visited[i])
             self.visited[i].add(key)
         self.steps += self.config.n_envs
-        for i in np.flatnonzero((picked >= 0) | timeout):
-            if picked[i] >= 0:
-                self.goal_buffer[picked[i]] = True
-            self._set_mission(int(i), envs.reset(int(i)))
-            self.visited[i].clear()
+        for ended in np.flatnonzero((picked >= 0) | timeout):
+            if picked[ended] >= 0:
+                self.goal_buffer[picked[ended]] = True
+            self._set_mission(int(ended), envs.reset(int(ended)))
+            self.visited[ended].clear()
 
     def update(self) -> None:
         """One gradient step on a replayed batch (every action of each state), then the target network follows."""

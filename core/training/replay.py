@@ -69,7 +69,7 @@ class Replay:
         revisit_fraction: float = 0.0,
     ) -> np.ndarray:
         """``n`` indices: shares drawn from the pickup, the no-op and the revisit transitions, the rest uniformly."""
-        parts = []
+        parts: list[np.ndarray] = []
         pools = ((self.pickups, pickup_fraction), (self.noops, noop_fraction), (self.revisits, revisit_fraction))
         for pool, fraction in pools:
             k = min(int(n * fraction), len(pool), n - sum(len(p) for p in parts))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields, replace
 from functools import cache
+from typing import cast
 
 import numpy as np
 import torch
@@ -97,7 +98,7 @@ class ValueIterationNet(nn.Module):
         t, b = self.config.tile_size, len(frames)
         side = frames.shape[1] // t
         patches = frames.reshape(b, side, t, side, t, 3).permute(0, 3, 1, 5, 2, 4)  # (B, x, y, 3, t, t)
-        conv, pointwise = self.cell[0], self.cell[2]
+        conv, pointwise = cast(nn.Conv2d, self.cell[0]), cast(nn.Conv2d, self.cell[2])
         x = patches.reshape(b * side * side, -1).float() / 255.0
         h = torch.relu(F.linear(x, conv.weight.flatten(1), conv.bias))
         feats = torch.relu(F.linear(h, pointwise.weight.flatten(1), pointwise.bias))
@@ -111,7 +112,7 @@ class ValueIterationNet(nn.Module):
         """Cell features (B, cells, F) of frames with the agent's cell read as the floor it stands on (``floor``:
         the floor tile's features, where the caller has them)."""
         if floor is None:
-            floor = self.cell_features_of_tiles(self.floor_tile[None])[0]
+            floor = self.cell_features_of_tiles(cast(torch.Tensor, self.floor_tile)[None])[0]
         side = side_of(cells.shape[1])
         at = torch.zeros(cells.shape[:2], dtype=torch.bool, device=cells.device)
         at[torch.arange(len(cells)), pose[:, 0] * side + pose[:, 1]] = True
