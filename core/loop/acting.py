@@ -49,6 +49,17 @@ class Act:
 Step = ValueRequest | Act
 """What the loop yields: a request for values, or an action to take."""
 
+Region = Callable[[np.ndarray], np.ndarray]
+"""The cells a place admits, of the layout as it is now ((side, side) Boolean): a function, since the layout of
+what the agent has seen grows as it sees more."""
+
+
+def both(a: Region | None, b: Region | None) -> Region | None:
+    """The cells both regions admit (None: every cell)."""
+    if a is None or b is None:
+        return a or b
+    return lambda codes: a(codes) & b(codes)
+
 
 class Environment(Protocol):
     """What the loop reads of an environment: a minigrid environment or wrapper (``unwrapped`` has the grid, the
@@ -56,6 +67,21 @@ class Environment(Protocol):
 
     @property
     def unwrapped(self) -> Any: ...
+
+
+class RoomView(Protocol):
+    """What the loop reads of a room: the whole grid of an environment (:class:`Room`), or what the agent has seen
+    of it (:class:`robotask.core.loop.seen.SeenMap`)."""
+
+    def codes(self) -> np.ndarray: ...
+
+    def pose(self) -> tuple[int, int, int]: ...
+
+    def carrying(self) -> ObjectDesc | None: ...
+
+    def origin(self) -> tuple[int, int]: ...
+
+    def frontier(self) -> np.ndarray | None: ...
 
 
 class Room:
@@ -77,12 +103,21 @@ class Room:
         held = self.base.carrying
         return None if held is None else describe(held)
 
+    def origin(self) -> tuple[int, int]:
+        """Where the layout's cell (0, 0) is: the grid's own (0, 0)."""
+        return 0, 0
+
+    def frontier(self) -> np.ndarray | None:
+        """None: the whole room is known."""
+        return None
+
 
 class Actor:
     """Sees through ``values`` and acts in ``room`` within a step budget, counting steps in the outcome."""
 
-    def __init__(self, room: Room, values: Values, budget: int, emit: Callable[..., None]) -> None:
+    def __init__(self, room: RoomView, values: Values, budget: int, emit: Callable[..., None]) -> None:
         self.room, self.values, self.voc, self.budget, self.emit = room, values, values.voc, budget, emit
+        self._start = self._on_map(self.room.pose())
         self._cache_key: tuple[bytes, bytes] | None = None
         self._cache: dict[tuple, tuple] = {}  # candidates of the state _cache_key, by expression, steps and region
 
@@ -94,23 +129,61 @@ class Actor:
         pose = np.array([self.room.pose()])
         return codes, pose, (codes.tobytes(), pose.tobytes())
 
-    def view(self, codes: np.ndarray, region: np.ndarray | None) -> np.ndarray:
+    # --- places ------------------------------------------------------------------------------------------------
+
+    def _on_map(self, pose: tuple[int, int, int]) -> tuple[int, int, int]:
+        x0, y0 = self.room.origin()
+        return pose[0] + x0, pose[1] + y0, pose[2]
+
+    def start_here(self) -> None:
+        """The pose that places such as "on your left" refer to: the agent's, now (a request is given)."""
+        self._start = self._on_map(self.room.pose())
+
+    def start_pose(self) -> tuple[int, int, int]:
+        """That pose, in the layout as it is now."""
+        x0, y0 = self.room.origin()
+        return self._start[0] - x0, self._start[1] - y0, self._start[2]
+
+    def region(self, place: Place | None, expr: Expr | None, anchor: Expr | None = None) -> Region | None:
+        """The cells a place admits (None: every cell), see :func:`place_cells`, relative to :meth:`start_pose`."""
+        if place is None or place is Place.NEAREST:
+            return None
+        return lambda codes: place_cells(self.values, codes, place, self.start_pose(), expr, anchor)
+
+    def pinned(self, cells: np.ndarray) -> Region:
+        """Cells of the layout now, followed as the layout moves (the cells an answer by place pointed at)."""
+        x0, y0 = self.room.origin()
+
+        def now(codes: np.ndarray) -> np.ndarray:
+            x1, y1 = self.room.origin()
+            out = np.zeros(codes.shape, dtype=bool)
+            xs, ys = np.nonzero(cells)
+            xs, ys = xs + x0 - x1, ys + y0 - y1
+            keep = (xs >= 0) & (ys >= 0) & (xs < codes.shape[0]) & (ys < codes.shape[1])
+            out[xs[keep], ys[keep]] = True
+            return out
+
+        return now
+
+    # --- what the agent sees, continued -----------------------------------------------------------------------
+
+    def view(self, codes: np.ndarray, region: Region | None) -> np.ndarray:
         """The layout as the network is shown it: objects outside ``region`` are walls (None: every cell)."""
         if region is None:
             return codes
         view = codes.copy()
-        view[self.values.object_cells(codes) & ~region] = WALL
+        view[self.values.object_cells(codes) & ~region(codes)] = WALL
         return view
 
     def candidates(
-        self, expr: Expr, left: int, region: np.ndarray | None = None
+        self, expr: Expr, left: int, region: Region | None = None
     ) -> Generator[ValueRequest, Any, list[ObjectDesc]]:
         """The goals the learned values say match ``expr``, lie in ``region`` and can be reached in ``left`` steps,
         best value first (one request per distinct state, expression, steps left and region)."""
         codes, pose, key = self.state()
         if key != self._cache_key:
             self._cache_key, self._cache = key, {}
-        ask = (str(expr), left, None if region is None else region.tobytes())
+        ask = (str(expr), left, None if region is None else region(codes).tobytes())
         if ask not in self._cache:
             self._cache[ask] = yield ValueRequest(
                 self.values,
@@ -124,18 +197,11 @@ class Actor:
         order = q.max(dim=-1).values.argsort(descending=True).tolist()
         return [self.voc.goals[g] for g in order if mask[g]]
 
-    def sees(self, expr: Expr, region: np.ndarray | None = None) -> bool:
+    def sees(self, expr: Expr, region: Region | None = None) -> bool:
         """Whether the learned values find an object that matches ``expr`` (in ``region``), reachable or not."""
-        cells = self.values.matching_cells(self.state()[0], expr)
-        return bool((cells if region is None else cells & region).any())
-
-    def region(
-        self, place: Place | None, pose: tuple[int, int, int], expr: Expr | None, anchor: Expr | None = None
-    ) -> np.ndarray | None:
-        """The cells a place admits now (None: every cell), see :func:`place_cells`."""
-        if place is None or place is Place.NEAREST:
-            return None
-        return place_cells(self.values, self.room.codes(), place, pose, expr, anchor)
+        codes = self.state()[0]
+        cells = self.values.matching_cells(codes, expr)
+        return bool((cells if region is None else cells & region(codes)).any())
 
     def cells_of(self, desc: ObjectDesc) -> np.ndarray:
         """The cells the learned values say hold an object like ``desc``."""
@@ -161,8 +227,8 @@ class Actor:
         finish: Verb,
         target: Expr,
         goal: int | None,
-        region: np.ndarray | None,
-        anchor: tuple[Expr, np.ndarray | None] | None = None,
+        region: Region | None,
+        anchor: tuple[Expr, Region | None] | None = None,
     ) -> Generator[Step, Any, bool]:
         """Follow the learned values towards ``target`` (in ``region``) until ``finish`` is done: facing it (go to),
         holding an object (pick up), or, with ``anchor`` (its expression and cells), dropping what is held in a
@@ -232,20 +298,45 @@ class Actor:
         )
         return answer
 
-    def _marker_view(self, anchor: tuple[Expr, np.ndarray | None]) -> Callable[[np.ndarray], np.ndarray]:
+    def _marker_view(self, anchor: tuple[Expr, Region | None]) -> Callable[[np.ndarray], np.ndarray]:
         """The view of a put next to while carrying: a marker in every free cell next to the anchor, objects walls."""
         expr, region = anchor
 
         def view_of(codes: np.ndarray) -> np.ndarray:
             objects = self.values.object_cells(codes)
             cells = self.values.matching_cells(codes, expr)
-            near = _next_to(cells if region is None else cells & region)
+            near = _next_to(cells if region is None else cells & region(codes))
             near &= (codes == EMPTY) & ~objects  # the agent's own cell too: it steps off and turns to face it
-            view = np.where(objects, WALL, codes).astype(np.uint8)
-            view[near] = FIRST_OBJECT + _MARKER
-            return view
+            return self._with_markers(codes, objects, near)
 
         return view_of
+
+    def _with_markers(self, codes: np.ndarray, objects: np.ndarray, marks: np.ndarray) -> np.ndarray:
+        """The layout with every object shown as a wall and a marker object in each of the ``marks`` cells."""
+        view = np.where(objects, WALL, codes).astype(np.uint8)
+        view[marks] = FIRST_OBJECT + _MARKER
+        return view
+
+    def look(self, out: Outcome, tried: dict[tuple[bytes, bytes], set[int]]) -> Generator[Step, Any, bool]:
+        """One step towards the nearest place where the agent can see more: the unknown cells next to cells seen to
+        be free are markers in a view where every object is a wall, and the learned values of the marker lead there
+        (the agent sees a cell once it faces it). False: there is nothing left to see that the agent can reach."""
+        frontier = self.room.frontier()
+        if frontier is None or not frontier.any() or out.steps >= self.budget:
+            return False
+        codes, pose, _ = self.state()
+        view = self._with_markers(codes, self.values.object_cells(codes), frontier)
+        q, mask = yield from self._values(view, pose, self._marker(), self.budget - out.steps)
+        if not mask.any():
+            return False
+        values = q[torch.from_numpy(np.asarray(mask, dtype=bool))].max(dim=0).values
+        here = tried.setdefault((view.tobytes(), pose.tobytes()), set())
+        action = untried_best(values, here)
+        here.add(action)
+        if action == PICKUP:  # facing an unknown cell that stays unknown: nothing to see there
+            return False
+        yield from self.take(out, action)
+        return True
 
     def _marker(self) -> Expr:
         return full_expression(self.voc.goals[_MARKER], self.voc)

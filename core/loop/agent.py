@@ -33,6 +33,7 @@ from robotask.core.language.task import Task, Verb, read_task
 from robotask.core.loop.acting import Act, Step
 from robotask.core.loop.batching import Values, answer
 from robotask.core.loop.interaction import Interaction
+from robotask.core.loop.seen import ObservationError, SeenMap
 from robotask.core.loop.users import NoUser
 from robotask.core.profile import Profile
 from robotask.core.spec import WorldSpec
@@ -53,6 +54,10 @@ def set_threads(threads: int | None = 1) -> None:
 
     if threads:
         torch.set_num_threads(threads)
+
+
+HORIZON = 400
+"""How far the policy plans (its step budget): an observation does not say the environment's own."""
 
 
 class Agent:
@@ -88,6 +93,10 @@ class Agent:
             raise Refusal(f"I am not sure what {instruction!r} means (my two readings differ)", Status.UNSURE)
         return tr
 
+    def policy(self, horizon: int = HORIZON) -> Policy:
+        """The agent as a policy driven by observations alone (see :class:`Policy`)."""
+        return Policy(self, horizon)
+
     def next_action(self, grid: Any, pose: tuple[int, int, int], instruction: str, steps_left: int) -> int:
         """The next action for a minigrid ``grid`` with the agent at ``pose`` (x, y, heading) and ``instruction``,
         without an environment: a plan of one step (places relative to the agent refer to ``pose``)."""
@@ -104,6 +113,52 @@ class Agent:
         values = self.values.serving(WorldSpec(self.voc.world, base.grid.width - 2, 0, int(base.max_steps)))
         loop = Interaction(env, values, self.translator.translate, NoUser(), Profile(self.voc), "q", max_steps=left)
         return Plan(values, tr.task or read_task(instruction), loop.decisions(instruction, translation=tr))
+
+
+class Policy:
+    """The agent driven by observations alone: :meth:`reset` with an episode's first observation, then
+    :meth:`act` with each observation the environment returns (``image``, ``direction``, ``mission``; no
+    environment, no grid). Its memory is a map of what it has seen (:class:`robotask.core.loop.seen.SeenMap`);
+    where nothing it has seen fits the words, it goes where it can see more, as the learned values say."""
+
+    def __init__(self, agent: Agent, horizon: int = HORIZON) -> None:
+        self.agent, self.horizon = agent, horizon
+        self.plan: Plan | None = None
+        self._map = SeenMap(agent.voc)
+        self._last: int | None = None
+
+    def reset(self, obs: dict) -> None:
+        """A new episode from its first observation (the mission read once); raises :class:`Refusal` when the
+        mission cannot be carried out."""
+        self._map.reset(obs)
+        mission = obs.get("mission")
+        if not isinstance(mission, str):
+            raise ObservationError(f"the observation's mission is {mission!r}, not text")
+        tr = self.agent.read(mission)
+        values = self.agent.values.serving(WorldSpec(self.agent.voc.world, 5, 0, self.horizon))
+        loop = Interaction(
+            None,
+            values,
+            self.agent.translator.translate,
+            NoUser(),
+            Profile(self.agent.voc),
+            "q",
+            max_steps=self.horizon,
+            seen=self._map,
+        )
+        self.plan = Plan(values, tr.task or read_task(mission), loop.decisions(mission, translation=tr))
+        self._last = None
+
+    def act(self, obs: dict) -> int:
+        """The next action for the observation the last one led to (the first: the one :meth:`reset` was given);
+        raises :class:`Refusal` when the words' object cannot be found or reached."""
+        if self.plan is None:
+            raise ObservationError("reset the policy with the episode's first observation before acting")
+        if self._last is not None:
+            self._map.observe(self._last, obs)
+            self.plan.observe(False, False)
+        self._last = self.plan.act()
+        return self._last
 
 
 class _State:

@@ -13,8 +13,6 @@ from collections.abc import Callable, Generator
 from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
-
 from robotask.core.attributes import ObjectDesc, Vocabulary
 from robotask.core.dynamics import DIR_VEC, FIRST_OBJECT, Action
 from robotask.core.errors import NoAnswer
@@ -22,7 +20,7 @@ from robotask.core.expr import Expr, canonical, conjoin
 from robotask.core.kinds import ErrorKind, Event, EventKind, Outcome, Question, QuestionKind, Status
 from robotask.core.language.model import Translation
 from robotask.core.language.task import Place, Verb
-from robotask.core.loop.acting import Act, Actor, Environment, Room, Step, full_expression
+from robotask.core.loop.acting import Act, Actor, Environment, Region, Room, RoomView, Step, both, full_expression
 from robotask.core.loop.batching import ValueRequest, Values, drive
 from robotask.core.loop.dialogue import Dialogue
 from robotask.core.loop.phrasing import (
@@ -111,17 +109,19 @@ class Interaction:
     """A pick the words did not fully specify: asked about ("Is that the one you wanted?", the thesis' protocol)
     or said with the way to change it, the person correcting it if need be. None: asked under the thesis rule,
     said under the others. ``say`` and ``chat`` always say it."""
+    seen: RoomView | None = None
+    """What the agent has seen of the room, where it acts from its observations (default: the whole grid of
+    ``env``)."""
 
     def __post_init__(self) -> None:
         self.voc: Vocabulary = self.values.voc
         self._strategy = strategy_named(self.strategy)
         self.budget: int = self.values.spec.budget if self.max_steps is None else self.max_steps
-        self.room = Room(self.env, self.voc)
+        self.room: RoomView = self.seen if self.seen is not None else Room(self.env, self.voc)
         self.actor = Actor(self.room, self.values, self.budget, self._emit)
         self.outcome = Outcome("", None, [])
-        self.start_pose = self.room.pose()
         self.talk = self._dialogue()
-        self._answered_cells: np.ndarray | None = None
+        self._answered_cells: Region | None = None
         self._put_reason: str | None = None
         self._must_ask = False
         self.request: Request | None = None
@@ -168,7 +168,7 @@ class Interaction:
         """The loop itself: yields value requests and the actions to take (:class:`Act`), returns the outcome."""
         out = self.outcome = Outcome(instruction, None, [])
         self.talk = self._dialogue()
-        self.start_pose = self.room.pose()
+        self.actor.start_here()
         self._answered_cells, self._put_reason, self._must_ask = None, None, False
         if request is None and expression is not None:
             request = Request(Verb.PICK_UP, Part(expression))
@@ -238,11 +238,11 @@ class Interaction:
             yield from self._free_hands()
         expr = canonical(part.expr, self.voc)
         self.talk.shown = set(named_classes(expr, self.voc))
-        region = self.actor.region(part.place, self.start_pose, expr, part.anchor)
+        region = self.actor.region(part.place, expr, part.anchor)
         nearest = part.place is Place.NEAREST or part.any_will_do
         if nearest:
             self.talk.left_open = set(self.voc.class_names)  # "the nearest", "any": a pick by place, not by taste
-        cands = yield from self.actor.candidates(expr, self.budget - out.steps, region)
+        cands = yield from self._explored(expr, region)
         out.candidates, out.expression = cands, str(expr)
         if not cands:
             found = yield from self._elsewhere(expr, part, region)
@@ -260,9 +260,18 @@ class Interaction:
         self._settle(open_classes, rejected)
         return out.status == Status.DONE and out.picked is not None
 
+    def _explored(self, expr: Expr, region: Region | None) -> Generator[Step, Any, list[ObjectDesc]]:
+        """The candidates, where the agent sees only part of the room looking further until it sees one it can
+        reach, or there is nothing left to see (the learned values say where to look: :meth:`Actor.look`)."""
+        tried: dict[tuple[bytes, bytes], set[int]] = {}
+        while True:
+            cands = yield from self.actor.candidates(expr, self.budget - self.outcome.steps, region)
+            if cands or not (yield from self.actor.look(self.outcome, tried)):
+                return cands
+
     def _elsewhere(
-        self, expr: Expr, part: Part, region: np.ndarray | None
-    ) -> Generator[Step, Any, tuple[Expr, list[ObjectDesc], np.ndarray | None] | None]:
+        self, expr: Expr, part: Part, region: Region | None
+    ) -> Generator[Step, Any, tuple[Expr, list[ObjectDesc], Region | None] | None]:
         """Nothing the words fit can be reached in the place they say: what to act on instead (the person asked
         about what there is elsewhere, or, where a way is blocked, the words as they are), or None (status set)."""
         out = self.outcome
@@ -302,7 +311,7 @@ class Interaction:
         self,
         expr: Expr,
         open_classes: set[str],
-        region: np.ndarray | None,
+        region: Region | None,
         finish: Verb,
         verb: Verb,
         nearest: bool = False,
@@ -335,11 +344,7 @@ class Interaction:
                 out.expression = str(canonical(acted, self.voc))
                 aim = full_expression(target, self.voc)
                 goal = self.voc.goal_index[target] if region is None and self._answered_cells is None else None
-            where = (
-                region
-                if self._answered_cells is None
-                else (self._answered_cells if region is None else region & self._answered_cells)
-            )
+            where = both(region, self._answered_cells)
             reached = yield from self.actor.reach(out, finish, aim, goal, where)
             got = self.room.carrying() if finish is Verb.PICK_UP else (self.actor.faced() if reached else None)
             if out.first_pick is None:
@@ -386,7 +391,7 @@ class Interaction:
         out.end(Status.OUT_OF_STEPS, "I ran out of steps.")
         return rejected
 
-    def _not_reached(self, expr: Expr, target: ObjectDesc | None, region: np.ndarray | None, blocked: bool) -> None:
+    def _not_reached(self, expr: Expr, target: ObjectDesc | None, region: Region | None, blocked: bool) -> None:
         """Why the object was not reached (status set)."""
         out = self.outcome
         if out.steps >= self.budget:
@@ -396,7 +401,7 @@ class Interaction:
             out.end(Status.UNREACHABLE, f"I can see {describe_expression(expr, self.voc)} but cannot reach it.")
 
     def _corrected(
-        self, expr: Expr, reply: str, rejected: list[ObjectDesc], region: np.ndarray | None
+        self, expr: Expr, reply: str, rejected: list[ObjectDesc], region: Region | None
     ) -> Generator[Step, Any, tuple[Expr, bool]]:
         """After a rejected pick: the expression narrowed by what the rejection says was wanted ("no, the blue
         one"), and whether to ask before the next pick."""
@@ -467,11 +472,12 @@ class Interaction:
         if task.place is Place.NEAREST:
             return fits[:1]  # the candidates come nearest first
         narrowed = conjoin(expr, tr.expression) if tr.expression is not None else expr
-        cells = self.actor.region(task.place, self.start_pose, narrowed, tr.anchor)
-        assert cells is not None
+        region = self.actor.region(task.place, narrowed, tr.anchor)
+        assert region is not None
+        cells = region(self.room.codes())
         picked = [c for c in fits if (self.actor.cells_of(c) & cells).any()]
         if picked:
-            self._answered_cells = cells
+            self._answered_cells = self.actor.pinned(cells)
         return picked
 
     # --- holding, dropping, putting -------------------------------------------------------------------------------
@@ -524,11 +530,7 @@ class Interaction:
             return
         target, reason, expr, cands, region = chosen
         aim = expr if target is None else full_expression(target, self.voc)
-        where = (
-            region
-            if self._answered_cells is None
-            else (self._answered_cells if region is None else region & self._answered_cells)
-        )
+        where = both(region, self._answered_cells)
         if not (yield from self.actor.reach(out, Verb.PUT_NEXT_TO, aim, None, None, anchor=(aim, where))):
             said = describe_expression(expr, self.voc)
             out.end(
@@ -592,8 +594,8 @@ class Interaction:
         out = self.outcome
         expr = canonical(part.expr, self.voc)
         self.talk.shown = set(named_classes(expr, self.voc))
-        region = self.actor.region(part.place, self.start_pose, expr)
-        cands = yield from self.actor.candidates(expr, self.budget - out.steps, region)
+        region = self.actor.region(part.place, expr)
+        cands = yield from self._explored(expr, region)
         if not cands:
             found = yield from self._elsewhere(expr, part, region)
             if found is None:

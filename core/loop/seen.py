@@ -1,0 +1,183 @@
+"""What the agent has seen: a map built from its observations alone (minigrid's 7x7 egocentric ``image``, its
+``direction``), in a frame anchored where it started. Cells never seen are unknown; the layout the value network
+reads is the part seen so far, with every unknown cell shown as a wall (the way is known only where it was seen).
+
+The agent's position is not part of an observation: it is kept by dead reckoning (a step forward moves it when the
+cell in front was seen to be free). What it carries is: minigrid draws it in the agent's own cell of the view.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from robotask.core.attributes import ObjectDesc, Vocabulary
+from robotask.core.dynamics import DIR_VEC, EMPTY, FIRST_OBJECT, WALL, Action
+from robotask.core.errors import InvalidInput
+
+UNSEEN = 255
+"""The code of a cell never seen (never shown to the network: unknown cells are walls in the layout)."""
+CANVAS = 96
+"""Cells per side of the map (the agent starts in the middle): room enough for any minigrid room."""
+
+# minigrid's object and colour indices of an observation (minigrid.core.constants)
+_OBJECTS = {
+    1: "empty",
+    2: "wall",
+    3: "floor",
+    4: "door",
+    5: "key",
+    6: "ball",
+    7: "box",
+    8: "goal",
+    9: "lava",
+    10: "agent",
+}
+_COLOURS = {0: "red", 1: "green", 2: "blue", 3: "purple", 4: "yellow", 5: "grey"}
+
+
+class ObservationError(InvalidInput):
+    """An observation that is not one minigrid gives (its shape, a missing key, an unknown index), named."""
+
+
+def check_observation(obs: object) -> tuple[np.ndarray, int]:
+    """The view (H, W, 3) and heading of a minigrid observation, or an :class:`ObservationError` naming what is
+    wrong."""
+    if not isinstance(obs, dict):
+        raise ObservationError(
+            f"an observation is a dict with 'image', 'direction' and 'mission', not {type(obs).__name__}"
+        )
+    missing = [k for k in ("image", "direction") if k not in obs]
+    if missing:
+        raise ObservationError(f"the observation has no {' and no '.join(repr(k) for k in missing)}")
+    image = np.asarray(obs["image"])
+    if image.ndim != 3 or image.shape[2] != 3 or image.shape[0] != image.shape[1] or image.shape[0] % 2 == 0:
+        raise ObservationError(
+            f"the observation's image is {image.shape}, not a square odd-sided view of (object, "
+            "colour, state) cells such as 7x7x3"
+        )
+    if not np.issubdtype(image.dtype, np.integer):
+        raise ObservationError(f"the observation's image holds {image.dtype}, not integer indices")
+    direction = obs["direction"]
+    if isinstance(direction, bool) or not isinstance(direction, int | np.integer) or not 0 <= int(direction) < 4:
+        raise ObservationError(f"the observation's direction is {direction!r}, not 0-3")
+    unknown = sorted({int(v) for v in image[..., 0].ravel()} - {0, *_OBJECTS})
+    if unknown:
+        raise ObservationError(f"the observation's image holds unknown object indices {unknown}")
+    return image, int(direction)
+
+
+class SeenMap:
+    """The map of what the agent has seen, and its pose, kept from its observations (the loop's Room)."""
+
+    def __init__(self, voc: Vocabulary) -> None:
+        self.voc = voc
+        self.cells = np.full((CANVAS, CANVAS), UNSEEN, dtype=np.uint8)
+        self.x = self.y = CANVAS // 2
+        self.d = 0
+        self.held: ObjectDesc | None = None
+        self._crop: tuple[int, int, int] | None = None  # (x0, y0, side) of the layout, while nothing new is seen
+
+    # --- keeping the map ----------------------------------------------------------------------------------------
+
+    def reset(self, obs: dict) -> None:
+        """Start from the first observation of an episode."""
+        image, self.d = check_observation(obs)
+        self.cells[:] = UNSEEN
+        self.x = self.y = CANVAS // 2
+        self._see(image)
+
+    def observe(self, action: int, obs: dict) -> None:
+        """The observation after ``action``: the pose follows the action, then the view is read into the map."""
+        image, direction = check_observation(obs)
+        if action == Action.FORWARD:
+            fx, fy = self.x + DIR_VEC[self.d][0], self.y + DIR_VEC[self.d][1]
+            if self.cells[fx, fy] == EMPTY:
+                self.x, self.y = fx, fy
+        self.d = direction
+        self._see(image)
+
+    def _see(self, image: np.ndarray) -> None:
+        size = image.shape[0]
+        half = size // 2
+        dx, dy = DIR_VEC[self.d]
+        rx, ry = -dy, dx  # the agent's right
+        before = self.cells.copy()
+        for vx in range(size):
+            for vy in range(size):
+                kind = int(image[vx, vy, 0])
+                if kind == 0:
+                    continue  # not seen from here
+                ahead, right = size - 1 - vy, vx - half
+                x, y = self.x + dx * ahead + rx * right, self.y + dy * ahead + ry * right
+                if not (0 <= x < CANVAS and 0 <= y < CANVAS):
+                    continue
+                if (vx, vy) == (half, size - 1):  # the agent's own cell shows what it carries
+                    self.held = self._object(image[vx, vy]) if kind in (5, 6, 7) else None
+                    self.cells[x, y] = EMPTY
+                    continue
+                self.cells[x, y] = self._code(image[vx, vy])
+        if not np.array_equal(before, self.cells):
+            self._crop = None
+
+    def _object(self, cell: np.ndarray) -> ObjectDesc:
+        kind, colour = _OBJECTS[int(cell[0])], _COLOURS.get(int(cell[1]))
+        desc = ObjectDesc(kind, colour or "")
+        if desc not in self.voc.goal_index:
+            raise ObservationError(f"a {colour} {kind} is not an object of the {self.voc.world}-attribute world")
+        return desc
+
+    def _code(self, cell: np.ndarray) -> int:
+        kind = _OBJECTS[int(cell[0])]
+        if kind in ("empty", "floor", "agent"):
+            return EMPTY
+        if kind == "wall":
+            return WALL
+        if kind in ("key", "ball", "box"):
+            return FIRST_OBJECT + self.voc.goal_index[self._object(cell)]
+        raise ObservationError(f"the view holds a {kind}: robotask plays rooms of boxes, balls and keys")
+
+    # --- what the loop reads (a Room) ---------------------------------------------------------------------------
+
+    def _bounds(self) -> tuple[int, int, int]:
+        """(x0, y0, side): the square of the map the layout shows: everything seen, with a ring of unknown cells."""
+        if self._crop is None:
+            xs, ys = np.nonzero(self.cells != UNSEEN)
+            x0, x1 = int(xs.min()) - 1, int(xs.max()) + 1
+            y0, y1 = int(ys.min()) - 1, int(ys.max()) + 1
+            side = max(x1 - x0, y1 - y0) + 1
+            self._crop = (x0, y0, side)
+        return self._crop
+
+    def origin(self) -> tuple[int, int]:
+        """Where the layout's cell (0, 0) lies in the map (it moves as more is seen)."""
+        x0, y0, _ = self._bounds()
+        return x0, y0
+
+    def codes(self) -> np.ndarray:
+        """The layout (side, side) of what was seen: unknown cells are walls."""
+        x0, y0, side = self._bounds()
+        out = np.full((side, side), WALL, dtype=np.uint8)
+        part = self.cells[x0 : x0 + side, y0 : y0 + side]
+        out[: part.shape[0], : part.shape[1]] = np.where(part == UNSEEN, WALL, part)
+        return out
+
+    def frontier(self) -> np.ndarray:
+        """(side, side) Boolean: the unknown cells of the layout next to a cell seen to be free (where to look)."""
+        x0, y0, side = self._bounds()
+        part = np.full((side + 2, side + 2), UNSEEN, dtype=np.uint8)
+        seen = self.cells[max(x0 - 1, 0) : x0 + side + 1, max(y0 - 1, 0) : y0 + side + 1]
+        part[: seen.shape[0], : seen.shape[1]] = seen
+        free = part == EMPTY
+        near = np.zeros_like(free)
+        near[1:, :] |= free[:-1, :]
+        near[:-1, :] |= free[1:, :]
+        near[:, 1:] |= free[:, :-1]
+        near[:, :-1] |= free[:, 1:]
+        return ((part == UNSEEN) & near)[1:-1, 1:-1]
+
+    def pose(self) -> tuple[int, int, int]:
+        x0, y0 = self.origin()
+        return self.x - x0, self.y - y0, self.d
+
+    def carrying(self) -> ObjectDesc | None:
+        return self.held
