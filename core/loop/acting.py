@@ -197,6 +197,16 @@ class Actor:
         order = q.max(dim=-1).values.argsort(descending=True).tolist()
         return [self.voc.goals[g] for g in order if mask[g]]
 
+    def glimpses(self, expr: Expr, region: Region | None = None) -> bool:
+        """Whether the learned map alone (no recurrence) finds an object that matches ``expr`` (in ``region``): the
+        cheap first look of an agent that sees part of the room."""
+        glimpsed = getattr(self.values, "glimpsed", None)
+        if glimpsed is None:
+            return self.sees(expr, region)
+        codes = self.state()[0]
+        cells = glimpsed(codes, expr)
+        return bool((cells if region is None else cells & region(codes)).any())
+
     def sees(self, expr: Expr, region: Region | None = None) -> bool:
         """Whether the learned values find an object that matches ``expr`` (in ``region``), reachable or not."""
         codes = self.state()[0]
@@ -324,6 +334,11 @@ class Actor:
         frontier = self.room.frontier()
         if frontier is None or not frontier.any() or out.steps >= self.budget:
             return False
+        glance = getattr(self.room, "best_look", None)
+        action = glance() if glance is not None else None
+        if action is not None:  # a turn or a step that shows unseen cells at once
+            yield from self.take(out, action)
+            return True
         codes, pose, _ = self.state()
         view = self._with_markers(codes, self.values.object_cells(codes), frontier)
         q, mask = yield from self._values(view, pose, self._marker(), self.budget - out.steps)

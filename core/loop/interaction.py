@@ -264,7 +264,11 @@ class Interaction:
         """The candidates, where the agent sees only part of the room looking further until it sees one it can
         reach, or there is nothing left to see (the learned values say where to look: :meth:`Actor.look`)."""
         tried: dict[tuple[bytes, bytes], set[int]] = {}
+        partial = self.room.frontier() is not None
         while True:
+            if partial and not self.actor.glimpses(expr, region):  # nothing like it seen yet: look further
+                if (yield from self.actor.look(self.outcome, tried)):
+                    continue
             cands = yield from self.actor.candidates(expr, self.budget - self.outcome.steps, region)
             if cands or not (yield from self.actor.look(self.outcome, tried)):
                 return cands

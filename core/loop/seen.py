@@ -175,6 +175,60 @@ class SeenMap:
         near[:, :-1] |= free[:, 1:]
         return ((part == UNSEEN) & near)[1:-1, 1:-1]
 
+    def revealed(self, x: int, y: int, d: int, size: int = 7) -> int:
+        """How many cells never seen next to a cell seen to be free (inside the room for sure) the view from the map
+        pose (x, y, d) would show, with minigrid's own rule of what hides what (walls hide what is behind them; a
+        cell never seen is taken to hide nothing)."""
+        half = size // 2
+        dx, dy = DIR_VEC[d]
+        rx, ry = -dy, dx
+        view = np.full((size, size), UNSEEN, dtype=np.int16)  # [vx, vy], the agent at (half, size - 1)
+        frontier = np.zeros((size, size), dtype=np.int8)
+        near = self._frontier_cells()
+        for vx in range(size):
+            for vy in range(size):
+                ahead, right = size - 1 - vy, vx - half
+                cx, cy = x + dx * ahead + rx * right, y + dy * ahead + ry * right
+                if 0 <= cx < CANVAS and 0 <= cy < CANVAS:
+                    view[vx, vy] = self.cells[cx, cy]
+                    frontier[vx, vy] = near[cx, cy]
+        seen = np.zeros((size, size), dtype=bool)
+        seen[half, size - 1] = True
+        for j in range(size - 1, -1, -1):
+            for i in range(size - 1):
+                if seen[i, j] and view[i, j] != WALL:
+                    seen[i + 1, j] = True
+                    if j > 0:
+                        seen[i + 1, j - 1] = seen[i, j - 1] = True
+            for i in range(size - 1, 0, -1):
+                if seen[i, j] and view[i, j] != WALL:
+                    seen[i - 1, j] = True
+                    if j > 0:
+                        seen[i - 1, j - 1] = seen[i, j - 1] = True
+        return int((seen & (frontier == 1)).sum())
+
+    def _frontier_cells(self) -> np.ndarray:
+        """(CANVAS, CANVAS) Boolean: the cells never seen next to a cell seen to be free."""
+        free = self.cells == EMPTY
+        near = np.zeros_like(free)
+        near[1:, :] |= free[:-1, :]
+        near[:-1, :] |= free[1:, :]
+        near[:, 1:] |= free[:, :-1]
+        near[:, :-1] |= free[:, 1:]
+        return near & (self.cells == UNSEEN)
+
+    def best_look(self) -> int | None:
+        """The action (left, right or forward onto a free cell) whose next view shows the most cells never seen;
+        None when none shows any."""
+        x, y, d = self.x, self.y, self.d
+        options = [(Action.LEFT, x, y, (d - 1) % 4), (Action.RIGHT, x, y, (d + 1) % 4)]
+        fx, fy = x + DIR_VEC[d][0], y + DIR_VEC[d][1]
+        if self.cells[fx, fy] == EMPTY:
+            options.append((Action.FORWARD, fx, fy, d))
+        gains = [(self.revealed(px, py, pd), -i, int(a)) for i, (a, px, py, pd) in enumerate(options)]
+        gain, _, action = max(gains)
+        return action if gain > 0 else None
+
     def pose(self) -> tuple[int, int, int]:
         x0, y0 = self.origin()
         return self.x - x0, self.y - y0, self.d

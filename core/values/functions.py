@@ -264,6 +264,23 @@ class ValueFunctions:
         out[facing[match]] = True
         return out.reshape(codes.shape)
 
+    @torch.inference_mode()
+    def glimpsed(self, codes: np.ndarray, expr: Expr) -> np.ndarray:
+        """(side, side) Boolean: the cells whose object matches ``expr`` as the learned map alone says (the pickup
+        value facing it before any backup: its terminal reward), with no recurrence: a cheap first look, which
+        :meth:`matching_cells` confirms."""
+        tasks = expression_tasks(expr, self.voc)
+        flat = torch.as_tensor(codes.reshape(1, -1).astype(np.int64))
+        t = torch.as_tensor(np.array([tasks]))[:, None, :].expand(-1, self.net.n_goals, -1)
+        everywhere = self.net.plan(self._tiles()[flat], None, t, 1)[0]  # (poses, T', G, A)
+        composed = compose(expr, everywhere, self.voc, tasks)[..., PICKUP]
+        facing = room_geometry(codes.shape[-1]).front_cell.reshape(-1)
+        holds = self.object_cells(codes).reshape(-1)[facing]
+        match = (composed.max(dim=-1).values.numpy() > self.threshold) & holds
+        out = np.zeros(codes.size, dtype=bool)
+        out[facing[match]] = True
+        return out.reshape(codes.shape)
+
     def _map_of_tiles(self) -> tuple[np.ndarray, np.ndarray]:
         """What the network reads of each tile: (passable, holds an object) probabilities, once."""
         if self._tile_map is None:
