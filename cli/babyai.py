@@ -10,7 +10,7 @@ from rich.console import Console
 from rich.table import Table
 
 from robotask.cli.errors import UsageError, guarded
-from robotask.cli.options import PATH, check_output_dir, check_output_file
+from robotask.cli.options import PATH, ObserveName, check_output_dir, check_output_file, value
 from robotask.cli.text import shown
 from robotask.core.spec import MAX_SEED
 
@@ -25,6 +25,12 @@ def babyai(
         help="Levels, e.g. GoToLocal PickupLoc (the 'BabyAI-' prefix and version may be left out).",
     ),
     all_levels: bool = typer.Option(False, "--all", help="Every single-room level of box / ball / key objects."),
+    observe: ObserveName = typer.Option(
+        ObserveName("view"),
+        "--observe",
+        help="What the agent reads: 'view', its own 7x7 views, as a BabyAI agent is given (it keeps a map of what "
+        "it has seen and looks where it can see more); 'grid', the whole grid (a privileged reading).",
+    ),
     episodes: int = typer.Option(
         100,
         "--episodes",
@@ -101,8 +107,16 @@ def babyai(
         transient=True,
     ) as bar:
         task = bar.add_task("episodes", total=episodes * len(names))
-        results = run(agent, names, episodes, seed, lambda level, ep: bar.update(task, advance=1, description=level))
-    screen.print(_table([summary(eps) for eps in results.values()], seed))
+        results = run(
+            agent,
+            names,
+            episodes,
+            seed,
+            lambda level, ep: bar.update(task, advance=1, description=level),
+            value(observe),
+        )
+    screen.print(_table([summary(eps) for eps in results.values()], seed, episodes, value(observe)))
+    screen.print(COLUMNS_EXPLAINED)
     if json_file is not None:
         from robotask.core.artifacts import atomic_write_text
 
@@ -115,11 +129,20 @@ def babyai(
         screen.print(f"wrote {shown(babyai_plot(results, plots))}")
 
 
-def _table(rows: list[dict], seed: int) -> Table:
+COLUMNS_EXPLAINED = (
+    "success: episodes the level's own reward judged done; bot: minigrid's BabyAIBot on the same seeds; steps, bot "
+    "steps: mean steps on the episodes both solved; vs best: steps over the shortest path (pick up and go to, where "
+    "the planner knows it); refused: missions not carried out, by reason; ms: mean time of a decision."
+)
+
+
+def _table(rows: list[dict], seed: int, episodes: int, observe: str) -> Table:
     from rich import box
 
+    reads = "from its own views" if observe == "view" else "reading the whole grid"
     table = Table(
-        title=f"BabyAI, seeds {seed}+: success by the level's own reward, steps where both succeeded",
+        title=f"BabyAI, {episodes} episode{'s' if episodes != 1 else ''} a level from seed {seed}, the agent {reads}: "
+        "success by the level's own reward, steps where both succeeded",
         title_justify="left",
         box=box.SIMPLE_HEAD,
         pad_edge=False,

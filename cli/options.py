@@ -34,6 +34,7 @@ DistName = _choices("DistName", DISTRIBUTIONS)
 SuiteName = _choices("SuiteName", ("thesis", "beyond"))
 PicksName = _choices("PicksName", ("confirm", "say"))
 EvalVerbName = _choices("EvalVerbName", ("pick-up", "go-to"))
+ObserveName = _choices("ObserveName", ("view", "grid"))
 
 
 def value(choice):

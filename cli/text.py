@@ -38,6 +38,8 @@ def visible(text: object, *, lines: bool = False) -> str:
 
 MAX_MESSAGE = 300
 """The longest error line, ``Error: `` included."""
+LONG_WORD = 100
+"""A word (a path, a value) longer than this is shortened in the middle."""
 
 
 def one_line(text: object, limit: int = MAX_MESSAGE - len("Error: ")) -> str:
@@ -50,18 +52,15 @@ def one_line(text: object, limit: int = MAX_MESSAGE - len("Error: ")) -> str:
     True
     """
     line = " ".join(str(text).split())
-    words = line.split(" ")
-    while len(" ".join(words)) > limit:
-        i = max(range(len(words)), key=lambda k: len(words[k]))
-        word = words[i]
-        if len(word) <= 40:
-            break
-        keep = max(32, len(word) - (len(" ".join(words)) - limit) - 3)
-        words[i] = word[: keep // 2] + "..." + word[len(word) - keep // 2 :]
+    if len(line) <= limit:
+        return line
+    words = [
+        w if len(w) <= LONG_WORD else w[: LONG_WORD // 2 - 2] + "..." + w[2 - LONG_WORD // 2 :] for w in line.split()
+    ]
     line = " ".join(words)
-    if len(line) > limit:
-        half = (limit - 3) // 2
-        line = line[:half] + "..." + line[len(line) - half :]
+    if len(line) > limit:  # the start names what is wrong, the end says what to do: the middle goes
+        head = (limit - 3) * 3 // 5
+        line = line[:head] + "..." + line[len(line) - (limit - 3 - head) :]
     return line
 
 

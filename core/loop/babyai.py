@@ -116,6 +116,8 @@ class Episode:
     bot_success: bool = False
     bot_steps: int = 0
     decision_ms: list[float] = field(default_factory=list)
+    observe: str = "grid"
+    """What the agent read: its own views ('view') or the whole grid ('grid')."""
 
 
 def _shortest(env, verb) -> int | None:
@@ -139,15 +141,23 @@ def _shortest(env, verb) -> int | None:
     return max(1, steps - 1) if verb is Verb.GO_TO else steps
 
 
-def play(agent, level: str, seed: int) -> Episode:
-    """One episode of ``level`` from ``seed``: the agent from the level's own mission, then the bot on the same
-    seed; success is the level's own reward (its verifier)."""
+OBSERVE = ("view", "grid")
+"""What the agent reads: its own 7x7 views (what a BabyAI agent is given) or the whole grid (privileged)."""
+
+
+def play(agent, level: str, seed: int, observe: str = "grid") -> Episode:
+    """One episode of ``level`` from ``seed``: the agent from the level's own mission (from its own views, or
+    reading the whole grid), then the bot on the same seed; success is the level's own reward (its verifier)."""
     from robotask.core.loop.agent import Refusal
 
     env = make(level)
     with _quiet():
         obs, _ = env.reset(seed=seed)
-    ep = Episode(level, seed, obs["mission"])
+    ep = Episode(level, seed, obs["mission"], observe=observe)
+    if observe == "view":
+        _play_from_views(agent, env, obs, ep)
+        ep.bot_success, ep.bot_steps = _bot(level, seed)
+        return ep
     plan = None
     try:
         plan = agent.start(env, ep.mission)
@@ -164,6 +174,29 @@ def play(agent, level: str, seed: int) -> Episode:
             ep.actions, ep.steps = plan.actions, len(plan.actions)
     ep.bot_success, ep.bot_steps = _bot(level, seed)
     return ep
+
+
+def _play_from_views(agent, env, obs: dict, ep: Episode) -> None:
+    """The episode as the observation policy plays it: each action from the observation alone."""
+    from robotask.core.loop.agent import Refusal
+
+    policy = agent.policy()
+    reward = 0.0
+    try:
+        policy.reset(obs)
+        assert policy.plan is not None
+        ep.shortest = _shortest(env, policy.plan.task.verb)
+        while True:
+            action = policy.act(obs)
+            ep.actions.append(action)
+            obs, reward, terminated, truncated, _ = env.step(action)
+            if terminated or truncated:
+                break
+    except Refusal as exc:
+        ep.refused, ep.message = exc.reason, str(exc)
+    ep.success, ep.steps = reward > 0 and ep.refused is None, len(ep.actions)
+    if policy.plan is not None:
+        ep.decision_ms = policy.plan.decision_ms[: len(ep.actions)]
 
 
 def _bot(level: str, seed: int) -> tuple[bool, int]:
@@ -191,6 +224,7 @@ def summary(episodes: list[Episode]) -> dict:
     shortest = [e for e in won if e.shortest is not None]
     return {
         "level": episodes[0].level if episodes else None,
+        "observe": episodes[0].observe if episodes else None,
         "episodes": n,
         "success": len(won) / n if n else 0.0,
         "bot_success": sum(e.bot_success for e in episodes) / n if n else 0.0,
@@ -207,15 +241,20 @@ def summary(episodes: list[Episode]) -> dict:
 
 
 def run(
-    agent, levels: list[str], episodes: int, seed: int, on_episode: Callable[[str, Episode], None] | None = None
+    agent,
+    levels: list[str],
+    episodes: int,
+    seed: int,
+    on_episode: Callable[[str, Episode], None] | None = None,
+    observe: str = "grid",
 ) -> dict[str, list[Episode]]:
     """``episodes`` episodes of each level, from seeds ``seed``, ``seed + 1``, ...: the same seeds for every level
-    and for the bot."""
+    and for the bot; ``observe``: what the agent reads (see :data:`OBSERVE`)."""
     out: dict[str, list[Episode]] = {}
     for name in [check_level(level) for level in levels]:
         eps = []
         for i in range(episodes):
-            ep = play(agent, name, seed + i)
+            ep = play(agent, name, seed + i, observe)
             eps.append(ep)
             if on_episode is not None:
                 on_episode(name, ep)
