@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
@@ -314,3 +315,64 @@ def test_two_places_in_one_request_are_refused_never_one_dropped():
 
     tr = load_translator("two").translate("the ball on your left or the box on your right")
     assert not tr.ok and tr.error_kind == "unsupported_relation" and "on your right" in tr.error
+
+
+# --- from what it sees: the policy driven by observations alone -------------------------------------------------
+
+
+def _observed(obs: dict) -> dict:
+    """Only what a BabyAI agent is given, copied: no environment, no grid."""
+    return {"image": obs["image"].copy(), "direction": int(obs["direction"]), "mission": str(obs["mission"])}
+
+
+@pytest.mark.parametrize("level", ["GoToLocal", "PickupLoc", "PutNextLocalS5N3", "OneRoomS12", "PickupDist"])
+def test_the_policy_plays_from_observations_alone(agent, level):
+    import contextlib
+    import io
+
+    from robotask.core.loop.babyai import make
+
+    env = make(level)
+    for seed in range(400, 406):
+        with contextlib.redirect_stdout(io.StringIO()):
+            obs, _ = env.reset(seed=seed)
+        policy = agent.policy()
+        policy.reset(_observed(obs))
+        reward, done = 0.0, False
+        while not done:
+            obs, reward, terminated, truncated, _ = env.step(policy.act(_observed(obs)))
+            done = terminated or truncated
+        assert reward > 0, (level, seed, obs["mission"])
+
+
+def test_babyai_from_views_and_from_the_grid_in_one_json(tmp_path):
+    for observe in ("view", "grid"):
+        out = tmp_path / f"{observe}.json"
+        args = ["babyai", "OneRoomS8", "--episodes", "3", "--seed", "5", "--observe", observe, "--json", str(out)]
+        result = CliRunner().invoke(app, args)
+        assert result.exit_code == 0, result.output
+        data = json.loads(out.read_text())
+        assert data["levels"][0]["observe"] == observe and {e["observe"] for e in data["episodes"]} == {observe}
+        assert data["levels"][0]["success"] == 1.0
+        assert ("own views" if observe == "view" else "whole") in " ".join(result.output.split())
+
+
+@pytest.mark.parametrize(
+    "obs, needle",
+    [
+        ({"image": np.zeros((7, 7)), "direction": 0, "mission": "go to the ball"}, "7x7x3"),
+        ({"image": np.zeros((7, 7, 3), dtype=np.uint8), "mission": "go to the ball"}, "no 'direction'"),
+        (
+            {"image": np.full((7, 7, 3), 42, dtype=np.uint8), "direction": 0, "mission": "go to the ball"},
+            "unknown object indices [42]",
+        ),
+        ({"image": np.zeros((7, 7, 3), dtype=np.uint8), "direction": 7, "mission": "go to the ball"}, "not 0-3"),
+        ("go to the ball", "is a dict"),
+    ],
+)
+def test_a_wrong_observation_is_refused_naming_what_is_wrong(agent, obs, needle):
+    from robotask.core.loop.seen import ObservationError
+
+    with pytest.raises(ObservationError) as err:
+        agent.policy().reset(obs)
+    assert needle in str(err.value)

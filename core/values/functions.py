@@ -92,6 +92,7 @@ class ValueFunctions:
         self.tile_size = net.config.tile_size
         self._tile_features: torch.Tensor | None = None  # the encoder's features of every tile, once
         self._tile_map: tuple[np.ndarray, np.ndarray] | None = None  # per tile: passable, holds an object
+        self._glimpses: dict[tuple, np.ndarray] = {}  # per expression: which tiles it fits, by the map alone
         self._maps: OrderedDict[tuple[bytes, bytes, bytes], torch.Tensor] = OrderedDict()  # values by layout
 
     @classmethod
@@ -269,17 +270,17 @@ class ValueFunctions:
         """(side, side) Boolean: the cells whose object matches ``expr`` as the learned map alone says (the pickup
         value facing it before any backup: its terminal reward), with no recurrence: a cheap first look, which
         :meth:`matching_cells` confirms."""
+        first = getattr(self.net, "first_pickup_values", None)
+        if first is None:  # a network without the method: the full reading
+            return self.matching_cells(codes, expr)
         tasks = expression_tasks(expr, self.voc)
-        flat = torch.as_tensor(codes.reshape(1, -1).astype(np.int64))
-        t = torch.as_tensor(np.array([tasks]))[:, None, :].expand(-1, self.net.n_goals, -1)
-        everywhere = self.net.plan(self._tiles()[flat], None, t, 1)[0]  # (poses, T', G, A)
-        composed = compose(expr, everywhere, self.voc, tasks)[..., PICKUP]
-        facing = room_geometry(codes.shape[-1]).front_cell.reshape(-1)
-        holds = self.object_cells(codes).reshape(-1)[facing]
-        match = (composed.max(dim=-1).values.numpy() > self.threshold) & holds
-        out = np.zeros(codes.size, dtype=bool)
-        out[facing[match]] = True
-        return out.reshape(codes.shape)
+        key = (str(expr), tasks)
+        if key not in self._glimpses:
+            table = first(self._tiles())[:, list(tasks)]  # (codes, T', G): per tile, as a layout's cells are tiles
+            composed = compose(expr, table[..., None], self.voc, tasks)[..., 0]  # (codes, G)
+            holds = self._map_of_tiles()[1] > 0.5
+            self._glimpses[key] = (composed.max(dim=-1).values.numpy() > self.threshold) & holds
+        return self._glimpses[key][codes.astype(np.int64)]
 
     def _map_of_tiles(self) -> tuple[np.ndarray, np.ndarray]:
         """What the network reads of each tile: (passable, holds an object) probabilities, once."""

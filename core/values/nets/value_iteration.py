@@ -118,6 +118,16 @@ class ValueIterationNet(nn.Module):
         at[torch.arange(len(cells)), pose[:, 0] * side + pose[:, 1]] = True
         return torch.where(at[..., None], floor, cells)
 
+    def first_pickup_values(self, cells: torch.Tensor) -> torch.Tensor:
+        """The value of picking up the object of each cell (N, F) before any backup of the recurrence, per task
+        and goal (N, T, G): its terminal reward where the map says a cell holds an object (what the recurrence's
+        pickup value is at its first step)."""
+        holds = torch.sigmoid(self.holds_object(cells).squeeze(-1))  # (N,)
+        reward = torch.einsum("nf,gtf->ntg", cells, self.reward_maps) + self.reward_bias.T[None]
+        s, g = self.step_reward, self.gamma
+        stay = s + g * (s / (1 - g))
+        return holds[:, None, None] * reward + (1 - holds)[:, None, None] * stay
+
     def cell_map(self, cells: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """(passable, holds an object) probabilities per cell (B, cells) of cell features (B, cells, F)."""
         return torch.sigmoid(self.passable(cells).squeeze(-1)), torch.sigmoid(self.holds_object(cells).squeeze(-1))
