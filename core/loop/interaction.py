@@ -269,9 +269,8 @@ class Interaction:
             if partial and not self.actor.glimpses(expr, region):  # nothing like it seen yet: look further
                 if (yield from self.actor.look(self.outcome, tried)):
                     continue
-            cands = yield from self.actor.candidates(expr, self.budget - self.outcome.steps, region)
-            if cands or not (yield from self.actor.look(self.outcome, tried)):
-                return cands
+            # seen (or nothing left to see): reachable now, or the way is to be cleared
+            return (yield from self.actor.candidates(expr, self.budget - self.outcome.steps, region))
 
     def _elsewhere(
         self, expr: Expr, part: Part, region: Region | None

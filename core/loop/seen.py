@@ -175,10 +175,10 @@ class SeenMap:
         near[:, :-1] |= free[:, 1:]
         return ((part == UNSEEN) & near)[1:-1, 1:-1]
 
-    def revealed(self, x: int, y: int, d: int, size: int = 7) -> int:
-        """How many cells never seen next to a cell seen to be free (inside the room for sure) the view from the map
-        pose (x, y, d) would show, with minigrid's own rule of what hides what (walls hide what is behind them; a
-        cell never seen is taken to hide nothing)."""
+    def revealed(self, x: int, y: int, d: int, size: int = 7) -> tuple[int, int]:
+        """How many cells never seen next to a cell seen to be free (inside the room for sure), and how many cells
+        never seen at all, the view from the map pose (x, y, d) would show, with minigrid's own rule of what hides
+        what (walls hide what is behind them; a cell never seen is taken to hide nothing)."""
         half = size // 2
         dx, dy = DIR_VEC[d]
         rx, ry = -dy, dx
@@ -205,7 +205,7 @@ class SeenMap:
                     seen[i - 1, j] = True
                     if j > 0:
                         seen[i - 1, j - 1] = seen[i, j - 1] = True
-        return int((seen & (frontier == 1)).sum())
+        return int((seen & (frontier == 1)).sum()), int((seen & (view == UNSEEN)).sum())
 
     def _frontier_cells(self) -> np.ndarray:
         """(CANVAS, CANVAS) Boolean: the cells never seen next to a cell seen to be free."""
@@ -225,8 +225,9 @@ class SeenMap:
         fx, fy = x + DIR_VEC[d][0], y + DIR_VEC[d][1]
         if self.cells[fx, fy] == EMPTY:
             options.append((Action.FORWARD, fx, fy, d))
-        gains = [(self.revealed(px, py, pd), -i, int(a)) for i, (a, px, py, pd) in enumerate(options)]
-        gain, _, action = max(gains)
+        # the most unseen cells surely inside the room first, then the most unseen cells at all
+        gains = [(*self.revealed(px, py, pd), -i, int(a)) for i, (a, px, py, pd) in enumerate(options)]
+        gain, _, _, action = max(gains)
         return action if gain > 0 else None
 
     def pose(self) -> tuple[int, int, int]:
