@@ -386,16 +386,29 @@ class Actor:
     def _put_aside(
         self, codes: np.ndarray, pose: np.ndarray, left: int, view: np.ndarray, target: Expr, turns: int
     ) -> tuple[Action, int]:
-        """Carrying an object that was in the way: drop it in front where the target stays reachable, else turn
-        (and, after a full turn, step forward) to find such a cell. Returns the action and the turns made."""
+        """Carrying an object that was in the way: drop it in a cell next to the agent where the target stays
+        reachable, the one the fewest turns away (dropping in front, turning towards it the shorter way); where no
+        cell around will do, step on and look again. Returns the action and the turns made."""
         x, y, d = (int(v) for v in pose[0])
-        fx, fy = x + DIR_VEC[d][0], y + DIR_VEC[d][1]
-        if codes[fx, fy] == EMPTY and not self.values.object_cells(codes)[fx, fy]:
+        objects = self.values.object_cells(codes)
+        for turn, heading in (
+            (None, d),
+            (Action.LEFT, (d - 1) % 4),
+            (Action.RIGHT, (d + 1) % 4),
+            (Action.LEFT, (d + 2) % 4),
+        ):
+            fx, fy = x + DIR_VEC[heading][0], y + DIR_VEC[heading][1]
+            if codes[fx, fy] != EMPTY or objects[fx, fy]:
+                continue
             placed = view.copy()
             placed[fx, fy] = WALL  # where it will stand: in the way like any wall
-            if self._reachable(placed, pose, target, left - 1):
-                return Action.DROP, 0
-        if turns >= 3 and codes[fx, fy] == EMPTY:  # no cell around will do: move on and look again
+            steps = left - 1 - (0 if turn is None else 1 if heading != (d + 2) % 4 else 2)
+            turned = pose.copy()
+            turned[0, 2] = heading
+            if self._reachable(placed, turned, target, steps):
+                return (Action.DROP, 0) if turn is None else (turn, turns + 1)
+        fx, fy = x + DIR_VEC[d][0], y + DIR_VEC[d][1]
+        if codes[fx, fy] == EMPTY and not objects[fx, fy]:  # no cell around will do: move on and look again
             return Action.FORWARD, 0
         return Action.LEFT, turns + 1
 
