@@ -328,15 +328,18 @@ def eval_(
                    (not counted among the questions)
       transl. err  instructions or answers the translator could not read
       rejected     (--translator) episodes whose instruction was rejected
-      read back    (--translator) episodes whose instruction was read back to confirm
+      read back    (--translator) episodes whose instruction was read back to
+                 confirm
 
     \b
     Examples:
       robotask eval --strategy q --setting 2
-      robotask eval --strategy up+q --colour-dist skewed --type-dist skewed --rule risk --risk 0.05
+      robotask eval --strategy up+q --colour-dist skewed --type-dist skewed \\
+          --rule risk --risk 0.05
       robotask eval --suite thesis --runs 10 --out eval-report
       robotask eval --suite beyond --out eval-beyond
-      robotask eval --room 8 --distractors 8 --strategy baseline --strategy q --setting 2
+      robotask eval --room 8 --distractors 8 --strategy baseline --strategy q \\
+          --setting 2
     """
     from robotask.core.rules import DEFAULT_HALF_LIFE, check_half_life, check_risk, rule_class
 

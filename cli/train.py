@@ -94,7 +94,8 @@ def train_values_cmd(
     \b
     Examples:
       robotask train values --world two --steps 160000 --threads 1
-      robotask train values --world two --init-from runs/vin2-two --out models/values-two --overwrite
+      robotask train values --world two --init-from runs/vin2-two \\
+          --out models/values-two --overwrite
       robotask train values --world two --room 8 --steps 20000 --out runs/room8
     """
     config = _values_config(check_world(world), settings)
@@ -259,8 +260,10 @@ def train_translator_cmd(
     \b
     Examples:
       robotask train translator --world two --threads 2
-      robotask train translator --world three --out models/translator-three --overwrite
-      robotask train translator --world two --grammar-examples 0   (the template corpus alone)
+      robotask train translator --world three --out models/translator-three \\
+          --overwrite
+      robotask train translator --world two --grammar-examples 0
+          (the template corpus alone)
     """
     import torch
 

@@ -268,3 +268,41 @@ def test_the_command_list_says_whole_sentences(group):
     result = runner.invoke(app, [*group, "--help"], terminal_width=80)
     listed = result.output.split("Commands:", 1)[1]
     assert "..." not in listed and "…" not in listed
+
+
+HELP_COMMANDS = [
+    [],
+    ["say"],
+    ["chat"],
+    ["eval"],
+    ["babyai"],
+    ["translate"],
+    ["scene"],
+    ["profile"],
+    ["profile", "show"],
+    ["profile", "list"],
+    ["profile", "reset"],
+    ["profile", "set"],
+    ["train"],
+    ["train", "values"],
+    ["train", "translator"],
+]
+
+
+def _help_words(command: list[str], columns: int) -> tuple[str, list[str]]:
+    out = CliRunner().invoke(app, [*command, "--help"], env={"COLUMNS": str(columns), "NO_COLOR": "1"}).output
+    words: list[str] = []
+    for token in out.split():
+        if words and words[-1].endswith("-") and len(words[-1]) > 1 and not words[-1].startswith("-"):
+            words[-1] += token  # a word broken at its own hyphen ("two-" / "attribute") is whole
+        else:
+            words.append(token)
+    return out, words
+
+
+@pytest.mark.parametrize("command", HELP_COMMANDS, ids=lambda c: " ".join(c) or "robotask")
+def test_every_help_fits_80_columns_with_no_word_broken(command):
+    narrow, words = _help_words(command, 80)
+    _, wide = _help_words(command, 1000)
+    assert all(len(line) <= 80 for line in narrow.splitlines()), [s for s in narrow.splitlines() if len(s) > 80]
+    assert set(words) <= set(wide), sorted(set(words) - set(wide))  # a broken word shows as two new ones

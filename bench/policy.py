@@ -1,0 +1,55 @@
+"""Decisions of the observation policy: milliseconds per decision (mean, median, 95th percentile) over whole
+episodes of a level, from the agent's own views (the observation dict alone), on one torch thread.
+
+    python bench/policy.py --level OneRoomS20 --episodes 100 --seed 0
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import statistics
+
+from robotask.core.loop.agent import Agent, Refusal
+from robotask.core.loop.babyai import make
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--level", default="OneRoomS20")
+    ap.add_argument("--episodes", type=int, default=100)
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args()
+    agent = Agent.for_world("two")
+    env = make(args.level)
+    times: list[float] = []
+    wins = 0
+    for i in range(args.episodes):
+        with contextlib.redirect_stdout(io.StringIO()):
+            obs, _ = env.reset(seed=args.seed + i)
+        policy = agent.policy()
+        reward, steps = 0.0, 0
+        try:
+            policy.reset(obs)
+            while True:
+                obs, reward, terminated, truncated, _ = env.step(policy.act(obs))
+                steps += 1
+                if terminated or truncated:
+                    break
+        except Refusal:
+            pass
+        wins += reward > 0
+        if policy.plan is not None:
+            times += policy.plan.decision_ms[:steps]
+    times.sort()
+    p95 = times[int(0.95 * (len(times) - 1))]
+    print(
+        f"{args.level}, {args.episodes} episodes from seed {args.seed}, from the agent's own views: success "
+        f"{wins / args.episodes:.1%}; {len(times)} decisions, ms each: mean {statistics.mean(times):.2f}, median "
+        f"{statistics.median(times):.2f}, 95th percentile {p95:.2f}"
+    )
+
+
+if __name__ == "__main__":
+    main()
