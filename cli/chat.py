@@ -48,15 +48,19 @@ CHAT_HELP = """What you can say, in your own words:
   go to the blue box                 go to a ball on your left
   put the red ball next to the box   put it next to the grey key
   drop it (put down what I carry)
-Places: on your left / right, in front of you, behind you, the nearest, the farthest, the leftmost, at the
-top, in a corner, next to the green box. They refer to where I stand when you ask.
-When your words fit more than one object I ask which one you mean, unless your profile knows. Answer with
-a colour or type ("red", "the box"), a place ("the one on the left"), "either", or "neither" to stop.
-After I pick something you left open, say "no, the blue one" at the next prompt to change it: it works
-after every verb.
-The scene goes on: what I hold stays in my hand until you say drop, put or pick up something else.
-Commands, at any prompt (a question's too): new (another scene), profile (what I have learned about
-you), cancel (drop the request under way), help or ? (this), quit (or Ctrl-D, Ctrl-C)."""
+Places: on your left / right, in front of you, behind you, the nearest,
+the farthest, the leftmost, at the top, in a corner, next to the green box.
+They refer to where I stand when you ask.
+When your words fit more than one object I ask which one you mean, unless
+your profile knows. Answer with a colour or type ("red", "the box"), a place
+("the one on the left"), "either", or "neither" to stop.
+After I pick something you left open, say "no, the blue one" at the next
+prompt to change it: it works after every verb.
+The scene goes on: what I hold stays in my hand until you say drop, put or
+pick up something else.
+Commands, at any prompt (a question's too): new (another scene), profile (what
+I have learned about you), cancel (drop the request under way), help or ?
+(this), quit (or Ctrl-D, Ctrl-C)."""
 
 
 @guarded

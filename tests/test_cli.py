@@ -306,3 +306,9 @@ def test_every_help_fits_80_columns_with_no_word_broken(command):
     _, wide = _help_words(command, 1000)
     assert all(len(line) <= 80 for line in narrow.splitlines()), [s for s in narrow.splitlines() if len(s) > 80]
     assert set(words) <= set(wide), sorted(set(words) - set(wide))  # a broken word shows as two new ones
+
+
+def test_chat_help_fits_80_columns():
+    from robotask.cli.chat import CHAT_HELP
+
+    assert all(len(line) <= 80 for line in CHAT_HELP.splitlines())
