@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib
+import re
 from difflib import get_close_matches
 from typing import Any
 
@@ -23,6 +24,31 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
 }
 """Every sub-command: its module, the function (or Typer group) in it, and its line in the command list (one
 whole sentence). A command's module is imported only when that command runs or shows its help."""
+
+
+_VALIDATOR_WORDS = (
+    (re.compile(r"^Value error, "), ""),
+    (re.compile(r"Input should be less than or equal to (\S+)"), r"it must be at most \1"),
+    (re.compile(r"Input should be greater than or equal to (\S+)"), r"it must be at least \1"),
+    (re.compile(r"Input should be less than (\S+)"), r"it must be less than \1"),
+    (re.compile(r"Input should be greater than (\S+)"), r"it must be more than \1"),
+    (re.compile(r"Input should be a valid integer.*"), "it is not a whole number"),
+    (re.compile(r"Input should be a valid number.*"), "it is not a number"),
+)
+
+
+def plain_words(message: str) -> str:
+    """A message of the option validator in robotask's words ("Input should be less than or equal to 18": "it
+    must be at most 18").
+
+    >>> plain_words("Value error, 'four' is not one of 'two', 'three'.")
+    "'four' is not one of 'two', 'three'."
+    >>> plain_words("Input should be less than or equal to 18")
+    'it must be at most 18'
+    """
+    for pattern, words in _VALIDATOR_WORDS:
+        message = pattern.sub(words, message)
+    return message
 
 
 class LazyCommands(TyperGroup):
@@ -54,6 +80,13 @@ class LazyCommands(TyperGroup):
         rows = [(name, short_help) for name, (_, _, short_help) in COMMANDS.items()]
         with formatter.section("Commands"):
             formatter.write_dl(rows)
+
+    def invoke(self, ctx: typer.Context) -> Any:
+        try:
+            return super().invoke(ctx)
+        except typer.BadParameter as exc:  # a bad option value: said in robotask's words, not the validator's
+            exc.message = plain_words(exc.message)
+            raise
 
     def resolve_command(self, ctx: typer.Context, args: list[str]) -> Any:
         if args and args[0] not in COMMANDS and not args[0].startswith("-"):
