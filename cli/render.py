@@ -111,15 +111,18 @@ def render_scene(
     width = 4 if any(d.material for d in at.values()) else 3  # characters per cell: the code and a space
     style = (lambda s: Style()) if plain else (lambda s: s)
     grid = Text()
+    # the walls left and right are one character wide, so that an 18x18 room of the three-attribute world fits
+    # 80 columns (3 + 1 + 18 * 4 + 1)
+    cells = lambda x: 1 if x in (0, size - 1) else width  # noqa: E731
     grid.append(
-        "   " + "".join(f"{x:<{width}}" if 0 < x < size - 1 else " " * width for x in range(size)) + "\n",
+        "   " + "".join(f"{x:<{width}}" if 0 < x < size - 1 else " " * cells(x) for x in range(size)) + "\n",
         style(Style(dim=True)),
     )
     for y in range(size):
         grid.append(f"{y:>2} " if 0 < y < size - 1 else "   ", style(Style(dim=True)))
         for x in range(size):
             if x in (0, size - 1) or y in (0, size - 1):
-                grid.append(("#" if plain else "█") * width, style(WALL_STYLE))
+                grid.append(("#" if plain else "█") * cells(x), style(WALL_STYLE))
             elif (x, y) == tuple(agent_pos):
                 arrow = (PLAIN_ARROWS if plain else ARROWS)[agent_dir]
                 grid.append(f"{arrow:<{width}}", style(AGENT_STYLE))

@@ -21,7 +21,7 @@ def test_scene_renders_with_legend():
     assert result.exit_code == 0
     assert "goal: the blue plastic key" in result.output
     assert "facing up" in result.output
-    assert result.output.count("██") >= 24
+    assert result.output.count("█") >= 24  # the walls
     again = runner.invoke(app, ["scene", "--world", "three", "--seed", "4", "--setting", "2", "--ambiguity", "colour"])
     assert again.output == result.output
 
@@ -156,7 +156,7 @@ def test_plain_scene_is_ascii_and_names_every_object_by_letters(world, seed):
         )
         row = next(line for line in grid.splitlines() if line[:3].strip() == str(obj.pos[1]))
         width = 4 if world == "three" else 3
-        assert row[3 + width * obj.pos[0] :][: len(code)] == code, (obj, row)
+        assert row[3 + 1 + width * (obj.pos[0] - 1) :][: len(code)] == code, (obj, row)  # the wall column is 1 wide
         assert f"{code}  {obj.desc.words()} at column {obj.pos[0]}, row {obj.pos[1]}" in result.output
 
 
