@@ -11,7 +11,7 @@ from __future__ import annotations
 import random
 from collections.abc import Callable, Generator
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 from robotask.core.attributes import ObjectDesc, Vocabulary
 from robotask.core.dynamics import DIR_VEC, FIRST_OBJECT, Action
@@ -89,7 +89,7 @@ class Interaction:
     """One request in one scene. ``env`` is a minigrid environment (robotask's room, or any of box / ball / key
     objects) already reset to the scene."""
 
-    env: Environment
+    env: Environment | None
     values: Values
     translate: Callable[[str], Translation]
     user: User
@@ -117,7 +117,9 @@ class Interaction:
         self.voc: Vocabulary = self.values.voc
         self._strategy = strategy_named(self.strategy)
         self.budget: int = self.values.spec.budget if self.max_steps is None else self.max_steps
-        self.room: RoomView = self.seen if self.seen is not None else Room(self.env, self.voc)
+        if self.seen is None and self.env is None:
+            raise ValueError("an interaction needs an environment, or what the agent has seen of one")
+        self.room: RoomView = self.seen if self.seen is not None else Room(cast(Environment, self.env), self.voc)
         self.actor = Actor(self.room, self.values, self.budget, self._emit)
         self.outcome = Outcome("", None, [])
         self.talk = self._dialogue()
