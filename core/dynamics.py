@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import IntEnum
 from functools import cache
+from typing import Any
 
 import numpy as np
 
@@ -78,7 +79,7 @@ class RoomGeometry:
         """(4n,) the pose row one cell ahead (the pose itself where that cell is outside the room)."""
         return self.neighbours[2 * self.poses :]
 
-    def pose_rows(self, pose):
+    def pose_rows(self, pose: Any) -> Any:
         """The rows of poses (..., 3) (numpy or torch) among the flattened (heading, interior cell) poses."""
         inner = self.size - 2
         return pose[..., 2] * (inner * inner) + (pose[..., 0] - 1) * inner + pose[..., 1] - 1

@@ -10,9 +10,11 @@ from __future__ import annotations
 import importlib.abc
 import importlib.util
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from contextlib import AbstractContextManager
+from importlib.machinery import ModuleSpec
 from types import ModuleType
+from typing import Any
 
 
 class _Around(importlib.abc.MetaPathFinder):
@@ -22,7 +24,9 @@ class _Around(importlib.abc.MetaPathFinder):
     def __init__(self, name: str, around: Callable[[], AbstractContextManager], package: bool = False) -> None:
         self.name, self.around, self.package = name, around, package
 
-    def find_spec(self, fullname, path, target=None):  # noqa: D102 (importlib's signature)
+    def find_spec(
+        self, fullname: str, path: Sequence[str] | None, target: ModuleType | None = None
+    ) -> ModuleSpec | None:  # noqa: D102 (importlib's signature)
         if fullname != self.name and not (self.package and fullname.startswith(self.name + ".")):
             return None
         at = sys.meta_path.index(self)
@@ -37,7 +41,7 @@ class _Around(importlib.abc.MetaPathFinder):
         return spec
 
 
-def _find_below(fullname, path, target):
+def _find_below(fullname: str, path: Sequence[str] | None, target: ModuleType | None) -> ModuleSpec | None:
     for finder in sys.meta_path:
         find = getattr(finder, "find_spec", None)
         if find is not None and (spec := find(fullname, path, target)) is not None:
@@ -49,14 +53,14 @@ class _AroundLoader(importlib.abc.Loader):
     def __init__(self, loader: importlib.abc.Loader, around: Callable[[], AbstractContextManager]) -> None:
         self._loader, self._around = loader, around
 
-    def create_module(self, spec):  # noqa: D102
+    def create_module(self, spec: ModuleSpec) -> ModuleType | None:  # noqa: D102
         return self._loader.create_module(spec)
 
     def exec_module(self, module: ModuleType) -> None:  # noqa: D102
         with self._around():
             self._loader.exec_module(module)
 
-    def __getattr__(self, name: str):
+    def __getattr__(self, name: str) -> Any:
         return getattr(self._loader, name)
 
 

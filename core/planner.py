@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 from collections.abc import Iterable
+from typing import Any
+
+import numpy as np
 
 from robotask.core.dynamics import (
     DIR_VEC,
@@ -83,9 +86,9 @@ def optimal_steps(
 
 
 def extended_values(
-    codes,
+    codes: np.ndarray,
     n_goals: int,
-    membership,
+    membership: Any,
     r_max: float,
     r_min: float,
     r_min_bar: float,
@@ -93,7 +96,7 @@ def extended_values(
     gamma: float,
     first_object: int = FIRST_OBJECT,
     iterations: int = 40,
-):
+) -> np.ndarray:
     """Exact extended values of one layout by value iteration (an oracle for diagnostics and tests).
 
     Args:
@@ -104,7 +107,6 @@ def extended_values(
         (size, size, 4, tasks, goals, 4) values for every agent pose on an empty cell (other poses are NaN),
         actions left, right, forward, pickup.
     """
-    import numpy as np
 
     member = np.asarray(membership, dtype=bool)
     size = codes.shape[0]

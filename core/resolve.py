@@ -7,13 +7,17 @@ the environment's object list.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 from robotask.core.attributes import ObjectDesc, Vocabulary
 from robotask.core.profile import Profile
 from robotask.core.questions import VALUES, differing_classes, options, plan  # noqa: F401 (re-exported)
 
+if TYPE_CHECKING:
+    from robotask.core.expr import Expr
 
-def matches(expr, desc: ObjectDesc, voc: Vocabulary) -> bool:
+
+def matches(expr: Expr, desc: ObjectDesc, voc: Vocabulary) -> bool:
     """Whether the object ``desc`` satisfies the Boolean expression ``expr`` (logic on the descriptor)."""
     from robotask.core.expr import And, Not, Token
 
@@ -25,10 +29,10 @@ def matches(expr, desc: ObjectDesc, voc: Vocabulary) -> bool:
     return all(results) if isinstance(expr, And) else any(results)
 
 
-def truth_table(expr, voc: Vocabulary, anything: bool = False) -> tuple[bool, ...]:
+def truth_table(expr: Expr | None, voc: Vocabulary, anything: bool = False) -> tuple[bool, ...]:
     """Which goals of the world ``expr`` selects (``anything``: every goal, a request with no preference): two
     expressions mean the same when their tables are equal."""
-    return tuple(anything or matches(expr, g, voc) for g in voc.goals)
+    return tuple(anything or (expr is not None and matches(expr, g, voc)) for g in voc.goals)
 
 
 def expected_questions(candidates: Sequence[ObjectDesc], voc: Vocabulary, profile: Profile) -> float:

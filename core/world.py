@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+import random
 from dataclasses import dataclass, replace
 from functools import cache
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from gymnasium import spaces
@@ -19,6 +20,9 @@ from robotask.core.dynamics import EMPTY, FIRST_OBJECT, WALL
 from robotask.core.errors import InvalidInput
 from robotask.core.planner import optimal_steps
 from robotask.core.spec import SETTINGS, WorldSpec  # noqa: F401 (SETTINGS re-exported)
+
+if TYPE_CHECKING:
+    from robotask.core.expr import Expr
 
 METAL_SHADE = 0.55
 SAMPLE_TRIES = 10_000
@@ -127,7 +131,7 @@ def sample_scene(
     for _ in range(SAMPLE_TRIES):
         distractors = [_random_desc(voc, rng, {ambiguity: goal.value(ambiguity)}) for _ in range(sharing)]
         distractors += [_random_desc(voc, rng) for _ in range(spec.distractors - sharing)]
-        rng.shuffle(distractors)  # type: ignore[arg-type]
+        rng.shuffle(distractors)
         picks = rng.choice(len(cells), size=2 + spec.distractors, replace=False)
         positions = [cells[i] for i in picks]
         objects = tuple(PlacedObject(d, p) for d, p in zip([goal, *distractors], positions[1:]))
@@ -391,7 +395,7 @@ class PickupEnv(MiniGridEnv):
             }
         )
 
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):  # type: ignore[override]
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
         self._requested = (options or {}).get("scene")
         return super().reset(seed=seed)
 
@@ -446,12 +450,12 @@ class PickupEnv(MiniGridEnv):
         grid = symbolic_grid(self.world, codes, tuple(self.agent_pos), int(self.agent_dir))
         return {"rgb": self.frame(codes=codes), "grid": grid}
 
-    def render(self) -> np.ndarray | None:  # type: ignore[override]
+    def render(self) -> np.ndarray | None:
         if self.render_mode == "rgb_array":
             return self.frame()
         return None
 
-    def step(self, action: int):  # type: ignore[override]
+    def step(self, action: int) -> tuple[Any, float, bool, bool, dict[str, Any]]:  # type: ignore[override]
         carried_before = self.carrying
         if action in (self.actions.pickup, self.actions.drop, self.actions.toggle):
             self._codes = None  # the layout may change
@@ -471,7 +475,7 @@ SCENE_DRAWS = 1000
 """Scenes tried for one that holds an object the words fit, before the last one drawn is used as it is."""
 
 
-def reset_to_a_scene_for(env: PickupEnv, expr, rng, draws: int = SCENE_DRAWS) -> int:
+def reset_to_a_scene_for(env: PickupEnv, expr: Expr | None, rng: random.Random, draws: int = SCENE_DRAWS) -> int:
     """Reset ``env`` to a new scene that holds at least one object ``expr`` fits (any object when ``expr`` is None)
     that can be fetched within the step budget, as the thesis' episodes always hold their target; returns the
     scene's seed (``env.reset(seed=...)`` gives it

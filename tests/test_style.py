@@ -1,4 +1,5 @@
-"""The linter and the formatter pass on the tree (ruff: lint and format, as configured in pyproject.toml)."""
+"""The tools that check the code pass on the tree: ruff (lint and format) and mypy (strict on core/), as
+pyproject.toml configures them."""
 
 from __future__ import annotations
 
@@ -32,11 +33,20 @@ def test_ruff_passes(args):
     reason="mypy is installed by the test extra",
 )
 def test_mypy_passes_on_core(tmp_path):
-    """The framework type-checks (mypy's default mode; the package is read as ``robotask`` through a link)."""
+    """The framework type-checks under mypy's strict mode as pyproject.toml configures it (the package is read as
+    ``robotask`` through a link)."""
     mypy = shutil.which("mypy") or str(Path(sys.executable).parent / "mypy")
     (tmp_path / "robotask").symlink_to(ROOT, target_is_directory=True)
     out = subprocess.run(
-        [mypy, "-p", "robotask.core", "--ignore-missing-imports", "--cache-dir", str(tmp_path / ".mypy_cache")],
+        [
+            mypy,
+            "-p",
+            "robotask.core",
+            "--config-file",
+            str(ROOT / "pyproject.toml"),
+            "--cache-dir",
+            str(tmp_path / ".mypy_cache"),
+        ],
         cwd=tmp_path,
         capture_output=True,
         text=True,

@@ -15,10 +15,14 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import torch
 
 from robotask.core.expr import Expr, canonical
+
+if TYPE_CHECKING:
+    from robotask.core.attributes import Vocabulary
 
 THRESHOLDS = (0.0, 0.001, 0.01, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 0.9, 1.01)
 """The thresholds a table reports (1.01: never act without a read-back)."""
@@ -49,7 +53,7 @@ def attribute_exception(reader: Expr | None) -> bool:
     return bool(positive) and bool(excepted) and len(positive) + len(excepted) == len(reader.operands)
 
 
-def plain_construction(reader: Expr | None, text: str, exactly: bool, voc) -> bool:
+def plain_construction(reader: Expr | None, text: str, exactly: bool, voc: Vocabulary) -> bool:
     """Whether the reader's reading is of a construction it reads right wherever every word is written as it
     knows it (``exactly``) and the T5 differs:
 
@@ -68,7 +72,7 @@ def plain_construction(reader: Expr | None, text: str, exactly: bool, voc) -> bo
     if not exactly or reader is None:
         return False
 
-    def single_negation(e) -> bool:
+    def single_negation(e: Expr) -> bool:
         return isinstance(e, Not) and isinstance(e.operand, Token)
 
     if single_negation(reader) or (isinstance(reader, And) and all(single_negation(o) for o in reader.operands)):
@@ -76,9 +80,9 @@ def plain_construction(reader: Expr | None, text: str, exactly: bool, voc) -> bo
     if not isinstance(reader, Or):
         return False
 
-    def typed(e) -> bool:
+    def typed(e: Expr) -> bool:
         if isinstance(e, Token):
-            return voc.token_class.get(str(e)) == "type"
+            return bool(voc.token_class.get(str(e)) == "type")
         return isinstance(e, And) and any(typed(o) for o in e.operands if not isinstance(o, Not))
 
     said = text.lower()
@@ -88,7 +92,7 @@ def plain_construction(reader: Expr | None, text: str, exactly: bool, voc) -> bo
     return own_determiner is not None and each_named and all(typed(o) for o in reader.operands)
 
 
-def impossible_against(t5: Expr | None, reader: Expr | None, asks_or: bool, voc) -> bool:
+def impossible_against(t5: Expr | None, reader: Expr | None, asks_or: bool, voc: Vocabulary) -> bool:
     """Whether the T5's reading fits no object of the world at all ("box AND (red OR green) AND ball") where the
     request says "or" and the reader reads a disjunction of whole phrases ("the red ball or the green box"): the
     T5's known weakness (the scope of OR over noun phrases) against a construction the reader handles, so the T5's
@@ -102,7 +106,7 @@ def impossible_against(t5: Expr | None, reader: Expr | None, asks_or: bool, voc)
     return not any(truth_table(t5, voc, False)) and any(truth_table(reader, voc, False))
 
 
-def reading_symbols(expression: Expr | None, no_preference: bool, voc) -> list[str]:
+def reading_symbols(expression: Expr | None, no_preference: bool, voc: Vocabulary) -> list[str]:
     """The output symbols of a reading, as the T5 would write it (canonical form; ANY for no preference)."""
     from robotask.core.language.symbols import target_symbols
 
@@ -112,7 +116,7 @@ def reading_symbols(expression: Expr | None, no_preference: bool, voc) -> list[s
 
 
 @torch.no_grad()
-def reading_likelihood(translator, texts: list[str], readings: list[list[str]]) -> list[float]:
+def reading_likelihood(translator: Any, texts: list[str], readings: list[list[str]]) -> list[float]:
     """Per text, the least probability the T5 gives a symbol of ``readings`` (the end included), teacher-forced
     under the world's symbols (as in training; the decoder's per-text rules are left out, so a reading the rules
     would rule out is still scored). 0.0 where a reading holds a symbol the T5 cannot write."""
@@ -178,7 +182,7 @@ def choose_threshold(table: list[ThresholdRow], max_wrong_rate: float = MAX_WRON
     return chosen
 
 
-def differing_readings(translator, examples) -> tuple[list[float], list[bool]]:
+def differing_readings(translator: Any, examples: Any) -> tuple[list[float], list[bool]]:
     """On examples with a known meaning: for each whose T5 and reader readings differ (the reader having one), the
     :func:`support` of the reader's reading and whether that reading is the meaning. The examples go through
     :meth:`Translator.translate_many` as any request does, every differing reading given its support."""

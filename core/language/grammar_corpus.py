@@ -5,6 +5,7 @@ only where the decoder's rules admit their target."""
 from __future__ import annotations
 
 import random
+from typing import Any
 
 from robotask.core.attributes import Vocabulary
 from robotask.core.expr import canonical
@@ -37,7 +38,7 @@ def grammar_examples(voc: Vocabulary, seed: int, n: int, held_out: bool = False)
     return out
 
 
-def decodable(checker, text: str, target: str) -> bool:
+def decodable(checker: Any, text: str, target: str) -> bool:
     """Whether the decoder's rules for ``text`` admit ``target``: only tokens the text names, every attribute word
     accounted for, NOT and OR only where a word asks for them."""
     symbols = target.replace("(", " ").replace(")", " ").split()

@@ -47,7 +47,7 @@ def encode_text(text: str) -> list[int]:
     return [b + BYTE_OFFSET for b in data] + [EOS]
 
 
-def build_t5(config: TranslatorConfig, voc: Vocabulary):
+def build_t5(config: TranslatorConfig, voc: Vocabulary) -> Any:
     from transformers import T5Config, T5ForConditionalGeneration
 
     # T5Config takes the generation settings as keywords its signature does not list
@@ -83,7 +83,7 @@ def default_lite_config(config: TranslatorConfig) -> dict:
     }
 
 
-def _is_lite(model) -> bool:
+def _is_lite(model: Any) -> bool:
     from robotask.core.language.t5_lite import T5Lite
 
     return isinstance(model, T5Lite)
@@ -233,7 +233,9 @@ def _sort_header_metadata(path: Path) -> None:
 class Translator:
     """A trained translator of one world: greedy constrained decoding plus rejection of unknown words."""
 
-    def __init__(self, model, voc: Vocabulary, manifest: dict, symbols_to_ids: dict[str, int] | None = None) -> None:
+    def __init__(
+        self, model: Any, voc: Vocabulary, manifest: dict, symbols_to_ids: dict[str, int] | None = None
+    ) -> None:
         """``model``: a transformers T5ForConditionalGeneration (training, user checkpoints) or a T5Lite."""
         self.model, self.voc, self.manifest = (model if _is_lite(model) else model.eval()), voc, manifest
         self.symbols = output_symbols(voc)
@@ -298,7 +300,7 @@ class Translator:
         accounted for, so none is dropped; NOT and OR only where a word of the text asks for them; brackets only
         around AND or OR."""
 
-        def ids(tokens) -> list[int]:
+        def ids(tokens: Any) -> list[int]:
             return [self.symbol_ids[t] for t in sorted(tokens) if t in self.symbol_ids]
 
         named, named_groups = self.words.named(text)
@@ -309,7 +311,12 @@ class Translator:
         return Prefix(MAX_OUTPUT, tokens, [g for g in groups if g], self.words.operators(text))
 
     def generate(
-        self, input_ids: torch.Tensor, mask: torch.Tensor, choose, texts: list[str] | None = None, rules: str = "all"
+        self,
+        input_ids: torch.Tensor,
+        mask: torch.Tensor,
+        choose: Any,
+        texts: list[str] | None = None,
+        rules: str = "all",
     ) -> tuple[list[list[str]], list[torch.Tensor]]:
         """Constrained autoregressive decoding. ``choose(log_probs)`` returns (next ids, a per-row score of the
         choice); with ``texts`` (the rows' inputs) each row produces only the ids its :meth:`prefix` under
@@ -357,7 +364,7 @@ class Translator:
         """Greedy constrained decoding: the output symbols and a confidence (the lowest chosen-symbol probability)."""
         input_ids, mask = self._input_ids(texts)
 
-        def greedy(logp: torch.Tensor):
+        def greedy(logp: torch.Tensor) -> Any:
             best, nxt = logp.max(dim=-1)
             return nxt, best
 

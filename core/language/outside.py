@@ -7,9 +7,14 @@ import re
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from robotask.core.attributes import vocabulary
 from robotask.core.expr import parse
+
+if TYPE_CHECKING:
+    from robotask.core.expr import Expr
+    from robotask.core.language.model import Translation
 
 OUTSIDE_SET = Path(__file__).resolve().parents[2] / "tests" / "data" / "outside_requests.tsv"
 VERDICTS = ("right", "confirmed", "refused", "confidently wrong", "silently dropped", "asked back wrong")
@@ -72,14 +77,14 @@ def task_of(meaning: str) -> tuple[str, str, str | None, str | None]:
     return verb, expr.strip(), place, anchor
 
 
-def truth(world: str, expr=None, anything: bool = False) -> tuple[bool, ...]:
+def truth(world: str, expr: Expr | None = None, anything: bool = False) -> tuple[bool, ...]:
     """The truth table of ``expr`` over every object of ``world`` (:func:`robotask.core.resolve.truth_table`)."""
     from robotask.core.resolve import truth_table
 
     return truth_table(expr, vocabulary(world), anything)
 
 
-def verdict(line: Line, tr) -> str:
+def verdict(line: Line, tr: Translation) -> str:
     """How the translation ``tr`` of ``line`` fares (one of :data:`VERDICTS`)."""
     acted = tr.ok and (tr.expression is not None or tr.no_preference or getattr(tr, "task", None) is not None)
     if line.meaning.startswith("!"):

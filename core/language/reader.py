@@ -24,6 +24,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import Any
 
 from robotask.core.attributes import Vocabulary
 from robotask.core.expr import And, Expr, Not, Or, Token, canonical
@@ -1016,10 +1017,10 @@ class Reader:
         for i in joins:
             left, right = bare[:i], bare[i + 1 :]
 
-            def head(ws):
+            def head(ws: list[str]) -> bool:
                 return any(w in HEADS - EVERYTHING or self.forms.get(w, ("", ""))[0] == "type" for w in ws)
 
-            def named(ws):  # the second phrase must name something of its own
+            def named(ws: list[str]) -> bool:  # the second phrase must name something of its own
                 return any(w in self.forms for w in ws)
 
             negated = (
@@ -1201,7 +1202,7 @@ class Reader:
                 return False
         return False
 
-    def _meaning(self, groups, repaired_type: set[str] | None = None) -> Expr | None:
+    def _meaning(self, groups: list[Any], repaired_type: set[str] | None = None) -> Expr | None:
         """The expression of the groups, with "one" and headless phrases taking a type from their neighbours."""
         flat = [(gi, pi) for gi, (_, phrases, _) in enumerate(groups) for pi in range(len(phrases))]
         types: dict[tuple[int, int], set[str] | None] = {}

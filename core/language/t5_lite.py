@@ -8,6 +8,7 @@ result equals ``T5ForConditionalGeneration`` (tests compare the logits).
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import torch
 import torch.nn.functional as F
@@ -25,7 +26,7 @@ LITE_KEYS = (
 )
 
 
-def lite_config(config) -> dict:
+def lite_config(config: Any) -> dict:
     """The fields of a transformers ``T5Config`` that inference needs (stored in the translator's manifest)."""
     return {k: getattr(config, k) for k in LITE_KEYS}
 

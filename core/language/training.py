@@ -7,24 +7,18 @@ import random
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
+from typing import Any
 
 import torch
 import torch.nn.functional as F
 
 from robotask.core.artifacts import manifest_header, versions
 from robotask.core.attributes import vocabulary
-from robotask.core.language.config import TRANSLATOR_RANGES
+from robotask.core.language.config import TRANSLATOR_RANGES, TranslatorConfig
 from robotask.core.language.corpus import Example, build_corpus
 from robotask.core.language.grammar_corpus import grammar_examples
-from robotask.core.language.model import (
-    EOS,
-    PAD,
-    SCHEMA_VERSION,
-    Translator,
-    TranslatorConfig,
-    build_t5,
-    target_symbols,
-)
+from robotask.core.language.model import SCHEMA_VERSION, Translator, build_t5
+from robotask.core.language.symbols import EOS, PAD, target_symbols
 from robotask.core.language.t5_lite import lite_config
 from robotask.core.ranges import check_ranges
 
@@ -38,7 +32,7 @@ class TranslatorProgress:
     accuracy: float | None
 
 
-def _apply(opt: torch.optim.Optimizer, model, loss: torch.Tensor) -> None:
+def _apply(opt: torch.optim.Optimizer, model: Any, loss: torch.Tensor) -> None:
     """One optimiser step on ``loss`` with gradients clipped to norm 1."""
     opt.zero_grad(set_to_none=True)
     loss.backward()
@@ -199,13 +193,15 @@ def _measure(
     }
 
 
-def _sample(translator: Translator, input_ids: torch.Tensor, mask: torch.Tensor, temperature: float, texts: list[str]):
+def _sample(
+    translator: Translator, input_ids: torch.Tensor, mask: torch.Tensor, temperature: float, texts: list[str]
+) -> Any:
     """Temperature sampling of output symbols under the grounding rules of the decoder for ``texts``; returns the
     symbol lists and their summed log-probabilities. Sampling leaves out the rules inference adds (every attribute
     word used, NOT and OR only where asked for, brackets only around AND or OR), so that fine-tuning still
     penalises those mistakes and the model learns to avoid them itself rather than leaning on the decoder."""
 
-    def sample(logp: torch.Tensor):
+    def sample(logp: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         dist = torch.distributions.Categorical(logits=logp / temperature)
         nxt = dist.sample()
         return nxt, dist.log_prob(nxt)

@@ -14,6 +14,7 @@ from collections import Counter
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from statistics import mean
+from typing import Any
 
 from robotask.core.errors import InvalidInput
 
@@ -70,12 +71,12 @@ def level_id(name: str) -> str:
     raise UnsupportedLevel(f"unknown BabyAI level {name!r}: choose from {', '.join(LEVELS)} (or --all)")
 
 
-def _quiet():
+def _quiet() -> contextlib.AbstractContextManager[Any]:
     """Silence a level's own prints while it samples ("Sampling rejected: unreachable object ...")."""
     return contextlib.redirect_stdout(io.StringIO())
 
 
-def make(level: str):
+def make(level: str) -> Any:
     """The level's environment (minigrid's own)."""
     import gymnasium as gym
 
@@ -120,7 +121,7 @@ class Episode:
     """What the agent read: its own views ('view') or the whole grid ('grid')."""
 
 
-def _shortest(env, verb) -> int | None:
+def _shortest(env: Any, verb: Any) -> int | None:
     from robotask.core.language.task import Verb
     from robotask.core.planner import optimal_steps
 
@@ -145,7 +146,7 @@ OBSERVE = ("view", "grid")
 """What the agent reads: its own 7x7 views (what a BabyAI agent is given) or the whole grid (privileged)."""
 
 
-def play(agent, level: str, seed: int, observe: str = "grid") -> Episode:
+def play(agent: Any, level: str, seed: int, observe: str = "grid") -> Episode:
     """One episode of ``level`` from ``seed``: the agent from the level's own mission (from its own views, or
     reading the whole grid), then the bot on the same seed; success is the level's own reward (its verifier)."""
     from robotask.core.loop.agent import Refusal
@@ -176,7 +177,7 @@ def play(agent, level: str, seed: int, observe: str = "grid") -> Episode:
     return ep
 
 
-def _play_from_views(agent, env, obs: dict, ep: Episode) -> None:
+def _play_from_views(agent: Any, env: Any, obs: dict, ep: Episode) -> None:
     """The episode as the observation policy plays it: each action from the observation alone."""
     from robotask.core.loop.agent import Refusal
 
@@ -241,7 +242,7 @@ def summary(episodes: list[Episode]) -> dict:
 
 
 def run(
-    agent,
+    agent: Any,
     levels: list[str],
     episodes: int,
     seed: int,

@@ -70,7 +70,7 @@ def drive(loops: list[Generator[ValueRequest, Any, Any]]) -> list:
 
     def advance(i: int, answer: torch.Tensor | None) -> None:
         try:
-            pending[i] = loops[i].send(answer)  # type: ignore[arg-type]
+            pending[i] = loops[i].send(answer)
         except StopIteration as stop:
             results[i] = stop.value
 

@@ -273,7 +273,9 @@ POPULATION_CHOICES = 20
 """Choices counted in each other user's profile of a simulated population."""
 
 
-def _population(config: EvalConfig, dist: dict[str, dict[str, float]], rng: np.random.Generator):
+def _population(
+    config: EvalConfig, dist: dict[str, dict[str, float]], rng: np.random.Generator
+) -> tuple[dict[str, dict[str, float]], dict[str, tuple[dict[str, float] | None, int]] | None]:
     """A run's user drawn from the population around ``dist``, and the prior pooled from ``config.population``
     other users of it (None with ``population_prior`` off)."""
     from robotask.core.population import fit_prior
@@ -309,7 +311,12 @@ def _switched(dist: dict[str, dict[str, float]]) -> dict[str, dict[str, float]]:
 
 
 def _run(
-    config: EvalConfig, seed: int, values_for, translate, dist, on_episode
+    config: EvalConfig,
+    seed: int,
+    values_for: Callable[[PickupEnv], Any],
+    translate: Callable[[str], Translation],
+    dist: dict[str, dict[str, float]],
+    on_episode: Callable[[], None] | None,
 ) -> Generator[ValueRequest, object, RunResult]:
     """The episodes of one run as a generator of value requests (see :func:`robotask.core.loop.interaction.drive`)."""
     voc = vocabulary(config.world)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import torch
@@ -23,7 +24,7 @@ ROLLOUT_CHUNK = 512
 
 @torch.no_grad()
 def rollout(
-    net,
+    net: Any,
     spec: WorldSpec,
     scenes: list,
     select: np.ndarray,
@@ -82,7 +83,7 @@ def rollout(
 
 
 def base_task_outcomes(
-    net,
+    net: Any,
     spec: WorldSpec,
     episodes: int,
     rng: np.random.Generator,
@@ -116,7 +117,12 @@ def success_rates(voc: Vocabulary, outcomes: dict[str, np.ndarray]) -> dict[str,
 
 
 def base_task_success(
-    net, spec: WorldSpec, episodes: int, rng: np.random.Generator, tiles: torch.Tensor, iterations: int | None = None
+    net: Any,
+    spec: WorldSpec,
+    episodes: int,
+    rng: np.random.Generator,
+    tiles: torch.Tensor,
+    iterations: int | None = None,
 ) -> dict[str, float]:
     """Greedy success per base task (see :func:`base_task_outcomes`)."""
     return success_rates(spec.voc, base_task_outcomes(net, spec, episodes, rng, tiles, iterations=iterations))
@@ -169,7 +175,7 @@ def value_probe(
 
 
 @torch.no_grad()
-def value_error(net, probe: ValueProbe, tiles: torch.Tensor) -> float:
+def value_error(net: Any, probe: ValueProbe, tiles: torch.Tensor) -> float:
     """Mean absolute error of the network's values against the exact ones, over the probe's reachable goals, every
     task and action."""
     cells = net.cell_features_of_tiles(tiles)[torch.as_tensor(probe.codes)]

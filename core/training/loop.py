@@ -14,6 +14,7 @@ import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
@@ -172,7 +173,7 @@ class _Run:
         self.net.load_state_dict(load_file(str(folder / WEIGHTS)))
         return previous
 
-    def _set_mission(self, i: int, scene) -> None:
+    def _set_mission(self, i: int, scene: Any) -> None:
         g = self.voc.goal_index[scene.goal_object.desc]
         tasks = np.flatnonzero(self.member[:, g].numpy())
         self.behaviour_goal[i], self.behaviour_task[i] = g, int(tasks[self.rng.integers(len(tasks))])
@@ -313,7 +314,7 @@ class _Run:
 
 
 def _place(
-    net, manifest: dict, out: Path, overwrite: bool, fallback: str | Path | None, interrupted: bool
+    net: Any, manifest: dict, out: Path, overwrite: bool, fallback: str | Path | None, interrupted: bool
 ) -> TrainOutcome:
     """Save where the rules allow: ``out`` if it is new, or holds a no better artifact and ``overwrite`` is set."""
     new = manifest["metrics"]["min_base_task_success"]

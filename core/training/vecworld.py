@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from robotask.core.dynamics import step_layouts
@@ -22,7 +24,7 @@ class VecWorld:
         for i in range(n):
             self.reset(i, scenes[i] if scenes is not None else None)
 
-    def reset(self, i: int, scene=None):
+    def reset(self, i: int, scene: Any = None) -> Any:
         """Start a new episode in world ``i``; returns its scene."""
         scene = scene or sample_scene(self.spec, self.rng)
         self.codes[i] = scene.codes()

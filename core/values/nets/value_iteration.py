@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields, replace
 from functools import cache
-from typing import cast
+from typing import Any, cast
 
 import numpy as np
 import torch
@@ -140,7 +140,7 @@ class ValueIterationNet(nn.Module):
         goals: torch.Tensor | None = None,
         tasks: torch.Tensor | None = None,
         iterations: int | None = None,
-    ):
+    ) -> tuple[torch.Tensor, PlanMap]:
         """The recurrence over every pose of layouts whose cell features (B, cells, F) show no agent (see
         :meth:`without_agent`): (values (B, G, T, 4, interior) after ``iterations - 1`` backups, the map the last
         backup needs). ``tasks`` (B, G, T'): only these tasks per goal (the task axis then has T' entries); every
@@ -301,7 +301,7 @@ class ValueIterationNet(nn.Module):
         return q.permute(0, 3, 2, 1, 4)
 
     @staticmethod
-    def pose_rows(pose, size: int):
+    def pose_rows(pose: Any, size: int) -> Any:
         """The rows of poses (..., 3) among the flattened (heading, interior cell) poses of a room of side ``size``
         (see :meth:`robotask.core.dynamics.RoomGeometry.pose_rows`)."""
         return room_geometry(size).pose_rows(pose)
