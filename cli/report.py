@@ -62,9 +62,11 @@ class _Figures:
         directory.mkdir(parents=True, exist_ok=True)
         self.directory, self.plt, self.np, self.written = directory, plt, np, []
 
-    def save(self, fig, name: str, legend_below: bool = False) -> None:
+    def save(self, fig, name: str, legend_below: bool | float = False) -> None:
+        """Write ``fig``; ``legend_below``: leave room under the panels for a legend (a fraction of the height)."""
         path = self.directory / name
-        fig.tight_layout(rect=(0, 0.08, 1, 1) if legend_below else None)
+        room = 0.08 if legend_below is True else float(legend_below)
+        fig.tight_layout(rect=(0, room, 1, 1) if legend_below else None)
         fig.savefig(path, dpi=110)
         self.plt.close(fig)
         self.written.append(path)
@@ -168,7 +170,7 @@ def _rolling_mean(np, values: list[float], window: int):
 def _preference_plot(figs: _Figures, pref: list) -> None:
     """The preference learning curves and the attempts per episode of the rows that learn a profile."""
     plt, np, save = figs.plt, figs.np, figs.save
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 6))
     for t, r, d in pref:
         user = ", ".join(f"{k} {v}" for k, v in d.items()) or "uniform user"
         label = f"{r.world} {r.strategy}{' +T5' if r.translator else ''}, setting {r.setting}, {user}" + (
@@ -188,10 +190,10 @@ def _preference_plot(figs: _Figures, pref: list) -> None:
         ax.set_xlabel("episode")
     a1.set_ylabel("mean absolute error of the learned preferences")
     a1.set_title("how fast the profile learns the user")
-    a2.set_ylabel(f"pickups until the wanted object (1 = first try), mean of {ATTEMPTS_WINDOW} episodes")
-    a2.set_title("attempts per episode (rolling mean)")
-    a2.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))  # outside the data
-    save(fig, "preference_learning.png")
+    a2.set_ylabel("pickups until the wanted object (1 = first try)")
+    a2.set_title(f"attempts per episode (mean of the last {ATTEMPTS_WINDOW})")
+    fig.legend(*a2.get_legend_handles_labels(), fontsize=7, loc="lower center", ncol=2)  # below both panels
+    save(fig, "preference_learning.png", legend_below=0.22)
 
 
 def _profile_plots(figs: _Figures, pref: list) -> None:
