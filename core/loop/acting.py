@@ -207,6 +207,13 @@ class Actor:
         cells = glimpsed(codes, expr)
         return bool((cells if region is None else cells & region(codes)).any())
 
+    def can_clear(self, expr: Expr, region: Region | None = None) -> bool:
+        """Whether an object in the way can be moved so that what ``expr`` fits (in ``region``) is reachable, as the
+        learned values say (:meth:`_blocker`)."""
+        codes, pose, _ = self.state()
+        view = self.view(codes, region)
+        return self._blocker(codes, view, pose, expr, self.budget) is not None
+
     def sees(self, expr: Expr, region: Region | None = None) -> bool:
         """Whether the learned values find an object that matches ``expr`` (in ``region``), reachable or not."""
         codes = self.state()[0]

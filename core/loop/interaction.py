@@ -271,8 +271,11 @@ class Interaction:
             if partial and not self.actor.glimpses(expr, region):  # nothing like it seen yet: look further
                 if (yield from self.actor.look(self.outcome, tried)):
                     continue
-            # seen (or nothing left to see): reachable now, or the way is to be cleared
-            return (yield from self.actor.candidates(expr, self.budget - self.outcome.steps, region))
+            cands = yield from self.actor.candidates(expr, self.budget - self.outcome.steps, region)
+            if cands or not partial or self.actor.can_clear(expr, region):
+                return cands  # reachable, or the way is blocked by an object that can be moved
+            if not (yield from self.actor.look(self.outcome, tried)):  # seen, but the way there is not: look on
+                return cands
 
     def _elsewhere(
         self, expr: Expr, part: Part, region: Region | None
@@ -282,6 +285,8 @@ class Interaction:
         out = self.outcome
         what = describe_expression(expr, self.voc)
         where = _place_words(part, self.voc)
+        if self.actor.sees(expr, region):
+            return expr, [], region  # seen in the place, but the way is blocked: the actor may clear it
         if region is not None:
             elsewhere = yield from self.actor.candidates(expr, self.budget - out.steps)
             if elsewhere and self.user_answers:
@@ -300,8 +305,6 @@ class Interaction:
                     f'do you mean ("the nearest {what.split(" ", 1)[1]}", say)?',
                 )
                 return None
-        if self.actor.sees(expr, region):
-            return expr, [], region  # seen, but the way is blocked: the actor may clear it
         out.end(
             Status.NOTHING_MATCHES, f"I can't see {what}{where} here." if not where else f"I can't see {what}{where}."
         )
@@ -536,7 +539,7 @@ class Interaction:
         target, reason, expr, cands, region = chosen
         aim = expr if target is None else full_expression(target, self.voc)
         where = both(region, self._answered_cells)
-        if not (yield from self.actor.reach(out, Verb.PUT_NEXT_TO, aim, None, None, anchor=(aim, where))):
+        if not (yield from self._put_down(aim, where)):
             said = describe_expression(expr, self.voc)
             out.end(
                 Status.OUT_OF_STEPS if out.steps >= self.budget else Status.UNREACHABLE,
@@ -552,6 +555,16 @@ class Interaction:
         if self.user_answers and (reason is not None or self._put_reason is not None):
             self._say_put(done, held, anchor, reason, cands, object_talk, anchor_talk)
         out.end(Status.DONE, f"{done}.")
+
+    def _put_down(self, aim: Expr, where: Region | None) -> Generator[Step, Any, bool]:
+        """Drop what is held in a free cell next to the anchor; where none can be reached in what the agent has
+        seen, it looks further and tries again."""
+        tried: dict[tuple[bytes, bytes], set[int]] = {}
+        while True:
+            if (yield from self.actor.reach(self.outcome, Verb.PUT_NEXT_TO, aim, None, None, anchor=(aim, where))):
+                return True
+            if not (yield from self.actor.look(self.outcome, tried)):
+                return False
 
     def _say_put(
         self,
