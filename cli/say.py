@@ -130,8 +130,9 @@ def say(
     models: Path = MODELS_OPT,
     checkpoint: Path = CHECKPOINT_OPT,
 ) -> None:
-    """Tell the robot what to fetch in a new scene: it shows the scene, what it understood, asks when your words
-    fit more than one object (unless your profile knows what you like), acts, and saves your profile.
+    """Tell the robot what to do in a new scene (pick up, go to, put next to): it shows the scene, what it
+    understood, asks when your words fit more than one object or anchor (unless your profile knows what you
+    like), acts, and saves your profile.
 
     Answers come from --answer (in order), else from stdin when it is not a terminal, else from a prompt.
 
@@ -139,7 +140,9 @@ def say(
     Examples:
       robotask say "pick up the ball" --user alice
       robotask say "pick up the key" --user alice --seed 3 --answer red
-      robotask say "the red ball" --user bob --json --rule thesis
+      robotask say "go to the ball" --user alice --seed 25 --answer blue
+      robotask say "put the red ball next to the box" --user alice --seed 25
+      robotask say "the key on your left" --user bob --json --rule thesis
       robotask say "pick up the blue key" --user alice --room 12 --seed 4
     """
     spec = world_spec(world, room, distractors)
