@@ -1,9 +1,9 @@
 import numpy as np
 import torch
-from oracle import OracleValues
 
 from robotask.core.loop.evaluation import EvalConfig, run_experiments
 from robotask.core.loop.interaction import ValueRequest, drive
+from tests.oracle import OracleValues
 
 
 class CountingValues:

@@ -1,7 +1,6 @@
 import random
 
 import torch
-from oracle import OracleValues, keyword_translate
 
 from robotask.core.attributes import THREE, TWO
 from robotask.core.attributes import ObjectDesc as O
@@ -11,6 +10,7 @@ from robotask.core.profile import Profile
 from robotask.core.rules import RiskRule, ThesisRule
 from robotask.core.spec import WorldSpec
 from robotask.core.world import PickupEnv, PlacedObject, Scene
+from tests.oracle import OracleValues, keyword_translate
 
 
 def make(world, objects, agent=(3, 3), direction=3, strategy="q", answers=(), profile=None, user=None):

@@ -6,7 +6,6 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
-from oracle import select
 
 from robotask.core.artifacts import seal
 from robotask.core.attributes import TWO, vocabulary
@@ -30,6 +29,7 @@ from robotask.core.values import (
 )
 from robotask.core.values.nets.value_iteration import PlanMap
 from robotask.core.world import sample_scene
+from tests.oracle import select
 
 floats = st.floats(-3, 3, allow_nan=False, width=32)
 tensors = arrays(np.float32, (4, 5), elements=floats).map(torch.from_numpy)
