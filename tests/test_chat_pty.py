@@ -124,7 +124,7 @@ def test_eval_table_is_whole_in_a_terminal(columns):
     assert all(len(line) <= columns for line in tail.splitlines())
 
 
-def _spawn_chat(tmp_path, strategy: str = "q"):
+def _spawn_chat(tmp_path, strategy: str = "q", seed: int = 22):
     env = {
         **os.environ,
         "NO_COLOR": "1",
@@ -135,7 +135,7 @@ def _spawn_chat(tmp_path, strategy: str = "q"):
     }
     return pexpect.spawn(
         sys.executable,
-        ["-m", "robotask.cli", "chat", "--user", "pat", "--seed", "22", "--strategy", strategy],
+        ["-m", "robotask.cli", "chat", "--user", "pat", "--seed", str(seed), "--strategy", strategy],
         env=env,
         encoding="utf-8",
         timeout=60,
@@ -197,22 +197,7 @@ def test_ctrl_c_and_ctrl_d_leave_cleanly_everywhere(tmp_path, key, where):
 
 
 def _chat(tmp_path, seed: int, strategy: str = "q"):
-    env = {
-        **os.environ,
-        "NO_COLOR": "1",
-        "COLUMNS": "160",
-        "LINES": "50",
-        "HF_HUB_OFFLINE": "1",
-        "ROBOTASK_PROFILES": str(tmp_path / "profiles"),
-    }
-    child = pexpect.spawn(
-        sys.executable,
-        ["-m", "robotask.cli", "chat", "--user", "pat", "--seed", str(seed), "--strategy", strategy],
-        env=env,
-        encoding="utf-8",
-        timeout=60,
-        dimensions=(50, 160),
-    )
+    child = _spawn_chat(tmp_path, strategy, seed)
     child.expect(YOU)
 
     def say(line: str, until: str = YOU) -> str:
