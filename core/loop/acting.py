@@ -250,17 +250,17 @@ class Actor:
         """Follow the learned values towards ``target`` (in ``region``) until ``finish`` is done: facing it (go to),
         holding an object (pick up), or, with ``anchor`` (its expression and cells), dropping what is held in a
         free cell next to it (put next to). Returns whether it was done; False: the steps ran out, or nothing the
-        words fit can be reached (see :meth:`why_not`).
+        words fit can be reached (the loop says which).
 
         ``goal``: the target is that one goal in the true layout, and its action values are asked for alone (the
         thesis' loop). Where the agent comes back to a state, it takes the best action it has not yet taken there."""
         tried: dict[tuple[bytes, bytes], set[int]] = {}
         holding_blocker, turns = False, 0
+        view_of = self._marker_view(anchor) if anchor is not None else (lambda c: self.view(c, region))
+        aim = self._marker() if anchor is not None else target
         while out.steps < self.budget:
             codes, pose, _ = self.state()
             left = self.budget - out.steps
-            view_of = self._marker_view(anchor) if anchor is not None else (lambda c: self.view(c, region))
-            aim = self._marker() if anchor is not None else target
             if holding_blocker:
                 action, turns = self._put_aside(codes, pose, left, view_of(codes), aim, turns)
                 if action == Action.DROP:

@@ -358,7 +358,7 @@ class Interaction:
             if out.first_pick is None:
                 out.first_pick = got
             if not reached:
-                self._not_reached(expr, target, region, blocked)
+                self._not_reached(expr, target)
                 return rejected
             if got is None or (got != target if target is not None else not matches(expr, got, self.voc)):
                 if finish is Verb.GO_TO:  # facing something the words do not fit: never said to be done
@@ -399,7 +399,7 @@ class Interaction:
         out.end(Status.OUT_OF_STEPS, "I ran out of steps.")
         return rejected
 
-    def _not_reached(self, expr: Expr, target: ObjectDesc | None, region: Region | None, blocked: bool) -> None:
+    def _not_reached(self, expr: Expr, target: ObjectDesc | None) -> None:
         """Why the object was not reached (status set)."""
         out = self.outcome
         if out.steps >= self.budget:

@@ -164,18 +164,12 @@ class SeenMap:
     def frontier(self) -> np.ndarray:
         """(side, side) Boolean: the unknown cells of the layout next to a cell seen to be free (where to look)."""
         x0, y0, side = self._bounds()
-        part = np.full((side + 2, side + 2), UNSEEN, dtype=np.uint8)
-        seen = self.cells[max(x0 - 1, 0) : x0 + side + 1, max(y0 - 1, 0) : y0 + side + 1]
-        part[: seen.shape[0], : seen.shape[1]] = seen
-        free = part == EMPTY
-        near = np.zeros_like(free)
-        near[1:, :] |= free[:-1, :]
-        near[:-1, :] |= free[1:, :]
-        near[:, 1:] |= free[:, :-1]
-        near[:, :-1] |= free[:, 1:]
-        return ((part == UNSEEN) & near)[1:-1, 1:-1]
+        out = np.zeros((side, side), dtype=bool)
+        part = self._frontier_cells()[x0 : x0 + side, y0 : y0 + side]
+        out[: part.shape[0], : part.shape[1]] = part
+        return out
 
-    def revealed(self, x: int, y: int, d: int, size: int = 7) -> tuple[int, int]:
+    def revealed(self, x: int, y: int, d: int, near: np.ndarray | None = None, size: int = 7) -> tuple[int, int]:
         """How many cells never seen next to a cell seen to be free (inside the room for sure), and how many cells
         never seen at all, the view from the map pose (x, y, d) would show, with minigrid's own rule of what hides
         what (walls hide what is behind them; a cell never seen is taken to hide nothing)."""
@@ -184,7 +178,7 @@ class SeenMap:
         rx, ry = -dy, dx
         view = np.full((size, size), UNSEEN, dtype=np.int16)  # [vx, vy], the agent at (half, size - 1)
         frontier = np.zeros((size, size), dtype=np.int8)
-        near = self._frontier_cells()
+        near = self._frontier_cells() if near is None else near
         for vx in range(size):
             for vy in range(size):
                 ahead, right = size - 1 - vy, vx - half
@@ -226,7 +220,8 @@ class SeenMap:
         if self.cells[fx, fy] == EMPTY:
             options.append((Action.FORWARD, fx, fy, d))
         # the most unseen cells surely inside the room first, then the most unseen cells at all
-        gains = [(*self.revealed(px, py, pd), -i, int(a)) for i, (a, px, py, pd) in enumerate(options)]
+        near = self._frontier_cells()  # once for every option
+        gains = [(*self.revealed(px, py, pd, near), -i, int(a)) for i, (a, px, py, pd) in enumerate(options)]
         gain, _, _, action = max(gains)
         return action if gain > 0 else None
 
