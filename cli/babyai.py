@@ -10,7 +10,8 @@ from rich.console import Console
 from rich.table import Table
 
 from robotask.cli.errors import UsageError, guarded
-from robotask.cli.options import PATH, ObserveName, check_output_dir, check_output_file, value
+from robotask.cli.models import backend as current_backend
+from robotask.cli.options import BACKEND_OPT, PATH, BackendName, ObserveName, check_output_dir, check_output_file, value
 from robotask.cli.text import shown
 from robotask.core.spec import MAX_SEED
 
@@ -61,6 +62,7 @@ def babyai(
         parser=PATH,
         help="Folder with values-two and translator-two (default: shipped).",
     ),
+    backend: BackendName = BACKEND_OPT,  # noqa: ARG001 (applied by its callback)
 ) -> None:
     """Play BabyAI's single-room levels zero-shot with the shipped two-attribute models, from each level's own
     mission; success is the level's own reward. Reports success, steps against the shortest path and against
@@ -96,7 +98,7 @@ def babyai(
     from robotask.core.loop.babyai import as_json, run, summary
 
     screen = Console()
-    agent = Agent.for_world("two", models)
+    agent = Agent.for_world("two", models, backend=current_backend())
     with Progress(
         TextColumn("[bold]{task.description}"),
         BarColumn(),

@@ -8,7 +8,18 @@ from pathlib import Path
 import typer
 
 from robotask.cli.errors import guarded
-from robotask.cli.options import Distractors, Room, RuleName, StrategyName, World, WorldName, value, world_spec
+from robotask.cli.options import (
+    BACKEND_OPT,
+    BackendName,
+    Distractors,
+    Room,
+    RuleName,
+    StrategyName,
+    World,
+    WorldName,
+    value,
+    world_spec,
+)
 from robotask.cli.say import (
     CHECKPOINT_OPT,
     HALF_LIFE_OPT,
@@ -82,6 +93,7 @@ def chat(
     profiles_dir: Path = PROFILES_OPT,
     models: Path = MODELS_OPT,
     checkpoint: Path = CHECKPOINT_OPT,
+    backend: BackendName = BACKEND_OPT,  # noqa: ARG001 (applied by its callback)
 ) -> None:
     """Several requests in a row, in one scene that goes on (the robot keeps what it holds) until you type 'new':
     pick up, go to, put next to, drop; 'help' lists what you can say; 'quit' or Ctrl-D leaves. The profile is
@@ -130,7 +142,7 @@ class _Chat:
         )
         self.console = make_console(plain)
         self.rng = np.random.default_rng(seed)
-        self.env = PickupEnv(spec)
+        self.env = PickupEnv(spec, observe=False)  # the loop reads the layout itself
         self.session: Session | None = None
         self.interactive = stdin_is_terminal()
         self.lines = None if self.interactive else (stdin_lines() or iter(()))

@@ -12,8 +12,10 @@ from rich.table import Table
 
 from robotask.cli.errors import CommandError, UsageError, guarded
 from robotask.cli.options import (
+    BACKEND_OPT,
     PATH,
     AmbiguityName,
+    BackendName,
     DistName,
     Distractors,
     EvalRuleName,
@@ -306,6 +308,7 @@ def eval_(
     models: Path = typer.Option(
         None, "--models", metavar="DIR", parser=PATH, help="Folder with values-<world> and translator-<world>."
     ),
+    backend: BackendName = BACKEND_OPT,  # noqa: ARG001 (applied by its callback)
 ) -> None:
     """Run the thesis' experiments through the same interaction loop people use, with a simulated user who knows
     the wanted object (drawn from its preferences) and answers truthfully.

@@ -11,7 +11,9 @@ from pathlib import Path
 import typer
 
 from robotask.cli.errors import UsageError
+from robotask.cli.models import use_backend
 from robotask.core.attributes import CLASS_NAMES, unknown_world
+from robotask.core.backends import Backend
 from robotask.core.rules import PEOPLE_RULES, RULES
 from robotask.core.spec import DISTRIBUTIONS, MAX_ROOM, MIN_ROOM, SETTINGS, THESIS_ROOM, WORLDS
 from robotask.core.strategies import STRATEGIES
@@ -35,11 +37,20 @@ SuiteName = _choices("SuiteName", ("thesis", "beyond"))
 PicksName = _choices("PicksName", ("confirm", "say"))
 EvalVerbName = _choices("EvalVerbName", ("pick-up", "go-to"))
 ObserveName = _choices("ObserveName", ("view", "grid"))
+BackendName = _choices("BackendName", tuple(b.value for b in Backend))
 
 
 def value(choice):
     """The plain value of an Enum option (None stays None)."""
     return choice.value if isinstance(choice, Enum) else choice
+
+
+BACKEND_OPT = typer.Option(
+    BackendName("numpy"),
+    "--backend",
+    callback=lambda choice: use_backend(value(choice)) and choice,
+    help="What runs the networks: numpy (fast start, no torch import) or torch; the same decisions.",
+)
 
 
 WORLD_HELP = "The world: two (type x colour) or three (type x colour x material)."

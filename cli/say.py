@@ -9,7 +9,19 @@ from pathlib import Path
 import typer
 
 from robotask.cli.errors import CommandError, UsageError, guarded
-from robotask.cli.options import PATH, Distractors, Room, RuleName, StrategyName, World, WorldName, value, world_spec
+from robotask.cli.options import (
+    BACKEND_OPT,
+    PATH,
+    BackendName,
+    Distractors,
+    Room,
+    RuleName,
+    StrategyName,
+    World,
+    WorldName,
+    value,
+    world_spec,
+)
 from robotask.cli.session import PLAIN_OPT, Session, load_models, make_console, make_user, scene_title, show_scene
 from robotask.cli.text import shown
 from robotask.core.errors import check_text
@@ -129,6 +141,7 @@ def say(
     profiles_dir: Path = PROFILES_OPT,
     models: Path = MODELS_OPT,
     checkpoint: Path = CHECKPOINT_OPT,
+    backend: BackendName = BACKEND_OPT,  # noqa: ARG001 (applied by its callback)
 ) -> None:
     """Tell the robot what to do in a new scene (pick up, go to, put next to): it shows the scene, what it
     understood, asks when your words fit more than one object or anchor (unless your profile knows what you
@@ -158,7 +171,7 @@ def say(
     console = make_console(plain, stderr=as_json, quiet=as_json)
     from robotask.core.world import PickupEnv
 
-    env = PickupEnv(spec)
+    env = PickupEnv(spec, observe=False)  # the loop reads the layout itself
     if seed is not None:  # the scene of that seed, on screen before the models load
         env.reset(seed=seed)
         show_scene(console, env, title=scene_title(spec, f"seed {seed}"), plain=plain)

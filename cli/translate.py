@@ -9,7 +9,7 @@ from pathlib import Path
 import typer
 
 from robotask.cli.errors import CommandError, guarded
-from robotask.cli.options import PATH, World, WorldName, check_world
+from robotask.cli.options import BACKEND_OPT, PATH, BackendName, World, WorldName, check_world
 from robotask.cli.text import visible
 
 
@@ -71,6 +71,7 @@ def translate(
     checkpoint: Path = typer.Option(
         None, "--checkpoint", metavar="DIR", parser=PATH, help="A local pretrained T5 checkpoint folder to use instead."
     ),
+    backend: BackendName = BACKEND_OPT,  # noqa: ARG001 (applied by its callback)
 ) -> None:
     """Translate an instruction into the canonical Boolean expression over base tasks.
 

@@ -258,6 +258,18 @@ def read_manifest(folder: Path, weight_files: Iterable[str], kind: str) -> dict:
     return manifest
 
 
+def read_weights(path: Path, torch_tensors: bool = False) -> dict[str, Any]:
+    """The tensors of a safetensors weight file, as numpy arrays (with ``torch_tensors``: as torch tensors, for the
+    torch backend and training; only then is torch imported)."""
+    if torch_tensors:
+        from safetensors.torch import load_file as load_tensors
+
+        return load_tensors(str(path))
+    from safetensors.numpy import load_file
+
+    return load_file(str(path))
+
+
 # --- manifest schema ------------------------------------------------------------------------------------------
 
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-import torch
 
 from robotask.core.attributes import vocabulary
 from robotask.core.dynamics import EMPTY, FIRST_OBJECT, WALL
@@ -15,13 +14,13 @@ from robotask.core.training import RewardConfig
 from robotask.core.values import compose
 
 
-def select(q: torch.Tensor, goals=None, tasks=None) -> torch.Tensor:
+def select(q: np.ndarray, goals=None, tasks=None) -> np.ndarray:
     """Values (B, task, goal, action) of the goals (B, K) and tasks (B, T') asked for, as ``evaluate_layouts``
     answers."""
-    rows = torch.arange(len(q))[:, None]
+    rows = np.arange(len(q))[:, None]
     if goals is not None:
-        q = q[rows, :, torch.as_tensor(goals)].permute(0, 2, 1, 3)
-    return q if tasks is None else q[rows, torch.as_tensor(tasks)]
+        q = q[rows, :, np.asarray(goals)].transpose(0, 2, 1, 3)
+    return q if tasks is None else q[rows, np.asarray(tasks)]
 
 
 class OracleValues:
@@ -71,20 +70,20 @@ class OracleValues:
             for c, p, e, n in zip(codes, pose, exprs, steps)
         ]
 
-    def evaluate_layouts(self, codes, pos, direction, goals=None, tasks=None) -> torch.Tensor:
+    def evaluate_layouts(self, codes, pos, direction, goals=None, tasks=None) -> np.ndarray:
         return select(
-            torch.cat([self.evaluate(None, np.array([[*p, d]]), c) for c, p, d in zip(codes, pos, direction)]),
+            np.concatenate([self.evaluate(None, np.array([[*p, d]]), c) for c, p, d in zip(codes, pos, direction)]),
             goals,
             tasks,
         )
 
-    def evaluate(self, frame, pose, codes=None) -> torch.Tensor:
+    def evaluate(self, frame, pose, codes=None) -> np.ndarray:
         r = self.rewards
         codes = self.env.codes() if codes is None else codes
         q = extended_values(
             codes, len(self.voc.goals), self.voc.membership(), r.r_max, r.r_min, r.r_min_bar, r.step, r.gamma
         )
-        return torch.stack([torch.as_tensor(q[int(x), int(y), int(d)], dtype=torch.float32) for x, y, d in pose])
+        return np.stack([np.asarray(q[int(x), int(y), int(d)], dtype=np.float32) for x, y, d in pose])
 
 
 def keyword_translate(world: str):

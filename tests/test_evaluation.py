@@ -1,5 +1,4 @@
 import numpy as np
-import torch
 
 from robotask.core.loop.evaluation import EvalConfig, run_experiments
 from robotask.core.loop.interaction import ValueRequest, drive
@@ -14,7 +13,7 @@ class CountingValues:
 
     def evaluate_layouts(self, codes, pos, direction):
         self.batches.append(len(codes))
-        return torch.as_tensor(np.concatenate([pos, direction[:, None]], axis=1), dtype=torch.float32)
+        return np.concatenate([pos, direction[:, None]], axis=1).astype(np.float32)
 
 
 def _loop(n: int):

@@ -1,6 +1,6 @@
 import random
 
-import torch
+import numpy as np
 
 from robotask.core.attributes import THREE, TWO
 from robotask.core.attributes import ObjectDesc as O
@@ -133,7 +133,7 @@ def test_an_answer_that_does_not_narrow_is_asked_again():
 def test_a_state_met_again_gets_the_best_action_not_yet_taken_there():
     from robotask.core.values import untried_best
 
-    values = torch.tensor([0.2, 0.5, 0.9, 0.1])
+    values = np.array([0.2, 0.5, 0.9, 0.1], dtype=np.float32)
     assert untried_best(values, set()) == 2
     assert untried_best(values, {2}) == 1
     assert untried_best(values, {2, 1, 0}) == 3

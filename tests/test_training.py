@@ -40,7 +40,7 @@ def test_tiny_training_run_writes_a_loadable_artifact(tmp_path, world):
     config.env_steps = 0
     train_values(config, tmp_path / "again")  # no updates: the weights are the ones it started from
     again = ValueFunctions.load(tmp_path / "again", world)
-    assert torch.equal(again.evaluate(env.frame(vf.tile_size)[None], np.array([[*env.agent_pos, env.agent_dir]])), q)
+    assert np.array_equal(again.evaluate(env.frame(vf.tile_size)[None], np.array([[*env.agent_pos, env.agent_dir]])), q)
     assert again.manifest["config"]["init_from"] == str(tmp_path / "vf")
     assert again.manifest["previous"]["env_steps"] == manifest["env_steps"]
     assert again.manifest["total_env_steps"] == manifest["env_steps"] + again.manifest["env_steps"]
@@ -68,7 +68,7 @@ def test_tiny_training_run_of_the_value_iteration_network(tmp_path, other_tasks)
     env = PickupEnv(WorldSpec("three"))
     env.reset(seed=1)
     q = vf.evaluate(env.frame(vf.tile_size)[None], np.array([[*env.agent_pos, env.agent_dir]]))
-    assert q.shape == (1, 8, 18, 4) and torch.isfinite(q).all()
+    assert q.shape == (1, 8, 18, 4) and np.isfinite(q).all()
 
 
 def test_value_iteration_training_needs_the_rewards_discount_and_settings_in_range(tmp_path):
@@ -107,7 +107,7 @@ def test_a_training_run_in_another_room_records_it_and_serves_any_room(tmp_path)
     env = PickupEnv(big)
     env.reset(seed=2)
     q = vf.evaluate(env.frame(vf.tile_size)[None], np.array([[*env.agent_pos, env.agent_dir]]))
-    assert q.shape == (1, len(vocabulary("two").tokens), 18, 4) and torch.isfinite(q).all()
+    assert q.shape == (1, len(vocabulary("two").tokens), 18, 4) and np.isfinite(q).all()
 
 
 def test_step_layouts_expands_every_action_of_a_state():

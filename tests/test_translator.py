@@ -1,5 +1,6 @@
 import random
 
+import numpy as np
 import pytest
 import torch
 from hypothesis import given, settings
@@ -10,7 +11,7 @@ from robotask.core.expr import parse_valid
 from robotask.core.language.corpus import NO_PREFERENCE, build_corpus, noise, typo
 from robotask.core.language.lexicon import WordChecker, within_one_edit
 from robotask.core.language.model import EOS, N_BYTE_IDS, Translator, TranslatorConfig, build_t5, encode_text
-from robotask.core.language.training import train_translator
+from robotask.core.language.training import generate, input_tensors, train_translator
 
 
 def test_corpus_targets_are_canonical_and_templates_held_out(world):
@@ -54,8 +55,8 @@ def test_constrained_decoding_never_leaves_the_world():
     translator = Translator(model, THREE, {"metrics": {}})
     for symbols, _ in translator.decode(["pick up the red ball", "xyz", "purple grey key"]):
         assert all(s in translator.symbols for s in symbols)
-    logits = torch.randn(2, model.config.vocab_size)
-    allowed = torch.isfinite(translator.constrained_logits(logits)).nonzero()[:, 1].unique().tolist()
+    logits = np.random.default_rng(0).standard_normal((2, model.config.vocab_size)).astype(np.float32)
+    allowed = np.unique(np.nonzero(np.isfinite(translator.constrained_logits(logits)))[1]).tolist()
     assert set(allowed) == {EOS, *range(N_BYTE_IDS, N_BYTE_IDS + len(translator.symbols))}
 
 
@@ -124,8 +125,8 @@ def test_constrained_decoding_ends_in_an_expression_of_the_named_tokens(seed, te
         nxt = torch.distributions.Categorical(logits=logp + 3 * torch.randn(logp.shape, generator=gen)).sample()
         return nxt, logp.gather(-1, nxt[:, None])[:, 0]
 
-    ids, mask = translator._input_ids([text] * 4)
-    for symbols in translator.generate(ids, mask, random_choice, [text] * 4)[0]:
+    ids, mask = input_tensors(translator, [text] * 4)
+    for symbols in generate(translator, ids, mask, random_choice, [text] * 4)[0]:
         if symbols == ["ANY"]:
             continue
         expr = parse_valid(" ".join(symbols), TWO)
@@ -217,6 +218,7 @@ def test_a_local_pretrained_checkpoint_loads(tmp_path):
 
 
 def test_t5_lite_equals_transformers():
+    from robotask.core.language.t5_arrays import T5Arrays
     from robotask.core.language.t5_lite import T5Lite, lite_config
 
     torch.manual_seed(0)
@@ -233,6 +235,10 @@ def test_t5_lite_equals_transformers():
         enc = model.get_encoder()(input_ids=ids, attention_mask=mask)
         ref = model(encoder_outputs=enc, attention_mask=mask, decoder_input_ids=dec).logits
     assert torch.allclose(lite.logits(lite.encode(ids, mask), mask, dec), ref, atol=1e-4)
+    # and the numpy pass, on the same weights as arrays
+    arrays = T5Arrays({k: v.numpy() for k, v in model.state_dict().items()}, lite_config(model.config))
+    got = arrays.logits(arrays.encode(ids.numpy(), mask.numpy()), mask.numpy(), dec.numpy())
+    assert np.allclose(got, ref.numpy(), atol=1e-4)
 
 
 def test_grammar_families_are_canonical_decodable_and_held_out(world):

@@ -32,45 +32,46 @@ from robotask.core.world import sample_scene
 from tests.oracle import select
 
 floats = st.floats(-3, 3, allow_nan=False, width=32)
-tensors = arrays(np.float32, (4, 5), elements=floats).map(torch.from_numpy)
+tensors = arrays(np.float32, (4, 5), elements=floats)
 
 
 @settings(max_examples=100, deadline=None)
 @given(tensors, tensors, tensors)
 def test_boolean_laws(a, b, c):
-    assert torch.equal(q_and(a, a), a) and torch.equal(q_or(a, a), a)
-    assert torch.equal(q_and(a, b), q_and(b, a)) and torch.equal(q_or(a, b), q_or(b, a))
-    assert torch.equal(q_and(a, q_or(a, b)), a) and torch.equal(q_or(a, q_and(a, b)), a)
-    assert torch.equal(q_and(a, q_and(b, c)), q_and(q_and(a, b), c))
+    eq = np.array_equal
+    assert eq(q_and(a, a), a) and eq(q_or(a, a), a)
+    assert eq(q_and(a, b), q_and(b, a)) and eq(q_or(a, b), q_or(b, a))
+    assert eq(q_and(a, q_or(a, b)), a) and eq(q_or(a, q_and(a, b)), a)
+    assert eq(q_and(a, q_and(b, c)), q_and(q_and(a, b), c))
 
 
 @settings(max_examples=100, deadline=None)
 @given(tensors, tensors, tensors, tensors)
 def test_not_and_de_morgan_within_bounds(a, b, x, y):
-    upper, lower = torch.maximum(x, y) + 0.5, torch.minimum(x, y) - 0.5
-    a, b = a.clamp(lower, upper), b.clamp(lower, upper)
-    assert torch.allclose(q_not(q_not(a, upper, lower), upper, lower), a, atol=1e-5)
-    assert torch.allclose(
+    upper, lower = np.maximum(x, y) + 0.5, np.minimum(x, y) - 0.5
+    a, b = np.clip(a, lower, upper), np.clip(b, lower, upper)
+    assert np.allclose(q_not(q_not(a, upper, lower), upper, lower), a, atol=1e-5)
+    assert np.allclose(
         q_not(q_and(a, b), upper, lower), q_or(q_not(a, upper, lower), q_not(b, upper, lower)), atol=1e-5
     )
-    assert torch.allclose(
+    assert np.allclose(
         q_not(q_or(a, b), upper, lower), q_and(q_not(a, upper, lower), q_not(b, upper, lower)), atol=1e-5
     )
 
 
 def _exact_like(voc):
     """Base values shaped like optimal extended values: +1 for goals in the task, -0.5 otherwise."""
-    member = torch.tensor(voc.membership(), dtype=torch.float32)  # (T, G)
-    return (member * 1.5 - 0.5)[:, :, None].expand(-1, -1, 4).clone()
+    member = np.asarray(voc.membership(), dtype=np.float32)  # (T, G)
+    return np.repeat((member * 1.5 - 0.5)[:, :, None], 4, axis=2)
 
 
 def test_compose_selects_matching_goals():
     voc = TWO
     q = _exact_like(voc)
     sat = satisfiable(compose(parse("pickup_red AND pickup_ball"), q, voc))
-    assert [voc.goals[i].words() for i in torch.nonzero(sat).flatten()] == ["red ball"]
+    assert [voc.goals[i].words() for i in np.flatnonzero(sat)] == ["red ball"]
     sat = satisfiable(compose(parse("pickup_ball AND NOT pickup_red"), q, voc))
-    assert {voc.goals[i].words() for i in torch.nonzero(sat).flatten()} == {
+    assert {voc.goals[i].words() for i in np.flatnonzero(sat)} == {
         f"{c} ball" for c in voc.classes[1].values if c != "red"
     }
     upper, lower = bounds(q, voc)
@@ -78,7 +79,7 @@ def test_compose_selects_matching_goals():
 
 
 def test_policy_is_argmax_of_max_over_goals():
-    q = torch.zeros(3, 4)
+    q = np.zeros((3, 4), dtype=np.float32)
     q[1, 2] = 1.0
     q[2, 0] = 0.5
     assert int(policy(q)) == 2
@@ -106,7 +107,7 @@ def test_frame_and_tile_paths_agree():
     vf = ValueFunctions(net, voc, {})
     tasks, goals = np.array([[4, 0]] * 3), np.array([[2]] * 3)
     full = vf.evaluate_layouts(codes, pos, d)
-    assert torch.allclose(vf.evaluate_layouts(codes, pos, d, goals, tasks), full[:, [4, 0]][:, :, [2]], atol=1e-5)
+    assert np.allclose(vf.evaluate_layouts(codes, pos, d, goals, tasks), full[:, [4, 0]][:, :, [2]], atol=1e-5)
 
 
 def test_artifact_errors(tmp_path):
@@ -158,20 +159,20 @@ def test_layout_values_equal_the_values_of_the_rendered_frame_for_any_goals_and_
     frames = render_frames(world, codes, pos, d, vf.tile_size)
     from_frames = vf.evaluate(frames, np.c_[pos, d])
     full = vf.evaluate_layouts(codes, pos, d)
-    assert torch.allclose(full, from_frames, atol=1e-4)
+    assert np.allclose(full, from_frames, atol=1e-4)
     goals = rng.integers(len(vf.voc.goals), size=(8, 2))
     goal_frames = vf.evaluate(frames, np.c_[pos, d], goals)
-    assert torch.allclose(vf.evaluate_layouts(codes, pos, d, goals), goal_frames, atol=1e-4)
+    assert np.allclose(vf.evaluate_layouts(codes, pos, d, goals), goal_frames, atol=1e-4)
     assert np.array_equal(codes, np.stack([s.codes() for s in scenes]))  # the layouts are not written to
     # a few tasks: the same values as those tasks of all of them
     tasks = np.stack([rng.choice(len(vf.voc.tokens), size=2, replace=False) for _ in scenes])
-    chosen = full[torch.arange(len(scenes))[:, None], torch.as_tensor(tasks)]
-    assert torch.allclose(vf.evaluate_layouts(codes, pos, d, tasks=tasks), chosen, atol=1e-5)
-    assert torch.allclose(vf.evaluate(frames, np.c_[pos, d], tasks=tasks), chosen, atol=1e-4)
+    chosen = full[np.arange(len(scenes))[:, None], tasks]
+    assert np.allclose(vf.evaluate_layouts(codes, pos, d, tasks=tasks), chosen, atol=1e-5)
+    assert np.allclose(vf.evaluate(frames, np.c_[pos, d], tasks=tasks), chosen, atol=1e-4)
     one = vf.evaluate_layouts(codes, pos, d, goals[:, :1], tasks)
-    assert torch.allclose(one[:, :, 0], chosen[torch.arange(len(scenes)), :, goals[:, 0]], atol=1e-5)
+    assert np.allclose(one[:, :, 0], chosen[np.arange(len(scenes)), :, goals[:, 0]], atol=1e-5)
     expr = parse(f"{vf.voc.tokens[0]} AND NOT {vf.voc.tokens[-1]}")
-    assert torch.allclose(vf.composed(expr, frames, np.c_[pos, d]), compose(expr, full, vf.voc), atol=1e-4)
+    assert np.allclose(vf.composed(expr, frames, np.c_[pos, d]), compose(expr, full, vf.voc), atol=1e-4)
 
 
 class _RandomValues:
@@ -181,7 +182,7 @@ class _RandomValues:
         self.voc, self.q = voc, q
 
     def evaluate_layouts(self, codes, pos, direction, goals=None, tasks=None):
-        return select(self.q[torch.as_tensor(pos[:, 0])], goals, tasks)
+        return select(self.q[pos[:, 0]], goals, tasks)
 
 
 @pytest.mark.parametrize("world", ["two", "three"])
@@ -189,9 +190,9 @@ def test_acting_requests_give_the_policy_of_the_full_description_restricted_to_t
     from robotask.core.loop.interaction import ValueRequest, drive
 
     voc = vocabulary(world)
-    gen = torch.Generator().manual_seed(7)
-    q = torch.randn(40, len(voc.tokens), len(voc.goals), 4, generator=gen)
-    goals = torch.randint(len(voc.goals), (40,), generator=gen).tolist()
+    gen = np.random.default_rng(7)
+    q = gen.standard_normal((40, len(voc.tokens), len(voc.goals), 4)).astype(np.float32)
+    goals = gen.integers(len(voc.goals), size=40).tolist()
     values = _RandomValues(voc, q)
 
     def act(n: int, g: int):
@@ -200,7 +201,7 @@ def test_acting_requests_give_the_policy_of_the_full_description_restricted_to_t
     got = drive([act(n, g) for n, g in enumerate(goals)])
     for n, g in enumerate(goals):
         expr = parse(" AND ".join(voc.full_expression_tokens(voc.goals[g])))
-        assert torch.allclose(got[n], compose(expr, q[n], voc)[g])
+        assert np.allclose(got[n], compose(expr, q[n], voc)[g])
 
 
 EXPRESSIONS = [
@@ -220,8 +221,8 @@ def test_composing_only_the_tasks_an_expression_reads_gives_the_same_values(text
     assert set(tasks) >= {
         voc.tokens.index(t) for t in text.replace("(", " ").replace(")", " ").split() if t.startswith("pickup_")
     }
-    q = torch.randn(3, len(voc.tokens), len(voc.goals), 4, generator=torch.Generator().manual_seed(1))
-    assert torch.equal(compose(expr, q[:, list(tasks)], voc, tasks), compose(expr, q, voc))
+    q = np.random.default_rng(1).standard_normal((3, len(voc.tokens), len(voc.goals), 4)).astype(np.float32)
+    assert np.array_equal(compose(expr, q[:, list(tasks)], voc, tasks), compose(expr, q, voc))
     with pytest.raises(ValueError, match="not task"):
         compose(expr, q[:, list(tasks[1:])], voc, tasks[1:])
 
@@ -316,42 +317,38 @@ def test_value_iteration_layout_values_equal_those_of_the_frames_and_are_kept_pe
     batch = np.repeat(codes[None], len(free), 0)
     pos, d = free[:, :2], free[:, 2]
     from_frames = vf.evaluate(render_frames("three", batch, pos, d, vf.tile_size), free)
-    assert torch.allclose(vf.evaluate_layouts(batch, pos, d), from_frames, atol=1e-5)
+    assert np.allclose(vf.evaluate_layouts(batch, pos, d), from_frames, atol=1e-5)
     assert len(vf._maps) == 1  # one recurrence served every pose of the layout
     goals = np.random.default_rng(0).integers(18, size=(len(free), 3))
     picked = vf.evaluate_layouts(batch, pos, d, goals)
-    assert torch.allclose(
-        picked, from_frames[torch.arange(len(free))[:, None], :, torch.as_tensor(goals)].permute(0, 2, 1, 3), atol=1e-5
-    )
+    assert np.allclose(picked, from_frames[np.arange(len(free))[:, None], :, goals].transpose(0, 2, 1, 3), atol=1e-5)
     rng = np.random.default_rng(6)
     others = np.stack([sample_scene(WorldSpec("three"), rng).codes() for _ in range(MAPS_KEPT + 5)])
     vf.evaluate_layouts(others, np.tile([1, 1], (len(others), 1)), np.zeros(len(others), dtype=np.int64))
     assert len(vf._maps) == MAPS_KEPT
     # each kept layout holds its own values, not the batch it was planned in
-    assert all(q.untyped_storage().nbytes() == q.numel() * q.element_size() for q in vf._maps.values())
+    assert all(q.base is None and q.flags.c_contiguous for q in vf._maps.values())
 
 
 @pytest.mark.parametrize("world", ["two", "three"])
 def test_value_iteration_fast_recurrence_equals_the_differentiable_one(world):
     """Without gradients the recurrence runs a rearranged, early-stopping version in numpy: the same values."""
-    from robotask.cli.models import load_values
+    from robotask.cli.models import values_path
     from robotask.core.world import sample_scene, tile_table
 
-    vf = load_values(world)
+    net = ValueFunctions.load(values_path(world), world, backend="torch").net.module
     rng = np.random.default_rng(8)
     codes = np.stack([sample_scene(WorldSpec(world), rng).codes() for _ in range(16)]).reshape(16, -1).astype(np.int64)
-    cells = vf.net.cell_features_of_tiles(torch.as_tensor(tile_table(world, vf.tile_size)))[
-        torch.as_tensor(codes)
-    ].detach()
+    cells = net.cell_features_of_tiles(torch.as_tensor(tile_table(world, 8)))[torch.as_tensor(codes)].detach()
     with torch.no_grad():
-        fast, _ = vf.net.value_map(cells)
+        fast, _ = net.value_map(cells)
     poses = torch.tensor([(x, y, d) for x in range(1, 6) for y in range(1, 6) for d in range(4)])
     with torch.enable_grad():
-        slow, m = vf.net.value_map(cells)
-        actions = vf.net.values_at(slow, m, poses.expand(len(cells), -1, -1)).detach()  # (B, P, T, G, A)
+        slow, m = net.value_map(cells)
+        actions = net.values_at(slow, m, poses.expand(len(cells), -1, -1)).detach()  # (B, P, T, G, A)
     assert torch.allclose(fast, slow.detach(), atol=1e-4)
     # and the action values it keeps for every pose
-    planned = vf.net.plan(cells)[:, vf.net.pose_rows(poses.numpy(), 7)]
+    planned = net.plan(cells)[:, net.pose_rows(poses.numpy(), 7)]
     assert torch.allclose(planned, actions, atol=1e-4)
 
 
@@ -423,19 +420,16 @@ def test_satisfiable_goals_are_the_reachable_matching_objects_in_bigger_rooms(ro
 
 def test_a_network_that_cannot_serve_a_room_is_refused(monkeypatch):
     from robotask.cli.models import values_path
-    from robotask.core.values import ValueIterationNet
+    from robotask.core.values import ValueIterationArrays, ValueIterationNet
 
     vf = ValueFunctions.load(values_path("two"), spec=WorldSpec("two", 12))
     assert vf.trained == WorldSpec("two") and vf.iterations == 48
-    monkeypatch.setattr(
-        ValueIterationNet,
-        "refusal",
-        staticmethod(
-            lambda trained, spec: (
-                None if spec.room == trained.room else f"it was trained for {trained.room}x{trained.room} only"
-            )
-        ),
-    )
+
+    def refusal(trained, spec):
+        return None if spec.room == trained.room else f"it was trained for {trained.room}x{trained.room} only"
+
+    for arch in (ValueIterationNet, ValueIterationArrays):  # the torch network and its numpy inference
+        monkeypatch.setattr(arch, "refusal", staticmethod(refusal))
     assert ValueFunctions.load(values_path("two")).spec.room == 5
     with pytest.raises(ArtifactError, match="cannot serve a 8x8 room.*trained for 5x5 only"):
         ValueFunctions.load(values_path("two"), spec=WorldSpec("two", 8))

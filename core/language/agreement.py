@@ -17,7 +17,7 @@ import re
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-import torch
+import numpy as np
 
 from robotask.core.expr import Expr, canonical
 
@@ -115,34 +115,31 @@ def reading_symbols(expression: Expr | None, no_preference: bool, voc: Vocabular
     return target_symbols(str(canonical(expression, voc)))
 
 
-@torch.no_grad()
 def reading_likelihood(translator: Any, texts: list[str], readings: list[list[str]]) -> list[float]:
     """Per text, the least probability the T5 gives a symbol of ``readings`` (the end included), teacher-forced
     under the world's symbols (as in training; the decoder's per-text rules are left out, so a reading the rules
     would rule out is still scored). 0.0 where a reading holds a symbol the T5 cannot write."""
+    from robotask.core.language.model import log_softmax
     from robotask.core.language.symbols import EOS, PAD
 
     if not texts:
         return []
     ids = [[translator.symbol_ids.get(s) for s in r] + [EOS] for r in readings]
     width = max(len(r) for r in ids)
-    targets = torch.full((len(ids), width), PAD, dtype=torch.long)
-    valid = torch.zeros((len(ids), width), dtype=torch.bool)
+    targets = np.full((len(ids), width), PAD, dtype=np.int64)
+    valid = np.zeros((len(ids), width), dtype=bool)
     unknown = [any(i is None for i in r) for r in ids]
     for row, r in enumerate(ids):
         r = [EOS if i is None else i for i in r]
-        targets[row, : len(r)] = torch.tensor(r)
+        targets[row, : len(r)] = r
         valid[row, : len(r)] = True
-    decoder_ids = torch.cat([torch.full((len(ids), 1), PAD, dtype=torch.long), targets[:, :-1]], dim=1)
+    decoder_ids = np.concatenate([np.full((len(ids), 1), PAD, dtype=np.int64), targets[:, :-1]], axis=1)
     input_ids, mask = translator._input_ids(texts)
-    model = translator.model
-    if hasattr(model, "encode"):  # T5Lite
-        logits = model.logits(model.encode(input_ids, mask), mask, decoder_ids)
-    else:
-        logits = model(input_ids=input_ids, attention_mask=mask, decoder_input_ids=decoder_ids).logits
-    logp = torch.log_softmax(translator.constrained_logits(logits), dim=-1)
-    picked = logp.gather(-1, targets[..., None])[..., 0].masked_fill(~valid, 0.0)
-    least = picked.min(dim=1).values.exp()
+    runner = translator.runner
+    logits = runner.logits(runner.encode(input_ids, mask), mask, decoder_ids)
+    logp = log_softmax(translator.constrained_logits(logits))
+    picked = np.where(valid, np.take_along_axis(logp, targets[..., None], axis=-1)[..., 0], np.float32(0))
+    least = np.exp(picked.min(axis=1))
     return [0.0 if bad else float(p) for p, bad in zip(least, unknown)]
 
 

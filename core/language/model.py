@@ -7,10 +7,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, cast
 
-import torch
+import numpy as np
 
-from robotask.core.artifacts import check_fields, check_header, read_manifest, write_artifact
+from robotask.core.artifacts import check_fields, check_header, read_manifest, read_weights, write_artifact
 from robotask.core.attributes import Vocabulary, vocabulary
+from robotask.core.backends import Backend, torch_backend
 from robotask.core.errors import ArtifactError, InvalidText, check_text
 from robotask.core.expr import Expr, ExprError, Or, Token, canonical, factored, parse, validate
 from robotask.core.kinds import ErrorKind
@@ -29,6 +30,7 @@ from robotask.core.language.symbols import (  # noqa: F401 (re-exported)
     UNK,
     target_symbols,
 )
+from robotask.core.language.t5_arrays import T5Arrays, shape_mismatch
 from robotask.core.language.task import Place, Task, Verb, anchorless, read_task
 from robotask.core.language.vocabulary import EXAMPLE_ANSWER
 from robotask.core.ranges import Range, range_checks
@@ -83,10 +85,17 @@ def default_lite_config(config: TranslatorConfig) -> dict:
     }
 
 
-def _is_lite(model: Any) -> bool:
-    from robotask.core.language.t5_lite import T5Lite
+def log_softmax(x: np.ndarray) -> np.ndarray:
+    """log softmax over the last axis, computed as torch computes it (the maximum taken out first)."""
+    shifted = x - x.max(axis=-1, keepdims=True)
+    return shifted - np.log(np.exp(shifted).sum(axis=-1, keepdims=True))
 
-    return isinstance(model, T5Lite)
+
+def _torch_runner(model: Any) -> Any:
+    """A torch T5 (or transformers') behind the arrays interface :class:`T5Arrays` offers."""
+    from robotask.core.language.t5_lite import TorchT5
+
+    return TorchT5(model)
 
 
 @dataclass
@@ -157,6 +166,12 @@ class Translation:
             if self.task.held:
                 out["object"] = "what I carry"
         return out
+
+
+def _torch_lite(weights: dict[str, Any], t5: dict) -> Any:
+    from robotask.core.language.t5_lite import T5Lite
+
+    return T5Lite(weights, t5)
 
 
 class ModelError(ArtifactError):
@@ -236,12 +251,17 @@ class Translator:
     def __init__(
         self, model: Any, voc: Vocabulary, manifest: dict, symbols_to_ids: dict[str, int] | None = None
     ) -> None:
-        """``model``: a transformers T5ForConditionalGeneration (training, user checkpoints) or a T5Lite."""
-        self.model, self.voc, self.manifest = (model if _is_lite(model) else model.eval()), voc, manifest
+        """``model``: a :class:`T5Arrays` (numpy), a :class:`~.t5_lite.T5Lite` (torch) or a transformers
+        T5ForConditionalGeneration (training, user checkpoints)."""
+        if hasattr(model, "eval"):
+            model.eval()
+        self.model, self.voc, self.manifest = model, voc, manifest
+        self.runner: Any = model if isinstance(model, T5Arrays) else _torch_runner(model)
+        """The model's encoder and decoder, numpy arrays in and out."""
         self.symbols = output_symbols(voc)
         self.symbol_ids = symbols_to_ids or {s: N_BYTE_IDS + i for i, s in enumerate(self.symbols)}
         self.id_symbols = {i: s for s, i in self.symbol_ids.items()}
-        self.allowed = torch.tensor([EOS, *self.symbol_ids.values()])
+        self.allowed = np.array([EOS, *self.symbol_ids.values()])
         self.kind_ids = {
             "EOS": EOS,
             **{s: self.symbol_ids[s] for s in (*OPERATOR_SYMBOLS, ANY_SYMBOL) if s in self.symbol_ids},
@@ -262,29 +282,30 @@ class Translator:
 
     # --- decoding --------------------------------------------------------------------------------------------
 
-    def _input_ids(self, texts: list[str]) -> tuple[torch.Tensor, torch.Tensor]:
+    def _input_ids(self, texts: list[str]) -> tuple[np.ndarray, np.ndarray]:
+        """The ids (rows, width) of texts, padded, and their attention mask."""
         if self.tokenizer is not None:
-            enc = self.tokenizer([t.strip().lower() for t in texts], return_tensors="pt", padding=True)
-            return enc["input_ids"], enc["attention_mask"]
+            enc = self.tokenizer([t.strip().lower() for t in texts], return_tensors="np", padding=True)
+            return enc["input_ids"].astype(np.int64), enc["attention_mask"].astype(np.int64)
         ids = [encode_text(t) for t in texts]
         width = max(len(i) for i in ids)
-        input_ids = torch.full((len(ids), width), PAD, dtype=torch.long)
+        input_ids = np.full((len(ids), width), PAD, dtype=np.int64)
         for r, row in enumerate(ids):
-            input_ids[r, : len(row)] = torch.tensor(row)
-        return input_ids, (input_ids != PAD).long()
+            input_ids[r, : len(row)] = row
+        return input_ids, (input_ids != PAD).astype(np.int64)
 
-    def constrained_logits(self, logits: torch.Tensor, rows: torch.Tensor | None = None) -> torch.Tensor:
+    def constrained_logits(self, logits: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
         """Logits with every id outside EOS and the world's symbols set to -inf; with ``rows`` (rows, ids)
-        Boolean, also every id a row may not produce (see :meth:`_grammar_mask`)."""
-        masked = torch.full_like(logits, -math.inf)
+        Boolean, also every id a row may not produce (see :meth:`grammar_mask`)."""
+        masked = np.full_like(logits, -math.inf)
         masked[..., self.allowed] = logits[..., self.allowed]
         if rows is not None:
-            masked = masked.masked_fill(~rows, -math.inf)
+            masked[~rows] = -math.inf
         return masked
 
-    def _grammar_mask(self, prefixes: list[Prefix], width: int) -> torch.Tensor:
+    def grammar_mask(self, prefixes: list[Prefix], width: int) -> np.ndarray:
         """(rows, width) Boolean: the ids each row may produce next under its :class:`Prefix`."""
-        mask = torch.zeros(len(prefixes), width, dtype=torch.bool)
+        mask = np.zeros((len(prefixes), width), dtype=bool)
         for r, prefix in enumerate(prefixes):
             kinds = prefix.kinds()
             ids = [self.kind_ids[k] for k in kinds if k in self.kind_ids]
@@ -310,67 +331,42 @@ class Translator:
         groups = [ids(g) for g in named_groups]
         return Prefix(MAX_OUTPUT, tokens, [g for g in groups if g], self.words.operators(text))
 
-    def generate(
-        self,
-        input_ids: torch.Tensor,
-        mask: torch.Tensor,
-        choose: Any,
-        texts: list[str] | None = None,
-        rules: str = "all",
-    ) -> tuple[list[list[str]], list[torch.Tensor]]:
-        """Constrained autoregressive decoding. ``choose(log_probs)`` returns (next ids, a per-row score of the
-        choice); with ``texts`` (the rows' inputs) each row produces only the ids its :meth:`prefix` under
-        ``rules`` allows.
-        Returns the symbols of each row and the scores of each step (zero once a row has ended)."""
-        lite = _is_lite(self.model)
-        if lite:
-            encoder = self.model.encode(input_ids, mask)
-        else:
-            encoder = self.model.get_encoder()(input_ids=input_ids, attention_mask=mask)
-        n = len(input_ids)
-        seq = torch.full((n, 1), PAD, dtype=torch.long)
-        done = torch.zeros(n, dtype=torch.bool)
-        scores = []
-        if texts is not None:
-            prefixes = [self.prefix(text, rules) for text in texts]
-        for _ in range(MAX_OUTPUT):
-            if lite:
-                logits = self.model.logits(encoder, mask, seq)[:, -1]
-            else:
-                logits = self.model(encoder_outputs=encoder, attention_mask=mask, decoder_input_ids=seq).logits[:, -1]
-            rows = self._grammar_mask(prefixes, logits.shape[-1]) if texts is not None else None
-            nxt, score = choose(torch.log_softmax(self.constrained_logits(logits, rows), dim=-1))
-            scores.append(torch.where(done, torch.zeros_like(score), score))
-            nxt = torch.where(done, torch.full_like(nxt, EOS), nxt)
-            if texts is not None:
-                for prefix, i in zip(prefixes, nxt.tolist()):
-                    prefix.push(self.id_kinds.get(i, "token"), i)
-            seq = torch.cat([seq, nxt[:, None]], dim=1)
-            done = done | (nxt == EOS)
-            if done.all():
-                break
-        symbols = []
-        for row in seq[:, 1:].tolist():
-            out = []
+    def symbols_of(self, ids: list[list[int]]) -> list[list[str]]:
+        """The output symbols of each row of decoded ids, up to its end."""
+        out = []
+        for row in ids:
+            symbols = []
             for i in row:
                 if i == EOS:
                     break
-                out.append(self.id_symbols[i])
-            symbols.append(out)
-        return symbols, scores
+                symbols.append(self.id_symbols[i])
+            out.append(symbols)
+        return out
 
-    @torch.no_grad()
     def decode(self, texts: list[str]) -> list[tuple[list[str], float]]:
-        """Greedy constrained decoding: the output symbols and a confidence (the lowest chosen-symbol probability)."""
+        """Greedy constrained decoding, each row producing only what its :meth:`prefix` allows: the output symbols
+        and a confidence (the lowest chosen-symbol probability)."""
         input_ids, mask = self._input_ids(texts)
-
-        def greedy(logp: torch.Tensor) -> Any:
-            best, nxt = logp.max(dim=-1)
-            return nxt, best
-
-        symbols, scores = self.generate(input_ids, mask, greedy, texts)
-        conf = torch.stack(scores).min(dim=0).values.exp()  # ended rows score 0 = probability 1
-        return [(s, float(c)) for s, c in zip(symbols, conf)]
+        encoded = self.runner.encode(input_ids, mask)
+        n = len(input_ids)
+        seq = np.full((n, 1), PAD, dtype=np.int64)
+        done = np.zeros(n, dtype=bool)
+        prefixes = [self.prefix(text) for text in texts]
+        scores = []
+        for _ in range(MAX_OUTPUT):
+            logits = self.runner.logits(encoded, mask, seq)[:, -1]
+            logp = log_softmax(self.constrained_logits(logits, self.grammar_mask(prefixes, logits.shape[-1])))
+            nxt = logp.argmax(axis=-1)  # ties: the lower id
+            scores.append(np.where(done, np.float32(0), logp[np.arange(n), nxt]))
+            nxt = np.where(done, EOS, nxt)
+            for prefix, i in zip(prefixes, nxt.tolist()):
+                prefix.push(self.id_kinds.get(i, "token"), i)
+            seq = np.concatenate([seq, nxt[:, None]], axis=1)
+            done |= nxt == EOS
+            if done.all():
+                break
+        conf = np.exp(np.stack(scores).min(axis=0))  # ended rows score 0 = probability 1
+        return [(s, float(c)) for s, c in zip(self.symbols_of(seq[:, 1:].tolist()), conf)]
 
     # --- translation -----------------------------------------------------------------------------------------
 
@@ -597,10 +593,16 @@ class Translator:
 
     def save(self, path: str | Path) -> None:
         """Write the weights and the sealed manifest as a new folder that replaces ``path`` at once."""
-        from safetensors.torch import save_file, save_model
 
         def weights(p: Path) -> None:
-            if _is_lite(self.model):
+            if isinstance(self.model, T5Arrays):
+                from safetensors.numpy import save_file as save_arrays
+
+                save_arrays({k: np.ascontiguousarray(v) for k, v in self.model.w.items()}, str(p))
+                return
+            from safetensors.torch import save_file, save_model
+
+            if hasattr(self.model, "w"):  # a T5Lite
                 save_file({k: v.contiguous() for k, v in self.model.w.items()}, str(p))
             else:
                 save_model(self.model, str(p))
@@ -609,33 +611,34 @@ class Translator:
         self.manifest = write_artifact(Path(path), self.manifest, {WEIGHTS: weights})
 
     @classmethod
-    def load(cls, path: str | Path, world: str | None = None) -> Translator:
-        """Load a translator folder written by ``robotask train translator`` (inference runs on T5Lite: no
-        transformers import)."""
+    def load(cls, path: str | Path, world: str | None = None, backend: Backend | str = Backend.NUMPY) -> Translator:
+        """Load a translator folder written by ``robotask train translator``, run by ``backend``: numpy
+        (:class:`T5Arrays`, no torch import) or torch (:class:`~.t5_lite.T5Lite`); neither imports transformers."""
         from safetensors import SafetensorError
-        from safetensors.torch import load_file
-
-        from robotask.core.language.t5_lite import T5Lite, shape_mismatch
 
         path = Path(path)
         manifest = read_manifest(path, [WEIGHTS], "translator")
         voc = vocabulary(check_translator_manifest(manifest, path / "manifest.json", world))
+        torch_wanted = Backend(backend) is Backend.TORCH
+        if torch_wanted:
+            torch_backend()
         try:
             config = TranslatorConfig(**manifest["config"])
-            weights, t5 = load_file(str(path / WEIGHTS)), manifest.get("t5") or default_lite_config(config)
+            weights, t5 = read_weights(path / WEIGHTS, torch_wanted), manifest.get("t5") or default_lite_config(config)
             wrong = shape_mismatch(weights, t5, N_BYTE_IDS + len(output_symbols(voc)), config.d_ff)
             if wrong is not None:
                 raise ModelError(
                     f"translator {path}: its weights do not match its manifest (the {voc.world}-attribute "
                     f"world's T5): {wrong}"
                 )
-            model = T5Lite(weights, t5)
-            model.encode(torch.tensor([[EOS]]), torch.tensor([[1]]))  # every weight the model needs is there
+            model = _torch_lite(weights, t5) if torch_wanted else T5Arrays(weights, t5)
+            translator = cls(model, voc, manifest)
+            translator.runner.encode(np.array([[EOS]]), np.array([[1]]))  # every weight the model needs is there
         except ModelError:
             raise
         except (SafetensorError, RuntimeError, KeyError, ValueError, TypeError, OSError) as exc:
             raise ModelError(f"corrupt translator {path}: {exc}") from None
-        return cls(model, voc, manifest)
+        return translator
 
     @classmethod
     def from_pretrained(cls, path: str | Path, world: str) -> Translator:
@@ -664,5 +667,5 @@ class Translator:
         manifest = {"kind": "translator", "world": world, "source": str(path), "metrics": {}}
         translator = cls(model, voc, manifest, ids)
         translator.tokenizer = tokenizer
-        translator.allowed = torch.tensor([model.config.eos_token_id, *ids.values()])
+        translator.allowed = np.array([model.config.eos_token_id, *ids.values()])
         return translator

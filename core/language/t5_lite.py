@@ -1,8 +1,9 @@
-"""Inference-only T5 forward pass in plain torch, on the weights of a trained transformers T5.
+"""Inference-only T5 forward pass in plain torch, on the weights of a trained transformers T5: the ``--backend
+torch`` path (the default numpy path is :mod:`.t5_arrays`).
 
 Importing transformers' T5 pulls in much of torch's compiler and distributed stack (seconds at start-up); a
-translation needs only the encoder, the decoder and the output layer, so the shipped translators run here. The
-result equals ``T5ForConditionalGeneration`` (tests compare the logits).
+translation needs only the encoder, the decoder and the output layer. The result equals
+``T5ForConditionalGeneration`` (tests compare the logits).
 """
 
 from __future__ import annotations
@@ -10,25 +11,11 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import numpy as np
 import torch
 import torch.nn.functional as F
 
-LITE_KEYS = (
-    "d_model",
-    "d_kv",
-    "num_heads",
-    "num_layers",
-    "num_decoder_layers",
-    "relative_attention_num_buckets",
-    "relative_attention_max_distance",
-    "layer_norm_epsilon",
-    "scale_decoder_outputs",
-)
-
-
-def lite_config(config: Any) -> dict:
-    """The fields of a transformers ``T5Config`` that inference needs (stored in the translator's manifest)."""
-    return {k: getattr(config, k) for k in LITE_KEYS}
+from robotask.core.language.t5_arrays import EMBEDDINGS, LITE_KEYS, expected_shapes, lite_config, shape_mismatch
 
 
 def _bucket(relative: torch.Tensor, bidirectional: bool, num_buckets: int, max_distance: int) -> torch.Tensor:
@@ -51,61 +38,12 @@ def _bucket(relative: torch.Tensor, bidirectional: bool, num_buckets: int, max_d
     return buckets + torch.where(is_small, relative, large)
 
 
-EMBEDDINGS = ("shared.weight", "encoder.embed_tokens.weight", "decoder.embed_tokens.weight", "lm_head.weight")
-
-
-def expected_shapes(config: dict, vocab_size: int, d_ff: int) -> dict[str, tuple[int, ...]]:
-    """The shape of every weight a T5 of ``config`` has (the embeddings under each name they may be saved as)."""
-    d, inner, buckets = (
-        config["d_model"],
-        config["num_heads"] * config["d_kv"],
-        config["relative_attention_num_buckets"],
-    )
-    shapes: dict[str, tuple[int, ...]] = {name: (vocab_size, d) for name in EMBEDDINGS}
-    attention = {f"{w}.weight": (inner, d) for w in "qkv"} | {"o.weight": (d, inner)}
-    ff = {"DenseReluDense.wi.weight": (d_ff, d), "DenseReluDense.wo.weight": (d, d_ff), "layer_norm.weight": (d,)}
-    for stack, layers, parts in (
-        ("encoder", config["num_layers"], ("SelfAttention",)),
-        ("decoder", config["num_decoder_layers"], ("SelfAttention", "EncDecAttention")),
-    ):
-        for i in range(layers):
-            for j, part in enumerate(parts):
-                prefix = f"{stack}.block.{i}.layer.{j}"
-                shapes |= {f"{prefix}.{part}.{k}": v for k, v in attention.items()}
-                shapes[f"{prefix}.layer_norm.weight"] = (d,)
-                if i == 0 and part == "SelfAttention":
-                    shapes[f"{prefix}.{part}.relative_attention_bias.weight"] = (buckets, config["num_heads"])
-            shapes |= {f"{stack}.block.{i}.layer.{len(parts)}.{k}": v for k, v in ff.items()}
-        shapes[f"{stack}.final_layer_norm.weight"] = (d,)
-    return shapes
-
-
-def shape_mismatch(weights: dict[str, torch.Tensor], config: dict, vocab_size: int, d_ff: int) -> str | None:
-    """What in ``weights`` disagrees with the architecture ``config`` describes (None when nothing does)."""
-    expected = expected_shapes(config, vocab_size, d_ff)
-    for name, tensor in sorted(weights.items()):
-        if name not in expected:
-            return f"a weight {name} that such a T5 does not have"
-        if tuple(tensor.shape) != expected[name]:
-            return f"{name} is {tuple(tensor.shape)}, where the manifest's architecture needs {expected[name]}"
-    missing = sorted(n for n in expected if n not in EMBEDDINGS and n not in weights)
-    if missing:
-        return f"no weight {missing[0]}" + (f" (and {len(missing) - 1} more)" if len(missing) > 1 else "")
-    if not any(n in weights for n in EMBEDDINGS):
-        return "no embedding"
-    return None
-
-
 class T5Lite:
     """Encoder and decoder of a T5 with ReLU feed-forward layers, from a state dict."""
 
     def __init__(self, weights: dict[str, torch.Tensor], config: dict) -> None:
         self.w, self.c = weights, config
-        embed = next(
-            weights[k]
-            for k in ("shared.weight", "encoder.embed_tokens.weight", "decoder.embed_tokens.weight", "lm_head.weight")
-            if k in weights
-        )
+        embed = next(weights[k] for k in EMBEDDINGS if k in weights)
         self.embed = embed
         self.lm_head = weights.get("lm_head.weight", embed)
 
@@ -164,3 +102,28 @@ class T5Lite:
         if self.c["scale_decoder_outputs"]:
             x = x * self.c["d_model"] ** -0.5
         return F.linear(x, self.lm_head)
+
+
+class TorchT5:
+    """A torch T5 (:class:`T5Lite`, or a transformers ``T5ForConditionalGeneration`` in training and for a user's
+    own checkpoint) behind the arrays-in, arrays-out interface the translator decodes with."""
+
+    def __init__(self, model: Any) -> None:
+        self.model = model
+
+    @torch.no_grad()
+    def encode(self, input_ids: np.ndarray, mask: np.ndarray) -> Any:
+        ids, m = torch.from_numpy(input_ids), torch.from_numpy(mask)
+        if isinstance(self.model, T5Lite):
+            return self.model.encode(ids, m)
+        return self.model.get_encoder()(input_ids=ids, attention_mask=m)
+
+    @torch.no_grad()
+    def logits(self, encoded: Any, mask: np.ndarray, decoder_ids: np.ndarray) -> np.ndarray:
+        m, dec = torch.from_numpy(mask), torch.from_numpy(decoder_ids)
+        if isinstance(self.model, T5Lite):
+            return self.model.logits(encoded, m, dec).numpy()
+        return self.model(encoder_outputs=encoded, attention_mask=m, decoder_input_ids=dec).logits.numpy()
+
+
+__all__ = ["LITE_KEYS", "T5Lite", "TorchT5", "expected_shapes", "lite_config", "shape_mismatch"]

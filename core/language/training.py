@@ -18,8 +18,8 @@ from robotask.core.language.config import TRANSLATOR_RANGES, TranslatorConfig
 from robotask.core.language.corpus import Example, build_corpus
 from robotask.core.language.grammar_corpus import grammar_examples
 from robotask.core.language.model import SCHEMA_VERSION, Translator, build_t5
-from robotask.core.language.symbols import EOS, PAD, target_symbols
-from robotask.core.language.t5_lite import lite_config
+from robotask.core.language.symbols import EOS, MAX_OUTPUT, PAD, target_symbols
+from robotask.core.language.t5_arrays import lite_config
 from robotask.core.ranges import check_ranges
 
 
@@ -40,8 +40,58 @@ def _apply(opt: torch.optim.Optimizer, model: Any, loss: torch.Tensor) -> None:
     opt.step()
 
 
+def input_tensors(translator: Translator, texts: list[str]) -> tuple[torch.Tensor, torch.Tensor]:
+    """The translator's input ids and attention mask of texts, as torch tensors."""
+    input_ids, mask = translator._input_ids(texts)
+    return torch.from_numpy(input_ids), torch.from_numpy(mask)
+
+
+def constrained(translator: Translator, logits: torch.Tensor, rows: torch.Tensor | None = None) -> torch.Tensor:
+    """:meth:`Translator.constrained_logits` on torch logits, gradients kept."""
+    allowed = torch.from_numpy(translator.allowed)
+    masked = torch.full_like(logits, -math.inf)
+    masked[..., allowed] = logits[..., allowed]
+    if rows is not None:
+        masked = masked.masked_fill(~rows, -math.inf)
+    return masked
+
+
+def generate(
+    translator: Translator,
+    input_ids: torch.Tensor,
+    mask: torch.Tensor,
+    choose: Any,
+    texts: list[str] | None = None,
+    rules: str = "all",
+) -> tuple[list[list[str]], list[torch.Tensor]]:
+    """Constrained autoregressive decoding in torch, gradients kept (fine-tuning samples with it).
+    ``choose(log_probs)`` returns (next ids, a per-row score of the choice); with ``texts`` (the rows' inputs) each
+    row produces only the ids its :meth:`Translator.prefix` under ``rules`` allows. Returns the symbols of each row
+    and the scores of each step (zero once a row has ended)."""
+    model = translator.model
+    encoder = model.get_encoder()(input_ids=input_ids, attention_mask=mask)
+    n = len(input_ids)
+    seq = torch.full((n, 1), PAD, dtype=torch.long)
+    done = torch.zeros(n, dtype=torch.bool)
+    scores = []
+    prefixes = [translator.prefix(text, rules) for text in texts] if texts is not None else None
+    for _ in range(MAX_OUTPUT):
+        logits = model(encoder_outputs=encoder, attention_mask=mask, decoder_input_ids=seq).logits[:, -1]
+        rows = None if prefixes is None else torch.from_numpy(translator.grammar_mask(prefixes, logits.shape[-1]))
+        nxt, score = choose(torch.log_softmax(constrained(translator, logits, rows), dim=-1))
+        scores.append(torch.where(done, torch.zeros_like(score), score))
+        nxt = torch.where(done, torch.full_like(nxt, EOS), nxt)
+        for prefix, i in zip(prefixes or [], nxt.tolist()):
+            prefix.push(translator.id_kinds.get(i, "token"), i)
+        seq = torch.cat([seq, nxt[:, None]], dim=1)
+        done = done | (nxt == EOS)
+        if done.all():
+            break
+    return translator.symbols_of(seq[:, 1:].tolist()), scores
+
+
 def _batch(translator: Translator, examples: list[Example]) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-    input_ids, mask = translator._input_ids([e.text for e in examples])
+    input_ids, mask = input_tensors(translator, [e.text for e in examples])
     targets = [[translator.symbol_ids[s] for s in target_symbols(e.target)] + [EOS] for e in examples]
     width = max(len(t) for t in targets)
     labels = torch.full((len(targets), width), -100, dtype=torch.long)
@@ -124,7 +174,7 @@ def _supervised(
         batch = rng.sample(train, config.batch_size)
         input_ids, mask, labels = _batch(translator, batch)
         logits = model(input_ids=input_ids, attention_mask=mask, decoder_input_ids=_shift(labels)).logits
-        logits = translator.constrained_logits(logits)
+        logits = constrained(translator, logits)
         loss = F.cross_entropy(logits.view(-1, logits.shape[-1]), labels.view(-1), ignore_index=-100)
         _apply(opt, model, loss)
         if on_progress and step % 50 == 0:
@@ -206,5 +256,5 @@ def _sample(
         nxt = dist.sample()
         return nxt, dist.log_prob(nxt)
 
-    symbols, scores = translator.generate(input_ids, mask, sample, texts, rules="grounding")
+    symbols, scores = generate(translator, input_ids, mask, sample, texts, rules="grounding")
     return symbols, torch.stack(scores).sum(dim=0)

@@ -26,7 +26,6 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
-import torch
 
 from robotask.core.attributes import ObjectDesc, Vocabulary
 from robotask.core.dynamics import ACTION_WORDS, DIR_VEC, DROP, EMPTY, FIRST_OBJECT, PICKUP, WALL, Action
@@ -194,8 +193,11 @@ class Actor:
                 steps=left,
             )
         q, mask = self._cache[ask]
-        order = q.max(dim=-1).values.argsort(descending=True).tolist()
-        return [self.voc.goals[g] for g in order if mask[g]]
+        best = q.max(axis=-1)
+        # the best first; equal values in goal order, whatever the values of goals that are not candidates (so
+        # that the order, and the draws of a strategy that draws among candidates, do not hang on float rounding)
+        order = sorted(np.flatnonzero(mask).tolist(), key=lambda g: -float(best[g]))
+        return [self.voc.goals[g] for g in order]
 
     def glimpses(self, expr: Expr, region: Region | None = None) -> bool:
         """Whether the learned map alone (no recurrence) finds an object that matches ``expr`` (in ``region``): the
@@ -284,7 +286,7 @@ class Actor:
                     view[blocker] = codes[blocker]
                     q, mask = yield from self._values(view, pose, self._goal_expr(int(codes[blocker])), left)
                     clearing = True
-                values = q[torch.from_numpy(np.asarray(mask, dtype=bool))].max(dim=0).values
+                values = q[np.asarray(mask, dtype=bool)].max(axis=0)
             here = tried.setdefault((view.tobytes(), pose.tobytes()), set())
             action = untried_best(values, here)
             here.add(action)
@@ -308,7 +310,7 @@ class Actor:
 
     def _values(
         self, view: np.ndarray, pose: np.ndarray, target: Expr, left: int
-    ) -> Generator[ValueRequest, Any, tuple[torch.Tensor, np.ndarray]]:
+    ) -> Generator[ValueRequest, Any, tuple[np.ndarray, np.ndarray]]:
         """The composed values (goal, action) of ``target`` in ``view`` and its satisfiable goals."""
         answer = yield ValueRequest(
             self.values, view, pose, tasks=expression_tasks(target, self.voc), expr=target, steps=max(left, 1)
@@ -351,7 +353,7 @@ class Actor:
         q, mask = yield from self._values(view, pose, self._marker(), self.budget - out.steps)
         if not mask.any():
             return False
-        values = q[torch.from_numpy(np.asarray(mask, dtype=bool))].max(dim=0).values
+        values = q[np.asarray(mask, dtype=bool)].max(axis=0)
         here = tried.setdefault((view.tobytes(), pose.tobytes()), set())
         action = untried_best(values, here)
         here.add(action)

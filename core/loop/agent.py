@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from robotask.core.artifacts import shipped_artifact
+from robotask.core.backends import Backend, set_threads
 from robotask.core.dynamics import ACTION_WORDS, Action
 from robotask.core.errors import RobotaskError
 from robotask.core.kinds import Outcome, Status
@@ -48,14 +49,6 @@ class Refusal(RobotaskError):
         self.reason = reason
 
 
-def set_threads(threads: int | None = 1) -> None:
-    """Set torch's threads as the CLI does (one thread: a decision is a few small arrays)."""
-    import torch
-
-    if threads:
-        torch.set_num_threads(threads)
-
-
 HORIZON = 400
 """How far the policy plans (its step budget): an observation does not say the environment's own."""
 
@@ -68,12 +61,19 @@ class Agent:
         self.voc = values.voc
 
     @classmethod
-    def for_world(cls, world: str = "two", models: Path | None = None, threads: int | None = 1) -> Agent:
-        """The shipped (or ``models``') value functions and translator of ``world``; sets torch's threads."""
-        set_threads(threads)
+    def for_world(
+        cls,
+        world: str = "two",
+        models: Path | None = None,
+        threads: int | None = 1,
+        backend: Backend | str = Backend.NUMPY,
+    ) -> Agent:
+        """The shipped (or ``models``') value functions and translator of ``world``, run by ``backend`` (numpy:
+        no torch import; torch: sets its threads)."""
+        set_threads(threads, backend)
         return cls(
-            ValueFunctions.load(shipped_artifact("values", world, models), world),
-            Translator.load(shipped_artifact("translator", world, models), world),
+            ValueFunctions.load(shipped_artifact("values", world, models), world, backend=backend),
+            Translator.load(shipped_artifact("translator", world, models), world, backend=backend),
         )
 
     def read(self, instruction: str) -> Translation:

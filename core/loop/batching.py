@@ -9,7 +9,6 @@ from functools import cache
 from typing import Any, Protocol, cast
 
 import numpy as np
-import torch
 
 from robotask.core.attributes import Vocabulary, vocabulary
 from robotask.core.expr import Expr
@@ -31,7 +30,7 @@ class Values(Protocol):
         direction: np.ndarray,
         goals: np.ndarray | None = None,
         tasks: np.ndarray | None = None,
-    ) -> torch.Tensor: ...
+    ) -> np.ndarray: ...
 
     def matching_cells(self, codes: np.ndarray, expr: Expr) -> np.ndarray: ...
 
@@ -68,7 +67,7 @@ def drive(loops: list[Generator[ValueRequest, Any, Any]]) -> list:
     results: list = [None] * len(loops)
     pending: dict[int, ValueRequest] = {}
 
-    def advance(i: int, answer: torch.Tensor | None) -> None:
+    def advance(i: int, answer: np.ndarray | None) -> None:
         try:
             pending[i] = loops[i].send(answer)
         except StopIteration as stop:
@@ -80,7 +79,7 @@ def drive(loops: list[Generator[ValueRequest, Any, Any]]) -> list:
         groups: dict[tuple, list[int]] = {}
         for i, request in pending.items():
             groups.setdefault((id(request.values), _shape(request)), []).append(i)
-        answers: dict[int, torch.Tensor] = {}
+        answers: dict[int, np.ndarray] = {}
         for (_, shape), group in groups.items():
             answer = _answers([pending[i] for i in group], shape)
             answers.update({i: answer[k] for k, i in enumerate(group)})
@@ -107,7 +106,7 @@ def _answers(requests: list[ValueRequest], shape: Hashable) -> Any:
         goals = np.array([[r.goal] for r in requests])
         tasks = np.array([_goal_tasks(r.values.voc)[cast(int, r.goal)] for r in requests])
         q = _evaluate(requests, goals, tasks)[:, :, 0, :]  # (B, T', A): the goal's own tasks
-        return q.min(dim=1).values
+        return q.min(axis=1)
     if isinstance(shape, tuple):  # candidates: composed values and satisfiable goals
         return requests[0].values.candidates(
             np.stack([r.codes for r in requests]),
@@ -118,7 +117,7 @@ def _answers(requests: list[ValueRequest], shape: Hashable) -> Any:
     return _evaluate(requests, None, None if shape is None else np.array([r.tasks for r in requests]))
 
 
-def _evaluate(requests: list[ValueRequest], goals: np.ndarray | None, tasks: np.ndarray | None) -> torch.Tensor:
+def _evaluate(requests: list[ValueRequest], goals: np.ndarray | None, tasks: np.ndarray | None) -> np.ndarray:
     """One forward pass over the layouts and poses of requests that share a values object."""
     pose = np.concatenate([r.pose for r in requests])
     codes = np.stack([r.codes for r in requests])

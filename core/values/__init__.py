@@ -4,7 +4,8 @@
 - :mod:`.nets`: the value networks (a :class:`~.nets.ValueNet` protocol and a registry by name);
 - :mod:`.functions`: :class:`ValueFunctions` (loading, evaluation with a cache, satisfiable goals) and artifacts.
 
-Names load on first use, so that the network's configuration can be read without importing torch.
+Names load on first use, so that the network's configuration can be read, and the loaded value functions run
+(numpy), without importing torch.
 """
 
 from robotask.core.lazy import lazy_exports
@@ -22,13 +23,24 @@ _EXPORTS = {
             "WEIGHTS",
             "ValueFunctions",
             "check_values_manifest",
-            "default_tiles",
             "save_artifact",
             "trained_spec",
         ],
         "functions",
     ),
-    **dict.fromkeys(["ARCHS", "NETWORKS", "NetworkConfig", "ValueIterationNet", "ValueNet", "build_network"], "nets"),
+    **dict.fromkeys(
+        [
+            "ARCHS",
+            "NETWORKS",
+            "NetworkConfig",
+            "ValueIterationArrays",
+            "ValueIterationNet",
+            "ValueNet",
+            "build_network",
+            "default_tiles",
+        ],
+        "nets",
+    ),
 }
 __getattr__ = lazy_exports(__name__, _EXPORTS)
 __all__ = sorted(_EXPORTS)

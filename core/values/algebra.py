@@ -8,32 +8,32 @@ task of all goals and their AND the task of none).
 
 from __future__ import annotations
 
-import torch
+from typing import Any
+
+import numpy as np
 
 from robotask.core.attributes import Vocabulary
 from robotask.core.expr import And, Expr, Not, Or, Token
 
 
-def q_and(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
-    return torch.minimum(a, b)
+def q_and(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.minimum(a, b)
 
 
-def q_or(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
-    return torch.maximum(a, b)
+def q_or(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.maximum(a, b)
 
 
-def q_not(q: torch.Tensor, upper: torch.Tensor, lower: torch.Tensor) -> torch.Tensor:
+def q_not(q: np.ndarray, upper: np.ndarray, lower: np.ndarray) -> np.ndarray:
     return upper + lower - q
 
 
-def bounds(
-    q_tasks: torch.Tensor, voc: Vocabulary, tasks: tuple[int, ...] | None = None
-) -> tuple[torch.Tensor, torch.Tensor]:
+def bounds(q_tasks: np.ndarray, voc: Vocabulary, tasks: tuple[int, ...] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(Q_upper, Q_lower) derived from the type tasks of ``q_tasks`` ``[..., task, goal, action]`` (``tasks``: the
     base tasks its task axis holds, as :func:`compose` takes them)."""
     types = [_task_slot(voc.tokens.index(t), tasks) for t, c in voc.token_class.items() if c == "type"]
     q_types = q_tasks[..., types, :, :]
-    return q_types.max(dim=-3).values, q_types.min(dim=-3).values
+    return q_types.max(axis=-3), q_types.min(axis=-3)
 
 
 def expression_tasks(expr: Expr, voc: Vocabulary) -> tuple[int, ...]:
@@ -68,13 +68,13 @@ def _task_slot(task: int, tasks: tuple[int, ...] | None) -> int:
         raise ValueError(f"the values hold tasks {tasks}, not task {task} that the expression needs") from None
 
 
-def compose(expr: Expr, q_tasks: torch.Tensor, voc: Vocabulary, tasks: tuple[int, ...] | None = None) -> torch.Tensor:
+def compose(expr: Expr, q_tasks: np.ndarray, voc: Vocabulary, tasks: tuple[int, ...] | None = None) -> np.ndarray:
     """The extended values ``[..., goal, action]`` of ``expr`` composed from base-task values. ``tasks``: the base
     tasks (token indices) that the task axis of ``q_tasks`` holds, in order (default: all of them); it must hold
     :func:`expression_tasks` of ``expr``."""
-    upper_lower: list[tuple[torch.Tensor, torch.Tensor]] = []
+    upper_lower: list[tuple[np.ndarray, np.ndarray]] = []
 
-    def ev(e: Expr) -> torch.Tensor:
+    def ev(e: Expr) -> np.ndarray:
         if isinstance(e, Token):
             return q_tasks[..., _task_slot(voc.tokens.index(e.name), tasks), :, :]
         if isinstance(e, Not):
@@ -93,15 +93,15 @@ def compose(expr: Expr, q_tasks: torch.Tensor, voc: Vocabulary, tasks: tuple[int
     return ev(expr)
 
 
-def policy(q: torch.Tensor) -> torch.Tensor:
+def policy(q: np.ndarray) -> np.ndarray:
     """The greedy action ``argmax_a max_g Q[g, a]`` of composed values ``[..., goal, action]``."""
-    return q.max(dim=-2).values.argmax(dim=-1)
+    return q.max(axis=-2).argmax(axis=-1)
 
 
-def untried_best(values: torch.Tensor, tried: set[int]) -> int:
-    """The greedy action of action values (action,), unless it was already taken from this state: the world is
-    deterministic, so repeating it would repeat the same loop until the steps run out. Then the best action not yet
-    taken from here (ties: the lower action)."""
+def untried_best(values: Any, tried: set[int]) -> int:
+    """The greedy action of action values (action,) (an array or a tensor), unless it was already taken from this
+    state: the world is deterministic, so repeating it would repeat the same loop until the steps run out. Then the
+    best action not yet taken from here (ties: the lower action)."""
     best = int(values.argmax())
     if best not in tried:
         return best
@@ -109,10 +109,10 @@ def untried_best(values: torch.Tensor, tried: set[int]) -> int:
     return next((a for a in order if a not in tried), best)
 
 
-def satisfiable(q: torch.Tensor, threshold: float = 0.0) -> torch.Tensor:
+def satisfiable(q: np.ndarray, threshold: float = 0.0) -> np.ndarray:
     """The goals of composed values ``[..., goal, action]`` whose best action value exceeds ``threshold``.
 
     Applied to the pickup values of the poses the agent can reach within its steps (as
     :meth:`ValueFunctions.satisfiable_goals` does) it gives the goals that match and can be reached; applied to the
     values at the agent's pose alone, the discount makes far objects look unsatisfiable."""
-    return q.max(dim=-1).values > threshold
+    return q.max(axis=-1) > threshold

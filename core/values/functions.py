@@ -4,20 +4,26 @@ from __future__ import annotations
 
 from collections import OrderedDict
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import torch
+from safetensors import SafetensorError
 
-from robotask.core.artifacts import check_fields, check_header, read_manifest, write_artifact
+from robotask.core.artifacts import check_fields, check_header, read_manifest, read_weights, write_artifact
 from robotask.core.attributes import Vocabulary, vocabulary
+from robotask.core.backends import Backend, torch_backend
 from robotask.core.dynamics import PICKUP, reachable_rows, room_geometry
 from robotask.core.errors import ArtifactError
 from robotask.core.expr import Expr
 from robotask.core.ranges import range_checks
 from robotask.core.spec import WorldSpec
 from robotask.core.values.algebra import compose, expression_tasks, satisfiable
-from robotask.core.values.nets import ARCHS, NETWORK_RANGES, NetworkConfig, ValueNet, build_network
+from robotask.core.values.nets import ARCHS, NETWORK_RANGES, NetworkConfig
+from robotask.core.values.nets.value_iteration_arrays import ValueIterationArrays, weights_mismatch
 from robotask.core.world import tile_table
+
+if TYPE_CHECKING:
+    from robotask.core.values.nets.protocol import ValueNet
 
 SCHEMA_VERSION = 2
 """2: the manifest records the world specification the network was trained in (``spec``)."""
@@ -73,75 +79,91 @@ def match_threshold(manifest: dict) -> float:
 class ValueFunctions:
     """Loaded base-task value functions serving one world: evaluate an observation once, then compose and act.
 
-    ``spec``: the world it serves (default: the one it was trained in); the recurrence plans at least as many
-    steps as its step budget."""
+    ``net``: the network's inference, numpy arrays in and out (:class:`ValueIterationArrays`, or a torch network,
+    which is wrapped so that it takes and gives arrays too). ``spec``: the world it serves (default: the one it was
+    trained in); the recurrence plans at least as many steps as its step budget."""
 
-    def __init__(self, net: ValueNet, voc: Vocabulary, manifest: dict, spec: WorldSpec | None = None) -> None:
-        self.net, self.voc, self.manifest = net.eval(), voc, manifest  # type: ignore[attr-defined]
+    def __init__(self, net: Any, voc: Vocabulary, manifest: dict, spec: WorldSpec | None = None) -> None:
+        self.net = net if isinstance(net, ValueIterationArrays) or hasattr(net, "module") else _torch_inference(net)
+        self.voc, self.manifest = voc, manifest
         self.trained = trained_spec(manifest, Path(MANIFEST)) if "spec" in manifest else WorldSpec(voc.world)
         self.spec = spec or self.trained
         if self.spec.world != voc.world:
             raise ArtifactError(
                 f"values of the {voc.world}-attribute world cannot serve the {self.spec.world}-attribute world"
             )
-        reason = type(net).refusal(self.trained, self.spec)
+        reason = self.net.refusal(self.trained, self.spec)
         if reason:
-            raise ArtifactError(f"the {net.config.arch} network cannot serve a {self.spec.label()}: {reason}")
-        self.iterations = max(net.config.iterations, self.spec.budget)
+            raise ArtifactError(f"the {self.net.config.arch} network cannot serve a {self.spec.label()}: {reason}")
+        self.iterations = max(self.net.config.iterations, self.spec.budget)
         self.threshold = match_threshold(manifest)
-        self.tile_size = net.config.tile_size
-        self._tile_features: torch.Tensor | None = None  # the encoder's features of every tile, once
+        self.tile_size = self.net.config.tile_size
+        self._tile_features: np.ndarray | None = None  # the encoder's features of every tile, once
         self._tile_map: tuple[np.ndarray, np.ndarray] | None = None  # per tile: passable, holds an object
         self._glimpses: dict[tuple, np.ndarray] = {}  # per expression: which tiles it fits, by the map alone
-        self._maps: OrderedDict[tuple[bytes, bytes, bytes], torch.Tensor] = OrderedDict()  # values by layout
+        self._maps: OrderedDict[tuple[bytes, bytes, bytes], np.ndarray] = OrderedDict()  # values by layout
 
     @classmethod
-    def load(cls, path: str | Path, world: str | None = None, spec: WorldSpec | None = None) -> ValueFunctions:
+    def load(
+        cls,
+        path: str | Path,
+        world: str | None = None,
+        spec: WorldSpec | None = None,
+        backend: Backend | str = Backend.NUMPY,
+    ) -> ValueFunctions:
         """Load the artifact folder ``path`` to serve ``spec`` (default: the world it was trained in); refuse one
-        made for another world or schema, or a network that cannot serve that room."""
-        from safetensors import SafetensorError
-        from safetensors.torch import load_file
-
+        made for another world or schema, or a network that cannot serve that room. ``backend``: numpy (no torch
+        import) or torch; both give the same values (up to float rounding) and the same decisions."""
         path = Path(path)
         if spec is not None:
             world = spec.world
         manifest = read_manifest(path, [WEIGHTS], "value-function")
         voc = vocabulary(check_values_manifest(manifest, path / MANIFEST, world))
-        net = build_network(NetworkConfig(**manifest["network"]), voc)
+        config = NetworkConfig(**manifest["network"])
+        torch_wanted = Backend(backend) is Backend.TORCH
+        if torch_wanted:
+            torch_backend()
         try:
-            net.load_state_dict(load_file(str(path / WEIGHTS)))  # type: ignore[attr-defined]
-        except (SafetensorError, RuntimeError, OSError, ValueError) as exc:  # wrong shapes or keys, or unreadable
+            weights = read_weights(path / WEIGHTS, torch_wanted)
+        except (SafetensorError, OSError, ValueError) as exc:  # unreadable, or not a safetensors file
             raise ArtifactError(f"corrupt weights {path / WEIGHTS}: {exc}") from None
-        return cls(net, voc, manifest, spec)
+        wrong = weights_mismatch(weights, config, len(voc.tokens), len(voc.goals))
+        if wrong is not None:
+            raise ArtifactError(
+                f"value functions {path}: their weights do not match their manifest (the {voc.world}-attribute "
+                f"world's {config.arch} network): {wrong}"
+            )
+        if torch_wanted:
+            from robotask.core.values.nets import build_network
+
+            net = build_network(config, voc)
+            net.load_state_dict(weights)  # type: ignore[attr-defined]
+            return cls(net, voc, manifest, spec)
+        return cls(ValueIterationArrays(config, weights, len(voc.tokens), len(voc.goals)), voc, manifest, spec)
 
     def serving(self, spec: WorldSpec) -> ValueFunctions:
         """The same network serving the world ``spec`` (refused as :meth:`load` refuses)."""
         return self if spec == self.spec else ValueFunctions(self.net, self.voc, self.manifest, spec)
 
-    def save(self, path: str | Path) -> None:
-        save_artifact(self.net, self.manifest, path)
-
-    @torch.inference_mode()
     def evaluate(
         self, frames: np.ndarray, pose: np.ndarray, goals: np.ndarray | None = None, tasks: np.ndarray | None = None
-    ) -> torch.Tensor:
+    ) -> np.ndarray:
         """Base-task values ``[batch, task, goal, action]`` of RGB frames (B, H, W, 3) and agent poses (B, 3);
         ``goals`` (B, K) evaluates only those goal indices per frame (the goal axis then has K entries), ``tasks``
         (B, T') only those base tasks (the task axis then has T' entries, in that order)."""
-        frames_t, pose_t = torch.as_tensor(frames), torch.as_tensor(pose, dtype=torch.long)
-        goals_t = None if goals is None else torch.as_tensor(goals, dtype=torch.long)
-        tasks_t = None if tasks is None else torch.as_tensor(tasks, dtype=torch.long)
-        cells = self.net.cell_features_of_frames(frames_t)
-        return self.net.forward_cells(cells, pose_t, goals_t, tasks_t, self._tiles()[0], self.iterations)
+        pose = np.asarray(pose, dtype=np.int64)
+        goals = None if goals is None else np.asarray(goals, dtype=np.int64)
+        tasks = None if tasks is None else np.asarray(tasks, dtype=np.int64)
+        cells = self.net.cell_features_of_frames(np.asarray(frames))
+        return self.net.forward_cells(cells, pose, goals, tasks, self._tiles()[0], self.iterations)
 
-    def composed(self, expr: Expr, frames: np.ndarray, pose: np.ndarray) -> torch.Tensor:
+    def composed(self, expr: Expr, frames: np.ndarray, pose: np.ndarray) -> np.ndarray:
         """The values ``[batch, goal, action]`` of ``expr`` composed from frames and poses, evaluating only the base
         tasks it reads (:func:`expression_tasks`)."""
         tasks = expression_tasks(expr, self.voc)
         q = self.evaluate(frames, pose, tasks=np.tile(tasks, (len(frames), 1)))
         return compose(expr, q, self.voc, tasks)
 
-    @torch.inference_mode()
     def evaluate_layouts(
         self,
         codes: np.ndarray,
@@ -149,7 +171,7 @@ class ValueFunctions:
         direction: np.ndarray,
         goals: np.ndarray | None = None,
         tasks: np.ndarray | None = None,
-    ) -> torch.Tensor:
+    ) -> np.ndarray:
         """The values of the RGB frames of layouts (B, side, side) with the agent at ``pos`` facing ``direction``
         (see :meth:`evaluate`).
 
@@ -162,9 +184,9 @@ class ValueFunctions:
         pose = np.concatenate([pos, direction[:, None]], axis=1)
         everywhere = self._everywhere(codes, goals, tasks)
         rows = room_geometry(codes.shape[-1]).pose_rows(pose)
-        return torch.stack([e[r] for e, r in zip(everywhere, rows.tolist())])
+        return np.stack([e[r] for e, r in zip(everywhere, rows.tolist())])
 
-    def _everywhere(self, codes: np.ndarray, goals: np.ndarray | None, tasks: np.ndarray | None) -> list[torch.Tensor]:
+    def _everywhere(self, codes: np.ndarray, goals: np.ndarray | None, tasks: np.ndarray | None) -> list[np.ndarray]:
         """Per layout (B, side, side): its values at every pose (poses, T', K, A), from the cache or one batched
         recurrence over the layouts not in it."""
         net = self.net
@@ -186,12 +208,12 @@ class ValueFunctions:
         if new:
             first = {k: i for i, k in reversed(list(enumerate(keys)))}
             rows = [first[k] for k in new]
-            g = torch.as_tensor(goals[rows])
-            t = torch.as_tensor(tasks[rows])[:, None, :].expand(-1, g.shape[1], -1)
-            cells = self._tiles()[torch.as_tensor(flat[rows].astype(np.int64))]
+            g = goals[rows]
+            t = np.broadcast_to(tasks[rows][:, None, :], (len(rows), g.shape[1], tasks.shape[1]))
+            cells = self._tiles()[flat[rows].astype(np.int64)]
             everywhere = net.plan(cells, g, t, self.iterations)  # (new, poses, T', K, A)
             # a copy each, so that a kept layout does not hold on to the whole batch it came in
-            found.update({k: everywhere[j].contiguous() for j, k in enumerate(new)})
+            found.update({k: np.ascontiguousarray(everywhere[j]) for j, k in enumerate(new)})
         for k in keys:
             self._maps[k] = found[k]
             self._maps.move_to_end(k)
@@ -199,17 +221,15 @@ class ValueFunctions:
             self._maps.popitem(last=False)
         return [found[k] for k in keys]
 
-    @torch.inference_mode()
     def satisfiable_goals(self, expr: Expr, codes: np.ndarray, pose: np.ndarray, steps: int) -> np.ndarray:
         """(goal,) Boolean: the goals that match ``expr`` and that the agent at ``pose`` (3,) can pick up within
         ``steps`` actions in the layout ``codes`` (side, side), all read from the learned values (see
         :meth:`candidates`)."""
         return self.candidates(codes[None], np.asarray(pose)[None], [expr], [steps])[0][1]
 
-    @torch.inference_mode()
     def candidates(
         self, codes: np.ndarray, pose: np.ndarray, exprs: list[Expr], steps: list[int]
-    ) -> list[tuple[torch.Tensor, np.ndarray]]:
+    ) -> list[tuple[np.ndarray, np.ndarray]]:
         """Per layout (B, side, side), agent pose (B, 3), expression and steps left: the composed values at the
         pose (goal, action) and the satisfiable goals (goal,) Boolean, from one batched recurrence over the
         layouts not in the cache (the expressions must read as many base tasks each).
@@ -232,25 +252,22 @@ class ValueFunctions:
             mask = np.zeros(len(self.voc.goals), dtype=bool)
             if steps[i] >= 1:
                 reach = reachable_rows(geo, passable[i][geo.front_cell] > 0.5, int(rows[i]), steps[i] - 1)
-                at = torch.from_numpy(reach & (holds[i][geo.front_cell] > 0.5).reshape(-1))
-                if bool(at.any()):
+                at = reach & (holds[i][geo.front_cell] > 0.5).reshape(-1)
+                if at.any():
                     # the poses become the last axis: a goal is satisfiable when its pickup value is above the
                     # threshold at any of them
-                    mask = satisfiable(composed[at][..., PICKUP].T, self.threshold).numpy()
+                    mask = satisfiable(composed[at][..., PICKUP].T, self.threshold)
             out.append((composed[int(rows[i])], mask))
         return out
 
-    @torch.inference_mode()
     def passable_cells(self, codes: np.ndarray) -> np.ndarray:
         """(side, side) Boolean: the cells of the layout ``codes`` that the network reads as passable."""
         return self._map_of_tiles()[0][codes.astype(np.int64)] > 0.5
 
-    @torch.inference_mode()
     def object_cells(self, codes: np.ndarray) -> np.ndarray:
         """(side, side) Boolean: the cells of the layout ``codes`` that the network reads as holding an object."""
         return self._map_of_tiles()[1][codes.astype(np.int64)] > 0.5
 
-    @torch.inference_mode()
     def matching_cells(self, codes: np.ndarray, expr: Expr) -> np.ndarray:
         """(side, side) Boolean: the cells whose object the learned values say matches ``expr`` (its composed
         pickup value, facing the cell from any pose, is above the threshold for some goal), reachable or not."""
@@ -260,12 +277,11 @@ class ValueFunctions:
         geo = room_geometry(codes.shape[-1])
         facing = geo.front_cell.reshape(-1)  # the cell each pose row faces
         holds = self.object_cells(codes).reshape(-1)[facing]
-        match = (composed.max(dim=-1).values.numpy() > self.threshold) & holds
+        match = (composed.max(axis=-1) > self.threshold) & holds
         out = np.zeros(codes.size, dtype=bool)
         out[facing[match]] = True
         return out.reshape(codes.shape)
 
-    @torch.inference_mode()
     def glimpsed(self, codes: np.ndarray, expr: Expr) -> np.ndarray:
         """(side, side) Boolean: the cells whose object matches ``expr`` as the learned map alone says (the pickup
         value facing it before any backup: its terminal reward), with no recurrence: a cheap first look, which
@@ -279,22 +295,26 @@ class ValueFunctions:
             table = first(self._tiles())[:, list(tasks)]  # (codes, T', G): per tile, as a layout's cells are tiles
             composed = compose(expr, table[..., None], self.voc, tasks)[..., 0]  # (codes, G)
             holds = self._map_of_tiles()[1] > 0.5
-            self._glimpses[key] = (composed.max(dim=-1).values.numpy() > self.threshold) & holds
+            self._glimpses[key] = (composed.max(axis=-1) > self.threshold) & holds
         return self._glimpses[key][codes.astype(np.int64)]
 
     def _map_of_tiles(self) -> tuple[np.ndarray, np.ndarray]:
         """What the network reads of each tile: (passable, holds an object) probabilities, once."""
         if self._tile_map is None:
             passable, holds = self.net.cell_map(self._tiles()[None])
-            self._tile_map = (passable[0].numpy(), holds[0].numpy())
+            self._tile_map = (passable[0], holds[0])
         return self._tile_map
 
-    def _tiles(self) -> torch.Tensor:
+    def _tiles(self) -> np.ndarray:
         if self._tile_features is None:
-            self._tile_features = self.net.cell_features_of_tiles(
-                torch.as_tensor(tile_table(self.voc.world, self.tile_size))
-            )
+            self._tile_features = self.net.cell_features_of_tiles(tile_table(self.voc.world, self.tile_size))
         return self._tile_features
+
+
+def _torch_inference(net: ValueNet) -> Any:
+    from robotask.core.values.nets.torch_inference import TorchInference
+
+    return TorchInference(net)
 
 
 def save_artifact(net: ValueNet, manifest: dict, path: str | Path) -> dict:
@@ -306,10 +326,6 @@ def save_artifact(net: ValueNet, manifest: dict, path: str | Path) -> dict:
     return write_artifact(Path(path), manifest, {WEIGHTS: lambda p: save_file(state, str(p))})
 
 
-def default_tiles(world: str, tile_size: int) -> torch.Tensor:
-    return torch.as_tensor(tile_table(world, tile_size))
-
-
 __all__ = [
     "MANIFEST",
     "MAPS_KEPT",
@@ -317,7 +333,6 @@ __all__ = [
     "WEIGHTS",
     "ValueFunctions",
     "check_values_manifest",
-    "default_tiles",
     "match_threshold",
     "save_artifact",
     "trained_spec",

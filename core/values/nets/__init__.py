@@ -12,7 +12,8 @@ from robotask.core.values.nets.config import NETWORK_RANGES, NetworkConfig
 if TYPE_CHECKING:
     from robotask.core.attributes import Vocabulary
     from robotask.core.values.nets.protocol import ValueNet
-    from robotask.core.values.nets.value_iteration import ValueIterationNet
+    from robotask.core.values.nets.value_iteration import ValueIterationNet, default_tiles
+    from robotask.core.values.nets.value_iteration_arrays import ValueIterationArrays
 
 NETWORKS: dict[str, str] = {"value-iteration": "robotask.core.values.nets.value_iteration:ValueIterationNet"}
 """Every network robotask can build, train and load, by the name a manifest records (``network.arch``), and the
@@ -34,15 +35,25 @@ def build_network(config: NetworkConfig, voc: Vocabulary) -> ValueNet:
     return network_class(config.arch)(config, len(voc.tokens), len(voc.goals))
 
 
-__getattr__ = lazy_exports(__name__, {"ValueNet": "protocol", "ValueIterationNet": "value_iteration"})
+__getattr__ = lazy_exports(
+    __name__,
+    {
+        "ValueNet": "protocol",
+        "ValueIterationNet": "value_iteration",
+        "default_tiles": "value_iteration",
+        "ValueIterationArrays": "value_iteration_arrays",
+    },
+)
 
 __all__ = [
     "ARCHS",
     "NETWORKS",
     "NETWORK_RANGES",
     "NetworkConfig",
+    "ValueIterationArrays",
     "ValueIterationNet",
     "ValueNet",
     "build_network",
+    "default_tiles",
     "network_class",
 ]

@@ -11,9 +11,10 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
-from robotask.core.dynamics import N_ACTIONS, room_geometry, side_of
+from robotask.core.dynamics import room_geometry, side_of
 from robotask.core.spec import WorldSpec
 from robotask.core.values.nets.config import NetworkConfig
+from robotask.core.values.nets.recurrence import PlanArrays, iterate, plan_arrays, plan_every_pose
 from robotask.core.world import tile_table
 
 
@@ -40,6 +41,11 @@ class PlanMap:
     def detached(self) -> PlanMap:
         """The same map cut from the autograd graph."""
         return replace(self, **{f.name: getattr(self, f.name).detach() for f in fields(self) if f.name != "size"})
+
+
+def default_tiles(world: str, tile_size: int) -> torch.Tensor:
+    """Every tile of ``world`` (codes, t, t, 3) uint8, as training reads layouts through them."""
+    return torch.as_tensor(tile_table(world, tile_size))
 
 
 @cache
@@ -148,7 +154,7 @@ class ValueIterationNet(nn.Module):
         m = self._map(cells, goals, tasks)
         shape, backups = m.pick_terminal.shape, (iterations or self.config.iterations) - 1
         if not torch.is_grad_enabled():
-            return torch.from_numpy(self._iterate_fast(self._fast_arrays(m), backups, m.size)).T.reshape(shape), m
+            return torch.from_numpy(iterate(self._arrays(m), backups)).T.reshape(shape), m
         # start from the value of never picking anything up, so that the recurrence need not run that long
         v = (self.step_reward / (1 - self.gamma)).expand(shape)
         for _ in range(backups):
@@ -166,11 +172,8 @@ class ValueIterationNet(nn.Module):
         """The values at every pose of layouts (cell features as :meth:`value_map` takes them), without
         gradients: (B, poses, task, goal, action), a pose's row given by :meth:`pose_rows`."""
         m = self._map(cells, goals, tasks)
-        fast = self._fast_arrays(m)
-        backups = (iterations or self.config.iterations) - 1
-        q = self._actions_fast(fast, self._iterate_fast(fast, backups, m.size), m.size)  # (poses, B*G*T, A)
         b, g, t = m.pick_terminal.shape[:3]
-        return torch.from_numpy(q).view(len(q), b, g, t, N_ACTIONS).permute(1, 0, 3, 2, 4)
+        return torch.from_numpy(plan_every_pose(self._arrays(m), (iterations or self.config.iterations) - 1, b, g, t))
 
     def _map(self, cells: torch.Tensor, goals: torch.Tensor | None, tasks: torch.Tensor | None) -> PlanMap:
         """The map of layouts read from their cell features; see :meth:`value_map`."""
@@ -208,71 +211,16 @@ class ValueIterationNet(nn.Module):
         pick = m.pick_terminal + m.stay_unless_object * stay
         return s + g * v.roll(1, dims=-2), s + g * v.roll(-1, dims=-2), forward, pick
 
-    # The no-gradient recurrence: the arrays are small (poses x goals x tasks), so its cost is per operation, and
-    # numpy's, into buffers allocated once, is a fraction of torch's. The poses are laid out along the first axis,
-    # so that the gather of neighbouring poses copies rows; every array has the full shape, as broadcasting costs
-    # more than the copy.
-
-    def _fast_arrays(self, m: PlanMap) -> dict[str, np.ndarray]:
-        """What :meth:`_iterate_fast` and :meth:`_actions_fast` need of a map, as (poses, B * G * T) arrays."""
-        shape = m.pick_terminal.shape  # (B, G, T, 4, interior)
-        states = shape[-2] * shape[-1]
-
-        def rows(x: torch.Tensor) -> np.ndarray:
-            return np.ascontiguousarray(x.expand(shape).reshape(-1, states).T.numpy())
-
-        s = np.float32(self.step_reward)
-        p, stay_unless_object = rows(m.passable_f), rows(m.stay_unless_object)
-        return {
-            "keep": 1 - p,
-            # walking into a wall reaches the padding value 0
-            "p_open": p * _room(m.size)["ahead_open"].reshape(-1, 1).numpy(),
-            # pickup = terminal + stay_unless_object * (s + g v), as one multiply and one add
-            "pick_base": rows(m.pick_terminal) + s * stay_unless_object,
-            "pick_scale": np.float32(self.gamma) * stay_unless_object,
-        }
-
-    def _iterate_fast(self, fast: dict[str, np.ndarray], backups: int, size: int) -> np.ndarray:
-        """``backups`` backups from the value of never picking anything up, without gradients: the values
-        (poses, B * G * T) of :meth:`_backup` (up to float rounding) as max(s + gamma * max(left, right,
-        (1 - p) v + p ahead), pickup) with one gather of the three neighbouring poses, stopping early once the values
-        no longer change (every further backup would then give them again)."""
-        s, g = np.float32(self.step_reward), np.float32(self.gamma)
-        keep, p_open, pick_base, pick_scale = fast["keep"], fast["p_open"], fast["pick_base"], fast["pick_scale"]
-        states = len(keep)
-        v = np.full_like(keep, s / (1 - g))
-        near = np.empty((3 * states, keep.shape[1]), np.float32)
-        left, right, ahead = near[:states], near[states : 2 * states], near[2 * states :]
-        neighbours = room_geometry(size).neighbours
-        forward, scratch, new = np.empty_like(v), np.empty_like(v), np.empty_like(v)
-        for _ in range(backups):
-            v.take(neighbours, axis=0, out=near)
-            np.multiply(keep, v, out=forward)
-            forward += np.multiply(p_open, ahead, out=scratch)
-            np.maximum(left, right, out=new)
-            np.maximum(new, forward, out=new)
-            new *= g
-            new += s
-            np.multiply(pick_scale, v, out=scratch)
-            scratch += pick_base
-            np.maximum(new, scratch, out=new)
-            if new.tobytes() == v.tobytes():  # bit-equal (the fastest test of these small arrays)
-                break
-            v, new = new, v
-        return v
-
-    def _actions_fast(self, fast: dict[str, np.ndarray], v: np.ndarray, size: int) -> np.ndarray:
-        """The last backup's action values (poses, B * G * T, action) of values from :meth:`_iterate_fast` (the
-        same values as :meth:`_moves`)."""
-        s, g = np.float32(self.step_reward), np.float32(self.gamma)
-        states = len(v)
-        near = v.take(room_geometry(size).neighbours, axis=0)
-        q = np.empty((*v.shape, N_ACTIONS), np.float32)
-        q[..., 0] = s + g * near[:states]
-        q[..., 1] = s + g * near[states : 2 * states]
-        q[..., 2] = s + g * (fast["keep"] * v + fast["p_open"] * near[2 * states :])
-        q[..., 3] = fast["pick_base"] + fast["pick_scale"] * v
-        return q
+    def _arrays(self, m: PlanMap) -> PlanArrays:
+        """The no-gradient recurrence's arrays of a map (:mod:`.recurrence`)."""
+        return plan_arrays(
+            m.passable_f.numpy(),
+            m.stay_unless_object.numpy(),
+            m.pick_terminal.numpy(),
+            float(self.step_reward),
+            self.gamma,
+            m.size,
+        )
 
     def _backup(self, v: torch.Tensor, m: PlanMap) -> torch.Tensor:
         left, right, forward, pick = self._moves(v, m)
