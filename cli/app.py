@@ -10,7 +10,10 @@ from typing import Any
 import typer
 from typer.core import TyperGroup
 
+from robotask.cli import coercion
 from robotask.core.version import VERSION as __version__
+
+coercion.install()
 
 COMMANDS: dict[str, tuple[str, str, str]] = {
     "scene": ("robotask.cli.scene", "scene", "Draw a scene of a pickup world as text."),

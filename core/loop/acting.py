@@ -33,7 +33,7 @@ from robotask.core.expr import Expr, Token, conjoin
 from robotask.core.kinds import EventKind, Outcome
 from robotask.core.language.task import Place, Verb
 from robotask.core.loop.batching import ValueRequest, Values
-from robotask.core.values import expression_tasks, untried_best
+from robotask.core.values import best_first, expression_tasks, untried_best
 from robotask.core.world import describe, layout_of_grid
 
 
@@ -193,11 +193,9 @@ class Actor:
                 steps=left,
             )
         q, mask = self._cache[ask]
-        best = q.max(axis=-1)
-        # the best first; equal values in goal order, whatever the values of goals that are not candidates (so
-        # that the order, and the draws of a strategy that draws among candidates, do not hang on float rounding)
-        order = sorted(np.flatnonzero(mask).tolist(), key=lambda g: -float(best[g]))
-        return [self.voc.goals[g] for g in order]
+        # equal values in goal order, so that the order (and the draws of a strategy that draws among candidates)
+        # never hangs on float rounding
+        return [self.voc.goals[g] for g in best_first(q.max(axis=-1), np.flatnonzero(mask).tolist())]
 
     def glimpses(self, expr: Expr, region: Region | None = None) -> bool:
         """Whether the learned map alone (no recurrence) finds an object that matches ``expr`` (in ``region``): the

@@ -12,7 +12,19 @@ from robotask.core.lazy import lazy_exports
 
 _EXPORTS = {
     **dict.fromkeys(
-        ["bounds", "compose", "expression_tasks", "policy", "q_and", "q_not", "q_or", "satisfiable", "untried_best"],
+        [
+            "TIE",
+            "best_first",
+            "bounds",
+            "compose",
+            "expression_tasks",
+            "policy",
+            "q_and",
+            "q_not",
+            "q_or",
+            "satisfiable",
+            "untried_best",
+        ],
         "algebra",
     ),
     **dict.fromkeys(

@@ -98,15 +98,35 @@ def policy(q: np.ndarray) -> np.ndarray:
     return q.max(axis=-2).argmax(axis=-1)
 
 
+TIE = 1e-4
+"""Values closer than this are equal for ordering: float rounding (which differs between numpy and torch, and in
+torch with the batch a layout is evaluated in) moves a value by about 1e-6, while two values that differ by one
+step differ by more than 1e-2."""
+
+
+def best_first(values: Any, among: list[int]) -> list[int]:
+    """The indices ``among`` by value (``values[i]``), best first; values within :data:`TIE` of the best of a group
+    are one group, in index order (so that rounding never decides between equal values)."""
+    order = sorted(among, key=lambda i: -float(values[i]))
+    out: list[int] = []
+    group: list[int] = []
+    top = 0.0
+    for i in order:
+        if group and top - float(values[i]) > TIE:
+            out += sorted(group)
+            group = []
+        if not group:
+            top = float(values[i])
+        group.append(i)
+    return out + sorted(group)
+
+
 def untried_best(values: Any, tried: set[int]) -> int:
     """The greedy action of action values (action,) (an array or a tensor), unless it was already taken from this
     state: the world is deterministic, so repeating it would repeat the same loop until the steps run out. Then the
-    best action not yet taken from here (ties: the lower action)."""
-    best = int(values.argmax())
-    if best not in tried:
-        return best
-    order = sorted(range(len(values)), key=lambda a: -float(values[a]))
-    return next((a for a in order if a not in tried), best)
+    best action not yet taken from here. Ties (values within :data:`TIE`): the lower action."""
+    order = best_first(values, list(range(len(values))))
+    return next((a for a in order if a not in tried), order[0])
 
 
 def satisfiable(q: np.ndarray, threshold: float = 0.0) -> np.ndarray:
