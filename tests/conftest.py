@@ -1,9 +1,21 @@
+import compileall
 import os
+from pathlib import Path
 
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
 os.environ.setdefault("TRANSFORMERS_OFFLINE", "1")
 
 import pytest  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def pytest_sessionstart(session) -> None:
+    """Compile robotask's modules once, as an installed wheel has them: each command a test starts in a process of
+    its own then reads them, even where ``PYTHONDONTWRITEBYTECODE`` keeps Python from caching them itself."""
+    for part in ("cli", "core", "profiles", "models"):
+        compileall.compile_dir(ROOT / part, quiet=1)
+    compileall.compile_file(ROOT / "__init__.py", quiet=1)
 
 
 @pytest.fixture(params=["two", "three"])

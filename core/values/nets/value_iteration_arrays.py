@@ -70,7 +70,6 @@ class ValueIterationArrays:
         self._holds, self._holds_b = w["holds_object.weight"][0], w["holds_object.bias"][0]
         self.reward_maps, self.reward_bias = w["reward_maps"], w["reward_bias"]
         self.step_reward = np.float32(w["step_reward"])
-        self.floor_tile = tile_table("two", config.tile_size)[0]
 
     @staticmethod
     def refusal(trained: WorldSpec, spec: WorldSpec) -> str | None:
@@ -108,7 +107,7 @@ class ValueIterationArrays:
     def without_agent(self, cells: np.ndarray, pose: np.ndarray, floor: np.ndarray | None = None) -> np.ndarray:
         """Cell features (B, cells, F) with the agent's cell read as the floor it stands on."""
         if floor is None:
-            floor = self.cell_features_of_tiles(self.floor_tile[None])[0]
+            floor = self.cell_features_of_tiles(tile_table("two", self.config.tile_size)[:1])[0]
         side = side_of(cells.shape[1])
         out = cells.copy()
         out[np.arange(len(cells)), pose[:, 0] * side + pose[:, 1]] = floor
