@@ -17,6 +17,7 @@ from robotask.cli.errors import EXIT_INTERRUPTED, UsageError, guarded
 from robotask.cli.options import PATH, Command, World, WorldName, _choices, check_output_dir, check_world, value
 from robotask.cli.text import shown
 from robotask.core.artifacts import is_occupied, may_replace
+from robotask.core.backends import torch_backend
 from robotask.core.language.config import TRANSLATOR_RANGES
 
 train_app = typer.Typer(
@@ -150,6 +151,7 @@ def _values_config(world: str, settings: dict):
 
 def _train_with_bar(config, out: Path, overwrite: bool, fallback: Path | None):
     """Train under a progress bar; the first Ctrl-C stops training and keeps what it has, a second stops at once."""
+    torch_backend("training", "")
     from robotask.core.training import train_values
 
     console = Console(stderr=True)
@@ -265,8 +267,7 @@ def train_translator_cmd(
       robotask train translator --world two --grammar-examples 0
           (the template corpus alone)
     """
-    import torch
-
+    torch = torch_backend("training", "")
     from robotask.core.language.config import TranslatorConfig
     from robotask.core.language.training import train_translator
 

@@ -21,14 +21,12 @@ class MissingBackend(InvalidInput):
     """``--backend torch`` where torch is not installed."""
 
 
-def torch_backend() -> ModuleType:
+def torch_backend(needs: str = "the torch backend", instead: str = " (or leave out --backend torch)") -> ModuleType:
     """torch, imported; :class:`MissingBackend` (one line saying how to install it) where it is not installed."""
     try:
         import torch
     except ImportError:
-        raise MissingBackend(
-            f"the torch backend needs torch, which is not installed: {TORCH_INSTALL} (or leave out --backend torch)"
-        ) from None
+        raise MissingBackend(f"{needs} needs torch, which is not installed: {TORCH_INSTALL}{instead}") from None
     return torch
 
 

@@ -37,6 +37,11 @@ from robotask.core.ranges import Range, range_checks
 
 SCHEMA_VERSION = 1
 NEVER = 1.01  # an agreement threshold no likelihood reaches
+PROBABILITY_TIE = 1e-5
+"""A confidence or support this close below its calibrated threshold counts as reaching it: the thresholds are
+probabilities the T5 gave held-out examples, and float rounding (which differs between numpy and torch, and with
+the batch a text is decoded in) moves a probability by about 1e-6, so it must not decide whether a text at the
+threshold is acted on."""
 
 
 def output_symbols(voc: Vocabulary) -> tuple[str, ...]:
@@ -550,7 +555,7 @@ class Translator:
         """Where the T5 and the reader differ: the reader's reading, acted on when the T5 does not stand against it
         (its ``support`` at least the calibrated agreement threshold), else offered for confirmation."""
         expr = reading.expression
-        confirm = support is None or support < self.agreement_threshold
+        confirm = support is None or support < self.agreement_threshold - PROBABILITY_TIE
         return Translation(
             model.text,
             None if expr is None else canonical(factored(expr), self.voc),
@@ -569,7 +574,7 @@ class Translator:
         )
 
     def _finish(self, text: str, symbols: list[str], conf: float) -> Translation:
-        if conf < self.threshold:
+        if conf < self.threshold - PROBABILITY_TIE:
             return Translation(
                 text,
                 None,

@@ -35,7 +35,7 @@ def plan_arrays(
     passable_f: np.ndarray,
     stay_unless_object: np.ndarray,
     pick_terminal: np.ndarray,
-    step_reward: float,
+    step_reward: float | np.float32,
     gamma: float,
     size: int,
 ) -> PlanArrays:
