@@ -4,6 +4,7 @@
 - ``translate "the red ball" --json`` against ``python -c "import numpy, typer, rich"``;
 
 each with the default numpy backend, with torch made unimportable, and with ``--backend torch``. Prints medians.
+robotask's modules are compiled first, as an installed wheel has them.
 
     python bench/cold_start.py [--pairs 7]
 """
@@ -11,11 +12,13 @@ each with the default numpy backend, with torch made unimportable, and with ``--
 from __future__ import annotations
 
 import argparse
+import compileall
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
 
 NO_TORCH = "import sys; sys.modules['torch'] = None; "
 """Prepended to a run: ``import torch`` then fails, as where torch is not installed."""
@@ -51,6 +54,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--pairs", type=int, default=7)
     args = ap.parse_args()
+    # robotask's modules compiled once, as an installed wheel has them (an editable install where
+    # PYTHONDONTWRITEBYTECODE is set would otherwise compile every module on every start)
+    root = Path(__file__).resolve().parents[1]
+    for part in ("cli", "core", "profiles", "models"):
+        compileall.compile_dir(root / part, quiet=1)
     profiles = tempfile.mkdtemp()
     say = ["say", "pick up the ball", "--user", "alice", "--seed", "25", "--answer", "red", "--json"]
     say += ["--profiles-dir", profiles]

@@ -1,6 +1,5 @@
 """Start-up figures: `robotask --help` against `python -c "import typer, rich"` (paired, best of 5); `robotask say`'s
-time to the first scene line; a cold scripted `say --json` against the floor of importing torch and minigrid (and,
-as before, transformers' T5) in the same run.
+time to the first scene line. Cold answers against their floors, in turns: bench/cold_start.py.
 
     python bench/say.py
 """
@@ -52,16 +51,7 @@ def main() -> None:
     bare = timed([sys.executable, "-c", "import typer, rich"], 5)
     print(f"robotask --help: {help_s:.3f} s; import typer, rich: {bare:.3f} s; ratio {help_s / bare:.2f}x (best of 5)")
     scene = min(first_line_seconds(say) for _ in range(3))
-    cold = timed([*say, "--json"])
-    floor = timed([sys.executable, "-c", "import torch, minigrid"])
-    floor_t5 = timed(
-        [sys.executable, "-c", "import torch, minigrid; from transformers import T5ForConditionalGeneration"]
-    )
     print(f"say: first scene line after {scene:.2f} s (best of 3)")
-    print(
-        f"cold scripted say --json: {cold:.2f} s; import torch, minigrid {floor:.2f} s ({cold / floor:.2f}x); "
-        f"with transformers' T5 {floor_t5:.2f} s ({cold / floor_t5:.2f}x)"
-    )
 
 
 if __name__ == "__main__":
