@@ -46,7 +46,8 @@ def test_values_agree_within_rounding_and_satisfiable_goals_are_the_same(both_va
     assert a.dtype == t.dtype == np.float32 and a.shape == t.shape
     assert np.allclose(a, t, rtol=0, atol=2e-5)
     tokens = arrays.voc.tokens
-    exprs = [parse(f"{tokens[i % len(tokens)]} AND NOT {tokens[-1 - i % 3]}") for i in range(len(scenes))]
+    # one batch of candidates takes expressions that read as many base tasks each
+    exprs = [parse(f"{tokens[i % (len(tokens) - 3)]} AND {tokens[-1 - i % 3]}") for i in range(len(scenes))]
     pose = np.c_[pos, d]
     for (qa, ma), (qt, mt) in zip(
         arrays.candidates(codes, pose, exprs, [20] * len(scenes)),

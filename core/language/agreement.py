@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from robotask.core.expr import Expr, canonical
+from robotask.core.language.t5_arrays import log_softmax
 
 if TYPE_CHECKING:
     from robotask.core.attributes import Vocabulary
@@ -119,7 +120,6 @@ def reading_likelihood(translator: Any, texts: list[str], readings: list[list[st
     """Per text, the least probability the T5 gives a symbol of ``readings`` (the end included), teacher-forced
     under the world's symbols (as in training; the decoder's per-text rules are left out, so a reading the rules
     would rule out is still scored). 0.0 where a reading holds a symbol the T5 cannot write."""
-    from robotask.core.language.model import log_softmax
     from robotask.core.language.symbols import EOS, PAD
 
     if not texts:

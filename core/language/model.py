@@ -30,7 +30,7 @@ from robotask.core.language.symbols import (  # noqa: F401 (re-exported)
     UNK,
     target_symbols,
 )
-from robotask.core.language.t5_arrays import T5Arrays, shape_mismatch
+from robotask.core.language.t5_arrays import T5Arrays, log_softmax, shape_mismatch
 from robotask.core.language.task import Place, Task, Verb, anchorless, read_task
 from robotask.core.language.vocabulary import EXAMPLE_ANSWER
 from robotask.core.ranges import Range, range_checks
@@ -88,12 +88,6 @@ def default_lite_config(config: TranslatorConfig) -> dict:
         "layer_norm_epsilon": 1e-6,
         "scale_decoder_outputs": True,
     }
-
-
-def log_softmax(x: np.ndarray) -> np.ndarray:
-    """log softmax over the last axis, computed as torch computes it (the maximum taken out first)."""
-    shifted = x - x.max(axis=-1, keepdims=True)
-    return shifted - np.log(np.exp(shifted).sum(axis=-1, keepdims=True))
 
 
 def _torch_runner(model: Any) -> Any:

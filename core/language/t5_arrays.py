@@ -95,6 +95,12 @@ def relative_buckets(relative: np.ndarray, bidirectional: bool, num_buckets: int
     return buckets + np.where(is_small, relative, large)
 
 
+def log_softmax(x: np.ndarray) -> np.ndarray:
+    """log softmax over the last axis, computed as torch computes it (the maximum taken out first)."""
+    shifted = x - x.max(axis=-1, keepdims=True)
+    return shifted - np.log(np.exp(shifted).sum(axis=-1, keepdims=True))
+
+
 def _linear(x: np.ndarray, w: np.ndarray) -> np.ndarray:
     return x @ w.T
 
@@ -177,6 +183,7 @@ __all__ = [
     "T5Arrays",
     "expected_shapes",
     "lite_config",
+    "log_softmax",
     "relative_buckets",
     "shape_mismatch",
 ]
