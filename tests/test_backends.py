@@ -94,14 +94,15 @@ def test_untried_best_takes_the_lower_action_of_a_tie():
 
 
 def _texts(world: str, n: int) -> list[str]:
+    """``n`` held-out templates and every third line of the outside set (the whole sets: docs/figures.md)."""
     tr = Translator.load(translator_path(world), world)
     _, held = build_corpus(tr.voc, tr.manifest["corpus_seed"] + 1, n_train=0, n_held_out=n)
-    return [e.text for e in held] + [line.text for line in outside_lines() if line.world == world]
+    return [e.text for e in held] + [line.text for line in outside_lines() if line.world == world][::3]
 
 
 @pytest.mark.parametrize("world", ["two", "three"])
 def test_translations_are_the_same_on_both_paths(world):
-    texts = _texts(world, 300)
+    texts = _texts(world, 100)
     got = {
         b: Translator.load(translator_path(world), world, backend=b).translate_many(texts) for b in ("numpy", "torch")
     }

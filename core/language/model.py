@@ -57,8 +57,7 @@ def encode_text(text: str) -> list[int]:
 def build_t5(config: TranslatorConfig, voc: Vocabulary) -> Any:
     from transformers import T5Config, T5ForConditionalGeneration
 
-    # T5Config takes the generation settings as keywords its signature does not list
-    t5 = T5Config(  # type: ignore[call-arg]
+    t5 = T5Config(
         vocab_size=N_BYTE_IDS + len(output_symbols(voc)),
         d_model=config.d_model,
         d_kv=config.d_model // config.num_heads,
