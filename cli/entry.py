@@ -68,3 +68,7 @@ def main() -> None:
         run()
     except KeyboardInterrupt:
         _interrupted()
+    finally:
+        # the command is done (its output written, its exit code chosen): an interrupt now, while the interpreter
+        # shuts down, would end the process by the signal instead of with that code
+        signal.signal(signal.SIGINT, signal.SIG_IGN)

@@ -308,9 +308,8 @@ def test_malformed_manifests_are_refused_naming_the_file(tmp_path, case, reseal)
         needle,
         [models],
     )
-    assert str(path) in "".join(result.stderr.split()).replace("\n", "") or str(path.parent) in "".join(
-        result.stderr.split()
-    )
+    # the file or its folder is named (a long path is shortened in the middle, its end kept)
+    assert path.parent.name in "".join(result.stderr.split())
 
 
 def test_manifest_invalid_utf8(tmp_path):
