@@ -20,6 +20,7 @@ from robotask.core.dynamics import EMPTY, FIRST_OBJECT, WALL
 from robotask.core.errors import InvalidInput
 from robotask.core.planner import optimal_steps
 from robotask.core.spec import SETTINGS, WorldSpec  # noqa: F401 (SETTINGS re-exported)
+from robotask.core.tile_cache import cached_tiles
 
 if TYPE_CHECKING:
     from robotask.core.expr import Expr
@@ -251,15 +252,19 @@ def describe(obj: Any) -> ObjectDesc:
 
 @cache
 def tile_table(world: str, tile_size: int) -> np.ndarray:
-    """Every tile a frame can contain, drawn by minigrid once.
+    """Every tile a frame can contain, drawn by minigrid once (and kept on disk: :mod:`.tile_cache`).
 
     Rows: empty floor, wall, one per goal object (in vocabulary order), then the agent facing 0..3.
     """
     voc = vocabulary(world)
-    tiles = [Grid.render_tile(None, None, False, tile_size), Grid.render_tile(Wall(), None, False, tile_size)]
-    tiles += [Grid.render_tile(make_object(g), None, False, tile_size) for g in voc.goals]
-    tiles += [Grid.render_tile(None, d, False, tile_size) for d in range(4)]
-    return np.stack(tiles).astype(np.uint8)
+
+    def draw() -> np.ndarray:
+        tiles = [Grid.render_tile(None, None, False, tile_size), Grid.render_tile(Wall(), None, False, tile_size)]
+        tiles += [Grid.render_tile(make_object(g), None, False, tile_size) for g in voc.goals]
+        tiles += [Grid.render_tile(None, d, False, tile_size) for d in range(4)]
+        return np.stack(tiles).astype(np.uint8)
+
+    return cached_tiles(world, tile_size, 2 + len(voc.goals) + 4, draw)
 
 
 def agent_tile_code(world: str, direction: int) -> int:

@@ -1,9 +1,12 @@
 import compileall
 import os
+import tempfile
 from pathlib import Path
 
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
 os.environ.setdefault("TRANSFORMERS_OFFLINE", "1")
+# the tiles minigrid draws are kept in a folder of the test session's own, not the user's cache
+os.environ.setdefault("ROBOTASK_CACHE", tempfile.mkdtemp(prefix="robotask-cache-"))
 
 import pytest  # noqa: E402
 

@@ -222,3 +222,25 @@ def test_env_episode_semantics():
     env.step(LEFT), env.step(LEFT)
     _, reward, terminated, _, info = env.step(PICKUP)
     assert terminated and reward > 0 and info["picked"] == goal
+
+
+def test_the_tiles_kept_on_disk_are_the_tiles_minigrid_draws(tmp_path, monkeypatch):
+    from robotask.core import tile_cache
+    from robotask.core.world import tile_table
+
+    monkeypatch.setenv(tile_cache.ENV_VAR, "")
+    tile_table.cache_clear()
+    drawn = tile_table("three", 8).copy()
+    monkeypatch.setenv(tile_cache.ENV_VAR, str(tmp_path / "cache"))
+    for _ in range(2):  # drawn and kept, then read back
+        tile_table.cache_clear()
+        assert np.array_equal(tile_table("three", 8), drawn)
+    (kept,) = (tmp_path / "cache").iterdir()
+    kept.write_bytes(b"not a table")  # a damaged file is drawn again
+    tile_table.cache_clear()
+    assert np.array_equal(tile_table("three", 8), drawn)
+    monkeypatch.setenv(tile_cache.ENV_VAR, str(tmp_path / "a file"))
+    (tmp_path / "a file").write_text("x")  # a folder that cannot be made: drawn, nothing kept
+    tile_table.cache_clear()
+    assert np.array_equal(tile_table("three", 8), drawn)
+    tile_table.cache_clear()
