@@ -147,16 +147,13 @@ def main() -> None:
         quiet=2,
         rx=re.compile(r"[/\\](?:\.venv|build|tests|bench|\.git)[/\\]"),
     )
-    cold, torch_only = paired(
+    cold, floor = paired(
         ["robotask", "translate", "pick up the red ball", "--world", args.world, *models],
-        [sys.executable, "-c", "import torch"],
+        [sys.executable, "-c", "import numpy, typer, rich"],
     )
-    base = timed([sys.executable, "-c", "import transformers"])
-    t5 = timed([sys.executable, "-c", "from transformers import T5ForConditionalGeneration"])
     print(
-        f"cold `robotask translate`: {cold:.2f} s ({cold / torch_only:.2f}x `import torch`: {torch_only:.2f} s; "
-        f"in turns, best of 10); `import transformers`: {base:.2f} s; `from transformers import "
-        f"T5ForConditionalGeneration`: {t5:.2f} s (best of 3)"
+        f"cold `robotask translate`: {cold:.2f} s ({cold / floor:.2f}x `import numpy, typer, rich`: {floor:.2f} s; "
+        "in turns, best of 10)"
     )
 
 
