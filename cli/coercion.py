@@ -48,22 +48,14 @@ def _leaf(annotation: Any, info: Any) -> Callable[[Any, Any], Any] | None:
                 raise _Unsure from None
 
         return choose
-    if annotation is bool:
+    if annotation in (bool, str):  # a flag that already reads True or False, or a string as typed
 
-        def flag(value: Any, ctx: Any) -> Any:
-            if not isinstance(value, bool):
+        def exact(value: Any, ctx: Any) -> Any:
+            if not isinstance(value, annotation):
                 raise _Unsure
             return value
 
-        return flag
-    if annotation is str:
-
-        def text(value: Any, ctx: Any) -> Any:
-            if not isinstance(value, str):
-                raise _Unsure
-            return value
-
-        return text
+        return exact
     if annotation in (int, float) and not getattr(info, "clamp", False):
         lo, hi = info.min, info.max
         pattern = _INT if annotation is int else _FLOAT
