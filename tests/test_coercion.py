@@ -39,8 +39,7 @@ def _coerce(runtime, value, param, cmd):
 @pytest.mark.parametrize("where, cmd, param", list(_options()), ids=lambda x: x if isinstance(x, str) else "")
 def test_fast_coercion_gives_typers_result(where, cmd, param):
     fast = fast_param(param.type_descriptor)
-    if fast is None:
-        return  # Typer coerces this one itself
+    assert fast is not None, where  # every option robotask declares is of a kind coerced without pydantic
     slow = build_runtime_param(param.type_descriptor)
     values = [param.default, *SAMPLES] if not (param.multiple or param.nargs == -1) else [(), ["red"], ["a", "b"]]
     for value in values:
