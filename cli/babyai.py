@@ -11,7 +11,15 @@ from rich.table import Table
 
 from robotask.cli.errors import UsageError, guarded
 from robotask.cli.models import backend as current_backend
-from robotask.cli.options import BACKEND_OPT, PATH, BackendName, ObserveName, check_output_dir, check_output_file, value
+from robotask.cli.options import (
+    BACKEND_OPT,
+    BackendName,
+    ObserveName,
+    check_output_dir,
+    check_output_file,
+    path_option,
+    value,
+)
 from robotask.cli.text import shown
 from robotask.core.spec import MAX_SEED
 
@@ -41,27 +49,11 @@ def babyai(
         help="Episodes per level (seeds S, S+1, ...; the bot plays the same).",
     ),
     seed: int = typer.Option(0, "--seed", metavar="S", min=0, max=MAX_SEED, help="The first episode's seed."),
-    json_file: Path = typer.Option(
-        None,
-        "--json",
-        metavar="FILE",
-        parser=PATH,
-        help="Write a summary per level and every episode (seed, mission, actions, outcome).",
+    json_file: Path = path_option(
+        "--json", "FILE", "Write a summary per level and every episode (seed, mission, actions, outcome)."
     ),
-    plots: Path = typer.Option(
-        None,
-        "--plots",
-        metavar="DIR",
-        parser=PATH,
-        help="Write success and steps per level as PNG (needs the 'plots' extra).",
-    ),
-    models: Path = typer.Option(
-        None,
-        "--models",
-        metavar="DIR",
-        parser=PATH,
-        help="Folder with values-two and translator-two (default: shipped).",
-    ),
+    plots: Path = path_option("--plots", "DIR", "Write success and steps per level as PNG (needs the 'plots' extra)."),
+    models: Path = path_option("--models", "DIR", "Folder with values-two and translator-two (default: shipped)."),
     backend: BackendName = BACKEND_OPT,  # noqa: ARG001 (applied by its callback)
 ) -> None:
     """Play BabyAI's single-room levels zero-shot with the shipped two-attribute models, from each level's own

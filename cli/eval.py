@@ -30,6 +30,7 @@ from robotask.cli.options import (
     check_output_dir,
     check_output_file,
     check_world,
+    path_option,
     refuse_with,
     value,
     world_spec,
@@ -196,9 +197,7 @@ def eval_(
     material_dist: DistName = typer.Option(
         None, "--material-dist", show_default=False, help="The simulated user's material preferences; default uniform."
     ),
-    preferences: Path = typer.Option(
-        None, "--preferences", metavar="FILE", parser=PATH, help="TOML file with one table of probabilities per class."
-    ),
+    preferences: Path = path_option("--preferences", "FILE", "TOML file with one table of probabilities per class."),
     episodes: int = typer.Option(
         100,
         "--episodes",
@@ -229,16 +228,8 @@ def eval_(
         help="With --translator: phrase requests and answers with a second generator kept out of the translator's "
         "training (default: corpus-like wordings, the thesis' Table 4.7).",
     ),
-    json_file: Path = typer.Option(
-        None, "--json", metavar="FILE", parser=PATH, help="Write the rows as a JSON list to this file."
-    ),
-    plots: Path = typer.Option(
-        None,
-        "--plots",
-        metavar="DIR",
-        parser=PATH,
-        help="Write PNG figures into this folder (needs the 'plots' extra).",
-    ),
+    json_file: Path = path_option("--json", "FILE", "Write the rows as a JSON list to this file."),
+    plots: Path = path_option("--plots", "DIR", "Write PNG figures into this folder (needs the 'plots' extra)."),
     rule: EvalRuleName = typer.Option(
         EvalRuleName("thesis"),
         "--rule",
@@ -305,9 +296,7 @@ def eval_(
     out: Path = typer.Option(
         Path("eval-report"), "--out", metavar="DIR", parser=PATH, help="Folder of the --suite report."
     ),
-    models: Path = typer.Option(
-        None, "--models", metavar="DIR", parser=PATH, help="Folder with values-<world> and translator-<world>."
-    ),
+    models: Path = path_option("--models", "DIR", "Folder with values-<world> and translator-<world>."),
     backend: BackendName = BACKEND_OPT,  # noqa: ARG001 (applied by its callback)
 ) -> None:
     """Run the thesis' experiments through the same interaction loop people use, with a simulated user who knows

@@ -7,6 +7,7 @@ import os
 import tempfile
 from enum import Enum
 from pathlib import Path
+from typing import Any
 
 import typer
 
@@ -142,6 +143,17 @@ def PATH(value: str | Path) -> Path:
     if value.strip() == "":
         raise typer.BadParameter("an empty path is not a file or folder name")
     return Path(value)
+
+
+def path_option(flag: str, metavar: str, help: str) -> Any:
+    """An optional file or folder option (``--json FILE``, ``--models DIR``): None unless given, read by
+    :func:`PATH`."""
+    return typer.Option(None, flag, metavar=metavar, parser=PATH, help=help)
+
+
+PROFILES_OPT = path_option(
+    "--profiles-dir", "DIR", "Profile folder (default: $ROBOTASK_PROFILES, else your data directory)."
+)
 
 
 def _number(value: str | float, ok, what: str) -> float:

@@ -10,7 +10,15 @@ from rich.console import Console
 from rich.table import Table
 
 from robotask.cli.errors import CommandError, UsageError, guarded
-from robotask.cli.options import PATH, Command, RuleName, World, WorldName, check_world, value
+from robotask.cli.options import (
+    PROFILES_OPT,
+    Command,
+    RuleName,
+    World,
+    WorldName,
+    check_world,
+    value,
+)
 from robotask.cli.session import household
 from robotask.cli.text import shown, visible
 
@@ -19,13 +27,6 @@ profile_app = typer.Typer(
     help="Show, list, set or reset users' preference profiles.\n\n\b\nExamples:\n  robotask profile list\n  robotask "
     "profile show --user alice",
     no_args_is_help=True,
-)
-PROFILES_OPT = typer.Option(
-    None,
-    "--profiles-dir",
-    metavar="DIR",
-    parser=PATH,
-    help="Profile folder (default: $ROBOTASK_PROFILES, else your data directory).",
 )
 
 

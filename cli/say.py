@@ -11,7 +11,7 @@ import typer
 from robotask.cli.errors import CommandError, UsageError, guarded
 from robotask.cli.options import (
     BACKEND_OPT,
-    PATH,
+    PROFILES_OPT,
     BackendName,
     Distractors,
     Room,
@@ -19,6 +19,7 @@ from robotask.cli.options import (
     StrategyName,
     World,
     WorldName,
+    path_option,
     value,
     world_spec,
 )
@@ -35,23 +36,8 @@ STRATEGY_OPT = typer.Option(
     help="How to resolve ambiguity: r random pick, r+q random then ask, q ask upfront, up the profile only, up+q the "
     "profile when its rule allows, else ask.",
 )
-PROFILES_OPT = typer.Option(
-    None,
-    "--profiles-dir",
-    metavar="DIR",
-    parser=PATH,
-    help="Profile folder (default: $ROBOTASK_PROFILES, else your data directory).",
-)
-MODELS_OPT = typer.Option(
-    None,
-    "--models",
-    metavar="DIR",
-    parser=PATH,
-    help="Folder with values-<world> and translator-<world> (default: shipped).",
-)
-CHECKPOINT_OPT = typer.Option(
-    None, "--checkpoint", metavar="DIR", parser=PATH, help="A local pretrained T5 checkpoint to translate with."
-)
+MODELS_OPT = path_option("--models", "DIR", "Folder with values-<world> and translator-<world> (default: shipped).")
+CHECKPOINT_OPT = path_option("--checkpoint", "DIR", "A local pretrained T5 checkpoint to translate with.")
 
 
 def _store(profiles_dir: Path | None, user: str):

@@ -14,7 +14,16 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from robotask.cli.config_options import config_parameters, with_parameters
 from robotask.cli.errors import EXIT_INTERRUPTED, UsageError, guarded
-from robotask.cli.options import PATH, Command, World, WorldName, _choices, check_output_dir, check_world, value
+from robotask.cli.options import (
+    Command,
+    World,
+    WorldName,
+    _choices,
+    check_output_dir,
+    check_world,
+    path_option,
+    value,
+)
 from robotask.cli.text import shown
 from robotask.core.artifacts import is_occupied, may_replace
 from robotask.core.backends import torch_backend
@@ -68,12 +77,10 @@ def _train_parameters():
 
 def train_values_cmd(
     world: WorldName = World,
-    out: Path = typer.Option(
-        None,
+    out: Path = path_option(
         "--out",
-        metavar="DIR",
-        parser=PATH,
-        help="Output folder (default: a new runs/values-<world>-<time>; an existing artifact needs --overwrite).",
+        "DIR",
+        "Output folder (default: a new runs/values-<world>-<time>; an existing artifact needs --overwrite).",
     ),
     overwrite: bool = typer.Option(
         False,
@@ -216,12 +223,10 @@ def _limits(name: str) -> dict:
 @guarded
 def train_translator_cmd(
     world: WorldName = World,
-    out: Path = typer.Option(
-        None,
+    out: Path = path_option(
         "--out",
-        metavar="DIR",
-        parser=PATH,
-        help="Output folder (default: a new runs/translator-<world>-<time>; an existing artifact needs --overwrite).",
+        "DIR",
+        "Output folder (default: a new runs/translator-<world>-<time>; an existing artifact needs --overwrite).",
     ),
     overwrite: bool = typer.Option(
         False,

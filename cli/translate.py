@@ -9,7 +9,14 @@ from pathlib import Path
 import typer
 
 from robotask.cli.errors import CommandError, guarded
-from robotask.cli.options import BACKEND_OPT, PATH, BackendName, World, WorldName, check_world
+from robotask.cli.options import (
+    BACKEND_OPT,
+    BackendName,
+    World,
+    WorldName,
+    check_world,
+    path_option,
+)
 from robotask.cli.text import visible
 
 
@@ -61,16 +68,8 @@ def translate(
         help="Print one JSON object per line: text, expression, tokens, confidence, and error and error_kind when "
         "rejected.",
     ),
-    models: Path = typer.Option(
-        None,
-        "--models",
-        metavar="DIR",
-        parser=PATH,
-        help="Folder holding translator-<world> (default: shipped models).",
-    ),
-    checkpoint: Path = typer.Option(
-        None, "--checkpoint", metavar="DIR", parser=PATH, help="A local pretrained T5 checkpoint folder to use instead."
-    ),
+    models: Path = path_option("--models", "DIR", "Folder holding translator-<world> (default: shipped models)."),
+    checkpoint: Path = path_option("--checkpoint", "DIR", "A local pretrained T5 checkpoint folder to use instead."),
     backend: BackendName = BACKEND_OPT,  # noqa: ARG001 (applied by its callback)
 ) -> None:
     """Translate an instruction into the canonical Boolean expression over base tasks.
