@@ -12,7 +12,7 @@ from safetensors import SafetensorError
 from robotask.core.artifacts import check_fields, check_header, read_manifest, read_weights, write_artifact
 from robotask.core.attributes import Vocabulary, vocabulary
 from robotask.core.backends import Backend, torch_backend
-from robotask.core.dynamics import PICKUP, reachable_rows, room_geometry
+from robotask.core.dynamics import PICKUP, reachable_rows, room_geometry, side_of
 from robotask.core.errors import ArtifactError
 from robotask.core.expr import Expr
 from robotask.core.ranges import range_checks
@@ -153,9 +153,14 @@ class ValueFunctions:
         (B, T') only those base tasks (the task axis then has T' entries, in that order)."""
         pose = np.asarray(pose, dtype=np.int64)
         goals = None if goals is None else np.asarray(goals, dtype=np.int64)
-        tasks = None if tasks is None else np.asarray(tasks, dtype=np.int64)
-        cells = self.net.cell_features_of_frames(np.asarray(frames))
-        return self.net.forward_cells(cells, pose, goals, tasks, self._tiles()[0], self.iterations)
+        cells = self.net.cell_features_of_frames(np.asarray(frames)).copy()
+        side = side_of(cells.shape[1])
+        # the agent stands on floor: its cell is read as the floor tile, so one recurrence serves every pose
+        cells[np.arange(len(cells)), pose[:, 0] * side + pose[:, 1]] = self._tiles()[0]
+        if tasks is not None:
+            tasks = _per_goal(np.asarray(tasks, dtype=np.int64), self.net.n_goals if goals is None else goals.shape[-1])
+        q = self.net.plan(cells, goals, tasks, self.iterations)
+        return q[np.arange(len(q)), room_geometry(side).pose_rows(pose)]
 
     def composed(self, expr: Expr, frames: np.ndarray, pose: np.ndarray) -> np.ndarray:
         """The values ``[batch, goal, action]`` of ``expr`` composed from frames and poses, evaluating only the base
@@ -209,7 +214,7 @@ class ValueFunctions:
             first = {k: i for i, k in reversed(list(enumerate(keys)))}
             rows = [first[k] for k in new]
             g = goals[rows]
-            t = np.broadcast_to(tasks[rows][:, None, :], (len(rows), g.shape[1], tasks.shape[1]))
+            t = _per_goal(tasks[rows], g.shape[1])
             cells = self._tiles()[flat[rows].astype(np.int64)]
             everywhere = net.plan(cells, g, t, self.iterations)  # (new, poses, T', K, A)
             # a copy each, so that a kept layout does not hold on to the whole batch it came in
@@ -309,6 +314,11 @@ class ValueFunctions:
         if self._tile_features is None:
             self._tile_features = self.net.cell_features_of_tiles(tile_table(self.voc.world, self.tile_size))
         return self._tile_features
+
+
+def _per_goal(tasks: np.ndarray, goals: int) -> np.ndarray:
+    """Base tasks (B, T') asked for each of ``goals`` goals alike: (B, goals, T'), as the recurrence takes them."""
+    return np.broadcast_to(tasks[:, None, :], (len(tasks), goals, tasks.shape[-1]))
 
 
 def _torch_inference(net: ValueNet) -> Any:

@@ -55,23 +55,3 @@ class TorchInference:
     ) -> np.ndarray:
         q = self.module.plan(torch.as_tensor(cells), _tensor(goals, torch.long), _tensor(tasks, torch.long), iterations)
         return q.numpy()
-
-    @torch.inference_mode()
-    def forward_cells(
-        self,
-        cells: np.ndarray,
-        pose: np.ndarray,
-        goals: np.ndarray | None = None,
-        tasks: np.ndarray | None = None,
-        floor: np.ndarray | None = None,
-        iterations: int | None = None,
-    ) -> np.ndarray:
-        q = self.module.forward_cells(
-            torch.as_tensor(cells),
-            torch.as_tensor(pose, dtype=torch.long),
-            _tensor(goals, torch.long),
-            _tensor(tasks, torch.long),
-            _tensor(floor),
-            iterations,
-        )
-        return q.numpy()

@@ -11,7 +11,6 @@ from robotask.core.dynamics import room_geometry, side_of
 from robotask.core.spec import WorldSpec
 from robotask.core.values.nets.config import NetworkConfig
 from robotask.core.values.nets.recurrence import plan_arrays, plan_every_pose
-from robotask.core.world import tile_table
 
 
 def sigmoid(x: np.ndarray) -> np.ndarray:
@@ -104,15 +103,6 @@ class ValueIterationArrays:
         stay = s + g * (s / (1 - g))
         return holds[:, None, None] * reward + (1 - holds)[:, None, None] * stay
 
-    def without_agent(self, cells: np.ndarray, pose: np.ndarray, floor: np.ndarray | None = None) -> np.ndarray:
-        """Cell features (B, cells, F) with the agent's cell read as the floor it stands on."""
-        if floor is None:
-            floor = self.cell_features_of_tiles(tile_table("two", self.config.tile_size)[:1])[0]
-        side = side_of(cells.shape[1])
-        out = cells.copy()
-        out[np.arange(len(cells)), pose[:, 0] * side + pose[:, 1]] = floor
-        return out
-
     def plan(
         self,
         cells: np.ndarray,
@@ -145,23 +135,6 @@ class ValueIterationArrays:
         )
         g, t = reward.shape[1:3]
         return plan_every_pose(arrays, (iterations or self.config.iterations) - 1, b, g, t)
-
-    def forward_cells(
-        self,
-        cells: np.ndarray,
-        pose: np.ndarray,
-        goals: np.ndarray | None = None,
-        tasks: np.ndarray | None = None,
-        floor: np.ndarray | None = None,
-        iterations: int | None = None,
-    ) -> np.ndarray:
-        """Values from cell features (B, cells, F) and agent poses (B, 3) -> (B, task, goal, action)."""
-        if tasks is not None:
-            k = self.n_goals if goals is None else goals.shape[-1]
-            tasks = np.broadcast_to(tasks[:, None, :], (len(tasks), k, tasks.shape[-1]))
-        size = side_of(cells.shape[1])
-        q = self.plan(self.without_agent(cells, pose, floor), goals, tasks, iterations)
-        return q[np.arange(len(q)), room_geometry(size).pose_rows(pose)]
 
 
 __all__ = ["ValueIterationArrays", "sigmoid", "weight_shapes", "weights_mismatch"]
