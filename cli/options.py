@@ -46,10 +46,16 @@ def value(choice):
     return choice.value if isinstance(choice, Enum) else choice
 
 
+def _use_backend(choice: Any) -> Any:
+    """The ``--backend`` option's callback: the models this command loads run on the choice."""
+    use_backend(value(choice))
+    return choice
+
+
 BACKEND_OPT = typer.Option(
     BackendName("numpy"),
     "--backend",
-    callback=lambda choice: use_backend(value(choice)) and choice,
+    callback=_use_backend,
     help="What runs the networks: numpy (fast start, no torch import) or torch; the same decisions.",
 )
 
