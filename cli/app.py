@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib
 import re
+import sys
 from difflib import get_close_matches
 from typing import Any
 
@@ -70,7 +71,7 @@ class LazyCommands(TyperGroup):
             if isinstance(target, typer.Typer):
                 command = typer.main.get_command(target)
             else:
-                from robotask.cli.options import Command
+                from robotask.cli.options import Command  # rich and the rules: off the path of `robotask --help`
 
                 single = typer.Typer(rich_markup_mode=None, add_completion=False)
                 single.command(cmd_name, cls=Command, short_help=short_help)(target)
@@ -144,8 +145,6 @@ def root(
 
 def main() -> None:
     """Console-script entry point."""
-    import sys
-
     # Text that is not valid UTF-8 is kept as lone surrogates on the way in (and reported as invalid text);
     # on the way out it is escaped rather than raising in the middle of an interaction.
     for stream in (sys.stdout, sys.stderr):

@@ -6,11 +6,19 @@ import json
 from pathlib import Path
 
 import typer
+from rich import box
 from rich.console import Console
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
 from rich.table import Table
 
 from robotask.cli.errors import UsageError, guarded
-from robotask.cli.models import backend as current_backend
 from robotask.cli.options import (
     BACKEND_OPT,
     BackendName,
@@ -20,7 +28,9 @@ from robotask.cli.options import (
     path_option,
     value,
 )
+from robotask.cli.options import backend as current_backend
 from robotask.cli.text import shown
+from robotask.core.artifacts import atomic_write_text
 from robotask.core.spec import MAX_SEED
 
 MAX_BABYAI_EPISODES = 100_000
@@ -77,14 +87,6 @@ def babyai(
         check_output_file(json_file, "--json")
     if plots is not None:
         check_output_dir(plots, "--plots")
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
 
     from robotask.core.loop.agent import Agent
     from robotask.core.loop.babyai import as_json, run, summary
@@ -112,8 +114,6 @@ def babyai(
     screen.print(_table([summary(eps) for eps in results.values()], seed, episodes, value(observe)))
     screen.print(COLUMNS_EXPLAINED)
     if json_file is not None:
-        from robotask.core.artifacts import atomic_write_text
-
         json_file.parent.mkdir(parents=True, exist_ok=True)  # checked before the episodes: it can be made
         atomic_write_text(json_file, json.dumps(as_json(results), indent=1) + "\n")
         screen.print(f"wrote {shown(json_file)}")
@@ -131,7 +131,6 @@ COLUMNS_EXPLAINED = (
 
 
 def _table(rows: list[dict], seed: int, episodes: int, observe: str) -> Table:
-    from rich import box
 
     reads = "from its own views" if observe == "view" else "reading the whole grid"
     table = Table(

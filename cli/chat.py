@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import typer
 
 from robotask.cli.errors import guarded
@@ -50,9 +51,13 @@ from robotask.cli.session import (
     stdin_lines,
 )
 from robotask.cli.text import echoed, shown
+from robotask.core.errors import NoAnswer
+from robotask.core.expr import Not, conjoin
 from robotask.core.kinds import Status
+from robotask.core.language.task import Verb
 from robotask.core.language.vocabulary import HELP_WORDS, QUIT_WORDS
 from robotask.core.spec import MAX_SEED
+from robotask.profiles.preferences import beliefs, class_plans
 
 CHAT_HELP = """What you can say, in your own words:
   pick up the ball, the red key, a box or a key, anything but the green one
@@ -128,7 +133,6 @@ class _Chat:
         models: Path | None,
         checkpoint: Path | None,
     ) -> None:
-        import numpy as np
 
         from robotask.core.world import PickupEnv
 
@@ -256,7 +260,6 @@ class _Chat:
 
     def _guarded(self, act) -> bool:
         """Run one request (``act``); chat's commands typed at its questions end it. False when the chat ends."""
-        from robotask.core.errors import NoAnswer
 
         try:
             act()
@@ -291,8 +294,6 @@ class _Chat:
         """Change the last pick the words left open ("no, the blue one": that part of the request narrowed to blue;
         a bare "no": anything it fits but the object picked), from where the robot is now: what it picked up it
         puts down first, what it went to it leaves."""
-        from robotask.core.expr import Not, conjoin
-        from robotask.core.language.task import Verb
         from robotask.core.loop.acting import full_expression
         from robotask.core.loop.interaction import correction_text
 
@@ -329,7 +330,6 @@ class _Chat:
 
 def _profile_summary(console, store, user: str, world: str, settings) -> None:
     """One line per class: the favourite value, its count and what the rule will do."""
-    from robotask.profiles.preferences import beliefs, class_plans
 
     profile = store.load(user, world)
     belief = beliefs(profile, settings, household(store, world, user, settings))

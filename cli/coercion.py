@@ -15,6 +15,13 @@ from collections.abc import Callable
 from enum import Enum
 from typing import Any, get_args, get_origin
 
+try:  # Typer's internals, loaded with typer itself; without them nothing is installed
+    from typer._coercion import build_runtime_param
+    from typer._param_types import coerce_cli_choice
+    from typer.core import _TyperParameter
+except ImportError:  # pragma: no cover (another Typer)
+    _TyperParameter = None
+
 _INT = re.compile(r"[+-]?[0-9]+")
 _FLOAT = re.compile(r"[+-]?([0-9]+(\.[0-9]*)?|\.[0-9]+)([eE][+-]?[0-9]+)?")
 """What pydantic reads as a whole or a real number, and Python the same way (other forms go to Typer)."""
@@ -26,8 +33,6 @@ class _Unsure(Exception):
 
 def _leaf(annotation: Any, info: Any) -> Callable[[Any, Any], Any] | None:
     """A coercion of one value (value, ctx) -> result for the kinds handled here; None for any other kind."""
-    from typer._param_types import coerce_cli_choice
-
     if getattr(info, "parser", None) is not None:
         parser = info.parser
 
@@ -97,8 +102,6 @@ class _FastParam:
             return self._typers(param).coerce(value, param=param, ctx=ctx)
 
     def _typers(self, param: Any) -> Any:
-        from typer._coercion import build_runtime_param
-
         slow = build_runtime_param(self.descriptor)
         param._runtime_param = slow
         return slow
@@ -121,9 +124,7 @@ def fast_param(descriptor: Any) -> _FastParam | None:
 
 def install() -> bool:
     """Coerce plainly valid values of the kinds above without pydantic (True when installed)."""
-    try:
-        from typer.core import _TyperParameter
-    except ImportError:
+    if _TyperParameter is None:
         return False
     original = getattr(_TyperParameter, "get_runtime_param", None)
     if original is None or getattr(original, "robotask_fast", False):

@@ -16,6 +16,7 @@ from typing import Any, TypeVar
 import typer
 
 from robotask.cli.exits import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_USAGE  # noqa: F401 (re-exported)
+from robotask.cli.text import one_line, visible
 from robotask.core.errors import DataError, Interrupted, InvalidInput, ProfileBusy, RobotaskError
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -44,7 +45,6 @@ def exit_code(exc: RobotaskError) -> int:
 
 def fail(exc: RobotaskError) -> typer.Exit:
     """Print ``exc`` as one line on stderr; the Exit to raise."""
-    from robotask.cli.text import one_line, visible
 
     typer.echo(f"Error: {visible(one_line(exc))}", err=True)
     return typer.Exit(exit_code(exc))

@@ -6,9 +6,10 @@ import json
 from pathlib import Path
 
 import typer
-from rich.console import Console
+from rich.console import Console, Group
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
+from rich.text import Text
 
 from robotask.cli.errors import CommandError, UsageError, guarded
 from robotask.cli.options import (
@@ -37,8 +38,11 @@ from robotask.cli.options import (
 )
 from robotask.cli.text import shown
 from robotask.core.artifacts import atomic_write_text
-from robotask.core.spec import MAX_SEED
+from robotask.core.attributes import vocabulary
+from robotask.core.rules import DEFAULT_HALF_LIFE, check_half_life, check_risk, rule_class
+from robotask.core.spec import DISTRIBUTIONS, MAX_SEED, SETTINGS
 from robotask.core.strategies import learns_profile
+from robotask.core.thesis import thesis_accuracy
 
 MAX_EPISODES, MAX_RUNS, MAX_POPULATION = 1_000_000, 10_000, 10_000
 """What an evaluation can be asked for: beyond these a run would take days (or overflow an array), so it is refused."""
@@ -77,8 +81,6 @@ LEFT_COLUMNS = ("world", "strategy", "rule", "ambiguity", "simulated user", "the
 
 def _fields(row, dists: dict) -> dict[str, str]:
     """One row of results as the words and numbers shown, by column (the table and the narrow layout share them)."""
-    from robotask.core.rules import rule_class
-    from robotask.core.thesis import thesis_accuracy
 
     the_rule = rule_class(row.rule)
     thesis_row = the_rule.thesis_protocol and row.room == 5 and row.verb == "pick up"
@@ -120,8 +122,6 @@ def _table(title: str, rows: list[tuple[object, dict]]) -> Table:
 
 def _cards(title: str, rows: list[tuple[object, dict]]):
     """The rows for a terminal too narrow for the table: one block per row, every number named beside it."""
-    from rich.console import Group
-    from rich.text import Text
 
     parts = [Text(title, style="bold")]
     for row, dists in rows:
@@ -333,7 +333,6 @@ def eval_(
       robotask eval --room 8 --distractors 8 --strategy baseline --strategy q \\
           --setting 2
     """
-    from robotask.core.rules import DEFAULT_HALF_LIFE, check_half_life, check_risk, rule_class
 
     world = check_world(world)
     strategy, setting = [value(x) for x in strategy], [value(x) for x in setting]
@@ -432,7 +431,6 @@ def eval_(
 def _check_rows(strategy: list[str], setting: list[str], episodes: int, runs: int, init_episodes: int) -> None:
     """The rows asked for exist and their size is within bounds."""
     from robotask.core.loop.evaluation import EVAL_STRATEGIES
-    from robotask.core.spec import SETTINGS
 
     for s in strategy:
         if s not in EVAL_STRATEGIES:
@@ -451,7 +449,6 @@ def _check_rows(strategy: list[str], setting: list[str], episodes: int, runs: in
 
 def _dists(world: str, suite: str | None, given: dict[str, str | None]) -> dict[str, str]:
     """The simulated user's distribution per class that was given (the others are uniform)."""
-    from robotask.core.spec import DISTRIBUTIONS
 
     dists = {k: v for k, v in given.items() if v}
     for k, v in dists.items():
@@ -473,7 +470,6 @@ def _check_outputs(
     out: Path,
 ) -> None:
     """The preferences file reads, the outputs can be written, the ambiguity class exists, plots can be drawn."""
-    from robotask.core.attributes import vocabulary
     from robotask.core.loop.evaluation import preferences as load_preferences
 
     if preferences is not None:

@@ -12,11 +12,10 @@ from typing import Any
 import typer
 
 from robotask.cli.errors import UsageError
-from robotask.cli.models import use_backend
 from robotask.core.attributes import CLASS_NAMES, unknown_world
 from robotask.core.backends import Backend
 from robotask.core.rules import PEOPLE_RULES, RULES
-from robotask.core.spec import DISTRIBUTIONS, MAX_ROOM, MIN_ROOM, SETTINGS, THESIS_ROOM, WORLDS
+from robotask.core.spec import DISTRIBUTIONS, MAX_ROOM, MIN_ROOM, SETTINGS, THESIS_ROOM, WORLDS, WorldSpec
 from robotask.core.strategies import STRATEGIES
 
 
@@ -46,16 +45,25 @@ def value(choice):
     return choice.value if isinstance(choice, Enum) else choice
 
 
-def _use_backend(choice: Any) -> Any:
+_backend = Backend.NUMPY
+
+
+def use_backend(choice: Any) -> Any:
     """The ``--backend`` option's callback: the models this command loads run on the choice."""
-    use_backend(value(choice))
+    global _backend
+    _backend = Backend(value(choice))
     return choice
+
+
+def backend() -> Backend:
+    """The backend the models of this command run on (numpy unless ``--backend torch``)."""
+    return _backend
 
 
 BACKEND_OPT = typer.Option(
     BackendName("numpy"),
     "--backend",
-    callback=_use_backend,
+    callback=use_backend,
     help="What runs the networks: numpy (fast start, no torch import) or torch; the same decisions.",
 )
 
@@ -72,7 +80,6 @@ Distractors = typer.Option(None, "--distractors", metavar="K", min=0, help=DISTR
 
 def world_spec(world, room: int = 5, distractors: int | None = None):
     """The WorldSpec of the options (InvalidInput saying what does not fit)."""
-    from robotask.core.spec import WorldSpec
 
     return WorldSpec(check_world(world), room, -1 if distractors is None else distractors)
 

@@ -21,6 +21,8 @@ from robotask.cli.options import (
 )
 from robotask.cli.session import household
 from robotask.cli.text import shown, visible
+from robotask.profiles.preferences import beliefs, class_plans, resolve_settings
+from robotask.profiles.store import ProfileStore
 
 profile_app = typer.Typer(
     rich_markup_mode=None,
@@ -31,7 +33,6 @@ profile_app = typer.Typer(
 
 
 def _store(profiles_dir: Path | None):
-    from robotask.profiles.store import ProfileStore
 
     return ProfileStore(profiles_dir)
 
@@ -62,7 +63,6 @@ def show(
     Example:
       robotask profile show --user alice --world two
     """
-    from robotask.profiles.preferences import beliefs, class_plans, resolve_settings
 
     world = check_world(world)
     rule = value(rule)

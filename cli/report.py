@@ -4,6 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
+from robotask.core.artifacts import atomic_write_text
 from robotask.core.rules import RuleName, rule_class
 from robotask.core.strategies import learns_profile
 from robotask.core.thesis import thesis_accuracy
@@ -41,7 +44,6 @@ def write_report(out: Path, results: list) -> Path:
         if results
         else "",
     ]
-    from robotask.core.artifacts import atomic_write_text
 
     path = out / "report.md"
     atomic_write_text(path, "\n".join(lines) + "\n")
@@ -57,7 +59,6 @@ class _Figures:
 
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
-        import numpy as np
 
         directory.mkdir(parents=True, exist_ok=True)
         self.directory, self.plt, self.np, self.written = directory, plt, np, []
@@ -295,7 +296,6 @@ def _windows(curve: list[float], size: int = 10) -> list[float]:
 
 def write_beyond_report(out: Path, results: list) -> Path:
     """The report of ``eval --suite beyond``: calibration, cold start and drift, with their plots."""
-    from robotask.core.artifacts import atomic_write_text
 
     out.mkdir(parents=True, exist_ok=True)
     lines = [
@@ -436,7 +436,6 @@ def babyai_plot(results: dict, directory: Path) -> Path:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    import numpy as np
 
     from robotask.core.loop.babyai import summary
 

@@ -24,10 +24,12 @@ from robotask.cli.options import (
     world_spec,
 )
 from robotask.cli.session import PLAIN_OPT, Session, load_models, make_console, make_user, scene_title, show_scene
-from robotask.cli.text import shown
-from robotask.core.errors import check_text
+from robotask.cli.text import one_line, shown, visible
+from robotask.core.errors import NoAnswer, check_text
 from robotask.core.kinds import Status
 from robotask.core.spec import MAX_SEED
+from robotask.profiles.preferences import resolve_settings
+from robotask.profiles.store import ProfileStore, check_user
 
 USER_OPT = typer.Option(..., "--user", "-u", metavar="NAME", help="Whose preferences to use and update.")
 STRATEGY_OPT = typer.Option(
@@ -42,7 +44,6 @@ CHECKPOINT_OPT = path_option("--checkpoint", "DIR", "A local pretrained T5 check
 
 def _store(profiles_dir: Path | None, user: str):
     """The profile store, checked before any work: a valid name, a readable profile, a folder we can write in."""
-    from robotask.profiles.store import ProfileStore, check_user
 
     check_user(user)
     store = ProfileStore(profiles_dir)
@@ -85,7 +86,6 @@ POPULATION_OPT = typer.Option(
 
 
 def _settings(store, user, rule, risk, half_life, population_prior):
-    from robotask.profiles.preferences import resolve_settings
 
     return resolve_settings(store.settings(user), rule, risk, half_life, population_prior)
 
@@ -173,7 +173,6 @@ def say(
             random.Random(random.SystemRandom().randrange(2**63)),
         )
         show_scene(console, env, title=scene_title(spec, f"seed {seed}"), plain=plain)
-    from robotask.core.errors import NoAnswer
 
     before = scene_record(env)
     user_io = make_user(answer, console)
@@ -199,8 +198,6 @@ def say(
     moves = session.moves
     unused = getattr(user_io, "answers", [])
     if unused:  # known only once the interaction is over: said, not refused
-        from robotask.cli.text import visible
-
         typer.echo(
             f"Warning: {len(unused)} --answer {'value was' if len(unused) == 1 else 'values were'} not needed: "
             + ", ".join(repr(visible(a)) for a in unused),
@@ -211,8 +208,6 @@ def say(
             if not outcome.said_not_asked:  # a pick said rather than asked about was said already
                 console.print(f"[bold]{shown(outcome.message)}[/]")
         else:  # a failure is one line on stderr, as every error is
-            from robotask.cli.text import one_line, visible
-
             unchanged = "; the profile is unchanged" if outcome.status == Status.NO_ANSWER else ""
             typer.echo(f"Error: {visible(one_line(outcome.message.rstrip('.')))}{unchanged}", err=True)
     if not as_json and outcome.steps:

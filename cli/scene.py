@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import typer
 
 from robotask.cli.errors import guarded
@@ -53,7 +54,6 @@ def scene(
       robotask scene --seed 7 --plain
       robotask scene --room 12 --seed 3
     """
-    import numpy as np
 
     from robotask.core.world import sample_scene
 

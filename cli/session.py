@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import random
 import sys
 from collections.abc import Iterator
 from pathlib import Path
@@ -12,8 +13,13 @@ from rich.prompt import Prompt
 
 from robotask.cli.render import MOVES, PLAIN_MOVES, moves_line, render_scene
 from robotask.cli.text import echoed, shown, visible
+from robotask.core.attributes import vocabulary
+from robotask.core.errors import NoAnswer
 from robotask.core.kinds import EventKind, QuestionKind, Status
 from robotask.core.language.vocabulary import QUIT_WORDS  # noqa: E402
+from robotask.core.loop.phrasing import describe_request
+from robotask.core.loop.request import request_of
+from robotask.profiles.preferences import beliefs
 
 
 class ChatCommand(Exception):
@@ -34,7 +40,6 @@ class Cancel(ChatCommand):
 
 def _leave_on_quit(reply: str) -> str:
     """A person who answers a question of ``say`` with 'quit' wants to leave."""
-    from robotask.core.errors import NoAnswer
 
     if reply.strip().lower() in QUIT_WORDS:
         raise NoAnswer("you asked to leave")
@@ -77,7 +82,6 @@ class LineUser:
         self.answers, self.lines, self.console, self.commands = list(answers), lines, console, commands
 
     def answer(self, question) -> str:
-        from robotask.core.errors import NoAnswer
 
         if question.kind == QuestionKind.PICK:  # said, not asked: no answer is taken for it
             self.console.print(f"[bold cyan]robot[/]: {shown(question)}")
@@ -208,7 +212,6 @@ def household(store, world: str, user: str, settings):
 
 
 def _vocabulary_order(desc) -> tuple:
-    from robotask.core.attributes import vocabulary
 
     voc = vocabulary("three" if desc.material else "two")
     return tuple(
@@ -286,10 +289,8 @@ class Session:
         """Carry out ``text`` (or the ``request`` already read from it) with ``person`` answering; returns the
         outcome and whether the profile was updated. ``defer_said``: a pick said rather than asked about is left
         for :meth:`record`, once the person goes on without correcting it."""
-        import random
 
         from robotask.core.loop.interaction import Interaction
-        from robotask.profiles.preferences import beliefs
 
         profile = self.store.load(self.user, self.world)
         belief = beliefs(profile, self.settings, household(self.store, self.world, self.user, self.settings))
@@ -330,8 +331,6 @@ class Session:
         return outcome, self.record(outcome)
 
     def _understood(self, tr) -> None:
-        from robotask.core.loop.phrasing import describe_request
-        from robotask.core.loop.request import request_of
 
         request = request_of(tr, self.values.voc)
         if request is None:

@@ -27,7 +27,10 @@ from robotask.cli.options import (
 from robotask.cli.text import shown
 from robotask.core.artifacts import is_occupied, may_replace
 from robotask.core.backends import torch_backend
-from robotask.core.language.config import TRANSLATOR_RANGES
+from robotask.core.language.config import TRANSLATOR_RANGES, TranslatorConfig
+from robotask.core.spec import WorldSpec
+from robotask.core.training.config import LIMITS, REPLAY_FRACTIONS, TrainConfig
+from robotask.core.values import NetworkConfig
 
 train_app = typer.Typer(
     rich_markup_mode=None,
@@ -66,7 +69,6 @@ RENAMED = {"env_steps": "steps", "warmup_steps": "warmup", "final_eval_episodes"
 
 
 def _train_parameters():
-    from robotask.core.training.config import LIMITS, TrainConfig
     from robotask.core.values.nets import ARCHS, NETWORK_RANGES, NetworkConfig
 
     arch = _choices("ArchName", ARCHS)
@@ -124,10 +126,6 @@ def train_values_cmd(
 
 def _values_config(world: str, settings: dict):
     """The training configuration of the options, checked where the options' own ranges cannot tell."""
-    from robotask.core.spec import WorldSpec
-    from robotask.core.training import TrainConfig
-    from robotask.core.training.config import REPLAY_FRACTIONS
-    from robotask.core.values import NetworkConfig
 
     network_names = {f.name for f in dataclasses.fields(NetworkConfig)}
     network = NetworkConfig(**{k: value(v) for k, v in settings.items() if k in network_names})
@@ -159,7 +157,7 @@ def _values_config(world: str, settings: dict):
 def _train_with_bar(config, out: Path, overwrite: bool, fallback: Path | None):
     """Train under a progress bar; the first Ctrl-C stops training and keeps what it has, a second stops at once."""
     torch_backend("training", "")
-    from robotask.core.training import train_values
+    from robotask.core.training import train_values  # torch: off the path of `train --help`
 
     console = Console(stderr=True)
     stop = {"flag": False}
@@ -273,8 +271,7 @@ def train_translator_cmd(
           (the template corpus alone)
     """
     torch = torch_backend("training", "")
-    from robotask.core.language.config import TranslatorConfig
-    from robotask.core.language.training import train_translator
+    from robotask.core.language.training import train_translator  # torch (and transformers)
 
     world = check_world(world)
     config = TranslatorConfig(world=world, seed=seed)

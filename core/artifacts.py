@@ -11,9 +11,11 @@ from __future__ import annotations
 import dataclasses
 import errno
 import hashlib
+import importlib
 import json
 import math
 import os
+import platform
 import shutil
 import signal
 import stat
@@ -24,7 +26,9 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
+from robotask.core.attributes import WORLDS
 from robotask.core.errors import ArtifactError
+from robotask.core.version import VERSION
 
 MANIFEST = "manifest.json"
 SHIPPED = Path(__file__).resolve().parent.parent / "models"
@@ -170,16 +174,10 @@ def manifest_header(kind: str, schema_version: int, world: str, config: Any) -> 
 
 
 def versions(*packages: str) -> dict[str, str]:
-    """The versions a trained artifact records: robotask, torch, Python and ``packages`` (imported by name)."""
-    import importlib
-    import platform
-
-    import torch
-
-    from robotask.core.version import VERSION
-
-    found = {"robotask": VERSION, "torch": torch.__version__}
-    found.update({name: importlib.import_module(name).__version__ for name in packages})
+    """The versions a trained artifact records: robotask, torch, Python and ``packages`` (imported by
+    name)."""
+    # every caller (a training) has imported them already
+    found = {"robotask": VERSION} | {name: importlib.import_module(name).__version__ for name in ("torch", *packages)}
     return {**found, "python": platform.python_version()}
 
 
@@ -261,13 +259,9 @@ def read_manifest(folder: Path, weight_files: Iterable[str], kind: str) -> dict:
 def read_weights(path: Path, torch_tensors: bool = False) -> dict[str, Any]:
     """The tensors of a safetensors weight file, as numpy arrays (with ``torch_tensors``: as torch tensors, for the
     torch backend and training; only then is torch imported)."""
-    if torch_tensors:
-        from safetensors.torch import load_file as load_tensors
-
-        return load_tensors(str(path))
-    from safetensors.numpy import load_file
-
-    return load_file(str(path))
+    # deferred: safetensors brings numpy (or torch), which the commands that only find artifacts do without
+    safetensors = importlib.import_module("safetensors.torch" if torch_tensors else "safetensors.numpy")
+    return safetensors.load_file(str(path))
 
 
 # --- manifest schema ------------------------------------------------------------------------------------------
@@ -327,7 +321,6 @@ def check_fields(
 
 def check_header(manifest: dict, path: Path, kind: str, schema_version: int, world: str | None) -> str:
     """Check kind, schema version and world of a manifest; returns its world."""
-    from robotask.core.attributes import WORLDS
 
     if manifest.get("kind") != kind:
         raise ArtifactError(f"{path}: field 'kind' is {manifest.get('kind')!r}, not {kind!r}")

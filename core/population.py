@@ -10,13 +10,15 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from robotask.core.profile import JEFFREYS
 
-STRENGTHS = np.geomspace(0.5, 200.0, 64)
-"""The strengths tried by the fit."""
+if TYPE_CHECKING:
+    import numpy as np
+
+STRENGTHS = (0.5, 200.0, 64)
+"""The strengths tried by the fit: 64 of them, spaced geometrically from 0.5 to 200."""
 
 
 def _log_marginal(counts: np.ndarray, prior: np.ndarray) -> float:
@@ -36,12 +38,15 @@ def fit_prior(users: Sequence[dict[str, int]], values: Sequence[str] | None = No
     tables = [t for t in users if sum(t.values()) > 0]
     if len(tables) < 2:
         return None
+    import numpy as np  # only when there is a household to pool: numpy is off the path of `say --help`
+
+    strengths = np.geomspace(*STRENGTHS)
     names = list(values or tables[0])
     counts = np.array([[t.get(v, 0) for v in names] for t in tables], dtype=float)
     pooled = counts.sum(axis=0) + JEFFREYS
     p = pooled / pooled.sum()
-    scores = [sum(_log_marginal(row, alpha * p) for row in counts) for alpha in STRENGTHS]
-    alpha = float(STRENGTHS[int(np.argmax(scores))])
+    scores = [sum(_log_marginal(row, alpha * p) for row in counts) for alpha in strengths]
+    alpha = float(strengths[int(np.argmax(scores))])
     return {v: float(alpha * x) for v, x in zip(names, p)}
 
 

@@ -10,6 +10,7 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 from robotask.core.attributes import ObjectDesc, Vocabulary
+from robotask.core.expr import And, Not, Token
 from robotask.core.profile import Profile
 from robotask.core.questions import VALUES, differing_classes, options, plan  # noqa: F401 (re-exported)
 
@@ -19,7 +20,6 @@ if TYPE_CHECKING:
 
 def matches(expr: Expr, desc: ObjectDesc, voc: Vocabulary) -> bool:
     """Whether the object ``desc`` satisfies the Boolean expression ``expr`` (logic on the descriptor)."""
-    from robotask.core.expr import And, Not, Token
 
     if isinstance(expr, Token):
         return voc.satisfies(desc, expr.name)

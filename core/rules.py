@@ -20,7 +20,10 @@ from typing import TYPE_CHECKING, ClassVar
 
 from robotask.core.attributes import ObjectDesc, Vocabulary
 from robotask.core.errors import InvalidInput
+from robotask.core.expr import Token, conjoin
+from robotask.core.population import yielding
 from robotask.core.questions import OBJECTS, Probs, differing_classes, object_probabilities, options, plan
+from robotask.core.resolve import profile_choice
 
 if TYPE_CHECKING:
     from robotask.core.expr import Expr
@@ -114,8 +117,6 @@ class ThesisRule(Rule):
     thesis_protocol = True
 
     def choose(self, loop: Interaction, expr: Expr, cands: list[ObjectDesc], confident_only: bool) -> Choice:
-        from robotask.core.expr import Token, conjoin
-        from robotask.core.resolve import profile_choice
 
         voc = loop.voc
         chosen, _ = profile_choice(cands, voc, loop.profile, confident_only=confident_only)
@@ -139,8 +140,6 @@ class RiskRule(Rule):
     forgets = True
 
     def preferences(self, profile: Profile, prior: Prior | None, half_life: float, truth: Probs) -> Probs | None:
-        from robotask.core.population import yielding
-
         return {
             c: profile.posterior(c, yielding(*prior[c], profile.total(c)) if prior else None, half_life)
             for c in profile.voc.class_names

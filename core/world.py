@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from gymnasium import spaces
-from minigrid.core.constants import COLORS, OBJECT_TO_IDX
+from minigrid.core.constants import COLOR_TO_IDX, COLORS, OBJECT_TO_IDX
 from minigrid.core.grid import Grid
 from minigrid.core.mission import MissionSpace
 from minigrid.core.world_object import Ball, Box, Key, Wall
@@ -19,6 +19,7 @@ from robotask.core.attributes import ObjectDesc, Vocabulary, vocabulary
 from robotask.core.dynamics import EMPTY, FIRST_OBJECT, WALL
 from robotask.core.errors import InvalidInput
 from robotask.core.planner import optimal_steps
+from robotask.core.resolve import matches
 from robotask.core.spec import SETTINGS, WorldSpec  # noqa: F401 (SETTINGS re-exported)
 from robotask.core.tile_cache import cached_tiles
 
@@ -310,7 +311,6 @@ def symbolic_grid(world: str, codes: np.ndarray, pos: tuple[int, int], direction
 @cache
 def _symbol_table(world: str) -> np.ndarray:
     """(code, 3): the symbolic (object, colour, material) of every layout code."""
-    from minigrid.core.constants import COLOR_TO_IDX
 
     voc = vocabulary(world)
     table = np.zeros((FIRST_OBJECT + len(voc.goals), 3), dtype=np.uint8)
@@ -492,7 +492,6 @@ def reset_to_a_scene_for(env: PickupEnv, expr: Expr | None, rng: random.Random, 
         rng: a ``random.Random`` that draws the seeds.
         draws: scenes tried before the last one is kept as it is.
     """
-    from robotask.core.resolve import matches
 
     for _ in range(draws):
         seed = rng.randrange(2**31)

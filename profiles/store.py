@@ -14,6 +14,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 import tomli_w
+from platformdirs import user_data_dir
 
 from robotask.core.artifacts import atomic_write_bytes, clean_stale_temps
 from robotask.core.attributes import vocabulary
@@ -55,7 +56,6 @@ def default_dir() -> Path:
     """``ROBOTASK_PROFILES`` if set, else the user's data directory."""
     if os.environ.get(ENV_VAR):
         return Path(os.environ[ENV_VAR])
-    from platformdirs import user_data_dir
 
     return Path(user_data_dir("robotask")) / "profiles"
 

@@ -17,7 +17,8 @@ from robotask.core.language.agreement import (
     reading_symbols,
     support,
 )
-from robotask.core.language.model import Translator, TranslatorConfig, build_t5
+from robotask.core.language.model import Translator, TranslatorConfig
+from robotask.core.language.training import build_t5
 
 
 def _tiny() -> Translator:

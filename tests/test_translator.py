@@ -10,8 +10,8 @@ from robotask.core.attributes import THREE, TWO
 from robotask.core.expr import parse_valid
 from robotask.core.language.corpus import NO_PREFERENCE, build_corpus, noise, typo
 from robotask.core.language.lexicon import WordChecker, within_one_edit
-from robotask.core.language.model import EOS, N_BYTE_IDS, Translator, TranslatorConfig, build_t5, encode_text
-from robotask.core.language.training import generate, input_tensors, train_translator
+from robotask.core.language.model import EOS, N_BYTE_IDS, Translator, TranslatorConfig, encode_text
+from robotask.core.language.training import build_t5, generate, input_tensors, train_translator
 
 
 def test_corpus_targets_are_canonical_and_templates_held_out(world):
@@ -292,7 +292,8 @@ def test_a_refusal_inside_a_question_offers_an_example_from_the_options_at_hand(
 SAVE_ONE = """
 import sys, torch
 from robotask.core.attributes import vocabulary
-from robotask.core.language.model import Translator, TranslatorConfig, build_t5
+from robotask.core.language.model import Translator, TranslatorConfig
+from robotask.core.language.training import build_t5
 torch.manual_seed(0)
 config = TranslatorConfig(d_model=16, d_ff=16, num_heads=2, num_layers=1, num_decoder_layers=1)
 Translator(build_t5(config, vocabulary("two")), vocabulary("two"), {"config": {}}).save(sys.argv[1])

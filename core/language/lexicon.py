@@ -5,7 +5,7 @@ from __future__ import annotations
 import re
 from functools import cached_property, lru_cache
 
-from robotask.core.attributes import Vocabulary
+from robotask.core.attributes import WORLDS, Vocabulary
 from robotask.core.language import compositional
 from robotask.core.language.corpus import (
     ANSWERS_HELD_OUT,
@@ -28,6 +28,7 @@ from robotask.core.language.corpus import (
     WRAPPERS_TRAIN,
     _words,
 )
+from robotask.core.language.vocabulary import word_forms
 
 
 def lexicon(voc: Vocabulary) -> set[str]:
@@ -152,7 +153,6 @@ class WordChecker:
     attribute word of the wider world ("pink" is not a typo of "pick")."""
 
     def __init__(self, voc: Vocabulary) -> None:
-        from robotask.core.language.vocabulary import word_forms
 
         self.voc = voc
         self.known = lexicon(voc) | set(word_forms(voc))  # the corpus' words and every form the reader knows
@@ -175,7 +175,6 @@ class WordChecker:
     def _forms(self) -> dict[str, str]:
         """Each word form that names an attribute value (the reader's: plurals of types, 'gray', 'metallic', ...) ->
         its base-task token."""
-        from robotask.core.language.vocabulary import word_forms
 
         return {form: self.voc.token_of(value) for form, (_, value) in word_forms(self.voc).items()}
 
@@ -248,8 +247,6 @@ class WordChecker:
     def _elsewhere(self, unknown: list[str]) -> str:
         """A hint where an unknown word names an attribute value of another world ("metal" in the two-attribute
         world)."""
-        from robotask.core.attributes import WORLDS
-        from robotask.core.language.vocabulary import word_forms
 
         for world, voc in WORLDS.items():
             if voc.world == self.voc.world:

@@ -5,9 +5,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import ModuleType
 from typing import Any, cast
 
 import numpy as np
+from safetensors import SafetensorError
+from safetensors.numpy import save_file as save_arrays
 
 from robotask.core.artifacts import check_fields, check_header, read_manifest, read_weights, write_artifact
 from robotask.core.attributes import Vocabulary, vocabulary
@@ -15,9 +18,18 @@ from robotask.core.backends import Backend, torch_backend
 from robotask.core.errors import ArtifactError, InvalidText, check_text
 from robotask.core.expr import Expr, ExprError, Or, Token, canonical, factored, parse, validate
 from robotask.core.kinds import ErrorKind
+from robotask.core.language.agreement import (
+    attribute_exception,
+    impossible_against,
+    plain_construction,
+    reading_likelihood,
+    reading_symbols,
+    support,
+)
 from robotask.core.language.config import TRANSLATOR_RANGES, TranslatorConfig  # noqa: F401 (re-exported)
 from robotask.core.language.grammar import Prefix
-from robotask.core.language.reader import Reading, without_courtesies
+from robotask.core.language.lexicon import WordChecker
+from robotask.core.language.reader import Reader, Reading, without_courtesies
 from robotask.core.language.symbols import (  # noqa: F401 (re-exported)
     ANY_SYMBOL,
     BYTE_OFFSET,
@@ -34,6 +46,7 @@ from robotask.core.language.t5_arrays import T5Arrays, log_softmax, shape_mismat
 from robotask.core.language.task import Place, Task, Verb, anchorless, read_task
 from robotask.core.language.vocabulary import EXAMPLE_ANSWER
 from robotask.core.ranges import Range, range_checks
+from robotask.core.resolve import truth_table
 
 SCHEMA_VERSION = 1
 NEVER = 1.01  # an agreement threshold no likelihood reaches
@@ -54,26 +67,6 @@ def encode_text(text: str) -> list[int]:
     return [b + BYTE_OFFSET for b in data] + [EOS]
 
 
-def build_t5(config: TranslatorConfig, voc: Vocabulary) -> Any:
-    from transformers import T5Config, T5ForConditionalGeneration
-
-    t5 = T5Config(
-        vocab_size=N_BYTE_IDS + len(output_symbols(voc)),
-        d_model=config.d_model,
-        d_kv=config.d_model // config.num_heads,
-        d_ff=config.d_ff,
-        num_layers=config.num_layers,
-        num_decoder_layers=config.num_decoder_layers,
-        num_heads=config.num_heads,
-        dropout_rate=0.0,
-        feed_forward_proj="relu",
-        pad_token_id=PAD,
-        eos_token_id=EOS,
-        decoder_start_token_id=PAD,
-    )
-    return T5ForConditionalGeneration(t5)
-
-
 def default_lite_config(config: TranslatorConfig) -> dict:
     """The T5 settings of :func:`build_t5` (transformers' T5Config defaults for what it does not set)."""
     return {
@@ -87,13 +80,6 @@ def default_lite_config(config: TranslatorConfig) -> dict:
         "layer_norm_epsilon": 1e-6,
         "scale_decoder_outputs": True,
     }
-
-
-def _torch_runner(model: Any) -> Any:
-    """A torch T5 (or transformers') behind the arrays interface :class:`T5Arrays` offers."""
-    from robotask.core.language.t5_lite import TorchT5
-
-    return TorchT5(model)
 
 
 @dataclass
@@ -166,12 +152,6 @@ class Translation:
         return out
 
 
-def _torch_lite(weights: dict[str, Any], t5: dict) -> Any:
-    from robotask.core.language.t5_lite import T5Lite
-
-    return T5Lite(weights, t5)
-
-
 class ModelError(ArtifactError):
     """A translator artifact that is missing, corrupt or made for another world."""
 
@@ -225,22 +205,12 @@ def check_translator_manifest(manifest: dict, path: Path, world: str | None) -> 
     return found
 
 
-def _sort_header_metadata(path: Path) -> None:
-    """Put the ``__metadata__`` of a safetensors file (the names of tied weights, which ``save_model`` lists in
-    an order that varies from process to process) in sorted order, so that the same weights give the same bytes
-    and the same checksum. The header keeps its length: its entries are only reordered."""
-    import json
+def _t5_lite() -> ModuleType:
+    """The torch T5 (``--backend torch`` and training): imported only there, so that the numpy path never imports
+    torch."""
+    from robotask.core.language import t5_lite
 
-    data = bytearray(path.read_bytes())
-    n = int.from_bytes(data[:8], "little")
-    header = json.loads(data[8 : 8 + n])
-    if not header.get("__metadata__"):
-        return
-    header["__metadata__"] = dict(sorted(header["__metadata__"].items()))
-    text = json.dumps(header, separators=(",", ":")).encode()
-    if len(text) <= n:  # the same entries in another order: the same length, padded as the original is
-        data[8 : 8 + n] = text.ljust(n, b" ")
-        path.write_bytes(bytes(data))
+    return t5_lite
 
 
 class Translator:
@@ -254,7 +224,7 @@ class Translator:
         if hasattr(model, "eval"):
             model.eval()
         self.model, self.voc, self.manifest = model, voc, manifest
-        self.runner: Any = model if isinstance(model, T5Arrays) else _torch_runner(model)
+        self.runner: Any = model if isinstance(model, T5Arrays) else _t5_lite().TorchT5(model)
         """The model's encoder and decoder, numpy arrays in and out."""
         self.symbols = output_symbols(voc)
         self.symbol_ids = symbols_to_ids or {s: N_BYTE_IDS + i for i, s in enumerate(self.symbols)}
@@ -270,10 +240,8 @@ class Translator:
         self.agreement_threshold = NEVER if agreement is None else float(agreement)
         """From this support of the reader's reading on, a differing reading is acted on without a read-back
         (:mod:`robotask.core.language.agreement`); translators trained before it always read back."""
-        from robotask.core.language.lexicon import WordChecker
 
         self.words = WordChecker(voc)
-        from robotask.core.language.reader import Reader
 
         self.reader = Reader(voc, self.words.known, self.words.foreign)
         self.tokenizer: Any = None  # set for a user's own pretrained checkpoint
@@ -449,14 +417,6 @@ class Translator:
         """The support of the reader's reading of each of ``rows`` (:func:`agreement.support`: the T5's likelihood
         of it or the T5's doubt about its own); none where no agreement threshold was calibrated. Every reading
         that gets here has an expression or says no preference (the others were refused before the T5 ran)."""
-        from robotask.core.language.agreement import (
-            attribute_exception,
-            impossible_against,
-            plain_construction,
-            reading_likelihood,
-            reading_symbols,
-            support,
-        )
 
         if not rows or self.agreement_threshold > 1:
             return {}
@@ -560,7 +520,6 @@ class Translator:
         )
 
     def same_meaning(self, model: Translation, reading: Reading) -> bool:
-        from robotask.core.resolve import truth_table
 
         return truth_table(model.expression, self.voc, model.no_preference) == truth_table(
             reading.expression, self.voc, reading.no_preference
@@ -594,17 +553,9 @@ class Translator:
 
         def weights(p: Path) -> None:
             if isinstance(self.model, T5Arrays):
-                from safetensors.numpy import save_file as save_arrays
-
                 save_arrays({k: np.ascontiguousarray(v) for k, v in self.model.w.items()}, str(p))
                 return
-            from safetensors.torch import save_file, save_model
-
-            if hasattr(self.model, "w"):  # a T5Lite
-                save_file({k: v.contiguous() for k, v in self.model.w.items()}, str(p))
-            else:
-                save_model(self.model, str(p))
-                _sort_header_metadata(p)
+            _t5_lite().save_weights(self.model, p)
 
         self.manifest = write_artifact(Path(path), self.manifest, {WEIGHTS: weights})
 
@@ -612,7 +563,6 @@ class Translator:
     def load(cls, path: str | Path, world: str | None = None, backend: Backend | str = Backend.NUMPY) -> Translator:
         """Load a translator folder written by ``robotask train translator``, run by ``backend``: numpy
         (:class:`T5Arrays`, no torch import) or torch (:class:`~.t5_lite.T5Lite`); neither imports transformers."""
-        from safetensors import SafetensorError
 
         path = Path(path)
         manifest = read_manifest(path, [WEIGHTS], "translator")
@@ -629,7 +579,7 @@ class Translator:
                     f"translator {path}: its weights do not match its manifest (the {voc.world}-attribute "
                     f"world's T5): {wrong}"
                 )
-            model = _torch_lite(weights, t5) if torch_wanted else T5Arrays(weights, t5)
+            model = _t5_lite().T5Lite(weights, t5) if torch_wanted else T5Arrays(weights, t5)
             translator = cls(model, voc, manifest)
             translator.runner.encode(np.array([[EOS]]), np.array([[1]]))  # every weight the model needs is there
         except ModelError:

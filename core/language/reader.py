@@ -30,6 +30,7 @@ from robotask.core.attributes import Vocabulary
 from robotask.core.expr import And, Expr, Not, Or, Token, canonical
 from robotask.core.kinds import ErrorKind
 from robotask.core.language.lexicon import edit_cost, edit_distance, zipf
+from robotask.core.language.vocabulary import word_forms
 
 WORD = re.compile(r"[a-z]+|[,;.!?]")
 CONTRACTIONS = [
@@ -624,7 +625,6 @@ class Reader:
     @cached_property
     def forms(self) -> dict[str, tuple[str, str]]:
         """Each word form that names an attribute value -> (class, value): values, plurals, synonyms."""
-        from robotask.core.language.vocabulary import word_forms
 
         return word_forms(self.voc)
 

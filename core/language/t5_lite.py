@@ -8,12 +8,15 @@ translation needs only the encoder, the decoder and the output layer. The result
 
 from __future__ import annotations
 
+import json
 import math
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch
 import torch.nn.functional as F
+from safetensors.torch import save_file, save_model
 
 from robotask.core.language.t5_arrays import EMBEDDINGS, LITE_KEYS, expected_shapes, lite_config, shape_mismatch
 
@@ -127,3 +130,30 @@ class TorchT5:
 
 
 __all__ = ["LITE_KEYS", "T5Lite", "TorchT5", "expected_shapes", "lite_config", "shape_mismatch"]
+
+
+def _sort_header_metadata(path: Path) -> None:
+    """Put the ``__metadata__`` of a safetensors file (the names of tied weights, which ``save_model`` lists in
+    an order that varies from process to process) in sorted order, so that the same weights give the same bytes
+    and the same checksum. The header keeps its length: its entries are only reordered."""
+
+    data = bytearray(path.read_bytes())
+    n = int.from_bytes(data[:8], "little")
+    header = json.loads(data[8 : 8 + n])
+    if not header.get("__metadata__"):
+        return
+    header["__metadata__"] = dict(sorted(header["__metadata__"].items()))
+    text = json.dumps(header, separators=(",", ":")).encode()
+    if len(text) <= n:  # the same entries in another order: the same length, padded as the original is
+        data[8 : 8 + n] = text.ljust(n, b" ")
+        path.write_bytes(bytes(data))
+
+
+def save_weights(model: Any, path: Path) -> None:
+    """Write the weights of a torch T5 (a :class:`T5Lite` or transformers') as a safetensors file whose bytes depend
+    on the weights alone."""
+    if hasattr(model, "w"):  # a T5Lite
+        save_file({k: v.contiguous() for k, v in model.w.items()}, str(path))
+    else:
+        save_model(model, str(path))
+        _sort_header_metadata(path)

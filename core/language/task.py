@@ -25,6 +25,8 @@ import re
 from dataclasses import dataclass
 from enum import Enum
 
+from robotask.core.language.lexicon import edit_cost, zipf
+
 
 class Verb(str, Enum):  # noqa: UP042 (str() stays the member name, as the code expects)
     """What the robot is asked to do with the object."""
@@ -287,7 +289,6 @@ def _mend_verb(said: str) -> str:
     """The request with its verb mended where the verb (after any polite words) is one wrong, missing or swapped
     letter away from exactly one verb of going, putting or dropping and from no verb of fetching ("pur the key next
     to the ball", "dorp it", "wlak to the box"): a verb lost to a typo would turn the request into a pickup."""
-    from robotask.core.language.lexicon import edit_cost, zipf
 
     polite = re.match(_POLITE, said.lower())  # it matches the empty string too
     start = polite.end() if polite else 0

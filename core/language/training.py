@@ -11,16 +11,37 @@ from typing import Any
 
 import torch
 import torch.nn.functional as F
+from transformers import T5Config, T5ForConditionalGeneration
 
 from robotask.core.artifacts import manifest_header, versions
-from robotask.core.attributes import vocabulary
+from robotask.core.attributes import Vocabulary, vocabulary
+from robotask.core.language.agreement import agreement_table, choose_threshold, differing_readings
 from robotask.core.language.config import TRANSLATOR_RANGES, TranslatorConfig
 from robotask.core.language.corpus import Example, build_corpus
 from robotask.core.language.grammar_corpus import grammar_examples
-from robotask.core.language.model import SCHEMA_VERSION, Translator, build_t5
+from robotask.core.language.model import N_BYTE_IDS, SCHEMA_VERSION, Translator, output_symbols
 from robotask.core.language.symbols import EOS, MAX_OUTPUT, PAD, target_symbols
 from robotask.core.language.t5_arrays import lite_config
 from robotask.core.ranges import check_ranges
+
+
+def build_t5(config: TranslatorConfig, voc: Vocabulary) -> Any:
+    """A new transformers T5 of ``config``, with byte inputs and the output symbols of ``voc``."""
+    t5 = T5Config(
+        vocab_size=N_BYTE_IDS + len(output_symbols(voc)),
+        d_model=config.d_model,
+        d_kv=config.d_model // config.num_heads,
+        d_ff=config.d_ff,
+        num_layers=config.num_layers,
+        num_decoder_layers=config.num_decoder_layers,
+        num_heads=config.num_heads,
+        dropout_rate=0.0,
+        feed_forward_proj="relu",
+        pad_token_id=PAD,
+        eos_token_id=EOS,
+        decoder_start_token_id=PAD,
+    )
+    return T5ForConditionalGeneration(t5)
 
 
 @dataclass
@@ -214,7 +235,6 @@ def _measure(
     """Exact match on the training, held-out and grammar held-out examples (by family), the confidence threshold
     (a quantile of the held-out confidences of correct translations) and the calibrated agreement threshold; the
     translator takes both thresholds."""
-    from robotask.core.language.agreement import agreement_table, choose_threshold, differing_readings
 
     train_acc, _, _ = exact_match(translator, train[:2000])
     held_acc, confs, right = exact_match(translator, held_out)

@@ -28,7 +28,18 @@ from typing import Any, Protocol
 import numpy as np
 
 from robotask.core.attributes import ObjectDesc, Vocabulary
-from robotask.core.dynamics import ACTION_WORDS, DIR_VEC, DROP, EMPTY, FIRST_OBJECT, PICKUP, WALL, Action
+from robotask.core.dynamics import (
+    ACTION_WORDS,
+    DIR_VEC,
+    DROP,
+    EMPTY,
+    FIRST_OBJECT,
+    PICKUP,
+    WALL,
+    Action,
+    pose_distances,
+    room_geometry,
+)
 from robotask.core.expr import Expr, Token, conjoin
 from robotask.core.kinds import EventKind, Outcome
 from robotask.core.language.task import Place, Verb
@@ -499,7 +510,6 @@ def place_cells(
 def _farthest_cells(values: Values, codes: np.ndarray, pose: tuple[int, int, int], expr: Expr) -> np.ndarray:
     """The cells of the objects the words fit that take the most steps to face from ``pose``, by the network's map
     of which cells can be entered."""
-    from robotask.core.dynamics import pose_distances, room_geometry
 
     wanted = values.matching_cells(codes, expr).reshape(-1)
     geo = room_geometry(codes.shape[0])

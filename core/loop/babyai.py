@@ -16,7 +16,16 @@ from dataclasses import asdict, dataclass, field
 from statistics import mean
 from typing import Any
 
+import gymnasium as gym
+import minigrid  # noqa: F401  (registers the BabyAI levels)
+from minigrid.utils.baby_ai_bot import BabyAIBot
+
+from robotask.core.attributes import vocabulary
 from robotask.core.errors import InvalidInput
+from robotask.core.language.task import Verb
+from robotask.core.loop.agent import Refusal
+from robotask.core.planner import optimal_steps
+from robotask.core.world import UnsupportedRoom, layout_of_grid
 
 LEVELS = (
     "GoToRedBallGrey",
@@ -58,9 +67,6 @@ class UnsupportedLevel(InvalidInput):
 
 def level_id(name: str) -> str:
     """The registered gymnasium id of a level given as ``GoToLocal``, ``BabyAI-GoToLocal`` or its full id."""
-    import gymnasium as gym
-    import minigrid  # noqa: F401  (registers the BabyAI levels)
-
     short = name.removeprefix("BabyAI-")
     for candidate in (name, f"BabyAI-{short}", *(f"BabyAI-{short.rsplit('-v', 1)[0]}-v{v}" for v in (0, 1))):
         if candidate in gym.registry:
@@ -78,15 +84,11 @@ def _quiet() -> contextlib.AbstractContextManager[Any]:
 
 def make(level: str) -> Any:
     """The level's environment (minigrid's own)."""
-    import gymnasium as gym
-
     return gym.make(level_id(level), disable_env_checker=True)
 
 
 def check_level(level: str) -> str:
     """The level's id, after checking that robotask can read its room (one room of box / ball / key objects)."""
-    from robotask.core.attributes import vocabulary
-    from robotask.core.world import UnsupportedRoom, layout_of_grid
 
     name = level_id(level)
     env = make(name)
@@ -122,8 +124,6 @@ class Episode:
 
 
 def _shortest(env: Any, verb: Any) -> int | None:
-    from robotask.core.language.task import Verb
-    from robotask.core.planner import optimal_steps
 
     base = env.unwrapped
     instr = base.instrs
@@ -149,7 +149,6 @@ OBSERVE = ("view", "grid")
 def play(agent: Any, level: str, seed: int, observe: str = "grid") -> Episode:
     """One episode of ``level`` from ``seed``: the agent from the level's own mission (from its own views, or
     reading the whole grid), then the bot on the same seed; success is the level's own reward (its verifier)."""
-    from robotask.core.loop.agent import Refusal
 
     env = make(level)
     with _quiet():
@@ -179,7 +178,6 @@ def play(agent: Any, level: str, seed: int, observe: str = "grid") -> Episode:
 
 def _play_from_views(agent: Any, env: Any, obs: dict, ep: Episode) -> None:
     """The episode as the observation policy plays it: each action from the observation alone."""
-    from robotask.core.loop.agent import Refusal
 
     policy = agent.policy()
     reward = 0.0
@@ -201,8 +199,6 @@ def _play_from_views(agent: Any, env: Any, obs: dict, ep: Episode) -> None:
 
 
 def _bot(level: str, seed: int) -> tuple[bool, int]:
-    from minigrid.utils.baby_ai_bot import BabyAIBot
-
     env = make(level)
     with _quiet():
         env.reset(seed=seed)

@@ -22,6 +22,7 @@ from robotask.core.language.model import Translation
 from robotask.core.language.task import Verb
 from robotask.core.loop.interaction import Interaction, SimulatedUser, ValueRequest, drive
 from robotask.core.loop.request import Part, Request
+from robotask.core.population import fit_prior
 from robotask.core.profile import Profile
 from robotask.core.rules import RuleName, make_rule, rule_class
 from robotask.core.spec import DISTRIBUTIONS, SETTINGS, WORLDS, WorldSpec
@@ -278,7 +279,6 @@ def _population(
 ) -> tuple[dict[str, dict[str, float]], dict[str, tuple[dict[str, float] | None, int]] | None]:
     """A run's user drawn from the population around ``dist``, and the prior pooled from ``config.population``
     other users of it (None with ``population_prior`` off)."""
-    from robotask.core.population import fit_prior
 
     def draw() -> dict[str, dict[str, float]]:
         out = {}

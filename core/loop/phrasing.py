@@ -6,7 +6,8 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from robotask.core.attributes import ObjectDesc, Vocabulary
-from robotask.core.expr import Expr, Token, canonical
+from robotask.core.expr import And, Expr, Not, Or, Token, canonical
+from robotask.core.language.task import Place, Verb
 from robotask.core.language.vocabulary import REJECTIONS
 from robotask.core.questions import differing_classes, options
 
@@ -41,7 +42,6 @@ def correction_text(reply: str) -> str:
 
 def describe_expression(expr: Expr, voc: Vocabulary) -> str:
     """Words for an expression: ``pickup_purple AND pickup_key`` -> "a purple key"."""
-    from robotask.core.expr import Not, Or
 
     def words(e: Expr) -> str:
         if isinstance(e, Token):
@@ -67,7 +67,6 @@ def describe_expression(expr: Expr, voc: Vocabulary) -> str:
 def say_expression(expr: Expr, voc: Vocabulary) -> str:
     """A reading in words, for confirmation: "a box or a key", "anything but the purple ball", "a ball that is
     not red"."""
-    from robotask.core.expr import Not, Or
 
     def noun_phrase(tokens: list[Token], article: bool = True) -> str:
         values = [voc.value_of(t.name) for t in tokens]
@@ -112,7 +111,6 @@ def say_expression(expr: Expr, voc: Vocabulary) -> str:
 def named_classes(expr: Expr, voc: Vocabulary) -> list[str]:
     """The classes whose value ``expr`` states outright: its tokens, or those of a top-level AND (a value under
     NOT or inside OR names no single value)."""
-    from robotask.core.expr import And
 
     parts = expr.operands if isinstance(expr, And) else (expr,)
     return [voc.token_class[p.name] for p in parts if isinstance(p, Token)]
@@ -121,7 +119,6 @@ def named_classes(expr: Expr, voc: Vocabulary) -> list[str]:
 def describe_request(request: Request, voc: Vocabulary) -> str:
     """A request in words, as understood: "go to a ball", "put a blue ball next to a key on your left", "put what
     I carry next to a box", "drop what I carry"."""
-    from robotask.core.language.task import Place, Verb
 
     def part(p: Part | None) -> str:
         if p is None:
@@ -147,7 +144,6 @@ def describe_request(request: Request, voc: Vocabulary) -> str:
 
 def _is_anything(expr: Expr, voc: Vocabulary) -> bool:
     """Whether ``expr`` is any object at all (one of the types)."""
-    from robotask.core.expr import Or
 
     types = {t for t, c in voc.token_class.items() if c == "type"}
     return isinstance(expr, Or) and {o.name for o in expr.operands if isinstance(o, Token)} == types

@@ -4,11 +4,14 @@ to, the anchor's part. Every verb goes through the one interaction loop (:mod:`r
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 from robotask.core.attributes import Vocabulary
 from robotask.core.expr import Expr, Or, Token, canonical
-from robotask.core.language.model import Translation
 from robotask.core.language.task import Place, Verb, indifferent
+
+if TYPE_CHECKING:
+    from robotask.core.language.model import Translation
 
 
 @dataclass(frozen=True)

@@ -9,6 +9,7 @@ from typing import Protocol
 from robotask.core.attributes import ObjectDesc, Vocabulary
 from robotask.core.errors import NoAnswer
 from robotask.core.kinds import Question, QuestionKind
+from robotask.core.resolve import matches
 
 
 class User(Protocol):
@@ -47,7 +48,6 @@ class SimulatedUser:
         self.phrase = phrase or (lambda value: value)
 
     def answer(self, question: Question) -> str:
-        from robotask.core.resolve import matches
 
         if question.kind in (QuestionKind.CONFIRM, QuestionKind.PICK):  # turned down when it is not the one
             return "" if question.pick == self.wanted else "no"

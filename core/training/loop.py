@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 import torch
+from safetensors.torch import load_file
 
 from robotask.core.artifacts import is_occupied, manifest_header, may_replace, read_manifest, versions
 from robotask.core.dynamics import N_ACTIONS, step_layouts
@@ -164,8 +165,6 @@ class _Run:
 
     def _init_from(self) -> dict:
         """Load the weights of the artifact training continues from; returns its manifest."""
-        from safetensors.torch import load_file
-
         folder = Path(self.config.init_from)  # type: ignore[arg-type]
         previous = read_manifest(folder, [WEIGHTS], "value-function")
         if previous.get("network") != asdict(self.config.network):
