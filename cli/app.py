@@ -71,7 +71,7 @@ class LazyCommands(TyperGroup):
             if isinstance(target, typer.Typer):
                 command = typer.main.get_command(target)
             else:
-                from robotask.cli.options import Command  # rich and the rules: off the path of `robotask --help`
+                from robotask.cli.options import Command  # rich and the rules: off `robotask --help`
 
                 single = typer.Typer(rich_markup_mode=None, add_completion=False)
                 single.command(cmd_name, cls=Command, short_help=short_help)(target)

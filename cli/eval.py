@@ -2,18 +2,16 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import typer
-from rich.console import Console, Group
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
-from rich.table import Table
-from rich.text import Text
 
-from robotask.cli.errors import CommandError, UsageError, guarded
+from robotask.cli.errors import UsageError, guarded
 from robotask.cli.options import (
     BACKEND_OPT,
+    MAX_EPISODES,
+    MAX_POPULATION,
+    MAX_RUNS,
     PATH,
     AmbiguityName,
     BackendName,
@@ -28,131 +26,15 @@ from robotask.cli.options import (
     SuiteName,
     World,
     WorldName,
-    check_output_dir,
-    check_output_file,
     check_world,
     path_option,
     refuse_with,
     value,
     world_spec,
 )
-from robotask.cli.text import shown
-from robotask.core.artifacts import atomic_write_text
-from robotask.core.attributes import vocabulary
 from robotask.core.rules import DEFAULT_HALF_LIFE, check_half_life, check_risk, rule_class
-from robotask.core.spec import DISTRIBUTIONS, MAX_SEED, SETTINGS
+from robotask.core.spec import MAX_SEED
 from robotask.core.strategies import learns_profile
-from robotask.core.thesis import thesis_accuracy
-
-MAX_EPISODES, MAX_RUNS, MAX_POPULATION = 1_000_000, 10_000, 10_000
-"""What an evaluation can be asked for: beyond these a run would take days (or overflow an array), so it is refused."""
-
-
-def _write_atomic(path: Path, text: str) -> None:
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(path, text)
-    except OSError as exc:
-        raise CommandError(f"cannot write {path}: {exc.strerror or exc}") from None
-
-
-COLUMNS = (
-    "world",
-    "strategy",
-    "rule",
-    "setting",
-    "ambiguity",
-    "simulated user",
-    "accuracy",
-    "thesis",
-    "Δ",
-    "steps",
-    "optimal steps",
-    "questions",
-    "wrong pickups",
-    "first pick right",
-    "confirmations",
-    "translation errors",
-    "rejected",
-    "read back",
-)
-LEFT_COLUMNS = ("world", "strategy", "rule", "ambiguity", "simulated user", "thesis")
-
-
-def _fields(row, dists: dict) -> dict[str, str]:
-    """One row of results as the words and numbers shown, by column (the table and the narrow layout share them)."""
-
-    the_rule = rule_class(row.rule)
-    thesis_row = the_rule.thesis_protocol and row.room == 5 and row.verb == "pick up"
-    ref = thesis_accuracy(row.world, row.strategy, row.setting, row.translator, dists) if thesis_row else None
-    spread = f" ± {row.accuracy_std:.1%}" if row.runs > 1 else ""
-    rule = the_rule.label(row.risk, row.half_life)
-    rule += ", pooled prior" if row.prior == "population" else ""
-    values = (
-        row.world + ("" if row.room == 5 else f" {row.room}x{row.room}"),
-        row.strategy + (" +T5" if row.translator else "") + ("" if row.verb == "pick up" else f", {row.verb}"),
-        rule if learns_profile(row.strategy) else "-",
-        row.setting,
-        row.ambiguity,
-        ", ".join(f"{k} {v}" for k, v in dists.items()) or "uniform",
-        f"{row.accuracy:.2%}{spread}",
-        f"{ref[0]:.2%} (Table {ref[1]})" if ref else "-",
-        f"{row.accuracy - ref[0]:+.2%}" if ref else "-",
-        f"{row.env_steps:.2f}",
-        f"{row.optimal_steps:.2f}",
-        f"{row.questions:.3f}",
-        f"{row.wrong_pickups:.3f}",
-        f"{row.first_pick_accuracy:.1%}",
-        f"{row.confirmations:.2f}",
-        f"{row.translation_errors:.2f}",
-        f"{row.rejections:.1%}" if row.translator else "-",
-        f"{row.reading_confirmations:.1%}" if row.translator else "-",
-    )
-    return dict(zip(COLUMNS, values))
-
-
-def _table(title: str, rows: list[tuple[object, dict]]) -> Table:
-    table = Table(title=title, title_justify="left")
-    for col in COLUMNS:
-        table.add_column(col, justify="left" if col in LEFT_COLUMNS else "right", no_wrap=True)
-    for row, dists in rows:
-        table.add_row(*_fields(row, dists).values())
-    return table
-
-
-def _cards(title: str, rows: list[tuple[object, dict]]):
-    """The rows for a terminal too narrow for the table: one block per row, every number named beside it."""
-
-    parts = [Text(title, style="bold")]
-    for row, dists in rows:
-        f = _fields(row, dists)
-        thesis = f"   thesis {f['thesis']}, Δ {f['Δ']}" if f["thesis"] != "-" else ""
-        lines = [
-            f"{f['world']} · {f['strategy']} · rule {f['rule']} · setting {f['setting']} · "
-            f"ambiguity {f['ambiguity']} · "
-            f""
-            f"user {f['simulated user']}",
-            f"  accuracy {f['accuracy']}{thesis}",
-            f"  steps {f['steps']} (optimal {f['optimal steps']})   questions {f['questions']}   wrong pickups "
-            f"{f['wrong pickups']}",
-            f"  first pick right {f['first pick right']}   confirmations {f['confirmations']}",
-        ]
-        if f["rejected"] != "-":
-            lines.append(
-                f"  translation errors {f['translation errors']}   rejected {f['rejected']}   read back "
-                f"{f['read back']}"
-            )
-        parts.append(Text("\n".join(lines)))
-    return Group(*parts)
-
-
-def show_rows(screen: Console, title: str, rows: list[tuple[object, dict]]) -> None:
-    """The table where the terminal is wide enough for it whole, else one block per row: never a cut cell."""
-    table = _table(title, rows)
-    if screen.measure(table, options=screen.options.update(max_width=100_000)).maximum <= screen.width:
-        screen.print(table)
-    else:
-        screen.print(_cards(title, rows))
 
 
 @guarded
@@ -333,11 +215,12 @@ def eval_(
       robotask eval --room 8 --distractors 8 --strategy baseline --strategy q \\
           --setting 2
     """
+    from robotask.cli import eval_run as run  # the loop, the worlds and the models: off `eval --help`
 
     world = check_world(world)
     strategy, setting = [value(x) for x in strategy], [value(x) for x in setting]
     ambiguity, rule, suite = value(ambiguity), value(rule), value(suite)
-    _check_rows(strategy, setting, episodes, runs, init_episodes)
+    run.check_rows(strategy, setting, episodes, runs, init_episodes)
     if suite is not None:
         refuse_with(
             ctx,
@@ -376,212 +259,35 @@ def eval_(
     )
     if not the_rule.thesis_protocol and any(not learns_profile(s) for s in strategy) and not suite:
         raise UsageError(f"--rule {rule} applies to the strategies up and up+q")
-    dists = _dists(
+    dists = run.dists(
         world, suite, {"colour": value(colour_dist), "type": value(type_dist), "material": value(material_dist)}
     )
-    _check_outputs(world, ambiguity, suite, preferences, dists, json_file, plots, out)
+    run.check_outputs(world, ambiguity, suite, preferences, dists, json_file, plots, out)
     spec = world_spec(world, room, distractors)
-    _check_spec(spec, setting, suite)
-    if suite == "thesis":
-        from robotask.core.loop.evaluation import thesis_configs
-
-        experiments = thesis_configs(episodes, runs, init_episodes, seed)
-    elif suite == "beyond":
-        from robotask.core.loop.evaluation import beyond_configs
-
-        experiments = beyond_configs(episodes, runs, seed, half_life if the_rule.forgets else DEFAULT_HALF_LIFE)
-    else:
-        from robotask.core.loop.evaluation import EvalConfig
-
-        experiments = [
-            (
-                "",
-                EvalConfig(
-                    world=world,
-                    room=spec.room,
-                    distractors=spec.distractors,
-                    strategy=s,
-                    setting=x,
-                    ambiguity=ambiguity,
-                    episodes=episodes,
-                    runs=runs,
-                    init_episodes=init_episodes,
-                    seed=seed,
-                    translator=translator or outside,
-                    dists=dict(dists),
-                    phrasing="outside" if outside else "corpus",
-                    rule=the_rule.name,
-                    risk=risk,
-                    half_life=half_life if the_rule.forgets else 0.0,
-                    population=population,
-                    population_prior=population_prior,
-                    switch_at=switch_at,
-                    confirm_picks=None if picks is None else value(picks) == "confirm",
-                    verb=value(verb).replace("-", " "),
-                ),
-            )
-            for s in strategy
-            for x in setting
-        ]
-    models_of = _Models(models)
-    results = _run(experiments, models_of, preferences)
-    _report(results, suite, out, json_file, plots, models_of)
-
-
-def _check_rows(strategy: list[str], setting: list[str], episodes: int, runs: int, init_episodes: int) -> None:
-    """The rows asked for exist and their size is within bounds."""
-    from robotask.core.loop.evaluation import EVAL_STRATEGIES
-
-    for s in strategy:
-        if s not in EVAL_STRATEGIES:
-            raise UsageError(f"unknown strategy {s!r}: choose from {', '.join(EVAL_STRATEGIES)}")
-    for s in setting:
-        if s not in SETTINGS:
-            raise UsageError(f"unknown setting {s!r}: choose from {', '.join(SETTINGS)}")
-    if episodes <= 0 or runs <= 0 or init_episodes < 0:
-        raise UsageError("--episodes and --runs must be positive and --init-episodes not negative")
-    if (episodes + init_episodes) * runs > MAX_EPISODES * 10:
-        raise UsageError(
-            f"--runs x (--episodes + --init-episodes) is {(episodes + init_episodes) * runs:,} episodes; "
-            f"the limit is {MAX_EPISODES * 10:,}"
-        )
-
-
-def _dists(world: str, suite: str | None, given: dict[str, str | None]) -> dict[str, str]:
-    """The simulated user's distribution per class that was given (the others are uniform)."""
-
-    dists = {k: v for k, v in given.items() if v}
-    for k, v in dists.items():
-        if v not in DISTRIBUTIONS:
-            raise UsageError(f"--{k}-dist must be {' or '.join(repr(d) for d in DISTRIBUTIONS)}, not {v!r}")
-    if "material" in dists and world == "two" and not suite:
-        raise UsageError("the two-attribute world has no material")
-    return dists
-
-
-def _check_outputs(
-    world: str,
-    ambiguity: str,
-    suite: str | None,
-    preferences: Path | None,
-    dists: dict[str, str],
-    json_file: Path | None,
-    plots: Path | None,
-    out: Path,
-) -> None:
-    """The preferences file reads, the outputs can be written, the ambiguity class exists, plots can be drawn."""
-    from robotask.core.loop.evaluation import preferences as load_preferences
-
-    if preferences is not None:
-        load_preferences(world, dists, preferences)
-    if json_file is not None:
-        check_output_file(json_file, "--json")
-    if plots is not None:
-        check_output_dir(plots, "--plots")
-    if suite:
-        check_output_dir(out, "--out")
-    if ambiguity != "all" and ambiguity not in vocabulary(world).class_names:
-        raise UsageError(f"the {world}-attribute world has no attribute class {ambiguity!r}")
-    if plots is not None or suite:
-        try:
-            import matplotlib  # noqa: F401
-        except ImportError:
-            raise UsageError("plots need matplotlib: pip install 'robotask[plots]'") from None
-
-
-def _check_spec(spec, setting: list[str], suite: str | None) -> None:
-    """The room can hold each setting's distractors; a suite runs the thesis' room."""
-    from robotask.core.world import check_setting
-
-    if suite and not spec.is_thesis_room:
-        raise UsageError("--suite runs the thesis' 5x5 room: leave out --room and --distractors")
-    for x in setting:
-        check_setting(spec, x, "type")  # SceneError: bad input (exit 2)
-
-
-class _Models:
-    """The shipped (or --models) artifacts, each loaded once."""
-
-    def __init__(self, models: Path | None) -> None:
-        self.models, self.loaded = models, {}
-
-    def values(self, world: str):
-        if ("v", world) not in self.loaded:
-            from robotask.cli.models import load_values
-
-            self.loaded[("v", world)] = load_values(world, self.models)
-        return self.loaded[("v", world)]
-
-    def served(self, spec):
-        """One value-functions object per world served (its cache of recurrences is shared by the episodes)."""
-        if ("s", spec) not in self.loaded:
-            self.loaded[("s", spec)] = self.values(spec.world).serving(spec)
-        return self.loaded[("s", spec)]
-
-    def translator(self, world: str):
-        if ("t", world) not in self.loaded:
-            from robotask.cli.models import load_translator
-
-            self.loaded[("t", world)] = load_translator(world, self.models)
-        return self.loaded[("t", world)]
-
-
-def _run(experiments: list, models: _Models, preferences: Path | None) -> list[tuple[str, object, dict]]:
-    """Every row's episodes under one progress bar: (table, row, the simulated user's distributions) per row."""
-    from robotask.core.loop.evaluation import episode_count, run_experiments
-
-    console = Console(stderr=True)
-    with Progress(
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-        console=console,
-    ) as bar:
-        task = bar.add_task("episodes", total=sum(episode_count(c) for _, c in experiments))
-        rows = run_experiments(
-            [cfg for _, cfg in experiments],
-            lambda env: models.served(env.world_spec),
-            models.translator,
-            preferences,
-            lambda: bar.advance(task),
-        )
-    return [(table, row, cfg.dists) for (table, cfg), row in zip(experiments, rows)]
-
-
-def _report(
-    results: list, suite: str | None, out: Path, json_file: Path | None, plots: Path | None, models: _Models
-) -> None:
-    """The tables on stdout, then the JSON, the suite's report and the plots asked for."""
-    import sys
-
-    by_table: dict[str, list] = {}
-    for table, row, d in results:
-        by_table.setdefault(table, []).append((row, d))
-    screen = Console(width=None if sys.stdout.isatty() else 170)
-    for table, rows in by_table.items():
-        title = (f"Table {table}" if suite == "thesis" else f"{table}") if table else "robotask eval"
-        show_rows(screen, title, rows)
-    payload = (
-        json.dumps(
-            [{**r.as_json(), "dists": d, **({"table": t} if t else {})} for t, r, d in results],
-            indent=2,
-            sort_keys=True,
-        )
-        + "\n"
+    run.check_spec(spec, setting, suite)
+    experiments = run.experiments(
+        suite,
+        episodes,
+        runs,
+        init_episodes,
+        seed,
+        the_rule,
+        half_life,
+        world,
+        spec,
+        strategy,
+        setting,
+        ambiguity,
+        translator,
+        outside,
+        dists,
+        population,
+        population_prior,
+        switch_at,
+        picks,
+        verb,
+        risk,
     )
-    if json_file is not None:
-        _write_atomic(json_file, payload)
-        screen.print(f"wrote {shown(json_file)}")
-    if suite:
-        from robotask.cli.report import write_beyond_report, write_report
-
-        _write_atomic(out / "results.json", payload)
-        (write_report if suite == "thesis" else write_beyond_report)(out, results)
-        screen.print(f"wrote the report to {shown(out / 'report.md')}")
-    if plots is not None:
-        from robotask.cli.report import write_plots
-
-        for name in write_plots(plots, results, {w: models.values(w) for w in {r.world for _, r, _ in results}}):
-            screen.print(f"wrote {shown(name)}")
+    models_of = run.Models(models)
+    results = run.rows(experiments, models_of, preferences)
+    run.report(results, suite, out, json_file, plots, models_of)

@@ -216,3 +216,14 @@ class Command(TyperCommand):
         for param in self.params:
             if type(param) is TyperArgument:
                 param.__class__ = _PlainArgument
+
+
+PLAIN_OPT = typer.Option(
+    False,
+    "--plain",
+    help="ASCII only and no colour, the same information (for fonts without the glyphs, screen readers and logs).",
+)
+
+
+MAX_EPISODES, MAX_RUNS, MAX_POPULATION = 1_000_000, 10_000, 10_000
+"""What an evaluation can be asked for: beyond these a run would take days (or overflow an array), so it is refused."""

@@ -19,7 +19,6 @@ from robotask.cli.options import (
     check_world,
     value,
 )
-from robotask.cli.session import household
 from robotask.cli.text import shown, visible
 from robotask.profiles.preferences import beliefs, class_plans, resolve_settings
 from robotask.profiles.store import ProfileStore
@@ -220,3 +219,15 @@ def reset(
             return
     store.reset(user)
     typer.echo(f"deleted the profile of {user}")
+
+
+def household(store, world: str, user: str, settings):
+    """The other users' counts for the pooled prior (None when it is off); a profile that cannot be read is
+    skipped with a warning naming it."""
+    if not settings.population_prior:
+        return None
+
+    def warn(why: str) -> None:
+        typer.echo(f"Warning: {visible(why)}; it is left out of the household prior", err=True)
+
+    return store.population(world, user, on_skip=warn)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from rich.console import Group
+from rich.console import Console, Group
 from rich.style import Style
 from rich.text import Text
 
@@ -60,9 +60,7 @@ def letter_colours(desc: ObjectDesc) -> tuple[tuple[int, int, int], tuple[int, i
 
 def object_style(desc: ObjectDesc) -> Style:
     """The style of an object's glyph: its own colour (the hue, as well as the letter)."""
-    from robotask.core.world import shade
-
-    r, g, b = shade(desc.colour, desc.material)
+    r, g, b = letter_colours(desc)[1]
     return Style(color=f"rgb({r},{g},{b})", bold=True, underline=desc.material == "metal")
 
 
@@ -148,3 +146,10 @@ def render_scene(
         legend.append(f"  {desc.words()} at column {pos[0]}, row {pos[1]}\n")
     parts = ([Text(title, style=style(Style(bold=True)))] if title else []) + [grid, legend]
     return Group(*parts)
+
+
+def make_console(plain: bool = False, **kwargs) -> Console:
+    """The console of a command; ``plain``: no colour and no terminal effects."""
+    if plain:
+        return Console(color_system=None, highlight=False, emoji=False, **kwargs)
+    return Console(**kwargs)

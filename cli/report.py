@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 from pathlib import Path
+from types import ModuleType
 
 import numpy as np
 
 from robotask.core.artifacts import atomic_write_text
+from robotask.core.loop.babyai import summary
 from robotask.core.rules import RuleName, rule_class
 from robotask.core.strategies import learns_profile
 from robotask.core.thesis import thesis_accuracy
@@ -51,15 +53,22 @@ def write_report(out: Path, results: list) -> Path:
     return path
 
 
+def pyplot() -> ModuleType:
+    """matplotlib's pyplot, drawing to files (the 'Agg' backend): imported only where plots are drawn, since it
+    is an optional extra and slow to import."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
 class _Figures:
     """Where the figures of a report go: each saved as a PNG, the paths kept in order."""
 
     def __init__(self, directory: Path) -> None:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
+        plt = pyplot()
         directory.mkdir(parents=True, exist_ok=True)
         self.directory, self.plt, self.np, self.written = directory, plt, np, []
 
@@ -402,11 +411,9 @@ def _cold_start_plot(figs: _Figures, rows: list) -> None:
         a2.plot(range(1, len(r.wrong_curve) + 1), r.wrong_curve, marker="o", label=name)
     a1.set(xlabel="episode of a new user", ylabel="questions (mean over runs)", title="cold start: questions")
     a2.set(xlabel="episode of a new user", ylabel="wrong pickups (mean over runs)", title="cold start: wrong pickups")
-    from matplotlib.ticker import MaxNLocator
-
     for ax in (a1, a2):
         ax.set_ylim(bottom=0, top=max(0.05, ax.get_ylim()[1]))  # from zero; a flat zero curve still shows
-        ax.xaxis.set_major_locator(MaxNLocator(integer=True))  # episodes are counted
+        ax.xaxis.set_major_locator(plt.MaxNLocator(integer=True))  # episodes are counted
     fig.legend(*a1.get_legend_handles_labels(), loc="lower center", ncol=2, fontsize=8)  # below, off the data
     figs.save(fig, "cold_start.png", legend_below=True)
 
@@ -432,13 +439,7 @@ def _drift_plot(figs: _Figures, rows: list) -> None:
 def babyai_plot(results: dict, directory: Path) -> Path:
     """One PNG: success per level (robotask beside minigrid's BabyAIBot, each bar labelled with its number, the axis
     from 0 to 100 %), and mean steps on the episodes both solved."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from robotask.core.loop.babyai import summary
-
+    plt = pyplot()
     rows = [summary(eps) for eps in results.values()]
     names = [r["level"].removeprefix("BabyAI-").removesuffix("-v0").removesuffix("-v1") for r in rows]
     x = np.arange(len(rows))

@@ -2,15 +2,14 @@
 
 from __future__ import annotations
 
-import json
-import random
 from pathlib import Path
 
 import typer
 
-from robotask.cli.errors import CommandError, UsageError, guarded
+from robotask.cli.errors import UsageError, guarded
 from robotask.cli.options import (
     BACKEND_OPT,
+    PLAIN_OPT,
     PROFILES_OPT,
     BackendName,
     Distractors,
@@ -23,10 +22,7 @@ from robotask.cli.options import (
     value,
     world_spec,
 )
-from robotask.cli.session import PLAIN_OPT, Session, load_models, make_console, make_user, scene_title, show_scene
-from robotask.cli.text import one_line, shown, visible
-from robotask.core.errors import NoAnswer, check_text
-from robotask.core.kinds import Status
+from robotask.core.errors import check_text
 from robotask.core.spec import MAX_SEED
 from robotask.profiles.preferences import resolve_settings
 from robotask.profiles.store import ProfileStore, check_user
@@ -90,19 +86,6 @@ def _settings(store, user, rule, risk, half_life, population_prior):
     return resolve_settings(store.settings(user), rule, risk, half_life, population_prior)
 
 
-def replay_record(spec, seed: int, env_before: dict, moves: list[str]) -> dict:
-    """What ``say --json`` adds so that a run can be replayed: the world, the scene's seed and layout, the moves."""
-    return {**spec.as_dict(), "seed": seed, "scene": env_before, "moves": moves}
-
-
-def scene_record(env) -> dict:
-    """The objects and the agent's pose of the scene ``env`` shows now, in grid coordinates (the walls are 0)."""
-    return {
-        "agent": {"x": int(env.agent_pos[0]), "y": int(env.agent_pos[1]), "direction": int(env.agent_dir)},
-        "objects": [{**o.desc.as_dict(), "x": o.pos[0], "y": o.pos[1]} for o in env.objects()],
-    }
-
-
 @guarded
 def say(
     text: str = typer.Argument(..., metavar="TEXT", help='The instruction, e.g. "pick up the ball".'),
@@ -154,65 +137,6 @@ def say(
         raise UsageError('the instruction is empty: say what to pick up, e.g. "pick up the ball"')
     store = _store(profiles_dir, user)
     settings = _settings(store, user, rule, risk, half_life, population_prior)
-    console = make_console(plain, stderr=as_json, quiet=as_json)
-    from robotask.core.world import PickupEnv
+    from robotask.cli.conversation import say_once  # the world, the loop and the models: off `say --help`
 
-    env = PickupEnv(spec, observe=False)  # the loop reads the layout itself
-    if seed is not None:  # the scene of that seed, on screen before the models load
-        env.reset(seed=seed)
-        show_scene(console, env, title=scene_title(spec, f"seed {seed}"), plain=plain)
-        values, translator = load_models(console, spec, models, checkpoint, as_json or plain)
-    else:  # a new scene that holds something the words fit
-        values, translator = load_models(console, spec, models, checkpoint, as_json or plain)
-        from robotask.core.world import reset_to_a_scene_for
-
-        tr = translator.translate(text)
-        seed = reset_to_a_scene_for(
-            env,
-            tr.expression if tr.ok and not tr.no_preference else None,
-            random.Random(random.SystemRandom().randrange(2**63)),
-        )
-        show_scene(console, env, title=scene_title(spec, f"seed {seed}"), plain=plain)
-
-    before = scene_record(env)
-    user_io = make_user(answer, console)
-    session = Session(
-        console,
-        store,
-        user,
-        spec,
-        settings,
-        strategy,
-        values,
-        translator,
-        env,
-        plain,
-        verbose,
-        quiet=as_json,
-        seed=seed,
-    )
-    try:
-        outcome, updated = session.turn(user_io, text, outcomes=False)
-    except NoAnswer as exc:
-        raise CommandError(f"{exc}; the profile is unchanged") from None
-    moves = session.moves
-    unused = getattr(user_io, "answers", [])
-    if unused:  # known only once the interaction is over: said, not refused
-        typer.echo(
-            f"Warning: {len(unused)} --answer {'value was' if len(unused) == 1 else 'values were'} not needed: "
-            + ", ".join(repr(visible(a)) for a in unused),
-            err=True,
-        )
-    if not as_json:
-        if outcome.status == Status.DONE:
-            if not outcome.said_not_asked:  # a pick said rather than asked about was said already
-                console.print(f"[bold]{shown(outcome.message)}[/]")
-        else:  # a failure is one line on stderr, as every error is
-            unchanged = "; the profile is unchanged" if outcome.status == Status.NO_ANSWER else ""
-            typer.echo(f"Error: {visible(one_line(outcome.message.rstrip('.')))}{unchanged}", err=True)
-    if not as_json and outcome.steps:
-        show_scene(console, env, title="after", plain=plain)
-    if as_json:
-        typer.echo(json.dumps({**outcome.as_json(updated), **replay_record(spec, seed, before, moves)}))
-    if outcome.status != Status.DONE:
-        raise typer.Exit(1)  # the outcome was shown above (or is in the JSON)
+    say_once(text, user, spec, seed, strategy, answer, as_json, verbose, plain, store, settings, models, checkpoint)

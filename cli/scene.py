@@ -7,6 +7,7 @@ import typer
 
 from robotask.cli.errors import guarded
 from robotask.cli.options import (
+    PLAIN_OPT,
     ClassName,
     Distractors,
     Room,
@@ -17,8 +18,7 @@ from robotask.cli.options import (
     value,
     world_spec,
 )
-from robotask.cli.render import render_scene
-from robotask.cli.session import PLAIN_OPT, make_console
+from robotask.cli.render import make_console, render_scene
 from robotask.core.spec import MAX_SEED
 
 

@@ -7,18 +7,21 @@ import sys
 from collections.abc import Iterator
 from pathlib import Path
 
-import typer
 from rich.console import Console
 from rich.prompt import Prompt
 
+from robotask.cli.models import load_translator, load_values
+from robotask.cli.profile import household
 from robotask.cli.render import MOVES, PLAIN_MOVES, moves_line, render_scene
-from robotask.cli.text import echoed, shown, visible
+from robotask.cli.text import echoed, shown
 from robotask.core.attributes import vocabulary
 from robotask.core.errors import NoAnswer
 from robotask.core.kinds import EventKind, QuestionKind, Status
 from robotask.core.language.vocabulary import QUIT_WORDS  # noqa: E402
+from robotask.core.loop.interaction import Interaction
 from robotask.core.loop.phrasing import describe_request
 from robotask.core.loop.request import request_of
+from robotask.core.world import describe
 from robotask.profiles.preferences import beliefs
 
 
@@ -132,24 +135,8 @@ def make_user(answers: list[str], console: Console, lines: Iterator[str] | None 
     return TerminalUser(console, commands)
 
 
-PLAIN_OPT = typer.Option(
-    False,
-    "--plain",
-    help="ASCII only and no colour, the same information (for fonts without the glyphs, screen readers and logs).",
-)
-
-
-def make_console(plain: bool = False, **kwargs) -> Console:
-    """The console of a command; ``plain``: no colour and no terminal effects."""
-    if plain:
-        return Console(color_system=None, highlight=False, emoji=False, **kwargs)
-    return Console(**kwargs)
-
-
 def show_scene(console: Console, env, title: str | None = None, plain: bool = False) -> None:
     objects = [(o.desc, o.pos) for o in env.objects()]
-    from robotask.core.world import describe
-
     carrying = describe(env.carrying) if env.carrying is not None else None
     console.print(
         render_scene(
@@ -199,18 +186,6 @@ def event_printer(console: Console, plain: bool = False, outcomes: bool = True):
     return on_event
 
 
-def household(store, world: str, user: str, settings):
-    """The other users' counts for the pooled prior (None when it is off); a profile that cannot be read is
-    skipped with a warning naming it."""
-    if not settings.population_prior:
-        return None
-
-    def warn(why: str) -> None:
-        typer.echo(f"Warning: {visible(why)}; it is left out of the household prior", err=True)
-
-    return store.population(world, user, on_skip=warn)
-
-
 def _vocabulary_order(desc) -> tuple:
 
     voc = vocabulary("three" if desc.material else "two")
@@ -229,8 +204,6 @@ def scene_title(spec, what: str) -> str:
 
 def load_models(console: Console, spec, models: Path | None, checkpoint: Path | None, quiet: bool):
     """The value functions serving the world ``spec`` and its translator, with a spinner unless ``quiet``."""
-    from robotask.cli.models import load_translator, load_values
-
     with console.status("loading the value functions and the translator...", spinner="dots") if not quiet else _null():
         values = load_values(spec.world, models, spec)
         translator = load_translator(spec.world, models, checkpoint)
@@ -289,8 +262,6 @@ class Session:
         """Carry out ``text`` (or the ``request`` already read from it) with ``person`` answering; returns the
         outcome and whether the profile was updated. ``defer_said``: a pick said rather than asked about is left
         for :meth:`record`, once the person goes on without correcting it."""
-
-        from robotask.core.loop.interaction import Interaction
 
         profile = self.store.load(self.user, self.world)
         belief = beliefs(profile, self.settings, household(self.store, self.world, self.user, self.settings))

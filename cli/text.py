@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import re
 
+from rich.markup import escape
+
 _CONTROL = re.compile(r"[\x00-\x09\x0b-\x1f\x7f-\x9f\u2028\u2029\u200e\u200f\u202a-\u202e\u2066-\u2069\ufeff]")
 _CONTROL_OR_NEWLINE = re.compile(_CONTROL.pattern[:-1] + r"\n]")
 
@@ -83,6 +85,4 @@ def shown(text: object, *, lines: bool = False) -> str:
     >>> shown("pick up the [/] ball")
     'pick up the \\\\[/] ball'
     """
-    from rich.markup import escape
-
     return escape(visible(text, lines=lines))

@@ -30,7 +30,7 @@ from robotask.core.backends import torch_backend
 from robotask.core.language.config import TRANSLATOR_RANGES, TranslatorConfig
 from robotask.core.spec import WorldSpec
 from robotask.core.training.config import LIMITS, REPLAY_FRACTIONS, TrainConfig
-from robotask.core.values import NetworkConfig
+from robotask.core.values.nets import ARCHS, NETWORK_RANGES, NetworkConfig
 
 train_app = typer.Typer(
     rich_markup_mode=None,
@@ -69,8 +69,6 @@ RENAMED = {"env_steps": "steps", "warmup_steps": "warmup", "final_eval_episodes"
 
 
 def _train_parameters():
-    from robotask.core.values.nets import ARCHS, NETWORK_RANGES, NetworkConfig
-
     arch = _choices("ArchName", ARCHS)
     return config_parameters(TrainConfig, skip=SKIPPED, rename=RENAMED, limits=LIMITS) + config_parameters(
         NetworkConfig, skip={"gamma"}, choices={"arch": arch}, limits=NETWORK_RANGES

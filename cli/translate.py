@@ -9,6 +9,7 @@ from pathlib import Path
 import typer
 
 from robotask.cli.errors import CommandError, guarded
+from robotask.cli.models import load_translator
 from robotask.cli.options import (
     BACKEND_OPT,
     BackendName,
@@ -83,8 +84,6 @@ def translate(
     Prints the expression and exits 0, or the reason it was rejected and exits 1 (unknown words are named).
     'ANY' means no preference ("either"). With '-', every stdin line gets one output line, in order, exit 0."""
     world = check_world(world)
-    from robotask.cli.models import load_translator
-
     translator = load_translator(world, models, checkpoint)
     if text == "-":
         lines = read_stdin_lines()

@@ -260,8 +260,13 @@ def read_weights(path: Path, torch_tensors: bool = False) -> dict[str, Any]:
     """The tensors of a safetensors weight file, as numpy arrays (with ``torch_tensors``: as torch tensors, for the
     torch backend and training; only then is torch imported)."""
     # deferred: safetensors brings numpy (or torch), which the commands that only find artifacts do without
-    safetensors = importlib.import_module("safetensors.torch" if torch_tensors else "safetensors.numpy")
-    return safetensors.load_file(str(path))
+    if torch_tensors:
+        from safetensors.torch import load_file as load_tensors
+
+        return load_tensors(str(path))
+    from safetensors.numpy import load_file
+
+    return load_file(str(path))
 
 
 # --- manifest schema ------------------------------------------------------------------------------------------

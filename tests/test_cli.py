@@ -309,6 +309,6 @@ def test_every_help_fits_80_columns_with_no_word_broken(command):
 
 
 def test_chat_help_fits_80_columns():
-    from robotask.cli.chat import CHAT_HELP
+    from robotask.cli.conversation import CHAT_HELP
 
     assert all(len(line) <= 80 for line in CHAT_HELP.splitlines())

@@ -19,8 +19,8 @@ from robotask.core.language.agreement import agreement_table, choose_threshold, 
 from robotask.core.language.config import TRANSLATOR_RANGES, TranslatorConfig
 from robotask.core.language.corpus import Example, build_corpus
 from robotask.core.language.grammar_corpus import grammar_examples
-from robotask.core.language.model import N_BYTE_IDS, SCHEMA_VERSION, Translator, output_symbols
-from robotask.core.language.symbols import EOS, MAX_OUTPUT, PAD, target_symbols
+from robotask.core.language.model import SCHEMA_VERSION, Translator, output_symbols
+from robotask.core.language.symbols import EOS, MAX_OUTPUT, N_BYTE_IDS, PAD, target_symbols
 from robotask.core.language.t5_arrays import lite_config
 from robotask.core.ranges import check_ranges
 

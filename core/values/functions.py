@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections import OrderedDict
 from pathlib import Path
+from types import ModuleType
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -84,7 +85,9 @@ class ValueFunctions:
     trained in); the recurrence plans at least as many steps as its step budget."""
 
     def __init__(self, net: Any, voc: Vocabulary, manifest: dict, spec: WorldSpec | None = None) -> None:
-        self.net = net if isinstance(net, ValueIterationArrays) or hasattr(net, "module") else _torch_inference(net)
+        self.net = (
+            net if isinstance(net, ValueIterationArrays) or hasattr(net, "module") else _torch().TorchInference(net)
+        )
         self.voc, self.manifest = voc, manifest
         self.trained = trained_spec(manifest, Path(MANIFEST)) if "spec" in manifest else WorldSpec(voc.world)
         self.spec = spec or self.trained
@@ -134,10 +137,7 @@ class ValueFunctions:
                 f"world's {config.arch} network): {wrong}"
             )
         if torch_wanted:
-            from robotask.core.values.nets import build_network
-
-            net = build_network(config, voc)
-            net.load_state_dict(weights)  # type: ignore[attr-defined]
+            net = _torch().network(config, voc, weights)
             return cls(net, voc, manifest, spec)
         return cls(ValueIterationArrays(config, weights, len(voc.tokens), len(voc.goals)), voc, manifest, spec)
 
@@ -321,19 +321,18 @@ def _per_goal(tasks: np.ndarray, goals: int) -> np.ndarray:
     return np.broadcast_to(tasks[:, None, :], (len(tasks), goals, tasks.shape[-1]))
 
 
-def _torch_inference(net: ValueNet) -> Any:
-    from robotask.core.values.nets.torch_inference import TorchInference
+def _torch() -> ModuleType:
+    """The torch side of value functions (``--backend torch`` and training), imported only there: the numpy path
+    never imports torch."""
+    from robotask.core.values.nets import torch_inference
 
-    return TorchInference(net)
+    return torch_inference
 
 
 def save_artifact(net: ValueNet, manifest: dict, path: str | Path) -> dict:
     """Write weights and the sealed manifest (with checksums) as a new folder that replaces ``path`` at once;
     returns the sealed manifest."""
-    from safetensors.torch import save_file
-
-    state = {k: v.contiguous() for k, v in net.state_dict().items()}  # type: ignore[attr-defined]
-    return write_artifact(Path(path), manifest, {WEIGHTS: lambda p: save_file(state, str(p))})
+    return write_artifact(Path(path), manifest, {WEIGHTS: lambda p: _torch().save_weights(net, p)})
 
 
 __all__ = [

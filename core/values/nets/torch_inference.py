@@ -3,12 +3,15 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch
+from safetensors.torch import save_file
 
 from robotask.core.spec import WorldSpec
+from robotask.core.values.nets import build_network
 from robotask.core.values.nets.protocol import ValueNet
 
 
@@ -55,3 +58,16 @@ class TorchInference:
     ) -> np.ndarray:
         q = self.module.plan(torch.as_tensor(cells), _tensor(goals, torch.long), _tensor(tasks, torch.long), iterations)
         return q.numpy()
+
+
+def network(config: Any, voc: Any, weights: dict[str, torch.Tensor]) -> ValueNet:
+    """The torch network of ``config`` for ``voc``, with ``weights`` loaded."""
+    net = build_network(config, voc)
+    net.load_state_dict(weights)  # type: ignore[attr-defined]
+    return net
+
+
+def save_weights(net: ValueNet, path: Path) -> None:
+    """Write a torch network's weights as a safetensors file."""
+    state = {k: v.contiguous() for k, v in net.state_dict().items()}  # type: ignore[attr-defined]
+    save_file(state, str(path))
