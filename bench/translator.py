@@ -15,9 +15,10 @@ import time
 from pathlib import Path
 
 from robotask.core.artifacts import shipped_artifact
-from robotask.core.language.corpus import FOREIGN_ATTRIBUTE_WORDS, NO_PREFERENCE, build_corpus
+from robotask.core.language.corpus import NO_PREFERENCE, build_corpus
 from robotask.core.language.grammar_corpus import grammar_examples
 from robotask.core.language.model import Translator
+from robotask.core.language.vocabulary import FOREIGN_ATTRIBUTE_WORDS
 
 
 def load_translator(world: str, models=None) -> Translator:

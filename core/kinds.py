@@ -192,3 +192,26 @@ class Outcome:
             "anchor_candidates": [c.as_dict() for c in self.anchor_candidates],
             "anchor_shown": self.anchor_shown,
         }
+
+
+class WordKind(StrEnum):
+    """What one word of a request is to the rule-based reader."""
+
+    ATTRIBUTE = "attr"
+    """A word that names an attribute value (a colour, a type, a material), a typo of one included."""
+    HEAD = "head"
+    """The head of a noun phrase that names no type ("one", "thing")."""
+    OR = "or"
+    NOT = "not"
+    """A negator ("not", "no", "without", "except", ...)."""
+    NON = "non"
+    """The prefix "non-", negating the attribute word after it."""
+    LIKEWISE = "likewise"
+    """A type noun that shares the attributes of the one before it ("a red ball or key")."""
+    SEPARATOR = "sep"
+    """Punctuation, "and", "but", "while", "with": what joins noun phrases."""
+    REPAIR = "repair"
+    """A self-correction ("sorry", "I mean"): what follows replaces what came before."""
+    IGNORE = "ignore"
+    """A word that never names an object or an attribute of one (a verb of fetching, a pronoun, "please")."""
+    UNKNOWN = "unknown"

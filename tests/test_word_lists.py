@@ -19,7 +19,9 @@ def _word_lists(path: Path) -> dict[str, set[str]]:
     """The module-level tuples, lists and sets (and dicts of them) written out as words in ``path``, by name."""
     found: dict[str, set[str]] = {}
     for node in ast.parse(path.read_text()).body:
-        targets = node.targets if isinstance(node, ast.Assign) else [node.target] if isinstance(node, ast.AnnAssign) else []
+        targets = (
+            node.targets if isinstance(node, ast.Assign) else [node.target] if isinstance(node, ast.AnnAssign) else []
+        )
         value = getattr(node, "value", None)
         for target in targets:
             if isinstance(target, ast.Name) and value is not None:
@@ -60,13 +62,14 @@ def test_word_lists_live_in_the_vocabulary_module():
 
 def test_the_verbs_are_listed_once_and_the_other_lists_built_from_them():
     lists = _word_lists(LANGUAGE / "vocabulary.py")
-    verb_lists = [lists[name] for name in ("FETCH_VERBS", "TASK_VERBS", "OTHER_VERBS")]
+    verb_lists = [lists[name] for name in ("FETCH_VERBS", "GOING_VERBS", "PLACING_VERBS", "OTHER_VERBS")]
     for i, a in enumerate(verb_lists):
         for b in verb_lists[i + 1 :]:
             assert not a & b
-    assert set(vocabulary.FETCH_VERBS) <= vocabulary.FETCH  # built from them, not written again
-    assert not set(vocabulary.FETCH_VERBS) & lists.get("FETCH", set())
-    assert set(task.FETCH_VERBS_OF_TASKS) <= set(vocabulary.FETCH_VERBS) | {"find"}
+    assert "FETCH" not in lists and "VERBS" not in lists and "TASK_VERBS" not in lists  # built, not written out
+    assert set(vocabulary.FETCH_VERBS) | set(vocabulary.FETCH_VERBS_OF_TASKS) <= vocabulary.FETCH
+    assert set(vocabulary.PLACING_VERBS) <= vocabulary.VERBS
+    assert task.TASK_VERBS == (*vocabulary.GOING_VERBS, *vocabulary.PLACING_VERBS)
 
 
 def test_a_word_kind_is_an_enum():

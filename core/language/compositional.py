@@ -18,17 +18,13 @@ from dataclasses import dataclass
 from robotask.core.attributes import Vocabulary
 from robotask.core.expr import And, Expr, Not, Or, Token
 from robotask.core.language.corpus import (
-    DETERMINERS,
     HELD_OUT_VERBS,
     VERBS,
     WRAPPERS_HELD_OUT,
     WRAPPERS_TRAIN,
     _colour_word,
 )
-
-HEADS = ["thing", "object", "item"]
-PLURAL_HEADS = ["things", "objects", "items"]
-"""Heads of a phrase without a type ("one" is left out: after a phrase with a type it takes that type)."""
+from robotask.core.language.vocabulary import CORPUS_DETERMINERS, TEMPLATE_HEADS, TEMPLATE_PLURAL_HEADS
 
 
 @dataclass(frozen=True)
@@ -271,10 +267,10 @@ class Phrases:
 
     def text(self, attrs: dict[str, str]) -> str:
         """A noun phrase naming exactly ``attrs``."""
-        rng, d = self.rng, self.rng.choice(DETERMINERS)
+        rng, d = self.rng, self.rng.choice(CORPUS_DETERMINERS)
         adjectives = [self.word(c, v) for c, v in attrs.items() if c != "type"]
         rng.shuffle(adjectives)
-        head = attrs.get("type") or rng.choice(HEADS)
+        head = attrs.get("type") or rng.choice(TEMPLATE_HEADS)
         if not adjectives:
             return f"{d} {head}"
         shape = rng.random()
@@ -288,7 +284,7 @@ class Phrases:
 
     def plural(self, attrs: dict[str, str]) -> str:
         adjectives = [self.word(c, v) for c, v in attrs.items() if c != "type"]
-        head = _plural(attrs["type"]) if "type" in attrs else self.rng.choice(PLURAL_HEADS)
+        head = _plural(attrs["type"]) if "type" in attrs else self.rng.choice(TEMPLATE_PLURAL_HEADS)
         return " ".join([*adjectives, head])
 
 
@@ -427,7 +423,7 @@ FAMILY_EXAMPLES = {
 def family_example(family: str, template: str, p: Phrases, voc: Vocabulary) -> tuple[str, Expr] | None:
     """One request of ``family`` from ``template``, or None where the draw does not fit the template."""
     rng = p.rng
-    d, d2 = rng.choice(DETERMINERS), rng.choice(["the", "a", "that"])
+    d, d2 = rng.choice(CORPUS_DETERMINERS), rng.choice(["the", "a", "that"])
     if family not in FAMILY_EXAMPLES:
         raise ValueError(f"no family {family!r}")
     return FAMILY_EXAMPLES[family](template, p, voc, d, d2)

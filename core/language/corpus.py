@@ -13,6 +13,11 @@ from dataclasses import dataclass
 
 from robotask.core.attributes import ObjectDesc, Vocabulary
 from robotask.core.expr import And, Expr, Not, Or, Token, canonical
+from robotask.core.language.vocabulary import (
+    CORPUS_DETERMINERS,
+    FILLERS,
+    GENERIC_NOUNS,
+)
 
 NO_PREFERENCE = "ANY"  # the target of "either", "any", "I don't mind": no constraint
 
@@ -34,8 +39,6 @@ VERBS = [
     "hand",
 ]
 HELD_OUT_VERBS = ["get me", "fetch me", "pick out"]
-GENERIC_NOUNS = ["object", "thing", "item", "one"]
-DETERMINERS = ["the", "a", "that", "this"]
 WRAPPERS_TRAIN = [
     "{verb} {np}",
     "please {verb} {np}",
@@ -155,35 +158,6 @@ NEGATION_TRAIN = [
 ]
 NEGATION_HELD_OUT = ["{d} {t} that's not {c}", "anything other than {d} {t}", "any {t} but not the {c} one"]
 
-FILLERS = ["just", "um", "uh", "now", "then", "quickly", "kindly", "also", "ok", "so", "well"]
-EXTRA_WORDS = FILLERS + [
-    "gray",
-    "and",
-    "or",
-    "not",
-    "but",
-    "isn't",
-    "that's",
-    "thanks",
-    "else",
-    "other",
-    "than",
-    "in",
-    "non",
-    "coloured",
-    "made",
-    "of",
-    "which",
-    "is",
-    "me",
-    "you",
-    "for",
-    "it",
-    "fine",
-    "will",
-    "do",
-]
-
 
 PLACEHOLDERS = {
     "v",
@@ -289,7 +263,7 @@ def _fill(pattern: str, voc: Vocabulary, goal: ObjectDesc, rng: random.Random) -
     if "{m}" in pattern and not has_material:
         return None
     named = []
-    slots = {"d": rng.choice(DETERMINERS), "n": rng.choice(GENERIC_NOUNS)}
+    slots = {"d": rng.choice(CORPUS_DETERMINERS), "n": rng.choice(GENERIC_NOUNS)}
     if "{c}" in pattern:
         slots["c"] = _colour_word(goal.colour, rng)
         named.append(goal.colour)
@@ -347,7 +321,7 @@ def _disjunctions(voc: Vocabulary, rng: random.Random, patterns: list[str], n: i
         c1, c2 = rng.sample(list(colours), 2)
         t = rng.choice(types)
         pattern = rng.choice(patterns)
-        text = pattern.format(d=rng.choice(DETERMINERS), c1=_colour_word(c1, rng), c2=_colour_word(c2, rng), t=t)
+        text = pattern.format(d=rng.choice(CORPUS_DETERMINERS), c1=_colour_word(c1, rng), c2=_colour_word(c2, rng), t=t)
         either: Expr = Or((_tok(voc, c1), _tok(voc, c2)))
         expr = canonical(And((either, _tok(voc, t))) if "{t}" in pattern else either, voc)
         out.append(Example(noise(text, rng), str(expr), "disjunction"))
@@ -361,7 +335,7 @@ def _negations(voc: Vocabulary, rng: random.Random, patterns: list[str], n: int)
     while len(out) < n:
         pattern = rng.choice(patterns)
         c, t = rng.choice(colours), rng.choice(types)
-        text = pattern.format(d=rng.choice(DETERMINERS), c=_colour_word(c, rng), t=t)
+        text = pattern.format(d=rng.choice(CORPUS_DETERMINERS), c=_colour_word(c, rng), t=t)
         if "{t}" in pattern and "{c}" in pattern:
             expr: Expr = And((_tok(voc, t), Not(_tok(voc, c))))
         elif "{t}" in pattern:
@@ -398,57 +372,3 @@ def build_corpus(
         return data
 
     return make(n_train, False), make(n_held_out, True)
-
-
-# Attribute words of the wider world that name nothing in these worlds: the translator rejects them by name.
-FOREIGN_ATTRIBUTE_WORDS = {
-    "orange",
-    "pink",
-    "white",
-    "black",
-    "brown",
-    "cyan",
-    "magenta",
-    "violet",
-    "indigo",
-    "teal",
-    "turquoise",
-    "maroon",
-    "beige",
-    "silver",
-    "golden",
-    "gold",
-    "navy",
-    "olive",
-    "lime",
-    "crimson",
-    "scarlet",
-    "lavender",
-    "wooden",
-    "wood",
-    "glass",
-    "paper",
-    "cardboard",
-    "rubber",
-    "leather",
-    "stone",
-    "ceramic",
-    "porcelain",
-    "cotton",
-    "wool",
-    "steel",
-    "iron",
-    "copper",
-    "aluminium",
-    "aluminum",
-    "fabric",
-    "marble",
-    "clay",
-    "purple",
-    "yellow",
-    "grey",
-    "gray",
-    "metal",
-    "metallic",
-    "plastic",
-}

@@ -10,12 +10,8 @@ from robotask.core.language import compositional
 from robotask.core.language.corpus import (
     ANSWERS_HELD_OUT,
     ANSWERS_TRAIN,
-    DETERMINERS,
     DISJUNCTION_HELD_OUT,
     DISJUNCTION_TRAIN,
-    EXTRA_WORDS,
-    FOREIGN_ATTRIBUTE_WORDS,
-    GENERIC_NOUNS,
     HELD_OUT_VERBS,
     NEGATION_HELD_OUT,
     NEGATION_TRAIN,
@@ -28,7 +24,16 @@ from robotask.core.language.corpus import (
     WRAPPERS_TRAIN,
     _words,
 )
-from robotask.core.language.vocabulary import word_forms
+from robotask.core.language.vocabulary import (
+    CORPUS_DETERMINERS,
+    EXTRA_WORDS,
+    FOREIGN_ATTRIBUTE_WORDS,
+    GENERIC_NOUNS,
+    OPERATOR_WORDS,
+    TEMPLATE_HEADS,
+    TEMPLATE_PLURAL_HEADS,
+    word_forms,
+)
 
 
 def lexicon(voc: Vocabulary) -> set[str]:
@@ -37,7 +42,7 @@ def lexicon(voc: Vocabulary) -> set[str]:
         VERBS,
         HELD_OUT_VERBS,
         GENERIC_NOUNS,
-        DETERMINERS,
+        CORPUS_DETERMINERS,
         WRAPPERS_TRAIN,
         WRAPPERS_HELD_OUT,
         NP_TRAIN,
@@ -52,8 +57,8 @@ def lexicon(voc: Vocabulary) -> set[str]:
         NEGATION_HELD_OUT,
         EXTRA_WORDS,
         compositional.WORDS,
-        compositional.HEADS,
-        compositional.PLURAL_HEADS,
+        TEMPLATE_HEADS,
+        TEMPLATE_PLURAL_HEADS,
     )
     for cls in voc.classes:
         words.update(cls.values)
@@ -65,26 +70,6 @@ def lexicon(voc: Vocabulary) -> set[str]:
 
 
 WORD = re.compile(r"[a-z]+(?:'[a-z]+)?")
-OPERATOR_WORDS = {
-    "NOT": {
-        "not",
-        "no",
-        "non",
-        "nor",
-        "neither",
-        "never",
-        "nothing",
-        "but",
-        "except",
-        "other",
-        "than",
-        "without",
-        "apart",
-        "besides",
-        "excluding",
-    },
-    "OR": {"or", "either", "else"},
-}
 
 
 @lru_cache(maxsize=4096)

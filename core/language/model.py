@@ -29,7 +29,9 @@ from robotask.core.language.agreement import (
 from robotask.core.language.config import TRANSLATOR_RANGES, TranslatorConfig  # noqa: F401 (re-exported)
 from robotask.core.language.grammar import Prefix
 from robotask.core.language.lexicon import WordChecker
-from robotask.core.language.reader import Reader, Reading, without_courtesies
+from robotask.core.language.normalise import without_courtesies
+from robotask.core.language.reader import Reader
+from robotask.core.language.reading import Reading
 from robotask.core.language.symbols import (  # noqa: F401 (re-exported)
     ANY_SYMBOL,
     BYTE_OFFSET,

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from enum import Enum
 
 from robotask.core.language.lexicon import edit_cost, zipf
+from robotask.core.language.vocabulary import FETCH_VERBS_OF_TASKS, TASK_VERBS
 
 
 class Verb(str, Enum):  # noqa: UP042 (str() stays the member name, as the code expects)
@@ -281,8 +282,6 @@ def indifferent(text: str) -> bool:
 
 COMMON_ZIPF = 3.0
 """From this English word frequency on, a word is a word of its own rather than a typo of a verb."""
-_TASK_VERBS = ("go", "walk", "move", "head", "put", "place", "drop", "approach", "release")
-_FETCH_VERBS = ("pick", "grab", "get", "fetch", "bring", "take", "hand", "give", "pass", "find")
 
 
 def _mend_verb(said: str) -> str:
@@ -296,9 +295,13 @@ def _mend_verb(said: str) -> str:
     if found is None or len(found.group(0)) < 3:
         return said
     word = found.group(0)
-    if word in _TASK_VERBS or word in _FETCH_VERBS or any(edit_cost(word, v) is not None for v in _FETCH_VERBS):
+    if (
+        word in TASK_VERBS
+        or word in FETCH_VERBS_OF_TASKS
+        or any(edit_cost(word, v) is not None for v in FETCH_VERBS_OF_TASKS)
+    ):
         return said
-    verbs = [v for v in _TASK_VERBS if edit_cost(word, v) is not None]
+    verbs = [v for v in TASK_VERBS if edit_cost(word, v) is not None]
     if len(verbs) != 1 or zipf(word) >= COMMON_ZIPF:  # "come", "love": words of their own, not typos
         return said
     return said[:start] + verbs[0] + said[start + len(word) :]
