@@ -13,6 +13,7 @@ echo "== translator, understood at once, per blind batch"; python bench/understo
 echo "== translator, every agreement threshold on the blind batches 7-18, and on 18"
 python bench/translator.py --outside --agreement $(for b in $(seq 7 18); do echo --batch "$b"; done); python bench/translator.py --outside --agreement --batch 18
 echo "== start-up (--help, say)"; python bench/say.py
+echo "== deferred imports, each with the time it saves (docs/imports.md)"; python bench/deferred_imports.py --write
 echo "== cold starts against their floors, both backends"; python bench/cold_start.py --pairs 7
 echo "== warm speed of both backends"; python bench/backends.py
 echo "== say without --seed: scenes that hold what the words mean"; python bench/say_scene.py --requests 200 --seed 0

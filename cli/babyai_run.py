@@ -7,12 +7,12 @@ from pathlib import Path
 
 from rich import box
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
 
 from robotask.cli.errors import UsageError
 from robotask.cli.options import backend as current_backend
 from robotask.cli.options import check_output_dir, check_output_file
+from robotask.cli.render import progress_bar
 from robotask.cli.report import babyai_plot
 from robotask.cli.text import shown
 from robotask.core.artifacts import atomic_write_text
@@ -45,15 +45,7 @@ def play(
 
     screen = Console()
     agent = Agent.for_world("two", models, backend=current_backend())
-    with Progress(
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-        console=Console(stderr=True),
-        transient=True,
-    ) as bar:
+    with progress_bar(Console(stderr=True), transient=True) as bar:
         task = bar.add_task("episodes", total=episodes * len(names))
         results = run(
             agent,

@@ -9,13 +9,13 @@ from pathlib import Path
 from typing import Any
 
 from rich.console import Console, Group
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
 from rich.text import Text
 
 from robotask.cli.errors import CommandError, UsageError
 from robotask.cli.models import load_translator, load_values
 from robotask.cli.options import MAX_EPISODES, check_output_dir, check_output_file, value
+from robotask.cli.render import progress_bar
 from robotask.cli.report import write_beyond_report, write_plots, write_report
 from robotask.cli.text import shown
 from robotask.core.artifacts import atomic_write_text
@@ -293,14 +293,7 @@ class Models:
 def rows(experiments: list, models: Models, preferences: Path | None) -> list[tuple[str, object, dict]]:
     """Every row's episodes under one progress bar: (table, row, the simulated user's distributions) per row."""
     console = Console(stderr=True)
-    with Progress(
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-        console=console,
-    ) as bar:
+    with progress_bar(console) as bar:
         task = bar.add_task("episodes", total=sum(episode_count(c) for _, c in experiments))
         rows = run_experiments(
             [cfg for _, cfg in experiments],

@@ -10,7 +10,6 @@ from pathlib import Path
 
 import typer
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
 from robotask.cli.config_options import config_parameters, with_parameters
 from robotask.cli.errors import EXIT_INTERRUPTED, UsageError, guarded
@@ -24,6 +23,7 @@ from robotask.cli.options import (
     path_option,
     value,
 )
+from robotask.cli.render import progress_bar
 from robotask.cli.text import shown
 from robotask.core.artifacts import is_occupied, may_replace
 from robotask.core.backends import torch_backend
@@ -49,18 +49,6 @@ def _run_folder(kind: str, world: str) -> Path:
         n += 1
         path = Path("runs") / f"{kind}-{world}-{stamp}-{n}"
     return path
-
-
-def _bar(console: Console) -> Progress:
-    return Progress(
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-        TextColumn("{task.fields[status]}"),
-        console=console,
-    )
 
 
 SKIPPED = {"world", "rewards", "network"}
@@ -169,7 +157,7 @@ def _train_with_bar(config, out: Path, overwrite: bool, fallback: Path | None):
 
     previous = signal.signal(signal.SIGINT, on_sigint)
     try:
-        with _bar(console) as bar:
+        with progress_bar(console, status=True) as bar:
             task = bar.add_task(f"values {config.world}", total=config.env_steps, status="")
             state = {"success": ""}
 
@@ -284,7 +272,7 @@ def train_translator_cmd(
             raise UsageError(f"--out {out} already exists: choose a new folder, or add --overwrite")
     target = out or _run_folder("translator", world)
     console = Console(stderr=True)
-    with _bar(console) as bar:
+    with progress_bar(console, status=True) as bar:
         sup = bar.add_task("supervised", total=config.steps, status="")
         rl = bar.add_task("RL fine-tuning", total=max(1, config.rl_steps), status="")
 

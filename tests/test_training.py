@@ -13,11 +13,10 @@ from robotask.core.world import PickupEnv, sample_scene
 TINY = NetworkConfig(cell_channels=8, cell_features=8, iterations=6)
 
 
-def test_tiny_training_run_writes_a_loadable_artifact(tmp_path, world):
-    config = TrainConfig(
-        world=world,
+def tiny(**settings) -> TrainConfig:
+    """A training run of a few hundred steps (no evaluation before the end): ``settings`` over the common ones."""
+    common = dict(
         env_steps=600,
-        warmup_steps=200,
         n_envs=8,
         batch_size=16,
         eval_every=10_000,
@@ -25,6 +24,14 @@ def test_tiny_training_run_writes_a_loadable_artifact(tmp_path, world):
         final_eval_episodes=2,
         buffer_size=2000,
         network=TINY,
+    )
+    return TrainConfig(**{**common, **settings})
+
+
+def test_tiny_training_run_writes_a_loadable_artifact(tmp_path, world):
+    config = tiny(
+        world=world,
+        warmup_steps=200,
     )
     manifest = train_values(config, tmp_path / "vf").manifest
     assert manifest["env_steps"] >= 600 and manifest["updates"] > 0
@@ -48,17 +55,12 @@ def test_tiny_training_run_writes_a_loadable_artifact(tmp_path, world):
 
 @pytest.mark.parametrize("other_tasks", [1, None])
 def test_tiny_training_run_of_the_value_iteration_network(tmp_path, other_tasks):
-    config = TrainConfig(
+    config = tiny(
         world="three",
         env_steps=400,
         warmup_steps=200,
-        n_envs=8,
         batch_size=8,
         goals_per_state=4,
-        eval_every=10_000,
-        eval_episodes=2,
-        final_eval_episodes=2,
-        buffer_size=2000,
         other_tasks=other_tasks,
         network=NetworkConfig(arch="value-iteration", iterations=6),
     )
@@ -83,20 +85,14 @@ def test_value_iteration_training_needs_the_rewards_discount_and_settings_in_ran
 
 
 def test_a_training_run_in_another_room_records_it_and_serves_any_room(tmp_path):
-    config = TrainConfig(
+    config = tiny(
         world="two",
         room=6,
         distractors=3,
         env_steps=300,
         warmup_steps=150,
-        n_envs=8,
         batch_size=8,
         goals_per_state=4,
-        eval_every=10_000,
-        eval_episodes=2,
-        final_eval_episodes=2,
-        buffer_size=2000,
-        network=TINY,
     )
     manifest = train_values(config, tmp_path / "vf").manifest
     assert manifest["spec"] == {"world": "two", "room": 6, "distractors": 3, "budget": 24}
@@ -215,20 +211,12 @@ def test_replay_draws_the_asked_share_of_revisits_and_forgets_overwritten_ones()
 
 
 def test_tiny_training_run_with_greedy_envs_and_revisit_replay(tmp_path):
-    config = TrainConfig(
+    config = tiny(
         world="two",
-        env_steps=600,
         warmup_steps=100,
-        n_envs=8,
-        batch_size=16,
-        eval_every=10_000,
-        eval_episodes=2,
-        final_eval_episodes=2,
-        buffer_size=2000,
         greedy_envs=4,
         revisit_fraction=0.2,
         eps_fraction=0.1,
-        network=TINY,
     )
     manifest = train_values(config, tmp_path / "vf").manifest
     assert manifest["updates"] > 0 and manifest["config"]["greedy_envs"] == 4
