@@ -116,7 +116,9 @@ def _cards(title: str, rows: list[tuple[object, dict]]):
         f = _fields(row, dists)
         thesis = f"   thesis {f['thesis']}, Δ {f['Δ']}" if f["thesis"] != "-" else ""
         lines = [
-            f"{f['world']} · {f['strategy']} · rule {f['rule']} · setting {f['setting']} · "
+            f"{f['world']} · {f['strategy']} · "
+            + (f"rule {f['rule']}" if f["rule"] != "-" else "no profile")
+            + f" · setting {f['setting']} · "
             f"ambiguity {f['ambiguity']} · "
             f""
             f"user {f['simulated user']}",
@@ -134,13 +136,68 @@ def _cards(title: str, rows: list[tuple[object, dict]]):
     return Group(*parts)
 
 
+SETTING_COLUMNS = ("world", "strategy", "rule", "setting", "ambiguity", "simulated user")
+RESULT_COLUMNS = {
+    "accuracy": "accuracy",
+    "thesis": "thesis",
+    "Δ": "Δ",
+    "steps": "steps",
+    "optimal steps": "optimal",
+    "questions": "questions",
+    "wrong pickups": "wrong",
+    "first pick right": "first right",
+    "confirmations": "confirms",
+}
+"""The results' columns of the split tables, by the full table's name: the short header each is shown under."""
+TRANSLATION_COLUMNS = {"translation errors": "T5 errors", "rejected": "rejected", "read back": "read back"}
+SPLIT_LEGEND = (
+    "#: the row of the first table; thesis: the thesis' figure (its table); Δ: accuracy minus it; steps, optimal: "
+    "mean steps per episode and the shortest; questions, wrong (pickups of another object): per episode; first "
+    "right: episodes whose first pickup was the wanted object; confirms: picks read back for the user to accept, per "
+    "episode; rule -: the strategy keeps no profile."
+)
+TRANSLATION_LEGEND = (
+    "T5 errors: answers the translator could not read, per episode; rejected: episodes whose request it rejected (or "
+    "whose reading the user turned down); read back: episodes whose request was read back for confirmation."
+)
+
+
+def _split_tables(title: str, rows: list[tuple[object, dict]]) -> list[Table]:
+    """The table as two (three with the translator's columns) narrower ones, joined by the row's number."""
+    fields = [_fields(row, dists) for row, dists in rows]
+    parts = [(f"{title}: rows", {c: c for c in SETTING_COLUMNS}), (f"{title}: results", RESULT_COLUMNS)]
+    if any(f["rejected"] != "-" for f in fields):
+        parts.append((f"{title}: translation", TRANSLATION_COLUMNS))
+    tables = []
+    for name, columns in parts:
+        table = Table(title=name, title_justify="left")
+        table.add_column("#", justify="right", no_wrap=True)
+        for col, header in columns.items():
+            table.add_column(header, justify="left" if col in LEFT_COLUMNS else "right", no_wrap=True)
+        for i, f in enumerate(fields, 1):
+            table.add_row(str(i), *(f[c] for c in columns))
+        tables.append(table)
+    return tables
+
+
+def _width(screen: Console, table: Table) -> int:
+    return screen.measure(table, options=screen.options.update(max_width=100_000)).maximum
+
+
 def show_rows(screen: Console, title: str, rows: list[tuple[object, dict]]) -> None:
-    """The table where the terminal is wide enough for it whole, else one block per row: never a cut cell."""
+    """The table where the terminal is wide enough for it whole, else the same as narrower tables joined by the
+    row's number (with a legend of their short headers), else one block per row: never a cut cell."""
     table = _table(title, rows)
-    if screen.measure(table, options=screen.options.update(max_width=100_000)).maximum <= screen.width:
+    if _width(screen, table) <= screen.width:
         screen.print(table)
-    else:
-        screen.print(_cards(title, rows))
+        return
+    tables = _split_tables(title, rows)
+    if all(_width(screen, t) <= screen.width for t in tables):
+        for t in tables:
+            screen.print(t)
+        screen.print(SPLIT_LEGEND + (" " + TRANSLATION_LEGEND if len(tables) > 2 else ""))
+        return
+    screen.print(_cards(title, rows))
 
 
 def experiments(

@@ -104,7 +104,7 @@ def test_a_conversation_in_a_terminal(chat):
     assert not repeats, f"printed twice in a row: {repeats}"
 
 
-@pytest.mark.parametrize("columns", [80, 200])
+@pytest.mark.parametrize("columns", [80, 120, 200])
 def test_eval_table_is_whole_in_a_terminal(columns):
     """At any width the eval output shows every cell whole: the table where it fits, else a block per row."""
     env = {**os.environ, "NO_COLOR": "1", "HF_HUB_OFFLINE": "1"}
@@ -122,6 +122,8 @@ def test_eval_table_is_whole_in_a_terminal(columns):
     tail = text[text.index("robotask eval") :]
     assert "…" not in tail and "accuracy" in tail and "100.00%" in tail
     assert all(len(line) <= columns for line in tail.splitlines())
+    if columns >= 120:  # tables (split where the whole one is wider), not a block per row
+        assert "┃ # ┃" in tail or "┃ world" in tail
 
 
 def _spawn_chat(tmp_path, strategy: str = "q", seed: int = 22):
