@@ -9,6 +9,8 @@ import typer
 from robotask.cli.errors import guarded
 from robotask.cli.options import (
     BACKEND_OPT,
+    EPISODES_PER_JOB,
+    MAX_JOBS,
     BackendName,
     ObserveName,
     path_option,
@@ -47,6 +49,17 @@ def babyai(
     ),
     plots: Path = path_option("--plots", "DIR", "Write success and steps per level as PNG (needs the 'plots' extra)."),
     models: Path = path_option("--models", "DIR", "Folder with values-two and translator-two (default: shipped)."),
+    jobs: int = typer.Option(
+        None,
+        "--jobs",
+        "-j",
+        metavar="N",
+        min=1,
+        max=MAX_JOBS,
+        show_default=False,
+        help="Worker processes that play the episodes (default: the machine's cores, one per "
+        f"{EPISODES_PER_JOB} episodes at most); the results are the same for every N but for the times.",
+    ),
     backend: BackendName = BACKEND_OPT,  # noqa: ARG001 (applied by its callback)
 ) -> None:
     """Play BabyAI's single-room levels zero-shot with the shipped two-attribute models, from each level's own
@@ -57,7 +70,8 @@ def babyai(
     Examples:
       robotask babyai GoToLocal PickupLoc --episodes 100
       robotask babyai --all --episodes 1000 --seed 7 --json babyai.json
+      robotask babyai --all --episodes 200 --jobs 1
     """
     from robotask.cli import babyai_run  # the levels, the agent and the bot: off `babyai --help`
 
-    babyai_run.play(levels, all_levels, value(observe), episodes, seed, json_file, plots, models)
+    babyai_run.play(levels, all_levels, value(observe), episodes, seed, json_file, plots, models, jobs)

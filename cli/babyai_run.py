@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import os
+from functools import partial
 from pathlib import Path
 
 from rich import box
@@ -10,8 +12,8 @@ from rich.console import Console
 from rich.table import Table
 
 from robotask.cli.errors import UsageError
+from robotask.cli.options import EPISODES_PER_JOB, check_output_dir, check_output_file
 from robotask.cli.options import backend as current_backend
-from robotask.cli.options import check_output_dir, check_output_file
 from robotask.cli.render import progress_bar
 from robotask.cli.report import babyai_plot
 from robotask.cli.text import shown
@@ -29,9 +31,11 @@ def play(
     json_file: Path | None,
     plots: Path | None,
     models: Path | None,
+    jobs: int | None = None,
 ) -> None:
-    """Check the levels and the outputs, play the episodes under a progress bar, then print the table and write
-    the JSON and the plots asked for."""
+    """Check the levels and the outputs, play the episodes under a progress bar (in ``jobs`` processes; default:
+    the machine's cores, one per :data:`EPISODES_PER_JOB` episodes at most), then print the table and write the
+    JSON and the plots asked for."""
     if all_levels and levels:
         raise UsageError("give levels or --all, not both")
     names = list(LEVELS) if all_levels else list(levels or [])
@@ -44,7 +48,9 @@ def play(
         check_output_dir(plots, "--plots")
 
     screen = Console()
-    agent = Agent.for_world("two", models, backend=current_backend())
+    make_agent = partial(Agent.for_world, "two", models, backend=current_backend())
+    jobs = jobs or max(1, min(os.cpu_count() or 1, episodes * len(names) // EPISODES_PER_JOB))
+    agent = make_agent() if jobs == 1 else None  # else each worker loads its own
     with progress_bar(Console(stderr=True), transient=True) as bar:
         task = bar.add_task("episodes", total=episodes * len(names))
         results = run(
@@ -54,6 +60,8 @@ def play(
             seed,
             lambda level, ep: bar.update(task, advance=1, description=level),
             observe,
+            jobs,
+            make_agent,
         )
     screen.print(_table([summary(eps) for eps in results.values()], seed, episodes, observe))
     screen.print(COLUMNS_EXPLAINED)

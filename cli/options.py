@@ -227,3 +227,7 @@ PLAIN_OPT = typer.Option(
 
 MAX_EPISODES, MAX_RUNS, MAX_POPULATION = 1_000_000, 10_000, 10_000
 """What an evaluation can be asked for: beyond these a run would take days (or overflow an array), so it is refused."""
+MAX_JOBS = 256
+EPISODES_PER_JOB = 50
+"""With --jobs left out, another worker process for every so many episodes, up to the machine's cores (a few
+episodes are played faster by one process than spread over several that each load the models)."""

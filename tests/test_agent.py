@@ -376,3 +376,26 @@ def test_a_wrong_observation_is_refused_naming_what_is_wrong(agent, obs, needle)
     with pytest.raises(ObservationError) as err:
         agent.policy().reset(obs)
     assert needle in str(err.value)
+
+
+def test_episodes_in_worker_processes_are_the_episodes_of_one_process(agent):
+    """--jobs: every episode depends on its level and seed alone, so spreading them over processes changes nothing
+    but the times of decisions."""
+    from functools import partial
+
+    from robotask.core.loop.agent import Agent
+    from robotask.core.loop.babyai import run
+
+    levels, seen = ["GoToLocal", "PickupLoc"], []
+    one = run(agent, levels, 12, 40, observe="view")
+    two = run(None, levels, 12, 40, lambda level, ep: seen.append(ep.seed), "view", 2, partial(Agent.for_world, "two"))
+    assert list(one) == list(two) and sorted(seen) == sorted(e.seed for eps in one.values() for e in eps)
+    for level in one:
+        for a, b in zip(one[level], two[level], strict=True):
+            a.decision_ms = b.decision_ms = []
+            assert a == b
+
+
+def test_jobs_must_be_a_positive_number_of_processes():
+    out = CliRunner().invoke(app, ["babyai", "GoToLocal", "--jobs", "0"])
+    assert out.exit_code == 2 and "--jobs" in out.output

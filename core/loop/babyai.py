@@ -10,8 +10,11 @@ from __future__ import annotations
 import contextlib
 import difflib
 import io
+import multiprocessing
+import signal
 from collections import Counter
 from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
 from statistics import mean
 from typing import Any
@@ -237,6 +240,11 @@ def summary(episodes: list[Episode]) -> dict:
     }
 
 
+EPISODES_PER_TASK = 10
+"""Episodes a worker process plays per task it is handed (``jobs`` > 1): few enough to spread a level over every
+worker, enough that handing them out costs little."""
+
+
 def run(
     agent: Any,
     levels: list[str],
@@ -244,19 +252,65 @@ def run(
     seed: int,
     on_episode: Callable[[str, Episode], None] | None = None,
     observe: str = "grid",
+    jobs: int = 1,
+    make_agent: Callable[[], Any] | None = None,
 ) -> dict[str, list[Episode]]:
     """``episodes`` episodes of each level, from seeds ``seed``, ``seed + 1``, ...: the same seeds for every level
-    and for the bot; ``observe``: what the agent reads (see :data:`OBSERVE`)."""
-    out: dict[str, list[Episode]] = {}
-    for name in [check_level(level) for level in levels]:
-        eps = []
-        for i in range(episodes):
-            ep = play(agent, name, seed + i, observe)
-            eps.append(ep)
+    and for the bot; ``observe``: what the agent reads (see :data:`OBSERVE`). With ``jobs`` > 1 the episodes are
+    played by that many worker processes, each with its own agent from ``make_agent``; every episode depends on its
+    level and seed alone, so the results are the same as with one process (but for the times of decisions)."""
+    names = [check_level(level) for level in levels]
+    played = [(name, seed + i) for name in names for i in range(episodes)]
+    if jobs <= 1 or make_agent is None or len(played) <= EPISODES_PER_TASK:
+        agent = agent if agent is not None or make_agent is None else make_agent()
+        found = {}
+        for name, s in played:
+            ep = found[name, s] = play(agent, name, s, observe)
             if on_episode is not None:
                 on_episode(name, ep)
-        out[name] = eps
-    return out
+    else:
+        found = _in_processes(played, observe, jobs, make_agent, on_episode)
+    return {name: [found[name, seed + i] for i in range(episodes)] for name in names}
+
+
+def _in_processes(
+    played: list[tuple[str, int]],
+    observe: str,
+    jobs: int,
+    make_agent: Callable[[], Any],
+    on_episode: Callable[[str, Episode], None] | None,
+) -> dict[tuple[str, int], Episode]:
+    """The episodes ``played`` (level, seed), spread over ``jobs`` fresh processes (spawned: nothing of this one's
+    state, threads or caches goes with them)."""
+    tasks = [played[k : k + EPISODES_PER_TASK] for k in range(0, len(played), EPISODES_PER_TASK)]
+    found: dict[tuple[str, int], Episode] = {}
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(jobs, mp_context=context, initializer=_start_worker, initargs=(make_agent,)) as pool:
+        pending = [pool.submit(_play_many, task, observe) for task in tasks]
+        try:
+            for done in as_completed(pending):
+                for ep in done.result():
+                    found[ep.level, ep.seed] = ep
+                    if on_episode is not None:
+                        on_episode(ep.level, ep)
+        except BaseException:
+            for future in pending:
+                future.cancel()
+            raise
+    return found
+
+
+_worker_agent: Any = None
+
+
+def _start_worker(make_agent: Callable[[], Any]) -> None:
+    global _worker_agent
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle: it stops the pool
+    _worker_agent = make_agent()
+
+
+def _play_many(task: list[tuple[str, int]], observe: str) -> list[Episode]:
+    return [play(_worker_agent, level, seed, observe) for level, seed in task]
 
 
 def as_json(results: dict[str, list[Episode]]) -> dict:
