@@ -58,12 +58,12 @@ I have learned about you), cancel (drop the request under way), help or ?
 (this), quit (or Ctrl-D, Ctrl-C)."""
 
 
-def replay_record(spec, seed: int, env_before: dict, moves: list[str]) -> dict:
+def replay_record(spec: WorldSpec, seed: int, env_before: dict, moves: list[str]) -> dict:
     """What ``say --json`` adds so that a run can be replayed: the world, the scene's seed and layout, the moves."""
     return {**spec.as_dict(), "seed": seed, "scene": env_before, "moves": moves}
 
 
-def scene_record(env) -> dict:
+def scene_record(env: PickupEnv) -> dict:
     """The objects and the agent's pose of the scene ``env`` shows now, in grid coordinates (the walls are 0)."""
     return {
         "agent": {"x": int(env.agent_pos[0]), "y": int(env.agent_pos[1]), "direction": int(env.agent_dir)},
