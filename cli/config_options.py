@@ -11,6 +11,7 @@ import typing
 from collections.abc import Mapping
 from functools import cache
 from pathlib import Path
+from typing import Any
 
 import typer
 
@@ -100,7 +101,7 @@ def _for_people(text: str, flags: dict[str, str], skip: set[str]) -> str:
     return text
 
 
-def with_parameters(func, parameters: list[inspect.Parameter]):
+def with_parameters(func: Any, parameters: list[inspect.Parameter]) -> Any:
     """``func`` (taking ``**kwargs`` after its own parameters) shown to Typer with ``parameters`` added."""
     own = [p for p in inspect.signature(func).parameters.values() if p.kind is not inspect.Parameter.VAR_KEYWORD]
     own = [p.replace(kind=inspect.Parameter.KEYWORD_ONLY) for p in own]

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import typer
+from rich.console import Console
 
 from robotask.cli.errors import CommandError
 from robotask.cli.profile import household
@@ -33,6 +34,7 @@ from robotask.core.language.task import Verb
 from robotask.core.language.vocabulary import HELP_WORDS, QUIT_WORDS
 from robotask.core.loop.acting import full_expression
 from robotask.core.loop.interaction import correction_text, is_rejection
+from robotask.core.loop.users import User
 from robotask.core.spec import WorldSpec
 from robotask.core.world import PickupEnv, reset_to_a_scene_for
 from robotask.profiles.preferences import AskSettings, beliefs, class_plans
@@ -352,12 +354,12 @@ class Chat:
             )
         self._after(outcome, updated, fixed)
 
-    def person(self):
+    def person(self) -> User:
         """The person as the loop's User, answering at the prompt (chat's commands work there too)."""
         return make_user([], self.console, self.lines, self._commands)
 
 
-def profile_summary(console, store, user: str, world: str, settings) -> None:
+def profile_summary(console: Console, store: ProfileStore, user: str, world: str, settings: AskSettings) -> None:
     """One line per class: the favourite value, its count and what the rule will do."""
 
     profile = store.load(user, world)

@@ -6,7 +6,7 @@ import importlib.util
 import json
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from rich.console import Console, Group
 from rich.table import Table
@@ -34,6 +34,10 @@ from robotask.core.spec import DISTRIBUTIONS, SETTINGS, WorldSpec
 from robotask.core.strategies import learns_profile
 from robotask.core.thesis import thesis_accuracy
 from robotask.core.world import check_setting
+
+if TYPE_CHECKING:
+    from robotask.core.language.model import Translator
+    from robotask.core.values import ValueFunctions
 
 
 def _write_atomic(path: Path, text: str) -> None:
@@ -316,7 +320,7 @@ def check_outputs(
             raise UsageError("plots need matplotlib: pip install 'robotask[plots]'") from None
 
 
-def check_spec(spec, setting: list[str], suite: str | None) -> None:
+def check_spec(spec: WorldSpec, setting: list[str], suite: str | None) -> None:
     """The room can hold each setting's distractors; a suite runs the thesis' room."""
     if suite and not spec.is_thesis_room:
         raise UsageError("--suite runs the thesis' 5x5 room: leave out --room and --distractors")
@@ -330,18 +334,18 @@ class Models:
     def __init__(self, models: Path | None) -> None:
         self.models, self.loaded = models, {}
 
-    def values(self, world: str):
+    def values(self, world: str) -> ValueFunctions:
         if ("v", world) not in self.loaded:
             self.loaded[("v", world)] = load_values(world, self.models)
         return self.loaded[("v", world)]
 
-    def served(self, spec):
+    def served(self, spec: WorldSpec) -> ValueFunctions:
         """One value-functions object per world served (its cache of recurrences is shared by the episodes)."""
         if ("s", spec) not in self.loaded:
             self.loaded[("s", spec)] = self.values(spec.world).serving(spec)
         return self.loaded[("s", spec)]
 
-    def translator(self, world: str):
+    def translator(self, world: str) -> Translator:
         if ("t", world) not in self.loaded:
             self.loaded[("t", world)] = load_translator(world, self.models)
         return self.loaded[("t", world)]

@@ -3,12 +3,18 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from robotask.cli.errors import CommandError
 from robotask.cli.options import backend
 from robotask.core.artifacts import shipped_artifact
 from robotask.core.backends import set_threads
 from robotask.core.errors import ArtifactError
+
+if TYPE_CHECKING:
+    from robotask.core.language.model import Translator
+    from robotask.core.spec import WorldSpec
+    from robotask.core.values import ValueFunctions
 
 
 def values_path(world: str, models: Path | None = None) -> Path:
@@ -24,7 +30,7 @@ def _inference_threads() -> None:
     set_threads(1, backend())
 
 
-def load_values(world: str, models: Path | None = None, spec=None):
+def load_values(world: str, models: Path | None = None, spec: WorldSpec | None = None) -> ValueFunctions:
     """The value functions of ``world`` serving ``spec`` (a WorldSpec; default: the room they were trained in)."""
     from robotask.core.values import ValueFunctions
 
@@ -36,7 +42,7 @@ def load_values(world: str, models: Path | None = None, spec=None):
         raise CommandError(f"{exc}. Train it with: robotask train values --world {world}") from None
 
 
-def load_translator(world: str, models: Path | None = None, checkpoint: Path | None = None):
+def load_translator(world: str, models: Path | None = None, checkpoint: Path | None = None) -> Translator:
     from robotask.core.language.model import ModelError, Translator
 
     _inference_threads()

@@ -40,7 +40,7 @@ ObserveName = _choices("ObserveName", ("view", "grid"))
 BackendName = _choices("BackendName", tuple(b.value for b in Backend))
 
 
-def value(choice):
+def value(choice: Any) -> Any:
     """The plain value of an Enum option (None stays None)."""
     return choice.value if isinstance(choice, Enum) else choice
 
@@ -78,13 +78,13 @@ DISTRACTORS_HELP = "Objects beside the goal (default: 4 in rooms up to 5x5, else
 Distractors = typer.Option(None, "--distractors", metavar="K", min=0, help=DISTRACTORS_HELP)
 
 
-def world_spec(world, room: int = 5, distractors: int | None = None):
+def world_spec(world: Any, room: int = 5, distractors: int | None = None) -> WorldSpec:
     """The WorldSpec of the options (InvalidInput saying what does not fit)."""
 
     return WorldSpec(check_world(world), room, -1 if distractors is None else distractors)
 
 
-def check_world(world) -> str:
+def check_world(world: Any) -> str:
     world = value(world)
     if world not in WORLDS:
         raise unknown_world(world)
@@ -204,7 +204,7 @@ class _PlainArgument(TyperArgument):
         name = self.display_name_raw
         return name if self.required else f"[{name}]"
 
-    def display_type(self, ctx):  # noqa: D102 - the metavar says it
+    def display_type(self, ctx: Any) -> str:  # noqa: D102 - the metavar says it
         return None
 
 

@@ -20,7 +20,7 @@ from robotask.cli.options import (
     value,
 )
 from robotask.cli.text import shown, visible
-from robotask.profiles.preferences import beliefs, class_plans, resolve_settings
+from robotask.profiles.preferences import AskSettings, beliefs, class_plans, resolve_settings
 from robotask.profiles.store import ProfileStore
 
 profile_app = typer.Typer(
@@ -221,7 +221,9 @@ def reset(
     typer.echo(f"deleted the profile of {user}")
 
 
-def household(store, world: str, user: str, settings):
+def household(
+    store: ProfileStore, world: str, user: str, settings: AskSettings
+) -> dict[str, list[dict[str, int]]] | None:
     """The other users' counts for the pooled prior (None when it is off); a profile that cannot be read is
     skipped with a warning naming it."""
     if not settings.population_prior:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 from types import ModuleType
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -12,6 +13,9 @@ from robotask.core.loop.babyai import summary
 from robotask.core.rules import RuleName, rule_class
 from robotask.core.strategies import learns_profile
 from robotask.core.thesis import thesis_accuracy
+
+if TYPE_CHECKING:
+    from robotask.core.loop.evaluation import Row
 
 
 def write_report(out: Path, results: list) -> Path:
@@ -72,7 +76,7 @@ class _Figures:
         directory.mkdir(parents=True, exist_ok=True)
         self.directory, self.plt, self.np, self.written = directory, plt, np, []
 
-    def save(self, fig, name: str, legend_below: bool | float = False) -> None:
+    def save(self, fig: Any, name: str, legend_below: bool | float = False) -> None:
         """Write ``fig``; ``legend_below``: leave room under the panels for a legend (a fraction of the height)."""
         path = self.directory / name
         room = 0.08 if legend_below is True else float(legend_below)
@@ -99,7 +103,7 @@ def _row_plots(figs: _Figures, results: list) -> None:
     """Per world: accuracy beside the thesis, steps beside the optimum, questions and wrong pickups, per row."""
     plt, np, save = figs.plt, figs.np, figs.save
 
-    def name(table: str, r, dists: dict) -> str:
+    def name(table: str, r: Row, dists: dict) -> str:
         rule = "" if rule_class(r.rule).thesis_protocol else f" {r.rule} {r.risk:g}"
         user = " ".join(f"{k[0]}:{v}" for k, v in dists.items())
         return f"{r.strategy}{' +T5' if r.translator else ''}{rule}\nsetting {r.setting}" + (

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import random
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import TYPE_CHECKING, Protocol, cast
 
 from rich.console import Console
 from rich.prompt import Prompt
@@ -16,13 +17,24 @@ from robotask.cli.render import MOVES, PLAIN_MOVES, moves_line, render_scene
 from robotask.cli.text import echoed, shown
 from robotask.core.attributes import vocabulary
 from robotask.core.errors import NoAnswer
-from robotask.core.kinds import EventKind, QuestionKind, Status
+from robotask.core.kinds import Event, EventKind, Outcome, Question, QuestionKind, Status
 from robotask.core.language.vocabulary import QUIT_WORDS  # noqa: E402
 from robotask.core.loop.interaction import Interaction
 from robotask.core.loop.phrasing import describe_request
 from robotask.core.loop.request import request_of
 from robotask.core.world import describe
 from robotask.profiles.preferences import beliefs
+
+if TYPE_CHECKING:
+    from robotask.core.language.model import Translation, Translator
+    from robotask.core.loop.request import Request
+    from robotask.core.loop.users import User
+    from robotask.core.profile import Profile
+    from robotask.core.spec import WorldSpec
+    from robotask.core.values import ValueFunctions
+    from robotask.core.world import PickupEnv
+    from robotask.profiles.preferences import AskSettings
+    from robotask.profiles.store import ProfileStore
 
 
 class ChatCommand(Exception):
@@ -55,7 +67,7 @@ class TerminalUser:
     def __init__(self, console: Console, commands=None) -> None:
         self.console, self.commands = console, commands
 
-    def answer(self, question) -> str:
+    def answer(self, question: Question) -> str:
         if question.kind == QuestionKind.PICK:  # said, not asked: the person may correct it at the next prompt
             self.console.print(f"[bold cyan]robot[/]: {shown(question)}")
             return ""
@@ -84,7 +96,7 @@ class LineUser:
     def __init__(self, answers: list[str], lines: Iterator[str] | None, console: Console, commands=None) -> None:
         self.answers, self.lines, self.console, self.commands = list(answers), lines, console, commands
 
-    def answer(self, question) -> str:
+    def answer(self, question: Question) -> str:
 
         if question.kind == QuestionKind.PICK:  # said, not asked: no answer is taken for it
             self.console.print(f"[bold cyan]robot[/]: {shown(question)}")
@@ -125,7 +137,12 @@ def stdin_lines() -> Iterator[str] | None:
     return (line.decode("utf-8", "surrogateescape").rstrip("\r\n") for line in stream)
 
 
-def make_user(answers: list[str], console: Console, lines: Iterator[str] | None = None, commands=None):
+def make_user(
+    answers: list[str],
+    console: Console,
+    lines: Iterator[str] | None = None,
+    commands: Callable[[str], bool] | None = None,
+) -> User:
     """Answers from --answer, then stdin lines when stdin is not a terminal; else a prompt at the terminal.
     ``commands``: chat's handler of commands typed at a question (see :class:`ChatCommand`)."""
     if answers or not stdin_is_terminal():
@@ -135,7 +152,7 @@ def make_user(answers: list[str], console: Console, lines: Iterator[str] | None 
     return TerminalUser(console, commands)
 
 
-def show_scene(console: Console, env, title: str | None = None, plain: bool = False) -> None:
+def show_scene(console: Console, env: PickupEnv, title: str | None = None, plain: bool = False) -> None:
     objects = [(o.desc, o.pos) for o in env.objects()]
     carrying = describe(env.carrying) if env.carrying is not None else None
     console.print(
@@ -151,7 +168,15 @@ def show_scene(console: Console, env, title: str | None = None, plain: bool = Fa
     )
 
 
-def event_printer(console: Console, plain: bool = False, outcomes: bool = True):
+class EventPrinter(Protocol):
+    """Prints the loop's events as they come; ``flush`` prints the moves still held back."""
+
+    def __call__(self, event: Event) -> None: ...
+
+    def flush(self) -> None: ...
+
+
+def event_printer(console: Console, plain: bool = False, outcomes: bool = True) -> EventPrinter:
     """Prints the loop's events; ``outcomes`` False leaves the last word to the command (``say`` puts a failure on
     stderr)."""
     moves: list[str] = []
@@ -165,7 +190,7 @@ def event_printer(console: Console, plain: bool = False, outcomes: bool = True):
             console.print("moved: " + " ".join(moves))
             moves.clear()
 
-    def on_event(event) -> None:
+    def on_event(event: Event) -> None:
         if event.kind == EventKind.STEP:
             moves.append(arrows[event.text])
             return
@@ -183,7 +208,7 @@ def event_printer(console: Console, plain: bool = False, outcomes: bool = True):
             console.print(f"[bold]{shown(event.text)}[/]")
 
     on_event.flush = flush  # type: ignore[attr-defined]
-    return on_event
+    return cast(EventPrinter, on_event)
 
 
 def _vocabulary_order(desc) -> tuple:
@@ -196,13 +221,15 @@ def _vocabulary_order(desc) -> tuple:
     )
 
 
-def scene_title(spec, what: str) -> str:
+def scene_title(spec: WorldSpec, what: str) -> str:
     """``"two-attribute world, seed 3"``, with the room where it is not the thesis' 5x5."""
     room = "" if spec.is_thesis_room else f", {spec.label()}"
     return f"{spec.world}-attribute world{room}, {what}"
 
 
-def load_models(console: Console, spec, models: Path | None, checkpoint: Path | None, quiet: bool):
+def load_models(
+    console: Console, spec: WorldSpec, models: Path | None, checkpoint: Path | None, quiet: bool
+) -> tuple[ValueFunctions, Translator]:
     """The value functions serving the world ``spec`` and its translator, with a spinner unless ``quiet``."""
     with console.status("loading the value functions and the translator...", spinner="dots") if not quiet else _null():
         values = load_values(spec.world, models, spec)
@@ -225,14 +252,14 @@ class Session:
     def __init__(
         self,
         console: Console,
-        store,
+        store: ProfileStore,
         user: str,
-        spec,
-        settings,
+        spec: WorldSpec,
+        settings: AskSettings,
         strategy: str,
-        values,
-        translator,
-        env,
+        values: ValueFunctions,
+        translator: Translator,
+        env: PickupEnv,
         plain: bool = False,
         verbose: bool = False,
         quiet: bool = False,
@@ -252,13 +279,13 @@ class Session:
 
     def turn(
         self,
-        person,
+        person: User,
         text: str,
-        request=None,
+        request: Request | None = None,
         outcomes: bool = True,
         defer_said: bool = False,
         strategy: str | None = None,
-    ):
+    ) -> tuple[Outcome, bool]:
         """Carry out ``text`` (or the ``request`` already read from it) with ``person`` answering; returns the
         outcome and whether the profile was updated. ``defer_said``: a pick said rather than asked about is left
         for :meth:`record`, once the person goes on without correcting it."""
@@ -267,7 +294,7 @@ class Session:
         belief = beliefs(profile, self.settings, household(self.store, self.world, self.user, self.settings))
         show = event_printer(self.console, self.plain, outcomes) if not self.quiet else None
 
-        def printer(event) -> None:  # keeps the moves, for the JSON record
+        def printer(event: Event) -> None:  # keeps the moves, for the JSON record
             if event.kind == EventKind.STEP:
                 self.moves.append(event.text)
             if show is not None:
@@ -301,7 +328,7 @@ class Session:
             return outcome, False
         return outcome, self.record(outcome)
 
-    def _understood(self, tr) -> None:
+    def _understood(self, tr: Translation) -> None:
 
         request = request_of(tr, self.values.voc)
         if request is None:
@@ -315,7 +342,7 @@ class Session:
             said = "; ".join(f"{name} {e}" for name, e in parts if e is not None) or "none"
             self.console.print(f"[dim]expression: {shown(said)} (confidence {tr.confidence:.2f})[/]")
 
-    def record(self, outcome) -> bool:
+    def record(self, outcome: Outcome) -> bool:
         """Count what the person chose in a request carried out: the object, and the anchor of a put next to (the
         thesis' rule counts every attribute of each; the others what the person named, answered or confirmed, and
         what a pick said without being corrected left open). Returns whether the profile changed."""
@@ -323,7 +350,7 @@ class Session:
             return False
         thesis = self.settings.ask_rule.thesis_protocol
 
-        def count(p):
+        def count(p: Profile) -> Profile:
             if outcome.picked is not None:
                 p.record(outcome.picked, None if thesis else outcome.counted())
             if outcome.anchor is not None and outcome.anchor_candidates:

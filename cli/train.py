@@ -7,6 +7,7 @@ import json
 import signal
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import typer
 from rich.console import Console
@@ -31,6 +32,10 @@ from robotask.core.language.config import TRANSLATOR_RANGES, TranslatorConfig
 from robotask.core.spec import WorldSpec
 from robotask.core.training.config import LIMITS, REPLAY_FRACTIONS, TrainConfig
 from robotask.core.values.nets import ARCHS, NETWORK_RANGES, NetworkConfig
+
+if TYPE_CHECKING:
+    from robotask.core.language.training import TranslatorProgress
+    from robotask.core.training.loop import Progress
 
 train_app = typer.Typer(
     rich_markup_mode=None,
@@ -148,7 +153,7 @@ def _train_with_bar(config, out: Path, overwrite: bool, fallback: Path | None):
     console = Console(stderr=True)
     stop = {"flag": False}
 
-    def on_sigint(signum, frame):  # first Ctrl-C: finish cleanly; second: default behaviour
+    def on_sigint(signum: int, frame: object) -> None:  # first Ctrl-C: finish cleanly; second: default behaviour
         stop["flag"] = True
         signal.signal(signal.SIGINT, signal.default_int_handler)
         console.print(
@@ -161,7 +166,7 @@ def _train_with_bar(config, out: Path, overwrite: bool, fallback: Path | None):
             task = bar.add_task(f"values {config.world}", total=config.env_steps, status="")
             state = {"success": ""}
 
-            def on_progress(p):
+            def on_progress(p: Progress) -> None:
                 if p.success:
                     worst = min(p.success, key=p.success.get)
                     state["success"] = (
@@ -276,7 +281,7 @@ def train_translator_cmd(
         sup = bar.add_task("supervised", total=config.steps, status="")
         rl = bar.add_task("RL fine-tuning", total=max(1, config.rl_steps), status="")
 
-        def on_progress(p):
+        def on_progress(p: TranslatorProgress) -> None:
             if p.phase == "supervised":
                 bar.update(sup, completed=p.step, status=f"loss {p.loss:.4f}")
             elif p.phase == "rl":
