@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import random
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import typer
@@ -39,6 +40,12 @@ from robotask.core.spec import WorldSpec
 from robotask.core.world import PickupEnv, reset_to_a_scene_for
 from robotask.profiles.preferences import AskSettings, beliefs, class_plans
 from robotask.profiles.store import ProfileStore
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from robotask.core.kinds import Outcome
+    from robotask.core.loop.request import Request
 
 CHAT_HELP = """What you can say, in your own words:
   pick up the ball, the red key, a box or a key, anything but the green one
@@ -158,8 +165,8 @@ class Chat:
 
     def __init__(
         self,
-        spec,
-        store,
+        spec: WorldSpec,
+        store: ProfileStore,
         user: str,
         settings,
         strategy: str,
@@ -291,7 +298,7 @@ class Chat:
             return True
         return self._guarded(lambda: self._request(text))
 
-    def _guarded(self, act) -> bool:
+    def _guarded(self, act: Callable[[], None]) -> bool:
         """Run one request (``act``); chat's commands typed at its questions end it. False when the chat ends."""
 
         try:
@@ -308,13 +315,13 @@ class Chat:
             return False
         return True
 
-    def _request(self, text: str, request=None) -> None:
+    def _request(self, text: str, request: Request | None = None) -> None:
         """Carry out a request in the scene, which goes on afterwards (drawn again where the robot acted)."""
         assert self.session is not None
         outcome, updated = self.session.turn(self.person(), text, request, defer_said=True)
         self._after(outcome, updated, self.session.request)
 
-    def _after(self, outcome, updated: bool, request) -> None:
+    def _after(self, outcome: Outcome, updated: bool, request: Request | None) -> None:
         if outcome.status == Status.DONE:
             if updated:
                 self.console.print("[dim](profile saved)[/]")
@@ -323,7 +330,7 @@ class Chat:
         if outcome.steps:
             self._show(", now")
 
-    def _correct(self, text: str, done, request) -> None:
+    def _correct(self, text: str, done: Outcome, request: Request) -> None:
         """Change the last pick the words left open ("no, the blue one": that part of the request narrowed to blue;
         a bare "no": anything it fits but the object picked), from where the robot is now: what it picked up it
         puts down first, what it went to it leaves."""

@@ -19,7 +19,7 @@ _pending: list[bool] = []
 _previous_handler = None
 
 
-def _record(signum, frame) -> None:
+def _record(signum: int, frame: object) -> None:
     _pending.append(True)
 
 

@@ -37,6 +37,7 @@ from robotask.core.world import check_setting
 
 if TYPE_CHECKING:
     from robotask.core.language.model import Translator
+    from robotask.core.loop.evaluation import Row
     from robotask.core.values import ValueFunctions
 
 
@@ -71,7 +72,7 @@ COLUMNS = (
 LEFT_COLUMNS = ("world", "strategy", "rule", "ambiguity", "simulated user", "thesis")
 
 
-def _fields(row, dists: dict) -> dict[str, str]:
+def _fields(row: Row, dists: dict) -> dict[str, str]:
     """One row of results as the words and numbers shown, by column (the table and the narrow layout share them)."""
 
     the_rule = rule_class(row.rule)

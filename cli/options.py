@@ -7,7 +7,7 @@ import os
 import tempfile
 from enum import Enum
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import typer
 
@@ -19,7 +19,7 @@ from robotask.core.spec import DISTRIBUTIONS, MAX_ROOM, MIN_ROOM, SETTINGS, THES
 from robotask.core.strategies import STRATEGIES
 
 
-def _choices(name: str, values) -> type[Enum]:
+def _choices(name: str, values: Iterable[str]) -> type[Enum]:
     """A str Enum whose members are ``values`` (so that --help lists them and Typer checks them)."""
     return Enum(name, {v: v for v in values}, type=str)
 
@@ -169,7 +169,7 @@ PROFILES_OPT = path_option(
 )
 
 
-def _number(value: str | float, ok, what: str) -> float:
+def _number(value: str | float, ok: Callable[[float], bool], what: str) -> float:
     try:
         x = float(value)
     except (TypeError, ValueError):
@@ -195,6 +195,9 @@ def FRACTION(value: str | float) -> float:
 
 
 from typer.core import TyperArgument, TyperCommand  # noqa: E402
+
+if TYPE_CHECKING:
+    from collections.abc import Callable, Iterable
 
 
 class _PlainArgument(TyperArgument):

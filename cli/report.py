@@ -172,7 +172,7 @@ ATTEMPTS_WINDOW = 10
 """Episodes the attempts panel averages over: the raw series of 0/1 retries is noise a reader cannot follow."""
 
 
-def _rolling_mean(np, values: list[float], window: int):
+def _rolling_mean(np: ModuleType, values: list[float], window: int) -> Any:
     """The mean of each episode and up to ``window - 1`` before it (the first ones over what there is)."""
     x = np.asarray(values, dtype=float)
     sums = np.cumsum(np.concatenate([[0.0], x]))
@@ -239,7 +239,14 @@ BARS_PER_PANEL = 12
 
 
 def _bar_panels(
-    plt, np, labels: list[str], series: list[tuple], ylabel: str, title: str, fmt: str, groups: list[str] | None = None
+    plt: ModuleType,
+    np: ModuleType,
+    labels: list[str],
+    series: list[tuple],
+    ylabel: str,
+    title: str,
+    fmt: str,
+    groups: list[str] | None = None,
 ):
     """Grouped bars, one group per row, at most :data:`BARS_PER_PANEL` groups a panel, a panel per group of rows
     (``groups``, e.g. the thesis table of each row, consecutive rows of one group together); each bar carries its
@@ -294,7 +301,7 @@ def _bar_panels(
     return fig
 
 
-def _label(row) -> str:
+def _label(row: Row) -> str:
     rule = rule_class(row.rule)
     if rule.thesis_protocol:
         return f"{row.strategy} thesis rule"

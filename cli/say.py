@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import typer
 
@@ -26,6 +27,9 @@ from robotask.core.errors import check_text
 from robotask.core.spec import MAX_SEED
 from robotask.profiles.preferences import resolve_settings
 from robotask.profiles.store import ProfileStore, check_user
+
+if TYPE_CHECKING:
+    from robotask.profiles.preferences import AskSettings
 
 USER_OPT = typer.Option(..., "--user", "-u", metavar="NAME", help="Whose preferences to use and update.")
 STRATEGY_OPT = typer.Option(
@@ -81,7 +85,14 @@ POPULATION_OPT = typer.Option(
 )
 
 
-def _settings(store, user, rule, risk, half_life, population_prior):
+def _settings(
+    store: ProfileStore,
+    user: str,
+    rule: str | None,
+    risk: float | None,
+    half_life: float | None,
+    population_prior: bool,
+) -> AskSettings:
 
     return resolve_settings(store.settings(user), rule, risk, half_life, population_prior)
 

@@ -26,6 +26,7 @@ from robotask.core.world import describe
 from robotask.profiles.preferences import beliefs
 
 if TYPE_CHECKING:
+    from robotask.core.attributes import ObjectDesc
     from robotask.core.language.model import Translation, Translator
     from robotask.core.loop.request import Request
     from robotask.core.loop.users import User
@@ -64,7 +65,7 @@ def _leave_on_quit(reply: str) -> str:
 class TerminalUser:
     """Asks at the terminal with a rich prompt; ``commands`` (chat's) sees every reply first."""
 
-    def __init__(self, console: Console, commands=None) -> None:
+    def __init__(self, console: Console, commands: Callable[[str], bool] | None = None) -> None:
         self.console, self.commands = console, commands
 
     def answer(self, question: Question) -> str:
@@ -93,7 +94,13 @@ class LineUser:
     """Answers from ``--answer`` options first, then lines of a non-terminal stdin; ``commands`` (chat's) sees
     every reply first."""
 
-    def __init__(self, answers: list[str], lines: Iterator[str] | None, console: Console, commands=None) -> None:
+    def __init__(
+        self,
+        answers: list[str],
+        lines: Iterator[str] | None,
+        console: Console,
+        commands: Callable[[str], bool] | None = None,
+    ) -> None:
         self.answers, self.lines, self.console, self.commands = list(answers), lines, console, commands
 
     def answer(self, question: Question) -> str:
@@ -211,7 +218,7 @@ def event_printer(console: Console, plain: bool = False, outcomes: bool = True) 
     return cast(EventPrinter, on_event)
 
 
-def _vocabulary_order(desc) -> tuple:
+def _vocabulary_order(desc: ObjectDesc) -> tuple:
 
     voc = vocabulary("three" if desc.material else "two")
     return tuple(

@@ -34,6 +34,8 @@ from robotask.core.training.config import LIMITS, REPLAY_FRACTIONS, TrainConfig
 from robotask.core.values.nets import ARCHS, NETWORK_RANGES, NetworkConfig
 
 if TYPE_CHECKING:
+    from typing import Any
+
     from robotask.core.language.training import TranslatorProgress
     from robotask.core.training.loop import Progress
 
@@ -145,7 +147,7 @@ def _values_config(world: str, settings: dict):
     return config
 
 
-def _train_with_bar(config, out: Path, overwrite: bool, fallback: Path | None):
+def _train_with_bar(config: TrainConfig, out: Path, overwrite: bool, fallback: Path | None) -> Any:
     """Train under a progress bar; the first Ctrl-C stops training and keeps what it has, a second stops at once."""
     torch_backend("training", "")
     from robotask.core.training import train_values  # torch: off the path of `train --help`

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import typer
 
@@ -19,6 +20,9 @@ from robotask.cli.options import (
     path_option,
 )
 from robotask.cli.text import visible
+
+if TYPE_CHECKING:
+    from robotask.core.language.model import Translation
 
 
 def read_stdin_lines() -> list[str]:
@@ -39,7 +43,7 @@ def read_stdin_lines() -> list[str]:
     return [line.removesuffix("\r") for line in lines]
 
 
-def _line(tr, as_json: bool) -> str:
+def _line(tr: Translation, as_json: bool) -> str:
     if as_json:
         return json.dumps(tr.as_json())
     if not tr.ok:
