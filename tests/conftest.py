@@ -1,5 +1,6 @@
 import compileall
 import os
+import signal
 import tempfile
 from pathlib import Path
 
@@ -9,6 +10,11 @@ os.environ.setdefault("TRANSFORMERS_OFFLINE", "1")
 os.environ.setdefault("ROBOTASK_CACHE", tempfile.mkdtemp(prefix="robotask-cache-"))
 
 import pytest  # noqa: E402
+
+# A shell starts a background job with Ctrl-C ignored, and every process it starts inherits that: the commands
+# the tests start and interrupt would then never see the interrupt. The tests' processes take it as usual.
+if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 ROOT = Path(__file__).resolve().parents[1]
 
