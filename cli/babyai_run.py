@@ -14,7 +14,7 @@ from rich.table import Table
 from robotask.cli.errors import UsageError
 from robotask.cli.options import EPISODES_PER_JOB, check_output_dir, check_output_file
 from robotask.cli.options import backend as current_backend
-from robotask.cli.render import progress_bar
+from robotask.cli.progress import progress_bar
 from robotask.cli.report import babyai_plot
 from robotask.cli.text import shown
 from robotask.core.artifacts import atomic_write_text

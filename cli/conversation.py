@@ -13,7 +13,7 @@ import typer
 from rich.console import Console
 
 from robotask.cli.errors import CommandError
-from robotask.cli.profile import household
+from robotask.cli.household import household
 from robotask.cli.render import make_console
 from robotask.cli.session import (
     Cancel,

@@ -15,7 +15,7 @@ from rich.text import Text
 from robotask.cli.errors import CommandError, UsageError
 from robotask.cli.models import load_translator, load_values
 from robotask.cli.options import MAX_EPISODES, check_output_dir, check_output_file, value
-from robotask.cli.render import progress_bar
+from robotask.cli.progress import progress_bar
 from robotask.cli.report import write_beyond_report, write_plots, write_report
 from robotask.cli.text import shown
 from robotask.core.artifacts import atomic_write_text

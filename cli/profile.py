@@ -10,6 +10,7 @@ from rich.console import Console
 from rich.table import Table
 
 from robotask.cli.errors import CommandError, UsageError, guarded
+from robotask.cli.household import household
 from robotask.cli.options import (
     PROFILES_OPT,
     Command,
@@ -20,7 +21,7 @@ from robotask.cli.options import (
     value,
 )
 from robotask.cli.text import shown, visible
-from robotask.profiles.preferences import AskSettings, beliefs, class_plans, resolve_settings
+from robotask.profiles.preferences import beliefs, class_plans, resolve_settings
 from robotask.profiles.store import ProfileStore
 
 profile_app = typer.Typer(
@@ -219,17 +220,3 @@ def reset(
             return
     store.reset(user)
     typer.echo(f"deleted the profile of {user}")
-
-
-def household(
-    store: ProfileStore, world: str, user: str, settings: AskSettings
-) -> dict[str, list[dict[str, int]]] | None:
-    """The other users' counts for the pooled prior (None when it is off); a profile that cannot be read is
-    skipped with a warning naming it."""
-    if not settings.population_prior:
-        return None
-
-    def warn(why: str) -> None:
-        typer.echo(f"Warning: {visible(why)}; it is left out of the household prior", err=True)
-
-    return store.population(world, user, on_skip=warn)

@@ -10,7 +10,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from rich.console import Console, Group
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.style import Style
 from rich.text import Text
 
@@ -154,18 +153,3 @@ def make_console(plain: bool = False, **kwargs) -> Console:
     if plain:
         return Console(color_system=None, highlight=False, emoji=False, **kwargs)
     return Console(**kwargs)
-
-
-def progress_bar(console: Console, status: bool = False, transient: bool = False) -> Progress:
-    """The progress bar of long work (episodes, training steps): what, a bar, done of total, time spent and left;
-    with ``status``, a task's ``status`` field after it."""
-    columns = [
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-    ]
-    if status:
-        columns.append(TextColumn("{task.fields[status]}"))
-    return Progress(*columns, console=console, transient=transient)

@@ -11,8 +11,8 @@ from typing import TYPE_CHECKING, Protocol, cast
 from rich.console import Console
 from rich.prompt import Prompt
 
+from robotask.cli.household import household
 from robotask.cli.models import load_translator, load_values
-from robotask.cli.profile import household
 from robotask.cli.render import MOVES, PLAIN_MOVES, moves_line, render_scene
 from robotask.cli.text import echoed, shown
 from robotask.core.attributes import vocabulary

@@ -24,7 +24,7 @@ from robotask.cli.options import (
     path_option,
     value,
 )
-from robotask.cli.render import progress_bar
+from robotask.cli.progress import progress_bar
 from robotask.cli.text import shown
 from robotask.core.artifacts import is_occupied, may_replace
 from robotask.core.backends import torch_backend
