@@ -81,7 +81,6 @@ COLUMNS_EXPLAINED = (
 
 
 def _table(rows: list[dict], seed: int, episodes: int, observe: str) -> Table:
-
     reads = "from its own views" if observe == "view" else "reading the whole grid"
     table = Table(
         title=f"BabyAI, {episodes} episode{'s' if episodes != 1 else ''} a level from seed {seed}, the agent {reads}: "

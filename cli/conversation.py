@@ -81,6 +81,7 @@ def scene_record(env: PickupEnv) -> dict:
 
 
 def say_once(
+    *,
     text: str,
     user: str,
     spec: WorldSpec,
@@ -176,7 +177,6 @@ class Chat:
         models: Path | None,
         checkpoint: Path | None,
     ) -> None:
-
         self.spec, self.world, self.store, self.user, self.settings = spec, spec.world, store, user, settings
         self.strategy, self.plain, self.verbose, self.models, self.checkpoint = (
             strategy,
@@ -275,7 +275,6 @@ class Chat:
 
     def _line(self, text: str) -> bool:
         """One line: a correction of the last pick, a command, or a request; False when the chat ends."""
-
         if self.pending is not None and is_rejection(text):
             pending, self.pending = self.pending, None
             return self._guarded(lambda: self._correct(text, *pending))
@@ -300,7 +299,6 @@ class Chat:
 
     def _guarded(self, act: Callable[[], None]) -> bool:
         """Run one request (``act``); chat's commands typed at its questions end it. False when the chat ends."""
-
         try:
             act()
         except Leave:
@@ -334,7 +332,6 @@ class Chat:
         """Change the last pick the words left open ("no, the blue one": that part of the request narrowed to blue;
         a bare "no": anything it fits but the object picked), from where the robot is now: what it picked up it
         puts down first, what it went to it leaves."""
-
         assert self.session is not None
         voc = self.session.values.voc
         which, picked = ("anchor", done.anchor) if done.anchor_announced is not None else ("obj", done.picked)
@@ -368,7 +365,6 @@ class Chat:
 
 def profile_summary(console: Console, store: ProfileStore, user: str, world: str, settings: AskSettings) -> None:
     """One line per class: the favourite value, its count and what the rule will do."""
-
     profile = store.load(user, world)
     belief = beliefs(profile, settings, household(store, world, user, settings))
     for plan in class_plans(belief.probs, settings.risk):

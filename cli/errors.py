@@ -45,7 +45,6 @@ def exit_code(exc: RobotaskError) -> int:
 
 def fail(exc: RobotaskError) -> typer.Exit:
     """Print ``exc`` as one line on stderr; the Exit to raise."""
-
     typer.echo(f"Error: {visible(one_line(exc))}", err=True)
     return typer.Exit(exit_code(exc))
 

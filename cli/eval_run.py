@@ -74,7 +74,6 @@ LEFT_COLUMNS = ("world", "strategy", "rule", "ambiguity", "simulated user", "the
 
 def _fields(row: Row, dists: dict) -> dict[str, str]:
     """One row of results as the words and numbers shown, by column (the table and the narrow layout share them)."""
-
     the_rule = rule_class(row.rule)
     thesis_row = the_rule.thesis_protocol and row.room == 5 and row.verb == "pick up"
     ref = thesis_accuracy(row.world, row.strategy, row.setting, row.translator, dists) if thesis_row else None
@@ -115,7 +114,6 @@ def _table(title: str, rows: list[tuple[object, dict]]) -> Table:
 
 def _cards(title: str, rows: list[tuple[object, dict]]):
     """The rows for a terminal too narrow for the table: one block per row, every number named beside it."""
-
     parts = [Text(title, style="bold")]
     for row, dists in rows:
         f = _fields(row, dists)
@@ -206,6 +204,7 @@ def show_rows(screen: Console, title: str, rows: list[tuple[object, dict]]) -> N
 
 
 def experiments(
+    *,
     suite: str | None,
     episodes: int,
     runs: int,
@@ -213,7 +212,6 @@ def experiments(
     seed: int,
     the_rule: type[Rule],
     half_life: float,
-    world: str,
     spec: WorldSpec,
     strategy: list[str],
     setting: list[str],
@@ -238,7 +236,7 @@ def experiments(
             (
                 "",
                 EvalConfig(
-                    world=world,
+                    world=spec.world,
                     room=spec.room,
                     distractors=spec.distractors,
                     strategy=s,
@@ -285,7 +283,6 @@ def check_rows(strategy: list[str], setting: list[str], episodes: int, runs: int
 
 def dists(world: str, suite: str | None, given: dict[str, str | None]) -> dict[str, str]:
     """The simulated user's distribution per class that was given (the others are uniform)."""
-
     dists = {k: v for k, v in given.items() if v}
     for k, v in dists.items():
         if v not in DISTRIBUTIONS:

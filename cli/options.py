@@ -80,7 +80,6 @@ Distractors = typer.Option(None, "--distractors", metavar="K", min=0, help=DISTR
 
 def world_spec(world: Any, room: int = 5, distractors: int | None = None) -> WorldSpec:
     """The WorldSpec of the options (InvalidInput saying what does not fit)."""
-
     return WorldSpec(check_world(world), room, -1 if distractors is None else distractors)
 
 

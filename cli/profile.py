@@ -33,7 +33,6 @@ profile_app = typer.Typer(
 
 
 def _store(profiles_dir: Path | None):
-
     return ProfileStore(profiles_dir)
 
 
@@ -63,7 +62,6 @@ def show(
     Example:
       robotask profile show --user alice --world two
     """
-
     world = check_world(world)
     rule = value(rule)
     store = _store(profiles_dir)

@@ -316,7 +316,6 @@ def _windows(curve: list[float], size: int = 10) -> list[float]:
 
 def write_beyond_report(out: Path, results: list) -> Path:
     """The report of ``eval --suite beyond``: calibration, cold start and drift, with their plots."""
-
     out.mkdir(parents=True, exist_ok=True)
     lines = [
         "# robotask evaluation beyond the thesis",

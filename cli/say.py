@@ -44,7 +44,6 @@ CHECKPOINT_OPT = path_option("--checkpoint", "DIR", "A local pretrained T5 check
 
 def _store(profiles_dir: Path | None, user: str):
     """The profile store, checked before any work: a valid name, a readable profile, a folder we can write in."""
-
     check_user(user)
     store = ProfileStore(profiles_dir)
     store.load(user, "two")  # refuse a corrupt profile before anything happens
@@ -93,7 +92,6 @@ def _settings(
     half_life: float | None,
     population_prior: bool,
 ) -> AskSettings:
-
     return resolve_settings(store.settings(user), rule, risk, half_life, population_prior)
 
 
@@ -150,4 +148,18 @@ def say(
     settings = _settings(store, user, rule, risk, half_life, population_prior)
     from robotask.cli.conversation import say_once  # the world, the loop and the models: off `say --help`
 
-    say_once(text, user, spec, seed, strategy, answer, as_json, verbose, plain, store, settings, models, checkpoint)
+    say_once(
+        text=text,
+        user=user,
+        spec=spec,
+        seed=seed,
+        strategy=strategy,
+        answer=answer,
+        as_json=as_json,
+        verbose=verbose,
+        plain=plain,
+        store=store,
+        settings=settings,
+        models=models,
+        checkpoint=checkpoint,
+    )

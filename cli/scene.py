@@ -54,7 +54,6 @@ def scene(
       robotask scene --seed 7 --plain
       robotask scene --room 12 --seed 3
     """
-
     from robotask.core.world import sample_scene
 
     spec = world_spec(world, room, distractors)

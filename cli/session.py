@@ -56,7 +56,6 @@ class Cancel(ChatCommand):
 
 def _leave_on_quit(reply: str) -> str:
     """A person who answers a question of ``say`` with 'quit' wants to leave."""
-
     if reply.strip().lower() in QUIT_WORDS:
         raise NoAnswer("you asked to leave")
     return reply
@@ -104,7 +103,6 @@ class LineUser:
         self.answers, self.lines, self.console, self.commands = list(answers), lines, console, commands
 
     def answer(self, question: Question) -> str:
-
         if question.kind == QuestionKind.PICK:  # said, not asked: no answer is taken for it
             self.console.print(f"[bold cyan]robot[/]: {shown(question)}")
             return ""
@@ -219,7 +217,6 @@ def event_printer(console: Console, plain: bool = False, outcomes: bool = True) 
 
 
 def _vocabulary_order(desc: ObjectDesc) -> tuple:
-
     voc = vocabulary("three" if desc.material else "two")
     return tuple(
         voc.attribute_class(c).values.index(desc.get(c))
@@ -296,7 +293,6 @@ class Session:
         """Carry out ``text`` (or the ``request`` already read from it) with ``person`` answering; returns the
         outcome and whether the profile was updated. ``defer_said``: a pick said rather than asked about is left
         for :meth:`record`, once the person goes on without correcting it."""
-
         profile = self.store.load(self.user, self.world)
         belief = beliefs(profile, self.settings, household(self.store, self.world, self.user, self.settings))
         show = event_printer(self.console, self.plain, outcomes) if not self.quiet else None
@@ -336,7 +332,6 @@ class Session:
         return outcome, self.record(outcome)
 
     def _understood(self, tr: Translation) -> None:
-
         request = request_of(tr, self.values.voc)
         if request is None:
             return

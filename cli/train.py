@@ -119,7 +119,6 @@ def train_values_cmd(
 
 def _values_config(world: str, settings: dict):
     """The training configuration of the options, checked where the options' own ranges cannot tell."""
-
     network_names = {f.name for f in dataclasses.fields(NetworkConfig)}
     network = NetworkConfig(**{k: value(v) for k, v in settings.items() if k in network_names})
     config = TrainConfig(

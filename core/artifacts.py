@@ -174,9 +174,8 @@ def manifest_header(kind: str, schema_version: int, world: str, config: Any) -> 
 
 
 def versions(*packages: str) -> dict[str, str]:
-    """The versions a trained artifact records: robotask, torch, Python and ``packages`` (imported by
-    name)."""
-    # every caller (a training) has imported them already
+    """The versions a trained artifact records: robotask, torch, Python and ``packages`` (by name; every caller is
+    a training, which has imported them already)."""
     found = {"robotask": VERSION} | {name: importlib.import_module(name).__version__ for name in ("torch", *packages)}
     return {**found, "python": platform.python_version()}
 
@@ -326,7 +325,6 @@ def check_fields(
 
 def check_header(manifest: dict, path: Path, kind: str, schema_version: int, world: str | None) -> str:
     """Check kind, schema version and world of a manifest; returns its world."""
-
     if manifest.get("kind") != kind:
         raise ArtifactError(f"{path}: field 'kind' is {manifest.get('kind')!r}, not {kind!r}")
     version = manifest.get("schema_version")

@@ -20,7 +20,6 @@ if TYPE_CHECKING:
 
 def matches(expr: Expr, desc: ObjectDesc, voc: Vocabulary) -> bool:
     """Whether the object ``desc`` satisfies the Boolean expression ``expr`` (logic on the descriptor)."""
-
     if isinstance(expr, Token):
         return voc.satisfies(desc, expr.name)
     if isinstance(expr, Not):

@@ -20,13 +20,12 @@ from typing import TYPE_CHECKING, ClassVar
 
 from robotask.core.attributes import ObjectDesc, Vocabulary
 from robotask.core.errors import InvalidInput
-from robotask.core.expr import Token, conjoin
+from robotask.core.expr import Expr, Token, conjoin
 from robotask.core.population import yielding
 from robotask.core.questions import OBJECTS, Probs, differing_classes, object_probabilities, options, plan
 from robotask.core.resolve import profile_choice
 
 if TYPE_CHECKING:
-    from robotask.core.expr import Expr
     from robotask.core.loop.interaction import Interaction
     from robotask.core.profile import Profile
     from robotask.core.strategies import Choice
@@ -117,7 +116,6 @@ class ThesisRule(Rule):
     thesis_protocol = True
 
     def choose(self, loop: Interaction, expr: Expr, cands: list[ObjectDesc], confident_only: bool) -> Choice:
-
         voc = loop.voc
         chosen, _ = profile_choice(cands, voc, loop.profile, confident_only=confident_only)
         remaining = [c for c in cands if all(c.get(k) == v for k, v in chosen.items())]

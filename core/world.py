@@ -311,7 +311,6 @@ def symbolic_grid(world: str, codes: np.ndarray, pos: tuple[int, int], direction
 @cache
 def _symbol_table(world: str) -> np.ndarray:
     """(code, 3): the symbolic (object, colour, material) of every layout code."""
-
     voc = vocabulary(world)
     table = np.zeros((FIRST_OBJECT + len(voc.goals), 3), dtype=np.uint8)
     table[EMPTY, 0] = OBJECT_TO_IDX["empty"]
@@ -492,7 +491,6 @@ def reset_to_a_scene_for(env: PickupEnv, expr: Expr | None, rng: random.Random, 
         rng: a ``random.Random`` that draws the seeds.
         draws: scenes tried before the last one is kept as it is.
     """
-
     for _ in range(draws):
         seed = rng.randrange(2**31)
         env.reset(seed=seed)

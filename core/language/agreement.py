@@ -49,7 +49,6 @@ def attribute_exception(reader: Expr | None) -> bool:
     differs, the reader's reading of this shape was right in all 171 differing cases of training's held-out
     examples (5400 per world; 45 of them below the agreement threshold), the T5's known weakness being negation
     inside a phrase."""
-
     if not isinstance(reader, And):
         return False
     positive = [o for o in reader.operands if isinstance(o, Token)]
@@ -70,7 +69,6 @@ def plain_construction(reader: Expr | None, text: str, exactly: bool, voc: Vocab
     Measured before it was used (see the README): on training's and the bench's held-out examples the reader was
     right in all 73 such differing cases without a typo (the wrong ones each misread a typo), and on the outside
     set's batches 1-14 in all 58."""
-
     if not exactly or reader is None:
         return False
 
@@ -100,7 +98,6 @@ def impossible_against(t5: Expr | None, reader: Expr | None, asks_or: bool, voc:
     T5's known weakness (the scope of OR over noun phrases) against a construction the reader handles, so the T5's
     reading is no evidence against the reader's. Measured on held-out examples and on the outside set before it
     was used: every such reader's reading was right (see the README)."""
-
     if t5 is None or not isinstance(reader, Or) or not asks_or:
         return False
     return not any(truth_table(t5, voc, False)) and any(truth_table(reader, voc, False))
@@ -108,7 +105,6 @@ def impossible_against(t5: Expr | None, reader: Expr | None, asks_or: bool, voc:
 
 def reading_symbols(expression: Expr | None, no_preference: bool, voc: Vocabulary) -> list[str]:
     """The output symbols of a reading, as the T5 would write it (canonical form; ANY for no preference)."""
-
     if no_preference or expression is None:
         return ["ANY"]
     return target_symbols(str(canonical(expression, voc)))
@@ -118,7 +114,6 @@ def reading_likelihood(translator: Any, texts: list[str], readings: list[list[st
     """Per text, the least probability the T5 gives a symbol of ``readings`` (the end included), teacher-forced
     under the world's symbols (as in training; the decoder's per-text rules are left out, so a reading the rules
     would rule out is still scored). 0.0 where a reading holds a symbol the T5 cannot write."""
-
     if not texts:
         return []
     ids = [[translator.symbol_ids.get(s) for s in r] + [EOS] for r in readings]
@@ -180,7 +175,6 @@ def differing_readings(translator: Any, examples: Any) -> tuple[list[float], lis
     """On examples with a known meaning: for each whose T5 and reader readings differ (the reader having one), the
     :func:`support` of the reader's reading and whether that reading is the meaning. The examples go through
     :meth:`Translator.translate_many` as any request does, every differing reading given its support."""
-
     voc, kept = translator.voc, translator.agreement_threshold
     translator.agreement_threshold = 0.0  # a threshold to calibrate: every differing reading gets its support
     supports, right = [], []

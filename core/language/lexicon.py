@@ -138,7 +138,6 @@ class WordChecker:
     attribute word of the wider world ("pink" is not a typo of "pick")."""
 
     def __init__(self, voc: Vocabulary) -> None:
-
         self.voc = voc
         self.known = lexicon(voc) | set(word_forms(voc))  # the corpus' words and every form the reader knows
 
@@ -160,7 +159,6 @@ class WordChecker:
     def _forms(self) -> dict[str, str]:
         """Each word form that names an attribute value (the reader's: plurals of types, 'gray', 'metallic', ...) ->
         its base-task token."""
-
         return {form: self.voc.token_of(value) for form, (_, value) in word_forms(self.voc).items()}
 
     def named_tokens(self, text: str) -> set[str]:
@@ -232,7 +230,6 @@ class WordChecker:
     def _elsewhere(self, unknown: list[str]) -> str:
         """A hint where an unknown word names an attribute value of another world ("metal" in the two-attribute
         world)."""
-
         for world, voc in WORLDS.items():
             if voc.world == self.voc.world:
                 continue

@@ -419,7 +419,6 @@ class Translator:
         """The support of the reader's reading of each of ``rows`` (:func:`agreement.support`: the T5's likelihood
         of it or the T5's doubt about its own); none where no agreement threshold was calibrated. Every reading
         that gets here has an expression or says no preference (the others were refused before the T5 ran)."""
-
         if not rows or self.agreement_threshold > 1:
             return {}
         symbols = [reading_symbols(readings[i].expression, readings[i].no_preference, self.voc) for i in rows]
@@ -522,7 +521,6 @@ class Translator:
         )
 
     def same_meaning(self, model: Translation, reading: Reading) -> bool:
-
         return truth_table(model.expression, self.voc, model.no_preference) == truth_table(
             reading.expression, self.voc, reading.no_preference
         )
@@ -565,7 +563,6 @@ class Translator:
     def load(cls, path: str | Path, world: str | None = None, backend: Backend | str = Backend.NUMPY) -> Translator:
         """Load a translator folder written by ``robotask train translator``, run by ``backend``: numpy
         (:class:`T5Arrays`, no torch import) or torch (:class:`~.t5_lite.T5Lite`); neither imports transformers."""
-
         path = Path(path)
         manifest = read_manifest(path, [WEIGHTS], "translator")
         voc = vocabulary(check_translator_manifest(manifest, path / "manifest.json", world))

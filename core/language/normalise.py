@@ -175,7 +175,6 @@ class Normaliser:
     @cached_property
     def forms(self) -> dict[str, tuple[str, str]]:
         """Each word form that names an attribute value -> (class, value): values, plurals, synonyms."""
-
         return word_forms(self.voc)
 
     def words(self, text: str) -> list[str]:

@@ -80,7 +80,6 @@ def task_of(meaning: str) -> tuple[str, str, str | None, str | None]:
 
 def truth(world: str, expr: Expr | None = None, anything: bool = False) -> tuple[bool, ...]:
     """The truth table of ``expr`` over every object of ``world`` (:func:`robotask.core.resolve.truth_table`)."""
-
     return truth_table(expr, vocabulary(world), anything)
 
 

@@ -129,14 +129,10 @@ class TorchT5:
         return self.model(encoder_outputs=encoded, attention_mask=m, decoder_input_ids=dec).logits.numpy()
 
 
-__all__ = ["LITE_KEYS", "T5Lite", "TorchT5", "expected_shapes", "lite_config", "shape_mismatch"]
-
-
 def _sort_header_metadata(path: Path) -> None:
     """Put the ``__metadata__`` of a safetensors file (the names of tied weights, which ``save_model`` lists in
     an order that varies from process to process) in sorted order, so that the same weights give the same bytes
     and the same checksum. The header keeps its length: its entries are only reordered."""
-
     data = bytearray(path.read_bytes())
     n = int.from_bytes(data[:8], "little")
     header = json.loads(data[8 : 8 + n])
@@ -157,3 +153,6 @@ def save_weights(model: Any, path: Path) -> None:
     else:
         save_model(model, str(path))
         _sort_header_metadata(path)
+
+
+__all__ = ["LITE_KEYS", "T5Lite", "TorchT5", "expected_shapes", "lite_config", "save_weights", "shape_mismatch"]

@@ -288,7 +288,6 @@ def _mend_verb(said: str) -> str:
     """The request with its verb mended where the verb (after any polite words) is one wrong, missing or swapped
     letter away from exactly one verb of going, putting or dropping and from no verb of fetching ("pur the key next
     to the ball", "dorp it", "wlak to the box"): a verb lost to a typo would turn the request into a pickup."""
-
     polite = re.match(_POLITE, said.lower())  # it matches the empty string too
     start = polite.end() if polite else 0
     found = re.match(r"[a-z]+", said[start:].lower())

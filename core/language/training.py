@@ -235,7 +235,6 @@ def _measure(
     """Exact match on the training, held-out and grammar held-out examples (by family), the confidence threshold
     (a quantile of the held-out confidences of correct translations) and the calibrated agreement threshold; the
     translator takes both thresholds."""
-
     train_acc, _, _ = exact_match(translator, train[:2000])
     held_acc, confs, right = exact_match(translator, held_out)
     grammar_acc, _, grammar_right = exact_match(translator, grammar_held_out)

@@ -510,7 +510,6 @@ def place_cells(
 def _farthest_cells(values: Values, codes: np.ndarray, pose: tuple[int, int, int], expr: Expr) -> np.ndarray:
     """The cells of the objects the words fit that take the most steps to face from ``pose``, by the network's map
     of which cells can be entered."""
-
     wanted = values.matching_cells(codes, expr).reshape(-1)
     geo = room_geometry(codes.shape[0])
     passable = values.passable_cells(codes).reshape(-1)[geo.front_cell]

@@ -92,7 +92,6 @@ def make(level: str) -> Any:
 
 def check_level(level: str) -> str:
     """The level's id, after checking that robotask can read its room (one room of box / ball / key objects)."""
-
     name = level_id(level)
     env = make(name)
     with _quiet():
@@ -127,7 +126,6 @@ class Episode:
 
 
 def _shortest(env: Any, verb: Any) -> int | None:
-
     base = env.unwrapped
     instr = base.instrs
     desc = getattr(instr, "desc", None)
@@ -152,7 +150,6 @@ OBSERVE = ("view", "grid")
 def play(agent: Any, level: str, seed: int, observe: str = "grid") -> Episode:
     """One episode of ``level`` from ``seed``: the agent from the level's own mission (from its own views, or
     reading the whole grid), then the bot on the same seed; success is the level's own reward (its verifier)."""
-
     env = make(level)
     with _quiet():
         obs, _ = env.reset(seed=seed)
@@ -181,7 +178,6 @@ def play(agent: Any, level: str, seed: int, observe: str = "grid") -> Episode:
 
 def _play_from_views(agent: Any, env: Any, obs: dict, ep: Episode) -> None:
     """The episode as the observation policy plays it: each action from the observation alone."""
-
     policy = agent.policy()
     reward = 0.0
     try:

@@ -111,7 +111,6 @@ def say_expression(expr: Expr, voc: Vocabulary) -> str:
 def named_classes(expr: Expr, voc: Vocabulary) -> list[str]:
     """The classes whose value ``expr`` states outright: its tokens, or those of a top-level AND (a value under
     NOT or inside OR names no single value)."""
-
     parts = expr.operands if isinstance(expr, And) else (expr,)
     return [voc.token_class[p.name] for p in parts if isinstance(p, Token)]
 
@@ -144,6 +143,5 @@ def describe_request(request: Request, voc: Vocabulary) -> str:
 
 def _is_anything(expr: Expr, voc: Vocabulary) -> bool:
     """Whether ``expr`` is any object at all (one of the types)."""
-
     types = {t for t, c in voc.token_class.items() if c == "type"}
     return isinstance(expr, Or) and {o.name for o in expr.operands if isinstance(o, Token)} == types

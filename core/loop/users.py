@@ -48,7 +48,6 @@ class SimulatedUser:
         self.phrase = phrase or (lambda value: value)
 
     def answer(self, question: Question) -> str:
-
         if question.kind in (QuestionKind.CONFIRM, QuestionKind.PICK):  # turned down when it is not the one
             return "" if question.pick == self.wanted else "no"
         if question.kind == QuestionKind.CONFIRM_READING:
