@@ -35,6 +35,7 @@ ACTION_WORDS = {
     Action.FORWARD: "forward",
     Action.PICKUP: "pickup",
     Action.DROP: "drop",
+    Action.TOGGLE: "toggle",
 }
 """The word of each action a move line shows (the keys of ``cli.render.MOVES``)."""
 

@@ -39,6 +39,8 @@ class Verb(str, Enum):  # noqa: UP042 (str() stays the member name, as the code 
     """Pick the object up and drop it in a cell next to the anchor (BabyAI's ``PutNextInstr``)."""
     DROP = "drop"
     """Put down what the robot carries, in the cell in front of it."""
+    OPEN = "open"
+    """Toggle a door so that it is open (BabyAI's ``OpenInstr``): doors only."""
 
 
 class Place(str, Enum):  # noqa: UP042 (str() stays the member name, as the code expects)
@@ -230,11 +232,13 @@ def _strip_place(text: str) -> tuple[str, Place | None, str | None]:
     found = _NEXT_TO.search(text)
     if found:
         return text[: found.start()].strip(" ,"), Place.NEXT_TO, found.group("anchor").strip(" ,")
-    obj, place = _strip_simple_place(text)
+    obj, place = strip_simple_place(text)
     return obj, place, None
 
 
-def _strip_simple_place(text: str) -> tuple[str, Place | None]:
+def strip_simple_place(text: str) -> tuple[str, Place | None]:
+    """The phrase without a place that needs no anchor (relative to the agent, in the picture, by distance), and
+    that place (None: there is none)."""
     for place, pattern in (*_PLACES, *_PICTURE):
         found = re.search(
             rf"\s*,?\s*(?:that is |which is |that's |which's )?(?:right |just |directly |straight )?"
@@ -319,7 +323,7 @@ def read_task(text: str) -> Task:
     if refused and not (put and refused.group("verb") == "move") and not _GO_TO.match(low):
         return Task(Verb.PICK_UP, said, refused=refused.group("verb"))
     if put:
-        obj, place = _strip_simple_place(said[put.start("x") : put.end("x")])
+        obj, place = strip_simple_place(said[put.start("x") : put.end("x")])
         return Task(Verb.PUT_NEXT_TO, obj, place, said[put.start("y") : put.end("y")].strip(" ,"))
     if _DROP.match(low):
         return Task(Verb.DROP, "")

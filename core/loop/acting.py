@@ -244,7 +244,15 @@ class Actor:
     # --- acting -----------------------------------------------------------------------------------------------
 
     def take(self, out: Outcome, action: int) -> Generator[Step, Any, None]:
-        """Take one action, counting it."""
+        """Take one action, counting it. A step forward into a door the layout shows as floor (a closed door, or a
+        locked one while holding its key) toggles the door first, then steps if the door opened."""
+        shut = getattr(self.room, "shut_ahead", None)
+        if action == Action.FORWARD and shut is not None and shut():
+            yield Act(int(Action.TOGGLE))
+            out.steps += 1
+            self.emit(EventKind.STEP, ACTION_WORDS[Action.TOGGLE], action=int(Action.TOGGLE))
+            if shut() or out.steps >= self.budget:
+                return
         yield Act(int(action))
         out.steps += 1
         self.emit(EventKind.STEP, ACTION_WORDS[Action(action)], action=int(action))
@@ -257,6 +265,7 @@ class Actor:
         goal: int | None,
         region: Region | None,
         anchor: tuple[Expr, Region | None] | None = None,
+        marks: Region | None = None,
     ) -> Generator[Step, Any, bool]:
         """Follow the learned values towards ``target`` (in ``region``) until ``finish`` is done: facing it (go to),
         holding an object (pick up), or, with ``anchor`` (its expression and cells), dropping what is held in a
@@ -264,11 +273,18 @@ class Actor:
         words fit can be reached (the loop says which).
 
         ``goal``: the target is that one goal in the true layout, and its action values are asked for alone (the
-        thesis' loop). Where the agent comes back to a state, it takes the best action it has not yet taken there."""
+        thesis' loop). ``marks``: the target is facing one of these cells (a door), as the learned values of a
+        marker put in each lead (``target`` aside). Where the agent comes back to a state, it takes the best action it
+        has not yet taken there."""
         tried: dict[tuple[bytes, bytes], set[int]] = {}
         holding_blocker, turns = False, 0
-        view_of = self._marker_view(anchor) if anchor is not None else (lambda c: self.view(c, region))
-        aim = self._marker() if anchor is not None else target
+        if marks is not None:
+            view_of: Callable[[np.ndarray], np.ndarray] = lambda c: self._marks_view(c, marks(c))  # noqa: E731
+        elif anchor is not None:
+            view_of = self._marker_view(anchor)
+        else:
+            view_of = lambda c: self.view(c, region)  # noqa: E731
+        aim = self._marker() if anchor is not None or marks is not None else target
         while out.steps < self.budget:
             codes, pose, _ = self.state()
             left = self.budget - out.steps
@@ -345,6 +361,25 @@ class Actor:
         view[marks] = FIRST_OBJECT + _MARKER
         return view
 
+    def facing(self, cells: Region) -> bool:
+        """Whether the agent faces one of ``cells`` (of the layout now)."""
+        x, y, d = self.room.pose()
+        return bool(cells(self.room.codes())[x + DIR_VEC[d][0], y + DIR_VEC[d][1]])
+
+    def can_face(self, cells: Region) -> bool:
+        """Whether the learned values find a way to face one of ``cells`` in what is seen (no object moved)."""
+        codes, pose, _ = self.state()
+        marks = cells(codes)
+        return bool(marks.any()) and self._reachable(self._marks_view(codes, marks), pose, self._marker(), self.budget)
+
+    def _marks_view(self, codes: np.ndarray, marks: np.ndarray) -> np.ndarray:
+        """The layout with a marker object in each of the ``marks`` cells; the objects like the marker are walls (the
+        others stay what they are, so that one in the way can be moved)."""
+        view = codes.copy()
+        view[codes == FIRST_OBJECT + _MARKER] = WALL
+        view[marks] = FIRST_OBJECT + _MARKER
+        return view
+
     def look(self, out: Outcome, tried: dict[tuple[bytes, bytes], set[int]]) -> Generator[Step, Any, bool]:
         """One step towards the nearest place where the agent can see more: the unknown cells next to cells seen to
         be free are markers in a view where every object is a wall, and the learned values of the marker lead there
@@ -370,6 +405,14 @@ class Actor:
             return False
         yield from self.take(out, action)
         return True
+
+    def marker(self) -> Expr:
+        """The expression of the marker object of the views that lead to cells rather than objects."""
+        return self._marker()
+
+    def goal_expression(self, desc: ObjectDesc) -> Expr:
+        """The conjunction of every attribute of ``desc`` (one goal)."""
+        return full_expression(desc, self.voc)
 
     def _marker(self) -> Expr:
         return full_expression(self.voc.goals[_MARKER], self.voc)
@@ -485,6 +528,8 @@ def place_cells(
             for y in (1, inner):
                 ok[x, y] = True
         return ok
+    if place.relative_to_agent:
+        return relative_cells(codes.shape, place, pose)
     if expr is None:
         raise ValueError(f"the place {place.value!r} needs the expression of what the words fit")
     if place is Place.FARTHEST:
@@ -498,10 +543,15 @@ def place_cells(
         line = coords.max() if sign > 0 else coords.min()
         index = np.arange(codes.shape[axis])
         return np.broadcast_to((index == line)[:, None] if axis == 0 else (index == line)[None, :], codes.shape).copy()
+    raise ValueError(f"no cells for the place {place.value!r}")
+
+
+def relative_cells(shape: tuple[int, ...], place: Place, pose: tuple[int, int, int]) -> np.ndarray:
+    """(side, side) Boolean: the cells on the agent's left, right, in front or behind, as seen from ``pose``."""
     x0, y0, d = pose
     d1 = DIR_VEC[d]
     d2 = (-d1[1], d1[0])
-    xs, ys = np.meshgrid(np.arange(codes.shape[0]), np.arange(codes.shape[1]), indexing="ij")
+    xs, ys = np.meshgrid(np.arange(shape[0]), np.arange(shape[1]), indexing="ij")
     vx, vy = xs - x0, ys - y0
     along, across = vx * d1[0] + vy * d1[1], vx * d2[0] + vy * d2[1]
     return {Place.LEFT: across < 0, Place.RIGHT: across > 0, Place.FRONT: along > 0, Place.BEHIND: along < 0}[place]

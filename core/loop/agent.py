@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Generator
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -29,11 +30,13 @@ from robotask.core.backends import Backend, set_threads
 from robotask.core.dynamics import ACTION_WORDS, Action
 from robotask.core.errors import RobotaskError
 from robotask.core.kinds import Outcome, Status
+from robotask.core.language.mission import clauses, door_clause
 from robotask.core.language.model import Translation, Translator
 from robotask.core.language.task import Task, Verb, read_task
 from robotask.core.loop.acting import Act, Step
 from robotask.core.loop.batching import Values, answer
 from robotask.core.loop.interaction import Interaction
+from robotask.core.loop.request import Request
 from robotask.core.loop.seen import ObservationError, SeenMap
 from robotask.core.loop.users import NoUser
 from robotask.core.profile import Profile
@@ -84,7 +87,7 @@ class Agent:
         if task.refused is not None:
             raise Refusal(
                 f"I can't {task.refused} things: I can pick them up, go to them, put them next to "
-                "another object and drop them",
+                "another object, drop them and open doors",
                 Status.UNSUPPORTED_VERB,
             )
         if not tr.ok:
@@ -92,6 +95,20 @@ class Agent:
         if tr.confirm:
             raise Refusal(f"I am not sure what {instruction!r} means (my two readings differ)", Status.UNSURE)
         return tr
+
+    def read_mission(self, mission: str) -> list[Clause]:
+        """The clauses of a BabyAI mission in the order they are carried out ("A, then B", "A after you B", "A and
+        B"; :func:`robotask.core.language.mission.clauses`), each read once: a door clause by its colour and place,
+        any other through the translator. A :class:`Refusal` names the first clause that cannot be done."""
+        read = []
+        for text in clauses(mission):
+            door = door_clause(text)
+            if door is not None:
+                read.append(Clause(text, Task(door.verb, text), None, Request(door.verb, None, door=door)))
+                continue
+            tr = self.read(text)
+            read.append(Clause(text, tr.task or read_task(text), tr, None))
+        return read
 
     def policy(self, horizon: int = HORIZON) -> Policy:
         """The agent as a policy driven by observations alone (see :class:`Policy`)."""
@@ -134,7 +151,7 @@ class Policy:
         mission = obs.get("mission")
         if not isinstance(mission, str):
             raise ObservationError(f"the observation's mission is {mission!r}, not text")
-        tr = self.agent.read(mission)
+        parts = self.agent.read_mission(mission)
         values = self.agent.values.serving(WorldSpec(self.agent.voc.world, 5, 0, self.horizon))
         loop = Interaction(
             None,
@@ -145,8 +162,9 @@ class Policy:
             "q",
             max_steps=self.horizon,
             seen=self._map,
+            places_from_start=True,
         )
-        self.plan = Plan(values, tr.task or read_task(mission), loop.decisions(mission, translation=tr))
+        self.plan = Plan(values, parts[-1].task, _in_turn(loop, parts))
         self._last = None
 
     def act(self, obs: dict) -> int:
@@ -159,6 +177,28 @@ class Policy:
             self.plan.observe(False, False)
         self._last = self.plan.act()
         return self._last
+
+
+@dataclass(frozen=True)
+class Clause:
+    """One clause of a mission, read: its words, its task, and its translation or (a door) its request."""
+
+    text: str
+    task: Task
+    translation: Translation | None
+    request: Request | None
+
+
+def _in_turn(loop: Interaction, parts: list[Clause]) -> Generator[Step, Any, Outcome]:
+    """The loop's decisions for each clause in turn, in what the agent has seen so far; the first clause not done
+    ends the mission (its outcome)."""
+    out: Outcome | None = None
+    for part in parts:
+        out = yield from loop.decisions(part.text, translation=part.translation, request=part.request)
+        if out.status != Status.DONE:
+            break
+    assert out is not None
+    return out
 
 
 class _State:

@@ -90,16 +90,30 @@ def make(level: str) -> Any:
     return gym.make(level_id(level), disable_env_checker=True)
 
 
-def check_level(level: str) -> str:
-    """The level's id, after checking that robotask can read its room (one room of box / ball / key objects)."""
+SEEN_TYPES = ("wall", "door", "key", "ball", "box")
+"""What the agent can tell apart in its views (besides floor): the rooms, mazes, doors and objects of BabyAI."""
+
+
+def check_level(level: str, observe: str = "grid") -> str:
+    """The level's id, after checking that robotask can play it: from its views, any level of walls, doors and
+    box / ball / key objects; reading the whole grid, one room of box / ball / key objects."""
     name = level_id(level)
     env = make(name)
     with _quiet():
         env.reset(seed=0)
+    grid = env.unwrapped.grid
+    if observe == "view":
+        kinds = {cell.type for cell in grid.grid if cell is not None} - set(SEEN_TYPES)
+        if kinds:
+            raise UnsupportedLevel(
+                f"{name}: it holds {' and '.join(sorted(kinds))}: robotask plays rooms and mazes of walls, doors, "
+                "boxes, balls and keys"
+            )
+        return name
     try:
-        layout_of_grid(env.unwrapped.grid, vocabulary("two"))
+        layout_of_grid(grid, vocabulary("two"))
     except UnsupportedRoom as exc:
-        raise UnsupportedLevel(f"{name}: {exc}") from None
+        raise UnsupportedLevel(f"{name}: {exc}; play it from the agent's views (--observe view)") from None
     return name
 
 
@@ -255,7 +269,7 @@ def run(
     and for the bot; ``observe``: what the agent reads (see :data:`OBSERVE`). With ``jobs`` > 1 the episodes are
     played by that many worker processes, each with its own agent from ``make_agent``; every episode depends on its
     level and seed alone, so the results are the same as with one process (but for the times of decisions)."""
-    names = [check_level(level) for level in levels]
+    names = [check_level(level, observe) for level in levels]
     played = [(name, seed + i) for name in names for i in range(episodes)]
     if jobs <= 1 or make_agent is None or len(played) <= EPISODES_PER_TASK:
         agent = agent if agent is not None or make_agent is None else make_agent()

@@ -23,6 +23,7 @@ from robotask.core.language.task import Place, Verb
 from robotask.core.loop.acting import Act, Actor, Environment, Region, Room, RoomView, Step, both, full_expression
 from robotask.core.loop.batching import ValueRequest, Values, drive
 from robotask.core.loop.dialogue import Dialogue
+from robotask.core.loop.doors import Doorway
 from robotask.core.loop.phrasing import (
     correction_text,
     describe_expression,
@@ -112,6 +113,9 @@ class Interaction:
     seen: RoomView | None = None
     """What the agent has seen of the room, where it acts from its observations (default: the whole grid of
     ``env``)."""
+    places_from_start: bool = False
+    """Places ("on your left") refer to the pose the agent had when the loop was made, for every request it carries
+    out (BabyAI's meaning for the clauses of one mission), not to its pose when each request is given."""
 
     def __post_init__(self) -> None:
         self.voc: Vocabulary = self.values.voc
@@ -121,6 +125,7 @@ class Interaction:
             raise ValueError("an interaction needs an environment, or what the agent has seen of one")
         self.room: RoomView = self.seen if self.seen is not None else Room(cast(Environment, self.env), self.voc)
         self.actor = Actor(self.room, self.values, self.budget, self._emit)
+        self.doorway = Doorway(self.actor, self.room, self._fetch)
         self.outcome = Outcome("", None, [])
         self.talk = self._dialogue()
         self._answered_cells: Region | None = None
@@ -170,7 +175,8 @@ class Interaction:
         """The loop itself: yields value requests and the actions to take (:class:`Act`), returns the outcome."""
         out = self.outcome = Outcome(instruction, None, [])
         self.talk = self._dialogue()
-        self.actor.start_here()
+        if not self.places_from_start:
+            self.actor.start_here()
         self._answered_cells, self._put_reason, self._must_ask = None, None, False
         if request is None and expression is not None:
             request = Request(Verb.PICK_UP, Part(expression))
@@ -180,7 +186,9 @@ class Interaction:
                 return out
         self.request = request
         out.verb = request.verb.value
-        if request.verb is Verb.DROP:
+        if request.door is not None:
+            yield from self.doorway.carry_out(out, request.door)
+        elif request.verb is Verb.DROP:
             yield from self._drop()
         elif self._refused(request):
             pass
@@ -269,12 +277,16 @@ class Interaction:
         partial = self.room.frontier() is not None
         while True:
             if partial and not self.actor.glimpses(expr, region):  # nothing like it seen yet: look further
-                if (yield from self.actor.look(self.outcome, tried)):
+                if (yield from self.actor.look(self.outcome, tried)) or (
+                    yield from self.doorway.unlock_any(self.outcome)
+                ):
                     continue
             cands = yield from self.actor.candidates(expr, self.budget - self.outcome.steps, region)
             if cands or not partial or self.actor.can_clear(expr, region):
                 return cands  # reachable, or the way is blocked by an object that can be moved
-            if not (yield from self.actor.look(self.outcome, tried)):  # seen, but the way there is not: look on
+            if not (yield from self.actor.look(self.outcome, tried)) and not (
+                yield from self.doorway.unlock_any(self.outcome)
+            ):  # seen, but the way there is not: look on, or open a locked door with its key
                 return cands
 
     def _elsewhere(
@@ -487,6 +499,10 @@ class Interaction:
         if picked:
             self._answered_cells = self.actor.pinned(cells)
         return picked
+
+    def _fetch(self, desc: ObjectDesc) -> Generator[Step, Any, bool]:
+        """Pick up an object like ``desc`` (a key for a locked door), as any pickup is carried out."""
+        return (yield from self._object(Request(Verb.PICK_UP, Part(full_expression(desc, self.voc)))))
 
     # --- holding, dropping, putting -------------------------------------------------------------------------------
 

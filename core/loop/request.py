@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 
 from robotask.core.attributes import Vocabulary
 from robotask.core.expr import Expr, Or, Token, canonical
+from robotask.core.language.mission import DoorClause
 from robotask.core.language.task import Place, Verb, indifferent
 
 if TYPE_CHECKING:
@@ -34,11 +35,13 @@ class Request:
     verb: Verb
     obj: Part | None
     anchor: Part | None = None
+    door: DoorClause | None = None
+    """The door the request names ("open the red door"; ``obj`` is None then)."""
 
     @property
     def held(self) -> bool:
         """The object is what the robot carries (drop; "put it next to the box")."""
-        return self.obj is None
+        return self.obj is None and self.door is None
 
     def narrowed(self, which: str, expr: Expr) -> Request:
         """The request with the part ``which`` ('obj' or 'anchor') narrowed to ``expr``."""

@@ -16,6 +16,10 @@ from robotask.core.errors import InvalidInput
 
 UNSEEN = 255
 """The code of a cell never seen (never shown to the network: unknown cells are walls in the layout)."""
+SHUT, LOCKED = 254, 253
+"""The codes of a closed door and of a locked one in the map. The layout shows a closed door as floor (a toggle
+opens it on the way: :meth:`SeenMap.shut_ahead`) and a locked one as a wall, or as floor while the agent holds a
+key of its colour; an open door is floor. Neither lets the agent see what lies behind it."""
 CANVAS = 96
 """Cells per side of the map (the agent starts in the middle): room enough for any minigrid room."""
 
@@ -33,6 +37,10 @@ _OBJECTS = {
     10: "agent",
 }
 _COLOURS = {0: "red", 1: "green", 2: "blue", 3: "purple", 4: "yellow", 5: "grey"}
+
+
+_OPAQUE = (WALL, SHUT, LOCKED)
+"""What hides the cells behind it (minigrid's ``see_behind``)."""
 
 
 class ObservationError(InvalidInput):
@@ -75,6 +83,8 @@ class SeenMap:
         self.x = self.y = CANVAS // 2
         self.d = 0
         self.held: ObjectDesc | None = None
+        self.doors: dict[tuple[int, int], tuple[str, int]] = {}
+        """The doors seen, by map cell: (colour, state), minigrid's states (0 open, 1 closed, 2 locked)."""
         self._crop: tuple[int, int, int] | None = None  # (x0, y0, side) of the layout, while nothing new is seen
 
     # --- keeping the map ----------------------------------------------------------------------------------------
@@ -83,6 +93,8 @@ class SeenMap:
         """Start from the first observation of an episode."""
         image, self.d = check_observation(obs)
         self.cells[:] = UNSEEN
+        self.doors = {}
+        self.held = None
         self.x = self.y = CANVAS // 2
         self._see(image)
 
@@ -91,7 +103,7 @@ class SeenMap:
         image, direction = check_observation(obs)
         if action == Action.FORWARD:
             fx, fy = self.x + DIR_VEC[self.d][0], self.y + DIR_VEC[self.d][1]
-            if self.cells[fx, fy] == EMPTY:
+            if self.cells[fx, fy] == EMPTY:  # free floor or an open door
                 self.x, self.y = fx, fy
         self.d = direction
         self._see(image)
@@ -116,6 +128,10 @@ class SeenMap:
                     self.cells[x, y] = EMPTY
                     continue
                 self.cells[x, y] = self._code(image[vx, vy])
+                if kind == 4:
+                    self.doors[x, y] = (_COLOURS.get(int(image[vx, vy, 1]), ""), int(image[vx, vy, 2]))
+                else:
+                    self.doors.pop((x, y), None)
         if not np.array_equal(before, self.cells):
             self._crop = None
 
@@ -134,7 +150,11 @@ class SeenMap:
             return WALL
         if kind in ("key", "ball", "box"):
             return FIRST_OBJECT + self.voc.goal_index[self._object(cell)]
-        raise ObservationError(f"the view holds a {kind}: robotask plays rooms of boxes, balls and keys")
+        if kind == "door":
+            return {0: EMPTY, 1: SHUT, 2: LOCKED}.get(int(cell[2]), SHUT)
+        raise ObservationError(
+            f"the view holds a {kind}: robotask plays rooms and mazes of boxes, balls, keys and doors"
+        )
 
     # --- what the loop reads (a Room) ---------------------------------------------------------------------------
 
@@ -158,8 +178,43 @@ class SeenMap:
         x0, y0, side = self._bounds()
         out = np.full((side, side), WALL, dtype=np.uint8)
         part = self.cells[x0 : x0 + side, y0 : y0 + side]
-        out[: part.shape[0], : part.shape[1]] = np.where(part == UNSEEN, WALL, part)
+        out[: part.shape[0], : part.shape[1]] = np.where((part == UNSEEN) | (part == LOCKED), WALL, part)
+        out[out == SHUT] = EMPTY
+        key = self._key_colour()
+        if key is not None:
+            for (x, y), (colour, state) in self.doors.items():
+                if state == 2 and colour == key and 0 <= x - x0 < side and 0 <= y - y0 < side:
+                    out[x - x0, y - y0] = EMPTY
         return out
+
+    def _key_colour(self) -> str | None:
+        held = self.held
+        return held.get("colour") if held is not None and held.get("type") == "key" else None
+
+    # --- doors ----------------------------------------------------------------------------------------------------
+
+    def shut_ahead(self) -> bool:
+        """Whether the cell in front is a door that a toggle opens now (closed, or locked and the agent holds a key
+        of its colour): the layout shows it as floor, so a step forward toggles it first."""
+        fx, fy = self.x + DIR_VEC[self.d][0], self.y + DIR_VEC[self.d][1]
+        door = self.doors.get((fx, fy))
+        if door is None or door[1] == 0:
+            return False
+        return door[1] == 1 or door[0] == self._key_colour()
+
+    def door_cells(self, colour: str | None = None, state: int | None = None) -> np.ndarray:
+        """(side, side) Boolean: the layout's cells of the doors seen (of ``colour`` and ``state``, if given)."""
+        x0, y0, side = self._bounds()
+        out = np.zeros((side, side), dtype=bool)
+        for (x, y), (c, s) in self.doors.items():
+            if (colour is None or c == colour) and (state is None or s == state) and 0 <= x - x0 < side:
+                if 0 <= y - y0 < side:
+                    out[x - x0, y - y0] = True
+        return out
+
+    def door_ahead(self) -> tuple[str, int] | None:
+        """The door in the cell in front (its colour and state), or None."""
+        return self.doors.get((self.x + DIR_VEC[self.d][0], self.y + DIR_VEC[self.d][1]))
 
     def frontier(self) -> np.ndarray:
         """(side, side) Boolean: the unknown cells of the layout next to a cell seen to be free (where to look)."""
@@ -190,12 +245,12 @@ class SeenMap:
         seen[half, size - 1] = True
         for j in range(size - 1, -1, -1):
             for i in range(size - 1):
-                if seen[i, j] and view[i, j] != WALL:
+                if seen[i, j] and view[i, j] not in _OPAQUE:
                     seen[i + 1, j] = True
                     if j > 0:
                         seen[i + 1, j - 1] = seen[i, j - 1] = True
             for i in range(size - 1, 0, -1):
-                if seen[i, j] and view[i, j] != WALL:
+                if seen[i, j] and view[i, j] not in _OPAQUE:
                     seen[i - 1, j] = True
                     if j > 0:
                         seen[i - 1, j - 1] = seen[i, j - 1] = True
@@ -203,7 +258,11 @@ class SeenMap:
 
     def _frontier_cells(self) -> np.ndarray:
         """(CANVAS, CANVAS) Boolean: the cells never seen next to a cell seen to be free."""
-        free = self.cells == EMPTY
+        free = (self.cells == EMPTY) | (self.cells == SHUT)
+        key = self._key_colour()
+        if key is not None:
+            for (x, y), (colour, state) in self.doors.items():
+                free[x, y] |= state == 2 and colour == key
         near = np.zeros_like(free)
         near[1:, :] |= free[:-1, :]
         near[:-1, :] |= free[1:, :]

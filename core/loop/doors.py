@@ -1,0 +1,160 @@
+"""Doors: a clause that names one ("open the red door", "go to a door on your left"), and the locked doors in the
+way of a request.
+
+Doors are not objects of the learned base tasks: the agent knows them from its views (their colour and whether
+they are open, closed or locked, :class:`robotask.core.loop.seen.SeenMap`), and reaches one by the learned values
+of a marker put in its cell (:meth:`robotask.core.loop.acting.Actor.face`), as it reaches the places it looks from.
+A closed door on the way is opened by the step into it (:meth:`Actor.take`); a locked one is a wall until the agent
+holds a key of its colour, which it fetches as it fetches any object (the one interaction loop's pickup).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Generator
+from typing import Any
+
+
+import numpy as np
+
+from robotask.core.attributes import ObjectDesc
+from robotask.core.dynamics import Action
+from robotask.core.kinds import Outcome, Status
+from robotask.core.language.mission import DoorClause
+from robotask.core.language.task import Verb
+from robotask.core.loop.acting import Actor, RoomView, Step, relative_cells
+
+OPEN, CLOSED, LOCKED = 0, 1, 2
+"""minigrid's states of a door."""
+
+Fetch = Callable[[ObjectDesc], Generator[Step, Any, bool]]
+"""Pick up an object like this one (the interaction loop's pickup, exploring as it needs): whether it did."""
+
+
+def door_words(clause: DoorClause) -> str:
+    """The door of a clause in words, e.g. ``"the red door on your left"``."""
+    colour = f"{clause.colour} " if clause.colour else ""
+    return f"the {colour}door" + (f" {clause.place.value}" if clause.place is not None else "")
+
+
+class Doorway:
+    """Carries out door clauses and opens locked doors on the way, in what ``room`` has seen."""
+
+    MAX_NESTED = 3
+    """Keys fetched for a locked door while fetching the key of another (a key behind a locked door behind ...)."""
+
+    def __init__(self, actor: Actor, room: RoomView, fetch: Fetch) -> None:
+        self.actor, self.room, self.fetch = actor, room, fetch
+        self._fetching: list[str] = []  # the colours of the keys being fetched, outermost first
+
+    @property
+    def sees_doors(self) -> bool:
+        """Whether the room tells doors apart (what the agent sees does; robotask's own rooms have none)."""
+        return hasattr(self.room, "door_cells")
+
+    def _doors(self, colour: str | None = None, state: int | None = None) -> np.ndarray:
+        return self.room.door_cells(colour, state)  # type: ignore[attr-defined]
+
+    def carry_out(self, out: Outcome, clause: DoorClause) -> Generator[Step, Any, None]:
+        """Go to the door the clause names (exploring until one is seen), and for "open", toggle it open: fetching
+        the key of its colour first where it is locked (status set)."""
+        words = door_words(clause)
+        if not self.sees_doors:
+            out.end(Status.NOTHING_MATCHES, f"I can't see {words} here.")
+            return
+        start = self.actor.start_pose
+        place = clause.place
+
+        def cells(codes: np.ndarray) -> np.ndarray:
+            found = self._doors(clause.colour)
+            return found if place is None else found & relative_cells(codes.shape, place, start())
+
+        looked: dict[tuple[bytes, bytes], set[int]] = {}
+        while out.steps < self.actor.budget:
+            if not cells(self.actor.state()[0]).any():  # none seen yet: look further, or open the way
+                if (yield from self.actor.look(out, looked)) or (yield from self.unlock_any(out)):
+                    continue
+                out.end(Status.NOTHING_MATCHES, f"I can't see {words} here.")
+                return
+            if clause.verb is Verb.OPEN and (yield from self._key_first(out, cells)):
+                continue
+            if not self.actor.facing(cells) and not (
+                yield from self.actor.reach(out, Verb.GO_TO, self.actor.marker(), None, None, marks=cells)
+            ):
+                if out.steps < self.actor.budget and (
+                    (yield from self.actor.look(out, looked)) or (yield from self.unlock_any(out))
+                ):
+                    continue
+                out.end(Status.UNREACHABLE, f"I can see {words} but cannot reach it.")
+                return
+            if clause.verb is Verb.GO_TO:
+                out.end(Status.DONE, f"I went to {words}.")
+                return
+            if (yield from self._open_ahead(out)):
+                out.end(Status.DONE, f"I opened {words}.")
+                return
+            if out.status != Status.DONE:
+                return  # the key could not be fetched (status set)
+        out.end(Status.OUT_OF_STEPS, f"I ran out of steps before opening {words}.")
+
+    def _key_first(self, out: Outcome, cells: Callable[[np.ndarray], np.ndarray]) -> Generator[Step, Any, bool]:
+        """Every door the words fit is locked, the key of one is in view and the door can be reached: fetch the key
+        on the way there (whether it went for it)."""
+        doors: dict[tuple[int, int], tuple[str, int]] = self.room.doors  # type: ignore[attr-defined]
+        codes = self.actor.state()[0]
+        wanted = cells(codes)
+        x0, y0 = self.room.origin()
+        states = {doors[x + x0, y + y0] for x, y in zip(*np.nonzero(wanted), strict=True) if (x + x0, y + y0) in doors}
+        if not states or any(state != LOCKED for _, state in states) or len({c for c, _ in states}) != 1:
+            return False
+        colour = next(iter(states))[0]
+        if self._holds_key(colour) or not self.actor.sees(self.actor.goal_expression(ObjectDesc("key", colour))):
+            return False
+        if not self.actor.can_face(cells):
+            return False
+        return (yield from self._fetch_key(out, colour))
+
+    def _open_ahead(self, out: Outcome) -> Generator[Step, Any, bool]:
+        """Toggle the door in front until it stands open (an open one is closed and opened again, as BabyAI checks
+        an opening); a locked one first needs its key, fetched (False: the agent went for it, or could not)."""
+        door = self.room.door_ahead()  # type: ignore[attr-defined]
+        if door is None:
+            return False
+        colour, state = door
+        if state == LOCKED and not self._holds_key(colour):
+            yield from self._fetch_key(out, colour)
+            return False
+        for _ in range(2 if state == OPEN else 1):
+            if out.steps >= self.actor.budget:
+                return False
+            yield from self.actor.take(out, Action.TOGGLE)
+        after = self.room.door_ahead()  # type: ignore[attr-defined]
+        return after is not None and after[1] == OPEN
+
+    def _holds_key(self, colour: str) -> bool:
+        held = self.room.carrying()
+        return held is not None and held.type == "key" and held.colour == colour
+
+    def _fetch_key(self, out: Outcome, colour: str) -> Generator[Step, Any, bool]:
+        self._fetching.append(colour)
+        try:
+            return (yield from self.fetch(ObjectDesc("key", colour)))
+        finally:
+            self._fetching.pop()
+
+    def unlock_any(self, out: Outcome) -> Generator[Step, Any, bool]:
+        """Nothing left to see or reach: fetch the key of a locked door seen (whose key is not being fetched
+        already), so that the way through it opens (the step into it toggles it). Whether a key was fetched."""
+        if not self.sees_doors or len(self._fetching) >= self.MAX_NESTED or out.steps >= self.actor.budget:
+            return False
+        doors: dict[tuple[int, int], tuple[str, int]] = self.room.doors  # type: ignore[attr-defined]
+        for colour in sorted({c for c, s in doors.values() if s == LOCKED} - set(self._fetching)):
+            if self._holds_key(colour):
+                continue
+            status, message = out.status, out.message
+            if (yield from self._fetch_key(out, colour)):
+                return True
+            if out.steps >= self.actor.budget:
+                return False
+            out.status, out.message = status, message
+        return False
+
