@@ -241,6 +241,40 @@ class Actor:
         code = int(self.room.codes()[x + DIR_VEC[d][0], y + DIR_VEC[d][1]])
         return self.voc.goals[code - FIRST_OBJECT] if code >= FIRST_OBJECT else None
 
+    def in_doorway(self) -> bool:
+        """Whether the agent stands in a door."""
+        doors = getattr(self.room, "door_cells", None)
+        x, y, _ = self.room.pose()
+        return doors is not None and bool(doors()[x, y])
+
+    def free_ahead(self) -> bool:
+        """Whether the cell in front is floor with nothing on it."""
+        x, y, d = self.room.pose()
+        fx, fy = x + DIR_VEC[d][0], y + DIR_VEC[d][1]
+        codes = self.room.codes()
+        return bool(codes[fx, fy] == EMPTY) and not bool(self.values.object_cells(codes)[fx, fy])
+
+    def _near_doors(self, shape: tuple[int, ...]) -> np.ndarray:
+        """The door cells and the cells next to them (where an object put down would close a doorway)."""
+        doors = getattr(self.room, "door_cells", None)
+        if doors is None:
+            return np.zeros(shape, dtype=bool)
+        cells = doors()
+        return cells | _next_to(cells)
+
+    def may_drop_ahead(self) -> bool:
+        """Whether the cell in front is free to put something down in without closing a way: no object, no door,
+        and not next to a door (where it would block the doorway)."""
+        if self.faced() is not None:
+            return False
+        doors = getattr(self.room, "door_cells", None)
+        if doors is None:
+            return True
+        x, y, d = self.room.pose()
+        fx, fy = x + DIR_VEC[d][0], y + DIR_VEC[d][1]
+        near = doors()
+        return not (near[fx, fy] or _next_to(near)[fx, fy] or near[x, y])
+
     # --- acting -----------------------------------------------------------------------------------------------
 
     def take(self, out: Outcome, action: int) -> Generator[Step, Any, None]:
@@ -452,6 +486,7 @@ class Actor:
         cell around will do, step on and look again. Returns the action and the turns made."""
         x, y, d = (int(v) for v in pose[0])
         objects = self.values.object_cells(codes)
+        doorways = self._near_doors(codes.shape)
         for turn, heading in (
             (None, d),
             (Action.LEFT, (d - 1) % 4),
@@ -459,7 +494,7 @@ class Actor:
             (Action.LEFT, (d + 2) % 4),
         ):
             fx, fy = x + DIR_VEC[heading][0], y + DIR_VEC[heading][1]
-            if codes[fx, fy] != EMPTY or objects[fx, fy]:
+            if codes[fx, fy] != EMPTY or objects[fx, fy] or doorways[fx, fy]:
                 continue
             placed = view.copy()
             placed[fx, fy] = WALL  # where it will stand: in the way like any wall

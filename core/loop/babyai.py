@@ -211,17 +211,40 @@ def _play_from_views(agent: Any, env: Any, obs: dict, ep: Episode) -> None:
         ep.decision_ms = policy.plan.decision_ms[: len(ep.actions)]
 
 
+BOT_SECONDS = 3.0
+"""How long the bot may take over one decision: its ``replan`` can loop for ever (UnlockToUnlock); an episode where
+it does not decide in time, or where it raises (the PutNext*Carrying levels), counts as one it failed."""
+
+
+class _BotTimeout(Exception):
+    pass
+
+
 def _bot(level: str, seed: int) -> tuple[bool, int]:
     env = make(level)
     with _quiet():
         env.reset(seed=seed)
-    bot = BabyAIBot(env.unwrapped)
     steps, reward = 0, 0.0
-    while True:
-        _, reward, terminated, truncated, _ = env.step(bot.replan())
-        steps += 1
-        if terminated or truncated:
-            return reward > 0, steps
+    previous = signal.signal(signal.SIGALRM, _bot_alarm)
+    try:
+        bot = BabyAIBot(env.unwrapped)
+        while True:
+            signal.setitimer(signal.ITIMER_REAL, BOT_SECONDS)
+            action = bot.replan()
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            _, reward, terminated, truncated, _ = env.step(action)
+            steps += 1
+            if terminated or truncated:
+                return reward > 0, steps
+    except Exception:  # noqa: BLE001 (the bot's own failures, whatever they are, count as its failed episodes)
+        return False, steps
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+def _bot_alarm(signum: int, frame: object) -> None:
+    raise _BotTimeout(f"the bot did not decide in {BOT_SECONDS:g} s")
 
 
 def summary(episodes: list[Episode]) -> dict:

@@ -151,6 +151,11 @@ class Doorway:
             if self._holds_key(colour):
                 continue
             status, message = out.status, out.message
+            door = lambda codes, colour=colour: self._doors(colour, LOCKED)  # noqa: E731
+            if not self.actor.can_face(door) and not (
+                yield from self.actor.reach(out, Verb.GO_TO, self.actor.marker(), None, None, marks=door)
+            ):
+                continue  # an object in the way that cannot be moved, or none can be reached at all
             if (yield from self._fetch_key(out, colour)):
                 return True
             if out.steps >= self.actor.budget:

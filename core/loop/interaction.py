@@ -253,6 +253,8 @@ class Interaction:
         if nearest:
             self.talk.left_open = set(self.voc.class_names)  # "the nearest", "any": a pick by place, not by taste
         cands = yield from self._explored(expr, region)
+        if finish is Verb.PICK_UP and cands:
+            yield from self._free_hands()  # a key fetched for a door on the way is put down again
         out.candidates, out.expression = cands, str(expr)
         if not cands:
             found = yield from self._elsewhere(expr, part, region)
@@ -507,11 +509,14 @@ class Interaction:
     # --- holding, dropping, putting -------------------------------------------------------------------------------
 
     def _free_hands(self) -> Generator[Step, Any, None]:
-        """Before a pickup: put down what the robot holds, in a free cell in front (turning to find one)."""
+        """Before a pickup: put down what the robot holds, in a free cell in front (turning to find one), one that
+        closes no doorway where there is one."""
         held = self.room.carrying()
         turns = 0
-        while held is not None and turns < 4 and self.outcome.steps < self.budget:
-            if self.actor.faced() is None and (
+        if held is not None and self.actor.in_doorway() and self.actor.free_ahead():
+            yield from self.actor.take(self.outcome, int(Action.FORWARD))  # off the door first
+        while held is not None and turns < 8 and self.outcome.steps < self.budget:
+            if (self.actor.may_drop_ahead() if turns < 4 else self.actor.faced() is None) and (
                 yield from self.actor.drop(self.outcome, f"I put the {held.words()} down first.")
             ):
                 if self.room.carrying() is None:

@@ -20,6 +20,9 @@ SHUT, LOCKED = 254, 253
 """The codes of a closed door and of a locked one in the map. The layout shows a closed door as floor (a toggle
 opens it on the way: :meth:`SeenMap.shut_ahead`) and a locked one as a wall, or as floor while the agent holds a
 key of its colour; an open door is floor. Neither lets the agent see what lies behind it."""
+RING = 2
+"""Unknown cells the layout shows around everything seen: two, so that a cell never seen beyond a door in the
+outermost wall seen is inside the layout's walls, where the learned values can face it."""
 CANVAS = 96
 """Cells per side of the map (the agent starts in the middle): room enough for any minigrid room."""
 
@@ -162,8 +165,8 @@ class SeenMap:
         """(x0, y0, side): the square of the map the layout shows: everything seen, with a ring of unknown cells."""
         if self._crop is None:
             xs, ys = np.nonzero(self.cells != UNSEEN)
-            x0, x1 = int(xs.min()) - 1, int(xs.max()) + 1
-            y0, y1 = int(ys.min()) - 1, int(ys.max()) + 1
+            x0, x1 = int(xs.min()) - RING, int(xs.max()) + RING
+            y0, y1 = int(ys.min()) - RING, int(ys.max()) + RING
             side = max(x1 - x0, y1 - y0) + 1
             self._crop = (x0, y0, side)
         return self._crop
