@@ -1,4 +1,4 @@
-"""`robotask babyai`: play BabyAI's own single-room levels from their own missions, judged by their own verifier."""
+"""`robotask babyai`: play BabyAI's own levels from their own missions, judged by their own verifier."""
 
 from __future__ import annotations
 
@@ -28,7 +28,15 @@ def babyai(
         metavar="[LEVEL]...",
         help="Levels, e.g. GoToLocal PickupLoc (the 'BabyAI-' prefix and version may be left out).",
     ),
-    all_levels: bool = typer.Option(False, "--all", help="Every single-room level of box / ball / key objects."),
+    all_levels: bool = typer.Option(
+        False,
+        "--all",
+        help="Every level minigrid registers but the Debug variants (reading the whole grid: every single-room "
+        "level of box / ball / key objects).",
+    ),
+    strict: bool = typer.Option(
+        False, "--strict", help="With --all: the Debug variants instead (strict: a wrong door or object fails)."
+    ),
     observe: ObserveName = typer.Option(
         ObserveName("view"),
         "--observe",
@@ -62,16 +70,18 @@ def babyai(
     ),
     backend: BackendName = BACKEND_OPT,  # noqa: ARG001 (applied by its callback)
 ) -> None:
-    """Play BabyAI's single-room levels zero-shot with the shipped two-attribute models, from each level's own
-    mission; success is the level's own reward. Reports success, steps against the shortest path and against
+    """Play BabyAI's levels zero-shot with the shipped two-attribute models, from each level's own mission and the
+    agent's own views (rooms, mazes, doors, keys, sequences); success is the level's own reward. Reports success, steps against the shortest path and against
     minigrid's BabyAIBot on the same seeds, refused missions by reason, and ms per decision.
 
     \b
     Examples:
       robotask babyai GoToLocal PickupLoc --episodes 100
-      robotask babyai --all --episodes 1000 --seed 7 --json babyai.json
-      robotask babyai --all --episodes 200 --jobs 1
+      robotask babyai BossLevel OpenDoorsOrderN4 --episodes 200 --json boss.json
+      robotask babyai --all --episodes 200 --jobs 2
+      robotask babyai --all --strict --episodes 200
+      robotask babyai --all --observe grid --episodes 1000 --seed 7
     """
     from robotask.cli import babyai_run  # the levels, the agent and the bot: off `babyai --help`
 
-    babyai_run.play(levels, all_levels, value(observe), episodes, seed, json_file, plots, models, jobs)
+    babyai_run.play(levels, all_levels, value(observe), episodes, seed, json_file, plots, models, jobs, strict)

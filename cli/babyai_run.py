@@ -19,7 +19,7 @@ from robotask.cli.report import babyai_plot
 from robotask.cli.text import shown
 from robotask.core.artifacts import atomic_write_text
 from robotask.core.loop.agent import Agent
-from robotask.core.loop.babyai import LEVELS, as_json, check_level, run, summary
+from robotask.core.loop.babyai import ALL_LEVELS, LEVELS, STRICT_LEVELS, as_json, check_level, run, summary
 
 
 def play(
@@ -32,16 +32,20 @@ def play(
     plots: Path | None,
     models: Path | None,
     jobs: int | None = None,
+    strict: bool = False,
 ) -> None:
     """Check the levels and the outputs, play the episodes under a progress bar (in ``jobs`` processes; default:
     the machine's cores, one per :data:`EPISODES_PER_JOB` episodes at most), then print the table and write the
     JSON and the plots asked for."""
     if all_levels and levels:
         raise UsageError("give levels or --all, not both")
-    names = list(LEVELS) if all_levels else list(levels or [])
+    if strict and not all_levels:
+        raise UsageError("--strict goes with --all (name a Debug level, e.g. OpenDoorDebug, to play one alone)")
+    every = STRICT_LEVELS if strict else ALL_LEVELS if observe == "view" else LEVELS
+    names = list(every) if all_levels else list(levels or [])
     if not names:
         raise UsageError("name at least one level (e.g. GoToLocal), or give --all")
-    names = [check_level(name) for name in names]  # an unknown or multi-room level: refused before any work
+    names = [check_level(name, observe) for name in names]  # unknown, or not one the agent can play: refused now
     if json_file is not None:
         check_output_file(json_file, "--json")
     if plots is not None:

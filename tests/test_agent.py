@@ -147,14 +147,15 @@ def test_babyai_command_and_its_json(tmp_path):
 @pytest.mark.parametrize(
     "args, needle",
     [
-        (["babyai", "GoToObjMaze"], "single rooms"),
+        (["babyai", "GoToObjMaze", "--observe", "grid"], "--observe view"),
         (["babyai", "Nope"], "unknown"),
         (["babyai"], "at least one level"),
         (["babyai", "GoToLocal", "--all"], "not both"),
-        (["babyai", "KeyCorridorS3R1"], "square rooms"),
+        (["babyai", "GoToLocal", "--strict"], "--strict goes with --all"),
+        (["babyai", "KeyCorridorS3R1", "--observe", "grid"], "square rooms"),
     ],
 )
-def test_babyai_refuses_what_is_not_a_single_room(args, needle):
+def test_babyai_refuses_what_it_cannot_play(args, needle):
     result = CliRunner().invoke(app, args)
     assert result.exit_code == 2 and needle in result.stderr, result.output
 

@@ -61,7 +61,21 @@ LEVELS = (
     "OneRoomS16",
     "OneRoomS20",
 )
-"""Every single-room BabyAI level that minigrid registers with box / ball / key objects only (``--all``)."""
+"""Every single-room BabyAI level that minigrid registers with box / ball / key objects only: what the agent
+plays reading the whole grid (``--all --observe grid``)."""
+
+
+def _registered(debug: bool) -> tuple[str, ...]:
+    names = (k.removeprefix("BabyAI-").rsplit("-v", 1)[0] for k in gym.registry if k.startswith("BabyAI-"))
+    return tuple(n for n in dict.fromkeys(names) if n.endswith("Debug") == debug)
+
+
+ALL_LEVELS = _registered(debug=False)
+"""Every BabyAI level minigrid registers but the ``Debug`` variants: what the agent plays from its views
+(``--all``)."""
+STRICT_LEVELS = _registered(debug=True)
+"""The ``Debug`` variants: strict copies of levels (a wrong door opened or object picked up fails the episode),
+played with ``--all --strict``."""
 
 
 class UnsupportedLevel(InvalidInput):
@@ -74,10 +88,10 @@ def level_id(name: str) -> str:
     for candidate in (name, f"BabyAI-{short}", *(f"BabyAI-{short.rsplit('-v', 1)[0]}-v{v}" for v in (0, 1))):
         if candidate in gym.registry:
             return candidate
-    close = difflib.get_close_matches(short, LEVELS, n=3, cutoff=0.6)
+    close = difflib.get_close_matches(short, ALL_LEVELS + STRICT_LEVELS, n=3, cutoff=0.6)
     if close:
         raise UnsupportedLevel(f"unknown BabyAI level {name!r}: did you mean {' or '.join(close)}?")
-    raise UnsupportedLevel(f"unknown BabyAI level {name!r}: choose from {', '.join(LEVELS)} (or --all)")
+    raise UnsupportedLevel(f"unknown BabyAI level {name!r}: choose from {', '.join(ALL_LEVELS)} (or --all)")
 
 
 def _quiet() -> contextlib.AbstractContextManager[Any]:
@@ -203,6 +217,8 @@ def _play_from_views(agent: Any, env: Any, obs: dict, ep: Episode) -> None:
             ep.actions.append(action)
             obs, reward, terminated, truncated, _ = env.step(action)
             if terminated or truncated:
+                if truncated and not terminated:
+                    ep.message = f"the level's step budget ({env.unwrapped.max_steps}) ran out"
                 break
     except Refusal as exc:
         ep.refused, ep.message = exc.reason, str(exc)

@@ -1,0 +1,144 @@
+"""Doors, keys, rooms and sequences: BabyAI's grammar of missions, doors in the map of what the agent has seen, and
+the observation policy on levels beyond one room (the shipped models, from the agent's views only)."""
+
+from __future__ import annotations
+
+import contextlib
+import doctest
+import io
+
+import numpy as np
+import pytest
+
+from robotask.core.language import mission
+from robotask.core.language.mission import clauses, door_clause
+from robotask.core.language.task import Place, Verb
+from robotask.core.loop.seen import ObservationError, SeenMap
+
+
+@pytest.fixture(scope="module")
+def agent():
+    from robotask.core.loop.agent import Agent
+
+    return Agent.for_world("two")
+
+
+def test_doctests():
+    assert doctest.testmod(mission).failed == 0
+
+
+@pytest.mark.parametrize(
+    "text, parts",
+    [
+        ("open the red door, then open the blue door", ["open the red door", "open the blue door"]),
+        ("open the red door after you open the blue door", ["open the blue door", "open the red door"]),
+        ("go to the red ball and pick up a green key", ["go to the red ball", "pick up a green key"]),
+        (
+            "pick up a box and go to the door, then put the ball next to a key and open a door",
+            ["pick up a box", "go to the door", "put the ball next to a key", "open a door"],
+        ),
+        (
+            "go to a key after you pick up the ball and put a box next to the grey key",
+            ["pick up the ball", "put a box next to the grey key", "go to a key"],
+        ),
+        ("pick up the red key and put it next to the box", ["pick up the red key and put it next to the box"]),
+        ("pick up the ball", ["pick up the ball"]),
+    ],
+)
+def test_missions_are_read_in_the_order_they_are_done(text, parts):
+    assert clauses(text) == parts
+
+
+@pytest.mark.parametrize(
+    "text, verb, colour, place",
+    [
+        ("open the red door", Verb.OPEN, "red", None),
+        ("open a door", Verb.OPEN, None, None),
+        ("go to the grey door", Verb.GO_TO, "grey", None),
+        ("open the door on your right", Verb.OPEN, None, Place.RIGHT),
+        ("go to a purple door behind you", Verb.GO_TO, "purple", Place.BEHIND),
+    ],
+)
+def test_door_clauses_are_read_by_colour_and_place(text, verb, colour, place):
+    found = door_clause(text)
+    assert found is not None and (found.verb, found.colour, found.place) == (verb, colour, place)
+
+
+@pytest.mark.parametrize("text", ["open the red box", "go to the red ball", "open the door next to the box"])
+def test_what_is_not_a_door_clause_is_left_to_the_reader(text):
+    assert door_clause(text) is None
+
+
+def _view(cells: dict[tuple[int, int], tuple[int, int, int]], carrying: tuple[int, int, int] | None = None) -> dict:
+    """A 7x7 view of floor with ``cells`` (view x, view y) -> (object, colour, state); the agent at (3, 6)."""
+    image = np.zeros((7, 7, 3), dtype=np.uint8)
+    image[..., 0] = 1  # empty floor everywhere
+    for (vx, vy), cell in cells.items():
+        image[vx, vy] = cell
+    if carrying is not None:
+        image[3, 6] = carrying
+    return {"image": image, "direction": 3, "mission": "open the red door"}
+
+
+def _seen(obs: dict) -> SeenMap:
+    from robotask.core.attributes import vocabulary
+
+    seen = SeenMap(vocabulary("two"))
+    seen.reset(obs)
+    return seen
+
+
+def test_a_closed_door_is_floor_to_the_values_and_a_toggle_on_the_way():
+    seen = _seen(_view({(3, 5): (4, 0, 1)}))  # a red closed door in front
+    x, y, _ = seen.pose()
+    assert seen.codes()[x, y - 1] == 0 and seen.shut_ahead() and seen.door_ahead() == ("red", 1)
+
+
+def test_a_locked_door_is_a_wall_until_its_key_is_held():
+    locked = {(3, 5): (4, 0, 2)}
+    seen = _seen(_view(locked))
+    x, y, _ = seen.pose()
+    assert seen.codes()[x, y - 1] == 1 and not seen.shut_ahead()
+    held = _seen(_view(locked, carrying=(5, 0, 0)))  # holding a red key
+    assert held.codes()[x, y - 1] == 0 and held.shut_ahead()
+    other = _seen(_view(locked, carrying=(5, 2, 0)))  # a blue key does not open it
+    assert other.codes()[x, y - 1] == 1
+
+
+def test_a_closed_door_hides_what_is_behind_it():
+    seen = _seen(_view({(3, 5): (4, 0, 1)} | {(x, y): (0, 0, 0) for x in range(7) for y in range(5)}))
+    assert seen.frontier().any()  # the cells behind the door are never seen: it is where to look next
+
+
+def test_what_the_agent_cannot_play_is_named():
+    with pytest.raises(ObservationError, match="lava"):
+        _seen(_view({(3, 5): (9, 0, 0)}))
+
+
+def _play(agent, level: str, seeds: range) -> list[tuple[int, str, bool]]:
+    from robotask.core.loop.babyai import make
+
+    env = make(level)
+    played = []
+    for seed in seeds:
+        with contextlib.redirect_stdout(io.StringIO()):
+            obs, _ = env.reset(seed=seed)
+        policy = agent.policy()
+        seen = {"image": obs["image"].copy(), "direction": int(obs["direction"]), "mission": obs["mission"]}
+        policy.reset(seen)
+        reward, done = 0.0, False
+        while not done:
+            obs, reward, terminated, truncated, _ = env.step(policy.act(seen))
+            seen = {"image": obs["image"].copy(), "direction": int(obs["direction"]), "mission": obs["mission"]}
+            done = terminated or truncated
+        played.append((seed, obs["mission"], reward > 0))
+    return played
+
+
+@pytest.mark.parametrize(
+    "level",
+    ["GoToDoor", "OpenDoorLoc", "OpenDoorsOrderN4", "UnlockLocal", "GoToObjMazeS4", "BlockedUnlockPickup", "GoToSeqS5R2"],
+)
+def test_the_policy_opens_doors_fetches_keys_and_crosses_rooms(agent, level):
+    played = _play(agent, level, range(500, 504))
+    assert all(won for _, _, won in played), [p for p in played if not p[2]]
