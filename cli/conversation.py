@@ -34,6 +34,7 @@ from robotask.core.kinds import Status
 from robotask.core.language.task import Verb
 from robotask.core.language.vocabulary import HELP_WORDS, QUIT_WORDS
 from robotask.core.loop.acting import full_expression
+from robotask.core.language.mission import clauses
 from robotask.core.loop.interaction import correction_text, is_rejection
 from robotask.core.loop.users import User
 from robotask.core.spec import WorldSpec
@@ -108,7 +109,7 @@ def say_once(
     else:  # a new scene that holds something the words fit
         values, translator = load_models(console, spec, models, checkpoint, as_json or plain)
 
-        tr = translator.translate(text)
+        tr = translator.translate(clauses(text)[0])
         seed = reset_to_a_scene_for(
             env,
             tr.expression if tr.ok and not tr.no_preference else None,
@@ -133,8 +134,15 @@ def say_once(
         quiet=as_json,
         seed=seed,
     )
+    parts, done = clauses(text), []
     try:
-        outcome, updated = session.turn(user_io, text, outcomes=False)
+        for part in parts:  # "A, then B": clause by clause, each asking what it leaves open when it starts
+            outcome, updated = session.turn(user_io, part, outcomes=False)
+            done.append((outcome, updated))
+            if outcome.status != Status.DONE:
+                break
+            if not as_json and part is not parts[-1] and not outcome.said_not_asked:
+                console.print(f"[bold]{shown(outcome.message)}[/]")
     except NoAnswer as exc:
         raise CommandError(f"{exc}; the profile is unchanged") from None
     moves = session.moves
@@ -155,7 +163,10 @@ def say_once(
     if not as_json and outcome.steps:
         show_scene(console, env, title="after", plain=plain)
     if as_json:
-        typer.echo(json.dumps({**outcome.as_json(updated), **replay_record(spec, seed, before, moves)}))
+        record = {**outcome.as_json(updated), **replay_record(spec, seed, before, moves)}
+        if len(parts) > 1:
+            record["clauses"] = [{"text": part, **o.as_json(u)} for part, (o, u) in zip(parts, done, strict=False)]
+        typer.echo(json.dumps(record))
     if outcome.status != Status.DONE:
         raise typer.Exit(1)  # the outcome was shown above (or is in the JSON)
 
@@ -314,10 +325,14 @@ class Chat:
         return True
 
     def _request(self, text: str, request: Request | None = None) -> None:
-        """Carry out a request in the scene, which goes on afterwards (drawn again where the robot acted)."""
+        """Carry out a request in the scene, which goes on afterwards (drawn again where the robot acted); a request
+        of several clauses ("A, then B") clause by clause, each asking what it leaves open when it starts."""
         assert self.session is not None
-        outcome, updated = self.session.turn(self.person(), text, request, defer_said=True)
-        self._after(outcome, updated, self.session.request)
+        for part in clauses(text) if request is None else [text]:
+            outcome, updated = self.session.turn(self.person(), part, request, defer_said=True)
+            self._after(outcome, updated, self.session.request)
+            if outcome.status != Status.DONE:
+                return
 
     def _after(self, outcome: Outcome, updated: bool, request: Request | None) -> None:
         if outcome.status == Status.DONE:

@@ -298,7 +298,7 @@ class Actor:
         target: Expr,
         goal: int | None,
         region: Region | None,
-        anchor: tuple[Expr, Region | None] | None = None,
+        anchor: tuple[Expr | None, Region | None] | None = None,
         marks: Region | None = None,
     ) -> Generator[Step, Any, bool]:
         """Follow the learned values towards ``target`` (in ``region``) until ``finish`` is done: facing it (go to),
@@ -376,15 +376,24 @@ class Actor:
         )
         return answer
 
-    def _marker_view(self, anchor: tuple[Expr, Region | None]) -> Callable[[np.ndarray], np.ndarray]:
-        """The view of a put next to while carrying: a marker in every free cell next to the anchor, objects walls."""
+    def _marker_view(self, anchor: tuple[Expr | None, Region | None]) -> Callable[[np.ndarray], np.ndarray]:
+        """The view of a put next to while carrying: a marker in every free cell next to the anchor (what ``expr``
+        fits in ``region``, or with no expression the ``region``'s cells), objects walls."""
         expr, region = anchor
+        doors = getattr(self.room, "door_cells", None)
 
         def view_of(codes: np.ndarray) -> np.ndarray:
             objects = self.values.object_cells(codes)
-            cells = self.values.matching_cells(codes, expr)
-            near = _next_to(cells if region is None else cells & region(codes))
+            if expr is None:  # the anchor is the cells themselves (a door)
+                assert region is not None
+                cells = region(codes)
+            else:
+                cells = self.values.matching_cells(codes, expr)
+                cells = cells if region is None else cells & region(codes)
+            near = _next_to(cells)
             near &= (codes == EMPTY) & ~objects  # the agent's own cell too: it steps off and turns to face it
+            if doors is not None:
+                near &= ~doors()  # nothing can be put down in a doorway
             return self._with_markers(codes, objects, near)
 
         return view_of
@@ -439,6 +448,19 @@ class Actor:
             return False
         yield from self.take(out, action)
         return True
+
+    def explore(self, out: Outcome, tried: dict[tuple[bytes, bytes], set[int]]) -> Generator[Step, Any, bool]:
+        """:meth:`look`; where every place to see more from is cut off by an object, the way to the nearest is
+        cleared (the object in the way fetched and put aside, :meth:`reach`) and the agent goes there. False:
+        nothing left to see that it can reach."""
+        if (yield from self.look(out, tried)):
+            return True
+        frontier = self.room.frontier()
+        if frontier is None or not frontier.any() or out.steps >= self.budget or self.room.carrying() is not None:
+            return False
+        return (
+            yield from self.reach(out, Verb.GO_TO, self._marker(), None, None, marks=lambda _: self.room.frontier())
+        )
 
     def marker(self) -> Expr:
         """The expression of the marker object of the views that lead to cells rather than objects."""

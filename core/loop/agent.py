@@ -36,7 +36,7 @@ from robotask.core.language.task import Task, Verb, read_task
 from robotask.core.loop.acting import Act, Step
 from robotask.core.loop.batching import Values, answer
 from robotask.core.loop.interaction import Interaction
-from robotask.core.loop.request import Request
+from robotask.core.loop.request import Request, request_of
 from robotask.core.loop.seen import ObservationError, SeenMap
 from robotask.core.loop.users import NoUser
 from robotask.core.profile import Profile
@@ -106,8 +106,18 @@ class Agent:
             if door is not None:
                 read.append(Clause(text, Task(door.verb, text), None, Request(door.verb, None, door=door)))
                 continue
+            task = read_task(text)
+            anchor = door_clause(f"go to {task.anchor_text}") if task.verb is Verb.PUT_NEXT_TO else None
+            if anchor is not None and task.anchor_text and not task.held:  # put it next to a door
+                tr = self.read(f"pick up {task.object_text}")
+                obj = request_of(tr, self.voc)
+                if obj is None or obj.obj is None:
+                    raise Refusal(f"I did not understand {task.object_text!r}", Status.NOT_UNDERSTOOD)
+                request = Request(Verb.PUT_NEXT_TO, obj.obj, anchor_door=anchor)
+                read.append(Clause(text, task, None, request))
+                continue
             tr = self.read(text)
-            read.append(Clause(text, tr.task or read_task(text), tr, None))
+            read.append(Clause(text, tr.task or task, tr, None))
         return read
 
     def policy(self, horizon: int = HORIZON) -> Policy:

@@ -71,7 +71,7 @@ class Doorway:
         looked: dict[tuple[bytes, bytes], set[int]] = {}
         while out.steps < self.actor.budget:
             if not cells(self.actor.state()[0]).any():  # none seen yet: look further, or open the way
-                if (yield from self.actor.look(out, looked)) or (yield from self.unlock_any(out)):
+                if (yield from self.actor.explore(out, looked)) or (yield from self.unlock_any(out)):
                     continue
                 out.end(Status.NOTHING_MATCHES, f"I can't see {words} here.")
                 return
@@ -81,7 +81,7 @@ class Doorway:
                 yield from self.actor.reach(out, Verb.GO_TO, self.actor.marker(), None, None, marks=cells)
             ):
                 if out.steps < self.actor.budget and (
-                    (yield from self.actor.look(out, looked)) or (yield from self.unlock_any(out))
+                    (yield from self.actor.explore(out, looked)) or (yield from self.unlock_any(out))
                 ):
                     continue
                 out.end(Status.UNREACHABLE, f"I can see {words} but cannot reach it.")
@@ -112,6 +112,35 @@ class Doorway:
         if not self.actor.can_face(cells):
             return False
         return (yield from self._fetch_key(out, colour))
+
+    def put_next_to(
+        self,
+        out: Outcome,
+        clause: DoorClause,
+        held: ObjectDesc,
+        put_down: Callable[[None, Callable[[np.ndarray], np.ndarray]], Generator[Step, Any, bool]],
+    ) -> Generator[Step, Any, None]:
+        """Holding ``held``: put it down in a free cell next to the door the clause names (``put_down``: the loop's
+        drop next to cells), exploring until one is seen (status set)."""
+        words = door_words(clause)
+        start, place = self.actor.start_pose, clause.place
+
+        def cells(codes: np.ndarray) -> np.ndarray:
+            found = self._doors(clause.colour)
+            return found if place is None else found & relative_cells(codes.shape, place, start())
+
+        looked: dict[tuple[bytes, bytes], set[int]] = {}
+        while not cells(self.actor.state()[0]).any():
+            if not ((yield from self.actor.explore(out, looked)) or (yield from self.unlock_any(out))):
+                out.end(Status.NOTHING_MATCHES, f"I can't see {words} here.")
+                return
+        if (yield from put_down(None, cells)):
+            out.end(Status.DONE, f"I put the {held.words()} next to {words}.")
+        else:
+            out.end(
+                Status.OUT_OF_STEPS if out.steps >= self.actor.budget else Status.UNREACHABLE,
+                "I ran out of steps." if out.steps >= self.actor.budget else f"I can't reach a free cell next to {words}.",
+            )
 
     def _open_ahead(self, out: Outcome) -> Generator[Step, Any, bool]:
         """Toggle the door in front until it stands open (an open one is closed and opened again, as BabyAI checks

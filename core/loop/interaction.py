@@ -279,14 +279,14 @@ class Interaction:
         partial = self.room.frontier() is not None
         while True:
             if partial and not self.actor.glimpses(expr, region):  # nothing like it seen yet: look further
-                if (yield from self.actor.look(self.outcome, tried)) or (
+                if (yield from self.actor.explore(self.outcome, tried)) or (
                     yield from self.doorway.unlock_any(self.outcome)
                 ):
                     continue
             cands = yield from self.actor.candidates(expr, self.budget - self.outcome.steps, region)
             if cands or not partial or self.actor.can_clear(expr, region):
                 return cands  # reachable, or the way is blocked by an object that can be moved
-            if not (yield from self.actor.look(self.outcome, tried)) and not (
+            if not (yield from self.actor.explore(self.outcome, tried)) and not (
                 yield from self.doorway.unlock_any(self.outcome)
             ):  # seen, but the way there is not: look on, or open a locked door with its key
                 return cands
@@ -545,6 +545,9 @@ class Interaction:
         assert held is not None
         if request.held:
             out.held = held  # chosen at an earlier turn: not a pick of this one
+        if request.anchor_door is not None:
+            yield from self.doorway.put_next_to(out, request.anchor_door, held, self._put_down)
+            return
         part = request.anchor if request.anchor is not None else self._anchor_named()
         if part is None:
             return
@@ -577,12 +580,13 @@ class Interaction:
             self._say_put(done, held, anchor, reason, cands, object_talk, anchor_talk)
         out.end(Status.DONE, f"{done}.")
 
-    def _put_down(self, aim: Expr, where: Region | None) -> Generator[Step, Any, bool]:
-        """Drop what is held in a free cell next to the anchor; where none can be reached in what the agent has
-        seen, it looks further and tries again."""
+    def _put_down(self, aim: Expr | None, where: Region | None) -> Generator[Step, Any, bool]:
+        """Drop what is held in a free cell next to the anchor (what ``aim`` fits in ``where``; no ``aim``: the cells
+        ``where`` admits); where none can be reached in what the agent has seen, it looks further and tries again."""
         tried: dict[tuple[bytes, bytes], set[int]] = {}
         while True:
-            if (yield from self.actor.reach(self.outcome, Verb.PUT_NEXT_TO, aim, None, None, anchor=(aim, where))):
+            marker = self.actor.marker()
+            if (yield from self.actor.reach(self.outcome, Verb.PUT_NEXT_TO, marker, None, None, anchor=(aim, where))):
                 return True
             if not (yield from self.actor.look(self.outcome, tried)):
                 return False

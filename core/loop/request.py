@@ -37,6 +37,8 @@ class Request:
     anchor: Part | None = None
     door: DoorClause | None = None
     """The door the request names ("open the red door"; ``obj`` is None then)."""
+    anchor_door: DoorClause | None = None
+    """The door a put next to names as its anchor ("put the ball next to the red door")."""
 
     @property
     def held(self) -> bool:
