@@ -158,6 +158,9 @@ class Actor:
         """The cells a place admits (None: every cell), see :func:`place_cells`, relative to :meth:`start_pose`."""
         if place is None or place is Place.NEAREST:
             return None
+        room = getattr(self.room, "start_room", None) if place.relative_to_agent else None
+        if room is not None:  # BabyAI's places relative to the agent speak of the room it started in only
+            return lambda codes: place_cells(self.values, codes, place, self.start_pose(), expr, anchor) & room()
         return lambda codes: place_cells(self.values, codes, place, self.start_pose(), expr, anchor)
 
     def pinned(self, cells: np.ndarray) -> Region:
@@ -465,6 +468,10 @@ class Actor:
     def marker(self) -> Expr:
         """The expression of the marker object of the views that lead to cells rather than objects."""
         return self._marker()
+
+    def type_expression(self, kind: str) -> Expr:
+        """The expression of every object of one type ("box")."""
+        return Token(next(t for t, c in self.voc.token_class.items() if c == "type" and t.endswith(kind)))
 
     def goal_expression(self, desc: ObjectDesc) -> Expr:
         """The conjunction of every attribute of ``desc`` (one goal)."""

@@ -185,6 +185,11 @@ class Policy:
         if self._last is not None:
             self._map.observe(self._last, obs)
             self.plan.observe(False, False)
+        if self._last == Action.DONE:  # done as the mission was read, and the episode goes on: say so, never idle
+            raise Refusal(
+                "I did what I read the mission to ask, but the episode did not end: I read it wrongly",
+                Status.GAVE_UP,
+            )
         self._last = self.plan.act()
         return self._last
 

@@ -39,6 +39,8 @@ def door_words(clause: DoorClause) -> str:
 class Doorway:
     """Carries out door clauses and opens locked doors on the way, in what ``room`` has seen."""
 
+    MAX_BOXES = 6
+    """Boxes opened to look for a key that is nowhere in sight."""
     MAX_NESTED = 3
     """Keys fetched for a locked door while fetching the key of another (a key behind a locked door behind ...)."""
 
@@ -50,6 +52,10 @@ class Doorway:
     def sees_doors(self) -> bool:
         """Whether the room tells doors apart (what the agent sees does; robotask's own rooms have none)."""
         return hasattr(self.room, "door_cells")
+
+    def _room(self) -> np.ndarray:
+        """The room the agent started in, where places relative to it are (BabyAI's meaning)."""
+        return self.room.start_room()  # type: ignore[attr-defined]
 
     def _doors(self, colour: str | None = None, state: int | None = None) -> np.ndarray:
         return self.room.door_cells(colour, state)  # type: ignore[attr-defined]
@@ -66,7 +72,7 @@ class Doorway:
 
         def cells(codes: np.ndarray) -> np.ndarray:
             found = self._doors(clause.colour)
-            return found if place is None else found & relative_cells(codes.shape, place, start())
+            return found if place is None else found & relative_cells(codes.shape, place, start()) & self._room()
 
         looked: dict[tuple[bytes, bytes], set[int]] = {}
         while out.steps < self.actor.budget:
@@ -127,7 +133,7 @@ class Doorway:
 
         def cells(codes: np.ndarray) -> np.ndarray:
             found = self._doors(clause.colour)
-            return found if place is None else found & relative_cells(codes.shape, place, start())
+            return found if place is None else found & relative_cells(codes.shape, place, start()) & self._room()
 
         looked: dict[tuple[bytes, bytes], set[int]] = {}
         while not cells(self.actor.state()[0]).any():
@@ -164,9 +170,23 @@ class Doorway:
         return held is not None and held.type == "key" and held.colour == colour
 
     def _fetch_key(self, out: Outcome, colour: str) -> Generator[Step, Any, bool]:
+        """Fetch a key of ``colour``; where none is seen anywhere, it may be in a box: the boxes seen are opened
+        (toggled: a box gives way to what it holds), nearest first, until the key shows."""
         self._fetching.append(colour)
         try:
-            return (yield from self.fetch(ObjectDesc("key", colour)))
+            key = ObjectDesc("key", colour)
+            if (yield from self.fetch(key)):
+                return True
+            box = self.actor.type_expression("box")
+            for _ in range(self.MAX_BOXES):
+                if out.status != Status.NOTHING_MATCHES or out.steps >= self.actor.budget or not self.actor.sees(box):
+                    return False
+                if not (yield from self.actor.reach(out, Verb.GO_TO, box, None, None)):
+                    return False
+                yield from self.actor.take(out, Action.TOGGLE)
+                if (yield from self.fetch(key)):
+                    return True
+            return False
         finally:
             self._fetching.pop()
 

@@ -84,6 +84,8 @@ class SeenMap:
         self.voc = voc
         self.cells = np.full((CANVAS, CANVAS), UNSEEN, dtype=np.uint8)
         self.x = self.y = CANVAS // 2
+        self.start = (self.x, self.y)
+        """Where the agent started the episode, on the map."""
         self.d = 0
         self.held: ObjectDesc | None = None
         self.doors: dict[tuple[int, int], tuple[str, int]] = {}
@@ -99,6 +101,7 @@ class SeenMap:
         self.doors = {}
         self.held = None
         self.x = self.y = CANVAS // 2
+        self.start = (self.x, self.y)
         self._see(image)
 
     def observe(self, action: int, obs: dict) -> None:
@@ -214,6 +217,32 @@ class SeenMap:
                 if 0 <= y - y0 < side:
                     out[x - x0, y - y0] = True
         return out
+
+    def start_room(self) -> np.ndarray:
+        """(side, side) Boolean: the room the agent started in, walls and doors included (BabyAI's places, "on your
+        left", speak of that room only): the cells reached from the start without passing a wall or a door, cells
+        never seen included, and the walls and doors around them."""
+        x0, y0, side = self._bounds()
+        cells = self.cells[x0 : x0 + side, y0 : y0 + side]
+        open_ = np.zeros((side, side), dtype=bool)
+        open_[: cells.shape[0], : cells.shape[1]] = (cells != WALL) & (cells != SHUT) & (cells != LOCKED)
+        for x, y in self.doors:
+            if 0 <= x - x0 < side and 0 <= y - y0 < side:
+                open_[x - x0, y - y0] = False
+        inside = np.zeros_like(open_)
+        todo = [(self.start[0] - x0, self.start[1] - y0)]
+        while todo:
+            x, y = todo.pop()
+            if not (0 <= x < side and 0 <= y < side) or inside[x, y] or not open_[x, y]:
+                continue
+            inside[x, y] = True
+            todo.extend(((x + 1, y), (x - 1, y), (x, y + 1), (x, y - 1)))
+        around = inside.copy()
+        around[1:, :] |= inside[:-1, :]
+        around[:-1, :] |= inside[1:, :]
+        around[:, 1:] |= inside[:, :-1]
+        around[:, :-1] |= inside[:, 1:]
+        return around
 
     def door_ahead(self) -> tuple[str, int] | None:
         """The door in the cell in front (its colour and state), or None."""
