@@ -314,7 +314,7 @@ class Actor:
         marker put in each lead (``target`` aside). Where the agent comes back to a state, it takes the best action it
         has not yet taken there."""
         tried: dict[tuple[bytes, bytes], set[int]] = {}
-        holding_blocker, turns = False, 0
+        holding_blocker, turns, one_of_many, aside_moves = False, 0, False, 0
         if marks is not None:
             view_of: Callable[[np.ndarray], np.ndarray] = lambda c: self._marks_view(c, marks(c))  # noqa: E731
         elif anchor is not None:
@@ -325,10 +325,18 @@ class Actor:
         while out.steps < self.budget:
             codes, pose, _ = self.state()
             left = self.budget - out.steps
+            if marks is not None:
+                aim = self._marks_aim(codes)
             if holding_blocker:
-                action, turns = self._put_aside(codes, pose, left, view_of(codes), aim, turns)
+                aside = view_of(codes)
+                if one_of_many:  # other objects are in the way too: the way is kept open past them
+                    aside = np.where(self.values.object_cells(aside) & ~self.values.matching_cells(aside, aim), EMPTY, aside)
+                aside_moves += 1
+                action, turns = self._put_aside(
+                    codes, pose, left, aside.astype(np.uint8), aim, turns, aside_moves
+                )
                 if action == Action.DROP:
-                    holding_blocker = False
+                    holding_blocker, aside_moves = False, 0
                     tried.clear()
                 yield from self.take(out, action)
                 continue
@@ -341,6 +349,9 @@ class Actor:
                 q, mask = yield from self._values(view, pose, aim, left)
                 if not mask.any():
                     blocker = self._blocker(codes, view, pose, aim, left) if anchor is None else None
+                    one_of_many = False
+                    if blocker is None and anchor is None:
+                        blocker, one_of_many = self._first_of_blockers(codes, view, pose, aim, left), True
                     if blocker is None:
                         return False
                     # the way is blocked: fetch the object in the way first (every other object shown as a wall)
@@ -416,15 +427,25 @@ class Actor:
         """Whether the learned values find a way to face one of ``cells`` in what is seen (no object moved)."""
         codes, pose, _ = self.state()
         marks = cells(codes)
-        return bool(marks.any()) and self._reachable(self._marks_view(codes, marks), pose, self._marker(), self.budget)
+        return bool(marks.any()) and self._reachable(
+            self._marks_view(codes, marks), pose, self._marks_aim(codes), self.budget
+        )
 
     def _marks_view(self, codes: np.ndarray, marks: np.ndarray) -> np.ndarray:
-        """The layout with a marker object in each of the ``marks`` cells; the objects like the marker are walls (the
-        others stay what they are, so that one in the way can be moved)."""
+        """The layout with a marker object in each of the ``marks`` cells, the marker a goal no object in the layout
+        is (so that every object stays what it is, and one in the way can be moved)."""
         view = codes.copy()
-        view[codes == FIRST_OBJECT + _MARKER] = WALL
-        view[marks] = FIRST_OBJECT + _MARKER
+        goal = self._absent_goal(codes)
+        view[codes == FIRST_OBJECT + goal] = WALL  # only where every goal is in the layout
+        view[marks] = FIRST_OBJECT + goal
         return view
+
+    def _absent_goal(self, codes: np.ndarray) -> int:
+        present = set(np.unique(codes).tolist())
+        return next((g for g in range(len(self.voc.goals)) if FIRST_OBJECT + g not in present), _MARKER)
+
+    def _marks_aim(self, codes: np.ndarray) -> Expr:
+        return full_expression(self.voc.goals[self._absent_goal(codes)], self.voc)
 
     def look(self, out: Outcome, tried: dict[tuple[bytes, bytes], set[int]]) -> Generator[Step, Any, bool]:
         """One step towards the nearest place where the agent can see more: the unknown cells next to cells seen to
@@ -507,15 +528,61 @@ class Actor:
                 return int(cell[0]), int(cell[1])
         return None
 
+    def _first_of_blockers(
+        self, codes: np.ndarray, view: np.ndarray, pose: np.ndarray, target: Expr, left: int
+    ) -> tuple[int, int] | None:
+        """Where no one object's removal opens the way but removing them all would: the object the agent can reach
+        now that lies on the shortest way to what the words fit (cells counted, objects passed through), so that
+        clearing them one by one opens it; None when even that way does not exist."""
+        if self.room.carrying() is not None:
+            return None
+        wanted = self.values.matching_cells(view, target)
+        objects = self.values.object_cells(view) & ~wanted
+        if not wanted.any() or not objects.any():
+            return None
+        free = np.where(objects, EMPTY, view).astype(np.uint8)
+        if not self._reachable(free, pose, target, max(left // 2, 1)):
+            return None
+        passable = (free == EMPTY) & ~wanted
+        to_target = _cell_distances(passable, _next_to(wanted) & passable)
+        walls = np.where(self.values.object_cells(codes), WALL, codes).astype(np.uint8)
+        best: tuple[int, tuple[int, int]] | None = None
+        for cell in zip(*np.nonzero(objects), strict=True):
+            x, y = int(cell[0]), int(cell[1])
+            if to_target[x, y] < 0:
+                continue
+            alone = walls.copy()
+            alone[x, y] = codes[x, y]
+            if not self._reachable(alone, pose, self._goal_expr(int(codes[x, y])), max(left // 2, 1)):
+                continue
+            if best is None or to_target[x, y] < best[0]:
+                best = (int(to_target[x, y]), (x, y))
+        return None if best is None else best[1]
+
+    ASIDE_MOVES = 8
+    """Moves made looking for a cell to put an object in the way down in, after which a cell next to a door will do
+    too (and, twice as many, any free cell in front)."""
+
     def _put_aside(
-        self, codes: np.ndarray, pose: np.ndarray, left: int, view: np.ndarray, target: Expr, turns: int
+        self,
+        codes: np.ndarray,
+        pose: np.ndarray,
+        left: int,
+        view: np.ndarray,
+        target: Expr,
+        turns: int,
+        moves: int = 0,
     ) -> tuple[Action, int]:
         """Carrying an object that was in the way: drop it in a cell next to the agent where the target stays
         reachable, the one the fewest turns away (dropping in front, turning towards it the shorter way); where no
         cell around will do, step on and look again. Returns the action and the turns made."""
         x, y, d = (int(v) for v in pose[0])
         objects = self.values.object_cells(codes)
-        doorways = self._near_doors(codes.shape)
+        relaxed = moves > self.ASIDE_MOVES
+        doorways = self._near_doors(codes.shape) if not relaxed else np.zeros(codes.shape, dtype=bool)
+        fx, fy = x + DIR_VEC[d][0], y + DIR_VEC[d][1]
+        if moves > 2 * self.ASIDE_MOVES and codes[fx, fy] == EMPTY and not objects[fx, fy]:
+            return Action.DROP, 0  # nowhere that keeps the way open: down in front, the way tried again after
         for turn, heading in (
             (None, d),
             (Action.LEFT, (d - 1) % 4),
@@ -549,6 +616,25 @@ class Actor:
 def full_expression(desc: ObjectDesc, voc: Vocabulary) -> Expr:
     """The conjunction of every attribute of ``desc`` (one goal)."""
     return conjoin(*[Token(t) for t in voc.full_expression_tokens(desc)])
+
+
+def _cell_distances(passable: np.ndarray, sources: np.ndarray) -> np.ndarray:
+    """Cell steps (4-neighbour moves through ``passable`` cells) from each cell to the nearest of ``sources``; -1
+    where none can be reached."""
+    dist = np.full(passable.shape, -1, dtype=np.int32)
+    frontier = list(zip(*np.nonzero(sources), strict=True))
+    for x, y in frontier:
+        dist[x, y] = 0
+    head = 0
+    while head < len(frontier):
+        x, y = frontier[head]
+        head += 1
+        for dx, dy in DIR_VEC:
+            nx, ny = x + dx, y + dy
+            if 0 <= nx < dist.shape[0] and 0 <= ny < dist.shape[1] and dist[nx, ny] < 0 and passable[nx, ny]:
+                dist[nx, ny] = dist[x, y] + 1
+                frontier.append((nx, ny))
+    return dist
 
 
 def _next_to(cells: np.ndarray) -> np.ndarray:
