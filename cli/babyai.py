@@ -71,8 +71,9 @@ def babyai(
     backend: BackendName = BACKEND_OPT,  # noqa: ARG001 (applied by its callback)
 ) -> None:
     """Play BabyAI's levels zero-shot with the shipped two-attribute models, from each level's own mission and the
-    agent's own views (rooms, mazes, doors, keys, sequences); success is the level's own reward. Reports success, steps against the shortest path and against
-    minigrid's BabyAIBot on the same seeds, refused missions by reason, and ms per decision.
+    agent's own views (rooms, mazes, doors, keys, sequences); success is the level's own reward. Reports success,
+    steps against the shortest path and against minigrid's BabyAIBot on the same seeds, refused missions by reason,
+    and ms per decision.
 
     \b
     Examples:

@@ -31,10 +31,10 @@ from robotask.cli.text import echoed, one_line, shown, visible
 from robotask.core.errors import NoAnswer
 from robotask.core.expr import Not, conjoin
 from robotask.core.kinds import Status
+from robotask.core.language.mission import clauses
 from robotask.core.language.task import Verb
 from robotask.core.language.vocabulary import HELP_WORDS, QUIT_WORDS
 from robotask.core.loop.acting import full_expression
-from robotask.core.language.mission import clauses
 from robotask.core.loop.interaction import correction_text, is_rejection
 from robotask.core.loop.users import User
 from robotask.core.spec import WorldSpec

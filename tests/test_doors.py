@@ -137,7 +137,15 @@ def _play(agent, level: str, seeds: range) -> list[tuple[int, str, bool]]:
 
 @pytest.mark.parametrize(
     "level",
-    ["GoToDoor", "OpenDoorLoc", "OpenDoorsOrderN4", "UnlockLocal", "GoToObjMazeS4", "BlockedUnlockPickup", "GoToSeqS5R2"],
+    [
+        "GoToDoor",
+        "OpenDoorLoc",
+        "OpenDoorsOrderN4",
+        "UnlockLocal",
+        "GoToObjMazeS4",
+        "BlockedUnlockPickup",
+        "GoToSeqS5R2",
+    ],
 )
 def test_the_policy_opens_doors_fetches_keys_and_crosses_rooms(agent, level):
     played = _play(agent, level, range(500, 504))

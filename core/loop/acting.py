@@ -330,11 +330,11 @@ class Actor:
             if holding_blocker:
                 aside = view_of(codes)
                 if one_of_many:  # other objects are in the way too: the way is kept open past them
-                    aside = np.where(self.values.object_cells(aside) & ~self.values.matching_cells(aside, aim), EMPTY, aside)
+                    aside = np.where(
+                        self.values.object_cells(aside) & ~self.values.matching_cells(aside, aim), EMPTY, aside
+                    )
                 aside_moves += 1
-                action, turns = self._put_aside(
-                    codes, pose, left, aside.astype(np.uint8), aim, turns, aside_moves
-                )
+                action, turns = self._put_aside(codes, pose, left, aside.astype(np.uint8), aim, turns, aside_moves)
                 if action == Action.DROP:
                     holding_blocker, aside_moves = False, 0
                     tried.clear()
@@ -482,9 +482,12 @@ class Actor:
         frontier = self.room.frontier()
         if frontier is None or not frontier.any() or out.steps >= self.budget or self.room.carrying() is not None:
             return False
-        return (
-            yield from self.reach(out, Verb.GO_TO, self._marker(), None, None, marks=lambda _: self.room.frontier())
-        )
+
+        def unseen(codes: np.ndarray) -> np.ndarray:
+            cells = self.room.frontier()
+            return cells if cells is not None else np.zeros(codes.shape, dtype=bool)
+
+        return (yield from self.reach(out, Verb.GO_TO, self._marker(), None, None, marks=unseen))
 
     def marker(self) -> Expr:
         """The expression of the marker object of the views that lead to cells rather than objects."""
@@ -621,17 +624,17 @@ def full_expression(desc: ObjectDesc, voc: Vocabulary) -> Expr:
 def _cell_distances(passable: np.ndarray, sources: np.ndarray) -> np.ndarray:
     """Cell steps (4-neighbour moves through ``passable`` cells) from each cell to the nearest of ``sources``; -1
     where none can be reached."""
-    dist = np.full(passable.shape, -1, dtype=np.int32)
-    frontier = list(zip(*np.nonzero(sources), strict=True))
+    dist: np.ndarray = np.full(passable.shape, -1, dtype=np.int32)
+    frontier: list[tuple[int, int]] = [(int(x), int(y)) for x, y in zip(*np.nonzero(sources), strict=True)]
     for x, y in frontier:
         dist[x, y] = 0
-    head = 0
+    head, width, height = 0, int(dist.shape[0]), int(dist.shape[-1])
     while head < len(frontier):
         x, y = frontier[head]
         head += 1
         for dx, dy in DIR_VEC:
             nx, ny = x + dx, y + dy
-            if 0 <= nx < dist.shape[0] and 0 <= ny < dist.shape[1] and dist[nx, ny] < 0 and passable[nx, ny]:
+            if 0 <= nx < width and 0 <= ny < height and dist[nx, ny] < 0 and passable[nx, ny]:
                 dist[nx, ny] = dist[x, y] + 1
                 frontier.append((nx, ny))
     return dist

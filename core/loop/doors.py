@@ -13,7 +13,6 @@ from __future__ import annotations
 from collections.abc import Callable, Generator
 from typing import Any
 
-
 import numpy as np
 
 from robotask.core.attributes import ObjectDesc
@@ -145,7 +144,9 @@ class Doorway:
         else:
             out.end(
                 Status.OUT_OF_STEPS if out.steps >= self.actor.budget else Status.UNREACHABLE,
-                "I ran out of steps." if out.steps >= self.actor.budget else f"I can't reach a free cell next to {words}.",
+                "I ran out of steps."
+                if out.steps >= self.actor.budget
+                else f"I can't reach a free cell next to {words}.",
             )
 
     def _open_ahead(self, out: Outcome) -> Generator[Step, Any, bool]:
@@ -211,4 +212,3 @@ class Doorway:
                 return False
             out.status, out.message = status, message
         return False
-
