@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Every figure quoted in the README, in one run (about an hour on a 2-core CPU). Output: stdout.
+# Every figure quoted in the README, in one run (about two and a half hours on a 2-core CPU). Output: stdout.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 for w in two three; do
@@ -17,7 +17,11 @@ echo "== deferred imports, each with the time it saves (docs/imports.md)"; pytho
 echo "== cold starts against their floors, both backends"; python bench/cold_start.py --pairs 7
 echo "== warm speed of both backends"; python bench/backends.py
 echo "== say without --seed: scenes that hold what the words mean"; python bench/say_scene.py --requests 200 --seed 0
-echo "== BabyAI's own levels"; robotask babyai --all --episodes 1000 --seed 20261216 --json runs/babyai.json --plots runs/babyai
+echo "== BabyAI's single-room levels, from the agent's views"; robotask babyai --all --one-room --episodes 1000 --seed 20261217 --json runs/babyai.json --plots runs/babyai
+echo "== BabyAI's single-room levels, reading the whole grid"; robotask babyai --all --observe grid --episodes 100 --seed 5000
+echo "== every BabyAI level, from the agent's views (docs/babyai.md)"; robotask babyai --all --episodes 50 --seed 20261218 --json runs/babyai-all.json
+echo "== the Debug variants"; robotask babyai --all --strict --episodes 50 --seed 20261218
+echo "== decisions in a single room and in a 22x22 maze"; python bench/policy.py --level OneRoomS20 --episodes 100; python bench/policy.py --level GoToObjMaze --episodes 50
 echo "== evaluation speed"; python bench/eval_speed.py --episodes 100 --runs 2
 echo "== evaluation targets"
 robotask eval --world two --strategy baseline --strategy q --setting random --setting 2 --episodes 100 --runs 10 --json runs/eval-two.json

@@ -1,7 +1,8 @@
-"""Decisions of the observation policy: milliseconds per decision (mean, median, 95th percentile) over whole
-episodes of a level, from the agent's own views (the observation dict alone), on one torch thread.
+"""Decisions of the observation policy: milliseconds per decision (mean, median, 95th and 99th percentile, the
+longest) over whole episodes of a level, from the agent's own views (the observation dict alone), in numpy.
 
     python bench/policy.py --level OneRoomS20 --episodes 100 --seed 0
+    python bench/policy.py --level GoToObjMaze --episodes 50 --seed 0   # a 22x22 maze of closed doors
 """
 
 from __future__ import annotations
@@ -43,11 +44,11 @@ def main() -> None:
         if policy.plan is not None:
             times += policy.plan.decision_ms[:steps]
     times.sort()
-    p95 = times[int(0.95 * (len(times) - 1))]
+    p95, p99 = (times[int(q * (len(times) - 1))] for q in (0.95, 0.99))
     print(
         f"{args.level}, {args.episodes} episodes from seed {args.seed}, from the agent's own views: success "
         f"{wins / args.episodes:.1%}; {len(times)} decisions, ms each: mean {statistics.mean(times):.2f}, median "
-        f"{statistics.median(times):.2f}, 95th percentile {p95:.2f}"
+        f"{statistics.median(times):.2f}, 95th percentile {p95:.2f}, 99th {p99:.2f}, longest {times[-1]:.1f}"
     )
 
 

@@ -37,6 +37,9 @@ def babyai(
     strict: bool = typer.Option(
         False, "--strict", help="With --all: the Debug variants instead (strict: a wrong door or object fails)."
     ),
+    one_room: bool = typer.Option(
+        False, "--one-room", help="With --all: the 29 single-room levels of box / ball / key objects only."
+    ),
     observe: ObserveName = typer.Option(
         ObserveName("view"),
         "--observe",
@@ -81,8 +84,11 @@ def babyai(
       robotask babyai BossLevel OpenDoorsOrderN4 --episodes 200 --json boss.json
       robotask babyai --all --episodes 200 --jobs 2
       robotask babyai --all --strict --episodes 200
+      robotask babyai --all --one-room --episodes 1000 --seed 20261217
       robotask babyai --all --observe grid --episodes 1000 --seed 7
     """
     from robotask.cli import babyai_run  # the levels, the agent and the bot: off `babyai --help`
 
-    babyai_run.play(levels, all_levels, value(observe), episodes, seed, json_file, plots, models, jobs, strict)
+    babyai_run.play(
+        levels, all_levels, value(observe), episodes, seed, json_file, plots, models, jobs, strict, one_room
+    )

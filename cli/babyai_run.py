@@ -33,15 +33,19 @@ def play(
     models: Path | None,
     jobs: int | None = None,
     strict: bool = False,
+    one_room: bool = False,
 ) -> None:
     """Check the levels and the outputs, play the episodes under a progress bar (in ``jobs`` processes; default:
     the machine's cores, one per :data:`EPISODES_PER_JOB` episodes at most), then print the table and write the
     JSON and the plots asked for."""
     if all_levels and levels:
         raise UsageError("give levels or --all, not both")
-    if strict and not all_levels:
-        raise UsageError("--strict goes with --all (name a Debug level, e.g. OpenDoorDebug, to play one alone)")
-    every = STRICT_LEVELS if strict else ALL_LEVELS if observe == "view" else LEVELS
+    if (strict or one_room) and not all_levels:
+        flag = "--strict" if strict else "--one-room"
+        raise UsageError(f"{flag} goes with --all (or name the levels to play)")
+    if strict and one_room:
+        raise UsageError("give --strict or --one-room, not both")
+    every = STRICT_LEVELS if strict else ALL_LEVELS if observe == "view" and not one_room else LEVELS
     names = list(every) if all_levels else list(levels or [])
     if not names:
         raise UsageError("name at least one level (e.g. GoToLocal), or give --all")

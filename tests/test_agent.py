@@ -152,6 +152,7 @@ def test_babyai_command_and_its_json(tmp_path):
         (["babyai"], "at least one level"),
         (["babyai", "GoToLocal", "--all"], "not both"),
         (["babyai", "GoToLocal", "--strict"], "--strict goes with --all"),
+        (["babyai", "--all", "--strict", "--one-room"], "not both"),
         (["babyai", "KeyCorridorS3R1", "--observe", "grid"], "square rooms"),
     ],
 )
