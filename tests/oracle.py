@@ -63,8 +63,9 @@ class OracleValues:
     def passable_cells(self, codes) -> np.ndarray:
         return np.asarray(codes) == EMPTY
 
-    def candidates(self, codes, pose, exprs, steps) -> list:
-        """As :meth:`ValueFunctions.candidates`: composed values at each pose and the satisfiable goals."""
+    def candidates(self, codes, pose, exprs, steps, goals=None) -> list:
+        """As :meth:`ValueFunctions.candidates`: composed values at each pose and the satisfiable goals (of every
+        goal: ``goals`` only saves work there)."""
         return [
             (compose(e, self.evaluate(None, p[None], c)[0], self.voc), self.satisfiable_goals(e, c, p, n))
             for c, p, e, n in zip(codes, pose, exprs, steps)

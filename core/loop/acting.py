@@ -40,7 +40,7 @@ from robotask.core.dynamics import (
     pose_distances,
     room_geometry,
 )
-from robotask.core.expr import Expr, Token, conjoin
+from robotask.core.expr import Expr, Token, canonical, conjoin
 from robotask.core.kinds import EventKind, Outcome
 from robotask.core.language.task import Place, Verb
 from robotask.core.loop.batching import ValueRequest, Values
@@ -130,6 +130,8 @@ class Actor:
         self._start = self._on_map(self.room.pose())
         self._cache_key: tuple[bytes, bytes] | None = None
         self._cache: dict[tuple, tuple] = {}  # candidates of the state _cache_key, by expression, steps and region
+        self._full_goals: dict[str, int] | None = None  # per goal, the string of its full expression
+        self._one_goals: dict[str, tuple[int] | None] = {}  # per expression said, the one goal it names
 
     # --- what the agent sees ----------------------------------------------------------------------------------
 
@@ -205,6 +207,7 @@ class Actor:
                 tasks=expression_tasks(expr, self.voc),
                 expr=expr,
                 steps=left,
+                only=self._one_goal(expr),
             )
         q, mask = self._cache[ask]
         # equal values in goal order, so that the order (and the draws of a strategy that draws among candidates)
@@ -382,13 +385,33 @@ class Actor:
         return False
 
     def _values(
-        self, view: np.ndarray, pose: np.ndarray, target: Expr, left: int
+        self, view: np.ndarray, pose: np.ndarray, target: Expr, left: int, only: int | None = None
     ) -> Generator[ValueRequest, Any, tuple[np.ndarray, np.ndarray]]:
-        """The composed values (goal, action) of ``target`` in ``view`` and its satisfiable goals."""
+        """The composed values (goal, action) of ``target`` in ``view`` and its satisfiable goals; ``only``: the
+        one goal wanted (a marker: the recurrence of that goal alone)."""
         answer = yield ValueRequest(
-            self.values, view, pose, tasks=expression_tasks(target, self.voc), expr=target, steps=max(left, 1)
+            self.values,
+            view,
+            pose,
+            tasks=expression_tasks(target, self.voc),
+            expr=target,
+            steps=max(left, 1),
+            only=(only,) if only is not None else self._one_goal(target),
         )
         return answer
+
+    def _one_goal(self, expr: Expr) -> tuple[int] | None:
+        """The goal an expression names in full (every attribute: a marker, a key of one colour), whose values alone
+        it needs: a conjunction is satisfied by the goals it names only; None for any other expression."""
+        said = str(expr)
+        if said not in self._one_goals:
+            if self._full_goals is None:
+                self._full_goals = {
+                    str(canonical(full_expression(g, self.voc), self.voc)): i for i, g in enumerate(self.voc.goals)
+                }
+            goal = self._full_goals.get(str(canonical(expr, self.voc)))
+            self._one_goals[said] = None if goal is None else (goal,)
+        return self._one_goals[said]
 
     def _marker_view(self, anchor: tuple[Expr | None, Region | None]) -> Callable[[np.ndarray], np.ndarray]:
         """The view of a put next to while carrying: a marker in every free cell next to the anchor (what ``expr``
@@ -508,7 +531,9 @@ class Actor:
         return full_expression(self.voc.goals[code - FIRST_OBJECT], self.voc)
 
     def _reachable(self, view: np.ndarray, pose: np.ndarray, target: Expr, left: int) -> bool:
-        return bool(self.values.candidates(view[None], pose, [target], [max(left, 1)])[0][1].any())
+        one = self._one_goal(target)
+        only = {} if one is None else {"goals": np.array([one])}
+        return bool(self.values.candidates(view[None], pose, [target], [max(left, 1)], **only)[0][1].any())
 
     def _blocker(
         self, codes: np.ndarray, view: np.ndarray, pose: np.ndarray, target: Expr, left: int

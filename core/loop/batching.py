@@ -21,7 +21,14 @@ class Values(Protocol):
     voc: Vocabulary
     spec: WorldSpec
 
-    def candidates(self, codes: np.ndarray, pose: np.ndarray, exprs: list[Expr], steps: list[int]) -> list: ...
+    def candidates(
+        self,
+        codes: np.ndarray,
+        pose: np.ndarray,
+        exprs: list[Expr],
+        steps: list[int],
+        goals: np.ndarray | None = None,
+    ) -> list: ...
 
     def evaluate_layouts(
         self,
@@ -56,6 +63,9 @@ class ValueRequest:
     """With ``tasks`` (those ``expr`` reads): the answer is (the composed values (goal, action), the satisfiable
     goals (goal,) with ``steps`` left)."""
     steps: int = 0
+    only: tuple[int, ...] | None = None
+    """With ``expr``: the goals whose values are wanted (a marker's own, say); the others are left out of the
+    recurrence, and come back as never satisfiable (None: every goal)."""
 
 
 def drive(loops: list[Generator[ValueRequest, Any, Any]]) -> list:
@@ -97,7 +107,7 @@ def answer(request: ValueRequest) -> Any:
 def _shape(request: ValueRequest) -> Hashable:
     """Requests batch together when their answers have the same shape."""
     shape: Hashable = "act" if request.goal is not None else (None if request.tasks is None else len(request.tasks))
-    return ("candidates", shape) if request.expr is not None else shape
+    return ("candidates", shape, request.only and len(request.only)) if request.expr is not None else shape
 
 
 def _answers(requests: list[ValueRequest], shape: Hashable) -> Any:
@@ -108,11 +118,13 @@ def _answers(requests: list[ValueRequest], shape: Hashable) -> Any:
         q = _evaluate(requests, goals, tasks)[:, :, 0, :]  # (B, T', A): the goal's own tasks
         return q.min(axis=1)
     if isinstance(shape, tuple):  # candidates: composed values and satisfiable goals
+        only = {} if requests[0].only is None else {"goals": np.array([r.only for r in requests])}
         return requests[0].values.candidates(
             np.stack([r.codes for r in requests]),
             np.concatenate([r.pose for r in requests]),
             [cast(Expr, r.expr) for r in requests],
             [r.steps for r in requests],
+            **only,
         )
     return _evaluate(requests, None, None if shape is None else np.array([r.tasks for r in requests]))
 

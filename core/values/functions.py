@@ -29,6 +29,8 @@ if TYPE_CHECKING:
 SCHEMA_VERSION = 2
 """2: the manifest records the world specification the network was trained in (``spec``)."""
 WEIGHTS, MANIFEST = "values.safetensors", "manifest.json"
+_LOWEST = np.float32(-3.0e38)
+"""The composed value of a goal left out of a recurrence (below every value a goal can have)."""
 MAPS_KEPT = 1024
 """Recurrences (layout, goals, tasks) whose values a ValueFunctions object keeps (the least recently used go first)."""
 
@@ -233,7 +235,12 @@ class ValueFunctions:
         return self.candidates(codes[None], np.asarray(pose)[None], [expr], [steps])[0][1]
 
     def candidates(
-        self, codes: np.ndarray, pose: np.ndarray, exprs: list[Expr], steps: list[int]
+        self,
+        codes: np.ndarray,
+        pose: np.ndarray,
+        exprs: list[Expr],
+        steps: list[int],
+        goals: np.ndarray | None = None,
     ) -> list[tuple[np.ndarray, np.ndarray]]:
         """Per layout (B, side, side), agent pose (B, 3), expression and steps left: the composed values at the
         pose (goal, action) and the satisfiable goals (goal,) Boolean, from one batched recurrence over the
@@ -242,9 +249,12 @@ class ValueFunctions:
         A goal is satisfiable when it matches the expression and the agent can pick it up within its steps. The
         composed pickup values of the poses facing an object say what matches there: a pickup ends the episode, so
         its value is the composed terminal reward, undiscounted however far the object is. The poses the agent can
-        reach in ``steps - 1`` moves come from the network's map of which cells can be entered."""
+        reach in ``steps - 1`` moves come from the network's map of which cells can be entered.
+
+        ``goals`` (B, K): only these goals' values are computed (the expressions may not negate then); the others
+        come back at the lowest value and never satisfiable."""
         tasks = [expression_tasks(e, self.voc) for e in exprs]
-        everywhere = self._everywhere(codes, None, np.array(tasks))
+        everywhere = self._everywhere(codes, goals, np.array(tasks))
         size = codes.shape[-1]
         geo = room_geometry(size)
         # a layout's cells are its tiles: their map is looked up, as their features are
@@ -253,7 +263,11 @@ class ValueFunctions:
         rows = geo.pose_rows(np.asarray(pose))
         out = []
         for i, (expr, t) in enumerate(zip(exprs, tasks)):
-            composed = compose(expr, everywhere[i], self.voc, t)  # (poses, G, A)
+            composed = compose(expr, everywhere[i], self.voc, t)  # (poses, G or K, A)
+            if goals is not None:
+                full = np.full((len(composed), len(self.voc.goals), composed.shape[-1]), _LOWEST, composed.dtype)
+                full[:, goals[i]] = composed
+                composed = full
             mask = np.zeros(len(self.voc.goals), dtype=bool)
             if steps[i] >= 1:
                 reach = reachable_rows(geo, passable[i][geo.front_cell] > 0.5, int(rows[i]), steps[i] - 1)
