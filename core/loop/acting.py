@@ -483,6 +483,10 @@ class Actor:
             yield from self.take(out, action)
             return True
         codes, pose, _ = self.state()
+        here = getattr(self.room, "room_here", None)
+        if here is not None:  # the room the agent stands in first: through a door only once it is all seen
+            inside = frontier & here()
+            frontier = inside if inside.any() else frontier
         view = self._with_markers(codes, self.values.object_cells(codes), frontier)
         q, mask = yield from self._values(view, pose, self._marker(), self.budget - out.steps)
         if not mask.any():

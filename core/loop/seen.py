@@ -220,8 +220,23 @@ class SeenMap:
 
     def start_room(self) -> np.ndarray:
         """(side, side) Boolean: the room the agent started in, walls and doors included (BabyAI's places, "on your
-        left", speak of that room only): the cells reached from the start without passing a wall or a door, cells
-        never seen included, and the walls and doors around them."""
+        left", speak of that room only): the cells reached from the start without passing a wall or a door, the cells
+        never seen next to them, and the walls and doors around them."""
+        inside = self._room_of(*self.start)
+        around = inside.copy()
+        around[1:, :] |= inside[:-1, :]
+        around[:-1, :] |= inside[1:, :]
+        around[:, 1:] |= inside[:, :-1]
+        around[:, :-1] |= inside[:, 1:]
+        return around
+
+    def room_here(self) -> np.ndarray:
+        """(side, side) Boolean: the room the agent stands in (the cells reached without passing a wall or a door,
+        and the cells never seen next to them); in a doorway, nothing."""
+        return self._room_of(self.x, self.y)
+
+    def _room_of(self, sx: int, sy: int) -> np.ndarray:
+        """The cells of the layout reached from the map cell (sx, sy) without passing a wall or a door."""
         x0, y0, side = self._bounds()
         cells = self.cells[x0 : x0 + side, y0 : y0 + side]
         open_ = np.zeros((side, side), dtype=bool)
@@ -229,20 +244,18 @@ class SeenMap:
         for x, y in self.doors:
             if 0 <= x - x0 < side and 0 <= y - y0 < side:
                 open_[x - x0, y - y0] = False
+        unknown = np.ones((side, side), dtype=bool)
+        unknown[: cells.shape[0], : cells.shape[1]] = cells == UNSEEN
         inside = np.zeros_like(open_)
-        todo = [(self.start[0] - x0, self.start[1] - y0)]
+        todo = [(sx - x0, sy - y0)]
         while todo:
             x, y = todo.pop()
             if not (0 <= x < side and 0 <= y < side) or inside[x, y] or not open_[x, y]:
                 continue
             inside[x, y] = True
-            todo.extend(((x + 1, y), (x - 1, y), (x, y + 1), (x, y - 1)))
-        around = inside.copy()
-        around[1:, :] |= inside[:-1, :]
-        around[:-1, :] |= inside[1:, :]
-        around[:, 1:] |= inside[:, :-1]
-        around[:, :-1] |= inside[:, 1:]
-        return around
+            if not unknown[x, y]:  # a cell never seen belongs to the room, but the room is not known beyond it
+                todo.extend(((x + 1, y), (x - 1, y), (x, y + 1), (x, y - 1)))
+        return inside
 
     def door_ahead(self) -> tuple[str, int] | None:
         """The door in the cell in front (its colour and state), or None."""
