@@ -317,7 +317,7 @@ class Actor:
         marker put in each lead (``target`` aside). Where the agent comes back to a state, it takes the best action it
         has not yet taken there."""
         tried: dict[tuple[bytes, bytes], set[int]] = {}
-        holding_blocker, turns, one_of_many, aside_moves = False, 0, False, 0
+        holding_blocker, turns, one_of_many, aside_moves, clearings = False, 0, False, 0, 0
         if marks is not None:
             view_of: Callable[[np.ndarray], np.ndarray] = lambda c: self._marks_view(c, marks(c))  # noqa: E731
         elif anchor is not None:
@@ -369,6 +369,9 @@ class Actor:
             if action != PICKUP:
                 yield from self.take(out, action)
             elif clearing:
+                clearings += 1
+                if clearings > self.MAX_CLEARINGS:
+                    return False  # the objects in the way come back into it: no way found
                 yield from self.take(out, PICKUP)
                 holding_blocker = self.room.carrying() is not None
             elif anchor is not None:
@@ -591,6 +594,8 @@ class Actor:
                 best = (int(to_target[x, y]), (x, y))
         return None if best is None else best[1]
 
+    MAX_CLEARINGS = 8
+    """Objects picked up out of the way in one reach, after which the way counts as not found."""
     ASIDE_MOVES = 8
     """Moves made looking for a cell to put an object in the way down in, after which a cell next to a door will do
     too (and, twice as many, any free cell in front)."""

@@ -252,7 +252,7 @@ class Interaction:
         nearest = part.place is Place.NEAREST or part.any_will_do
         if nearest:
             self.talk.left_open = set(self.voc.class_names)  # "the nearest", "any": a pick by place, not by taste
-        cands = yield from self._explored(expr, region)
+        cands = yield from self._explored(expr, region, hands_free=True)
         if finish is Verb.PICK_UP and cands:
             yield from self._free_hands()  # a key fetched for a door on the way is put down again
         out.candidates, out.expression = cands, str(expr)
@@ -272,11 +272,16 @@ class Interaction:
         self._settle(open_classes, rejected)
         return out.status == Status.DONE and out.picked is not None
 
-    def _explored(self, expr: Expr, region: Region | None) -> Generator[Step, Any, list[ObjectDesc]]:
+    def _explored(
+        self, expr: Expr, region: Region | None, hands_free: bool = False
+    ) -> Generator[Step, Any, list[ObjectDesc]]:
         """The candidates, where the agent sees only part of the room looking further until it sees one it can
-        reach, or there is nothing left to see (the learned values say where to look: :meth:`Actor.look`)."""
+        reach, or there is nothing left to see (the learned values say where to look: :meth:`Actor.look`).
+        ``hands_free``: what the agent holds is not needed (a key fetched for a door): where an object in the way
+        could be moved but for it, it is put down first."""
         tried: dict[tuple[bytes, bytes], set[int]] = {}
         partial = self.room.frontier() is not None
+        freed = False
         while True:
             if partial and not self.actor.glimpses(expr, region):  # nothing like it seen yet: look further
                 if (yield from self.actor.explore(self.outcome, tried)) or (
@@ -289,6 +294,10 @@ class Interaction:
             if not (yield from self.actor.explore(self.outcome, tried)) and not (
                 yield from self.doorway.unlock_any(self.outcome)
             ):  # seen, but the way there is not: look on, or open a locked door with its key
+                if hands_free and not freed and self.room.carrying() is not None:
+                    freed = True  # an object in the way may be moved once the hands are free
+                    yield from self._free_hands()
+                    continue
                 return cands
 
     def _elsewhere(
