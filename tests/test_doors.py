@@ -150,3 +150,65 @@ def _play(agent, level: str, seeds: range) -> list[tuple[int, str, bool]]:
 def test_the_policy_opens_doors_fetches_keys_and_crosses_rooms(agent, level):
     played = _play(agent, level, range(500, 504))
     assert all(won for _, _, won in played), [p for p in played if not p[2]]
+
+
+@pytest.mark.parametrize(
+    "level, seed",
+    [
+        ("BossLevel", 3003),  # "go to a grey box and put a box next to the blue door": a door as the anchor
+        ("KeyInBox", 3000),  # the key of the locked door is in a box
+        ("UnlockToUnlock", 3000),  # a key behind another locked door
+        ("BossLevel", 3015),  # "... the box on your right": in the room the agent started in only
+        ("UnlockPickupDist", 3004),  # the key put down so that an object in the doorway can be moved
+    ],
+)
+def test_doors_as_anchors_keys_in_boxes_and_places_of_the_start_room(agent, level, seed):
+    played = _play(agent, level, range(seed, seed + 1))
+    assert played[0][2], played
+
+
+def test_results_spread_over_processes_are_those_of_one_process_beyond_one_room(agent):
+    from functools import partial
+
+    from robotask.core.loop.agent import Agent
+    from robotask.core.loop.babyai import run
+
+    levels = ["OpenTwoDoors", "KeyCorridorS3R1"]
+    one = run(agent, levels, 10, 60, observe="view")
+    two = run(None, levels, 10, 60, None, "view", 2, partial(Agent.for_world, "two"))
+    for level in one:
+        for a, b in zip(one[level], two[level], strict=True):
+            a.decision_ms = b.decision_ms = []
+            assert a == b
+
+
+def test_say_carries_out_a_request_of_two_clauses_asking_at_the_start_of_the_second(tmp_path):
+    import json
+
+    from typer.testing import CliRunner
+
+    from robotask.cli.app import app
+
+    args = ["say", "pick up the red key, then put it next to the box", "--user", "ann", "--seed", "3"]
+    result = CliRunner().invoke(app, [*args, "--answer", "yellow", "--json", "--profiles-dir", str(tmp_path)])
+    assert result.exit_code == 0, result.output
+    record = json.loads(result.stdout.strip().splitlines()[-1])
+    first, second = record["clauses"]
+    assert first["text"] == "pick up the red key" and first["picked"]["colour"] == "red" and not first["questions"]
+    assert second["questions"] == ["Next to which box: the red, the green or the yellow one?"]
+    assert record["status"] == "done" and record["anchor"] == {"type": "box", "colour": "yellow", "material": None}
+
+
+def test_babyai_plays_a_level_beyond_one_room_and_says_why_an_episode_ended(tmp_path):
+    import json
+
+    from typer.testing import CliRunner
+
+    from robotask.cli.app import app
+
+    out = tmp_path / "b.json"
+    result = CliRunner().invoke(app, ["babyai", "OpenDoorsOrderN2", "--episodes", "4", "--json", str(out)])
+    assert result.exit_code == 0, result.output
+    data = json.loads(out.read_text())
+    assert data["levels"][0]["success"] == 1.0 and data["levels"][0]["observe"] == "view"
+    assert all(e["message"] is None for e in data["episodes"])
