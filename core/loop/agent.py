@@ -84,6 +84,8 @@ class Agent:
         readings differ (there is nobody to ask)."""
         tr = self.translator.translate(instruction)
         task = read_task(instruction)
+        if task.refused == "open":
+            raise Refusal(f"I can open doors only, and {instruction!r} names no door", Status.UNSUPPORTED_VERB)
         if task.refused is not None:
             raise Refusal(
                 f"I can't {task.refused} things: I can pick them up, go to them, put them next to "

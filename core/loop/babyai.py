@@ -11,7 +11,10 @@ import contextlib
 import difflib
 import io
 import multiprocessing
+import os
 import signal
+import threading
+import time
 from collections import Counter
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -355,7 +358,16 @@ _worker_agent: Any = None
 def _start_worker(make_agent: Callable[[], Any]) -> None:
     global _worker_agent
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle: it stops the pool
+    parent = os.getppid()
+    threading.Thread(target=_end_with, args=(parent,), daemon=True).start()
     _worker_agent = make_agent()
+
+
+def _end_with(parent: int) -> None:
+    """A worker ends when the process that started it is gone (killed, say), instead of playing on alone."""
+    while os.getppid() == parent:
+        time.sleep(1.0)
+    os._exit(1)
 
 
 def _play_many(task: list[tuple[str, int]], observe: str) -> list[Episode]:

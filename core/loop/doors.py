@@ -52,6 +52,18 @@ class Doorway:
         """Whether the room tells doors apart (what the agent sees does; robotask's own rooms have none)."""
         return hasattr(self.room, "door_cells")
 
+    def _named(self, clause: DoorClause) -> Callable[[np.ndarray], np.ndarray]:
+        """The cells of the doors seen that the clause names (by colour, and by place in the room the agent started
+        in), of the layout as it is when asked."""
+
+        def cells(codes: np.ndarray) -> np.ndarray:
+            found = self._doors(clause.colour)
+            if clause.place is None:
+                return found
+            return found & relative_cells(codes.shape, clause.place, self.actor.start_pose()) & self._room()
+
+        return cells
+
     def _room(self) -> np.ndarray:
         """The room the agent started in, where places relative to it are (BabyAI's meaning)."""
         return self.room.start_room()  # type: ignore[attr-defined]
@@ -66,12 +78,7 @@ class Doorway:
         if not self.sees_doors:
             out.end(Status.NOTHING_MATCHES, f"I can't see {words} here.")
             return
-        start = self.actor.start_pose
-        place = clause.place
-
-        def cells(codes: np.ndarray) -> np.ndarray:
-            found = self._doors(clause.colour)
-            return found if place is None else found & relative_cells(codes.shape, place, start()) & self._room()
+        cells = self._named(clause)
 
         looked: dict[tuple[bytes, bytes], set[int]] = {}
         while out.steps < self.actor.budget:
@@ -128,11 +135,7 @@ class Doorway:
         """Holding ``held``: put it down in a free cell next to the door the clause names (``put_down``: the loop's
         drop next to cells), exploring until one is seen (status set)."""
         words = door_words(clause)
-        start, place = self.actor.start_pose, clause.place
-
-        def cells(codes: np.ndarray) -> np.ndarray:
-            found = self._doors(clause.colour)
-            return found if place is None else found & relative_cells(codes.shape, place, start()) & self._room()
+        cells = self._named(clause)
 
         looked: dict[tuple[bytes, bytes], set[int]] = {}
         while not cells(self.actor.state()[0]).any():
