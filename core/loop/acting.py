@@ -517,7 +517,9 @@ class Actor:
             cells = self.room.frontier()
             return cells if cells is not None else np.zeros(codes.shape, dtype=bool)
 
-        return (yield from self.reach(out, Verb.GO_TO, self._marker(), None, None, marks=unseen))
+        before = out.steps
+        reached = yield from self.reach(out, Verb.GO_TO, self._marker(), None, None, marks=unseen)
+        return reached and out.steps > before  # facing a cell that stays unseen shows nothing new
 
     def marker(self) -> Expr:
         """The expression of the marker object of the views that lead to cells rather than objects."""

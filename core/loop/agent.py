@@ -52,6 +52,9 @@ class Refusal(RobotaskError):
         self.reason = reason
 
 
+MAX_REQUESTS = 500
+"""Value requests one decision may make before the plan gives up (a decision makes a few; more means a loop that
+no longer acts)."""
 HORIZON = 400
 """How far the policy plans (its step budget): an observation does not say the environment's own."""
 
@@ -245,10 +248,11 @@ class Plan:
         self._next = self._advance(None)
 
     def _advance(self, sent: Any) -> int | None:
-        """Run the loop to its next action (None: it is over), answering its value requests on the way."""
+        """Run the loop to its next action (None: it is over), answering its value requests on the way; a loop that
+        asks for :data:`MAX_REQUESTS` values without acting is stopped with a :class:`Refusal` (never a hang)."""
         t0 = time.perf_counter()
         try:
-            while True:
+            for _ in range(MAX_REQUESTS):
                 try:
                     request = self._steps.send(sent)
                 except StopIteration as stop:
@@ -257,6 +261,8 @@ class Plan:
                 if isinstance(request, Act):
                     return request.action
                 sent = answer(request)
+            self._steps.close()
+            raise Refusal("I found no way to go on from here", Status.GAVE_UP)
         finally:
             self.decision_ms.append(1000 * (time.perf_counter() - t0))
 
