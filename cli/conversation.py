@@ -101,6 +101,7 @@ def say_once(
     saved; the outcome on the screen or as one JSON object."""
     console = make_console(plain, stderr=as_json, quiet=as_json)
 
+    parts: list[str] = clauses(text)  # "A, then B": carried out clause by clause
     env = PickupEnv(spec, observe=False)  # the loop reads the layout itself
     if seed is not None:  # the scene of that seed, on screen before the models load
         env.reset(seed=seed)
@@ -109,7 +110,7 @@ def say_once(
     else:  # a new scene that holds something the words fit
         values, translator = load_models(console, spec, models, checkpoint, as_json or plain)
 
-        tr = translator.translate(clauses(text)[0])
+        tr = translator.translate(parts[0])
         seed = reset_to_a_scene_for(
             env,
             tr.expression if tr.ok and not tr.no_preference else None,
@@ -134,7 +135,7 @@ def say_once(
         quiet=as_json,
         seed=seed,
     )
-    parts, done = clauses(text), []
+    done = []
     try:
         for part in parts:  # "A, then B": clause by clause, each asking what it leaves open when it starts
             outcome, updated = session.turn(user_io, part, outcomes=False)

@@ -30,9 +30,9 @@ _AFTER = re.compile(r"\s+after you\s+")
 _AND = re.compile(r"\s*,?\s+and\s+(?=(?:go to|pick up|open|put)\s+(?!(?:it|them|that|this)\b))")
 """An "and" that joins two clauses: the words after it start a request of their own ("and put it next to the
 box" goes on with the same object: one request)."""
-_DOOR = re.compile(
-    rf"^(?P<verb>open|go to)\s+(?:the|a|an)\s+(?:(?P<colour>{'|'.join(COLOUR_TWO.values)})\s+)?door\b(?P<rest>.*)$"
-)
+_DOOR = re.compile(rf"^(?:the|a|an)\s+(?:(?P<colour>{'|'.join(COLOUR_TWO.values)})\s+)?door\b(?P<rest>.*)$")
+"""A door as an object phrase: "the red door", "a door on your left"."""
+_DOOR_VERB = re.compile(r"^(?P<verb>open|go to)\s+(?P<door>.*)$")
 
 
 def clauses(mission: str) -> list[str]:
@@ -50,7 +50,8 @@ def clauses(mission: str) -> list[str]:
 
 @dataclass(frozen=True)
 class DoorClause:
-    """A clause whose object is a door: open it, or go to it (face it), by colour and place."""
+    """A clause whose object is a door: open it, or go to it (face it), by colour and place (as the anchor of a put
+    next to, its verb is put next to)."""
 
     verb: Verb
     colour: str | None
@@ -59,10 +60,21 @@ class DoorClause:
 
 def door_clause(text: str) -> DoorClause | None:
     """The door clause ``text`` is (None: its object is not a door)."""
-    found = _DOOR.match(re.sub(r"\s+", " ", text.strip().lower()).rstrip(".!"))
+    found = _DOOR_VERB.match(re.sub(r"\s+", " ", text.strip().lower()).rstrip(".!"))
+    door = door_object(found.group("door")) if found is not None else None
+    if found is None or door is None:
+        return None
+    return DoorClause(Verb.OPEN if found.group("verb") == "open" else Verb.GO_TO, *door)
+
+
+def door_object(words: str) -> tuple[str | None, Place | None] | None:
+    """The colour and place of the door an object phrase names ("the red door on your left"; None for either
+    where the words leave it open), or None where the phrase names no door, or more than a door and a place
+    relative to the agent."""
+    found = _DOOR.match(re.sub(r"\s+", " ", words.strip().lower()).rstrip(".!"))
     if found is None:
         return None
     rest, place = strip_simple_place(found.group("rest"))
     if rest.strip(" ,") or (place is not None and not place.relative_to_agent):
-        return None  # more words than a door and a place relative to the agent
-    return DoorClause(Verb.OPEN if found.group("verb") == "open" else Verb.GO_TO, found.group("colour"), place)
+        return None
+    return found.group("colour"), place

@@ -270,16 +270,11 @@ class Actor:
 
     def may_drop_ahead(self) -> bool:
         """Whether the cell in front is free to put something down in without closing a way: no object, no door,
-        and not next to a door (where it would block the doorway)."""
-        if self.faced() is not None:
+        and not next to a door (where it would block the doorway), the agent not in a doorway itself."""
+        if self.faced() is not None or self.in_doorway():
             return False
-        doors = getattr(self.room, "door_cells", None)
-        if doors is None:
-            return True
         x, y, d = self.room.pose()
-        fx, fy = x + DIR_VEC[d][0], y + DIR_VEC[d][1]
-        near = doors()
-        return not (near[fx, fy] or _next_to(near)[fx, fy] or near[x, y])
+        return not self._near_doors(self.room.codes().shape)[x + DIR_VEC[d][0], y + DIR_VEC[d][1]]
 
     # --- acting -----------------------------------------------------------------------------------------------
 
@@ -324,7 +319,7 @@ class Actor:
             view_of = self._marker_view(anchor)
         else:
             view_of = lambda c: self.view(c, region)  # noqa: E731
-        aim = self._marker() if anchor is not None or marks is not None else target
+        aim = self.marker() if anchor is not None or marks is not None else target
         while out.steps < self.budget:
             codes, pose, _ = self.state()
             left = self.budget - out.steps
@@ -388,10 +383,10 @@ class Actor:
         return False
 
     def _values(
-        self, view: np.ndarray, pose: np.ndarray, target: Expr, left: int, only: int | None = None
+        self, view: np.ndarray, pose: np.ndarray, target: Expr, left: int
     ) -> Generator[ValueRequest, Any, tuple[np.ndarray, np.ndarray]]:
-        """The composed values (goal, action) of ``target`` in ``view`` and its satisfiable goals; ``only``: the
-        one goal wanted (a marker: the recurrence of that goal alone)."""
+        """The composed values (goal, action) of ``target`` in ``view`` and its satisfiable goals (of the one goal
+        a full description names alone: :meth:`_one_goal`)."""
         answer = yield ValueRequest(
             self.values,
             view,
@@ -399,7 +394,7 @@ class Actor:
             tasks=expression_tasks(target, self.voc),
             expr=target,
             steps=max(left, 1),
-            only=(only,) if only is not None else self._one_goal(target),
+            only=self._one_goal(target),
         )
         return answer
 
@@ -491,7 +486,7 @@ class Actor:
             inside = frontier & here()
             frontier = inside if inside.any() else frontier
         view = self._with_markers(codes, self.values.object_cells(codes), frontier)
-        q, mask = yield from self._values(view, pose, self._marker(), self.budget - out.steps)
+        q, mask = yield from self._values(view, pose, self.marker(), self.budget - out.steps)
         if not mask.any():
             return False
         values = q[np.asarray(mask, dtype=bool)].max(axis=0)
@@ -518,12 +513,8 @@ class Actor:
             return cells if cells is not None else np.zeros(codes.shape, dtype=bool)
 
         before = out.steps
-        reached = yield from self.reach(out, Verb.GO_TO, self._marker(), None, None, marks=unseen)
+        reached = yield from self.reach(out, Verb.GO_TO, self.marker(), None, None, marks=unseen)
         return reached and out.steps > before  # facing a cell that stays unseen shows nothing new
-
-    def marker(self) -> Expr:
-        """The expression of the marker object of the views that lead to cells rather than objects."""
-        return self._marker()
 
     def type_expression(self, kind: str) -> Expr:
         """The expression of every object of one type ("box")."""
@@ -533,7 +524,8 @@ class Actor:
         """The conjunction of every attribute of ``desc`` (one goal)."""
         return full_expression(desc, self.voc)
 
-    def _marker(self) -> Expr:
+    def marker(self) -> Expr:
+        """The expression of the marker object of the views that lead to cells rather than objects."""
         return full_expression(self.voc.goals[_MARKER], self.voc)
 
     def _goal_expr(self, code: int) -> Expr:

@@ -30,7 +30,7 @@ from robotask.core.backends import Backend, set_threads
 from robotask.core.dynamics import ACTION_WORDS, Action
 from robotask.core.errors import RobotaskError
 from robotask.core.kinds import Outcome, Status
-from robotask.core.language.mission import clauses, door_clause
+from robotask.core.language.mission import DoorClause, clauses, door_clause, door_object
 from robotask.core.language.model import Translation, Translator
 from robotask.core.language.task import Task, Verb, read_task
 from robotask.core.loop.acting import Act, Step
@@ -112,13 +112,13 @@ class Agent:
                 read.append(Clause(text, Task(door.verb, text), None, Request(door.verb, None, door=door)))
                 continue
             task = read_task(text)
-            anchor = door_clause(f"go to {task.anchor_text}") if task.verb is Verb.PUT_NEXT_TO else None
-            if anchor is not None and task.anchor_text and not task.held:  # put it next to a door
+            anchor = door_object(task.anchor_text) if task.verb is Verb.PUT_NEXT_TO and task.anchor_text else None
+            if anchor is not None and not task.held:  # put it next to a door
                 tr = self.read(f"pick up {task.object_text}")
                 obj = request_of(tr, self.voc)
                 if obj is None or obj.obj is None:
                     raise Refusal(f"I did not understand {task.object_text!r}", Status.NOT_UNDERSTOOD)
-                request = Request(Verb.PUT_NEXT_TO, obj.obj, anchor_door=anchor)
+                request = Request(Verb.PUT_NEXT_TO, obj.obj, anchor_door=DoorClause(Verb.PUT_NEXT_TO, *anchor))
                 read.append(Clause(text, task, None, request))
                 continue
             tr = self.read(text)

@@ -107,7 +107,8 @@ def answer(request: ValueRequest) -> Any:
 def _shape(request: ValueRequest) -> Hashable:
     """Requests batch together when their answers have the same shape."""
     shape: Hashable = "act" if request.goal is not None else (None if request.tasks is None else len(request.tasks))
-    return ("candidates", shape, request.only and len(request.only)) if request.expr is not None else shape
+    only = None if request.only is None else len(request.only)
+    return ("candidates", shape, only) if request.expr is not None else shape
 
 
 def _answers(requests: list[ValueRequest], shape: Hashable) -> Any:

@@ -3,7 +3,8 @@ way of a request.
 
 Doors are not objects of the learned base tasks: the agent knows them from its views (their colour and whether
 they are open, closed or locked, :class:`robotask.core.loop.seen.SeenMap`), and reaches one by the learned values
-of a marker put in its cell (:meth:`robotask.core.loop.acting.Actor.face`), as it reaches the places it looks from.
+of a marker put in its cell (:meth:`robotask.core.loop.acting.Actor.reach` with ``marks``), as it reaches the
+places it looks from.
 A closed door on the way is opened by the step into it (:meth:`Actor.take`); a locked one is a wall until the agent
 holds a key of its colour, which it fetches as it fetches any object (the one interaction loop's pickup).
 """
@@ -21,9 +22,7 @@ from robotask.core.kinds import Outcome, Status
 from robotask.core.language.mission import DoorClause
 from robotask.core.language.task import Verb
 from robotask.core.loop.acting import Actor, RoomView, Step, relative_cells
-
-OPEN, CLOSED, LOCKED = 0, 1, 2
-"""minigrid's states of a door."""
+from robotask.core.loop.seen import DOOR_LOCKED, DOOR_OPEN
 
 Fetch = Callable[[ObjectDesc], Generator[Step, Any, bool]]
 """Pick up an object like this one (the interaction loop's pickup, exploring as it needs): whether it did."""
@@ -116,7 +115,7 @@ class Doorway:
         wanted = cells(codes)
         x0, y0 = self.room.origin()
         states = {doors[x + x0, y + y0] for x, y in zip(*np.nonzero(wanted), strict=True) if (x + x0, y + y0) in doors}
-        if not states or any(state != LOCKED for _, state in states) or len({c for c, _ in states}) != 1:
+        if not states or any(state != DOOR_LOCKED for _, state in states) or len({c for c, _ in states}) != 1:
             return False
         colour = next(iter(states))[0]
         if self._holds_key(colour) or not self.actor.sees(self.actor.goal_expression(ObjectDesc("key", colour))):
@@ -159,19 +158,18 @@ class Doorway:
         if door is None:
             return False
         colour, state = door
-        if state == LOCKED and not self._holds_key(colour):
+        if state == DOOR_LOCKED and not self._holds_key(colour):
             yield from self._fetch_key(out, colour)
             return False
-        for _ in range(2 if state == OPEN else 1):
+        for _ in range(2 if state == DOOR_OPEN else 1):
             if out.steps >= self.actor.budget:
                 return False
             yield from self.actor.take(out, Action.TOGGLE)
         after = self.room.door_ahead()  # type: ignore[attr-defined]
-        return after is not None and after[1] == OPEN
+        return after is not None and after[1] == DOOR_OPEN
 
     def _holds_key(self, colour: str) -> bool:
-        held = self.room.carrying()
-        return held is not None and held.type == "key" and held.colour == colour
+        return bool(self.room.key_colour() == colour)  # type: ignore[attr-defined]
 
     def _fetch_key(self, out: Outcome, colour: str) -> Generator[Step, Any, bool]:
         """Fetch a key of ``colour``; where none is seen anywhere, it may be in a box: the boxes seen are opened
@@ -200,11 +198,11 @@ class Doorway:
         if not self.sees_doors or len(self._fetching) >= self.MAX_NESTED or out.steps >= self.actor.budget:
             return False
         doors: dict[tuple[int, int], tuple[str, int]] = self.room.doors  # type: ignore[attr-defined]
-        for colour in sorted({c for c, s in doors.values() if s == LOCKED} - set(self._fetching)):
+        for colour in sorted({c for c, s in doors.values() if s == DOOR_LOCKED} - set(self._fetching)):
             if self._holds_key(colour):
                 continue
             status, message = out.status, out.message
-            door = lambda codes, colour=colour: self._doors(colour, LOCKED)  # noqa: E731
+            door = lambda codes, colour=colour: self._doors(colour, DOOR_LOCKED)  # noqa: E731
             if not self.actor.can_face(door) and not (
                 yield from self.actor.reach(out, Verb.GO_TO, self.actor.marker(), None, None, marks=door)
             ):

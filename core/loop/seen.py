@@ -16,6 +16,8 @@ from robotask.core.errors import InvalidInput
 
 UNSEEN = 255
 """The code of a cell never seen (never shown to the network: unknown cells are walls in the layout)."""
+DOOR_OPEN, DOOR_CLOSED, DOOR_LOCKED = 0, 1, 2
+"""minigrid's states of a door (the third channel of a door's cell in a view)."""
 SHUT, LOCKED = 254, 253
 """The codes of a closed door and of a locked one in the map. The layout shows a closed door as floor (a toggle
 opens it on the way: :meth:`SeenMap.shut_ahead`) and a locked one as a wall, or as floor while the agent holds a
@@ -157,7 +159,7 @@ class SeenMap:
         if kind in ("key", "ball", "box"):
             return FIRST_OBJECT + self.voc.goal_index[self._object(cell)]
         if kind == "door":
-            return {0: EMPTY, 1: SHUT, 2: LOCKED}.get(int(cell[2]), SHUT)
+            return {DOOR_OPEN: EMPTY, DOOR_CLOSED: SHUT, DOOR_LOCKED: LOCKED}.get(int(cell[2]), SHUT)
         raise ObservationError(
             f"the view holds a {kind}: robotask plays rooms and mazes of boxes, balls, keys and doors"
         )
@@ -186,16 +188,20 @@ class SeenMap:
         part = self.cells[x0 : x0 + side, y0 : y0 + side]
         out[: part.shape[0], : part.shape[1]] = np.where((part == UNSEEN) | (part == LOCKED), WALL, part)
         out[out == SHUT] = EMPTY
-        key = self._key_colour()
-        if key is not None:
-            for (x, y), (colour, state) in self.doors.items():
-                if state == 2 and colour == key and 0 <= x - x0 < side and 0 <= y - y0 < side:
-                    out[x - x0, y - y0] = EMPTY
+        for x, y in self._unlockable():
+            if 0 <= x - x0 < side and 0 <= y - y0 < side:
+                out[x - x0, y - y0] = EMPTY
         return out
 
-    def _key_colour(self) -> str | None:
+    def key_colour(self) -> str | None:
+        """The colour of the key the agent holds (None: it holds no key)."""
         held = self.held
         return held.get("colour") if held is not None and held.get("type") == "key" else None
+
+    def _unlockable(self) -> list[tuple[int, int]]:
+        """The map cells of the locked doors the key the agent holds opens."""
+        key = self.key_colour()
+        return [xy for xy, (colour, state) in self.doors.items() if state == DOOR_LOCKED and colour == key]
 
     # --- doors ----------------------------------------------------------------------------------------------------
 
@@ -204,9 +210,9 @@ class SeenMap:
         of its colour): the layout shows it as floor, so a step forward toggles it first."""
         fx, fy = self.x + DIR_VEC[self.d][0], self.y + DIR_VEC[self.d][1]
         door = self.doors.get((fx, fy))
-        if door is None or door[1] == 0:
+        if door is None or door[1] == DOOR_OPEN:
             return False
-        return door[1] == 1 or door[0] == self._key_colour()
+        return door[1] == DOOR_CLOSED or door[0] == self.key_colour()
 
     def door_cells(self, colour: str | None = None, state: int | None = None) -> np.ndarray:
         """(side, side) Boolean: the layout's cells of the doors seen (of ``colour`` and ``state``, if given)."""
@@ -223,12 +229,7 @@ class SeenMap:
         left", speak of that room only): the cells reached from the start without passing a wall or a door, the cells
         never seen next to them, and the walls and doors around them."""
         inside = self._room_of(*self.start)
-        around = inside.copy()
-        around[1:, :] |= inside[:-1, :]
-        around[:-1, :] |= inside[1:, :]
-        around[:, 1:] |= inside[:, :-1]
-        around[:, :-1] |= inside[:, 1:]
-        return around
+        return inside | _beside(inside)
 
     def room_here(self) -> np.ndarray:
         """(side, side) Boolean: the room the agent stands in (the cells reached without passing a wall or a door,
@@ -240,8 +241,8 @@ class SeenMap:
         x0, y0, side = self._bounds()
         cells = self.cells[x0 : x0 + side, y0 : y0 + side]
         open_ = np.zeros((side, side), dtype=bool)
-        open_[: cells.shape[0], : cells.shape[1]] = (cells != WALL) & (cells != SHUT) & (cells != LOCKED)
-        for x, y in self.doors:
+        open_[: cells.shape[0], : cells.shape[1]] = cells != WALL
+        for x, y in self.doors:  # open, closed or locked: a door ends a room
             if 0 <= x - x0 < side and 0 <= y - y0 < side:
                 open_[x - x0, y - y0] = False
         unknown = np.ones((side, side), dtype=bool)
@@ -304,16 +305,9 @@ class SeenMap:
     def _frontier_cells(self) -> np.ndarray:
         """(CANVAS, CANVAS) Boolean: the cells never seen next to a cell seen to be free."""
         free = (self.cells == EMPTY) | (self.cells == SHUT)
-        key = self._key_colour()
-        if key is not None:
-            for (x, y), (colour, state) in self.doors.items():
-                free[x, y] |= state == 2 and colour == key
-        near = np.zeros_like(free)
-        near[1:, :] |= free[:-1, :]
-        near[:-1, :] |= free[1:, :]
-        near[:, 1:] |= free[:, :-1]
-        near[:, :-1] |= free[:, 1:]
-        return near & (self.cells == UNSEEN)
+        for x, y in self._unlockable():
+            free[x, y] = True
+        return _beside(free) & (self.cells == UNSEEN)
 
     def best_look(self) -> int | None:
         """The action (left, right or forward onto a free cell) whose next view shows the most cells never seen;
@@ -335,3 +329,13 @@ class SeenMap:
 
     def carrying(self) -> ObjectDesc | None:
         return self.held
+
+
+def _beside(cells: np.ndarray) -> np.ndarray:
+    """The cells above, below, left or right of any of ``cells`` (nothing wraps round the edges)."""
+    near = np.zeros_like(cells)
+    near[1:, :] |= cells[:-1, :]
+    near[:-1, :] |= cells[1:, :]
+    near[:, 1:] |= cells[:, :-1]
+    near[:, :-1] |= cells[:, 1:]
+    return near
