@@ -271,10 +271,18 @@ class Actor:
     def may_drop_ahead(self) -> bool:
         """Whether the cell in front is free to put something down in without closing a way: no object, no door,
         and not next to a door (where it would block the doorway), the agent not in a doorway itself."""
-        if self.faced() is not None or self.in_doorway():
+        if not self.free_ahead() or self.in_doorway():
             return False
         x, y, d = self.room.pose()
         return not self._near_doors(self.room.codes().shape)[x + DIR_VEC[d][0], y + DIR_VEC[d][1]]
+
+    def droppable(self, codes: np.ndarray) -> np.ndarray:
+        """The cells of ``codes`` something can be put down in without closing a way: floor with nothing on it, not
+        a door or next to one, not where the agent stands."""
+        cells = (codes == EMPTY) & ~self.values.object_cells(codes) & ~self._near_doors(codes.shape)
+        x, y, _ = self.room.pose()
+        cells[x, y] = False
+        return np.asarray(cells)
 
     # --- acting -----------------------------------------------------------------------------------------------
 
@@ -313,6 +321,7 @@ class Actor:
         has not yet taken there."""
         tried: dict[tuple[bytes, bytes], set[int]] = {}
         holding_blocker, turns, one_of_many, aside_moves, clearings = False, 0, False, 0, 0
+        came_from: tuple[int, int] | None = None  # where the object in the way was, on the map (not put back there)
         if marks is not None:
             view_of: Callable[[np.ndarray], np.ndarray] = lambda c: self._marks_view(c, marks(c))  # noqa: E731
         elif anchor is not None:
@@ -332,7 +341,11 @@ class Actor:
                         self.values.object_cells(aside) & ~self.values.matching_cells(aside, aim), EMPTY, aside
                     )
                 aside_moves += 1
-                action, turns = self._put_aside(codes, pose, left, aside.astype(np.uint8), aim, turns, aside_moves)
+                x0, y0 = self.room.origin()
+                back = None if came_from is None else (came_from[0] - x0, came_from[1] - y0)
+                action, turns = self._put_aside(
+                    codes, pose, left, aside.astype(np.uint8), aim, turns, aside_moves, back
+                )
                 if action == Action.DROP:
                     holding_blocker, aside_moves = False, 0
                     tried.clear()
@@ -367,6 +380,9 @@ class Actor:
                 clearings += 1
                 if clearings > self.MAX_CLEARINGS:
                     return False  # the objects in the way come back into it: no way found
+                x, y, d = self.room.pose()
+                x0, y0 = self.room.origin()
+                came_from = (x + DIR_VEC[d][0] + x0, y + DIR_VEC[d][1] + y0)
                 yield from self.take(out, PICKUP)
                 holding_blocker = self.room.carrying() is not None
             elif anchor is not None:
@@ -603,16 +619,21 @@ class Actor:
         target: Expr,
         turns: int,
         moves: int = 0,
+        back: tuple[int, int] | None = None,
     ) -> tuple[Action, int]:
         """Carrying an object that was in the way: drop it in a cell next to the agent where the target stays
         reachable, the one the fewest turns away (dropping in front, turning towards it the shorter way); where no
-        cell around will do, step on and look again. Returns the action and the turns made."""
+        cell around will do, step on and look again. Never back in ``back``, the cell it was in. Returns the action
+        and the turns made."""
         x, y, d = (int(v) for v in pose[0])
         objects = self.values.object_cells(codes)
+        taken = objects.copy()  # where it cannot go down
+        if back is not None:
+            taken[back] = True
         relaxed = moves > self.ASIDE_MOVES
         doorways = self._near_doors(codes.shape) if not relaxed else np.zeros(codes.shape, dtype=bool)
         fx, fy = x + DIR_VEC[d][0], y + DIR_VEC[d][1]
-        if moves > 2 * self.ASIDE_MOVES and codes[fx, fy] == EMPTY and not objects[fx, fy]:
+        if moves > 2 * self.ASIDE_MOVES and codes[fx, fy] == EMPTY and not taken[fx, fy]:
             return Action.DROP, 0  # nowhere that keeps the way open: down in front, the way tried again after
         for turn, heading in (
             (None, d),
@@ -621,7 +642,7 @@ class Actor:
             (Action.LEFT, (d + 2) % 4),
         ):
             fx, fy = x + DIR_VEC[heading][0], y + DIR_VEC[heading][1]
-            if codes[fx, fy] != EMPTY or objects[fx, fy] or doorways[fx, fy]:
+            if codes[fx, fy] != EMPTY or taken[fx, fy] or doorways[fx, fy]:
                 continue
             placed = view.copy()
             placed[fx, fy] = WALL  # where it will stand: in the way like any wall

@@ -522,11 +522,25 @@ class Interaction:
         closes no doorway where there is one."""
         held = self.room.carrying()
         turns = 0
-        if held is not None and self.actor.in_doorway() and self.actor.free_ahead():
-            yield from self.actor.take(self.outcome, int(Action.FORWARD))  # off the door first
+        if held is not None and self.actor.in_doorway():  # off the door first: ahead, or back where it came from
+            if not self.actor.free_ahead():
+                for _ in range(2):
+                    yield from self.actor.take(self.outcome, int(Action.LEFT))
+            if self.actor.free_ahead() and self.outcome.steps < self.budget:
+                yield from self.actor.take(self.outcome, int(Action.FORWARD))
+        why = f"I put the {held.words()} down first." if held is not None else ""
+        went = False
         while held is not None and turns < 8 and self.outcome.steps < self.budget:
-            if (self.actor.may_drop_ahead() if turns < 4 else self.actor.faced() is None) and (
-                yield from self.actor.drop(self.outcome, f"I put the {held.words()} down first.")
+            if turns == 4 and not went:  # nowhere around: to the nearest cell that will do
+                went = True
+                if (
+                    yield from self.actor.reach(
+                        self.outcome, Verb.GO_TO, self.actor.marker(), None, None, marks=self.actor.droppable
+                    )
+                ) and self.actor.may_drop_ahead():
+                    turns = 0
+            if (self.actor.may_drop_ahead() if turns < 4 else self.actor.free_ahead()) and (
+                yield from self.actor.drop(self.outcome, why)
             ):
                 if self.room.carrying() is None:
                     return

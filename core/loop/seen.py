@@ -303,11 +303,14 @@ class SeenMap:
         return int((seen & (frontier == 1)).sum()), int((seen & (view == UNSEEN)).sum())
 
     def _frontier_cells(self) -> np.ndarray:
-        """(CANVAS, CANVAS) Boolean: the cells never seen next to a cell seen to be free."""
+        """(CANVAS, CANVAS) Boolean: the cells never seen next to a cell seen to be free; where there are none, the
+        cells never seen next to an object (a door behind a box: seen by turning, reached by moving the box)."""
         free = (self.cells == EMPTY) | (self.cells == SHUT)
         for x, y in self._unlockable():
             free[x, y] = True
-        return _beside(free) & (self.cells == UNSEEN)
+        unseen = self.cells == UNSEEN
+        near = _beside(free) & unseen
+        return near if near.any() else _beside(self.cells >= FIRST_OBJECT) & unseen
 
     def best_look(self) -> int | None:
         """The action (left, right or forward onto a free cell) whose next view shows the most cells never seen;
