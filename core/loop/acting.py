@@ -274,7 +274,23 @@ class Actor:
         if not self.free_ahead() or self.in_doorway():
             return False
         x, y, d = self.room.pose()
-        return not self._near_doors(self.room.codes().shape)[x + DIR_VEC[d][0], y + DIR_VEC[d][1]]
+        codes = self.room.codes()
+        ahead = (x + DIR_VEC[d][0], y + DIR_VEC[d][1])
+        return not self._near_doors(codes.shape)[ahead] and not self.cuts_off(codes, ahead)
+
+    def cuts_off(self, codes: np.ndarray, cell: tuple[int, int]) -> bool:
+        """Whether an object put down in ``cell`` would cut the agent off from cells it can reach now (free ones,
+        or unknown ones where it may look), on what it has seen."""
+        passable = (codes == EMPTY) & ~self.values.object_cells(codes)
+        frontier = self.room.frontier()
+        if frontier is not None:
+            passable |= frontier
+        x, y, _ = self.room.pose()
+        start = np.zeros(codes.shape, dtype=bool)
+        start[x, y] = True
+        before = int((_cell_distances(passable, start) >= 0).sum())
+        passable[cell] = False
+        return int((_cell_distances(passable, start) >= 0).sum()) < before - 1
 
     def droppable(self, codes: np.ndarray) -> np.ndarray:
         """The cells of ``codes`` something can be put down in without closing a way: floor with nothing on it, not
@@ -322,8 +338,8 @@ class Actor:
         tried: dict[tuple[bytes, bytes], set[int]] = {}
         holding_blocker, turns, one_of_many, aside_moves, clearings = False, 0, False, 0, 0
         came_from: tuple[int, int] | None = None  # where the object in the way was, on the map (not put back there)
-        if marks is not None:
-            view_of: Callable[[np.ndarray], np.ndarray] = lambda c: self._marks_view(c, marks(c))  # noqa: E731
+        if marks is not None:  # every object a wall while going (none to pick up instead), as it is while clearing
+            view_of: Callable[[np.ndarray], np.ndarray] = lambda c: self._marks_view(c, marks(c), walls=True)  # noqa: E731
         elif anchor is not None:
             view_of = self._marker_view(anchor)
         else:
@@ -359,10 +375,11 @@ class Actor:
                 view = view_of(codes)
                 q, mask = yield from self._values(view, pose, aim, left)
                 if not mask.any():
-                    blocker = self._blocker(codes, view, pose, aim, left) if anchor is None else None
+                    objects_in = view if marks is None else self._marks_view(codes, marks(codes))
+                    blocker = self._blocker(codes, objects_in, pose, aim, left) if anchor is None else None
                     one_of_many = False
                     if blocker is None and anchor is None:
-                        blocker, one_of_many = self._first_of_blockers(codes, view, pose, aim, left), True
+                        blocker, one_of_many = self._first_of_blockers(codes, objects_in, pose, aim, left), True
                     if blocker is None:
                         return False
                     # the way is blocked: fetch the object in the way first (every other object shown as a wall)
@@ -373,7 +390,12 @@ class Actor:
                 values = q[np.asarray(mask, dtype=bool)].max(axis=0)
             here = tried.setdefault((view.tobytes(), pose.tobytes()), set())
             action = untried_best(values, here)
+            repeated = action in here
             here.add(action)
+            if action == PICKUP and not clearing and goal is None and not self._faces(view, aim):
+                if repeated:
+                    return False  # every action was tried from here
+                continue  # far from anything the words fit the values are flat: a pickup here would do nothing
             if action != PICKUP:
                 yield from self.take(out, action)
             elif clearing:
@@ -397,6 +419,11 @@ class Actor:
                     self.emit(EventKind.PICKUP, f"picked up the {picked.words()}")
                     return True
         return False
+
+    def _faces(self, view: np.ndarray, target: Expr) -> bool:
+        """Whether the agent faces a cell of ``view`` that ``target`` fits."""
+        x, y, d = self.room.pose()
+        return bool(self.values.matching_cells(view, target)[x + DIR_VEC[d][0], y + DIR_VEC[d][1]])
 
     def _values(
         self, view: np.ndarray, pose: np.ndarray, target: Expr, left: int
@@ -430,24 +457,45 @@ class Actor:
     def _marker_view(self, anchor: tuple[Expr | None, Region | None]) -> Callable[[np.ndarray], np.ndarray]:
         """The view of a put next to while carrying: a marker in every free cell next to the anchor (what ``expr``
         fits in ``region``, or with no expression the ``region``'s cells), objects walls."""
+        near = self.anchor_cells(anchor)
+        return lambda codes: self._with_markers(codes, self.values.object_cells(codes), near(codes))
+
+    def anchor_cells(self, anchor: tuple[Expr | None, Region | None], taken: bool = False) -> Region:
+        """The free cells next to an anchor (what ``expr`` fits in ``region``, or with no expression the
+        ``region``'s cells), where something can be put next to it; ``taken``: the cells next to it that other
+        objects stand in instead."""
         expr, region = anchor
         doors = getattr(self.room, "door_cells", None)
 
-        def view_of(codes: np.ndarray) -> np.ndarray:
-            objects = self.values.object_cells(codes)
+        def near_of(codes: np.ndarray) -> np.ndarray:
             if expr is None:  # the anchor is the cells themselves (a door)
                 assert region is not None
                 cells = region(codes)
             else:
                 cells = self.values.matching_cells(codes, expr)
                 cells = cells if region is None else cells & region(codes)
-            near = _next_to(cells)
-            near &= (codes == EMPTY) & ~objects  # the agent's own cell too: it steps off and turns to face it
+            objects = self.values.object_cells(codes)
+            near = _next_to(cells) & ~cells
+            near &= objects if taken else (codes == EMPTY) & ~objects  # the agent's own cell too: it steps off
             if doors is not None:
                 near &= ~doors()  # nothing can be put down in a doorway
-            return self._with_markers(codes, objects, near)
+            return np.asarray(near)
 
-        return view_of
+        return near_of
+
+    def opens_if_cleared(self, cells: Region) -> bool:
+        """Whether facing one of ``cells`` is cut off by objects in what is seen, and would not be were they moved
+        (as the learned values say)."""
+        codes, pose, _ = self.state()
+        marks = cells(codes)
+        if not marks.any():
+            return False
+        view = self._marks_view(codes, marks)
+        aim = self._marks_aim(codes)
+        if self._reachable(view, pose, aim, self.budget):
+            return False
+        free = np.where(self.values.object_cells(view) & ~marks, EMPTY, view).astype(np.uint8)
+        return self._reachable(free, pose, aim, self.budget)
 
     def _with_markers(self, codes: np.ndarray, objects: np.ndarray, marks: np.ndarray) -> np.ndarray:
         """The layout with every object shown as a wall and a marker object in each of the ``marks`` cells."""
@@ -468,12 +516,16 @@ class Actor:
             self._marks_view(codes, marks), pose, self._marks_aim(codes), self.budget
         )
 
-    def _marks_view(self, codes: np.ndarray, marks: np.ndarray) -> np.ndarray:
+    def _marks_view(self, codes: np.ndarray, marks: np.ndarray, walls: bool = False) -> np.ndarray:
         """The layout with a marker object in each of the ``marks`` cells, the marker a goal no object in the layout
-        is (so that every object stays what it is, and one in the way can be moved)."""
-        view = codes.copy()
+        is (so that every object stays what it is, and one in the way can be moved); ``walls``: every object a
+        wall instead."""
         goal = self._absent_goal(codes)
-        view[codes == FIRST_OBJECT + goal] = WALL  # only where every goal is in the layout
+        if walls:
+            view = np.where(self.values.object_cells(codes), WALL, codes).astype(np.uint8)
+        else:
+            view = codes.copy()
+            view[codes == FIRST_OBJECT + goal] = WALL  # only where every goal is in the layout
         view[marks] = FIRST_OBJECT + goal
         return view
 
@@ -635,22 +687,22 @@ class Actor:
         fx, fy = x + DIR_VEC[d][0], y + DIR_VEC[d][1]
         if moves > 2 * self.ASIDE_MOVES and codes[fx, fy] == EMPTY and not taken[fx, fy]:
             return Action.DROP, 0  # nowhere that keeps the way open: down in front, the way tried again after
-        for turn, heading in (
-            (None, d),
-            (Action.LEFT, (d - 1) % 4),
-            (Action.RIGHT, (d + 1) % 4),
-            (Action.LEFT, (d + 2) % 4),
-        ):
-            fx, fy = x + DIR_VEC[heading][0], y + DIR_VEC[heading][1]
-            if codes[fx, fy] != EMPTY or taken[fx, fy] or doorways[fx, fy]:
-                continue
-            placed = view.copy()
-            placed[fx, fy] = WALL  # where it will stand: in the way like any wall
-            steps = left - 1 - (0 if turn is None else 1 if heading != (d + 2) % 4 else 2)
-            turned = pose.copy()
-            turned[0, 2] = heading
-            if self._reachable(placed, turned, target, steps):
-                return (Action.DROP, 0) if turn is None else (turn, turns + 1)
+        headings = ((None, d), (Action.LEFT, (d - 1) % 4), (Action.RIGHT, (d + 1) % 4), (Action.LEFT, (d + 2) % 4))
+        # a cell that cuts nothing else off; after ASIDE_MOVES, any that keeps the target reachable
+        for keep_open in (False,) if relaxed else (True,):
+            for turn, heading in headings:
+                fx, fy = x + DIR_VEC[heading][0], y + DIR_VEC[heading][1]
+                if codes[fx, fy] != EMPTY or taken[fx, fy] or doorways[fx, fy]:
+                    continue
+                if keep_open and self.cuts_off(codes, (fx, fy)):
+                    continue
+                placed = view.copy()
+                placed[fx, fy] = WALL  # where it will stand: in the way like any wall
+                steps = left - 1 - (0 if turn is None else 1 if heading != (d + 2) % 4 else 2)
+                turned = pose.copy()
+                turned[0, 2] = heading
+                if self._reachable(placed, turned, target, steps):
+                    return (Action.DROP, 0) if turn is None else (turn, turns + 1)
         fx, fy = x + DIR_VEC[d][0], y + DIR_VEC[d][1]
         if codes[fx, fy] == EMPTY and not objects[fx, fy]:  # no cell around will do: move on and look again
             return Action.FORWARD, 0

@@ -11,7 +11,7 @@ from __future__ import annotations
 import random
 from collections.abc import Callable, Generator
 from dataclasses import dataclass, field
-from typing import Any, cast
+from typing import Any, ClassVar, cast
 
 from robotask.core.attributes import ObjectDesc, Vocabulary
 from robotask.core.dynamics import DIR_VEC, FIRST_OBJECT, Action
@@ -89,6 +89,9 @@ def stepping(steps: Generator[Step, Any, Outcome], env: Any) -> Generator[ValueR
 class Interaction:
     """One request in one scene. ``env`` is a minigrid environment (robotask's room, or any of box / ball / key
     objects) already reset to the scene."""
+
+    MAX_REGRASPS: ClassVar[int] = 3
+    """Times a held object is put down to clear a way and picked up again, in one put next to."""
 
     env: Environment | None
     values: Values
@@ -281,12 +284,15 @@ class Interaction:
         could be moved but for it, it is put down first."""
         tried: dict[tuple[bytes, bytes], set[int]] = {}
         partial = self.room.frontier() is not None
-        freed = False
+        freed, regrasps = False, 0
         while True:
             if partial and not self.actor.glimpses(expr, region):  # nothing like it seen yet: look further
                 if (yield from self.actor.explore(self.outcome, tried)) or (
                     yield from self.doorway.unlock_any(self.outcome)
                 ):
+                    continue
+                if not hands_free and regrasps < self.MAX_REGRASPS and (yield from self._clear_holding(None)):
+                    regrasps += 1  # holding what is needed: put down while the way is cleared
                     continue
             cands = yield from self.actor.candidates(expr, self.budget - self.outcome.steps, region)
             if cands or not partial or self.actor.can_clear(expr, region):
@@ -607,12 +613,61 @@ class Interaction:
         """Drop what is held in a free cell next to the anchor (what ``aim`` fits in ``where``; no ``aim``: the cells
         ``where`` admits); where none can be reached in what the agent has seen, it looks further and tries again."""
         tried: dict[tuple[bytes, bytes], set[int]] = {}
+        clearings = 0
         while True:
             marker = self.actor.marker()
             if (yield from self.actor.reach(self.outcome, Verb.PUT_NEXT_TO, marker, None, None, anchor=(aim, where))):
                 return True
-            if not (yield from self.actor.look(self.outcome, tried)):
+            if (yield from self.actor.look(self.outcome, tried)):
+                continue
+            if clearings >= self.MAX_REGRASPS or not (yield from self._clear_holding((aim, where))):
                 return False
+            clearings += 1
+
+    def _clear_holding(self, anchor: tuple[Expr | None, Region | None] | None) -> Generator[Step, Any, bool]:
+        """Holding an object, the way is cut off by others: every free cell next to the anchor, or every place to
+        look from where no anchor (or none) is seen; or other objects stand in every cell next to the anchor. Put
+        what is held down, clear the way (the objects in it fetched and put aside) or move one of those objects
+        away, and pick up what was held again. Whether it holds it again."""
+        out = self.outcome
+        held = self.room.carrying()
+        if held is None:
+            return False
+        codes = self.room.codes()
+        near = self.actor.anchor_cells(anchor) if anchor is not None else None
+        taken = self.actor.anchor_cells(anchor, taken=True) if anchor is not None else None
+        unseen = lambda codes: self.room.frontier()  # noqa: E731
+        if near is not None and near(codes).any():
+            mode, needed = "near", self.actor.opens_if_cleared(near)
+        elif taken is not None and taken(codes).any():
+            mode, needed = "taken", self.actor.can_face(taken)
+        else:  # the anchor is not seen yet, and the places to look from are cut off
+            frontier = self.room.frontier()
+            mode, needed = "look", frontier is not None and self.actor.opens_if_cleared(unseen)
+        if not needed:
+            return False
+        yield from self._free_hands()
+        if self.room.carrying() is not None:
+            return False
+        if mode == "near":
+            assert near is not None
+            yield from self.actor.reach(out, Verb.GO_TO, self.actor.marker(), None, None, marks=near)
+        elif mode == "look":
+            yield from self.actor.explore(out, {})
+        elif taken is not None and (
+            yield from self.actor.reach(out, Verb.GO_TO, self.actor.marker(), None, None, marks=taken)
+        ):
+            yield from self.actor.take(out, int(Action.PICKUP))  # one of them, put down facing away from the anchor
+            if self.room.carrying() is not None and out.steps < self.budget - 2:
+                for _ in range(2):
+                    yield from self.actor.take(out, int(Action.LEFT))
+                yield from self._free_hands()
+        if self.room.carrying() is not None:
+            return False
+        back = yield from self.actor.reach(
+            self.outcome, Verb.PICK_UP, self.actor.goal_expression(held), None, None
+        )
+        return bool(back) and self.room.carrying() == held
 
     def _say_put(
         self,
