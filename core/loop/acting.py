@@ -254,10 +254,13 @@ class Actor:
         return doors is not None and bool(doors()[x, y])
 
     def free_ahead(self) -> bool:
-        """Whether the cell in front is floor with nothing on it."""
+        """Whether the cell in front is floor with nothing on it (not a door)."""
         x, y, d = self.room.pose()
         fx, fy = x + DIR_VEC[d][0], y + DIR_VEC[d][1]
         codes = self.room.codes()
+        doors = getattr(self.room, "door_cells", None)
+        if doors is not None and doors()[fx, fy]:
+            return False
         return bool(codes[fx, fy] == EMPTY) and not bool(self.values.object_cells(codes)[fx, fy])
 
     def _near_doors(self, shape: tuple[int, ...]) -> np.ndarray:
@@ -280,17 +283,23 @@ class Actor:
 
     def cuts_off(self, codes: np.ndarray, cell: tuple[int, int]) -> bool:
         """Whether an object put down in ``cell`` would cut the agent off from cells it can reach now (free ones,
-        or unknown ones where it may look), on what it has seen."""
-        passable = (codes == EMPTY) & ~self.values.object_cells(codes)
+        or unknown ones where it may look) or from objects it can reach now, on what it has seen."""
+        objects = self.values.object_cells(codes)
+        passable = (codes == EMPTY) & ~objects
         frontier = self.room.frontier()
         if frontier is not None:
             passable |= frontier
         x, y, _ = self.room.pose()
         start = np.zeros(codes.shape, dtype=bool)
         start[x, y] = True
-        before = int((_cell_distances(passable, start) >= 0).sum())
+
+        def reached() -> int:
+            cells = _cell_distances(passable, start) >= 0
+            return int(cells.sum() + (_next_to(cells) & objects).sum())
+
+        before = reached()
         passable[cell] = False
-        return int((_cell_distances(passable, start) >= 0).sum()) < before - 1
+        return reached() < before - 1
 
     def droppable(self, codes: np.ndarray) -> np.ndarray:
         """The cells of ``codes`` something can be put down in without closing a way: floor with nothing on it, not
@@ -338,12 +347,18 @@ class Actor:
         tried: dict[tuple[bytes, bytes], set[int]] = {}
         holding_blocker, turns, one_of_many, aside_moves, clearings = False, 0, False, 0, 0
         came_from: tuple[int, int] | None = None  # where the object in the way was, on the map (not put back there)
-        if marks is not None:  # every object a wall while going (none to pick up instead), as it is while clearing
+        # objects_of: the layout with the objects that could be moved out of the way; view_of: what the values are
+        # asked of while going, every object the words do not fit a wall (far off, picking one up would look better
+        # than going on)
+        objects_of: Callable[[np.ndarray], np.ndarray]
+        if marks is not None:
             view_of: Callable[[np.ndarray], np.ndarray] = lambda c: self._marks_view(c, marks(c), walls=True)  # noqa: E731
+            objects_of = lambda c: self._marks_view(c, marks(c))  # noqa: E731
         elif anchor is not None:
-            view_of = self._marker_view(anchor)
+            view_of = objects_of = self._marker_view(anchor)
         else:
-            view_of = lambda c: self.view(c, region)  # noqa: E731
+            objects_of = lambda c: self.view(c, region)  # noqa: E731
+            view_of = lambda c: self._only(objects_of(c), target)  # noqa: E731
         aim = self.marker() if anchor is not None or marks is not None else target
         while out.steps < self.budget:
             codes, pose, _ = self.state()
@@ -351,7 +366,7 @@ class Actor:
             if marks is not None:
                 aim = self._marks_aim(codes)
             if holding_blocker:
-                aside = view_of(codes)
+                aside = objects_of(codes)
                 if one_of_many:  # other objects are in the way too: the way is kept open past them
                     aside = np.where(
                         self.values.object_cells(aside) & ~self.values.matching_cells(aside, aim), EMPTY, aside
@@ -362,10 +377,10 @@ class Actor:
                 action, turns = self._put_aside(
                     codes, pose, left, aside.astype(np.uint8), aim, turns, aside_moves, back
                 )
-                if action == Action.DROP:
+                yield from self.take(out, action)
+                if action == Action.DROP and self.room.carrying() is None:
                     holding_blocker, aside_moves = False, 0
                     tried.clear()
-                yield from self.take(out, action)
                 continue
             clearing = False
             if goal is not None and anchor is None:
@@ -375,7 +390,7 @@ class Actor:
                 view = view_of(codes)
                 q, mask = yield from self._values(view, pose, aim, left)
                 if not mask.any():
-                    objects_in = view if marks is None else self._marks_view(codes, marks(codes))
+                    objects_in = objects_of(codes)
                     blocker = self._blocker(codes, objects_in, pose, aim, left) if anchor is None else None
                     one_of_many = False
                     if blocker is None and anchor is None:
@@ -419,6 +434,11 @@ class Actor:
                     self.emit(EventKind.PICKUP, f"picked up the {picked.words()}")
                     return True
         return False
+
+    def _only(self, view: np.ndarray, target: Expr) -> np.ndarray:
+        """``view`` with every object that ``target`` does not fit a wall."""
+        others = self.values.object_cells(view) & ~self.values.matching_cells(view, target)
+        return np.where(others, WALL, view).astype(np.uint8) if others.any() else view
 
     def _faces(self, view: np.ndarray, target: Expr) -> bool:
         """Whether the agent faces a cell of ``view`` that ``target`` fits."""
@@ -683,9 +703,12 @@ class Actor:
         if back is not None:
             taken[back] = True
         relaxed = moves > self.ASIDE_MOVES
+        doors = getattr(self.room, "door_cells", None)
         doorways = self._near_doors(codes.shape) if not relaxed else np.zeros(codes.shape, dtype=bool)
+        if doors is not None:
+            doorways |= doors()  # nothing can be put down in a door
         fx, fy = x + DIR_VEC[d][0], y + DIR_VEC[d][1]
-        if moves > 2 * self.ASIDE_MOVES and codes[fx, fy] == EMPTY and not taken[fx, fy]:
+        if moves > 2 * self.ASIDE_MOVES and codes[fx, fy] == EMPTY and not taken[fx, fy] and not doorways[fx, fy]:
             return Action.DROP, 0  # nowhere that keeps the way open: down in front, the way tried again after
         headings = ((None, d), (Action.LEFT, (d - 1) % 4), (Action.RIGHT, (d + 1) % 4), (Action.LEFT, (d + 2) % 4))
         # a cell that cuts nothing else off; after ASIDE_MOVES, any that keeps the target reachable

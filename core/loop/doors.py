@@ -192,6 +192,19 @@ class Doorway:
         finally:
             self._fetching.pop()
 
+    def use_key(self, out: Outcome) -> Generator[Step, Any, None]:
+        """Holding the key of a locked door seen: open that door (the nearest, if several), so that the way through
+        it stays open once the key is put down."""
+        colour = self.room.key_colour() if self.sees_doors else None  # type: ignore[attr-defined]
+        if colour is None or not self._doors(colour, DOOR_LOCKED).any():
+            return
+        door = lambda codes: self._doors(colour, DOOR_LOCKED)  # noqa: E731
+        if self.actor.facing(door) or (
+            yield from self.actor.reach(out, Verb.GO_TO, self.actor.marker(), None, None, marks=door)
+        ):
+            if out.steps < self.actor.budget:
+                yield from self.actor.take(out, Action.TOGGLE)
+
     def unlock_any(self, out: Outcome) -> Generator[Step, Any, bool]:
         """Nothing left to see or reach: fetch the key of a locked door seen (whose key is not being fetched
         already), so that the way through it opens (the step into it toggles it). Whether a key was fetched."""

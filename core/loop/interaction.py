@@ -256,8 +256,9 @@ class Interaction:
         if nearest:
             self.talk.left_open = set(self.voc.class_names)  # "the nearest", "any": a pick by place, not by taste
         cands = yield from self._explored(expr, region, hands_free=True)
-        if finish is Verb.PICK_UP and cands:
-            yield from self._free_hands()  # a key fetched for a door on the way is put down again
+        if finish is Verb.PICK_UP and cands:  # a key fetched for a door on the way: the door opened, the key put down
+            yield from self.doorway.use_key(self.outcome)
+            yield from self._free_hands()
         out.candidates, out.expression = cands, str(expr)
         if not cands:
             found = yield from self._elsewhere(expr, part, region)
@@ -528,12 +529,8 @@ class Interaction:
         closes no doorway where there is one."""
         held = self.room.carrying()
         turns = 0
-        if held is not None and self.actor.in_doorway():  # off the door first: ahead, or back where it came from
-            if not self.actor.free_ahead():
-                for _ in range(2):
-                    yield from self.actor.take(self.outcome, int(Action.LEFT))
-            if self.actor.free_ahead() and self.outcome.steps < self.budget:
-                yield from self.actor.take(self.outcome, int(Action.FORWARD))
+        if held is not None and self.actor.in_doorway() and self.actor.free_ahead():
+            yield from self.actor.take(self.outcome, int(Action.FORWARD))  # off the door first
         why = f"I put the {held.words()} down first." if held is not None else ""
         went = False
         while held is not None and turns < 8 and self.outcome.steps < self.budget:
@@ -636,14 +633,13 @@ class Interaction:
         codes = self.room.codes()
         near = self.actor.anchor_cells(anchor) if anchor is not None else None
         taken = self.actor.anchor_cells(anchor, taken=True) if anchor is not None else None
-        unseen = lambda codes: self.room.frontier()  # noqa: E731
         if near is not None and near(codes).any():
             mode, needed = "near", self.actor.opens_if_cleared(near)
         elif taken is not None and taken(codes).any():
             mode, needed = "taken", self.actor.can_face(taken)
         else:  # the anchor is not seen yet, and the places to look from are cut off
             frontier = self.room.frontier()
-            mode, needed = "look", frontier is not None and self.actor.opens_if_cleared(unseen)
+            mode, needed = "look", frontier is not None and self.actor.opens_if_cleared(lambda _: frontier)
         if not needed:
             return False
         yield from self._free_hands()
@@ -664,9 +660,7 @@ class Interaction:
                 yield from self._free_hands()
         if self.room.carrying() is not None:
             return False
-        back = yield from self.actor.reach(
-            self.outcome, Verb.PICK_UP, self.actor.goal_expression(held), None, None
-        )
+        back = yield from self.actor.reach(self.outcome, Verb.PICK_UP, self.actor.goal_expression(held), None, None)
         return bool(back) and self.room.carrying() == held
 
     def _say_put(
