@@ -40,10 +40,17 @@ class Doorway:
     MAX_BOXES = 6
     """Boxes opened to look for a key that is nowhere in sight."""
     MAX_NESTED = 3
-    """Keys fetched for a locked door while fetching the key of another (a key behind a locked door behind ...)."""
+    """Keys fetched for a locked door while fetching the key of another (a key behind a locked door behind ...);
+    ways cleared with the held object put down, in one put next to a door."""
 
-    def __init__(self, actor: Actor, room: RoomView, fetch: Fetch) -> None:
-        self.actor, self.room, self.fetch = actor, room, fetch
+    def __init__(
+        self,
+        actor: Actor,
+        room: RoomView,
+        fetch: Fetch,
+        clear: Callable[[Callable[[], bool]], Generator[Step, Any, bool]],
+    ) -> None:
+        self.actor, self.room, self.fetch, self.clear = actor, room, fetch, clear
         self._fetching: list[str] = []  # the colours of the keys being fetched, outermost first
 
     @property
@@ -137,10 +144,17 @@ class Doorway:
         cells = self._named(clause)
 
         looked: dict[tuple[bytes, bytes], set[int]] = {}
+        clearings = 0
         while not cells(self.actor.state()[0]).any():
-            if not ((yield from self.actor.explore(out, looked)) or (yield from self.unlock_any(out))):
-                out.end(Status.NOTHING_MATCHES, f"I can't see {words} here.")
-                return
+            if (yield from self.actor.explore(out, looked)) or (yield from self.unlock_any(out)):
+                continue
+            if clearings < self.MAX_NESTED and (
+                yield from self.clear(lambda: bool(cells(self.actor.state()[0]).any()))
+            ):
+                clearings += 1  # the way cut off by objects: cleared with the held object put down
+                continue
+            out.end(Status.NOTHING_MATCHES, f"I can't see {words} here.")
+            return
         if (yield from put_down(None, cells)):
             out.end(Status.DONE, f"I put the {held.words()} next to {words}.")
         else:

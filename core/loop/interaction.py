@@ -13,6 +13,8 @@ from collections.abc import Callable, Generator
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, cast
 
+import numpy as np
+
 from robotask.core.attributes import ObjectDesc, Vocabulary
 from robotask.core.dynamics import DIR_VEC, FIRST_OBJECT, Action
 from robotask.core.errors import NoAnswer
@@ -85,6 +87,10 @@ def stepping(steps: Generator[Step, Any, Outcome], env: Any) -> Generator[ValueR
             answer = yield request
 
 
+NEAR_ANCHOR = ("near", "taken")
+"""The clearings (:meth:`Interaction._clearing`) that open the way to an anchor seen."""
+
+
 @dataclass
 class Interaction:
     """One request in one scene. ``env`` is a minigrid environment (robotask's room, or any of box / ball / key
@@ -128,7 +134,7 @@ class Interaction:
             raise ValueError("an interaction needs an environment, or what the agent has seen of one")
         self.room: RoomView = self.seen if self.seen is not None else Room(cast(Environment, self.env), self.voc)
         self.actor = Actor(self.room, self.values, self.budget, self._emit)
-        self.doorway = Doorway(self.actor, self.room, self._fetch)
+        self.doorway = Doorway(self.actor, self.room, self._fetch, lambda seen: self._clear_holding(None, seen))
         self.outcome = Outcome("", None, [])
         self.talk = self._dialogue()
         self._answered_cells: Region | None = None
@@ -292,12 +298,18 @@ class Interaction:
                     yield from self.doorway.unlock_any(self.outcome)
                 ):
                     continue
-                if not hands_free and regrasps < self.MAX_REGRASPS and (yield from self._clear_holding(None)):
+                if (
+                    not hands_free
+                    and regrasps < self.MAX_REGRASPS
+                    and (yield from self._clear_holding(None, lambda: self.actor.glimpses(expr, region)))
+                ):
                     regrasps += 1  # holding what is needed: put down while the way is cleared
                     continue
             cands = yield from self.actor.candidates(expr, self.budget - self.outcome.steps, region)
             if cands or not partial or self.actor.can_clear(expr, region):
                 return cands  # reachable, or the way is blocked by an object that can be moved
+            if not hands_free and self.room.carrying() is not None and self._clearing((expr, region)) in NEAR_ANCHOR:
+                return cands  # an anchor seen, cut off by objects that can be moved once what is held is put down
             if not (yield from self.actor.explore(self.outcome, tried)) and not (
                 yield from self.doorway.unlock_any(self.outcome)
             ):  # seen, but the way there is not: look on, or open a locked door with its key
@@ -524,25 +536,31 @@ class Interaction:
 
     # --- holding, dropping, putting -------------------------------------------------------------------------------
 
-    def _free_hands(self) -> Generator[Step, Any, None]:
+    def _free_hands(self, avoid: Region | None = None) -> Generator[Step, Any, None]:
         """Before a pickup: put down what the robot holds, in a free cell in front (turning to find one), one that
-        closes no doorway where there is one."""
+        closes no doorway where there is one; where no cell around will do, in the nearest that will. ``avoid``:
+        cells not to put it in (next to an anchor it was taken away from)."""
         held = self.room.carrying()
         turns = 0
         if held is not None and self.actor.in_doorway() and self.actor.free_ahead():
             yield from self.actor.take(self.outcome, int(Action.FORWARD))  # off the door first
+
+        def may_drop() -> bool:
+            return self.actor.may_drop_ahead() and (avoid is None or not self.actor.facing(avoid))
+
+        def cells(codes: np.ndarray) -> np.ndarray:
+            return self.actor.droppable(codes) & (True if avoid is None else ~avoid(codes))
+
         why = f"I put the {held.words()} down first." if held is not None else ""
         went = False
         while held is not None and turns < 8 and self.outcome.steps < self.budget:
             if turns == 4 and not went:  # nowhere around: to the nearest cell that will do
                 went = True
                 if (
-                    yield from self.actor.reach(
-                        self.outcome, Verb.GO_TO, self.actor.marker(), None, None, marks=self.actor.droppable
-                    )
-                ) and self.actor.may_drop_ahead():
+                    yield from self.actor.reach(self.outcome, Verb.GO_TO, self.actor.marker(), None, None, marks=cells)
+                ) and may_drop():
                     turns = 0
-            if (self.actor.may_drop_ahead() if turns < 4 else self.actor.free_ahead()) and (
+            if (may_drop() if turns < 4 else self.actor.free_ahead()) and (
                 yield from self.actor.drop(self.outcome, why)
             ):
                 if self.room.carrying() is None:
@@ -572,7 +590,11 @@ class Interaction:
         if request.held:
             out.held = held  # chosen at an earlier turn: not a pick of this one
         if request.anchor_door is not None:
-            yield from self.doorway.put_next_to(out, request.anchor_door, held, self._put_down)
+
+            def put_down(aim: None, where: Region) -> Generator[Step, Any, bool]:
+                return (yield from self._holding_again(held)) and (yield from self._put_down(aim, where))
+
+            yield from self.doorway.put_next_to(out, request.anchor_door, held, put_down)
             return
         part = request.anchor if request.anchor is not None else self._anchor_named()
         if part is None:
@@ -587,6 +609,8 @@ class Interaction:
         if chosen is None:
             return
         target, reason, expr, cands, region = chosen
+        if not (yield from self._holding_again(held)):
+            return
         aim = expr if target is None else full_expression(target, self.voc)
         where = both(region, self._answered_cells)
         if not (yield from self._put_down(aim, where)):
@@ -606,58 +630,91 @@ class Interaction:
             self._say_put(done, held, anchor, reason, cands, object_talk, anchor_talk)
         out.end(Status.DONE, f"{done}.")
 
+    def _holding_again(self, held: ObjectDesc) -> Generator[Step, Any, bool]:
+        """After looking for an anchor: where ``held`` was put down on the way (a key fetched for a locked door),
+        open that door with the key, put the key down and pick ``held`` up again (status set where it cannot)."""
+        if self.room.carrying() == held:
+            return True
+        yield from self.doorway.use_key(self.outcome)
+        yield from self._free_hands()
+        if self.room.carrying() is None and (
+            yield from self.actor.reach(self.outcome, Verb.PICK_UP, self.actor.goal_expression(held), None, None)
+        ):
+            if self.room.carrying() == held:
+                return True
+        self.outcome.end(
+            Status.OUT_OF_STEPS if self.outcome.steps >= self.budget else Status.UNREACHABLE,
+            f"I put the {held.words()} down to open a door and could not pick it up again.",
+        )
+        return False
+
     def _put_down(self, aim: Expr | None, where: Region | None) -> Generator[Step, Any, bool]:
         """Drop what is held in a free cell next to the anchor (what ``aim`` fits in ``where``; no ``aim``: the cells
         ``where`` admits); where none can be reached in what the agent has seen, it looks further and tries again."""
         tried: dict[tuple[bytes, bytes], set[int]] = {}
         clearings = 0
+        near = self.actor.anchor_cells((aim, where))
         while True:
             marker = self.actor.marker()
             if (yield from self.actor.reach(self.outcome, Verb.PUT_NEXT_TO, marker, None, None, anchor=(aim, where))):
                 return True
             if (yield from self.actor.look(self.outcome, tried)):
                 continue
-            if clearings >= self.MAX_REGRASPS or not (yield from self._clear_holding((aim, where))):
+            if clearings >= self.MAX_REGRASPS or not (
+                yield from self._clear_holding((aim, where), lambda: self.actor.can_face(near))
+            ):
                 return False
             clearings += 1
 
-    def _clear_holding(self, anchor: tuple[Expr | None, Region | None] | None) -> Generator[Step, Any, bool]:
+    def _clearing(self, anchor: tuple[Expr | None, Region | None] | None) -> str | None:
+        """What putting the held object down would let the agent clear (:meth:`_clear_holding`): "near" (the way
+        to the free cells next to the anchor), "taken" (a cell next to it, from another object), "look" (the way to
+        the places to look from, where no anchor is seen), or None (nothing that helps)."""
+        codes = self.room.codes()
+        if anchor is not None:
+            near = self.actor.anchor_cells(anchor)
+            if near(codes).any() and self.actor.opens_if_cleared(near):
+                return "near"
+            taken = self.actor.anchor_cells(anchor, taken=True)
+            if not near(codes).any() and taken(codes).any() and self.actor.can_face(taken):
+                return "taken"
+        frontier = self.room.frontier()  # no anchor seen that this helps: the places to look from, cut off
+        return "look" if frontier is not None and self.actor.opens_if_cleared(lambda _: frontier) else None
+
+    def _clear_holding(
+        self, anchor: tuple[Expr | None, Region | None] | None, seen: Callable[[], bool]
+    ) -> Generator[Step, Any, bool]:
         """Holding an object, the way is cut off by others: every free cell next to the anchor, or every place to
         look from where no anchor (or none) is seen; or other objects stand in every cell next to the anchor. Put
         what is held down, clear the way (the objects in it fetched and put aside) or move one of those objects
         away, and pick up what was held again. Whether it holds it again."""
         out = self.outcome
         held = self.room.carrying()
-        if held is None:
+        mode = self._clearing(anchor)
+        if held is None or mode is None:
             return False
-        codes = self.room.codes()
         near = self.actor.anchor_cells(anchor) if anchor is not None else None
         taken = self.actor.anchor_cells(anchor, taken=True) if anchor is not None else None
-        if near is not None and near(codes).any():
-            mode, needed = "near", self.actor.opens_if_cleared(near)
-        elif taken is not None and taken(codes).any():
-            mode, needed = "taken", self.actor.can_face(taken)
-        else:  # the anchor is not seen yet, and the places to look from are cut off
-            frontier = self.room.frontier()
-            mode, needed = "look", frontier is not None and self.actor.opens_if_cleared(lambda _: frontier)
-        if not needed:
-            return False
         yield from self._free_hands()
         if self.room.carrying() is not None:
             return False
         if mode == "near":
             assert near is not None
             yield from self.actor.reach(out, Verb.GO_TO, self.actor.marker(), None, None, marks=near)
-        elif mode == "look":
-            yield from self.actor.explore(out, {})
-        elif taken is not None and (
-            yield from self.actor.reach(out, Verb.GO_TO, self.actor.marker(), None, None, marks=taken)
+        elif mode == "look":  # looking on until what was looked for is seen (``seen``), or nothing is left to see
+            looked: dict[tuple[bytes, bytes], set[int]] = {}
+            while not seen() and (yield from self.actor.explore(out, looked)):
+                pass
+        elif (
+            taken is not None
+            and near is not None
+            and (yield from self.actor.reach(out, Verb.GO_TO, self.actor.marker(), None, None, marks=taken))
         ):
-            yield from self.actor.take(out, int(Action.PICKUP))  # one of them, put down facing away from the anchor
+            yield from self.actor.take(out, int(Action.PICKUP))  # one of them, put down away from the anchor
             if self.room.carrying() is not None and out.steps < self.budget - 2:
                 for _ in range(2):
                     yield from self.actor.take(out, int(Action.LEFT))
-                yield from self._free_hands()
+                yield from self._free_hands(avoid=lambda codes: taken(codes) | near(codes))
         if self.room.carrying() is not None:
             return False
         back = yield from self.actor.reach(self.outcome, Verb.PICK_UP, self.actor.goal_expression(held), None, None)
