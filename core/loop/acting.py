@@ -162,7 +162,16 @@ class Actor:
             return None
         room = getattr(self.room, "start_room", None) if place.relative_to_agent else None
         if room is not None:  # BabyAI's places relative to the agent speak of the room it started in only
-            return lambda codes: place_cells(self.values, codes, place, self.start_pose(), expr, anchor) & room()
+            moved = getattr(self.room, "moved", lambda: [])
+
+            def start_room_cells(codes: np.ndarray) -> np.ndarray:
+                cells = place_cells(self.values, codes, place, self.start_pose(), expr, anchor) & room()
+                was = cells.copy()
+                for now, first in moved():  # an object the agent moved is where it was (BabyAI follows objects)
+                    cells[now] = was[first]
+                return cells
+
+            return start_room_cells
         return lambda codes: place_cells(self.values, codes, place, self.start_pose(), expr, anchor)
 
     def pinned(self, cells: np.ndarray) -> Region:

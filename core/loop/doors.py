@@ -49,8 +49,9 @@ class Doorway:
         room: RoomView,
         fetch: Fetch,
         clear: Callable[[Callable[[], bool]], Generator[Step, Any, bool]],
+        free_hands: Callable[[], Generator[Step, Any, None]],
     ) -> None:
-        self.actor, self.room, self.fetch, self.clear = actor, room, fetch, clear
+        self.actor, self.room, self.fetch, self.clear, self.free_hands = actor, room, fetch, clear, free_hands
         self._fetching: list[str] = []  # the colours of the keys being fetched, outermost first
 
     @property
@@ -85,12 +86,23 @@ class Doorway:
             out.end(Status.NOTHING_MATCHES, f"I can't see {words} here.")
             return
         cells = self._named(clause)
+        since = len(self.room.opened)  # type: ignore[attr-defined]
 
         looked: dict[tuple[bytes, bytes], set[int]] = {}
         while out.steps < self.actor.budget:
+            if (
+                clause.verb is Verb.OPEN
+                and (
+                    self.room.opened_cells(since) & cells(self.actor.state()[0])  # type: ignore[attr-defined]
+                ).any()
+            ):
+                out.end(Status.DONE, f"I opened {words}.")  # on the way: a door it opened to pass is the one
+                return
             if not cells(self.actor.state()[0]).any():  # none seen yet: look further, or open the way
                 if (yield from self.actor.explore(out, looked)) or (yield from self.unlock_any(out)):
                     continue
+                if cells(self.actor.state()[0]).any():
+                    continue  # seen on the last step of the way (the door it opened, a step into the doorway)
                 out.end(Status.NOTHING_MATCHES, f"I can't see {words} here.")
                 return
             if clause.verb is Verb.OPEN and (yield from self._key_first(out, cells)):
@@ -102,6 +114,10 @@ class Doorway:
                     (yield from self.actor.explore(out, looked)) or (yield from self.unlock_any(out))
                 ):
                     continue
+                if self.room.carrying() is not None and self.actor.opens_if_cleared(cells):
+                    yield from self.free_hands()  # objects in the way, moved once the hands are free
+                    if self.room.carrying() is None:
+                        continue
                 out.end(Status.UNREACHABLE, f"I can see {words} but cannot reach it.")
                 return
             if clause.verb is Verb.GO_TO:

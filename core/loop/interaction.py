@@ -134,7 +134,9 @@ class Interaction:
             raise ValueError("an interaction needs an environment, or what the agent has seen of one")
         self.room: RoomView = self.seen if self.seen is not None else Room(cast(Environment, self.env), self.voc)
         self.actor = Actor(self.room, self.values, self.budget, self._emit)
-        self.doorway = Doorway(self.actor, self.room, self._fetch, lambda seen: self._clear_holding(None, seen))
+        self.doorway = Doorway(
+            self.actor, self.room, self._fetch, lambda seen: self._clear_holding(None, seen), self._free_hands
+        )
         self.outcome = Outcome("", None, [])
         self.talk = self._dialogue()
         self._answered_cells: Region | None = None

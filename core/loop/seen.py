@@ -102,6 +102,9 @@ class SeenMap:
         self.cells[:] = UNSEEN
         self.doors = {}
         self.held = None
+        self.origins: dict[tuple[int, int], tuple[int, int]] = {}  # map cell now -> where the object there was first
+        self.opened: list[tuple[int, int]] = []  # the doors the agent's own toggles opened, in order (map cells)
+        self._carried_from: tuple[int, int] | None = None
         self.x = self.y = CANVAS // 2
         self.start = (self.x, self.y)
         self._see(image)
@@ -109,12 +112,30 @@ class SeenMap:
     def observe(self, action: int, obs: dict) -> None:
         """The observation after ``action``: the pose follows the action, then the view is read into the map."""
         image, direction = check_observation(obs)
-        if action == Action.FORWARD:
-            fx, fy = self.x + DIR_VEC[self.d][0], self.y + DIR_VEC[self.d][1]
-            if self.cells[fx, fy] == EMPTY:  # free floor or an open door
-                self.x, self.y = fx, fy
+        front = (self.x + DIR_VEC[self.d][0], self.y + DIR_VEC[self.d][1])
+        if action == Action.FORWARD and self.cells[front] == EMPTY:  # free floor or an open door
+            self.x, self.y = front
+        before, door = self.held, self.doors.get(front)
         self.d = direction
         self._see(image)
+        after = self.doors.get(front)
+        if action == Action.TOGGLE and door is not None and door[1] != DOOR_OPEN and after and after[1] == DOOR_OPEN:
+            self.opened.append(front)
+        if action == Action.PICKUP and before is None and self.held is not None:
+            self._carried_from = self.origins.pop(front, front)
+        elif action == Action.DROP and before is not None and self.held is None and self._carried_from is not None:
+            self.origins[front], self._carried_from = self._carried_from, None
+
+    def moved(self) -> list[tuple[tuple[int, int], tuple[int, int]]]:
+        """The objects the agent has moved: (the layout's cell it is in now, the layout's cell it was first seen
+        in); cells outside the layout dropped."""
+        x0, y0, side = self._bounds()
+        inside = lambda x, y: 0 <= x - x0 < side and 0 <= y - y0 < side  # noqa: E731
+        return [
+            ((nx - x0, ny - y0), (ox - x0, oy - y0))
+            for (nx, ny), (ox, oy) in self.origins.items()
+            if inside(nx, ny) and inside(ox, oy)
+        ]
 
     def _see(self, image: np.ndarray) -> None:
         size = image.shape[0]
@@ -257,6 +278,15 @@ class SeenMap:
             if not unknown[x, y]:  # a cell never seen belongs to the room, but the room is not known beyond it
                 todo.extend(((x + 1, y), (x - 1, y), (x, y + 1), (x, y - 1)))
         return inside
+
+    def opened_cells(self, since: int) -> np.ndarray:
+        """(side, side) Boolean: the layout's doors the agent's toggles opened, from the ``since``-th on."""
+        x0, y0, side = self._bounds()
+        out = np.zeros((side, side), dtype=bool)
+        for x, y in self.opened[since:]:
+            if 0 <= x - x0 < side and 0 <= y - y0 < side:
+                out[x - x0, y - y0] = True
+        return out
 
     def door_ahead(self) -> tuple[str, int] | None:
         """The door in the cell in front (its colour and state), or None."""
