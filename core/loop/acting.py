@@ -162,7 +162,7 @@ class Actor:
             return None
         room = getattr(self.room, "start_room", None) if place.relative_to_agent else None
         if room is not None:  # BabyAI's places relative to the agent speak of the room it started in only
-            moved = getattr(self.room, "moved", lambda: [])
+            moved: Callable[[], list[tuple[tuple[int, int], tuple[int, int]]]] = getattr(self.room, "moved", list)
 
             def start_room_cells(codes: np.ndarray) -> np.ndarray:
                 cells = place_cells(self.values, codes, place, self.start_pose(), expr, anchor) & room()

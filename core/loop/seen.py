@@ -130,7 +130,10 @@ class SeenMap:
         """The objects the agent has moved: (the layout's cell it is in now, the layout's cell it was first seen
         in); cells outside the layout dropped."""
         x0, y0, side = self._bounds()
-        inside = lambda x, y: 0 <= x - x0 < side and 0 <= y - y0 < side  # noqa: E731
+
+        def inside(x: int, y: int) -> bool:
+            return 0 <= x - x0 < side and 0 <= y - y0 < side
+
         return [
             ((nx - x0, ny - y0), (ox - x0, oy - y0))
             for (nx, ny), (ox, oy) in self.origins.items()
