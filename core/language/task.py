@@ -138,7 +138,7 @@ _GO_TO = re.compile(
 _TAKE_AND_PUT = re.compile(
     rf"^{_POLITE}(?:take|grab|get|fetch|pick up|pick)\s+(?P<x>.+?)(?:\s+up)?\s+and\s+(?:then\s+)?"
     r"(?:put|place|drop|set|leave|move)\s+(?:it|that|this|them)(?:\s+down)?\s+"
-    r"(?:(?:right|just|directly)\s+)?(?:next to|beside|by|alongside|close to|near|near to|"
+    r"(?:(?<!your )(?<!the )(?:right|just|directly)\s+)?(?:next to|beside|by|alongside|close to|near|near to|"
     r"adjacent to)\s+(?P<y>.+)$"
 )
 """'take the red key and put it next to the box': a put next to, said in two steps."""
@@ -157,7 +157,7 @@ _TYPED = [
 read as the words they stand for, so that a verb is never lost to a typo (a lost "go to" would be a pickup)."""
 _PUT_NEXT = re.compile(
     rf"^{_POLITE}(?:put|place|set|leave|move|bring|drop|carry|take)\s+(?P<x>.+?)\s+"
-    r"(?:(?:right|just|directly)\s+)?(?:next to|beside|by|alongside|close to|near|near to|adjacent to)"
+    r"(?:(?<!your )(?<!the )(?:right|just|directly)\s+)?(?:next to|beside|by|alongside|close to|near|near to|adjacent to)"
     r"\s+(?P<y>.+)$"
 )
 _HELD = (
@@ -213,7 +213,7 @@ _PICTURE = (
     (Place.CORNER, r"\s*(?:that is |which is )?\b(?:in the corner|in a corner)\b"),
 )
 _NEXT_TO = re.compile(
-    r"\s*,?\s*(?:that is |which is |that's )?(?:\b(?:right|just|directly) )?\b(?:next to|beside|near|by|"
+    r"\s*,?\s*(?:that is |which is |that's )?(?:(?<!your )(?<!the )\b(?:right|just|directly) )?\b(?:next to|beside|near|by|"
     r"close to|adjacent to)\s+"
     r"(?P<anchor>(?:the|a|an)\s.+)$"
 )
