@@ -157,8 +157,8 @@ _TYPED = [
 read as the words they stand for, so that a verb is never lost to a typo (a lost "go to" would be a pickup)."""
 _PUT_NEXT = re.compile(
     rf"^{_POLITE}(?:put|place|set|leave|move|bring|drop|carry|take)\s+(?P<x>.+?)\s+"
-    r"(?:(?<!your )(?<!the )(?:right|just|directly)\s+)?(?:next to|beside|by|alongside|close to|near|near to|adjacent to)"
-    r"\s+(?P<y>.+)$"
+    r"(?:(?<!your )(?<!the )(?:right|just|directly)\s+)?"
+    r"(?:next to|beside|by|alongside|close to|near|near to|adjacent to)\s+(?P<y>.+)$"
 )
 _HELD = (
     r"(?:it|that|this|them|that one|this one|the \w+|(?:the (?:thing|object|one|item)|what(?:ever)?)(?: that)?"
@@ -213,8 +213,8 @@ _PICTURE = (
     (Place.CORNER, r"\s*(?:that is |which is )?\b(?:in the corner|in a corner)\b"),
 )
 _NEXT_TO = re.compile(
-    r"\s*,?\s*(?:that is |which is |that's )?(?:(?<!your )(?<!the )\b(?:right|just|directly) )?\b(?:next to|beside|near|by|"
-    r"close to|adjacent to)\s+"
+    r"\s*,?\s*(?:that is |which is |that's )?(?:(?<!your )(?<!the )\b(?:right|just|directly) )?"
+    r"\b(?:next to|beside|near|by|close to|adjacent to)\s+"
     r"(?P<anchor>(?:the|a|an)\s.+)$"
 )
 _FARTHEST = re.compile(

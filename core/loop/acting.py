@@ -237,7 +237,7 @@ class Actor:
         """Whether an object in the way can be moved so that what ``expr`` fits (in ``region``) is reachable, as the
         learned values say (:meth:`_blocker`)."""
         codes, pose, _ = self.state()
-        view = self.view(codes, region)
+        view = self._outside_walls(codes, expr, region)
         return self._blocker(codes, view, pose, expr, self.budget) is not None
 
     def sees(self, expr: Expr, region: Region | None = None) -> bool:
@@ -365,9 +365,9 @@ class Actor:
             objects_of = lambda c: self._marks_view(c, marks(c))  # noqa: E731
         elif anchor is not None:
             view_of = objects_of = self._marker_view(anchor)
-        else:
-            objects_of = lambda c: self.view(c, region)  # noqa: E731
-            view_of = lambda c: self._only(objects_of(c), target)  # noqa: E731
+        else:  # what the words fit outside the region is a wall; any other object may be moved out of the way
+            objects_of = lambda c: self._outside_walls(c, target, region)  # noqa: E731
+            view_of = lambda c: self._only(self.view(c, region), target)  # noqa: E731
         aim = self.marker() if anchor is not None or marks is not None else target
         while out.steps < self.budget:
             codes, pose, _ = self.state()
@@ -443,6 +443,14 @@ class Actor:
                     self.emit(EventKind.PICKUP, f"picked up the {picked.words()}")
                     return True
         return False
+
+    def _outside_walls(self, codes: np.ndarray, target: Expr, region: Region | None) -> np.ndarray:
+        """The layout with what ``target`` fits outside ``region`` a wall."""
+        if region is None:
+            return codes
+        view = codes.copy()
+        view[self.values.matching_cells(codes, target) & ~region(codes)] = WALL
+        return view
 
     def _only(self, view: np.ndarray, target: Expr) -> np.ndarray:
         """``view`` with every object that ``target`` does not fit a wall."""
