@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Generator
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -114,7 +114,7 @@ class Agent:
             task = read_task(text)
             anchor = door_object(task.anchor_text) if task.verb is Verb.PUT_NEXT_TO and task.anchor_text else None
             if anchor is not None and not task.held:  # put it next to a door
-                tr = self.read(f"pick up {task.object_text}")
+                tr = self.read(replace(task, verb=Verb.PICK_UP, anchor_text=None).describe())  # its place kept
                 obj = request_of(tr, self.voc)
                 if obj is None or obj.obj is None:
                     raise Refusal(f"I did not understand {task.object_text!r}", Status.NOT_UNDERSTOOD)
