@@ -87,6 +87,7 @@ class Doorway:
             return
         cells = self._named(clause)
         since = len(self.room.opened)  # type: ignore[attr-defined]
+        clearings = 0
 
         looked: dict[tuple[bytes, bytes], set[int]] = {}
         while out.steps < self.actor.budget:
@@ -103,6 +104,11 @@ class Doorway:
                     continue
                 if cells(self.actor.state()[0]).any():
                     continue  # seen on the last step of the way (the door it opened, a step into the doorway)
+                if clearings < self.MAX_NESTED and (
+                    yield from self.clear(lambda: bool(cells(self.actor.state()[0]).any()))
+                ):
+                    clearings += 1  # the way cut off by objects: cleared with the held object put down
+                    continue
                 out.end(Status.NOTHING_MATCHES, f"I can't see {words} here.")
                 return
             if clause.verb is Verb.OPEN and (yield from self._key_first(out, cells)):
