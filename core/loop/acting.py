@@ -725,9 +725,14 @@ class Actor:
         if doors is not None:
             doorways |= doors()  # nothing can be put down in a door
         fx, fy = x + DIR_VEC[d][0], y + DIR_VEC[d][1]
-        if moves > 2 * self.ASIDE_MOVES and codes[fx, fy] == EMPTY and not taken[fx, fy] and not doorways[fx, fy]:
-            return Action.DROP, 0  # nowhere that keeps the way open: down in front, the way tried again after
         headings = ((None, d), (Action.LEFT, (d - 1) % 4), (Action.RIGHT, (d + 1) % 4), (Action.LEFT, (d + 2) % 4))
+        if (
+            moves > 2 * self.ASIDE_MOVES
+        ):  # nowhere that keeps the way open: down in a free cell around, tried again after
+            for turn, heading in headings:
+                fx, fy = x + DIR_VEC[heading][0], y + DIR_VEC[heading][1]
+                if codes[fx, fy] == EMPTY and not taken[fx, fy] and not doorways[fx, fy]:
+                    return (Action.DROP, 0) if turn is None else (turn, turns + 1)
         # a cell that cuts nothing else off; after ASIDE_MOVES, any that keeps the target reachable
         for keep_open in (False,) if relaxed else (True,):
             for turn, heading in headings:
