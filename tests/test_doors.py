@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from robotask.core.language import mission
-from robotask.core.language.mission import clauses, door_clause
-from robotask.core.language.task import Place, Verb
+from robotask.core.language.mission import DoorClause, clauses, door_clause
+from robotask.core.language.task import Place, Verb, read_task
 from robotask.core.loop.seen import ObservationError, SeenMap
 
 
@@ -110,6 +110,29 @@ def test_a_closed_door_hides_what_is_behind_it():
     assert seen.frontier().any()  # the cells behind the door are never seen: it is where to look next
 
 
+def test_the_doors_the_agent_opens_are_kept_in_order():
+    from robotask.core.dynamics import Action
+
+    seen = _seen(_view({(3, 5): (4, 0, 1)}))  # a red closed door in front
+    seen.observe(int(Action.TOGGLE), _view({(3, 5): (4, 0, 0)}))  # it stands open now
+    x, y, _ = seen.pose()
+    assert seen.opened_cells(0)[x, y - 1] and not seen.opened_cells(1).any()
+    seen.observe(int(Action.TOGGLE), _view({(3, 5): (4, 0, 1)}))  # closing it opens nothing
+    assert len(seen.opened) == 1
+
+
+def test_an_object_the_agent_moves_keeps_the_cell_it_was_first_seen_in():
+    from robotask.core.dynamics import Action
+
+    ball = (6, 0, 0)  # a red ball in front
+    seen = _seen(_view({(3, 5): ball}))
+    seen.observe(int(Action.PICKUP), _view({}, carrying=ball))
+    seen.observe(int(Action.LEFT), _view({}, carrying=ball) | {"direction": 2})
+    seen.observe(int(Action.DROP), _view({(3, 5): ball}) | {"direction": 2})
+    x, y, _ = seen.pose()  # the layout grew as the agent looked left: its cells are counted from the new corner
+    assert seen.moved() == [((x - 1, y), (x, y - 1))]  # now left of the agent, first seen in front of it
+
+
 def test_what_the_agent_cannot_play_is_named():
     with pytest.raises(ObservationError, match="lava"):
         _seen(_view({(3, 5): (9, 0, 0)}))
@@ -165,6 +188,48 @@ def test_the_policy_opens_doors_fetches_keys_and_crosses_rooms(agent, level):
 def test_doors_as_anchors_keys_in_boxes_and_places_of_the_start_room(agent, level, seed):
     played = _play(agent, level, range(seed, seed + 1))
     assert played[0][2], played
+
+
+@pytest.mark.parametrize(
+    "level, seed",
+    [
+        ("BlockedUnlockPickup", 20261288),  # the locked door is seen only by turning: a ball stands in front of it
+        ("UnlockLocalDist", 20261266),  # two objects in front of the door, one of them its key: never put back
+        ("UnlockPickupDist", 20261254),  # a key put down beside the doorway would shut the agent in
+        ("KeyCorridorS3R1", 20261218),  # a corridor between two doors: the key goes down where it can
+        ("MoveTwoAcrossS8N9", 20261220),  # the anchor's free cells cut off: put down, cleared, picked up again
+        ("PutNextS7N4", 20261411),  # objects in every cell next to the anchor: one is moved away
+        ("Unlock-v1", 20261297),  # a door far across the maze: every object a wall while going there
+        ("MiniBossLevel", 20261373),  # the door to open was opened on the way
+        ("MiniBossLevel", 20261414),  # "the grey ball on your left", moved out of the way before: still that ball
+        ("BossLevelNoUnlock", 20261340),  # the start room's one door shut by a ball put next to it: moved again
+        ("BossLevel", 7000016),  # "put the box behind you next to the red door": the box's place kept
+        ("SynthS5R2", 20261313),  # a key fetched for a door while looking for the anchor: the box picked up again
+    ],
+)
+def test_crowded_rooms_full_hands_and_far_doors(agent, level, seed):
+    played = _play(agent, level, range(seed, seed + 1))
+    assert played[0][2], played
+
+
+@pytest.mark.parametrize(
+    "text, obj, place, anchor",
+    [
+        ("put the key on your right next to a red ball", "the key", Place.RIGHT, "a red ball"),
+        ("put the ball right next to the box", "the ball", None, "the box"),
+        ("put the box on your left next to the grey door", "the box", Place.LEFT, "the grey door"),
+    ],
+)
+def test_right_after_your_is_a_place_not_right_next_to(text, obj, place, anchor):
+    task = read_task(text)
+    assert (task.verb, task.object_text, task.place, task.anchor_text) == (Verb.PUT_NEXT_TO, obj, place, anchor)
+
+
+def test_a_put_next_to_a_door_keeps_the_place_of_its_object(agent):
+    (clause,) = agent.read_mission("put the box behind you next to the red door in front of you")
+    assert clause.request is not None and clause.request.obj is not None
+    assert clause.request.obj.place is Place.BEHIND
+    assert clause.request.anchor_door == DoorClause(Verb.PUT_NEXT_TO, "red", Place.FRONT)
 
 
 def test_results_spread_over_processes_are_those_of_one_process_beyond_one_room(agent):
