@@ -322,14 +322,17 @@ class Actor:
 
     def take(self, out: Outcome, action: int) -> Generator[Step, Any, None]:
         """Take one action, counting it. A step forward into a door the layout shows as floor (a closed door, or a
-        locked one while holding its key) toggles the door first, then steps if the door opened."""
+        locked one while holding its key) toggles the door first, then steps if the door opened and showed nothing
+        new (what it shows is read first: the way may lie elsewhere now)."""
         shut = getattr(self.room, "shut_ahead", None)
         if action == Action.FORWARD and shut is not None and shut():
+            known = getattr(self.room, "known", lambda: 0)
+            before = known()
             yield Act(int(Action.TOGGLE))
             out.steps += 1
             self.emit(EventKind.STEP, ACTION_WORDS[Action.TOGGLE], action=int(Action.TOGGLE))
-            if shut() or out.steps >= self.budget:
-                return
+            if shut() or out.steps >= self.budget or known() > before:
+                return  # an opened door shows what is behind it: the next decision reads it before stepping in
         yield Act(int(action))
         out.steps += 1
         self.emit(EventKind.STEP, ACTION_WORDS[Action(action)], action=int(action))
@@ -343,6 +346,7 @@ class Actor:
         region: Region | None,
         anchor: tuple[Expr | None, Region | None] | None = None,
         marks: Region | None = None,
+        until: Callable[[], bool] | None = None,
     ) -> Generator[Step, Any, bool]:
         """Follow the learned values towards ``target`` (in ``region``) until ``finish`` is done: facing it (go to),
         holding an object (pick up), or, with ``anchor`` (its expression and cells), dropping what is held in a
@@ -352,7 +356,7 @@ class Actor:
         ``goal``: the target is that one goal in the true layout, and its action values are asked for alone (the
         thesis' loop). ``marks``: the target is facing one of these cells (a door), as the learned values of a
         marker put in each lead (``target`` aside). Where the agent comes back to a state, it takes the best action it
-        has not yet taken there."""
+        has not yet taken there. ``until``: done as soon as it holds (and no object in the way is held)."""
         tried: dict[tuple[bytes, bytes], set[int]] = {}
         holding_blocker, turns, one_of_many, aside_moves, clearings = False, 0, False, 0, 0
         came_from: tuple[int, int] | None = None  # where the object in the way was, on the map (not put back there)
@@ -370,6 +374,8 @@ class Actor:
             view_of = lambda c: self._only(self.view(c, region), target)  # noqa: E731
         aim = self.marker() if anchor is not None or marks is not None else target
         while out.steps < self.budget:
+            if until is not None and not holding_blocker and until():
+                return True
             codes, pose, _ = self.state()
             left = self.budget - out.steps
             if marks is not None:
@@ -617,8 +623,11 @@ class Actor:
             cells = self.room.frontier()
             return cells if cells is not None else np.zeros(codes.shape, dtype=bool)
 
-        before = out.steps
-        reached = yield from self.reach(out, Verb.GO_TO, self.marker(), None, None, marks=unseen)
+        before, known = out.steps, getattr(self.room, "known", lambda: 0)
+        seen = known()
+        reached = yield from self.reach(
+            out, Verb.GO_TO, self.marker(), None, None, marks=unseen, until=lambda: known() > seen
+        )  # on until the way is clear and something new is seen: the caller reads it
         return reached and out.steps > before  # facing a cell that stays unseen shows nothing new
 
     def type_expression(self, kind: str) -> Expr:

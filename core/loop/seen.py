@@ -126,6 +126,10 @@ class SeenMap:
         elif action == Action.DROP and before is not None and self.held is None and self._carried_from is not None:
             self.origins[front], self._carried_from = self._carried_from, None
 
+    def known(self) -> int:
+        """How many cells of the map have been seen."""
+        return int((self.cells != UNSEEN).sum())
+
     def moved(self) -> list[tuple[tuple[int, int], tuple[int, int]]]:
         """The objects the agent has moved: (the layout's cell it is in now, the layout's cell it was first seen
         in); cells outside the layout dropped."""
