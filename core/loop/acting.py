@@ -265,11 +265,16 @@ class Actor:
     def free_ahead(self) -> bool:
         """Whether the cell in front is floor with nothing on it (not a door)."""
         x, y, d = self.room.pose()
+        doors = getattr(self.room, "door_cells", None)
+        if doors is not None and doors()[x + DIR_VEC[d][0], y + DIR_VEC[d][1]]:
+            return False
+        return self.can_step()
+
+    def can_step(self) -> bool:
+        """Whether a step forward moves the agent (floor or an open door, nothing on it)."""
+        x, y, d = self.room.pose()
         fx, fy = x + DIR_VEC[d][0], y + DIR_VEC[d][1]
         codes = self.room.codes()
-        doors = getattr(self.room, "door_cells", None)
-        if doors is not None and doors()[fx, fy]:
-            return False
         return bool(codes[fx, fy] == EMPTY) and not bool(self.values.object_cells(codes)[fx, fy])
 
     def _near_doors(self, shape: tuple[int, ...]) -> np.ndarray:
@@ -279,6 +284,33 @@ class Actor:
             return np.zeros(shape, dtype=bool)
         cells = doors()
         return cells | _next_to(cells)
+
+    def turns_to_drop(self, strict: bool, avoid: Region | None = None) -> list[int] | None:
+        """The turns (none, left, right, or two lefts) that face the nearest cell around the agent to put something
+        down in, on its map: ``strict``, one :meth:`may_drop_ahead` would take (and not in ``avoid``), else any free
+        floor that is not a door; None where there is none."""
+        x, y, d = self.room.pose()
+        codes = self.room.codes()
+        objects = self.values.object_cells(codes)
+        doors = getattr(self.room, "door_cells", None)
+        door_cells = doors() if doors is not None else np.zeros(codes.shape, dtype=bool)
+        near = self._near_doors(codes.shape)
+        avoided = avoid(codes) if avoid is not None else np.zeros(codes.shape, dtype=bool)
+        if strict and self.in_doorway():
+            return None
+        for turns, heading in (
+            ([], d),
+            ([int(Action.LEFT)], (d - 1) % 4),
+            ([int(Action.RIGHT)], (d + 1) % 4),
+            ([int(Action.LEFT)] * 2, (d + 2) % 4),
+        ):
+            cell = (x + DIR_VEC[heading][0], y + DIR_VEC[heading][1])
+            if codes[cell] != EMPTY or objects[cell] or door_cells[cell]:
+                continue
+            if strict and (near[cell] or avoided[cell] or self.cuts_off(codes, cell)):
+                continue
+            return turns
+        return None
 
     def may_drop_ahead(self) -> bool:
         """Whether the cell in front is free to put something down in without closing a way: no object, no door,

@@ -539,36 +539,37 @@ class Interaction:
     # --- holding, dropping, putting -------------------------------------------------------------------------------
 
     def _free_hands(self, avoid: Region | None = None) -> Generator[Step, Any, None]:
-        """Before a pickup: put down what the robot holds, in a free cell in front (turning to find one), one that
-        closes no doorway where there is one; where no cell around will do, in the nearest that will. ``avoid``:
-        cells not to put it in (next to an anchor it was taken away from)."""
+        """Before a pickup: put down what the robot holds, in the free cell around it the fewest turns away that
+        closes no doorway and cuts nothing off (its map says which); where none will do, in the nearest cell that
+        will, or else in any free cell around (one step on first, between two doors). ``avoid``: cells not to put
+        it in (next to an anchor it was taken away from)."""
+        out = self.outcome
         held = self.room.carrying()
-        turns = 0
-        if held is not None and self.actor.in_doorway() and self.actor.free_ahead():
-            yield from self.actor.take(self.outcome, int(Action.FORWARD))  # off the door first
-
-        def may_drop() -> bool:
-            return self.actor.may_drop_ahead() and (avoid is None or not self.actor.facing(avoid))
+        if held is None:
+            return
+        if self.actor.in_doorway() and self.actor.free_ahead():
+            yield from self.actor.take(out, int(Action.FORWARD))  # off the door first
 
         def cells(codes: np.ndarray) -> np.ndarray:
             return self.actor.droppable(codes) & (True if avoid is None else ~avoid(codes))
 
-        why = f"I put the {held.words()} down first." if held is not None else ""
-        went = False
-        while held is not None and turns < 8 and self.outcome.steps < self.budget:
-            if turns == 4 and not went:  # nowhere around: to the nearest cell that will do
-                went = True
-                if (
-                    yield from self.actor.reach(self.outcome, Verb.GO_TO, self.actor.marker(), None, None, marks=cells)
-                ) and may_drop():
-                    turns = 0
-            if (may_drop() if turns < 4 else self.actor.free_ahead()) and (
-                yield from self.actor.drop(self.outcome, why)
-            ):
-                if self.room.carrying() is None:
-                    return
-            yield from self.actor.take(self.outcome, int(Action.LEFT))
-            turns += 1
+        turns = self.actor.turns_to_drop(True, avoid)
+        if turns is None and (
+            yield from self.actor.reach(out, Verb.GO_TO, self.actor.marker(), None, None, marks=cells)
+        ):  # nowhere around: to the nearest cell that will do
+            turns = [] if self.actor.may_drop_ahead() else self.actor.turns_to_drop(True, avoid)
+        if turns is None:
+            turns = self.actor.turns_to_drop(False)
+        if turns is None and self.actor.can_step() and out.steps < self.budget:
+            yield from self.actor.take(out, int(Action.FORWARD))  # nowhere here (between two doors): one step on
+            turns = self.actor.turns_to_drop(False)
+        if turns is None:
+            return
+        for action in turns:
+            if out.steps >= self.budget:
+                return
+            yield from self.actor.take(out, action)
+        yield from self.actor.drop(out, f"I put the {held.words()} down first.")
 
     def _drop(self) -> Generator[Step, Any, None]:
         """Put down what the robot holds."""
