@@ -583,13 +583,15 @@ class Actor:
         x, y, d = self.room.pose()
         return bool(cells(self.room.codes())[x + DIR_VEC[d][0], y + DIR_VEC[d][1]])
 
-    def can_face(self, cells: Region) -> bool:
-        """Whether the learned values find a way to face one of ``cells`` in what is seen (no object moved)."""
+    def can_face(self, cells: Region, moved: Expr | None = None) -> bool:
+        """Whether the learned values find a way to face one of ``cells`` in what is seen (no object moved, or
+        only those that ``moved`` fits: a key in front of its door, fetched first)."""
         codes, pose, _ = self.state()
         marks = cells(codes)
-        return bool(marks.any()) and self._reachable(
-            self._marks_view(codes, marks), pose, self._marks_aim(codes), self.budget
-        )
+        view = self._marks_view(codes, marks)
+        if moved is not None:
+            view[self.values.matching_cells(codes, moved) & ~marks] = EMPTY
+        return bool(marks.any()) and self._reachable(view, pose, self._marks_aim(codes), self.budget)
 
     def _marks_view(self, codes: np.ndarray, marks: np.ndarray, walls: bool = False) -> np.ndarray:
         """The layout with a marker object in each of the ``marks`` cells, the marker a goal no object in the layout

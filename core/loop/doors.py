@@ -137,8 +137,9 @@ class Doorway:
         out.end(Status.OUT_OF_STEPS, f"I ran out of steps before opening {words}.")
 
     def _key_first(self, out: Outcome, cells: Callable[[np.ndarray], np.ndarray]) -> Generator[Step, Any, bool]:
-        """Every door the words fit is locked, the key of one is in view and the door can be reached: fetch the key
-        on the way there (whether it went for it)."""
+        """Every door the words fit is locked, of one colour, and the agent does not hold its key: fetch the key first
+        (looking for it where it is not in view; where it is, only if the door can then be reached), so that the
+        door is gone to once. Whether it went for it."""
         doors: dict[tuple[int, int], tuple[str, int]] = self.room.doors  # type: ignore[attr-defined]
         codes = self.actor.state()[0]
         wanted = cells(codes)
@@ -147,10 +148,11 @@ class Doorway:
         if not states or any(state != DOOR_LOCKED for _, state in states) or len({c for c, _ in states}) != 1:
             return False
         colour = next(iter(states))[0]
-        if self._holds_key(colour) or not self.actor.sees(self.actor.goal_expression(ObjectDesc("key", colour))):
+        key = self.actor.goal_expression(ObjectDesc("key", colour))
+        if self._holds_key(colour):
             return False
-        if not self.actor.can_face(cells):
-            return False
+        if self.actor.sees(key) and not self.actor.can_face(cells, moved=key):
+            return False  # the key seen, the door not to be reached (the key itself in the way is fetched anyway)
         return (yield from self._fetch_key(out, colour))
 
     def put_next_to(
