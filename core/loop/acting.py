@@ -491,8 +491,10 @@ class Actor:
         return view
 
     def _only(self, view: np.ndarray, target: Expr) -> np.ndarray:
-        """``view`` with every object that ``target`` does not fit a wall."""
-        others = self.values.object_cells(view) & ~self.values.matching_cells(view, target)
+        """``view`` with every object that ``target`` does not fit a wall (as the learned map alone reads each
+        object: a lookup, no recurrence)."""
+        glimpsed = getattr(self.values, "glimpsed", self.values.matching_cells)
+        others = self.values.object_cells(view) & ~glimpsed(view, target)
         return np.where(others, WALL, view).astype(np.uint8) if others.any() else view
 
     def _faces(self, view: np.ndarray, target: Expr) -> bool:
