@@ -270,6 +270,25 @@ class Actor:
             return False
         return self.can_step()
 
+    def ahead_on_map(self) -> tuple[int, int]:
+        """The cell in front of the agent, in the map's own coordinates (which do not move as the layout grows)."""
+        x, y, d = self.room.pose()
+        x0, y0 = self.room.origin()
+        return x + DIR_VEC[d][0] + x0, y + DIR_VEC[d][1] + y0
+
+    def map_cells(self, cell: tuple[int, int]) -> Region:
+        """The region of one cell given in the map's own coordinates, in the layout as it is when asked."""
+
+        def now(codes: np.ndarray) -> np.ndarray:
+            x0, y0 = self.room.origin()
+            out = np.zeros(codes.shape, dtype=bool)
+            x, y = cell[0] - x0, cell[1] - y0
+            if 0 <= x < codes.shape[0] and 0 <= y < codes.shape[1]:
+                out[x, y] = True
+            return out
+
+        return now
+
     def can_step(self) -> bool:
         """Whether a step forward moves the agent (floor or an open door, nothing on it)."""
         x, y, d = self.room.pose()

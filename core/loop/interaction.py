@@ -140,6 +140,7 @@ class Interaction:
         self.outcome = Outcome("", None, [])
         self.talk = self._dialogue()
         self._answered_cells: Region | None = None
+        self._put_down_at: dict[ObjectDesc, tuple[int, int]] = {}  # where _free_hands last put each down (map cell)
         self._put_reason: str | None = None
         self._must_ask = False
         self.request: Request | None = None
@@ -569,7 +570,16 @@ class Interaction:
             if out.steps >= self.budget:
                 return
             yield from self.actor.take(out, action)
-        yield from self.actor.drop(out, f"I put the {held.words()} down first.")
+        if (yield from self.actor.drop(out, f"I put the {held.words()} down first.")) and self.room.carrying() is None:
+            self._put_down_at[held] = self.actor.ahead_on_map()
+
+    def _pick_up_again(self, held: ObjectDesc) -> Generator[Step, Any, bool]:
+        """Pick up again the object ``held`` was (where it was put down last: another object like it is not it, as
+        BabyAI follows objects). Whether it holds it."""
+        cell = self._put_down_at.get(held)
+        where = self.actor.map_cells(cell) if cell is not None else None
+        picked = yield from self.actor.reach(self.outcome, Verb.PICK_UP, self.actor.goal_expression(held), None, where)
+        return bool(picked) and self.room.carrying() == held
 
     def _drop(self) -> Generator[Step, Any, None]:
         """Put down what the robot holds."""
@@ -640,11 +650,8 @@ class Interaction:
             return True
         yield from self.doorway.use_key(self.outcome)
         yield from self._free_hands()
-        if self.room.carrying() is None and (
-            yield from self.actor.reach(self.outcome, Verb.PICK_UP, self.actor.goal_expression(held), None, None)
-        ):
-            if self.room.carrying() == held:
-                return True
+        if self.room.carrying() is None and (yield from self._pick_up_again(held)):
+            return True
         self.outcome.end(
             Status.OUT_OF_STEPS if self.outcome.steps >= self.budget else Status.UNREACHABLE,
             f"I put the {held.words()} down to open a door and could not pick it up again.",
@@ -679,8 +686,8 @@ class Interaction:
             if near(codes).any() and self.actor.opens_if_cleared(near):
                 return "near"
             taken = self.actor.anchor_cells(anchor, taken=True)
-            if not near(codes).any() and taken(codes).any() and self.actor.can_face(taken):
-                return "taken"
+            if taken(codes).any() and (self.actor.can_face(taken) or self.actor.opens_if_cleared(taken)):
+                return "taken"  # no free cell next to it to be reached: one taken by another object, freed
         frontier = self.room.frontier()  # no anchor seen that this helps: the places to look from, cut off
         return "look" if frontier is not None and self.actor.opens_if_cleared(lambda _: frontier) else None
 
@@ -720,8 +727,7 @@ class Interaction:
                 yield from self._free_hands(avoid=lambda codes: taken(codes) | near(codes))
         if self.room.carrying() is not None:
             return False
-        back = yield from self.actor.reach(self.outcome, Verb.PICK_UP, self.actor.goal_expression(held), None, None)
-        return bool(back) and self.room.carrying() == held
+        return (yield from self._pick_up_again(held))
 
     def _say_put(
         self,
