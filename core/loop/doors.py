@@ -87,7 +87,7 @@ class Doorway:
             return
         cells = self._named(clause)
         since = len(self.room.opened)  # type: ignore[attr-defined]
-        clearings = 0
+        cleared = [0]
 
         looked: dict[tuple[bytes, bytes], set[int]] = {}
         while out.steps < self.actor.budget:
@@ -100,14 +100,7 @@ class Doorway:
                 out.end(Status.DONE, f"I opened {words}.")  # on the way: a door it opened to pass is the one
                 return
             if not cells(self.actor.state()[0]).any():  # none seen yet: look further, or open the way
-                if (yield from self.actor.explore(out, looked)) or (yield from self.unlock_any(out)):
-                    continue
-                if cells(self.actor.state()[0]).any():
-                    continue  # seen on the last step of the way (the door it opened, a step into the doorway)
-                if clearings < self.MAX_NESTED and (
-                    yield from self.clear(lambda: bool(cells(self.actor.state()[0]).any()))
-                ):
-                    clearings += 1  # the way cut off by objects: cleared with the held object put down
+                if (yield from self._look_further(out, cells, looked, cleared)):
                     continue
                 out.end(Status.NOTHING_MATCHES, f"I can't see {words} here.")
                 return
@@ -135,6 +128,25 @@ class Doorway:
             if out.status != Status.DONE:
                 return  # the key could not be fetched (status set)
         out.end(Status.OUT_OF_STEPS, f"I ran out of steps before opening {words}.")
+
+    def _look_further(
+        self,
+        out: Outcome,
+        cells: Callable[[np.ndarray], np.ndarray],
+        looked: dict[tuple[bytes, bytes], set[int]],
+        cleared: list[int],
+    ) -> Generator[Step, Any, bool]:
+        """No door the clause names seen yet: look further, open a locked way with its key, or clear a way cut off
+        by objects with the held object put down (at most :attr:`MAX_NESTED` times; ``cleared`` counts them).
+        Whether to go on (one may have been seen on the last step of the way: a door opened, a doorway entered)."""
+        if (yield from self.actor.explore(out, looked)) or (yield from self.unlock_any(out)):
+            return True
+        if cells(self.actor.state()[0]).any():
+            return True
+        if cleared[0] < self.MAX_NESTED and (yield from self.clear(lambda: bool(cells(self.actor.state()[0]).any()))):
+            cleared[0] += 1
+            return True
+        return False
 
     def _key_first(self, out: Outcome, cells: Callable[[np.ndarray], np.ndarray]) -> Generator[Step, Any, bool]:
         """Every door the words fit is locked, of one colour, and the agent does not hold its key: fetch the key first
@@ -168,17 +180,11 @@ class Doorway:
         cells = self._named(clause)
 
         looked: dict[tuple[bytes, bytes], set[int]] = {}
-        clearings = 0
+        cleared = [0]
         while not cells(self.actor.state()[0]).any():
-            if (yield from self.actor.explore(out, looked)) or (yield from self.unlock_any(out)):
-                continue
-            if clearings < self.MAX_NESTED and (
-                yield from self.clear(lambda: bool(cells(self.actor.state()[0]).any()))
-            ):
-                clearings += 1  # the way cut off by objects: cleared with the held object put down
-                continue
-            out.end(Status.NOTHING_MATCHES, f"I can't see {words} here.")
-            return
+            if not (yield from self._look_further(out, cells, looked, cleared)):
+                out.end(Status.NOTHING_MATCHES, f"I can't see {words} here.")
+                return
         if (yield from put_down(None, cells)):
             out.end(Status.DONE, f"I put the {held.words()} next to {words}.")
         else:
