@@ -483,9 +483,7 @@ class Actor:
                 clearings += 1
                 if clearings > self.MAX_CLEARINGS:
                     return False  # the objects in the way come back into it: no way found
-                x, y, d = self.room.pose()
-                x0, y0 = self.room.origin()
-                came_from = (x + DIR_VEC[d][0] + x0, y + DIR_VEC[d][1] + y0)
+                came_from = self.ahead_on_map()
                 yield from self.take(out, PICKUP)
                 holding_blocker = self.room.carrying() is not None
             elif anchor is not None:

@@ -347,7 +347,8 @@ class SeenMap:
             free[x, y] = True
         unseen = self.cells == UNSEEN
         near = _beside(free) & unseen
-        return near if near.any() else _beside(self.cells >= FIRST_OBJECT) & unseen
+        objects = (self.cells >= FIRST_OBJECT) & (self.cells < LOCKED)  # not a door, not unseen
+        return near if near.any() else _beside(objects) & unseen
 
     def best_look(self) -> int | None:
         """The action (left, right or forward onto a free cell) whose next view shows the most cells never seen;
