@@ -276,18 +276,12 @@ class Actor:
         x0, y0 = self.room.origin()
         return x + DIR_VEC[d][0] + x0, y + DIR_VEC[d][1] + y0
 
-    def map_cells(self, cell: tuple[int, int]) -> Region:
-        """The region of one cell given in the map's own coordinates, in the layout as it is when asked."""
-
-        def now(codes: np.ndarray) -> np.ndarray:
-            x0, y0 = self.room.origin()
-            out = np.zeros(codes.shape, dtype=bool)
-            x, y = cell[0] - x0, cell[1] - y0
-            if 0 <= x < codes.shape[0] and 0 <= y < codes.shape[1]:
-                out[x, y] = True
-            return out
-
-        return now
+    def ahead(self) -> Region:
+        """The cell in front of the agent now, followed as the layout moves (:meth:`pinned`)."""
+        x, y, d = self.room.pose()
+        cells = np.zeros(self.room.codes().shape, dtype=bool)
+        cells[x + DIR_VEC[d][0], y + DIR_VEC[d][1]] = True
+        return self.pinned(cells)
 
     def can_step(self) -> bool:
         """Whether a step forward moves the agent (floor or an open door, nothing on it)."""
@@ -306,8 +300,9 @@ class Actor:
 
     def turns_to_drop(self, strict: bool, avoid: Region | None = None) -> list[int] | None:
         """The turns (none, left, right, or two lefts) that face the nearest cell around the agent to put something
-        down in, on its map: ``strict``, one :meth:`may_drop_ahead` would take (and not in ``avoid``), else any free
-        floor that is not a door; None where there is none."""
+        down in, on its map: ``strict``, one that closes no way (not next to a door, the agent not in a doorway,
+        cutting nothing off: :meth:`_cutting`) and is not in ``avoid``, else any free floor that is not a door; None
+        where there is none."""
         x, y, d = self.room.pose()
         codes = self.room.codes()
         objects = self.values.object_cells(codes)
@@ -317,33 +312,20 @@ class Actor:
         avoided = avoid(codes) if avoid is not None else np.zeros(codes.shape, dtype=bool)
         if strict and self.in_doorway():
             return None
-        for turns, heading in (
-            ([], d),
-            ([int(Action.LEFT)], (d - 1) % 4),
-            ([int(Action.RIGHT)], (d + 1) % 4),
-            ([int(Action.LEFT)] * 2, (d + 2) % 4),
-        ):
+        cuts = self._cutting(codes)
+        for turns, heading in _around(d):
             cell = (x + DIR_VEC[heading][0], y + DIR_VEC[heading][1])
             if codes[cell] != EMPTY or objects[cell] or door_cells[cell]:
                 continue
-            if strict and (near[cell] or avoided[cell] or self.cuts_off(codes, cell)):
+            if strict and (near[cell] or avoided[cell] or cuts(cell)):
                 continue
             return turns
         return None
 
-    def may_drop_ahead(self) -> bool:
-        """Whether the cell in front is free to put something down in without closing a way: no object, no door,
-        and not next to a door (where it would block the doorway), the agent not in a doorway itself."""
-        if not self.free_ahead() or self.in_doorway():
-            return False
-        x, y, d = self.room.pose()
-        codes = self.room.codes()
-        ahead = (x + DIR_VEC[d][0], y + DIR_VEC[d][1])
-        return not self._near_doors(codes.shape)[ahead] and not self.cuts_off(codes, ahead)
-
-    def cuts_off(self, codes: np.ndarray, cell: tuple[int, int]) -> bool:
-        """Whether an object put down in ``cell`` would cut the agent off from cells it can reach now (free ones,
-        or unknown ones where it may look) or from objects it can reach now, on what it has seen."""
+    def _cutting(self, codes: np.ndarray) -> Callable[[tuple[int, int]], bool]:
+        """Whether an object put down in a cell would cut the agent off from cells it can reach now (free ones, or
+        unknown ones where it may look) or from objects it can reach now, on what it has seen (what it reaches now
+        is counted once, at the first cell asked about)."""
         objects = self.values.object_cells(codes)
         passable = (codes == EMPTY) & ~objects
         frontier = self.room.frontier()
@@ -353,13 +335,20 @@ class Actor:
         start = np.zeros(codes.shape, dtype=bool)
         start[x, y] = True
 
-        def reached() -> int:
-            cells = _cell_distances(passable, start) >= 0
-            return int(cells.sum() + (_next_to(cells) & objects).sum())
+        def reached(cells: np.ndarray) -> int:
+            out = _cell_distances(cells, start) >= 0
+            return int(out.sum() + (_next_to(out) & objects).sum())
 
-        before = reached()
-        passable[cell] = False
-        return reached() < before - 1
+        now: list[int] = []
+
+        def cuts(cell: tuple[int, int]) -> bool:
+            if not now:
+                now.append(reached(passable))
+            without = passable.copy()
+            without[cell] = False
+            return reached(without) < now[0] - 1
+
+        return cuts
 
     def droppable(self, codes: np.ndarray) -> np.ndarray:
         """The cells of ``codes`` something can be put down in without closing a way: floor with nothing on it, not
@@ -786,30 +775,24 @@ class Actor:
         doorways = self._near_doors(codes.shape) if not relaxed else np.zeros(codes.shape, dtype=bool)
         if doors is not None:
             doorways |= doors()  # nothing can be put down in a door
-        fx, fy = x + DIR_VEC[d][0], y + DIR_VEC[d][1]
-        headings = ((None, d), (Action.LEFT, (d - 1) % 4), (Action.RIGHT, (d + 1) % 4), (Action.LEFT, (d + 2) % 4))
-        if (
-            moves > 2 * self.ASIDE_MOVES
-        ):  # nowhere that keeps the way open: down in a free cell around, tried again after
-            for turn, heading in headings:
+        if moves > 2 * self.ASIDE_MOVES:  # nowhere that keeps the way open: down in a free cell around, tried again
+            for turn, heading in _around(d):
                 fx, fy = x + DIR_VEC[heading][0], y + DIR_VEC[heading][1]
                 if codes[fx, fy] == EMPTY and not taken[fx, fy] and not doorways[fx, fy]:
-                    return (Action.DROP, 0) if turn is None else (turn, turns + 1)
-        # a cell that cuts nothing else off; after ASIDE_MOVES, any that keeps the target reachable
-        for keep_open in (False,) if relaxed else (True,):
-            for turn, heading in headings:
-                fx, fy = x + DIR_VEC[heading][0], y + DIR_VEC[heading][1]
-                if codes[fx, fy] != EMPTY or taken[fx, fy] or doorways[fx, fy]:
-                    continue
-                if keep_open and self.cuts_off(codes, (fx, fy)):
-                    continue
-                placed = view.copy()
-                placed[fx, fy] = WALL  # where it will stand: in the way like any wall
-                steps = left - 1 - (0 if turn is None else 1 if heading != (d + 2) % 4 else 2)
-                turned = pose.copy()
-                turned[0, 2] = heading
-                if self._reachable(placed, turned, target, steps):
-                    return (Action.DROP, 0) if turn is None else (turn, turns + 1)
+                    return (Action.DROP, 0) if not turn else (Action(turn[0]), turns + 1)
+        cuts = self._cutting(codes) if not relaxed else None  # after ASIDE_MOVES, a cell that cuts others off will do
+        for turn, heading in _around(d):
+            fx, fy = x + DIR_VEC[heading][0], y + DIR_VEC[heading][1]
+            if codes[fx, fy] != EMPTY or taken[fx, fy] or doorways[fx, fy]:
+                continue
+            if cuts is not None and cuts((fx, fy)):
+                continue
+            placed = view.copy()
+            placed[fx, fy] = WALL  # where it will stand: in the way like any wall
+            turned = pose.copy()
+            turned[0, 2] = heading
+            if self._reachable(placed, turned, target, left - 1 - len(turn)):
+                return (Action.DROP, 0) if not turn else (Action(turn[0]), turns + 1)
         fx, fy = x + DIR_VEC[d][0], y + DIR_VEC[d][1]
         if codes[fx, fy] == EMPTY and not objects[fx, fy]:  # no cell around will do: move on and look again
             return Action.FORWARD, 0
@@ -827,6 +810,13 @@ class Actor:
 def full_expression(desc: ObjectDesc, voc: Vocabulary) -> Expr:
     """The conjunction of every attribute of ``desc`` (one goal)."""
     return conjoin(*[Token(t) for t in voc.full_expression_tokens(desc)])
+
+
+def _around(d: int) -> tuple[tuple[list[int], int], ...]:
+    """The four cells around an agent heading ``d``, the fewest turns first: the turns that face each (none, left,
+    right, two lefts) and its heading."""
+    left, right = int(Action.LEFT), int(Action.RIGHT)
+    return (([], d), ([left], (d - 1) % 4), ([right], (d + 1) % 4), ([left, left], (d + 2) % 4))
 
 
 def _cell_distances(passable: np.ndarray, sources: np.ndarray) -> np.ndarray:

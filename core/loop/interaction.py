@@ -140,7 +140,7 @@ class Interaction:
         self.outcome = Outcome("", None, [])
         self.talk = self._dialogue()
         self._answered_cells: Region | None = None
-        self._put_down_at: dict[ObjectDesc, tuple[int, int]] = {}  # where _free_hands last put each down (map cell)
+        self._put_down_at: dict[ObjectDesc, Region] = {}  # where _free_hands last put each down
         self._put_reason: str | None = None
         self._must_ask = False
         self.request: Request | None = None
@@ -558,7 +558,7 @@ class Interaction:
         if turns is None and (
             yield from self.actor.reach(out, Verb.GO_TO, self.actor.marker(), None, None, marks=cells)
         ):  # nowhere around: to the nearest cell that will do
-            turns = [] if self.actor.may_drop_ahead() else self.actor.turns_to_drop(True, avoid)
+            turns = self.actor.turns_to_drop(True, avoid)
         if turns is None:
             turns = self.actor.turns_to_drop(False)
         if turns is None and self.actor.can_step() and out.steps < self.budget:
@@ -571,13 +571,12 @@ class Interaction:
                 return
             yield from self.actor.take(out, action)
         if (yield from self.actor.drop(out, f"I put the {held.words()} down first.")) and self.room.carrying() is None:
-            self._put_down_at[held] = self.actor.ahead_on_map()
+            self._put_down_at[held] = self.actor.ahead()
 
     def _pick_up_again(self, held: ObjectDesc) -> Generator[Step, Any, bool]:
         """Pick up again the object ``held`` was (where it was put down last: another object like it is not it, as
         BabyAI follows objects). Whether it holds it."""
-        cell = self._put_down_at.get(held)
-        where = self.actor.map_cells(cell) if cell is not None else None
+        where = self._put_down_at.get(held)
         picked = yield from self.actor.reach(self.outcome, Verb.PICK_UP, self.actor.goal_expression(held), None, where)
         return bool(picked) and self.room.carrying() == held
 

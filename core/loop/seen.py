@@ -8,6 +8,8 @@ cell in front was seen to be free). What it carries is: minigrid draws it in the
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 import numpy as np
 
 from robotask.core.attributes import ObjectDesc, Vocabulary
@@ -216,9 +218,16 @@ class SeenMap:
         part = self.cells[x0 : x0 + side, y0 : y0 + side]
         out[: part.shape[0], : part.shape[1]] = np.where((part == UNSEEN) | (part == LOCKED), WALL, part)
         out[out == SHUT] = EMPTY
-        for x, y in self._unlockable():
+        out[self._layout_mask(self._unlockable())] = EMPTY
+        return out
+
+    def _layout_mask(self, cells: Iterable[tuple[int, int]]) -> np.ndarray:
+        """(side, side) Boolean: the layout's cells of these map cells (those outside the layout left out)."""
+        x0, y0, side = self._bounds()
+        out = np.zeros((side, side), dtype=bool)
+        for x, y in cells:
             if 0 <= x - x0 < side and 0 <= y - y0 < side:
-                out[x - x0, y - y0] = EMPTY
+                out[x - x0, y - y0] = True
         return out
 
     def key_colour(self) -> str | None:
@@ -244,13 +253,9 @@ class SeenMap:
 
     def door_cells(self, colour: str | None = None, state: int | None = None) -> np.ndarray:
         """(side, side) Boolean: the layout's cells of the doors seen (of ``colour`` and ``state``, if given)."""
-        x0, y0, side = self._bounds()
-        out = np.zeros((side, side), dtype=bool)
-        for (x, y), (c, s) in self.doors.items():
-            if (colour is None or c == colour) and (state is None or s == state) and 0 <= x - x0 < side:
-                if 0 <= y - y0 < side:
-                    out[x - x0, y - y0] = True
-        return out
+        return self._layout_mask(
+            xy for xy, (c, s) in self.doors.items() if (colour is None or c == colour) and (state is None or s == state)
+        )
 
     def start_room(self) -> np.ndarray:
         """(side, side) Boolean: the room the agent started in, walls and doors included (BabyAI's places, "on your
@@ -288,12 +293,7 @@ class SeenMap:
 
     def opened_cells(self, since: int) -> np.ndarray:
         """(side, side) Boolean: the layout's doors the agent's toggles opened, from the ``since``-th on."""
-        x0, y0, side = self._bounds()
-        out = np.zeros((side, side), dtype=bool)
-        for x, y in self.opened[since:]:
-            if 0 <= x - x0 < side and 0 <= y - y0 < side:
-                out[x - x0, y - y0] = True
-        return out
+        return self._layout_mask(self.opened[since:])
 
     def door_ahead(self) -> tuple[str, int] | None:
         """The door in the cell in front (its colour and state), or None."""
