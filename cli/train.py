@@ -311,3 +311,54 @@ def train_translator_cmd(
         f"agreement threshold {m['agreement_threshold']:.3f} (the support of the reader's reading from which "
         "a differing reading is acted on without a read-back)"
     )
+
+
+@train_app.command("doors", cls=Command, short_help="Learn the door reader of a world from minigrid transitions.")
+@guarded
+def train_doors_cmd(
+    world: WorldName = World,
+    out: Path = path_option(
+        "--out",
+        "DIR",
+        "Output folder (default: a new runs/doors-<world>-<time>; an existing artifact needs --overwrite).",
+    ),
+    overwrite: bool = typer.Option(False, "--overwrite", help="Let --out name an existing door reader."),
+    seed: int = typer.Option(0, "--seed", metavar="N", min=0, help="Seed of the initialisation."),
+    updates: int = typer.Option(
+        3000, "--updates", metavar="N", min=1, max=1_000_000, help="Full-batch updates over every probe."
+    ),
+) -> None:
+    """Learn the door reader: the part of the value functions' map that reads door cells (a door, entered now,
+    opened by a toggle with what is held). Every cell a layout holds is put in front of the agent in a minigrid
+    room with every thing it can hold, and what a step, a toggle and a step, and a pickup do there are the labels.
+    Writes doors.safetensors and a manifest.json (config, seed, metrics, versions, SHA-256 checksums). One thread;
+    the same seed gives the same weights.
+
+    \b
+    Examples:
+      robotask train doors --world two
+      robotask train doors --world two --out models/doors-two --overwrite
+    """
+    torch = torch_backend("training", "")
+    from robotask.core.training.doors import DoorTraining, train_doors  # torch
+
+    world = check_world(world)
+    if out is not None:
+        check_output_dir(out.parent, "--out")
+        if is_occupied(out) and not overwrite:
+            raise UsageError(f"--out {out} already exists: choose a new folder, or add --overwrite")
+    target = out or _run_folder("doors", world)
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    console = Console(stderr=True)
+    try:
+        with console.status(f"probing minigrid and training the {world}-attribute world's door reader"):
+            manifest = train_doors(DoorTraining(world=world, seed=seed, updates=updates), target)
+    finally:
+        torch.set_num_threads(threads)
+    m = manifest["metrics"]
+    console.print(
+        f"saved {shown(target)}: {manifest['probes']} probes, doors read right {m['door_accuracy']:.2%}, on doors a "
+        f"step {m['passable_accuracy_on_doors']:.2%} and a toggle {m['opens_accuracy_on_doors']:.2%}, "
+        f"{manifest['wall_time_s']} s"
+    )

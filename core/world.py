@@ -9,10 +9,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from gymnasium import spaces
-from minigrid.core.constants import COLOR_TO_IDX, COLORS, OBJECT_TO_IDX
+from minigrid.core.constants import COLOR_NAMES, COLOR_TO_IDX, COLORS, OBJECT_TO_IDX
 from minigrid.core.grid import Grid
 from minigrid.core.mission import MissionSpace
-from minigrid.core.world_object import Ball, Box, Key, Wall
+from minigrid.core.world_object import Ball, Box, Door, Key, Wall
 from minigrid.minigrid_env import MiniGridEnv
 
 from robotask.core.attributes import ObjectDesc, Vocabulary, vocabulary
@@ -255,7 +255,8 @@ def describe(obj: Any) -> ObjectDesc:
 def tile_table(world: str, tile_size: int) -> np.ndarray:
     """Every tile a frame can contain, drawn by minigrid once (and kept on disk: :mod:`.tile_cache`).
 
-    Rows: empty floor, wall, one per goal object (in vocabulary order), then the agent facing 0..3.
+    Rows: empty floor, wall, one per goal object (in vocabulary order), the agent facing 0..3, then the doors of
+    every colour in each state (:func:`door_code`).
     """
     voc = vocabulary(world)
 
@@ -263,14 +264,37 @@ def tile_table(world: str, tile_size: int) -> np.ndarray:
         tiles = [Grid.render_tile(None, None, False, tile_size), Grid.render_tile(Wall(), None, False, tile_size)]
         tiles += [Grid.render_tile(make_object(g), None, False, tile_size) for g in voc.goals]
         tiles += [Grid.render_tile(None, d, False, tile_size) for d in range(4)]
+        tiles += [Grid.render_tile(make_door(c, s), None, False, tile_size) for c in DOOR_COLOURS for s in range(3)]
         return np.stack(tiles).astype(np.uint8)
 
-    return cached_tiles(world, tile_size, 2 + len(voc.goals) + 4, draw)
+    return cached_tiles(world, tile_size, first_door_code(world) + 3 * len(DOOR_COLOURS), draw)
 
 
 def agent_tile_code(world: str, direction: int) -> int:
     """The row of :func:`tile_table` holding the agent facing ``direction``."""
     return FIRST_OBJECT + len(vocabulary(world).goals) + direction
+
+
+DOOR_COLOURS = tuple(COLOR_NAMES)
+"""The colours a door can have (minigrid's six)."""
+DOOR_OPEN, DOOR_CLOSED, DOOR_LOCKED = 0, 1, 2
+"""minigrid's states of a door (the third channel of a door's cell in an observation)."""
+
+
+def make_door(colour: str, state: int) -> Door:
+    """A minigrid door of ``colour`` in ``state`` (:data:`DOOR_OPEN`, :data:`DOOR_CLOSED`, :data:`DOOR_LOCKED`)."""
+    return Door(colour, is_open=state == DOOR_OPEN, is_locked=state == DOOR_LOCKED)
+
+
+def first_door_code(world: str) -> int:
+    """The first row of :func:`tile_table` holding a door (after the agent's four)."""
+    return agent_tile_code(world, 0) + 4
+
+
+def door_code(world: str, colour: str, state: int) -> int:
+    """The layout code (a row of :func:`tile_table`) of a door of ``colour`` in ``state``: a cell the value
+    network's door reader reads (:mod:`robotask.core.values.doors`)."""
+    return first_door_code(world) + 3 * DOOR_COLOURS.index(colour) + state
 
 
 def with_agent(world: str, codes: np.ndarray, pos: np.ndarray, direction: np.ndarray) -> np.ndarray:
