@@ -136,10 +136,35 @@ class Actor:
     # --- what the agent sees ----------------------------------------------------------------------------------
 
     def state(self) -> tuple[np.ndarray, np.ndarray, tuple[bytes, bytes]]:
-        """The current layout, the agent's pose (1, 3) and a key naming the state."""
+        """The current layout, the agent's pose (1, 3) and a key naming the state (its doors and what is held
+        too)."""
         codes = self.room.codes()
         pose = np.array([self.room.pose()])
-        return codes, pose, (codes.tobytes(), pose.tobytes())
+        return (
+            codes,
+            pose,
+            (
+                self.with_doors(codes).tobytes() + bytes([0 if self.held() is None else 1 + int(self.held() or 0)]),
+                pose.tobytes(),
+            ),
+        )
+
+    def with_doors(self, view: np.ndarray) -> np.ndarray:
+        """The layout the values read of ``view``: its doors drawn as doors where the room has any and the values
+        a door reader to read them (else the room's own layout, which shows doors as floor or walls)."""
+        with_doors = getattr(self.room, "with_doors", None)
+        if with_doors is None or getattr(self.values, "doors", None) is None:
+            return view
+        return np.asarray(with_doors(view))
+
+    def held(self) -> int | None:
+        """The goal index of what the agent holds (None: nothing)."""
+        held = self.room.carrying()
+        return None if held is None else self.voc.goal_index[held]
+
+    def _ask(self, view: np.ndarray, pose: np.ndarray, **request: Any) -> ValueRequest:
+        """A value request of ``view`` as the values read it (its doors drawn, what is held said)."""
+        return ValueRequest(self.values, self.with_doors(view), pose, held=self.held(), **request)
 
     # --- places ------------------------------------------------------------------------------------------------
 
@@ -209,8 +234,7 @@ class Actor:
             self._cache_key, self._cache = key, {}
         ask = (str(expr), left, None if region is None else region(codes).tobytes())
         if ask not in self._cache:
-            self._cache[ask] = yield ValueRequest(
-                self.values,
+            self._cache[ask] = yield self._ask(
                 self.view(codes, region),
                 pose,
                 tasks=expression_tasks(expr, self.voc),
@@ -364,18 +388,36 @@ class Actor:
         """Take one action, counting it. A step forward into a door the layout shows as floor (a closed door, or a
         locked one while holding its key) toggles the door first, then steps if the door opened and showed nothing
         new (what it shows is read first: the way may lie elsewhere now)."""
-        shut = getattr(self.room, "shut_ahead", None)
-        if action == Action.FORWARD and shut is not None and shut():
+        if action == Action.FORWARD and self.opens_ahead():
             known = getattr(self.room, "known", lambda: 0)
             before = known()
             yield Act(int(Action.TOGGLE))
             out.steps += 1
             self.emit(EventKind.STEP, ACTION_WORDS[Action.TOGGLE], action=int(Action.TOGGLE))
-            if shut() or out.steps >= self.budget or known() > before:
+            if not self.enters_ahead() or out.steps >= self.budget or known() > before:
                 return  # an opened door shows what is behind it: the next decision reads it before stepping in
         yield Act(int(action))
         out.steps += 1
         self.emit(EventKind.STEP, ACTION_WORDS[Action(action)], action=int(action))
+
+    def opens_ahead(self) -> bool:
+        """Whether the cell in front is a door that a toggle opens now, as the door reader reads it with what is
+        held (the values' forward there is a toggle and a step); without a door reader, as the room says."""
+        codes, (x, y, d) = self.room.codes(), self.room.pose()
+        front = x + DIR_VEC[d][0], y + DIR_VEC[d][1]
+        opens = getattr(self.values, "opens_cells", None)
+        if opens is None or getattr(self.values, "doors", None) is None:
+            shut = getattr(self.room, "shut_ahead", None)
+            return shut is not None and bool(shut())
+        return bool(opens(self.with_doors(codes), self.held())[front])
+
+    def enters_ahead(self) -> bool:
+        """Whether a step forward enters the cell in front, as the map reads it (a door: the door reader)."""
+        if getattr(self.values, "doors", None) is None:
+            shut = getattr(self.room, "shut_ahead", None)
+            return shut is None or not shut()
+        codes, (x, y, d) = self.room.codes(), self.room.pose()
+        return bool(self.values.passable_cells(self.with_doors(codes))[x + DIR_VEC[d][0], y + DIR_VEC[d][1]])
 
     def reach(
         self,
@@ -440,7 +482,7 @@ class Actor:
             clearing = False
             if goal is not None and anchor is None:
                 view = codes
-                values = yield ValueRequest(self.values, codes, pose, goal)
+                values = yield self._ask(codes, pose, goal=goal)
             else:
                 view = view_of(codes)
                 q, mask = yield from self._values(view, pose, aim, left)
@@ -513,8 +555,7 @@ class Actor:
     ) -> Generator[ValueRequest, Any, tuple[np.ndarray, np.ndarray]]:
         """The composed values (goal, action) of ``target`` in ``view`` and its satisfiable goals (of the one goal
         a full description names alone: :meth:`_one_goal`)."""
-        answer = yield ValueRequest(
-            self.values,
+        answer = yield self._ask(
             view,
             pose,
             tasks=expression_tasks(target, self.voc),
@@ -689,8 +730,11 @@ class Actor:
 
     def _reachable(self, view: np.ndarray, pose: np.ndarray, target: Expr, left: int) -> bool:
         one = self._one_goal(target)
-        only = {} if one is None else {"goals": np.array([one])}
-        return bool(self.values.candidates(view[None], pose, [target], [max(left, 1)], **only)[0][1].any())
+        only: dict[str, Any] = {} if one is None else {"goals": np.array([one])}
+        request = self._ask(view, pose)
+        if request.held is not None and getattr(self.values, "doors", None) is not None:
+            only["held"] = [request.held]
+        return bool(self.values.candidates(request.codes[None], pose, [target], [max(left, 1)], **only)[0][1].any())
 
     def _blocker(
         self, codes: np.ndarray, view: np.ndarray, pose: np.ndarray, target: Expr, left: int

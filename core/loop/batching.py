@@ -66,6 +66,8 @@ class ValueRequest:
     only: tuple[int, ...] | None = None
     """With ``expr``: the goals whose values are wanted (a marker's own, say); the others are left out of the
     recurrence, and come back as never satisfiable (None: every goal)."""
+    held: int | None = None
+    """The goal the agent holds (None: nothing), which values with a door reader read doors with."""
 
 
 def drive(loops: list[Generator[ValueRequest, Any, Any]]) -> list:
@@ -120,6 +122,7 @@ def _answers(requests: list[ValueRequest], shape: Hashable) -> Any:
         return q.min(axis=1)
     if isinstance(shape, tuple):  # candidates: composed values and satisfiable goals
         only = {} if requests[0].only is None else {"goals": np.array([r.only for r in requests])}
+        only |= _held(requests)
         return requests[0].values.candidates(
             np.stack([r.codes for r in requests]),
             np.concatenate([r.pose for r in requests]),
@@ -135,8 +138,15 @@ def _evaluate(requests: list[ValueRequest], goals: np.ndarray | None, tasks: np.
     pose = np.concatenate([r.pose for r in requests])
     codes = np.stack([r.codes for r in requests])
     values = requests[0].values
-    options = {k: x for k, x in (("goals", goals), ("tasks", tasks)) if x is not None}
-    return values.evaluate_layouts(codes, pose[:, :2], pose[:, 2], **options)
+    options: dict[str, Any] = {k: x for k, x in (("goals", goals), ("tasks", tasks)) if x is not None}
+    return values.evaluate_layouts(codes, pose[:, :2], pose[:, 2], **options, **_held(requests))
+
+
+def _held(requests: list[ValueRequest]) -> dict[str, Any]:
+    """What the agents hold, for values that read doors with it (a door reader's)."""
+    if getattr(requests[0].values, "doors", None) is None:
+        return {}
+    return {"held": [r.held for r in requests]}
 
 
 @cache

@@ -22,7 +22,7 @@ from robotask.core.kinds import Outcome, Status
 from robotask.core.language.mission import DoorClause
 from robotask.core.language.task import Verb
 from robotask.core.loop.acting import Actor, RoomView, Step, relative_cells
-from robotask.core.loop.seen import DOOR_LOCKED, DOOR_OPEN
+from robotask.core.world import DOOR_LOCKED, DOOR_OPEN
 
 Fetch = Callable[[ObjectDesc], Generator[Step, Any, bool]]
 """Pick up an object like this one (the interaction loop's pickup, exploring as it needs): whether it did."""

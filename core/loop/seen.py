@@ -15,11 +15,10 @@ import numpy as np
 from robotask.core.attributes import ObjectDesc, Vocabulary
 from robotask.core.dynamics import DIR_VEC, EMPTY, FIRST_OBJECT, WALL, Action
 from robotask.core.errors import InvalidInput
+from robotask.core.world import DOOR_CLOSED, DOOR_LOCKED, DOOR_OPEN, door_code
 
 UNSEEN = 255
 """The code of a cell never seen (never shown to the network: unknown cells are walls in the layout)."""
-DOOR_OPEN, DOOR_CLOSED, DOOR_LOCKED = 0, 1, 2
-"""minigrid's states of a door (the third channel of a door's cell in a view)."""
 SHUT, LOCKED = 254, 253
 """The codes of a closed door and of a locked one in the map. The layout shows a closed door as floor (a toggle
 opens it on the way: :meth:`SeenMap.shut_ahead`) and a locked one as a wall, or as floor while the agent holds a
@@ -250,6 +249,26 @@ class SeenMap:
         if door is None or door[1] == DOOR_OPEN:
             return False
         return door[1] == DOOR_CLOSED or door[0] == self.key_colour()
+
+    def with_doors(self, view: np.ndarray) -> np.ndarray:
+        """``view`` (a layout of :meth:`codes`, perhaps with cells changed) with every door seen drawn as a door of
+        its colour and state where the view still shows what :meth:`codes` shows there: the layout the value
+        network reads, whose door reader says what a step and a toggle do there."""
+        codes = self.codes()
+        x0, y0, side = self._bounds()
+        out = view
+        for (x, y), (colour, state) in self.doors.items():
+            lx, ly = x - x0, y - y0
+            if 0 <= lx < side and 0 <= ly < side and view[lx, ly] == codes[lx, ly]:
+                if out is view:
+                    out = view.copy()
+                out[lx, ly] = door_code(self.voc.world, colour, state)
+        return out
+
+    def held_goal(self) -> int | None:
+        """The goal index of what the agent holds (None: nothing)."""
+        held = self.carrying()
+        return None if held is None else self.voc.goal_index[held]
 
     def door_cells(self, colour: str | None = None, state: int | None = None) -> np.ndarray:
         """(side, side) Boolean: the layout's cells of the doors seen (of ``colour`` and ``state``, if given)."""

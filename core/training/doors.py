@@ -68,7 +68,7 @@ class _Probe(MiniGridEnv):
     """A 5x5 room with the agent at (1, 2) facing east and one thing in front of it."""
 
     def __init__(self) -> None:
-        self.thing: WorldObj | None = None
+        self.thing: WorldObj | None = None  # what the next reset puts in front
         super().__init__(mission_space=MissionSpace(mission_func=lambda: "probe"), grid_size=5, max_steps=10)
 
     def _gen_grid(self, width: int, height: int) -> None:
@@ -81,7 +81,7 @@ class _Probe(MiniGridEnv):
         """After ``actions`` from a fresh room: (did the agent move, did its hands change)."""
         self.thing = thing
         self.reset()
-        self.carrying = held
+        self.carrying = held  # type: ignore[assignment]  # minigrid annotates it as always None
         for a in actions:
             self.step(int(a))
         return tuple(self.agent_pos) != (1, 2), self.carrying is not held
@@ -116,8 +116,8 @@ def probe_all(world: str, tile_size: int) -> Probes:
     holdable: list[tuple[str, Any]] = [("nothing", lambda: None)]
     holdable += [(g.words(), lambda g=g: make_object(g)) for g in voc.goals]
 
-    def tile(obj: WorldObj | None) -> np.ndarray:
-        return Grid.render_tile(obj, None, False, tile_size)
+    def tile(obj: WorldObj | None) -> np.ndarray:  # as a layout's frame draws it (world.tile_table)
+        return Grid.render_tile(obj, None, False, tile_size).astype(np.uint8)
 
     cells, held_tiles, door, passable, opens, names = [], [], [], [], [], []
     for name, make in _things(world):
@@ -132,7 +132,6 @@ def probe_all(world: str, tile_size: int) -> Probes:
             passable.append(enters)
             opens.append(after[hname])
             names.append(f"{name} / {hname}")
-    env.close()
     f = np.float32
     return Probes(
         np.stack(cells),

@@ -20,7 +20,8 @@ from typing import Any
 
 import numpy as np
 
-from robotask.core.artifacts import ArtifactError, check_header, read_manifest, read_weights, shipped_artifact
+from robotask.core.artifacts import check_header, read_manifest, read_weights, shipped_artifact
+from robotask.core.errors import ArtifactError
 from robotask.core.values.nets.value_iteration_arrays import sigmoid
 
 DOORS_KIND = "door-reader"

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections import OrderedDict
 from pathlib import Path
 from types import ModuleType
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from safetensors import SafetensorError
@@ -13,15 +13,16 @@ from safetensors import SafetensorError
 from robotask.core.artifacts import check_fields, check_header, read_manifest, read_weights, write_artifact
 from robotask.core.attributes import Vocabulary, vocabulary
 from robotask.core.backends import Backend, torch_backend
-from robotask.core.dynamics import PICKUP, reachable_rows, room_geometry, side_of
+from robotask.core.dynamics import FIRST_OBJECT, PICKUP, reachable_rows, room_geometry, side_of
 from robotask.core.errors import ArtifactError
 from robotask.core.expr import Expr
 from robotask.core.ranges import range_checks
 from robotask.core.spec import WorldSpec
 from robotask.core.values.algebra import compose, expression_tasks, satisfiable
+from robotask.core.values.doors import DoorReader, DoorTable, door_table, load_door_reader
 from robotask.core.values.nets import ARCHS, NETWORK_RANGES, NetworkConfig
 from robotask.core.values.nets.value_iteration_arrays import ValueIterationArrays, weights_mismatch
-from robotask.core.world import tile_table
+from robotask.core.world import agent_tile_code, tile_table
 
 if TYPE_CHECKING:
     from robotask.core.values.nets.protocol import ValueNet
@@ -84,9 +85,13 @@ class ValueFunctions:
 
     ``net``: the network's inference, numpy arrays in and out (:class:`ValueIterationArrays`, or a torch network,
     which is wrapped so that it takes and gives arrays too). ``spec``: the world it serves (default: the one it was
-    trained in); the recurrence plans at least as many steps as its step budget."""
+    trained in); the recurrence plans at least as many steps as its step budget. ``doors``: the door reader whose
+    reading of door cells replaces the network's map there (:mod:`.doors`; None: cells are read by the network
+    alone)."""
 
-    def __init__(self, net: Any, voc: Vocabulary, manifest: dict, spec: WorldSpec | None = None) -> None:
+    def __init__(
+        self, net: Any, voc: Vocabulary, manifest: dict, spec: WorldSpec | None = None, doors: DoorReader | None = None
+    ) -> None:
         self.net = (
             net if isinstance(net, ValueIterationArrays) or hasattr(net, "module") else _torch().TorchInference(net)
         )
@@ -105,8 +110,10 @@ class ValueFunctions:
         self.tile_size = self.net.config.tile_size
         self._tile_features: np.ndarray | None = None  # the encoder's features of every tile, once
         self._tile_map: tuple[np.ndarray, np.ndarray] | None = None  # per tile: passable, holds an object
+        self.doors = doors
+        self._door_tables: dict[int | None, DoorTable | None] = {}  # per goal held (None: nothing)
         self._glimpses: dict[tuple, np.ndarray] = {}  # per expression: which tiles it fits, by the map alone
-        self._maps: OrderedDict[tuple[bytes, bytes, bytes], np.ndarray] = OrderedDict()  # values by layout
+        self._maps: OrderedDict[tuple[bytes, ...], np.ndarray] = OrderedDict()  # values by layout
 
     @classmethod
     def load(
@@ -138,14 +145,16 @@ class ValueFunctions:
                 f"value functions {path}: their weights do not match their manifest (the {voc.world}-attribute "
                 f"world's {config.arch} network): {wrong}"
             )
+        beside = path.parent / f"doors-{voc.world}"  # a models folder's own door reader, else the shipped one
+        doors = load_door_reader(voc.world, beside if (beside / MANIFEST).is_file() else None)
         if torch_wanted:
             net = _torch().network(config, voc, weights)
-            return cls(net, voc, manifest, spec)
-        return cls(ValueIterationArrays(config, weights, len(voc.tokens), len(voc.goals)), voc, manifest, spec)
+            return cls(net, voc, manifest, spec, doors)
+        return cls(ValueIterationArrays(config, weights, len(voc.tokens), len(voc.goals)), voc, manifest, spec, doors)
 
     def serving(self, spec: WorldSpec) -> ValueFunctions:
         """The same network serving the world ``spec`` (refused as :meth:`load` refuses)."""
-        return self if spec == self.spec else ValueFunctions(self.net, self.voc, self.manifest, spec)
+        return self if spec == self.spec else ValueFunctions(self.net, self.voc, self.manifest, spec, self.doors)
 
     def evaluate(
         self, frames: np.ndarray, pose: np.ndarray, goals: np.ndarray | None = None, tasks: np.ndarray | None = None
@@ -178,9 +187,11 @@ class ValueFunctions:
         direction: np.ndarray,
         goals: np.ndarray | None = None,
         tasks: np.ndarray | None = None,
+        held: list[int | None] | None = None,
     ) -> np.ndarray:
         """The values of the RGB frames of layouts (B, side, side) with the agent at ``pos`` facing ``direction``
-        (see :meth:`evaluate`).
+        (see :meth:`evaluate`); ``held``: per layout, the goal the agent holds (None: nothing), which the door
+        reader reads doors with.
 
         A frame is made of tiles and the encoder reads each tile on its own (kernel = stride = tile), so the
         network's cell features of a frame are looked up from those of the tiles: the same values as drawing the
@@ -189,16 +200,23 @@ class ValueFunctions:
         layout's map is the same from every pose, so an agent acting in an unchanged room reads its values from the
         recurrence it already has)."""
         pose = np.concatenate([pos, direction[:, None]], axis=1)
-        everywhere = self._everywhere(codes, goals, tasks)
+        everywhere = self._everywhere(codes, goals, tasks, held)
         rows = room_geometry(codes.shape[-1]).pose_rows(pose)
         return np.stack([e[r] for e, r in zip(everywhere, rows.tolist())])
 
-    def _everywhere(self, codes: np.ndarray, goals: np.ndarray | None, tasks: np.ndarray | None) -> list[np.ndarray]:
+    def _everywhere(
+        self,
+        codes: np.ndarray,
+        goals: np.ndarray | None,
+        tasks: np.ndarray | None,
+        held: list[int | None] | None = None,
+    ) -> list[np.ndarray]:
         """Per layout (B, side, side): its values at every pose (poses, T', K, A), from the cache or one batched
-        recurrence over the layouts not in it."""
+        recurrence over the layouts not in it (with its doors as the door reader reads them, for what is held)."""
         net = self.net
         b = len(codes)
         flat = codes.reshape(b, -1)
+        doors = self._doors_of(flat, held or [None] * b)
         goals = (
             np.broadcast_to(np.arange(net.n_goals), (b, net.n_goals))
             if goals is None
@@ -209,7 +227,10 @@ class ValueFunctions:
             if tasks is None
             else np.asarray(tasks, dtype=np.int64)
         )
-        keys = [(flat[i].tobytes(), goals[i].tobytes(), tasks[i].tobytes()) for i in range(b)]
+        keys = [
+            (flat[i].tobytes(), goals[i].tobytes(), tasks[i].tobytes(), b"" if doors is None else doors[2][i].tobytes())
+            for i in range(b)
+        ]
         found = {k: self._maps[k] for k in keys if k in self._maps}
         new = list(dict.fromkeys(k for k in keys if k not in found))
         if new:
@@ -218,7 +239,8 @@ class ValueFunctions:
             g = goals[rows]
             t = _per_goal(tasks[rows], g.shape[1])
             cells = self._tiles()[flat[rows].astype(np.int64)]
-            everywhere = net.plan(cells, g, t, self.iterations)  # (new, poses, T', K, A)
+            read = None if doors is None else tuple(x[rows] for x in doors)
+            everywhere = net.plan(cells, g, t, self.iterations, doors=read)  # (new, poses, T', K, A)
             # a copy each, so that a kept layout does not hold on to the whole batch it came in
             found.update({k: np.ascontiguousarray(everywhere[j]) for j, k in enumerate(new)})
         for k in keys:
@@ -241,6 +263,7 @@ class ValueFunctions:
         exprs: list[Expr],
         steps: list[int],
         goals: np.ndarray | None = None,
+        held: list[int | None] | None = None,
     ) -> list[tuple[np.ndarray, np.ndarray]]:
         """Per layout (B, side, side), agent pose (B, 3), expression and steps left: the composed values at the
         pose (goal, action) and the satisfiable goals (goal,) Boolean, from one batched recurrence over the
@@ -252,14 +275,18 @@ class ValueFunctions:
         reach in ``steps - 1`` moves come from the network's map of which cells can be entered.
 
         ``goals`` (B, K): only these goals' values are computed (the expressions may not negate then); the others
-        come back at the lowest value and never satisfiable."""
+        come back at the lowest value and never satisfiable. ``held``: as :meth:`evaluate_layouts` takes it (a door
+        a toggle opens can be passed)."""
         tasks = [expression_tasks(e, self.voc) for e in exprs]
-        everywhere = self._everywhere(codes, goals, np.array(tasks))
+        everywhere = self._everywhere(codes, goals, np.array(tasks), held)
         size = codes.shape[-1]
         geo = room_geometry(size)
         # a layout's cells are its tiles: their map is looked up, as their features are
         flat = codes.reshape(len(codes), -1).astype(np.int64)
         passable, holds = (per_tile[flat] for per_tile in self._map_of_tiles())
+        doors = self._doors_of(flat, held or [None] * len(codes))
+        if doors is not None:
+            passable = np.where(doors[2], 1, passable)
         rows = geo.pose_rows(np.asarray(pose))
         out = []
         for i, (expr, t) in enumerate(zip(exprs, tasks)):
@@ -318,11 +345,54 @@ class ValueFunctions:
         return self._glimpses[key][codes.astype(np.int64)]
 
     def _map_of_tiles(self) -> tuple[np.ndarray, np.ndarray]:
-        """What the network reads of each tile: (passable, holds an object) probabilities, once."""
+        """What the map reads of each tile: (passable, holds an object) probabilities, once; a door the door reader
+        reads holds nothing, and is passable where a step enters it now."""
         if self._tile_map is None:
-            passable, holds = self.net.cell_map(self._tiles()[None])
-            self._tile_map = (passable[0], holds[0])
+            passable, holds = (x[0] for x in self.net.cell_map(self._tiles()[None]))
+            table = self.door_table(None)
+            if table is not None:
+                passable = np.where(table.door, table.passable.astype(passable.dtype), passable)
+                holds = np.where(table.door, 0, holds).astype(holds.dtype)
+            self._tile_map = (passable, holds)
         return self._tile_map
+
+    def door_table(self, held: int | None) -> DoorTable | None:
+        """The door reader's reading of every tile with goal ``held`` held (None: nothing), once per thing held;
+        None without a door reader."""
+        if self.doors is None:
+            return None
+        if held not in self._door_tables:
+            tiles = tile_table(self.voc.world, self.doors.config.tile_size)
+            table = door_table(self.doors, tiles, tiles[0 if held is None else FIRST_OBJECT + held])
+            agent = agent_tile_code(self.voc.world, 0)
+            for x in (table.door, table.passable, table.opens):
+                x[agent : agent + 4] = False  # the agent's own tiles are never a layout's cells
+            self._door_tables[held] = table
+        return self._door_tables[held]
+
+    def _doors_of(self, flat: np.ndarray, held: list[int | None]) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """Per layout (B, cells): (door, entered now, opened by a toggle) as the door reader reads its cells with
+        what is held; None where no layout has a door (the network's map alone)."""
+        if self.doors is None:
+            return None
+        codes = flat.astype(np.int64)
+        door = cast(DoorTable, self.door_table(None)).door[codes]  # what is held changes what opens, not what is a door
+        if not door.any():
+            return None
+        tables = [cast(DoorTable, self.door_table(h)) for h in held]
+        return (
+            door,
+            np.stack([t.passable[c] for t, c in zip(tables, codes)]),
+            np.stack([t.opens[c] for t, c in zip(tables, codes)]),
+        )
+
+    def opens_cells(self, codes: np.ndarray, held: int | None) -> np.ndarray:
+        """(side, side) Boolean: the cells of ``codes`` the door reader reads as doors a toggle opens, with goal
+        ``held`` held (None: nothing)."""
+        table = self.door_table(held)
+        if table is None:
+            return np.zeros(codes.shape, dtype=bool)
+        return np.asarray(table.opens[codes.astype(np.int64)])
 
     def _tiles(self) -> np.ndarray:
         if self._tile_features is None:

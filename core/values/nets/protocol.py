@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Protocol
+from typing import Any, Protocol
 
 import torch
 
@@ -39,6 +39,7 @@ class ValueNet(Protocol):
         goals: torch.Tensor | None = None,
         tasks: torch.Tensor | None = None,
         iterations: int | None = None,
+        doors: Any = None,
     ) -> torch.Tensor:
         """Values at every pose of layouts without the agent: (B, poses, task, goal, action), rows in the order of
         :meth:`robotask.core.dynamics.RoomGeometry.pose_rows`. ``goals`` (B, K) and ``tasks`` (B, K, T') select

@@ -9,6 +9,7 @@ poses copies rows; every array has the full shape, as broadcasting costs more th
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -29,6 +30,9 @@ class PlanArrays:
     """pickup = pick_base + pick_scale * v: its terminal reward plus, where no object is in front, a step."""
     step_reward: np.float32
     gamma: np.float32
+    toggle_open: np.ndarray | None = None
+    """The probability that the cell in front is a door a toggle opens (forward is then a toggle and a step: the
+    pose ahead one step later); None: no such door."""
 
 
 def plan_arrays(
@@ -38,9 +42,11 @@ def plan_arrays(
     step_reward: float | np.float32,
     gamma: float,
     size: int,
+    opens_f: np.ndarray | None = None,
 ) -> PlanArrays:
     """The recurrence's arrays of a map: ``passable_f`` and ``stay_unless_object`` (B, 1, 1, 4, interior) and
-    ``pick_terminal`` (B, G, T, 4, interior), as a value-iteration network reads them."""
+    ``pick_terminal`` (B, G, T, 4, interior), as a value-iteration network reads them; ``opens_f`` (B, 1, 1, 4,
+    interior): the probability that a toggle opens the cell in front (a door, read by the door reader)."""
     shape = pick_terminal.shape
     states = shape[-2] * shape[-1]
 
@@ -49,16 +55,19 @@ def plan_arrays(
 
     s, g = np.float32(step_reward), np.float32(gamma)
     p, stay = rows(passable_f), rows(stay_unless_object)
+    ahead_open = room_geometry(size).ahead_open.astype(np.float32).reshape(-1, 1)
+    toggle = None if opens_f is None else rows(opens_f) * (1 - p) * ahead_open
     return PlanArrays(
         size=size,
-        keep=1 - p,
+        keep=1 - p if toggle is None else 1 - p - toggle,
         # walking into a wall reaches the padding value 0
-        p_open=p * room_geometry(size).ahead_open.astype(np.float32).reshape(-1, 1),
+        p_open=p * ahead_open,
         # pickup = terminal + stay_unless_object * (s + g v), as one multiply and one add
         pick_base=rows(pick_terminal) + s * stay,
         pick_scale=g * stay,
         step_reward=s,
         gamma=g,
+        toggle_open=toggle,
     )
 
 
@@ -78,6 +87,8 @@ def iterate(a: PlanArrays, backups: int) -> np.ndarray:
         v.take(neighbours, axis=0, out=near)
         np.multiply(keep, v, out=forward)
         forward += np.multiply(p_open, ahead, out=scratch)
+        if a.toggle_open is not None:  # a toggle, then the step: one more step reward and discount
+            forward += _toggled(a, ahead, scratch)
         np.maximum(left, right, out=new)
         np.maximum(new, forward, out=new)
         new *= g
@@ -91,6 +102,14 @@ def iterate(a: PlanArrays, backups: int) -> np.ndarray:
     return v
 
 
+def _toggled(a: PlanArrays, ahead: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """toggle_open * (s + gamma * ahead): the step onto a door a toggle opened, into ``out``."""
+    np.multiply(ahead, a.gamma, out=out)
+    out += a.step_reward
+    out *= cast(np.ndarray, a.toggle_open)
+    return out
+
+
 def action_values(a: PlanArrays, v: np.ndarray) -> np.ndarray:
     """The last backup's action values (poses, B * G * T, action) of values from :func:`iterate`."""
     s, g = a.step_reward, a.gamma
@@ -100,6 +119,8 @@ def action_values(a: PlanArrays, v: np.ndarray) -> np.ndarray:
     q[..., 0] = s + g * near[:states]
     q[..., 1] = s + g * near[states : 2 * states]
     q[..., 2] = s + g * (a.keep * v + a.p_open * near[2 * states :])
+    if a.toggle_open is not None:
+        q[..., 2] += g * _toggled(a, near[2 * states :], np.empty_like(v))
     q[..., 3] = a.pick_base + a.pick_scale * v
     return q
 

@@ -55,8 +55,11 @@ class TorchInference:
         goals: np.ndarray | None = None,
         tasks: np.ndarray | None = None,
         iterations: int | None = None,
+        doors: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
     ) -> np.ndarray:
-        q = self.module.plan(torch.as_tensor(cells), _tensor(goals, torch.long), _tensor(tasks, torch.long), iterations)
+        q = self.module.plan(
+            torch.as_tensor(cells), _tensor(goals, torch.long), _tensor(tasks, torch.long), iterations, doors=doors
+        )
         return q.numpy()
 
 

@@ -15,6 +15,7 @@ from robotask.core.dynamics import room_geometry, side_of
 from robotask.core.spec import WorldSpec
 from robotask.core.values.nets.config import NetworkConfig
 from robotask.core.values.nets.recurrence import PlanArrays, iterate, plan_arrays, plan_every_pose
+from robotask.core.values.nets.value_iteration_arrays import door_map
 from robotask.core.world import tile_table
 
 
@@ -168,15 +169,27 @@ class ValueIterationNet(nn.Module):
         goals: torch.Tensor | None = None,
         tasks: torch.Tensor | None = None,
         iterations: int | None = None,
+        doors: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
     ) -> torch.Tensor:
         """The values at every pose of layouts (cell features as :meth:`value_map` takes them), without
-        gradients: (B, poses, task, goal, action), a pose's row given by :meth:`pose_rows`."""
-        m = self._map(cells, goals, tasks)
+        gradients: (B, poses, task, goal, action), a pose's row given by :meth:`pose_rows`; ``doors`` as
+        :meth:`~.value_iteration_arrays.ValueIterationArrays.plan` takes it."""
+        m = self._map(cells, goals, tasks, doors)
         b, g, t = m.pick_terminal.shape[:3]
-        return torch.from_numpy(plan_every_pose(self._arrays(m), (iterations or self.config.iterations) - 1, b, g, t))
+        opens = None if doors is None else doors[2].astype(np.float32)
+        front = _room(m.size)["front_cell"].numpy()
+        arrays = self._arrays(m, None if opens is None else opens[:, front][:, None, None])
+        return torch.from_numpy(plan_every_pose(arrays, (iterations or self.config.iterations) - 1, b, g, t))
 
-    def _map(self, cells: torch.Tensor, goals: torch.Tensor | None, tasks: torch.Tensor | None) -> PlanMap:
-        """The map of layouts read from their cell features; see :meth:`value_map`."""
+    def _map(
+        self,
+        cells: torch.Tensor,
+        goals: torch.Tensor | None,
+        tasks: torch.Tensor | None,
+        doors: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+    ) -> PlanMap:
+        """The map of layouts read from their cell features (its doors as ``doors`` reads them, without gradients:
+        see :meth:`plan`); see :meth:`value_map`."""
         b = len(cells)
         size = side_of(cells.shape[1])
         front = _room(size)["front_cell"]
@@ -186,6 +199,9 @@ class ValueIterationNet(nn.Module):
             goals = goals[None].expand(b, -1)
         passable_logit, holds_logit = self.passable(cells).squeeze(-1), self.holds_object(cells).squeeze(-1)
         passable, holds = torch.sigmoid(passable_logit), torch.sigmoid(holds_logit)
+        if doors is not None:
+            read = door_map(passable.numpy(), holds.numpy(), doors)
+            passable, holds = torch.from_numpy(read[0]), torch.from_numpy(read[1])
         maps, bias = self.reward_maps[goals], self.reward_bias[goals]  # (B, G, T, F), (B, G, T)
         if tasks is not None:
             maps = torch.gather(maps, 2, tasks[..., None].expand(-1, -1, -1, maps.shape[-1]))
@@ -211,7 +227,7 @@ class ValueIterationNet(nn.Module):
         pick = m.pick_terminal + m.stay_unless_object * stay
         return s + g * v.roll(1, dims=-2), s + g * v.roll(-1, dims=-2), forward, pick
 
-    def _arrays(self, m: PlanMap) -> PlanArrays:
+    def _arrays(self, m: PlanMap, opens_f: np.ndarray | None = None) -> PlanArrays:
         """The no-gradient recurrence's arrays of a map (:mod:`.recurrence`)."""
         return plan_arrays(
             m.passable_f.numpy(),
@@ -220,6 +236,7 @@ class ValueIterationNet(nn.Module):
             float(self.step_reward),
             self.gamma,
             m.size,
+            opens_f,
         )
 
     def _backup(self, v: torch.Tensor, m: PlanMap) -> torch.Tensor:

@@ -53,6 +53,18 @@ def weights_mismatch(weights: dict[str, Any], config: NetworkConfig, n_tasks: in
     return None
 
 
+def door_map(
+    passable: np.ndarray, holds: np.ndarray, doors: tuple[np.ndarray, np.ndarray, np.ndarray] | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """The map (passable, holds an object, opened by a toggle) (B, cells) with the door reader's reading of doors
+    (None: the network's map alone, no door a toggle opens): a door holds nothing to pick up."""
+    if doors is None:
+        return passable, holds, None
+    door, enters, opens = doors
+    f = passable.dtype
+    return np.where(door, enters.astype(f), passable), np.where(door, f.type(0), holds), opens.astype(f)
+
+
 class ValueIterationArrays:
     """Inference of a trained value-iteration network in numpy: its per-cell encoder, its map read-outs and its
     recurrence (:mod:`.recurrence`, the same code the torch network runs without gradients)."""
@@ -109,9 +121,11 @@ class ValueIterationArrays:
         goals: np.ndarray | None = None,
         tasks: np.ndarray | None = None,
         iterations: int | None = None,
+        doors: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
     ) -> np.ndarray:
         """The values at every pose of layouts without the agent (cell features (B, cells, F)): (B, poses, task,
-        goal, action); ``goals`` (K,) or (B, K), ``tasks`` (B, K, T')."""
+        goal, action); ``goals`` (K,) or (B, K), ``tasks`` (B, K, T'); ``doors``: (door, entered now, opened by a
+        toggle) (B, cells) Boolean, the door reader's reading, which replaces the map at doors (:func:`door_map`)."""
         b = len(cells)
         size = side_of(cells.shape[1])
         front = room_geometry(size).front_cell
@@ -119,7 +133,7 @@ class ValueIterationArrays:
             goals = np.arange(self.n_goals)
         if goals.ndim == 1:
             goals = np.broadcast_to(goals[None], (b, len(goals)))
-        passable, holds = self.cell_map(cells)
+        passable, holds, opens = door_map(*self.cell_map(cells), doors)
         maps, bias = self.reward_maps[goals], self.reward_bias[goals]  # (B, G, T, F), (B, G, T)
         if tasks is not None:
             maps = np.take_along_axis(maps, tasks[..., None], axis=2)
@@ -132,9 +146,10 @@ class ValueIterationArrays:
             self.step_reward,
             self.gamma,
             size,
+            None if opens is None else opens[:, front][:, None, None],
         )
         g, t = reward.shape[1:3]
         return plan_every_pose(arrays, (iterations or self.config.iterations) - 1, b, g, t)
 
 
-__all__ = ["ValueIterationArrays", "sigmoid", "weight_shapes", "weights_mismatch"]
+__all__ = ["ValueIterationArrays", "door_map", "sigmoid", "weight_shapes", "weights_mismatch"]
