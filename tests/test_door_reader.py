@@ -125,3 +125,23 @@ def test_the_shipped_reader_records_its_training():
     assert manifest["metrics"]["door_accuracy"] == 1.0
     assert manifest["metrics"]["opens_accuracy_on_doors"] == 1.0
     assert set(manifest["checksums"]) == {DOOR_WEIGHTS, "manifest"}
+
+
+def test_the_torch_backend_reads_doors_the_same(values):
+    torch_values = ValueFunctions.load(shipped_artifact("values", "two"), backend="torch")
+    for state in (DOOR_OPEN, DOOR_CLOSED, DOOR_LOCKED):
+        codes = _room(door_code("two", "blue", state), 5)
+        a = values.evaluate_layouts(codes[None], np.array([[2, 3]]), np.array([1]), held=[None])
+        b = torch_values.evaluate_layouts(codes[None], np.array([[2, 3]]), np.array([1]), held=[None])
+        np.testing.assert_allclose(a, b, atol=1e-4)
+        assert (a.argmax(-1) == b.argmax(-1)).all()
+
+
+def test_the_observation_policy_knows_which_key_opens_a_door_from_the_reader():
+    from robotask.core.attributes import ObjectDesc
+    from robotask.core.loop.agent import Agent
+
+    seen = Agent.for_world("two").policy()._map
+    assert seen.unlocks.__self__.doors is not None  # type: ignore[attr-defined]  # the value functions' reader
+    for colour in DOOR_COLOURS:
+        assert seen.openers(colour) == [ObjectDesc("key", colour)]

@@ -156,7 +156,8 @@ class Policy:
     def __init__(self, agent: Agent, horizon: int = HORIZON) -> None:
         self.agent, self.horizon = agent, horizon
         self.plan: Plan | None = None
-        self._map = SeenMap(agent.voc)
+        # which locked doors what is held opens: as the door reader reads it (without one, BabyAI's rule)
+        self._map = SeenMap(agent.voc, agent.values.unlocks if agent.values.doors is not None else None)
         self._last: int | None = None
 
     def reset(self, obs: dict) -> None:

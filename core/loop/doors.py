@@ -160,9 +160,9 @@ class Doorway:
         if not states or any(state != DOOR_LOCKED for _, state in states) or len({c for c, _ in states}) != 1:
             return False
         colour = next(iter(states))[0]
-        key = self.actor.goal_expression(ObjectDesc("key", colour))
-        if self._holds_key(colour):
+        if self._holds_key(colour) or not self.room.openers(colour):  # type: ignore[attr-defined]
             return False
+        key = self.actor.goal_expression(self.room.openers(colour)[0])  # type: ignore[attr-defined]
         if self.actor.sees(key) and not self.actor.can_face(cells, moved=key):
             return False  # the key seen, the door not to be reached (the key itself in the way is fetched anyway)
         return (yield from self._fetch_key(out, colour))
@@ -213,14 +213,19 @@ class Doorway:
         return after is not None and after[1] == DOOR_OPEN
 
     def _holds_key(self, colour: str) -> bool:
-        return bool(self.room.key_colour() == colour)  # type: ignore[attr-defined]
+        """Whether what the agent holds opens a locked door of ``colour``."""
+        return bool(self.room.held_opens(colour))  # type: ignore[attr-defined]
 
     def _fetch_key(self, out: Outcome, colour: str) -> Generator[Step, Any, bool]:
-        """Fetch a key of ``colour``; where none is seen anywhere, it may be in a box: the boxes seen are opened
-        (toggled: a box gives way to what it holds), nearest first, until the key shows."""
+        """Fetch what opens a locked door of ``colour`` (the key the door reader reads as opening it); where none is
+        seen anywhere, it may be in a box: the boxes seen are opened (toggled: a box gives way to what it holds),
+        nearest first, until the key shows."""
+        openers: list[ObjectDesc] = self.room.openers(colour)  # type: ignore[attr-defined]
+        if not openers:
+            return False
         self._fetching.append(colour)
         try:
-            key = ObjectDesc("key", colour)
+            key = openers[0]
             if (yield from self.fetch(key)):
                 return True
             box = self.actor.type_expression("box")
@@ -239,8 +244,10 @@ class Doorway:
     def use_key(self, out: Outcome) -> Generator[Step, Any, None]:
         """Holding the key of a locked door seen: open that door (the nearest, if several), so that the way through
         it stays open once the key is put down."""
-        colour = self.room.key_colour() if self.sees_doors else None  # type: ignore[attr-defined]
-        if colour is None or not self._doors(colour, DOOR_LOCKED).any():
+        doors: dict[tuple[int, int], tuple[str, int]] = self.room.doors if self.sees_doors else {}  # type: ignore[attr-defined]
+        colours = sorted({c for c, state in doors.values() if state == DOOR_LOCKED and self._holds_key(c)})
+        colour = next((c for c in colours if self._doors(c, DOOR_LOCKED).any()), None)
+        if colour is None:
             return
         door = lambda codes: self._doors(colour, DOOR_LOCKED)  # noqa: E731
         if self.actor.facing(door) or (

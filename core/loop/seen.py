@@ -8,7 +8,7 @@ cell in front was seen to be free). What it carries is: minigrid draws it in the
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 
 import numpy as np
 
@@ -83,8 +83,11 @@ def check_observation(obs: object) -> tuple[np.ndarray, int]:
 class SeenMap:
     """The map of what the agent has seen, and its pose, kept from its observations (the loop's Room)."""
 
-    def __init__(self, voc: Vocabulary) -> None:
+    def __init__(self, voc: Vocabulary, unlocks: Callable[[str, ObjectDesc], bool] | None = None) -> None:
+        """``unlocks(colour, held)``: whether holding ``held`` lets a toggle open a locked door of ``colour`` (the
+        value functions' door reader; default: BabyAI's rule, a key of the door's colour)."""
         self.voc = voc
+        self.unlocks = unlocks or (lambda colour, held: held.type == "key" and held.colour == colour)
         self.cells = np.full((CANVAS, CANVAS), UNSEEN, dtype=np.uint8)
         self.x = self.y = CANVAS // 2
         self.start = (self.x, self.y)
@@ -229,26 +232,28 @@ class SeenMap:
                 out[x - x0, y - y0] = True
         return out
 
-    def key_colour(self) -> str | None:
-        """The colour of the key the agent holds (None: it holds no key)."""
-        held = self.held
-        return held.get("colour") if held is not None and held.get("type") == "key" else None
+    def held_opens(self, colour: str) -> bool:
+        """Whether what the agent holds opens a locked door of ``colour`` (:attr:`unlocks`)."""
+        return self.held is not None and self.unlocks(colour, self.held)
+
+    def openers(self, colour: str) -> list[ObjectDesc]:
+        """The objects whose holding opens a locked door of ``colour`` (:attr:`unlocks`)."""
+        return [g for g in self.voc.goals if self.unlocks(colour, g)]
 
     def _unlockable(self) -> list[tuple[int, int]]:
-        """The map cells of the locked doors the key the agent holds opens."""
-        key = self.key_colour()
-        return [xy for xy, (colour, state) in self.doors.items() if state == DOOR_LOCKED and colour == key]
+        """The map cells of the locked doors what the agent holds opens."""
+        return [xy for xy, (colour, state) in self.doors.items() if state == DOOR_LOCKED and self.held_opens(colour)]
 
     # --- doors ----------------------------------------------------------------------------------------------------
 
     def shut_ahead(self) -> bool:
-        """Whether the cell in front is a door that a toggle opens now (closed, or locked and the agent holds a key
-        of its colour): the layout shows it as floor, so a step forward toggles it first."""
+        """Whether the cell in front is a door that a toggle opens now (closed, or locked and what the agent holds
+        opens it): the layout shows it as floor, so a step forward toggles it first."""
         fx, fy = self.x + DIR_VEC[self.d][0], self.y + DIR_VEC[self.d][1]
         door = self.doors.get((fx, fy))
         if door is None or door[1] == DOOR_OPEN:
             return False
-        return door[1] == DOOR_CLOSED or door[0] == self.key_colour()
+        return door[1] == DOOR_CLOSED or self.held_opens(door[0])
 
     def with_doors(self, view: np.ndarray) -> np.ndarray:
         """``view`` (a layout of :meth:`codes`, perhaps with cells changed) with every door seen drawn as a door of

@@ -11,7 +11,7 @@ import numpy as np
 from safetensors import SafetensorError
 
 from robotask.core.artifacts import check_fields, check_header, read_manifest, read_weights, write_artifact
-from robotask.core.attributes import Vocabulary, vocabulary
+from robotask.core.attributes import ObjectDesc, Vocabulary, vocabulary
 from robotask.core.backends import Backend, torch_backend
 from robotask.core.dynamics import FIRST_OBJECT, PICKUP, reachable_rows, room_geometry, side_of
 from robotask.core.errors import ArtifactError
@@ -22,7 +22,7 @@ from robotask.core.values.algebra import compose, expression_tasks, satisfiable
 from robotask.core.values.doors import DoorReader, DoorTable, door_table, load_door_reader
 from robotask.core.values.nets import ARCHS, NETWORK_RANGES, NetworkConfig
 from robotask.core.values.nets.value_iteration_arrays import ValueIterationArrays, weights_mismatch
-from robotask.core.world import agent_tile_code, tile_table
+from robotask.core.world import DOOR_LOCKED, agent_tile_code, door_code, tile_table
 
 if TYPE_CHECKING:
     from robotask.core.values.nets.protocol import ValueNet
@@ -385,6 +385,12 @@ class ValueFunctions:
             np.stack([t.passable[c] for t, c in zip(tables, codes)]),
             np.stack([t.opens[c] for t, c in zip(tables, codes)]),
         )
+
+    def unlocks(self, colour: str, held: ObjectDesc) -> bool:
+        """Whether, as the door reader reads it, holding ``held`` lets a toggle open a locked door of ``colour``
+        (False without a door reader)."""
+        table = self.door_table(self.voc.goal_index[held])
+        return table is not None and bool(table.opens[door_code(self.voc.world, colour, DOOR_LOCKED)])
 
     def opens_cells(self, codes: np.ndarray, held: int | None) -> np.ndarray:
         """(side, side) Boolean: the cells of ``codes`` the door reader reads as doors a toggle opens, with goal
