@@ -115,6 +115,7 @@ WHY = {
     "rich.markup": "rich, off `translate`, which prints plain text",
     "robotask.core.training": "torch, off `train --help` (and checked first: one line where torch is missing)",
     "robotask.core.language.training": "torch and transformers, off `train --help`",
+    "robotask.core.training.doors": "torch and minigrid, off `train --help`",
     "torch": "the optional torch backend: only with `--backend torch` or training",
     "wordfreq": "its word list, only when a word is unknown and a spelling is looked for",
     "robotask.core.language.t5_lite": "torch: only with `--backend torch` or training",

@@ -322,7 +322,12 @@ def train_doors_cmd(
         "DIR",
         "Output folder (default: a new runs/doors-<world>-<time>; an existing artifact needs --overwrite).",
     ),
-    overwrite: bool = typer.Option(False, "--overwrite", help="Let --out name an existing door reader."),
+    overwrite: bool = typer.Option(
+        False,
+        "--overwrite",
+        help="Let --out name an existing door reader: it is replaced only by one whose lowest accuracy over the probes "
+        "is at least as high.",
+    ),
     seed: int = typer.Option(0, "--seed", metavar="N", min=0, help="Seed of the initialisation."),
     updates: int = typer.Option(
         3000, "--updates", metavar="N", min=1, max=1_000_000, help="Full-batch updates over every probe."
@@ -353,10 +358,15 @@ def train_doors_cmd(
     console = Console(stderr=True)
     try:
         with console.status(f"probing minigrid and training the {world}-attribute world's door reader"):
-            manifest = train_doors(DoorTraining(world=world, seed=seed, updates=updates), target)
+            trained = train_doors(DoorTraining(world=world, seed=seed, updates=updates))
     finally:
         torch.set_num_threads(threads)
-    m = manifest["metrics"]
+    m = trained.manifest["metrics"]
+    better, old = may_replace(target, "lowest_accuracy", m["lowest_accuracy"])
+    if not better:
+        target = _run_folder("doors", world)
+        console.print(f"kept {shown(out)}: the new lowest accuracy {m['lowest_accuracy']:.2%} is below its {old:.2%}")
+    manifest = trained.save(target)
     console.print(
         f"saved {shown(target)}: {manifest['probes']} probes, doors read right {m['door_accuracy']:.2%}, on doors a "
         f"step {m['passable_accuracy_on_doors']:.2%} and a toggle {m['opens_accuracy_on_doors']:.2%}, "

@@ -143,9 +143,20 @@ def probe_all(world: str, tile_size: int) -> Probes:
     )
 
 
-def train_doors(run: DoorTraining, out: Path) -> dict:
-    """Train a door reader on every probe and write its artifact folder ``out`` (atomically); returns the sealed
-    manifest."""
+@dataclass(frozen=True)
+class TrainedDoors:
+    """A trained door reader: its weights and its manifest (unsealed until saved)."""
+
+    state: dict[str, torch.Tensor]
+    manifest: dict
+
+    def save(self, out: Path) -> dict:
+        """Write the artifact folder ``out`` (atomically); returns the sealed manifest."""
+        return write_artifact(out, self.manifest, {DOOR_WEIGHTS: lambda p: save_file(self.state, str(p))})
+
+
+def train_doors(run: DoorTraining) -> TrainedDoors:
+    """Train a door reader on every probe."""
     start = time.perf_counter()
     torch.manual_seed(run.seed)
     probes = probe_all(run.world, run.network.tile_size)
@@ -166,6 +177,7 @@ def train_doors(run: DoorTraining, out: Path) -> dict:
         opt.step()
     state = {k: v.detach().contiguous() for k, v in net.state_dict().items()}
     metrics = _metrics(DoorReader(run.network, {k: v.numpy() for k, v in state.items()}), probes)
+    metrics["lowest_accuracy"] = min(v for k, v in metrics.items() if k.endswith("accuracy") or "_accuracy_" in k)
     manifest = manifest_header(DOORS_KIND, DOORS_SCHEMA, run.world, run)
     manifest.update(
         network=asdict(run.network),
@@ -174,7 +186,7 @@ def train_doors(run: DoorTraining, out: Path) -> dict:
         wall_time_s=round(time.perf_counter() - start, 1),
         versions=versions("minigrid"),
     )
-    return write_artifact(out, manifest, {DOOR_WEIGHTS: lambda p: save_file(state, str(p))})
+    return TrainedDoors(state, manifest)
 
 
 def _metrics(reader: DoorReader, probes: Probes) -> dict[str, Any]:
@@ -204,4 +216,4 @@ def _metrics(reader: DoorReader, probes: Probes) -> dict[str, Any]:
     }
 
 
-__all__ = ["DoorNet", "DoorTraining", "Probes", "probe_all", "train_doors"]
+__all__ = ["DoorNet", "DoorTraining", "Probes", "TrainedDoors", "probe_all", "train_doors"]
