@@ -205,6 +205,10 @@ def test_doors_as_anchors_keys_in_boxes_and_places_of_the_start_room(agent, leve
         ("BossLevelNoUnlock", 20261340),  # the start room's one door shut by a ball put next to it: moved again
         ("BossLevel", 7000016),  # "put the box behind you next to the red door": the box's place kept
         ("SynthS5R2", 20261313),  # a key fetched for a door while looking for the anchor: the box picked up again
+        ("MiniBossLevel", 13000114),  # the only way on is a locked door with its key in front of it: fetched
+        ("MiniBossLevel", 13000123),  # holding the box, a ball in front of the locked door: put down, cleared
+        ("MiniBossLevel", 13000163),  # the ball put down, then moved out of the way: picked up where it went
+        ("SynthS5R2", 13000128),  # a blocker held in a pocket of objects and doors: put down beyond the door
     ],
 )
 def test_crowded_rooms_full_hands_and_far_doors(agent, level, seed):

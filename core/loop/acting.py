@@ -307,6 +307,16 @@ class Actor:
         cells[x + DIR_VEC[d][0], y + DIR_VEC[d][1]] = True
         return self.pinned(cells)
 
+    def object_ahead(self) -> Region:
+        """The object in front of the agent now, followed wherever the agent moves it later (a blocker it puts
+        aside); in a room that does not follow objects, the cell in front (:meth:`ahead`)."""
+        followed = getattr(self.room, "followed", None)
+        if followed is None:
+            return self.ahead()
+        x, y, d = self.room.pose()
+        cells = followed(x + DIR_VEC[d][0], y + DIR_VEC[d][1])
+        return lambda codes: np.asarray(cells())
+
     def can_step(self) -> bool:
         """Whether a step forward moves the agent (floor or an open door, nothing on it)."""
         x, y, d = self.room.pose()
@@ -474,6 +484,12 @@ class Actor:
                 action, turns = self._put_aside(
                     codes, pose, left, aside.astype(np.uint8), aim, turns, aside_moves, back
                 )
+                if action is None:  # nowhere around, and nowhere ahead: to the nearest cell it can go down in
+                    went = yield from self.reach(out, Verb.GO_TO, self.marker(), None, None, marks=self.droppable)
+                    aside_moves = 2 * self.ASIDE_MOVES if went else aside_moves  # there: down at once
+                    if not went:
+                        yield from self.take(out, Action.LEFT)
+                    continue
                 yield from self.take(out, action)
                 if action == Action.DROP and self.room.carrying() is None:
                     holding_blocker, aside_moves = False, 0
@@ -804,11 +820,12 @@ class Actor:
         turns: int,
         moves: int = 0,
         back: tuple[int, int] | None = None,
-    ) -> tuple[Action, int]:
+    ) -> tuple[Action | None, int]:
         """Carrying an object that was in the way: drop it in a cell next to the agent where the target stays
         reachable, the one the fewest turns away (dropping in front, turning towards it the shorter way); where no
         cell around will do, step on and look again. Never back in ``back``, the cell it was in. Returns the action
-        and the turns made."""
+        and the turns made; None: after ``ASIDE_MOVES``, no cell around or ahead will do (the caller goes to the
+        nearest that will)."""
         x, y, d = (int(v) for v in pose[0])
         objects = self.values.object_cells(codes)
         taken = objects.copy()  # where it cannot go down
@@ -819,10 +836,10 @@ class Actor:
         doorways = self._near_doors(codes.shape) if not relaxed else np.zeros(codes.shape, dtype=bool)
         if doors is not None:
             doorways |= doors()  # nothing can be put down in a door
-        if moves > 2 * self.ASIDE_MOVES:  # nowhere that keeps the way open: down in a free cell around, tried again
-            for turn, heading in _around(d):
+        if moves > 2 * self.ASIDE_MOVES:  # nowhere that keeps the way open: down in a free cell around (where it
+            for turn, heading in _around(d):  # came from too: it may be the only one), tried again
                 fx, fy = x + DIR_VEC[heading][0], y + DIR_VEC[heading][1]
-                if codes[fx, fy] == EMPTY and not taken[fx, fy] and not doorways[fx, fy]:
+                if codes[fx, fy] == EMPTY and not objects[fx, fy] and not doorways[fx, fy]:
                     return (Action.DROP, 0) if not turn else (Action(turn[0]), turns + 1)
         cuts = self._cutting(codes) if not relaxed else None  # after ASIDE_MOVES, a cell that cuts others off will do
         for turn, heading in _around(d):
@@ -838,8 +855,10 @@ class Actor:
             if self._reachable(placed, turned, target, left - 1 - len(turn)):
                 return (Action.DROP, 0) if not turn else (Action(turn[0]), turns + 1)
         fx, fy = x + DIR_VEC[d][0], y + DIR_VEC[d][1]
-        if codes[fx, fy] == EMPTY and not objects[fx, fy]:  # no cell around will do: move on and look again
-            return Action.FORWARD, 0
+        if codes[fx, fy] == EMPTY and not objects[fx, fy] and not (relaxed and taken[fx, fy]):
+            return Action.FORWARD, 0  # no cell around will do: move on and look again
+        if relaxed and turns >= 4:
+            return None, 0  # turned all round, none will do: the caller goes to the nearest cell that will
         return Action.LEFT, turns + 1
 
     def drop(self, out: Outcome, why: str) -> Generator[Step, Any, bool]:

@@ -267,10 +267,13 @@ class Doorway:
                 continue
             status, message = out.status, out.message
             door = lambda codes, colour=colour: self._doors(colour, DOOR_LOCKED)  # noqa: E731
-            if not self.actor.can_face(door) and not (
-                yield from self.actor.reach(out, Verb.GO_TO, self.actor.marker(), None, None, marks=door)
-            ):
-                continue  # an object in the way that cannot be moved, or none can be reached at all
+            openers = self.room.openers(colour)  # type: ignore[attr-defined]
+            key = self.actor.goal_expression(openers[0]) if openers else None
+            if not self.actor.can_face(door) and not (key is not None and self.actor.can_face(door, moved=key)):
+                if self.room.carrying() is not None and self.actor.opens_if_cleared(door):
+                    yield from self.free_hands()  # objects in the way to the door: moved with the hands free
+                if not (yield from self.actor.reach(out, Verb.GO_TO, self.actor.marker(), None, None, marks=door)):
+                    continue  # an object in the way that cannot be moved, or none can be reached at all
             if (yield from self._fetch_key(out, colour)):
                 return True
             if out.steps >= self.actor.budget:

@@ -571,7 +571,7 @@ class Interaction:
                 return
             yield from self.actor.take(out, action)
         if (yield from self.actor.drop(out, f"I put the {held.words()} down first.")) and self.room.carrying() is None:
-            self._put_down_at[held] = self.actor.ahead()
+            self._put_down_at[held] = self.actor.object_ahead()
 
     def _pick_up_again(self, held: ObjectDesc) -> Generator[Step, Any, bool]:
         """Pick up again the object ``held`` was (where it was put down last: another object like it is not it, as

@@ -130,6 +130,26 @@ class SeenMap:
         elif action == Action.DROP and before is not None and self.held is None and self._carried_from is not None:
             self.origins[front], self._carried_from = self._carried_from, None
 
+    def followed(self, x: int, y: int) -> Callable[[], np.ndarray]:
+        """The object in the layout's cell (x, y) now, followed wherever the agent moves it: a function giving the
+        layout's cell it is in then ((side, side) Boolean; none while it is held)."""
+        x0, y0, _ = self._bounds()
+        here = (x + x0, y + y0)
+        first = self.origins.get(here, here)
+
+        def now() -> np.ndarray:
+            at = [cell for cell, was in self.origins.items() if was == first]
+            if (
+                not at
+                and first not in self.origins
+                and self.cells[first] >= FIRST_OBJECT
+                and self.cells[first] < LOCKED
+            ):
+                at = [first]  # never moved
+            return self._layout_mask(at)
+
+        return now
+
     def known(self) -> int:
         """How many cells of the map have been seen."""
         return int((self.cells != UNSEEN).sum())
