@@ -140,14 +140,9 @@ class Actor:
         too)."""
         codes = self.room.codes()
         pose = np.array([self.room.pose()])
-        return (
-            codes,
-            pose,
-            (
-                self.with_doors(codes).tobytes() + bytes([0 if self.held() is None else 1 + int(self.held() or 0)]),
-                pose.tobytes(),
-            ),
-        )
+        held = self.held()
+        seen = self.with_doors(codes).tobytes() + (b"" if held is None else bytes([1 + held]))
+        return codes, pose, (seen, pose.tobytes())
 
     def with_doors(self, view: np.ndarray) -> np.ndarray:
         """The layout the values read of ``view``: its doors drawn as doors where the room has any and the values
@@ -395,9 +390,9 @@ class Actor:
     # --- acting -----------------------------------------------------------------------------------------------
 
     def take(self, out: Outcome, action: int) -> Generator[Step, Any, None]:
-        """Take one action, counting it. A step forward into a door the layout shows as floor (a closed door, or a
-        locked one while holding its key) toggles the door first, then steps if the door opened and showed nothing
-        new (what it shows is read first: the way may lie elsewhere now)."""
+        """Take one action, counting it. A step forward into a door a toggle opens (:meth:`opens_ahead`: a closed
+        door, or a locked one while holding what opens it) toggles the door first, then steps if the door opened
+        and showed nothing new (what it shows is read first: the way may lie elsewhere now)."""
         if action == Action.FORWARD and self.opens_ahead():
             known = getattr(self.room, "known", lambda: 0)
             before = known()
