@@ -59,7 +59,11 @@ def babyai(
         "--json", "FILE", "Write a summary per level and every episode (seed, mission, actions, outcome)."
     ),
     plots: Path = path_option("--plots", "DIR", "Write success and steps per level as PNG (needs the 'plots' extra)."),
-    models: Path = path_option("--models", "DIR", "Folder with values-two and translator-two (default: shipped)."),
+    models: Path = path_option(
+        "--models",
+        "DIR",
+        "Folder with values-two and translator-two, and doors-two if it has its own door reader (default: shipped).",
+    ),
     jobs: int = typer.Option(
         None,
         "--jobs",

@@ -178,7 +178,9 @@ def eval_(
     out: Path = typer.Option(
         Path("eval-report"), "--out", metavar="DIR", parser=PATH, help="Folder of the --suite report."
     ),
-    models: Path = path_option("--models", "DIR", "Folder with values-<world> and translator-<world>."),
+    models: Path = path_option(
+        "--models", "DIR", "Folder with values-<world> and translator-<world> (and doors-<world>, if its own)."
+    ),
     backend: BackendName = BACKEND_OPT,  # noqa: ARG001 (applied by its callback)
 ) -> None:
     """Run the thesis' experiments through the same interaction loop people use, with a simulated user who knows

@@ -39,7 +39,8 @@ def load_values(world: str, models: Path | None = None, spec: WorldSpec | None =
     try:
         return ValueFunctions.load(path, world, spec, backend=backend())
     except ArtifactError as exc:
-        raise CommandError(f"{exc}. Train it with: robotask train values --world {world}") from None
+        kind = "doors" if str(exc).startswith("door reader") else "values"
+        raise CommandError(f"{exc}. Train it with: robotask train {kind} --world {world}") from None
 
 
 def load_translator(world: str, models: Path | None = None, checkpoint: Path | None = None) -> Translator:

@@ -38,7 +38,11 @@ STRATEGY_OPT = typer.Option(
     help="How to resolve ambiguity: r random pick, r+q random then ask, q ask upfront, up the profile only, up+q the "
     "profile when its rule allows, else ask.",
 )
-MODELS_OPT = path_option("--models", "DIR", "Folder with values-<world> and translator-<world> (default: shipped).")
+MODELS_OPT = path_option(
+    "--models",
+    "DIR",
+    "Folder with values-<world> and translator-<world>, and doors-<world> if its own (default: shipped).",
+)
 CHECKPOINT_OPT = path_option("--checkpoint", "DIR", "A local pretrained T5 checkpoint to translate with.")
 
 

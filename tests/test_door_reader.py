@@ -145,3 +145,29 @@ def test_the_observation_policy_knows_which_key_opens_a_door_from_the_reader():
     assert seen.unlocks.__self__.doors is not None  # type: ignore[attr-defined]  # the value functions' reader
     for colour in DOOR_COLOURS:
         assert seen.openers(colour) == [ObjectDesc("key", colour)]
+
+
+def test_a_damaged_door_reader_is_refused_with_the_command_that_retrains_it(tmp_path):
+    import shutil
+
+    models = tmp_path / "models"
+    for kind in ("values", "translator", "doors"):
+        shutil.copytree(shipped_artifact(kind, "two"), models / f"{kind}-two")
+    (models / "doors-two" / DOOR_WEIGHTS).write_bytes(b"not weights")
+    result = CliRunner().invoke(
+        app,
+        [
+            "say",
+            "pick up the ball",
+            "--user",
+            "alice",
+            "--profiles-dir",
+            str(tmp_path / "p"),
+            "--models",
+            str(models),
+            "--seed",
+            "1",
+        ],
+    )
+    assert result.exit_code != 0 and "Traceback" not in result.output
+    assert "door reader" in result.output and "robotask train doors --world two" in result.output

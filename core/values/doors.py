@@ -122,11 +122,13 @@ def load_door_reader(world: str, path: str | Path | None = None) -> DoorReader |
     folder = Path(path) if path is not None else shipped_artifact("doors", world)
     if path is None and not (folder / "manifest.json").is_file():
         return None
-    manifest = read_manifest(folder, [DOOR_WEIGHTS], DOORS_KIND)
-    check_header(manifest, folder / "manifest.json", DOORS_KIND, DOORS_SCHEMA, world)
     try:
+        manifest = read_manifest(folder, [DOOR_WEIGHTS], DOORS_KIND)
+        check_header(manifest, folder / "manifest.json", DOORS_KIND, DOORS_SCHEMA, world)
         config = DoorConfig(**manifest["network"])
         return DoorReader(config, read_weights(folder / DOOR_WEIGHTS))
+    except ArtifactError as exc:
+        raise ArtifactError(f"door reader {folder}: {exc}") from None
     except (KeyError, TypeError, ValueError, OSError) as exc:
         raise ArtifactError(f"door reader {folder}: {exc}") from None
 
