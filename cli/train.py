@@ -58,6 +58,34 @@ def _run_folder(kind: str, world: str) -> Path:
     return path
 
 
+def _out_option(kind: str) -> Any:
+    """The --out option of a training of ``kind`` (values, translator, doors)."""
+    return path_option(
+        "--out",
+        "DIR",
+        f"Output folder (default: a new runs/{kind}-<world>-<time>; an existing artifact needs --overwrite).",
+    )
+
+
+def _overwrite_option(what: str, measure: str) -> Any:
+    """The --overwrite option: an existing artifact is replaced only by a better one (by ``measure``)."""
+    return typer.Option(
+        False,
+        "--overwrite",
+        help=f"Let --out name an existing {what}: it is replaced only by one whose {measure} is at least as high.",
+    )
+
+
+def _target(out: Path | None, overwrite: bool, kind: str, world: str) -> Path:
+    """Where a training of ``kind`` writes: ``--out`` (refused before any work where it cannot be written, or holds
+    an artifact without --overwrite), else a new run folder."""
+    if out is not None:
+        check_output_dir(out.parent, "--out")
+        if is_occupied(out) and not overwrite:
+            raise UsageError(f"--out {out} already exists: choose a new folder, or add --overwrite")
+    return out or _run_folder(kind, world)
+
+
 SKIPPED = {"world", "rewards", "network"}
 """TrainConfig fields without an option: the world has its own; the extended rewards are the thesis'."""
 RENAMED = {"env_steps": "steps", "warmup_steps": "warmup", "final_eval_episodes": "final-episodes"}
@@ -72,11 +100,7 @@ def _train_parameters():
 
 def train_values_cmd(
     world: WorldName = World,
-    out: Path = path_option(
-        "--out",
-        "DIR",
-        "Output folder (default: a new runs/values-<world>-<time>; an existing artifact needs --overwrite).",
-    ),
+    out: Path = _out_option("values"),
     overwrite: bool = typer.Option(
         False,
         "--overwrite",
@@ -213,17 +237,8 @@ def _limits(name: str) -> dict:
 @guarded
 def train_translator_cmd(
     world: WorldName = World,
-    out: Path = path_option(
-        "--out",
-        "DIR",
-        "Output folder (default: a new runs/translator-<world>-<time>; an existing artifact needs --overwrite).",
-    ),
-    overwrite: bool = typer.Option(
-        False,
-        "--overwrite",
-        help="Let --out name an existing translator: it is replaced only by one whose held-out exact match is at least "
-        "as high.",
-    ),
+    out: Path = _out_option("translator"),
+    overwrite: bool = _overwrite_option("translator", "held-out exact match"),
     seed: int = typer.Option(
         0, "--seed", metavar="N", **_limits("seed"), help="Seed of the corpus, initialisation and batching."
     ),
@@ -272,11 +287,7 @@ def train_translator_cmd(
             setattr(config, name, given)
     if threads:
         torch.set_num_threads(threads)
-    if out is not None:
-        check_output_dir(out.parent, "--out")
-        if is_occupied(out) and not overwrite:
-            raise UsageError(f"--out {out} already exists: choose a new folder, or add --overwrite")
-    target = out or _run_folder("translator", world)
+    target = _target(out, overwrite, "translator", world)
     console = Console(stderr=True)
     with progress_bar(console, status=True) as bar:
         sup = bar.add_task("supervised", total=config.steps, status="")
@@ -317,17 +328,8 @@ def train_translator_cmd(
 @guarded
 def train_doors_cmd(
     world: WorldName = World,
-    out: Path = path_option(
-        "--out",
-        "DIR",
-        "Output folder (default: a new runs/doors-<world>-<time>; an existing artifact needs --overwrite).",
-    ),
-    overwrite: bool = typer.Option(
-        False,
-        "--overwrite",
-        help="Let --out name an existing door reader: it is replaced only by one whose lowest accuracy over the probes "
-        "is at least as high.",
-    ),
+    out: Path = _out_option("doors"),
+    overwrite: bool = _overwrite_option("door reader", "lowest accuracy over the probes"),
     seed: int = typer.Option(0, "--seed", metavar="N", min=0, help="Seed of the initialisation."),
     updates: int = typer.Option(
         3000, "--updates", metavar="N", min=1, max=1_000_000, help="Full-batch updates over every probe."
@@ -348,11 +350,7 @@ def train_doors_cmd(
     from robotask.core.training.doors import DoorTraining, train_doors  # torch
 
     world = check_world(world)
-    if out is not None:
-        check_output_dir(out.parent, "--out")
-        if is_occupied(out) and not overwrite:
-            raise UsageError(f"--out {out} already exists: choose a new folder, or add --overwrite")
-    target = out or _run_folder("doors", world)
+    target = _target(out, overwrite, "doors", world)
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
     console = Console(stderr=True)
