@@ -97,6 +97,7 @@ class SeenMap:
         self.doors: dict[tuple[int, int], tuple[str, int]] = {}
         """The doors seen, by map cell: (colour, state), minigrid's states (0 open, 1 closed, 2 locked)."""
         self._crop: tuple[int, int, int] | None = None  # (x0, y0, side) of the layout, while nothing new is seen
+        self._codes: np.ndarray | None = None  # the layout, until the next observation
 
     # --- keeping the map ----------------------------------------------------------------------------------------
 
@@ -169,6 +170,7 @@ class SeenMap:
         ]
 
     def _see(self, image: np.ndarray) -> None:
+        self._codes = None  # what is held, the doors and the cells may change
         size = image.shape[0]
         half = size // 2
         dx, dy = DIR_VEC[self.d]
@@ -234,7 +236,14 @@ class SeenMap:
         return x0, y0
 
     def codes(self) -> np.ndarray:
-        """The layout (side, side) of what was seen: unknown cells are walls."""
+        """The layout (side, side) of what was seen: unknown cells are walls (read-only: the same array until the
+        next observation)."""
+        if self._codes is None:
+            self._codes = self._layout()
+            self._codes.setflags(write=False)
+        return self._codes
+
+    def _layout(self) -> np.ndarray:
         x0, y0, side = self._bounds()
         out = np.full((side, side), WALL, dtype=np.uint8)
         part = self.cells[x0 : x0 + side, y0 : y0 + side]

@@ -32,7 +32,9 @@ class PlanArrays:
     gamma: np.float32
     toggle_open: np.ndarray | None = None
     """The probability that the cell in front is a door a toggle opens (forward is then a toggle and a step: the
-    pose ahead one step later); None: no such door."""
+    pose ahead one step later), on the rows of ``toggle_rows`` only; None: no such door."""
+    toggle_rows: np.ndarray | None = None
+    """The poses facing such a door (few: the term is added on those rows alone)."""
 
 
 def plan_arrays(
@@ -57,9 +59,11 @@ def plan_arrays(
     p, stay = rows(passable_f), rows(stay_unless_object)
     ahead_open = room_geometry(size).ahead_open.astype(np.float32).reshape(-1, 1)
     toggle = None if opens_f is None else rows(opens_f) * (1 - p) * ahead_open
+    keep = 1 - p if toggle is None else 1 - p - toggle
+    facing = None if toggle is None else np.flatnonzero(toggle.any(axis=1))
     return PlanArrays(
         size=size,
-        keep=1 - p if toggle is None else 1 - p - toggle,
+        keep=keep,
         # walking into a wall reaches the padding value 0
         p_open=p * ahead_open,
         # pickup = terminal + stay_unless_object * (s + g v), as one multiply and one add
@@ -67,7 +71,10 @@ def plan_arrays(
         pick_scale=g * stay,
         step_reward=s,
         gamma=g,
-        toggle_open=toggle,
+        toggle_open=None
+        if facing is None or not len(facing)
+        else np.ascontiguousarray(cast(np.ndarray, toggle)[facing]),
+        toggle_rows=None if facing is None or not len(facing) else facing,
     )
 
 
@@ -87,8 +94,8 @@ def iterate(a: PlanArrays, backups: int) -> np.ndarray:
         v.take(neighbours, axis=0, out=near)
         np.multiply(keep, v, out=forward)
         forward += np.multiply(p_open, ahead, out=scratch)
-        if a.toggle_open is not None:  # a toggle, then the step: one more step reward and discount
-            forward += _toggled(a, ahead, scratch)
+        if a.toggle_rows is not None:  # a toggle, then the step: one more step reward and discount
+            forward[a.toggle_rows] += _toggled(a, ahead)
         np.maximum(left, right, out=new)
         np.maximum(new, forward, out=new)
         new *= g
@@ -102,12 +109,9 @@ def iterate(a: PlanArrays, backups: int) -> np.ndarray:
     return v
 
 
-def _toggled(a: PlanArrays, ahead: np.ndarray, out: np.ndarray) -> np.ndarray:
-    """toggle_open * (s + gamma * ahead): the step onto a door a toggle opened, into ``out``."""
-    np.multiply(ahead, a.gamma, out=out)
-    out += a.step_reward
-    out *= cast(np.ndarray, a.toggle_open)
-    return out
+def _toggled(a: PlanArrays, ahead: np.ndarray) -> np.ndarray:
+    """toggle_open * (s + gamma * ahead) on the rows facing a door a toggle opens: the step onto it once opened."""
+    return cast(np.ndarray, a.toggle_open) * (a.step_reward + a.gamma * ahead[a.toggle_rows])
 
 
 def action_values(a: PlanArrays, v: np.ndarray) -> np.ndarray:
@@ -119,8 +123,8 @@ def action_values(a: PlanArrays, v: np.ndarray) -> np.ndarray:
     q[..., 0] = s + g * near[:states]
     q[..., 1] = s + g * near[states : 2 * states]
     q[..., 2] = s + g * (a.keep * v + a.p_open * near[2 * states :])
-    if a.toggle_open is not None:
-        q[..., 2] += g * _toggled(a, near[2 * states :], np.empty_like(v))
+    if a.toggle_rows is not None:
+        q[a.toggle_rows, :, 2] += g * _toggled(a, near[2 * states :])
     q[..., 3] = a.pick_base + a.pick_scale * v
     return q
 
