@@ -160,9 +160,10 @@ class Doorway:
         if not states or any(state != DOOR_LOCKED for _, state in states) or len({c for c, _ in states}) != 1:
             return False
         colour = next(iter(states))[0]
-        if self._holds_key(colour) or not self.room.openers(colour):  # type: ignore[attr-defined]
+        openers: list[ObjectDesc] = self.room.openers(colour)  # type: ignore[attr-defined]
+        if self._holds_key(colour) or not openers:
             return False
-        key = self.actor.goal_expression(self.room.openers(colour)[0])  # type: ignore[attr-defined]
+        key = self.actor.goal_expression(openers[0])
         if self.actor.sees(key) and not self.actor.can_face(cells, moved=key):
             return False  # the key seen, the door not to be reached (the key itself in the way is fetched anyway)
         return (yield from self._fetch_key(out, colour))

@@ -20,9 +20,10 @@ from robotask.core.world import DOOR_CLOSED, DOOR_LOCKED, DOOR_OPEN, door_code
 UNSEEN = 255
 """The code of a cell never seen (never shown to the network: unknown cells are walls in the layout)."""
 SHUT, LOCKED = 254, 253
-"""The codes of a closed door and of a locked one in the map. The layout shows a closed door as floor (a toggle
-opens it on the way: :meth:`SeenMap.shut_ahead`) and a locked one as a wall, or as floor while the agent holds a
-key of its colour; an open door is floor. Neither lets the agent see what lies behind it."""
+"""The codes of a closed door and of a locked one in the map. The layout (:meth:`SeenMap.codes`, the map's own
+geometry) shows a closed door as floor and a locked one as a wall, or as floor while what the agent holds opens it;
+an open door is floor. Neither lets the agent see what lies behind it. The layout the values read draws each door as
+a door (:meth:`SeenMap.with_doors`), which the value functions' door reader reads."""
 RING = 2
 """Unknown cells the layout shows around everything seen: two, so that a cell never seen beyond a door in the
 outermost wall seen is inside the layout's walls, where the learned values can face it."""
@@ -298,11 +299,6 @@ class SeenMap:
                     out = view.copy()
                 out[lx, ly] = door_code(self.voc.world, colour, state)
         return out
-
-    def held_goal(self) -> int | None:
-        """The goal index of what the agent holds (None: nothing)."""
-        held = self.carrying()
-        return None if held is None else self.voc.goal_index[held]
 
     def door_cells(self, colour: str | None = None, state: int | None = None) -> np.ndarray:
         """(side, side) Boolean: the layout's cells of the doors seen (of ``colour`` and ``state``, if given)."""
