@@ -144,13 +144,15 @@ class Actor:
         seen = self.with_doors(codes).tobytes() + (b"" if held is None else bytes([1 + held]))
         return codes, pose, (seen, pose.tobytes())
 
+    @property
+    def reads_doors(self) -> bool:
+        """Whether the values read doors (a door reader) and the room draws them (what the agent has seen)."""
+        return getattr(self.values, "doors", None) is not None and hasattr(self.room, "with_doors")
+
     def with_doors(self, view: np.ndarray) -> np.ndarray:
-        """The layout the values read of ``view``: its doors drawn as doors where the room has any and the values
-        a door reader to read them (else the room's own layout, which shows doors as floor or walls)."""
-        with_doors = getattr(self.room, "with_doors", None)
-        if with_doors is None or getattr(self.values, "doors", None) is None:
-            return view
-        return np.asarray(with_doors(view))
+        """The layout the values read of ``view``: its doors drawn as doors where :attr:`reads_doors` (else the
+        room's own layout, which shows doors as floor or walls)."""
+        return np.asarray(self.room.with_doors(view)) if self.reads_doors else view  # type: ignore[attr-defined]
 
     def held(self) -> int | None:
         """The goal index of what the agent holds (None: nothing)."""
@@ -408,21 +410,25 @@ class Actor:
     def opens_ahead(self) -> bool:
         """Whether the cell in front is a door that a toggle opens now, as the door reader reads it with what is
         held (the values' forward there is a toggle and a step); without a door reader, as the room says."""
-        codes, (x, y, d) = self.room.codes(), self.room.pose()
-        front = x + DIR_VEC[d][0], y + DIR_VEC[d][1]
-        opens = getattr(self.values, "opens_cells", None)
-        if opens is None or getattr(self.values, "doors", None) is None:
-            shut = getattr(self.room, "shut_ahead", None)
-            return shut is not None and bool(shut())
-        return bool(opens(self.with_doors(codes), self.held())[front])
+        if not self.reads_doors:
+            return self._shut_ahead()
+        x, y, d = self.room.pose()
+        opens = self.values.opens_cells(self.with_doors(self.room.codes()), self.held())  # type: ignore[attr-defined]
+        return bool(opens[x + DIR_VEC[d][0], y + DIR_VEC[d][1]])
 
     def enters_ahead(self) -> bool:
-        """Whether a step forward enters the cell in front, as the map reads it (a door: the door reader)."""
-        if getattr(self.values, "doors", None) is None:
-            shut = getattr(self.room, "shut_ahead", None)
-            return shut is None or not shut()
-        codes, (x, y, d) = self.room.codes(), self.room.pose()
-        return bool(self.values.passable_cells(self.with_doors(codes))[x + DIR_VEC[d][0], y + DIR_VEC[d][1]])
+        """Whether a step forward enters the cell in front, as the map reads it (a door: the door reader); without
+        a door reader, unless the room says a toggle would open it."""
+        if not self.reads_doors:
+            return not self._shut_ahead()
+        x, y, d = self.room.pose()
+        return bool(
+            self.values.passable_cells(self.with_doors(self.room.codes()))[x + DIR_VEC[d][0], y + DIR_VEC[d][1]]
+        )
+
+    def _shut_ahead(self) -> bool:
+        shut = getattr(self.room, "shut_ahead", None)
+        return shut is not None and bool(shut())
 
     def reach(
         self,
@@ -742,10 +748,9 @@ class Actor:
     def _reachable(self, view: np.ndarray, pose: np.ndarray, target: Expr, left: int) -> bool:
         one = self._one_goal(target)
         only: dict[str, Any] = {} if one is None else {"goals": np.array([one])}
-        request = self._ask(view, pose)
-        if request.held is not None and getattr(self.values, "doors", None) is not None:
-            only["held"] = [request.held]
-        return bool(self.values.candidates(request.codes[None], pose, [target], [max(left, 1)], **only)[0][1].any())
+        if self.reads_doors:
+            view, only["held"] = self.with_doors(view), [self.held()]
+        return bool(self.values.candidates(view[None], pose, [target], [max(left, 1)], **only)[0][1].any())
 
     def _blocker(
         self, codes: np.ndarray, view: np.ndarray, pose: np.ndarray, target: Expr, left: int

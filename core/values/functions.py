@@ -21,7 +21,7 @@ from robotask.core.spec import WorldSpec
 from robotask.core.values.algebra import compose, expression_tasks, satisfiable
 from robotask.core.values.doors import DoorReader, DoorTable, door_table, load_door_reader
 from robotask.core.values.nets import ARCHS, NETWORK_RANGES, NetworkConfig
-from robotask.core.values.nets.value_iteration_arrays import ValueIterationArrays, weights_mismatch
+from robotask.core.values.nets.value_iteration_arrays import ValueIterationArrays, door_map, weights_mismatch
 from robotask.core.world import DOOR_LOCKED, agent_tile_code, door_code, tile_table
 
 if TYPE_CHECKING:
@@ -200,7 +200,7 @@ class ValueFunctions:
         layout's map is the same from every pose, so an agent acting in an unchanged room reads its values from the
         recurrence it already has)."""
         pose = np.concatenate([pos, direction[:, None]], axis=1)
-        everywhere = self._everywhere(codes, goals, tasks, held)
+        everywhere = self._everywhere(codes, goals, tasks, self._doors_of(codes, held))
         rows = room_geometry(codes.shape[-1]).pose_rows(pose)
         return np.stack([e[r] for e, r in zip(everywhere, rows.tolist())])
 
@@ -209,14 +209,13 @@ class ValueFunctions:
         codes: np.ndarray,
         goals: np.ndarray | None,
         tasks: np.ndarray | None,
-        held: list[int | None] | None = None,
+        doors: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
     ) -> list[np.ndarray]:
         """Per layout (B, side, side): its values at every pose (poses, T', K, A), from the cache or one batched
-        recurrence over the layouts not in it (with its doors as the door reader reads them, for what is held)."""
+        recurrence over the layouts not in it (with ``doors``, the door reader's reading of them: :meth:`_doors_of`)."""
         net = self.net
         b = len(codes)
         flat = codes.reshape(b, -1)
-        doors = self._doors_of(flat, held or [None] * b)
         goals = (
             np.broadcast_to(np.arange(net.n_goals), (b, net.n_goals))
             if goals is None
@@ -278,13 +277,13 @@ class ValueFunctions:
         come back at the lowest value and never satisfiable. ``held``: as :meth:`evaluate_layouts` takes it (a door
         a toggle opens can be passed)."""
         tasks = [expression_tasks(e, self.voc) for e in exprs]
-        everywhere = self._everywhere(codes, goals, np.array(tasks), held)
+        doors = self._doors_of(codes, held)
+        everywhere = self._everywhere(codes, goals, np.array(tasks), doors)
         size = codes.shape[-1]
         geo = room_geometry(size)
         # a layout's cells are its tiles: their map is looked up, as their features are
         flat = codes.reshape(len(codes), -1).astype(np.int64)
         passable, holds = (per_tile[flat] for per_tile in self._map_of_tiles())
-        doors = self._doors_of(flat, held or [None] * len(codes))
         if doors is not None:
             passable = np.where(doors[2], 1, passable)
         rows = geo.pose_rows(np.asarray(pose))
@@ -351,8 +350,7 @@ class ValueFunctions:
             passable, holds = (x[0] for x in self.net.cell_map(self._tiles()[None]))
             table = self.door_table(None)
             if table is not None:
-                passable = np.where(table.door, table.passable.astype(passable.dtype), passable)
-                holds = np.where(table.door, 0, holds).astype(holds.dtype)
+                passable, holds, _ = door_map(passable, holds, (table.door, table.passable, table.opens))
             self._tile_map = (passable, holds)
         return self._tile_map
 
@@ -370,21 +368,21 @@ class ValueFunctions:
             self._door_tables[held] = table
         return self._door_tables[held]
 
-    def _doors_of(self, flat: np.ndarray, held: list[int | None]) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-        """Per layout (B, cells): (door, entered now, opened by a toggle) as the door reader reads its cells with
-        what is held; None where no layout has a door (the network's map alone)."""
+    def _doors_of(
+        self, codes: np.ndarray, held: list[int | None] | None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """Per layout (B, side, side), as (B, cells): (door, entered now, opened by a toggle) as the door reader
+        reads its cells with what is held (``held`` per layout; None: nothing); None where no layout has a door (the
+        network's map alone)."""
         if self.doors is None:
             return None
-        codes = flat.astype(np.int64)
-        door = cast(DoorTable, self.door_table(None)).door[codes]  # what is held changes what opens, not what is a door
+        flat = codes.reshape(len(codes), -1).astype(np.int64)
+        bare = cast(DoorTable, self.door_table(None))  # what is held changes what opens, not what a door is
+        door = bare.door[flat]
         if not door.any():
             return None
-        tables = [cast(DoorTable, self.door_table(h)) for h in held]
-        return (
-            door,
-            np.stack([t.passable[c] for t, c in zip(tables, codes)]),
-            np.stack([t.opens[c] for t, c in zip(tables, codes)]),
-        )
+        tables = [cast(DoorTable, self.door_table(h)) for h in held or [None] * len(codes)]
+        return door, bare.passable[flat], np.stack([t.opens[c] for t, c in zip(tables, flat)])
 
     def unlocks(self, colour: str, held: ObjectDesc) -> bool:
         """Whether, as the door reader reads it, holding ``held`` lets a toggle open a locked door of ``colour``
