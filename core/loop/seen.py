@@ -84,6 +84,9 @@ def check_observation(obs: object) -> tuple[np.ndarray, int]:
 class SeenMap:
     """The map of what the agent has seen, and its pose, kept from its observations (the loop's Room)."""
 
+    GLANCE = 5
+    """The fewest cells never seen next to seen floor a turn to look must show (:meth:`best_look`)."""
+
     def __init__(self, voc: Vocabulary, unlocks: Callable[[str, ObjectDesc], bool] | None = None) -> None:
         """``unlocks(colour, held)``: whether holding ``held`` lets a toggle open a locked door of ``colour`` (the
         value functions' door reader; default: BabyAI's rule, a key of the door's colour)."""
@@ -401,7 +404,9 @@ class SeenMap:
 
     def best_look(self) -> int | None:
         """The action (left, right or forward onto a free cell) whose next view shows the most cells never seen;
-        None when none shows any."""
+        None when none shows any. A turn is a glance aside: it is taken only where it shows at least
+        :attr:`GLANCE` cells never seen next to seen floor, or half of all there are (in a small room, a few
+        are all that is left)."""
         x, y, d = self.x, self.y, self.d
         options = [(Action.LEFT, x, y, (d - 1) % 4), (Action.RIGHT, x, y, (d + 1) % 4)]
         fx, fy = x + DIR_VEC[d][0], y + DIR_VEC[d][1]
@@ -409,7 +414,12 @@ class SeenMap:
             options.append((Action.FORWARD, fx, fy, d))
         # the most unseen cells surely inside the room first, then the most unseen cells at all
         near = self._frontier_cells()  # once for every option
+        worth = min(self.GLANCE, (int(near.sum()) + 1) // 2)
         gains = [(*self.revealed(px, py, pd, near), -i, int(a)) for i, (a, px, py, pd) in enumerate(options)]
+        # a glance that shows a few cells is most often turned back from at once: two steps for little (mazes)
+        gains = [g for g in gains if g[3] == Action.FORWARD or g[0] >= worth]
+        if not gains:
+            return None
         gain, _, _, action = max(gains)
         return action if gain > 0 else None
 
