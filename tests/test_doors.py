@@ -133,6 +133,30 @@ def test_an_object_the_agent_moves_keeps_the_cell_it_was_first_seen_in():
     assert seen.moved() == [((x - 1, y), (x, y - 1))]  # now left of the agent, first seen in front of it
 
 
+@pytest.mark.parametrize(
+    ("left", "forward", "frontier", "expected"),
+    [
+        (3, 1, 20, "forward"),  # a glance aside at 3 of 20 cells to look at: walking on instead
+        (6, 1, 20, "left"),  # one that shows GLANCE or more is taken
+        (2, 1, 3, "left"),  # in a small room, half of what is left is worth a turn
+        (3, 0, 20, None),  # nothing worth a turn, and walking on shows nothing: the values choose
+    ],
+)
+def test_a_turn_to_look_is_taken_only_where_it_shows_enough(monkeypatch, left, forward, frontier, expected):
+    from robotask.core.dynamics import Action
+
+    seen = _seen(_view({}))
+    near = np.zeros_like(seen.cells, dtype=bool)
+    near.flat[:frontier] = True
+    monkeypatch.setattr(seen, "_frontier_cells", lambda: near)
+    x, y, d = seen.x, seen.y, seen.d
+    shown = {(x, y, (d - 1) % 4): left, (x, y, (d + 1) % 4): 0}
+    monkeypatch.setattr(seen, "revealed", lambda px, py, pd, _near: (shown.get((px, py, pd), forward), 0))
+    names = {int(Action.LEFT): "left", int(Action.RIGHT): "right", int(Action.FORWARD): "forward"}
+    action = seen.best_look()
+    assert (None if action is None else names[action]) == expected
+
+
 def test_what_the_agent_cannot_play_is_named():
     with pytest.raises(ObservationError, match="lava"):
         _seen(_view({(3, 5): (9, 0, 0)}))
