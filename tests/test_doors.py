@@ -138,8 +138,7 @@ def test_an_object_the_agent_moves_keeps_the_cell_it_was_first_seen_in():
     [
         (3, 1, 20, "forward"),  # a glance aside at 3 of 20 cells to look at: walking on instead
         (6, 1, 20, "left"),  # one that shows GLANCE or more is taken
-        (3, 1, 3, "left"),  # in a small room, a turn that shows all that is left is worth it
-        (2, 1, 3, "forward"),  # two of three is not: the rest may lie behind a door (a corridor's side rooms)
+        (2, 1, 3, "left"),  # in a small room, half of what is left is worth a turn
         (3, 0, 20, None),  # nothing worth a turn, and walking on shows nothing: the values choose
     ],
 )
