@@ -134,18 +134,21 @@ def test_an_object_the_agent_moves_keeps_the_cell_it_was_first_seen_in():
 
 
 @pytest.mark.parametrize(
-    ("left", "forward", "frontier", "expected"),
+    ("left", "forward", "frontier", "door", "expected"),
     [
-        (3, 1, 20, "forward"),  # a glance aside at 3 of 20 cells to look at: walking on instead
-        (6, 1, 20, "left"),  # one that shows GLANCE or more is taken
-        (2, 1, 3, "left"),  # in a small room, half of what is left is worth a turn
-        (3, 0, 20, None),  # nothing worth a turn, and walking on shows nothing: the values choose
+        (3, 1, 20, False, "forward"),  # a glance aside at 3 of 20 cells to look at: walking on instead
+        (6, 1, 20, False, "left"),  # one that shows GLANCE or more is taken
+        (2, 1, 3, False, "left"),  # in a room with no door seen, half of what is left is worth a turn
+        (2, 1, 3, True, "forward"),  # with a door seen, more lies beyond: not half of it
+        (3, 1, 3, True, "left"),  # but every cell left to look at is
+        (3, 0, 20, False, None),  # nothing worth a turn, and walking on shows nothing: the values choose
     ],
 )
-def test_a_turn_to_look_is_taken_only_where_it_shows_enough(monkeypatch, left, forward, frontier, expected):
+def test_a_turn_to_look_is_taken_only_where_it_shows_enough(monkeypatch, left, forward, frontier, door, expected):
     from robotask.core.dynamics import Action
 
-    seen = _seen(_view({}))
+    seen = _seen(_view({(0, 0): (4, 0, 1)} if door else {}))  # a red closed door far left
+    assert bool(seen.doors) == door
     near = np.zeros_like(seen.cells, dtype=bool)
     near.flat[:frontier] = True
     monkeypatch.setattr(seen, "_frontier_cells", lambda: near)

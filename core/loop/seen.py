@@ -405,8 +405,8 @@ class SeenMap:
     def best_look(self) -> int | None:
         """The action (left, right or forward onto a free cell) whose next view shows the most cells never seen;
         None when none shows any. A turn is a glance aside: it is taken only where it shows at least
-        :attr:`GLANCE` cells never seen next to seen floor, or half of all there are (in a small room, a few
-        are all that is left)."""
+        :attr:`GLANCE` cells never seen next to seen floor, or every one there is, or, where no door has been seen
+        (a room, and nothing beyond it), half of them."""
         x, y, d = self.x, self.y, self.d
         options = [(Action.LEFT, x, y, (d - 1) % 4), (Action.RIGHT, x, y, (d + 1) % 4)]
         fx, fy = x + DIR_VEC[d][0], y + DIR_VEC[d][1]
@@ -414,7 +414,8 @@ class SeenMap:
             options.append((Action.FORWARD, fx, fy, d))
         # the most unseen cells surely inside the room first, then the most unseen cells at all
         near = self._frontier_cells()  # once for every option
-        worth = min(self.GLANCE, (int(near.sum()) + 1) // 2)
+        left = int(near.sum())  # a door seen: there is more beyond it than the cells left here
+        worth = min(self.GLANCE, left if self.doors else (left + 1) // 2)
         gains = [(*self.revealed(px, py, pd, near), -i, int(a)) for i, (a, px, py, pd) in enumerate(options)]
         # a glance that shows a few cells is most often turned back from at once: two steps for little (mazes)
         gains = [g for g in gains if g[3] == Action.FORWARD or g[0] >= worth]
