@@ -9,7 +9,7 @@ from robotask.cli.errors import CommandError
 from robotask.cli.options import backend
 from robotask.core.artifacts import shipped_artifact
 from robotask.core.backends import set_threads
-from robotask.core.errors import ArtifactError
+from robotask.core.errors import ArtifactError, DoorReaderError
 
 if TYPE_CHECKING:
     from robotask.core.language.model import Translator
@@ -39,7 +39,7 @@ def load_values(world: str, models: Path | None = None, spec: WorldSpec | None =
     try:
         return ValueFunctions.load(path, world, spec, backend=backend())
     except ArtifactError as exc:
-        kind = "doors" if str(exc).startswith("door reader") else "values"
+        kind = "doors" if isinstance(exc, DoorReaderError) else "values"
         raise CommandError(f"{exc}. Train it with: robotask train {kind} --world {world}") from None
 
 

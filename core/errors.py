@@ -29,6 +29,10 @@ class ArtifactError(DataError):
     """A model artifact that is missing, corrupt, tampered with or made for another world or schema."""
 
 
+class DoorReaderError(ArtifactError):
+    """A door reader's artifact that is wrong (retrained by ``robotask train doors``, not ``train values``)."""
+
+
 class ProfileError(DataError, InvalidInput):
     """An unreadable, corrupt, unwritable or future-version profile, or a profile folder that cannot be used
     (reported with its path, left untouched). A profile is the user's own file, so this is bad input (exit 2)."""

@@ -273,8 +273,7 @@ class Actor:
 
     def faced(self) -> ObjectDesc | None:
         """The object in the cell the agent faces, as its observation of the layout shows it."""
-        x, y, d = self.room.pose()
-        code = int(self.room.codes()[x + DIR_VEC[d][0], y + DIR_VEC[d][1]])
+        code = int(self.room.codes()[self.front()])
         return self.voc.goals[code - FIRST_OBJECT] if code >= FIRST_OBJECT else None
 
     def in_doorway(self) -> bool:
@@ -285,23 +284,25 @@ class Actor:
 
     def free_ahead(self) -> bool:
         """Whether the cell in front is floor with nothing on it (not a door)."""
-        x, y, d = self.room.pose()
         doors = getattr(self.room, "door_cells", None)
-        if doors is not None and doors()[x + DIR_VEC[d][0], y + DIR_VEC[d][1]]:
+        if doors is not None and doors()[self.front()]:
             return False
         return self.can_step()
 
+    def front(self) -> tuple[int, int]:
+        """The cell in front of the agent, in the layout now."""
+        x, y, d = self.room.pose()
+        return x + DIR_VEC[d][0], y + DIR_VEC[d][1]
+
     def ahead_on_map(self) -> tuple[int, int]:
         """The cell in front of the agent, in the map's own coordinates (which do not move as the layout grows)."""
-        x, y, d = self.room.pose()
-        x0, y0 = self.room.origin()
-        return x + DIR_VEC[d][0] + x0, y + DIR_VEC[d][1] + y0
+        (fx, fy), (x0, y0) = self.front(), self.room.origin()
+        return fx + x0, fy + y0
 
     def ahead(self) -> Region:
         """The cell in front of the agent now, followed as the layout moves (:meth:`pinned`)."""
-        x, y, d = self.room.pose()
         cells = np.zeros(self.room.codes().shape, dtype=bool)
-        cells[x + DIR_VEC[d][0], y + DIR_VEC[d][1]] = True
+        cells[self.front()] = True
         return self.pinned(cells)
 
     def object_ahead(self) -> Region:
@@ -310,16 +311,13 @@ class Actor:
         followed = getattr(self.room, "followed", None)
         if followed is None:
             return self.ahead()
-        x, y, d = self.room.pose()
-        cells = followed(x + DIR_VEC[d][0], y + DIR_VEC[d][1])
+        cells = followed(*self.front())
         return lambda codes: np.asarray(cells())
 
     def can_step(self) -> bool:
         """Whether a step forward moves the agent (floor or an open door, nothing on it)."""
-        x, y, d = self.room.pose()
-        fx, fy = x + DIR_VEC[d][0], y + DIR_VEC[d][1]
-        codes = self.room.codes()
-        return bool(codes[fx, fy] == EMPTY) and not bool(self.values.object_cells(codes)[fx, fy])
+        front, codes = self.front(), self.room.codes()
+        return bool(codes[front] == EMPTY) and not bool(self.values.object_cells(codes)[front])
 
     def _near_doors(self, shape: tuple[int, ...]) -> np.ndarray:
         """The door cells and the cells next to them (where an object put down would close a doorway)."""
@@ -412,19 +410,15 @@ class Actor:
         held (the values' forward there is a toggle and a step); without a door reader, as the room says."""
         if not self.reads_doors:
             return self._shut_ahead()
-        x, y, d = self.room.pose()
         opens = self.values.opens_cells(self.with_doors(self.room.codes()), self.held())  # type: ignore[attr-defined]
-        return bool(opens[x + DIR_VEC[d][0], y + DIR_VEC[d][1]])
+        return bool(opens[self.front()])
 
     def enters_ahead(self) -> bool:
         """Whether a step forward enters the cell in front, as the map reads it (a door: the door reader); without
         a door reader, unless the room says a toggle would open it."""
         if not self.reads_doors:
             return not self._shut_ahead()
-        x, y, d = self.room.pose()
-        return bool(
-            self.values.passable_cells(self.with_doors(self.room.codes()))[x + DIR_VEC[d][0], y + DIR_VEC[d][1]]
-        )
+        return bool(self.values.passable_cells(self.with_doors(self.room.codes()))[self.front()])
 
     def _shut_ahead(self) -> bool:
         shut = getattr(self.room, "shut_ahead", None)
@@ -564,8 +558,7 @@ class Actor:
 
     def _faces(self, view: np.ndarray, target: Expr) -> bool:
         """Whether the agent faces a cell of ``view`` that ``target`` fits."""
-        x, y, d = self.room.pose()
-        return bool(self.values.matching_cells(view, target)[x + DIR_VEC[d][0], y + DIR_VEC[d][1]])
+        return bool(self.values.matching_cells(view, target)[self.front()])
 
     def _values(
         self, view: np.ndarray, pose: np.ndarray, target: Expr, left: int
@@ -646,8 +639,7 @@ class Actor:
 
     def facing(self, cells: Region) -> bool:
         """Whether the agent faces one of ``cells`` (of the layout now)."""
-        x, y, d = self.room.pose()
-        return bool(cells(self.room.codes())[x + DIR_VEC[d][0], y + DIR_VEC[d][1]])
+        return bool(cells(self.room.codes())[self.front()])
 
     def can_face(self, cells: Region, moved: Expr | None = None) -> bool:
         """Whether the learned values find a way to face one of ``cells`` in what is seen (no object moved, or

@@ -794,8 +794,7 @@ class Interaction:
 
     def _anchor_beside(self, expr: Expr) -> ObjectDesc | None:
         """The object the words of the anchor fit in a cell next to the one just put down (facing it)."""
-        x, y, d = self.room.pose()
-        fx, fy = x + DIR_VEC[d][0], y + DIR_VEC[d][1]
+        fx, fy = self.actor.front()
         codes = self.room.codes()
         cells = self.values.matching_cells(codes, expr)
         for dx, dy in DIR_VEC:

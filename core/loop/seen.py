@@ -414,8 +414,8 @@ class SeenMap:
             options.append((Action.FORWARD, fx, fy, d))
         # the most unseen cells surely inside the room first, then the most unseen cells at all
         near = self._frontier_cells()  # once for every option
-        left = int(near.sum())  # a door seen: there is more beyond it than the cells left here
-        worth = min(self.GLANCE, left if self.doors else (left + 1) // 2)
+        unseen = int(near.sum())  # a door seen: there is more beyond it than these cells
+        worth = min(self.GLANCE, unseen if self.doors else (unseen + 1) // 2)
         gains = [(*self.revealed(px, py, pd, near), -i, int(a)) for i, (a, px, py, pd) in enumerate(options)]
         # a glance that shows a few cells is most often turned back from at once: two steps for little (mazes)
         gains = [g for g in gains if g[3] == Action.FORWARD or g[0] >= worth]

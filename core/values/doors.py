@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from robotask.core.artifacts import check_header, read_manifest, read_weights, shipped_artifact
-from robotask.core.errors import ArtifactError
+from robotask.core.errors import ArtifactError, DoorReaderError
 from robotask.core.values.nets.value_iteration_arrays import sigmoid
 
 DOORS_KIND = "door-reader"
@@ -118,7 +118,7 @@ def door_table(reader: DoorReader, tiles: np.ndarray, held_tile: np.ndarray) -> 
 
 def load_door_reader(world: str, path: str | Path | None = None) -> DoorReader | None:
     """The door reader of ``world`` (the shipped one unless ``path``); None where none was trained (a shipped one
-    missing); an artifact that is there but wrong is refused (:class:`ArtifactError`)."""
+    missing); an artifact that is there but wrong is refused (:class:`DoorReaderError`)."""
     folder = Path(path) if path is not None else shipped_artifact("doors", world)
     if path is None and not (folder / "manifest.json").is_file():
         return None
@@ -127,10 +127,8 @@ def load_door_reader(world: str, path: str | Path | None = None) -> DoorReader |
         check_header(manifest, folder / "manifest.json", DOORS_KIND, DOORS_SCHEMA, world)
         config = DoorConfig(**manifest["network"])
         return DoorReader(config, read_weights(folder / DOOR_WEIGHTS))
-    except ArtifactError as exc:
-        raise ArtifactError(f"door reader {folder}: {exc}") from None
-    except (KeyError, TypeError, ValueError, OSError) as exc:
-        raise ArtifactError(f"door reader {folder}: {exc}") from None
+    except (ArtifactError, KeyError, TypeError, ValueError, OSError) as exc:
+        raise DoorReaderError(f"door reader {folder}: {exc}") from None
 
 
 def config_dict(config: DoorConfig) -> dict[str, Any]:

@@ -61,6 +61,7 @@ def plan_arrays(
     toggle = None if opens_f is None else rows(opens_f) * (1 - p) * ahead_open
     keep = 1 - p if toggle is None else 1 - p - toggle
     facing = None if toggle is None else np.flatnonzero(toggle.any(axis=1))
+    facing = None if facing is None or not len(facing) else facing
     return PlanArrays(
         size=size,
         keep=keep,
@@ -71,10 +72,8 @@ def plan_arrays(
         pick_scale=g * stay,
         step_reward=s,
         gamma=g,
-        toggle_open=None
-        if facing is None or not len(facing)
-        else np.ascontiguousarray(cast(np.ndarray, toggle)[facing]),
-        toggle_rows=None if facing is None or not len(facing) else facing,
+        toggle_open=None if facing is None else np.ascontiguousarray(cast(np.ndarray, toggle)[facing]),
+        toggle_rows=facing,
     )
 
 
