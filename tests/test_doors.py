@@ -160,6 +160,58 @@ def test_a_turn_to_look_is_taken_only_where_it_shows_enough(monkeypatch, left, f
     assert (None if action is None else names[action]) == expected
 
 
+class _Pocket:
+    """A room for :meth:`Actor._put_aside`: a 5x5 layout, walls round it, the agent at (1, 3) facing north."""
+
+    def __init__(self, objects: list[tuple[int, int]]) -> None:
+        from robotask.core.dynamics import FIRST_OBJECT, WALL
+
+        self.layout = np.full((5, 5), WALL, dtype=np.uint8)
+        self.layout[1:4, 1:4] = 0
+        for cell in objects:
+            self.layout[cell] = FIRST_OBJECT
+
+    def codes(self) -> np.ndarray:
+        return self.layout
+
+    def pose(self) -> tuple[int, int, int]:
+        return 1, 3, 3
+
+    def carrying(self) -> None:
+        return None
+
+    def origin(self) -> tuple[int, int]:
+        return 0, 0
+
+    def frontier(self) -> None:
+        return None
+
+
+@pytest.mark.parametrize(
+    ("objects", "back", "moves", "reachable", "expected"),
+    [
+        ([], [], 1, True, "drop"),  # the cell in front keeps the way open
+        ([], [(1, 2)], 1, True, "right"),  # one was taken from it: it is a way, the next cell around instead
+        ([(2, 3)], [], 17, False, "forward"),  # nowhere keeps the way: not down in the last way out of a pocket
+        ([], [], 17, False, "drop"),  # but down where a way out is left
+    ],
+)
+def test_an_object_in_the_way_goes_down_where_none_was_taken_from_and_never_shuts_the_agent_in(
+    agent, monkeypatch, objects, back, moves, reachable, expected
+):
+    from robotask.core.dynamics import Action
+    from robotask.core.loop.acting import Actor
+
+    room = _Pocket(objects)
+    actor = Actor(room, agent.values, 100, lambda *a, **k: None)
+    monkeypatch.setattr(actor, "_reachable", lambda *a: reachable)
+    monkeypatch.setattr(actor, "_cutting", lambda codes: lambda cell: False)
+    codes, pose = room.codes(), np.array([room.pose()])
+    action, _ = actor._put_aside(codes, pose, 50, codes, actor.marker(), 0, moves, back)
+    names = {Action.DROP: "drop", Action.RIGHT: "right", Action.LEFT: "left", Action.FORWARD: "forward"}
+    assert names[action] == expected
+
+
 def test_what_the_agent_cannot_play_is_named():
     with pytest.raises(ObservationError, match="lava"):
         _seen(_view({(3, 5): (9, 0, 0)}))
@@ -236,6 +288,10 @@ def test_doors_as_anchors_keys_in_boxes_and_places_of_the_start_room(agent, leve
         ("MiniBossLevel", 13000123),  # holding the box, a ball in front of the locked door: put down, cleared
         ("MiniBossLevel", 13000163),  # the ball put down, then moved out of the way: picked up where it went
         ("SynthS5R2", 13000128),  # a blocker held in a pocket of objects and doors: put down beyond the door
+        ("SynthS5R2", 23000013),  # a key taken out of two doorways in turn: put down in neither again
+        ("SynthS5R2", 23000115),  # holding a box, an object past the door shuts the way too: down short of it
+        ("SynthS5R2", 23000087),  # three objects taken out of one way in turn: none put back where one was
+        ("MoveTwoAcrossS8N9", 23000083),  # an object in the way carried back and forth between two cells: not again
     ],
 )
 def test_crowded_rooms_full_hands_and_far_doors(agent, level, seed):

@@ -21,7 +21,7 @@ How each verb gets its values from the value-iteration network:
 
 from __future__ import annotations
 
-from collections.abc import Callable, Generator
+from collections.abc import Callable, Generator, Iterable
 from dataclasses import dataclass
 from typing import Any, Protocol
 
@@ -132,6 +132,8 @@ class Actor:
         self._cache: dict[tuple, tuple] = {}  # candidates of the state _cache_key, by expression, steps and region
         self._full_goals: dict[str, int] | None = None  # per goal, the string of its full expression
         self._one_goals: dict[str, tuple[int] | None] = {}  # per expression said, the one goal it names
+        # the map cells each object in the way was taken from (by its code): it is not put back in any of them
+        self.cleared: set[tuple[int, int, int]] = set()
 
     # --- what the agent sees ----------------------------------------------------------------------------------
 
@@ -446,7 +448,7 @@ class Actor:
         has not yet taken there. ``until``: done as soon as it holds (and no object in the way is held)."""
         tried: dict[tuple[bytes, bytes], set[int]] = {}
         holding_blocker, turns, one_of_many, aside_moves, clearings = False, 0, False, 0, 0
-        came_from: tuple[int, int] | None = None  # where the object in the way was, on the map (not put back there)
+        held, stuck = -1, 0  # the code of the object in the way held; rounds turned with nowhere to put it down
         # objects_of: the layout with the objects that could be moved out of the way; view_of: what the values are
         # asked of while going, every object the words do not fit a wall (far off, picking one up would look better
         # than going on)
@@ -469,13 +471,15 @@ class Actor:
                 aim = self._marks_aim(codes)
             if holding_blocker:
                 aside = objects_of(codes)
+                if not one_of_many and not self._reachable(aside, pose, aim, left):
+                    one_of_many = True  # what it sees now shuts the way past other objects too: kept open past them
                 if one_of_many:  # other objects are in the way too: the way is kept open past them
                     aside = np.where(
                         self.values.object_cells(aside) & ~self.values.matching_cells(aside, aim), EMPTY, aside
                     )
                 aside_moves += 1
                 x0, y0 = self.room.origin()
-                back = None if came_from is None else (came_from[0] - x0, came_from[1] - y0)
+                back = [(cx - x0, cy - y0) for cx, cy, code in self.cleared if code == held]
                 action, turns = self._put_aside(
                     codes, pose, left, aside.astype(np.uint8), aim, turns, aside_moves, back
                 )
@@ -483,6 +487,9 @@ class Actor:
                     went = yield from self.reach(out, Verb.GO_TO, self.marker(), None, None, marks=self.droppable)
                     aside_moves = 2 * self.ASIDE_MOVES if went else aside_moves  # there: down at once
                     if not went:
+                        stuck += 1
+                        if stuck > self.STUCK_ROUNDS:
+                            return False  # turned round and round, nowhere to put it down: no way found
                         yield from self.take(out, Action.LEFT)
                     continue
                 yield from self.take(out, action)
@@ -525,7 +532,8 @@ class Actor:
                 clearings += 1
                 if clearings > self.MAX_CLEARINGS:
                     return False  # the objects in the way come back into it: no way found
-                came_from = self.ahead_on_map()
+                held = int(codes[self.front()])
+                self.cleared.add((*self.ahead_on_map(), held))
                 yield from self.take(out, PICKUP)
                 holding_blocker = self.room.carrying() is not None
             elif anchor is not None:
@@ -798,6 +806,9 @@ class Actor:
 
     MAX_CLEARINGS = 8
     """Objects picked up out of the way in one reach, after which the way counts as not found."""
+    STUCK_ROUNDS = 2
+    """Times the agent, holding an object in the way, turns all round and finds no cell around or in reach to put it
+    down in, after which the way counts as not found (turning again shows nothing new)."""
     ASIDE_MOVES = 8
     """Moves made looking for a cell to put an object in the way down in, after which a cell next to a door will do
     too (and, twice as many, any free cell in front)."""
@@ -811,27 +822,31 @@ class Actor:
         target: Expr,
         turns: int,
         moves: int = 0,
-        back: tuple[int, int] | None = None,
+        back: Iterable[tuple[int, int]] = (),
     ) -> tuple[Action | None, int]:
         """Carrying an object that was in the way: drop it in a cell next to the agent where the target stays
         reachable, the one the fewest turns away (dropping in front, turning towards it the shorter way); where no
-        cell around will do, step on and look again. Never back in ``back``, the cell it was in. Returns the action
+        cell around will do, step on and look again. Never in ``back``, the cells objects in the way were taken
+        from (ways: one put there would be in the way again). Returns the action
         and the turns made; None: after ``ASIDE_MOVES``, no cell around or ahead will do (the caller goes to the
         nearest that will)."""
         x, y, d = (int(v) for v in pose[0])
         objects = self.values.object_cells(codes)
         taken = objects.copy()  # where it cannot go down
-        if back is not None:
-            taken[back] = True
+        for bx, by in back:
+            if 0 <= bx < codes.shape[0] and 0 <= by < codes.shape[1]:
+                taken[bx, by] = True
         relaxed = moves > self.ASIDE_MOVES
         doors = getattr(self.room, "door_cells", None)
         doorways = self._near_doors(codes.shape) if not relaxed else np.zeros(codes.shape, dtype=bool)
         if doors is not None:
             doorways |= doors()  # nothing can be put down in a door
         if moves > 2 * self.ASIDE_MOVES:  # nowhere that keeps the way open: down in a free cell around (where it
-            for turn, heading in _around(d):  # came from too: it may be the only one), tried again
+            free = (codes == EMPTY) & ~objects  # came from too: it may be the only one), tried again, but never the
+            around = [(x + DIR_VEC[h][0], y + DIR_VEC[h][1]) for _, h in _around(d)]  # last way out
+            for turn, heading in _around(d):
                 fx, fy = x + DIR_VEC[heading][0], y + DIR_VEC[heading][1]
-                if codes[fx, fy] == EMPTY and not objects[fx, fy] and not doorways[fx, fy]:
+                if free[fx, fy] and not doorways[fx, fy] and any(free[c] for c in around if c != (fx, fy)):
                     return (Action.DROP, 0) if not turn else (Action(turn[0]), turns + 1)
         cuts = self._cutting(codes) if not relaxed else None  # after ASIDE_MOVES, a cell that cuts others off will do
         for turn, heading in _around(d):
