@@ -299,6 +299,22 @@ def test_crowded_rooms_full_hands_and_far_doors(agent, level, seed):
     assert played[0][2], played
 
 
+def test_holding_an_object_in_the_way_with_nowhere_to_put_it_down_ends_with_a_reason_not_a_spin(agent):
+    from robotask.core.loop.agent import Refusal
+    from robotask.core.loop.babyai import make
+
+    env = make("SynthS5R2")  # a room full of objects: the box held goes down nowhere that leaves a way out
+    with contextlib.redirect_stdout(io.StringIO()):
+        obs, _ = env.reset(seed=23000095)
+    policy = agent.policy()
+    policy.reset(obs)
+    with pytest.raises(Refusal, match="can't reach"):
+        for _ in range(env.unwrapped.max_steps):
+            obs, _, terminated, truncated, _ = env.step(policy.act(obs))
+            assert not (terminated or truncated)
+    assert env.unwrapped.step_count < env.unwrapped.max_steps
+
+
 @pytest.mark.parametrize(
     "text, obj, place, anchor",
     [

@@ -484,12 +484,12 @@ class Actor:
                     codes, pose, left, aside.astype(np.uint8), aim, turns, aside_moves, back
                 )
                 if action is None:  # nowhere around, and nowhere ahead: to the nearest cell it can go down in
+                    stuck += 1
+                    if stuck > self.STUCK_ROUNDS:
+                        return False  # turned round and round, nowhere to put it down: no way found
                     went = yield from self.reach(out, Verb.GO_TO, self.marker(), None, None, marks=self.droppable)
                     aside_moves = 2 * self.ASIDE_MOVES if went else aside_moves  # there: down at once
                     if not went:
-                        stuck += 1
-                        if stuck > self.STUCK_ROUNDS:
-                            return False  # turned round and round, nowhere to put it down: no way found
                         yield from self.take(out, Action.LEFT)
                     continue
                 yield from self.take(out, action)
