@@ -19,8 +19,8 @@ echo "== warm speed of both backends"; python bench/backends.py
 echo "== say without --seed: scenes that hold what the words mean"; python bench/say_scene.py --requests 200 --seed 0
 echo "== BabyAI's single-room levels, from the agent's views"; robotask babyai --all --one-room --episodes 1000 --seed 20261217 --json runs/babyai.json --plots runs/babyai
 echo "== BabyAI's single-room levels, reading the whole grid"; robotask babyai --all --observe grid --episodes 100 --seed 5000
-echo "== every BabyAI level, from the agent's views (docs/babyai.md)"; robotask babyai --all --episodes 200 --seed 23000000 --json runs/babyai-all.json && python bench/babyai_table.py runs/babyai-all.json
-echo "== the Debug variants"; robotask babyai --all --strict --episodes 20 --seed 23000000
+echo "== every BabyAI level, from the agent's views (docs/babyai.md)"; robotask babyai --all --episodes 200 --seed 24000000 --json runs/babyai-all.json && python bench/babyai_table.py runs/babyai-all.json
+echo "== the Debug variants"; robotask babyai --all --strict --episodes 20 --seed 24000000
 echo "== the door reader, trained again from its seed (docs/reproducing.md)"; robotask train doors --world two --out runs/doors-two --overwrite && cmp runs/doors-two/doors.safetensors models/doors-two/doors.safetensors
 echo "== decisions in a single room and in a 22x22 maze"; python bench/policy.py --level OneRoomS20 --episodes 100; python bench/policy.py --level GoToObjMaze --episodes 50
 echo "== evaluation speed"; python bench/eval_speed.py --episodes 100 --runs 2
