@@ -40,11 +40,11 @@ from robotask.core.dynamics import (
     pose_distances,
     room_geometry,
 )
-from robotask.core.expr import Expr, Token, canonical, conjoin
+from robotask.core.expr import Expr, Token, conjoin
 from robotask.core.kinds import EventKind, Outcome
 from robotask.core.language.task import Place, Verb
 from robotask.core.loop.batching import ValueRequest, Values
-from robotask.core.values import best_first, expression_tasks, untried_best
+from robotask.core.values import best_first, expression_tasks, named_goals, untried_best
 from robotask.core.world import describe, layout_of_grid
 
 
@@ -130,8 +130,6 @@ class Actor:
         self._start = self._on_map(self.room.pose())
         self._cache_key: tuple[bytes, bytes] | None = None
         self._cache: dict[tuple, tuple] = {}  # candidates of the state _cache_key, by expression, steps and region
-        self._full_goals: dict[str, int] | None = None  # per goal, the string of its full expression
-        self._one_goals: dict[str, tuple[int] | None] = {}  # per expression said, the one goal it names
         # the map cells each object in the way was taken from (by its code): it is not put back in any of them
         self.cleared: set[tuple[int, int, int]] = set()
 
@@ -239,7 +237,7 @@ class Actor:
                 tasks=expression_tasks(expr, self.voc),
                 expr=expr,
                 steps=left,
-                only=self._one_goal(expr),
+                only=self._named_goals(expr),
             )
         q, mask = self._cache[ask]
         # equal values in goal order, so that the order (and the draws of a strategy that draws among candidates)
@@ -571,30 +569,21 @@ class Actor:
     def _values(
         self, view: np.ndarray, pose: np.ndarray, target: Expr, left: int
     ) -> Generator[ValueRequest, Any, tuple[np.ndarray, np.ndarray]]:
-        """The composed values (goal, action) of ``target`` in ``view`` and its satisfiable goals (of the one goal
-        a full description names alone: :meth:`_one_goal`)."""
+        """The composed values (goal, action) of ``target`` in ``view`` and its satisfiable goals (of the goals it
+        can be satisfied by alone: :meth:`_named_goals`)."""
         answer = yield self._ask(
             view,
             pose,
             tasks=expression_tasks(target, self.voc),
             expr=target,
             steps=max(left, 1),
-            only=self._one_goal(target),
+            only=self._named_goals(target),
         )
         return answer
 
-    def _one_goal(self, expr: Expr) -> tuple[int] | None:
-        """The goal an expression names in full (every attribute: a marker, a key of one colour), whose values alone
-        it needs: a conjunction is satisfied by the goals it names only; None for any other expression."""
-        said = str(expr)
-        if said not in self._one_goals:
-            if self._full_goals is None:
-                self._full_goals = {
-                    str(canonical(full_expression(g, self.voc), self.voc)): i for i, g in enumerate(self.voc.goals)
-                }
-            goal = self._full_goals.get(str(canonical(expr, self.voc)))
-            self._one_goals[said] = None if goal is None else (goal,)
-        return self._one_goals[said]
+    def _named_goals(self, expr: Expr) -> tuple[int, ...] | None:
+        """The goals ``expr`` can be satisfied by, whose values alone it needs (:func:`named_goals`)."""
+        return named_goals(expr, self.voc)
 
     def _marker_view(self, anchor: tuple[Expr | None, Region | None]) -> Callable[[np.ndarray], np.ndarray]:
         """The view of a put next to while carrying: a marker in every free cell next to the anchor (what ``expr``
@@ -746,8 +735,8 @@ class Actor:
         return full_expression(self.voc.goals[code - FIRST_OBJECT], self.voc)
 
     def _reachable(self, view: np.ndarray, pose: np.ndarray, target: Expr, left: int) -> bool:
-        one = self._one_goal(target)
-        only: dict[str, Any] = {} if one is None else {"goals": np.array([one])}
+        named = self._named_goals(target)
+        only: dict[str, Any] = {} if named is None else {"goals": np.array([named])}
         if self.reads_doors:
             view, only["held"] = self.with_doors(view), [self.held()]
         return bool(self.values.candidates(view[None], pose, [target], [max(left, 1)], **only)[0][1].any())

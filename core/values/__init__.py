@@ -18,6 +18,7 @@ _EXPORTS = {
             "bounds",
             "compose",
             "expression_tasks",
+            "named_goals",
             "policy",
             "q_and",
             "q_not",

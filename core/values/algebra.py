@@ -8,6 +8,7 @@ task of all goals and their AND the task of none).
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 import numpy as np
@@ -34,6 +35,26 @@ def bounds(q_tasks: np.ndarray, voc: Vocabulary, tasks: tuple[int, ...] | None =
     types = [_task_slot(voc.tokens.index(t), tasks) for t, c in voc.token_class.items() if c == "type"]
     q_types = q_tasks[..., types, :, :]
     return q_types.max(axis=-3), q_types.min(axis=-3)
+
+
+@functools.lru_cache(maxsize=1024)
+def named_goals(expr: Expr, voc: Vocabulary) -> tuple[int, ...] | None:
+    """The goals a conjunction of attributes can be satisfied by: those with every attribute it says (one goal for a
+    full description, the six balls for "ball"). A base task rewards only the goals that have its attribute, so
+    these goals' composed values are all such an expression needs. None for any other expression (a negation, a
+    disjunction) or where every goal, or none, has them.
+
+    >>> from robotask.core.attributes import TWO
+    >>> from robotask.core.expr import parse
+    >>> len(named_goals(parse("pickup_ball"), TWO)), named_goals(parse("NOT pickup_ball"), TWO)
+    (6, None)
+    """
+    parts = expr.operands if isinstance(expr, And) else (expr,)
+    if not all(isinstance(p, Token) for p in parts):
+        return None
+    said = {p.name for p in parts if isinstance(p, Token)}
+    named = tuple(i for i, g in enumerate(voc.goals) if said <= set(voc.full_expression_tokens(g)))
+    return None if len(named) in (0, len(voc.goals)) else named
 
 
 def expression_tasks(expr: Expr, voc: Vocabulary) -> tuple[int, ...]:

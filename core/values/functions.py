@@ -18,7 +18,7 @@ from robotask.core.errors import ArtifactError
 from robotask.core.expr import Expr
 from robotask.core.ranges import range_checks
 from robotask.core.spec import WorldSpec
-from robotask.core.values.algebra import compose, expression_tasks, satisfiable
+from robotask.core.values.algebra import compose, expression_tasks, named_goals, satisfiable
 from robotask.core.values.doors import DoorReader, DoorTable, door_table, load_door_reader
 from robotask.core.values.nets import ARCHS, NETWORK_RANGES, NetworkConfig
 from robotask.core.values.nets.value_iteration_arrays import ValueIterationArrays, door_map, weights_mismatch
@@ -317,8 +317,10 @@ class ValueFunctions:
         """(side, side) Boolean: the cells whose object the learned values say matches ``expr`` (its composed
         pickup value, facing the cell from any pose, is above the threshold for some goal), reachable or not."""
         tasks = expression_tasks(expr, self.voc)
-        everywhere = self._everywhere(codes[None], None, np.array([tasks]))[0]
-        composed = compose(expr, everywhere, self.voc, tasks)[..., PICKUP]  # (poses, G)
+        named = named_goals(expr, self.voc)  # the others never match: their values are left out
+        goals = None if named is None else np.array([named])
+        everywhere = self._everywhere(codes[None], goals, np.array([tasks]))[0]
+        composed = compose(expr, everywhere, self.voc, tasks)[..., PICKUP]  # (poses, G or the named goals)
         geo = room_geometry(codes.shape[-1])
         facing = geo.front_cell.reshape(-1)  # the cell each pose row faces
         holds = self.object_cells(codes).reshape(-1)[facing]
