@@ -433,3 +433,29 @@ def test_a_network_that_cannot_serve_a_room_is_refused(monkeypatch):
     assert ValueFunctions.load(values_path("two")).spec.room == 5
     with pytest.raises(ArtifactError, match="cannot serve a 8x8 room.*trained for 5x5 only"):
         ValueFunctions.load(values_path("two"), spec=WorldSpec("two", 8))
+
+
+@pytest.mark.parametrize("world, room", [("two", 5), ("two", 12), ("three", 8)])
+def test_a_conjunction_needs_the_values_of_the_goals_it_names_alone(world, room):
+    """The goals a positive conjunction names give the same composed values asked alone as in the recurrence of every
+    goal, bit for bit, and no other goal is ever satisfiable: asking for them alone changes no decision."""
+    from robotask.cli.models import load_values
+    from robotask.core.expr import And, Token
+    from robotask.core.values import named_goals
+
+    spec = WorldSpec(world, room)
+    vf = load_values(world, spec=spec)
+    voc, rng = vf.voc, np.random.default_rng(room)
+    for _ in range(8):
+        s = sample_scene(spec, rng)
+        goal = s.objects[int(rng.integers(len(s.objects)))].desc
+        classes = list(rng.choice(voc.class_names, size=int(rng.integers(1, len(voc.class_names))), replace=False))
+        expr = And(tuple(Token(voc.token_of(goal.get(c))) for c in classes))
+        named = named_goals(expr, voc)
+        assert named is not None and voc.goal_index[goal] in named
+        pose = np.array([[*s.agent_pos, s.agent_dir]])
+        ((q_all, every),) = vf.candidates(s.codes()[None], pose, [expr], [spec.budget])
+        ((q_named, alone),) = vf.candidates(s.codes()[None], pose, [expr], [spec.budget], goals=np.array([named]))
+        assert np.array_equal(q_all[list(named)], q_named[list(named)])
+        assert np.array_equal(every, alone)
+        assert not np.delete(every, list(named)).any()
