@@ -237,7 +237,7 @@ class Actor:
                 tasks=expression_tasks(expr, self.voc),
                 expr=expr,
                 steps=left,
-                only=self._named_goals(expr),
+                only=named_goals(expr, self.voc),
             )
         q, mask = self._cache[ask]
         # equal values in goal order, so that the order (and the draws of a strategy that draws among candidates)
@@ -570,20 +570,16 @@ class Actor:
         self, view: np.ndarray, pose: np.ndarray, target: Expr, left: int
     ) -> Generator[ValueRequest, Any, tuple[np.ndarray, np.ndarray]]:
         """The composed values (goal, action) of ``target`` in ``view`` and its satisfiable goals (of the goals it
-        can be satisfied by alone: :meth:`_named_goals`)."""
+        can be satisfied by alone: :func:`~robotask.core.values.algebra.named_goals`)."""
         answer = yield self._ask(
             view,
             pose,
             tasks=expression_tasks(target, self.voc),
             expr=target,
             steps=max(left, 1),
-            only=self._named_goals(target),
+            only=named_goals(target, self.voc),
         )
         return answer
-
-    def _named_goals(self, expr: Expr) -> tuple[int, ...] | None:
-        """The goals ``expr`` can be satisfied by, whose values alone it needs (:func:`named_goals`)."""
-        return named_goals(expr, self.voc)
 
     def _marker_view(self, anchor: tuple[Expr | None, Region | None]) -> Callable[[np.ndarray], np.ndarray]:
         """The view of a put next to while carrying: a marker in every free cell next to the anchor (what ``expr``
@@ -735,7 +731,7 @@ class Actor:
         return full_expression(self.voc.goals[code - FIRST_OBJECT], self.voc)
 
     def _reachable(self, view: np.ndarray, pose: np.ndarray, target: Expr, left: int) -> bool:
-        named = self._named_goals(target)
+        named = named_goals(target, self.voc)
         only: dict[str, Any] = {} if named is None else {"goals": np.array([named])}
         if self.reads_doors:
             view, only["held"] = self.with_doors(view), [self.held()]
@@ -815,10 +811,9 @@ class Actor:
     ) -> tuple[Action | None, int]:
         """Carrying an object that was in the way: drop it in a cell next to the agent where the target stays
         reachable, the one the fewest turns away (dropping in front, turning towards it the shorter way); where no
-        cell around will do, step on and look again. Never in ``back``, the cells objects in the way were taken
-        from (ways: one put there would be in the way again). Returns the action
-        and the turns made; None: after ``ASIDE_MOVES``, no cell around or ahead will do (the caller goes to the
-        nearest that will)."""
+        cell around will do, step on and look again. Never in ``back``, the cells the object held was taken from (it
+        was in the way there, and would be again). Returns the action and the turns made; None: after
+        ``ASIDE_MOVES``, no cell around or ahead will do (the caller goes to the nearest that will)."""
         x, y, d = (int(v) for v in pose[0])
         objects = self.values.object_cells(codes)
         taken = objects.copy()  # where it cannot go down
@@ -830,9 +825,11 @@ class Actor:
         doorways = self._near_doors(codes.shape) if not relaxed else np.zeros(codes.shape, dtype=bool)
         if doors is not None:
             doorways |= doors()  # nothing can be put down in a door
-        if moves > 2 * self.ASIDE_MOVES:  # nowhere that keeps the way open: down in a free cell around (where it
-            free = (codes == EMPTY) & ~objects  # came from too: it may be the only one), tried again, but never the
-            around = [(x + DIR_VEC[h][0], y + DIR_VEC[h][1]) for _, h in _around(d)]  # last way out
+        if moves > 2 * self.ASIDE_MOVES:
+            # nowhere that keeps the way open: down in a free cell around (where it came from too: it may be the only
+            # one), tried again, but never in the agent's last way out (it would pick it up again at once)
+            free = (codes == EMPTY) & ~objects
+            around = [(x + DIR_VEC[h][0], y + DIR_VEC[h][1]) for _, h in _around(d)]
             for turn, heading in _around(d):
                 fx, fy = x + DIR_VEC[heading][0], y + DIR_VEC[heading][1]
                 if free[fx, fy] and not doorways[fx, fy] and any(free[c] for c in around if c != (fx, fy)):
