@@ -816,6 +816,7 @@ class Actor:
         ``ASIDE_MOVES``, no cell around or ahead will do (the caller goes to the nearest that will)."""
         x, y, d = (int(v) for v in pose[0])
         objects = self.values.object_cells(codes)
+        free = (codes == EMPTY) & ~objects
         taken = objects.copy()  # where it cannot go down
         for bx, by in back:
             if 0 <= bx < codes.shape[0] and 0 <= by < codes.shape[1]:
@@ -828,7 +829,6 @@ class Actor:
         if moves > 2 * self.ASIDE_MOVES:
             # nowhere that keeps the way open: down in a free cell around (where it came from too: it may be the only
             # one), tried again, but never in the agent's last way out (it would pick it up again at once)
-            free = (codes == EMPTY) & ~objects
             around = [(x + DIR_VEC[h][0], y + DIR_VEC[h][1]) for _, h in _around(d)]
             for turn, heading in _around(d):
                 fx, fy = x + DIR_VEC[heading][0], y + DIR_VEC[heading][1]
@@ -848,7 +848,7 @@ class Actor:
             if self._reachable(placed, turned, target, left - 1 - len(turn)):
                 return (Action.DROP, 0) if not turn else (Action(turn[0]), turns + 1)
         fx, fy = x + DIR_VEC[d][0], y + DIR_VEC[d][1]
-        if codes[fx, fy] == EMPTY and not objects[fx, fy] and not (relaxed and taken[fx, fy]):
+        if free[fx, fy] and not (relaxed and taken[fx, fy]):
             return Action.FORWARD, 0  # no cell around will do: move on and look again
         if relaxed and turns >= 4:
             return None, 0  # turned all round, none will do: the caller goes to the nearest cell that will

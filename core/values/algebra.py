@@ -53,7 +53,7 @@ def named_goals(expr: Expr, voc: Vocabulary) -> tuple[int, ...] | None:
     if not all(isinstance(p, Token) for p in parts):
         return None
     said = {p.name for p in parts if isinstance(p, Token)}
-    named = tuple(i for i, g in enumerate(voc.goals) if said <= set(voc.full_expression_tokens(g)))
+    named = tuple(i for i, g in enumerate(voc.goals) if all(voc.satisfies(g, t) for t in said))
     return None if len(named) in (0, len(voc.goals)) else named
 
 
