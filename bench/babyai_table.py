@@ -34,13 +34,15 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|")
     full = above = bot_full = 0
     for row in data["levels"]:
-        eps = episodes[row["level"]]
+        eps = [e for e in episodes[row["level"]] if e.get("generated", True)]
         pairs = [(e["steps"], e["bot_steps"]) for e in eps if e["success"] and e["bot_success"]]
         why = Counter(e["refused"] or ("step budget" if e["message"] else "no reward") for e in eps if not e["success"])
         steps = row["mean_steps_same_episodes"]
         bot_steps = row["bot_mean_steps_same_episodes"]
         shown = "-" if steps is None else f"{steps:.2f} / {bot_steps:.2f}"
         failed = ", ".join(f"{k} {v}" for k, v in sorted(why.items())) or "-"
+        if row.get("not_generated"):  # seeds minigrid's generator did not build: in no rate
+            failed += f" (not generated: {row['not_generated']})"
         ms = "-" if row["ms_per_decision"] is None else f"{row['ms_per_decision']:.2f}"
         name = row["level"].removeprefix("BabyAI-").rsplit("-v", 1)[0]
         print(

@@ -84,7 +84,8 @@ def play(
 COLUMNS_EXPLAINED = (
     "success: episodes the level's own reward judged done; bot: minigrid's BabyAIBot on the same seeds; steps, bot "
     "steps: mean steps on the episodes both solved; vs best: steps over the shortest path (pick up and go to, where "
-    "the planner knows it); refused: missions not carried out, by reason; ms: mean time of a decision."
+    "the planner knows it); refused: missions not carried out, by reason (not generated: seeds minigrid's generator "
+    "did not build, left out of every rate); ms: mean time of a decision."
 )
 
 
@@ -106,9 +107,13 @@ def _table(rows: list[dict], seed: int, episodes: int, observe: str) -> Table:
             min_width=len(col),
         )
     for r in rows:
-        refused = ", ".join(f"{k} {v}" for k, v in r["refused"].items()) or "-"
-        if r["failed_after_acting"]:
-            refused += f"; failed {r['failed_after_acting']}"
+        parts = [", ".join(f"{k} {v}" for k, v in r["refused"].items())]
+        parts += [
+            f"{what} {r[key]}"
+            for what, key in (("failed", "failed_after_acting"), ("not generated", "not_generated"))
+            if r[key]
+        ]
+        refused = "; ".join(p for p in parts if p) or "-"
         table.add_row(
             r["level"].removeprefix("BabyAI-").rsplit("-v", 1)[0],
             f"{r['success']:.1%}",

@@ -380,3 +380,29 @@ def test_babyai_plays_a_level_beyond_one_room_and_says_why_an_episode_ended(tmp_
     data = json.loads(out.read_text())
     assert data["levels"][0]["success"] == 1.0 and data["levels"][0]["observe"] == "view"
     assert all(e["message"] is None for e in data["episodes"])
+
+
+def test_a_seed_minigrid_cannot_generate_is_reported_and_left_out_of_every_rate(tmp_path, monkeypatch):
+    """minigrid's generator never returns for SynthS5R2 seed 31000803 (it draws a cell for the agent until one is
+    free, and none is): the episode is recorded as not generated, played by neither agent nor bot and left out of
+    the rates, and the run goes on to the next seed instead of hanging."""
+    import json
+
+    from typer.testing import CliRunner
+
+    from robotask.cli.app import app
+    from robotask.core.loop import babyai
+
+    monkeypatch.setattr(babyai, "RESET_SECONDS", 0.5)
+    out = tmp_path / "s.json"
+    args = ["babyai", "SynthS5R2", "--seed", "31000802", "--episodes", "2", "--jobs", "1", "--json", str(out)]
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 0, result.output
+    assert "not generated 1" in " ".join(result.output.split())
+    data = json.loads(out.read_text())
+    first, hung = data["episodes"]
+    assert first["generated"] and first["actions"] and first["mission"]
+    assert not hung["generated"] and hung["seed"] == 31000803 and not hung["actions"] and "0.5 s" in hung["message"]
+    level = data["levels"][0]
+    assert level["episodes"] == 1 and level["not_generated"] == 1
+    assert level["success"] == float(first["success"]) and level["bot_success"] == float(first["bot_success"])

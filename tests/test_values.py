@@ -459,3 +459,38 @@ def test_a_conjunction_needs_the_values_of_the_goals_it_names_alone(world, room)
         assert np.array_equal(q_all[list(named)], q_named[list(named)])
         assert np.array_equal(every, alone)
         assert not np.delete(every, list(named)).any()
+
+
+@pytest.mark.parametrize("size", [3, 4, 7, 12, 19, 24])
+@pytest.mark.parametrize("doors", [False, True])
+def test_the_recurrence_reads_neighbouring_poses_as_slices_or_a_gather_with_bit_identical_values(size, doors):
+    """Large arrays read the poses after a turn and ahead as slices of the values, small ones as a gather: the same
+    values bit for bit (probabilities of exactly 0 and 1 included, doors a toggle opens or not), so which one runs
+    never changes a decision."""
+    from robotask.core.values.nets import recurrence
+
+    rng = np.random.default_rng(size)
+    cells = (size - 2) ** 2
+    b, g, t = 2, 3, 2
+
+    def probabilities(*shape: int) -> np.ndarray:
+        p = rng.random(shape, dtype=np.float32)
+        p[rng.random(shape) < 0.2] = 0.0
+        p[rng.random(shape) < 0.2] = 1.0
+        return p
+
+    arrays = recurrence.plan_arrays(
+        probabilities(b, 1, 1, 4, cells),
+        probabilities(b, 1, 1, 4, cells),
+        rng.choice(np.float32([-1.0, 0.0, 1.0]), (b, g, t, 4, cells)) * probabilities(b, g, t, 4, cells),
+        -0.1,
+        0.95,
+        size,
+        probabilities(b, 1, 1, 4, cells) if doors else None,
+    )
+    assert (arrays.toggle_rows is not None) == (doors and size > 3)  # a single cell faces walls only
+    for backups in (1, 5, 400):
+        shifted = recurrence._iterate_shifted(arrays, backups)
+        gathered = recurrence._iterate_gathered(arrays, backups)
+        assert shifted.tobytes() == gathered.tobytes()
+    assert recurrence.iterate(arrays, 400).tobytes() == gathered.tobytes()

@@ -154,6 +154,9 @@ class Episode:
     decision_ms: list[float] = field(default_factory=list)
     observe: str = "grid"
     """What the agent read: its own views ('view') or the whole grid ('grid')."""
+    generated: bool = True
+    """False: minigrid's level generator did not build this seed within :data:`RESET_SECONDS` (neither the agent
+    nor the bot played it; left out of every rate)."""
 
 
 def _shortest(env: Any, verb: Any) -> int | None:
@@ -182,8 +185,10 @@ def play(agent: Any, level: str, seed: int, observe: str = "grid") -> Episode:
     """One episode of ``level`` from ``seed``: the agent from the level's own mission (from its own views, or
     reading the whole grid), then the bot on the same seed; success is the level's own reward (its verifier)."""
     env = make(level)
-    with _quiet():
-        obs, _ = env.reset(seed=seed)
+    try:
+        obs = _reset(env, seed)
+    except _LevelTimeout as exc:
+        return Episode(level, seed, "", observe=observe, generated=False, message=str(exc))
     ep = Episode(level, seed, obs["mission"], observe=observe)
     if observe == "view":
         _play_from_views(agent, env, obs, ep)
@@ -230,6 +235,33 @@ def _play_from_views(agent: Any, env: Any, obs: dict, ep: Episode) -> None:
         ep.decision_ms = policy.plan.decision_ms[: len(ep.actions)]
 
 
+RESET_SECONDS = 10.0
+"""How long minigrid's level generator may take over one seed: it places objects and the agent by drawing cells
+until one is free, and for a few seeds of crowded levels (SynthS5R2) it never finds one."""
+
+
+class _LevelTimeout(Exception):
+    pass
+
+
+def _reset(env: Any, seed: int) -> dict:
+    """The first observation of ``seed`` (minigrid's printing silenced); _LevelTimeout where the level's generator
+    does not return within :data:`RESET_SECONDS`."""
+
+    def alarm(signum: int, frame: object) -> None:
+        raise _LevelTimeout(f"minigrid's generator did not build this seed within {RESET_SECONDS:g} s")
+
+    previous = signal.signal(signal.SIGALRM, alarm)
+    try:
+        signal.setitimer(signal.ITIMER_REAL, RESET_SECONDS)
+        with _quiet():
+            obs, _ = env.reset(seed=seed)
+        return obs
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+
+
 BOT_SECONDS = 3.0
 """How long the bot may take over one decision: its ``replan`` can loop for ever (UnlockToUnlock); an episode where
 it does not decide in time, or where it raises (the PutNext*Carrying levels), counts as one it failed."""
@@ -241,8 +273,7 @@ class _BotTimeout(Exception):
 
 def _bot(level: str, seed: int) -> tuple[bool, int]:
     env = make(level)
-    with _quiet():
-        env.reset(seed=seed)
+    _reset(env, seed)
     steps, reward = 0, 0.0
     previous = signal.signal(signal.SIGALRM, _bot_alarm)
     try:
@@ -268,26 +299,28 @@ def _bot_alarm(signum: int, frame: object) -> None:
 
 def summary(episodes: list[Episode]) -> dict:
     """Success, steps on successes against the shortest path and against the bot (on the episodes both solved),
-    refusals by reason and ms per decision."""
-    n = len(episodes)
-    won = [e for e in episodes if e.success]
+    refusals by reason and ms per decision; over the episodes the level's generator built."""
+    built = [e for e in episodes if e.generated]
+    n = len(built)
+    won = [e for e in built if e.success]
     both = [e for e in won if e.bot_success]
-    timed = [t for e in episodes for t in e.decision_ms]
+    timed = [t for e in built for t in e.decision_ms]
     shortest = [e for e in won if e.shortest is not None]
     return {
         "level": episodes[0].level if episodes else None,
         "observe": episodes[0].observe if episodes else None,
         "episodes": n,
+        "not_generated": len(episodes) - n,
         "success": len(won) / n if n else 0.0,
-        "bot_success": sum(e.bot_success for e in episodes) / n if n else 0.0,
+        "bot_success": sum(e.bot_success for e in built) / n if n else 0.0,
         "mean_steps": mean(e.steps for e in won) if won else None,
         "bot_mean_steps_same_episodes": mean(e.bot_steps for e in both) if both else None,
         "mean_steps_same_episodes": mean(e.steps for e in both) if both else None,
         "steps_over_shortest": (sum(e.steps for e in shortest) / sum(e.shortest or 0 for e in shortest) - 1)
         if shortest
         else None,
-        "refused": dict(Counter(e.refused for e in episodes if e.refused is not None)),
-        "failed_after_acting": sum(1 for e in episodes if e.refused is None and not e.success),
+        "refused": dict(Counter(e.refused for e in built if e.refused is not None)),
+        "failed_after_acting": sum(1 for e in built if e.refused is None and not e.success),
         "ms_per_decision": mean(timed) if timed else None,
     }
 

@@ -9,11 +9,12 @@ poses copies rows; every array has the full shape, as broadcasting costs more th
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 from typing import cast
 
 import numpy as np
 
-from robotask.core.dynamics import N_ACTIONS, room_geometry
+from robotask.core.dynamics import DIR_VEC, N_ACTIONS, room_geometry
 
 
 @dataclass(frozen=True)
@@ -77,10 +78,22 @@ def plan_arrays(
     )
 
 
+SHIFTED_FROM = 2048
+"""The fewest values (poses x columns) from which :func:`iterate` reads the neighbouring poses as slices rather
+than a gather: a gather is one operation, the slices seven; above this size the copy costs more than the calls."""
+
+
 def iterate(a: PlanArrays, backups: int) -> np.ndarray:
     """``backups`` backups from the value of never picking anything up: the values (poses, B * G * T) as
-    max(s + gamma * max(left, right, (1 - p) v + p ahead), pickup) with one gather of the three neighbouring poses,
-    stopping early once the values no longer change (every further backup would then give them again)."""
+    max(s + gamma * max(left, right, (1 - p) v + p ahead), pickup), stopping early once the values no longer change
+    (every further backup would then give them again). Two ways of reading the neighbouring poses, bit for bit the
+    same values: the cheaper one for the arrays' size."""
+    shifted = a.keep.size >= SHIFTED_FROM
+    return _iterate_shifted(a, backups) if shifted else _iterate_gathered(a, backups)
+
+
+def _iterate_gathered(a: PlanArrays, backups: int) -> np.ndarray:
+    """:func:`iterate` with one gather of the three neighbouring poses per backup (for small arrays)."""
     s, g = a.step_reward, a.gamma
     keep, p_open, pick_base, pick_scale = a.keep, a.p_open, a.pick_base, a.pick_scale
     states = len(keep)
@@ -94,7 +107,7 @@ def iterate(a: PlanArrays, backups: int) -> np.ndarray:
         np.multiply(keep, v, out=forward)
         forward += np.multiply(p_open, ahead, out=scratch)
         if a.toggle_rows is not None:  # a toggle, then the step: one more step reward and discount
-            forward[a.toggle_rows] += _toggled(a, ahead)
+            forward[a.toggle_rows] += _toggled(a, ahead[a.toggle_rows])
         np.maximum(left, right, out=new)
         np.maximum(new, forward, out=new)
         new *= g
@@ -108,9 +121,66 @@ def iterate(a: PlanArrays, backups: int) -> np.ndarray:
     return v
 
 
+def _iterate_shifted(a: PlanArrays, backups: int) -> np.ndarray:
+    """:func:`iterate` with slices of the values for the neighbouring poses (for large arrays).
+
+    The pose rows are heading-major over the interior cells (x-major), so the poses after a turn are another
+    heading's block of rows, and the poses ahead the same block shifted by a row (a step along y) or by a line of
+    cells (along x): slices, where a gather of the neighbouring rows is most of a large backup's cost. Where forward
+    cannot leave the pose (the room's edge) p is exactly 0, so p * ahead is a zero whatever is read there (the
+    shifted block wraps round to the next line of cells at some of those rows); a zero's sign never reaches the
+    values (each backup ends in + s), so they are bit for bit those of the gather."""
+    s, g = a.step_reward, a.gamma
+    keep, p_open, pick_base, pick_scale = a.keep, a.p_open, a.pick_base, a.pick_scale
+    rows = len(keep)
+    v = np.full_like(keep, s / (1 - g))
+    forward, scratch, new = np.empty_like(v), np.empty_like(v), np.empty_like(v)
+    moved = np.zeros_like(v)  # p * the value of the pose ahead; rows no shift reaches stay 0
+    shifts = _ahead_shifts(a.size)
+    q = rows // 4  # a heading's block: 0 (right), 1 (down), 2 (left), 3 (up)
+    ahead_rows = None if a.toggle_rows is None else room_geometry(a.size).neighbours[2 * rows + a.toggle_rows]
+    for _ in range(backups):
+        np.multiply(keep, v, out=forward)
+        for here, there in shifts:
+            np.multiply(p_open[here], v[there], out=moved[here])
+        forward += moved
+        if ahead_rows is not None:  # a toggle, then the step: one more step reward and discount
+            forward[a.toggle_rows] += _toggled(a, v[ahead_rows])
+        # max(left, right): headings 1 and 2 turn to 0 and 2, 1 and 3; heading 0 to 3 and 1; heading 3 to 2 and 0
+        np.maximum(v[: 2 * q], v[2 * q :], out=new[q : 3 * q])
+        np.maximum(v[3 * q :], v[q : 2 * q], out=new[:q])
+        np.maximum(v[2 * q : 3 * q], v[:q], out=new[3 * q :])
+        np.maximum(new, forward, out=new)
+        new *= g
+        new += s
+        np.multiply(pick_scale, v, out=scratch)
+        scratch += pick_base
+        np.maximum(new, scratch, out=new)
+        if new.tobytes() == v.tobytes():  # bit-equal (the fastest test of these small arrays)
+            break
+        v, new = new, v
+    return v
+
+
+@cache
+def _ahead_shifts(size: int) -> tuple[tuple[slice, slice], ...]:
+    """Per heading, a slice of pose rows and the same-length slice of the rows of the poses ahead of them (slot =
+    x * inner + y, so a step is a shift of the heading's block by ``dx * inner + dy`` rows); the rows it leaves out
+    face the room's edge."""
+    inner = size - 2
+    n = inner * inner
+    out = []
+    for d, (dx, dy) in enumerate(DIR_VEC):
+        step = dx * inner + dy
+        lo, hi = d * n + max(0, -step), (d + 1) * n - max(0, step)
+        out.append((slice(lo, hi), slice(lo + step, hi + step)))
+    return tuple(out)
+
+
 def _toggled(a: PlanArrays, ahead: np.ndarray) -> np.ndarray:
-    """toggle_open * (s + gamma * ahead) on the rows facing a door a toggle opens: the step onto it once opened."""
-    return cast(np.ndarray, a.toggle_open) * (a.step_reward + a.gamma * ahead[a.toggle_rows])
+    """toggle_open * (s + gamma * ahead) on the rows facing a door a toggle opens (``ahead``: the values of the poses
+    ahead of those rows): the step onto it once opened."""
+    return cast(np.ndarray, a.toggle_open) * (a.step_reward + a.gamma * ahead)
 
 
 def action_values(a: PlanArrays, v: np.ndarray) -> np.ndarray:
@@ -123,7 +193,7 @@ def action_values(a: PlanArrays, v: np.ndarray) -> np.ndarray:
     q[..., 1] = s + g * near[states : 2 * states]
     q[..., 2] = s + g * (a.keep * v + a.p_open * near[2 * states :])
     if a.toggle_rows is not None:
-        q[a.toggle_rows, :, 2] += g * _toggled(a, near[2 * states :])
+        q[a.toggle_rows, :, 2] += g * _toggled(a, near[2 * states :][a.toggle_rows])
     q[..., 3] = a.pick_base + a.pick_scale * v
     return q
 
