@@ -160,6 +160,37 @@ def test_a_turn_to_look_is_taken_only_where_it_shows_enough(monkeypatch, left, f
     assert (None if action is None else names[action]) == expected
 
 
+def test_cells_never_seen_in_a_line_of_walls_are_looked_at_once_nothing_else_is_left():
+    """A cell never seen between walls of a row or a column (or beyond two of them) can only be a wall or a door: it
+    is a place to look only once every other cell next to seen floor has been seen. A cell in a room's corner is
+    not in a line of walls, and stays one."""
+    from robotask.core.dynamics import EMPTY, WALL
+    from robotask.core.loop.seen import UNSEEN
+
+    seen = _seen(_view({}))
+    rows = [  # x across, y down, from the map's cell (10, 10)
+        "#?###",
+        "#..?#",
+        "?...#",
+        "#..?#",
+        "#####",
+    ]
+    seen.cells[:] = UNSEEN
+    code = {"#": WALL, ".": EMPTY, "?": UNSEEN}
+    for y, row in enumerate(rows):
+        for x, c in enumerate(row):
+            seen.cells[10 + x, 10 + y] = code[c]
+    seen.doors = {}
+
+    def cells() -> set[tuple[int, int]]:
+        return {(int(x) - 10, int(y) - 10) for x, y in zip(*np.nonzero(seen._frontier_cells()))}
+
+    # (1, 0) between walls of the top row, (0, 2) of the left column: walls or doors; (3, 1) a corner, (3, 3) floor
+    assert cells() == {(3, 1), (3, 3)}
+    seen.cells[13, 11] = seen.cells[13, 13] = EMPTY
+    assert cells() == {(1, 0), (0, 2)}  # nothing else left: now they are looked at
+
+
 class _Pocket:
     """A room for :meth:`Actor._put_aside`: a 5x5 layout, walls round it, the agent at (1, 3) facing north."""
 

@@ -399,8 +399,24 @@ class SeenMap:
             free[x, y] = True
         unseen = self.cells == UNSEEN
         near = _beside(free) & unseen
+        if near.any():
+            inside = near & ~self._in_wall_lines(unseen)
+            return inside if inside.any() else near
         objects = (self.cells >= FIRST_OBJECT) & (self.cells < LOCKED)  # not a door, not unseen
-        return near if near.any() else _beside(objects) & unseen
+        return _beside(objects) & unseen
+
+    def _in_wall_lines(self, unseen: np.ndarray) -> np.ndarray:
+        """(CANVAS, CANVAS) Boolean: the cells never seen in a line of cells seen to be wall or door (between two
+        of them in a row or a column, or beyond two of them). Such a cell is a wall or a door, never where an object
+        stands: it is looked at once nothing else is left to see."""
+        line = np.isin(self.cells, _OPAQUE)
+        for x, y in self.doors:
+            line[x, y] = True
+        inline = np.zeros_like(line)
+        for axis in (0, 1):
+            before, after = np.roll(line, 1, axis), np.roll(line, -1, axis)  # the map's edge is never seen
+            inline |= (before & after) | (before & np.roll(line, 2, axis)) | (after & np.roll(line, -2, axis))
+        return inline & unseen
 
     def best_look(self) -> int | None:
         """The action (left, right or forward onto a free cell) whose next view shows the most cells never seen;
