@@ -162,8 +162,8 @@ def test_a_turn_to_look_is_taken_only_where_it_shows_enough(monkeypatch, left, f
 
 def test_cells_never_seen_in_a_line_of_walls_are_looked_at_once_nothing_else_is_left():
     """A cell never seen between walls of a row or a column (or beyond two of them) can only be a wall or a door: it
-    is a place to look only once every other cell next to seen floor has been seen. A cell in a room's corner is
-    not in a line of walls, and stays one."""
+    is a place to look only once every other cell next to seen floor has been seen, unless a door is what the agent
+    looks for. A cell in a room's corner is not in a line of walls, and stays one."""
     from robotask.core.dynamics import EMPTY, WALL
     from robotask.core.loop.seen import UNSEEN
 
@@ -187,6 +187,9 @@ def test_cells_never_seen_in_a_line_of_walls_are_looked_at_once_nothing_else_is_
 
     # (1, 0) between walls of the top row, (0, 2) of the left column: walls or doors; (3, 1) a corner, (3, 3) floor
     assert cells() == {(3, 1), (3, 3)}
+    with seen.seeking_doors():  # looking for a door ("open the red door"): where doors are is a place to look
+        assert cells() == {(1, 0), (0, 2), (3, 1), (3, 3)}
+    assert not seen.doors_sought and cells() == {(3, 1), (3, 3)}
     seen.cells[13, 11] = seen.cells[13, 13] = EMPTY
     assert cells() == {(1, 0), (0, 2)}  # nothing else left: now they are looked at
 

@@ -11,6 +11,7 @@ holds a key of its colour, which it fetches as it fetches any object (the one in
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Callable, Generator
 from typing import Any
 
@@ -79,8 +80,13 @@ class Doorway:
         return self.room.door_cells(colour, state)  # type: ignore[attr-defined]
 
     def carry_out(self, out: Outcome, clause: DoorClause) -> Generator[Step, Any, None]:
-        """Go to the door the clause names (exploring until one is seen), and for "open", toggle it open: fetching
-        the key of its colour first where it is locked (status set)."""
+        """Go to the door the clause names (exploring until one is seen, the lines of walls included), and for
+        "open", toggle it open: fetching the key of its colour first where it is locked (status set)."""
+        seeking = getattr(self.room, "seeking_doors", None)
+        with seeking() if seeking is not None else contextlib.nullcontext():
+            yield from self._carry_out(out, clause)
+
+    def _carry_out(self, out: Outcome, clause: DoorClause) -> Generator[Step, Any, None]:
         words = door_words(clause)
         if not self.sees_doors:
             out.end(Status.NOTHING_MATCHES, f"I can't see {words} here.")

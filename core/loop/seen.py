@@ -8,7 +8,8 @@ cell in front was seen to be free). What it carries is: minigrid draws it in the
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable
+import contextlib
+from collections.abc import Callable, Iterable, Iterator
 
 import numpy as np
 
@@ -100,6 +101,8 @@ class SeenMap:
         self.held: ObjectDesc | None = None
         self.doors: dict[tuple[int, int], tuple[str, int]] = {}
         """The doors seen, by map cell: (colour, state), minigrid's states (0 open, 1 closed, 2 locked)."""
+        self.doors_sought = False
+        """Whether a door is what the agent looks for now (:meth:`seeking_doors`)."""
         self._crop: tuple[int, int, int] | None = None  # (x0, y0, side) of the layout, while nothing new is seen
         self._codes: np.ndarray | None = None  # the layout, until the next observation
 
@@ -400,15 +403,25 @@ class SeenMap:
         unseen = self.cells == UNSEEN
         near = _beside(free) & unseen
         if near.any():
-            inside = near & ~self._in_wall_lines(unseen)
+            inside = near if self.doors_sought else near & ~self._in_wall_lines(unseen)
             return inside if inside.any() else near
         objects = (self.cells >= FIRST_OBJECT) & (self.cells < LOCKED)  # not a door, not unseen
         return _beside(objects) & unseen
 
+    @contextlib.contextmanager
+    def seeking_doors(self) -> Iterator[None]:
+        """While a door is what the agent looks for, the cells in lines of walls are places to look like any other
+        (:meth:`_in_wall_lines`: that is where doors are)."""
+        before, self.doors_sought = self.doors_sought, True
+        try:
+            yield
+        finally:
+            self.doors_sought = before
+
     def _in_wall_lines(self, unseen: np.ndarray) -> np.ndarray:
         """(CANVAS, CANVAS) Boolean: the cells never seen in a line of cells seen to be wall or door (between two
         of them in a row or a column, or beyond two of them). Such a cell is a wall or a door, never where an object
-        stands: it is looked at once nothing else is left to see."""
+        stands: where the agent looks for an object, it is looked at once nothing else is left to see."""
         line = np.isin(self.cells, _OPAQUE)
         for x, y in self.doors:
             line[x, y] = True
