@@ -403,7 +403,7 @@ class SeenMap:
         unseen = self.cells == UNSEEN
         near = _beside(free) & unseen
         if near.any():
-            inside = near if self.doors_sought else near & ~self._in_wall_lines(unseen)
+            inside = near if self.doors_sought else near & ~self._in_wall_lines(near)
             return inside if inside.any() else near
         objects = (self.cells >= FIRST_OBJECT) & (self.cells < LOCKED)  # not a door, not unseen
         return _beside(objects) & unseen
@@ -418,18 +418,18 @@ class SeenMap:
         finally:
             self.doors_sought = before
 
-    def _in_wall_lines(self, unseen: np.ndarray) -> np.ndarray:
-        """(CANVAS, CANVAS) Boolean: the cells never seen in a line of cells seen to be wall or door (between two
-        of them in a row or a column, or beyond two of them). Such a cell is a wall or a door, never where an object
-        stands: where the agent looks for an object, it is looked at once nothing else is left to see."""
-        line = np.isin(self.cells, _OPAQUE)
+    def _in_wall_lines(self, cells: np.ndarray) -> np.ndarray:
+        """(CANVAS, CANVAS) Boolean: those of ``cells`` (cells never seen) in a line of cells seen to be wall or door:
+        between two of them in a row or a column, or beyond two of them. Such a cell is a wall or a door, never where
+        an object stands: where the agent looks for an object, it is looked at once nothing else is left to see."""
+        line = (self.cells == WALL) | (self.cells == SHUT) | (self.cells == LOCKED)
         for x, y in self.doors:
             line[x, y] = True
         inline = np.zeros_like(line)
-        for axis in (0, 1):
-            before, after = np.roll(line, 1, axis), np.roll(line, -1, axis)  # the map's edge is never seen
-            inline |= (before & after) | (before & np.roll(line, 2, axis)) | (after & np.roll(line, -2, axis))
-        return inline & unseen
+        for lines, out in ((line, inline), (line.T, inline.T)):  # along x, then along y (the map's edge: never seen)
+            before, after = lines[1:-3], lines[3:-1]
+            out[2:-2] |= (before & after) | (before & lines[:-4]) | (after & lines[4:])
+        return inline & cells
 
     def best_look(self) -> int | None:
         """The action (left, right or forward onto a free cell) whose next view shows the most cells never seen;
