@@ -95,7 +95,7 @@ def iterate(a: PlanArrays, backups: int) -> np.ndarray:
 def _iterate_gathered(a: PlanArrays, backups: int) -> np.ndarray:
     """:func:`iterate` with one gather of the three neighbouring poses per backup (for small arrays)."""
     s, g = a.step_reward, a.gamma
-    keep, p_open, pick_base, pick_scale = a.keep, a.p_open, a.pick_base, a.pick_scale
+    keep, p_open = a.keep, a.p_open
     states = len(keep)
     v = np.full_like(keep, s / (1 - g))
     near = np.empty((3 * states, keep.shape[1]), np.float32)
@@ -109,13 +109,7 @@ def _iterate_gathered(a: PlanArrays, backups: int) -> np.ndarray:
         if a.toggle_rows is not None:  # a toggle, then the step: one more step reward and discount
             forward[a.toggle_rows] += _toggled(a, ahead[a.toggle_rows])
         np.maximum(left, right, out=new)
-        np.maximum(new, forward, out=new)
-        new *= g
-        new += s
-        np.multiply(pick_scale, v, out=scratch)
-        scratch += pick_base
-        np.maximum(new, scratch, out=new)
-        if new.tobytes() == v.tobytes():  # bit-equal (the fastest test of these small arrays)
+        if _finish_backup(a, v, new, forward, scratch):
             break
         v, new = new, v
     return v
@@ -131,7 +125,7 @@ def _iterate_shifted(a: PlanArrays, backups: int) -> np.ndarray:
     shifted block wraps round to the next line of cells at some of those rows); a zero's sign never reaches the
     values (each backup ends in + s), so they are bit for bit those of the gather."""
     s, g = a.step_reward, a.gamma
-    keep, p_open, pick_base, pick_scale = a.keep, a.p_open, a.pick_base, a.pick_scale
+    keep, p_open = a.keep, a.p_open
     rows = len(keep)
     v = np.full_like(keep, s / (1 - g))
     forward, scratch, new = np.empty_like(v), np.empty_like(v), np.empty_like(v)
@@ -150,16 +144,23 @@ def _iterate_shifted(a: PlanArrays, backups: int) -> np.ndarray:
         np.maximum(v[: 2 * q], v[2 * q :], out=new[q : 3 * q])
         np.maximum(v[3 * q :], v[q : 2 * q], out=new[:q])
         np.maximum(v[2 * q : 3 * q], v[:q], out=new[3 * q :])
-        np.maximum(new, forward, out=new)
-        new *= g
-        new += s
-        np.multiply(pick_scale, v, out=scratch)
-        scratch += pick_base
-        np.maximum(new, scratch, out=new)
-        if new.tobytes() == v.tobytes():  # bit-equal (the fastest test of these small arrays)
+        if _finish_backup(a, v, new, forward, scratch):
             break
         v, new = new, v
     return v
+
+
+def _finish_backup(a: PlanArrays, v: np.ndarray, new: np.ndarray, forward: np.ndarray, scratch: np.ndarray) -> bool:
+    """A backup's end, once ``new`` holds max(left, right) and ``forward`` the value of stepping on: ``new`` becomes
+    max(s + gamma * max(new, forward), pickup), in place. Whether it equals ``v`` bit for bit (the fastest test of
+    these small arrays): the values no longer change."""
+    np.maximum(new, forward, out=new)
+    new *= a.gamma
+    new += a.step_reward
+    np.multiply(a.pick_scale, v, out=scratch)
+    scratch += a.pick_base
+    np.maximum(new, scratch, out=new)
+    return new.tobytes() == v.tobytes()
 
 
 @cache
