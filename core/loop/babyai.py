@@ -16,7 +16,7 @@ import signal
 import threading
 import time
 from collections import Counter
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
 from statistics import mean
@@ -187,7 +187,7 @@ def play(agent: Any, level: str, seed: int, observe: str = "grid") -> Episode:
     env = make(level)
     try:
         obs = _reset(env, seed)
-    except _LevelTimeout as exc:
+    except _OutOfTime as exc:
         return Episode(level, seed, "", observe=observe, generated=False, message=str(exc))
     ep = Episode(level, seed, obs["mission"], observe=observe)
     if observe == "view":
@@ -240,26 +240,34 @@ RESET_SECONDS = 10.0
 until one is free, and for a few seeds of crowded levels (SynthS5R2) it never finds one."""
 
 
-class _LevelTimeout(Exception):
+class _OutOfTime(Exception):
     pass
 
 
-def _reset(env: Any, seed: int) -> dict:
-    """The first observation of ``seed`` (minigrid's printing silenced); _LevelTimeout where the level's generator
-    does not return within :data:`RESET_SECONDS`."""
+@contextlib.contextmanager
+def _time_limit(seconds: float, what: str) -> Iterator[None]:
+    """The block, ended by _OutOfTime(``what``) once ``seconds`` have passed (SIGALRM: a process's main thread; the
+    handler before is put back after)."""
 
     def alarm(signum: int, frame: object) -> None:
-        raise _LevelTimeout(f"minigrid's generator did not build this seed within {RESET_SECONDS:g} s")
+        raise _OutOfTime(what)
 
     previous = signal.signal(signal.SIGALRM, alarm)
     try:
-        signal.setitimer(signal.ITIMER_REAL, RESET_SECONDS)
-        with _quiet():
-            obs, _ = env.reset(seed=seed)
-        return obs
+        signal.setitimer(signal.ITIMER_REAL, seconds)
+        yield
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, previous)
+
+
+def _reset(env: Any, seed: int) -> dict:
+    """The first observation of ``seed`` (minigrid's printing silenced); _OutOfTime where the level's generator
+    does not return within :data:`RESET_SECONDS`."""
+    with _time_limit(RESET_SECONDS, f"minigrid's generator did not build this seed within {RESET_SECONDS:g} s"):
+        with _quiet():
+            obs, _ = env.reset(seed=seed)
+    return obs
 
 
 BOT_SECONDS = 3.0
@@ -267,34 +275,21 @@ BOT_SECONDS = 3.0
 it does not decide in time, or where it raises (the PutNext*Carrying levels), counts as one it failed."""
 
 
-class _BotTimeout(Exception):
-    pass
-
-
 def _bot(level: str, seed: int) -> tuple[bool, int]:
     env = make(level)
     _reset(env, seed)
     steps, reward = 0, 0.0
-    previous = signal.signal(signal.SIGALRM, _bot_alarm)
     try:
         bot = BabyAIBot(env.unwrapped)
         while True:
-            signal.setitimer(signal.ITIMER_REAL, BOT_SECONDS)
-            action = bot.replan()
-            signal.setitimer(signal.ITIMER_REAL, 0)
+            with _time_limit(BOT_SECONDS, f"the bot did not decide in {BOT_SECONDS:g} s"):
+                action = bot.replan()
             _, reward, terminated, truncated, _ = env.step(action)
             steps += 1
             if terminated or truncated:
                 return reward > 0, steps
     except Exception:  # noqa: BLE001 (the bot's own failures, whatever they are, count as its failed episodes)
         return False, steps
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, previous)
-
-
-def _bot_alarm(signum: int, frame: object) -> None:
-    raise _BotTimeout(f"the bot did not decide in {BOT_SECONDS:g} s")
 
 
 def summary(episodes: list[Episode]) -> dict:
