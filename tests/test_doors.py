@@ -326,6 +326,7 @@ def test_doors_as_anchors_keys_in_boxes_and_places_of_the_start_room(agent, leve
         ("SynthS5R2", 23000115),  # holding a box, an object past the door shuts the way too: down short of it
         ("SynthS5R2", 23000087),  # three objects taken out of one way in turn: none put back where one was
         ("MoveTwoAcrossS8N9", 23000083),  # an object in the way carried back and forth between two cells: not again
+        ("BossLevel", 25000187),  # holding the ball to put, the rest of the room cut off by boxes: rooms beyond first
     ],
 )
 def test_crowded_rooms_full_hands_and_far_doors(agent, level, seed):

@@ -677,13 +677,20 @@ class Actor:
             yield from self.take(out, action)
             return True
         codes, pose, _ = self.state()
+        objects = self.values.object_cells(codes)
+        places = [frontier]
         here = getattr(self.room, "room_here", None)
         if here is not None:  # the room the agent stands in first: through a door only once it is all seen
             inside = frontier & here()
-            frontier = inside if inside.any() else frontier
-        view = self._with_markers(codes, self.values.object_cells(codes), frontier)
-        q, mask = yield from self._values(view, pose, self.marker(), self.budget - out.steps)
-        if not mask.any():
+            # holding something, the way to the rest of the room cannot be cleared: the rooms beyond are next
+            places = [inside, frontier] if self.room.carrying() is not None else [inside]
+            places = places if inside.any() else [frontier]
+        for cells in places:
+            view = self._with_markers(codes, objects, cells)
+            q, mask = yield from self._values(view, pose, self.marker(), self.budget - out.steps)
+            if mask.any():
+                break
+        else:
             return False
         values = q[np.asarray(mask, dtype=bool)].max(axis=0)
         here = tried.setdefault((view.tobytes(), pose.tobytes()), set())

@@ -83,11 +83,19 @@ SHIFTED_FROM = 2048
 than a gather: a gather is one operation, the slices seven; above this size the copy costs more than the calls."""
 
 
+TOLERANCE = 1e-4
+"""How close to the recurrence's fixed point its values stop: a backup is a gamma-contraction, so once one moves no
+value by more than ``TOLERANCE * (1 - gamma) / gamma``, no number of further backups moves any by more than
+``TOLERANCE``. The last backups before the values stop changing at all change them in their last digits only, at
+poses the agent cannot stand in (walls, unknown cells: forward almost never leaves them), and take as long again as
+the ones that carry the goals' values across the room."""
+
+
 def iterate(a: PlanArrays, backups: int) -> np.ndarray:
-    """``backups`` backups from the value of never picking anything up: the values (poses, B * G * T) as
-    max(s + gamma * max(left, right, (1 - p) v + p ahead), pickup), stopping early once the values no longer change
-    (every further backup would then give them again). Two ways of reading the neighbouring poses, bit for bit the
-    same values: the cheaper one for the arrays' size."""
+    """At most ``backups`` backups from the value of never picking anything up: the values (poses, B * G * T) as
+    max(s + gamma * max(left, right, (1 - p) v + p ahead), pickup), stopping early once they are within
+    :data:`TOLERANCE` of the fixed point. Two ways of reading the neighbouring poses, bit for bit the same values:
+    the cheaper one for the arrays' size."""
     shifted = a.keep.size >= SHIFTED_FROM
     return _iterate_shifted(a, backups) if shifted else _iterate_gathered(a, backups)
 
@@ -152,15 +160,17 @@ def _iterate_shifted(a: PlanArrays, backups: int) -> np.ndarray:
 
 def _finish_backup(a: PlanArrays, v: np.ndarray, new: np.ndarray, forward: np.ndarray, scratch: np.ndarray) -> bool:
     """A backup's end, once ``new`` holds max(left, right) and ``forward`` the value of stepping on: ``new`` becomes
-    max(s + gamma * max(new, forward), pickup), in place. Whether it equals ``v`` bit for bit (the fastest test of
-    these small arrays): the values no longer change."""
+    max(s + gamma * max(new, forward), pickup), in place. Whether it moved no value by more than the contraction
+    bound allows (:data:`TOLERANCE`): the values are then within it of the fixed point."""
     np.maximum(new, forward, out=new)
     new *= a.gamma
     new += a.step_reward
     np.multiply(a.pick_scale, v, out=scratch)
     scratch += a.pick_base
     np.maximum(new, scratch, out=new)
-    return new.tobytes() == v.tobytes()
+    np.subtract(new, v, out=scratch)
+    np.abs(scratch, out=scratch)
+    return bool(scratch.max() <= TOLERANCE * (1 - a.gamma) / a.gamma)
 
 
 @cache
