@@ -494,3 +494,38 @@ def test_the_recurrence_reads_neighbouring_poses_as_slices_or_a_gather_with_bit_
         gathered = recurrence._iterate_gathered(arrays, backups)
         assert shifted.tobytes() == gathered.tobytes()
     assert recurrence.iterate(arrays, 400).tobytes() == gathered.tobytes()
+
+
+@pytest.mark.parametrize("size", [7, 24])
+def test_the_recurrence_stops_within_its_tolerance_of_the_fixed_point_in_fewer_backups(size, monkeypatch):
+    """A backup is a gamma-contraction: stopped once no value moves by more than TOLERANCE * (1 - gamma) / gamma, the
+    values lie within TOLERANCE of those it reaches when it runs until no digit changes."""
+    from robotask.core.values.nets import recurrence
+
+    rng = np.random.default_rng(size)
+    cells, b, g, t = (size - 2) ** 2, 2, 3, 2
+    near_one = 1 - rng.random((b, 1, 1, 4, cells), dtype=np.float32) * 1e-6  # walls: forward almost never leaves
+    passable = np.where(rng.random((b, 1, 1, 4, cells)) < 0.3, 1 - near_one, rng.random(near_one.shape) ** 0.1)
+    holds = (rng.random((b, 1, 1, 4, cells)) < 0.05).astype(np.float32)  # an object in front: a pickup ends it all
+    arrays = recurrence.plan_arrays(
+        passable.astype(np.float32),
+        1 - holds,
+        holds * rng.choice(np.float32([-1.0, 1.0]), (b, g, t, 4, cells)),
+        -0.1,
+        0.97,
+        size,
+    )
+    tolerance = recurrence.TOLERANCE
+    backups = {0.0: 0, tolerance: 0}  # backups to each stop
+    finish = recurrence._finish_backup
+
+    def counted(*args: np.ndarray) -> bool:
+        backups[recurrence.TOLERANCE] += 1
+        return finish(*args)
+
+    monkeypatch.setattr(recurrence, "_finish_backup", counted)
+    stopped = recurrence.iterate(arrays, 2000)
+    monkeypatch.setattr(recurrence, "TOLERANCE", 0.0)
+    exact = recurrence.iterate(arrays, 2000)
+    assert np.abs(stopped - exact).max() <= tolerance
+    assert 0 < backups[tolerance] < backups[0.0] < 2000, backups
