@@ -10,6 +10,7 @@ import io
 import numpy as np
 import pytest
 
+from robotask.core.attributes import ObjectDesc
 from robotask.core.language import mission
 from robotask.core.language.mission import DoorClause, clauses, door_clause
 from robotask.core.language.task import Place, Verb, read_task
@@ -244,6 +245,68 @@ def test_an_object_in_the_way_goes_down_where_none_was_taken_from_and_never_shut
     action, _ = actor._put_aside(codes, pose, 50, codes, actor.marker(), 0, moves, back)
     names = {Action.DROP: "drop", Action.RIGHT: "right", Action.LEFT: "left", Action.FORWARD: "forward"}
     assert names[action] == expected
+
+
+class _TwoRooms:
+    """A map for :meth:`Actor.look`: 9x9, a wall at x = 4 with a doorway at (4, 3), the agent at (6, 3) facing east
+    in the right room; that room's one cell never seen, (7, 1), is cut off by two objects, the left room's, (1, 1), is
+    not."""
+
+    def __init__(self, held: ObjectDesc | None) -> None:
+        from robotask.core.dynamics import FIRST_OBJECT, WALL
+
+        self.layout = np.full((9, 9), WALL, dtype=np.uint8)
+        self.layout[1:8, 1:8] = 0
+        self.layout[4, :] = WALL
+        self.layout[4, 3] = 0
+        self.layout[7, 1] = self.layout[1, 1] = WALL  # never seen: walls to the values, places to look to the agent
+        self.layout[6, 1] = self.layout[7, 2] = FIRST_OBJECT + 1
+        self.held = held
+
+    def codes(self) -> np.ndarray:
+        return self.layout
+
+    def pose(self) -> tuple[int, int, int]:
+        return 6, 3, 0
+
+    def carrying(self) -> ObjectDesc | None:
+        return self.held
+
+    def origin(self) -> tuple[int, int]:
+        return 0, 0
+
+    def frontier(self) -> np.ndarray:
+        cells = np.zeros(self.layout.shape, dtype=bool)
+        cells[7, 1] = cells[1, 1] = True
+        return cells
+
+    def room_here(self) -> np.ndarray:
+        cells = np.zeros(self.layout.shape, dtype=bool)
+        cells[5:8, 1:8] = True
+        return cells
+
+    def best_look(self) -> None:
+        return None
+
+
+@pytest.mark.parametrize("holding", [True, False])
+def test_holding_something_the_agent_looks_beyond_a_room_whose_rest_objects_cut_off(agent, holding):
+    """Its hands free, the agent clears the way to the rest of the room (``look`` leaves it to ``explore``); holding
+    what it needs, it cannot, so it looks in the rooms beyond first."""
+    from robotask.core.kinds import Outcome
+    from robotask.core.loop.acting import Act, Actor
+    from robotask.core.loop.batching import answer
+
+    room = _TwoRooms(agent.values.voc.goals[2] if holding else None)
+    actor = Actor(room, agent.values, 100, lambda *a, **k: None)
+    steps = actor.look(Outcome("look", None, []), {})
+    acted = False
+    with contextlib.suppress(StopIteration):  # look ends without acting: nothing it can reach to look at
+        request = next(steps)
+        while not isinstance(request, Act):
+            request = steps.send(answer(request))
+        acted = True
+    assert acted == holding
 
 
 def test_what_the_agent_cannot_play_is_named():
