@@ -529,3 +529,25 @@ def test_the_recurrence_stops_within_its_tolerance_of_the_fixed_point_in_fewer_b
     exact = recurrence.iterate(arrays, 2000)
     assert np.abs(stopped - exact).max() <= tolerance
     assert 0 < backups[tolerance] < backups[0.0] < 2000, backups
+
+
+def test_a_layouts_values_stopped_within_the_tolerance_do_not_depend_on_what_else_is_in_its_batch():
+    """Columns settle at different backups; each keeps the values it settled at, so a layout's values (kept and read
+    again later) are bit for bit those of a recurrence over it alone."""
+    from robotask.core.values.nets import recurrence
+
+    rng = np.random.default_rng(5)
+    size, g, t = 12, 2, 2
+    cells = (size - 2) ** 2
+    passable = rng.random((2, 1, 1, 4, cells), dtype=np.float32)
+    passable[0] = passable[0] ** 0.1  # an open room beside a cluttered one: they settle at different backups
+    holds = (rng.random((2, 1, 1, 4, cells)) < 0.05).astype(np.float32)
+    reward = holds * rng.choice(np.float32([-1.0, 1.0]), (2, g, t, 4, cells))
+
+    def values(rows: slice) -> np.ndarray:
+        arrays = recurrence.plan_arrays(passable[rows], 1 - holds[rows], reward[rows], -0.1, 0.97, size)
+        return recurrence.iterate(arrays, 2000)
+
+    both = values(slice(0, 2))
+    alone = np.concatenate([values(slice(0, 1)), values(slice(1, 2))], axis=1)
+    assert both.tobytes() == alone.tobytes()

@@ -161,7 +161,10 @@ def _iterate_shifted(a: PlanArrays, backups: int) -> np.ndarray:
 def _finish_backup(a: PlanArrays, v: np.ndarray, new: np.ndarray, forward: np.ndarray, scratch: np.ndarray) -> bool:
     """A backup's end, once ``new`` holds max(left, right) and ``forward`` the value of stepping on: ``new`` becomes
     max(s + gamma * max(new, forward), pickup), in place. Whether it moved no value by more than the contraction
-    bound allows (:data:`TOLERANCE`): the values are then within it of the fixed point."""
+    bound allows (:data:`TOLERANCE`): the values are then within it of the fixed point. A column (a layout, goal
+    and task) that settles before the others keeps the values it settled at, so that its values are those of a
+    recurrence over it alone, bit for bit, whatever else is in the batch (a layout's values are kept and read again
+    later)."""
     np.maximum(new, forward, out=new)
     new *= a.gamma
     new += a.step_reward
@@ -170,7 +173,14 @@ def _finish_backup(a: PlanArrays, v: np.ndarray, new: np.ndarray, forward: np.nd
     np.maximum(new, scratch, out=new)
     np.subtract(new, v, out=scratch)
     np.abs(scratch, out=scratch)
-    return bool(scratch.max() <= TOLERANCE * (1 - a.gamma) / a.gamma)
+    bound = TOLERANCE * (1 - a.gamma) / a.gamma
+    if scratch.max() <= bound:
+        return True
+    # a column that settled keeps its values: each stops where it would alone, whatever its batch (the maximum of
+    # each column read from a transposed copy: along the rows of this layout it costs ten times as much)
+    for column in np.flatnonzero(np.ascontiguousarray(scratch.T).max(axis=1) <= bound):
+        new[:, column] = v[:, column]
+    return False
 
 
 @cache
