@@ -20,7 +20,8 @@ echo "== say without --seed: scenes that hold what the words mean"; python bench
 echo "== BabyAI's single-room levels, from the agent's views"; robotask babyai --all --one-room --episodes 1000 --seed 20261217 --json runs/babyai.json --plots runs/babyai
 echo "== BabyAI's single-room levels, reading the whole grid"; robotask babyai --all --observe grid --episodes 100 --seed 5000
 echo "== every BabyAI level, from the agent's views (docs/babyai.md)"; robotask babyai --all --episodes 200 --seed 24000000 --json runs/babyai-all.json && python bench/babyai_table.py runs/babyai-all.json
-echo "== every BabyAI level, fresh seeds"; robotask babyai --all --episodes 200 --seed 25000000 --json runs/babyai-all-fresh.json && python bench/babyai_table.py runs/babyai-all-fresh.json
+echo "== every BabyAI level, fresh seeds"; robotask babyai --all --episodes 200 --seed 26000000 --json runs/babyai-all-fresh.json && python bench/babyai_table.py runs/babyai-all-fresh.json
+echo "== every BabyAI level, the fresh seeds of the figures before these"; robotask babyai --all --episodes 200 --seed 25000000 --json runs/babyai-all-fresh-25.json
 echo "== the Debug variants"; robotask babyai --all --strict --episodes 20 --seed 24000000
 echo "== the door reader, trained again from its seed (docs/reproducing.md)"; robotask train doors --world two --out runs/doors-two --overwrite && cmp runs/doors-two/doors.safetensors models/doors-two/doors.safetensors
 echo "== decisions in a single room and in a 22x22 maze"; python bench/policy.py --level OneRoomS20 --episodes 100; python bench/policy.py --level GoToObjMaze --episodes 50

@@ -49,7 +49,10 @@ def main() -> None:
         f"{args.level}, {args.episodes} episodes from seed {args.seed}, from the agent's own views: success "
         f"{wins / args.episodes:.1%}; {len(times)} decisions, ms each: mean {statistics.mean(times):.2f}, median "
         f"{statistics.median(times):.2f}, 95th percentile {p95:.2f}, 99th {p99:.2f}, longest {times[-1]:.1f}; "
-        + ", ".join(f"within {ms} ms: {sum(t <= ms for t in times) / len(times):.1%}" for ms in (5, 20))
+        + ", ".join(
+            f"within {ms} ms: {sum(t <= ms for t in times) / len(times):.1%} ({sum(t > ms for t in times)} longer)"
+            for ms in (5, 20)
+        )
     )
 
 
