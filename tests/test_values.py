@@ -515,18 +515,18 @@ def test_the_recurrence_stops_within_its_tolerance_of_the_fixed_point_in_fewer_b
         0.97,
         size,
     )
-    tolerance = recurrence.TOLERANCE
-    backups = {0.0: 0, tolerance: 0}  # backups to each stop
-    finish = recurrence._finish_backup
+    tolerance, finish, calls = recurrence.TOLERANCE, recurrence._finish_backup, [0]
 
     def counted(*args: np.ndarray) -> bool:
-        backups[recurrence.TOLERANCE] += 1
+        calls[0] += 1
         return finish(*args)
 
     monkeypatch.setattr(recurrence, "_finish_backup", counted)
     stopped = recurrence.iterate(arrays, 2000)
+    backups = {tolerance: calls[0]}  # backups to each stop
     monkeypatch.setattr(recurrence, "TOLERANCE", 0.0)
     exact = recurrence.iterate(arrays, 2000)
+    backups[0.0] = calls[0] - backups[tolerance]
     assert np.abs(stopped - exact).max() <= tolerance
     assert 0 < backups[tolerance] < backups[0.0] < 2000, backups
 

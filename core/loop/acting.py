@@ -680,11 +680,10 @@ class Actor:
         objects = self.values.object_cells(codes)
         places = [frontier]
         here = getattr(self.room, "room_here", None)
-        if here is not None:  # the room the agent stands in first: through a door only once it is all seen
-            inside = frontier & here()
+        inside = frontier & here() if here is not None else None
+        if inside is not None and inside.any():  # the room it stands in first: through a door only once all is seen
             # holding something, the way to the rest of the room cannot be cleared: the rooms beyond are next
             places = [inside, frontier] if self.room.carrying() is not None else [inside]
-            places = places if inside.any() else [frontier]
         for cells in places:
             view = self._with_markers(codes, objects, cells)
             q, mask = yield from self._values(view, pose, self.marker(), self.budget - out.steps)
